@@ -186,7 +186,7 @@ _SECTIONS: dict[str, type] = {
 
 # Fields that may be zero or negative (coordinates and angles); every other number must be > 0,
 # except the compliances, which must be >= 0 (a rigid component has zero compliance).
-_SIGNED = {"geometry.gamma", "mass.r_G0", "geometry.phi", "compliance.c_y4z4_lbody_min", "compliance.c_y4z4_lbody_max"}
+_SIGNED = {"geometry.gamma", "mass.r_G0", "compliance.s_joint", "geometry.phi", "compliance.c_y4z4_lbody_min", "compliance.c_y4z4_lbody_max"}
 _NONNEG_PREFIX = "c_"
 
 

@@ -1,0 +1,45 @@
+"""Print the reproduced Table 7 as the markdown table that README.md quotes.
+
+    python scripts/table7.py            # print
+    python scripts/table7.py --check    # exit 1 if README.md's table differs
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from spr3pin.params import paper_params
+from spr3pin.reproduce import reproduce
+
+BEGIN, END = "<!-- table7:begin -->", "<!-- table7:end -->"
+
+
+def markdown() -> str:
+    res = reproduce(paper_params())
+    lines = ["| row | component | paper | spr3pin | difference |", "| --- | --- | ---: | ---: | ---: |"]
+    for r in res["table7"]:
+        name = f"**{r['component']}**" if r["dominant"] else r["component"]
+        lines.append(f"| {r['row']} | {name} | {r['paper']:.5g} | {r['computed']:.5g} | {r['relative_error']:+.1%} |")
+    return "\n".join(lines)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--check", action="store_true", help="compare with the table in README.md")
+    args = ap.parse_args()
+    table = markdown()
+    if not args.check:
+        print(table)
+        return 0
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    current = readme.split(BEGIN, 1)[1].split(END, 1)[0].strip()
+    if current != table:
+        print("README.md's Table 7 differs from scripts/table7.py output", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
