@@ -181,3 +181,14 @@ def test_no_python_loop_per_pose_on_1e5_poses(params):
     poses = random_workspace_poses(100_000, seed=5)
     d = P.deflect(params, poses, P.CUTTING_WRENCH)
     assert d.total.shape == (100_000, 6) and np.all(np.isfinite(d.total))
+
+
+@given(workspace_pose(), st.floats(0.2, 5.0), st.floats(0.2, 5.0))
+def test_compliance_is_spd_for_scaled_components(pose, s_sj, s_motor):
+    """C is symmetric positive definite for any pose and any positive scaling of the component data."""
+    p = paper_params()
+    sj = tuple(tuple(tuple(s_sj * v for v in row) for row in m) for m in p.compliance.s_joint)
+    p = p.replace(compliance__s_joint=sj, compliance__c_motor=p.compliance.c_motor * s_motor)
+    C = P.deflect(p, pose).compliance[0]
+    np.testing.assert_allclose(C, C.T, rtol=0, atol=1e-12 * np.abs(C).max())
+    assert np.linalg.eigvalsh(C).min() > 0
