@@ -62,3 +62,10 @@ def print_json(obj: Any) -> None:
 def fmt_twist_paper_units(t: np.ndarray) -> list[str]:
     """A twist as the paper prints it: mm and 1e-4 rad."""
     return [f"{v * 1e3:+.5g}" for v in t[:3]] + [f"{v * 1e4:+.5g}" for v in t[3:]]
+
+
+def add_model_arg(p: argparse.ArgumentParser) -> None:
+    from ..models import model_names
+
+    p.add_argument("--model", default="paper", metavar="NAME",
+                   help=f"deflection model (registered: {', '.join(model_names())}); default: paper (the closed form)")

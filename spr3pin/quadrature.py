@@ -1,0 +1,83 @@
+"""Volume means and worst cases over the task workspace cylinder (the second Eq. (33)).
+
+Phi = (1/V) int_W f dV, V = pi R^2 h, in cylinder coordinates about the workspace axis (x, y) = (0, -f):
+dV = rho drho dtheta dz. Gauss-Legendre in rho on [0, R] (with the weight rho) and in z on [H, H + h],
+the trapezoidal rule in theta (periodic, so spectrally accurate). The deflection is smooth over the
+cylinder, so the rule converges fast: :func:`converged_rule` doubles the counts until the means stop
+changing.
+
+Note for merging: this is a small pure quadrature written for the studies; when ``spr3pin.workspace``
+(the workspace-maps module) lands with its own Eq. (33) means, one of the two should call the other.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from .kinematics import cylinder_points
+from .params import Workspace
+
+
+@dataclass(frozen=True)
+class CylinderRule:
+    """Quadrature nodes (M, 3) in {R} and weights (M,) that sum to 1 (so the mean is ``weights @ f``)."""
+
+    points: np.ndarray
+    weights: np.ndarray
+    sizes: tuple[int, int, int]  # (n_rho, n_theta, n_z)
+
+    def mean(self, values: np.ndarray) -> np.ndarray:
+        """Volume mean of ``values`` (M, ...) over the cylinder, Eq. (33)."""
+        return np.tensordot(self.weights, values, axes=(0, 0))
+
+
+def cylinder_rule(ws: Workspace, n_rho: int = 8, n_theta: int = 16, n_z: int = 4) -> CylinderRule:
+    """Tensor-product rule for (1/V) int_W f dV (Gauss-Legendre x trapezoid x Gauss-Legendre)."""
+    xr, wr = np.polynomial.legendre.leggauss(n_rho)
+    rho = 0.5 * ws.R * (xr + 1.0)
+    w_rho = 0.5 * ws.R * wr * rho
+    theta = 2.0 * np.pi * (np.arange(n_theta) + 0.5) / n_theta
+    w_theta = np.full(n_theta, 2.0 * np.pi / n_theta)
+    xz, wz = np.polynomial.legendre.leggauss(n_z)
+    z = ws.H + 0.5 * ws.h * (xz + 1.0)
+    w_z = 0.5 * ws.h * wz
+    R_, T_, Z_ = np.meshgrid(rho, theta, z, indexing="ij")
+    W = np.einsum("i,j,k->ijk", w_rho, w_theta, w_z)
+    V = np.pi * ws.R**2 * ws.h
+    pts = cylinder_points(ws, R_.ravel(), T_.ravel(), Z_.ravel())
+    return CylinderRule(points=pts, weights=W.ravel() / V, sizes=(n_rho, n_theta, n_z))
+
+
+def converged_rule(
+    ws: Workspace, f: Callable[[np.ndarray], np.ndarray], rtol: float = 1e-7, start: tuple[int, int, int] = (4, 8, 2), max_doublings: int = 4
+) -> tuple[CylinderRule, np.ndarray, float]:
+    """Double the node counts until the mean of ``f`` (a function of the (M, 3) nodes returning (M, k))
+    changes by less than ``rtol`` relative to its largest component. Returns (rule, mean, last change)."""
+    sizes = start
+    rule = cylinder_rule(ws, *sizes)
+    prev = rule.mean(f(rule.points))
+    change = np.inf
+    for _ in range(max_doublings):
+        sizes = tuple(2 * s for s in sizes)
+        nxt_rule = cylinder_rule(ws, *sizes)
+        nxt = nxt_rule.mean(f(nxt_rule.points))
+        scale = np.abs(nxt).max()
+        change = float(np.abs(nxt - prev).max() / scale) if scale > 0 else 0.0
+        rule, prev = nxt_rule, nxt
+        if change < rtol:
+            break
+    return rule, prev, change
+
+
+def cylinder_grid(ws: Workspace, n_rho: int = 7, n_theta: int = 24, n_z: int = 5) -> np.ndarray:
+    """(M, 3) grid that includes the boundary (axis, lateral surface, both end discs), for worst cases."""
+    rho = np.linspace(0.0, ws.R, n_rho)
+    theta = np.linspace(0.0, 2 * np.pi, n_theta, endpoint=False)
+    z = np.linspace(ws.H, ws.H + ws.h, n_z)
+    R_, T_, Z_ = np.meshgrid(rho[1:], theta, z, indexing="ij")
+    ring = cylinder_points(ws, R_.ravel(), T_.ravel(), Z_.ravel())
+    axis = cylinder_points(ws, np.zeros_like(z), np.zeros_like(z), z)
+    return np.concatenate([axis, ring])
