@@ -83,6 +83,7 @@ def main() -> None:
     w("actuators (the 5-DOF machine's 2-DOF head could take two of its components; not modelled here).")
     w("")
     cli("compensate", "--map", "--out", "docs/img/compensation_map")
+    (ROOT / "docs/img/compensation_map.csv").unlink()  # 725 rows: regenerate it with the command above
     w("![compensation map](img/compensation_map.png)")
     w("")
     # ------------------------------------------------------------------ sensitivity

@@ -105,3 +105,19 @@ def test_cli_bad_input_exit_2(argv, capsys):
     assert e.value.code == 2
     err = capsys.readouterr().err
     assert "Traceback" not in err and err.strip().count("\n") == 0
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+
+@settings(max_examples=25, deadline=None)
+@given(rho=st.floats(0.0, 0.75), theta=st.floats(-np.pi, np.pi), z=st.floats(1.3, 1.54),
+       m_P=st.floats(20.0, 400.0), scale=st.floats(0.2, 5.0))
+def test_round_off_for_any_pose_and_load(rho, theta, z, m_P, scale):
+    """Invariant: wherever P is in the workspace and however heavy the platform or soft the motor, the deflected P
+    lands on the target to round-off, and the corrected lengths differ from the nominal ones."""
+    p = P.replace(mass__m_P=m_P, compliance__c_motor=scale * P.compliance.c_motor)
+    target = np.array([rho * np.cos(theta), -0.2 + rho * np.sin(theta), z])
+    c = compensate(p, target)
+    assert np.abs(c.residual_translation).max() <= 8 * np.finfo(float).eps * 1.6
+    assert np.abs(c.dq).max() > 1e-6
