@@ -257,6 +257,28 @@ class LinearStatics:
         C = A @ cho_solve(self._chol, A.T)
         return 0.5 * (C + C.T)
 
+    def unit_solutions(self) -> list[StaticsSolution]:
+        """The six responses to unit wrenches e_i at the frame (gravity off)."""
+        return [self.solve(self.wrench_load(e)) for e in np.eye(6)]
+
+    def contributions(self, sol: StaticsSolution, units: list[StaticsSolution] | None = None) -> dict[str, np.ndarray]:
+        """block name -> (6,) its share of the twist, by the unit-load method (virtual work).
+
+        twist_i = e_i^T J_f dq = dq_i^T K dq = sum_b f_i,b^T C_b f_b (compliance blocks; dq_i,b^T K_b dq_b for
+        stiffness blocks), dq_i the response to the unit wrench e_i; the shares sum to the twist exactly.
+        """
+        units = self.unit_solutions() if units is None else units
+        out = {}
+        for i, b in enumerate(self.springs.blocks):
+            name = b.name or f"block{i}"
+            if b.kind == "compliance":
+                f = sol.spring_forces[name]
+                out[name] = np.array([u.spring_forces[name] @ b.matrix @ f for u in units])
+            else:
+                ix = list(b.idx)
+                out[name] = np.array([u.dq[ix] @ b.matrix @ sol.dq[ix] for u in units])
+        return out
+
     def respond(self, wrench: np.ndarray | None = None, gravity: bool | float = True) -> StaticsSolution:
         """The deflection under gravity (True/False or a scale factor) and a wrench at the frame."""
         tau = np.zeros(self.model.nv)

@@ -354,3 +354,33 @@ def test_nonlinear_tends_to_linear_for_small_loads() -> None:
         errs.append(np.abs(nl.twist - lin).max() / np.abs(lin).max())
     # the linearisation error is second order: relative error shrinks by ~10x per 10x smaller load
     assert errs[0] < 1e-2 and errs[1] < 0.2 * errs[0]
+
+
+@pytest.mark.parametrize("anchor", ["point", "frame"])
+def test_contributions_sum_to_the_twist(anchor: str) -> None:
+    ls = _prepared(anchor)
+    sol = ls.respond(np.array([1.0, -3.0, 0.0, 0.0, 0.0, 0.4]), gravity=True)
+    parts = ls.contributions(sol)
+    assert set(parts) == {"j1", "j2", "j3"}
+    np.testing.assert_allclose(sum(parts.values()), sol.twist, rtol=0, atol=1e-12 * np.abs(sol.twist).max())
+    # each share is the twist of that spring's deformation alone: here (1 DOF) all shares are parallel to u
+    _, C_ref = four_bar_hand((300.0, 500.0, 200.0), np.zeros(6), gravity=False)
+    u = C_ref[:, 0] / np.linalg.norm(C_ref[:, 0])
+    for v in parts.values():
+        assert np.linalg.norm(v - (v @ u) * u) <= 1e-12 * np.linalg.norm(sol.twist)
+
+
+def test_contributions_on_serial_are_per_joint_deflections(ur5) -> None:
+    """On a serial robot the share of block b is J_b C_b J_b^T w (its own deflection seen at the tool)."""
+    model, q0 = ur5
+    rng = np.random.default_rng(5)
+    A = rng.normal(size=(3, 3))
+    Ca = 1e-4 * (A @ A.T + np.eye(3))
+    Kb = 1e3 * np.diag([1.0, 2.0, 3.0])
+    springs = cp.Springs((cp.SpringBlock((0, 1, 2), Ca, name="a"), cp.SpringBlock((3, 4, 5), Kb, "stiffness", "b")))
+    ls = cp.prepare(model, q0, [], springs, _tool(model))
+    w = rng.normal(size=6)
+    parts = ls.contributions(ls.respond(w, gravity=False))
+    J = ls.Jf
+    np.testing.assert_allclose(parts["a"], J[:, :3] @ Ca @ J[:, :3].T @ w, rtol=1e-9, atol=1e-14)
+    np.testing.assert_allclose(parts["b"], J[:, 3:] @ np.linalg.solve(Kb, J[:, 3:].T @ w), rtol=1e-9, atol=1e-14)
