@@ -219,6 +219,7 @@ class LinearStatics:
     Jf: np.ndarray  # (6, nv) frame Jacobian, LOCAL_WORLD_ALIGNED
     Z: np.ndarray  # (nv, nz) basis of ker Jc
     _chol: Any = field(repr=False)
+    _splits: tuple = field(default=(), repr=False)  # SpringBlock.split() of each block
 
     def solve(self, tau: np.ndarray) -> StaticsSolution:
         """The deflection under the generalised load tau (nv,)."""
@@ -231,8 +232,9 @@ class LinearStatics:
     def _spring_forces(self, dq: np.ndarray, lam: np.ndarray) -> dict[str, np.ndarray]:
         out = {}
         row = self.n_closure_rows
+        splits = self._splits or tuple(b.split() for b in self.springs.blocks)
         for i, b in enumerate(self.springs.blocks):
-            Kb, Rb = b.split()
+            Kb, Rb = splits[i]
             f = Kb @ dq[list(b.idx)]
             r = Rb.shape[0]
             if r:
@@ -315,7 +317,7 @@ def prepare(model: pin.Model, q0: np.ndarray, constraints: Sequence[Any], spring
     else:
         chol = (np.zeros((0, 0)), False)
     return LinearStatics(model=model, q0=q0, springs=springs, frame=fid, K=K, Jc=Jc, n_closure_rows=Jcl.shape[0],
-                         Jf=Jf, Z=Z, _chol=chol)
+                         Jf=Jf, Z=Z, _chol=chol, _splits=tuple(b.split() for b in springs.blocks))
 
 
 def linear_statics(model: pin.Model, q0: np.ndarray, constraints: Sequence[Any], springs: Springs, frame: int | str,

@@ -1,0 +1,307 @@
+"""The two spring specifications of the 3-SPR on a Pinocchio model, and the batched Pinocchio route.
+
+The model of one pose is built in code (``pin.Model.addJoint``) from the assembled geometry of that pose,
+so that q0 = 0 is the assembled configuration: world frame {R}, gravity -g y (the paper's y points up).
+Per limb i the chain runs base -> S joint at B_i (revolutes about s1, s2, s3 with the body frames
+{R_j,i} of ``paper.s_joint_frames``) -> spring joints at B_i -> limb body -> R joint at A_i (about s5).
+Limb 1 carries the platform (mass m_P at G0, frame ``"P"`` at the tool point with the platform
+orientation); limbs 2 and 3 are closed on it by 6D frame anchors at A_2, A_3.
+
+Springs (``kind``):
+
+* ``"lumped"`` (the paper's model, Eqs. 18-20): per limb the actuated prismatic joint along z_4 and a
+  virtual prismatic joint along y_4 at B_i, one 2x2 compliance block [c_aa c_ac; c_ac c_cc] = sum over the
+  groups of ``paper.joint_compliance``; the limb body is rigid, its mass m_L at G_i.
+* ``"component"``: a spring at each component in its own frame: the S joint's three revolutes, each with
+  three virtual prismatic joints along the axes of {R_j,i} and the 3x3 compliance of Tables 3-4; the P
+  joint's lead screw, nut, bearing and motor on the actuated joint (Eq. 32) and c_y4y4,P on a virtual
+  prismatic along y_4; the limb body's axial c_z4z4,L_body (virtual prismatic along z_4); the limb body as
+  a beam of N rigid pieces joined by bending revolutes about n_i at (k - 1/2) q / N from A with stiffness
+  EI / (q / N), EI = q^3 / (3 c_y4y4,L_body(q)), carrying the limb mass spread uniformly over [0, 2 l_L]
+  from A (offset t along n_i; the part beyond B rides on the B-end piece); the R joint's linear y_5, z_5
+  and angular x_5 compliances (virtual joints at A_i). Not modelled: the coupling c_y4z4,L_body (a straight
+  beam has none) and the beam's bending about s_5 (in series with the free R joint: it moves no platform
+  point to first order).
+
+The self-weight term of the component route comes out of Pinocchio's gravity on the beam pieces; no rho''
+formula is used.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+import pinocchio as pin
+
+from . import compliance as cp
+from .errors import InputError
+from .kinematics import Kinematics, inverse_kinematics
+from .paper import GROUPS, PARTS, _as_wrench, joint_compliance, lbody_compliance, p_joint_axial, s_joint_frames
+from .params import Params
+
+SpringKind = Literal["lumped", "component"]
+SPRING_KINDS: tuple[str, ...] = ("lumped", "component")
+_TINY = pin.Inertia(0.0, np.zeros(3), np.zeros((3, 3)))
+
+
+@dataclass
+class Spr3Model:
+    """The Pinocchio model of one pose with its closures and springs (q0 = 0 is the assembly)."""
+
+    model: pin.Model
+    q0: np.ndarray
+    constraints: list
+    springs: cp.Springs
+    block_groups: dict[str, dict[str, np.ndarray]]  # block -> group -> its part of the block compliance
+    platform_joint: int
+    lumped_idx: list[int]  # velocity indices of [P joint, y_4 joint] of each limb (6)
+    frame: str = "P"
+
+
+class _Chain:
+    """Adds joints to a model by their world placement at q = 0 (joint frames then coincide)."""
+
+    def __init__(self, model: pin.Model, parent: int = 0, M: pin.SE3 | None = None) -> None:
+        self.model, self.joint, self.M = model, parent, (pin.SE3.Identity() if M is None else M)
+
+    def add(self, joint: pin.JointModel, R: np.ndarray, p: np.ndarray, name: str) -> int:
+        Mw = pin.SE3(np.asarray(R, float), np.asarray(p, float))
+        self.joint = self.model.addJoint(self.joint, joint, self.M.inverse() * Mw, name)
+        self.M = Mw
+        return self.joint
+
+    def mass(self, m: float, com_world: np.ndarray) -> None:
+        """A point mass (with a small rotational inertia, irrelevant to statics) on the current body."""
+        if m <= 0:
+            return
+        c = self.M.inverse().act(np.asarray(com_world, float))
+        self.model.appendBodyToJoint(self.joint, pin.Inertia(m, c, 1e-6 * np.eye(3)), pin.SE3.Identity())
+
+    def v(self) -> int:
+        return self.model.joints[self.joint].idx_v
+
+
+_AXES = {"x": (pin.JointModelPX, pin.JointModelRX), "y": (pin.JointModelPY, pin.JointModelRY), "z": (pin.JointModelPZ, pin.JointModelRZ)}
+
+
+def build(params: Params, kin: Kinematics, idx: int = 0, kind: SpringKind = "lumped", segments: int = 20) -> Spr3Model:
+    """The model of pose ``idx`` of ``kin`` with the ``kind`` springs (see the module docstring)."""
+    if kind not in SPRING_KINDS:
+        raise InputError(f"springs are one of {', '.join(SPRING_KINDS)}, not {kind!r}")
+    if segments < 1:
+        raise InputError(f"the limb beam needs at least one segment, not {segments}")
+    m, c = params.mass, params.compliance
+    model = pin.Model()
+    model.gravity = pin.Motion(np.array([0.0, -m.g, 0.0, 0.0, 0.0, 0.0]))
+    frames = s_joint_frames(params, kin)[idx]  # (limb, j, 3, 3)
+    jc = joint_compliance(params, kin)
+    q = kin.q[idx]
+    B, A = kin.b, kin.A[idx]
+    n, s4, s5 = kin.n[idx], kin.s4[idx], kin.s5[idx]
+    F4 = kin.frame4[idx]
+    cyy_lb = lbody_compliance(params, kin.q)[0][idx]
+    blocks: list[cp.SpringBlock] = []
+    groups: dict[str, dict[str, np.ndarray]] = {}
+    lumped_idx: list[int] = []
+    ends: list[tuple[int, pin.SE3]] = []
+
+    def spring(name: str, vidx: list[int], C: np.ndarray, parts: dict[str, np.ndarray]) -> None:
+        blocks.append(cp.SpringBlock(tuple(vidx), C, "compliance", name))
+        groups[name] = parts
+
+    for i in range(3):
+        ch = _Chain(model)
+        Fs = frames[i]
+        axes_s = ("x", "y", "z")  # s1 = x1, s2 = y2, s3 = z3
+        for j in range(3):
+            ch.add(_AXES[axes_s[j]][1](), Fs[j], B[i], f"limb{i + 1}_S{j + 1}")
+            if kind == "component":
+                v = []
+                for ax in "xyz":
+                    ch.add(_AXES[ax][0](), Fs[j], B[i], f"limb{i + 1}_S{j + 1}_t{ax}")
+                    v.append(ch.v())
+                Cj = np.asarray(c.s_joint[j])
+                spring(f"s_joint/limb{i + 1}/R{j + 1}", v, Cj, {"s_joint": Cj})
+        # P joint (actuated, along z_4) and the virtual joint along y_4, at B
+        ch.add(pin.JointModelPZ(), F4[i], B[i], f"limb{i + 1}_P")
+        vp = ch.v()
+        ch.add(pin.JointModelPY(), F4[i], B[i], f"limb{i + 1}_y4")
+        vy = ch.v()
+        lumped_idx += [vp, vy]
+        if kind == "lumped":
+            parts = {g: np.array([[jc[g].caa[idx, i], jc[g].cac[idx, i]], [jc[g].cac[idx, i], jc[g].ccc[idx, i]]]) for g in GROUPS}
+            spring(f"lumped/limb{i + 1}", [vp, vy], sum(parts.values()), parts)
+            ch.mass(m.m_L, A[i] - m.l_L * s4[i] + m.t * n[i])  # the rigid limb, its mass at G_i (Eq. 9)
+        else:
+            cz = np.array([[p_joint_axial(params, q[i])]])
+            spring(f"p_joint/limb{i + 1}/axial", [vp], cz, {"p_joint": cz})
+            cy = np.array([[c.c_y4y4_pjoint]])
+            spring(f"p_joint/limb{i + 1}/lateral", [vy], cy, {"p_joint": cy})
+            ch.add(pin.JointModelPZ(), F4[i], B[i], f"limb{i + 1}_body_axial")
+            ca = np.array([[c.c_z4z4_lbody]])
+            spring(f"limb_body/limb{i + 1}/axial", [ch.v()], ca, {"limb_body": ca})
+            _beam(ch, spring, params, i, q[i], A[i], n[i], s4[i], F4[i], cyy_lb[i], segments)
+            for ax, cc, grp in (("y", c.c_y5y5_rjoint, "y5"), ("z", c.c_z5z5_rjoint, "z5")):
+                ch.add(_AXES[ax][0](), F4[i], A[i], f"limb{i + 1}_R_t{ax}")
+                spring(f"r_joint/limb{i + 1}/{grp}", [ch.v()], np.array([[cc]]), {"r_joint": np.array([[cc]])})
+            ch.add(pin.JointModelRX(), F4[i], A[i], f"limb{i + 1}_R_rx")
+            cr = np.array([[c.c_x5a5_rjoint]])
+            spring(f"r_joint/limb{i + 1}/x5", [ch.v()], cr, {"r_joint": cr})
+        ch.add(pin.JointModelRY(), F4[i], A[i], f"limb{i + 1}_R")  # the R joint, about s_5 = y_4
+        ends.append((ch.joint, ch.M))
+        if i == 0:
+            platform_joint = ch.joint
+            Rp = kin.R[idx]
+            r = kin.r[idx]
+            rP0 = np.array([0.0, -params.geometry.d, params.geometry.e])
+            ch.mass(m.m_P, r + Rp @ (np.asarray(m.r_G0) - rP0))
+            model.addFrame(pin.Frame("P", platform_joint, ch.M.inverse() * pin.SE3(Rp, r), pin.FrameType.OP_FRAME))
+    cons = []
+    j1, M1 = ends[0]
+    for i in (1, 2):
+        ji, Mi = ends[i]
+        anchor = pin.SE3(F4[i], A[i])
+        cons.append(pin.FrameAnchorConstraintModel(model, ji, Mi.inverse() * anchor, j1, M1.inverse() * anchor))
+    return Spr3Model(model=model, q0=pin.neutral(model), constraints=cons, springs=cp.Springs(tuple(blocks)),
+                     block_groups=groups, platform_joint=platform_joint, lumped_idx=lumped_idx)
+
+
+def _beam(ch: _Chain, spring, params: Params, i: int, q: float, A: np.ndarray, n: np.ndarray, s4: np.ndarray,
+          F4: np.ndarray, c_yy: float, segments: int) -> None:
+    """The limb body from B to A: N bending revolutes about n at xi_k = (k - 1/2) q/N from A, stiffness
+    EI/(q/N), EI = q^3/(3 c_y4y4,L_body); mass m_L uniform over [0, 2 l_L] from A (offset t n)."""
+    m = params.mass
+    L = 2.0 * m.l_L
+    rho = m.m_L / L
+    h = q / segments
+    EI = q**3 / (3.0 * c_yy)
+    xi = (np.arange(segments, 0, -1) - 0.5) * h  # from the B end towards A
+    lo = xi[0]  # the B-end piece covers [xi_N, L] (the part beyond B rides on it)
+
+    def piece(a: float, b: float) -> None:
+        ch.mass(rho * (b - a), A - 0.5 * (a + b) * s4 + m.t * n)
+
+    piece(lo, max(L, q))
+    for k, x in enumerate(xi):
+        ch.add(pin.JointModelRX(), F4, A - x * s4, f"limb{i + 1}_bend{k + 1}")
+        cb = np.array([[h / EI]])
+        spring(f"limb_body/limb{i + 1}/bend{k + 1}", [ch.v()], cb, {"limb_body": cb})
+        nxt = xi[k + 1] if k + 1 < len(xi) else 0.0
+        piece(nxt, x)
+
+
+@dataclass(frozen=True)
+class PinDeflection:
+    """The Pinocchio-route deflection of N poses, with the closed form's part names (twists (N, 6))."""
+
+    kin: Kinematics
+    springs: str
+    compliance: np.ndarray  # (N, 6, 6)
+    parts: dict[str, np.ndarray]  # PARTS -> (N, 6)
+    wrench_limbs: np.ndarray  # (N, 6) the limbs' weight as the equivalent wrench at P (rigid limbs)
+    group_parts: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # group -> part -> (N, 6)
+    spring_parts: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # block -> part -> (N, 6)
+
+    @property
+    def gravity(self) -> np.ndarray:
+        p = self.parts
+        return p["gravity_platform"] + p["gravity_limbs_lumped"] + p["gravity_limbs_distributed"]
+
+    @property
+    def gravity_limbs(self) -> np.ndarray:
+        return self.parts["gravity_limbs_lumped"] + self.parts["gravity_limbs_distributed"]
+
+    @property
+    def total(self) -> np.ndarray:
+        return self.parts["external"] + self.gravity
+
+    def contributions(self) -> dict[str, dict[str, np.ndarray]]:
+        """group -> part -> (N, 6), as ``paper.Deflection.contributions``."""
+        return self.group_parts
+
+
+def equivalent_wrench(sm: Spr3Model, ls: cp.LinearStatics, tau: np.ndarray) -> np.ndarray:
+    """The wrench at P that loads the rigid-limb mechanism as the generalised load tau does:
+    w = (J_f G)^-T G^T tau, G the velocity map from the six lumped coordinates (P joint, y_4 joint of each
+    limb; all other springs locked) to all joints under the closures."""
+    nv = sm.model.nv
+    others = [k for b in sm.springs.blocks for k in b.idx if k not in sm.lumped_idx]
+    E = np.zeros((len(others), nv))
+    E[np.arange(len(others)), others] = 1.0
+    Jcl = ls.Jc[: ls.n_closure_rows]
+    Z = cp.null_space(np.vstack([Jcl, E]), nv)
+    G = Z @ np.linalg.inv(Z[sm.lumped_idx])
+    Jp = ls.Jf @ G
+    return np.linalg.solve(Jp.T, G.T @ tau)
+
+
+def _platform_gravity(sm: Spr3Model) -> np.ndarray:
+    return cp.partial_gravity(sm.model, sm.q0, [sm.platform_joint])
+
+
+def deflect_one(params: Params, kin: Kinematics, idx: int, wrench: np.ndarray, kind: SpringKind = "lumped",
+                segments: int = 20) -> dict:
+    """All parts, the compliance and the per-spring shares of pose ``idx`` (see :func:`pinocchio_deflect`)."""
+    sm = build(params, kin, idx, kind, segments)
+    ls = cp.prepare(sm.model, sm.q0, sm.constraints, sm.springs, sm.frame)
+    g_all = np.array(pin.computeGeneralizedGravity(sm.model, sm.model.createData(), sm.q0))
+    g_p = _platform_gravity(sm)
+    tau_gl = -(g_all - g_p)
+    w_gl = equivalent_wrench(sm, ls, tau_gl)
+    units = ls.unit_solutions()
+    sols = {
+        "external": ls.solve(ls.wrench_load(wrench)),
+        "gravity_platform": ls.solve(-g_p),
+        "gravity_limbs_lumped": ls.solve(ls.wrench_load(w_gl)),
+        "gravity_limbs": ls.solve(tau_gl),
+    }
+    shares = {k: ls.contributions(s, units) for k, s in sols.items()}
+    parts = {k: sols[k].twist for k in ("external", "gravity_platform", "gravity_limbs_lumped")}
+    parts["gravity_limbs_distributed"] = sols["gravity_limbs"].twist - parts["gravity_limbs_lumped"]
+    spring_parts: dict[str, dict[str, np.ndarray]] = {}
+    group_parts = {g: {p: np.zeros(6) for p in PARTS} for g in GROUPS}
+    for name, bgroups in sm.block_groups.items():
+        sp = {k: shares[k][name] for k in ("external", "gravity_platform", "gravity_limbs_lumped")}
+        sp["gravity_limbs_distributed"] = shares["gravity_limbs"][name] - sp["gravity_limbs_lumped"]
+        spring_parts[name] = sp
+        for g, Cg in bgroups.items():
+            # the unit-load share of group g within the block: f_unit^T C_g f
+            fu = [u.spring_forces[name] for u in units]
+            for p, s in (("external", sols["external"]), ("gravity_platform", sols["gravity_platform"]),
+                         ("gravity_limbs_lumped", sols["gravity_limbs_lumped"])):
+                group_parts[g][p] += np.array([f @ Cg @ s.spring_forces[name] for f in fu])
+            full = np.array([f @ Cg @ sols["gravity_limbs"].spring_forces[name] for f in fu])
+            lump = np.array([f @ Cg @ sols["gravity_limbs_lumped"].spring_forces[name] for f in fu])
+            group_parts[g]["gravity_limbs_distributed"] += full - lump
+    return {"compliance": ls.compliance, "parts": parts, "wrench_limbs": w_gl, "group_parts": group_parts,
+            "spring_parts": spring_parts}
+
+
+def pinocchio_deflect(params: Params, poses: object, wrench: object = None, *, springs: SpringKind = "lumped",
+                      segments: int = 20, kin: Kinematics | None = None, progress: bool = False) -> PinDeflection:
+    """The Pinocchio route (batched entry point): deflection of P at one pose (3,) or N poses (N, 3) under
+    gravity and an external wrench at P in {R} (6,) or (N, 6), with the ``springs`` specification.
+
+    One linear constrained statics per pose (:mod:`spr3pin.compliance`); parts named as in
+    :func:`spr3pin.paper.deflect`: $t,E, $t,GP, $t,GL' (the response to the limbs' weight as the
+    equivalent wrench at P) and $t,GL'' (the rest of the limbs' weight response: zero for ``lumped``, the
+    distributed self-weight effect for ``component``).
+    """
+    if kin is None:
+        kin = inverse_kinematics(params, poses)
+    n = kin.size
+    wE = _as_wrench(wrench, n)
+    it = range(n)
+    if progress:
+        from tqdm import tqdm
+
+        it = tqdm(it, desc=f"pinocchio ({springs})", unit="pose", leave=False)
+    recs = [deflect_one(params, kin, k, wE[k], springs, segments) for k in it]
+    parts = {p: np.array([r["parts"][p] for r in recs]) for p in PARTS}
+    group_parts = {g: {p: np.array([r["group_parts"][g][p] for r in recs]) for p in PARTS} for g in GROUPS}
+    spring_parts = {b: {p: np.array([r["spring_parts"][b][p] for r in recs]) for p in PARTS} for b in recs[0]["spring_parts"]}
+    return PinDeflection(kin=kin, springs=springs, compliance=np.array([r["compliance"] for r in recs]), parts=parts,
+                         wrench_limbs=np.array([r["wrench_limbs"] for r in recs]), group_parts=group_parts,
+                         spring_parts=spring_parts)
