@@ -1,0 +1,759 @@
+"""The 3-SPR as a URDF tree plus loop closures, and its MJCF twin, generated from the parameters.
+
+Files (``write(params, out_dir)``): ``spr3.urdf`` (the kinematic tree), ``spr3.closures.yaml`` (the loop
+closures in the keys of Gepetto's "extended URDF": ``closed_loop``, ``type``, ``name_mot``, plus the
+reference pose) and ``spr3.xml`` (an MJCF twin whose loops are closed by ``<weld>`` equalities).
+
+Reference configuration
+    The tree is written at configuration (1), r = (0, -f, H + h/2), which is also the centre of the
+    task workspace's axis at mid-height. **All joint values are zero there**: the zero configuration of
+    every tool (Pinocchio's ``neutral``, yourdfpy's zero, MuJoCo's ``qpos0``) is the assembled
+    mechanism at configuration (1). A limb length is ``q_i = q_ref,i + q[p_i]`` (``q_ref`` in the
+    closure file, ``reference_lengths``).
+
+Tree (per limb i = 1, 2, 3; every frame at the reference pose is the closed form's, Eqs. 2-8)
+    ``base`` (the base frame {R}, y up, gravity along -y)
+    -> ``limb<i>_s1`` revolute about s1 (fixed in the base) -> ``limb<i>_fork`` (frame {R1,i} at B_i)
+    -> ``limb<i>_s2`` revolute about s2 -> ``limb<i>_block`` (frame {R2,i} at B_i)
+    -> ``limb<i>_s3`` revolute about s3 = s4 -> ``limb<i>_carriage`` (frame {R3,i} = {R4,i} at B_i)
+    -> ``limb<i>_p`` prismatic along s4 (actuated) -> ``limb<i>_body`` (frame {R5,i}: axes of {R4,i}, origin A_i)
+    -> ``limb<i>_r`` revolute about s5 -> ``platform`` (limb 1; frame at A_1, axes of {R'} = [u v w])
+    or ``limb<i>_tip`` (limbs 2, 3; frame at A_i, axes of {R'}).
+    The S joint's body frames {R_j,i} are those of :func:`spr3pin.paper.s_joint_frames` in the settled
+    reading (x1 = s1, y1 = s2; y2 = s2, z2 = s3; {R3} = {R4} = [n, s5, s4]), so the revolute axes are
+    x, y, z of their joint frames. Since each joint frame is attached to the link it moves, the frames
+    stay equal to the paper's {R_j,i} at *every* assembled pose (s1 fixed in the base, s2 on the fork,
+    s3 = s4 on the carriage); the tests check this over the workspace. (The ``"r4"`` reading, all three
+    frames = {R4}, is not body-fixed and is not used for the tree.)
+    Fixed frames: ``closure<k>_A`` on ``limb<k>_tip`` and ``closure<k>_B`` on ``platform`` (k = 2, 3;
+    they coincide in every assembled configuration: 6D closures), ``tool`` at P and
+    ``platform_centre`` at O' (axes of {R'}).
+
+Masses (Table 6)
+    ``limb<i>_body``: m_L at G_i = A_i - l_L s4 + t n_i. Inertia (not in the paper, statics does not
+    depend on it): a thin-walled tube of radius t and length 2 l_L centred at G_i (the length over
+    which the self-weight reading spreads the limb's weight): I_xx = I_yy = m_L (t^2/2 + (2 l_L)^2/12),
+    I_zz = m_L t^2 in the limb axes [n, s5, s4].
+    ``platform``: m_P at G0 (r_G0 in {R'}); inertia of a solid cylinder of radius a1 and height e along w.
+    Auxiliary links (fork, block, carriage and the R-joint tips of limbs 2 and 3) carry ``aux_mass``
+    (default 1e-3 kg) and ``aux_inertia`` (1e-6 kg m^2 on the diagonal) so that the mass matrix is
+    regular. *Effect on gravity: none.* The fork, block and carriage have their centre of mass at B_i,
+    which no motion of the mechanism moves, so their weight does no virtual work; the two tips are
+    welded to the platform, and the platform carries m_P - 2 aux_mass with its centre of mass shifted
+    so that platform and tips together weigh exactly m_P at G0. The generalized gravity of the closed
+    loop (actuator forces, reactions at B_i) is therefore that of the paper's masses, for any aux_mass;
+    ``tests/test_model.py`` checks it against aux_mass = 0.
+
+Inserting extra (virtual, spring) joints
+    Build the tree with :func:`build_robot`, then call :func:`insert_joints` (or pass ``extra=`` to
+    :func:`build_robot` / :func:`write`) with a list of :class:`ExtraJoint` at a location given by an
+    existing joint and a side:
+
+    * ``insert_joints(robot, "limb2_s1", "before", specs)``: between the base and s1, at B_2;
+    * ``"after"`` a joint ``limb<i>_s1|s2|s3`` (inside the S joint, in the frame {R_j,i} that moves with
+      link j), ``"after", "limb<i>_p"`` (on the limb body at A_i, before its mass link... see below),
+      ``"before", "limb<i>_r"`` (at A_i, between the limb body and the R joint),
+      ``"after", "limb<i>_r"`` (between the R joint and the platform/tip).
+
+    The location frame is the frame of the named joint at the reference pose; each spec's ``axis`` and
+    ``xyz``/``rpy`` offset are expressed in it. ``"before"`` allows offsets (e.g. joints along the limb
+    body: ``"before", "limb1_r"`` with ``xyz=(0, 0, -x)`` sits x from A_i towards B_i); ``"after"``
+    requires zero offsets (so that the moved link keeps its frame). New links carry ``spec.inertial``
+    (default: the auxiliary mass at the new joint's origin). Every frame of the original links is kept
+    at the reference pose, so :func:`joint_values` (the closed-form seed) stays valid with the extra joints
+    at zero. ``"after", "limb<i>_p"`` puts the new joints between the prismatic joint and the limb body,
+    so the limb body's mass is carried after them. The extra joints are listed under ``name_virtual`` in
+    the closure file (the model holds them at their values when it assembles a pose). Links and inertials
+    of a :class:`Robot` are plain dataclasses: a caller may also edit them (e.g. split the limb body's
+    mass over segments) before :func:`urdf_text` / :func:`mjcf_text`.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Iterable, Literal, Mapping, Sequence
+
+import numpy as np
+
+from .errors import InputError
+from .io import write_text_atomic
+from .kinematics import Kinematics, inverse_kinematics, platform_points
+from .paper import s_joint_frames
+from .params import Params, paper_params
+
+URDF_NAME = "spr3.urdf"
+CLOSURES_NAME = "spr3.closures.yaml"
+MJCF_NAME = "spr3.xml"
+
+LIMBS = (1, 2, 3)
+#: The five joints of a limb, base to platform.
+LIMB_JOINTS = ("s1", "s2", "s3", "p", "r")
+TOOL_FRAME = "tool"
+AUX_MASS = 1e-3  # kg
+AUX_INERTIA = 1e-6  # kg m^2
+REVOLUTE_RANGE = math.pi  # joint limits of the passive revolute joints about the reference (rad)
+
+JointKind = Literal["revolute", "prismatic", "fixed"]
+
+
+def joint_name(limb: int, joint: str) -> str:
+    """Name of joint ``joint`` (one of :data:`LIMB_JOINTS`) of limb ``limb`` (1-3), e.g. ``limb2_s1``."""
+    return f"limb{limb}_{joint}"
+
+
+def closure_frames(limb: int) -> tuple[str, str]:
+    """Names of the two frames of the loop closed at limb ``limb`` (2 or 3): (limb side, platform side)."""
+    return f"closure{limb}_A", f"closure{limb}_B"
+
+
+def reference_pose(params: Params) -> np.ndarray:
+    """The pose at which the tree is written: configuration (1), r = (0, -f, H + h/2) (m)."""
+    w = params.workspace
+    return np.array([0.0, -w.f, w.H + w.h / 2])
+
+
+# ------------------------------------------------------------------------------------ data structure
+
+
+@dataclass
+class Inertial:
+    """Mass (kg), centre of mass (m) and inertia about it (kg m^2), both in the link frame."""
+
+    mass: float
+    com: np.ndarray
+    inertia: np.ndarray
+
+    @staticmethod
+    def point(mass: float, com: Sequence[float] = (0.0, 0.0, 0.0), inertia: float = AUX_INERTIA) -> "Inertial":
+        return Inertial(float(mass), np.asarray(com, float), inertia * np.eye(3))
+
+
+@dataclass
+class Visual:
+    """A primitive in the link frame: box (size = full extents), cylinder (radius, length; along z) or
+    sphere (radius); ``origin`` is its 4x4 placement in the link frame."""
+
+    shape: Literal["box", "cylinder", "sphere"]
+    size: tuple[float, ...]
+    origin: np.ndarray
+    material: str
+
+
+@dataclass
+class Link:
+    name: str
+    inertial: Inertial | None = None
+    visuals: list[Visual] = field(default_factory=list)
+
+
+@dataclass
+class Joint:
+    """A joint of the tree. ``origin``: 4x4 placement of the joint frame in the parent link frame (at
+    zero joint value the child link frame is the joint frame); ``axis`` in the joint frame."""
+
+    name: str
+    kind: JointKind
+    parent: str
+    child: str
+    origin: np.ndarray
+    axis: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
+    lower: float = 0.0
+    upper: float = 0.0
+    virtual: bool = False
+
+
+@dataclass
+class Robot:
+    """The tree, its loop closures and the reference data; serialised by :func:`urdf_text`,
+    :func:`mjcf_text` and :func:`closures_text`."""
+
+    name: str
+    links: dict[str, Link]
+    joints: list[Joint]
+    closures: list[tuple[str, str]]  # (limb-side frame, platform-side frame), 6D
+    actuated: list[str]
+    reference_pose: np.ndarray
+    reference_lengths: np.ndarray
+    gravity: np.ndarray
+
+    def joint(self, name: str) -> Joint:
+        for j in self.joints:
+            if j.name == name:
+                return j
+        raise InputError(f"no joint named {name!r} in the robot")
+
+    def world_frames(self) -> dict[str, np.ndarray]:
+        """4x4 placement in {R} of every link frame at zero joint values (the reference pose)."""
+        out = {"base": np.eye(4)}
+        pending = list(self.joints)
+        while pending:
+            rest = []
+            for j in pending:
+                if j.parent in out:
+                    out[j.child] = out[j.parent] @ j.origin
+                else:
+                    rest.append(j)
+            if len(rest) == len(pending):
+                raise InputError("the joints do not form a tree rooted at 'base'")
+            pending = rest
+        return out
+
+
+@dataclass(frozen=True)
+class ExtraJoint:
+    """An extra (e.g. virtual spring) joint to insert into a limb's chain (see the module docstring).
+
+    ``axis``, ``xyz`` and ``rpy`` are in the location frame; ``limit`` is the symmetric joint range;
+    ``inertial`` is the new link's (default: ``AUX_MASS`` at the joint origin)."""
+
+    name: str
+    kind: Literal["revolute", "prismatic"]
+    axis: tuple[float, float, float]
+    xyz: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    limit: float = 0.1
+    inertial: Inertial | None = None
+
+
+# -------------------------------------------------------------------------------------------- maths
+
+
+def _se3(R: np.ndarray, p: np.ndarray) -> np.ndarray:
+    T = np.zeros(np.broadcast_shapes(R.shape[:-2], p.shape[:-1]) + (4, 4))
+    T[..., :3, :3] = R
+    T[..., :3, 3] = p
+    T[..., 3, 3] = 1.0
+    return T
+
+
+def _inv(T: np.ndarray) -> np.ndarray:
+    R = np.swapaxes(T[..., :3, :3], -1, -2)
+    return _se3(R, -np.einsum("...ij,...j->...i", R, T[..., :3, 3]))
+
+
+def rpy_matrix(rpy: Sequence[float]) -> np.ndarray:
+    """URDF's fixed-axis roll-pitch-yaw: R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    r, p, y = rpy
+    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    return np.array([
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ])
+
+
+def matrix_rpy(R: np.ndarray) -> tuple[float, float, float]:
+    """Inverse of :func:`rpy_matrix` (pitch in [-pi/2, pi/2])."""
+    pitch = math.atan2(-R[2, 0], math.hypot(R[0, 0], R[1, 0]))
+    if math.cos(pitch) < 1e-9:  # gimbal lock: put everything in yaw
+        return 0.0, pitch, math.atan2(-R[0, 1], R[1, 1])
+    return math.atan2(R[2, 1], R[2, 2]), pitch, math.atan2(R[1, 0], R[0, 0])
+
+
+def matrix_quat(R: np.ndarray) -> tuple[float, float, float, float]:
+    """Unit quaternion (w, x, y, z) of a rotation matrix, w >= 0 (Shepperd's method)."""
+    t = np.trace(R)
+    if t > max(R[0, 0], R[1, 1], R[2, 2]):
+        w = 0.5 * math.sqrt(1.0 + t)
+        x, y, z = (R[2, 1] - R[1, 2]) / (4 * w), (R[0, 2] - R[2, 0]) / (4 * w), (R[1, 0] - R[0, 1]) / (4 * w)
+    else:
+        i = int(np.argmax(np.diag(R)))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        v = np.zeros(3)
+        v[i] = 0.5 * math.sqrt(max(1.0 + R[i, i] - R[j, j] - R[k, k], 0.0))
+        w = (R[k, j] - R[j, k]) / (4 * v[i])
+        v[j] = (R[j, i] + R[i, j]) / (4 * v[i])
+        v[k] = (R[k, i] + R[i, k]) / (4 * v[i])
+        x, y, z = v
+    q = np.array([w, x, y, z])
+    q /= np.linalg.norm(q)
+    if q[0] < 0:
+        q = -q
+    return tuple(float(c) for c in q)
+
+
+def _frame_from_z(z: np.ndarray) -> np.ndarray:
+    """A rotation whose z axis is the unit vector ``z`` (for cylinders)."""
+    z = z / np.linalg.norm(z)
+    ref = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(ref, z)
+    x /= np.linalg.norm(x)
+    return np.stack([x, np.cross(z, x), z], axis=-1)
+
+
+def _frame_from_x(x: np.ndarray, z_hint: np.ndarray) -> np.ndarray:
+    x = x / np.linalg.norm(x)
+    y = np.cross(z_hint, x)
+    y /= np.linalg.norm(y)
+    return np.stack([x, y, np.cross(x, y)], axis=-1)
+
+
+# ------------------------------------------------------------------------------ frames of the links
+
+
+def link_frames(params: Params, kin: Kinematics) -> dict[str, np.ndarray]:
+    """(N, 4, 4) placements in {R} of the original link frames at the closed-form poses ``kin``.
+
+    Fork/block/carriage: {R1,i}, {R2,i}, {R3,i} = {R4,i} at B_i (settled reading of
+    :func:`spr3pin.paper.s_joint_frames`); limb body: axes of {R4,i} at A_i; platform: axes of {R'} at
+    A_1; tips: axes of {R'} at A_i.
+    """
+    settled = params if params.readings.s_joint_frames == "settled" else params.replace(readings__s_joint_frames="settled")
+    F = s_joint_frames(settled, kin)  # (N, limb, j, 3, 3)
+    n = kin.size
+    B = np.broadcast_to(kin.b, (n, 3, 3))
+    A = kin.A
+    out = {"base": np.broadcast_to(np.eye(4), (n, 4, 4)).copy()}
+    for k, i in enumerate(LIMBS):
+        out[f"limb{i}_fork"] = _se3(F[:, k, 0], B[:, k])
+        out[f"limb{i}_block"] = _se3(F[:, k, 1], B[:, k])
+        out[f"limb{i}_carriage"] = _se3(F[:, k, 2], B[:, k])
+        out[f"limb{i}_body"] = _se3(kin.frame4[:, k], A[:, k])
+        out["platform" if i == 1 else f"limb{i}_tip"] = _se3(kin.R, A[:, k])
+    return out
+
+
+def _chain(i: int) -> list[tuple[str, str, str, str]]:
+    """(joint, parent link, child link, kind) of limb i's original chain."""
+    last = "platform" if i == 1 else f"limb{i}_tip"
+    return [
+        (joint_name(i, "s1"), "base", f"limb{i}_fork", "revolute"),
+        (joint_name(i, "s2"), f"limb{i}_fork", f"limb{i}_block", "revolute"),
+        (joint_name(i, "s3"), f"limb{i}_block", f"limb{i}_carriage", "revolute"),
+        (joint_name(i, "p"), f"limb{i}_carriage", f"limb{i}_body", "prismatic"),
+        (joint_name(i, "r"), f"limb{i}_body", last, "revolute"),
+    ]
+
+
+def _joint_axes_world(kin: Kinematics) -> dict[str, np.ndarray]:
+    """(N, 3) world axis of every original moving joint at the poses ``kin``."""
+    out = {}
+    for k, i in enumerate(LIMBS):
+        for name, ax in zip(LIMB_JOINTS, (kin.s1, kin.s2, kin.s3, kin.s4, kin.s5)):
+            out[joint_name(i, name)] = ax[:, k]
+    return out
+
+
+def joint_values(params: Params, kin: Kinematics) -> dict[str, np.ndarray]:
+    """(N,) value of every original joint of the tree at the closed-form poses ``kin`` (the seed of the
+    model's Newton): W_child = W_parent O_j exp(theta axis) with O_j the joint origin of the tree.
+    Extra joints inserted by :func:`insert_joints` are zero at these values."""
+    ref = inverse_kinematics(params, reference_pose(params))
+    W0 = {k: v[0] for k, v in link_frames(params, ref).items()}
+    W = link_frames(params, kin)
+    axes0 = _joint_axes_world(ref)
+    out = {}
+    for i in LIMBS:
+        for jname, parent, child, kind in _chain(i):
+            O = _inv(W0[parent]) @ W0[child]
+            rel = _inv(W[parent] @ O) @ W[child]
+            a = W0[child][:3, :3].T @ axes0[jname][0]
+            if kind == "prismatic":
+                out[jname] = rel[:, :3, 3] @ a
+            else:
+                Rr = rel[:, :3, :3]
+                vee = 0.5 * np.stack([Rr[:, 2, 1] - Rr[:, 1, 2], Rr[:, 0, 2] - Rr[:, 2, 0], Rr[:, 1, 0] - Rr[:, 0, 1]], axis=-1)
+                out[jname] = np.arctan2(vee @ a, 0.5 * (np.trace(Rr, axis1=1, axis2=2) - 1.0))
+    return out
+
+
+# ------------------------------------------------------------------------------------------ visuals
+
+MATERIALS = {
+    "base": (0.45, 0.47, 0.50, 1.0),
+    "fork": (0.85, 0.55, 0.15, 1.0),
+    "block": (0.95, 0.75, 0.25, 1.0),
+    "carriage": (0.25, 0.40, 0.70, 1.0),
+    "limb": (0.70, 0.72, 0.75, 1.0),
+    "motor": (0.15, 0.15, 0.18, 1.0),
+    "rjoint": (0.85, 0.30, 0.20, 1.0),
+    "platform": (0.30, 0.60, 0.35, 1.0),
+    "spindle": (0.80, 0.80, 0.85, 1.0),
+}
+
+
+def _sizes(params: Params) -> dict[str, float]:
+    """Visual dimensions, all proportional to Table 1/6 data (m)."""
+    g, m = params.geometry, params.mass
+    return {
+        "tube_r": 0.5 * m.t,  # limb tube radius
+        "housing_r": 0.8 * m.t,  # carriage (nut housing) radius
+        "housing_len": 0.5 * g.a2,
+        "joint_r": 0.35 * m.t,  # pins of the S and R joints
+        "block": 0.9 * m.t,  # S joint block edge
+        "fork_gap": 0.7 * m.t,  # half distance between the fork prongs
+        "beam": 0.1 * g.b2,  # base beam width
+        "plate": 0.25 * g.a2,  # platform beam width
+        "spindle_r": 0.15 * g.a2,
+    }
+
+
+def _visuals(params: Params, W: dict[str, np.ndarray], kin: Kinematics) -> dict[str, list[Visual]]:
+    s, g, m = _sizes(params), params.geometry, params.mass
+    I3 = np.eye(3)
+    out: dict[str, list[Visual]] = {name: [] for name in W}
+
+    def put(link: str, shape: str, size: tuple[float, ...], R_world: np.ndarray, p_world: np.ndarray, mat: str) -> None:
+        T = _inv(W[link]) @ _se3(R_world, p_world)
+        out[link].append(Visual(shape, tuple(float(v) for v in size), T, mat))
+
+    zhat = I3[:, 2]
+    for k, i in enumerate(LIMBS):
+        B = kin.b[k]
+        s1, s4 = kin.s1[0, k], kin.s4[0, k]
+        # base: a beam from O to B_i, behind the base plane, and the canted seat normal to s1
+        arm = B.copy()
+        put("base", "box", (np.linalg.norm(arm), s["beam"], 0.5 * s["beam"]), _frame_from_x(arm, zhat), 0.5 * arm - 0.75 * s["beam"] * zhat, "base")
+        seat = _frame_from_x(s1, zhat if abs(s1 @ zhat) < 0.9 else I3[:, 1])
+        put("base", "box", (0.5 * s["beam"], 2.4 * s["fork_gap"], 2.4 * s["fork_gap"]), seat, B - (s["fork_gap"] + 0.75 * s["beam"]) * s1, "base")
+        # fork: bearing along s1, two prongs at +-y1 carrying the s2 pin
+        Wf = W[f"limb{i}_fork"]
+        Rf = Wf[:3, :3]
+        put(f"limb{i}_fork", "cylinder", (s["joint_r"], 0.5 * s["beam"]), Rf @ _frame_from_z(I3[:, 0]), B - (s["fork_gap"] + 0.25 * s["beam"]) * s1, "fork")
+        for sign in (1.0, -1.0):
+            put(f"limb{i}_fork", "box", (s["fork_gap"] + 0.5 * s["joint_r"], 0.4 * s["joint_r"], 1.2 * s["joint_r"]), Rf,
+                B + Rf @ np.array([-0.5 * s["fork_gap"], sign * s["fork_gap"], 0.0]), "fork")
+        # block: a cube at B with the s2 pin through it
+        Rb = W[f"limb{i}_block"][:3, :3]
+        put(f"limb{i}_block", "box", (s["block"],) * 3, Rb, B, "block")
+        put(f"limb{i}_block", "cylinder", (0.5 * s["joint_r"], 2 * s["fork_gap"]), Rb @ _frame_from_z(I3[:, 1]), B, "block")
+        # carriage: the nut housing along s4, centred at B
+        Rc = W[f"limb{i}_carriage"][:3, :3]
+        put(f"limb{i}_carriage", "cylinder", (s["housing_r"], s["housing_len"]), Rc, B, "carriage")
+        # limb body: tube from A back 2 l_L along -s4, motor at its end, offset t along n
+        Wl = W[f"limb{i}_body"]
+        Rl, A = Wl[:3, :3], Wl[:3, 3]
+        put(f"limb{i}_body", "cylinder", (s["tube_r"], 2 * m.l_L), Rl, A - m.l_L * s4, "limb")
+        put(f"limb{i}_body", "cylinder", (s["housing_r"], 0.2 * m.l_L), Rl, A - 2 * m.l_L * s4 + m.t * Rl[:, 0], "motor")
+        # R joint: pin along s5 at A (on the limb body), and the platform's clevis
+        s5 = kin.s5[0, k]
+        put(f"limb{i}_body", "cylinder", (s["joint_r"], 2.2 * s["joint_r"] + s["tube_r"]), _frame_from_z(s5), A, "rjoint")
+        last = "platform" if i == 1 else f"limb{i}_tip"
+        put(last, "sphere", (1.1 * s["joint_r"],), I3, A, "rjoint")
+    # platform: three beams A_i A_j and the spindle stub from O' to P along w
+    A = kin.A[0]
+    w = kin.R[0][:, 2]
+    for a, b in ((0, 1), (1, 2), (2, 0)):
+        e = A[b] - A[a]
+        put("platform", "box", (np.linalg.norm(e), s["plate"], 0.4 * s["plate"]), _frame_from_x(e, w), 0.5 * (A[a] + A[b]), "platform")
+    Op = kin.r[0] - (g.d * kin.R[0][:, 1] - g.e * w)  # O' = P - (d v - e w)
+    v = kin.R[0][:, 1]
+    put("platform", "cylinder", (s["spindle_r"], g.e), kin.R[0], Op - g.d * v + 0.5 * g.e * w, "spindle")
+    put("platform", "cylinder", (0.3 * s["spindle_r"], 0.1 * g.e), kin.R[0], kin.r[0] - 0.05 * g.e * w, "spindle")
+    return out
+
+
+# ----------------------------------------------------------------------------------------- the tree
+
+
+def build_robot(
+    params: Params | None = None,
+    *,
+    aux_mass: float = AUX_MASS,
+    aux_inertia: float = AUX_INERTIA,
+    extra: Iterable[tuple[str, str, Sequence[ExtraJoint]]] = (),
+) -> Robot:
+    """The tree at the reference pose (configuration (1)), with ``extra`` = [(joint, "before"|"after",
+    [ExtraJoint, ...]), ...] inserted (see :func:`insert_joints`)."""
+    params = params or paper_params()
+    if not (aux_mass >= 0 and aux_inertia >= 0):
+        raise InputError("aux_mass and aux_inertia must be >= 0")
+    m, g = params.mass, params.geometry
+    pose = reference_pose(params)
+    kin = inverse_kinematics(params, pose)
+    W = {k: v[0] for k, v in link_frames(params, kin).items()}
+    axes = {k: v[0] for k, v in _joint_axes_world(kin).items()}
+    vis = _visuals(params, W, kin)
+    a0 = platform_points(g)  # a_0i in {R'}
+    q_ref = kin.q[0]
+
+    links: dict[str, Link] = {"base": Link("base", Inertial.point(max(aux_mass, AUX_MASS)), vis["base"])}  # fixed; MJCF parsers need one
+    joints: list[Joint] = []
+    aux = Inertial.point(aux_mass, inertia=aux_inertia)
+    # limb body: tube of radius t, length 2 l_L, centred at G_i = A_i - l_L s4 + t n (limb axes [n, s5, s4])
+    L = 2 * m.l_L
+    I_lb = m.m_L * np.diag([m.t**2 / 2 + L**2 / 12, m.t**2 / 2 + L**2 / 12, m.t**2])
+    # platform: solid cylinder radius a1, height e along w; carries m_P - 2 aux with the COM shifted so
+    # that platform + tips weigh m_P at G0 (tips at A_2, A_3)
+    rG0 = np.asarray(m.r_G0) - a0[0]  # G0 in the platform link frame (axes {R'}, origin A_1)
+    m_plat = m.m_P - 2 * aux_mass
+    if m_plat <= 0:
+        raise InputError(f"aux_mass {aux_mass} kg is too large for the platform mass {m.m_P} kg")
+    com_plat = (m.m_P * rG0 - aux_mass * ((a0[1] - a0[0]) + (a0[2] - a0[0]))) / m_plat
+    r, h = g.a1, g.e
+    I_p = m_plat * np.diag([(3 * r**2 + h**2) / 12, (3 * r**2 + h**2) / 12, r**2 / 2])
+    for i in LIMBS:
+        for jname, parent, child, kind in _chain(i):
+            O = _inv(W[parent]) @ W[child]
+            axis = W[child][:3, :3].T @ axes[jname]
+            axis = np.where(np.abs(axis) < 1e-14, 0.0, axis)
+            if kind == "prismatic":
+                lo, hi = params.compliance.L0 - q_ref[i - 1], 2 * m.l_L - q_ref[i - 1]
+            else:
+                lo, hi = -REVOLUTE_RANGE, REVOLUTE_RANGE
+            joints.append(Joint(jname, kind, parent, child, O, axis, lo, hi))
+            if child.endswith("_body"):
+                inert = Inertial(m.m_L, np.array([m.t, 0.0, -m.l_L]), I_lb)
+            elif child == "platform":
+                inert = Inertial(m_plat, com_plat, I_p)
+            else:
+                inert = copy.deepcopy(aux)
+            links[child] = Link(child, inert, vis[child])
+    # fixed frames
+    def fixed(name: str, parent: str, p: np.ndarray) -> None:
+        links[name] = Link(name)
+        joints.append(Joint(f"{name}_joint", "fixed", parent, name, _se3(np.eye(3), p)))
+
+    closures = []
+    for i in (2, 3):
+        fa, fb = closure_frames(i)
+        fixed(fa, f"limb{i}_tip", np.zeros(3))
+        fixed(fb, "platform", a0[i - 1] - a0[0])
+        closures.append((fa, fb))
+    fixed(TOOL_FRAME, "platform", np.array([0.0, -g.d, g.e]) - a0[0])
+    fixed("platform_centre", "platform", -a0[0])
+    robot = Robot(
+        name="spr3",
+        links=links,
+        joints=joints,
+        closures=closures,
+        actuated=[joint_name(i, "p") for i in LIMBS],
+        reference_pose=pose,
+        reference_lengths=q_ref.copy(),
+        gravity=np.array([0.0, -m.g, 0.0]),
+    )
+    for at, side, specs in extra:
+        robot = insert_joints(robot, at, side, specs, aux_mass=aux_mass, aux_inertia=aux_inertia)
+    return robot
+
+
+def insert_joints(
+    robot: Robot,
+    at: str,
+    side: Literal["before", "after"],
+    specs: Sequence[ExtraJoint],
+    *,
+    aux_mass: float = AUX_MASS,
+    aux_inertia: float = AUX_INERTIA,
+) -> Robot:
+    """A copy of ``robot`` with the joints ``specs`` inserted before or after joint ``at`` (in order,
+    the first next to ``at``'s parent side). The location frame is ``at``'s joint frame at the
+    reference pose; every existing link keeps its frame. New link ``<spec.name>_link`` per joint."""
+    if side not in ("before", "after"):
+        raise InputError(f"side must be 'before' or 'after', got {side!r}")
+    robot = copy.deepcopy(robot)
+    target = robot.joint(at)
+    if target.kind == "fixed":
+        raise InputError(f"cannot insert joints at the fixed joint {at!r}")
+    names = {j.name for j in robot.joints} | set(robot.links)
+    for s in specs:
+        if s.name in names or f"{s.name}_link" in names:
+            raise InputError(f"joint or link name {s.name!r} exists already")
+        if s.kind not in ("revolute", "prismatic"):
+            raise InputError(f"extra joint {s.name!r}: kind must be revolute or prismatic")
+        if side == "after" and (any(s.xyz) or any(s.rpy)):
+            raise InputError(f"extra joint {s.name!r}: joints inserted 'after' {at} cannot have an offset")
+        if not np.linalg.norm(s.axis) > 0:
+            raise InputError(f"extra joint {s.name!r}: zero axis")
+        names |= {s.name, f"{s.name}_link"}
+    Wall = robot.world_frames()
+    W_loc = Wall[target.parent] @ target.origin  # the joint frame of `at` at zero
+    offs = [_se3(rpy_matrix(s.rpy), np.asarray(s.xyz, float)) for s in specs]
+    new_joints: list[Joint] = []
+    if side == "before":
+        parent, W_parent = target.parent, Wall[target.parent]
+        for s, off in zip(specs, offs):
+            W_new = W_loc @ off
+            lname = f"{s.name}_link"
+            new_joints.append(_extra_joint(s, parent, lname, _inv(W_parent) @ W_new))
+            robot.links[lname] = Link(lname, copy.deepcopy(s.inertial) or Inertial.point(aux_mass, inertia=aux_inertia))
+            parent, W_parent = lname, W_new
+        target.origin = _inv(W_parent) @ W_loc
+        target.parent = parent
+        k = robot.joints.index(target)
+        robot.joints[k:k] = new_joints
+    else:
+        child = target.child
+        links = [f"{specs[0].name}_parent"] + [f"{sp.name}_link" for sp in specs[:-1]] + [child] if specs else [child]
+        if specs and links[0] in names:
+            raise InputError(f"link name {links[0]!r} exists already")
+        for n_, sp in enumerate(specs):
+            new_joints.append(_extra_joint(sp, links[n_], links[n_ + 1], np.eye(4)))
+        for n_, lname in enumerate(links[:-1]):
+            src = specs[n_ - 1].inertial if n_ > 0 else None
+            robot.links[lname] = Link(lname, copy.deepcopy(src) or Inertial.point(aux_mass, inertia=aux_inertia))
+        target.child = links[0]
+        k = robot.joints.index(target)
+        robot.joints[k + 1:k + 1] = new_joints
+    return robot
+
+
+def _extra_joint(s: ExtraJoint, parent: str, child: str, origin: np.ndarray) -> Joint:
+    ax = np.asarray(s.axis, float)
+    return Joint(s.name, s.kind, parent, child, origin, ax / np.linalg.norm(ax), -s.limit, s.limit, virtual=True)
+
+
+# ----------------------------------------------------------------------------------- serialisation
+
+
+def _f(v: float) -> str:
+    """A number in the files: 12 significant digits (platform-independent text), -0 and round-off -> 0."""
+    v = float(v)
+    if abs(v) < 1e-13:
+        return "0"
+    return f"{v:.12g}"
+
+
+def _fs(vs: Iterable[float]) -> str:
+    return " ".join(_f(v) for v in vs)
+
+
+def _inertia6(I: np.ndarray) -> tuple[float, ...]:
+    return I[0, 0], I[0, 1], I[0, 2], I[1, 1], I[1, 2], I[2, 2]
+
+
+def urdf_text(robot: Robot) -> str:
+    """The URDF of the tree (visuals only, no collision geometry)."""
+    out = ['<?xml version="1.0"?>',
+           "<!-- Generated by spr3pin.urdf from the parameters; do not edit. Zero joint values = configuration (1). -->",
+           "<!-- Loop closures, actuated joints and reference data: spr3.closures.yaml. Gravity: -y (y up). -->",
+           f'<robot name="{robot.name}">']
+    for name, rgba in MATERIALS.items():
+        out.append(f'  <material name="{name}"><color rgba="{_fs(rgba)}"/></material>')
+    for link in robot.links.values():
+        out.append(f'  <link name="{link.name}">')
+        if link.inertial is not None and link.inertial.mass > 0:
+            it = link.inertial
+            ixx, ixy, ixz, iyy, iyz, izz = _inertia6(it.inertia)
+            out.append("    <inertial>")
+            out.append(f'      <origin xyz="{_fs(it.com)}" rpy="0 0 0"/>')
+            out.append(f'      <mass value="{_f(it.mass)}"/>')
+            out.append(f'      <inertia ixx="{_f(ixx)}" ixy="{_f(ixy)}" ixz="{_f(ixz)}" iyy="{_f(iyy)}" iyz="{_f(iyz)}" izz="{_f(izz)}"/>')
+            out.append("    </inertial>")
+        for v in link.visuals:
+            if v.shape == "box":
+                geom = f'<box size="{_fs(v.size)}"/>'
+            elif v.shape == "cylinder":
+                geom = f'<cylinder radius="{_f(v.size[0])}" length="{_f(v.size[1])}"/>'
+            else:
+                geom = f'<sphere radius="{_f(v.size[0])}"/>'
+            out.append("    <visual>")
+            out.append(f'      <origin xyz="{_fs(v.origin[:3, 3])}" rpy="{_fs(matrix_rpy(v.origin[:3, :3]))}"/>')
+            out.append(f"      <geometry>{geom}</geometry>")
+            out.append(f'      <material name="{v.material}"/>')
+            out.append("    </visual>")
+        out.append("  </link>")
+    for j in robot.joints:
+        out.append(f'  <joint name="{j.name}" type="{j.kind}">')
+        out.append(f'    <parent link="{j.parent}"/>')
+        out.append(f'    <child link="{j.child}"/>')
+        out.append(f'    <origin xyz="{_fs(j.origin[:3, 3])}" rpy="{_fs(matrix_rpy(j.origin[:3, :3]))}"/>')
+        if j.kind != "fixed":
+            out.append(f'    <axis xyz="{_fs(j.axis)}"/>')
+            effort, vel = (2.0e4, 0.5) if j.name in robot.actuated else (1.0e4, 10.0)
+            out.append(f'    <limit lower="{_f(j.lower)}" upper="{_f(j.upper)}" effort="{_f(effort)}" velocity="{_f(vel)}"/>')
+        out.append("  </joint>")
+    out.append("</robot>")
+    return "\n".join(out) + "\n"
+
+
+def closures_text(robot: Robot) -> str:
+    """The loop-closure declaration (YAML, extended-URDF keys plus the reference data)."""
+    virtual = [j.name for j in robot.joints if j.virtual]
+
+    def lst(xs: Iterable[str]) -> str:
+        return "[" + ", ".join(xs) + "]"
+
+    lines = [
+        "# Loop closures of spr3.urdf (Gepetto's extended-URDF keys), generated by spr3pin.urdf; do not edit.",
+        "# closed_loop: frame pairs (limb side, platform side) that coincide in every assembled configuration.",
+        "closed_loop: [" + ", ".join(f"[{a}, {b}]" for a, b in robot.closures) + "]",
+        "type: " + lst("6d" for _ in robot.closures),
+        "# actuated joints (prismatic, along s4); limb length q_i = reference_lengths[i] + joint value",
+        "name_mot: " + lst(robot.actuated),
+        "# extra (virtual) joints, held at their value by the kinematics",
+        "name_virtual: " + lst(virtual),
+        f"tool_frame: {TOOL_FRAME}",
+        "# zero joint values = this pose of P in the base frame (configuration (1)), m",
+        f"reference_pose: [{', '.join(_f(v) for v in robot.reference_pose)}]",
+        f"reference_lengths: [{', '.join(_f(v) for v in robot.reference_lengths)}]",
+        f"gravity: [{', '.join(_f(v) for v in robot.gravity)}]",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def mjcf_text(robot: Robot) -> str:
+    """The MJCF twin: the same bodies, joints and inertias; fixed frames become sites; the loops are
+    closed by ``<weld>`` equalities with the relative pose of the reference configuration."""
+    children: dict[str, list[Joint]] = {}
+    for j in robot.joints:
+        children.setdefault(j.parent, []).append(j)
+    Wall = robot.world_frames()
+    out = ['<?xml version="1.0"?>',
+           "<!-- Generated by spr3pin.urdf, the MJCF twin of spr3.urdf; do not edit. qpos0 = configuration (1). -->",
+           f'<mujoco model="{robot.name}">',
+           '  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>',
+           f'  <option gravity="{_fs(robot.gravity)}" timestep="0.001"/>',
+           '  <default><geom contype="0" conaffinity="0" group="1"/></default>',
+           "  <asset>"]
+    for name, rgba in MATERIALS.items():
+        out.append(f'    <material name="{name}" rgba="{_fs(rgba)}"/>')
+    out.append("  </asset>")
+    out.append("  <worldbody>")
+
+    def pose_attr(T: np.ndarray) -> str:
+        return f'pos="{_fs(T[:3, 3])}" quat="{_fs(matrix_quat(T[:3, :3]))}"'
+
+    def body(link: str, joint: Joint | None, T: np.ndarray, depth: int) -> None:
+        ind = "  " * depth
+        out.append(f'{ind}<body name="{link}" {pose_attr(T)}>')
+        if joint is not None:
+            kind = "hinge" if joint.kind == "revolute" else "slide"
+            out.append(f'{ind}  <joint name="{joint.name}" type="{kind}" axis="{_fs(joint.axis)}" range="{_f(joint.lower)} {_f(joint.upper)}"/>')
+        lk = robot.links[link]
+        if lk.inertial is not None and lk.inertial.mass > 0:
+            ixx, ixy, ixz, iyy, iyz, izz = _inertia6(lk.inertial.inertia)
+            out.append(f'{ind}  <inertial pos="{_fs(lk.inertial.com)}" mass="{_f(lk.inertial.mass)}" '
+                       f'fullinertia="{_fs((ixx, iyy, izz, ixy, ixz, iyz))}"/>')
+        for v in lk.visuals:
+            if v.shape == "box":
+                size = _fs(0.5 * np.asarray(v.size))
+            elif v.shape == "cylinder":
+                size = _fs((v.size[0], 0.5 * v.size[1]))
+            else:
+                size = _f(v.size[0])
+            out.append(f'{ind}  <geom type="{v.shape}" size="{size}" {pose_attr(v.origin)} material="{v.material}"/>')
+        for cj in children.get(link, []):
+            if cj.kind == "fixed":
+                out.append(f'{ind}  <site name="{cj.child}" {pose_attr(cj.origin)} size="0.005"/>')
+            else:
+                body(cj.child, cj, cj.origin, depth + 1)
+        out.append(f"{ind}</body>")
+
+    body("base", None, np.eye(4), 2)
+    out.append("  </worldbody>")
+    out.append("  <equality>")
+    site_parent = {j.child: j.parent for j in robot.joints if j.kind == "fixed"}
+    for a, b in robot.closures:
+        b1, b2 = site_parent[a], site_parent[b]
+        rel = _inv(Wall[b1]) @ Wall[b2]
+        name = a.replace("_A", "")
+        out.append(f'    <weld name="{name}" body1="{b1}" body2="{b2}" relpose="{_fs(rel[:3, 3])} {_fs(matrix_quat(rel[:3, :3]))}"/>')
+    out.append("  </equality>")
+    out.append("</mujoco>")
+    return "\n".join(out) + "\n"
+
+
+def files(params: Params | None = None, **kw) -> dict[str, str]:
+    """{file name: text} of the three files (keyword arguments as for :func:`build_robot`)."""
+    robot = build_robot(params, **kw)
+    return {URDF_NAME: urdf_text(robot), CLOSURES_NAME: closures_text(robot), MJCF_NAME: mjcf_text(robot)}
+
+
+def write(params: Params | None, out_dir: str | Path, **kw) -> dict[str, Path]:
+    """Write ``spr3.urdf``, ``spr3.closures.yaml`` and ``spr3.xml`` into ``out_dir`` (atomically)."""
+    out_dir = Path(out_dir)
+    return {name: write_text_atomic(out_dir / name, text) for name, text in files(params, **kw).items()}
