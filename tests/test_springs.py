@@ -130,3 +130,24 @@ def test_bad_spring_kind() -> None:
 
     with pytest.raises(InputError):
         springs.pinocchio_deflect(paper_params(), CONF1, None, springs="nope")
+
+
+@pytest.mark.parametrize("pose", [[0.0, -0.2, 1.42], [0.5, -0.1, 1.35]])
+def test_in_code_model_agrees_with_the_urdf_model(pose: list[float]) -> None:
+    """The per-pose model built here against the URDF model of spr3pin.model (assembled by Newton):
+    closed-loop platform Jacobian per actuator rate and the gravity actuator forces (f_P = -tau)."""
+    from spr3pin import model as pm
+
+    p = paper_params()
+    m = pm.build(p)
+    q = pm.assemble(m, pose)
+    eq = pm.static_equilibrium(m, q)
+    sm = springs.build(p, inverse_kinematics(p, np.array(pose)), 0, "lumped")
+    ls = cp.prepare(sm.model, sm.q0, sm.constraints, sm.springs, "P")
+    f = np.array([ls.respond(None, True).spring_forces[f"lumped/limb{i}"][0] for i in (1, 2, 3)])
+    np.testing.assert_allclose(f, -eq.actuator_forces, rtol=1e-9)
+    act, ylock = sm.lumped_idx[0::2], sm.lumped_idx[1::2]
+    E = np.zeros((3, sm.model.nv))
+    E[range(3), ylock] = 1.0
+    Z = cp.null_space(np.vstack([ls.Jc[: ls.n_closure_rows], E]), sm.model.nv)
+    np.testing.assert_allclose(ls.Jf @ Z @ np.linalg.inv(Z[act]), pm.platform_jacobian(m, q), rtol=0, atol=1e-10)
