@@ -1,0 +1,151 @@
+"""Component-spring Pinocchio route vs the paper's closed form: the tables of docs/compliance.md.
+
+Usage: python scripts/compare_routes.py [--out docs/compliance_tables.md] [--poses 40] [--segments 20]
+
+Writes (atomically) a markdown file with: configurations (1) and (2) per part and per component group;
+the workspace statistics; the convergence of the segmented limb body in N; the sign of the self-weight
+term that Pinocchio's gravity gives; the geometrically non-linear equilibrium at gravity x1, x10, x100.
+Every number is computed here. Units: mm and 1e-4 rad as in the paper.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from spr3pin import compliance as cp
+from spr3pin import paper, springs
+from spr3pin.crosscheck import QUANTITIES, compare_routes, random_workspace_poses
+from spr3pin.io import write_text_atomic
+from spr3pin.kinematics import inverse_kinematics
+from spr3pin.params import paper_params
+
+SC = np.array([1e3, 1e3, 1e3, 1e4, 1e4, 1e4])
+COLS = ("dx", "dy", "dz", "dthx", "dthy", "dthz")
+
+
+def _row(label: str, v: np.ndarray) -> str:
+    return f"| {label} | " + " | ".join(f"{x:.5g}" for x in v * SC) + " |"
+
+
+def _head(first: str) -> list[str]:
+    return [f"| {first} | " + " | ".join(COLS) + " |", "|---" * 7 + "|"]
+
+
+def configurations(p, segments: int) -> list[str]:
+    ws = p.workspace
+    out = []
+    for name, pose in (("(1)", [0.0, -ws.f, ws.H + ws.h / 2]), ("(2)", [ws.R, -ws.f, ws.H + ws.h / 2])):
+        pose = np.array(pose)
+        kin = inverse_kinematics(p, pose)
+        d = paper.deflect(p, pose, paper.CUTTING_WRENCH, kin=kin)
+        e = springs.pinocchio_deflect(p, pose, paper.CUTTING_WRENCH, springs="component", segments=segments, kin=kin)
+        dc = d.contributions()
+        out += [f"### Configuration {name}, r = ({', '.join(f'{x:g}' for x in pose)}) m, component springs N = {segments}", ""]
+        out += _head("part / route (mm, 1e-4 rad)")
+        for part in paper.PARTS:
+            out.append(_row(f"{part}: paper", d.parts[part][0]))
+            out.append(_row(f"{part}: component", e.parts[part][0]))
+        out.append(_row("total: paper", d.total[0]))
+        out.append(_row("total: component", e.total[0]))
+        out += ["", f"Per component group, gravity twist $t,G (configuration {name}):", ""]
+        out += _head("group / route")
+        for g in paper.GROUPS:
+            dg = sum(dc[g][k] for k in paper.PARTS if k != "external")[0]
+            eg = sum(e.group_parts[g][k] for k in paper.PARTS if k != "external")[0]
+            out.append(_row(f"{g}: paper", dg))
+            out.append(_row(f"{g}: component", eg))
+        out += ["", f"Per component group, external twist $t,E (configuration {name}):", ""]
+        out += _head("group / route")
+        for g in paper.GROUPS:
+            out.append(_row(f"{g}: paper", dc[g]["external"][0]))
+            out.append(_row(f"{g}: component", e.group_parts[g]["external"][0]))
+        out.append("")
+    return out
+
+
+def workspace(p, n: int, segments: int) -> list[str]:
+    poses = random_workspace_poses(p, n, 0)
+    res = {k: compare_routes(p, poses, k, segments=segments, progress=True) for k in ("lumped", "component")}
+    out = [f"### Over {n} random workspace poses (seed 0): largest relative difference from the closed form", "",
+           "| quantity | lumped | component |", "|---|---|---|"]
+    out += [f"| {q} | {res['lumped'][q]:.3e} | {res['component'][q]:.3e} |" for q in QUANTITIES]
+    return out + [""]
+
+
+def convergence(p) -> list[str]:
+    pose = np.array([0.0, -p.workspace.f, p.workspace.H + p.workspace.h / 2])
+    p0 = p.replace(compliance__c_y4z4_lbody_min=0.0, compliance__c_y4z4_lbody_max=0.0)
+    kin = inverse_kinematics(p, pose)
+    d = paper.deflect(p, pose, None, kin=kin)
+    d0 = paper.deflect(p0, pose, None, kin=kin)
+    ref = d.contributions()["limb_body"]["gravity_limbs_distributed"][0]
+    out = ["### Limb body as a beam of N segments (configuration (1))", "",
+           "Limb-body share of $t,GL'' (dthx, 1e-4 rad) vs the closed form's cantilever formula, and the relative "
+           "difference of C from the closed form with c_y4z4,L_body = 0 (the one term a straight beam lacks):", "",
+           "| N | dthx limb-body GL'' (component) | closed form | rel. diff | C rel. diff (c_y4z4 = 0) |", "|---|---|---|---|---|"]
+    for n in (1, 2, 4, 8, 16, 32):
+        e = springs.pinocchio_deflect(p, pose, None, springs="component", segments=n, kin=kin)
+        e0 = springs.pinocchio_deflect(p0, pose, None, springs="component", segments=n, kin=kin)
+        got = e.group_parts["limb_body"]["gravity_limbs_distributed"][0]
+        rc = np.abs(e0.compliance - d0.compliance).max() / np.abs(d0.compliance).max()
+        out.append(f"| {n} | {got[3] * 1e4:.6g} | {ref[3] * 1e4:.6g} | {abs(got[3] - ref[3]) / abs(ref[3]):.2e} | {rc:.2e} |")
+    return out + [""]
+
+
+def sign(p, segments: int) -> list[str]:
+    pose = np.array([0.0, -p.workspace.f, p.workspace.H + p.workspace.h / 2])
+    kin = inverse_kinematics(p, pose)
+    e = springs.pinocchio_deflect(p, pose, None, springs="component", segments=segments, kin=kin)
+    out = ["### Sign of the self-weight term $t,GL'' (configuration (1), dthx and dy)", "",
+           "| route | dy (mm) | dthx (1e-4 rad) | total gravity dthx |", "|---|---|---|---|"]
+    for reading in ("minus", "printed"):
+        d = paper.deflect(p.replace(readings__rho2_sign=reading), pose, None, kin=kin)
+        v = d.parts["gravity_limbs_distributed"][0]
+        out.append(f"| closed form, rho'' {reading} | {v[1] * 1e3:.5g} | {v[3] * 1e4:.5g} | {d.gravity[0][3] * 1e4:.5g} |")
+    v = e.parts["gravity_limbs_distributed"][0]
+    out.append(f"| Pinocchio gravity on the beam (component, N = {segments}) | {v[1] * 1e3:.5g} | {v[3] * 1e4:.5g} | {e.gravity[0][3] * 1e4:.5g} |")
+    return out + [""]
+
+
+def nonlinear(p, segments: int) -> list[str]:
+    pose = np.array([0.0, -p.workspace.f, p.workspace.H + p.workspace.h / 2])
+    kin = inverse_kinematics(p, pose)
+    out = ["### Geometrically non-linear equilibrium (configuration (1), gravity only)", "",
+           "Load stepping (10 steps) with Newton on the full geometry vs the linear model; relative gap = "
+           "max |t_nl - t_lin| / max |t_lin|.", "",
+           "| springs | gravity x | linear dy (mm) | non-linear dy (mm) | linear dthx | non-linear dthx | relative gap |", "|---|---|---|---|---|---|---|"]
+    for kind, nseg in (("lumped", 1), ("component", segments)):
+        sm = springs.build(p, kin, 0, kind, nseg)
+        ls = cp.prepare(sm.model, sm.q0, sm.constraints, sm.springs, "P")
+        for s in tqdm((1.0, 10.0, 100.0), desc=f"non-linear {kind}", leave=False):
+            nl = cp.nonlinear_statics(sm.model, sm.q0, sm.constraints, sm.springs, "P", gravity=s, steps=10)
+            lin = ls.respond(None, s).twist
+            gap = np.abs(nl.twist - lin).max() / np.abs(lin).max()
+            out.append(f"| {kind}{'' if kind == 'lumped' else f' N={nseg}'} | {s:g} | {lin[1] * 1e3:.5g} | {nl.twist[1] * 1e3:.5g} | "
+                       f"{lin[3] * 1e4:.5g} | {nl.twist[3] * 1e4:.5g} | {gap:.2e} |")
+    return out + [""]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=Path("docs/compliance_tables.md"))
+    ap.add_argument("--poses", type=int, default=40)
+    ap.add_argument("--segments", type=int, default=20)
+    ap.add_argument("--nl-segments", type=int, default=5, help="beam segments in the non-linear study (cost ~ nv^2)")
+    a = ap.parse_args()
+    p = paper_params()
+    lines = ["# Pinocchio route vs closed form (generated by scripts/compare_routes.py; do not edit)", ""]
+    lines += configurations(p, a.segments)
+    lines += workspace(p, a.poses, a.segments)
+    lines += convergence(p)
+    lines += sign(p, a.segments)
+    lines += nonlinear(p, a.nl_segments)
+    write_text_atomic(a.out, "\n".join(lines) + "\n")
+
+
+if __name__ == "__main__":
+    main()
