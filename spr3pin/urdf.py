@@ -46,26 +46,34 @@ Masses (Table 6)
 
 Inserting extra (virtual, spring) joints
     Build the tree with :func:`build_robot`, then call :func:`insert_joints` (or pass ``extra=`` to
-    :func:`build_robot` / :func:`write`) with a list of :class:`ExtraJoint` at a location given by an
-    existing joint and a side:
+    :func:`build_robot`, :func:`files`, :func:`write` or :func:`spr3pin.model.build`) with a list of
+    :class:`ExtraJoint` at a location given by an existing joint and a side::
 
-    * ``insert_joints(robot, "limb2_s1", "before", specs)``: between the base and s1, at B_2;
-    * ``"after"`` a joint ``limb<i>_s1|s2|s3`` (inside the S joint, in the frame {R_j,i} that moves with
-      link j), ``"after", "limb<i>_p"`` (on the limb body at A_i, before its mass link... see below),
-      ``"before", "limb<i>_r"`` (at A_i, between the limb body and the R joint),
-      ``"after", "limb<i>_r"`` (between the R joint and the platform/tip).
+        X = ExtraJoint
+        extra = [("limb2_s1", "after", [X("k2_s1_x", "prismatic", (1, 0, 0)), X("k2_s1_y", "prismatic", (0, 1, 0))]),
+                 ("limb2_r", "before", [X("k2_r_ax", "revolute", (1, 0, 0))])]
+        robot = build_robot(params, extra=extra)
 
-    The location frame is the frame of the named joint at the reference pose; each spec's ``axis`` and
-    ``xyz``/``rpy`` offset are expressed in it. ``"before"`` allows offsets (e.g. joints along the limb
-    body: ``"before", "limb1_r"`` with ``xyz=(0, 0, -x)`` sits x from A_i towards B_i); ``"after"``
-    requires zero offsets (so that the moved link keeps its frame). New links carry ``spec.inertial``
-    (default: the auxiliary mass at the new joint's origin). Every frame of the original links is kept
-    at the reference pose, so :func:`joint_values` (the closed-form seed) stays valid with the extra joints
-    at zero. ``"after", "limb<i>_p"`` puts the new joints between the prismatic joint and the limb body,
-    so the limb body's mass is carried after them. The extra joints are listed under ``name_virtual`` in
-    the closure file (the model holds them at their values when it assembles a pose). Links and inertials
-    of a :class:`Robot` are plain dataclasses: a caller may also edit them (e.g. split the limb body's
-    mass over segments) before :func:`urdf_text` / :func:`mjcf_text`.
+    Location frame (the spec's ``axis``, ``xyz`` and ``rpy`` are in it), at the reference pose:
+
+    * ``"after"`` joint J: J's joint frame, i.e. the frame of the link J moves. ``after limb<i>_s1``,
+      ``_s2``, ``_s3``: {R1,i}, {R2,i}, {R3,i} = {R4,i} at B_i (the S joint's body frames, where Table 3's
+      compliances live); ``after limb<i>_p``: {R5,i} at A_i, between the actuator and the limb body
+      (the limb body's mass is carried after the new joints); ``after limb<i>_r``: axes of {R'} at A_i,
+      between the R joint and the platform (limb 1) or the tip (limbs 2, 3).
+    * ``"before"`` joint J: the axes of J's parent link at J's origin. ``before limb<i>_s1``: the base
+      axes at B_i; ``before limb<i>_r``: {R5,i} at A_i (on the limb body); ``before limb<i>_p``: {R4,i}
+      axes at A_i on the carriage. ``"before"`` allows offsets, e.g. ``before limb<i>_r`` with
+      ``xyz=(0, 0, -x)`` puts the joint x from A_i towards B_i (a joint inside the limb body).
+      ``"after"`` requires zero offsets (so that the moved link keeps its frame).
+
+    New links carry ``spec.inertial`` (default: ``AUX_MASS`` at the new joint's origin; at B_i that does
+    no virtual work, elsewhere it adds aux_mass g). Every original link keeps its frame at the
+    reference pose, so :func:`joint_values` (the closed-form seed) holds with the extra joints at zero.
+    The extra joints are listed under ``name_virtual`` in the closure file (:mod:`spr3pin.model` holds
+    them at their values when it assembles a pose and reports their generalized forces in the statics).
+    Links and inertials of a :class:`Robot` are plain dataclasses: a caller may also edit them (e.g.
+    split the limb body's mass over segments) before :func:`urdf_text` / :func:`mjcf_text`.
 """
 
 from __future__ import annotations
@@ -540,8 +548,9 @@ def insert_joints(
     aux_inertia: float = AUX_INERTIA,
 ) -> Robot:
     """A copy of ``robot`` with the joints ``specs`` inserted before or after joint ``at`` (in order,
-    the first next to ``at``'s parent side). The location frame is ``at``'s joint frame at the
-    reference pose; every existing link keeps its frame. New link ``<spec.name>_link`` per joint."""
+    the first next to ``at``'s parent side); every existing link keeps its frame. Location frame: ``"after"``: the joint frame
+    of ``at`` (= its child link's frame); ``"before"``: the axes of ``at``'s parent link at ``at``'s
+    origin. New link ``<spec.name>_link`` per joint (and ``<first.name>_parent`` for ``"after"``)."""
     if side not in ("before", "after"):
         raise InputError(f"side must be 'before' or 'after', got {side!r}")
     robot = copy.deepcopy(robot)
@@ -560,7 +569,9 @@ def insert_joints(
             raise InputError(f"extra joint {s.name!r}: zero axis")
         names |= {s.name, f"{s.name}_link"}
     Wall = robot.world_frames()
-    W_loc = Wall[target.parent] @ target.origin  # the joint frame of `at` at zero
+    W_joint = Wall[target.parent] @ target.origin  # the joint frame of `at` at zero
+    # location frame: "after": the joint frame; "before": the parent link's axes at the joint origin
+    W_loc = W_joint if side == "after" else Wall[target.parent] @ _se3(np.eye(3), target.origin[:3, 3])
     offs = [_se3(rpy_matrix(s.rpy), np.asarray(s.xyz, float)) for s in specs]
     new_joints: list[Joint] = []
     if side == "before":
@@ -571,7 +582,7 @@ def insert_joints(
             new_joints.append(_extra_joint(s, parent, lname, _inv(W_parent) @ W_new))
             robot.links[lname] = Link(lname, copy.deepcopy(s.inertial) or Inertial.point(aux_mass, inertia=aux_inertia))
             parent, W_parent = lname, W_new
-        target.origin = _inv(W_parent) @ W_loc
+        target.origin = _inv(W_parent) @ W_joint
         target.parent = parent
         k = robot.joints.index(target)
         robot.joints[k:k] = new_joints
