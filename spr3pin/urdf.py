@@ -67,9 +67,9 @@ Inserting extra (virtual, spring) joints
       ``xyz=(0, 0, -x)`` puts the joint x from A_i towards B_i (a joint inside the limb body).
       ``"after"`` requires zero offsets (so that the moved link keeps its frame).
 
-    New links carry ``spec.inertial`` (default: ``AUX_MASS`` at the new joint's origin; at B_i that does
-    no virtual work, elsewhere it adds aux_mass g). Every original link keeps its frame at the
-    reference pose, so :func:`joint_values` (the closed-form seed) holds with the extra joints at zero.
+    New links carry ``spec.inertial`` (default: ``AUX_MASS`` at the new joint's origin: its weight is
+    part of the loads the new joints carry; away from B_i it also loads the actuators). Every original
+    link keeps its frame at the reference pose, so :func:`joint_values` (the closed-form seed) holds with the extra joints at zero.
     The extra joints are listed under ``name_virtual`` in the closure file (:mod:`spr3pin.model` holds
     them at their values when it assembles a pose and reports their generalized forces in the statics).
     Links and inertials of a :class:`Robot` are plain dataclasses: a caller may also edit them (e.g.
@@ -80,9 +80,9 @@ from __future__ import annotations
 
 import copy
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable, Literal, Mapping, Sequence
+from typing import Iterable, Literal, Sequence
 
 import numpy as np
 
@@ -447,8 +447,8 @@ def _visuals(params: Params, W: dict[str, np.ndarray], kin: Kinematics) -> dict[
     for a, b in ((0, 1), (1, 2), (2, 0)):
         e = A[b] - A[a]
         put("platform", "box", (np.linalg.norm(e), s["plate"], 0.4 * s["plate"]), _frame_from_x(e, w), 0.5 * (A[a] + A[b]), "platform")
-    Op = kin.r[0] - (g.d * kin.R[0][:, 1] - g.e * w)  # O' = P - (d v - e w)
     v = kin.R[0][:, 1]
+    Op = kin.r[0] + g.d * v - g.e * w  # O' = P + d v - e w (Eq. 3)
     put("platform", "cylinder", (s["spindle_r"], g.e), kin.R[0], Op - g.d * v + 0.5 * g.e * w, "spindle")
     put("platform", "cylinder", (0.3 * s["spindle_r"], 0.1 * g.e), kin.R[0], kin.r[0] - 0.05 * g.e * w, "spindle")
     return out

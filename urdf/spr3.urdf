@@ -148,7 +148,7 @@
       <material name="platform"/>
     </visual>
     <visual>
-      <origin xyz="0 0.18 1.1925" rpy="0 0 0"/>
+      <origin xyz="0 0.22 0.2385" rpy="0 0 0"/>
       <geometry><cylinder radius="0.033" length="0.477"/></geometry>
       <material name="spindle"/>
     </visual>

@@ -52,7 +52,7 @@
                 <geom type="box" size="0.162788205961 0.0275 0.011" pos="0.11 0.12 0" quat="0.915348192907 0 0 0.40266324111" material="platform"/>
                 <geom type="box" size="0.22 0.0275 0.011" pos="0 0.24 0" quat="0 0 0 1" material="platform"/>
                 <geom type="box" size="0.162788205961 0.0275 0.011" pos="-0.11 0.12 0" quat="0.915348192907 0 0 -0.40266324111" material="platform"/>
-                <geom type="cylinder" size="0.033 0.2385" pos="0 0.18 1.1925" quat="1 0 0 0" material="spindle"/>
+                <geom type="cylinder" size="0.033 0.2385" pos="0 0.22 0.2385" quat="1 0 0 0" material="spindle"/>
                 <geom type="cylinder" size="0.0099 0.02385" pos="0 0.22 0.45315" quat="1 0 0 0" material="spindle"/>
                 <site name="closure2_B" pos="0.22 0.24 0" quat="1 0 0 0" size="0.005"/>
                 <site name="closure3_B" pos="-0.22 0.24 0" quat="1 0 0 0" size="0.005"/>
