@@ -32,7 +32,7 @@ blocks; directions not listed are free):
 
 Loads: the external wrench at P; the platform's weight -m_P g y at G0; each limb's weight -m_L g y spread
 uniformly over [0, 2 l_L] from A (``readings.self_weight = "uniform"``, the settled model; ``"point"``
-puts it at G_i on a rigid arm) with the couple of its offset t n_i as a uniformly distributed couple
+puts it at x = l_L) with the couple of its offset t n_i as a uniformly distributed couple
 (work-equivalent nodal loads, exact for Euler-Bernoulli elements). Euler-Bernoulli elements with
 work-equivalent loads are nodally exact, so the mesh does not change the answer.
 
@@ -104,7 +104,7 @@ def principal_springs(K: np.ndarray, rtol: float = 1e-12) -> tuple[np.ndarray, n
     (one zero-length element with those local axes) have the stiffness sum_m k_m v_m v_m^T = K exactly.
     """
     K = np.asarray(K, dtype=float)
-    if K.shape != (3, 3) or not np.allclose(K, K.T, rtol=1e-10, atol=0.0):
+    if K.shape != (3, 3) or not np.allclose(K, K.T, rtol=1e-10, atol=1e-12 * float(np.abs(K).max(initial=0.0))):
         raise InputError(f"a spring block is a symmetric 3x3 matrix, got {K.tolist()}")
     k, V = np.linalg.eigh(0.5 * (K + K.T))
     top = max(float(np.abs(k).max()), 0.0)
@@ -157,11 +157,13 @@ class Frame:
 
 @dataclass(frozen=True)
 class LoadCase:
-    """Nodal loads (node, [F; M]) in {R} (N, N m) and uniform beam loads (beam index, force per unit
-    length in {R}, N/m) on whole elements."""
+    """Nodal loads (node, [F; M]) in {R} (N, N m), uniform beam loads (beam index, force per unit length
+    in {R}, N/m) on whole elements, and point loads inside an element (beam index, fraction 0..1 of its
+    length from node i, force in {R}, N)."""
 
     nodal: tuple[tuple[int, np.ndarray], ...] = ()
     beam_uniform: tuple[tuple[int, np.ndarray], ...] = ()
+    beam_point: tuple[tuple[int, float, np.ndarray], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -203,6 +205,10 @@ def solve_frame(frame: Frame, cases: Mapping[str, LoadCase]) -> dict[str, FrameS
             ax = beam_axes(frame, frame.beams[b])
             wl = ax.T @ np.asarray(w, float)  # local (x, y, z) components
             ops.eleLoad("-ele", _beam_tag(frame, b), "-type", "-beamUniform", float(wl[1]), float(wl[2]), float(wl[0]))
+        for b, frac, force in case.beam_point:
+            ax = beam_axes(frame, frame.beams[b])
+            pl = ax.T @ np.asarray(force, float)
+            ops.eleLoad("-ele", _beam_tag(frame, b), "-type", "-beamPoint", float(pl[1]), float(pl[2]), float(frac), float(pl[0]))
         ops.constraints("Transformation")
         ops.numberer("Plain")
         ops.system("FullGeneral")
@@ -300,7 +306,6 @@ class LimbNodes:
     B: int  # beam node at B
     A: int  # beam node at A (limb side of the R joint)
     A_platform: int  # platform side of the R joint
-    G: int | None  # the limb's mass centre on a rigid arm ("point" self-weight) or None
     beams: tuple[int, ...]  # beam element indices
 
 
@@ -398,8 +403,7 @@ def build_model(params: Params, pose: object, options: FEOptions = FEOptions()) 
             a = 2.0 * cyz_lb[i] ** 2 / b
         Cp = np.diag([lin_c(c.c_y4y4_pjoint), lin_c(c.c_y4y4_pjoint), lin_c(czz_p[i])])
         # beam nodes
-        xs = np.unique(np.concatenate([np.linspace(0.0, q[i], options.n_span + 1), np.linspace(q[i], L, options.n_overhang + 1)]
-                                      + ([np.array([m.l_L])] if params.readings.self_weight == "point" else [])))
+        xs = np.unique(np.concatenate([np.linspace(0.0, q[i], options.n_span + 1), np.linspace(q[i], L, options.n_overhang + 1)]))
         xs = xs[np.concatenate([[True], np.diff(xs) > 1e-9])]
         beam_nodes = [add(A - x * s4, f"L{i + 1}_{k}") for k, x in enumerate(xs)]
         kB = int(np.argmin(np.abs(xs - q[i])))
@@ -433,13 +437,8 @@ def build_model(params: Params, pose: object, options: FEOptions = FEOptions()) 
         k_lin = np.diag([1.0 / c_rigid_lin, 1.0 / lin_c(c.c_y5y5_rjoint), 1.0 / lin_c(c.c_z5z5_rjoint)])
         k_ang = np.diag([1.0 / (c.c_x5a5_rjoint if c.c_x5a5_rjoint > 0 else c_rigid_ang), 0.0, 1.0 / c_rigid_ang])
         springs.append(Spring(beam_nodes[0], AP, lin=F4 @ k_lin @ F4.T, ang=F4 @ k_ang @ F4.T, name=f"R joint {i + 1}"))
-        G = None
-        if params.readings.self_weight == "point":
-            kG = int(np.argmin(np.abs(xs - m.l_L)))
-            G = add(A - m.l_L * s4 + m.t * n, f"G{i + 1}")
-            rigid.append((beam_nodes[kG], G))
         limbs.append(LimbNodes(base=base, chain=tuple(chain), beam=tuple(beam_nodes), x=xs, B=nB, A=beam_nodes[0],
-                               A_platform=AP, G=G, beams=tuple(beam_idx)))
+                               A_platform=AP, beams=tuple(beam_idx)))
     frame = Frame(nodes=np.array(nodes), fixed=fixed, springs=tuple(springs), beams=tuple(beams), rigid=tuple(rigid), labels=labels)
     return SPRModel(frame=frame, kin=kin, P=P, G0=G0, limbs=tuple(limbs), c_beam_yy=c_beam_yy, c_beam_zz=c_beam_zz,
                     c_rigid_lin=c_rigid_lin, c_rigid_ang=c_rigid_ang)
@@ -447,7 +446,10 @@ def build_model(params: Params, pose: object, options: FEOptions = FEOptions()) 
 
 def load_cases(params: Params, model: SPRModel, wrench: object = None) -> dict[str, LoadCase]:
     """The three load cases: ``external`` (the wrench at P), ``gravity_platform`` (-m_P g y at G0) and
-    ``gravity_limbs`` (each limb's weight, uniform over [0, 2 l_L] from A with its offset couple, or at G)."""
+    ``gravity_limbs`` (each limb's weight, uniform over [0, 2 l_L] from A with its offset couple, or, for
+    ``readings.self_weight = "point"``, a point load at x = l_L inside its element (exact fixed-end forces)
+    with the couple t n x W at the nearest node: the couple has no component about n, so where it sits
+    changes only the bending about s5 and the torsion, neither of which reaches P)."""
     m = params.mass
     wE = _as_wrench(wrench, 1)[0]
     cases = {
@@ -456,11 +458,16 @@ def load_cases(params: Params, model: SPRModel, wrench: object = None) -> dict[s
     }
     nodal: list[tuple[int, np.ndarray]] = []
     uniform: list[tuple[int, np.ndarray]] = []
+    point: list[tuple[int, float, np.ndarray]] = []
     W = -m.m_L * m.g * Y_HAT
     kin = model.kin
     for i, limb in enumerate(model.limbs):
-        if limb.G is not None:
-            nodal.append((limb.G, np.concatenate([W, np.zeros(3)])))
+        if params.readings.self_weight == "point":
+            k = min(int(np.searchsorted(limb.x, m.l_L, side="right")) - 1, len(limb.beams) - 1)
+            frac = (m.l_L - limb.x[k]) / (limb.x[k + 1] - limb.x[k])
+            point.append((limb.beams[k], float(frac), W))
+            kn = int(np.argmin(np.abs(limb.x - m.l_L)))
+            nodal.append((limb.beam[kn], np.concatenate([np.zeros(3), np.cross(m.t * kin.n[0, i], W)])))
             continue
         L = limb.x[-1]
         w = W / L
@@ -477,7 +484,7 @@ def load_cases(params: Params, model: SPRModel, wrench: object = None) -> dict[s
             f = np.cross(mb, e)
             nodal.append((beam.i, np.concatenate([-f, 0.5 * le * mt])))
             nodal.append((beam.j, np.concatenate([f, 0.5 * le * mt])))
-    cases["gravity_limbs"] = LoadCase(nodal=tuple(nodal), beam_uniform=tuple(uniform))
+    cases["gravity_limbs"] = LoadCase(nodal=tuple(nodal), beam_uniform=tuple(uniform), beam_point=tuple(point))
     return cases
 
 
@@ -578,3 +585,46 @@ def named_differences(params: Params, fe: FEDeflection, closed: Deflection) -> d
     cyy, _ = lbody_compliance(params, kin.q)
     d_b = np.concatenate([np.zeros(3), sign * (limb_self_weight_sag(params, q, load, model.c_beam_yy) - limb_self_weight_sag(params, q, load, cyy[0]))])
     return {"s_joint_x4_row": Ji @ d_s, "axial_self_weight": Ji @ d_a, "beam_split": Ji @ d_b}
+
+
+#: Parts compared with the closed form: FE part -> how to read it from a :class:`~spr3pin.paper.Deflection`.
+COMPARED_PARTS: tuple[str, ...] = ("external", "gravity_platform", "gravity_limbs", "gravity", "total")
+
+
+def _closed_part(d: Deflection, part: str) -> np.ndarray:
+    return {"external": d.parts["external"][0], "gravity_platform": d.parts["gravity_platform"][0],
+            "gravity_limbs": d.gravity_limbs[0], "gravity": d.gravity[0], "total": d.total[0]}[part]
+
+
+def _fe_part(f: FEDeflection, part: str) -> np.ndarray:
+    return {"external": f.parts["external"], "gravity_platform": f.parts["gravity_platform"],
+            "gravity_limbs": f.gravity_limbs, "gravity": f.gravity, "total": f.total}[part]
+
+
+def compare(params: Params, pose: object, wrench: object = None, options: FEOptions = FEOptions()) -> dict[str, object]:
+    """FE against the closed form (``spr3pin.paper.deflect``) at one pose: the twists of both routes per part
+    (6,), their difference, the named modelling differences under the limbs' weight (:func:`named_differences`)
+    and what is left after them (round-off). SI units, {R}, at P."""
+    from .paper import deflect  # noqa: PLC0415
+
+    f = fe_deflect(params, pose, wrench, options)
+    d = deflect(params, f.model.kin.r[0], wrench, kin=f.model.kin)
+    named = named_differences(params, f, d)
+    fe_t = {k: _fe_part(f, k) for k in COMPARED_PARTS}
+    cf_t = {k: _closed_part(d, k) for k in COMPARED_PARTS}
+    explained = sum(named.values())
+    residual = {k: fe_t[k] - cf_t[k] - (explained if k in ("gravity_limbs", "gravity", "total") else 0.0) for k in COMPARED_PARTS}
+    return {
+        "pose": f.model.kin.r[0],
+        "limb_lengths": f.model.kin.q[0],
+        "in_workspace": bool(f.model.kin.in_workspace[0]),
+        "wrench": _as_wrench(wrench, 1)[0],
+        "fe": fe_t,
+        "closed_form": cf_t,
+        "difference": {k: fe_t[k] - cf_t[k] for k in COMPARED_PARTS},
+        "named_differences": named,
+        "residual_after_named": residual,
+        "base_forces_r4": {k: f.base_forces_r4(k) for k in FE_PARTS},
+        "options": options.__dict__,
+        "nodes": len(f.model.frame.nodes),
+    }
