@@ -279,7 +279,8 @@ class FEOptions:
       torsion) is a penalty spring of compliance (smallest component compliance) / ``rigid_factor``.
       None of these directions reaches P at first order (x5 at A, like x4 at B, is taken up by the limb's
       rotation about s5; torsion turns the limb about its own axis through B), so the factor only sets
-      the conditioning: the round-off grows like rigid_factor * 4e-14 (measured), hence 1e3.
+      the conditioning: the round-off grows in proportion to it (about rigid_factor * 4e-14 in a
+      sweep from 1e3 to 1e8), hence 1e3.
     * ``lbody_coupling``: model Table 2's c_y4z4,L_body by a coupled spring at B (see the module doc).
     """
 

@@ -214,9 +214,9 @@ def test_gravity_is_the_closed_form_plus_the_named_differences(params, pose, sel
 
 @needs_fe
 def test_fe_settles_the_minus_sign_of_rho2(params):
-    """The FE limb carries its own weight with no rho'' formula. Against the printed sign of Eq. (34) it
-    is off by 24 % to 90 % of the limbs' twist (dthx at configuration 1: FE -0.132e-4 rad, minus
-    reading -0.117e-4 before and -0.132e-4 after the named terms, printed reading -0.805e-4)."""
+    """The FE limb carries its own weight with no rho'' formula: it agrees with the minus reading (after the
+    named terms) to round-off, and is tens of percent off the printed sign of Eq. (34) (the sizes are in
+    docs/fe.md, made by scripts/table8.py)."""
     for pose in POSES[:3]:
         for sign, close in (("minus", True), ("printed", False)):
             p = params.replace(readings__rho2_sign=sign)
@@ -272,3 +272,13 @@ def test_cli_fe_bad_input_is_one_line_exit_2():
     assert r.returncode == 2
     lines = [ln for ln in r.stderr.splitlines() if ln.strip() and "Process 0 Terminating" not in ln]
     assert len(lines) == 1 and "error" in lines[0] and "Traceback" not in r.stderr
+
+
+@needs_fe
+def test_docs_table8_is_what_the_script_prints():
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    r = subprocess.run([sys.executable, str(root / "scripts" / "table8.py"), "--check", str(root / "docs" / "fe.md")],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
