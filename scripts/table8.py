@@ -109,13 +109,13 @@ def markdown(res: dict[str, Any], chk: dict[str, Any]) -> str:
         name = f"({key}) r = ({', '.join(f'{v:g}' for v in c['pose'])}) m"
         L.append(f"| {name} | semi-analytic | " + " | ".join(f"{semi[p][i] * 1e3:.5g}" for p, i in cols) + " |")
         if comp is None:
-            L.append(f"| | component route | " + " | ".join(c["component_note"] for _ in cols) + " |")
+            L.append("| | component route | " + " | ".join(c["component_note"] for _ in cols) + " |")
         else:
-            L.append(f"| | component route | " + " | ".join(f"{comp[p][i] * 1e3:.5g}" for p, i in cols) + " |")
-        L.append(f"| | FE (OpenSees) | " + " | ".join(f"{fe_t[p][i] * 1e3:.5g}" for p, i in cols) + " |")
-        L.append(f"| | FE vs semi-analytic | " + " | ".join(_pct(fe_t[p][i], semi[p][i]) for p, i in cols) + " |")
+            L.append("| | component route | " + " | ".join(f"{comp[p][i] * 1e3:.5g}" for p, i in cols) + " |")
+        L.append("| | FE (OpenSees) | " + " | ".join(f"{fe_t[p][i] * 1e3:.5g}" for p, i in cols) + " |")
+        L.append("| | FE vs semi-analytic | " + " | ".join(_pct(fe_t[p][i], semi[p][i]) for p, i in cols) + " |")
         if comp is not None:
-            L.append(f"| | component vs semi-analytic | " + " | ".join(_pct(comp[p][i], semi[p][i]) for p, i in cols) + " |")
+            L.append("| | component vs semi-analytic | " + " | ".join(_pct(comp[p][i], semi[p][i]) for p, i in cols) + " |")
         paper = [f"{PAPER_T8[(key, p, i)]:g}" if (key, p, i) in PAPER_T8 else "" for p, i in cols]
         if any(paper):
             L.append("| | paper (surviving) | " + " | ".join(paper) + " |")
@@ -134,7 +134,7 @@ def markdown(res: dict[str, Any], chk: dict[str, Any]) -> str:
                 L.append(f"| {f'({key})' if p == PARTS[0] and k == 0 else ''} | {SYMBOL[p] if k == 0 else ''} | {route} | "
                          + " | ".join(f"{v:.5g}" for v in t * PAPER_SCALE) + " |")
             if c["component"] is None and p == PARTS[0]:
-                L.append(f"| | | component | " + " | ".join(NA for _ in range(6)) + " |")
+                L.append("| | | component | " + " | ".join(NA for _ in range(6)) + " |")
     L.append("")
     L.append("FE minus semi-analytic under the limbs' weight, split into the named modelling differences "
              "(mm and 1e-4 rad); *left* is what remains after them:")

@@ -45,7 +45,7 @@ direction is a penalty spring of compliance ``min compliance / FEOptions.rigid_f
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Iterable, Mapping
+from typing import Mapping
 
 import numpy as np
 
@@ -533,10 +533,6 @@ def fe_compliance(params: Params, pose: object, options: FEOptions = FEOptions()
     sols = solve_frame(model.frame, cases)
     return np.stack([sols[str(k)].disp[model.P] for k in range(6)], axis=-1)
 
-
-def fe_deflect_many(params: Params, poses: Iterable[object], wrench: object = None, options: FEOptions = FEOptions()) -> list[FEDeflection]:
-    """:func:`fe_deflect` over several poses (one FE model each)."""
-    return [fe_deflect(params, p, wrench, options) for p in poses]
 
 
 # ------------------------------------------------------------------------ what the closed form leaves out
