@@ -44,6 +44,11 @@ direction is a penalty spring of compliance ``min compliance / FEOptions.rigid_f
 
 from __future__ import annotations
 
+import atexit
+import functools
+import os
+import sys
+
 from dataclasses import dataclass, field
 from typing import Mapping
 
@@ -81,7 +86,21 @@ def _ops():
             "the FE model needs OpenSeesPy: pip install 'spr3pin[fe]' (on Debian it also needs "
             f"libblas3 and liblapack3: apt-get install libblas3 liblapack3); import failed: {exc}"
         ) from None
+    _mute_exit_banner()
     return ops
+
+
+@functools.lru_cache(maxsize=1)
+def _mute_exit_banner() -> None:
+    """OpenSees prints "Process 0 Terminating" on stderr from a C++ destructor after Python's own exit
+    handlers; send file descriptor 2 to /dev/null at exit (after everything Python prints) to drop it."""
+
+    def mute() -> None:
+        sys.stderr.flush()
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, 2)
+
+    atexit.register(mute)
 
 
 def fe_available() -> bool:
