@@ -39,6 +39,7 @@ import pinocchio as pin
 
 from .errors import InputError
 from .io import write_text_atomic
+from .params import Params, paper_params
 
 #: Colours (0xRRGGBB) of the scene elements.
 COLORS = {
@@ -352,7 +353,7 @@ def build_scene(
     disp = largest_displacement(robot, q_nominal, sol.q)
     label = [
         title or robot.name,
-        f"P = {_fmt_vec(P, 1.0, '{:.4g}')} m",
+        f"P = {_fmt_vec(np.round(P, 6) + 0.0, 1.0, '{:.4g}')} m",
         f"deflection of P: {_fmt_vec(twist[:3], 1e3)} mm, |dP| = {np.linalg.norm(twist[:3]) * 1e3:.4g} mm",
         f"rotation: {_fmt_vec(twist[3:], 1e6)} \u00b5rad",
         f"red ghost magnified x{scale:g}: largest shown displacement {disp * 1e3:.3g} mm"
@@ -431,12 +432,28 @@ def label_png(lines: Sequence[str], width_px: int = 1400, line_px: int = 46) -> 
     return buf.getvalue(), h / width_px
 
 
+def geometry_points(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """(K, 3) origins of the joints, frames and visual geometries at q."""
+    data, gdata = robot.model.createData(), robot.visual_model.createData()
+    pin.framesForwardKinematics(robot.model, data, q)
+    pin.updateGeometryPlacements(robot.model, data, robot.visual_model, gdata)
+    return np.vstack([points(robot, q), np.array([np.array(M.translation) for M in gdata.oMg]).reshape(-1, 3)])
+
+
+#: Direction from the target to the camera in {R} of the 3-SPR (x, y up, z towards the workspace),
+#: and the distance in robot sizes.
+CAMERA_DIRECTION = np.array([1.0, 0.55, 0.35])
+CAMERA_DISTANCE = 2.0
+
+
 def default_camera(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
-    """(target, camera position) in {R}: the centre of the robot's points, seen from its front-right,
-    somewhat above, at about 1.3 sizes."""
-    p = points(scene.robot, scene.q_nominal)
+    """(target, camera position) in {R}: the centre of the robot's joints, frames and visual geometries,
+    seen from :data:`CAMERA_DIRECTION` (turned with the robot's "up") at :data:`CAMERA_DISTANCE` sizes."""
+    p = geometry_points(scene.robot, scene.q_nominal)
     target = 0.5 * (p.max(axis=0) + p.min(axis=0))
-    return target, target + scene.size * np.array([0.9, 0.45, 0.75])
+    R = view_rotation(scene.robot.up).T @ view_rotation(np.array([0.0, 1.0, 0.0]))
+    d = R @ CAMERA_DIRECTION
+    return target, target + CAMERA_DISTANCE * scene.size * d / np.linalg.norm(d)
 
 
 def draw(vis, scene: Scene, *, label_width: float | None = None) -> None:
@@ -469,7 +486,8 @@ def draw(vis, scene: Scene, *, label_width: float | None = None) -> None:
     vis["/Background"].set_property("top_color", [0.97, 0.97, 0.98])
     vis["/Background"].set_property("bottom_color", [0.78, 0.81, 0.86])
     pts_view = points(robot, scene.q_nominal) @ Rv.T + shift
-    vis["/Grid"].set_transform(_homogeneous(np.eye(3), np.array([0.0, 0.0, pts_view[:, 2].min() - 0.25 * scene.size])))
+    grid_rot = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])  # meshcat's grid lies in its xy plane by this turn
+    vis["/Grid"].set_transform(_homogeneous(grid_rot, np.array([0.0, 0.0, pts_view[:, 2].min() - 0.1 * scene.size])))
     vis["/Axes"].set_property("visible", False)
     off = Rv @ (eye - target)
     vis["/Cameras/default/rotated/<object>"].set_property("position", [float(off[0]), float(off[2]), float(-off[1])])
@@ -477,12 +495,59 @@ def draw(vis, scene: Scene, *, label_width: float | None = None) -> None:
     # the label: a textured plane fixed to the camera (a head-up display), at the top of the view
     png, aspect = label_png(scene.label)
     half = math.tan(math.radians(FOV / 2))  # half height of the view at distance 1
-    wlab = 1.25 * half
+    wlab = 1.7 * half
     tex = mg.ImageTexture(image=mg.PngImage(png))
     node = vis["/Cameras/default/rotated/<object>/label"]
-    node.set_object(mg.Box([wlab, wlab * aspect, 1e-4]), mg.MeshBasicMaterial(map=tex, transparent=True, depthTest=False, depthWrite=False))
+    node.set_object(mg.Box([wlab, wlab * aspect, 1e-4]), mg.MeshBasicMaterial(map=tex, side=0, transparent=True, depthTest=False, depthWrite=False))
     node.set_transform(_homogeneous(np.eye(3), np.array([0.0, half - 0.5 * wlab * aspect - 0.03 * half, -1.0])))
     node.set_property("renderOrder", 999)
+
+
+# ------------------------------------------------------------------------------------- the 3-SPR
+
+
+def spr3_robot(params: Params | None = None) -> tuple[Robot, object]:
+    """The 3-SPR of :mod:`spr3pin.urdf` / :mod:`spr3pin.model` as a :class:`Robot` (the solver moves the
+    actuated and passive joints, virtual joints held), and its ``Spr3Model``."""
+    from . import model as model_mod
+    from . import urdf as urdf_mod
+
+    params = params or paper_params()
+    m = model_mod.build(params)
+    visual = pin.buildGeomFromUrdfString(m.model, urdf_mod.urdf_text(urdf_mod.build_robot(params)), pin.GeometryType.VISUAL)
+    free = np.sort(np.concatenate([m.act, m.passive]))
+    robot = Robot(model=m.model, visual_model=visual, tool_frame=urdf_mod.TOOL_FRAME, constraints=tuple(m.constraints), free=free, name="3-SPR")
+    return robot, m
+
+
+def workspace_cylinder(params: Params) -> Cylinder:
+    """The task workspace (Table 1): radius R, height h, axis z from z = H, centred at (0, -f)."""
+    w = params.workspace
+    return Cylinder("workspace", np.array([0.0, -w.f, w.H + w.h / 2]), np.array([0.0, 0.0, 1.0]), w.R, w.h)
+
+
+def spr3_scene(
+    params: Params | None, pose: Sequence[float], wrench: Sequence[float] | None = None, *, scale: float | None = None,
+    title: str | None = None,
+) -> Scene:
+    """The 3-SPR at P = ``pose`` under gravity and the external ``wrench`` at P: the nominal assembly
+    (:func:`spr3pin.model.assemble`) and the ghost for the closed-form total twist
+    ``spr3pin.paper.deflect(params, pose, wrench).total`` (Eq. 21), magnified."""
+    from . import model as model_mod
+    from .paper import deflect
+
+    params = params or paper_params()
+    pose = np.asarray(pose, float)
+    d = deflect(params, pose, wrench)
+    robot, m = spr3_robot(params)
+    q0 = model_mod.assemble(m, pose)
+    w = None if wrench is None else np.asarray(wrench, float)
+    wtxt = "no external wrench" if w is None or not np.any(w) else (
+        f"wrench at P: F = {_fmt_vec(w[:3], 1.0, '{:.4g}')} N, M = {_fmt_vec(w[3:], 1.0, '{:.4g}')} N m")
+    return build_scene(
+        robot, q0, d.total[0], wrench=w, scale=scale, cylinders=(workspace_cylinder(params),),
+        title=title or "3-SPR under gravity + external wrench (closed form, Eq. 21)", extra_label=(wtxt,),
+    )
 
 
 # ---------------------------------------------------------------------------------- the server
