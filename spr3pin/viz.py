@@ -442,7 +442,7 @@ def geometry_points(robot: Robot, q: np.ndarray) -> np.ndarray:
 
 #: Direction from the target to the camera in {R} of the 3-SPR (x, y up, z towards the workspace),
 #: and the distance in robot sizes.
-CAMERA_DIRECTION = np.array([1.0, 0.55, 0.35])
+CAMERA_DIRECTION = np.array([1.0, 0.5, 0.8])
 CAMERA_DISTANCE = 2.0
 
 
@@ -450,7 +450,7 @@ def default_camera(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
     """(target, camera position) in {R}: the centre of the robot's joints, frames and visual geometries,
     seen from :data:`CAMERA_DIRECTION` (turned with the robot's "up") at :data:`CAMERA_DISTANCE` sizes."""
     p = geometry_points(scene.robot, scene.q_nominal)
-    target = 0.5 * (p.max(axis=0) + p.min(axis=0))
+    target = 0.5 * (p.max(axis=0) + p.min(axis=0)) + 0.08 * scene.size * scene.robot.up  # room for the label
     R = view_rotation(scene.robot.up).T @ view_rotation(np.array([0.0, 1.0, 0.0]))
     d = R @ CAMERA_DIRECTION
     return target, target + CAMERA_DISTANCE * scene.size * d / np.linalg.norm(d)
@@ -471,7 +471,11 @@ def draw(vis, scene: Scene, *, label_width: float | None = None) -> None:
     nominal.initViewer(viewer=vis)
     nominal.loadViewerModel(rootNodeName="nominal")
     nominal.display(scene.q_nominal)
-    ghost = MeshcatVisualizer(robot.model, pin.GeometryModel(), robot.visual_model, copy_models=True)
+    moving = pin.GeometryModel()  # the ghost of the parts that move (base-fixed ones coincide with the nominal)
+    for g in robot.visual_model.geometryObjects:
+        if g.parentJoint != 0:
+            moving.addGeometryObject(g)
+    ghost = MeshcatVisualizer(robot.model, pin.GeometryModel(), moving, copy_models=True)
     ghost.initViewer(viewer=vis)
     ghost.loadViewerModel(rootNodeName="deflected", visual_color=list(COLORS["ghost"]))
     ghost.display(scene.q_deflected)
@@ -486,8 +490,7 @@ def draw(vis, scene: Scene, *, label_width: float | None = None) -> None:
     vis["/Background"].set_property("top_color", [0.97, 0.97, 0.98])
     vis["/Background"].set_property("bottom_color", [0.78, 0.81, 0.86])
     pts_view = points(robot, scene.q_nominal) @ Rv.T + shift
-    grid_rot = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])  # meshcat's grid lies in its xy plane by this turn
-    vis["/Grid"].set_transform(_homogeneous(grid_rot, np.array([0.0, 0.0, pts_view[:, 2].min() - 0.1 * scene.size])))
+    vis["/Grid"].set_property("visible", False)  # the base plane is vertical: a floor grid would mislead
     vis["/Axes"].set_property("visible", False)
     off = Rv @ (eye - target)
     vis["/Cameras/default/rotated/<object>"].set_property("position", [float(off[0]), float(off[2]), float(-off[1])])
