@@ -359,7 +359,8 @@ def build_scene(
         f"red ghost magnified x{scale:g}: largest shown displacement {disp * 1e3:.3g} mm"
         f" ({100 * disp / size:.2g} % of {size:.2g} m)",
         f"ghost rotation (rigid joints through P'): {_fmt_vec(got[3:], 1e6)} \u00b5rad",
-        f"arrows: forces 1 kN = {kf * 1e3 * 100:.3g} cm" + (f", moment 10 N m = {km * 10 * 100:.3g} cm" if km else ""),
+        "arrows: blue weights, green force, purple moment (2 heads), orange deflection of P (x S)",
+        f"arrow scales: 1 kN = {kf * 1e3 * 100:.3g} cm" + (f", 10 N m = {km * 10 * 100:.3g} cm" if km else ""),
         *extra_label,
     ]
     return Scene(
