@@ -121,19 +121,35 @@ def _fmt(p: np.ndarray) -> str:
     return "(" + ", ".join(f"{v:.6g}" for v in p) + ")"
 
 
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b over the last axis (length 3), broadcast; the same arithmetic as ``np.cross`` (bitwise equal)
+    without its dtype copies, which dominate for small batched vectors."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    np.multiply(a1, b2, out=out[..., 0])
+    out[..., 0] -= a2 * b1
+    np.multiply(a2, b0, out=out[..., 1])
+    out[..., 1] -= a0 * b2
+    np.multiply(a0, b1, out=out[..., 2])
+    out[..., 2] -= a1 * b0
+    return out
+
+
 def _unit(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     nrm = np.linalg.norm(v, axis=-1)
     with np.errstate(divide="ignore", invalid="ignore"):
         return v / nrm[..., None], nrm
 
 
-def inverse_kinematics(params: Params, poses: object, *, check: bool = True) -> Kinematics:
+def inverse_kinematics(params: Params, poses: object, *, check: bool = True, condition: bool = True) -> Kinematics:
     """Inverse displacement, Eqs. (2)-(8), of one pose (3,) or a batch (N, 3); no Python loop per pose.
 
     With ``check`` (default) a pose that cannot be reached raises :class:`ReachError` naming it:
     y^2 + z^2 < d^2 (no alpha), z <= 0 or a platform turned away from the base, a singular S joint, or a
     generalized Jacobian whose condition number exceeds :data:`MAX_JACOBIAN_CONDITION`. A pose outside
-    the task workspace is allowed and flagged in ``in_workspace``.
+    the task workspace is allowed and flagged in ``in_workspace``. ``condition=False`` skips the last
+    check, for callers that invert J anyway and call :func:`check_condition` with it.
     """
     g = params.geometry
     r, _ = as_poses(poses)
@@ -162,8 +178,8 @@ def inverse_kinematics(params: Params, poses: object, *, check: bool = True) -> 
     gam = np.asarray(g.gamma)
     s1_one = np.stack([np.cos(g.phi) * np.cos(gam), np.cos(g.phi) * np.sin(gam), np.full(3, np.sin(g.phi))], axis=-1)
     s1 = np.broadcast_to(s1_one, s4.shape).copy()
-    s2, s2n = _unit(np.cross(s4, s1))
-    n = np.cross(s5, s4)
+    s2, s2n = _unit(cross(s4, s1))
+    n = cross(s5, s4)
     kin = Kinematics(
         r=r, alpha=alpha, beta=beta, R=R, q=q, b=b, a=a, c=c, s1=s1, s2=s2, s3=s4.copy(), s4=s4, s5=s5, n=n,
         in_workspace=in_workspace(params.workspace, r),
@@ -173,14 +189,39 @@ def inverse_kinematics(params: Params, poses: object, *, check: bool = True) -> 
         if np.any(sing):
             i = int(np.flatnonzero(sing)[0])
             raise ReachError(f"pose {i} {_fmt(r[i])} m: a limb is aligned with its S joint's first axis (singular)")
-        cond = np.linalg.cond(jacobian(kin))
-        badc = ~(cond < MAX_JACOBIAN_CONDITION)
-        if np.any(badc):
-            i = int(np.flatnonzero(badc)[0])
-            raise ReachError(
-                f"pose {i} {_fmt(r[i])} m is (near) singular: cond(J) = {cond[i]:.3g} > {MAX_JACOBIAN_CONDITION:.0e}"
-            )
+        if condition:
+            check_condition(r, jacobian(kin))
     return kin
+
+
+def check_condition(r: np.ndarray, J: np.ndarray, Jinv: np.ndarray | None = None) -> None:
+    """Raise :class:`ReachError` naming the first pose whose cond_2(J) >= :data:`MAX_JACOBIAN_CONDITION`.
+
+    Cheap screen first: cond_2(J) <= |J|_F |J^-1|_F, so a pose whose Frobenius bound is below the limit
+    passes; the exact 2-norm condition number (SVD) is computed only for the others (none, inside the
+    task workspace). ``Jinv`` may be passed if already known.
+    """
+    undecided = np.ones(J.shape[0], dtype=bool)
+    if Jinv is None:
+        try:
+            Jinv = np.linalg.inv(J)
+        except np.linalg.LinAlgError:  # an exactly singular J somewhere in the batch
+            Jinv = None
+    if Jinv is not None:
+        with np.errstate(over="ignore", invalid="ignore"):
+            bound = np.sqrt(np.einsum("nij,nij->n", J, J) * np.einsum("nij,nij->n", Jinv, Jinv))
+        undecided = ~(bound < MAX_JACOBIAN_CONDITION)
+    if not np.any(undecided):
+        return
+    idx = np.flatnonzero(undecided)
+    cond = np.linalg.cond(J[idx])
+    badc = ~(cond < MAX_JACOBIAN_CONDITION)
+    if np.any(badc):
+        k = int(np.flatnonzero(badc)[0])
+        i = int(idx[k])
+        raise ReachError(
+            f"pose {i} {_fmt(r[i])} m is (near) singular: cond(J) = {cond[k]:.3g} > {MAX_JACOBIAN_CONDITION:.0e}"
+        )
 
 
 def jacobian(kin: Kinematics) -> np.ndarray:
@@ -191,8 +232,8 @@ def jacobian(kin: Kinematics) -> np.ndarray:
     displacements at B_i along z_4,i and y_4,i (Eq. 14).
     """
     arm_b = kin.c - kin.q[..., None] * kin.s4  # P -> B_i
-    Ja = np.concatenate([kin.s4, np.cross(kin.c, kin.s4)], axis=-1)
-    Jc = np.concatenate([kin.s5, np.cross(arm_b, kin.s5)], axis=-1)
+    Ja = np.concatenate([kin.s4, cross(kin.c, kin.s4)], axis=-1)
+    Jc = np.concatenate([kin.s5, cross(arm_b, kin.s5)], axis=-1)
     return np.concatenate([Ja, Jc], axis=1)
 
 

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import InputError, ReachError
-from .kinematics import Kinematics, inverse_kinematics, jacobian, limb_length_range
+from .kinematics import Kinematics, check_condition, cross, inverse_kinematics, jacobian, limb_length_range
 from .params import Params
 
 Y_HAT = np.array([0.0, 1.0, 0.0])  # against gravity (the paper's y-hat)
@@ -63,19 +63,22 @@ class LimbCompliance:
         return LimbCompliance(self.caa + other.caa, self.ccc + other.ccc, self.cac + other.cac)
 
 
+def _s_joint_frame_columns(params: Params, kin: Kinematics) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], ...]:
+    """The columns (x_j, y_j, z_j), each (N, 3, 3), of the three S-joint frames {R_j,i} (see :func:`s_joint_frames`)."""
+    f4 = (kin.n, kin.s5, kin.s4)
+    if params.readings.s_joint_frames == "r4":
+        return (f4, f4, f4)
+    s1, s2, s3 = kin.s1, kin.s2, kin.s3
+    return ((s1, s2, cross(s1, s2)), (cross(s2, s3), s2, s3), f4)
+
+
 def s_joint_frames(params: Params, kin: Kinematics) -> np.ndarray:
     """(N, 3, 3, 3, 3) body frames {R_j,i} of the S joint's revolute joints, [pose, limb, j, 3x3 columns].
 
     Settled reading (Fig. 3 is missing): frame 1 on the fork, x1 = s1, y1 = s2; frame 2 on the block,
     y2 = s2, z2 = s3; frame 3 = {R4} = [n, s5, s4]. Reading ``"r4"`` takes all three as {R4}.
     """
-    f4 = kin.frame4
-    if params.readings.s_joint_frames == "r4":
-        return np.stack([f4, f4, f4], axis=2)
-    s1, s2, s3 = kin.s1, kin.s2, kin.s3
-    f1 = np.stack([s1, s2, np.cross(s1, s2)], axis=-1)
-    f2 = np.stack([np.cross(s2, s3), s2, s3], axis=-1)
-    return np.stack([f1, f2, f4], axis=2)
+    return np.stack([np.stack(cols, axis=-1) for cols in _s_joint_frame_columns(params, kin)], axis=2)
 
 
 def s_joint_compliance_r4(params: Params, kin: Kinematics) -> np.ndarray:
@@ -83,7 +86,26 @@ def s_joint_compliance_r4(params: Params, kin: Kinematics) -> np.ndarray:
     frames = s_joint_frames(params, kin)
     R4j = np.einsum("nkab,nkjac->nkjbc", kin.frame4, frames)  # R4^T R_j
     Cj = np.asarray(params.compliance.s_joint)  # (3, 3, 3): j, rows, cols
-    return np.einsum("nkjab,jbc,nkjdc->nkad", R4j, Cj, R4j)
+    return np.einsum("nkjab,jbc,nkjdc->nkad", R4j, Cj, R4j, optimize=True)
+
+
+def s_joint_compliance_limb(params: Params, kin: Kinematics) -> LimbCompliance:
+    """The S joint's entries of Cbar (Eqs. 29-31): (z4, z4), (y4, y4), (y4, z4) of sum_j R_4j C_j R_4j^T.
+
+    Same quantity as :func:`s_joint_compliance_r4` without the full 3x3: with u_j = R_j^T s_4 and
+    v_j = R_j^T s_5 (the rows z_4, y_4 of R_4^T R_j), c_aa = sum_j u_j^T C_j u_j, c_cc = sum_j v_j^T C_j v_j,
+    c_ac = sum_j v_j^T C_j u_j.
+    """
+    Cj = np.asarray(params.compliance.s_joint)
+    caa = ccc = cac = 0.0
+    for j, cols in enumerate(_s_joint_frame_columns(params, kin)):
+        u = np.stack([np.einsum("nka,nka->nk", col, kin.s4) for col in cols], axis=-1)
+        v = np.stack([np.einsum("nka,nka->nk", col, kin.s5) for col in cols], axis=-1)
+        Cu = u @ Cj[j].T
+        caa = caa + np.einsum("nkc,nkc->nk", u, Cu)
+        cac = cac + np.einsum("nkc,nkc->nk", v, Cu)
+        ccc = ccc + np.einsum("nkc,nkc->nk", v, v @ Cj[j].T)
+    return LimbCompliance(caa, ccc, cac)
 
 
 def lbody_compliance(params: Params, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -118,10 +140,9 @@ def joint_compliance(params: Params, kin: Kinematics) -> dict[str, LimbComplianc
     c = params.compliance
     q = kin.q
     zero = np.zeros_like(q)
-    CS = s_joint_compliance_r4(params, kin)
     cyy_lb, cyz_lb = lbody_compliance(params, q)
     return {
-        "s_joint": LimbCompliance(CS[..., 2, 2], CS[..., 1, 1], CS[..., 1, 2]),  # Eqs. (29)-(31)
+        "s_joint": s_joint_compliance_limb(params, kin),  # Eqs. (29)-(31)
         "p_joint": LimbCompliance(p_joint_axial(params, q), np.full_like(q, c.c_y4y4_pjoint), zero),  # Eqs. (28), (32)
         "limb_body": LimbCompliance(np.full_like(q, c.c_z4z4_lbody), cyy_lb, cyz_lb),  # Eq. (27)
         "r_joint": LimbCompliance(np.full_like(q, c.c_z5z5_rjoint), c.c_y5y5_rjoint + q**2 * c.c_x5a5_rjoint, zero),  # Eq. (27)
@@ -138,11 +159,11 @@ def gravity_wrenches(params: Params, kin: Kinematics) -> tuple[np.ndarray, np.nd
     m, g = params.mass, params.geometry
     rP0 = np.array([0.0, -g.d, g.e])
     arm_G0 = np.einsum("nij,j->ni", kin.R, np.asarray(m.r_G0) - rP0)
-    wGP = -m.m_P * m.g * np.concatenate([np.broadcast_to(Y_HAT, arm_G0.shape), np.cross(arm_G0, Y_HAT)], axis=-1)
+    wGP = -m.m_P * m.g * np.concatenate([np.broadcast_to(Y_HAT, arm_G0.shape), cross(arm_G0, Y_HAT)], axis=-1)
     arm_G = kin.c - m.l_L * kin.s4 + m.t * kin.n  # P -> G_i
-    own = np.concatenate([np.broadcast_to(Y_HAT, arm_G.shape), np.cross(arm_G, Y_HAT)], axis=-1)
+    own = np.concatenate([np.broadcast_to(Y_HAT, arm_G.shape), cross(arm_G, Y_HAT)], axis=-1)
     arm_B = kin.c - kin.q[..., None] * kin.s4
-    nline = np.concatenate([kin.n, np.cross(arm_B, kin.n)], axis=-1)
+    nline = np.concatenate([kin.n, cross(arm_B, kin.n)], axis=-1)
     coef = (m.l_L * kin.n[..., 1] + m.t * kin.s4[..., 1]) / kin.q
     wGL = -m.m_L * m.g * (own - coef[..., None] * nline).sum(axis=1)
     return wGP, wGL
@@ -251,15 +272,15 @@ class Deflection:
         they give the parts.
         """
         out: dict[str, dict[str, np.ndarray]] = {}
-        jt = np.swapaxes(self.Jinv, -1, -2)
+        rho = {k: np.einsum("nji,nj->ni", self.Jinv, w) for k, w in self.wrench.items()}  # J^-T $w
+        zero = np.zeros_like(self.rho_w)
         for grp in GROUPS:
-            ck = self.Jinv @ self.cbar_groups[grp] @ jt
+            ck = self.cbar_groups[grp]
             d = {
-                "external": np.einsum("nij,nj->ni", ck, self.wrench["external"]),
-                "gravity_platform": np.einsum("nij,nj->ni", ck, self.wrench["gravity_platform"]),
-                "gravity_limbs_lumped": np.einsum("nij,nj->ni", ck, self.wrench["gravity_limbs"]),
-                "gravity_limbs_distributed": np.einsum("nij,nj->ni", self.Jinv, self.rho2_groups.get(grp, np.zeros_like(self.rho_w))),
+                part: np.einsum("nij,nj->ni", self.Jinv, np.einsum("nij,nj->ni", ck, rho[w]))
+                for part, w in (("external", "external"), ("gravity_platform", "gravity_platform"), ("gravity_limbs_lumped", "gravity_limbs"))
             }
+            d["gravity_limbs_distributed"] = np.einsum("nij,nj->ni", self.Jinv, self.rho2_groups.get(grp, zero))
             out[grp] = d
         return out
 
@@ -280,15 +301,23 @@ def _as_wrench(wrench: object, n: int) -> np.ndarray:
 def deflect(params: Params, poses: object, wrench: object = None, *, kin: Kinematics | None = None) -> Deflection:
     """Closed-form deflection at one pose (3,) or a batch (N, 3) under gravity and an external wrench
     at P in {R} (6,) or (N, 6) (Eqs. 20-22). No Python loop per pose."""
-    if kin is None:
-        kin = inverse_kinematics(params, poses)
+    check = kin is None
+    if check:  # the condition check of J is made below, with the J^-1 computed here anyway
+        kin = inverse_kinematics(params, poses, condition=False)
     n = kin.size
     wE = _as_wrench(wrench, n)
+    J = jacobian(kin)
+    try:
+        Jinv = np.linalg.inv(J)
+    except np.linalg.LinAlgError:
+        if check:
+            check_condition(kin.r, J)  # raises ReachError naming the singular pose
+        raise
+    if check:
+        check_condition(kin.r, J, Jinv)
     if np.any(kin.q <= params.compliance.L0):
         i = int(np.flatnonzero((kin.q <= params.compliance.L0).any(axis=1))[0])
         raise ReachError(f"pose {i}: a limb ({kin.q[i].min():.4f} m) is shorter than L0 = {params.compliance.L0} m (Eq. 32)")
-    J = jacobian(kin)
-    Jinv = np.linalg.inv(J)
     jc = joint_compliance(params, kin)
     cbar_groups = {k: v.matrix() for k, v in jc.items()}
     wGP, wGL = gravity_wrenches(params, kin)
