@@ -15,7 +15,7 @@ from . import __version__
 from .errors import Spr3pinError
 
 #: Subcommand modules, in the order ``--help`` lists them.
-COMMANDS: tuple[str, ...] = ("paper", "deflect")
+COMMANDS: tuple[str, ...] = ("paper", "deflect", "map")
 
 
 class _Parser(argparse.ArgumentParser):
