@@ -186,7 +186,8 @@ _SECTIONS: dict[str, type] = {
 
 # Fields that may be zero or negative (coordinates and angles); every other number must be > 0,
 # except the compliances, which must be >= 0 (a rigid component has zero compliance).
-_SIGNED = {"geometry.gamma", "mass.r_G0", "geometry.phi", "compliance.c_y4z4_lbody_min", "compliance.c_y4z4_lbody_max"}
+# The S-joint matrices may have zero or negative couplings; their positive semi-definiteness is checked below.
+_SIGNED = {"geometry.gamma", "mass.r_G0", "geometry.phi", "compliance.c_y4z4_lbody_min", "compliance.c_y4z4_lbody_max", "compliance.s_joint"}
 _NONNEG_PREFIX = "c_"
 
 
