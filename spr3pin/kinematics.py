@@ -232,9 +232,12 @@ def jacobian(kin: Kinematics) -> np.ndarray:
     displacements at B_i along z_4,i and y_4,i (Eq. 14).
     """
     arm_b = kin.c - kin.q[..., None] * kin.s4  # P -> B_i
-    Ja = np.concatenate([kin.s4, cross(kin.c, kin.s4)], axis=-1)
-    Jc = np.concatenate([kin.s5, cross(arm_b, kin.s5)], axis=-1)
-    return np.concatenate([Ja, Jc], axis=1)
+    J = np.empty(kin.q.shape[:1] + (6, 6))
+    J[:, :3, :3] = kin.s4
+    J[:, :3, 3:] = cross(kin.c, kin.s4)
+    J[:, 3:, :3] = kin.s5
+    J[:, 3:, 3:] = cross(arm_b, kin.s5)
+    return J
 
 
 def limb_lengths(params: Params, poses: object) -> np.ndarray:

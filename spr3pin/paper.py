@@ -97,14 +97,20 @@ def s_joint_compliance_limb(params: Params, kin: Kinematics) -> LimbCompliance:
     c_ac = sum_j v_j^T C_j u_j.
     """
     Cj = np.asarray(params.compliance.s_joint)
+
+    def dot(a: list | np.ndarray, b: list | np.ndarray) -> np.ndarray:  # over 3 components, elementwise (fast for (N, 3) arrays)
+        return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
     caa = ccc = cac = 0.0
+    s4, s5 = np.moveaxis(kin.s4, -1, 0), np.moveaxis(kin.s5, -1, 0)
     for j, cols in enumerate(_s_joint_frame_columns(params, kin)):
-        u = np.stack([np.einsum("nka,nka->nk", col, kin.s4) for col in cols], axis=-1)
-        v = np.stack([np.einsum("nka,nka->nk", col, kin.s5) for col in cols], axis=-1)
-        Cu = u @ Cj[j].T
-        caa = caa + np.einsum("nkc,nkc->nk", u, Cu)
-        cac = cac + np.einsum("nkc,nkc->nk", v, Cu)
-        ccc = ccc + np.einsum("nkc,nkc->nk", v, v @ Cj[j].T)
+        u = [dot(np.moveaxis(col, -1, 0), s4) for col in cols]  # R_j^T s_4
+        v = [dot(np.moveaxis(col, -1, 0), s5) for col in cols]  # R_j^T s_5
+        Cu = [dot(Cj[j][b], u) for b in range(3)]
+        Cv = [dot(Cj[j][b], v) for b in range(3)]
+        caa = caa + dot(u, Cu)
+        cac = cac + dot(v, Cu)
+        ccc = ccc + dot(v, Cv)
     return LimbCompliance(caa, ccc, cac)
 
 
