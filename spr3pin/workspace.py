@@ -34,8 +34,8 @@ from .kinematics import cylinder_points
 from .paper import GROUPS, PARTS, deflect
 from .params import Params, Workspace
 
-#: Poses per call of :func:`spr3pin.paper.deflect` (fits the working set in cache; ~100 MB peak).
-DEFAULT_CHUNK = 16384
+#: Poses per call of :func:`spr3pin.paper.deflect` (the fastest size measured: 4096-8192; ~50 MB working set).
+DEFAULT_CHUNK = 8192
 #: Twist component names, the paper's $_t(1..6).
 COMPONENTS: tuple[str, ...] = ("dx", "dy", "dz", "dthx", "dthy", "dthz")
 #: Factor from SI (m, rad) to the paper's units (mm, 1e-4 rad) per component.
