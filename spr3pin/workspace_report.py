@@ -249,7 +249,7 @@ def figures(report: MapReport) -> dict[str, Any]:
     }
 
 
-def write(report: MapReport, out: Path, *, with_figures: bool = True) -> list[Path]:
+def write(report: MapReport, out: Path, *, with_figures: bool = True, dpi: int = 110) -> list[Path]:
     """Write every product into ``out`` (created), each file atomically; returns the paths."""
     out = Path(out)
     written = []
@@ -270,7 +270,7 @@ def write(report: MapReport, out: Path, *, with_figures: bool = True) -> list[Pa
     written.append(write_text_atomic(out / "params.toml", dumps(report.params)))
     if with_figures:
         for name, fig in figures(report).items():
-            written.append(write_with_atomic(out / name, lambda p, fig=fig: fig.savefig(p, dpi=110)))
+            written.append(write_with_atomic(out / name, lambda p, fig=fig: fig.savefig(p, dpi=dpi)))
     return written
 
 
