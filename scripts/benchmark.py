@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Speed of the closed-form routes, on one core: poses/s of the batched closed form (spr3pin.paper.deflect,
 chunked by spr3pin.workspace.evaluate), of a plain per-pose Python loop over the same closed form, and of the
-Pinocchio lumped route (spr3pin.compliance.deflect, picked up automatically once it exists), with their
+Pinocchio lumped route (spr3pin.springs.pinocchio_deflect, picked up automatically where it exists), with their
 ratios, all measured in this run; then the paper-resolution map and the streamed global indices of
 10^7 quadrature nodes with the peak resident memory.
 
@@ -58,15 +58,17 @@ def random_poses(params, n: int, seed: int = 0) -> np.ndarray:
 
 
 def pinocchio_route():
-    """The lumped Pinocchio route if present: ``spr3pin.compliance.deflect(params, poses, wrench)``."""
-    try:
-        mod = importlib.import_module("spr3pin.compliance")
-    except ImportError as exc:
-        return None, f"spr3pin.compliance cannot be imported ({exc})"
-    fun = getattr(mod, "deflect", None)
-    if not callable(fun):
-        return None, "spr3pin.compliance has no deflect(params, poses, wrench) yet"
-    return fun, "spr3pin.compliance.deflect"
+    """The lumped Pinocchio route, if this checkout has it: ``spr3pin.springs.pinocchio_deflect(params, poses,
+    wrench, springs="lumped")`` (or a ``deflect(params, poses, wrench)`` in ``spr3pin.compliance``)."""
+    for mod_name, fun_name in (("spr3pin.springs", "pinocchio_deflect"), ("spr3pin.compliance", "deflect")):
+        try:
+            mod = importlib.import_module(mod_name)
+        except ImportError:
+            continue
+        fun = getattr(mod, fun_name, None)
+        if callable(fun):
+            return fun, f"{mod_name}.{fun_name}"
+    return None, "neither spr3pin.springs.pinocchio_deflect nor spr3pin.compliance.deflect exists yet"
 
 
 def main() -> int:
@@ -78,6 +80,7 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=3, help="best of this many runs")
     ap.add_argument("--chunk", type=int, default=DEFAULT_CHUNK)
     ap.add_argument("--save", metavar="FILE", help="also write the report to FILE (atomically)")
+    ap.add_argument("--doc", metavar="MD", help="also put the report between <!-- benchmark:begin/end --> in MD")
     args = ap.parse_args()
     lines: list[str] = []
 
@@ -92,12 +95,24 @@ def main() -> int:
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"spr3pin {__version__}, numpy {np.__version__}, Python {platform.python_version()}, {where}, BLAS threads 1, "
           f"{os.cpu_count()} CPUs, load average {load:.2f} at start")
+    if args.big:
+        n = max(1, round((args.big / 4) ** (1 / 3)))
+        big = cylinder_quadrature(p.workspace, n)
+        rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # before any large array
+        t = time.perf_counter()
+        gi = global_indices(p, big, CUTTING_WRENCH, chunk=args.chunk, progress=sys.stderr.isatty())
+        dt = time.perf_counter() - t
+        rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+        print(f"streamed global indices, order {n} ({big.size:,} nodes, with contributions): {dt:.1f} s "
+              f"= {big.size / dt:,.0f} poses/s; peak RSS of the process {rss:.0f} MB (before it: {rss0:.0f} MB)")
+        print(f"  Phi_G(2) = {gi.gravity[1] * 1e3:.12f} mm, Phi_G(4) = {gi.gravity[3] * 1e4:.12f} 1e-4 rad")
     poses = random_poses(p, args.n)
     evaluate(p, poses[:1000], CUTTING_WRENCH)  # warm-up
 
     t_batch = best_time(lambda: evaluate(p, poses, CUTTING_WRENCH, chunk=args.chunk), args.repeat)
     rate_batch = args.n / t_batch
     t_one = best_time(lambda: deflect(p, poses, CUTTING_WRENCH), 1)
+    rss_one = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     loop_poses = poses[: args.loop]
 
     def loop() -> None:
@@ -107,7 +122,7 @@ def main() -> int:
     t_loop = best_time(loop, args.repeat)
     rate_loop = args.loop / t_loop
     print(f"\nclosed form, batched (chunks of {args.chunk}): {rate_batch:12,.0f} poses/s  ({args.n} poses in {t_batch:.3f} s)")
-    print(f"closed form, one unchunked call             : {args.n / t_one:12,.0f} poses/s")
+    print(f"closed form, one unchunked call             : {args.n / t_one:12,.0f} poses/s  (peak RSS after it {rss_one:.0f} MB)")
     print(f"closed form, per-pose Python loop           : {rate_loop:12,.0f} poses/s  ({args.loop} poses)")
     print(f"ratio batched / loop                        : {rate_batch / rate_loop:12.1f}")
 
@@ -131,22 +146,23 @@ def main() -> int:
     t_idx = best_time(lambda: global_indices(p, quad, CUTTING_WRENCH, chunk=args.chunk), args.repeat)
     print(f"global indices with contributions, order 16 ({quad.size} nodes): {t_idx:.3f} s")
 
-    if args.big:
-        n = max(1, round((args.big / 4) ** (1 / 3)))
-        big = cylinder_quadrature(p.workspace, n)
-        rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-        t = time.perf_counter()
-        gi = global_indices(p, big, CUTTING_WRENCH, chunk=args.chunk, progress=sys.stderr.isatty())
-        dt = time.perf_counter() - t
-        rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-        print(f"streamed global indices, order {n} ({big.size:,} nodes, with contributions): {dt:.1f} s "
-              f"= {big.size / dt:,.0f} poses/s; peak RSS of the process {rss:.0f} MB (before: {rss0:.0f} MB)")
-        print(f"  Phi_G(2) = {gi.gravity[1] * 1e3:.12f} mm, Phi_G(4) = {gi.gravity[3] * 1e4:.12f} 1e-4 rad")
     if args.save:
         from spr3pin.io import write_text_atomic
 
         cmd = "python scripts/benchmark.py " + " ".join(sys.argv[1:])
         write_text_atomic(args.save, f"$ {cmd.strip()}\n" + "\n".join(lines) + "\n")
+    if args.doc:
+        from pathlib import Path
+
+        from spr3pin.io import write_text_atomic
+
+        begin, end = "<!-- benchmark:begin -->", "<!-- benchmark:end -->"
+        doc = Path(args.doc)
+        head, rest = doc.read_text(encoding="utf-8").split(begin, 1)
+        tail = rest.split(end, 1)[1]
+        cmd = "python scripts/benchmark.py " + " ".join(sys.argv[1:])
+        block = f"{begin}\n```text\n$ {cmd.strip()}\n" + "\n".join(lines) + f"\n```\n{end}"
+        write_text_atomic(doc, head + block + tail)
     return 0
 
 
