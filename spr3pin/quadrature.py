@@ -6,8 +6,8 @@ the trapezoidal rule in theta (periodic, so spectrally accurate). The deflection
 cylinder, so the rule converges fast: :func:`converged_rule` doubles the counts until the means stop
 changing.
 
-Note for merging: this is a small pure quadrature written for the studies; when ``spr3pin.workspace``
-(the workspace-maps module) lands with its own Eq. (33) means, one of the two should call the other.
+The rule itself is :func:`spr3pin.workspace.cylinder_quadrature` (streamed over chunks there, for the
+maps); here it is materialised as (points, weights) for the studies, with a doubling convergence check.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ import numpy as np
 
 from .kinematics import cylinder_points
 from .params import Workspace
+from .workspace import cylinder_quadrature
 
 
 @dataclass(frozen=True)
@@ -35,20 +36,11 @@ class CylinderRule:
 
 
 def cylinder_rule(ws: Workspace, n_rho: int = 8, n_theta: int = 16, n_z: int = 4) -> CylinderRule:
-    """Tensor-product rule for (1/V) int_W f dV (Gauss-Legendre x trapezoid x Gauss-Legendre)."""
-    xr, wr = np.polynomial.legendre.leggauss(n_rho)
-    rho = 0.5 * ws.R * (xr + 1.0)
-    w_rho = 0.5 * ws.R * wr * rho
-    theta = 2.0 * np.pi * (np.arange(n_theta) + 0.5) / n_theta
-    w_theta = np.full(n_theta, 2.0 * np.pi / n_theta)
-    xz, wz = np.polynomial.legendre.leggauss(n_z)
-    z = ws.H + 0.5 * ws.h * (xz + 1.0)
-    w_z = 0.5 * ws.h * wz
-    R_, T_, Z_ = np.meshgrid(rho, theta, z, indexing="ij")
-    W = np.einsum("i,j,k->ijk", w_rho, w_theta, w_z)
-    V = np.pi * ws.R**2 * ws.h
-    pts = cylinder_points(ws, R_.ravel(), T_.ravel(), Z_.ravel())
-    return CylinderRule(points=pts, weights=W.ravel() / V, sizes=(n_rho, n_theta, n_z))
+    """Tensor-product rule for (1/V) int_W f dV (Gauss-Legendre x trapezoid x Gauss-Legendre): the nodes
+    and weights of :func:`spr3pin.workspace.cylinder_quadrature`, materialised."""
+    quad = cylinder_quadrature(ws, n_rho, n_theta, n_z)
+    pts, w = quad.points()
+    return CylinderRule(points=pts, weights=w, sizes=(n_rho, n_theta, n_z))
 
 
 def converged_rule(

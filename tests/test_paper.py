@@ -6,6 +6,7 @@ from spr3pin import paper as P
 from spr3pin.errors import InputError
 from spr3pin.kinematics import inverse_kinematics
 from spr3pin.params import paper_params
+from spr3pin.workspace import mirror_symmetric_params
 
 from .strategies import random_workspace_poses, workspace_pose
 from spr3pin.kinematics import cylinder_points, inverse_kinematics
@@ -89,26 +90,10 @@ def test_contributions_sum_to_the_parts(params):
         np.testing.assert_allclose(sum(c[g][part] for g in P.GROUPS), d.parts[part], rtol=1e-10, atol=1e-16)
 
 
-def _mirror_symmetric_params():
-    """Remove the symmetry-breaking data: r_G0,x = 0, and the compliance couplings that involve y.
-
-    Under x -> -x the frames {R_j,i} of limb 3 map to limb 2's with y flipped (and limb 1's to its own
-    with y flipped), so a limb is the mirror image of its partner only if its compliance matrices are
-    invariant under y -> -y: the xy and yz couplings of Table 4 and c_y4z4,L_body must vanish."""
-    p = paper_params()
-    sj = np.array(p.compliance.s_joint)
-    for a, b in ((0, 1), (1, 2)):
-        sj[:, a, b] = sj[:, b, a] = 0.0
-    m = p.mass.r_G0
-    return p.replace(
-        compliance__s_joint=tuple(tuple(map(tuple, x)) for x in sj), compliance__c_y4z4_lbody_min=0.0,
-        compliance__c_y4z4_lbody_max=0.0, mass__r_G0=(0.0, m[1], m[2]),
-    )
-
-
 @given(workspace_pose(), st.lists(st.floats(-300, 300), min_size=6, max_size=6))
 def test_mirror_symmetry_about_yOz(pose, w):
-    p = _mirror_symmetric_params()
+    # the symmetry-breaking data removed (see workspace.mirror_symmetric_params for why these)
+    p = mirror_symmetric_params(paper_params())
     mp = pose * [-1, 1, 1]
     w = np.array(w)
     d, dm = P.deflect(p, pose, w), P.deflect(p, mp, w * MIRROR_T)
