@@ -6,9 +6,9 @@ and finite differences; changes go through :meth:`Params.replace` (so they are v
 from __future__ import annotations
 
 import dataclasses
-from typing import Any
+from typing import Any, Sequence
 
-from .errors import ParameterError
+from .errors import InputError, ParameterError, Spr3pinError
 from .params import Params
 
 _AX = {"x": 0, "y": 1, "z": 2, "1": 0, "2": 1, "3": 2}
@@ -67,6 +67,18 @@ def with_value(p: Params, name: str, value: Any) -> Params:
     else:
         new = value if isinstance(value, str) else float(value)
     return p.replace(**{f"{sec}__{fld}": new})
+
+
+def with_values(p: Params, names: Sequence[str], values: Sequence[Any], *, what: str = "point") -> Params:
+    """A copy of ``p`` with each ``names[k]`` set to ``values[k]``; a bad value raises an
+    :class:`~spr3pin.errors.InputError` naming the whole ``what`` (e.g. the sweep point) it belongs to."""
+    q = p
+    try:
+        for name, v in zip(names, values):
+            q = with_value(q, name, v)
+    except Spr3pinError as exc:
+        raise InputError(f"{what} {dict(zip(names, values))}: {exc}") from None
+    return q
 
 
 def scalar_names(p: Params, sections: tuple[str, ...] = ("geometry", "workspace", "compliance", "mass")) -> list[str]:

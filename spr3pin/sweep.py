@@ -1,6 +1,6 @@
 """Design sweeps: workspace-mean and worst-case deflection over a grid of one or two parameters.
 
-Each grid point is a parameter set (:func:`spr3pin.paramspace.with_value`, validated before anything
+Each grid point is a parameter set (:func:`spr3pin.paramspace.with_values`, validated before anything
 runs) evaluated by :func:`workspace_summary`: the volume means of the six twist components over the task
 cylinder (second Eq. 33, :mod:`spr3pin.quadrature`) and the worst cases over a boundary-including grid
 (the largest |dp|, |dtheta|, |dy|, |dthx| at the grid nodes, not a proven maximum). The points run on all
@@ -14,10 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InputError, Spr3pinError
+from .errors import InputError
 from .models import DeflectionModel, closed_form
 from .parallel import map_tasks
-from .paramspace import get_value, with_value
+from .paramspace import get_value, with_values
 from .params import Params
 from .quadrature import cylinder_grid, cylinder_rule
 
@@ -89,15 +89,8 @@ def _task(item: tuple) -> np.ndarray:
 def grid_params(base: Params, axes: tuple[Axis, ...]) -> tuple[list[tuple], list[Params]]:
     """The grid points and their validated parameter sets (a bad point is an error naming it)."""
     points = list(itertools.product(*(a.values for a in axes)))
-    sets = []
-    for pt in points:
-        p = base
-        try:
-            for a, v in zip(axes, pt):
-                p = with_value(p, a.name, v)
-        except Spr3pinError as exc:
-            raise InputError(f"sweep point {dict(zip((a.name for a in axes), pt))}: {exc}") from None
-        sets.append(p)
+    names = [a.name for a in axes]
+    sets = [with_values(base, names, pt, what="sweep point") for pt in points]
     return points, sets
 
 

@@ -27,10 +27,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InputError, Spr3pinError
+from .errors import InputError
 from .models import DeflectionModel, closed_form
 from .parallel import map_tasks
-from .paramspace import get_value, with_value
+from .paramspace import get_value, with_values
 from .params import Params
 from .quadrature import cylinder_rule
 
@@ -85,16 +85,6 @@ def parse_tolerance(text: str, params: Params) -> Range:
     if not lo <= hi:
         raise InputError(f"tolerance {name}: lo ({lo}) > hi ({hi})")
     return Range(name, lo, hi)
-
-
-def _apply(params: Params, ranges: tuple[Range, ...], values: tuple) -> Params:
-    p = params
-    try:
-        for r, v in zip(ranges, values):
-            p = with_value(p, r.name, v)
-    except Spr3pinError as exc:
-        raise InputError(f"scenario {dict(zip((r.name for r in ranges), values))}: {exc}") from None
-    return p
 
 
 def scenarios(params: Params, ranges: tuple[Range, ...], method: str, n: int = 200, seed: int = 0) -> list[tuple]:
@@ -177,7 +167,7 @@ def uncertainty(
     if len(set(names)) != len(names):
         raise InputError("a parameter is given two ranges")
     vals = scenarios(params, ranges, method, n, seed)
-    sets = [_apply(params, ranges, v) for v in vals]
+    sets = [with_values(params, [r.name for r in ranges], v, what="scenario") for v in vals]
     w = None if wrench is None else np.asarray(wrench, float)
     pz = None if pose is None else np.asarray(pose, float)
     rows = map_tasks(_task, [(p, pz, w, model, tuple(rule_sizes)) for p in sets], workers=workers, scheduler=scheduler,
