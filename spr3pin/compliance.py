@@ -172,13 +172,19 @@ def null_space(A: np.ndarray, nv: int, rtol: float = 1e-10) -> np.ndarray:
     return Vt[rank:].T.copy()
 
 
-def partial_gravity(model: pin.Model, q: np.ndarray, joints: Sequence[int]) -> np.ndarray:
-    """Generalised gravity g(q) of the bodies attached to ``joints`` only (the others made massless)."""
+def partial_model(model: pin.Model, joints: Sequence[int]) -> pin.Model:
+    """A copy of ``model`` in which only the bodies attached to ``joints`` keep their inertia."""
     m = pin.Model(model)
     keep = set(int(j) for j in joints)
     for j in range(1, m.njoints):
         if j not in keep:
             m.inertias[j] = pin.Inertia.Zero()
+    return m
+
+
+def partial_gravity(model: pin.Model, q: np.ndarray, joints: Sequence[int]) -> np.ndarray:
+    """Generalised gravity g(q) of the bodies attached to ``joints`` only (the others made massless)."""
+    m = partial_model(model, joints)
     return np.array(pin.computeGeneralizedGravity(m, m.createData(), q))
 
 
@@ -325,6 +331,93 @@ def linear_statics(model: pin.Model, q0: np.ndarray, constraints: Sequence[Any],
     """One-call form: (solution under gravity and the wrench, the (6, 6) Cartesian compliance)."""
     ls = prepare(model, q0, constraints, springs, frame)
     return ls.respond(wrench, gravity), ls.compliance
+
+
+@dataclass(frozen=True)
+class CoordinateStatics:
+    """The linear statics of N configurations (batched) whose spring joints are independent coordinates
+    of the closed-loop mobility (e.g. the actuated and virtual joints of a parallel mechanism).
+
+    Spring joints ``idx`` (k velocity indices) carry the compliance C (N, k, k) (all spring blocks side
+    by side; PSD, zero eigenvalues are rigid directions); every other joint is a free passive joint that
+    the closures fix: Jc[:, other] (nc x (nv - k)) has full column rank. Then the velocity map from the
+    spring coordinates u is v = G u, G[idx] = I, G[other] = -Jc[:, other]^+ Jc[:, idx], and the
+    constrained statics of the module docstring reduce to
+
+        f = G^T tau (spring forces),   u = C f,   dq = G u,   twist = J_f dq = J_p u,  J_p = J_f G,
+
+    with the Cartesian compliance C_x = J_p C J_p^T. This is the null-space method with Z = G
+    (Z^T K Z = C^-1), written in compliance form: a zero compliance needs no rigid row, and the
+    systems solved are the small (nv - k) ones of the passive joints, batched in numpy.
+    """
+
+    idx: tuple[int, ...]
+    G: np.ndarray  # (N, nv, k)
+    Jp: np.ndarray  # (N, 6, k) frame Jacobian per spring-coordinate rate
+    C: np.ndarray  # (N, k, k)
+
+    @property
+    def compliance(self) -> np.ndarray:
+        """(N, 6, 6) Cartesian compliance J_p C J_p^T (twist = C_x w, gravity off)."""
+        Cx = self.Jp @ self.C @ np.swapaxes(self.Jp, 1, 2)
+        return 0.5 * (Cx + np.swapaxes(Cx, 1, 2))
+
+    def forces(self, tau: np.ndarray) -> np.ndarray:
+        """(N, k) spring forces f = G^T tau under the generalised loads tau (N, nv)."""
+        return np.einsum("nvk,nv->nk", self.G, tau)
+
+    def wrench_forces(self, wrench: np.ndarray) -> np.ndarray:
+        """(N, k) spring forces under a wrench (N, 6) at the frame: f = J_p^T w."""
+        return np.einsum("nik,ni->nk", self.Jp, wrench)
+
+    def twist(self, f: np.ndarray) -> np.ndarray:
+        """(N, 6) frame twist J_p C f of the spring forces f (N, k)."""
+        return np.einsum("nik,nk->ni", self.Jp, np.einsum("nkl,nl->nk", self.C, f))
+
+    def share(self, f: np.ndarray, cols: Sequence[int], Cb: np.ndarray) -> np.ndarray:
+        """(N, 6) share of the twist of a spring block over the spring coordinates ``cols`` (positions in
+        ``idx``) with compliance Cb (N, kb, kb), by the unit-load method: twist_i = f_i^T C f, f_i = J_p^T e_i,
+        so the share is J_p[:, cols] Cb f[cols] (the shares of blocks that tile C sum to the twist)."""
+        c = list(cols)
+        return np.einsum("nik,nk->ni", self.Jp[:, :, c], np.einsum("nkl,nl->nk", Cb, f[:, c]))
+
+    def equivalent_wrench(self, tau: np.ndarray) -> np.ndarray:
+        """(N, 6) the wrench at the frame that loads the springs as tau (N, nv) does: J_p^T w = G^T tau
+        (needs k = 6 and J_p regular)."""
+        if self.Jp.shape[2] != 6:
+            raise InputError(f"an equivalent wrench needs six spring coordinates, not {self.Jp.shape[2]}")
+        return np.linalg.solve(np.swapaxes(self.Jp, 1, 2), self.forces(tau)[..., None])[..., 0]
+
+
+def coordinate_statics(Jc: np.ndarray, Jf: np.ndarray, idx: Sequence[int], C: np.ndarray, rtol: float = 1e-10) -> CoordinateStatics:
+    """:class:`CoordinateStatics` from the closure Jacobians Jc (N, nc, nv), the frame Jacobians Jf (N, 6, nv)
+    (LOCAL_WORLD_ALIGNED), the spring joints ``idx`` and their compliance C (N, k, k); MechanismError if
+    the passive joints are not fixed by the closures (rank of Jc[:, other] below nv - k, relative ``rtol``)."""
+    Jc, Jf, C = (np.asarray(a, dtype=float) for a in (Jc, Jf, C))
+    n, nc, nv = Jc.shape
+    idx = tuple(int(i) for i in idx)
+    k = len(idx)
+    other = [j for j in range(nv) if j not in set(idx)]
+    if len(set(idx)) != k or (idx and (min(idx) < 0 or max(idx) >= nv)):
+        raise InputError(f"spring coordinates {idx} must be distinct velocity indices in 0..{nv - 1}")
+    if C.shape != (n, k, k) or Jf.shape != (n, 6, nv):
+        raise InputError(f"C is {C.shape} and Jf {Jf.shape}; expected {(n, k, k)} and {(n, 6, nv)}")
+    Jo, Js = Jc[:, :, other], Jc[:, :, list(idx)]
+    if other:
+        s = np.linalg.svd(Jo, compute_uv=False)
+        bad = s[:, -1] <= rtol * s[:, 0] if nc >= len(other) else np.ones(n, bool)
+        if np.any(bad):
+            raise MechanismError(
+                f"the closures leave the passive joints free at {int(bad.sum())} of {n} configuration(s) "
+                "(a singular pose, or springs that are not independent coordinates of the mobility)"
+            )
+        Go = -(np.linalg.solve(Jo, Js) if nc == len(other) else np.linalg.pinv(Jo) @ Js)
+    else:
+        Go = np.zeros((n, 0, k))
+    G = np.zeros((n, nv, k))
+    G[:, list(idx)] = np.eye(k)
+    G[:, other] = Go
+    return CoordinateStatics(idx=idx, G=G, Jp=Jf @ G, C=C)
 
 
 @dataclass(frozen=True)

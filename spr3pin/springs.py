@@ -1,7 +1,10 @@
 """The two spring specifications of the 3-SPR on a Pinocchio model, and the batched Pinocchio route.
 
-The model of one pose is built in code (``pin.Model.addJoint``) from the assembled geometry of that pose,
-so that q0 = 0 is the assembled configuration: world frame {R}, gravity -g y (the paper's y points up).
+:func:`pinocchio_deflect` runs the lumped springs on the URDF model built once (:mod:`spr3pin.lumped`).
+The component route (and, as an independent oracle, the lumped one: :func:`in_code_deflect`) builds the
+model of one pose in code (``pin.Model.addJoint``, :class:`PoseSpringModel`) from the assembled geometry
+of that pose, so that q0 = 0 is the assembled configuration: world frame {R}, gravity -g y (the paper's
+y points up).
 Per limb i the chain runs base -> S joint at B_i (revolutes about s1, s2, s3 with the body frames
 {R_j,i} of ``paper.s_joint_frames``) -> spring joints at B_i -> limb body -> R joint at A_i (about s5).
 Limb 1 carries the platform (mass m_P at G0, frame ``"P"`` at the tool point with the platform
@@ -47,7 +50,7 @@ _TINY = pin.Inertia(0.0, np.zeros(3), np.zeros((3, 3)))
 
 
 @dataclass
-class Spr3Model:
+class PoseSpringModel:
     """The Pinocchio model of one pose with its closures and springs (q0 = 0 is the assembly)."""
 
     model: pin.Model
@@ -86,7 +89,7 @@ class _Chain:
 _AXES = {"x": (pin.JointModelPX, pin.JointModelRX), "y": (pin.JointModelPY, pin.JointModelRY), "z": (pin.JointModelPZ, pin.JointModelRZ)}
 
 
-def build(params: Params, kin: Kinematics, idx: int = 0, kind: SpringKind = "lumped", segments: int = 20) -> Spr3Model:
+def build(params: Params, kin: Kinematics, idx: int = 0, kind: SpringKind = "lumped", segments: int = 20) -> PoseSpringModel:
     """The model of pose ``idx`` of ``kin`` with the ``kind`` springs (see the module docstring)."""
     if kind not in SPRING_KINDS:
         raise InputError(f"springs are one of {', '.join(SPRING_KINDS)}, not {kind!r}")
@@ -164,7 +167,7 @@ def build(params: Params, kin: Kinematics, idx: int = 0, kind: SpringKind = "lum
         ji, Mi = ends[i]
         anchor = pin.SE3(F4[i], A[i])
         cons.append(pin.FrameAnchorConstraintModel(model, ji, Mi.inverse() * anchor, j1, M1.inverse() * anchor))
-    return Spr3Model(model=model, q0=pin.neutral(model), constraints=cons, springs=cp.Springs(tuple(blocks)),
+    return PoseSpringModel(model=model, q0=pin.neutral(model), constraints=cons, springs=cp.Springs(tuple(blocks)),
                      block_groups=groups, platform_joint=platform_joint, lumped_idx=lumped_idx)
 
 
@@ -222,7 +225,7 @@ class PinDeflection:
         return self.group_parts
 
 
-def equivalent_wrench(sm: Spr3Model, ls: cp.LinearStatics, tau: np.ndarray) -> np.ndarray:
+def equivalent_wrench(sm: PoseSpringModel, ls: cp.LinearStatics, tau: np.ndarray) -> np.ndarray:
     """The wrench at P that loads the rigid-limb mechanism as the generalised load tau does:
     w = (J_f G)^-T G^T tau, G the velocity map from the six lumped coordinates (P joint, y_4 joint of each
     limb; all other springs locked) to all joints under the closures."""
@@ -237,7 +240,7 @@ def equivalent_wrench(sm: Spr3Model, ls: cp.LinearStatics, tau: np.ndarray) -> n
     return np.linalg.solve(Jp.T, G.T @ tau)
 
 
-def _platform_gravity(sm: Spr3Model) -> np.ndarray:
+def _platform_gravity(sm: PoseSpringModel) -> np.ndarray:
     return cp.partial_gravity(sm.model, sm.q0, [sm.platform_joint])
 
 
@@ -284,11 +287,26 @@ def pinocchio_deflect(params: Params, poses: object, wrench: object = None, *, s
     """The Pinocchio route (batched entry point): deflection of P at one pose (3,) or N poses (N, 3) under
     gravity and an external wrench at P in {R} (6,) or (N, 6), with the ``springs`` specification.
 
-    One linear constrained statics per pose (:mod:`spr3pin.compliance`); parts named as in
-    :func:`spr3pin.paper.deflect`: $t,E, $t,GP, $t,GL' (the response to the limbs' weight as the
-    equivalent wrench at P) and $t,GL'' (the rest of the limbs' weight response: zero for ``lumped``, the
-    distributed self-weight effect for ``component``).
+    ``"lumped"``: the URDF model built once (:mod:`spr3pin.lumped`, fast); ``"component"``: one model
+    built in code per pose (:func:`in_code_deflect`; its beam pieces depend on the limb length).
+    Parts named as in :func:`spr3pin.paper.deflect`: $t,E, $t,GP, $t,GL' (the response to the limbs'
+    weight as the equivalent wrench at P) and $t,GL'' (the rest of the limbs' weight response: zero for
+    ``lumped``, the distributed self-weight effect for ``component``).
     """
+    if springs not in SPRING_KINDS:
+        raise InputError(f"springs are one of {', '.join(SPRING_KINDS)}, not {springs!r}")
+    if springs == "lumped":
+        from . import lumped  # deferred: spr3pin.lumped returns this module's PinDeflection
+
+        return lumped.deflect(params, poses, wrench, kin=kin, progress=progress)
+    return in_code_deflect(params, poses, wrench, springs=springs, segments=segments, kin=kin, progress=progress)
+
+
+def in_code_deflect(params: Params, poses: object, wrench: object = None, *, springs: SpringKind = "lumped",
+                    segments: int = 20, kin: Kinematics | None = None, progress: bool = False) -> PinDeflection:
+    """The Pinocchio route on the per-pose models built in code (:func:`build`), one linear constrained
+    statics per pose (:func:`spr3pin.compliance.prepare`): the component route, and for ``"lumped"`` an
+    independent oracle of :mod:`spr3pin.lumped` (about 30 times slower)."""
     if kin is None:
         kin = inverse_kinematics(params, poses)
     n = kin.size
