@@ -25,6 +25,10 @@ stiffening or softening by the gravity preload); :func:`nonlinear_statics` solve
 Solution by the null-space method: Z spans ker Jc (SVD), dq = Z (Z^T K Z)^-1 Z^T tau, so the Cartesian
 compliance is C = J_f Z (Z^T K Z)^-1 Z^T J_f^T (symmetric positive semi-definite), and lam is the
 least-squares (minimum-norm, with redundant closures) solution of Jc^T lam = tau - K dq.
+
+When the spring joints are independent coordinates of the closed-loop mobility (all other joints free
+and fixed by the closures), :func:`coordinate_statics` solves the same statics for a batch of
+configurations in compliance form, without the per-configuration SVD and KKT solves (the fast path).
 """
 
 from __future__ import annotations
@@ -417,6 +421,15 @@ def coordinate_statics(Jc: np.ndarray, Jf: np.ndarray, idx: Sequence[int], C: np
     G = np.zeros((n, nv, k))
     G[:, list(idx)] = np.eye(k)
     G[:, other] = Go
+    if nc:
+        res = np.abs(Jc @ G).max(axis=(1, 2))
+        scale = np.abs(Jc).max(axis=(1, 2)) * np.abs(G).max(axis=(1, 2))
+        bad = ~(res <= 1e-9 * scale)
+        if np.any(bad):
+            raise MechanismError(
+                f"the spring joints {idx} are not independent coordinates of the mobility at {int(bad.sum())} of {n} "
+                "configuration(s): the closures restrict them (use compliance.prepare)"
+            )
     return CoordinateStatics(idx=idx, G=G, Jp=Jf @ G, C=C)
 
 

@@ -194,6 +194,17 @@ def seed(m: Spr3Model, kin: Kinematics, index: int = 0) -> np.ndarray:
     return q
 
 
+def _lstsq(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Least-squares solution of A x = b; a square regular A (the usual Newton step) by LU, which is
+    the same solution and several times cheaper than the SVD of ``np.linalg.lstsq``."""
+    if A.shape[0] == A.shape[1]:
+        try:
+            return np.linalg.solve(A, b)
+        except np.linalg.LinAlgError:
+            pass
+    return np.linalg.lstsq(A, b, rcond=None)[0]
+
+
 def _newton(m: Spr3Model, q: np.ndarray, free: np.ndarray, target: np.ndarray | None, tol: float, max_iter: int) -> tuple[np.ndarray, float, int]:
     """Newton on the closure residuals (and, if ``target`` is given, tool position = target) over the
     v indices ``free``; returns (q, final residual norm (inf), iterations)."""
@@ -216,7 +227,7 @@ def _newton(m: Spr3Model, q: np.ndarray, free: np.ndarray, target: np.ndarray | 
         if it == max_iter:
             break
         dv = np.zeros(m.nv)
-        dv[free] = -np.linalg.lstsq(J[:, free], r, rcond=None)[0]
+        dv[free] = -_lstsq(J[:, free], r)
         q = pin.integrate(m.model, q, dv)
     return q, err, max_iter
 

@@ -384,3 +384,51 @@ def test_contributions_on_serial_are_per_joint_deflections(ur5) -> None:
     J = ls.Jf
     np.testing.assert_allclose(parts["a"], J[:, :3] @ Ca @ J[:, :3].T @ w, rtol=1e-9, atol=1e-14)
     np.testing.assert_allclose(parts["b"], J[:, 3:] @ np.linalg.solve(Kb, J[:, 3:].T @ w), rtol=1e-9, atol=1e-14)
+
+
+# ---------------------------------------------------------------- coordinate statics (batched fast path)
+def test_coordinate_statics_on_serial_is_J_C_JT(ur5) -> None:
+    """No closures: G = I, C_x = J C J^T, also for a compliance with a rigid direction; twists as prepare's."""
+    model, q0 = ur5
+    rng = np.random.default_rng(4)
+    U, _ = np.linalg.qr(rng.normal(size=(6, 6)))
+    C = U @ np.diag([3e-4, 2e-4, 1e-4, 5e-5, 2e-5, 0.0]) @ U.T
+    data = model.createData()
+    J = cp.frame_jacobian(model, data, q0, model.getFrameId(_tool(model)))
+    st = cp.coordinate_statics(np.zeros((1, 0, 6)), J[None], range(6), C[None])
+    np.testing.assert_allclose(st.compliance[0], J @ C @ J.T, rtol=0, atol=1e-14 * np.abs(J @ C @ J.T).max())
+    ls = cp.prepare(model, q0, [], cp.Springs((cp.SpringBlock(tuple(range(6)), C, name="arm"),)), _tool(model))
+    tau = ls.gravity_load() + ls.wrench_load(rng.normal(size=6))
+    sol = ls.solve(tau)
+    f = st.forces(tau[None])
+    np.testing.assert_allclose(st.twist(f)[0], sol.twist, rtol=0, atol=1e-12 * np.abs(sol.twist).max())
+    np.testing.assert_allclose(f[0], sol.spring_forces["arm"], rtol=1e-10, atol=1e-12)
+
+
+@pytest.mark.parametrize("anchor", ["point", "frame"])
+def test_coordinate_statics_on_the_four_bar(anchor: str) -> None:
+    """One spring (on j1) on the 1-DOF four-bar with redundant closure rows (pinv path): as prepare, and the
+    equivalent wrench is refused (one coordinate, not six)."""
+    model, q0, cons = four_bar(anchor)
+    data = model.createData()
+    Jc = cp.closure_jacobian(model, data, q0, cons)
+    Jf = cp.frame_jacobian(model, data, q0, model.getFrameId("P"))
+    st = cp.coordinate_statics(Jc[None], Jf[None], [0], np.array([[[1.0 / 300.0]]]))
+    ls = cp.prepare(model, q0, cons, cp.Springs((cp.SpringBlock((0,), np.array([[300.0]]), "stiffness", "j1"),)), "P")
+    np.testing.assert_allclose(st.compliance[0], ls.compliance, rtol=0, atol=1e-12 * np.abs(ls.compliance).max())
+    tau = ls.gravity_load()
+    np.testing.assert_allclose(st.twist(st.forces(tau[None]))[0], ls.solve(tau).twist, rtol=0, atol=1e-12 * np.abs(ls.solve(tau).twist).max())
+    with pytest.raises(InputError):
+        st.equivalent_wrench(tau[None])
+
+
+def test_coordinate_statics_refuses_dependent_springs() -> None:
+    """Springs on all three joints of the four-bar are not independent coordinates of its one DOF."""
+    model, q0, cons = four_bar("point")
+    data = model.createData()
+    Jc = cp.closure_jacobian(model, data, q0, cons)
+    Jf = cp.frame_jacobian(model, data, q0, model.getFrameId("P"))
+    with pytest.raises(cp.MechanismError):
+        cp.coordinate_statics(Jc[None], Jf[None], [0, 1, 2], np.eye(3)[None] * 1e-3)
+    with pytest.raises(cp.MechanismError):  # no spring: the passive joints are not fixed
+        cp.coordinate_statics(Jc[None], Jf[None], [], np.zeros((1, 0, 0)))

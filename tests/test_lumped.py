@@ -1,0 +1,121 @@
+"""The lumped Pinocchio route on the URDF model (spr3pin.lumped) against the closed form and the in-code route."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from spr3pin import lumped, paper, springs
+from spr3pin import model as pm
+from spr3pin.kinematics import inverse_kinematics, jacobian
+from spr3pin.params import paper_params
+
+from .test_springs import random_poses, rel
+
+PARTS3 = ("external", "gravity_platform", "gravity_limbs_lumped")
+
+
+@pytest.fixture(scope="module")
+def batch():
+    p = paper_params()
+    poses = random_poses(20, seed=3)
+    kin = inverse_kinematics(p, poses)
+    w = np.random.default_rng(5).normal(size=(20, 6)) * np.array([200, 200, 200, 20, 20, 20])
+    return p, poses, kin, w
+
+
+def test_closed_form_over_200_poses_with_the_cutting_wrench() -> None:
+    """C, $t,E, $t,GP, $t,GL' to 1e-8 relative over 200 random workspace poses (the issue's cross-check)."""
+    p = paper_params()
+    poses = random_poses(200, seed=11)
+    kin = inverse_kinematics(p, poses)
+    d = paper.deflect(p, poses, paper.CUTTING_WRENCH, kin=kin)
+    e = lumped.deflect(p, poses, paper.CUTTING_WRENCH, kin=kin)
+    assert rel(e.compliance, d.compliance) < 1e-8
+    for part in PARTS3:
+        assert rel(e.parts[part], d.parts[part]) < 1e-8, part
+
+
+def test_agrees_with_the_in_code_route(batch) -> None:
+    """The independent oracle: per-pose models built in code (springs.in_code_deflect), every output."""
+    p, poses, kin, w = batch
+    e = lumped.deflect(p, poses, w, kin=kin)
+    o = springs.in_code_deflect(p, poses, w, springs="lumped", kin=kin)
+    assert rel(e.compliance, o.compliance) < 1e-10
+    assert rel(e.wrench_limbs, o.wrench_limbs) < 1e-10
+    for part in PARTS3:
+        scale = np.abs(o.parts[part]).max()
+        assert rel(e.parts[part], o.parts[part]) < 1e-10, part
+        for g in paper.GROUPS:
+            assert np.abs(e.group_parts[g][part] - o.group_parts[g][part]).max() < 1e-10 * scale, (g, part)
+        assert set(e.spring_parts) == set(o.spring_parts)
+        for b in o.spring_parts:
+            assert np.abs(e.spring_parts[b][part] - o.spring_parts[b][part]).max() < 1e-10 * scale, (b, part)
+    # rigid limbs: no distributed self-weight effect in either route
+    assert np.abs(e.parts["gravity_limbs_distributed"]).max() < 1e-12 * np.abs(e.gravity).max()
+
+
+def test_group_shares_sum_to_the_parts(batch) -> None:
+    p, poses, kin, w = batch
+    e = lumped.deflect(p, poses, w, kin=kin)
+    for part in PARTS3:
+        tot = sum(e.group_parts[g][part] for g in paper.GROUPS)
+        np.testing.assert_allclose(tot, e.parts[part], rtol=0, atol=1e-12 * np.abs(e.parts[part]).max())
+        tot = sum(e.spring_parts[b][part] for b in e.spring_parts)
+        np.testing.assert_allclose(tot, e.parts[part], rtol=0, atol=1e-12 * np.abs(e.parts[part]).max())
+
+
+def test_auxiliary_masses_do_no_work(batch) -> None:
+    """The S-joint links' 1e-3 kg at B_i load no joint: full g = platform group + limb group to round-off;
+    and the route with aux_mass = 0 gives the same numbers to 1e-10."""
+    p, poses, kin, w = batch
+    lm = lumped.build(p)
+    lin = lumped.linearise(lm, kin)
+    model = lm.robot.model
+    data = model.createData()
+    for k in range(kin.size):
+        g = np.array(pin.computeGeneralizedGravity(model, data, lin.q[k]))
+        assert np.abs(g - lin.g_platform[k] - lin.g_limbs[k]).max() < 1e-13 * np.abs(g).max()
+    e = lumped.deflect(p, poses, w, kin=kin)
+    e0 = lumped.deflect(p, poses, w, kin=kin, aux_mass=0.0)
+    assert rel(e0.compliance, e.compliance) < 1e-10
+    for part in PARTS3:
+        assert rel(e0.parts[part], e.parts[part]) < 1e-10, part
+    # the platform group weighs m_P, the limb group 3 m_L (Table 6)
+    m = p.mass
+    assert sum(lm.platform[0].inertias[j].mass for j in range(1, model.njoints)) == pytest.approx(m.m_P, rel=1e-12)
+    assert sum(lm.limbs[0].inertias[j].mass for j in range(1, model.njoints)) == pytest.approx(3 * m.m_L, rel=1e-12)
+
+
+def test_virtual_joints_along_y4_at_B(batch) -> None:
+    """At assembled poses: each limb<i>_y4 joint sits at B_i with its axis along s_5 = y_4, held at 0;
+    the closed-loop Jacobian of the six spring joints is the inverse of the paper's J (Eq. 13)."""
+    p, poses, kin, _ = batch
+    lm = lumped.build(p)
+    m = lm.robot
+    assert [f"limb{i}_y4" for i in (1, 2, 3)] == m.virtual
+    lin = lumped.linearise(lm, kin)
+    for k in (0, 7, 13):
+        q = lin.q[k]
+        assert np.abs(q[m.held[3:]]).max() == 0.0
+        pin.forwardKinematics(m.model, m.data, q)
+        for i in range(3):
+            M = m.data.oMi[m.model.getJointId(f"limb{i + 1}_y4")]
+            np.testing.assert_allclose(M.translation, kin.b[i], atol=1e-11)
+            np.testing.assert_allclose(M.rotation[:, 1], kin.s5[k, i], atol=1e-11)
+    from spr3pin import compliance as cp
+
+    st = cp.coordinate_statics(lin.Jc, lin.Jf, lm.spring_idx, np.broadcast_to(np.eye(6), (kin.size, 6, 6)))
+    order = [0, 2, 4, 1, 3, 5]  # [p1 y1 p2 y2 p3 y3] -> the paper's [P1 P2 P3 y1 y2 y3]
+    np.testing.assert_allclose(st.Jp[:, :, order] @ jacobian(kin), np.broadcast_to(np.eye(6), (kin.size, 6, 6)), atol=1e-10)
+
+
+def test_route_is_the_entry_point_and_builds_once() -> None:
+    p = paper_params()
+    lumped.build.cache_clear()
+    springs.pinocchio_deflect(p, [0.0, -0.2, 1.42])
+    springs.pinocchio_deflect(p, [[0.1, -0.2, 1.42], [0.0, -0.1, 1.4]])
+    info = lumped.build.cache_info()
+    assert info.misses == 1 and info.hits == 1
+
