@@ -1,6 +1,6 @@
 """The paper's Table 8 (semi-analytic against FEA; garbled in our copy) regenerated: dy and dz of P under the
 weight of the platform, of the limbs and of both, at configurations (1) and (2), by the semi-analytic route
-(spr3pin.paper), the Pinocchio component route (spr3pin.compliance, where built) and the FE frame model
+(spr3pin.paper), the Pinocchio component route (spr3pin.springs, component springs) and the FE frame model
 (spr3pin.fe), with the differences in percent; then the full 6-component twists and the named differences.
 
     python scripts/table8.py                  # print the markdown
@@ -22,40 +22,33 @@ from spr3pin.fe import DIFFERENCES, compare
 from spr3pin.io import write_json_atomic, write_text_atomic
 from spr3pin.params import Params, paper_params
 from spr3pin.reproduce import PAPER_SCALE, configurations
+from spr3pin.springs import pinocchio_deflect
 
 BEGIN, END = "<!-- table8:begin -->", "<!-- table8:end -->"
 PARTS = ("gravity", "gravity_platform", "gravity_limbs")
 SYMBOL = {"gravity": "$t,G", "gravity_platform": "$t,GP", "gravity_limbs": "$t,GL"}
 COMP = ("dx (mm)", "dy (mm)", "dz (mm)", "dthx (1e-4 rad)", "dthy (1e-4 rad)", "dthz (1e-4 rad)")
-NA = "n/a (not built yet)"
+#: Beam segments per limb body of the component route (the convergence table of docs/compliance_tables.md).
+SEGMENTS = 20
 #: Relative differences below this are round-off (measured 1e-10 on this machine) and printed as a bound.
 ROUNDOFF = 1e-8
 #: The only Table 8 number that survives in our copy: semi-analytic $t,G(2) at configuration (1), mm.
 PAPER_T8 = {("1", "gravity", 1): -0.328}
 
 
-def component_route(params: Params, pose: np.ndarray) -> tuple[dict[str, np.ndarray] | None, str]:
-    """The Pinocchio component route's gravity twists, if ``spr3pin.compliance`` provides
-    ``deflect(params, pose)`` with ``.parts["gravity_platform"]``, ``.gravity_limbs`` and ``.gravity``
-    (the interface of spr3pin.paper.Deflection); otherwise (None, why)."""
-    try:
-        from spr3pin import compliance  # noqa: PLC0415
-    except ImportError:
-        return None, NA
-    fn = getattr(compliance, "deflect", None)
-    if fn is None:
-        return None, NA
-    d = fn(params, pose)
+def component_route(params: Params, pose: np.ndarray) -> dict[str, np.ndarray]:
+    """The gravity twists of the Pinocchio component route (spr3pin.springs.pinocchio_deflect with
+    springs="component", SEGMENTS beam pieces per limb body; its limbs carry their own distributed weight)."""
+    d = pinocchio_deflect(params, pose, None, springs="component", segments=SEGMENTS)
     parts = {"gravity_platform": d.parts["gravity_platform"], "gravity_limbs": d.gravity_limbs, "gravity": d.gravity}
-    return {k: np.asarray(v, float).reshape(-1, 6)[0] for k, v in parts.items()}, "Pinocchio component route"
+    return {k: np.asarray(v, float).reshape(-1, 6)[0] for k, v in parts.items()}
 
 
 def compute(params: Params) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for key, pose in configurations(params).items():
         rec = compare(params, pose)
-        comp, note = component_route(params, pose)
-        out[key] = {"pose": pose, "record": rec, "component": comp, "component_note": note}
+        out[key] = {"pose": pose, "record": rec, "component": component_route(params, pose)}
     return out
 
 
@@ -108,14 +101,11 @@ def markdown(res: dict[str, Any], chk: dict[str, Any]) -> str:
         semi, fe_t, comp = rec["closed_form"], rec["fe"], c["component"]
         name = f"({key}) r = ({', '.join(f'{v:g}' for v in c['pose'])}) m"
         L.append(f"| {name} | semi-analytic | " + " | ".join(f"{semi[p][i] * 1e3:.5g}" for p, i in cols) + " |")
-        if comp is None:
-            L.append("| | component route | " + " | ".join(c["component_note"] for _ in cols) + " |")
-        else:
-            L.append("| | component route | " + " | ".join(f"{comp[p][i] * 1e3:.5g}" for p, i in cols) + " |")
+        L.append(f"| | component route (N = {SEGMENTS}) | " + " | ".join(f"{comp[p][i] * 1e3:.5g}" for p, i in cols) + " |")
         L.append("| | FE (OpenSees) | " + " | ".join(f"{fe_t[p][i] * 1e3:.5g}" for p, i in cols) + " |")
         L.append("| | FE vs semi-analytic | " + " | ".join(_pct(fe_t[p][i], semi[p][i]) for p, i in cols) + " |")
-        if comp is not None:
-            L.append("| | component vs semi-analytic | " + " | ".join(_pct(comp[p][i], semi[p][i]) for p, i in cols) + " |")
+        L.append("| | component vs semi-analytic | " + " | ".join(_pct(comp[p][i], semi[p][i]) for p, i in cols) + " |")
+        L.append("| | component vs FE | " + " | ".join(_pct(comp[p][i], fe_t[p][i]) for p, i in cols) + " |")
         paper = [f"{PAPER_T8[(key, p, i)]:g}" if (key, p, i) in PAPER_T8 else "" for p, i in cols]
         if any(paper):
             L.append("| | paper (surviving) | " + " | ".join(paper) + " |")
@@ -127,14 +117,10 @@ def markdown(res: dict[str, Any], chk: dict[str, Any]) -> str:
     for key, c in res.items():
         rec = c["record"]
         for p in PARTS:
-            routes = [("semi-analytic", rec["closed_form"][p]), ("FE", rec["fe"][p])]
-            if c["component"] is not None:
-                routes.insert(1, ("component", c["component"][p]))
+            routes = [("semi-analytic", rec["closed_form"][p]), ("component", c["component"][p]), ("FE", rec["fe"][p])]
             for k, (route, t) in enumerate(routes):
                 L.append(f"| {f'({key})' if p == PARTS[0] and k == 0 else ''} | {SYMBOL[p] if k == 0 else ''} | {route} | "
                          + " | ".join(f"{v:.5g}" for v in t * PAPER_SCALE) + " |")
-            if c["component"] is None and p == PARTS[0]:
-                L.append("| | | component | " + " | ".join(NA for _ in range(6)) + " |")
     L.append("")
     L.append("FE minus semi-analytic under the limbs' weight, split into the named modelling differences "
              "(mm and 1e-4 rad); *left* is what remains after them:")

@@ -1,0 +1,94 @@
+"""Speed of the Pinocchio routes against the closed form, single-threaded, measured in one run.
+
+    python scripts/bench_pinocchio.py [--poses 2000] [--old-poses 100] [--component-poses 10] [--repeat 3] [--json PATH]
+
+Routes (random workspace poses, cutting wrench, gravity; every route returns all parts, C and the group
+shares):
+* pinocchio lumped (URDF): spr3pin.springs.pinocchio_deflect(springs="lumped") -> spr3pin.lumped, the URDF
+  model built once (its one-off build time is printed separately, the rate is with the model built);
+* pinocchio lumped (in code): spr3pin.springs.in_code_deflect(springs="lumped"), a model per pose;
+* pinocchio component: pinocchio_deflect(springs="component", segments=N), a model per pose;
+* closed form, batched: spr3pin.paper.deflect on all poses at once; and a plain per-pose loop of it.
+Each rate is the best of --repeat runs (the machine is shared). BLAS threads are pinned to 1.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import platform  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from spr3pin import lumped, paper, springs  # noqa: E402
+from spr3pin.crosscheck import random_workspace_poses  # noqa: E402
+from spr3pin.io import write_text_atomic  # noqa: E402
+from spr3pin.kinematics import inverse_kinematics  # noqa: E402
+from spr3pin.params import paper_params  # noqa: E402
+
+
+def rate(fn, n: int, repeat: int) -> float:
+    """Best poses/s of ``fn()`` (which evaluates n poses) over ``repeat`` runs."""
+    best = np.inf
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+    return n / best
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--poses", type=int, default=2000, help="poses for the URDF lumped route and the closed form")
+    ap.add_argument("--old-poses", type=int, default=100, help="poses for the in-code lumped route")
+    ap.add_argument("--component-poses", type=int, default=10, help="poses for the component route")
+    ap.add_argument("--segments", type=int, default=20, help="beam segments of the component route")
+    ap.add_argument("--closed-poses", type=int, default=100_000, help="poses for the batched closed form")
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--json", type=Path, help="also write the numbers as JSON")
+    a = ap.parse_args()
+    p = paper_params()
+    w = paper.CUTTING_WRENCH
+    poses = random_workspace_poses(p, max(a.poses, a.closed_poses), 0)
+    pl = poses[: a.poses]
+    kin = inverse_kinematics(p, pl)
+
+    lumped.build.cache_clear()
+    t = time.perf_counter()
+    lumped.build(p)
+    build_s = time.perf_counter() - t
+    springs.pinocchio_deflect(p, pl[:5], w)  # warm-up (imports, first calls)
+    res = {
+        "pinocchio lumped (URDF, built once)": rate(lambda: springs.pinocchio_deflect(p, pl, w, kin=kin), a.poses, a.repeat),
+        "pinocchio lumped (URDF, incl. IK)": rate(lambda: springs.pinocchio_deflect(p, pl, w), a.poses, a.repeat),
+        "pinocchio lumped (in code, per pose)": rate(
+            lambda: springs.in_code_deflect(p, pl[: a.old_poses], w, springs="lumped"), a.old_poses, a.repeat),
+        f"pinocchio component (N = {a.segments}, per pose)": rate(
+            lambda: springs.pinocchio_deflect(p, pl[: a.component_poses], w, springs="component", segments=a.segments),
+            a.component_poses, max(1, a.repeat - 1)),
+        "closed form, batched": rate(lambda: paper.deflect(p, poses[: a.closed_poses], w), a.closed_poses, a.repeat),
+        "closed form, per-pose loop": rate(lambda: [paper.deflect(p, x, w) for x in pl[: a.old_poses]], a.old_poses, a.repeat),
+    }
+    loop = res["closed form, per-pose loop"]
+    print(f"spr3pin Pinocchio routes, one thread ({platform.processor() or platform.machine()}, "
+          f"best of {a.repeat}); URDF model build: {build_s * 1e3:.1f} ms (once per parameter set)")
+    print(f"  {'route':<44s} {'poses/s':>12s} {'x per-pose closed form':>24s}")
+    for k, v in res.items():
+        print(f"  {k:<44s} {v:>12.1f} {v / loop:>24.2f}")
+    new, old = res["pinocchio lumped (URDF, built once)"], res["pinocchio lumped (in code, per pose)"]
+    print(f"  URDF lumped / in-code lumped: {new / old:.1f} x; issue 5 target >= 2000 poses/s: "
+          f"{'met' if new >= 2000 else 'NOT met'}")
+    if a.json:
+        write_text_atomic(a.json, json.dumps({"poses_per_second": res, "build_seconds": build_s, "args": vars(a) | {"json": str(a.json)}}, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
