@@ -2,8 +2,9 @@
 
 API (stable; the compliance layer builds on it)
 
-* :func:`build` (from the parameters, in memory, optionally with extra joints) or :func:`load` (from
-  ``spr3.urdf`` + ``spr3.closures.yaml``) -> :class:`Spr3Model`.
+* :func:`build` (from the parameters, in memory, optionally with extra joints), :func:`from_robot` (from
+  a :class:`spr3pin.urdf.Robot`) or :func:`load` (from ``spr3.urdf`` + ``spr3.closures.yaml``) ->
+  :class:`Spr3Model`.
 * :func:`closure_residual`, :func:`closure_jacobian`: the stacked 6D residuals r(q) of the closures
   (``log6`` of the relative placement of each frame pair, [linear; angular]) and dr/dv (6k x nv).
 * :func:`seed` (joint values of the closed-form IK), :func:`assemble` (from a platform position P,
@@ -121,7 +122,12 @@ def build(params: Params | None = None, **kw) -> Spr3Model:
     """The model generated in memory from the parameters (keywords of :func:`spr3pin.urdf.build_robot`:
     ``aux_mass``, ``aux_inertia``, ``extra``)."""
     params = params or paper_params()
-    robot = urdf_mod.build_robot(params, **kw)
+    return from_robot(urdf_mod.build_robot(params, **kw), params)
+
+
+def from_robot(robot: urdf_mod.Robot, params: Params) -> Spr3Model:
+    """The model of a :class:`spr3pin.urdf.Robot` (e.g. one whose inertials the caller edited), through its
+    URDF text and closure declaration; ``params`` are those it was generated with."""
     model = pin.buildModelFromXML(urdf_mod.urdf_text(robot))
     return _from_model(model, yaml.safe_load(urdf_mod.closures_text(robot)), params)
 

@@ -1,10 +1,11 @@
 """The two spring specifications of the 3-SPR on a Pinocchio model, and the batched Pinocchio route.
 
-:func:`pinocchio_deflect` runs the lumped springs on the URDF model built once (:mod:`spr3pin.lumped`).
-The component route (and, as an independent oracle, the lumped one: :func:`in_code_deflect`) builds the
-model of one pose in code (``pin.Model.addJoint``, :class:`PoseSpringModel`) from the assembled geometry
-of that pose, so that q0 = 0 is the assembled configuration: world frame {R}, gravity -g y (the paper's
-y points up).
+:func:`pinocchio_deflect` runs the springs on the URDF model: the lumped ones on the model built once
+(:mod:`spr3pin.lumped`), the component ones with the virtual joints and the per-pose beam inserted by
+the URDF generator (:mod:`spr3pin.component`). This module also builds the same models *in code*
+(:func:`build`, :func:`in_code_deflect`: the independent oracle of both): the model of one pose from
+``pin.Model.addJoint`` (:class:`PoseSpringModel`) with the assembled geometry of that pose, so that
+q0 = 0 is the assembled configuration: world frame {R}, gravity -g y (the paper's y points up).
 Per limb i the chain runs base -> S joint at B_i (revolutes about s1, s2, s3 with the body frames
 {R_j,i} of ``paper.s_joint_frames``) -> spring joints at B_i -> limb body -> R joint at A_i (about s5).
 Limb 1 carries the platform (mass m_P at G0, frame ``"P"`` at the tool point with the platform
@@ -247,7 +248,12 @@ def _platform_gravity(sm: PoseSpringModel) -> np.ndarray:
 def deflect_one(params: Params, kin: Kinematics, idx: int, wrench: np.ndarray, kind: SpringKind = "lumped",
                 segments: int = 20) -> dict:
     """All parts, the compliance and the per-spring shares of pose ``idx`` (see :func:`pinocchio_deflect`)."""
-    sm = build(params, kin, idx, kind, segments)
+    return pose_statics(build(params, kin, idx, kind, segments), wrench)
+
+
+def pose_statics(sm: PoseSpringModel, wrench: np.ndarray) -> dict:
+    """All parts, the compliance and the per-spring shares of the model of one pose under gravity and the
+    wrench at P (linear constrained statics, :func:`spr3pin.compliance.prepare`)."""
     ls = cp.prepare(sm.model, sm.q0, sm.constraints, sm.springs, sm.frame)
     g_all = np.array(pin.computeGeneralizedGravity(sm.model, sm.model.createData(), sm.q0))
     g_p = _platform_gravity(sm)
@@ -287,26 +293,33 @@ def pinocchio_deflect(params: Params, poses: object, wrench: object = None, *, s
     """The Pinocchio route (batched entry point): deflection of P at one pose (3,) or N poses (N, 3) under
     gravity and an external wrench at P in {R} (6,) or (N, 6), with the ``springs`` specification.
 
-    ``"lumped"``: the URDF model built once (:mod:`spr3pin.lumped`, fast); ``"component"``: one model
-    built in code per pose (:func:`in_code_deflect`; its beam pieces depend on the limb length).
+    ``"lumped"``: the URDF model built once (:mod:`spr3pin.lumped`, fast); ``"component"``: the URDF
+    model with the component springs' virtual joints and, per pose, the limb-body beam pieces
+    (:mod:`spr3pin.component`; they depend on the limb length). :func:`in_code_deflect` is the
+    independent route on models built in code.
     Parts named as in :func:`spr3pin.paper.deflect`: $t,E, $t,GP, $t,GL' (the response to the limbs'
     weight as the equivalent wrench at P) and $t,GL'' (the rest of the limbs' weight response: zero for
     ``lumped``, the distributed self-weight effect for ``component``).
     """
     if springs not in SPRING_KINDS:
         raise InputError(f"springs are one of {', '.join(SPRING_KINDS)}, not {springs!r}")
+    if segments < 1:
+        raise InputError(f"the limb beam needs at least one segment, not {segments}")
+    # deferred imports: both modules build on this one's PoseSpringModel / PinDeflection
     if springs == "lumped":
-        from . import lumped  # deferred: spr3pin.lumped returns this module's PinDeflection
+        from . import lumped
 
         return lumped.deflect(params, poses, wrench, kin=kin, progress=progress)
-    return in_code_deflect(params, poses, wrench, springs=springs, segments=segments, kin=kin, progress=progress)
+    from . import component
+
+    return component.deflect(params, poses, wrench, segments=segments, kin=kin, progress=progress)
 
 
 def in_code_deflect(params: Params, poses: object, wrench: object = None, *, springs: SpringKind = "lumped",
                     segments: int = 20, kin: Kinematics | None = None, progress: bool = False) -> PinDeflection:
     """The Pinocchio route on the per-pose models built in code (:func:`build`), one linear constrained
-    statics per pose (:func:`spr3pin.compliance.prepare`): the component route, and for ``"lumped"`` an
-    independent oracle of :mod:`spr3pin.lumped` (about 30 times slower)."""
+    statics per pose (:func:`spr3pin.compliance.prepare`): the independent oracle of :mod:`spr3pin.lumped`
+    (about 40 times slower) and of :mod:`spr3pin.component`."""
     if kin is None:
         kin = inverse_kinematics(params, poses)
     n = kin.size
@@ -316,7 +329,11 @@ def in_code_deflect(params: Params, poses: object, wrench: object = None, *, spr
         from tqdm import tqdm
 
         it = tqdm(it, desc=f"pinocchio ({springs})", unit="pose", leave=False)
-    recs = [deflect_one(params, kin, k, wE[k], springs, segments) for k in it]
+    return collect(kin, springs, [deflect_one(params, kin, k, wE[k], springs, segments) for k in it])
+
+
+def collect(kin: Kinematics, springs: str, recs: list[dict]) -> PinDeflection:
+    """The :class:`PinDeflection` of the per-pose records of :func:`pose_statics`."""
     parts = {p: np.array([r["parts"][p] for r in recs]) for p in PARTS}
     group_parts = {g: {p: np.array([r["group_parts"][g][p] for r in recs]) for p in PARTS} for g in GROUPS}
     spring_parts = {b: {p: np.array([r["spring_parts"][b][p] for r in recs]) for p in PARTS} for b in recs[0]["spring_parts"]}
