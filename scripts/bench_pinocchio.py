@@ -7,7 +7,8 @@ shares):
 * pinocchio lumped (URDF): spr3pin.springs.pinocchio_deflect(springs="lumped") -> spr3pin.lumped, the URDF
   model built once (its one-off build time is printed separately, the rate is with the model built);
 * pinocchio lumped (in code): spr3pin.springs.in_code_deflect(springs="lumped"), a model per pose;
-* pinocchio component: pinocchio_deflect(springs="component", segments=N), a model per pose;
+* pinocchio component: pinocchio_deflect(springs="component", segments=N) (spr3pin.component, the URDF tree
+  generated per pose for its beam) and in_code_deflect(springs="component"), a model per pose each;
 * closed form, batched: spr3pin.paper.deflect on all poses at once; and a plain per-pose loop of it.
 Each rate is the best of --repeat runs (the machine is shared). BLAS threads are pinned to 1.
 """
@@ -70,8 +71,11 @@ def main() -> int:
         "pinocchio lumped (URDF, incl. IK)": rate(lambda: springs.pinocchio_deflect(p, pl, w), a.poses, a.repeat),
         "pinocchio lumped (in code, per pose)": rate(
             lambda: springs.in_code_deflect(p, pl[: a.old_poses], w, springs="lumped"), a.old_poses, a.repeat),
-        f"pinocchio component (N = {a.segments}, per pose)": rate(
+        f"pinocchio component (URDF, N = {a.segments})": rate(
             lambda: springs.pinocchio_deflect(p, pl[: a.component_poses], w, springs="component", segments=a.segments),
+            a.component_poses, max(1, a.repeat - 1)),
+        f"pinocchio component (in code, N = {a.segments})": rate(
+            lambda: springs.in_code_deflect(p, pl[: a.component_poses], w, springs="component", segments=a.segments),
             a.component_poses, max(1, a.repeat - 1)),
         "closed form, batched": rate(lambda: paper.deflect(p, poses[: a.closed_poses], w), a.closed_poses, a.repeat),
         "closed form, per-pose loop": rate(lambda: [paper.deflect(p, x, w) for x in pl[: a.old_poses]], a.old_poses, a.repeat),
@@ -81,7 +85,7 @@ def main() -> int:
           f"best of {a.repeat}); URDF model build: {build_s * 1e3:.1f} ms (once per parameter set)")
     print(f"  {'route':<44s} {'poses/s':>12s} {'x per-pose closed form':>24s}")
     for k, v in res.items():
-        print(f"  {k:<44s} {v:>12.1f} {v / loop:>24.2f}")
+        print(f"  {k:<44s} {v:>12.1f} {v / loop:>24.3g}")
     new, old = res["pinocchio lumped (URDF, built once)"], res["pinocchio lumped (in code, per pose)"]
     print(f"  URDF lumped / in-code lumped: {new / old:.1f} x; issue 5 target >= 2000 poses/s: "
           f"{'met' if new >= 2000 else 'NOT met'}")

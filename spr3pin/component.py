@@ -21,6 +21,8 @@ the statics is that of the in-code route (:func:`spr3pin.springs.pose_statics`),
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from . import compliance as cp
@@ -40,19 +42,19 @@ def _prismatic(name: str, axis, xyz=(0.0, 0.0, 0.0)) -> urdf.ExtraJoint:
     return urdf.ExtraJoint(name, "prismatic", tuple(float(a) for a in axis), xyz=tuple(float(v) for v in xyz), inertial=_MASSLESS)
 
 
-def extra_joints(params: Params, kin: Kinematics, idx: int, segments: int) -> list:
-    """The ``extra`` argument of :func:`spr3pin.urdf.build_robot` for pose ``idx`` of ``kin`` (module docstring)."""
-    ref = inverse_kinematics(params, urdf.reference_pose(params))
-    q_ref = ref.q[0]
-    settled = params.replace(readings__s_joint_frames="settled")
-    Fr, Fs = s_joint_frames(params, kin)[idx], s_joint_frames(settled, kin)[idx]  # (limb, j, 3, 3)
-    m = params.mass
-    L, q = 2.0 * m.l_L, kin.q[idx]
-    rho = m.m_L / L
+def spring_joints(params: Params, kin: Kinematics | None = None, idx: int = 0) -> list:
+    """The ``extra`` argument of :func:`spr3pin.urdf.build_robot` for the S, P and R joints' springs (module
+    docstring). Pose independent in the settled reading (``kin`` unused); with another reading of
+    ``readings.s_joint_frames`` the S springs' axes in the link frames are those of pose ``idx`` of ``kin``."""
+    q_ref = inverse_kinematics(params, urdf.reference_pose(params)).q[0]
+    settled = params.readings.s_joint_frames == "settled"
+    if not settled:
+        Fr = s_joint_frames(params, kin)[idx]  # (limb, j, 3, 3)
+        Fs = s_joint_frames(params.replace(readings__s_joint_frames="settled"), kin)[idx]
     out = []
     for k, i in enumerate(urdf.LIMBS):
         for j in range(3):
-            axes = Fs[k, j].T @ Fr[k, j]  # the reading's axes in the link frame {R_j,i} (identity when settled)
+            axes = np.eye(3) if settled else Fs[k, j].T @ Fr[k, j]  # the reading's axes in the link frame {R_j,i}
             out.append((urdf.joint_name(i, f"s{j + 1}"), "after",
                         [_prismatic(f"limb{i}_S{j + 1}_t{a}", axes[:, n]) for n, a in enumerate("xyz")]))
         at_b = (0.0, 0.0, -float(q_ref[k]))
@@ -61,16 +63,43 @@ def extra_joints(params: Params, kin: Kinematics, idx: int, segments: int) -> li
         out.append((urdf.joint_name(i, "r"), "before",
                     [_prismatic(f"limb{i}_R_ty", _AXES["y"]), _prismatic(f"limb{i}_R_tz", _AXES["z"]),
                      urdf.ExtraJoint(f"limb{i}_R_rx", "revolute", _AXES["x"], inertial=_MASSLESS)]))
-        h = q[k] / segments
-        xi = (np.arange(segments, 0, -1) - 0.5) * h  # from the B end towards A
-        bends = []
-        for n in range(segments):
-            a, b = (xi[n + 1] if n + 1 < segments else 0.0), xi[n]
-            com = (m.t, 0.0, -(0.5 * (a + b) - xi[n]))  # in the hinge's frame ({R5} axes at A - xi s4)
-            bends.append(urdf.ExtraJoint(f"limb{i}_bend{n + 1}", "revolute", _AXES["x"], xyz=(0.0, 0.0, -float(xi[n])),
-                                         inertial=urdf.Inertial.point(rho * (b - a), com, 1e-6)))
-        out.append((f"limb{i}_R_ty", "before", bends))
     return out
+
+
+def beam_joints(params: Params, limb: int, q: float, segments: int) -> list[urdf.ExtraJoint]:
+    """The N bending revolutes of limb ``limb`` (length q) with their pieces of the limb mass, B end first,
+    to insert before ``limb<i>_R_ty`` (location frame {R5,i} at A_i; joint k at xyz = (0, 0, -xi_k))."""
+    m = params.mass
+    rho = m.m_L / (2.0 * m.l_L)
+    xi = (np.arange(segments, 0, -1) - 0.5) * q / segments  # from the B end towards A
+    out = []
+    for n in range(segments):
+        a, b = (xi[n + 1] if n + 1 < segments else 0.0), xi[n]
+        com = (m.t, 0.0, -(0.5 * (a + b) - xi[n]))  # in the hinge's frame ({R5} axes at A - xi s4)
+        out.append(urdf.ExtraJoint(f"limb{limb}_bend{n + 1}", "revolute", _AXES["x"], xyz=(0.0, 0.0, -float(xi[n])),
+                                   inertial=urdf.Inertial.point(rho * (b - a), com, 1e-6)))
+    return out
+
+
+@lru_cache(maxsize=8)
+def _spring_robot(params: Params) -> urdf.Robot:
+    """The tree with the S, P and R springs' joints (settled reading), cached; never modified in place."""
+    return urdf.build_robot(params, aux_mass=0.0, extra=spring_joints(params))
+
+
+def robot(params: Params, kin: Kinematics, idx: int, segments: int) -> urdf.Robot:
+    """The tree of pose ``idx``: the spring joints, the beams of its limb lengths and the limb bodies'
+    B-end pieces of mass."""
+    if params.readings.s_joint_frames == "settled":
+        r = _spring_robot(params)
+    else:
+        r = urdf.build_robot(params, aux_mass=0.0, extra=spring_joints(params, kin, idx))
+    q = kin.q[idx]
+    for k, i in enumerate(urdf.LIMBS):
+        r = urdf.insert_joints(r, f"limb{i}_R_ty", "before", beam_joints(params, i, float(q[k]), segments), aux_mass=0.0)
+    for k, i in enumerate(urdf.LIMBS):
+        r.links[f"limb{i}_body"].inertial = _limb_body_inertial(params, float(q[k]), segments)  # r is a copy
+    return r
 
 
 def _limb_body_inertial(params: Params, q: float, segments: int) -> urdf.Inertial:
@@ -87,11 +116,8 @@ def build(params: Params, kin: Kinematics, idx: int = 0, segments: int = 20) -> 
     :class:`spr3pin.springs.PoseSpringModel` (the same block names and groups as the in-code route)."""
     if segments < 1:
         raise InputError(f"the limb beam needs at least one segment, not {segments}")
-    robot = urdf.build_robot(params, aux_mass=0.0, extra=extra_joints(params, kin, idx, segments))
+    m = pm.from_robot(robot(params, kin, idx, segments), params)
     q = kin.q[idx]
-    for k, i in enumerate(urdf.LIMBS):
-        robot.links[f"limb{i}_body"].inertial = _limb_body_inertial(params, float(q[k]), segments)
-    m = pm.from_robot(robot, params)
     model = m.model
     q0 = pm.assemble(m, kin.r[idx], pm.seed(m, kin, idx))
     c = params.compliance

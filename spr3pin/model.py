@@ -42,6 +42,8 @@ from .errors import InputError, ParameterError, ReachError
 from .kinematics import Kinematics, inverse_kinematics
 from .params import Params, paper_params
 
+#: libyaml's safe loader where available (same result as yaml.safe_load, ten times faster)
+_SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 #: Newton stops when the largest residual component is below this (m and rad).
 TOL = 1e-12
 MAX_ITER = 30
@@ -129,7 +131,7 @@ def from_robot(robot: urdf_mod.Robot, params: Params) -> Spr3Model:
     """The model of a :class:`spr3pin.urdf.Robot` (e.g. one whose inertials the caller edited), through its
     URDF text and closure declaration; ``params`` are those it was generated with."""
     model = pin.buildModelFromXML(urdf_mod.urdf_text(robot))
-    return _from_model(model, yaml.safe_load(urdf_mod.closures_text(robot)), params)
+    return _from_model(model, yaml.load(urdf_mod.closures_text(robot), Loader=_SAFE_LOADER), params)
 
 
 def load(urdf_path: str | Path, closures_path: str | Path | None = None, params: Params | None = None) -> Spr3Model:
