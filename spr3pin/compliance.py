@@ -186,10 +186,11 @@ def partial_model(model: pin.Model, joints: Sequence[int]) -> pin.Model:
     return m
 
 
-def partial_gravity(model: pin.Model, q: np.ndarray, joints: Sequence[int]) -> np.ndarray:
-    """Generalised gravity g(q) of the bodies attached to ``joints`` only (the others made massless)."""
+def partial_gravity(model: pin.Model, q: np.ndarray, joints: Sequence[int], data: pin.Data | None = None) -> np.ndarray:
+    """Generalised gravity g(q) of the bodies attached to ``joints`` only (the others made massless);
+    ``data``: a Data of ``model`` to work in (creating one is the costly part for large models)."""
     m = partial_model(model, joints)
-    return np.array(pin.computeGeneralizedGravity(m, m.createData(), q))
+    return np.array(pin.computeGeneralizedGravity(m, m.createData() if data is None else data, q))
 
 
 @dataclass(frozen=True)
@@ -230,6 +231,7 @@ class LinearStatics:
     Z: np.ndarray  # (nv, nz) basis of ker Jc
     _chol: Any = field(repr=False)
     _splits: tuple = field(default=(), repr=False)  # SpringBlock.split() of each block
+    data: Any = field(default=None, repr=False)  # the pin.Data it was prepared with (reused for the loads)
 
     def solve(self, tau: np.ndarray) -> StaticsSolution:
         """The deflection under the generalised load tau (nv,)."""
@@ -256,7 +258,8 @@ class LinearStatics:
     def gravity_load(self, gravity_scale: float = 1.0) -> np.ndarray:
         """tau_g = -g(q0) (scaled), the generalised force of gravity."""
         m = self.model
-        return -gravity_scale * np.array(pin.computeGeneralizedGravity(m, m.createData(), self.q0))
+        data = m.createData() if self.data is None else self.data
+        return -gravity_scale * np.array(pin.computeGeneralizedGravity(m, data, self.q0))
 
     def wrench_load(self, wrench: np.ndarray) -> np.ndarray:
         """tau_w = J_f^T w, w = [F; M about the frame origin] in world axes."""
@@ -302,13 +305,14 @@ class LinearStatics:
 
 
 def prepare(model: pin.Model, q0: np.ndarray, constraints: Sequence[Any], springs: Springs, frame: int | str,
-            rtol: float = 1e-10) -> LinearStatics:
-    """Build the linear statics at q0 (see the module docstring); MechanismError if Z^T K Z is singular."""
+            rtol: float = 1e-10, data: pin.Data | None = None) -> LinearStatics:
+    """Build the linear statics at q0 (see the module docstring); MechanismError if Z^T K Z is singular.
+    ``data``: a Data of ``model`` to work in (default: a new one)."""
     q0 = np.asarray(q0, dtype=float)
     if q0.shape != (model.nq,):
         raise InputError(f"q0 has shape {q0.shape}, the model has nq = {model.nq}")
     fid = frame_id(model, frame)
-    data = model.createData()
+    data = model.createData() if data is None else data
     K, R = springs.assemble(model.nv)
     Jcl = closure_jacobian(model, data, q0, constraints)
     Jc = np.vstack([Jcl, R])
@@ -327,7 +331,7 @@ def prepare(model: pin.Model, q0: np.ndarray, constraints: Sequence[Any], spring
     else:
         chol = (np.zeros((0, 0)), False)
     return LinearStatics(model=model, q0=q0, springs=springs, frame=fid, K=K, Jc=Jc, n_closure_rows=Jcl.shape[0],
-                         Jf=Jf, Z=Z, _chol=chol, _splits=tuple(b.split() for b in springs.blocks))
+                         Jf=Jf, Z=Z, _chol=chol, _splits=tuple(b.split() for b in springs.blocks), data=data)
 
 
 def linear_statics(model: pin.Model, q0: np.ndarray, constraints: Sequence[Any], springs: Springs, frame: int | str,

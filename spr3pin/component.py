@@ -145,7 +145,7 @@ def build(params: Params, kin: Kinematics, idx: int = 0, segments: int = 20) -> 
     lumped_idx = [m.idx_v(n) for i in urdf.LIMBS for n in (urdf.joint_name(i, "p"), f"limb{i}_y4")]
     return PoseSpringModel(model=model, q0=q0, constraints=m.constraints, springs=cp.Springs(tuple(blocks)),
                            block_groups=groups, platform_joint=model.getJointId(urdf.joint_name(1, "r")),
-                           lumped_idx=lumped_idx, frame=urdf.TOOL_FRAME)
+                           lumped_idx=lumped_idx, frame=urdf.TOOL_FRAME, data=m.data)
 
 
 def deflect(params: Params, poses: object = None, wrench: object = None, *, segments: int = 20,

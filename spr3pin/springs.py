@@ -62,6 +62,7 @@ class PoseSpringModel:
     platform_joint: int
     lumped_idx: list[int]  # velocity indices of [P joint, y_4 joint] of each limb (6)
     frame: str = "P"
+    data: pin.Data | None = None  # a Data of the model to reuse (creating one costs ~10-30 ms at nv ~ 120)
 
 
 class _Chain:
@@ -241,8 +242,8 @@ def equivalent_wrench(sm: PoseSpringModel, ls: cp.LinearStatics, tau: np.ndarray
     return np.linalg.solve(Jp.T, G.T @ tau)
 
 
-def _platform_gravity(sm: PoseSpringModel) -> np.ndarray:
-    return cp.partial_gravity(sm.model, sm.q0, [sm.platform_joint])
+def _platform_gravity(sm: PoseSpringModel, data: pin.Data | None = None) -> np.ndarray:
+    return cp.partial_gravity(sm.model, sm.q0, [sm.platform_joint], data)
 
 
 def deflect_one(params: Params, kin: Kinematics, idx: int, wrench: np.ndarray, kind: SpringKind = "lumped",
@@ -254,9 +255,9 @@ def deflect_one(params: Params, kin: Kinematics, idx: int, wrench: np.ndarray, k
 def pose_statics(sm: PoseSpringModel, wrench: np.ndarray) -> dict:
     """All parts, the compliance and the per-spring shares of the model of one pose under gravity and the
     wrench at P (linear constrained statics, :func:`spr3pin.compliance.prepare`)."""
-    ls = cp.prepare(sm.model, sm.q0, sm.constraints, sm.springs, sm.frame)
-    g_all = np.array(pin.computeGeneralizedGravity(sm.model, sm.model.createData(), sm.q0))
-    g_p = _platform_gravity(sm)
+    ls = cp.prepare(sm.model, sm.q0, sm.constraints, sm.springs, sm.frame, data=sm.data)
+    g_all = -ls.gravity_load()
+    g_p = _platform_gravity(sm, ls.data)
     tau_gl = -(g_all - g_p)
     w_gl = equivalent_wrench(sm, ls, tau_gl)
     units = ls.unit_solutions()
