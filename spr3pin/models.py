@@ -4,7 +4,7 @@ The studies (compensation, sensitivity, uncertainty, sweeps) take a :data:`Defle
 route that predicts the deflection can be plugged in: the paper's closed form (Eqs. 20-22,
 :func:`closed_form`, ``"paper"``), the Pinocchio route with the paper's lumped springs on the URDF model
 (:func:`pinocchio_lumped`, ``"pinocchio"``) and with a spring per component (:func:`pinocchio_component`,
-``"pinocchio-component"``, a model per pose: about 6 poses/s). A model must be a module-level function
+``"pinocchio-component"``, a model per pose: about 10 poses/s). A model must be a module-level function
 (picklable) so that sweeps can ship it to worker processes or a Dask cluster.
 
 The Pinocchio routes model physics, not the paper's formulas: the lumped route has rigid limbs, so its
