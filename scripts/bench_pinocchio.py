@@ -61,7 +61,7 @@ def main() -> int:
     pl = poses[: a.poses]
     kin = inverse_kinematics(p, pl)
 
-    lumped.build.cache_clear()
+    lumped.clear_cache()
     t = time.perf_counter()
     lumped.build(p)
     build_s = time.perf_counter() - t

@@ -26,6 +26,7 @@ full model's g), and the route gives the same numbers with aux_mass = 0 (tested 
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -61,9 +62,19 @@ class LumpedModel:
     spring_idx: tuple[int, ...]  # v indices [p1, y1, p2, y2, p3, y3]
 
 
-@lru_cache(maxsize=8)
 def build(params: Params, aux_mass: float = urdf.AUX_MASS) -> LumpedModel:
-    """The model of the module docstring (cached per parameter set: build once, use for many poses)."""
+    """The model of the module docstring, cached per parameter set (build once, use for many poses) and
+    per thread (its ``pin.Data`` are work space: threads of one process must not share them)."""
+    return _build(params, float(aux_mass), threading.get_ident())
+
+
+def clear_cache() -> None:
+    """Forget the cached models (e.g. to time a fresh build)."""
+    _build.cache_clear()
+
+
+@lru_cache(maxsize=8)
+def _build(params: Params, aux_mass: float, thread: int) -> LumpedModel:
     robot = pm.build(params, aux_mass=aux_mass, extra=y4_joints(params))
     model = robot.model
 

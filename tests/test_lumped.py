@@ -113,9 +113,23 @@ def test_virtual_joints_along_y4_at_B(batch) -> None:
 
 def test_route_is_the_entry_point_and_builds_once() -> None:
     p = paper_params()
-    lumped.build.cache_clear()
+    lumped._build.cache_clear()
     springs.pinocchio_deflect(p, [0.0, -0.2, 1.42])
     springs.pinocchio_deflect(p, [[0.1, -0.2, 1.42], [0.0, -0.1, 1.4]])
-    info = lumped.build.cache_info()
+    info = lumped._build.cache_info()
     assert info.misses == 1 and info.hits == 1
+
+
+def test_threads_get_their_own_model() -> None:
+    """Threads must not share the cached pin.Data: concurrent runs give the serial numbers."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    p = paper_params()
+    batches = [random_poses(50, seed=s) for s in range(4)]
+    serial = [lumped.deflect(p, b, paper.CUTTING_WRENCH).total for b in batches]
+    with ThreadPoolExecutor(4) as ex:
+        par = list(ex.map(lambda b: lumped.deflect(p, b, paper.CUTTING_WRENCH).total, batches))
+    for a, b in zip(serial, par):
+        np.testing.assert_array_equal(a, b)
+    assert lumped.build(p) is not ThreadPoolExecutor(1).submit(lumped.build, p).result()
 
