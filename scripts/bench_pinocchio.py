@@ -90,7 +90,8 @@ def main() -> int:
     print(f"  URDF lumped / in-code lumped: {new / old:.1f} x; issue 5 target >= 2000 poses/s: "
           f"{'met' if new >= 2000 else 'NOT met'}")
     if a.json:
-        write_text_atomic(a.json, json.dumps({"poses_per_second": res, "build_seconds": build_s, "args": vars(a) | {"json": str(a.json)}}, indent=2) + "\n")
+        rec = {"poses_per_second": res, "build_seconds": build_s, "args": vars(a) | {"json": str(a.json)}}
+        write_text_atomic(a.json, json.dumps(rec, indent=2) + "\n")
     return 0
 
 

@@ -397,7 +397,8 @@ class CoordinateStatics:
         return np.linalg.solve(np.swapaxes(self.Jp, 1, 2), self.forces(tau)[..., None])[..., 0]
 
 
-def coordinate_statics(Jc: np.ndarray, Jf: np.ndarray, idx: Sequence[int], C: np.ndarray, rtol: float = 1e-10) -> CoordinateStatics:
+def coordinate_statics(Jc: np.ndarray, Jf: np.ndarray, idx: Sequence[int], C: np.ndarray,
+                       rtol: float = 1e-10) -> CoordinateStatics:
     """:class:`CoordinateStatics` from the closure Jacobians Jc (N, nc, nv), the frame Jacobians Jf (N, 6, nv)
     (LOCAL_WORLD_ALIGNED), the spring joints ``idx`` and their compliance C (N, k, k); MechanismError if
     the passive joints are not fixed by the closures (rank of Jc[:, other] below nv - k, relative ``rtol``)."""

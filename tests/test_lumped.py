@@ -7,7 +7,6 @@ import pinocchio as pin
 import pytest
 
 from spr3pin import lumped, paper, springs
-from spr3pin import model as pm
 from spr3pin.kinematics import inverse_kinematics, jacobian
 from spr3pin.params import paper_params
 
