@@ -2,8 +2,9 @@
 
 API (stable; the compliance layer builds on it)
 
-* :func:`build` (from the parameters, in memory, optionally with extra joints) or :func:`load` (from
-  ``spr3.urdf`` + ``spr3.closures.yaml``) -> :class:`Spr3Model`.
+* :func:`build` (from the parameters, in memory, optionally with extra joints), :func:`from_robot` (from
+  a :class:`spr3pin.urdf.Robot`) or :func:`load` (from ``spr3.urdf`` + ``spr3.closures.yaml``) ->
+  :class:`Spr3Model`.
 * :func:`closure_residual`, :func:`closure_jacobian`: the stacked 6D residuals r(q) of the closures
   (``log6`` of the relative placement of each frame pair, [linear; angular]) and dr/dv (6k x nv).
 * :func:`seed` (joint values of the closed-form IK), :func:`assemble` (from a platform position P,
@@ -41,6 +42,8 @@ from .errors import InputError, ParameterError, ReachError
 from .kinematics import Kinematics, inverse_kinematics
 from .params import Params, paper_params
 
+#: libyaml's safe loader where available (same result as yaml.safe_load, ten times faster)
+_SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 #: Newton stops when the largest residual component is below this (m and rad).
 TOL = 1e-12
 MAX_ITER = 30
@@ -121,9 +124,14 @@ def build(params: Params | None = None, **kw) -> Spr3Model:
     """The model generated in memory from the parameters (keywords of :func:`spr3pin.urdf.build_robot`:
     ``aux_mass``, ``aux_inertia``, ``extra``)."""
     params = params or paper_params()
-    robot = urdf_mod.build_robot(params, **kw)
+    return from_robot(urdf_mod.build_robot(params, **kw), params)
+
+
+def from_robot(robot: urdf_mod.Robot, params: Params) -> Spr3Model:
+    """The model of a :class:`spr3pin.urdf.Robot` (e.g. one whose inertials the caller edited), through its
+    URDF text and closure declaration; ``params`` are those it was generated with."""
     model = pin.buildModelFromXML(urdf_mod.urdf_text(robot))
-    return _from_model(model, yaml.safe_load(urdf_mod.closures_text(robot)), params)
+    return _from_model(model, yaml.load(urdf_mod.closures_text(robot), Loader=_SAFE_LOADER), params)
 
 
 def load(urdf_path: str | Path, closures_path: str | Path | None = None, params: Params | None = None) -> Spr3Model:
@@ -194,6 +202,17 @@ def seed(m: Spr3Model, kin: Kinematics, index: int = 0) -> np.ndarray:
     return q
 
 
+def _lstsq(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Least-squares solution of A x = b; a square regular A (the usual Newton step) by LU, which is
+    the same solution and several times cheaper than the SVD of ``np.linalg.lstsq``."""
+    if A.shape[0] == A.shape[1]:
+        try:
+            return np.linalg.solve(A, b)
+        except np.linalg.LinAlgError:
+            pass
+    return np.linalg.lstsq(A, b, rcond=None)[0]
+
+
 def _newton(m: Spr3Model, q: np.ndarray, free: np.ndarray, target: np.ndarray | None, tol: float, max_iter: int) -> tuple[np.ndarray, float, int]:
     """Newton on the closure residuals (and, if ``target`` is given, tool position = target) over the
     v indices ``free``; returns (q, final residual norm (inf), iterations)."""
@@ -216,7 +235,7 @@ def _newton(m: Spr3Model, q: np.ndarray, free: np.ndarray, target: np.ndarray | 
         if it == max_iter:
             break
         dv = np.zeros(m.nv)
-        dv[free] = -np.linalg.lstsq(J[:, free], r, rcond=None)[0]
+        dv[free] = -_lstsq(J[:, free], r)
         q = pin.integrate(m.model, q, dv)
     return q, err, max_iter
 
