@@ -12,17 +12,20 @@ What is drawn (all in the base frame {R}; the scene is turned so that "up", -g, 
 * an optional transparent cylinder (the task workspace) and a text label (a PNG texture, so that it
   survives in the static HTML page) with the pose, the scale and the deflection in mm and µrad.
 
-Magnified deflected pose (:func:`deflected_configuration`). The platform twist $t = [dp; dth] at P
-(from the closed form, Eq. 21) is magnified by S: target P' = P + S dp, R' = exp(S [dth]x) R. The
-ghost's joints are then found by a prioritized Gauss-Newton solve from the nominal configuration:
-(1) the loop closures exactly, (2) the tool position P' exactly, (3) the tool orientation R' as well
-as the remaining freedom allows. The rigid joints of the URDF cannot follow every component of a
-compliant twist (on the 3-SPR, three platform freedoms; the constrained components are taken up by the
-components' compliance, Eqs. 26-31): the orientation that the ghost can reach is reported
-(``Scene.achieved_twist``) next to the target. So, exact: the position of P on the ghost (its
-displacement is S dp) and the loops; a visual approximation: the ghost's orientation and the limbs'
-joint angles, which are those of the rigid mechanism through P'. A joint-space deflection (e.g. from a
-compliance model with virtual joints) can be drawn instead through ``joint_deflection``.
+Magnified deflected pose. Two ghosts (``spr3_scene(..., ghost=...)``):
+
+* ``"compliant"`` (default): the URDF with the lumped route's virtual prismatic joints along y_4 at B_i
+  (:func:`spr3pin.lumped.y4_joints`). The platform twist $t (closed form, Eq. 21) gives the joint-space
+  deflection rho_t = J $t (Eqs. 14-15): along z_4 on the actuators, along y_4 on the virtual joints
+  (:func:`spring_deflection`); magnified by S and set on those joints, the passive S and R joints then
+  re-close the loops (:func:`joint_deflection_configuration`). To first order the ghost shows the whole
+  twist, rotation included (tested at S = 1 to 2e-4); at a large S the magnified motion is no longer
+  small, and the label prints what the ghost shows next to the twist (at configuration (1), x200: 132.7
+  against 130.4 urad about x).
+* ``"rigid"``: the rigid URDF, by a prioritized Gauss-Newton solve from the nominal configuration:
+  (1) the loop closures exactly, (2) the tool position P' = P + S dp exactly, (3) the orientation
+  exp(S [dth]x) R as well as the remaining freedom allows; the rigid 3-SPR has three freedoms, all used by
+  P', so its orientation is the rigid mechanism's at P' (218 against 130 urad at configuration (1)).
 """
 
 from __future__ import annotations
@@ -231,10 +234,13 @@ def nice_floor(x: float) -> float:
     return 10.0**k  # pragma: no cover
 
 
-def default_scale(robot: Robot, q_nominal: np.ndarray, twist: np.ndarray, fraction: float = DEFAULT_FRACTION) -> float:
+def default_scale(robot: Robot, q_nominal: np.ndarray, twist: np.ndarray, fraction: float = DEFAULT_FRACTION,
+                  unit_ghost: np.ndarray | None = None) -> float:
     """S, a round number (1, 2, 5 x 10^k), such that the largest displacement of the ghost (measured on
-    the unmagnified deflected configuration) is at most ``fraction`` of the robot's size."""
-    d = largest_displacement(robot, q_nominal, deflected_configuration(robot, q_nominal, twist, 1.0).q)
+    the unmagnified deflected configuration ``unit_ghost``; default: the one of ``twist``) is at most
+    ``fraction`` of the robot's size."""
+    q1 = deflected_configuration(robot, q_nominal, twist, 1.0).q if unit_ghost is None else unit_ghost
+    d = largest_displacement(robot, q_nominal, q1)
     if not d > 0:
         return 1.0
     return nice_floor(fraction * robot_size(robot, q_nominal) / d)
@@ -337,14 +343,16 @@ def build_scene(
     twist = np.asarray(twist, float)
     if twist.shape != (6,) or not np.all(np.isfinite(twist)):
         raise InputError(f"a twist is [dx, dy, dz, dthx, dthy, dthz]; got {twist!r}")
+    def ghost(S: float) -> Solve:
+        if joint_deflection is None:
+            return deflected_configuration(robot, q_nominal, twist, S)
+        return joint_deflection_configuration(robot, q_nominal, joint_deflection, S)
+
     if scale is None:
-        scale = default_scale(robot, q_nominal, twist)
+        scale = default_scale(robot, q_nominal, twist, unit_ghost=None if joint_deflection is None else ghost(1.0).q)
     if not (scale > 0 and math.isfinite(scale)):
         raise InputError(f"the magnification must be a positive number, got {scale}")
-    if joint_deflection is None:
-        sol = deflected_configuration(robot, q_nominal, twist, scale)
-    else:
-        sol = joint_deflection_configuration(robot, q_nominal, joint_deflection, scale)
+    sol = ghost(scale)
     size = robot_size(robot, q_nominal)
     P = tool_placement(robot, q_nominal).translation
     arrows, kf, km = load_arrows(robot, q_nominal, wrench, size)
@@ -358,7 +366,8 @@ def build_scene(
         f"rotation: {_fmt_vec(twist[3:], 1e6)} \u00b5rad",
         f"red ghost magnified x{scale:g}: largest shown displacement {disp * 1e3:.3g} mm"
         f" ({100 * disp / size:.2g} % of {size:.2g} m)",
-        f"ghost rotation (rigid joints through P'): {_fmt_vec(got[3:], 1e6)} \u00b5rad",
+        (f"ghost rotation (rigid joints through P'): {_fmt_vec(got[3:], 1e6)} \u00b5rad" if joint_deflection is None else
+         f"the ghost shows {_fmt_vec(got[:3], 1e3, '{:+.3g}')} mm, {_fmt_vec(got[3:], 1e6)} \u00b5rad (/ S)"),
         "arrows: blue weights, green force, purple moment (2 heads), orange deflection of P (x S)",
         f"arrow scales: 1 kN = {kf * 1e3 * 100:.3g} cm" + (f", 10 N m = {km * 10 * 100:.3g} cm" if km else ""),
         *extra_label,
@@ -510,18 +519,37 @@ def draw(vis, scene: Scene, *, label_width: float | None = None) -> None:
 # ------------------------------------------------------------------------------------- the 3-SPR
 
 
-def spr3_robot(params: Params | None = None) -> tuple[Robot, object]:
-    """The 3-SPR of :mod:`spr3pin.urdf` / :mod:`spr3pin.model` as a :class:`Robot` (the solver moves the
-    actuated and passive joints, virtual joints held), and its ``Spr3Model``."""
+def spr3_robot(params: Params | None = None, *, compliant: bool = False) -> tuple[Robot, object]:
+    """The 3-SPR of :mod:`spr3pin.urdf` / :mod:`spr3pin.model` as a :class:`Robot`, and its ``Spr3Model``.
+
+    ``compliant=False``: the rigid URDF; the solver moves the actuated and passive joints.
+    ``compliant=True``: the URDF with the lumped route's virtual prismatic joints along y_4 at B_i
+    (:func:`spr3pin.lumped.y4_joints`); the solver moves the passive joints only, so that a joint-space
+    deflection set on the actuators and the y_4 joints is kept while the loops are re-closed."""
+    from . import lumped
     from . import model as model_mod
     from . import urdf as urdf_mod
 
     params = params or paper_params()
-    m = model_mod.build(params)
-    visual = pin.buildGeomFromUrdfString(m.model, urdf_mod.urdf_text(urdf_mod.build_robot(params)), pin.GeometryType.VISUAL)
-    free = np.sort(np.concatenate([m.act, m.passive]))
+    extra = lumped.y4_joints(params) if compliant else ()
+    m = model_mod.build(params, extra=extra)
+    visual = pin.buildGeomFromUrdfString(m.model, urdf_mod.urdf_text(urdf_mod.build_robot(params, extra=extra)), pin.GeometryType.VISUAL)
+    free = np.sort(m.passive) if compliant else np.sort(np.concatenate([m.act, m.passive]))
     robot = Robot(model=m.model, visual_model=visual, tool_frame=urdf_mod.TOOL_FRAME, constraints=tuple(m.constraints), free=free, name="3-SPR")
     return robot, m
+
+
+def spring_deflection(robot_model: object, kin_twist: np.ndarray, J: np.ndarray) -> np.ndarray:
+    """(nv,) the joint-space deflection of the compliant 3-SPR model for the platform twist ``kin_twist``
+    at P: rho_t = J $t (Eqs. 14-15), the displacements at B_i along z_4 (on the actuators ``limb<i>_p``)
+    and y_4 (on the virtual joints ``limb<i>_y4``); the passive joints are left to the loop closure."""
+    model = robot_model.model
+    rho = np.asarray(J, float) @ np.asarray(kin_twist, float)
+    dv = np.zeros(model.nv)
+    for i in range(3):
+        dv[model.joints[model.getJointId(f"limb{i + 1}_p")].idx_v] = rho[i]
+        dv[model.joints[model.getJointId(f"limb{i + 1}_y4")].idx_v] = rho[3 + i]
+    return dv
 
 
 def workspace_cylinder(params: Params) -> Cylinder:
@@ -532,25 +560,34 @@ def workspace_cylinder(params: Params) -> Cylinder:
 
 def spr3_scene(
     params: Params | None, pose: Sequence[float], wrench: Sequence[float] | None = None, *, scale: float | None = None,
-    title: str | None = None,
+    title: str | None = None, ghost: str = "compliant",
 ) -> Scene:
     """The 3-SPR at P = ``pose`` under gravity and the external ``wrench`` at P: the nominal assembly
     (:func:`spr3pin.model.assemble`) and the ghost for the closed-form total twist
-    ``spr3pin.paper.deflect(params, pose, wrench).total`` (Eq. 21), magnified."""
+    ``spr3pin.paper.deflect(params, pose, wrench).total`` (Eq. 21), magnified.
+
+    ``ghost="compliant"`` (default): the joint-space deflection rho_t = J $t on the actuators and on
+    virtual y_4 joints at B_i (:func:`spring_deflection`), magnified, loops re-closed by the passive
+    joints: the ghost shows the whole twist, rotation included (to first order in the magnified
+    deflection; the label prints what it shows). ``ghost="rigid"``: the rigid URDF through P + S dp."""
     from . import model as model_mod
     from .paper import deflect
 
+    if ghost not in ("compliant", "rigid"):
+        raise InputError(f"ghost must be 'compliant' or 'rigid', not {ghost!r}")
     params = params or paper_params()
     pose = np.asarray(pose, float)
     d = deflect(params, pose, wrench)
-    robot, m = spr3_robot(params)
+    robot, m = spr3_robot(params, compliant=ghost == "compliant")
     q0 = model_mod.assemble(m, pose)
+    dv = spring_deflection(robot, d.total[0], d.J[0]) if ghost == "compliant" else None
     w = None if wrench is None else np.asarray(wrench, float)
     wtxt = "no external wrench" if w is None or not np.any(w) else (
         f"wrench at P: F = {_fmt_vec(w[:3], 1.0, '{:.4g}')} N, M = {_fmt_vec(w[3:], 1.0, '{:.4g}')} N m")
     return build_scene(
         robot, q0, d.total[0], wrench=w, scale=scale, cylinders=(workspace_cylinder(params),),
         title=title or "3-SPR under gravity + external wrench (closed form, Eq. 21)", extra_label=(wtxt,),
+        joint_deflection=dv,
     )
 
 

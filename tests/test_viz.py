@@ -37,20 +37,37 @@ def scene1():
     return viz.spr3_scene(paper_params(), CONF1, CUTTING_WRENCH)
 
 
-def test_ghost_is_exact_at_P_and_closed_and_has_the_rigid_orientation(scene1):
-    """Loops closed, P' = P + S dp exactly; the ghost's orientation is the rigid mechanism's at P',
+def test_compliant_ghost_shows_the_whole_twist(scene1):
+    """Default ghost: rho_t = J $t (Eqs. 14-15) on the actuators and the virtual y_4 joints, loops closed by
+    the passive joints. To first order (S = 1) it shows the closed-form twist, rotation included; at the
+    default magnification the geometric non-linearity of the magnified motion is what remains."""
+    params = paper_params()
+    t = deflect(params, CONF1, CUTTING_WRENCH).total[0]
+    assert np.array_equal(scene1.twist, t)
+    assert scene1.solve.residuals[0] < 1e-12
+    unit = viz.spr3_scene(params, CONF1, CUTTING_WRENCH, scale=1.0)
+    assert np.abs(unit.achieved_twist - t)[:3].max() < 2e-4 * np.abs(t[:3]).max()
+    assert np.abs(unit.achieved_twist - t)[3:].max() < 2e-4 * np.abs(t[3:]).max()
+    # at x200: the dominant components within 3 % (it is what the label prints)
+    for k in (1, 3):
+        assert abs(scene1.achieved_twist[k] - t[k]) < 0.03 * abs(t[k])
+    assert any("shows" in line for line in scene1.label)
+
+
+def test_rigid_ghost_is_exact_at_P_and_has_the_rigid_orientation():
+    """ghost="rigid": loops closed, P' = P + S dp exactly; the orientation is the rigid mechanism's at P',
     checked against the closed-form inverse kinematics (Eqs. 2-7), an independent model."""
     params = paper_params()
-    S, t = scene1.scale, scene1.twist
-    assert np.allclose(t, deflect(params, CONF1, CUTTING_WRENCH).total[0], rtol=0, atol=0)
-    assert scene1.solve.residuals[0] < 1e-12 and scene1.solve.residuals[1] < 1e-12
-    M = viz.tool_placement(scene1.robot, scene1.q_deflected)
+    scene = viz.spr3_scene(params, CONF1, CUTTING_WRENCH, ghost="rigid")
+    S, t = scene.scale, scene.twist
+    assert scene.solve.residuals[0] < 1e-12 and scene.solve.residuals[1] < 1e-12
+    M = viz.tool_placement(scene.robot, scene.q_deflected)
     assert np.allclose(M.translation, CONF1 + S * t[:3], atol=1e-12)
     R_ik = inverse_kinematics(params, CONF1 + S * t[:3]).R[0]
     assert np.abs(M.rotation - R_ik).max() < 1e-10
-    # the gap between what the ghost can show and the compliant twist is reported, not hidden
-    assert np.allclose(scene1.achieved_twist[:3], t[:3], atol=1e-15)
-    assert not np.allclose(scene1.achieved_twist[3:], t[3:], rtol=0.05)
+    # the gap between what the rigid ghost can show and the compliant twist is reported, not hidden
+    assert np.allclose(scene.achieved_twist[:3], t[:3], atol=1e-15)
+    assert not np.allclose(scene.achieved_twist[3:], t[3:], rtol=0.05)
 
 
 def test_serial_stand_in_follows_the_whole_twist():

@@ -26,6 +26,9 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--scale", type=float, default=None, metavar="S",
                    help="magnification of the deflection (default: a round number such that the largest "
                    "displacement shows as about 4%% of the machine's size)")
+    p.add_argument("--ghost", choices=("compliant", "rigid"), default="compliant",
+                   help="compliant (default): the joint deflections rho_t = J $t on the actuators and virtual y4 joints, "
+                   "loops closed, so the ghost shows the whole twist; rigid: the rigid URDF moved so that P is at P + S dp")
     out = p.add_mutually_exclusive_group(required=True)
     out.add_argument("--html", metavar="FILE", help="write the scene as a self-contained HTML page")
     out.add_argument("--serve", action="store_true", help="serve the scene live with Meshcat until Ctrl-C")
@@ -43,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
     if args.scale is not None and not args.scale > 0:
         raise InputError(f"--scale must be a positive number, got {args.scale}")
     params = params_from(args)
-    scene = viz.spr3_scene(params, args.pose, args.wrench, scale=args.scale)
+    scene = viz.spr3_scene(params, args.pose, args.wrench, scale=args.scale, ghost=args.ghost)
     if args.html:
         path = viz.write_html(scene, args.html)
         print(f"wrote {path} (magnification x{scene.scale:g})")
