@@ -224,8 +224,34 @@ def rho2(params: Params, kin: Kinematics) -> dict[str, np.ndarray]:
     return out
 
 
+def gravity_of(parts: dict[str, np.ndarray]) -> np.ndarray:
+    """$t,G = $t,GP + $t,GL' + $t,GL'' (Eq. 22) of a ``parts`` dict (PARTS -> twists)."""
+    return parts["gravity_platform"] + parts["gravity_limbs_lumped"] + parts["gravity_limbs_distributed"]
+
+
+class TwistSums:
+    """The sums of Eqs. (21)-(22) over a ``parts`` dict (PARTS -> (N, 6)), for every route's result."""
+
+    parts: dict[str, np.ndarray]
+
+    @property
+    def gravity(self) -> np.ndarray:
+        """$t,G = $t,GP + $t,GL' + $t,GL'' (Eq. 22)."""
+        return gravity_of(self.parts)
+
+    @property
+    def gravity_limbs(self) -> np.ndarray:
+        """$t,GL = $t,GL' + $t,GL'' (Eq. 22)."""
+        return self.parts["gravity_limbs_lumped"] + self.parts["gravity_limbs_distributed"]
+
+    @property
+    def total(self) -> np.ndarray:
+        """$t = $t,E + $t,G (Eq. 21)."""
+        return self.parts["external"] + self.gravity
+
+
 @dataclass(frozen=True)
-class Deflection:
+class Deflection(TwistSums):
     """The closed-form deflection of N poses; twists (N, 6) in m and rad, at P, in {R}."""
 
     kin: Kinematics
@@ -255,21 +281,6 @@ class Deflection:
     def rho2(self) -> np.ndarray:
         return sum(self.rho2_groups.values())
 
-    @property
-    def gravity(self) -> np.ndarray:
-        """$t,G = $t,GP + $t,GL' + $t,GL'' (Eq. 22)."""
-        p = self.parts
-        return p["gravity_platform"] + p["gravity_limbs_lumped"] + p["gravity_limbs_distributed"]
-
-    @property
-    def gravity_limbs(self) -> np.ndarray:
-        """$t,GL = $t,GL' + $t,GL'' (Eq. 22)."""
-        return self.parts["gravity_limbs_lumped"] + self.parts["gravity_limbs_distributed"]
-
-    @property
-    def total(self) -> np.ndarray:
-        """$t = $t,E + $t,G (Eq. 21)."""
-        return self.parts["external"] + self.gravity
 
     def contributions(self) -> dict[str, dict[str, np.ndarray]]:
         """group -> part -> (N, 6): the exact split of each twist part over the component groups.

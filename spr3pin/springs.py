@@ -42,7 +42,7 @@ import pinocchio as pin
 from . import compliance as cp
 from .errors import InputError
 from .kinematics import Kinematics, inverse_kinematics
-from .paper import GROUPS, PARTS, _as_wrench, joint_compliance, lbody_compliance, p_joint_axial, s_joint_frames
+from .paper import GROUPS, PARTS, TwistSums, _as_wrench, joint_compliance, lbody_compliance, p_joint_axial, s_joint_frames
 from .params import Params
 
 SpringKind = Literal["lumped", "component"]
@@ -198,7 +198,7 @@ def _beam(ch: _Chain, spring, params: Params, i: int, q: float, A: np.ndarray, n
 
 
 @dataclass(frozen=True)
-class PinDeflection:
+class PinDeflection(TwistSums):
     """The Pinocchio-route deflection of N poses, with the closed form's part names (twists (N, 6))."""
 
     kin: Kinematics
@@ -208,19 +208,6 @@ class PinDeflection:
     wrench_limbs: np.ndarray  # (N, 6) the limbs' weight as the equivalent wrench at P (rigid limbs)
     group_parts: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # group -> part -> (N, 6)
     spring_parts: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # block -> part -> (N, 6)
-
-    @property
-    def gravity(self) -> np.ndarray:
-        p = self.parts
-        return p["gravity_platform"] + p["gravity_limbs_lumped"] + p["gravity_limbs_distributed"]
-
-    @property
-    def gravity_limbs(self) -> np.ndarray:
-        return self.parts["gravity_limbs_lumped"] + self.parts["gravity_limbs_distributed"]
-
-    @property
-    def total(self) -> np.ndarray:
-        return self.parts["external"] + self.gravity
 
     def contributions(self) -> dict[str, dict[str, np.ndarray]]:
         """group -> part -> (N, 6), as ``paper.Deflection.contributions``."""

@@ -31,7 +31,7 @@ import numpy as np
 
 from .errors import InputError
 from .kinematics import cylinder_points
-from .paper import GROUPS, PARTS, deflect
+from .paper import GROUPS, PARTS, deflect, gravity_of
 from .params import Params, Workspace
 
 #: Poses per call of :func:`spr3pin.paper.deflect` (the fastest size measured: 4096-8192; ~50 MB working set).
@@ -218,7 +218,7 @@ class GlobalIndices:
     @property
     def gravity(self) -> np.ndarray:
         """Phi_t,G: the mean of $t,G = $t,GP + $t,GL' + $t,GL''."""
-        return self.parts["gravity_platform"] + self.parts["gravity_limbs_lumped"] + self.parts["gravity_limbs_distributed"]
+        return gravity_of(self.parts)
 
     @property
     def external(self) -> np.ndarray:
@@ -226,8 +226,7 @@ class GlobalIndices:
 
     def group_gravity(self, group: str) -> np.ndarray:
         """The contribution of one component group to Phi_t,G."""
-        c = self.contributions[group]
-        return c["gravity_platform"] + c["gravity_limbs_lumped"] + c["gravity_limbs_distributed"]
+        return gravity_of(self.contributions[group])
 
 
 def global_indices(params: Params, quad: CylinderQuadrature, wrench: object = None, *, chunk: int = DEFAULT_CHUNK,

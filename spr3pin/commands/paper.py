@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from ..paper import gravity_of
 from ..reproduce import COMPONENTS, PAPER_SCALE, reproduce
 from ._common import add_json_arg, add_params_arg, params_from, print_json
 
@@ -64,7 +65,6 @@ def run(args: argparse.Namespace) -> int:
     out.append("Contributions of the component groups to $t,G at configuration (1)  [mm, 1e-4 rad]")
     out.append(header)
     for g, parts in c.items():
-        tg = parts["gravity_platform"] + parts["gravity_limbs_lumped"] + parts["gravity_limbs_distributed"]
-        out.append(_row(g, tg))
+        out.append(_row(g, gravity_of(parts)))
     print("\n".join(out))
     return 0
