@@ -45,6 +45,10 @@ def run(args: argparse.Namespace) -> int:
     out.append("Table 7 at configuration (1), r = (0, -f, H + h/2), cutting wrench [215, -10, -25, 1, 21.5, 0] N, N m")
     out.append(f"c_motor = {res['c_motor']:.3g} rad/(N m) (recovered from Table 7); readings: "
                + ", ".join(f"{k}={v}" for k, v in res["readings"].items()))
+    qmin, qmax = res["limb_length_range"]
+    if res["readings"]["lbody_q_rule"] == "linear":
+        out.append(f"Table 2 limb-body compliances: linear in q between q_min = {qmin:.4f} m and q_max = {qmax:.4f} m "
+                   "(extreme limb lengths over the task workspace)")
     out.append(f"  {'row':<9s}{'component':<17s}{'paper':>12s}{'computed':>12s}{'rel. error':>12s}")
     for r in res["table7"]:
         mark = "  *" if r["dominant"] else ""
