@@ -448,6 +448,7 @@ class NonlinearSolution:
     twist: np.ndarray  # (6,) [p - p0; log3(R R0^T)] of the frame, world axes
     iterations: int  # total Newton iterations over the load steps
     residual: float  # final max |force residual| (N, N m) and |closure residual|
+    step_iterations: tuple[int, ...] = ()  # Newton iterations of each load step
 
 
 def _frame_displacement(model: pin.Model, q0: np.ndarray, q: np.ndarray, fid: int) -> np.ndarray:
@@ -471,6 +472,9 @@ def nonlinear_statics(model: pin.Model, q0: np.ndarray, constraints: Sequence[An
     Converged when the Newton step is below ``tol`` times the load step's first; a load step that does not
     converge raises MechanismError.
     """
+    if int(steps) != steps or steps < 1:
+        raise InputError(f"non-linear statics needs at least one load step, not {steps}")
+    steps = int(steps)
     q0 = np.asarray(q0, dtype=float)
     fid = frame_id(model, frame)
     data = model.createData()
@@ -482,6 +486,7 @@ def nonlinear_statics(model: pin.Model, q0: np.ndarray, constraints: Sequence[An
     Jc0 = np.vstack([closure_jacobian(model, data, q0, constraints), R])
     lam = np.zeros(Jc0.shape[0])
     total = 0
+    per_step: list[int] = []
     res = np.inf
     for k in range(1, steps + 1):
         sg, sw = gravity * k / steps, k / steps
@@ -509,6 +514,7 @@ def nonlinear_statics(model: pin.Model, q0: np.ndarray, constraints: Sequence[An
             if it == 0:
                 first = max(np.abs(step_q).max(), np.finfo(float).tiny)
             if np.abs(step_q).max() <= tol * first or np.abs(step_q).max() < 1e-15:
+                per_step.append(it + 1)
                 break
         else:
             raise MechanismError(f"non-linear statics: load step {k}/{steps} did not converge in {max_iter} Newton iterations")
@@ -516,7 +522,8 @@ def nonlinear_statics(model: pin.Model, q0: np.ndarray, constraints: Sequence[An
     G = _nl_terms(model, data, q, lam, gravity, 1.0, w, R, constraints, fid)[0]
     r = np.concatenate([closure_residual(model, data, q, constraints), R @ dqv])
     res = max(np.abs(K @ dqv + G).max(initial=0.0), np.abs(r).max(initial=0.0))
-    return NonlinearSolution(q=q, dq=dqv, lam=lam, twist=_frame_displacement(model, q0, q, fid), iterations=total, residual=float(res))
+    return NonlinearSolution(q=q, dq=dqv, lam=lam, twist=_frame_displacement(model, q0, q, fid), iterations=total,
+                             residual=float(res), step_iterations=tuple(per_step))
 
 
 def _nl_terms(model: pin.Model, data: pin.Data, q: np.ndarray, lam: np.ndarray, sg: float, sw: float, w: np.ndarray,

@@ -141,6 +141,29 @@ def spring_blocks(params: Params, kin: Kinematics) -> dict[str, np.ndarray]:
     return out
 
 
+def pose_model(params: Params, kin: Kinematics, idx: int = 0, aux_mass: float = urdf.AUX_MASS):
+    """The URDF model (:func:`build`) assembled at pose ``idx`` of ``kin`` with the lumped springs as
+    :class:`spr3pin.compliance.Springs` (one 2x2 compliance block ``lumped/limb<i>`` on (p, y4), Eq. 18),
+    as a :class:`spr3pin.springs.PoseSpringModel` for the per-pose solvers of :mod:`spr3pin.compliance`
+    (:func:`~spr3pin.compliance.prepare`, :func:`~spr3pin.compliance.nonlinear_statics`). The model is
+    the cached one (do not modify it); ``data`` is left None (the solvers make their own)."""
+    from .springs import PoseSpringModel
+
+    lm = build(params, aux_mass)
+    m = lm.robot
+    k = kin.take(idx)
+    q0 = pm.assemble(m, k.r[0], seeds(lm, k)[0])
+    parts = {g: b[0] for g, b in spring_blocks(params, k).items()}  # group -> (3, 2, 2)
+    blocks, groups = [], {}
+    for i in range(3):
+        name = f"lumped/limb{i + 1}"
+        groups[name] = {g: parts[g][i] for g in GROUPS}
+        blocks.append(cp.SpringBlock(lm.spring_idx[2 * i:2 * i + 2], sum(groups[name].values()), "compliance", name))
+    return PoseSpringModel(model=m.model, q0=q0, constraints=m.constraints, springs=cp.Springs(tuple(blocks)),
+                           block_groups=groups, platform_joint=m.model.getJointId(urdf.joint_name(1, "r")),
+                           lumped_idx=list(lm.spring_idx), frame=urdf.TOOL_FRAME)
+
+
 def deflect(params: Params, poses: object = None, wrench: object = None, *, kin: Kinematics | None = None,
             progress: bool = False, aux_mass: float = urdf.AUX_MASS):
     """The lumped Pinocchio route at N poses: a :class:`spr3pin.springs.PinDeflection` (see

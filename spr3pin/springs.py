@@ -1,11 +1,13 @@
 """The two spring specifications of the 3-SPR on a Pinocchio model, and the batched Pinocchio route.
 
-:func:`pinocchio_deflect` runs the springs on the URDF model: the lumped ones on the model built once
-(:mod:`spr3pin.lumped`), the component ones with the virtual joints and the per-pose beam inserted by
-the URDF generator (:mod:`spr3pin.component`). This module also builds the same models *in code*
-(:func:`build`, :func:`in_code_deflect`: the independent oracle of both): the model of one pose from
-``pin.Model.addJoint`` (:class:`PoseSpringModel`) with the assembled geometry of that pose, so that
-q0 = 0 is the assembled configuration: world frame {R}, gravity -g y (the paper's y points up).
+:func:`pinocchio_deflect` runs the springs on the URDF model (linear statics, batched): the lumped ones on
+the model built once (:mod:`spr3pin.lumped`), the component ones with the virtual joints and the per-pose
+beam inserted by the URDF generator (:mod:`spr3pin.component`). :func:`nonlinear_deflect` solves the
+geometrically non-linear equilibrium of one pose on the same URDF models (:func:`pose_model`). This module
+also builds the same models *in code* (:func:`build`, :func:`in_code_deflect`: the independent oracle of
+both): the model of one pose from ``pin.Model.addJoint`` (:class:`PoseSpringModel`) with the assembled
+geometry of that pose, so that q0 = 0 is the assembled configuration: world frame {R}, gravity -g y (the
+paper's y points up).
 Per limb i the chain runs base -> S joint at B_i (revolutes about s1, s2, s3 with the body frames
 {R_j,i} of ``paper.s_joint_frames``) -> spring joints at B_i -> limb body -> R joint at A_i (about s5).
 Limb 1 carries the platform (mass m_P at G0, frame ``"P"`` at the tool point with the platform
@@ -328,3 +330,88 @@ def collect(kin: Kinematics, springs: str, recs: list[dict]) -> PinDeflection:
     return PinDeflection(kin=kin, springs=springs, compliance=np.array([r["compliance"] for r in recs]), parts=parts,
                          wrench_limbs=np.array([r["wrench_limbs"] for r in recs]), group_parts=group_parts,
                          spring_parts=spring_parts)
+
+
+@dataclass(frozen=True)
+class NonlinearDeflection:
+    """The geometrically non-linear equilibrium of one pose next to the linear statics of the same model.
+
+    ``twist``: [p - p0; log3(R R0^T)] of the tool frame at the non-linear equilibrium, relative to the
+    nominal (rigid) assembly at the pose, {R} axes; ``linear``: J_f dq of the linear statics of the same
+    model and loads (the paper's small-deflection model, $t of Eq. 21 for these springs).
+    """
+
+    pose: np.ndarray  # (3,) the nominal position of P (m)
+    springs: str
+    segments: int | None  # beam segments per limb body (component springs), else None
+    gravity_scale: float
+    wrench: np.ndarray  # (6,) the external wrench at P, {R} (N, N m)
+    twist: np.ndarray  # (6,) non-linear total twist (m, rad)
+    linear: np.ndarray  # (6,) linear total twist of the same model (m, rad)
+    steps: int  # load steps
+    iterations: int  # Newton iterations over all the steps
+    step_iterations: tuple[int, ...]  # Newton iterations of each load step
+    residual: float  # final max |force residual| (N, N m) and |closure residual| (m, rad)
+    q0: np.ndarray  # (nq,) the nominal assembly (springs at rest)
+    q: np.ndarray  # (nq,) the non-linear equilibrium configuration
+
+    @property
+    def difference(self) -> np.ndarray:
+        """(6,) non-linear minus linear twist."""
+        return self.twist - self.linear
+
+    @property
+    def relative_gap(self) -> float:
+        """max |t_nl - t_lin| / max |t_lin| over the six components (m and rad together, as in
+        docs/compliance_tables.md); 0 when both vanish."""
+        d, s = np.abs(self.difference).max(), np.abs(self.linear).max()
+        return float(d / s) if s > 0 else (0.0 if d == 0 else float("inf"))
+
+
+def pose_model(params: Params, kin: Kinematics, idx: int = 0, springs: SpringKind = "lumped",
+               segments: int = 20) -> PoseSpringModel:
+    """The URDF model of pose ``idx`` with the ``springs`` specification, assembled (q0):
+    :func:`spr3pin.lumped.pose_model` or :func:`spr3pin.component.build`."""
+    if springs not in SPRING_KINDS:
+        raise InputError(f"springs are one of {', '.join(SPRING_KINDS)}, not {springs!r}")
+    if int(segments) != segments or segments < 1:
+        raise InputError(f"the limb beam needs at least one segment, not {segments}")
+    if springs == "lumped":
+        from . import lumped
+
+        return lumped.pose_model(params, kin, idx)
+    from . import component
+
+    return component.build(params, kin, idx, int(segments))
+
+
+def nonlinear_deflect(params: Params, pose: object, wrench: object = None, *, springs: SpringKind = "lumped",
+                      segments: int = 20, gravity_scale: float = 1.0, steps: int = 10,
+                      kin: Kinematics | None = None) -> NonlinearDeflection:
+    """The geometrically non-linear equilibrium of P at one pose (3,) on the URDF spring model
+    (:func:`pose_model`) under ``gravity_scale`` x gravity and the wrench at P (6,), world-fixed (dead loads),
+    by load stepping (``steps`` equal increments) with Newton on the full Pinocchio geometry
+    (:func:`spr3pin.compliance.nonlinear_statics`: K (q ⊖ q0) + s g(q) - s J_f(q)^T w + Jc(q)^T lam = 0,
+    closures r(q) = 0), with the linear statics of the same model (:func:`spr3pin.compliance.prepare`:
+    K dq = -g(q0) + J_f(q0)^T w projected on the closures, the paper's model) for comparison.
+    MechanismError if a load step does not converge (too large a load for the steps)."""
+    g = float(gravity_scale)
+    if not np.isfinite(g):
+        raise InputError(f"the gravity scale must be finite, not {gravity_scale}")
+    if int(steps) != steps or steps < 1:
+        raise InputError(f"the load needs at least one step, not {steps}")
+    if kin is None:
+        kin = inverse_kinematics(params, pose)
+    if kin.size != 1:
+        raise InputError(f"the non-linear equilibrium is computed at one pose, not {kin.size}")
+    w = _as_wrench(wrench, 1)[0]
+    sm = pose_model(params, kin, 0, springs, segments)
+    ls = cp.prepare(sm.model, sm.q0, sm.constraints, sm.springs, sm.frame, data=sm.data)
+    lin = ls.respond(w, g).twist
+    nl = cp.nonlinear_statics(sm.model, sm.q0, sm.constraints, sm.springs, sm.frame, wrench=w, gravity=g,
+                              steps=int(steps))
+    return NonlinearDeflection(pose=np.array(kin.r[0]), springs=springs,
+                               segments=int(segments) if springs == "component" else None, gravity_scale=g,
+                               wrench=w, twist=nl.twist, linear=lin, steps=int(steps), iterations=nl.iterations,
+                               step_iterations=nl.step_iterations, residual=nl.residual,
+                               q0=np.array(sm.q0), q=np.array(nl.q))

@@ -132,3 +132,21 @@ def test_threads_get_their_own_model() -> None:
         np.testing.assert_array_equal(a, b)
     assert lumped.build(p) is not ThreadPoolExecutor(1).submit(lumped.build, p).result()
 
+
+
+def test_pose_model_is_the_batched_route() -> None:
+    """lumped.pose_model (the URDF model of one pose as compliance.Springs) under the per-pose solver
+    compliance.prepare gives the batched route's compliance and total twist."""
+    from spr3pin import compliance as cp
+
+    p = paper_params()
+    poses = np.array([[0.0, -0.2, 1.42], [0.5, -0.1, 1.35]])
+    kin = inverse_kinematics(p, poses)
+    d = lumped.deflect(p, poses, paper.CUTTING_WRENCH, kin=kin)
+    for k in range(2):
+        sm = lumped.pose_model(p, kin, k)
+        ls = cp.prepare(sm.model, sm.q0, sm.constraints, sm.springs, sm.frame)
+        np.testing.assert_allclose(ls.compliance, d.compliance[k], rtol=0, atol=1e-12 * np.abs(d.compliance[k]).max())
+        t = ls.respond(paper.CUTTING_WRENCH, 1.0).twist
+        np.testing.assert_allclose(t, d.total[k], rtol=0, atol=1e-12 * np.abs(d.total[k]).max())
+        assert set(sm.block_groups) == {f"lumped/limb{i}" for i in (1, 2, 3)}

@@ -151,3 +151,103 @@ def test_in_code_model_agrees_with_the_urdf_model(pose: list[float]) -> None:
     E[range(3), ylock] = 1.0
     Z = cp.null_space(np.vstack([ls.Jc[: ls.n_closure_rows], E]), sm.model.nv)
     np.testing.assert_allclose(ls.Jf @ Z @ np.linalg.inv(Z[act]), pm.platform_jacobian(m, q), rtol=0, atol=1e-10)
+
+
+# ------------------------------------------------------- non-linear equilibrium on the URDF spring models
+def test_nonlinear_lumped_gap_grows_linearly_with_the_load() -> None:
+    """Lumped URDF springs, configuration (1), gravity only. The linearisation error of the twist is second
+    order in the load, so the relative gap max|t_nl - t_lin| / max|t_lin| is first order: gap(x10) / gap(x1)
+    = 10 up to the next order, whose relative size is the gap itself (7e-4 at x10): measured 10.003, so
+    [9.9, 10.1] is 30 times that deviation. At x1 the gap is 6.971e-5 (scripts/compare_routes.py,
+    docs/compliance_tables.md); Newton stops at a step 1e-10 of the first (force residual ~1e-12 N against
+    forces of ~1e3 N) and the load stepping does not move the solution (conservative loads; checked below to
+    1e-12), so the computed gap is reproducible to ~1e-6 relative: the 1e-3 band is round-off headroom only."""
+    p = paper_params()
+    x1 = springs.nonlinear_deflect(p, CONF1, None, springs="lumped", gravity_scale=1.0, steps=10)
+    x10 = springs.nonlinear_deflect(p, CONF1, None, springs="lumped", gravity_scale=10.0, steps=2)
+    assert x1.gravity_scale == 1.0 and x1.steps == 10 and len(x1.step_iterations) == 10
+    assert x1.iterations == sum(x1.step_iterations) and x1.segments is None
+    for r, s in ((x1, 1.0), (x10, 10.0)):
+        assert r.residual < 1e-10 * s  # N and N m (measured 5e-13 x s)
+        np.testing.assert_allclose(r.difference, r.twist - r.linear)
+    assert x1.relative_gap == pytest.approx(6.971e-5, rel=1e-3)
+    assert 9.9 < x10.relative_gap / x1.relative_gap < 10.1
+    # the linear twist of the same model is the batched lumped route's total (gravity x1)
+    e = springs.pinocchio_deflect(p, CONF1, None, springs="lumped")
+    np.testing.assert_allclose(x1.linear, e.total[0], rtol=0, atol=1e-12 * np.abs(e.total[0]).max())
+    np.testing.assert_allclose(x10.linear, 10 * e.total[0], rtol=0, atol=1e-11 * np.abs(e.total[0]).max())
+
+
+def test_nonlinear_equilibrium_is_balanced_and_independent_of_the_load_steps() -> None:
+    """Gravity x1 and 10 x the cutting wrench: the equilibrium does not depend on the number of load steps
+    (dead loads and springs are conservative), the closures hold, and the held-joint forces that balance
+    gravity and the wrench at the equilibrium configuration (spr3pin.model.static_equilibrium, another solver
+    on the same URDF model) are the spring forces -K (q ⊖ q0) on the actuated and y_4 joints."""
+    from spr3pin import lumped
+    from spr3pin import model as pm
+
+    p = paper_params()
+    w = 10 * paper.CUTTING_WRENCH
+    one = springs.nonlinear_deflect(p, CONF1, w, springs="lumped", steps=1)
+    three = springs.nonlinear_deflect(p, CONF1, w, springs="lumped", steps=3)
+    np.testing.assert_allclose(one.twist, three.twist, rtol=0, atol=1e-10 * np.abs(three.twist).max())
+    np.testing.assert_allclose(one.q0, three.q0, rtol=0, atol=0)
+    m = lumped.build(p).robot
+    assert np.abs(pm.closure_residual(m, three.q)).max() < 1e-12
+    eq = pm.static_equilibrium(m, three.q, w)
+    sm = lumped.pose_model(p, inverse_kinematics(p, CONF1))
+    K, _ = sm.springs.assemble(m.nv)
+    f = K @ np.array(pin.difference(m.model, three.q0, three.q))
+    held = np.concatenate([eq.actuator_forces, eq.virtual_forces])
+    np.testing.assert_allclose(held, -f[m.held], rtol=0, atol=1e-9 * np.abs(held).max())
+    assert three.relative_gap > 0 and np.abs(three.difference).max() < 1e-3 * np.abs(three.linear).max()
+
+
+@pytest.mark.parametrize("pose", [[0.0, -0.2, 1.42], [0.5, -0.1, 1.35]])
+def test_nonlinear_urdf_models_equal_the_in_code_models(pose: list[float]) -> None:
+    """The non-linear equilibrium on the URDF models against the same solver on the independent in-code models
+    (springs.build), gravity x10 (+ 10 x the cutting wrench for the lumped springs): the twists agree to 1e-10
+    and their non-linear parts t_nl - t_lin to 1e-7 relative. The floor is the URDF's 12 significant digits
+    (~1.5e-11 of the twist, measured; the linear routes show it too) over a gap of ~7e-4: ~3e-8."""
+    p = paper_params()
+    pose = np.array(pose)
+    kin = inverse_kinematics(p, pose)
+    for kind, nseg, w in (("lumped", 20, 10 * paper.CUTTING_WRENCH), ("component", 2, None)):
+        r = springs.nonlinear_deflect(p, pose, w, springs=kind, segments=nseg, gravity_scale=10.0, steps=2, kin=kin)
+        sm = springs.build(p, kin, 0, kind, nseg)
+        nl = cp.nonlinear_statics(sm.model, sm.q0, sm.constraints, sm.springs, "P", wrench=w, gravity=10.0, steps=2)
+        lin = cp.prepare(sm.model, sm.q0, sm.constraints, sm.springs, "P").respond(w, 10.0).twist
+        assert np.abs(nl.twist - r.twist).max() < 1e-10 * np.abs(r.twist).max()
+        assert np.abs((nl.twist - lin) - r.difference).max() < 1e-7 * np.abs(r.difference).max()
+        assert r.springs == kind and r.segments == (nseg if kind == "component" else None)
+
+
+def test_nonlinear_component_gap_is_first_order_too() -> None:
+    """Component springs (N = 2), configuration (1), gravity only: gap(x10) / gap(x1) = 10 to the next order
+    (measured 9.992), and the linear twist of the same model is the component route's total."""
+    p = paper_params()
+    x1 = springs.nonlinear_deflect(p, CONF1, None, springs="component", segments=2, gravity_scale=1.0, steps=1)
+    x10 = springs.nonlinear_deflect(p, CONF1, None, springs="component", segments=2, gravity_scale=10.0, steps=2)
+    assert 9.9 < x10.relative_gap / x1.relative_gap < 10.1 and x1.residual < 1e-10
+    e = springs.pinocchio_deflect(p, CONF1, None, springs="component", segments=2)
+    np.testing.assert_allclose(x1.linear, e.total[0], rtol=0, atol=1e-12 * np.abs(e.total[0]).max())
+
+
+@pytest.mark.parametrize("kw, fragment", [
+    ({"springs": "nope"}, "springs are one of"),
+    ({"steps": 0}, "at least one step"),
+    ({"gravity_scale": float("nan")}, "must be finite"),
+    ({"springs": "component", "segments": 0}, "at least one segment"),
+])
+def test_nonlinear_bad_input(kw: dict, fragment: str) -> None:
+    from spr3pin.errors import InputError
+
+    with pytest.raises(InputError, match=fragment):
+        springs.nonlinear_deflect(paper_params(), CONF1, None, **kw)
+
+
+def test_nonlinear_one_pose_only() -> None:
+    from spr3pin.errors import InputError
+
+    with pytest.raises(InputError, match="one pose"):
+        springs.nonlinear_deflect(paper_params(), np.array([CONF1, CONF1]), None)
