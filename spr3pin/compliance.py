@@ -138,25 +138,31 @@ def frame_id(model: pin.Model, frame: int | str) -> int:
     return int(frame)
 
 
-def closure_residual(model: pin.Model, data: pin.Data, q: np.ndarray, constraints: Sequence[Any]) -> np.ndarray:
-    """The stacked constraint position errors of the closures at q (runs the forward kinematics)."""
+def _calc_closures(model: pin.Model, data: pin.Data, q: np.ndarray, constraints: Sequence[Any],
+                   datas: Sequence[Any] | None) -> list[Any]:
+    """Forward kinematics and Jacobians at q, then each constraint's calc; returns the constraint datas
+    (``datas`` reused when given, e.g. a model's cached ones)."""
     pin.computeJointJacobians(model, data, q)
-    out = []
-    for cm in constraints:
-        cd = cm.createData()
+    pin.updateFramePlacements(model, data)
+    cds = [cm.createData() for cm in constraints] if datas is None else list(datas)
+    for cm, cd in zip(constraints, cds):
         cm.calc(model, data, cd)
-        out.append(np.array(cd.constraint_position_error).ravel())
+    return cds
+
+
+def closure_residual(model: pin.Model, data: pin.Data, q: np.ndarray, constraints: Sequence[Any],
+                     datas: Sequence[Any] | None = None) -> np.ndarray:
+    """The stacked constraint position errors of the closures at q (runs the forward kinematics)."""
+    cds = _calc_closures(model, data, q, constraints, datas)
+    out = [np.array(cd.constraint_position_error).ravel() for cd in cds]
     return np.concatenate(out) if out else np.zeros(0)
 
 
-def closure_jacobian(model: pin.Model, data: pin.Data, q: np.ndarray, constraints: Sequence[Any]) -> np.ndarray:
+def closure_jacobian(model: pin.Model, data: pin.Data, q: np.ndarray, constraints: Sequence[Any],
+                     datas: Sequence[Any] | None = None) -> np.ndarray:
     """(nc, nv) stacked closure Jacobians at q (d residual = Jc dq)."""
-    pin.computeJointJacobians(model, data, q)
-    out = []
-    for cm in constraints:
-        cd = cm.createData()
-        cm.calc(model, data, cd)
-        out.append(np.array(cm.jacobian(model, data, cd)).reshape(-1, model.nv))
+    cds = _calc_closures(model, data, q, constraints, datas)
+    out = [np.array(cm.jacobian(model, data, cd)).reshape(-1, model.nv) for cm, cd in zip(constraints, cds)]
     return np.vstack(out) if out else np.zeros((0, model.nv))
 
 
