@@ -26,7 +26,7 @@ import time
 import numpy as np
 
 from spr3pin import __version__
-from spr3pin.kinematics import limb_length_range
+from spr3pin.kinematics import limb_length_range, random_workspace_poses
 from spr3pin.paper import CUTTING_WRENCH, deflect
 from spr3pin.params import paper_params
 from spr3pin.workspace import DEFAULT_CHUNK, cylinder_quadrature, evaluate, global_indices, layer_grid
@@ -51,10 +51,7 @@ def best_time(fun, repeat: int) -> float:
 
 
 def random_poses(params, n: int, seed: int = 0) -> np.ndarray:
-    ws = params.workspace
-    rng = np.random.default_rng(seed)
-    rho, th = ws.R * np.sqrt(rng.random(n)), rng.uniform(-np.pi, np.pi, n)
-    return np.column_stack([rho * np.cos(th), -ws.f + rho * np.sin(th), rng.uniform(ws.H, ws.H + ws.h, n)])
+    return random_workspace_poses(params.workspace, n, seed)
 
 
 def pinocchio_route():

@@ -18,7 +18,7 @@ import pinocchio as pin
 
 from spr3pin import model as M
 from spr3pin import urdf as U
-from spr3pin.kinematics import cylinder_points, inverse_kinematics, jacobian
+from spr3pin.kinematics import inverse_kinematics, jacobian, random_workspace_poses
 from spr3pin.paper import gravity_wrenches
 from spr3pin.params import paper_params
 
@@ -26,9 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def poses(n: int, seed: int) -> np.ndarray:
-    w = paper_params().workspace
-    rng = np.random.default_rng(seed)
-    return cylinder_points(w, w.R * np.sqrt(rng.uniform(0, 1, n)), rng.uniform(-np.pi, np.pi, n), rng.uniform(w.H, w.H + w.h, n))
+    return random_workspace_poses(paper_params().workspace, n, seed)
 
 
 def rho_pin(m: M.Spr3Model, q: np.ndarray) -> np.ndarray:

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kinematics import cylinder_points, inverse_kinematics
+from . import kinematics
+from .kinematics import inverse_kinematics
 from .paper import CUTTING_WRENCH, deflect
 from .params import Params
 from .springs import pinocchio_deflect
@@ -18,11 +19,8 @@ LUMPED_TOL = 1e-8
 
 
 def random_workspace_poses(params: Params, n: int, seed: int = 0) -> np.ndarray:
-    """(n, 3) poses uniform in the task workspace cylinder (seeded)."""
-    ws = params.workspace
-    rng = np.random.default_rng(seed)
-    rho = ws.R * np.sqrt(rng.uniform(size=n))
-    return cylinder_points(ws, rho, rng.uniform(-np.pi, np.pi, n), ws.H + ws.h * rng.uniform(size=n))
+    """(n, 3) poses uniform in the task workspace cylinder of ``params`` (seeded)."""
+    return kinematics.random_workspace_poses(params.workspace, n, seed)
 
 
 def relative_difference(a: np.ndarray, b: np.ndarray) -> np.ndarray:

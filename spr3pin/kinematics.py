@@ -251,6 +251,14 @@ def cylinder_points(ws: Workspace, rho: np.ndarray, theta: np.ndarray, z: np.nda
     return np.stack([rho * np.cos(theta), -ws.f + rho * np.sin(theta), z], axis=-1)
 
 
+def random_workspace_poses(ws: Workspace, n: int, seed: int = 0) -> np.ndarray:
+    """(n, 3) poses uniform in the task workspace cylinder (seeded): rho = R sqrt(u) (uniform in area),
+    theta uniform in [-pi, pi), z uniform in [H, H + h], drawn in that order."""
+    rng = np.random.default_rng(seed)
+    rho = ws.R * np.sqrt(rng.uniform(0.0, 1.0, n))
+    return cylinder_points(ws, rho, rng.uniform(-np.pi, np.pi, n), rng.uniform(ws.H, ws.H + ws.h, n))
+
+
 @functools.lru_cache(maxsize=32)
 def _limb_length_range(g: Geometry, ws: Workspace) -> tuple[float, float]:
     from scipy.optimize import minimize

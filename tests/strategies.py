@@ -5,19 +5,14 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import strategies as st
 
+from spr3pin import kinematics
 from spr3pin.kinematics import cylinder_points
 from spr3pin.params import paper_params
 
 
 def random_workspace_poses(n: int, seed: int = 0, params=None) -> np.ndarray:
     """n poses uniformly distributed in the task workspace cylinder."""
-    p = params or paper_params()
-    w = p.workspace
-    rng = np.random.default_rng(seed)
-    rho = w.R * np.sqrt(rng.uniform(0, 1, n))
-    th = rng.uniform(-np.pi, np.pi, n)
-    z = rng.uniform(w.H, w.H + w.h, n)
-    return cylinder_points(w, rho, th, z)
+    return kinematics.random_workspace_poses((params or paper_params()).workspace, n, seed)
 
 
 @st.composite

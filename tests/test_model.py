@@ -12,7 +12,7 @@ import pytest
 from spr3pin import model as M
 from spr3pin import urdf as U
 from spr3pin.errors import InputError, ParameterError, ReachError
-from spr3pin.kinematics import cylinder_points, inverse_kinematics, jacobian
+from spr3pin.kinematics import inverse_kinematics, jacobian, random_workspace_poses
 from spr3pin.paper import CUTTING_WRENCH, gravity_wrenches, normal_reaction, s_joint_frames
 from spr3pin.params import paper_params
 
@@ -21,9 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def workspace_poses(n: int, seed: int) -> np.ndarray:
     """n poses uniformly distributed in the task workspace cylinder."""
-    w = paper_params().workspace
-    rng = np.random.default_rng(seed)
-    return cylinder_points(w, w.R * np.sqrt(rng.uniform(0, 1, n)), rng.uniform(-np.pi, np.pi, n), rng.uniform(w.H, w.H + w.h, n))
+    return random_workspace_poses(paper_params().workspace, n, seed)
 
 
 @pytest.fixture(scope="module")

@@ -8,17 +8,14 @@ import pytest
 
 from spr3pin import compliance as cp
 from spr3pin import paper, springs
-from spr3pin.kinematics import cylinder_points, inverse_kinematics
+from spr3pin.kinematics import inverse_kinematics, random_workspace_poses
 from spr3pin.params import paper_params
 
 CONF1 = np.array([0.0, -0.2, 1.42])
 
 
 def random_poses(n: int, seed: int = 0) -> np.ndarray:
-    ws = paper_params().workspace
-    rng = np.random.default_rng(seed)
-    rho = ws.R * np.sqrt(rng.uniform(size=n))
-    return cylinder_points(ws, rho, rng.uniform(-np.pi, np.pi, n), ws.H + ws.h * rng.uniform(size=n))
+    return random_workspace_poses(paper_params().workspace, n, seed)
 
 
 def rel(a: np.ndarray, b: np.ndarray) -> float:

@@ -13,7 +13,7 @@ from scipy.special import i1
 from spr3pin import __version__
 from spr3pin.cli import main
 from spr3pin.io import write_with_atomic
-from spr3pin.kinematics import inverse_kinematics
+from spr3pin.kinematics import inverse_kinematics, random_workspace_poses
 from spr3pin.paper import CUTTING_WRENCH, GROUPS, PARTS, deflect
 from spr3pin.params import loads, paper_params
 from spr3pin.workspace import (
@@ -27,9 +27,7 @@ WS = P.workspace
 
 
 def _random_poses(n: int, seed: int = 0) -> np.ndarray:
-    rng = np.random.default_rng(seed)
-    rho, th = WS.R * np.sqrt(rng.random(n)), rng.uniform(-np.pi, np.pi, n)
-    return np.column_stack([rho * np.cos(th), -WS.f + rho * np.sin(th), rng.uniform(WS.H, WS.H + WS.h, n)])
+    return random_workspace_poses(WS, n, seed)
 
 
 def _mean(fun, n: int, n_theta: int | None = None) -> float:
