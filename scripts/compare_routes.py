@@ -24,7 +24,7 @@ from spr3pin.io import write_text_atomic
 from spr3pin.kinematics import inverse_kinematics
 from spr3pin.params import paper_params
 
-SC = np.array([1e3, 1e3, 1e3, 1e4, 1e4, 1e4])
+SC = paper.PAPER_SCALE
 COLS = ("dx", "dy", "dz", "dthx", "dthy", "dthz")
 
 

@@ -36,6 +36,9 @@ Y_HAT = np.array([0.0, 1.0, 0.0])  # against gravity (the paper's y-hat)
 GROUPS: tuple[str, ...] = ("s_joint", "p_joint", "limb_body", "r_joint")
 PARTS: tuple[str, ...] = ("external", "gravity_platform", "gravity_limbs_lumped", "gravity_limbs_distributed")
 
+#: Factor from SI (m, rad) to the paper's units (mm, 1e-4 rad) per twist component: tables and plots only.
+PAPER_SCALE = np.array([1e3, 1e3, 1e3, 1e4, 1e4, 1e4])
+
 #: The groove-milling wrench of the paper's example [Fx, Fy, Fz, Mx, My, Mz] (N, N m) at P in {R}.
 CUTTING_WRENCH = np.array([215.0, -10.0, -25.0, 1.0, 21.5, 0.0])
 

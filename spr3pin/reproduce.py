@@ -11,11 +11,9 @@ from typing import Any
 import numpy as np
 
 from .kinematics import limb_length_range
-from .paper import CUTTING_WRENCH, GROUPS, PARTS, deflect
+from .paper import CUTTING_WRENCH, GROUPS, PAPER_SCALE, PARTS, deflect
 from .params import Params
 
-#: Paper units per SI unit for a twist: mm and 1e-4 rad.
-PAPER_SCALE = np.array([1e3, 1e3, 1e3, 1e4, 1e4, 1e4])
 COMPONENTS = ("dx (mm)", "dy (mm)", "dz (mm)", "dthx (1e-4 rad)", "dthy (1e-4 rad)", "dthz (1e-4 rad)")
 
 #: Table 7 of the paper at configuration (1): $t,E under the cutting wrench and $t,G (mm, 1e-4 rad).

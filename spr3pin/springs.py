@@ -106,7 +106,7 @@ def build(params: Params, kin: Kinematics, idx: int = 0, kind: SpringKind = "lum
     jc = joint_compliance(params, kin)
     q = kin.q[idx]
     B, A = kin.b, kin.A[idx]
-    n, s4, s5 = kin.n[idx], kin.s4[idx], kin.s5[idx]
+    n, s4 = kin.n[idx], kin.s4[idx]
     F4 = kin.frame4[idx]
     cyy_lb = lbody_compliance(params, kin.q)[0][idx]
     blocks: list[cp.SpringBlock] = []

@@ -33,9 +33,9 @@ from __future__ import annotations
 import contextlib
 import io
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Iterator, Sequence
+from typing import Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -499,7 +499,6 @@ def draw(vis, scene: Scene, *, label_width: float | None = None) -> None:
     # background, grid at the foot of the robot, camera
     vis["/Background"].set_property("top_color", [0.97, 0.97, 0.98])
     vis["/Background"].set_property("bottom_color", [0.78, 0.81, 0.86])
-    pts_view = points(robot, scene.q_nominal) @ Rv.T + shift
     vis["/Grid"].set_property("visible", False)  # the base plane is vertical: a floor grid would mislead
     vis["/Axes"].set_property("visible", False)
     off = Rv @ (eye - target)

@@ -31,15 +31,13 @@ import numpy as np
 
 from .errors import InputError
 from .kinematics import cylinder_points
-from .paper import GROUPS, PARTS, deflect, gravity_of
+from .paper import GROUPS, PAPER_SCALE, PARTS, deflect, gravity_of  # noqa: F401 (PAPER_SCALE re-exported)
 from .params import Params, Workspace
 
 #: Poses per call of :func:`spr3pin.paper.deflect` (the fastest size measured: 4096-8192; ~50 MB working set).
 DEFAULT_CHUNK = 8192
 #: Twist component names, the paper's $_t(1..6).
 COMPONENTS: tuple[str, ...] = ("dx", "dy", "dz", "dthx", "dthy", "dthz")
-#: Factor from SI (m, rad) to the paper's units (mm, 1e-4 rad) per component.
-PAPER_SCALE = np.array([1e3, 1e3, 1e3, 1e4, 1e4, 1e4])
 PAPER_UNITS: tuple[str, ...] = ("mm", "mm", "mm", "1e-4 rad", "1e-4 rad", "1e-4 rad")
 #: Twist sign change under reflection in the y-O-z plane: [M v; -M w], M = diag(-1, 1, 1).
 MIRROR_SIGNS = np.array([-1.0, 1.0, 1.0, 1.0, -1.0, -1.0])

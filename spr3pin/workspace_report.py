@@ -18,7 +18,7 @@ from .paper import CUTTING_WRENCH, GROUPS, PARTS
 from .params import Params, dumps
 from .workspace import (
     CLAIMED_PARITY, COMPONENTS, DEFAULT_CHUNK, PAPER_SCALE, PAPER_UNITS, GlobalIndices, LayerGrid, Symmetry,
-    SYMMETRY_FIELDS, convergence, cylinder_quadrature, evaluate, global_indices, layer_grid, mirror_symmetric_params,
+    convergence, cylinder_quadrature, evaluate, global_indices, layer_grid, mirror_symmetric_params,
     symmetry,
 )
 

@@ -6,7 +6,6 @@ from spr3pin import kinematics as K
 from spr3pin.errors import InputError, ReachError
 
 from .strategies import random_workspace_poses, workspace_pose
-from spr3pin.errors import ReachError
 from spr3pin.kinematics import MAX_JACOBIAN_CONDITION, check_condition, cross, cylinder_points, inverse_kinematics, jacobian
 from spr3pin.params import paper_params
 

@@ -9,7 +9,6 @@ from spr3pin.params import paper_params
 from spr3pin.workspace import mirror_symmetric_params
 
 from .strategies import random_workspace_poses, workspace_pose
-from spr3pin.kinematics import cylinder_points, inverse_kinematics
 from spr3pin.paper import CUTTING_WRENCH, GROUPS, PARTS, deflect, s_joint_compliance_limb, s_joint_compliance_r4
 
 CONF1 = np.array([0.0, -0.2, 1.42])
@@ -184,9 +183,7 @@ def test_compliance_is_spd_for_scaled_components(pose, s_sj, s_motor):
 # ---- speed-ups of the workspace branch (check_condition, cross, projected S joint, contributions) ----
 
 def _poses(n: int = 64) -> np.ndarray:
-    ws = paper_params().workspace
-    rng = np.random.default_rng(5)
-    return cylinder_points(ws, ws.R * np.sqrt(rng.random(n)), rng.uniform(-np.pi, np.pi, n), rng.uniform(ws.H, ws.H + ws.h, n))
+    return random_workspace_poses(n, seed=5)
 
 
 @pytest.mark.parametrize("frames", ["settled", "r4"])

@@ -5,11 +5,12 @@ from __future__ import annotations
 import argparse
 
 from ..errors import InputError
+from ..paper import PAPER_SCALE
 from ..quadrature import cylinder_rule
 from ..sensitivity import COMPONENT_NAMES, EQ33, GROUP_OF, mean_sensitivity
 from ._common import add_json_arg, add_params_arg, add_wrench_arg, params_from, print_json
 
-SCALE = (1e3, 1e3, 1e3, 1e4, 1e4, 1e4)
+SCALE = PAPER_SCALE
 UNIT = ("mm", "mm", "mm", "1e-4 rad", "1e-4 rad", "1e-4 rad")
 
 
