@@ -88,7 +88,7 @@ def main() -> None:
         e_rho0 = max(e_rho0, np.abs(rho_pin(m0, q) - rho_cf).max() / sc)
     print(f"{args.poses} workspace poses, assembly: max |P - P_cf| = {e_pos:.2e} m, max |R - R_cf| = {e_rot:.2e}, max |q - q_cf| = {e_q:.2e} m")
     print(f"{args.poses} workspace poses, gravity: max |rho_w - rho_w,cf| / max|rho_w,cf| = {e_rho:.2e} "
-          f"(aux_mass = {U.AUX_MASS} kg), {e_rho0:.2e} (aux_mass = 0)")
+          f"(solid auxiliary parts, urdf.aux_inertials), {e_rho0:.2e} (aux_mass = 0)")
 
     Y = poses(args.fk, seed=11)
     kq = inverse_kinematics(p, Y).q
@@ -104,7 +104,7 @@ def main() -> None:
     Mq = pin.crba(m.model, m.data, q0)
     Mq = np.triu(Mq) + np.triu(Mq, 1).T
     w = np.linalg.eigvalsh(Mq)
-    print(f"mass matrix of the tree at configuration (1): eigenvalues {w.min():.2e} .. {w.max():.2e} (aux_mass = {U.AUX_MASS} kg, aux_inertia = {U.AUX_INERTIA} kg m^2)")
+    print(f"mass matrix of the tree at configuration (1): eigenvalues {w.min():.2e} .. {w.max():.2e} (solid auxiliary parts, urdf.aux_inertials)")
 
 
 if __name__ == "__main__":

@@ -68,6 +68,7 @@ from .paper import (
     s_joint_frames,
 )
 from .params import Params
+from .springsfile import principal_springs
 
 #: Twist parts that :func:`fe_deflect` returns, as in spr3pin.paper (the limb weight is one load case).
 FE_PARTS: tuple[str, ...] = ("external", "gravity_platform", "gravity_limbs")
@@ -113,26 +114,6 @@ def fe_available() -> bool:
 
 
 # ------------------------------------------------------------------------------------- frame description
-
-
-def principal_springs(K: np.ndarray, rtol: float = 1e-12) -> tuple[np.ndarray, np.ndarray]:
-    """Principal axes of a symmetric positive semi-definite 3x3 stiffness: K = V diag(k) V^T.
-
-    Returns (k (3,), V (3, 3) orthonormal columns); an eigenvalue below ``rtol * max(k)`` is a free
-    direction and returned as exactly 0. Three uniaxial springs k_m along v_m in series-free parallel
-    (one zero-length element with those local axes) have the stiffness sum_m k_m v_m v_m^T = K exactly.
-    """
-    K = np.asarray(K, dtype=float)
-    if K.shape != (3, 3) or not np.allclose(K, K.T, rtol=1e-10, atol=1e-12 * float(np.abs(K).max(initial=0.0))):
-        raise InputError(f"a spring block is a symmetric 3x3 matrix, got {K.tolist()}")
-    k, V = np.linalg.eigh(0.5 * (K + K.T))
-    top = max(float(np.abs(k).max()), 0.0)
-    if top == 0.0:
-        return np.zeros(3), V
-    if k.min() < -1e-9 * top:
-        raise InputError(f"a spring block must be positive semi-definite (eigenvalues {k.tolist()})")
-    k = np.where(k <= rtol * top, 0.0, k)
-    return k, V
 
 
 @dataclass(frozen=True)

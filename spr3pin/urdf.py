@@ -35,14 +35,22 @@ Masses (Table 6)
     which the self-weight reading spreads the limb's weight): I_xx = I_yy = m_L (t^2/2 + (2 l_L)^2/12),
     I_zz = m_L t^2 in the limb axes [n, s5, s4].
     ``platform``: m_P at G0 (r_G0 in {R'}); inertia of a solid cylinder of radius a1 and height e along w.
-    Auxiliary links (fork, block, carriage and the R-joint tips of limbs 2 and 3) carry ``aux_mass``
-    (default 1e-3 kg) and ``aux_inertia`` (1e-6 kg m^2 on the diagonal) so that the mass matrix is
-    regular. *Effect on gravity: none.* The fork, block and carriage have their centre of mass at B_i,
-    which no motion of the mechanism moves, so their weight does no virtual work; the two tips are
-    welded to the platform, and the platform carries m_P - 2 aux_mass with its centre of mass shifted
-    so that platform and tips together weigh exactly m_P at G0. The generalized gravity of the closed
-    loop (actuator forces, reactions at B_i) is therefore that of the paper's masses, for any aux_mass;
-    ``tests/test_model.py`` checks it against aux_mass = 0.
+    Auxiliary links (fork, block, carriage and the R-joint tips of limbs 2 and 3) are solid steel parts
+    sized from Tables 1 and 6 (:func:`aux_inertials`: 2.2 kg cubes for fork and block, the 4.6 kg nut
+    housing, 5.8 kg R-joint housings for the tips), so that every tool gets a well-conditioned mass
+    matrix (MuJoCo's welds need real inertias on the bodies they hold). ``aux_mass=<kg>`` gives point
+    masses instead (``aux_inertia`` on the diagonal; 0: massless). *Effect on gravity: none.* The fork,
+    block and carriage have their centre of mass at B_i, which no motion of the mechanism moves, so their
+    weight does no virtual work; the two tips are welded to the platform, and the platform carries m_P
+    minus the tips with its centre of mass shifted so that platform and tips together weigh exactly m_P
+    at G0. The generalized gravity of the closed loop (actuator forces, reactions at B_i) is therefore
+    that of the paper's masses, for any auxiliary masses; ``tests/test_model.py`` checks it against
+    aux_mass = 0.
+
+MJCF twin (:func:`mjcf_text`)
+    The same bodies, joints and inertias, loops closed by stiff ``<weld>`` equalities (body1 the
+    platform), position servos on the three actuators; ``scripts/mujoco_twin.py`` measures the welds
+    under gravity. :mod:`spr3pin.springtwin` writes the twin with the lumped springs instead of servos.
 
 Inserting extra (virtual, spring) joints
     Build the tree with :func:`build_robot`, then call :func:`insert_joints` (or pass ``extra=`` to
@@ -82,7 +90,7 @@ import copy
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable, Literal, Sequence
+from typing import Iterable, Literal, Mapping, Sequence
 
 import numpy as np
 
@@ -102,6 +110,14 @@ LIMB_JOINTS = ("s1", "s2", "s3", "p", "r")
 TOOL_FRAME = "tool"
 AUX_MASS = 1e-3  # kg
 AUX_INERTIA = 1e-6  # kg m^2
+STEEL_DENSITY = 7850.0  # kg/m^3, the auxiliary parts of :func:`aux_inertials`
+#: MJCF twin: time step (s), weld softness (MuJoCo's solref = (time constant, damping ratio) and solimp),
+#: position servos on the actuated joints (N/m, N s/m): see :func:`mjcf_text`.
+MJCF_TIMESTEP = 2.5e-4
+WELD_SOLREF = (2 * MJCF_TIMESTEP, 0.6)
+WELD_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
+SERVO_KP = 1e8
+SERVO_KV = 3e5
 REVOLUTE_RANGE = math.pi  # joint limits of the passive revolute joints about the reference (rad)
 
 JointKind = Literal["revolute", "prismatic", "fixed"]
@@ -171,6 +187,9 @@ class Joint:
     lower: float = 0.0
     upper: float = 0.0
     virtual: bool = False
+    stiffness: float = 0.0  # MJCF only: a spring -stiffness (q - springref) (N/m or N m/rad)
+    damping: float = 0.0  # MJCF only: -damping dq/dt (N s/m or N m s/rad)
+    springref: float = 0.0  # MJCF only: the spring's rest value (m or rad)
 
 
 @dataclass
@@ -457,17 +476,60 @@ def _visuals(params: Params, W: dict[str, np.ndarray], kin: Kinematics) -> dict[
 # ----------------------------------------------------------------------------------------- the tree
 
 
+def _solid_cylinder(mass: float, radius: float, length: float, axis: np.ndarray) -> np.ndarray:
+    """Inertia about the centre of a solid cylinder along the unit vector ``axis`` (kg m^2)."""
+    a = np.asarray(axis, float) / np.linalg.norm(axis)
+    i_ax, i_perp = mass * radius**2 / 2, mass * (3 * radius**2 + length**2) / 12
+    return i_perp * (np.eye(3) - np.outer(a, a)) + i_ax * np.outer(a, a)
+
+
+def aux_inertials(params: Params, kin: Kinematics | None = None) -> dict[str, Inertial]:
+    """The auxiliary links as solid steel parts (:data:`STEEL_DENSITY`) sized from Tables 1 and 6, in the link
+    frames (the frames of :func:`link_frames` at the reference pose):
+
+    * ``limb<i>_fork`` and ``limb<i>_block``: a cube of edge 0.9 t centred at B_i (I = m a^2 / 6);
+    * ``limb<i>_carriage``: the nut housing, a cylinder of radius 0.8 t and length a2 / 2 along s4, at B_i;
+    * ``limb<i>_tip`` (i = 2, 3): the platform half of the R joint, a cylinder of radius 0.7 t and length
+      0.9 t (the pin's) along s5, centred at A_i.
+
+    Their weight does no work (module docstring): the S-joint parts have their centre at B_i, the tips are
+    taken off the platform's mass."""
+    kin = kin if kin is not None else inverse_kinematics(params, reference_pose(params))
+    s = _sizes(params)
+    rho = STEEL_DENSITY
+    a = s["block"]
+    m_cube = rho * a**3
+    r_h, l_h = s["housing_r"], s["housing_len"]
+    m_h = rho * math.pi * r_h**2 * l_h
+    r_t, l_t = 2 * s["joint_r"], 2.2 * s["joint_r"] + s["tube_r"]
+    m_t = rho * math.pi * r_t**2 * l_t
+    out = {}
+    for k, i in enumerate(LIMBS):
+        out[f"limb{i}_fork"] = Inertial(m_cube, np.zeros(3), m_cube * a**2 / 6 * np.eye(3))
+        out[f"limb{i}_block"] = Inertial(m_cube, np.zeros(3), m_cube * a**2 / 6 * np.eye(3))
+        out[f"limb{i}_carriage"] = Inertial(m_h, np.zeros(3), _solid_cylinder(m_h, r_h, l_h, np.array([0.0, 0.0, 1.0])))
+        if i != 1:
+            s5 = kin.R[0].T @ kin.s5[0, k]  # s5 in the tip frame (axes of {R'})
+            out[f"limb{i}_tip"] = Inertial(m_t, np.zeros(3), _solid_cylinder(m_t, r_t, l_t, s5))
+    return out
+
+
 def build_robot(
     params: Params | None = None,
     *,
-    aux_mass: float = AUX_MASS,
+    aux_mass: float | None = None,
     aux_inertia: float = AUX_INERTIA,
     extra: Iterable[tuple[str, str, Sequence[ExtraJoint]]] = (),
 ) -> Robot:
     """The tree at the reference pose (configuration (1)), with ``extra`` = [(joint, "before"|"after",
-    [ExtraJoint, ...]), ...] inserted (see :func:`insert_joints`)."""
+    [ExtraJoint, ...]), ...] inserted (see :func:`insert_joints`).
+
+    Auxiliary links (fork, block, carriage, tips): ``aux_mass=None`` (default, the written files) the solid
+    parts of :func:`aux_inertials`; a number: point masses of ``aux_mass`` kg with ``aux_inertia`` on the
+    diagonal (0: massless, as the component route uses). Inserted links default to a point mass of
+    ``aux_mass`` (``AUX_MASS`` when None)."""
     params = params or paper_params()
-    if not (aux_mass >= 0 and aux_inertia >= 0):
+    if not ((aux_mass is None or aux_mass >= 0) and aux_inertia >= 0):
         raise InputError("aux_mass and aux_inertia must be >= 0")
     m, g = params.mass, params.geometry
     pose = reference_pose(params)
@@ -478,19 +540,24 @@ def build_robot(
     a0 = platform_points(g)  # a_0i in {R'}
     q_ref = kin.q[0]
 
-    links: dict[str, Link] = {"base": Link("base", Inertial.point(max(aux_mass, AUX_MASS)), vis["base"])}  # fixed; MJCF parsers need one
+    if aux_mass is None:
+        aux = aux_inertials(params, kin)
+    else:
+        aux = {name: Inertial.point(aux_mass, inertia=aux_inertia) for name in W if name not in ("base", "platform") and not name.endswith("_body")}
+    base_mass = AUX_MASS if aux_mass is None else max(aux_mass, AUX_MASS)
+    links: dict[str, Link] = {"base": Link("base", Inertial.point(base_mass), vis["base"])}  # fixed; MJCF parsers need one
     joints: list[Joint] = []
-    aux = Inertial.point(aux_mass, inertia=aux_inertia)
     # limb body: tube of radius t, length 2 l_L, centred at G_i = A_i - l_L s4 + t n (limb axes [n, s5, s4])
     L = 2 * m.l_L
     I_lb = m.m_L * np.diag([m.t**2 / 2 + L**2 / 12, m.t**2 / 2 + L**2 / 12, m.t**2])
-    # platform: solid cylinder radius a1, height e along w; carries m_P - 2 aux with the COM shifted so
+    # platform: solid cylinder radius a1, height e along w; carries m_P minus the tips with the COM shifted so
     # that platform + tips weigh m_P at G0 (tips at A_2, A_3)
     rG0 = np.asarray(m.r_G0) - a0[0]  # G0 in the platform link frame (axes {R'}, origin A_1)
-    m_plat = m.m_P - 2 * aux_mass
+    tips = [aux[f"limb{i}_tip"] for i in (2, 3)]
+    m_plat = m.m_P - sum(t.mass for t in tips)
     if m_plat <= 0:
-        raise InputError(f"aux_mass {aux_mass} kg is too large for the platform mass {m.m_P} kg")
-    com_plat = (m.m_P * rG0 - aux_mass * ((a0[1] - a0[0]) + (a0[2] - a0[0]))) / m_plat
+        raise InputError(f"the R-joint tips ({sum(t.mass for t in tips)} kg) are too heavy for the platform mass {m.m_P} kg")
+    com_plat = (m.m_P * rG0 - sum(t.mass * (a0[i] - a0[0] + t.com) for t, i in zip(tips, (1, 2)))) / m_plat
     r, h = g.a1, g.e
     I_p = m_plat * np.diag([(3 * r**2 + h**2) / 12, (3 * r**2 + h**2) / 12, r**2 / 2])
     for i in LIMBS:
@@ -508,7 +575,7 @@ def build_robot(
             elif child == "platform":
                 inert = Inertial(m_plat, com_plat, I_p)
             else:
-                inert = copy.deepcopy(aux)
+                inert = copy.deepcopy(aux[child])
             links[child] = Link(child, inert, vis[child])
     # fixed frames
     def fixed(name: str, parent: str, p: np.ndarray) -> None:
@@ -534,7 +601,7 @@ def build_robot(
         gravity=np.array([0.0, -m.g, 0.0]),
     )
     for at, side, specs in extra:
-        robot = insert_joints(robot, at, side, specs, aux_mass=aux_mass, aux_inertia=aux_inertia)
+        robot = insert_joints(robot, at, side, specs, aux_mass=AUX_MASS if aux_mass is None else aux_mass, aux_inertia=aux_inertia)
     return robot
 
 
@@ -696,9 +763,20 @@ def closures_text(robot: Robot) -> str:
     return "\n".join(lines) + "\n"
 
 
-def mjcf_text(robot: Robot) -> str:
+def mjcf_text(robot: Robot, *, actuators: bool = True, qpos: Mapping[str, float] | None = None) -> str:
     """The MJCF twin: the same bodies, joints and inertias; fixed frames become sites; the loops are
-    closed by ``<weld>`` equalities with the relative pose of the reference configuration."""
+    closed by ``<weld>`` equalities with the relative pose of the reference configuration (body1 the
+    platform side, so that the weld's anchor sits on the heavy body), stiffened by :data:`WELD_SOLREF` and
+    :data:`WELD_SOLIMP`: time constant tc = 2 timesteps (the smallest MuJoCo accepts), damping ratio
+    zeta = 0.6, impedance d = 0.9999 (the largest). At rest a weld is off by about (1 - d) A f tc^2 zeta^2
+    (A f: the inverse inertia times the weld's force in constraint space), so the violation falls as
+    (dt zeta)^2; MuJoCo's constraint reference is explicit, k dt^2 = 1 / (4 zeta^2 d^2) must stay near
+    or below 1, hence zeta >= 0.5. ``scripts/mujoco_twin.py`` measures the violation under gravity.
+
+    ``actuators``: a position servo on each actuated joint (``kp`` :data:`SERVO_KP`, ``kv``
+    :data:`SERVO_KV`; ``ctrl`` = the joint value to hold, 0 = configuration (1)). Joints with a
+    ``stiffness``/``damping`` get MuJoCo's joint spring and damper. ``qpos``: {joint: value} of a keyframe
+    ``pose`` (other joints 0), e.g. an assembled configuration away from the reference."""
     children: dict[str, list[Joint]] = {}
     for j in robot.joints:
         children.setdefault(j.parent, []).append(j)
@@ -707,13 +785,14 @@ def mjcf_text(robot: Robot) -> str:
            "<!-- Generated by spr3pin.urdf, the MJCF twin of spr3.urdf; do not edit. qpos0 = configuration (1). -->",
            f'<mujoco model="{robot.name}">',
            '  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>',
-           f'  <option gravity="{_fs(robot.gravity)}" timestep="0.001"/>',
+           f'  <option gravity="{_fs(robot.gravity)}" timestep="{_f(MJCF_TIMESTEP)}" integrator="implicitfast"/>',
            '  <default><geom contype="0" conaffinity="0" group="1"/></default>',
            "  <asset>"]
     for name, rgba in MATERIALS.items():
         out.append(f'    <material name="{name}" rgba="{_fs(rgba)}"/>')
     out.append("  </asset>")
     out.append("  <worldbody>")
+    order: list[str] = []  # joints in MuJoCo's qpos order
 
     def pose_attr(T: np.ndarray) -> str:
         return f'pos="{_fs(T[:3, 3])}" quat="{_fs(matrix_quat(T[:3, :3]))}"'
@@ -723,7 +802,13 @@ def mjcf_text(robot: Robot) -> str:
         out.append(f'{ind}<body name="{link}" {pose_attr(T)}>')
         if joint is not None:
             kind = "hinge" if joint.kind == "revolute" else "slide"
-            out.append(f'{ind}  <joint name="{joint.name}" type="{kind}" axis="{_fs(joint.axis)}" range="{_f(joint.lower)} {_f(joint.upper)}"/>')
+            spring = ""
+            if joint.stiffness:
+                spring += f' stiffness="{_f(joint.stiffness)}" springref="{_f(joint.springref)}"'
+            if joint.damping:
+                spring += f' damping="{_f(joint.damping)}"'
+            out.append(f'{ind}  <joint name="{joint.name}" type="{kind}" axis="{_fs(joint.axis)}" range="{_f(joint.lower)} {_f(joint.upper)}"{spring}/>')
+            order.append(joint.name)
         lk = robot.links[link]
         if lk.inertial is not None and lk.inertial.mass > 0:
             ixx, ixy, ixz, iyy, iyz, izz = _inertia6(lk.inertial.inertia)
@@ -749,11 +834,26 @@ def mjcf_text(robot: Robot) -> str:
     out.append("  <equality>")
     site_parent = {j.child: j.parent for j in robot.joints if j.kind == "fixed"}
     for a, b in robot.closures:
-        b1, b2 = site_parent[a], site_parent[b]
+        b1, b2 = site_parent[b], site_parent[a]
         rel = _inv(Wall[b1]) @ Wall[b2]
         name = a.replace("_A", "")
-        out.append(f'    <weld name="{name}" body1="{b1}" body2="{b2}" relpose="{_fs(rel[:3, 3])} {_fs(matrix_quat(rel[:3, :3]))}"/>')
+        out.append(f'    <weld name="{name}" body1="{b1}" body2="{b2}" relpose="{_fs(rel[:3, 3])} {_fs(matrix_quat(rel[:3, :3]))}" '
+                   f'solref="{_fs(WELD_SOLREF)}" solimp="{_fs(WELD_SOLIMP)}"/>')
     out.append("  </equality>")
+    names = {j.name for j in robot.joints}
+    if actuators and any(a in names for a in robot.actuated):
+        out.append("  <actuator>")
+        for a in robot.actuated:
+            if a in names:
+                out.append(f'    <position name="{a}" joint="{a}" kp="{_f(SERVO_KP)}" kv="{_f(SERVO_KV)}"/>')
+        out.append("  </actuator>")
+    if qpos is not None:
+        unknown = set(qpos) - set(order)
+        if unknown:
+            raise InputError(f"keyframe: no joint named {sorted(unknown)[0]!r} in the robot")
+        out.append("  <keyframe>")
+        out.append(f'    <key name="pose" qpos="{_fs(float(qpos.get(n, 0.0)) for n in order)}"/>')
+        out.append("  </keyframe>")
     out.append("</mujoco>")
     return "\n".join(out) + "\n"
 

@@ -531,7 +531,7 @@ def spr3_robot(params: Params | None = None, *, compliant: bool = False) -> tupl
 
     params = params or paper_params()
     extra = lumped.y4_joints(params) if compliant else ()
-    m = model_mod.build(params, extra=extra)
+    m = model_mod.build(params, extra=extra, aux_mass=urdf_mod.AUX_MASS)  # weights: the platform as one body
     visual = pin.buildGeomFromUrdfString(m.model, urdf_mod.urdf_text(urdf_mod.build_robot(params, extra=extra)), pin.GeometryType.VISUAL)
     free = np.sort(m.passive) if compliant else np.sort(np.concatenate([m.act, m.passive]))
     robot = Robot(model=m.model, visual_model=visual, tool_frame=urdf_mod.TOOL_FRAME, constraints=tuple(m.constraints), free=free, name="3-SPR")

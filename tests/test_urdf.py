@@ -154,7 +154,8 @@ def test_s_joint_frames_at_reference_are_the_papers(p, ref):
 
 
 def test_masses_and_centres_of_mass(p, ref):
-    """Table 6: limb bodies m_L at G_i, platform + tips m_P at G0; the auxiliary links weigh aux_mass."""
+    """Table 6: limb bodies m_L at G_i, platform + tips m_P at G0; the S-joint links are the solid parts of
+    ``aux_inertials``, centred at B_i."""
     m = p.mass
     model = pin.buildModelFromUrdf(str(URDF_DIR / U.URDF_NAME))
     data = model.createData()
@@ -173,9 +174,17 @@ def test_masses_and_centres_of_mass(p, ref):
     G0 = ref.r[0] + ref.R[0] @ (np.asarray(m.r_G0) - np.array([0.0, -p.geometry.d, p.geometry.e]))
     assert mass == pytest.approx(m.m_P, rel=1e-12)
     np.testing.assert_allclose(com, G0, atol=1e-10)
-    n_aux = 9  # fork, block, carriage per limb
+    aux = U.aux_inertials(p)
+    s_parts = [n for n in aux if not n.endswith("_tip")]
+    assert len(s_parts) == 9  # fork, block, carriage per limb
+    for k, i in enumerate(U.LIMBS):
+        for part in ("fork", "block", "carriage"):
+            jid = model.frames[model.getFrameId(f"limb{i}_{part}")].parentJoint
+            np.testing.assert_allclose(data.oMi[jid].act(model.inertias[jid].lever), ref.b[k], atol=1e-12)
+    # a steel cube of edge 0.9 t: 7850 (0.9 t)^3 kg
+    assert aux["limb1_fork"].mass == pytest.approx(U.STEEL_DENSITY * (0.9 * m.t) ** 3, rel=1e-12)
     total = pin.computeTotalMass(model)
-    assert total == pytest.approx(m.m_P + 3 * m.m_L + n_aux * U.AUX_MASS, rel=1e-12)
+    assert total == pytest.approx(m.m_P + 3 * m.m_L + sum(aux[n].mass for n in s_parts), rel=1e-12)
 
 
 # -------------------------------------------------------------------------------------- MJCF twin
@@ -217,7 +226,8 @@ def test_mjcf_twin_in_mujoco(p, ref):
     assert np.abs(md.efc_pos[eq_rows]).max() < TOL
     np.testing.assert_allclose(mm.opt.gravity, [0.0, -p.mass.g, 0.0])
     m = p.mass
-    assert mm.body_mass.sum() == pytest.approx(m.m_P + 3 * m.m_L + 10 * U.AUX_MASS, rel=1e-12)  # + the base's
+    s_parts = sum(v.mass for n, v in U.aux_inertials(p).items() if not n.endswith("_tip"))
+    assert mm.body_mass.sum() == pytest.approx(m.m_P + 3 * m.m_L + s_parts + U.AUX_MASS, rel=1e-12)  # + the base's
 
 
 # ---------------------------------------------------------------------------------- extra joints
@@ -290,7 +300,8 @@ def test_cli_params_file_changes_the_robot(tmp_path, texts):
     assert main(["urdf", "--out", str(tmp_path / "o"), "--params", str(f)]) == 0
     new = (tmp_path / "o" / U.URDF_NAME).read_text(encoding="utf-8")
     assert new != texts[U.URDF_NAME]
-    assert '<mass value="99.998"/>' in new  # m_P - 2 aux_mass on the platform link
+    tips = sum(v.mass for n, v in U.aux_inertials(paper_params()).items() if n.endswith("_tip"))
+    assert f'<mass value="{U._f(100.0 - tips)}"/>' in new  # m_P minus the R-joint tips on the platform link
 
 
 def test_cli_bad_params_is_one_line_exit_2(tmp_path):
@@ -307,7 +318,7 @@ def test_docs_examples_run(capsys, monkeypatch):
 
     text = (ROOT / "docs" / "urdf.md").read_text(encoding="utf-8")
     blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
-    assert len(blocks) == 4
+    assert len(blocks) == 5
     monkeypatch.chdir(ROOT)
     for code in blocks:
         if "import mujoco" in code:

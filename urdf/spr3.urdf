@@ -51,8 +51,8 @@
   <link name="limb1_fork">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.001"/>
-      <inertia ixx="1e-06" ixy="0" ixz="0" iyy="1e-06" iyz="0" izz="1e-06"/>
+      <mass value="2.17446609638"/>
+      <inertia ixx="0.00154000942782" ixy="0" ixz="0" iyy="0.00154000942782" iyz="0" izz="0.00154000942782"/>
     </inertial>
     <visual>
       <origin xyz="-0.064451 0 0" rpy="0 1.57079632679 0"/>
@@ -73,8 +73,8 @@
   <link name="limb1_block">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.001"/>
-      <inertia ixx="1e-06" ixy="0" ixz="0" iyy="1e-06" iyz="0" izz="1e-06"/>
+      <mass value="2.17446609638"/>
+      <inertia ixx="0.00154000942782" ixy="0" ixz="0" iyy="0.00154000942782" iyz="0" izz="0.00154000942782"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -90,8 +90,8 @@
   <link name="limb1_carriage">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.001"/>
-      <inertia ixx="1e-06" ixy="0" ixz="0" iyy="1e-06" iyz="0" izz="1e-06"/>
+      <mass value="9.10812870657"/>
+      <inertia ixx="0.0168291815611" ixy="0" ixz="0" iyy="0.0168291815611" iyz="0" izz="0.015290303564"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -123,9 +123,9 @@
   </link>
   <link name="platform">
     <inertial>
-      <origin xyz="-0.00251003474097 0.233339907819 0.181262508824" rpy="0 0 0"/>
-      <mass value="144.498"/>
-      <inertia ixx="4.8205616535" ixy="0" ixz="0" iyy="4.8205616535" iyz="0" izz="4.1615424"/>
+      <origin xyz="-0.00273037329331 0.232755264489 0.197174288106" rpy="0 0 0"/>
+      <mass value="132.837147539"/>
+      <inertia ixx="4.43154686976" ixy="0" ixz="0" iyy="4.43154686976" iyz="0" izz="3.82570984912"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="-0.125977366205 0 0"/>
@@ -161,8 +161,8 @@
   <link name="limb2_fork">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.001"/>
-      <inertia ixx="1e-06" ixy="0" ixz="0" iyy="1e-06" iyz="0" izz="1e-06"/>
+      <mass value="2.17446609638"/>
+      <inertia ixx="0.00154000942782" ixy="0" ixz="0" iyy="0.00154000942782" iyz="0" izz="0.00154000942782"/>
     </inertial>
     <visual>
       <origin xyz="-0.064451 0 0" rpy="0 1.57079632679 0"/>
@@ -183,8 +183,8 @@
   <link name="limb2_block">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.001"/>
-      <inertia ixx="1e-06" ixy="0" ixz="0" iyy="1e-06" iyz="0" izz="1e-06"/>
+      <mass value="2.17446609638"/>
+      <inertia ixx="0.00154000942782" ixy="0" ixz="0" iyy="0.00154000942782" iyz="0" izz="0.00154000942782"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -200,8 +200,8 @@
   <link name="limb2_carriage">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.001"/>
-      <inertia ixx="1e-06" ixy="0" ixz="0" iyy="1e-06" iyz="0" izz="1e-06"/>
+      <mass value="9.10812870657"/>
+      <inertia ixx="0.0168291815611" ixy="0" ixz="0" iyy="0.0168291815611" iyz="0" izz="0.015290303564"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -234,8 +234,8 @@
   <link name="limb2_tip">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.001"/>
-      <inertia ixx="1e-06" ixy="0" ixz="0" iyy="1e-06" iyz="0" izz="1e-06"/>
+      <mass value="5.83142623051"/>
+      <inertia ixx="0.00785941005476" ixy="0" ixz="0" iyy="0.00749510706185" iyz="0" izz="0.00785941005476"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="-0.125977366205 0 0"/>
@@ -246,8 +246,8 @@
   <link name="limb3_fork">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.001"/>
-      <inertia ixx="1e-06" ixy="0" ixz="0" iyy="1e-06" iyz="0" izz="1e-06"/>
+      <mass value="2.17446609638"/>
+      <inertia ixx="0.00154000942782" ixy="0" ixz="0" iyy="0.00154000942782" iyz="0" izz="0.00154000942782"/>
     </inertial>
     <visual>
       <origin xyz="-0.064451 0 0" rpy="0 1.57079632679 0"/>
@@ -268,8 +268,8 @@
   <link name="limb3_block">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.001"/>
-      <inertia ixx="1e-06" ixy="0" ixz="0" iyy="1e-06" iyz="0" izz="1e-06"/>
+      <mass value="2.17446609638"/>
+      <inertia ixx="0.00154000942782" ixy="0" ixz="0" iyy="0.00154000942782" iyz="0" izz="0.00154000942782"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -285,8 +285,8 @@
   <link name="limb3_carriage">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.001"/>
-      <inertia ixx="1e-06" ixy="0" ixz="0" iyy="1e-06" iyz="0" izz="1e-06"/>
+      <mass value="9.10812870657"/>
+      <inertia ixx="0.0168291815611" ixy="0" ixz="0" iyy="0.0168291815611" iyz="0" izz="0.015290303564"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -319,8 +319,8 @@
   <link name="limb3_tip">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.001"/>
-      <inertia ixx="1e-06" ixy="0" ixz="0" iyy="1e-06" iyz="0" izz="1e-06"/>
+      <mass value="5.83142623051"/>
+      <inertia ixx="0.00785941005476" ixy="0" ixz="0" iyy="0.00749510706185" iyz="0" izz="0.00785941005476"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="-0.125977366205 0 0"/>

@@ -1,10 +1,11 @@
-"""``spr3pin urdf``: write the mechanism as URDF + loop-closure file + MJCF twin."""
+"""``spr3pin urdf``: write the mechanism as URDF + loop-closure file + MJCF twin (and the lumped-springs files)."""
 
 from __future__ import annotations
 
 import argparse
 
 from .. import urdf
+from ..errors import InputError
 from ._common import add_params_arg, params_from
 
 
@@ -14,15 +15,30 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         description="Write the 3-SPR from the parameters: the URDF tree (S joint as three revolute joints in the "
         "frames {R_j,i}, prismatic actuator along s4, limb body, R joint along s5, platform on limb 1), the "
         "loop closures (extended-URDF keys closed_loop, type, name_mot) and an MJCF twin closed by <weld> "
-        "equalities. Zero joint values are configuration (1), r = (0, -f, H + h/2).",
+        "equalities with position servos on the actuators. Zero joint values are configuration (1), "
+        "r = (0, -f, H + h/2). --with-springs also writes the lumped-springs files: spr3_lumped.urdf and "
+        ".closures.yaml (with the virtual y4 joints), spr3_lumped.springs.toml (the 2x2 compliance blocks) "
+        "and spr3_lumped.xml (the MJCF springs twin that settles under gravity in MuJoCo).",
     )
     p.add_argument("--out", metavar="DIR", required=True, help="output folder (created if missing)")
+    p.add_argument("--with-springs", action="store_true",
+                   help="also write the lumped springs: spr3_lumped.urdf/.closures.yaml/.springs.toml/.xml")
+    p.add_argument("--pose", nargs=3, type=float, metavar=("X", "Y", "Z"), default=None,
+                   help="with --with-springs: the pose of P (m) at which the spring blocks are evaluated and the "
+                   "springs twin starts (default: configuration (1))")
     add_params_arg(p)
     return p
 
 
 def run(args: argparse.Namespace) -> int:
-    written = urdf.write(params_from(args), args.out)
+    params = params_from(args)
+    if args.pose is not None and not args.with_springs:
+        raise InputError("--pose needs --with-springs (the plain files are always written at configuration (1))")
+    written = urdf.write(params, args.out)
+    if args.with_springs:
+        from .. import springtwin
+
+        written.update(springtwin.write(params, args.out, args.pose))
     for path in written.values():
         print(path)
     return 0

@@ -1,0 +1,76 @@
+"""The MJCF twins in MuJoCo (the numbers of docs/urdf.md, "Simulating the MJCF twins").
+
+    PYTHONPATH=. python scripts/mujoco_twin.py
+
+Prints: for the MJCF twin (urdf/spr3.xml, servos on the actuators) the weld violation after 500 mj_step
+and its largest value over 0.5 s under gravity at configuration (1), and how far the servos let P sag;
+for the MJCF springs twin (spr3_lumped.xml) at configurations (1) and (2) the settled sag of P against
+the lumped Pinocchio route's rigid-limb gravity twist $t,GP + $t,GL' (linear) and against the
+geometrically non-linear equilibrium of the same lumped model (springs.nonlinear_deflect), and the gap
+at half and a quarter of the time step (the welds' softness falls as dt^2).
+"""
+
+from __future__ import annotations
+
+import re
+
+import mujoco
+
+from spr3pin import springtwin as T
+from spr3pin import urdf as U
+from spr3pin.params import paper_params
+from spr3pin.reproduce import configurations
+from spr3pin.springs import nonlinear_deflect, pinocchio_deflect
+
+
+def _with_timestep(xml: str, dt: float) -> str:
+    """The same MJCF with time step dt and the weld time constant 2 dt (as the writer sets them)."""
+    xml = re.sub(r'timestep="[^"]*"', f'timestep="{dt!r}"', xml)
+    return re.sub(r'solref="[^" ]* ', f'solref="{2 * dt!r} ', xml)
+
+
+def servo_twin(p) -> None:
+    r = T.gravity_run(U.mjcf_text(U.build_robot(p)), 0.5, 500)
+    dt = r.time / r.steps
+    print(f"MJCF twin (timestep {dt:g} s, weld solref {U.WELD_SOLREF}, solimp {U.WELD_SOLIMP[:2]}), "
+          f"gravity at configuration (1):")
+    print(f"  weld violation after {r.at} mj_step ({r.at * dt:g} s): {r.violation_at[0]:.2e} m, {r.violation_at[1]:.2e} rad")
+    print(f"  largest over {r.steps} steps ({r.time:g} s): {r.violation_max[0]:.2e} m, {r.violation_max[1]:.2e} rad")
+    print(f"  P held by the servos (kp = {U.SERVO_KP:g} N/m): moved by ({', '.join(f'{v * 1e3:+.4f}' for v in r.tool_displacement)}) mm, "
+          f"largest joint speed left {r.speed:.1e}")
+
+
+def springs_twin(p) -> None:
+    print("MJCF springs twin (spr3_lumped.xml) settled 1 s under gravity vs the lumped route $t,GP + $t,GL'"
+          " (no self-weight term in either):")
+    for name, pose in configurations(p).items():
+        xml = T.files(p, pose)[f"{T.STEM}.xml"]
+        s = T.settle(xml, 1.0)
+        lin = pinocchio_deflect(p, pose, None, springs="lumped").gravity[0]
+        nl = nonlinear_deflect(p, pose, None, springs="lumped").twist
+        def rel(a, b, k):
+            return (a[k] - b[k]) / abs(b[k])
+        print(f"  configuration ({name}) P = {pose.tolist()} m: MuJoCo dy = {s.twist[1] * 1e3:.5f} mm, "
+              f"dthx = {s.twist[3] * 1e4:.5f}e-4 rad (speed left {s.speed:.0e}, welds {s.weld_violation[0]:.1e} m, "
+              f"{s.weld_violation[1]:.1e} rad)")
+        print(f"    lumped linear    dy = {lin[1] * 1e3:.5f} mm, dthx = {lin[3] * 1e4:.5f}e-4 rad; MuJoCo - linear: "
+              f"dy {rel(s.twist, lin, 1):+.3%}, dthx {rel(s.twist, lin, 3):+.3%}")
+        print(f"    lumped nonlinear dy = {nl[1] * 1e3:.5f} mm, dthx = {nl[3] * 1e4:.5f}e-4 rad; nonlinear - linear: "
+              f"dy {rel(nl, lin, 1):+.4%}, dthx {rel(nl, lin, 3):+.4%}; MuJoCo - nonlinear: dy {rel(s.twist, nl, 1):+.3%}, "
+              f"dthx {rel(s.twist, nl, 3):+.3%}")
+        for f in (2, 4):
+            dt = U.MJCF_TIMESTEP / f
+            sf = T.settle(_with_timestep(xml, dt), 1.0)
+            print(f"    timestep {dt:g} s: MuJoCo - nonlinear dy {rel(sf.twist, nl, 1):+.3%}, dthx {rel(sf.twist, nl, 3):+.3%} "
+                  f"(welds {sf.weld_violation[1]:.1e} rad)")
+
+
+def main() -> None:
+    p = paper_params()
+    print(f"MuJoCo {mujoco.__version__}")
+    servo_twin(p)
+    springs_twin(p)
+
+
+if __name__ == "__main__":
+    main()

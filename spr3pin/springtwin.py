@@ -1,0 +1,219 @@
+"""The 3-SPR with the paper's lumped springs as files: a URDF with the virtual y_4 joints, its springs file,
+and an MJCF springs twin that settles under gravity in MuJoCo (``spr3pin urdf --out DIR --with-springs``).
+
+Files (:func:`files`; stem :data:`STEM`):
+
+* ``spr3_lumped.urdf`` / ``spr3_lumped.closures.yaml``: the tree of :mod:`spr3pin.urdf` with the lumped
+  route's virtual prismatic joint ``limb<i>_y4`` along y_4 at B_i (:func:`spr3pin.lumped.y4_joints`;
+  ``name_virtual`` in the closure file), zero joint values = configuration (1).
+* ``spr3_lumped.springs.toml`` (:mod:`spr3pin.springsfile`): per limb the 2x2 compliance of Eq. (18),
+  [c_aa c_ac; c_ac c_cc] = sum over the groups of ``paper.joint_compliance``, on the joints
+  (``limb<i>_p``, ``limb<i>_y4``), evaluated at ``pose`` (the blocks depend on the pose through the limb
+  length and the S-joint frames).
+* ``spr3_lumped.xml``: the MJCF springs twin at ``pose``. The actuator and the y_4 joint of each limb are
+  two translations in the carriage's (y_4, z_4) plane, so the coupled block K = C^-1 becomes two slide
+  joints ``limb<i>_k1``, ``limb<i>_k2`` along its principal axes (:func:`spr3pin.springsfile.principal_springs`,
+  as :mod:`spr3pin.fe` does), each with MuJoCo's joint ``stiffness`` k_m, ``springref`` = the actuator's
+  commanded length at ``pose`` along that axis, and ``damping`` 2 sqrt(k_m (m_L + m_P / 3)) (about
+  critical for the mass a limb carries; the statics does not depend on it). No position servos: the
+  springs are the actuators' stiffness. The keyframe ``pose`` is the assembled mechanism at ``pose``
+  (closed-form joint values). The masses are those of the URDF (solid auxiliary parts whose weight does no
+  work, :func:`spr3pin.urdf.aux_inertials`), plus a point mass ``AUX_MASS`` on each ``limb<i>_k1_link``.
+
+What settling the twin gives (:func:`settle`): the rigid-limb gravity twist of P,
+$t,GP + $t,GL' of the lumped route (:func:`spr3pin.springs.pinocchio_deflect` with ``springs="lumped"``),
+through MuJoCo's full non-linear dynamics to rest. It has no limb self-weight bending term $t,GL''
+(the closed form's rho''): neither has the lumped route.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import urdf
+from .errors import InputError
+from .io import write_text_atomic
+from .kinematics import Kinematics, inverse_kinematics
+from .params import Params, paper_params
+from .springsfile import SpringSpec, principal_springs, springs_text
+
+__all__ = ["STEM", "lumped_robot", "lumped_springs", "twin_robot", "files", "write", "Settled", "settle", "GravityRun",
+           "gravity_run", "weld_violation"]
+
+STEM = "spr3_lumped"
+
+
+def _kin(params: Params, pose: ArrayLike | None) -> Kinematics:
+    r = urdf.reference_pose(params) if pose is None else np.asarray(pose, float)
+    if r.shape != (3,):
+        raise InputError(f"pose must be three numbers (x, y, z in m), got shape {r.shape}")
+    return inverse_kinematics(params, r)
+
+
+def lumped_robot(params: Params) -> urdf.Robot:
+    """The URDF tree with the lumped route's ``limb<i>_y4`` joints (:func:`spr3pin.lumped.y4_joints`)."""
+    from .lumped import y4_joints
+
+    return urdf.build_robot(params, extra=y4_joints(params))
+
+
+def _blocks(params: Params, kin: Kinematics) -> NDArray[np.float64]:
+    """(3, 2, 2) the lumped compliance of each limb on (p, y4) at the pose of ``kin`` (Eq. 18)."""
+    from .lumped import spring_blocks
+
+    return sum(spring_blocks(params, kin).values())[0]
+
+
+def lumped_springs(params: Params, pose: ArrayLike | None = None) -> list[SpringSpec]:
+    """Per limb the 2x2 compliance block ``lumped/limb<i>`` on (``limb<i>_p``, ``limb<i>_y4``) at ``pose``."""
+    C = _blocks(params, _kin(params, pose))
+    return [SpringSpec(f"lumped/limb{i}", (urdf.joint_name(i, "p"), f"limb{i}_y4"), "compliance", C[i - 1]) for i in urdf.LIMBS]
+
+
+def twin_robot(params: Params, pose: ArrayLike | None = None) -> tuple[urdf.Robot, dict[str, float]]:
+    """The MJCF springs twin's tree (module docstring) and its keyframe {joint: value} at ``pose``."""
+    kin = _kin(params, pose)
+    C = _blocks(params, kin)
+    robot = copy.deepcopy(urdf.build_robot(params))
+    m = params.mass
+    carried = m.m_L + m.m_P / 3
+    values = {k: float(v[0]) for k, v in urdf.joint_values(params, kin).items()}
+    qpos = {k: v for k, v in values.items() if not k.endswith("_p")}
+    for i in urdf.LIMBS:
+        p = robot.joint(urdf.joint_name(i, "p"))
+        k, V = principal_springs(np.linalg.inv(C[i - 1]))  # columns in (p, y4) = (z_4, y_4) coordinates
+        dq = values[p.name]  # the commanded length change at the pose
+        link = f"limb{i}_k1_link"
+        robot.links[link] = urdf.Link(link, urdf.Inertial.point(urdf.AUX_MASS))
+        span = 2 * m.l_L
+        new = []
+        for n, (parent, child, origin) in enumerate(((p.parent, link, p.origin), (link, p.child, np.eye(4)))):
+            axis = np.array([0.0, V[1, n], V[0, n]])  # in the carriage's axes {R4,i}
+            ref = float(V[0, n] * dq)  # (p, y4) = (dq, 0) in principal coordinates
+            new.append(urdf.Joint(f"limb{i}_k{n + 1}", "prismatic", parent, child, origin, axis, -span, span, virtual=True,
+                                  stiffness=float(k[n]), damping=2 * math.sqrt(float(k[n]) * carried), springref=ref))
+            qpos[f"limb{i}_k{n + 1}"] = ref
+        at = robot.joints.index(p)
+        robot.joints[at:at + 1] = new
+    robot.actuated = []
+    return robot, qpos
+
+
+def _comments(params: Params, kin: Kinematics) -> list[str]:
+    return [f"Springs of {STEM}.urdf (spr3pin.springtwin; do not edit): per limb the lumped 2x2 compliance of Eq. (18)",
+            "on (limb<i>_p, limb<i>_y4), m/N, in the joint frames (displacements along z_4 and y_4 at B_i),",
+            f"evaluated at the pose P = ({', '.join(f'{v:.6g}' for v in kin.r[0])}) m (the blocks depend on the pose)."]
+
+
+def files(params: Params | None = None, pose: ArrayLike | None = None) -> dict[str, str]:
+    """{file name: text} of the four files of the module docstring at ``pose`` (default configuration (1))."""
+    params = params or paper_params()
+    kin = _kin(params, pose)
+    tree = lumped_robot(params)
+    twin, qpos = twin_robot(params, kin.r[0])
+    specs = lumped_springs(params, kin.r[0])
+    return {
+        f"{STEM}.urdf": urdf.urdf_text(tree),
+        f"{STEM}.closures.yaml": urdf.closures_text(tree),
+        f"{STEM}.springs.toml": springs_text(specs, comments=_comments(params, kin), urdf=f"{STEM}.urdf", pose=kin.r[0]),
+        f"{STEM}.xml": urdf.mjcf_text(twin, qpos=qpos),
+    }
+
+
+def write(params: Params | None, out_dir: str | Path, pose: ArrayLike | None = None) -> dict[str, Path]:
+    """Write :func:`files` into ``out_dir`` (atomically)."""
+    out_dir = Path(out_dir)
+    return {name: write_text_atomic(out_dir / name, text) for name, text in files(params, pose).items()}
+
+
+@dataclass(frozen=True)
+class Settled:
+    """The springs twin at rest under gravity: twist of the tool frame from the rigid assembly, [dp; dtheta]
+    (m, rad; {R}; dtheta = log3(R R0^T)), the simulated time and the largest speed and weld violation left."""
+
+    twist: NDArray[np.float64]
+    time: float
+    speed: float
+    weld_violation: tuple[float, float]  # (m, rad)
+
+
+def weld_violation(mj_model: object, mj_data: object, robot: urdf.Robot | None = None) -> tuple[float, float]:
+    """(m, rad) the largest distance and rotation angle between the two frames of any loop closure."""
+    import mujoco
+
+    pairs = robot.closures if robot is not None else [urdf.closure_frames(i) for i in (2, 3)]
+    dp, da = 0.0, 0.0
+    for a, b in pairs:
+        sa, sb = mj_data.site(a), mj_data.site(b)  # type: ignore[attr-defined]
+        dp = max(dp, float(np.linalg.norm(sa.xpos - sb.xpos)))
+        R = sa.xmat.reshape(3, 3).T @ sb.xmat.reshape(3, 3)
+        quat, vel = np.zeros(4), np.zeros(3)
+        mujoco.mju_mat2Quat(quat, R.ravel())
+        mujoco.mju_quat2Vel(vel, quat, 1.0)
+        da = max(da, float(np.linalg.norm(vel)))
+    return dp, da
+
+
+def settle(xml: str, duration: float = 2.0) -> Settled:
+    """Run the MJCF springs twin ``xml`` from its keyframe ``pose`` under gravity for ``duration`` s and
+    return the tool frame's twist from the keyframe's (rigid) assembly. Needs MuJoCo."""
+    import mujoco
+
+    mm = mujoco.MjModel.from_xml_string(xml)
+    md = mujoco.MjData(mm)
+    mujoco.mj_resetDataKeyframe(mm, md, 0)
+    mujoco.mj_forward(mm, md)
+    site = md.site(urdf.TOOL_FRAME)
+    p0, R0 = site.xpos.copy(), site.xmat.reshape(3, 3).copy()
+    steps = int(round(duration / mm.opt.timestep))
+    for _ in range(steps):
+        mujoco.mj_step(mm, md)
+    R = site.xmat.reshape(3, 3) @ R0.T
+    quat, rot = np.zeros(4), np.zeros(3)
+    mujoco.mju_mat2Quat(quat, R.ravel())
+    mujoco.mju_quat2Vel(rot, quat, 1.0)
+    return Settled(twist=np.concatenate([site.xpos - p0, rot]), time=steps * mm.opt.timestep,
+                   speed=float(np.abs(md.qvel).max()), weld_violation=weld_violation(mm, md))
+
+
+@dataclass(frozen=True)
+class GravityRun:
+    """An MJCF twin run under gravity from qpos0: the weld violation (m, rad) after ``at`` steps and the
+    largest over the run, the displacement of P (m) and the largest joint speed at the end."""
+
+    steps: int
+    time: float
+    at: int
+    violation_at: tuple[float, float]
+    violation_max: tuple[float, float]
+    tool_displacement: NDArray[np.float64]
+    speed: float
+
+
+def gravity_run(xml: str, duration: float = 0.5, at: int = 500) -> GravityRun:
+    """Run the MJCF ``xml`` under gravity from qpos0 (``ctrl`` = 0: servos hold configuration (1)) for
+    max(``at`` steps, ``duration`` s), tracking the weld violation at every step. Needs MuJoCo."""
+    import mujoco
+
+    mm = mujoco.MjModel.from_xml_string(xml)
+    md = mujoco.MjData(mm)
+    mujoco.mj_forward(mm, md)
+    p0 = md.site(urdf.TOOL_FRAME).xpos.copy()
+    steps = max(at, int(round(duration / mm.opt.timestep)))
+    worst = np.zeros(2)
+    at_v = (0.0, 0.0)
+    for k in range(steps):
+        mujoco.mj_step(mm, md)
+        v = weld_violation(mm, md)
+        worst = np.maximum(worst, v)
+        if k + 1 == at:
+            at_v = v
+    return GravityRun(steps=steps, time=steps * mm.opt.timestep, at=at, violation_at=at_v,
+                      violation_max=(float(worst[0]), float(worst[1])), tool_displacement=md.site(urdf.TOOL_FRAME).xpos - p0,
+                      speed=float(np.abs(md.qvel).max()))
