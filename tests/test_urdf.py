@@ -94,6 +94,46 @@ def test_check_urdf_passes():
     assert "root Link: base has 3 child(ren)" in res.stdout
 
 
+_PYBULLET = """
+import sys, pybullet as pb
+pb.connect(pb.DIRECT)
+r = pb.loadURDF(sys.argv[1])
+print("joints", pb.getNumJoints(r))
+print("mass", sum(pb.getDynamicsInfo(r, j)[0] for j in range(-1, pb.getNumJoints(r))))
+"""
+
+
+@pytest.mark.parametrize("which", ["plain", "lumped"])
+def test_pybullet_loads_without_defaulted_inertials(tmp_path, p, which):
+    """pybullet finds an inertial on every link (no "No inertial data" warning, no invented 1 kg links):
+    its total mass is the URDF's. pybullet prints from C, so it runs in a subprocess."""
+    pytest.importorskip("pybullet", reason="pybullet is not installed (pip install pybullet, in the test extra)")
+    if which == "plain":
+        path = URDF_DIR / U.URDF_NAME
+    else:
+        from spr3pin import springtwin
+
+        path = tmp_path / f"{springtwin.STEM}.urdf"
+        path.write_text(U.urdf_text(springtwin.lumped_robot(p)), encoding="utf-8")
+    res = subprocess.run([sys.executable, "-c", _PYBULLET, str(path)], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    out = res.stdout + res.stderr
+    assert "No inertial data" not in out and "warning" not in out.lower()
+    mass = float(out.split("mass ")[1].split()[0])
+    model = pin.buildModelFromUrdf(str(path))
+    assert mass == pytest.approx(pin.computeTotalMass(model) + U.AUX_MASS, rel=1e-12)  # + the fixed base link's
+
+
+def test_collision_geometry_is_the_visual_primitives():
+    model = pin.buildModelFromUrdf(str(URDF_DIR / U.URDF_NAME))
+    vis = pin.buildGeomFromUrdf(model, str(URDF_DIR / U.URDF_NAME), pin.GeometryType.VISUAL)
+    col = pin.buildGeomFromUrdf(model, str(URDF_DIR / U.URDF_NAME), pin.GeometryType.COLLISION)
+    assert col.ngeoms == vis.ngeoms > 0
+    for a, b in zip(vis.geometryObjects, col.geometryObjects):
+        assert a.parentJoint == b.parentJoint and a.placement.isApprox(b.placement)
+        assert type(a.geometry) is type(b.geometry)
+
+
 # ---------------------------------------------------------------------------------------- yourdfpy
 
 

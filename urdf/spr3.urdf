@@ -47,6 +47,30 @@
       <geometry><box size="0.0275 0.1216824 0.1216824"/></geometry>
       <material name="base"/>
     </visual>
+    <collision>
+      <origin xyz="0 -0.285 -0.04125" rpy="0 0 -1.57079632679"/>
+      <geometry><box size="0.57 0.055 0.0275"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 -0.480058349965 -0.0191176878824" rpy="0 -0.209439510239 -1.57079632679"/>
+      <geometry><box size="0.0275 0.1216824 0.1216824"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0.275 0 -0.04125" rpy="0 0 0"/>
+      <geometry><box size="0.55 0.055 0.0275"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0.460058349965 0 -0.0191176878824" rpy="0 -0.209439510239 0"/>
+      <geometry><box size="0.0275 0.1216824 0.1216824"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="-0.275 0 -0.04125" rpy="0 0 3.14159265359"/>
+      <geometry><box size="0.55 0.055 0.0275"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="-0.460058349965 0 -0.0191176878824" rpy="0 -0.209439510239 3.14159265359"/>
+      <geometry><box size="0.0275 0.1216824 0.1216824"/></geometry>
+    </collision>
   </link>
   <link name="limb1_fork">
     <inertial>
@@ -69,6 +93,18 @@
       <geometry><box size="0.06337625 0.0101402 0.0304206"/></geometry>
       <material name="fork"/>
     </visual>
+    <collision>
+      <origin xyz="-0.064451 0 0" rpy="0 1.57079632679 0"/>
+      <geometry><cylinder radius="0.0253505" length="0.0275"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="-0.0253505 0.050701 0" rpy="0 0 0"/>
+      <geometry><box size="0.06337625 0.0101402 0.0304206"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="-0.0253505 -0.050701 0" rpy="0 0 0"/>
+      <geometry><box size="0.06337625 0.0101402 0.0304206"/></geometry>
+    </collision>
   </link>
   <link name="limb1_block">
     <inertial>
@@ -86,6 +122,14 @@
       <geometry><cylinder radius="0.01267525" length="0.101402"/></geometry>
       <material name="block"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.065187 0.065187 0.065187"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 -1.57079632679 -1.57079632679"/>
+      <geometry><cylinder radius="0.01267525" length="0.101402"/></geometry>
+    </collision>
   </link>
   <link name="limb1_carriage">
     <inertial>
@@ -98,6 +142,10 @@
       <geometry><cylinder radius="0.057944" length="0.11"/></geometry>
       <material name="carriage"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.057944" length="0.11"/></geometry>
+    </collision>
   </link>
   <link name="limb1_body">
     <inertial>
@@ -120,6 +168,18 @@
       <geometry><cylinder radius="0.0253505" length="0.0919861"/></geometry>
       <material name="rjoint"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 -0.9351" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.036215" length="1.8702"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0.07243 0 -1.8702" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.057944" length="0.18702"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="1.57079632679 1.34444482568 3.14159265359"/>
+      <geometry><cylinder radius="0.0253505" length="0.0919861"/></geometry>
+    </collision>
   </link>
   <link name="platform">
     <inertial>
@@ -157,6 +217,30 @@
       <geometry><cylinder radius="0.0099" length="0.0477"/></geometry>
       <material name="spindle"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="-0.125977366205 0 0"/>
+      <geometry><sphere radius="0.02788555"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0.11 0.12 0" rpy="0 0 0.828849058789"/>
+      <geometry><box size="0.325576411922 0.055 0.022"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0.24 0" rpy="0 0 3.14159265359"/>
+      <geometry><box size="0.44 0.055 0.022"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="-0.11 0.12 0" rpy="0 0 -0.828849058789"/>
+      <geometry><box size="0.325576411922 0.055 0.022"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0.22 0.2385" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.033" length="0.477"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0.22 0.45315" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.0099" length="0.0477"/></geometry>
+    </collision>
   </link>
   <link name="limb2_fork">
     <inertial>
@@ -179,6 +263,18 @@
       <geometry><box size="0.06337625 0.0101402 0.0304206"/></geometry>
       <material name="fork"/>
     </visual>
+    <collision>
+      <origin xyz="-0.064451 0 0" rpy="0 1.57079632679 0"/>
+      <geometry><cylinder radius="0.0253505" length="0.0275"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="-0.0253505 0.050701 0" rpy="0 0 0"/>
+      <geometry><box size="0.06337625 0.0101402 0.0304206"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="-0.0253505 -0.050701 0" rpy="0 0 0"/>
+      <geometry><box size="0.06337625 0.0101402 0.0304206"/></geometry>
+    </collision>
   </link>
   <link name="limb2_block">
     <inertial>
@@ -196,6 +292,14 @@
       <geometry><cylinder radius="0.01267525" length="0.101402"/></geometry>
       <material name="block"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.065187 0.065187 0.065187"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 -1.57079632679 -1.57079632679"/>
+      <geometry><cylinder radius="0.01267525" length="0.101402"/></geometry>
+    </collision>
   </link>
   <link name="limb2_carriage">
     <inertial>
@@ -208,6 +312,10 @@
       <geometry><cylinder radius="0.057944" length="0.11"/></geometry>
       <material name="carriage"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.057944" length="0.11"/></geometry>
+    </collision>
   </link>
   <link name="limb2_body">
     <inertial>
@@ -230,6 +338,18 @@
       <geometry><cylinder radius="0.0253505" length="0.0919861"/></geometry>
       <material name="rjoint"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 -0.9351" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.036215" length="1.8702"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0.07243 0 -1.8702" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.057944" length="0.18702"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="-1.57079632679 -1.23869687984 0"/>
+      <geometry><cylinder radius="0.0253505" length="0.0919861"/></geometry>
+    </collision>
   </link>
   <link name="limb2_tip">
     <inertial>
@@ -242,6 +362,10 @@
       <geometry><sphere radius="0.02788555"/></geometry>
       <material name="rjoint"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="-0.125977366205 0 0"/>
+      <geometry><sphere radius="0.02788555"/></geometry>
+    </collision>
   </link>
   <link name="limb3_fork">
     <inertial>
@@ -264,6 +388,18 @@
       <geometry><box size="0.06337625 0.0101402 0.0304206"/></geometry>
       <material name="fork"/>
     </visual>
+    <collision>
+      <origin xyz="-0.064451 0 0" rpy="0 1.57079632679 0"/>
+      <geometry><cylinder radius="0.0253505" length="0.0275"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="-0.0253505 0.050701 0" rpy="0 0 0"/>
+      <geometry><box size="0.06337625 0.0101402 0.0304206"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="-0.0253505 -0.050701 0" rpy="0 0 0"/>
+      <geometry><box size="0.06337625 0.0101402 0.0304206"/></geometry>
+    </collision>
   </link>
   <link name="limb3_block">
     <inertial>
@@ -281,6 +417,14 @@
       <geometry><cylinder radius="0.01267525" length="0.101402"/></geometry>
       <material name="block"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.065187 0.065187 0.065187"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 -1.57079632679 -1.57079632679"/>
+      <geometry><cylinder radius="0.01267525" length="0.101402"/></geometry>
+    </collision>
   </link>
   <link name="limb3_carriage">
     <inertial>
@@ -293,6 +437,10 @@
       <geometry><cylinder radius="0.057944" length="0.11"/></geometry>
       <material name="carriage"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.057944" length="0.11"/></geometry>
+    </collision>
   </link>
   <link name="limb3_body">
     <inertial>
@@ -315,6 +463,18 @@
       <geometry><cylinder radius="0.0253505" length="0.0919861"/></geometry>
       <material name="rjoint"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 -0.9351" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.036215" length="1.8702"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0.07243 0 -1.8702" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.057944" length="0.18702"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="1.57079632679 1.23869687984 -3.14159265359"/>
+      <geometry><cylinder radius="0.0253505" length="0.0919861"/></geometry>
+    </collision>
   </link>
   <link name="limb3_tip">
     <inertial>
@@ -327,18 +487,52 @@
       <geometry><sphere radius="0.02788555"/></geometry>
       <material name="rjoint"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="-0.125977366205 0 0"/>
+      <geometry><sphere radius="0.02788555"/></geometry>
+    </collision>
   </link>
   <link name="closure2_A">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="closure2_B">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="closure3_A">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="closure3_B">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="tool">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="platform_centre">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <joint name="limb1_s1" type="revolute">
     <parent link="base"/>
