@@ -20,7 +20,7 @@ from spr3pin import springtwin as T
 from spr3pin import urdf as U
 from spr3pin.params import paper_params
 from spr3pin.reproduce import configurations
-from spr3pin.springs import nonlinear_deflect, pinocchio_deflect
+from spr3pin.springs import nonlinear_deflect
 
 
 def _with_timestep(xml: str, dt: float) -> str:
@@ -46,7 +46,7 @@ def springs_twin(p) -> None:
     for name, pose in configurations(p).items():
         xml = T.files(p, pose)[f"{T.STEM}.xml"]
         s = T.settle(xml, 1.0)
-        lin = pinocchio_deflect(p, pose, None, springs="lumped").gravity[0]
+        lin = T.rigid_limb_gravity(p, pose)
         nl = nonlinear_deflect(p, pose, None, springs="lumped").twist
         def rel(a, b, k):
             return (a[k] - b[k]) / abs(b[k])

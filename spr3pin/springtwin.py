@@ -43,7 +43,7 @@ from .kinematics import Kinematics, inverse_kinematics
 from .params import Params, paper_params
 from .springsfile import SpringSpec, principal_springs, springs_text
 
-__all__ = ["STEM", "lumped_robot", "lumped_springs", "twin_robot", "files", "write", "Settled", "settle", "GravityRun",
+__all__ = ["STEM", "lumped_robot", "lumped_springs", "twin_robot", "files", "write", "rigid_limb_gravity", "Settled", "settle", "GravityRun",
            "gravity_run", "weld_violation"]
 
 STEM = "spr3_lumped"
@@ -130,6 +130,16 @@ def write(params: Params | None, out_dir: str | Path, pose: ArrayLike | None = N
     """Write :func:`files` into ``out_dir`` (atomically)."""
     out_dir = Path(out_dir)
     return {name: write_text_atomic(out_dir / name, text) for name, text in files(params, pose).items()}
+
+
+def rigid_limb_gravity(params: Params, pose: ArrayLike) -> NDArray[np.float64]:
+    """(6,) what the springs twin is compared with: the lumped route's gravity twist with rigid limbs,
+    $t,GP + $t,GL' (:func:`spr3pin.springs.pinocchio_deflect`, ``springs="lumped"``), without any limb
+    self-weight bending term $t,GL''."""
+    from .springs import pinocchio_deflect
+
+    d = pinocchio_deflect(params, np.asarray(pose, float), None, springs="lumped")
+    return d.parts["gravity_platform"][0] + d.parts["gravity_limbs_lumped"][0]
 
 
 @dataclass(frozen=True)

@@ -62,9 +62,7 @@ def test_springs_twin_settles_to_the_lumped_sag(p, confs, conf):
     pose = confs[conf]
     xml = T.files(p, pose)[f"{T.STEM}.xml"]
     s = T.settle(xml, 1.0)
-    d = pinocchio_deflect(p, pose, None, springs="lumped")
-    np.testing.assert_allclose(d.parts["gravity_limbs_distributed"][0], 0.0, atol=1e-12)
-    lin = d.gravity[0]
+    lin = T.rigid_limb_gravity(p, pose)
     assert s.speed < 1e-8
     for k in (1, 3):  # dy, dthx
         assert abs(s.twist[k] - lin[k]) < 0.01 * abs(lin[k])
@@ -116,7 +114,8 @@ def test_files_reproduce_the_lumped_route(tmp_path, p, confs, conf):
     d = pinocchio_deflect(p, pose, None, springs="lumped")
     np.testing.assert_allclose(ls.compliance, d.compliance[0], rtol=1e-10, atol=1e-10 * np.abs(d.compliance[0]).max())
     t = ls.respond(None, True).twist
-    np.testing.assert_allclose(t, d.gravity[0], rtol=0, atol=1e-10 * np.abs(d.gravity[0]).max())
+    rigid = T.rigid_limb_gravity(p, pose)
+    np.testing.assert_allclose(t, rigid, rtol=0, atol=1e-10 * np.abs(rigid).max())
 
 
 def test_cli_with_springs_writes_seven_files(tmp_path, capsys):
