@@ -14,3 +14,13 @@ try:
     __version__ = version("spr3pin")
 except PackageNotFoundError:  # pragma: no cover - running from a source tree without install
     __version__ = "0+unknown"
+
+
+def __getattr__(name: str):
+    """Lazy ``spr3pin.load`` and ``spr3pin.description`` (they import Pinocchio)."""
+    if name in ("load", "description"):
+        import importlib
+
+        module = importlib.import_module(f"{__name__}.description")
+        return module.load if name == "load" else module
+    raise AttributeError(f"module 'spr3pin' has no attribute {name!r}")

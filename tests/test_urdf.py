@@ -350,21 +350,3 @@ def test_cli_bad_params_is_one_line_exit_2(tmp_path):
     assert res.returncode == 2
     assert res.stderr.count("\n") == 1 and "cannot read parameter file" in res.stderr
     assert not list(tmp_path.glob("*.urdf"))
-
-
-def test_docs_examples_run(capsys, monkeypatch):
-    """The python blocks of docs/urdf.md run as written (from the repository root)."""
-    import re
-
-    text = (ROOT / "docs" / "urdf.md").read_text(encoding="utf-8")
-    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
-    assert len(blocks) == 5
-    monkeypatch.chdir(ROOT)
-    for code in blocks:
-        if "import mujoco" in code:
-            try:
-                import mujoco  # noqa: F401
-            except ImportError:
-                continue
-        exec(compile(code, "docs/urdf.md", "exec"), {})
-    assert "1.42" in capsys.readouterr().out

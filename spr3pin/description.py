@@ -1,0 +1,87 @@
+"""The installed robot description of the 3-SPR and a one-call loader, as ``example-robot-data`` has.
+
+The package ships the generated files of the paper's parameters (``spr3pin/data/``: the URDF, its loop
+closures and the MJCF twin; ``urdf/`` in the repository is the same folder, and a test keeps both identical
+to :mod:`spr3pin.urdf`)::
+
+    import spr3pin
+    spr3pin.description.path("urdf")        # .../spr3pin/data/spr3.urdf, from any working directory
+    robot = spr3pin.load()                  # Pinocchio model, geometry models, loop closures
+    from pinocchio.visualize import MeshcatVisualizer
+    viz = MeshcatVisualizer(robot.model, robot.collision_model, robot.visual_model)
+
+:func:`load` with ``params`` builds the description of other parameters in memory instead.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import urdf as urdf_mod
+from .errors import InputError
+from .params import Params
+
+__all__ = ["FILES", "Description", "directory", "path", "load"]
+
+#: The shipped files by kind.
+FILES: dict[str, str] = {"urdf": urdf_mod.URDF_NAME, "closures": urdf_mod.CLOSURES_NAME, "mjcf": urdf_mod.MJCF_NAME}
+
+Kind = Literal["urdf", "closures", "mjcf"]
+
+
+def directory() -> Path:
+    """The folder of the installed description files (``spr3pin/data``)."""
+    return Path(str(resources.files("spr3pin") / "data"))
+
+
+def path(kind: Kind = "urdf") -> Path:
+    """The installed file of ``kind``: ``"urdf"`` (spr3.urdf), ``"closures"`` (spr3.closures.yaml) or
+    ``"mjcf"`` (spr3.xml, the MJCF twin)."""
+    if kind not in FILES:
+        raise InputError(f"kind must be one of {', '.join(FILES)}, not {kind!r}")
+    return directory() / FILES[kind]
+
+
+@dataclass
+class Description:
+    """The 3-SPR in Pinocchio, ready for ``pinocchio.visualize.MeshcatVisualizer(model, collision_model,
+    visual_model)``: the tree (gravity set to -g y), its geometry, the two 6D loop closures
+    (``pin.FrameAnchorConstraintModel`` between ``closure<k>_A`` and ``closure<k>_B``) and q0, the
+    assembled configuration (1) (the neutral configuration). ``robot`` is the :class:`spr3pin.model.Spr3Model`
+    (assembly, forward kinematics, statics)."""
+
+    model: Any  # pin.Model
+    collision_model: Any  # pin.GeometryModel
+    visual_model: Any  # pin.GeometryModel
+    constraint_models: list[Any]
+    q0: NDArray[np.float64]
+    robot: Any  # spr3pin.model.Spr3Model
+
+    @property
+    def data(self) -> Any:
+        """A new ``pin.Data`` of the model."""
+        return self.model.createData()
+
+
+def load(params: Params | None = None) -> Description:
+    """The 3-SPR of the installed files (``params=None``) or of ``params`` (generated in memory)."""
+    import pinocchio as pin
+
+    from . import model as model_mod
+
+    if params is None:
+        robot = model_mod.load(path("urdf"), path("closures"))
+        urdf_text = path("urdf").read_text(encoding="utf-8")
+    else:
+        robot = model_mod.build(params)
+        urdf_text = urdf_mod.urdf_text(urdf_mod.build_robot(params))
+    model = robot.model
+    geoms = {t: pin.buildGeomFromUrdfString(model, urdf_text, t) for t in (pin.GeometryType.COLLISION, pin.GeometryType.VISUAL)}
+    return Description(model=model, collision_model=geoms[pin.GeometryType.COLLISION], visual_model=geoms[pin.GeometryType.VISUAL],
+                       constraint_models=list(robot.constraints), q0=pin.neutral(model), robot=robot)
