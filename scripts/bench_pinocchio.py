@@ -4,10 +4,10 @@
 
 Routes (random workspace poses, cutting wrench, gravity; every route returns all parts, C and the group
 shares):
-* pinocchio lumped (URDF): spr3pin.springs.pinocchio_deflect(springs="lumped") -> spr3pin.lumped, the URDF
+* pinocchio lumped (URDF): spr3pin.spr3.routes.dispatch.pinocchio_deflect(springs="lumped") -> spr3pin.spr3.routes.lumped, the URDF
   model built once (its one-off build time is printed separately, the rate is with the model built);
-* pinocchio lumped (in code): spr3pin.springs.in_code_deflect(springs="lumped"), a model per pose;
-* pinocchio component: pinocchio_deflect(springs="component", segments=N) (spr3pin.component, the URDF tree
+* pinocchio lumped (in code): spr3pin.spr3.routes.oracle.in_code_deflect(springs="lumped"), a model per pose;
+* pinocchio component: pinocchio_deflect(springs="component", segments=N) (spr3pin.spr3.routes.component, the URDF tree
   generated per pose for its beam) and in_code_deflect(springs="component"), a model per pose each;
 * closed form, batched: spr3pin.paper.deflect on all poses at once; and a plain per-pose loop of it.
 Each rate is the best of --repeat runs (the machine is shared). BLAS threads are pinned to 1.
@@ -28,11 +28,11 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from spr3pin import lumped, paper, springs  # noqa: E402
-from spr3pin.crosscheck import random_workspace_poses  # noqa: E402
-from spr3pin.io import write_text_atomic  # noqa: E402
-from spr3pin.kinematics import inverse_kinematics  # noqa: E402
-from spr3pin.params import paper_params  # noqa: E402
+from spr3pin.io import write_text_atomic
+from spr3pin.paper import closedform
+from spr3pin.spr3.kinematics import inverse_kinematics, random_workspace_poses
+from spr3pin.spr3.params import paper_params
+from spr3pin.spr3.routes import dispatch, lumped, oracle
 
 
 def rate(fn, n: int, repeat: int) -> float:
@@ -56,29 +56,29 @@ def main() -> int:
     ap.add_argument("--json", type=Path, help="also write the numbers as JSON")
     a = ap.parse_args()
     p = paper_params()
-    w = paper.CUTTING_WRENCH
-    poses = random_workspace_poses(p, max(a.poses, a.closed_poses), 0)
+    w = closedform.CUTTING_WRENCH
+    poses = random_workspace_poses(p.workspace, max(a.poses, a.closed_poses), 0)
     pl = poses[: a.poses]
     kin = inverse_kinematics(p, pl)
 
     lumped.clear_cache()
     t = time.perf_counter()
-    lumped.build(p)
+    lumped.lumped_model(p)
     build_s = time.perf_counter() - t
-    springs.pinocchio_deflect(p, pl[:5], w)  # warm-up (imports, first calls)
+    dispatch.pinocchio_deflect(p, pl[:5], w)  # warm-up (imports, first calls)
     res = {
-        "pinocchio lumped (URDF, built once)": rate(lambda: springs.pinocchio_deflect(p, pl, w, kin=kin), a.poses, a.repeat),
-        "pinocchio lumped (URDF, incl. IK)": rate(lambda: springs.pinocchio_deflect(p, pl, w), a.poses, a.repeat),
+        "pinocchio lumped (URDF, built once)": rate(lambda: dispatch.pinocchio_deflect(p, pl, w, kin=kin), a.poses, a.repeat),
+        "pinocchio lumped (URDF, incl. IK)": rate(lambda: dispatch.pinocchio_deflect(p, pl, w), a.poses, a.repeat),
         "pinocchio lumped (in code, per pose)": rate(
-            lambda: springs.in_code_deflect(p, pl[: a.old_poses], w, springs="lumped"), a.old_poses, a.repeat),
+            lambda: oracle.in_code_deflect(p, pl[: a.old_poses], w, springs="lumped"), a.old_poses, a.repeat),
         f"pinocchio component (URDF, N = {a.segments})": rate(
-            lambda: springs.pinocchio_deflect(p, pl[: a.component_poses], w, springs="component", segments=a.segments),
+            lambda: dispatch.pinocchio_deflect(p, pl[: a.component_poses], w, springs="component", segments=a.segments),
             a.component_poses, max(1, a.repeat - 1)),
         f"pinocchio component (in code, N = {a.segments})": rate(
-            lambda: springs.in_code_deflect(p, pl[: a.component_poses], w, springs="component", segments=a.segments),
+            lambda: oracle.in_code_deflect(p, pl[: a.component_poses], w, springs="component", segments=a.segments),
             a.component_poses, max(1, a.repeat - 1)),
-        "closed form, batched": rate(lambda: paper.deflect(p, poses[: a.closed_poses], w), a.closed_poses, a.repeat),
-        "closed form, per-pose loop": rate(lambda: [paper.deflect(p, x, w) for x in pl[: a.old_poses]], a.old_poses, a.repeat),
+        "closed form, batched": rate(lambda: closedform.deflect(p, poses[: a.closed_poses], w), a.closed_poses, a.repeat),
+        "closed form, per-pose loop": rate(lambda: [closedform.deflect(p, x, w) for x in pl[: a.old_poses]], a.old_poses, a.repeat),
     }
     loop = res["closed form, per-pose loop"]
     print(f"spr3pin Pinocchio routes, one thread ({platform.processor() or platform.machine()}, "

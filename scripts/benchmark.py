@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Speed of the closed-form routes, on one core: poses/s of the batched closed form (spr3pin.paper.deflect,
-chunked by spr3pin.workspace.evaluate), of a plain per-pose Python loop over the same closed form, and of the
-Pinocchio lumped route (spr3pin.springs.pinocchio_deflect, picked up automatically where it exists), with their
+chunked by spr3pin.studies.workspace.evaluate), of a plain per-pose Python loop over the same closed form, and of the
+Pinocchio lumped route (spr3pin.spr3.routes.dispatch.pinocchio_deflect, picked up automatically where it exists), with their
 ratios, all measured in this run; then the paper-resolution map and the streamed global indices of
 10^7 quadrature nodes with the peak resident memory.
 
@@ -17,7 +17,6 @@ for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse
 import builtins
-import importlib
 import platform
 import resource
 import sys
@@ -26,10 +25,16 @@ import time
 import numpy as np
 
 from spr3pin import __version__
-from spr3pin.kinematics import limb_length_range, random_workspace_poses
-from spr3pin.paper import CUTTING_WRENCH, deflect
-from spr3pin.params import paper_params
-from spr3pin.workspace import DEFAULT_CHUNK, cylinder_quadrature, evaluate, global_indices, layer_grid
+from spr3pin.paper.closedform import CUTTING_WRENCH, deflect
+from spr3pin.spr3.kinematics import limb_length_range, random_workspace_poses
+from spr3pin.spr3.params import paper_params
+from spr3pin.studies.workspace import (
+    DEFAULT_CHUNK,
+    cylinder_quadrature,
+    evaluate,
+    global_indices,
+    layer_grid,
+)
 
 
 def pin_one_core() -> str:
@@ -55,17 +60,11 @@ def random_poses(params, n: int, seed: int = 0) -> np.ndarray:
 
 
 def pinocchio_route():
-    """The lumped Pinocchio route, if this checkout has it: ``spr3pin.springs.pinocchio_deflect(params, poses,
-    wrench, springs="lumped")`` (or a ``deflect(params, poses, wrench)`` in ``spr3pin.compliance``)."""
-    for mod_name, fun_name in (("spr3pin.springs", "pinocchio_deflect"), ("spr3pin.compliance", "deflect")):
-        try:
-            mod = importlib.import_module(mod_name)
-        except ImportError:
-            continue
-        fun = getattr(mod, fun_name, None)
-        if callable(fun):
-            return fun, f"{mod_name}.{fun_name}"
-    return None, "neither spr3pin.springs.pinocchio_deflect nor spr3pin.compliance.deflect exists yet"
+    """The lumped Pinocchio route: ``spr3pin.spr3.routes.dispatch.pinocchio_deflect(params, poses, wrench,
+    springs="lumped")``."""
+    from spr3pin.spr3.routes.dispatch import pinocchio_deflect
+
+    return pinocchio_deflect, "spr3pin.spr3.routes.dispatch.pinocchio_deflect"
 
 
 def main() -> int:

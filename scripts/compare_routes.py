@@ -6,7 +6,7 @@ Usage: python scripts/compare_routes.py [--out docs/compliance_tables.md] [--pos
 Writes (atomically) a markdown file with: configurations (1) and (2) per part and per component group;
 the workspace statistics; the convergence of the segmented limb body in N; the sign of the self-weight
 term that Pinocchio's gravity gives; the geometrically non-linear equilibrium at gravity x1, x10, x100 on
-the URDF spring models (spr3pin.springs.nonlinear_deflect).
+the URDF spring models (spr3pin.spr3.routes.dispatch.nonlinear_deflect).
 Every number is computed here. Units: mm and 1e-4 rad as in the paper.
 """
 
@@ -18,13 +18,15 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from spr3pin import paper, springs
-from spr3pin.crosscheck import QUANTITIES, compare_routes, random_workspace_poses
 from spr3pin.io import write_text_atomic
-from spr3pin.kinematics import inverse_kinematics
-from spr3pin.params import paper_params
+from spr3pin.paper import closedform
+from spr3pin.paper.crosscheck import QUANTITIES, compare_routes
+from spr3pin.spr3 import components, twists
+from spr3pin.spr3.kinematics import inverse_kinematics, random_workspace_poses
+from spr3pin.spr3.params import paper_params
+from spr3pin.spr3.routes import dispatch
 
-SC = paper.PAPER_SCALE
+SC = closedform.PAPER_SCALE
 COLS = ("dx", "dy", "dz", "dthx", "dthy", "dthz")
 
 
@@ -42,26 +44,26 @@ def configurations(p, segments: int) -> list[str]:
     for name, pose in (("(1)", [0.0, -ws.f, ws.H + ws.h / 2]), ("(2)", [ws.R, -ws.f, ws.H + ws.h / 2])):
         pose = np.array(pose)
         kin = inverse_kinematics(p, pose)
-        d = paper.deflect(p, pose, paper.CUTTING_WRENCH, kin=kin)
-        e = springs.pinocchio_deflect(p, pose, paper.CUTTING_WRENCH, springs="component", segments=segments, kin=kin)
+        d = closedform.deflect(p, pose, closedform.CUTTING_WRENCH, kin=kin)
+        e = dispatch.pinocchio_deflect(p, pose, closedform.CUTTING_WRENCH, springs="component", segments=segments, kin=kin)
         dc = d.contributions()
         out += [f"### Configuration {name}, r = ({', '.join(f'{x:g}' for x in pose)}) m, component springs N = {segments}", ""]
         out += _head("part / route (mm, 1e-4 rad)")
-        for part in paper.PARTS:
+        for part in twists.PARTS:
             out.append(_row(f"{part}: paper", d.parts[part][0]))
             out.append(_row(f"{part}: component", e.parts[part][0]))
         out.append(_row("total: paper", d.total[0]))
         out.append(_row("total: component", e.total[0]))
         out += ["", f"Per component group, gravity twist $t,G (configuration {name}):", ""]
         out += _head("group / route")
-        for g in paper.GROUPS:
-            dg = sum(dc[g][k] for k in paper.PARTS if k != "external")[0]
-            eg = sum(e.group_parts[g][k] for k in paper.PARTS if k != "external")[0]
+        for g in components.GROUPS:
+            dg = sum(dc[g][k] for k in twists.PARTS if k != "external")[0]
+            eg = sum(e.group_parts[g][k] for k in twists.PARTS if k != "external")[0]
             out.append(_row(f"{g}: paper", dg))
             out.append(_row(f"{g}: component", eg))
         out += ["", f"Per component group, external twist $t,E (configuration {name}):", ""]
         out += _head("group / route")
-        for g in paper.GROUPS:
+        for g in components.GROUPS:
             out.append(_row(f"{g}: paper", dc[g]["external"][0]))
             out.append(_row(f"{g}: component", e.group_parts[g]["external"][0]))
         out.append("")
@@ -69,7 +71,7 @@ def configurations(p, segments: int) -> list[str]:
 
 
 def workspace(p, n: int, segments: int) -> list[str]:
-    poses = random_workspace_poses(p, n, 0)
+    poses = random_workspace_poses(p.workspace, n, 0)
     res = {k: compare_routes(p, poses, k, segments=segments, progress=True) for k in ("lumped", "component")}
     out = [f"### Over {n} random workspace poses (seed 0): largest relative difference from the closed form", "",
            "| quantity | lumped | component |", "|---|---|---|"]
@@ -81,16 +83,16 @@ def convergence(p) -> list[str]:
     pose = np.array([0.0, -p.workspace.f, p.workspace.H + p.workspace.h / 2])
     p0 = p.replace(compliance__c_y4z4_lbody_min=0.0, compliance__c_y4z4_lbody_max=0.0)
     kin = inverse_kinematics(p, pose)
-    d = paper.deflect(p, pose, None, kin=kin)
-    d0 = paper.deflect(p0, pose, None, kin=kin)
+    d = closedform.deflect(p, pose, None, kin=kin)
+    d0 = closedform.deflect(p0, pose, None, kin=kin)
     ref = d.contributions()["limb_body"]["gravity_limbs_distributed"][0]
     out = ["### Limb body as a beam of N segments (configuration (1))", "",
            "Limb-body share of $t,GL'' (dthx, 1e-4 rad) vs the closed form's cantilever formula, and the relative "
            "difference of C from the closed form with c_y4z4,L_body = 0 (the one term a straight beam lacks):", "",
            "| N | dthx limb-body GL'' (component) | closed form | rel. diff | C rel. diff (c_y4z4 = 0) |", "|---|---|---|---|---|"]
     for n in (1, 2, 4, 8, 16, 32):
-        e = springs.pinocchio_deflect(p, pose, None, springs="component", segments=n, kin=kin)
-        e0 = springs.pinocchio_deflect(p0, pose, None, springs="component", segments=n, kin=kin)
+        e = dispatch.pinocchio_deflect(p, pose, None, springs="component", segments=n, kin=kin)
+        e0 = dispatch.pinocchio_deflect(p0, pose, None, springs="component", segments=n, kin=kin)
         got = e.group_parts["limb_body"]["gravity_limbs_distributed"][0]
         rc = np.abs(e0.compliance - d0.compliance).max() / np.abs(d0.compliance).max()
         out.append(f"| {n} | {got[3] * 1e4:.6g} | {ref[3] * 1e4:.6g} | {abs(got[3] - ref[3]) / abs(ref[3]):.2e} | {rc:.2e} |")
@@ -100,11 +102,11 @@ def convergence(p) -> list[str]:
 def sign(p, segments: int) -> list[str]:
     pose = np.array([0.0, -p.workspace.f, p.workspace.H + p.workspace.h / 2])
     kin = inverse_kinematics(p, pose)
-    e = springs.pinocchio_deflect(p, pose, None, springs="component", segments=segments, kin=kin)
+    e = dispatch.pinocchio_deflect(p, pose, None, springs="component", segments=segments, kin=kin)
     out = ["### Sign of the self-weight term $t,GL'' (configuration (1), dthx and dy)", "",
            "| route | dy (mm) | dthx (1e-4 rad) | total gravity dthx |", "|---|---|---|---|"]
     for reading in ("minus", "printed"):
-        d = paper.deflect(p.replace(readings__rho2_sign=reading), pose, None, kin=kin)
+        d = closedform.deflect(p.replace(readings__rho2_sign=reading), pose, None, kin=kin)
         v = d.parts["gravity_limbs_distributed"][0]
         out.append(f"| closed form, rho'' {reading} | {v[1] * 1e3:.5g} | {v[3] * 1e4:.5g} | {d.gravity[0][3] * 1e4:.5g} |")
     v = e.parts["gravity_limbs_distributed"][0]
@@ -113,18 +115,18 @@ def sign(p, segments: int) -> list[str]:
 
 
 def nonlinear(p, segments: int, steps: int = 10) -> list[str]:
-    """The non-linear equilibrium on the URDF spring models (springs.nonlinear_deflect) at gravity x1, x10, x100."""
+    """The non-linear equilibrium on the URDF spring models (dispatch.nonlinear_deflect) at gravity x1, x10, x100."""
     pose = np.array([0.0, -p.workspace.f, p.workspace.H + p.workspace.h / 2])
     kin = inverse_kinematics(p, pose)
     out = ["### Geometrically non-linear equilibrium (configuration (1), gravity only, URDF spring models)", "",
-           f"`springs.nonlinear_deflect`: load stepping ({steps} steps) with Newton on the full Pinocchio geometry vs "
+           f"`dispatch.nonlinear_deflect`: load stepping ({steps} steps) with Newton on the full Pinocchio geometry vs "
            "the linear statics of the same model; twist = [P - P0; log3(R R0^T)] from the nominal assembly; relative "
            "gap = max |t_nl - t_lin| / max |t_lin| (m and rad together). mm and 1e-4 rad.", "",
            "| springs | gravity x | linear dy | non-linear dy | linear dz | non-linear dz | linear dthx | non-linear dthx "
            "| dz change | Newton iterations | residual (N) | relative gap |", "|---" * 12 + "|"]
     for kind in ("lumped", "component"):
         for s in tqdm((1.0, 10.0, 100.0), desc=f"non-linear {kind}", leave=False):
-            r = springs.nonlinear_deflect(p, pose, None, springs=kind, segments=segments, gravity_scale=s, steps=steps,
+            r = dispatch.nonlinear_deflect(p, pose, None, springs=kind, segments=segments, gravity_scale=s, steps=steps,
                                           kin=kin)
             lin, nl = r.linear * SC, r.twist * SC
             label = kind if kind == "lumped" else f"component N={segments}"

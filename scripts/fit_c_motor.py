@@ -11,9 +11,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from spr3pin.paper import CUTTING_WRENCH, deflect, joint_compliance
-from spr3pin.params import paper_params
-from spr3pin.reproduce import DOMINANT, PAPER_SCALE, TABLE7, configurations
+from spr3pin.paper.closedform import CUTTING_WRENCH, deflect
+from spr3pin.paper.reproduce import DOMINANT, PAPER_SCALE, TABLE7, configurations
+from spr3pin.spr3.components import joint_compliance
+from spr3pin.spr3.params import paper_params
 
 
 def _rows(c_motor: float) -> dict[str, np.ndarray]:

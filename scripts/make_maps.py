@@ -16,10 +16,10 @@ import sys
 from pathlib import Path
 
 from spr3pin.io import write_text_atomic
-from spr3pin.paper import CUTTING_WRENCH
-from spr3pin.params import paper_params
-from spr3pin.workspace import parse_grid
-from spr3pin.workspace_report import FIGURES, compute, format_tables, write
+from spr3pin.paper.closedform import CUTTING_WRENCH
+from spr3pin.spr3.params import paper_params
+from spr3pin.studies.workspace import parse_grid
+from spr3pin.studies.workspace_report import FIGURES, compute, format_tables, write
 
 ROOT = Path(__file__).resolve().parents[1]
 BEGIN, END = "<!-- workspace-tables:begin -->", "<!-- workspace-tables:end -->"

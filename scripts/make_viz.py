@@ -13,11 +13,13 @@ from pathlib import Path
 
 import numpy as np
 
-from spr3pin import headless, viz
+from spr3pin.closedloop import scene as closedloop_scene
 from spr3pin.io import write_bytes_atomic, write_json_atomic
-from spr3pin.paper import CUTTING_WRENCH
-from spr3pin.params import paper_params
-from spr3pin.reproduce import configurations
+from spr3pin.paper.closedform import CUTTING_WRENCH
+from spr3pin.paper.reproduce import configurations
+from spr3pin.spr3.params import paper_params
+from spr3pin.viz import headless
+from spr3pin.viz import scene as spr3_viz
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -29,12 +31,12 @@ def main(argv: list[str] | None = None) -> int:
     params = paper_params()
     record = {}
     for name, pose in configurations(params).items():
-        scene = viz.spr3_scene(params, pose, CUTTING_WRENCH, title=f"3-SPR, configuration ({name}): gravity + cutting wrench (closed form, Eq. 21)")
-        path = viz.write_html(scene, ROOT / "viz" / f"conf{name}.html")
+        scene = spr3_viz.spr3_scene(params, pose, CUTTING_WRENCH, title=f"3-SPR, configuration ({name}): gravity + cutting wrench (closed form, Eq. 21)")
+        path = closedloop_scene.write_html(scene, ROOT / "viz" / f"conf{name}.html")
         record[name] = {
             "pose": pose, "wrench": CUTTING_WRENCH, "scale": scene.scale, "size_m": scene.size,
             "twist": scene.twist, "ghost_twist": scene.achieved_twist,
-            "largest_shown_displacement_m": viz.largest_displacement(scene.robot, scene.q_nominal, scene.q_deflected),
+            "largest_shown_displacement_m": closedloop_scene.largest_displacement(scene.robot, scene.q_nominal, scene.q_deflected),
             "closure_residual": scene.solve.residuals[0], "label": list(scene.label),
         }
         print(f"configuration ({name}): {path.relative_to(ROOT)}  x{scene.scale:g}")

@@ -10,8 +10,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from spr3pin.params import paper_params
-from spr3pin.reproduce import reproduce
+from spr3pin.paper.reproduce import reproduce
+from spr3pin.spr3.params import paper_params
 
 BEGIN, END = "<!-- table7:begin -->", "<!-- table7:end -->"
 

@@ -1,6 +1,6 @@
 """The paper's Table 8 (semi-analytic against FEA; garbled in our copy) regenerated: dy and dz of P under the
 weight of the platform, of the limbs and of both, at configurations (1) and (2), by the semi-analytic route
-(spr3pin.paper), the Pinocchio component route (spr3pin.springs, component springs) and the FE frame model
+(spr3pin.paper), the Pinocchio component route (spr3pin.spr3.routes.dispatch, component springs) and the FE frame model
 (spr3pin.fe), with the differences in percent; then the full 6-component twists and the named differences.
 
     python scripts/table8.py                  # print the markdown
@@ -18,11 +18,11 @@ from typing import Any
 
 import numpy as np
 
-from spr3pin.fe import DIFFERENCES, compare
+from spr3pin.fe.opensees import DIFFERENCES, compare
 from spr3pin.io import write_json_atomic, write_text_atomic
-from spr3pin.params import Params, paper_params
-from spr3pin.reproduce import PAPER_SCALE, configurations
-from spr3pin.springs import pinocchio_deflect
+from spr3pin.paper.reproduce import PAPER_SCALE, configurations
+from spr3pin.spr3.params import Params, paper_params
+from spr3pin.spr3.routes.dispatch import pinocchio_deflect
 
 BEGIN, END = "<!-- table8:begin -->", "<!-- table8:end -->"
 PARTS = ("gravity", "gravity_platform", "gravity_limbs")
@@ -37,7 +37,7 @@ PAPER_T8 = {("1", "gravity", 1): -0.328}
 
 
 def component_route(params: Params, pose: np.ndarray) -> dict[str, np.ndarray]:
-    """The gravity twists of the Pinocchio component route (spr3pin.springs.pinocchio_deflect with
+    """The gravity twists of the Pinocchio component route (spr3pin.spr3.routes.dispatch.pinocchio_deflect with
     springs="component", SEGMENTS beam pieces per limb body; its limbs carry their own distributed weight)."""
     d = pinocchio_deflect(params, pose, None, springs="component", segments=SEGMENTS)
     parts = {"gravity_platform": d.parts["gravity_platform"], "gravity_limbs": d.gravity_limbs, "gravity": d.gravity}
@@ -68,8 +68,8 @@ def _small(x: float) -> str:
 
 def checks(params: Params) -> dict[str, Any]:
     """The round-off agreement of the Cartesian compliance (Eq. 20) and the rho'' sign test, per configuration."""
-    from spr3pin.fe import fe_compliance, fe_deflect, named_differences  # noqa: PLC0415
-    from spr3pin.paper import deflect  # noqa: PLC0415
+    from spr3pin.fe.opensees import fe_compliance, fe_deflect, named_differences
+    from spr3pin.paper.closedform import deflect
 
     out: dict[str, Any] = {}
     for key, pose in configurations(params).items():
@@ -177,7 +177,7 @@ def main() -> int:
     chk = checks(params)
     table = markdown(res, chk)
     if args.json:
-        from spr3pin.commands._common import jsonable  # noqa: PLC0415
+        from spr3pin.io import jsonable
 
         write_json_atomic(Path(args.json), jsonable({"table8": res, "checks": chk}))
     if args.check:

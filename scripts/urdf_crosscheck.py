@@ -16,11 +16,12 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from spr3pin import model as M
-from spr3pin import urdf as U
-from spr3pin.kinematics import inverse_kinematics, jacobian, random_workspace_poses
-from spr3pin.paper import gravity_wrenches
-from spr3pin.params import paper_params
+from spr3pin.closedloop import elements
+from spr3pin.paper.closedform import gravity_wrenches
+from spr3pin.spr3 import model as M
+from spr3pin.spr3 import robot as robot_mod
+from spr3pin.spr3.kinematics import inverse_kinematics, jacobian, random_workspace_poses
+from spr3pin.spr3.params import paper_params
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -32,7 +33,7 @@ def poses(n: int, seed: int) -> np.ndarray:
 def rho_pin(m: M.Spr3Model, q: np.ndarray) -> np.ndarray:
     f = M.limb_reactions(m, M.static_equilibrium(m, q))
     pin.forwardKinematics(m.model, m.data, q)
-    ax = [m.data.oMi[m.model.getJointId(U.joint_name(i, "s3"))].rotation for i in U.LIMBS]
+    ax = [m.data.oMi[m.model.getJointId(robot_mod.joint_name(i, "s3"))].rotation for i in robot_mod.LIMBS]
     return np.array([f[k, :3] @ ax[k][:, 2] for k in range(3)] + [f[k, :3] @ ax[k][:, 1] for k in range(3)])
 
 
@@ -42,13 +43,13 @@ def main() -> None:
     ap.add_argument("--fk", type=int, default=1000)
     args = ap.parse_args()
     p = paper_params()
-    ref = inverse_kinematics(p, U.reference_pose(p))
-    m = M.load(ROOT / "urdf" / U.URDF_NAME, params=p)
+    ref = inverse_kinematics(p, robot_mod.reference_pose(p))
+    m = M.load(ROOT / "urdf" / robot_mod.URDF_NAME, params=p)
     q0 = pin.neutral(m.model)
     P, R = M.tool_placement(m, q0)
     print(f"configuration (1), URDF in Pinocchio: |P - P_cf| = {np.abs(P - ref.r[0]).max():.2e} m, "
           f"|R - R_cf| = {np.abs(R - ref.R[0]).max():.2e}, closure residual {np.abs(M.closure_residual(m, q0)).max():.2e}")
-    model, _, fcms = pin.buildModelAndConstraintsFromMJCF(str(ROOT / "urdf" / U.MJCF_NAME))
+    model, _, fcms = pin.buildModelAndConstraintsFromMJCF(str(ROOT / "urdf" / robot_mod.MJCF_NAME))
     data = model.createData()
     pin.computeJointJacobians(model, data, pin.neutral(model))
     pin.updateFramePlacements(model, data)
@@ -57,17 +58,17 @@ def main() -> None:
         cd = cm.createData()
         cm.calc(model, data, cd)
         res = max(res, np.abs(np.asarray(cd.constraint_position_error)).max())
-    T = data.oMf[model.getFrameId(U.TOOL_FRAME)]
+    T = data.oMf[model.getFrameId(robot_mod.TOOL_FRAME)]
     print(f"configuration (1), MJCF twin in Pinocchio: |P - P_cf| = {np.abs(T.translation - ref.r[0]).max():.2e} m, closure residual {res:.2e}")
     try:
         import mujoco
 
-        mm = mujoco.MjModel.from_xml_path(str(ROOT / "urdf" / U.MJCF_NAME))
+        mm = mujoco.MjModel.from_xml_path(str(ROOT / "urdf" / robot_mod.MJCF_NAME))
         md = mujoco.MjData(mm)
         mujoco.mj_forward(mm, md)
         rows = md.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY
         print(f"configuration (1), MJCF twin in MuJoCo {mujoco.__version__}: |P - P_cf| = "
-              f"{np.abs(md.site(U.TOOL_FRAME).xpos - ref.r[0]).max():.2e} m, weld residual {np.abs(md.efc_pos[rows]).max():.2e}")
+              f"{np.abs(md.site(robot_mod.TOOL_FRAME).xpos - ref.r[0]).max():.2e} m, weld residual {np.abs(md.efc_pos[rows]).max():.2e}")
     except ImportError:
         print("MuJoCo not installed: skipped")
 
@@ -88,7 +89,7 @@ def main() -> None:
         e_rho0 = max(e_rho0, np.abs(rho_pin(m0, q) - rho_cf).max() / sc)
     print(f"{args.poses} workspace poses, assembly: max |P - P_cf| = {e_pos:.2e} m, max |R - R_cf| = {e_rot:.2e}, max |q - q_cf| = {e_q:.2e} m")
     print(f"{args.poses} workspace poses, gravity: max |rho_w - rho_w,cf| / max|rho_w,cf| = {e_rho:.2e} "
-          f"(aux_mass = {U.AUX_MASS} kg), {e_rho0:.2e} (aux_mass = 0)")
+          f"(aux_mass = {elements.AUX_MASS} kg), {e_rho0:.2e} (aux_mass = 0)")
 
     Y = poses(args.fk, seed=11)
     kq = inverse_kinematics(p, Y).q
@@ -104,7 +105,7 @@ def main() -> None:
     Mq = pin.crba(m.model, m.data, q0)
     Mq = np.triu(Mq) + np.triu(Mq, 1).T
     w = np.linalg.eigvalsh(Mq)
-    print(f"mass matrix of the tree at configuration (1): eigenvalues {w.min():.2e} .. {w.max():.2e} (aux_mass = {U.AUX_MASS} kg, aux_inertia = {U.AUX_INERTIA} kg m^2)")
+    print(f"mass matrix of the tree at configuration (1): eigenvalues {w.min():.2e} .. {w.max():.2e} (aux_mass = {elements.AUX_MASS} kg, aux_inertia = {elements.AUX_INERTIA} kg m^2)")
 
 
 if __name__ == "__main__":

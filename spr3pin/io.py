@@ -1,5 +1,5 @@
-"""Atomic file output: write to a temporary file in the target folder, then rename over the target,
-so that an interrupted run never leaves a half-written result."""
+"""Output: atomic files (write to a temporary file in the target folder, then rename over the target,
+so that an interrupted run never leaves a half-written result) and JSON-ready plain data."""
 
 from __future__ import annotations
 
@@ -8,6 +8,8 @@ import os
 import tempfile
 from pathlib import Path
 from typing import Any, Callable
+
+import numpy as np
 
 
 def _umask() -> int:
@@ -63,3 +65,20 @@ def write_with_atomic(path: Path, writer: Callable[[Path], None]) -> Path:
             real.unlink(missing_ok=True)
 
     return _atomic(path, write)
+
+
+def jsonable(obj: Any) -> Any:
+    """``obj`` with numpy arrays and scalars turned into lists, floats, ints and bools (dict keys str)."""
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return jsonable(obj.tolist())
+    if isinstance(obj, (np.floating,)):
+        return float(obj)
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    return obj

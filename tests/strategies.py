@@ -5,14 +5,11 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import strategies as st
 
-from spr3pin import kinematics
-from spr3pin.kinematics import cylinder_points
-from spr3pin.params import paper_params
+from spr3pin.spr3.kinematics import cylinder_points
+from spr3pin.spr3.params import paper_params
 
-
-def random_workspace_poses(n: int, seed: int = 0, params=None) -> np.ndarray:
-    """n poses uniformly distributed in the task workspace cylinder."""
-    return kinematics.random_workspace_poses((params or paper_params()).workspace, n, seed)
+#: The paper's task workspace, for ``spr3pin.spr3.kinematics.random_workspace_poses(WORKSPACE, n, seed)``.
+WORKSPACE = paper_params().workspace
 
 
 @st.composite

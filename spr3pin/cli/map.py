@@ -1,0 +1,77 @@
+"""``spr3pin map``: deflection maps over the task workspace (the paper's Figs. 9-12), global indices
+(second Eq. 33) with their convergence, and the mirror-symmetry check."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..paper.closedform import CUTTING_WRENCH
+from ..studies.workspace import DEFAULT_CHUNK, parse_grid
+from ..studies.workspace_report import (
+    CONVERGENCE_ORDERS,
+    INDEX_ORDER,
+    SYMMETRY_ORDER,
+    compute,
+    format_tables,
+    write,
+)
+from ._common import add_params_arg, params_from
+
+
+def _orders(text: str) -> tuple[int, ...]:
+    try:
+        vals = tuple(int(v) for v in text.split(","))
+    except ValueError:
+        raise InputError(f"--orders must be comma-separated integers >= 1 (e.g. 1,2,4,8,16), got {text!r}") from None
+    if not vals or min(vals) < 1 or max(vals) > 400:
+        raise InputError(f"--orders must be integers from 1 to 400, got {text!r}")
+    return vals
+
+
+def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    p = sub.add_parser(
+        "map", help="deflection maps over the task workspace, global indices, symmetry check",
+        description="Closed-form deflection over the task workspace: the six components of $t,G on the layers z = H, "
+        "H + h/2, H + h (Fig. 9), $t,G(2..4) split into platform and limb weight (Fig. 10) and the limb part into "
+        "$t,GL' and $t,GL'' (Fig. 11) at z = H + h/2, the contribution of each component group to the workspace "
+        "means (Fig. 12); the same for the external wrench. Global indices (second Eq. 33) by Gauss-Legendre in "
+        "radius and height and the trapezoid rule in angle, with a convergence table; the y-O-z mirror parity. "
+        "Writes PNG figures, maps.npz, CSV tables, indices.json, tables.md and params.toml into --out.",
+    )
+    p.add_argument("--grid", default="31", metavar="N|NRxNT",
+                   help="polar map grid per layer: N radii from 0 to R and 4(N-1) angles, or NR radii x NT angles (default 31)")
+    p.add_argument("--out", default="maps", metavar="DIR", help="output folder (default ./maps)")
+    add_params_arg(p)
+    p.add_argument("--wrench", nargs=6, type=float, metavar=("FX", "FY", "FZ", "MX", "MY", "MZ"), default=None,
+                   help="external wrench at P in the base frame (N, N m); default the paper's cutting wrench 215 -10 -25 1 21.5 0")
+    p.add_argument("--order", type=int, default=INDEX_ORDER, help=f"quadrature order of the global indices (default {INDEX_ORDER})")
+    p.add_argument("--orders", default=",".join(map(str, CONVERGENCE_ORDERS)),
+                   help="orders of the convergence table, comma separated (default %(default)s)")
+    p.add_argument("--symmetry-order", type=int, default=SYMMETRY_ORDER,
+                   help=f"quadrature order of the symmetry check (default {SYMMETRY_ORDER})")
+    p.add_argument("--chunk", type=int, default=DEFAULT_CHUNK, help=f"poses per batch (default {DEFAULT_CHUNK})")
+    p.add_argument("--no-figures", action="store_true", help="write the data files only")
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    n_rho, n_theta = parse_grid(args.grid)
+    orders = _orders(args.orders)
+    for name in ("order", "symmetry_order", "chunk"):
+        if getattr(args, name) < 1:
+            raise InputError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+    params = params_from(args)
+    wrench = CUTTING_WRENCH if args.wrench is None else np.array(args.wrench)
+    t0 = time.perf_counter()
+    report = compute(params, n_rho, n_theta, wrench, index_order=args.order, orders=orders, symmetry_order=args.symmetry_order,
+                     chunk=args.chunk, progress=sys.stderr.isatty())
+    paths = write(report, Path(args.out), with_figures=not args.no_figures)
+    print(format_tables(report))
+    print(f"wrote {len(paths)} files to {args.out}/ in {time.perf_counter() - t0:.1f} s: " + ", ".join(p.name for p in paths))
+    return 0

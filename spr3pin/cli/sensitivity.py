@@ -1,0 +1,75 @@
+"""``spr3pin sensitivity``: ranked exact sensitivities of the workspace-mean deflections (Eq. 33)."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..errors import InputError
+from ..paper.closedform import PAPER_SCALE
+from ..studies.quadrature import cylinder_rule
+from ..studies.sensitivity import COMPONENT_NAMES, EQ33, GROUP_OF, mean_sensitivity
+from ._common import (
+    add_json_arg,
+    add_params_arg,
+    add_wrench_arg,
+    params_from,
+    print_json,
+)
+
+SCALE = PAPER_SCALE
+UNIT = ("mm", "mm", "mm", "1e-4 rad", "1e-4 rad", "1e-4 rad")
+
+
+def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    p = sub.add_parser(
+        "sensitivity", help="which part to stiffen or lighten first: ranked sensitivities of the workspace means",
+        description="Exact derivatives (from the model's linear structure) of the workspace-mean deflections, the second "
+        "Eq. (33): volume means of dy, dz, dthx over the task cylinder, with respect to every compliance coefficient and "
+        "mass, with the elasticities d ln|mean| / d ln p (a 1 %% softer part -> e %% more mean deflection), ranked, and "
+        "summed per component group.",
+    )
+    p.add_argument("--rank-by", choices=[COMPONENT_NAMES[i] for i in EQ33], default="dy", help="mean component to rank by (default dy)")
+    p.add_argument("--top", type=int, default=0, metavar="N", help="print only the N first rows (default: all)")
+    p.add_argument("--grid", nargs=3, type=int, default=(8, 16, 4), metavar=("NRHO", "NTHETA", "NZ"),
+                   help="quadrature nodes (Gauss-Legendre x trapezoid x Gauss-Legendre); default 8 16 4, converged to ~1e-8")
+    add_wrench_arg(p)
+    add_params_arg(p)
+    add_json_arg(p)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    if min(args.grid) < 1:
+        raise InputError("--grid counts must be >= 1")
+    if args.top < 0:
+        raise InputError("--top must be >= 0")
+    params = params_from(args)
+    s = mean_sensitivity(params, args.wrench, cylinder_rule(params.workspace, *args.grid))
+    comp = COMPONENT_NAMES.index(args.rank_by)
+    order = s.ranked(comp)
+    if args.top:
+        order = order[: args.top]
+    el = s.elasticity
+    if args.json:
+        print_json({
+            "mean": dict(zip(COMPONENT_NAMES, s.mean)), "rank_by": args.rank_by, "quadrature": s.rule_sizes,
+            "rows": [{"parameter": k, "group": GROUP_OF[k], "value": s.value[k], "derivative": dict(zip(COMPONENT_NAMES, s.derivative[k])),
+                      "elasticity": dict(zip(COMPONENT_NAMES, el[k]))} for k in order],
+            "group_elasticity": {g: dict(zip(COMPONENT_NAMES, v)) for g, v in s.group_elasticity().items()},
+            "units": "SI; derivative in (m or rad) per unit of the parameter",
+        })
+        return 0
+    means = ", ".join(f"{COMPONENT_NAMES[i]} {s.mean[i] * SCALE[i]:+.5g} {UNIT[i]}" for i in EQ33)
+    out = [f"workspace means (Eq. 33, {s.rule_sizes} nodes): {means}",
+           f"ranked by |elasticity| of mean {args.rank_by}; elasticity = d ln|mean| / d ln p, derivative of mean {args.rank_by} per 1 % of p",
+           f"  {'rank':>4s} {'parameter':<30s} {'group':<10s} {'value':>11s} {'d mean/1%':>12s}"
+           + "".join(f"{'e(' + COMPONENT_NAMES[i] + ')':>10s}" for i in EQ33)]
+    for r, k in enumerate(order, 1):
+        d1 = 0.01 * s.value[k] * s.derivative[k][comp] * SCALE[comp]
+        out.append(f"  {r:>4d} {k:<30s} {GROUP_OF[k]:<10s} {s.value[k]:>11.4g} {d1:>+12.4g}" + "".join(f"{el[k][i]:>+10.4f}" for i in EQ33))
+    out.append(f"  (d mean/1% in {UNIT[comp]})")
+    out.append("per group (sum of the elasticities: scaling all of a group's compliances, or both masses, by 1 + x):")
+    for g, v in sorted(s.group_elasticity().items(), key=lambda kv: -abs(kv[1][comp])):
+        out.append(f"  {g:<10s}" + "".join(f"{COMPONENT_NAMES[i]:>6s} {v[i]:+.4f}" for i in EQ33))
+    print("\n".join(out))
+    return 0

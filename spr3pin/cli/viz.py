@@ -1,0 +1,73 @@
+"""``spr3pin viz``: a Meshcat scene of the nominal and the (magnified) deflected 3-SPR at one pose."""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+import time
+from types import FrameType
+
+from ..errors import InputError
+from ._common import add_params_arg, add_pose_arg, add_wrench_arg, params_from
+
+
+def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    p = sub.add_parser(
+        "viz", help="Meshcat scene of the deflected pose (HTML page or live server)",
+        description="Draw the 3-SPR at P (its URDF geometry) and, as a transparent red ghost, the deflected "
+        "mechanism under gravity and the external wrench (closed form, Eq. 21), the deflection magnified; "
+        "arrows for the wrench at P, the weights at the centres of mass and the deflection of P; the task "
+        "workspace. Either write a self-contained HTML page (--html, no network needed to open it) or "
+        "start a live Meshcat server (--serve; Ctrl-C stops it).",
+    )
+    add_pose_arg(p)
+    add_wrench_arg(p)
+    p.add_argument("--scale", type=float, default=None, metavar="S",
+                   help="magnification of the deflection (default: a round number such that the largest "
+                   "displacement shows as about 4%% of the machine's size)")
+    p.add_argument("--ghost", choices=("compliant", "rigid"), default="compliant",
+                   help="compliant (default): the joint deflections rho_t = J $t on the actuators and virtual y4 joints, "
+                   "loops closed, so the ghost shows the whole twist; rigid: the rigid URDF moved so that P is at P + S dp")
+    out = p.add_mutually_exclusive_group(required=True)
+    out.add_argument("--html", metavar="FILE", help="write the scene as a self-contained HTML page")
+    out.add_argument("--serve", action="store_true", help="serve the scene live with Meshcat until Ctrl-C")
+    add_params_arg(p)
+    return p
+
+
+def _sigterm(signum: int, frame: FrameType | None) -> None:
+    raise KeyboardInterrupt
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..closedloop.scene import (  # meshcat and pinocchio only when needed
+        MeshcatServer,
+        draw,
+        write_html,
+    )
+    from ..viz.scene import spr3_scene
+
+    if args.scale is not None and not args.scale > 0:
+        raise InputError(f"--scale must be a positive number, got {args.scale}")
+    params = params_from(args)
+    scene = spr3_scene(params, args.pose, args.wrench, scale=args.scale, ghost=args.ghost)
+    if args.html:
+        path = write_html(scene, args.html)
+        print(f"wrote {path} (magnification x{scene.scale:g})")
+        return 0
+    server = MeshcatServer()
+    old = signal.signal(signal.SIGTERM, _sigterm)
+    try:
+        draw(server.vis, scene)
+        print(f"Meshcat server (pid {server.pid}) at {server.url}  (magnification x{scene.scale:g}); Ctrl-C to stop", flush=True)
+        while server.proc.poll() is None:
+            time.sleep(0.2)
+        print("the Meshcat server exited", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("stopped", file=sys.stderr)
+        return 0
+    finally:
+        server.close()
+        signal.signal(signal.SIGTERM, old)

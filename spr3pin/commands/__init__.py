@@ -1,1 +1,0 @@
-"""Subcommands of the ``spr3pin`` command line (one module each: ``add_parser`` and ``run``)."""

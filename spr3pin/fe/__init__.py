@@ -1,0 +1,1 @@
+"""The finite-element cross-check on OpenSees (``opensees``): the paper's Table 8 check."""

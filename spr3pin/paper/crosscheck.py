@@ -1,0 +1,36 @@
+"""The Pinocchio route held against the closed form on the same poses: largest relative differences."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..spr3.kinematics import inverse_kinematics
+from ..spr3.params import Params
+from ..spr3.routes.dispatch import pinocchio_deflect
+from .closedform import CUTTING_WRENCH, deflect
+
+#: Quantities compared (the compliance matrix and the twist parts of Eqs. 21-22).
+QUANTITIES: tuple[str, ...] = ("compliance", "external", "gravity_platform", "gravity_limbs_lumped",
+                               "gravity_limbs_distributed", "gravity", "total")
+#: Those the lumped route must reproduce to round-off (the paper's $t,GL'' is a formula it does not model).
+CHECKED: tuple[str, ...] = ("compliance", "external", "gravity_platform", "gravity_limbs_lumped")
+LUMPED_TOL = 1e-8
+
+
+def relative_difference(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(N,) max |a - b| / max |b| per pose over the entries of each pose (inf where b is 0 and a is not)."""
+    a2, b2 = a.reshape(a.shape[0], -1), b.reshape(b.shape[0], -1)
+    num, den = np.abs(a2 - b2).max(axis=1), np.abs(b2).max(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(den > 0, num / den, np.where(num > 0, np.inf, 0.0))
+
+
+def compare_routes(params: Params, poses: np.ndarray, springs: str = "lumped", wrench: np.ndarray = CUTTING_WRENCH,
+                   segments: int = 10, progress: bool = False) -> dict[str, float]:
+    """quantity -> the largest relative difference (Pinocchio route vs closed form) over the poses."""
+    kin = inverse_kinematics(params, poses)
+    d = deflect(params, poses, wrench, kin=kin)
+    e = pinocchio_deflect(params, poses, wrench, springs=springs, segments=segments, kin=kin, progress=progress)
+    pairs = {"compliance": (e.compliance, d.compliance), "gravity": (e.gravity, d.gravity), "total": (e.total, d.total)}
+    pairs.update({k: (e.parts[k], d.parts[k]) for k in QUANTITIES if k not in pairs})
+    return {k: float(relative_difference(*pairs[k]).max()) for k in QUANTITIES}

@@ -1,0 +1,50 @@
+"""Twists and wrenches at P shared by every route: the parts of Eqs. (21)-(22) and the wrench argument."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import InputError
+
+#: The parts of the twist, Eqs. (21)-(22): $t,E, $t,GP, $t,GL', $t,GL''.
+PARTS: tuple[str, ...] = ("external", "gravity_platform", "gravity_limbs_lumped", "gravity_limbs_distributed")
+
+
+def gravity_of(parts: dict[str, np.ndarray]) -> np.ndarray:
+    """$t,G = $t,GP + $t,GL' + $t,GL'' (Eq. 22) of a ``parts`` dict (PARTS -> twists)."""
+    return parts["gravity_platform"] + parts["gravity_limbs_lumped"] + parts["gravity_limbs_distributed"]
+
+
+class TwistSums:
+    """The sums of Eqs. (21)-(22) over a ``parts`` dict (PARTS -> (N, 6)), for every route's result."""
+
+    parts: dict[str, np.ndarray]
+
+    @property
+    def gravity(self) -> np.ndarray:
+        """$t,G = $t,GP + $t,GL' + $t,GL'' (Eq. 22)."""
+        return gravity_of(self.parts)
+
+    @property
+    def gravity_limbs(self) -> np.ndarray:
+        """$t,GL = $t,GL' + $t,GL'' (Eq. 22)."""
+        return self.parts["gravity_limbs_lumped"] + self.parts["gravity_limbs_distributed"]
+
+    @property
+    def total(self) -> np.ndarray:
+        """$t = $t,E + $t,G (Eq. 21)."""
+        return self.parts["external"] + self.gravity
+
+
+def as_wrench(wrench: object, n: int) -> np.ndarray:
+    """(n, 6) wrench [F; M] at P in {R} from None (zero), one (6,) or one per pose (n, 6); finite."""
+    if wrench is None:
+        return np.zeros((n, 6))
+    w = np.asarray(wrench, dtype=float)
+    if w.shape == (6,):
+        w = np.broadcast_to(w, (n, 6))
+    if w.shape != (n, 6):
+        raise InputError(f"a wrench is [Fx, Fy, Fz, Mx, My, Mz] (N, N m), one or one per pose; got shape {np.shape(wrench)}")
+    if not np.all(np.isfinite(w)):
+        raise InputError("the wrench must be finite")
+    return np.array(w)

@@ -1,0 +1,79 @@
+"""Run independent evaluations serially, on all local cores (ProcessPoolExecutor) or on a Dask cluster.
+
+The function and its items must be picklable (module-level functions, frozen dataclasses). Results come
+back in the order of the items whatever the executor, so a parallel run equals the serial one.
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ProcessPoolExecutor
+from typing import Any, Callable, Sequence
+
+from ..errors import InputError
+
+
+def default_workers() -> int:
+    """All the cores this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _bar(total: int, desc: str, enabled: bool):
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, disable=not enabled, leave=False)
+
+
+def dask_client(scheduler: Any):
+    """A ``distributed.Client`` for an address (``tcp://host:8786``), or the client itself if given one."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise InputError("a Dask scheduler needs dask.distributed: pip install 'spr3pin[dask]'") from None
+    if isinstance(scheduler, Client):
+        return scheduler, False
+    try:
+        return Client(str(scheduler), timeout=10, set_as_default=False), True
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise InputError(f"cannot connect to the Dask scheduler at {scheduler}: {exc}") from None
+
+
+def map_tasks(
+    fn: Callable[[Any], Any], items: Sequence[Any], *, workers: int | None = None, scheduler: Any = None,
+    progress: bool = False, desc: str = "",
+) -> list[Any]:
+    """``[fn(x) for x in items]``: on the Dask cluster ``scheduler`` (an address or a Client) if given, else
+    on ``workers`` local processes (default: all cores; 1 = serial, in this process)."""
+    items = list(items)
+    if scheduler is not None:
+        from distributed import as_completed
+
+        client, owned = dask_client(scheduler)
+        try:
+            futures = client.map(fn, items, pure=False)
+            with _bar(len(items), desc, progress) as bar:
+                for _ in as_completed(futures):
+                    bar.update(1)
+            return client.gather(futures)
+        finally:
+            if owned:
+                client.close()
+    n = default_workers() if workers is None else int(workers)
+    if n < 1:
+        raise InputError(f"the number of workers must be >= 1, got {n}")
+    with _bar(len(items), desc, progress) as bar:
+        if n == 1 or len(items) <= 1:
+            out = []
+            for x in items:
+                out.append(fn(x))
+                bar.update(1)
+            return out
+        with ProcessPoolExecutor(max_workers=min(n, len(items))) as ex:
+            out = []
+            for r in ex.map(fn, items, chunksize=max(1, len(items) // (4 * n))):
+                out.append(r)
+                bar.update(1)
+            return out

@@ -1,0 +1,210 @@
+"""Exact sensitivities of the deflection and of its workspace means (Eq. 33) to the compliances and masses.
+
+Linear structure of the closed form (Eqs. 12-34). With rho_w = J^-T $w the joint forces on the base
+(they depend on the geometry and the masses only),
+
+    $t = J^-1 (Cbar rho_w + rho''),   Cbar = sum of per-limb blocks [caa cac; cac ccc] (Eqs. 18-20).
+
+* Compliances. Each per-limb coefficient caa, ccc, cac is affine in the component compliances
+  (Eqs. 27-32) and rho''_tc is linear in c_y5y5,R, c_x5a5,R and c_y4y4,L_body(q) (Eq. 34 and the limb
+  self-weight sag, whose 1/EI = 3 c_y4y4,L_body(q)/q^3), so d$t/dc = J^-1 (dCbar/dc rho_w + drho''/dc)
+  exactly, with the coefficient derivatives written out in :func:`coefficient_derivatives`. The
+  twist is homogeneous of degree one in (all c_*, the S-joint entries, 1/EA): Euler's identity
+  sum_c c d$t/dc - EA d$t/dEA = $t holds exactly (tested), and summed per component group it gives the
+  paper's contributions (Fig. 12). L0 and the lead enter only c_z4z4,P (Eq. 32): d/dL0 = -1/EA,
+  d/dlead = 2 lead c_motor / (2 pi)^2 on caa.
+* Masses. $w,GP = m_P (...), $w,GL = m_L (...) including the Eq. (11) normal reaction, and rho'' is
+  proportional to the limb load m_L g (s_5 . y): nothing else depends on a mass, so $t,GP is
+  linear in m_P and $t,GL' + $t,GL'' linear in m_L: d$t/dm_P = $t,GP/m_P, d$t/dm_L = $t,GL/m_L
+  (no term from rho'' or $w is non-linear in a mass; checked against finite differences).
+
+The workspace means Phi = (1/V) int $t dV commute with d/dp. Elasticities e = d ln|Phi| / d ln p =
+(p / Phi) dPhi/dp. Any other parameter (geometry, mass centres) or any other deflection model gets
+central finite differences (:func:`fd_mean_derivatives`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..paper.closedform import Deflection, deflect, limb_self_weight_sag
+from ..registry import DeflectionModel, closed_form
+from ..spr3.components import s_joint_frames
+from ..spr3.kinematics import limb_length_range
+from ..spr3.params import Params
+from ..spr3.paramspace import SJ_ENTRIES, get_value, with_value
+from .quadrature import CylinderRule, cylinder_rule
+
+_AX = {"x": 0, "y": 1, "z": 2}
+
+#: Parameter -> component group (the paper's Fig. 12 groups, plus the masses).
+GROUP_OF: dict[str, str] = {
+    **{f"compliance.s_joint.{j}.{ab}": "s_joint" for j in (1, 2, 3) for ab in SJ_ENTRIES},
+    "compliance.c_bearing": "p_joint",
+    "compliance.c_nut": "p_joint",
+    "compliance.c_motor": "p_joint",
+    "compliance.EA": "p_joint",
+    "compliance.L0": "p_joint",
+    "compliance.lead": "p_joint",
+    "compliance.c_y4y4_pjoint": "p_joint",
+    "compliance.c_y4y4_lbody_min": "limb_body",
+    "compliance.c_y4y4_lbody_max": "limb_body",
+    "compliance.c_z4z4_lbody": "limb_body",
+    "compliance.c_y4z4_lbody_min": "limb_body",
+    "compliance.c_y4z4_lbody_max": "limb_body",
+    "compliance.c_y5y5_rjoint": "r_joint",
+    "compliance.c_z5z5_rjoint": "r_joint",
+    "compliance.c_x5a5_rjoint": "r_joint",
+    "mass.m_P": "mass",
+    "mass.m_L": "mass",
+}
+COMPLIANCE_PARAMS = tuple(k for k in GROUP_OF if k.startswith("compliance."))
+MASS_PARAMS = ("mass.m_P", "mass.m_L")
+#: Parameters in which the twist is not homogeneous of degree one (excluded from Euler's identity).
+NOT_HOMOGENEOUS = ("compliance.L0", "compliance.lead")
+#: The components of the second Eq. (33): dy, dz, dthx.
+EQ33 = (1, 2, 3)
+COMPONENT_NAMES = ("dx", "dy", "dz", "dthx", "dthy", "dthz")
+
+
+def lbody_weights(params: Params, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(w_min, w_max) with c_L_body(q) = w_min c_min + w_max c_max for the rule ``readings.lbody_q_rule``
+    (the weights of :func:`spr3pin.spr3.components.lbody_compliance`; checked against it in the tests)."""
+    rule = params.readings.lbody_q_rule
+    if rule == "min":
+        return np.ones_like(q), np.zeros_like(q)
+    if rule == "max":
+        return np.zeros_like(q), np.ones_like(q)
+    qmin, qmax = limb_length_range(params)
+    s = (q - qmin) / (qmax - qmin)
+    return 1.0 - s, s
+
+
+def coefficient_derivatives(params: Params, d: Deflection) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+    """parameter -> (dcaa, dccc, dcac, drho''_tc), each (N, 3): the derivatives of the per-limb joint-space
+    compliances (Eqs. 27-32) and of rho''_tc (Eq. 34, limb self-weight) with respect to each compliance
+    parameter."""
+    c, m = params.compliance, params.mass
+    kin = d.kin
+    q = kin.q
+    z = np.zeros_like(q)
+    one = np.ones_like(q)
+    sign = -1.0 if params.readings.rho2_sign == "minus" else 1.0
+    load = -m.m_L * m.g * kin.s5[..., 1]
+    out: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
+    # S joint, Eqs. (29)-(31): CS = sum_j R4j C_j R4j^T, caa = CS[z,z], ccc = CS[y,y], cac = CS[y,z].
+    R4j = np.einsum("nkab,nkjac->nkjbc", kin.frame4, s_joint_frames(params, kin))
+    for j in range(3):
+        Rj = R4j[:, :, j]
+        for ab in SJ_ENTRIES:
+            a, b = _AX[ab[0]], _AX[ab[1]]
+
+            def dCS(p_: int, q_: int) -> np.ndarray:
+                v = Rj[..., p_, a] * Rj[..., q_, b]
+                return v + Rj[..., p_, b] * Rj[..., q_, a] if a != b else v
+
+            out[f"compliance.s_joint.{j + 1}.{ab}"] = (dCS(2, 2), dCS(1, 1), dCS(1, 2), z)
+    # P joint, Eqs. (28), (32).
+    lead2 = (c.lead / (2 * np.pi)) ** 2
+    out["compliance.c_bearing"] = (one, z, z, z)
+    out["compliance.c_nut"] = (one, z, z, z)
+    out["compliance.c_motor"] = (lead2 * one, z, z, z)
+    out["compliance.EA"] = (-(q - c.L0) / c.EA**2, z, z, z)
+    out["compliance.L0"] = (-one / c.EA, z, z, z)
+    out["compliance.lead"] = (2 * c.lead / (2 * np.pi) ** 2 * c.c_motor * one, z, z, z)
+    out["compliance.c_y4y4_pjoint"] = (z, one, z, z)
+    # Limb body, Eq. (27) and the self-weight sag (linear in c_y4y4,L_body(q)).
+    w_min, w_max = lbody_weights(params, q)
+    sag_unit = sign * limb_self_weight_sag(params, q, load, one)
+    out["compliance.c_y4y4_lbody_min"] = (z, w_min, z, sag_unit * w_min)
+    out["compliance.c_y4y4_lbody_max"] = (z, w_max, z, sag_unit * w_max)
+    out["compliance.c_z4z4_lbody"] = (one, z, z, z)
+    out["compliance.c_y4z4_lbody_min"] = (z, z, w_min, z)
+    out["compliance.c_y4z4_lbody_max"] = (z, z, w_max, z)
+    # R joint, Eq. (27) and Eq. (34).
+    out["compliance.c_y5y5_rjoint"] = (z, one, z, sign * load)
+    out["compliance.c_z5z5_rjoint"] = (one, z, z, z)
+    out["compliance.c_x5a5_rjoint"] = (z, q**2, z, sign * load * m.l_L * q)
+    return out
+
+
+def twist_derivatives(params: Params, poses: object, wrench: object = None, *, d: Deflection | None = None) -> dict[str, np.ndarray]:
+    """parameter -> (N, 6) exact d$t/dp of the total twist (gravity + ``wrench``) for every compliance
+    parameter and mass (:data:`GROUP_OF`)."""
+    if d is None:
+        d = deflect(params, poses, wrench)
+    rw = d.rho_w
+    ra, rc = rw[:, :3], rw[:, 3:]
+    out = {}
+    for name, (dcaa, dccc, dcac, dr2) in coefficient_derivatives(params, d).items():
+        v = np.concatenate([dcaa * ra + dcac * rc, dcac * ra + dccc * rc + dr2], axis=1)
+        out[name] = np.einsum("nij,nj->ni", d.Jinv, v)
+    out["mass.m_P"] = d.parts["gravity_platform"] / params.mass.m_P
+    out["mass.m_L"] = d.gravity_limbs / params.mass.m_L
+    return out
+
+
+@dataclass(frozen=True)
+class Sensitivity:
+    """Workspace-mean sensitivities: ``mean`` (6,) = Phi of the total twist, ``derivative[name]`` (6,) =
+    dPhi/dp, ``value[name]`` = p, and ``elasticity[name]`` (6,) = (p / Phi) dPhi/dp."""
+
+    mean: np.ndarray
+    derivative: dict[str, np.ndarray]
+    value: dict[str, float]
+    rule_sizes: tuple[int, int, int]
+
+    @property
+    def elasticity(self) -> dict[str, np.ndarray]:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return {k: self.value[k] * v / self.mean for k, v in self.derivative.items()}
+
+    def group_elasticity(self) -> dict[str, np.ndarray]:
+        """Sum of the elasticities per group (homogeneous parameters only; EA counts with its sign):
+        d ln|Phi| / d ln lambda when all the group's compliances are scaled by lambda."""
+        out: dict[str, np.ndarray] = {}
+        el = self.elasticity
+        for k, e in el.items():
+            if k in NOT_HOMOGENEOUS:
+                continue
+            e = -e if k == "compliance.EA" else e
+            g = GROUP_OF[k]
+            out[g] = out.get(g, 0.0) + e
+        return out
+
+    def ranked(self, component: int = 1) -> list[str]:
+        """Parameters by decreasing |elasticity| of the mean ``component`` (default dy)."""
+        el = self.elasticity
+        return sorted(el, key=lambda k: -abs(el[k][component]))
+
+
+def mean_sensitivity(params: Params, wrench: object = None, rule: CylinderRule | None = None) -> Sensitivity:
+    """Exact dPhi/dp of the workspace means (second Eq. 33) over all compliance parameters and masses."""
+    if rule is None:
+        rule = cylinder_rule(params.workspace)
+    d = deflect(params, rule.points, wrench)
+    der = {k: rule.mean(v) for k, v in twist_derivatives(params, rule.points, wrench, d=d).items()}
+    return Sensitivity(
+        mean=rule.mean(d.total), derivative=der, value={k: float(get_value(params, k)) for k in der}, rule_sizes=rule.sizes
+    )
+
+
+def fd_mean_derivatives(
+    params: Params, names: list[str], wrench: object = None, *, rule: CylinderRule | None = None,
+    model: DeflectionModel = closed_form, rel_step: float = 1e-4,
+) -> dict[str, np.ndarray]:
+    """Central finite differences of the workspace means for any parameters and any deflection model
+    (step ``rel_step`` |p|, or ``rel_step`` if p = 0). The node set is kept fixed (so a workspace
+    parameter is differentiated at fixed nodes: use it for the others)."""
+    if rule is None:
+        rule = cylinder_rule(params.workspace)
+    out = {}
+    for name in names:
+        p0 = float(get_value(params, name))
+        h = rel_step * abs(p0) if p0 != 0 else rel_step
+        up = rule.mean(model(with_value(params, name, p0 + h), rule.points, wrench))
+        dn = rule.mean(model(with_value(params, name, p0 - h), rule.points, wrench))
+        out[name] = (up - dn) / (2 * h)
+    return out

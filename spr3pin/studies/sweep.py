@@ -1,0 +1,110 @@
+"""Design sweeps: workspace-mean and worst-case deflection over a grid of one or two parameters.
+
+Each grid point is a parameter set (:func:`spr3pin.spr3.paramspace.with_values`, validated before anything
+runs) evaluated by :func:`workspace_summary`: the volume means of the six twist components over the task
+cylinder (second Eq. 33, :mod:`spr3pin.studies.quadrature`) and the worst cases over a boundary-including grid
+(the largest |dp|, |dtheta|, |dy|, |dthx| at the grid nodes, not a proven maximum). The points run on all
+local cores or on a Dask cluster (:mod:`spr3pin.studies.parallel`); any :data:`DeflectionModel` can be swept.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+from ..registry import DeflectionModel, closed_form
+from ..spr3.params import Params
+from ..spr3.paramspace import get_value, with_values
+from .parallel import map_tasks
+from .quadrature import cylinder_grid, cylinder_rule
+
+SUMMARY_KEYS: tuple[str, ...] = (
+    "mean_dx", "mean_dy", "mean_dz", "mean_dthx", "mean_dthy", "mean_dthz", "max_dp", "max_rot", "max_abs_dy", "max_abs_dthx",
+)
+RULE_SIZES = (8, 16, 4)
+GRID_SIZES = (7, 24, 5)
+
+
+def workspace_summary(
+    params: Params, wrench: object = None, model: DeflectionModel = closed_form,
+    rule_sizes: tuple[int, int, int] = RULE_SIZES, grid_sizes: tuple[int, int, int] = GRID_SIZES,
+) -> np.ndarray:
+    """(len(SUMMARY_KEYS),) means (Eq. 33) and grid worst cases of the total twist (SI units)."""
+    rule = cylinder_rule(params.workspace, *rule_sizes)
+    pts = np.concatenate([rule.points, cylinder_grid(params.workspace, *grid_sizes)])
+    tw = np.asarray(model(params, pts, wrench), dtype=float)
+    mean = rule.mean(tw[: len(rule.weights)])
+    return np.concatenate([
+        mean,
+        [np.linalg.norm(tw[:, :3], axis=1).max(), np.linalg.norm(tw[:, 3:], axis=1).max(), np.abs(tw[:, 1]).max(), np.abs(tw[:, 3]).max()],
+    ])
+
+
+@dataclass(frozen=True)
+class Axis:
+    """A swept parameter and its values (floats, or option strings for a reading)."""
+
+    name: str
+    values: tuple
+
+
+def parse_axis(text: str, base: Params) -> Axis:
+    """``NAME=START:STOP:N`` (N evenly spaced values, ends included) or ``NAME=V1,V2,...``."""
+    if "=" not in text:
+        raise InputError(f"a swept parameter is NAME=START:STOP:N or NAME=V1,V2,...; got {text!r}")
+    name, spec = text.split("=", 1)
+    name = name.strip()
+    cur = get_value(base, name)
+    try:
+        if ":" in spec:
+            start, stop, n = spec.split(":")
+            n = int(n)
+            if n < 1:
+                raise ValueError("N must be >= 1")
+            values: tuple = tuple(float(v) for v in np.linspace(float(start), float(stop), n))
+        elif isinstance(cur, str):
+            values = tuple(v.strip() for v in spec.split(","))
+        else:
+            values = tuple(float(v) for v in spec.split(","))
+    except ValueError as exc:
+        raise InputError(f"bad values for {name}: {spec!r} ({exc})") from None
+    return Axis(name, values)
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    axes: tuple[Axis, ...]
+    points: list[tuple]  # the parameter values of each row, in grid order (first axis slowest)
+    table: np.ndarray  # (len(points), len(SUMMARY_KEYS))
+
+
+def _task(item: tuple) -> np.ndarray:
+    params, wrench, model, rule_sizes, grid_sizes = item
+    return workspace_summary(params, wrench, model, rule_sizes, grid_sizes)
+
+
+def grid_params(base: Params, axes: tuple[Axis, ...]) -> tuple[list[tuple], list[Params]]:
+    """The grid points and their validated parameter sets (a bad point is an error naming it)."""
+    points = list(itertools.product(*(a.values for a in axes)))
+    names = [a.name for a in axes]
+    sets = [with_values(base, names, pt, what="sweep point") for pt in points]
+    return points, sets
+
+
+def run_sweep(
+    base: Params, axes: tuple[Axis, ...], wrench: object = None, *, model: DeflectionModel = closed_form,
+    workers: int | None = 1, scheduler: object = None, progress: bool = False,
+    rule_sizes: tuple[int, int, int] = RULE_SIZES, grid_sizes: tuple[int, int, int] = GRID_SIZES,
+) -> SweepResult:
+    """Evaluate :func:`workspace_summary` over the grid of ``axes`` (1 or 2) serially (``workers=1``), on
+    local processes, or on the Dask cluster ``scheduler``."""
+    if not 1 <= len(axes) <= 2:
+        raise InputError("a sweep takes one or two parameters")
+    points, sets = grid_params(base, axes)
+    w = None if wrench is None else np.asarray(wrench, dtype=float)
+    items = [(p, w, model, tuple(rule_sizes), tuple(grid_sizes)) for p in sets]
+    rows = map_tasks(_task, items, workers=workers, scheduler=scheduler, progress=progress, desc="sweep")
+    return SweepResult(axes=tuple(axes), points=points, table=np.array(rows))

@@ -1,0 +1,295 @@
+"""The ``spr3pin map`` products: compute the layer maps, global indices, convergence table and symmetry
+numbers (:func:`compute`), and write them as PNG, ``.npz``, CSV and JSON, each file atomically
+(:func:`write`). Parameters (TOML) and the package version go into every data file."""
+
+from __future__ import annotations
+
+import csv
+import io
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import __version__
+from ..io import jsonable, write_json_atomic, write_text_atomic, write_with_atomic
+from ..paper.closedform import CUTTING_WRENCH, PAPER_SCALE
+from ..spr3.components import GROUPS
+from ..spr3.params import Params, dumps
+from ..spr3.twists import PARTS
+from .workspace import (
+    CLAIMED_PARITY,
+    COMPONENTS,
+    DEFAULT_CHUNK,
+    PAPER_UNITS,
+    GlobalIndices,
+    LayerGrid,
+    Symmetry,
+    convergence,
+    cylinder_quadrature,
+    evaluate,
+    global_indices,
+    layer_grid,
+    mirror_symmetric_params,
+    symmetry,
+)
+
+#: Quadrature orders of the convergence table; the last is the reference.
+CONVERGENCE_ORDERS: tuple[int, ...] = (1, 2, 3, 4, 6, 8, 12, 16, 24)
+#: Order of the reported global indices (converged to ~1e-12 relative, see the convergence table).
+INDEX_ORDER = 16
+#: Order of the rule on which the symmetry is measured.
+SYMMETRY_ORDER = 12
+#: Twist fields in the map files: the four parts of Eqs. (21)-(22), $t,GL and $t,G.
+MAP_FIELDS: tuple[str, ...] = PARTS + ("gravity_limbs", "gravity")
+SI_UNITS = ("m", "m", "m", "rad", "rad", "rad")
+
+
+@dataclass(frozen=True)
+class MapReport:
+    params: Params
+    wrench: np.ndarray
+    grid: LayerGrid
+    maps: dict[str, np.ndarray]  # MAP_FIELDS -> (n_layers, n_rho, n_theta, 6)
+    indices: GlobalIndices
+    convergence: list[GlobalIndices]
+    symmetry: dict[str, dict[str, Symmetry]]  # case ("paper data", "mirror-symmetric data") -> field -> Symmetry
+
+
+def compute(params: Params, n_rho: int = 31, n_theta: int | None = None, wrench: Any = CUTTING_WRENCH, *,
+            index_order: int = INDEX_ORDER, orders: tuple[int, ...] = CONVERGENCE_ORDERS,
+            symmetry_order: int = SYMMETRY_ORDER, chunk: int = DEFAULT_CHUNK, progress: bool = False) -> MapReport:
+    """All the products of ``spr3pin map`` for one parameter set and external wrench."""
+    w = np.asarray(wrench, float)
+    grid = layer_grid(params.workspace, n_rho, n_theta)
+    parts = evaluate(params, grid.poses, w, chunk=chunk, progress=progress)
+    parts["gravity_limbs"] = parts["gravity_limbs_lumped"] + parts["gravity_limbs_distributed"]
+    parts["gravity"] = parts["gravity_platform"] + parts["gravity_limbs"]
+    maps = {k: grid.unflatten(parts[k]) for k in MAP_FIELDS}
+    quad = cylinder_quadrature(params.workspace, index_order)
+    idx = global_indices(params, quad, w, chunk=chunk, progress=progress)
+    conv = convergence(params, tuple(orders), w, chunk=chunk, progress=progress)
+    squad = cylinder_quadrature(params.workspace, symmetry_order)
+    sym = {
+        case: symmetry(p, squad, chunk=chunk, progress=progress)
+        for case, p in (("paper data", params), ("mirror-symmetric data", mirror_symmetric_params(params)))
+    }
+    return MapReport(params=params, wrench=w, grid=grid, maps=maps, indices=idx, convergence=conv, symmetry=sym)
+
+
+# ------------------------------------------------------------------------------------------ text
+
+
+def _header(report: MapReport, what: str) -> list[str]:
+    lines = [f"spr3pin {__version__}: {what}", "external wrench [Fx Fy Fz Mx My Mz] (N, N m) at P in {R}: "
+             + " ".join(f"{v:g}" for v in report.wrench), "parameters (TOML):"]
+    return lines + dumps(report.params).splitlines()
+
+
+def _csv(report: MapReport, what: str, header: list[str], rows: list[list[Any]]) -> str:
+    buf = io.StringIO()
+    for line in _header(report, what):
+        buf.write(f"# {line}\n" if line else "#\n")
+    wr = csv.writer(buf, lineterminator="\n")
+    wr.writerow(header)
+    for r in rows:
+        wr.writerow([f"{v:.12g}" if isinstance(v, (float, np.floating)) else v for v in r])
+    return buf.getvalue()
+
+
+def _cols(prefix: str) -> list[str]:
+    return [f"{prefix}_{c}_{u}" for c, u in zip(COMPONENTS, SI_UNITS)]
+
+
+def maps_csv(report: MapReport) -> str:
+    """One row per grid point (layer, rho, theta): x, y, z (m), rho (m), theta (rad) and every map field (SI)."""
+    g = report.grid
+    P = g.poses
+    Z, Rh, Th = np.meshgrid(g.z, g.rho, g.theta, indexing="ij")
+    header = ["x_m", "y_m", "z_m", "rho_m", "theta_rad"] + sum((_cols(k) for k in MAP_FIELDS), [])
+    vals = np.concatenate([P, Rh.reshape(-1, 1), Th.reshape(-1, 1)] + [report.maps[k].reshape(-1, 6) for k in MAP_FIELDS], axis=1)
+    rows = [[float(t) for t in v] for v in vals]
+    return _csv(report, "deflection maps on the layers z = H, H + h/2, H + h, polar grid about the workspace axis "
+                "(x, y) = (0, -f) (SI units)", header, rows)
+
+
+def indices_rows(report: MapReport) -> list[list[Any]]:
+    idx = report.indices
+    rows = [["all", k] + list(idx.parts[k]) for k in PARTS]
+    rows.append(["all", "gravity"] + list(idx.gravity))
+    for g in GROUPS:
+        rows += [[g, k] + list(idx.contributions[g][k]) for k in PARTS]
+        rows.append([g, "gravity"] + list(idx.group_gravity(g)))
+    return rows
+
+
+def indices_csv(report: MapReport) -> str:
+    o = report.indices.order
+    return _csv(report, f"global indices, the second Eq. (33): volume means over the task workspace (SI units); "
+                f"quadrature n_rho, n_theta, n_z = {o[0]}, {o[1]}, {o[2]} ({report.indices.n_points} nodes)",
+                ["group", "part"] + _cols("mean"), indices_rows(report))
+
+
+def convergence_rows(report: MapReport) -> list[list[Any]]:
+    ref = report.convergence[-1]
+    rows = []
+    for gi in report.convergence:
+        dg = np.abs(gi.gravity - ref.gravity).max() / np.abs(ref.gravity).max()
+        de = np.abs(gi.external - ref.external).max() / np.abs(ref.external).max()
+        rows.append(list(gi.order) + [gi.n_points] + list(gi.gravity) + list(gi.external) + [dg, de])
+    return rows
+
+
+def convergence_csv(report: MapReport) -> str:
+    header = (["n_rho", "n_theta", "n_z", "nodes"] + _cols("Phi_G") + _cols("Phi_E")
+              + ["max_rel_diff_G_to_last", "max_rel_diff_E_to_last"])
+    return _csv(report, "convergence of the global indices with the quadrature order (SI units)", header,
+                convergence_rows(report))
+
+
+def symmetry_rows(report: MapReport) -> list[list[Any]]:
+    rows = []
+    for case, fields in report.symmetry.items():
+        for f, s in fields.items():
+            for c in range(6):
+                rows.append([case, f, COMPONENTS[c], "symmetric" if CLAIMED_PARITY[c] > 0 else "antisymmetric",
+                             float(s.rms_fraction[c]), float(s.max_abs[c]), float(s.rms[c])])
+    return rows
+
+
+def symmetry_csv(report: MapReport) -> str:
+    return _csv(report, "mirror parity about the y-O-z plane: the part of the wrong parity, (t(p) - S t(Mp))/2, "
+                "volume RMS / RMS of the component, and its max magnitude (SI units)",
+                ["case", "field", "component", "claimed", "wrong_parity_rms_fraction", "wrong_parity_max_abs_SI", "rms_SI"],
+                symmetry_rows(report))
+
+
+def format_tables(report: MapReport) -> str:
+    """Markdown tables (paper units) of the global indices, their convergence and the symmetry check."""
+    idx = report.indices
+    u = PAPER_UNITS
+    out = [f"Global indices Phi (second Eq. 33), volume means over the task workspace, quadrature "
+           f"n_rho, n_theta, n_z = {idx.order[0]}, {idx.order[1]}, {idx.order[2]} ({idx.n_points} nodes):", ""]
+    out.append("| quantity | " + " | ".join(f"{c} ({un})" for c, un in zip(COMPONENTS, u)) + " |")
+    out.append("|---" * 7 + "|")
+
+    def row(label: str, v: np.ndarray) -> str:
+        return f"| {label} | " + " | ".join(f"{x:.5g}" for x in v * PAPER_SCALE) + " |"
+
+    out.append(row("Phi_t,G (gravity)", idx.gravity))
+    for g in GROUPS:
+        out.append(row(f"  from {g}", idx.group_gravity(g)))
+    out.append(row("Phi_t,GP (platform)", idx.parts["gravity_platform"]))
+    out.append(row("Phi_t,GL' (limbs, lumped)", idx.parts["gravity_limbs_lumped"]))
+    out.append(row("Phi_t,GL'' (limbs, distributed)", idx.parts["gravity_limbs_distributed"]))
+    out.append(row("Phi_t,E (cutting wrench)", idx.external))
+    for g in GROUPS:
+        out.append(row(f"  from {g}", idx.contributions[g]["external"]))
+    out += ["", "Convergence of the means with the quadrature order n (n_rho = n_z = n, n_theta = 4n):", ""]
+    out.append("| n | nodes | Phi_G(2) (mm) | Phi_G(3) (mm) | Phi_G(4) (1e-4 rad) | Phi_E(1) (mm) | Phi_E(5) (1e-4 rad) | max rel. diff. to last |")
+    out.append("|---" * 8 + "|")
+    for r, gi in zip(convergence_rows(report), report.convergence):
+        g, e = gi.gravity * PAPER_SCALE, gi.external * PAPER_SCALE
+        out.append(f"| {gi.order[0]} | {gi.n_points} | {g[1]:.12f} | {g[2]:.12f} | {g[3]:.12f} | {e[0]:.12f} | {e[4]:.12f} | "
+                   f"{max(r[-2], r[-1]):.1e} |")
+    out += ["", "Mirror parity about the y-O-z plane of $t,G: RMS of the wrong-parity part / RMS of the component "
+            "(claimed: 2, 3, 4 symmetric; 1, 5, 6 antisymmetric):", ""]
+    out.append("| data | " + " | ".join(f"{c} ({'sym' if CLAIMED_PARITY[i] > 0 else 'anti'})" for i, c in enumerate(COMPONENTS)) + " |")
+    out.append("|---" * 7 + "|")
+    for case, fields in report.symmetry.items():
+        out.append(f"| {case} | " + " | ".join(f"{v:.2e}" for v in fields["gravity"].rms_fraction) + " |")
+    for case, fields in report.symmetry.items():
+        out.append(f"| {case}: max wrong-parity part ({', '.join(u[:1])}/{u[3]}) | "
+                   + " | ".join(f"{v:.2e}" for v in fields["gravity"].max_abs * PAPER_SCALE) + " |")
+    return "\n".join(out) + "\n"
+
+
+def summary(report: MapReport) -> dict[str, Any]:
+    idx = report.indices
+    return {
+        "spr3pin_version": __version__,
+        "wrench": report.wrench,
+        "units": "SI: m, rad (twists at P, in {R})",
+        "grid": {"n_rho": len(report.grid.rho), "n_theta": len(report.grid.theta), "layers_z": report.grid.z},
+        "global_indices": {
+            "order": idx.order, "nodes": idx.n_points, "parts": idx.parts, "gravity": idx.gravity,
+            "contributions": idx.contributions, "gravity_by_group": {g: idx.group_gravity(g) for g in GROUPS},
+        },
+        "convergence": [{"order": gi.order, "nodes": gi.n_points, "gravity": gi.gravity, "external": gi.external}
+                        for gi in report.convergence],
+        "symmetry": {case: {f: {"wrong_parity_rms_fraction": s.rms_fraction, "wrong_parity_max_abs": s.max_abs, "rms": s.rms}
+                            for f, s in fields.items()} for case, fields in report.symmetry.items()},
+        "claimed_parity": CLAIMED_PARITY,
+        "params_toml": dumps(report.params),
+    }
+
+
+# ------------------------------------------------------------------------------------------ files
+
+FIGURES = ("fig9_gravity.png", "fig9_external.png", "fig10_platform_limbs.png", "fig11_limbs_lumped_distributed.png",
+           "fig12_contributions_gravity.png", "fig12_contributions_external.png", "quadrature_convergence.png")
+DATA = ("maps.npz", "maps.csv", "global_indices.csv", "convergence.csv", "symmetry.csv", "indices.json",
+        "tables.md", "params.toml")
+
+
+def figures(report: MapReport) -> dict[str, Any]:
+    """name -> matplotlib Figure."""
+    from .workspace_plots import (
+        contributions_figure,
+        convergence_figure,
+        layers_figure,
+        split_figure,
+    )
+
+    g, m = report.grid, report.maps
+    mid = 1  # z = H + h/2
+    wtxt = "[" + ", ".join(f"{v:g}" for v in report.wrench) + "] N, N m"
+    conv_orders = [gi.order[0] for gi in report.convergence]
+    conv_means = np.array([np.concatenate([gi.gravity[1:4] * PAPER_SCALE[1:4], gi.external[[0, 4]] * PAPER_SCALE[[0, 4]]])
+                           for gi in report.convergence])
+    return {
+        "fig9_gravity.png": layers_figure(g, m["gravity"], "Fig. 9: deflection under gravity $t,G over the task workspace", "$t,G"),
+        "fig9_external.png": layers_figure(g, m["external"], f"Deflection under the external wrench {wtxt}: $t,E", "$t,E"),
+        "fig10_platform_limbs.png": split_figure(
+            g, [("platform", "$t,GP", m["gravity_platform"][mid]), ("limbs", "$t,GL", m["gravity_limbs"][mid])], (1, 2, 3),
+            f"Fig. 10: $t,G(2..4) from the platform's and the limbs' weight at z = H + h/2 = {g.z[mid] * 1e3:.0f} mm"),
+        "fig11_limbs_lumped_distributed.png": split_figure(
+            g, [("lumped", "$t,GL'", m["gravity_limbs_lumped"][mid]), ("distributed", "$t,GL''", m["gravity_limbs_distributed"][mid])],
+            (1, 2, 3), f"Fig. 11: limb part split into $t,GL' and $t,GL'' at z = {g.z[mid] * 1e3:.0f} mm"),
+        "fig12_contributions_gravity.png": contributions_figure(
+            report.indices, "gravity", (1, 2, 3), "Fig. 12: contributions of the component groups to the workspace means of $t,G"),
+        "fig12_contributions_external.png": contributions_figure(
+            report.indices, "external", tuple(range(6)), f"Contributions of the component groups to the workspace means of $t,E (wrench {wtxt})"),
+        "quadrature_convergence.png": convergence_figure(
+            conv_orders, conv_means, ["Φ_G(2)", "Φ_G(3)", "Φ_G(4)", "Φ_E(1)", "Φ_E(5)"],
+            "Convergence of the global indices (second Eq. 33)"),
+    }
+
+
+def write(report: MapReport, out: Path, *, with_figures: bool = True, dpi: int = 110) -> list[Path]:
+    """Write every product into ``out`` (created), each file atomically; returns the paths."""
+    out = Path(out)
+    written = []
+    meta = {"spr3pin_version": np.array(__version__), "params_toml": np.array(dumps(report.params)),
+            "wrench": report.wrench, "layout": np.array("maps[field]: (layer, rho, theta, component); x, y: (rho, theta)"),
+            "units": np.array("SI: positions m; twists [dx dy dz] m, [dthx dthy dthz] rad, at P in {R}"),
+            "fields": np.array(MAP_FIELDS), "components": np.array(COMPONENTS)}
+    g = report.grid
+    x, y = g.xy
+    arrays = {"rho": g.rho, "theta": g.theta, "z": g.z, "x": x, "y": y, **report.maps}
+    written.append(write_with_atomic(out / "maps.npz", lambda p: np.savez_compressed(p, **arrays, **meta)))
+    written.append(write_text_atomic(out / "maps.csv", maps_csv(report)))
+    written.append(write_text_atomic(out / "global_indices.csv", indices_csv(report)))
+    written.append(write_text_atomic(out / "convergence.csv", convergence_csv(report)))
+    written.append(write_text_atomic(out / "symmetry.csv", symmetry_csv(report)))
+    written.append(write_json_atomic(out / "indices.json", jsonable(summary(report))))
+    written.append(write_text_atomic(out / "tables.md", format_tables(report)))
+    written.append(write_text_atomic(out / "params.toml", dumps(report.params)))
+    if with_figures:
+        for name, fig in figures(report).items():
+            written.append(write_with_atomic(out / name, lambda p, fig=fig: fig.savefig(p, dpi=dpi)))
+    return written
+
+
+__all__ = ["MapReport", "compute", "write", "format_tables", "figures", "FIGURES", "DATA", "PAPER_UNITS"]

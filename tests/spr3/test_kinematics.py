@@ -1,0 +1,196 @@
+import numpy as np
+import pytest
+from hypothesis import given
+
+from spr3pin.errors import InputError, ReachError
+from spr3pin.spr3 import kinematics as K
+from spr3pin.spr3.kinematics import (
+    MAX_JACOBIAN_CONDITION,
+    check_condition,
+    cross,
+    cylinder_points,
+    inverse_kinematics,
+    jacobian,
+    random_workspace_poses,
+)
+from spr3pin.spr3.params import paper_params
+
+from ..strategies import WORKSPACE, workspace_pose
+
+
+def _rot_log(Rm: np.ndarray) -> np.ndarray:
+    """Rotation vector of a small rotation matrix (first order is enough for FD)."""
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_matrix(Rm).as_rotvec()
+
+
+@given(workspace_pose())
+def test_closure_and_constraints(params, pose):
+    kin = K.inverse_kinematics(params, pose)
+    g = params.geometry
+    r = kin.r[0]
+    # Eq. (3): r = b_i + q_i s_4,i - c_i
+    res = kin.b + kin.q[0][:, None] * kin.s4[0] - kin.c[0] - r
+    assert np.abs(res).max() < 1e-12
+    u, v, w = kin.R[0].T
+    assert abs(v @ r + g.d) < 1e-12  # Eq. (5)
+    assert abs(u @ (r - kin.b[0])) < 1e-12  # Eq. (6)
+    # orthogonality of Eq. (1): s4 _|_ s5, s1 _|_ s2, s2 _|_ s3; frames orthonormal
+    assert np.abs(np.einsum("ki,ki->k", kin.s4[0], kin.s5[0])).max() < 1e-12
+    assert np.abs(np.einsum("ki,ki->k", kin.s1[0], kin.s2[0])).max() < 1e-12
+    f4 = kin.frame4[0]
+    for k in range(3):
+        assert np.allclose(f4[k].T @ f4[k], np.eye(3), atol=1e-12) and np.isclose(np.linalg.det(f4[k]), 1.0)
+    assert np.allclose(kin.R[0].T @ kin.R[0], np.eye(3), atol=1e-12)
+
+
+def test_stable_alpha_equals_printed_away_from_y_eq_d(params):
+    poses = random_workspace_poses(WORKSPACE, 2000, 1)
+    poses = poses[np.abs(poses[:, 1] - params.geometry.d) > 1e-3]
+    kin = K.inverse_kinematics(params, poses)
+    printed = K.alpha_printed(poses[:, 1], poses[:, 2], params.geometry.d)
+    assert np.abs(kin.alpha - printed).max() < 1e-12
+    # at y = d the printed special case agrees with the stable form too
+    at = np.array([[0.1, params.geometry.d, 1.35]])
+    assert np.isclose(K.inverse_kinematics(params, at).alpha[0], K.alpha_printed(at[:, 1], at[:, 2], params.geometry.d)[0], atol=1e-14)
+
+
+def test_batch_equals_single(params):
+    poses = random_workspace_poses(WORKSPACE, 50, 2)
+    kb = K.inverse_kinematics(params, poses)
+    for i in (0, 17, 49):
+        ks = K.inverse_kinematics(params, poses[i])
+        for name in ("q", "R", "s1", "s2", "s4", "s5", "n", "c"):
+            np.testing.assert_array_equal(getattr(kb, name)[i], getattr(ks, name)[0])
+
+
+def test_Ja_rows_are_limb_length_derivatives(params):
+    """dq_i = Ja_i . $t for any small rigid motion of the platform (feasible or not)."""
+    rng = np.random.default_rng(3)
+    poses = random_workspace_poses(WORKSPACE, 20, 3)
+    kin = K.inverse_kinematics(params, poses)
+    J = K.jacobian(kin)
+    h = 1e-6
+    for n in range(len(poses)):
+        tw = rng.normal(size=6)
+        tw[:3] *= 1.0
+        dr, da = tw[:3], tw[3:]
+
+        def lengths(eps):
+            from scipy.spatial.transform import Rotation
+
+            Rd = Rotation.from_rotvec(eps * da).as_matrix()
+            # rigid motion of the platform: P -> P + eps dr, rotation about P
+            A = kin.r[n] + eps * dr + (Rd @ kin.c[n].T).T
+            return np.linalg.norm(A - kin.b, axis=1)
+
+        fd = (lengths(h) - lengths(-h)) / (2 * h)
+        np.testing.assert_allclose(J[n, :3] @ tw, fd, rtol=1e-7, atol=1e-9)
+
+
+def test_mechanism_motion_is_in_the_kernel_of_Jc(params):
+    """Along the mechanism's own motion (any dr, orientation from Eqs. 5-7) Jc $t = 0, Ja $t = dq."""
+    rng = np.random.default_rng(4)
+    poses = random_workspace_poses(WORKSPACE, 20, 4)
+    kin = K.inverse_kinematics(params, poses)
+    J = K.jacobian(kin)
+    h = 1e-6
+    for n in range(len(poses)):
+        dr = rng.normal(size=3)
+        kp = K.inverse_kinematics(params, poses[n] + h * dr)
+        km = K.inverse_kinematics(params, poses[n] - h * dr)
+        dalpha = (_rot_log(kp.R[0] @ kin.R[n].T) - _rot_log(km.R[0] @ kin.R[n].T)) / (2 * h)
+        tw = np.concatenate([dr, dalpha])
+        dq = (kp.q[0] - km.q[0]) / (2 * h)
+        np.testing.assert_allclose(J[n, 3:] @ tw, 0.0, atol=1e-8)
+        np.testing.assert_allclose(J[n, :3] @ tw, dq, rtol=1e-7, atol=1e-9)
+
+
+def test_unreachable_and_malformed_poses(params):
+    with pytest.raises(ReachError, match="cannot be reached"):
+        K.inverse_kinematics(params, [0.0, 0.0, 0.01])
+    with pytest.raises(ReachError, match="pose 1"):
+        K.inverse_kinematics(params, [[0.0, -0.2, 1.4], [0.0, 0.0, -1.0]])
+    with pytest.raises(InputError):
+        K.inverse_kinematics(params, [1.0, 2.0])
+    with pytest.raises(InputError):
+        K.inverse_kinematics(params, [np.nan, 0.0, 1.0])
+
+
+def test_outside_workspace_is_flagged_not_refused(params):
+    kin = K.inverse_kinematics(params, [[0.0, -0.2, 1.42], [0.0, -0.2, 2.0], [0.9, -0.2, 1.4]])
+    assert kin.in_workspace.tolist() == [True, False, False]
+
+
+def test_limb_length_range(params):
+    qmin, qmax = K.limb_length_range(params)
+    poses = random_workspace_poses(WORKSPACE, 20000, 5)
+    q = K.inverse_kinematics(params, poses).q
+    assert qmin <= q.min() + 1e-12 and q.max() <= qmax + 1e-12
+    # brute force over the boundary (discs and lateral surface), independent of the optimiser
+    w = params.workspace
+    th = np.linspace(-np.pi, np.pi, 2001)
+    rr = np.linspace(0, w.R, 101)
+    zz = np.linspace(w.H, w.H + w.h, 101)
+    T, Rr = np.meshgrid(th, rr)
+    pts = [K.cylinder_points(w, Rr.ravel(), T.ravel(), np.full(T.size, z0)) for z0 in (w.H, w.H + w.h)]
+    T, Z = np.meshgrid(th, zz)
+    pts.append(K.cylinder_points(w, np.full(T.size, w.R), T.ravel(), Z.ravel()))
+    qb = K.inverse_kinematics(params, np.concatenate(pts)).q
+    assert qmin <= qb.min() + 1e-12 and qb.max() <= qmax + 1e-12
+    assert qb.min() - qmin < 1e-5 and qmax - qb.max() < 1e-5
+    assert 0.77 < qmin < 0.78 and 1.52 < qmax < 1.54  # paper-notes: about 0.775 and 1.530 m
+
+
+# ---- speed-ups of the workspace branch (check_condition, cross, projected S joint, contributions) ----
+
+def test_cross_is_bitwise_np_cross() -> None:
+    rng = np.random.default_rng(3)
+    a, b = rng.normal(size=(50, 3, 3)), rng.normal(size=(50, 3, 3))
+    assert np.array_equal(cross(a, b), np.cross(a, b))
+    assert np.array_equal(cross(a, np.array([0.0, 1.0, 0.0])), np.cross(a, [0.0, 1.0, 0.0]))
+
+
+def _matrices_with_condition(conds: np.ndarray, seed: int = 0) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    out = []
+    for c in conds:
+        u, _ = np.linalg.qr(rng.normal(size=(6, 6)))
+        v, _ = np.linalg.qr(rng.normal(size=(6, 6)))
+        out.append(u @ np.diag(np.geomspace(1.0, 1.0 / c, 6)) @ v.T)
+    return np.array(out)
+
+
+@pytest.mark.parametrize("cond", [10.0, 3e5, 0.9 * MAX_JACOBIAN_CONDITION])
+def test_check_condition_accepts_below_limit(cond: float) -> None:
+    J = _matrices_with_condition(np.array([2.0, cond, 5.0]))
+    assert np.all(np.linalg.cond(J) < MAX_JACOBIAN_CONDITION)
+    check_condition(np.zeros((3, 3)), J)  # must not raise, even where the Frobenius bound is inconclusive
+
+
+@pytest.mark.parametrize("cond", [1.1 * MAX_JACOBIAN_CONDITION, 1e9])
+def test_check_condition_names_the_bad_pose(cond: float) -> None:
+    J = _matrices_with_condition(np.array([2.0, 5.0, cond]))
+    with pytest.raises(ReachError, match="pose 2 "):
+        check_condition(np.zeros((3, 3)), J)
+
+
+def test_check_condition_exactly_singular() -> None:
+    J = _matrices_with_condition(np.array([2.0, 5.0]))
+    J[1, 3] = 0.0
+    J[1, :, 3] = 0.0
+    with pytest.raises(ReachError, match="pose 1 .*cond"):
+        check_condition(np.zeros((2, 3)), J)
+
+
+def test_workspace_poses_pass_the_screen_without_svd() -> None:
+    p = paper_params()
+    ws = p.workspace
+    g = np.linspace(-np.pi, np.pi, 9)
+    poses = cylinder_points(ws, np.full_like(g, ws.R), g, np.full_like(g, ws.H)).reshape(-1, 3)
+    J = jacobian(inverse_kinematics(p, poses))
+    Jinv = np.linalg.inv(J)
+    bound = np.linalg.norm(J, axis=(1, 2)) * np.linalg.norm(Jinv, axis=(1, 2))
+    assert np.all(bound >= np.linalg.cond(J) * (1 - 1e-12))  # it is an upper bound
+    assert np.all(bound < MAX_JACOBIAN_CONDITION)
