@@ -11,8 +11,8 @@ import sys
 import numpy as np
 
 from spr3pin.paper import CUTTING_WRENCH, deflect
-from spr3pin.params import paper_params
-from spr3pin.springs import pinocchio_deflect
+from spr3pin.spr3.params import paper_params
+from spr3pin.spr3.routes.dispatch import pinocchio_deflect
 
 
 def main() -> None:

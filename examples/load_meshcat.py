@@ -13,7 +13,7 @@ import pinocchio as pin
 from pinocchio.visualize import MeshcatVisualizer
 
 import spr3pin
-from spr3pin.viz import MeshcatServer
+from spr3pin.closedloop.scene import MeshcatServer
 
 
 def main() -> None:

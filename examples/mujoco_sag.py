@@ -11,8 +11,8 @@ import argparse
 import mujoco
 import numpy as np
 
-from spr3pin import springtwin
-from spr3pin.params import paper_params
+from spr3pin.spr3 import springtwin
+from spr3pin.spr3.params import paper_params
 
 
 def main() -> None:

@@ -11,11 +11,11 @@ import sys
 
 import numpy as np
 
-from spr3pin.description import path
+import spr3pin
 
 
 def main() -> None:
-    urdf = path("urdf")
+    urdf = spr3pin.description.path("urdf")
     try:
         import yourdfpy
     except ImportError:

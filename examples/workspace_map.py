@@ -11,8 +11,8 @@ import argparse
 import numpy as np
 from matplotlib.figure import Figure
 
-from spr3pin.params import paper_params
-from spr3pin.workspace import evaluate, layer_grid
+from spr3pin.spr3.params import paper_params
+from spr3pin.studies.workspace import evaluate, layer_grid
 
 
 def main() -> None:

@@ -6,7 +6,7 @@ Prints: for the MJCF twin (urdf/spr3.xml, servos on the actuators) the weld viol
 and its largest value over 0.5 s under gravity at configuration (1), and how far the servos let P sag;
 for the MJCF springs twin (spr3_lumped.xml) at configurations (1) and (2) the settled sag of P against
 the lumped Pinocchio route's rigid-limb gravity twist $t,GP + $t,GL' (linear) and against the
-geometrically non-linear equilibrium of the same lumped model (springs.nonlinear_deflect), and the gap
+geometrically non-linear equilibrium of the same lumped model (dispatch.nonlinear_deflect), and the gap
 at half and a quarter of the time step (the welds' softness falls as dt^2).
 """
 
@@ -16,11 +16,12 @@ import re
 
 import mujoco
 
-from spr3pin import springtwin as T
-from spr3pin import urdf as U
-from spr3pin.params import paper_params
-from spr3pin.reproduce import configurations
-from spr3pin.springs import nonlinear_deflect
+from spr3pin.closedloop import writers as W
+from spr3pin.paper.reproduce import configurations
+from spr3pin.spr3 import robot as U
+from spr3pin.spr3 import springtwin as T
+from spr3pin.spr3.params import paper_params
+from spr3pin.spr3.routes.dispatch import nonlinear_deflect
 
 
 def _with_timestep(xml: str, dt: float) -> str:
@@ -30,13 +31,13 @@ def _with_timestep(xml: str, dt: float) -> str:
 
 
 def servo_twin(p) -> None:
-    r = T.gravity_run(U.mjcf_text(U.build_robot(p)), 0.5, 500)
+    r = T.gravity_run(W.mjcf_text(U.build_robot(p)), 0.5, 500)
     dt = r.time / r.steps
-    print(f"MJCF twin (timestep {dt:g} s, weld solref {U.WELD_SOLREF}, solimp {U.WELD_SOLIMP[:2]}), "
+    print(f"MJCF twin (timestep {dt:g} s, weld solref {W.WELD_SOLREF}, solimp {W.WELD_SOLIMP[:2]}), "
           f"gravity at configuration (1):")
     print(f"  weld violation after {r.at} mj_step ({r.at * dt:g} s): {r.violation_at[0]:.2e} m, {r.violation_at[1]:.2e} rad")
     print(f"  largest over {r.steps} steps ({r.time:g} s): {r.violation_max[0]:.2e} m, {r.violation_max[1]:.2e} rad")
-    print(f"  P held by the servos (kp = {U.SERVO_KP:g} N/m): moved by ({', '.join(f'{v * 1e3:+.4f}' for v in r.tool_displacement)}) mm, "
+    print(f"  P held by the servos (kp = {W.SERVO_KP:g} N/m): moved by ({', '.join(f'{v * 1e3:+.4f}' for v in r.tool_displacement)}) mm, "
           f"largest joint speed left {r.speed:.1e}")
 
 
@@ -59,7 +60,7 @@ def springs_twin(p) -> None:
               f"dy {rel(nl, lin, 1):+.4%}, dthx {rel(nl, lin, 3):+.4%}; MuJoCo - nonlinear: dy {rel(s.twist, nl, 1):+.3%}, "
               f"dthx {rel(s.twist, nl, 3):+.3%}")
         for f in (2, 4):
-            dt = U.MJCF_TIMESTEP / f
+            dt = W.MJCF_TIMESTEP / f
             sf = T.settle(_with_timestep(xml, dt), 1.0)
             print(f"    timestep {dt:g} s: MuJoCo - nonlinear dy {rel(sf.twist, nl, 1):+.3%}, dthx {rel(sf.twist, nl, 3):+.3%} "
                   f"(welds {sf.weld_violation[1]:.1e} rad)")

@@ -21,6 +21,6 @@ def __getattr__(name: str):
     if name in ("load", "description"):
         import importlib
 
-        module = importlib.import_module(f"{__name__}.description")
+        module = importlib.import_module(f"{__name__}.spr3.description")
         return module.load if name == "load" else module
     raise AttributeError(f"module 'spr3pin' has no attribute {name!r}")
