@@ -5,10 +5,12 @@ numbers (:func:`compute`), and write them as PNG, ``.npz``, CSV and JSON, each f
 from __future__ import annotations
 
 import csv
+import sys
 import io
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -233,8 +235,8 @@ DATA = ("maps.npz", "maps.csv", "global_indices.csv", "convergence.csv", "symmet
         "tables.md", "params.toml")
 
 
-def figures(report: MapReport) -> dict[str, Any]:
-    """name -> matplotlib Figure."""
+def figure_makers(report: MapReport) -> dict[str, Callable[[], Any]]:
+    """name -> a function that draws that matplotlib Figure (so that a caller can show progress per figure)."""
     from .workspace_plots import (
         contributions_figure,
         convergence_figure,
@@ -249,26 +251,32 @@ def figures(report: MapReport) -> dict[str, Any]:
     conv_means = np.array([np.concatenate([gi.gravity[1:4] * PAPER_SCALE[1:4], gi.external[[0, 4]] * PAPER_SCALE[[0, 4]]])
                            for gi in report.convergence])
     return {
-        "fig9_gravity.png": layers_figure(g, m["gravity"], "Fig. 9: deflection under gravity $t,G over the task workspace", "$t,G"),
-        "fig9_external.png": layers_figure(g, m["external"], f"Deflection under the external wrench {wtxt}: $t,E", "$t,E"),
-        "fig10_platform_limbs.png": split_figure(
+        "fig9_gravity.png": partial(layers_figure, g, m["gravity"], "Fig. 9: deflection under gravity $t,G over the task workspace", "$t,G"),
+        "fig9_external.png": partial(layers_figure, g, m["external"], f"Deflection under the external wrench {wtxt}: $t,E", "$t,E"),
+        "fig10_platform_limbs.png": partial(split_figure, 
             g, [("platform", "$t,GP", m["gravity_platform"][mid]), ("limbs", "$t,GL", m["gravity_limbs"][mid])], (1, 2, 3),
             f"Fig. 10: $t,G(2..4) from the platform's and the limbs' weight at z = H + h/2 = {g.z[mid] * 1e3:.0f} mm"),
-        "fig11_limbs_lumped_distributed.png": split_figure(
+        "fig11_limbs_lumped_distributed.png": partial(split_figure, 
             g, [("lumped", "$t,GL'", m["gravity_limbs_lumped"][mid]), ("distributed", "$t,GL''", m["gravity_limbs_distributed"][mid])],
             (1, 2, 3), f"Fig. 11: limb part split into $t,GL' and $t,GL'' at z = {g.z[mid] * 1e3:.0f} mm"),
-        "fig12_contributions_gravity.png": contributions_figure(
+        "fig12_contributions_gravity.png": partial(contributions_figure, 
             report.indices, "gravity", (1, 2, 3), "Fig. 12: contributions of the component groups to the workspace means of $t,G"),
-        "fig12_contributions_external.png": contributions_figure(
+        "fig12_contributions_external.png": partial(contributions_figure, 
             report.indices, "external", tuple(range(6)), f"Contributions of the component groups to the workspace means of $t,E (wrench {wtxt})"),
-        "quadrature_convergence.png": convergence_figure(
+        "quadrature_convergence.png": partial(convergence_figure, 
             conv_orders, conv_means, ["Φ_G(2)", "Φ_G(3)", "Φ_G(4)", "Φ_E(1)", "Φ_E(5)"],
             "Convergence of the global indices (second Eq. 33)"),
     }
 
 
-def write(report: MapReport, out: Path, *, with_figures: bool = True, dpi: int = 110) -> list[Path]:
-    """Write every product into ``out`` (created), each file atomically; returns the paths."""
+def figures(report: MapReport) -> dict[str, Any]:
+    """name -> matplotlib Figure."""
+    return {name: make() for name, make in figure_makers(report).items()}
+
+
+def write(report: MapReport, out: Path, *, with_figures: bool = True, dpi: int = 110, progress: bool = False) -> list[Path]:
+    """Write every product into ``out`` (created), each file atomically; returns the paths. ``progress``: a
+    progress bar over the figures (drawing and saving them is most of the time), on stderr."""
     out = Path(out)
     written = []
     meta = {"spr3pin_version": np.array(__version__), "params_toml": np.array(dumps(report.params)),
@@ -287,9 +295,13 @@ def write(report: MapReport, out: Path, *, with_figures: bool = True, dpi: int =
     written.append(write_text_atomic(out / "tables.md", format_tables(report)))
     written.append(write_text_atomic(out / "params.toml", dumps(report.params)))
     if with_figures:
-        for name, fig in figures(report).items():
+        from tqdm import tqdm
+
+        makers = figure_makers(report)
+        for name in tqdm(makers, desc="figures", unit="figure", file=sys.stderr, disable=not progress, leave=False):
+            fig = makers[name]()
             written.append(write_with_atomic(out / name, lambda p, fig=fig: fig.savefig(p, dpi=dpi)))
     return written
 
 
-__all__ = ["MapReport", "compute", "write", "format_tables", "figures", "FIGURES", "DATA", "PAPER_UNITS"]
+__all__ = ["MapReport", "compute", "write", "format_tables", "figures", "figure_makers", "FIGURES", "DATA", "PAPER_UNITS"]

@@ -257,3 +257,15 @@ def test_parse_grid() -> None:
     assert parse_grid("31") == (31, None)
     assert parse_grid("21x80") == (21, 80)
     assert layer_grid(WS, *parse_grid("31")).shape == (3, 31, 120)
+
+
+def test_report_write_shows_progress_over_the_figures(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The figure phase (most of ``spr3pin map``'s writing time) has a progress bar on stderr, one step per
+    figure; without ``progress`` it is silent."""
+    rep = compute(P, 3, 8, index_order=2, orders=(1, 2), symmetry_order=1)
+    write(rep, tmp_path / "a", progress=True)
+    err = capsys.readouterr().err
+    assert "figures" in err and f"{len(FIGURES)}/{len(FIGURES)}" in err
+    write(rep, tmp_path / "b", progress=False)
+    assert capsys.readouterr().err == ""
+    assert sorted(p.name for p in (tmp_path / "a").iterdir()) == sorted(p.name for p in (tmp_path / "b").iterdir())
