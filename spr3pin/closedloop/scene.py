@@ -81,7 +81,10 @@ def example_robot(name: str = "ur5") -> SceneModel:
     colour applies), with the tool frame at its last link. Used to test the scene without the 3-SPR."""
     import importlib.metadata
 
-    files = importlib.metadata.files("example-robot-data") or []
+    try:
+        files = importlib.metadata.files("example-robot-data") or []
+    except importlib.metadata.PackageNotFoundError:
+        raise InputError("example-robot-data is not installed (pip install example-robot-data; it is in the test extra)") from None
     urdf = [f for f in files if str(f).endswith(f"ur_description/urdf/{name}_robot.urdf")]
     if not urdf:
         raise InputError(f"example-robot-data has no {name}_robot.urdf")
