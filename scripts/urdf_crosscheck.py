@@ -16,7 +16,6 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from spr3pin.closedloop import elements
 from spr3pin.paper.closedform import gravity_wrenches
 from spr3pin.spr3 import model as M
 from spr3pin.spr3 import robot as robot_mod
@@ -106,6 +105,8 @@ def main() -> None:
     Mq = np.triu(Mq) + np.triu(Mq, 1).T
     w = np.linalg.eigvalsh(Mq)
     print(f"mass matrix of the tree at configuration (1): eigenvalues {w.min():.2e} .. {w.max():.2e} (solid auxiliary parts, robot.aux_inertials)")
+    aux = robot_mod.aux_inertials(p)
+    print("solid auxiliary parts: " + ", ".join(f"{part} {aux[f'limb2_{part}'].mass:.2f} kg" for part in ("fork", "block", "carriage", "tip")))
 
 
 if __name__ == "__main__":

@@ -39,7 +39,7 @@ Masses (Table 6)
     I_zz = m_L t^2 in the limb axes [n, s5, s4].
     ``platform``: m_P at G0 (r_G0 in {R'}); inertia of a solid cylinder of radius a1 and height e along w.
     Auxiliary links (fork, block, carriage and the R-joint tips of limbs 2 and 3) are solid steel parts
-    sized from Tables 1 and 6 (:func:`aux_inertials`: 2.2 kg cubes for fork and block, the 4.6 kg nut
+    sized from Tables 1 and 6 (:func:`aux_inertials`: 2.2 kg cubes for fork and block, the 9.1 kg nut
     housing, 5.8 kg R-joint housings for the tips), so that every tool gets a well-conditioned mass
     matrix (MuJoCo's welds need real inertias on the bodies they hold). ``aux_mass=<kg>`` gives point
     masses instead (``aux_inertia`` on the diagonal; 0: massless). *Effect on gravity: none.* The fork,
@@ -335,7 +335,7 @@ def aux_inertials(params: Params, kin: Kinematics | None = None) -> dict[str, In
     * ``limb<i>_fork`` and ``limb<i>_block``: a cube of edge 0.9 t centred at B_i (I = m a^2 / 6);
     * ``limb<i>_carriage``: the nut housing, a cylinder of radius 0.8 t and length a2 / 2 along s4, at B_i;
     * ``limb<i>_tip`` (i = 2, 3): the platform half of the R joint, a cylinder of radius 0.7 t and length
-      0.9 t (the pin's) along s5, centred at A_i.
+      1.27 t (the pin's, 2.2 x 0.35 t + 0.5 t) along s5, centred at A_i.
 
     Their weight does no work (module docstring): the S-joint parts have their centre at B_i, the tips are
     taken off the platform's mass."""

@@ -224,6 +224,11 @@ def test_masses_and_centres_of_mass(p, ref):
             np.testing.assert_allclose(data.oMi[jid].act(model.inertias[jid].lever), ref.b[k], atol=1e-12)
     # a steel cube of edge 0.9 t: 7850 (0.9 t)^3 kg
     assert aux["limb1_fork"].mass == pytest.approx(robot_mod.STEEL_DENSITY * (0.9 * m.t) ** 3, rel=1e-12)
+    # the tips: a steel cylinder of radius 0.7 t and length 1.27 t along s5 (its axial inertia m r^2 / 2)
+    tip = aux["limb2_tip"]
+    assert tip.mass == pytest.approx(robot_mod.STEEL_DENSITY * math.pi * (0.7 * m.t) ** 2 * 1.27 * m.t, rel=1e-12)
+    s5 = ref.R[0].T @ ref.s5[0, 1]
+    assert s5 @ tip.inertia @ s5 == pytest.approx(tip.mass * (0.7 * m.t) ** 2 / 2, rel=1e-12)
     total = pin.computeTotalMass(model)
     assert total == pytest.approx(m.m_P + 3 * m.m_L + sum(aux[n].mass for n in s_parts), rel=1e-12)
 
