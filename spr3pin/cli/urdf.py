@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from ..errors import InputError
+from ..io import write_text_atomic
 from ..spr3 import robot as robot_mod
 from ._common import add_params_arg, params_from
 
@@ -34,11 +36,12 @@ def run(args: argparse.Namespace) -> int:
     params = params_from(args)
     if args.pose is not None and not args.with_springs:
         raise InputError("--pose needs --with-springs (the plain files are always written at configuration (1))")
-    written = robot_mod.write(params, args.out)
+    texts = robot_mod.files(params)
     if args.with_springs:
         from ..spr3 import springtwin
 
-        written.update(springtwin.write(params, args.out, args.pose))
-    for path in written.values():
-        print(path)
+        texts.update(springtwin.files(params, args.pose))  # all computed (and checked) before anything is written
+    out = Path(args.out)
+    for name, text in texts.items():
+        print(write_text_atomic(out / name, text))
     return 0

@@ -52,10 +52,17 @@ STEM = "spr3_lumped"
 
 
 def _kin(params: Params, pose: ArrayLike | None) -> Kinematics:
+    """The kinematics of ``pose``; InputError unless its limb lengths lie in the actuators' joint range of
+    the URDF, [L0, 2 l_L]."""
     r = urdf.reference_pose(params) if pose is None else np.asarray(pose, float)
-    if r.shape != (3,):
-        raise InputError(f"pose must be three numbers (x, y, z in m), got shape {r.shape}")
-    return inverse_kinematics(params, r)
+    if r.shape != (3,) or not np.all(np.isfinite(r)):
+        raise InputError(f"pose must be three finite numbers (x, y, z in m), got {np.asarray(pose).tolist()}")
+    kin = inverse_kinematics(params, r)
+    lo, hi = params.compliance.L0, 2 * params.mass.l_L
+    if np.any(kin.q[0] < lo) or np.any(kin.q[0] > hi):
+        raise InputError(f"pose {r.tolist()} m needs limb lengths {np.round(kin.q[0], 4).tolist()} m, outside the "
+                         f"actuators' range [{lo:.4f}, {hi:.4f}] m")
+    return kin
 
 
 def lumped_robot(params: Params) -> elements.Description:

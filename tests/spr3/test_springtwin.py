@@ -133,3 +133,10 @@ def test_cli_pose_without_springs_is_an_error(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("spr3pin urdf: error:") and "--with-springs" in err
     assert not list(tmp_path.iterdir())
+
+
+def test_cli_unreachable_springs_pose_writes_nothing(tmp_path, capsys):
+    assert main(["urdf", "--out", str(tmp_path / "o"), "--with-springs", "--pose", "0", "-0.2", "9"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("spr3pin urdf: error:")
+    assert not (tmp_path / "o").exists()
