@@ -25,9 +25,10 @@ from __future__ import annotations
 
 import math
 import sys
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal, Sequence
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -39,7 +40,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["FORMAT", "SpringSpec", "principal_springs", "springs_text", "read_springs", "to_springs"]
+__all__ = ["FORMAT", "SpringSpec", "principal_springs", "read_springs", "springs_text", "to_springs"]
 
 #: The version of the file format written by :func:`springs_text`.
 FORMAT = 1
@@ -78,7 +79,7 @@ class SpringSpec:
         if self.kind == "stiffness":
             return self.matrix
         try:
-            return np.linalg.inv(self.matrix)
+            return np.asarray(np.linalg.inv(self.matrix), dtype=np.float64)
         except np.linalg.LinAlgError:
             raise InputError(f"spring {self.name!r}: a singular compliance block has no stiffness") from None
 

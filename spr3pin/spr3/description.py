@@ -28,7 +28,7 @@ from ..errors import InputError
 from . import robot as urdf_mod
 from .params import Params
 
-__all__ = ["FILES", "LoadedRobot", "directory", "path", "load"]
+__all__ = ["FILES", "LoadedRobot", "directory", "load", "path"]
 
 #: The shipped files by kind.
 FILES: dict[str, str] = {"urdf": urdf_mod.URDF_NAME, "closures": urdf_mod.CLOSURES_NAME, "mjcf": urdf_mod.MJCF_NAME}

@@ -45,8 +45,20 @@ from . import robot as urdf
 from .kinematics import Kinematics, inverse_kinematics
 from .params import Params, paper_params
 
-__all__ = ["STEM", "lumped_robot", "lumped_springs", "twin_robot", "files", "write", "rigid_limb_gravity", "Settled", "settle", "GravityRun",
-           "gravity_run", "weld_violation"]
+__all__ = [
+    "STEM",
+    "GravityRun",
+    "Settled",
+    "files",
+    "gravity_run",
+    "lumped_robot",
+    "lumped_springs",
+    "rigid_limb_gravity",
+    "settle",
+    "twin_robot",
+    "weld_violation",
+    "write",
+]
 
 STEM = "spr3_lumped"
 
@@ -76,7 +88,8 @@ def _blocks(params: Params, kin: Kinematics) -> NDArray[np.float64]:
     """(3, 2, 2) the lumped compliance of each limb on (p, y4) at the pose of ``kin`` (Eq. 18)."""
     from .routes.lumped import spring_blocks
 
-    return sum(spring_blocks(params, kin).values())[0]
+    blocks = spring_blocks(params, kin)
+    return np.sum([b[0] for b in blocks.values()], axis=0)
 
 
 def lumped_springs(params: Params, pose: ArrayLike | None = None) -> list[SpringSpec]:
@@ -190,7 +203,7 @@ def settle(xml: str, duration: float = 2.0) -> Settled:
     mujoco.mj_forward(mm, md)
     site = md.site(urdf.TOOL_FRAME)
     p0, R0 = site.xpos.copy(), site.xmat.reshape(3, 3).copy()
-    steps = int(round(duration / mm.opt.timestep))
+    steps = round(duration / mm.opt.timestep)
     for _ in range(steps):
         mujoco.mj_step(mm, md)
     R = site.xmat.reshape(3, 3) @ R0.T
@@ -224,7 +237,7 @@ def gravity_run(xml: str, duration: float = 0.5, at: int = 500) -> GravityRun:
     md = mujoco.MjData(mm)
     mujoco.mj_forward(mm, md)
     p0 = md.site(urdf.TOOL_FRAME).xpos.copy()
-    steps = max(at, int(round(duration / mm.opt.timestep)))
+    steps = max(at, round(duration / mm.opt.timestep))
     worst = np.zeros(2)
     at_v = (0.0, 0.0)
     for k in range(steps):
