@@ -22,8 +22,9 @@ Files (:func:`files`; stem :data:`STEM`):
 
 What settling the twin gives (:func:`settle`): the rigid-limb gravity twist of P,
 $t,GP + $t,GL' of the lumped route (:func:`spr3pin.spr3.routes.dispatch.pinocchio_deflect` with ``springs="lumped"``),
-through MuJoCo's full non-linear dynamics to rest. It has no limb self-weight bending term $t,GL''
-(the closed form's rho''): neither has the lumped route.
+through MuJoCo's full non-linear dynamics to rest. Its limbs are rigid, so it has no limb self-weight
+bending term $t,GL'' (the closed form's rho''): it is compared with $t,GP + $t,GL' only
+(:func:`rigid_limb_gravity`), whatever else a route adds.
 """
 
 from __future__ import annotations
