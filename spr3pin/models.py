@@ -2,7 +2,8 @@
 
 The studies (compensation, sensitivity, uncertainty, sweeps) take a :data:`DeflectionModel`, so that any
 route that predicts the deflection can be plugged in: the paper's closed form (Eqs. 20-22,
-:func:`closed_form`, ``"paper"``), the Pinocchio route with the paper's lumped springs on the URDF model
+:func:`closed_form`, ``"paper"``), the completed closed form (the paper's plus the three terms that the FE
+frame shows it leaves out, :mod:`spr3pin.completed`, :func:`completed_form`, ``"completed"``), the Pinocchio route with the paper's lumped springs on the URDF model
 (:func:`pinocchio_lumped`, ``"pinocchio"``) and with a spring per component (:func:`pinocchio_component`,
 ``"pinocchio-component"``, a model per pose: about 10 poses/s). A model must be a module-level function
 (picklable) so that sweeps can ship it to worker processes or a Dask cluster.
@@ -35,6 +36,14 @@ def closed_form(params: Params, poses: np.ndarray, wrench: np.ndarray | None = N
     return deflect(params, poses, wrench).total
 
 
+def completed_form(params: Params, poses: np.ndarray, wrench: np.ndarray | None = None) -> np.ndarray:
+    """(N, 6) total twist of the completed closed form (:func:`spr3pin.completed.deflect`): Eqs. (20-22) plus
+    the S joint's x4 row, the axial self-weight sag and the beam/coupling split of docs/fe.md."""
+    from .completed import deflect
+
+    return deflect(params, poses, wrench).total
+
+
 def pinocchio_lumped(params: Params, poses: np.ndarray, wrench: np.ndarray | None = None) -> np.ndarray:
     """(N, 6) total twist of the Pinocchio route, lumped springs on the URDF model (:mod:`spr3pin.lumped`)."""
     from .springs import pinocchio_deflect
@@ -49,7 +58,7 @@ def pinocchio_component(params: Params, poses: np.ndarray, wrench: np.ndarray | 
     return pinocchio_deflect(params, poses, wrench, springs="component").total
 
 
-_MODELS: dict[str, DeflectionModel] = {"paper": closed_form}
+_MODELS: dict[str, DeflectionModel] = {"paper": closed_form, "completed": completed_form}
 
 
 def register(name: str, model: DeflectionModel) -> None:

@@ -92,28 +92,34 @@ def s_joint_compliance_r4(params: Params, kin: Kinematics) -> np.ndarray:
     return np.einsum("nkjab,jbc,nkjdc->nkad", R4j, Cj, R4j, optimize=True)
 
 
-def s_joint_compliance_limb(params: Params, kin: Kinematics) -> LimbCompliance:
-    """The S joint's entries of Cbar (Eqs. 29-31): (z4, z4), (y4, y4), (y4, z4) of sum_j R_4j C_j R_4j^T.
+def s_joint_r4_entries(params: Params, kin: Kinematics, pairs: tuple[tuple[int, int], ...]) -> list[np.ndarray]:
+    """Entries (a, b) of the S joint's compliance in {R4}, sum_j R_4j C_j R_4j^T (Eqs. 29-31), each (N, 3).
 
-    Same quantity as :func:`s_joint_compliance_r4` without the full 3x3: with u_j = R_j^T s_4 and
-    v_j = R_j^T s_5 (the rows z_4, y_4 of R_4^T R_j), c_aa = sum_j u_j^T C_j u_j, c_cc = sum_j v_j^T C_j v_j,
-    c_ac = sum_j v_j^T C_j u_j.
+    Axes a, b index {R4} = [x4 = n, y4 = s5, z4 = s4] (0, 1, 2). The same quantity as
+    :func:`s_joint_compliance_r4` without the full 3x3: with p_j = R_j^T e_a and r_j = R_j^T e_b (rows of
+    R_4^T R_j), the entry is sum_j p_j^T C_j r_j, elementwise over (N, 3) arrays (fast).
     """
     Cj = np.asarray(params.compliance.s_joint)
 
     def dot(a: list | np.ndarray, b: list | np.ndarray) -> np.ndarray:  # over 3 components, elementwise (fast for (N, 3) arrays)
         return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
-    caa = ccc = cac = 0.0
-    s4, s5 = np.moveaxis(kin.s4, -1, 0), np.moveaxis(kin.s5, -1, 0)
+    axes = [np.moveaxis(e, -1, 0) for e in (kin.n, kin.s5, kin.s4)]
+    used = sorted({k for pair in pairs for k in pair})
+    out = [0.0] * len(pairs)
     for j, cols in enumerate(_s_joint_frame_columns(params, kin)):
-        u = [dot(np.moveaxis(col, -1, 0), s4) for col in cols]  # R_j^T s_4
-        v = [dot(np.moveaxis(col, -1, 0), s5) for col in cols]  # R_j^T s_5
-        Cu = [dot(Cj[j][b], u) for b in range(3)]
-        Cv = [dot(Cj[j][b], v) for b in range(3)]
-        caa = caa + dot(u, Cu)
-        cac = cac + dot(v, Cu)
-        ccc = ccc + dot(v, Cv)
+        cols0 = [np.moveaxis(col, -1, 0) for col in cols]
+        proj = {k: [dot(col, axes[k]) for col in cols0] for k in used}  # R_j^T e_k
+        applied = {b: [dot(Cj[j][row], proj[b]) for row in range(3)] for b in {b for _, b in pairs}}  # C_j R_j^T e_b
+        for m, (a, b) in enumerate(pairs):
+            out[m] = out[m] + dot(proj[a], applied[b])
+    return out
+
+
+def s_joint_compliance_limb(params: Params, kin: Kinematics) -> LimbCompliance:
+    """The S joint's entries of Cbar (Eqs. 29-31): (z4, z4), (y4, y4), (y4, z4) of sum_j R_4j C_j R_4j^T
+    (:func:`s_joint_r4_entries`)."""
+    caa, ccc, cac = s_joint_r4_entries(params, kin, ((2, 2), (1, 1), (1, 2)))
     return LimbCompliance(caa, ccc, cac)
 
 
@@ -227,9 +233,17 @@ def rho2(params: Params, kin: Kinematics) -> dict[str, np.ndarray]:
     return out
 
 
+def gravity_limbs_of(parts: dict[str, np.ndarray]) -> np.ndarray:
+    """$t,GL = $t,GL' + $t,GL'' (Eq. 22) of a ``parts`` dict (PARTS -> twists). A key beyond PARTS is a
+    further term of the limbs' weight that an extended model adds (the completed model's named terms,
+    ``spr3pin.completed.TERMS``), and is summed in too."""
+    extra = [v for k, v in parts.items() if k not in PARTS]
+    return parts["gravity_limbs_lumped"] + parts["gravity_limbs_distributed"] + sum(extra)
+
+
 def gravity_of(parts: dict[str, np.ndarray]) -> np.ndarray:
-    """$t,G = $t,GP + $t,GL' + $t,GL'' (Eq. 22) of a ``parts`` dict (PARTS -> twists)."""
-    return parts["gravity_platform"] + parts["gravity_limbs_lumped"] + parts["gravity_limbs_distributed"]
+    """$t,G = $t,GP + $t,GL (Eq. 22) of a ``parts`` dict (see :func:`gravity_limbs_of`)."""
+    return parts["gravity_platform"] + gravity_limbs_of(parts)
 
 
 class TwistSums:
@@ -244,8 +258,8 @@ class TwistSums:
 
     @property
     def gravity_limbs(self) -> np.ndarray:
-        """$t,GL = $t,GL' + $t,GL'' (Eq. 22)."""
-        return self.parts["gravity_limbs_lumped"] + self.parts["gravity_limbs_distributed"]
+        """$t,GL = $t,GL' + $t,GL'' (Eq. 22), plus any further limb-weight term (:func:`gravity_limbs_of`)."""
+        return gravity_limbs_of(self.parts)
 
     @property
     def total(self) -> np.ndarray:
