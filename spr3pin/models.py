@@ -3,10 +3,13 @@
 The studies (compensation, sensitivity, uncertainty, sweeps) take a :data:`DeflectionModel`, so that any
 route that predicts the deflection can be plugged in: the paper's closed form (Eqs. 20-22,
 :func:`closed_form`, ``"paper"``), the completed closed form (the paper's plus the three terms that the FE
-frame shows it leaves out, :mod:`spr3pin.completed`, :func:`completed_form`, ``"completed"``), the Pinocchio route with the paper's lumped springs on the URDF model
-(:func:`pinocchio_lumped`, ``"pinocchio"``) and with a spring per component (:func:`pinocchio_component`,
-``"pinocchio-component"``, a model per pose: about 10 poses/s). A model must be a module-level function
-(picklable) so that sweeps can ship it to worker processes or a Dask cluster.
+frame shows it leaves out, :mod:`spr3pin.completed`, :func:`completed_form`, ``"completed"``), the
+Pinocchio route with the paper's lumped springs on the URDF model (:func:`pinocchio_lumped`,
+``"pinocchio"``), with a spring per component (:func:`pinocchio_component`, ``"pinocchio-component"``, a
+model per pose: about 10 poses/s) and the OpenSees FE frame (:func:`fe_frame`, ``"fe"``). A model must be a
+module-level function (picklable) so that sweeps can ship it to worker processes or a Dask cluster. The
+closed forms (``paper``, ``completed``) also register their batched ``deflect`` with the decomposition
+(:func:`get_decomposed`), which the maps (Figs. 9-12) and the exact sensitivities need.
 
 The Pinocchio routes model physics, not the paper's formulas: the lumped route has rigid limbs, so its
 total has no $t,GL'' (the paper's rho'' self-weight formula, Eq. 22); it equals the closed form's
@@ -19,10 +22,12 @@ Signature: ``model(params, poses (N, 3) m, wrench (6,) or (N, 6) or None) -> (N,
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
 
+from . import completed, paper
 from .errors import InputError
 from .params import Params
 
@@ -31,17 +36,13 @@ DeflectionModel = Callable[[Params, np.ndarray, "np.ndarray | None"], np.ndarray
 
 def closed_form(params: Params, poses: np.ndarray, wrench: np.ndarray | None = None) -> np.ndarray:
     """(N, 6) total twist $t = $t,E + $t,G of the paper's closed form (Eqs. 20-22)."""
-    from .paper import deflect
-
-    return deflect(params, poses, wrench).total
+    return paper.deflect(params, poses, wrench).total
 
 
 def completed_form(params: Params, poses: np.ndarray, wrench: np.ndarray | None = None) -> np.ndarray:
     """(N, 6) total twist of the completed closed form (:func:`spr3pin.completed.deflect`): Eqs. (20-22) plus
     the S joint's x4 row, the axial self-weight sag and the beam/coupling split of docs/fe.md."""
-    from .completed import deflect
-
-    return deflect(params, poses, wrench).total
+    return completed.deflect(params, poses, wrench).total
 
 
 def pinocchio_lumped(params: Params, poses: np.ndarray, wrench: np.ndarray | None = None) -> np.ndarray:
@@ -58,24 +59,76 @@ def pinocchio_component(params: Params, poses: np.ndarray, wrench: np.ndarray | 
     return pinocchio_deflect(params, poses, wrench, springs="component").total
 
 
-_MODELS: dict[str, DeflectionModel] = {"paper": closed_form, "completed": completed_form}
+def fe_frame(params: Params, poses: np.ndarray, wrench: np.ndarray | None = None) -> np.ndarray:
+    """(N, 6) total twist of the FE frame (:func:`spr3pin.fe.fe_deflect`, OpenSees, one solve per pose: about
+    100 poses/s; needs the extra ``spr3pin[fe]``)."""
+    from .fe import fe_deflect
+    from .kinematics import as_poses
+
+    pts, _ = as_poses(poses)
+    w = np.zeros(6) if wrench is None else np.asarray(wrench, float)
+    w = w if w.ndim == 2 else np.broadcast_to(w, (len(pts),) + w.shape)
+    return np.array([fe_deflect(params, r, w[i]).total for i, r in enumerate(pts)]).reshape(-1, 6)
 
 
-def register(name: str, model: DeflectionModel) -> None:
-    """Make ``model`` available by ``name`` (e.g. for ``--model NAME`` on the command line)."""
-    _MODELS[name] = model
+#: A batched closed form with the decomposition of Eqs. (21)-(22): ``deflect(params, poses, wrench)`` ->
+#: :class:`spr3pin.paper.Deflection` (``parts``, ``contributions()``, ``total``).
+DecomposedModel = Callable[..., paper.Deflection]
 
 
-register("pinocchio", pinocchio_lumped)
-register("pinocchio-component", pinocchio_component)
+@dataclass(frozen=True)
+class ModelInfo:
+    """A registered model: its total twist (:data:`DeflectionModel`), a one-line summary for help texts and,
+    for the closed forms, the batched function with the decomposition (maps, Fig. 12, exact sensitivities)."""
+
+    total: DeflectionModel
+    summary: str = ""
+    decomposed: DecomposedModel | None = None
+
+
+_MODELS: dict[str, ModelInfo] = {}
+
+
+def register(name: str, model: DeflectionModel, summary: str = "", decomposed: DecomposedModel | None = None) -> None:
+    """Make ``model`` available by ``name`` (e.g. for ``--model NAME`` on the command line); ``decomposed``:
+    the batched closed form with parts and group contributions, if the model has one."""
+    _MODELS[name] = ModelInfo(total=model, summary=summary, decomposed=decomposed)
+
+
+register("paper", closed_form, "the paper's closed form, Eqs. (9)-(34)", paper.deflect)
+register("completed", completed_form, "the closed form plus the three terms the FE shows it leaves out (docs/fe.md)",
+         completed.deflect)
+register("pinocchio", pinocchio_lumped, "Pinocchio statics on the URDF, the paper's lumped springs (rigid limbs)")
+register("pinocchio-component", pinocchio_component, "Pinocchio statics on the URDF, a spring per component (slow)")
+register("fe", fe_frame, "the OpenSees FE frame of spr3pin.fe (needs spr3pin[fe]; one solve per pose)")
 
 
 def get_model(name: str) -> DeflectionModel:
     """The deflection model registered as ``name`` (``"paper"``: the closed form)."""
+    return model_info(name).total
+
+
+def model_info(name: str) -> ModelInfo:
+    """The registry entry of ``name``; :class:`InputError` naming the registered models if there is none."""
     try:
         return _MODELS[name]
     except KeyError:
         raise InputError(f"unknown deflection model {name!r} (known: {', '.join(sorted(_MODELS))})") from None
+
+
+def decomposed_names() -> tuple[str, ...]:
+    """The registered models with the closed form's decomposition (:attr:`ModelInfo.decomposed`)."""
+    return tuple(sorted(k for k, v in _MODELS.items() if v.decomposed is not None))
+
+
+def get_decomposed(name: str) -> DecomposedModel:
+    """The batched closed form with the decomposition registered as ``name``; :class:`InputError` naming the
+    models that have one otherwise."""
+    info = model_info(name)
+    if info.decomposed is None:
+        raise InputError(f"model {name!r} has no closed-form decomposition (parts, group contributions); "
+                         f"use one of: {', '.join(decomposed_names())}")
+    return info.decomposed
 
 
 def model_names() -> tuple[str, ...]:

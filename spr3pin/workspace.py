@@ -1,8 +1,10 @@
 """Deflection over the task workspace: layer maps (the paper's Figs. 9-11), global indices (the second
 Eq. (33)) with their per-component split (Fig. 12), and the y-O-z mirror-symmetry check of Fig. 9's text.
 
-Everything is evaluated by the batched closed form :func:`spr3pin.paper.deflect`, in chunks of poses
-(memory bounded, whatever the number of poses). Twists are in SI units (m, rad), at P, in {R}.
+Everything is evaluated by a batched closed form with the decomposition of Eqs. (21)-(22), in chunks of poses
+(memory bounded, whatever the number of poses): ``model="paper"`` (default, :func:`spr3pin.paper.deflect`) or
+``"completed"`` (:func:`spr3pin.completed.deflect`, whose parts include the three named terms), by their
+registry names (:func:`spr3pin.models.get_decomposed`). Twists are in SI units (m, rad), at P, in {R}.
 
 Global indices. The second Eq. (33) is the volume mean Phi(i) = (1/V) int_Wt $_t(i) dV over the cylinder
 Wt = {(rho cos th, -f + rho sin th, z): rho <= R, H <= z <= H + h}, V = pi R^2 h. In cylinder coordinates
@@ -31,7 +33,8 @@ import numpy as np
 
 from .errors import InputError
 from .kinematics import cylinder_points
-from .paper import GROUPS, PAPER_SCALE, PARTS, deflect, gravity_of  # noqa: F401 (PAPER_SCALE re-exported)
+from .models import get_decomposed
+from .paper import GROUPS, PAPER_SCALE, PARTS, gravity_of  # noqa: F401 (PAPER_SCALE re-exported)
 from .params import Params, Workspace
 
 #: Poses per call of :func:`spr3pin.paper.deflect` (the fastest size measured: 4096-8192; ~50 MB working set).
@@ -43,8 +46,6 @@ PAPER_UNITS: tuple[str, ...] = ("mm", "mm", "mm", "1e-4 rad", "1e-4 rad", "1e-4 
 MIRROR_SIGNS = np.array([-1.0, 1.0, 1.0, 1.0, -1.0, -1.0])
 #: The paper's claimed parity of $_t,G(i) about the y-O-z plane (Fig. 9 text): +1 symmetric, -1 antisymmetric.
 CLAIMED_PARITY = MIRROR_SIGNS
-#: Twist fields kept per pose: the four parts of Eqs. (21)-(22).
-FIELDS: tuple[str, ...] = PARTS
 
 
 def layers(ws: Workspace) -> np.ndarray:
@@ -122,21 +123,23 @@ def _chunks(n: int, chunk: int, progress: bool, desc: str) -> Iterator[slice]:
 
 
 def evaluate(params: Params, poses: np.ndarray, wrench: object = None, *, chunk: int = DEFAULT_CHUNK,
-             progress: bool = False) -> dict[str, np.ndarray]:
-    """The four twist parts (Eqs. 21-22) at each pose, part -> (N, 6), computed in chunks.
+             progress: bool = False, model: str = "paper") -> dict[str, np.ndarray]:
+    """The twist parts at each pose, part -> (N, 6), computed in chunks: the four of Eqs. (21)-(22) (and the
+    completed model's named terms).
 
     Memory: the outputs (N x 24 floats) plus one chunk's working set; equal to one unchunked
-    :func:`deflect` call to round-off (the same arithmetic per pose).
+    ``deflect`` call to round-off (the same arithmetic per pose).
     """
+    deflect = get_decomposed(model)
     poses = np.asarray(poses, float).reshape(-1, 3)
     n = len(poses)
-    out = {k: np.empty((n, 6)) for k in FIELDS}
+    out: dict[str, np.ndarray] = {}
     w = None if wrench is None else np.asarray(wrench, float)
     per_pose_wrench = w is not None and w.ndim == 2
     for sl in _chunks(n, chunk, progress, "deflection map"):
         d = deflect(params, poses[sl], w[sl] if per_pose_wrench else w)
-        for k in FIELDS:
-            out[k][sl] = d.parts[k]
+        for k, v in d.parts.items():
+            out.setdefault(k, np.empty((n, 6)))[sl] = v
     return out
 
 
@@ -228,26 +231,28 @@ class GlobalIndices:
 
 
 def global_indices(params: Params, quad: CylinderQuadrature, wrench: object = None, *, chunk: int = DEFAULT_CHUNK,
-                   progress: bool = False) -> GlobalIndices:
+                   progress: bool = False, model: str = "paper") -> GlobalIndices:
     """Phi = sum_k w_k $_t(p_k) for every part and every (group, part), streamed over chunks of nodes
     (memory independent of the number of nodes)."""
-    parts = {k: np.zeros(6) for k in PARTS}
-    contr = {g: {k: np.zeros(6) for k in PARTS} for g in GROUPS}
+    deflect = get_decomposed(model)
+    parts: dict[str, np.ndarray] = {}
+    contr: dict[str, dict[str, np.ndarray]] = {g: {} for g in GROUPS}
     for sl in _chunks(quad.size, chunk, progress, "global indices"):
         pts, w = quad.points(sl)
         d = deflect(params, pts, wrench)
-        for k in PARTS:
-            parts[k] += w @ d.parts[k]
+        for k, v in d.parts.items():
+            parts[k] = parts.get(k, 0.0) + w @ v
         for g, c in d.contributions().items():
-            for k in PARTS:
-                contr[g][k] += w @ c[k]
+            for k, v in c.items():
+                contr[g][k] = contr[g].get(k, 0.0) + w @ v
     return GlobalIndices(parts=parts, contributions=contr, order=quad.shape, n_points=quad.size)
 
 
 def convergence(params: Params, orders: tuple[int, ...], wrench: object = None, *, chunk: int = DEFAULT_CHUNK,
-                progress: bool = False) -> list[GlobalIndices]:
+                progress: bool = False, model: str = "paper") -> list[GlobalIndices]:
     """The global indices for the rules ``cylinder_quadrature(ws, n)``, n in ``orders``."""
-    return [global_indices(params, cylinder_quadrature(params.workspace, n), wrench, chunk=chunk, progress=progress) for n in orders]
+    return [global_indices(params, cylinder_quadrature(params.workspace, n), wrench, chunk=chunk, progress=progress,
+                           model=model) for n in orders]
 
 
 # -------------------------------------------------------------------------------------- symmetry
@@ -294,10 +299,12 @@ SYMMETRY_FIELDS: dict[str, tuple[str, ...]] = {
 
 
 def symmetry(params: Params, quad: CylinderQuadrature, *, chunk: int = DEFAULT_CHUNK,
-             progress: bool = False) -> dict[str, Symmetry]:
-    """The mirror parity of each gravity field of :data:`SYMMETRY_FIELDS`, measured at the nodes of
-    ``quad`` and their mirror images, volume weighted. The external wrench is left out: a general
-    wrench (the cutting wrench, Fx = 215 N) is not mirror symmetric."""
+             progress: bool = False, model: str = "paper") -> dict[str, Symmetry]:
+    """The mirror parity of each gravity field of :data:`SYMMETRY_FIELDS` (``gravity``: all of $t,G, the
+    completed model's terms included), measured at the nodes of ``quad`` and their mirror images, volume
+    weighted. The external wrench is left out: a general wrench (the cutting wrench, Fx = 215 N) is not
+    mirror symmetric."""
+    deflect = get_decomposed(model)
     num = {f: np.zeros(6) for f in SYMMETRY_FIELDS}
     den = {f: np.zeros(6) for f in SYMMETRY_FIELDS}
     worst = {f: np.zeros(6) for f in SYMMETRY_FIELDS}
@@ -305,8 +312,8 @@ def symmetry(params: Params, quad: CylinderQuadrature, *, chunk: int = DEFAULT_C
         pts, w = quad.points(sl)
         a, b = deflect(params, pts).parts, deflect(params, mirror(pts)).parts
         for f, keys in SYMMETRY_FIELDS.items():
-            t = sum(a[k] for k in keys)
-            bad = 0.5 * (t - MIRROR_SIGNS * sum(b[k] for k in keys))
+            t, tm = (gravity_of(a), gravity_of(b)) if f == "gravity" else (sum(a[k] for k in keys), sum(b[k] for k in keys))
+            bad = 0.5 * (t - MIRROR_SIGNS * tm)
             num[f] += w @ bad**2
             den[f] += w @ t**2
             worst[f] = np.maximum(worst[f], np.abs(bad).max(axis=0))

@@ -14,7 +14,7 @@ import numpy as np
 
 from . import __version__
 from .io import write_json_atomic, write_text_atomic, write_with_atomic
-from .paper import CUTTING_WRENCH, GROUPS, PARTS
+from .paper import CUTTING_WRENCH, GROUPS, PARTS, gravity_limbs_of
 from .params import Params, dumps
 from .workspace import (
     CLAIMED_PARITY, COMPONENTS, DEFAULT_CHUNK, PAPER_SCALE, PAPER_UNITS, GlobalIndices, LayerGrid, Symmetry,
@@ -28,8 +28,10 @@ CONVERGENCE_ORDERS: tuple[int, ...] = (1, 2, 3, 4, 6, 8, 12, 16, 24)
 INDEX_ORDER = 16
 #: Order of the rule on which the symmetry is measured.
 SYMMETRY_ORDER = 12
-#: Twist fields in the map files: the four parts of Eqs. (21)-(22), $t,GL and $t,G.
-MAP_FIELDS: tuple[str, ...] = PARTS + ("gravity_limbs", "gravity")
+#: Twist fields in the map files: the four parts of Eqs. (21)-(22), $t,GL and $t,G (with the completed model,
+#: its named terms come after the four parts: :attr:`MapReport.fields`).
+SUMS: tuple[str, ...] = ("gravity_limbs", "gravity")
+MAP_FIELDS: tuple[str, ...] = PARTS + SUMS
 SI_UNITS = ("m", "m", "m", "rad", "rad", "rad")
 
 
@@ -42,34 +44,48 @@ class MapReport:
     indices: GlobalIndices
     convergence: list[GlobalIndices]
     symmetry: dict[str, dict[str, Symmetry]]  # case ("paper data", "mirror-symmetric data") -> field -> Symmetry
+    model: str = "paper"  # the registered closed form that computed it (spr3pin.models.get_decomposed)
+
+    @property
+    def fields(self) -> tuple[str, ...]:
+        """The map fields: the model's twist parts (:attr:`parts`), $t,GL and $t,G."""
+        return self.parts + SUMS
+
+    @property
+    def parts(self) -> tuple[str, ...]:
+        """The model's twist parts: the paper's four, then any further term (the completed model's)."""
+        return PARTS + tuple(k for k in self.indices.parts if k not in PARTS)
 
 
 def compute(params: Params, n_rho: int = 31, n_theta: int | None = None, wrench: Any = CUTTING_WRENCH, *,
             index_order: int = INDEX_ORDER, orders: tuple[int, ...] = CONVERGENCE_ORDERS,
-            symmetry_order: int = SYMMETRY_ORDER, chunk: int = DEFAULT_CHUNK, progress: bool = False) -> MapReport:
-    """All the products of ``spr3pin map`` for one parameter set and external wrench."""
+            symmetry_order: int = SYMMETRY_ORDER, chunk: int = DEFAULT_CHUNK, progress: bool = False,
+            model: str = "paper") -> MapReport:
+    """All the products of ``spr3pin map`` for one parameter set and external wrench, by the closed form
+    ``model`` (``"paper"`` or ``"completed"``)."""
     w = np.asarray(wrench, float)
     grid = layer_grid(params.workspace, n_rho, n_theta)
-    parts = evaluate(params, grid.poses, w, chunk=chunk, progress=progress)
-    parts["gravity_limbs"] = parts["gravity_limbs_lumped"] + parts["gravity_limbs_distributed"]
+    parts = evaluate(params, grid.poses, w, chunk=chunk, progress=progress, model=model)
+    parts["gravity_limbs"] = gravity_limbs_of(parts)
     parts["gravity"] = parts["gravity_platform"] + parts["gravity_limbs"]
-    maps = {k: grid.unflatten(parts[k]) for k in MAP_FIELDS}
+    maps = {k: grid.unflatten(v) for k, v in parts.items()}
     quad = cylinder_quadrature(params.workspace, index_order)
-    idx = global_indices(params, quad, w, chunk=chunk, progress=progress)
-    conv = convergence(params, tuple(orders), w, chunk=chunk, progress=progress)
+    idx = global_indices(params, quad, w, chunk=chunk, progress=progress, model=model)
+    conv = convergence(params, tuple(orders), w, chunk=chunk, progress=progress, model=model)
     squad = cylinder_quadrature(params.workspace, symmetry_order)
     sym = {
-        case: symmetry(p, squad, chunk=chunk, progress=progress)
+        case: symmetry(p, squad, chunk=chunk, progress=progress, model=model)
         for case, p in (("paper data", params), ("mirror-symmetric data", mirror_symmetric_params(params)))
     }
-    return MapReport(params=params, wrench=w, grid=grid, maps=maps, indices=idx, convergence=conv, symmetry=sym)
+    return MapReport(params=params, wrench=w, grid=grid, maps=maps, indices=idx, convergence=conv, symmetry=sym,
+                     model=model)
 
 
 # ------------------------------------------------------------------------------------------ text
 
 
 def _header(report: MapReport, what: str) -> list[str]:
-    lines = [f"spr3pin {__version__}: {what}", "external wrench [Fx Fy Fz Mx My Mz] (N, N m) at P in {R}: "
+    lines = [f"spr3pin {__version__}: {what}", f"model: {report.model}", "external wrench [Fx Fy Fz Mx My Mz] (N, N m) at P in {R}: "
              + " ".join(f"{v:g}" for v in report.wrench), "parameters (TOML):"]
     return lines + dumps(report.params).splitlines()
 
@@ -94,8 +110,8 @@ def maps_csv(report: MapReport) -> str:
     g = report.grid
     P = g.poses
     Z, Rh, Th = np.meshgrid(g.z, g.rho, g.theta, indexing="ij")
-    header = ["x_m", "y_m", "z_m", "rho_m", "theta_rad"] + sum((_cols(k) for k in MAP_FIELDS), [])
-    vals = np.concatenate([P, Rh.reshape(-1, 1), Th.reshape(-1, 1)] + [report.maps[k].reshape(-1, 6) for k in MAP_FIELDS], axis=1)
+    header = ["x_m", "y_m", "z_m", "rho_m", "theta_rad"] + sum((_cols(k) for k in report.fields), [])
+    vals = np.concatenate([P, Rh.reshape(-1, 1), Th.reshape(-1, 1)] + [report.maps[k].reshape(-1, 6) for k in report.fields], axis=1)
     rows = [[float(t) for t in v] for v in vals]
     return _csv(report, "deflection maps on the layers z = H, H + h/2, H + h, polar grid about the workspace axis "
                 "(x, y) = (0, -f) (SI units)", header, rows)
@@ -103,10 +119,10 @@ def maps_csv(report: MapReport) -> str:
 
 def indices_rows(report: MapReport) -> list[list[Any]]:
     idx = report.indices
-    rows = [["all", k] + list(idx.parts[k]) for k in PARTS]
+    rows = [["all", k] + list(idx.parts[k]) for k in report.parts]
     rows.append(["all", "gravity"] + list(idx.gravity))
     for g in GROUPS:
-        rows += [[g, k] + list(idx.contributions[g][k]) for k in PARTS]
+        rows += [[g, k] + list(idx.contributions[g][k]) for k in report.parts]
         rows.append([g, "gravity"] + list(idx.group_gravity(g)))
     return rows
 
@@ -156,7 +172,7 @@ def format_tables(report: MapReport) -> str:
     """Markdown tables (paper units) of the global indices, their convergence and the symmetry check."""
     idx = report.indices
     u = PAPER_UNITS
-    out = [f"Global indices Phi (second Eq. 33), volume means over the task workspace, quadrature "
+    out = [f"Global indices Phi (second Eq. 33), volume means over the task workspace, model {report.model}, quadrature "
            f"n_rho, n_theta, n_z = {idx.order[0]}, {idx.order[1]}, {idx.order[2]} ({idx.n_points} nodes):", ""]
     out.append("| quantity | " + " | ".join(f"{c} ({un})" for c, un in zip(COMPONENTS, u)) + " |")
     out.append("|---" * 7 + "|")
@@ -170,6 +186,8 @@ def format_tables(report: MapReport) -> str:
     out.append(row("Phi_t,GP (platform)", idx.parts["gravity_platform"]))
     out.append(row("Phi_t,GL' (limbs, lumped)", idx.parts["gravity_limbs_lumped"]))
     out.append(row("Phi_t,GL'' (limbs, distributed)", idx.parts["gravity_limbs_distributed"]))
+    for t in report.parts[len(PARTS):]:
+        out.append(row(f"Phi of {t} (limbs, completed)", idx.parts[t]))
     out.append(row("Phi_t,E (cutting wrench)", idx.external))
     for g in GROUPS:
         out.append(row(f"  from {g}", idx.contributions[g]["external"]))
@@ -196,6 +214,7 @@ def summary(report: MapReport) -> dict[str, Any]:
     idx = report.indices
     return {
         "spr3pin_version": __version__,
+        "model": report.model,
         "wrench": report.wrench,
         "units": "SI: m, rad (twists at P, in {R})",
         "grid": {"n_rho": len(report.grid.rho), "n_theta": len(report.grid.theta), "layers_z": report.grid.z},
@@ -226,23 +245,28 @@ def figures(report: MapReport) -> dict[str, Any]:
 
     g, m = report.grid, report.maps
     mid = 1  # z = H + h/2
+    by = "" if report.model == "paper" else f" ({report.model} model)"
+    limb_rows = [("lumped", "$t,GL'", m["gravity_limbs_lumped"][mid]), ("distributed", "$t,GL''", m["gravity_limbs_distributed"][mid])]
+    terms = report.parts[len(PARTS):]
+    if terms:
+        limb_rows.append(("named terms", "terms", sum(m[t][mid] for t in terms)))
     wtxt = "[" + ", ".join(f"{v:g}" for v in report.wrench) + "] N, N m"
     conv_orders = [gi.order[0] for gi in report.convergence]
     conv_means = np.array([np.concatenate([gi.gravity[1:4] * PAPER_SCALE[1:4], gi.external[[0, 4]] * PAPER_SCALE[[0, 4]]])
                            for gi in report.convergence])
     return {
-        "fig9_gravity.png": layers_figure(g, m["gravity"], "Fig. 9: deflection under gravity $t,G over the task workspace", "$t,G"),
-        "fig9_external.png": layers_figure(g, m["external"], f"Deflection under the external wrench {wtxt}: $t,E", "$t,E"),
+        "fig9_gravity.png": layers_figure(g, m["gravity"], f"Fig. 9: deflection under gravity $t,G over the task workspace{by}", "$t,G"),
+        "fig9_external.png": layers_figure(g, m["external"], f"Deflection under the external wrench {wtxt}: $t,E{by}", "$t,E"),
         "fig10_platform_limbs.png": split_figure(
             g, [("platform", "$t,GP", m["gravity_platform"][mid]), ("limbs", "$t,GL", m["gravity_limbs"][mid])], (1, 2, 3),
-            f"Fig. 10: $t,G(2..4) from the platform's and the limbs' weight at z = H + h/2 = {g.z[mid] * 1e3:.0f} mm"),
+            f"Fig. 10: $t,G(2..4) from the platform's and the limbs' weight at z = H + h/2 = {g.z[mid] * 1e3:.0f} mm{by}"),
         "fig11_limbs_lumped_distributed.png": split_figure(
-            g, [("lumped", "$t,GL'", m["gravity_limbs_lumped"][mid]), ("distributed", "$t,GL''", m["gravity_limbs_distributed"][mid])],
-            (1, 2, 3), f"Fig. 11: limb part split into $t,GL' and $t,GL'' at z = {g.z[mid] * 1e3:.0f} mm"),
+            g, limb_rows, (1, 2, 3),
+            f"Fig. 11: limb part split into $t,GL' and $t,GL''{' and the named terms' if terms else ''} at z = {g.z[mid] * 1e3:.0f} mm{by}"),
         "fig12_contributions_gravity.png": contributions_figure(
-            report.indices, "gravity", (1, 2, 3), "Fig. 12: contributions of the component groups to the workspace means of $t,G"),
+            report.indices, "gravity", (1, 2, 3), f"Fig. 12: contributions of the component groups to the workspace means of $t,G{by}"),
         "fig12_contributions_external.png": contributions_figure(
-            report.indices, "external", tuple(range(6)), f"Contributions of the component groups to the workspace means of $t,E (wrench {wtxt})"),
+            report.indices, "external", tuple(range(6)), f"Contributions of the component groups to the workspace means of $t,E (wrench {wtxt}){by}"),
         "quadrature_convergence.png": convergence_figure(
             conv_orders, conv_means, ["Φ_G(2)", "Φ_G(3)", "Φ_G(4)", "Φ_E(1)", "Φ_E(5)"],
             "Convergence of the global indices (second Eq. 33)"),
@@ -256,7 +280,7 @@ def write(report: MapReport, out: Path, *, with_figures: bool = True, dpi: int =
     meta = {"spr3pin_version": np.array(__version__), "params_toml": np.array(dumps(report.params)),
             "wrench": report.wrench, "layout": np.array("maps[field]: (layer, rho, theta, component); x, y: (rho, theta)"),
             "units": np.array("SI: positions m; twists [dx dy dz] m, [dthx dthy dthz] rad, at P in {R}"),
-            "fields": np.array(MAP_FIELDS), "components": np.array(COMPONENTS)}
+            "fields": np.array(report.fields), "model": np.array(report.model), "components": np.array(COMPONENTS)}
     g = report.grid
     x, y = g.xy
     arrays = {"rho": g.rho, "theta": g.theta, "z": g.z, "x": x, "y": y, **report.maps}

@@ -64,8 +64,29 @@ def fmt_twist_paper_units(t: np.ndarray) -> list[str]:
     return [f"{v * 1e3:+.5g}" for v in t[:3]] + [f"{v * 1e4:+.5g}" for v in t[3:]]
 
 
-def add_model_arg(p: argparse.ArgumentParser) -> None:
+def add_model_arg(p: argparse.ArgumentParser, accepts: tuple[str, ...] | None = None, why: str = "",
+                  default: str | None = "paper", default_text: str = "paper (the closed form)") -> None:
+    """The one ``--model NAME`` option of every command (:mod:`spr3pin.models`). ``accepts``: the models this
+    command can run (None: every registered one), ``why``: the reason for the others, for the error of
+    :func:`model_from`."""
     from ..models import model_names
 
-    p.add_argument("--model", default="paper", metavar="NAME",
-                   help=f"deflection model (registered: {', '.join(model_names())}); default: paper (the closed form)")
+    names = model_names() if accepts is None else accepts
+    p.add_argument("--model", default=default, metavar="NAME",
+                   help=f"deflection model: {', '.join(names)} (spr3pin.models); default: {default_text}")
+    p.set_defaults(_model_accepts=accepts, _model_why=why)
+
+
+def model_from(args: argparse.Namespace, name: str | None = None) -> str:
+    """The validated ``--model`` name (or ``name``): :class:`InputError` for a model that is not registered or
+    that this command cannot run (one line naming the models it accepts)."""
+    from ..errors import InputError
+    from ..models import model_info
+
+    name = args.model if name is None else name
+    model_info(name)  # unknown names: the registry's own error
+    accepts = getattr(args, "_model_accepts", None)
+    if accepts is not None and name not in accepts:
+        why = getattr(args, "_model_why", "")
+        raise InputError(f"--model {name}: {why + '; ' if why else ''}this command accepts --model {', '.join(accepts)}")
+    return name

@@ -8,13 +8,22 @@ import math
 
 import numpy as np
 
+from ..completed import TERMS
 from ..errors import InputError
-from ..paper import deflect
+from ..models import get_decomposed
 from ..springs import SPRING_KINDS, nonlinear_deflect, pinocchio_deflect
 from ..reproduce import PAPER_SCALE
-from ._common import TWIST_UNITS, add_json_arg, add_params_arg, add_pose_arg, add_wrench_arg, params_from, print_json
+from ._common import (
+    TWIST_UNITS, add_json_arg, add_model_arg, add_params_arg, add_pose_arg, add_wrench_arg, model_from, params_from,
+    print_json,
+)
 
 TWIST_KEYS = ("external", "gravity", "gravity_platform", "gravity_limbs_lumped", "gravity_limbs_distributed", "total")
+#: The FE frame carries the limbs' weight as one load case: its twist has $t,GL whole.
+FE_TWIST_KEYS = ("external", "gravity", "gravity_platform", "gravity_limbs", "total")
+#: --model -> (route, springs) of the --route/--springs aliases.
+ROUTE_OF = {"paper": ("paper", None), "completed": ("paper", None), "pinocchio": ("pinocchio", "lumped"),
+            "pinocchio-component": ("pinocchio", "component"), "fe": ("fe", None)}
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -25,6 +34,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     )
     add_pose_arg(p)
     add_wrench_arg(p)
+    add_model_arg(p, default=None, default_text="paper, or what --route/--springs name")
     add_route_args(p)
     add_params_arg(p)
     add_json_arg(p)
@@ -32,11 +42,12 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def add_route_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--route", choices=("paper", "pinocchio"), default="paper",
-                   help="paper: the closed form (Eqs. 20-22); pinocchio: springs on the Pinocchio model, constrained statics")
-    p.add_argument("--springs", choices=SPRING_KINDS, default="lumped",
-                   help="with --route pinocchio: lumped (the paper's 2x2 joint-space springs) or component (a spring per "
-                   "component, limb body as a beam carrying its own weight)")
+    p.add_argument("--route", choices=("paper", "pinocchio"), default=None,
+                   help="alias of --model: paper = --model paper (the closed form, Eqs. 20-22); pinocchio = --model "
+                   "pinocchio or, with --springs component, pinocchio-component (springs on the Pinocchio model)")
+    p.add_argument("--springs", choices=SPRING_KINDS, default=None,
+                   help="with --route pinocchio: lumped (the paper's 2x2 joint-space springs, default) or component (a "
+                   "spring per component, limb body as a beam carrying its own weight)")
     p.add_argument("--segments", type=int, default=20, metavar="N", help="beam segments of each limb body (component springs)")
     p.add_argument("--nonlinear", action="store_true",
                    help="with --route pinocchio: also solve the geometrically non-linear equilibrium (load stepping with "
@@ -67,18 +78,45 @@ def nonlinear_record(params, pose, wrench, springs: str = "lumped", segments: in
             "linear_total": r.linear, "difference": r.difference, "relative_difference": r.relative_gap}
 
 
+def resolve_model(model: str | None, route: str | None, springs: str | None) -> str:
+    """The model that ``--model`` and its aliases ``--route``/``--springs`` name (default ``paper``); they
+    must not contradict each other."""
+    if springs is not None and route not in (None, "pinocchio"):
+        raise InputError("--springs needs --route pinocchio")
+    if route is None and springs is not None:
+        route = "pinocchio"
+    alias = None if route is None else ("paper" if route == "paper" else
+                                        "pinocchio-component" if springs == "component" else "pinocchio")
+    if model is None:
+        return alias or "paper"
+    if alias is not None and not (alias == model or (route == "pinocchio" and springs is None and model == "pinocchio-component")):
+        raise InputError(f"--route {route}{' --springs ' + springs if springs else ''} contradicts --model {model}")
+    return model
+
+
 def deflection_record(params, pose, wrench, route: str = "paper", springs: str = "lumped", segments: int = 20,
-                      nonlinear: bool = False, gravity_scale: float = 1.0, load_steps: int = 10) -> dict:
-    """The JSON record of ``spr3pin deflect`` (SI units); the same schema for both routes, plus a
-    ``nonlinear`` object with ``nonlinear`` (Pinocchio route only)."""
+                      nonlinear: bool = False, gravity_scale: float = 1.0, load_steps: int = 10,
+                      model: str | None = None) -> dict:
+    """The JSON record of ``spr3pin deflect`` (SI units); the same schema for every model: ``twist`` with the
+    parts of Eqs. (21)-(22), plus the completed model's named terms (:data:`spr3pin.completed.TERMS`, included
+    in ``gravity`` and ``total``), and for the FE frame its limbs' part whole (``gravity_limbs``); a
+    ``nonlinear`` object with ``nonlinear`` (Pinocchio route only). ``model`` (a registered name) overrides
+    ``route``/``springs``."""
+    if model is None:
+        model = "paper" if route == "paper" else "pinocchio-component" if springs == "component" else "pinocchio"
+    route, springs = ROUTE_OF.get(model, (model, None))
     if nonlinear and route != "pinocchio":
-        raise InputError("--nonlinear needs --route pinocchio (the closed form is linear)")
+        raise InputError("--nonlinear needs --route pinocchio (--model pinocchio or pinocchio-component; the closed "
+                         "forms are linear)")
+    notes = {}
     if route == "pinocchio":
         if segments < 1:
             raise InputError(f"--segments must be at least 1, not {segments}")
         d = pinocchio_deflect(params, pose, wrench, springs=springs, segments=segments)
+    elif route == "fe":
+        return _fe_record(params, pose, wrench)
     else:
-        d = deflect(params, pose, wrench)
+        d = get_decomposed(model)(params, pose, wrench)
     tw = {
         "external": d.parts["external"][0],
         "gravity": d.gravity[0],
@@ -87,8 +125,14 @@ def deflection_record(params, pose, wrench, route: str = "paper", springs: str =
         "gravity_limbs_distributed": d.parts["gravity_limbs_distributed"][0],
         "total": d.total[0],
     }
+    terms = [t for t in TERMS if t in d.parts]
+    if terms:
+        tw.update({t: d.parts[t][0] for t in terms})
+        notes["terms"] = ("the named terms of docs/fe.md that the completed model adds to the limbs' weight "
+                          "response; gravity and total include them: " + ", ".join(terms))
     rec = {
         "route": route,
+        "model": model,
         "pose": d.kin.r[0],
         "in_workspace": bool(d.kin.in_workspace[0]),
         "wrench": np.zeros(6) if wrench is None else np.asarray(wrench, float),
@@ -97,6 +141,8 @@ def deflection_record(params, pose, wrench, route: str = "paper", springs: str =
         "twist": tw,
         "units": {"twist": TWIST_UNITS, "compliance": "SI (m/N, m/(N m), rad/N, rad/(N m))"},
     }
+    if notes:
+        rec["notes"] = notes
     if route == "pinocchio":
         rec["springs"] = springs
         if springs == "component":
@@ -107,24 +153,47 @@ def deflection_record(params, pose, wrench, route: str = "paper", springs: str =
     return rec
 
 
+def _fe_record(params, pose, wrench) -> dict:
+    """The record of the FE frame (``spr3pin.fe``): its compliance by six unit-wrench solves, its twist parts."""
+    from ..fe import fe_compliance, fe_deflect
+
+    f = fe_deflect(params, pose, wrench)
+    kin = f.model.kin
+    tw = {"external": f.parts["external"], "gravity": f.gravity, "gravity_platform": f.parts["gravity_platform"],
+          "gravity_limbs": f.gravity_limbs, "total": f.total}
+    return {
+        "route": "fe", "model": "fe", "pose": kin.r[0], "in_workspace": bool(kin.in_workspace[0]),
+        "wrench": np.zeros(6) if wrench is None else np.asarray(wrench, float), "limb_lengths": kin.q[0],
+        "compliance": fe_compliance(params, pose), "twist": tw,
+        "units": {"twist": TWIST_UNITS, "compliance": "SI (m/N, m/(N m), rad/N, rad/(N m))"},
+        "notes": {"gravity_limbs": "the FE frame carries the limbs' own weight as one load case on its beams: "
+                  "$t,GL whole, not split into $t,GL' and $t,GL'' (spr3pin fe compares it with the closed form)"},
+    }
+
+
 def run(args: argparse.Namespace) -> int:
     if not args.nonlinear and (args.gravity_scale is not None or args.load_steps is not None):
         raise InputError("--gravity-scale and --load-steps need --nonlinear")
+    model = model_from(args, resolve_model(args.model, args.route, args.springs))
     params = params_from(args)
     gs = 1.0 if args.gravity_scale is None else args.gravity_scale
     steps = 10 if args.load_steps is None else args.load_steps
-    rec = deflection_record(params, np.array(args.pose), args.wrench, args.route, args.springs, args.segments,
-                            args.nonlinear, gs, steps)
+    rec = deflection_record(params, np.array(args.pose), args.wrench, segments=args.segments, nonlinear=args.nonlinear,
+                            gravity_scale=gs, load_steps=steps, model=model)
     if args.json:
         print_json(rec)
         return 0
     pose = ", ".join(f"{v:.4f}" for v in rec["pose"])
-    route = rec["route"] + (f" ({rec['springs']} springs)" if "springs" in rec else "")
-    lines = [f"route: {route}", f"pose r = ({pose}) m" + ("" if rec["in_workspace"] else "  [outside the task workspace]")]
+    route = rec["model"] + (f" ({rec['springs']} springs)" if "springs" in rec else "")
+    lines = [f"model: {route}", f"pose r = ({pose}) m" + ("" if rec["in_workspace"] else "  [outside the task workspace]")]
     lines.append("limb lengths q = (" + ", ".join(f"{v:.4f}" for v in rec["limb_lengths"]) + ") m")
     lines.append(f"  {'twist [mm, 1e-4 rad]':<28s}" + "".join(f"{c:>12s}" for c in ("dx", "dy", "dz", "dthx", "dthy", "dthz")))
-    for k in TWIST_KEYS:
+    keys = [k for k in TWIST_KEYS if k in rec["twist"]]
+    keys[-1:-1] = [k for k in rec["twist"] if k not in TWIST_KEYS and k != "total"]  # terms / FE parts, before total
+    for k in keys:
         lines.append(f"  {k:<28s}" + "".join(f"{v:>12.5g}" for v in rec["twist"][k] * PAPER_SCALE))
+    for note in rec.get("notes", {}).values():
+        lines.append(f"note: {note}")
     if "nonlinear" in rec:
         nl = rec["nonlinear"]
         lines.append(f"non-linear equilibrium (gravity x{nl['gravity_scale']:g}, {nl['load_steps']} load steps, "

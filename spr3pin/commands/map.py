@@ -14,7 +14,7 @@ from ..errors import InputError
 from ..paper import CUTTING_WRENCH
 from ..workspace import DEFAULT_CHUNK, parse_grid
 from ..workspace_report import CONVERGENCE_ORDERS, INDEX_ORDER, SYMMETRY_ORDER, compute, format_tables, write
-from ._common import add_params_arg, params_from
+from ._common import add_model_arg, add_params_arg, model_from, params_from
 
 
 def _orders(text: str) -> tuple[int, ...]:
@@ -30,7 +30,7 @@ def _orders(text: str) -> tuple[int, ...]:
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser(
         "map", help="deflection maps over the task workspace, global indices, symmetry check",
-        description="Closed-form deflection over the task workspace: the six components of $t,G on the layers z = H, "
+        description="Closed-form deflection (--model paper or completed) over the task workspace: the six components of $t,G on the layers z = H, "
         "H + h/2, H + h (Fig. 9), $t,G(2..4) split into platform and limb weight (Fig. 10) and the limb part into "
         "$t,GL' and $t,GL'' (Fig. 11) at z = H + h/2, the contribution of each component group to the workspace "
         "means (Fig. 12); the same for the external wrench. Global indices (second Eq. 33) by Gauss-Legendre in "
@@ -50,6 +50,9 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    help=f"quadrature order of the symmetry check (default {SYMMETRY_ORDER})")
     p.add_argument("--chunk", type=int, default=DEFAULT_CHUNK, help=f"poses per batch (default {DEFAULT_CHUNK})")
     p.add_argument("--no-figures", action="store_true", help="write the data files only")
+    add_model_arg(p, accepts=("paper", "completed"),
+                  why="the maps need a batched closed form with the decomposition of Eqs. (21)-(22) and the group "
+                  "contributions of Fig. 12 (1e4-1e7 poses)")
     return p
 
 
@@ -59,11 +62,12 @@ def run(args: argparse.Namespace) -> int:
     for name in ("order", "symmetry_order", "chunk"):
         if getattr(args, name) < 1:
             raise InputError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+    model = model_from(args)
     params = params_from(args)
     wrench = CUTTING_WRENCH if args.wrench is None else np.array(args.wrench)
     t0 = time.perf_counter()
     report = compute(params, n_rho, n_theta, wrench, index_order=args.order, orders=orders, symmetry_order=args.symmetry_order,
-                     chunk=args.chunk, progress=sys.stderr.isatty())
+                     chunk=args.chunk, progress=sys.stderr.isatty(), model=model)
     paths = write(report, Path(args.out), with_figures=not args.no_figures)
     print(format_tables(report))
     print(f"wrote {len(paths)} files to {args.out}/ in {time.perf_counter() - t0:.1f} s: " + ", ".join(p.name for p in paths))
