@@ -644,3 +644,34 @@ def compare(params: Params, pose: object, wrench: object = None, options: FEOpti
         "options": options.__dict__,
         "nodes": len(f.model.frame.nodes),
     }
+
+
+#: Load cases on which the completed model (spr3pin.completed) is held against the FE frame.
+COMPLETED_PARTS_CHECKED: tuple[str, ...] = ("external", "gravity_platform", "gravity_limbs", "total")
+#: Bound of that comparison, max |completed - FE| / max |FE| per load case (measured ~2e-10: round-off).
+COMPLETED_TOL = 1e-6
+
+
+def compare_completed(params: Params, poses: object, wrench: object = None, options: FEOptions = FEOptions(),
+                      progress: bool = False) -> dict[str, float]:
+    """part -> the largest relative difference, max |a - b| / max |b| at each pose, between the completed
+    closed form (:func:`spr3pin.completed.deflect`, batched) and the FE frame (one solve per pose) over
+    ``poses`` (N, 3), for the load cases of :data:`COMPLETED_PARTS_CHECKED`."""
+    from tqdm import tqdm
+
+    from .completed import deflect as completed_deflect  # noqa: PLC0415
+
+    pts = np.asarray(poses, float).reshape(-1, 3)
+    w = _as_wrench(wrench, len(pts))
+    d = completed_deflect(params, pts, w)
+    ours = {"external": d.parts["external"], "gravity_platform": d.parts["gravity_platform"],
+            "gravity_limbs": d.gravity_limbs, "total": d.total}
+    worst = {k: 0.0 for k in COMPLETED_PARTS_CHECKED}
+    for i in tqdm(range(len(pts)), desc="FE frame", unit="pose", disable=not progress, leave=False):
+        f = fe_deflect(params, pts[i], w[i], options)
+        for k in COMPLETED_PARTS_CHECKED:
+            ref = _fe_part(f, k)
+            den = float(np.abs(ref).max())
+            num = float(np.abs(ours[k][i] - ref).max())
+            worst[k] = max(worst[k], num / den if den > 0 else (np.inf if num > 0 else 0.0))
+    return worst

@@ -18,9 +18,19 @@ Linear structure of the closed form (Eqs. 12-34). With rho_w = J^-T $w the joint
   linear in m_P and $t,GL' + $t,GL'' linear in m_L: d$t/dm_P = $t,GP/m_P, d$t/dm_L = $t,GL/m_L
   (no term from rho'' or $w is non-linear in a mass; checked against finite differences).
 
+* The completed model (:mod:`spr3pin.completed`) adds three joint-space displacements, each exact to
+  differentiate (:func:`term_derivatives`): the S joint's x4 row C_S[z4/y4, x4] f_x4 is linear in the S-joint
+  entries (the same R_4j products as Eqs. 29-31); the axial sag sign W_a (c_z5z5,R + c_beam,zz s) is linear in
+  c_z5z5,R and in c_beam,zz = c_z4z4,L_body - b (b = c_z4z4,L_body / 2 where there is a coupling); the beam
+  split is -sign sag(1) a with a = 4 c_y4z4^2 / c_z4z4,L_body (the sag is linear in the compliance), so
+  d/dc_y4z4 = -sign sag(1) 8 c_y4z4 w / c_z4z4 and d/dc_z4z4 = sign sag(1) a / c_z4z4. All three are
+  homogeneous of degree one in the compliances and proportional to m_L, so Euler's identity and the mass
+  rule still hold.
+
 The workspace means Phi = (1/V) int $t dV commute with d/dp. Elasticities e = d ln|Phi| / d ln p =
 (p / Phi) dPhi/dp. Any other parameter (geometry, mass centres) or any other deflection model gets
-central finite differences (:func:`fd_mean_derivatives`).
+central finite differences (:func:`fd_mean_derivatives`; :func:`mean_sensitivity` with a model that is not a
+closed form).
 """
 
 from __future__ import annotations
@@ -29,9 +39,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .completed import CompletedDeflection, lbody_split
 from .kinematics import limb_length_range
-from .models import DeflectionModel, closed_form
-from .paper import Deflection, deflect, limb_self_weight_sag, s_joint_frames
+from .models import DeflectionModel, closed_form, decomposed_names, get_decomposed, get_model
+from .paper import Deflection, deflect, lbody_compliance, limb_self_weight_sag, normal_reaction, s_joint_frames
 from .paramspace import SJ_ENTRIES, get_value, with_value
 from .params import Params
 from .quadrature import CylinderRule, cylinder_rule
@@ -129,16 +140,66 @@ def coefficient_derivatives(params: Params, d: Deflection) -> dict[str, tuple[np
     return out
 
 
+def term_derivatives(params: Params, d: CompletedDeflection) -> dict[str, np.ndarray]:
+    """parameter -> (N, 6) exact derivative of the completed model's joint-space displacements (the sum of
+    its three terms, :func:`spr3pin.completed.term_displacements`) for the compliance parameters they depend
+    on (module docstring); the masses are handled by the mass rule."""
+    c, m = params.compliance, params.mass
+    kin = d.kin
+    q = kin.q
+    z = np.zeros_like(q)
+    sign = -1.0 if params.readings.rho2_sign == "minus" else 1.0
+    out: dict[str, np.ndarray] = {}
+    # S joint's x4 row: CS[z4, x4] f_x4, CS[y4, x4] f_x4
+    fx = normal_reaction(params, kin)
+    R4j = np.einsum("nkab,nkjac->nkjbc", kin.frame4, s_joint_frames(params, kin))
+    for j in range(3):
+        Rj = R4j[:, :, j]
+        for ab in SJ_ENTRIES:
+            a, b = _AX[ab[0]], _AX[ab[1]]
+
+            def dCS(p_: int, q_: int) -> np.ndarray:
+                v = Rj[..., p_, a] * Rj[..., q_, b]
+                return v + Rj[..., p_, b] * Rj[..., q_, a] if a != b else v
+
+            out[f"compliance.s_joint.{j + 1}.{ab}"] = np.concatenate([dCS(2, 0) * fx, dCS(1, 0) * fx], axis=-1)
+    model = params.readings.self_weight
+    if model == "none":
+        return out
+    _, cyz = lbody_compliance(params, q)
+    has = cyz != 0.0
+    a, _ = lbody_split(params, cyz)
+    # axial self-weight sag: sign W_a (c_z5z5 + c_beam,zz s)
+    Wa = sign * (-m.m_L * m.g) * kin.s4[..., 1]
+    L = 2.0 * m.l_L
+    share = np.minimum(m.l_L, q) / q if model == "point" else np.where(q <= L, (L - 0.5 * q) / L, 0.5 * L / q)
+    out["compliance.c_z5z5_rjoint"] = np.concatenate([Wa, z], axis=-1)
+    d_czz_axial = Wa * share * np.where(has, 0.5, 1.0)
+    # beam split: -sign sag(1) a, a = 4 c_y4z4^2 / c_z4z4 where there is a coupling
+    load = -m.m_L * m.g * kin.s5[..., 1]
+    sag1 = sign * limb_self_weight_sag(params, q, load, np.ones_like(q))
+    out["compliance.c_z4z4_lbody"] = np.concatenate([d_czz_axial, sag1 * a / c.c_z4z4_lbody], axis=-1)
+    w_min, w_max = lbody_weights(params, q)
+    d_cyz = np.where(has, -sag1 * 8.0 * cyz / c.c_z4z4_lbody, 0.0)
+    out["compliance.c_y4z4_lbody_min"] = np.concatenate([z, d_cyz * w_min], axis=-1)
+    out["compliance.c_y4z4_lbody_max"] = np.concatenate([z, d_cyz * w_max], axis=-1)
+    return out
+
+
 def twist_derivatives(params: Params, poses: object, wrench: object = None, *, d: Deflection | None = None) -> dict[str, np.ndarray]:
     """parameter -> (N, 6) exact d$t/dp of the total twist (gravity + ``wrench``) for every compliance
-    parameter and mass (:data:`GROUP_OF`)."""
+    parameter and mass (:data:`GROUP_OF`), of the closed form ``d`` was computed by (default: the paper's;
+    a :class:`~spr3pin.completed.CompletedDeflection` adds :func:`term_derivatives`)."""
     if d is None:
         d = deflect(params, poses, wrench)
     rw = d.rho_w
     ra, rc = rw[:, :3], rw[:, 3:]
+    extra = term_derivatives(params, d) if isinstance(d, CompletedDeflection) else {}
     out = {}
     for name, (dcaa, dccc, dcac, dr2) in coefficient_derivatives(params, d).items():
         v = np.concatenate([dcaa * ra + dcac * rc, dcac * ra + dccc * rc + dr2], axis=1)
+        if name in extra:
+            v = v + extra[name]
         out[name] = np.einsum("nij,nj->ni", d.Jinv, v)
     out["mass.m_P"] = d.parts["gravity_platform"] / params.mass.m_P
     out["mass.m_L"] = d.gravity_limbs / params.mass.m_L
@@ -154,6 +215,7 @@ class Sensitivity:
     derivative: dict[str, np.ndarray]
     value: dict[str, float]
     rule_sizes: tuple[int, int, int]
+    method: str = "exact"  # or "finite differences" (a model that is not a closed form)
 
     @property
     def elasticity(self) -> dict[str, np.ndarray]:
@@ -179,28 +241,41 @@ class Sensitivity:
         return sorted(el, key=lambda k: -abs(el[k][component]))
 
 
-def mean_sensitivity(params: Params, wrench: object = None, rule: CylinderRule | None = None) -> Sensitivity:
-    """Exact dPhi/dp of the workspace means (second Eq. 33) over all compliance parameters and masses."""
+def mean_sensitivity(params: Params, wrench: object = None, rule: CylinderRule | None = None, *,
+                     model: str = "paper", progress: bool = False) -> Sensitivity:
+    """dPhi/dp of the workspace means (second Eq. 33) over all compliance parameters and masses: exact for the
+    closed forms (``model`` ``"paper"`` or ``"completed"``), central finite differences
+    (:func:`fd_mean_derivatives`) for any other registered model (``method`` says which)."""
     if rule is None:
         rule = cylinder_rule(params.workspace)
-    d = deflect(params, rule.points, wrench)
-    der = {k: rule.mean(v) for k, v in twist_derivatives(params, rule.points, wrench, d=d).items()}
+    names = list(GROUP_OF)
+    if model in decomposed_names():
+        d = get_decomposed(model)(params, rule.points, wrench)
+        der = {k: rule.mean(v) for k, v in twist_derivatives(params, rule.points, wrench, d=d).items()}
+        mean, method = rule.mean(d.total), "exact"
+    else:
+        fun = get_model(model)
+        der = fd_mean_derivatives(params, names, wrench, rule=rule, model=fun, progress=progress)
+        mean, method = rule.mean(fun(params, rule.points, wrench)), "finite differences"
     return Sensitivity(
-        mean=rule.mean(d.total), derivative=der, value={k: float(get_value(params, k)) for k in der}, rule_sizes=rule.sizes
+        mean=mean, derivative=der, value={k: float(get_value(params, k)) for k in der}, rule_sizes=rule.sizes,
+        method=method,
     )
 
 
 def fd_mean_derivatives(
     params: Params, names: list[str], wrench: object = None, *, rule: CylinderRule | None = None,
-    model: DeflectionModel = closed_form, rel_step: float = 1e-4,
+    model: DeflectionModel = closed_form, rel_step: float = 1e-4, progress: bool = False,
 ) -> dict[str, np.ndarray]:
     """Central finite differences of the workspace means for any parameters and any deflection model
     (step ``rel_step`` |p|, or ``rel_step`` if p = 0). The node set is kept fixed (so a workspace
     parameter is differentiated at fixed nodes: use it for the others)."""
+    from tqdm import tqdm
+
     if rule is None:
         rule = cylinder_rule(params.workspace)
     out = {}
-    for name in names:
+    for name in tqdm(names, desc="finite differences", unit="parameter", disable=not progress, leave=False):
         p0 = float(get_value(params, name))
         h = rel_step * abs(p0) if p0 != 0 else rel_step
         up = rule.mean(model(with_value(params, name, p0 + h), rule.points, wrench))

@@ -559,33 +559,36 @@ def workspace_cylinder(params: Params) -> Cylinder:
 
 def spr3_scene(
     params: Params | None, pose: Sequence[float], wrench: Sequence[float] | None = None, *, scale: float | None = None,
-    title: str | None = None, ghost: str = "compliant",
+    title: str | None = None, ghost: str = "compliant", model: str = "paper",
 ) -> Scene:
     """The 3-SPR at P = ``pose`` under gravity and the external ``wrench`` at P: the nominal assembly
-    (:func:`spr3pin.model.assemble`) and the ghost for the closed-form total twist
-    ``spr3pin.paper.deflect(params, pose, wrench).total`` (Eq. 21), magnified.
+    (:func:`spr3pin.model.assemble`) and the ghost for the total twist of the registered deflection
+    ``model`` (default ``"paper"``: ``spr3pin.paper.deflect(params, pose, wrench).total``, Eq. 21), magnified.
 
     ``ghost="compliant"`` (default): the joint-space deflection rho_t = J $t on the actuators and on
     virtual y_4 joints at B_i (:func:`spring_deflection`), magnified, loops re-closed by the passive
     joints: the ghost shows the whole twist, rotation included (to first order in the magnified
     deflection; the label prints what it shows). ``ghost="rigid"``: the rigid URDF through P + S dp."""
     from . import model as model_mod
-    from .paper import deflect
+    from .kinematics import inverse_kinematics, jacobian
+    from .models import get_model
 
     if ghost not in ("compliant", "rigid"):
         raise InputError(f"ghost must be 'compliant' or 'rigid', not {ghost!r}")
+    fun = get_model(model)
     params = params or paper_params()
     pose = np.asarray(pose, float)
-    d = deflect(params, pose, wrench)
+    total = np.asarray(fun(params, pose.reshape(1, 3), wrench), float)[0]
     robot, m = spr3_robot(params, compliant=ghost == "compliant")
     q0 = model_mod.assemble(m, pose)
-    dv = spring_deflection(robot, d.total[0], d.J[0]) if ghost == "compliant" else None
+    dv = spring_deflection(robot, total, jacobian(inverse_kinematics(params, pose))[0]) if ghost == "compliant" else None
     w = None if wrench is None else np.asarray(wrench, float)
     wtxt = "no external wrench" if w is None or not np.any(w) else (
         f"wrench at P: F = {_fmt_vec(w[:3], 1.0, '{:.4g}')} N, M = {_fmt_vec(w[3:], 1.0, '{:.4g}')} N m")
+    what = "closed form, Eq. 21" if model == "paper" else f"model {model}"
     return build_scene(
-        robot, q0, d.total[0], wrench=w, scale=scale, cylinders=(workspace_cylinder(params),),
-        title=title or "3-SPR under gravity + external wrench (closed form, Eq. 21)", extra_label=(wtxt,),
+        robot, q0, total, wrench=w, scale=scale, cylinders=(workspace_cylinder(params),),
+        title=title or f"3-SPR under gravity + external wrench ({what})", extra_label=(wtxt,),
         joint_deflection=dv,
     )
 

@@ -7,6 +7,8 @@ import numpy as np
 import pytest
 
 from spr3pin.cli import main
+from spr3pin.completed import deflect as completed_deflect
+from spr3pin.models import get_model
 from spr3pin.paper import CUTTING_WRENCH, deflect, lbody_compliance
 from spr3pin.params import paper_params
 from spr3pin.quadrature import converged_rule, cylinder_rule
@@ -18,9 +20,10 @@ P = paper_params()
 RULE = cylinder_rule(P.workspace, 3, 6, 2)  # small: derivatives commute with any fixed rule
 
 
-def _check_fd(params, wrench=None):
-    s = mean_sensitivity(params, wrench, RULE)
-    fd = fd_mean_derivatives(params, list(s.derivative), wrench, rule=RULE)
+def _check_fd(params, wrench=None, model="paper"):
+    s = mean_sensitivity(params, wrench, RULE, model=model)
+    assert s.method == "exact"
+    fd = fd_mean_derivatives(params, list(s.derivative), wrench, rule=RULE, model=get_model(model))
     for k, exact in s.derivative.items():
         # FD rounding ~ 1e-16 |Phi| / (2 h), h = 1e-4 p -> 1e-12 |Phi| / p: allow 1e-9 |Phi| / p;
         # truncation (only EA, L0, lead are non-linear) ~ h^2 relative: allow 1e-6 relative.
@@ -73,6 +76,42 @@ def test_euler_identity_and_group_contributions():
     # masses: $t,G is homogeneous of degree 1 in (m_P, m_L)
     mass = s.value["mass.m_P"] * s.derivative["mass.m_P"] + s.value["mass.m_L"] * s.derivative["mass.m_L"]
     np.testing.assert_allclose(mass, s.mean, rtol=1e-12, atol=1e-15 * np.abs(s.mean).max())
+
+
+@pytest.mark.parametrize("change", [
+    {},
+    {"readings__rho2_sign": "printed", "readings__self_weight": "point"},
+    {"readings__self_weight": "none", "readings__lbody_q_rule": "min"},
+    {"readings__lbody_q_rule": "max", "readings__s_joint_frames": "r4"},
+])
+def test_completed_model_exact_derivatives_match_finite_differences(change):
+    """The completed model's own exact derivatives (spr3pin.sensitivity.term_derivatives) against central
+    differences of the completed model."""
+    _check_fd(P.replace(**change) if change else P, CUTTING_WRENCH, model="completed")
+
+
+def test_completed_model_euler_identity_and_group_contributions():
+    """The terms are homogeneous of degree 1 in the compliances and belong to the groups of their
+    compliances: the group sums of c d$t/dc are the completed model's Fig. 12 split, terms included."""
+    s = mean_sensitivity(P, None, RULE, model="completed")
+    groups: dict[str, np.ndarray] = {}
+    for k, der in s.derivative.items():
+        if k.startswith("compliance.") and k not in NOT_HOMOGENEOUS:
+            groups[GROUP_OF[k]] = groups.get(GROUP_OF[k], 0.0) + (-1.0 if k == "compliance.EA" else 1.0) * s.value[k] * der
+    np.testing.assert_allclose(sum(groups.values()), s.mean, rtol=1e-12, atol=1e-15 * np.abs(s.mean).max())
+    for g, parts in completed_deflect(P, RULE.points).contributions().items():
+        np.testing.assert_allclose(groups[g], RULE.mean(sum(parts.values())), rtol=1e-10, atol=1e-14 * np.abs(s.mean).max(), err_msg=g)
+
+
+def test_other_models_get_finite_differences():
+    """A model that is not a closed form: central differences of that model (here the lumped Pinocchio route on
+    a tiny rule), which has no rho'' and so a different dthx sensitivity to c_y5y5,R than the closed form."""
+    rule = cylinder_rule(P.workspace, 1, 4, 1)
+    s = mean_sensitivity(P, None, rule, model="pinocchio")
+    ex = mean_sensitivity(P, None, rule, model="paper")
+    assert s.method == "finite differences" and set(s.derivative) == set(ex.derivative)
+    k = "compliance.c_motor"  # acts through the lumped springs alike in both models
+    np.testing.assert_allclose(s.derivative[k], ex.derivative[k], rtol=1e-5, atol=1e-9 * np.abs(ex.mean).max() / s.value[k])
 
 
 @pytest.mark.parametrize("rule", ["linear", "min", "max"])

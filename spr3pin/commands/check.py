@@ -1,4 +1,5 @@
-"""``spr3pin check``: the Pinocchio route held against the closed form over random workspace poses."""
+"""``spr3pin check``: a model held against its independent reference over random workspace poses: the Pinocchio
+routes against the closed form, the completed closed form against the FE frame."""
 
 from __future__ import annotations
 
@@ -8,7 +9,10 @@ import sys
 
 from ..crosscheck import CHECKED, LUMPED_TOL, QUANTITIES, compare_routes, random_workspace_poses
 from ..errors import InputError
-from ._common import add_json_arg, add_params_arg, params_from, print_json
+from ._common import add_json_arg, add_model_arg, add_params_arg, model_from, params_from, print_json
+
+#: --model -> the --springs kind of the Pinocchio routes.
+SPRINGS_OF = {"pinocchio": "lumped", "pinocchio-component": "component"}
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -18,11 +22,18 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "quantity (compliance matrix C and the twist parts under the cutting wrench and gravity) between the "
         "Pinocchio route and the closed form. Relative difference at a pose: max |a - b| / max |b| over the "
         f"quantity's entries. Exits 1 when the lumped route differs by more than {LUMPED_TOL:g} in "
-        f"{', '.join(CHECKED)}.",
+        f"{', '.join(CHECKED)}. With --model completed: the completed closed form against the OpenSees FE frame "
+        "(spr3pin[fe]) per load case, exit 1 above 1e-6.",
     )
     p.add_argument("--poses", type=int, default=50, metavar="N", help="number of random workspace poses (default 50)")
     p.add_argument("--seed", type=int, default=0, help="random seed of the poses")
-    p.add_argument("--springs", choices=("lumped", "component", "both"), default="both", help="which spring models to check")
+    add_model_arg(p, accepts=("pinocchio", "pinocchio-component", "completed"), default=None,
+                  default_text="both Pinocchio routes",
+                  why="check holds a model against an independent one: the Pinocchio routes against the paper's "
+                  "closed form, the completed model against the FE frame")
+    p.add_argument("--springs", choices=("lumped", "component", "both"), default=None,
+                   help="alias of --model for the Pinocchio routes: lumped = pinocchio, component = pinocchio-component, "
+                   "both (default)")
     p.add_argument("--segments", type=int, default=10, metavar="N", help="beam segments per limb body (component springs)")
     add_params_arg(p)
     add_json_arg(p)
@@ -34,9 +45,15 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--poses must be at least 1, not {args.poses}")
     if args.segments < 1:
         raise InputError(f"--segments must be at least 1, not {args.segments}")
+    model = None if args.model is None else model_from(args)
+    if model is not None and args.springs is not None and SPRINGS_OF.get(model) != args.springs:
+        raise InputError(f"--springs {args.springs} contradicts --model {model}")
     params = params_from(args)
     poses = random_workspace_poses(params, args.poses, args.seed)
-    kinds = ("lumped", "component") if args.springs == "both" else (args.springs,)
+    if model == "completed":
+        return _run_completed(args, params, poses)
+    springs = SPRINGS_OF[model] if model else (args.springs or "both")
+    kinds = ("lumped", "component") if springs == "both" else (springs,)
     res = {k: compare_routes(params, poses, k, segments=args.segments, progress=sys.stderr.isatty()) for k in kinds}
     failed = [q for q in CHECKED if "lumped" in res and not res["lumped"][q] <= LUMPED_TOL]
     if args.json:
@@ -50,4 +67,23 @@ def run(args: argparse.Namespace) -> int:
         if "lumped" in res:
             print("lumped route: " + ("PASS" if not failed else "FAIL (" + ", ".join(failed) + ")")
                   + f" (tolerance {LUMPED_TOL:g} on {', '.join(CHECKED)})")
+    return 1 if failed else 0
+
+
+def _run_completed(args: argparse.Namespace, params, poses) -> int:
+    from ..fe import COMPLETED_PARTS_CHECKED, COMPLETED_TOL, compare_completed
+    from ..paper import CUTTING_WRENCH
+
+    res = compare_completed(params, poses, CUTTING_WRENCH, progress=sys.stderr.isatty())
+    failed = [k for k in COMPLETED_PARTS_CHECKED if not res[k] <= COMPLETED_TOL]
+    if args.json:
+        print_json({"model": "completed", "reference": "fe", "poses": args.poses, "seed": args.seed,
+                    "tolerance": COMPLETED_TOL, "max_relative_difference": res, "passed": not failed})
+    else:
+        print(f"largest relative difference of the completed model from the FE frame over {args.poses} random "
+              "workspace poses (cutting wrench; max |a - b| / max |b| per pose and load case)")
+        for k in COMPLETED_PARTS_CHECKED:
+            print(f"  {k:<28s}{res[k]:>14.3e}")
+        print("completed model: " + ("PASS" if not failed else "FAIL (" + ", ".join(failed) + ")")
+              + f" (tolerance {COMPLETED_TOL:g})")
     return 1 if failed else 0

@@ -13,7 +13,9 @@ from ..kinematics import cylinder_points
 from ..models import get_model
 from ..quadrature import cylinder_grid
 from ..studyplots import plot_compensation_map, write_csv
-from ._common import add_json_arg, add_model_arg, add_params_arg, add_pose_arg, add_wrench_arg, params_from, print_json
+from ._common import (
+    add_json_arg, add_model_arg, add_params_arg, add_pose_arg, add_wrench_arg, model_from, params_from, print_json,
+)
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -113,7 +115,7 @@ def _run_map(args, params, model) -> int:
 
 def run(args: argparse.Namespace) -> int:
     params = params_from(args)
-    model = get_model(args.model)
+    model = get_model(model_from(args))
     if args.map:
         return _run_map(args, params, model)
     if args.pose is None:

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from ..errors import InputError
 from ..paper import PAPER_SCALE
 from ..quadrature import cylinder_rule
 from ..sensitivity import COMPONENT_NAMES, EQ33, GROUP_OF, mean_sensitivity
-from ._common import add_json_arg, add_params_arg, add_wrench_arg, params_from, print_json
+from ._common import add_json_arg, add_model_arg, add_params_arg, add_wrench_arg, model_from, params_from, print_json
 
 SCALE = PAPER_SCALE
 UNIT = ("mm", "mm", "mm", "1e-4 rad", "1e-4 rad", "1e-4 rad")
@@ -20,13 +21,15 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         description="Exact derivatives (from the model's linear structure) of the workspace-mean deflections, the second "
         "Eq. (33): volume means of dy, dz, dthx over the task cylinder, with respect to every compliance coefficient and "
         "mass, with the elasticities d ln|mean| / d ln p (a 1 %% softer part -> e %% more mean deflection), ranked, and "
-        "summed per component group.",
+        "summed per component group. Exact for the closed forms (--model paper, completed); central finite "
+        "differences for the other models (2 evaluations per parameter over the quadrature nodes).",
     )
     p.add_argument("--rank-by", choices=[COMPONENT_NAMES[i] for i in EQ33], default="dy", help="mean component to rank by (default dy)")
     p.add_argument("--top", type=int, default=0, metavar="N", help="print only the N first rows (default: all)")
     p.add_argument("--grid", nargs=3, type=int, default=(8, 16, 4), metavar=("NRHO", "NTHETA", "NZ"),
                    help="quadrature nodes (Gauss-Legendre x trapezoid x Gauss-Legendre); default 8 16 4, converged to ~1e-8")
     add_wrench_arg(p)
+    add_model_arg(p)
     add_params_arg(p)
     add_json_arg(p)
     return p
@@ -37,8 +40,10 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--grid counts must be >= 1")
     if args.top < 0:
         raise InputError("--top must be >= 0")
+    model = model_from(args)
     params = params_from(args)
-    s = mean_sensitivity(params, args.wrench, cylinder_rule(params.workspace, *args.grid))
+    s = mean_sensitivity(params, args.wrench, cylinder_rule(params.workspace, *args.grid), model=model,
+                         progress=sys.stderr.isatty())
     comp = COMPONENT_NAMES.index(args.rank_by)
     order = s.ranked(comp)
     if args.top:
@@ -46,6 +51,7 @@ def run(args: argparse.Namespace) -> int:
     el = s.elasticity
     if args.json:
         print_json({
+            "model": model, "method": s.method,
             "mean": dict(zip(COMPONENT_NAMES, s.mean)), "rank_by": args.rank_by, "quadrature": s.rule_sizes,
             "rows": [{"parameter": k, "group": GROUP_OF[k], "value": s.value[k], "derivative": dict(zip(COMPONENT_NAMES, s.derivative[k])),
                       "elasticity": dict(zip(COMPONENT_NAMES, el[k]))} for k in order],
@@ -54,7 +60,8 @@ def run(args: argparse.Namespace) -> int:
         })
         return 0
     means = ", ".join(f"{COMPONENT_NAMES[i]} {s.mean[i] * SCALE[i]:+.5g} {UNIT[i]}" for i in EQ33)
-    out = [f"workspace means (Eq. 33, {s.rule_sizes} nodes): {means}",
+    out = [f"model {model}, derivatives: {s.method}",
+           f"workspace means (Eq. 33, {s.rule_sizes} nodes): {means}",
            f"ranked by |elasticity| of mean {args.rank_by}; elasticity = d ln|mean| / d ln p, derivative of mean {args.rank_by} per 1 % of p",
            f"  {'rank':>4s} {'parameter':<30s} {'group':<10s} {'value':>11s} {'d mean/1%':>12s}"
            + "".join(f"{'e(' + COMPONENT_NAMES[i] + ')':>10s}" for i in EQ33)]

@@ -10,7 +10,7 @@ import numpy as np
 from ..models import get_model
 from ..studyplots import plot_sweep, write_csv
 from ..sweep import SUMMARY_KEYS, parse_axis, run_sweep
-from ._common import add_json_arg, add_model_arg, add_params_arg, add_wrench_arg, params_from, print_json
+from ._common import add_json_arg, add_model_arg, add_params_arg, add_wrench_arg, model_from, params_from, print_json
 
 PLOTTED = {"mean_dy": ("mean dy (mm)", 1e3), "mean_dthx": ("mean dthx (1e-4 rad)", 1e4),
            "max_dp": ("worst |dp| (mm)", 1e3), "max_rot": ("worst |dtheta| (1e-4 rad)", 1e4)}
@@ -38,7 +38,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     params = params_from(args)
-    model = get_model(args.model)
+    model = get_model(model_from(args))
     axes = tuple(parse_axis(t, params) for t in args.param)
     res = run_sweep(params, axes, args.wrench, model=model, workers=args.workers, scheduler=args.scheduler, progress=True)
     names = [a.name for a in axes]

@@ -8,7 +8,9 @@ import numpy as np
 
 from ..models import get_model
 from ..uncertainty import READING_RANGES, parse_tolerance, uncertainty
-from ._common import add_json_arg, add_model_arg, add_params_arg, add_pose_arg, add_wrench_arg, params_from, print_json
+from ._common import (
+    add_json_arg, add_model_arg, add_params_arg, add_pose_arg, add_wrench_arg, model_from, params_from, print_json,
+)
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -36,7 +38,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     params = params_from(args)
-    model = get_model(args.model)
+    model = get_model(model_from(args))
     tols = [parse_tolerance(t, params) for t in args.tol]
     given = {r.name for r in tols}
     ranges = tuple(tols) if args.no_readings else tuple(r for r in READING_RANGES if r.name not in given) + tuple(tols)

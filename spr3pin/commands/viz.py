@@ -9,14 +9,14 @@ import time
 from types import FrameType
 
 from ..errors import InputError
-from ._common import add_params_arg, add_pose_arg, add_wrench_arg, params_from
+from ._common import add_model_arg, add_params_arg, add_pose_arg, add_wrench_arg, model_from, params_from
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser(
         "viz", help="Meshcat scene of the deflected pose (HTML page or live server)",
         description="Draw the 3-SPR at P (its URDF geometry) and, as a transparent red ghost, the deflected "
-        "mechanism under gravity and the external wrench (closed form, Eq. 21), the deflection magnified; "
+        "mechanism under gravity and the external wrench (by --model; default the closed form, Eq. 21), the deflection magnified; "
         "arrows for the wrench at P, the weights at the centres of mass and the deflection of P; the task "
         "workspace. Either write a self-contained HTML page (--html, no network needed to open it) or "
         "start a live Meshcat server (--serve; Ctrl-C stops it).",
@@ -29,6 +29,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--ghost", choices=("compliant", "rigid"), default="compliant",
                    help="compliant (default): the joint deflections rho_t = J $t on the actuators and virtual y4 joints, "
                    "loops closed, so the ghost shows the whole twist; rigid: the rigid URDF moved so that P is at P + S dp")
+    add_model_arg(p)
     out = p.add_mutually_exclusive_group(required=True)
     out.add_argument("--html", metavar="FILE", help="write the scene as a self-contained HTML page")
     out.add_argument("--serve", action="store_true", help="serve the scene live with Meshcat until Ctrl-C")
@@ -45,8 +46,9 @@ def run(args: argparse.Namespace) -> int:
 
     if args.scale is not None and not args.scale > 0:
         raise InputError(f"--scale must be a positive number, got {args.scale}")
+    model = model_from(args)
     params = params_from(args)
-    scene = viz.spr3_scene(params, args.pose, args.wrench, scale=args.scale, ghost=args.ghost)
+    scene = viz.spr3_scene(params, args.pose, args.wrench, scale=args.scale, ghost=args.ghost, model=model)
     if args.html:
         path = viz.write_html(scene, args.html)
         print(f"wrote {path} (magnification x{scene.scale:g})")
