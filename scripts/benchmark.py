@@ -1,7 +1,8 @@
 #!/usr/bin/env python
 """Speed of the closed-form routes, on one core: poses/s of the batched closed form (spr3pin.paper.deflect,
-chunked by spr3pin.workspace.evaluate), of a plain per-pose Python loop over the same closed form, and of the
-Pinocchio lumped route (spr3pin.springs.pinocchio_deflect, picked up automatically where it exists), with their
+chunked by spr3pin.workspace.evaluate), of the batched completed model (spr3pin.completed.deflect, the same
+chunks, timed alternately with the paper's form so that both see the same load), of a plain per-pose Python
+loop over the closed form, and of the Pinocchio lumped route (spr3pin.springs.pinocchio_deflect, picked up automatically where it exists), with their
 ratios, all measured in this run; then the paper-resolution map and the streamed global indices of
 10^7 quadrature nodes with the peak resident memory.
 
@@ -106,8 +107,14 @@ def main() -> int:
     poses = random_poses(p, args.n)
     evaluate(p, poses[:1000], CUTTING_WRENCH)  # warm-up
 
-    t_batch = best_time(lambda: evaluate(p, poses, CUTTING_WRENCH, chunk=args.chunk), args.repeat)
+    evaluate(p, poses[:1000], CUTTING_WRENCH, model="completed")  # warm-up
+    t_batch = t_completed = np.inf
+    for _ in range(args.repeat):  # alternate, best of each: side by side under the same load
+        t_batch = min(t_batch, best_time(lambda: evaluate(p, poses, CUTTING_WRENCH, chunk=args.chunk), 1))
+        t_completed = min(t_completed, best_time(
+            lambda: evaluate(p, poses, CUTTING_WRENCH, chunk=args.chunk, model="completed"), 1))
     rate_batch = args.n / t_batch
+    rate_completed = args.n / t_completed
     t_one = best_time(lambda: deflect(p, poses, CUTTING_WRENCH), 1)
     rss_one = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     loop_poses = poses[: args.loop]
@@ -119,6 +126,8 @@ def main() -> int:
     t_loop = best_time(loop, args.repeat)
     rate_loop = args.loop / t_loop
     print(f"\nclosed form, batched (chunks of {args.chunk}): {rate_batch:12,.0f} poses/s  ({args.n} poses in {t_batch:.3f} s)")
+    print(f"completed model, batched (same chunks)      : {rate_completed:12,.0f} poses/s  ({args.n} poses in {t_completed:.3f} s)")
+    print(f"ratio completed / closed form, batched      : {rate_completed / rate_batch:12.2f}")
     print(f"closed form, one unchunked call             : {args.n / t_one:12,.0f} poses/s  (peak RSS after it {rss_one:.0f} MB)")
     print(f"closed form, per-pose Python loop           : {rate_loop:12,.0f} poses/s  ({args.loop} poses)")
     print(f"ratio batched / loop                        : {rate_batch / rate_loop:12.1f}")

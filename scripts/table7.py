@@ -18,10 +18,12 @@ BEGIN, END = "<!-- table7:begin -->", "<!-- table7:end -->"
 
 def markdown() -> str:
     res = reproduce(paper_params())
-    lines = ["| row | component | paper | spr3pin | difference |", "| --- | --- | ---: | ---: | ---: |"]
+    lines = ["| row | component | paper | spr3pin | difference | completed | difference |",
+             "| --- | --- | ---: | ---: | ---: | ---: | ---: |"]
     for r in res["table7"]:
         name = f"**{r['component']}**" if r["dominant"] else r["component"]
-        lines.append(f"| {r['row']} | {name} | {r['paper']:.5g} | {r['computed']:.5g} | {r['relative_error']:+.1%} |")
+        lines.append(f"| {r['row']} | {name} | {r['paper']:.5g} | {r['computed']:.5g} | {r['relative_error']:+.1%} "
+                     f"| {r['completed']:.5g} | {r['completed_relative_error']:+.1%} |")
     return "\n".join(lines)
 
 

@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from .completed import deflect as completed_deflect
 from .kinematics import limb_length_range
 from .paper import CUTTING_WRENCH, GROUPS, PAPER_SCALE, PARTS, deflect
 from .params import Params
@@ -52,16 +53,21 @@ def _twists(params: Params, pose: np.ndarray) -> dict[str, Any]:
 
 
 def reproduce(params: Params) -> dict[str, Any]:
-    """Table 7 side by side with the computed values, and the twists at configurations (1) and (2)."""
+    """Table 7 side by side with the computed values (the paper's closed form, and the completed model of
+    :mod:`spr3pin.completed` in ``completed``), and the twists at configurations (1) and (2)."""
     conf = configurations(params)
     res = {k: _twists(params, p) for k, p in conf.items()}
+    dc = completed_deflect(params, conf["1"], CUTTING_WRENCH)
+    completed = {"external": dc.parts["external"][0], "gravity": dc.gravity[0]}
     rows = []
     for row, paper_vals in TABLE7.items():
         comp = res["1"]["twist"][row] * PAPER_SCALE
+        compl = completed[row] * PAPER_SCALE
         for i, (pv, cv) in enumerate(zip(paper_vals, comp)):
             rows.append({
                 "row": row, "component": COMPONENTS[i], "paper": pv, "computed": float(cv),
                 "relative_error": float((cv - pv) / abs(pv)), "dominant": i in DOMINANT[row],
+                "completed": float(compl[i]), "completed_relative_error": float((compl[i] - pv) / abs(pv)),
             })
     qmin, qmax = limb_length_range(params)
     return {

@@ -50,6 +50,7 @@ def _record(c, i: int) -> dict:
 def _run_pose(args, params, model) -> int:
     c = compensate(params, np.array(args.pose), args.wrench, model=model)
     rec = _record(c, 0)
+    rec["model"] = args.model
     rec["units"] = "SI: m, rad; rotations as rotation vectors in {R}"
     if args.json:
         print_json(rec)
@@ -98,7 +99,7 @@ def _run_map(args, params, model) -> int:
         f"Compensation at z = H + h/2 = {ws.H + ws.h / 2:.3f} m (residual translation max {np.abs(cs.residual_translation).max():.1e} m)",
     )
     summary = {
-        "poses": len(grid), "csv": str(csv), "png": str(png),
+        "model": args.model, "poses": len(grid), "csv": str(csv), "png": str(png),
         "max_dp_before": float(rows[:, 9].max()), "max_dp_after": float(rows[:, 10].max()),
         "max_rot_before": float(rows[:, 11].max()), "max_rot_after": float(rows[:, 12].max()),
         "dq_range": [float(c.dq.min()), float(c.dq.max())], "iterations": c.iterations,

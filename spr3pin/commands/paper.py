@@ -49,11 +49,14 @@ def run(args: argparse.Namespace) -> int:
     if res["readings"]["lbody_q_rule"] == "linear":
         out.append(f"Table 2 limb-body compliances: linear in q between q_min = {qmin:.4f} m and q_max = {qmax:.4f} m "
                    "(extreme limb lengths over the task workspace)")
-    out.append(f"  {'row':<9s}{'component':<17s}{'paper':>12s}{'computed':>12s}{'rel. error':>12s}")
+    out.append(f"  {'row':<9s}{'component':<17s}{'paper':>12s}{'computed':>12s}{'rel. error':>12s}{'completed':>12s}{'rel. error':>12s}")
     for r in res["table7"]:
         mark = "  *" if r["dominant"] else ""
-        out.append(f"  {r['row']:<9s}{r['component']:<17s}{r['paper']:>12.5g}{r['computed']:>12.5g}{r['relative_error']:>+11.1%}{mark}")
+        out.append(f"  {r['row']:<9s}{r['component']:<17s}{r['paper']:>12.5g}{r['computed']:>12.5g}{r['relative_error']:>+11.1%}"
+                   f"{r['completed']:>13.5g}{r['completed_relative_error']:>+11.1%}{mark}")
     out.append("  * dominant components; the others are small remainders of cancelling terms (see README).")
+    out.append("  computed: the paper's closed form (Eqs. 9-34); completed: plus the three terms of docs/fe.md "
+               "(spr3pin deflect --model completed)")
     header = f"  {'':<40s}" + "".join(f"{c.split(' ')[0]:>12s}" for c in COMPONENTS)
     for key, title in (("1", "configuration (1)"), ("2", "configuration (2)")):
         c = res["configurations"][key]

@@ -49,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
     series = {lab: res.table[:, SUMMARY_KEYS.index(k)] * s for k, (lab, s) in PLOTTED.items()}
     png = plot_sweep(prefix.with_name(prefix.name + ".png"), names, ax_vals, series, "spr3pin sweep (gravity" + (" + wrench)" if args.wrench else ")"))
     if args.json:
-        print_json({"parameters": names, "columns": [*names, *SUMMARY_KEYS], "rows": rows, "csv": str(csv), "png": str(png)})
+        print_json({"model": args.model, "parameters": names, "columns": [*names, *SUMMARY_KEYS], "rows": rows, "csv": str(csv), "png": str(png)})
         return 0
     wn = [max(12, len(n) + 2) for n in names]
     wl = [len(lab) + 2 for lab, _ in PLOTTED.values()]

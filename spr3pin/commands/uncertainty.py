@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
     stats = {"nominal": b.nominal, "lo": b.lo, "hi": b.hi, "mean": b.mean, "std": b.std, "p2.5": b.percentile(2.5), "p97.5": b.percentile(97.5)}
     if args.json:
         print_json({
-            "method": b.method, "exact": b.exact, "scenarios": len(b.scenarios),
+            "model": args.model, "method": b.method, "exact": b.exact, "scenarios": len(b.scenarios),
             "ranges": [{"name": r.name, "lo": r.lo, "hi": r.hi, "options": r.options} for r in b.ranges],
             "outputs": {k: {s: v[i] for s, v in stats.items()} for i, k in enumerate(b.keys)},
             "units": "SI: m, rad",
