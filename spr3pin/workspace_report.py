@@ -210,6 +210,42 @@ def format_tables(report: MapReport) -> str:
     return "\n".join(out) + "\n"
 
 
+def compare_models(reports: dict[str, MapReport]) -> str:
+    """Markdown tables (paper units) of how the workspace means and Fig. 12's ranking move between models:
+    ``reports`` model -> :class:`MapReport` (same parameters and wrench; the first is the reference)."""
+    names = list(reports)
+    ref = reports[names[0]].indices
+    comps = (1, 2, 3)  # dy, dz, dthx: the components of the second Eq. (33)
+    head = " | ".join(f"{COMPONENTS[c]} ({PAPER_UNITS[c]})" for c in comps)
+    out = [f"Workspace means Phi_t,G under gravity by model (quadrature order {ref.order[0]}), and the change from "
+           f"{names[0]}:", "", f"| model | {head} |", "|---" * (len(comps) + 1) + "|"]
+    for m in names:
+        g = reports[m].indices.gravity * PAPER_SCALE
+        out.append(f"| {m} | " + " | ".join(f"{g[c]:.6g}" for c in comps) + " |")
+    for m in names[1:]:
+        g, g0 = reports[m].indices.gravity * PAPER_SCALE, ref.gravity * PAPER_SCALE
+        out.append(f"| {m} − {names[0]} | " + " | ".join(f"{g[c] - g0[c]:+.4g} ({(g[c] - g0[c]) / abs(g0[c]):+.2%})"
+                                                         for c in comps) + " |")
+        for t in reports[m].parts[len(PARTS):]:
+            v = reports[m].indices.parts[t] * PAPER_SCALE
+            out.append(f"| of which {t} | " + " | ".join(f"{v[c]:+.4g}" for c in comps) + " |")
+    out += ["", "Fig. 12 by model: each component group's share of Phi_t,G (contribution / mean) and its rank by "
+            "|share|:", "", "| group | " + " | ".join(f"{m}: {COMPONENTS[c]}" for c in comps for m in names) + " |",
+            "|---" * (len(comps) * len(names) + 1) + "|"]
+    share: dict[tuple[str, int], dict[str, float]] = {}
+    for m in names:
+        idx = reports[m].indices
+        for c in comps:
+            share[(m, c)] = {g: float(idx.group_gravity(g)[c] / idx.gravity[c]) for g in GROUPS}
+    rank = {key: {g: r + 1 for r, g in enumerate(sorted(v, key=lambda g: -abs(v[g])))} for key, v in share.items()}
+    for g in GROUPS:
+        out.append(f"| {g} | " + " | ".join(f"{share[(m, c)][g]:.1%} (#{rank[(m, c)][g]})" for c in comps for m in names) + " |")
+    moved = [f"{COMPONENTS[c]}" for c in comps if any(rank[(m, c)] != rank[(names[0], c)] for m in names[1:])]
+    out += ["", "The ranking of the groups " + (f"changes for {', '.join(moved)}." if moved else
+                                                 "is the same for every model and component.")]
+    return "\n".join(out) + "\n"
+
+
 def summary(report: MapReport) -> dict[str, Any]:
     idx = report.indices
     return {
@@ -304,4 +340,4 @@ def _jsonable(obj: Any) -> Any:
     return jsonable(obj)
 
 
-__all__ = ["MapReport", "compute", "write", "format_tables", "figures", "FIGURES", "DATA", "PAPER_UNITS"]
+__all__ = ["MapReport", "compute", "write", "format_tables", "compare_models", "figures", "FIGURES", "DATA", "PAPER_UNITS"]
