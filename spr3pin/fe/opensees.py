@@ -656,7 +656,7 @@ def compare_completed(params: Params, poses: object, wrench: object = None, opti
     ``poses`` (N, 3), for the load cases of :data:`COMPLETED_PARTS_CHECKED`."""
     from tqdm import tqdm
 
-    from ..paper.completed import deflect as completed_deflect  # noqa: PLC0415
+    from ..paper.completed import deflect as completed_deflect
 
     pts = np.asarray(poses, float).reshape(-1, 3)
     w = as_wrench(wrench, len(pts))

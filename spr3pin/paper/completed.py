@@ -83,6 +83,17 @@ def beam_compliance(params: Params, q: FloatArray) -> tuple[FloatArray, FloatArr
     return c_yy, c_zz
 
 
+def axial_share(params: Params, q: FloatArray) -> FloatArray:
+    """s: the share of the tube's axial compliance c_beam,zz that the limb's own weight loads at B (module
+    docstring): (L - q/2)/L for the uniform load over [0, L = 2 l_L] (L/(2q) for q > L), min(l_L, q)/q for
+    the point load at l_L (``readings.self_weight``)."""
+    m = params.mass
+    if params.readings.self_weight == "point":
+        return np.minimum(m.l_L, q) / q
+    L = 2.0 * m.l_L
+    return np.where(q <= L, (L - 0.5 * q) / L, 0.5 * L / q)
+
+
 def term_displacements(params: Params, kin: Kinematics) -> dict[str, dict[str, FloatArray]]:
     """term -> group -> (N, 6) joint-space displacement delta rho = [delta rho_ta; delta rho_tc] at B of
     each named term (module docstring), split over the groups of :data:`TERM_GROUPS`."""
@@ -102,11 +113,7 @@ def term_displacements(params: Params, kin: Kinematics) -> dict[str, dict[str, F
     c_yy, c_zz = beam_compliance(params, q)
     # rho''_ta: axial sag of B under the limb's weight
     Wa = sign * (-m.m_L * m.g) * kin.s4[..., 1]
-    L = 2.0 * m.l_L
-    if model == "point":
-        share = np.minimum(m.l_L, q) / q
-    else:
-        share = np.where(q <= L, (L - 0.5 * q) / L, 0.5 * L / q)
+    share = axial_share(params, q)
     out["axial_self_weight"] = {
         "r_joint": np.concatenate([Wa * c.c_z5z5_rjoint, zero], axis=-1),
         "limb_body": np.concatenate([Wa * c_zz * share, zero], axis=-1),

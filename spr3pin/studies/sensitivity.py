@@ -45,7 +45,7 @@ from ..paper.closedform import (
     limb_self_weight_sag,
     normal_reaction,
 )
-from ..paper.completed import CompletedDeflection, lbody_split
+from ..paper.completed import CompletedDeflection, axial_share, lbody_split
 from ..registry import (
     DeflectionModel,
     closed_form,
@@ -54,7 +54,7 @@ from ..registry import (
     get_model,
 )
 from ..spr3.components import lbody_compliance, s_joint_frames
-from ..spr3.kinematics import limb_length_range
+from ..spr3.kinematics import Kinematics, limb_length_range
 from ..spr3.params import Params
 from ..spr3.paramspace import SJ_ENTRIES, get_value, with_value
 from .quadrature import CylinderRule, cylinder_rule
@@ -104,6 +104,24 @@ def lbody_weights(params: Params, q: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return 1.0 - s, s
 
 
+def s_joint_entry_derivatives(params: Params, kin: Kinematics, pairs: tuple[tuple[int, int], ...]) -> dict[str, list[np.ndarray]]:
+    """S-joint parameter -> [d CS[p, q] / d C_j[a, b] for (p, q) in ``pairs``], each (N, 3): the derivatives of
+    the entries of CS = sum_j R4j C_j R4j^T (Eqs. 29-31; axes of {R4}: 0 = x4, 1 = y4, 2 = z4) with respect to
+    the symmetric entry ab of C_j (both triangles for a != b)."""
+    R4j = np.einsum("nkab,nkjac->nkjbc", kin.frame4, s_joint_frames(params, kin))
+    out: dict[str, list[np.ndarray]] = {}
+    for j in range(3):
+        Rj = R4j[:, :, j]
+        for ab in SJ_ENTRIES:
+            a, b = _AX[ab[0]], _AX[ab[1]]
+            entries = []
+            for p_, q_ in pairs:  # d(R C R^T)[p, q] / dC[a, b] = R[p, a] R[q, b] (+ R[p, b] R[q, a] for a != b)
+                v = Rj[..., p_, a] * Rj[..., q_, b]
+                entries.append(v + Rj[..., p_, b] * Rj[..., q_, a] if a != b else v)
+            out[f"compliance.s_joint.{j + 1}.{ab}"] = entries
+    return out
+
+
 def coefficient_derivatives(params: Params, d: Deflection) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
     """parameter -> (dcaa, dccc, dcac, drho''_tc), each (N, 3): the derivatives of the per-limb joint-space
     compliances (Eqs. 27-32) and of rho''_tc (Eq. 34, limb self-weight) with respect to each compliance
@@ -117,17 +135,8 @@ def coefficient_derivatives(params: Params, d: Deflection) -> dict[str, tuple[np
     load = -m.m_L * m.g * kin.s5[..., 1]
     out: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
     # S joint, Eqs. (29)-(31): CS = sum_j R4j C_j R4j^T, caa = CS[z,z], ccc = CS[y,y], cac = CS[y,z].
-    R4j = np.einsum("nkab,nkjac->nkjbc", kin.frame4, s_joint_frames(params, kin))
-    for j in range(3):
-        Rj = R4j[:, :, j]
-        for ab in SJ_ENTRIES:
-            a, b = _AX[ab[0]], _AX[ab[1]]
-
-            def dCS(p_: int, q_: int) -> np.ndarray:
-                v = Rj[..., p_, a] * Rj[..., q_, b]
-                return v + Rj[..., p_, b] * Rj[..., q_, a] if a != b else v
-
-            out[f"compliance.s_joint.{j + 1}.{ab}"] = (dCS(2, 2), dCS(1, 1), dCS(1, 2), z)
+    for name, (daa, dcc, dac) in s_joint_entry_derivatives(params, kin, ((2, 2), (1, 1), (1, 2))).items():
+        out[name] = (daa, dcc, dac, z)
     # P joint, Eqs. (28), (32).
     lead2 = (c.lead / (2 * np.pi)) ** 2
     out["compliance.c_bearing"] = (one, z, z, z)
@@ -154,7 +163,7 @@ def coefficient_derivatives(params: Params, d: Deflection) -> dict[str, tuple[np
 
 def term_derivatives(params: Params, d: CompletedDeflection) -> dict[str, np.ndarray]:
     """parameter -> (N, 6) exact derivative of the completed model's joint-space displacements (the sum of
-    its three terms, :func:`spr3pin.completed.term_displacements`) for the compliance parameters they depend
+    its three terms, :func:`spr3pin.paper.completed.term_displacements`) for the compliance parameters they depend
     on (module docstring); the masses are handled by the mass rule."""
     c, m = params.compliance, params.mass
     kin = d.kin
@@ -164,17 +173,8 @@ def term_derivatives(params: Params, d: CompletedDeflection) -> dict[str, np.nda
     out: dict[str, np.ndarray] = {}
     # S joint's x4 row: CS[z4, x4] f_x4, CS[y4, x4] f_x4
     fx = normal_reaction(params, kin)
-    R4j = np.einsum("nkab,nkjac->nkjbc", kin.frame4, s_joint_frames(params, kin))
-    for j in range(3):
-        Rj = R4j[:, :, j]
-        for ab in SJ_ENTRIES:
-            a, b = _AX[ab[0]], _AX[ab[1]]
-
-            def dCS(p_: int, q_: int) -> np.ndarray:
-                v = Rj[..., p_, a] * Rj[..., q_, b]
-                return v + Rj[..., p_, b] * Rj[..., q_, a] if a != b else v
-
-            out[f"compliance.s_joint.{j + 1}.{ab}"] = np.concatenate([dCS(2, 0) * fx, dCS(1, 0) * fx], axis=-1)
+    for name, (dzx, dyx) in s_joint_entry_derivatives(params, kin, ((2, 0), (1, 0))).items():
+        out[name] = np.concatenate([dzx * fx, dyx * fx], axis=-1)
     model = params.readings.self_weight
     if model == "none":
         return out
@@ -183,8 +183,7 @@ def term_derivatives(params: Params, d: CompletedDeflection) -> dict[str, np.nda
     a, _ = lbody_split(params, cyz)
     # axial self-weight sag: sign W_a (c_z5z5 + c_beam,zz s)
     Wa = sign * (-m.m_L * m.g) * kin.s4[..., 1]
-    L = 2.0 * m.l_L
-    share = np.minimum(m.l_L, q) / q if model == "point" else np.where(q <= L, (L - 0.5 * q) / L, 0.5 * L / q)
+    share = axial_share(params, q)
     out["compliance.c_z5z5_rjoint"] = np.concatenate([Wa, z], axis=-1)
     d_czz_axial = Wa * share * np.where(has, 0.5, 1.0)
     # beam split: -sign sag(1) a, a = 4 c_y4z4^2 / c_z4z4 where there is a coupling

@@ -230,8 +230,8 @@ def compare_models(reports: dict[str, MapReport]) -> str:
     ref = reports[names[0]].indices
     comps = (1, 2, 3)  # dy, dz, dthx: the components of the second Eq. (33)
     head = " | ".join(f"{COMPONENTS[c]} ({PAPER_UNITS[c]})" for c in comps)
-    out = [f"Workspace means Phi_t,G under gravity by model (quadrature order {ref.order[0]}), and the change from "
-           f"{names[0]}:", "", f"| model | {head} |", "|---" * (len(comps) + 1) + "|"]
+    out = [(f"Workspace means Phi_t,G under gravity by model (quadrature order {ref.order[0]}), and the change from "
+            f"{names[0]}:"), "", f"| model | {head} |", "|---" * (len(comps) + 1) + "|"]
     for m in names:
         g = reports[m].indices.gravity * PAPER_SCALE
         out.append(f"| {m} | " + " | ".join(f"{g[c]:.6g}" for c in comps) + " |")
@@ -242,8 +242,8 @@ def compare_models(reports: dict[str, MapReport]) -> str:
         for t in reports[m].parts[len(PARTS):]:
             v = reports[m].indices.parts[t] * PAPER_SCALE
             out.append(f"| of which {t} | " + " | ".join(f"{v[c]:+.4g}" for c in comps) + " |")
-    out += ["", "Fig. 12 by model: each component group's share of Phi_t,G (contribution / mean) and its rank by "
-            "|share|:", "", "| group | " + " | ".join(f"{m}: {COMPONENTS[c]}" for c in comps for m in names) + " |",
+    out += ["", ("Fig. 12 by model: each component group's share of Phi_t,G (contribution / mean) and its rank by "
+                 "|share|:"), "", "| group | " + " | ".join(f"{m}: {COMPONENTS[c]}" for c in comps for m in names) + " |",
             "|---" * (len(comps) * len(names) + 1) + "|"]
     share: dict[tuple[str, int], dict[str, float]] = {}
     for m in names:

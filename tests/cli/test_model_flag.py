@@ -88,7 +88,7 @@ def test_a_model_a_command_cannot_run_is_refused_naming_the_accepted_ones(argv, 
 
 def test_bad_model_subprocess():
     """The real command line: exit 2, one stderr line, nothing on stdout."""
-    p = subprocess.run([sys.executable, "-m", "spr3pin", "map", "--model", "pinocchio"], capture_output=True, text=True, timeout=120)
+    p = subprocess.run([sys.executable, "-m", "spr3pin", "map", "--model", "pinocchio"], check=False, capture_output=True, text=True, timeout=120)
     assert p.returncode == 2 and p.stdout == "" and "Traceback" not in p.stderr
     assert p.stderr.strip().startswith("spr3pin map: error: --model pinocchio:") and len(p.stderr.strip().splitlines()) == 1
 
