@@ -229,3 +229,20 @@ def test_viz_model_completed(capsys, tmp_path):
     np.testing.assert_array_equal(scene.twist, completed.deflect(P, np.array([0.0, -0.2, 1.42]), CUTTING_WRENCH).total[0])
     assert cli.main([*MINIMAL["viz"], "--model", "completed", "--html", str(tmp_path / "s.html")]) == 0
     assert (tmp_path / "s.html").stat().st_size > 0
+
+
+def test_paper_table7_has_a_completed_column(capsys):
+    """spr3pin paper keeps reproducing the paper (computed = the paper's form) and adds the completed model."""
+    res = run_json(capsys, "paper", "--json")
+    conf1 = np.array([0.0, -0.2, 1.42])
+    c = completed.deflect(P, conf1, CUTTING_WRENCH)
+    d = paper.deflect(P, conf1, CUTTING_WRENCH)
+    scale = paper.PAPER_SCALE
+    for r in res["table7"]:
+        i = [k.split(" ")[0] for k in ("dx", "dy", "dz", "dthx", "dthy", "dthz")].index(r["component"].split(" ")[0])
+        ours = (c.parts["external"] if r["row"] == "external" else c.gravity)[0, i] * scale[i]
+        theirs = (d.parts["external"] if r["row"] == "external" else d.gravity)[0, i] * scale[i]
+        assert r["completed"] == pytest.approx(ours, rel=1e-12) and r["computed"] == pytest.approx(theirs, rel=1e-12)
+        assert r["completed_relative_error"] == pytest.approx((ours - r["paper"]) / abs(r["paper"]), rel=1e-12)
+    assert cli.main(["paper"]) == 0
+    assert "completed" in capsys.readouterr().out.splitlines()[3]
