@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import threading
 from dataclasses import dataclass
+from typing import Sequence
 from functools import lru_cache
 
 import numpy as np
@@ -35,7 +36,7 @@ import pinocchio as pin
 
 from . import compliance as cp
 from . import model as pm
-from . import urdf
+from . import selfweight, urdf
 from .kinematics import Kinematics, inverse_kinematics
 from .paper import GROUPS, PARTS, _as_wrench, joint_compliance
 from .params import Params
@@ -168,7 +169,10 @@ def deflect(params: Params, poses: object = None, wrench: object = None, *, kin:
             progress: bool = False, aux_mass: float = urdf.AUX_MASS):
     """The lumped Pinocchio route at N poses: a :class:`spr3pin.springs.PinDeflection` (see
     :func:`spr3pin.springs.pinocchio_deflect`). $t,GL' is the response to the limbs' weight as the
-    equivalent wrench at P; $t,GL'' is what the limbs' weight does beyond it (round-off: rigid limbs)."""
+    equivalent wrench at P; $t,GL'' is what the limbs' weight does beyond it: the rest offset of the y4
+    springs by the self-weight sag of each limb (:func:`spr3pin.selfweight.rest_offset`, Pinocchio's gravity
+    on a cantilever chain of the limb; rho''_tc of Eq. 20) seen through J_p, plus the round-off of the
+    rigid limbs' response beyond the equivalent wrench."""
     from .springs import PinDeflection
 
     if kin is None:
@@ -189,18 +193,27 @@ def deflect(params: Params, poses: object = None, wrench: object = None, *, kin:
          "gravity_limbs_lumped": st.wrench_forces(w_gl)}
     f_gl = st.forces(tau_gl)
     parts = {k: st.twist(v) for k, v in f.items()}
-    parts["gravity_limbs_distributed"] = st.twist(f_gl) - parts["gravity_limbs_lumped"]
+    # the limbs' self-weight: the y4 springs' rest offset rho''_tc from the Pinocchio cantilevers
+    rest = selfweight.rest_offset(params, kin)  # group -> (N, 3)
 
-    def shares(Cb: np.ndarray, i: int) -> dict[str, np.ndarray]:
+    def offset_twist(u: np.ndarray, limbs: Sequence[int] = (0, 1, 2)) -> np.ndarray:  # J_p[:, y4 columns] u
+        cols = [2 * i + 1 for i in limbs]
+        return np.einsum("nik,nk->ni", st.Jp[:, :, cols], u[:, list(limbs)])
+
+    parts["gravity_limbs_distributed"] = st.twist(f_gl) - parts["gravity_limbs_lumped"] + offset_twist(sum(rest.values()))
+
+    def shares(Cb: np.ndarray, i: int, u: np.ndarray | None) -> dict[str, np.ndarray]:
         cols = (2 * i, 2 * i + 1)
         out = {k: st.share(v, cols, Cb) for k, v in f.items()}
         out["gravity_limbs_distributed"] = st.share(f_gl, cols, Cb) - out["gravity_limbs_lumped"]
+        if u is not None:
+            out["gravity_limbs_distributed"] = out["gravity_limbs_distributed"] + offset_twist(u, (i,))
         return out
 
-    spring_parts = {f"lumped/limb{i + 1}": shares(Cl[:, i], i) for i in range(3)}
+    spring_parts = {f"lumped/limb{i + 1}": shares(Cl[:, i], i, sum(rest.values())) for i in range(3)}
     group_parts = {}
     for g in GROUPS:
-        per = [shares(blocks[g][:, i], i) for i in range(3)]
+        per = [shares(blocks[g][:, i], i, rest.get(g)) for i in range(3)]
         group_parts[g] = {p: per[0][p] + per[1][p] + per[2][p] for p in PARTS}
     return PinDeflection(kin=kin, springs="lumped", compliance=st.compliance, parts=parts, wrench_limbs=w_gl,
-                         group_parts=group_parts, spring_parts=spring_parts)
+                         group_parts=group_parts, spring_parts=spring_parts, left_out=dict(selfweight.LEFT_OUT))

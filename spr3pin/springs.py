@@ -210,6 +210,7 @@ class PinDeflection(TwistSums):
     wrench_limbs: np.ndarray  # (N, 6) the limbs' weight as the equivalent wrench at P (rigid limbs)
     group_parts: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # group -> part -> (N, 6)
     spring_parts: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # block -> part -> (N, 6)
+    left_out: dict[str, str] = field(default_factory=dict)  # what the route leaves out by design: name -> words
 
     def contributions(self) -> dict[str, dict[str, np.ndarray]]:
         """group -> part -> (N, 6), as ``paper.Deflection.contributions``."""

@@ -1,0 +1,169 @@
+"""The sag of each limb's B end under the limb's own weight, from Pinocchio's gravity on a cantilever chain.
+
+The lumped route's limbs are rigid bodies, so the limbs' weight only loads the 2x2 springs at B through the
+equivalent wrench ($t,GL'). What the weight does *inside* a limb (Section 3.5's delta''_y4: the limb bends
+under its own weight between A and B) is obtained here on the Pinocchio side, with no rho'' formula: per
+limb a serial Pinocchio model of the limb clamped at A with B released (the situation that Eq. (34)
+describes), in the limb's own frame {R4,i} = [n, s5, s4] at A_i (the limb runs along -z from A to B):
+
+    fixed base at A -> R_ty (prismatic y5, c_y5y5,R) -> R_rx (revolute x5, c_x5a5,R)
+                    -> 4 bending revolutes about x = n at x_k from A (the limb body) -> frame B at x = q,
+
+the limb mass m_L on the rigid pieces between the joints (``readings.self_weight``: ``"uniform"``, spread
+over [0, 2 l_L] from A, each piece at its own centroid, offset t along n; ``"point"``: m_L at x = l_L;
+``"none"``: the limb body does not bend, only the R joint's springs give). With K dq = -g(q0) (Pinocchio's
+generalised gravity, gravity expressed in {R4,i}) the sag of B along y4 is J_B,y dq, and its share per
+component group is that of the R joint's two springs and of the limb body's hinges.
+
+The beam. An Euler-Bernoulli cantilever of bending stiffness EI = q^3 / (3 c_y4y4,L_body(q)) (Table 2's
+tip compliance) sags at B by  int_0^q M(x) (q - x) / EI dx,  M the bending moment of the load beyond x.
+A chain of rigid pieces with hinges at x_k of compliance w_k / EI sags by  sum_k w_k M(x_k) (q - x_k) / EI,
+where M(x_k) (the hinge's gravity torque, exact because each piece carries its own mass at its centroid)
+and the arm q - x_k (the hinge column of J_B) come from Pinocchio. With the hinges at the two-point
+Gauss-Legendre nodes of two sub-intervals [0, s], [s, q] (s the end of the load if it ends inside the
+span: 2 l_L for ``"uniform"``, l_L for ``"point"``; else q/2), the integrand is a cubic on each, so the
+quadrature -- and the chain's sag -- is exact: the beam with four hinges *is* the continuous cantilever.
+
+Left out by design, as in the paper: the axial sag rho''_ta (Section 3.5); only the y4 sag is computed
+(the n and axial components of gravity exert no torque on these joints, so the chain computes the y4 part
+only by construction).
+"""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+import pinocchio as pin
+
+from .kinematics import Kinematics
+from .paper import lbody_compliance
+from .params import Params
+
+#: Two-point Gauss-Legendre nodes on [0, 1] (each with weight 1/2).
+_GAUSS = (0.5 - 0.5 / np.sqrt(3.0), 0.5 + 0.5 / np.sqrt(3.0))
+N_HINGES = 4
+#: What the lumped route's self-weight term leaves out by design (printed by the CLI, in its JSON).
+LEFT_OUT: dict[str, str] = {
+    "axial_self_weight": "rho''_ta, the axial sag of B under the limb's own weight, is left out as in the paper "
+    "(Section 3.5); only the y4 sag rho''_tc is modelled (the component route and the FE have both)",
+    "s_joint_x4_row": "the S joint's x4 row under the limb-weight reaction f_x4 (Eq. 11) is left out as in the "
+    "paper's lumped springs (Eq. 25); the component route and the FE have it",
+}
+
+
+@dataclass
+class Cantilever:
+    """The serial chains of the module docstring, one per limb side by side from the universe (structure
+    fixed; base placements, hinge placements and inertias set per pose)."""
+
+    model: pin.Model
+    data: pin.Data
+    joints: tuple[tuple[int, ...], ...]  # per limb the joint ids: R_ty, R_rx, hinge 1..4
+    tips: tuple[int, ...]  # per limb the frame id of B
+
+
+def _chains() -> Cantilever:
+    model = pin.Model()
+    joints, tips = [], []
+    for i in range(3):
+        jid = model.addJoint(0, pin.JointModelPY(), pin.SE3.Identity(), f"limb{i + 1}_R_ty")
+        ids = [jid]
+        jid = model.addJoint(jid, pin.JointModelRX(), pin.SE3.Identity(), f"limb{i + 1}_R_rx")
+        ids.append(jid)
+        for k in range(N_HINGES):
+            jid = model.addJoint(jid, pin.JointModelRX(), pin.SE3.Identity(), f"limb{i + 1}_hinge{k + 1}")
+            ids.append(jid)
+        joints.append(tuple(ids))
+        tips.append(model.addFrame(pin.Frame(f"limb{i + 1}_B", jid, pin.SE3.Identity(), pin.FrameType.OP_FRAME)))
+    return Cantilever(model=model, data=model.createData(), joints=tuple(joints), tips=tuple(tips))
+
+
+@lru_cache(maxsize=8)
+def _cached(thread: int) -> Cantilever:
+    return _chains()
+
+
+def cantilever() -> Cantilever:
+    """The chains of this thread (the model and data are work space, updated in place per pose)."""
+    return _cached(threading.get_ident())
+
+
+def hinges(params: Params, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(x, w), each (..., 4): the hinge positions from A and their quadrature weights (m) for limb lengths q."""
+    m = params.mass
+    q = np.asarray(q, float)
+    end = m.l_L if params.readings.self_weight == "point" else 2.0 * m.l_L
+    s = np.where((end > 0.0) & (end < q), end, 0.5 * q)
+    x, w = [], []
+    for a, b in ((np.zeros_like(q), s), (s, q)):
+        x += [a + (b - a) * g for g in _GAUSS]
+        w += [0.5 * (b - a)] * 2
+    return np.stack(x, -1), np.stack(w, -1)
+
+
+def _pieces(params: Params, q: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(mass, z) each (..., 5): the limb mass on the bodies of R_rx and of hinges 1..4 and the centre's z in
+    the body's joint frame (origin at x_k on the axis, the limb along -z); the centres are offset t along n."""
+    m = params.mass
+    lo = np.concatenate([np.zeros(x.shape[:-1] + (1,)), x], -1)  # body k spans [lo_k, hi_k]
+    if params.readings.self_weight == "point":
+        hi = np.concatenate([x, np.full(x.shape[:-1] + (1,), np.inf)], -1)
+        mass = np.where((lo <= m.l_L) & (m.l_L < hi), m.m_L, 0.0)
+        return mass, -(m.l_L - lo)
+    L = 2.0 * m.l_L
+    hi = np.concatenate([x, np.maximum(L, q)[..., None]], -1)
+    a, b = np.minimum(lo, L), np.minimum(hi, L)
+    return m.m_L / L * (b - a), -(0.5 * (a + b) - lo)
+
+
+def sag(params: Params, kin: Kinematics) -> dict[str, np.ndarray]:
+    """group -> (N, 3): the sag of B_i along y4 under limb i's own weight, clamped at A_i and B_i released
+    (m), split into the R joint's springs (``"r_joint"``) and the limb body's bending (``"limb_body"``)."""
+    c, m = params.compliance, params.mass
+    ch = cantilever()
+    model, data = ch.model, ch.data
+    model.gravity = pin.Motion(np.array([0.0, -m.g, 0.0, 0.0, 0.0, 0.0]))
+    q = kin.q
+    x, w = hinges(params, q)
+    EI = q**3 / (3.0 * lbody_compliance(params, q)[0])
+    bend = w / EI[..., None] if params.readings.self_weight != "none" else np.zeros_like(w)
+    comp = np.concatenate([np.broadcast_to([c.c_y5y5_rjoint, c.c_x5a5_rjoint], q.shape + (2,)), bend], -1)  # (N, 3, 6)
+    step = -np.diff(np.concatenate([np.zeros(q.shape + (1,)), x], -1), axis=-1)  # z offsets of the hinges
+    tip = -(q - x[..., -1])
+    mass, zc = _pieces(params, q, x)
+    eye = np.eye(3)
+    F4 = kin.frame4  # (N, 3, 3, 3), a computed property: once
+    q0 = pin.neutral(model)
+    nv = model.nv
+    out = {"r_joint": np.zeros(q.shape), "limb_body": np.zeros(q.shape)}
+    for n in range(kin.size):
+        for i in range(3):
+            ids = ch.joints[i]
+            model.jointPlacements[ids[0]] = pin.SE3(F4[n, i], np.zeros(3))  # {R4,i} axes at A (origin: any)
+            for k in range(N_HINGES):
+                model.jointPlacements[ids[2 + k]] = pin.SE3(eye, np.array([0.0, 0.0, step[n, i, k]]))
+            model.frames[ch.tips[i]].placement = pin.SE3(eye, np.array([0.0, 0.0, tip[n, i]]))
+            for k, j in enumerate(ids[1:]):
+                model.inertias[j] = pin.Inertia(mass[n, i, k], np.array([m.t, 0.0, zc[n, i, k]]), np.zeros((3, 3)))
+        g = np.array(pin.computeGeneralizedGravity(model, data, q0))
+        pin.computeJointJacobians(model, data, q0)
+        pin.updateFramePlacements(model, data)
+        for i in range(3):
+            v = slice(6 * i, 6 * i + 6)
+            J = np.array(pin.getFrameJacobian(model, data, ch.tips[i], pin.LOCAL_WORLD_ALIGNED)).reshape(6, nv)
+            Jy = F4[n, i][:, 1] @ J[:3, v]  # the velocity of B along y4 = s5
+            share = Jy * (-comp[n, i] * g[v])
+            out["r_joint"][n, i] = share[:2].sum()
+            out["limb_body"][n, i] = share[2:].sum()
+    return out
+
+
+def rest_offset(params: Params, kin: Kinematics) -> dict[str, np.ndarray]:
+    """group -> (N, 3): the rest offset of the lumped route's y4 spring coordinates, rho''_tc of Eq. (20):
+    compatibility at B (the limb's A-end frame sits off the carriage by minus the sag of B) gives
+    ``-sag`` (``readings.rho2_sign = "minus"``); the ``"printed"`` reading takes Eq. (34)'s printed sign."""
+    sign = -1.0 if params.readings.rho2_sign == "minus" else 1.0
+    return {g: sign * v for g, v in sag(params, kin).items()}
