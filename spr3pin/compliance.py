@@ -378,7 +378,7 @@ class CoordinateStatics:
 
     def forces(self, tau: np.ndarray) -> np.ndarray:
         """(N, k) spring forces f = G^T tau under the generalised loads tau (N, nv)."""
-        return np.einsum("nvk,nv->nk", self.G, tau)
+        return np.matmul(np.asarray(tau)[:, None, :], self.G)[:, 0]
 
     def wrench_forces(self, wrench: np.ndarray) -> np.ndarray:
         """(N, k) spring forces under a wrench (N, 6) at the frame: f = J_p^T w."""
@@ -417,7 +417,10 @@ def coordinate_statics(Jc: np.ndarray, Jf: np.ndarray, idx: Sequence[int], C: np
         raise InputError(f"spring coordinates {idx} must be distinct velocity indices in 0..{nv - 1}")
     if C.shape != (n, k, k) or Jf.shape != (n, 6, nv):
         raise InputError(f"C is {C.shape} and Jf {Jf.shape}; expected {(n, k, k)} and {(n, 6, nv)}")
-    Jo, Js = Jc[:, :, other], Jc[:, :, list(idx)]
+    perm = list(idx) + other  # one gather of the columns, then views
+    Jcp = Jc[:, :, perm]
+    Js, Jo = Jcp[:, :, :k], Jcp[:, :, k:]
+    square = nc == len(other)
     if other:
         s = np.linalg.svd(Jo, compute_uv=False)
         bad = s[:, -1] <= rtol * s[:, 0] if nc >= len(other) else np.ones(n, bool)
@@ -426,14 +429,14 @@ def coordinate_statics(Jc: np.ndarray, Jf: np.ndarray, idx: Sequence[int], C: np
                 f"the closures leave the passive joints free at {int(bad.sum())} of {n} configuration(s) "
                 "(a singular pose, or springs that are not independent coordinates of the mobility)"
             )
-        Go = -(np.linalg.solve(Jo, Js) if nc == len(other) else np.linalg.pinv(Jo) @ Js)
+        Go = -(np.linalg.inv(Jo) @ Js if square else np.linalg.pinv(Jo) @ Js)
     else:
         Go = np.zeros((n, 0, k))
     G = np.zeros((n, nv, k))
-    G[:, list(idx)] = np.eye(k)
+    G[:, list(idx), np.arange(k)] = 1.0
     G[:, other] = Go
-    if nc:
-        res = np.abs(Jc @ G).max(axis=(1, 2))
+    if nc and not square:  # a square regular Jo satisfies Jc G = Js + Jo Go = 0 by construction
+        res = np.abs(Js + Jo @ Go).max(axis=(1, 2))
         scale = np.abs(Jc).max(axis=(1, 2)) * np.abs(G).max(axis=(1, 2))
         bad = ~(res <= 1e-9 * scale)
         if np.any(bad):
@@ -441,7 +444,9 @@ def coordinate_statics(Jc: np.ndarray, Jf: np.ndarray, idx: Sequence[int], C: np
                 f"the spring joints {idx} are not independent coordinates of the mobility at {int(bad.sum())} of {n} "
                 "configuration(s): the closures restrict them (use compliance.prepare)"
             )
-    return CoordinateStatics(idx=idx, G=G, Jp=Jf @ G, C=C)
+    Jfp = Jf[:, :, perm]
+    Jp = Jfp[:, :, :k] + Jfp[:, :, k:] @ Go
+    return CoordinateStatics(idx=idx, G=G, Jp=Jp, C=C)
 
 
 @dataclass(frozen=True)

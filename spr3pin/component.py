@@ -1,156 +1,266 @@
-"""The component springs on the URDF model: virtual joints inserted by :mod:`spr3pin.urdf`, one model per pose.
+"""The component springs on the URDF model: one model per parameter set, updated in place per pose (fast).
 
 The springs are those of :mod:`spr3pin.springs` (``"component"``, see its docstring), here as extra joints
 of the URDF tree (:func:`spr3pin.urdf.build_robot` with ``extra=``), all on massless links
 (``aux_mass = 0``: the platform then carries m_P at G0 and no auxiliary mass loads a spring):
 
-* S joint: after each revolute ``limb<i>_s<j>``, three prismatic joints along the axes of {R_j,i} at B_i
-  (Tables 3-4; location frame = {R_j,i} itself in the settled reading, the axes of ``readings.s_joint_frames``
-  otherwise);
-* P joint and limb body: before ``limb<i>_p``, at B_i in the {R4,i} axes, prismatic along y_4 (c_y4y4,P)
-  and along z_4 (the limb body's axial c_z4z4,L_body); the actuated joint carries Eq. (32);
-* R joint: before ``limb<i>_r``, at A_i in {R5,i}: prismatic along y_5, z_5 and revolute about x_5;
-* limb body: a beam of N revolutes about n_i at (k - 1/2) q / N from A_i, inserted before the R joint's
-  springs, with the limb mass spread uniformly over [0, 2 l_L] from A_i (offset t n_i; the part beyond
-  B_i on the limb body link). The pieces depend on the limb length q of the pose, so the tree is
-  generated per pose (the rest of it is the same at every pose).
+* S joint: after each revolute ``limb<i>_s<j>``, three prismatic joints along the axes of the link frame
+  {R_j,i} of the settled reading at B_i carrying the 3x3 compliance C_j of Tables 3-4 expressed in those
+  axes (another reading of ``readings.s_joint_frames``: R C_j R^T with R the reading's axes in the link
+  frame, a spring value);
+* P joint and limb body at B_i, before ``limb<i>_p``, in the {R4,i} axes: prismatic along y_4 (c_y4y4,P);
+  then the limb body's coupled spring [[a, c], [c, b]] on prismatic joints along y_4 and z_4
+  (``limb<i>_body_y``, ``limb<i>_body_axial``; c = c_y4z4,L_body(q), the split of :func:`lbody_split`,
+  the same as the FE model's); the actuated joint carries Eq. (32);
+* limb body: a beam of N pieces from B to A: at xi_k = (k - 1/2) q / N from A a bending revolute about n_i
+  (compliance (q/N) / EI, EI = q^3 / (3 (c_y4y4,L_body - a))) and an axial prismatic along s_4
+  (compliance (q/N) (c_z4z4,L_body - b) / q), the limb mass uniform over [0, 2 l_L] from A (offset t n_i)
+  on the pieces between them (the part beyond B on the limb body link);
+* R joint: before ``limb<i>_r``, at A_i in {R5,i}: prismatic along y_5, z_5 and revolute about x_5.
 
-Each pose is assembled by :func:`spr3pin.model.assemble` from the closed-form seed (virtual joints at 0);
-the statics is that of the in-code route (:func:`spr3pin.springs.pose_statics`), which is the test oracle.
+What the FE frame (:mod:`spr3pin.fe`) has and this model leaves out, both immaterial to first order (the
+limb is pinned at B and at A about s_5, so neither moves a platform point; measured by
+``scripts/compare_routes.py``, options of :class:`ComponentOptions`): the beam's bending about s_5 and the
+P joint's x_4 spring.
+
+Only the beam depends on the pose (its pieces follow the limb length q), so the model is loaded once per
+parameter set and segment count (:func:`fast_model`); per pose the beam's joint placements and piece
+inertias are set in place, the configuration is assembled from the closed-form seed
+(:func:`spr3pin.model.assemble`), and the statics of all poses is batched
+(:func:`spr3pin.compliance.coordinate_statics`: the spring joints are independent coordinates of the
+closed-loop mobility, the S and R revolutes passive). :func:`build` writes the URDF of one pose and
+:func:`oracle_deflect` solves it per pose (:func:`spr3pin.springs.pose_statics`): the test oracle.
 """
 
 from __future__ import annotations
 
+import threading
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
+import pinocchio as pin
 
 from . import compliance as cp
 from . import model as pm
 from . import urdf
 from .errors import InputError
 from .kinematics import Kinematics, inverse_kinematics
-from .paper import _as_wrench, lbody_compliance, p_joint_axial, s_joint_frames
+from .paper import GROUPS, PARTS, _as_wrench, lbody_compliance, p_joint_axial, s_joint_frames
 from .params import Params
 from .springs import PinDeflection, PoseSpringModel, collect, pose_statics
 
 _MASSLESS = urdf.Inertial.point(0.0, inertia=0.0)
 _AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
+#: The rotational inertia of each beam piece (kg m^2; irrelevant to statics, keeps the URDF valid).
+_PIECE_INERTIA = 1e-6
+#: Poses per batch of the statics (memory: G is (chunk, nv, k) doubles).
+CHUNK = 64
+#: Closure residual (m, rad) below which the closed-form seed counts as assembled: the seed is exact for the
+#: parameters, its residual on the URDF model is the URDF's 12-digit rounding (~1e-12), so no Newton step.
+ASSEMBLY_TOL = 1e-10
+#: What the component route leaves out by design (printed by the CLI, in its JSON).
+LEFT_OUT: dict[str, str] = {
+    "beam_bending_about_s5": "the limb body's bending about s5 and the P joint's x4 spring (the FE model has "
+    "both): immaterial to first order, the limb being pinned about s5 at A and B (measured in "
+    "docs/compliance.md)",
+    "beam_discretisation": "the limb body is N rigid pieces with midpoint hinges (error ~1/N^2 against the "
+    "continuous beam of the FE model)",
+}
+
+
+def lbody_split(params: Params, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Table 2's limb body at B (c_y4y4,L_body, c_y4z4,L_body, c_z4z4,L_body; Eq. 27) as a straight beam
+    plus a coupled spring at B: (spring (..., 2, 2) [[a, c], [c, b]] in (y4, z4), beam tip compliance along
+    y4 c_y4y4 - a, beam axial compliance c_z4z4 - b, c), with b = c_z4z4 / 2 and a = 2 c^2 / b when c != 0
+    (a = b = 0 otherwise): the beam has no coupling, the sum at B is Table 2's exactly. The FE model
+    (:mod:`spr3pin.fe`) and the component route use this same split."""
+    cyy, cyz = lbody_compliance(params, np.asarray(q, float))
+    czz = params.compliance.c_z4z4_lbody
+    coupled = cyz != 0.0
+    b = np.where(coupled, 0.5 * czz, 0.0)
+    a = np.where(coupled, 2.0 * cyz**2 / np.where(coupled, b, 1.0), 0.0)
+    spring = np.stack([np.stack([a, cyz], -1), np.stack([cyz, b], -1)], -2)
+    return spring, cyy - a, czz - b, cyz
 
 
 def _prismatic(name: str, axis, xyz=(0.0, 0.0, 0.0)) -> urdf.ExtraJoint:
     return urdf.ExtraJoint(name, "prismatic", tuple(float(a) for a in axis), xyz=tuple(float(v) for v in xyz), inertial=_MASSLESS)
 
 
-def spring_joints(params: Params, kin: Kinematics | None = None, idx: int = 0) -> list:
-    """The ``extra`` argument of :func:`spr3pin.urdf.build_robot` for the S, P and R joints' springs (module
-    docstring). Pose independent in the settled reading (``kin`` unused); with another reading of
-    ``readings.s_joint_frames`` the S springs' axes in the link frames are those of pose ``idx`` of ``kin``."""
+def spring_joints(params: Params) -> list:
+    """The ``extra`` argument of :func:`spr3pin.urdf.build_robot` for the S, P, limb-body coupling and R
+    joints' springs (module docstring); pose independent."""
     q_ref = inverse_kinematics(params, urdf.reference_pose(params)).q[0]
-    settled = params.readings.s_joint_frames == "settled"
-    if not settled:
-        Fr = s_joint_frames(params, kin)[idx]  # (limb, j, 3, 3)
-        Fs = s_joint_frames(params.replace(readings__s_joint_frames="settled"), kin)[idx]
     out = []
     for k, i in enumerate(urdf.LIMBS):
         for j in range(3):
-            axes = np.eye(3) if settled else Fs[k, j].T @ Fr[k, j]  # the reading's axes in the link frame {R_j,i}
             out.append((urdf.joint_name(i, f"s{j + 1}"), "after",
-                        [_prismatic(f"limb{i}_S{j + 1}_t{a}", axes[:, n]) for n, a in enumerate("xyz")]))
+                        [_prismatic(f"limb{i}_S{j + 1}_t{a}", _AXES[a]) for a in "xyz"]))
         at_b = (0.0, 0.0, -float(q_ref[k]))
         out.append((urdf.joint_name(i, "p"), "before",
-                    [_prismatic(f"limb{i}_y4", _AXES["y"], at_b), _prismatic(f"limb{i}_body_axial", _AXES["z"], at_b)]))
+                    [_prismatic(f"limb{i}_y4", _AXES["y"], at_b), _prismatic(f"limb{i}_body_y", _AXES["y"], at_b),
+                     _prismatic(f"limb{i}_body_axial", _AXES["z"], at_b)]))
         out.append((urdf.joint_name(i, "r"), "before",
                     [_prismatic(f"limb{i}_R_ty", _AXES["y"]), _prismatic(f"limb{i}_R_tz", _AXES["z"]),
                      urdf.ExtraJoint(f"limb{i}_R_rx", "revolute", _AXES["x"], inertial=_MASSLESS)]))
     return out
 
 
-def beam_joints(params: Params, limb: int, q: float, segments: int) -> list[urdf.ExtraJoint]:
-    """The N bending revolutes of limb ``limb`` (length q) with their pieces of the limb mass, B end first,
-    to insert before ``limb<i>_R_ty`` (location frame {R5,i} at A_i; joint k at xyz = (0, 0, -xi_k))."""
+def s_spring_compliance(params: Params, kin: Kinematics | None = None) -> np.ndarray:
+    """(N, 3, 3, 3, 3) [pose, limb, j]: C_j of Tables 3-4 in the axes of the settled link frame {R_j,i}
+    (the frame of the model's S springs): C_j itself in the settled reading, R C_j R^T with R = F_settled^T
+    F_reading otherwise (``kin`` needed then)."""
+    Cj = np.asarray(params.compliance.s_joint)
+    if params.readings.s_joint_frames == "settled":
+        n = 1 if kin is None else kin.size
+        return np.broadcast_to(Cj, (n, 3, 3, 3, 3)).copy()
+    if kin is None:
+        raise InputError("the S springs of a non-settled reading depend on the pose: pass kin")
+    Fr = s_joint_frames(params, kin)
+    Fs = s_joint_frames(params.replace(readings__s_joint_frames="settled"), kin)
+    R = np.einsum("nkjab,nkjac->nkjbc", Fs, Fr)  # the reading's axes in the link frame
+    return np.einsum("nkjab,jbc,nkjdc->nkjad", R, Cj, R)
+
+
+def _pieces(params: Params, q: float, segments: int) -> tuple[np.ndarray, float, float, float]:
+    """(xi (N,) hinge positions from A, B end first; mass of a middle piece; mass of the A-end piece;
+    (mass, z of the centre) of the B-end piece [xi_1, max(2 l_L, q)] in the limb body frame)."""
     m = params.mass
-    rho = m.m_L / (2.0 * m.l_L)
-    xi = (np.arange(segments, 0, -1) - 0.5) * q / segments  # from the B end towards A
+    L = 2.0 * m.l_L
+    rho = m.m_L / L
+    h = q / segments
+    xi = (np.arange(segments, 0, -1) - 0.5) * h
+    lo, hi = xi[0], max(L, q)
+    return xi, rho * h, rho * 0.5 * h, (rho * (hi - lo), -0.5 * (lo + hi))
+
+
+def beam_joints(params: Params, limb: int, q: float, segments: int) -> list[urdf.ExtraJoint]:
+    """The N bending revolutes and axial prismatics of limb ``limb`` (length q), B end first, the pieces of
+    the limb mass on the axial joints' links, to insert before ``limb<i>_R_ty`` (location frame {R5,i} at
+    A_i; hinge k at xyz = (0, 0, -xi_k))."""
+    m = params.mass
+    xi, mid, end, _ = _pieces(params, q, segments)
     out = []
     for n in range(segments):
-        a, b = (xi[n + 1] if n + 1 < segments else 0.0), xi[n]
-        com = (m.t, 0.0, -(0.5 * (a + b) - xi[n]))  # in the hinge's frame ({R5} axes at A - xi s4)
-        out.append(urdf.ExtraJoint(f"limb{limb}_bend{n + 1}", "revolute", _AXES["x"], xyz=(0.0, 0.0, -float(xi[n])),
-                                   inertial=urdf.Inertial.point(rho * (b - a), com, 1e-6)))
+        piece = mid if n + 1 < segments else end
+        half = 0.5 * (xi[n] - (xi[n + 1] if n + 1 < segments else 0.0))  # the piece [xi_n+1, xi_n], centre above the hinge
+        at = (0.0, 0.0, -float(xi[n]))
+        out.append(urdf.ExtraJoint(f"limb{limb}_bend{n + 1}", "revolute", _AXES["x"], xyz=at, inertial=_MASSLESS))
+        out.append(urdf.ExtraJoint(f"limb{limb}_axial{n + 1}", "prismatic", _AXES["z"], xyz=at,
+                                   inertial=urdf.Inertial.point(piece, (m.t, 0.0, half), _PIECE_INERTIA)))
     return out
 
 
 @lru_cache(maxsize=8)
 def _spring_robot(params: Params) -> urdf.Robot:
-    """The tree with the S, P and R springs' joints (settled reading), cached; never modified in place."""
+    """The tree with the S, P, coupling and R springs' joints, cached; never modified in place."""
     return urdf.build_robot(params, aux_mass=0.0, extra=spring_joints(params))
 
 
 def robot(params: Params, kin: Kinematics, idx: int, segments: int) -> urdf.Robot:
     """The tree of pose ``idx``: the spring joints, the beams of its limb lengths and the limb bodies'
     B-end pieces of mass."""
-    if params.readings.s_joint_frames == "settled":
-        r = _spring_robot(params)
-    else:
-        r = urdf.build_robot(params, aux_mass=0.0, extra=spring_joints(params, kin, idx))
+    r = _spring_robot(params)
     q = kin.q[idx]
     for k, i in enumerate(urdf.LIMBS):
         r = urdf.insert_joints(r, f"limb{i}_R_ty", "before", beam_joints(params, i, float(q[k]), segments), aux_mass=0.0)
     for k, i in enumerate(urdf.LIMBS):
-        r.links[f"limb{i}_body"].inertial = _limb_body_inertial(params, float(q[k]), segments)  # r is a copy
+        mass, z = _pieces(params, float(q[k]), segments)[3]
+        r.links[f"limb{i}_body"].inertial = urdf.Inertial.point(mass, (params.mass.t, 0.0, z), _PIECE_INERTIA)  # a copy
     return r
 
 
-def _limb_body_inertial(params: Params, q: float, segments: int) -> urdf.Inertial:
-    """The B-end piece [xi_1, max(2 l_L, q)] of the uniform limb mass, in the limb body frame ({R5} at A)."""
-    m = params.mass
-    L = 2.0 * m.l_L
-    lo = (segments - 0.5) * q / segments
-    hi = max(L, q)
-    return urdf.Inertial.point(m.m_L / L * (hi - lo), (m.t, 0.0, -0.5 * (lo + hi)), 1e-6)
+def _check_segments(segments: int) -> None:
+    if int(segments) != segments or segments < 1:
+        raise InputError(f"the limb beam needs at least one segment, not {segments}")
+
+
+@dataclass(frozen=True)
+class Layout:
+    """The spring blocks of the component model: names, groups and velocity indices, in model order."""
+
+    names: tuple[str, ...]
+    groups: tuple[str, ...]
+    idx: tuple[tuple[int, ...], ...]  # velocity indices of each block
+
+    @property
+    def flat(self) -> tuple[int, ...]:
+        return tuple(v for b in self.idx for v in b)
+
+
+def layout(m: pm.Spr3Model, segments: int) -> Layout:
+    """The blocks of :func:`spring_values` on the model ``m`` (the URDF tree with the component joints)."""
+    names, groups, idx = [], [], []
+
+    def add(name: str, joints: list[str], group: str) -> None:
+        names.append(name)
+        groups.append(group)
+        idx.append(tuple(m.idx_v(j) for j in joints))
+
+    for i in urdf.LIMBS:
+        for j in range(3):
+            add(f"s_joint/limb{i}/R{j + 1}", [f"limb{i}_S{j + 1}_t{a}" for a in "xyz"], "s_joint")
+        add(f"p_joint/limb{i}/axial", [urdf.joint_name(i, "p")], "p_joint")
+        add(f"p_joint/limb{i}/lateral", [f"limb{i}_y4"], "p_joint")
+        add(f"limb_body/limb{i}/coupling", [f"limb{i}_body_y", f"limb{i}_body_axial"], "limb_body")
+        for n in range(segments):
+            add(f"limb_body/limb{i}/bend{n + 1}", [f"limb{i}_bend{n + 1}"], "limb_body")
+            add(f"limb_body/limb{i}/axial{n + 1}", [f"limb{i}_axial{n + 1}"], "limb_body")
+        add(f"r_joint/limb{i}/y5", [f"limb{i}_R_ty"], "r_joint")
+        add(f"r_joint/limb{i}/z5", [f"limb{i}_R_tz"], "r_joint")
+        add(f"r_joint/limb{i}/x5", [f"limb{i}_R_rx"], "r_joint")
+    return Layout(names=tuple(names), groups=tuple(groups), idx=tuple(idx))
+
+
+def spring_values(params: Params, kin: Kinematics, segments: int) -> list[np.ndarray]:
+    """The compliance of each block of :func:`layout` at the N poses of ``kin``: a list of (N, k, k)."""
+    c = params.compliance
+    n = kin.size
+    S = s_spring_compliance(params, kin if params.readings.s_joint_frames != "settled" else None)
+    S = np.broadcast_to(S, (n,) + S.shape[1:])
+    coup, c_yy, c_zz, _ = lbody_split(params, kin.q)
+    h = kin.q / segments
+    bend = h / (kin.q**3 / (3.0 * c_yy))
+    axial = h * c_zz / kin.q
+    paxial = p_joint_axial(params, kin.q)
+
+    def const(v: float) -> np.ndarray:
+        return np.full((n, 1, 1), float(v))
+
+    out = []
+    for k in range(3):
+        out += [S[:, k, j] for j in range(3)]
+        out += [paxial[:, k, None, None], const(c.c_y4y4_pjoint), coup[:, k]]
+        for _ in range(segments):
+            out += [bend[:, k, None, None], axial[:, k, None, None]]
+        out += [const(c.c_y5y5_rjoint), const(c.c_z5z5_rjoint), const(c.c_x5a5_rjoint)]
+    return out
 
 
 def build(params: Params, kin: Kinematics, idx: int = 0, segments: int = 20) -> PoseSpringModel:
-    """The URDF model of pose ``idx`` with the component springs, assembled (q0), as a
-    :class:`spr3pin.springs.PoseSpringModel` (the same block names and groups as the in-code route)."""
-    if segments < 1:
-        raise InputError(f"the limb beam needs at least one segment, not {segments}")
+    """The URDF model of pose ``idx`` (the tree written for that pose) with the component springs, assembled
+    (q0), as a :class:`spr3pin.springs.PoseSpringModel` (the same block names and groups as the in-code
+    route): the per-pose oracle of the fast route."""
+    _check_segments(segments)
     m = pm.from_robot(robot(params, kin, idx, segments), params)
-    q = kin.q[idx]
     model = m.model
     q0 = pm.assemble(m, kin.r[idx], pm.seed(m, kin, idx))
-    c = params.compliance
-    cyy = lbody_compliance(params, kin.q)[0][idx]
-    EI = q**3 / (3.0 * cyy)
-    blocks: list[cp.SpringBlock] = []
-    groups: dict[str, dict[str, np.ndarray]] = {}
-
-    def spring(name: str, joints: list[str], C: np.ndarray, group: str) -> None:
-        C = np.atleast_2d(np.asarray(C, float))
-        blocks.append(cp.SpringBlock(tuple(m.idx_v(j) for j in joints), C, "compliance", name))
-        groups[name] = {group: C}
-
-    for k, i in enumerate(urdf.LIMBS):
-        for j in range(3):
-            spring(f"s_joint/limb{i}/R{j + 1}", [f"limb{i}_S{j + 1}_t{a}" for a in "xyz"], c.s_joint[j], "s_joint")
-        spring(f"p_joint/limb{i}/axial", [urdf.joint_name(i, "p")], p_joint_axial(params, q[k]), "p_joint")
-        spring(f"p_joint/limb{i}/lateral", [f"limb{i}_y4"], c.c_y4y4_pjoint, "p_joint")
-        spring(f"limb_body/limb{i}/axial", [f"limb{i}_body_axial"], c.c_z4z4_lbody, "limb_body")
-        for n in range(segments):
-            spring(f"limb_body/limb{i}/bend{n + 1}", [f"limb{i}_bend{n + 1}"], q[k] / segments / EI[k], "limb_body")
-        spring(f"r_joint/limb{i}/y5", [f"limb{i}_R_ty"], c.c_y5y5_rjoint, "r_joint")
-        spring(f"r_joint/limb{i}/z5", [f"limb{i}_R_tz"], c.c_z5z5_rjoint, "r_joint")
-        spring(f"r_joint/limb{i}/x5", [f"limb{i}_R_rx"], c.c_x5a5_rjoint, "r_joint")
+    lay = layout(m, segments)
+    values = spring_values(params, kin.take(idx), segments)
+    blocks = tuple(cp.SpringBlock(ix, C[0], "compliance", name) for name, ix, C in zip(lay.names, lay.idx, values))
+    groups = {name: {g: C[0]} for name, g, C in zip(lay.names, lay.groups, values)}
     lumped_idx = [m.idx_v(n) for i in urdf.LIMBS for n in (urdf.joint_name(i, "p"), f"limb{i}_y4")]
-    return PoseSpringModel(model=model, q0=q0, constraints=m.constraints, springs=cp.Springs(tuple(blocks)),
+    return PoseSpringModel(model=model, q0=q0, constraints=m.constraints, springs=cp.Springs(blocks),
                            block_groups=groups, platform_joint=model.getJointId(urdf.joint_name(1, "r")),
                            lumped_idx=lumped_idx, frame=urdf.TOOL_FRAME, data=m.data)
 
 
-def deflect(params: Params, poses: object = None, wrench: object = None, *, segments: int = 20,
-            kin: Kinematics | None = None, progress: bool = False) -> PinDeflection:
-    """The component route at N poses (see :func:`spr3pin.springs.pinocchio_deflect`)."""
+def oracle_deflect(params: Params, poses: object = None, wrench: object = None, *, segments: int = 20,
+                   kin: Kinematics | None = None, progress: bool = False) -> PinDeflection:
+    """The component route with a URDF written and solved per pose (:func:`build`,
+    :func:`spr3pin.springs.pose_statics`): the test oracle of :func:`deflect` (about 100 times slower)."""
+    _check_segments(segments)
     if kin is None:
         kin = inverse_kinematics(params, poses)
     wE = _as_wrench(wrench, kin.size)
@@ -158,5 +268,177 @@ def deflect(params: Params, poses: object = None, wrench: object = None, *, segm
     if progress:
         from tqdm import tqdm
 
-        it = tqdm(it, desc="pinocchio (component)", unit="pose", leave=False)
-    return collect(kin, "component", [pose_statics(build(params, kin, k, segments), wE[k]) for k in it])
+        it = tqdm(it, desc="pinocchio (component, per-pose URDF)", unit="pose", leave=False)
+    d = collect(kin, "component", [pose_statics(build(params, kin, k, segments), wE[k]) for k in it])
+    return PinDeflection(**{**d.__dict__, "left_out": dict(LEFT_OUT)})
+
+
+# ------------------------------------------------------------------------------------------ the fast route
+
+
+@dataclass
+class FastModel:
+    """The component URDF model loaded once, with what :func:`deflect` updates in place per pose."""
+
+    robot: pm.Spr3Model
+    segments: int
+    layout: Layout
+    beam: tuple[tuple[int, ...], ...]  # per limb the joint ids: bend1, axial1, ..., bendN, axialN, R_ty
+    body: tuple[int, ...]  # per limb the joint id of limb<i>_p (its body: the B-end piece)
+    platform: int  # joint id of limb1_r (the platform body)
+    lumped_cols: tuple[int, ...]  # positions in layout.flat of [p1, y1, p2, y2, p3, y3]
+
+
+def fast_model(params: Params, segments: int = 20) -> FastModel:
+    """The model of :func:`deflect`, cached per parameter set, segment count and thread (its ``pin.Model``
+    and ``pin.Data`` are work space, changed in place)."""
+    _check_segments(segments)
+    return _fast_model(params, int(segments), threading.get_ident())
+
+
+def clear_cache() -> None:
+    """Forget the cached models (e.g. to time a fresh build)."""
+    _fast_model.cache_clear()
+
+
+@lru_cache(maxsize=8)
+def _fast_model(params: Params, segments: int, thread: int) -> FastModel:
+    ref = inverse_kinematics(params, urdf.reference_pose(params))
+    m = pm.from_robot(robot(params, ref, 0, segments), params)
+    model = m.model
+    jid = model.getJointId
+    beam = tuple(tuple(jid(f"limb{i}_{kind}{n + 1}") for n in range(segments) for kind in ("bend", "axial"))
+                 + (jid(f"limb{i}_R_ty"),) for i in urdf.LIMBS)
+    lay = layout(m, segments)
+    pos = {v: k for k, v in enumerate(lay.flat)}
+    lumped = tuple(pos[m.idx_v(n)] for i in urdf.LIMBS for n in (urdf.joint_name(i, "p"), f"limb{i}_y4"))
+    return FastModel(robot=m, segments=segments, layout=lay, beam=beam,
+                     body=tuple(jid(urdf.joint_name(i, "p")) for i in urdf.LIMBS),
+                     platform=jid(urdf.joint_name(1, "r")), lumped_cols=lumped)
+
+
+def set_pose(fm: FastModel, params: Params, q: np.ndarray) -> None:
+    """Set the beams of the limb lengths q (3,) in the model: hinge placements and piece inertias (those of
+    :func:`beam_joints` and :func:`robot`: hinges h = q/N apart from xi_1 = (N - 1/2) h to xi_N = h/2)."""
+    model, t, N = fm.robot.model, params.mass.t, fm.segments
+    L = 2.0 * params.mass.l_L
+    rho = params.mass.m_L / L
+    M = pin.SE3.Identity()
+    I_piece = _PIECE_INERTIA * np.eye(3)
+    for k in range(3):
+        qk = float(q[k])
+        h = qk / N
+        x1, hi = (N - 0.5) * h, max(L, qk)
+        ids = fm.beam[k]
+        M.translation = np.array([0.0, 0.0, -x1])
+        model.jointPlacements[ids[0]] = M
+        M.translation = np.array([0.0, 0.0, h])
+        for n in range(1, N):
+            model.jointPlacements[ids[2 * n]] = M
+        M.translation = np.array([0.0, 0.0, 0.5 * h])
+        model.jointPlacements[ids[-1]] = M
+        mid_i = pin.Inertia(rho * h, np.array([t, 0.0, 0.5 * h]), I_piece)
+        for n in range(N - 1):
+            model.inertias[ids[2 * n + 1]] = mid_i
+        model.inertias[ids[2 * N - 1]] = pin.Inertia(0.5 * rho * h, np.array([t, 0.0, 0.25 * h]), I_piece)
+        model.inertias[fm.body[k]] = pin.Inertia(rho * (hi - x1), np.array([t, 0.0, -0.5 * (x1 + hi)]), I_piece)
+
+
+@dataclass(frozen=True)
+class _Lin:
+    Jc: np.ndarray  # (n, 12, nv)
+    Jf: np.ndarray  # (n, 6, nv)
+    g_platform: np.ndarray  # (n, nv)
+    g_limbs: np.ndarray  # (n, nv)
+
+
+def _linearise(fm: FastModel, params: Params, kin: Kinematics, rows: range) -> _Lin:
+    """Pinocchio at the poses ``rows`` of ``kin``: closure and tool Jacobians, generalised gravity of the
+    platform (from the Jacobian of its centre of mass) and of the rest (the limbs)."""
+    m = fm.robot
+    model, data = m.model, m.data
+    seeds = pm.seeds(m, kin.take(slice(rows.start, rows.stop)))
+    n, nv = len(rows), model.nv
+    Jc, Jf = np.empty((n, 6 * len(m.constraints), nv)), np.empty((n, 6, nv))
+    gp, gl = np.empty((n, nv)), np.empty((n, nv))
+    gvec = np.array(model.gravity.linear)
+    mP = model.inertias[fm.platform].mass
+    lever = np.array(model.inertias[fm.platform].lever)
+    for r, k in enumerate(rows):
+        set_pose(fm, params, kin.q[k])
+        qk, Jc[r], Jf[r] = pm.assemble_linearised(m, kin.r[k], seeds[r], tol=ASSEMBLY_TOL)
+        J = np.array(pin.getJointJacobian(model, data, fm.platform, pin.LOCAL_WORLD_ALIGNED))
+        arm = data.oMi[fm.platform].rotation @ lever
+        g = np.array(pin.computeGeneralizedGravity(model, data, qk))
+        skew = np.array([[0.0, -arm[2], arm[1]], [arm[2], 0.0, -arm[0]], [-arm[1], arm[0], 0.0]])
+        Jcom = J[:3] - skew @ J[3:]  # v_com = v_o + omega x arm
+        gp[r] = -mP * (Jcom.T @ gvec)
+        gl[r] = g - gp[r]
+    return _Lin(Jc=Jc, Jf=Jf, g_platform=gp, g_limbs=gl)
+
+
+def _block_diag(values: list[np.ndarray]) -> np.ndarray:
+    """(N, k, k) the block-diagonal matrix of the (N, kb, kb) blocks (the 1x1 ones in one assignment)."""
+    n = values[0].shape[0]
+    k = sum(v.shape[1] for v in values)
+    C = np.zeros((n, k, k))
+    o = 0
+    pos, diag = [], []
+    for v in values:
+        s = v.shape[1]
+        if s == 1:
+            pos.append(o)
+            diag.append(np.broadcast_to(v[:, 0, 0], (n,)))
+        else:
+            C[:, o:o + s, o:o + s] = v
+        o += s
+    C[:, pos, pos] = np.stack(diag, -1)
+    return C
+
+
+def deflect(params: Params, poses: object = None, wrench: object = None, *, segments: int = 20,
+            kin: Kinematics | None = None, progress: bool = False) -> PinDeflection:
+    """The component route at N poses (see :func:`spr3pin.springs.pinocchio_deflect`): the model of
+    :func:`fast_model` updated in place per pose, the statics batched (module docstring). Equal to
+    :func:`oracle_deflect` to round-off (tested to 1e-10)."""
+    _check_segments(segments)
+    if kin is None:
+        kin = inverse_kinematics(params, poses)
+    fm = fast_model(params, segments)
+    lay = fm.layout
+    wE = _as_wrench(wrench, kin.size)
+    sizes = [len(b) for b in lay.idx]
+    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    chunks = [range(s, min(s + CHUNK, kin.size)) for s in range(0, kin.size, CHUNK)]
+    if progress:
+        from tqdm import tqdm
+
+        chunks = tqdm(chunks, desc="pinocchio (component)", unit="chunk", leave=False)
+    acc: dict[str, list] = {"C": [], "w": [], "parts": [], "blocks": []}
+    for rows in chunks:
+        sub = kin.take(slice(rows.start, rows.stop))
+        lin = _linearise(fm, params, kin, rows)
+        C = _block_diag(spring_values(params, sub, segments))
+        st = cp.coordinate_statics(lin.Jc, lin.Jf, lay.flat, C)
+        tau_gl = -lin.g_limbs
+        f_gl = st.forces(tau_gl)
+        lc = list(fm.lumped_cols)
+        w_gl = np.linalg.solve(np.swapaxes(st.Jp[:, :, lc], 1, 2), f_gl[:, lc, None])[..., 0]
+        f = {"external": st.wrench_forces(wE[np.asarray(rows)]), "gravity_platform": st.forces(-lin.g_platform),
+             "gravity_limbs_lumped": st.wrench_forces(w_gl), "gravity_limbs": f_gl}
+        # per-coordinate shares J_p[:, :, c] (C f)_c, summed per block (the unit-load method, exact)
+        per = {k: np.add.reduceat(st.Jp * np.matmul(C, v[..., None])[:, None, :, 0], starts, axis=2) for k, v in f.items()}
+        per["gravity_limbs_distributed"] = per.pop("gravity_limbs") - per["gravity_limbs_lumped"]
+        acc["C"].append(st.compliance)
+        acc["w"].append(w_gl)
+        acc["blocks"].append(per)
+    blocks = {p: np.concatenate([b[p] for b in acc["blocks"]]) for p in PARTS}  # part -> (N, 6, blocks)
+    parts = {p: blocks[p].sum(axis=2) for p in PARTS}
+    spring_parts = {name: {p: blocks[p][:, :, b] for p in PARTS} for b, name in enumerate(lay.names)}
+    group_parts = {}
+    for g in GROUPS:
+        sel = [b for b, gg in enumerate(lay.groups) if gg == g]
+        group_parts[g] = {p: blocks[p][:, :, sel].sum(axis=2) for p in PARTS}
+    return PinDeflection(kin=kin, springs="component", compliance=np.concatenate(acc["C"]), parts=parts,
+                         wrench_limbs=np.concatenate(acc["w"]), group_parts=group_parts, spring_parts=spring_parts,
+                         left_out=dict(LEFT_OUT))

@@ -89,11 +89,7 @@ def _build(params: Params, aux_mass: float, thread: int) -> LumpedModel:
 
 def seeds(lm: LumpedModel, kin: Kinematics) -> np.ndarray:
     """(N, nq) closed-form configurations (:func:`spr3pin.urdf.joint_values`, batched; virtual joints 0)."""
-    model = lm.robot.model
-    Q = np.tile(pin.neutral(model), (kin.size, 1))
-    for name, v in urdf.joint_values(lm.robot.params, kin).items():
-        Q[:, model.idx_qs[model.getJointId(name)]] = v
-    return Q
+    return pm.seeds(lm.robot, kin)
 
 
 @dataclass(frozen=True)
@@ -123,10 +119,8 @@ def linearise(lm: LumpedModel, kin: Kinematics, progress: bool = False) -> Linea
 
         it = tqdm(it, desc="pinocchio (lumped)", unit="pose", leave=False)
     for k in it:
-        qk = pm.assemble(m, kin.r[k], Q0[k])
+        qk, Jc[k], Jf[k] = pm.assemble_linearised(m, kin.r[k], Q0[k])
         q[k] = qk
-        Jc[k] = pm.closure_jacobian(m, qk)
-        Jf[k] = pm.frame_jacobian(m, qk)
         gp[k] = pin.computeGeneralizedGravity(mp, dp, qk)
         gl[k] = pin.computeGeneralizedGravity(ml, dl, qk)
     return Linearisation(q=q, Jc=Jc, Jf=Jf, g_platform=gp, g_limbs=gl)

@@ -202,6 +202,14 @@ def seed(m: Spr3Model, kin: Kinematics, index: int = 0) -> np.ndarray:
     return q
 
 
+def seeds(m: Spr3Model, kin: Kinematics) -> np.ndarray:
+    """(N, nq): :func:`seed` of every pose of ``kin`` (batched)."""
+    Q = np.tile(pin.neutral(m.model), (kin.size, 1))
+    for name, v in urdf_mod.joint_values(m.params, kin).items():
+        Q[:, m.model.idx_qs[m.model.getJointId(name)]] = v
+    return Q
+
+
 def _lstsq(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Least-squares solution of A x = b; a square regular A (the usual Newton step) by LU, which is
     the same solution and several times cheaper than the SVD of ``np.linalg.lstsq``."""
@@ -254,6 +262,15 @@ def assemble(m: Spr3Model, pose: Sequence[float], q0: np.ndarray | None = None, 
     if not err < tol:
         raise ReachError(f"pose ({', '.join(f'{v:.6g}' for v in pose)}) m cannot be assembled: residual {err:.3g} after {max_iter} Newton steps")
     return q
+
+
+def assemble_linearised(m: Spr3Model, pose: Sequence[float], q0: np.ndarray | None = None, *,
+                        tol: float = TOL) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(q, Jc (6k, nv), J_tool (6, nv)): :func:`assemble`, then the closure Jacobian and the tool frame's
+    Jacobian (LOCAL_WORLD_ALIGNED) at q, read from the forward kinematics of the last Newton iterate (no
+    further pass; ``m.data`` is left at q: joint placements, joint Jacobians)."""
+    q = assemble(m, pose, q0, tol=tol)
+    return q, _jacobian(m), np.array(pin.getFrameJacobian(m.model, m.data, m.tool_frame, pin.LOCAL_WORLD_ALIGNED))
 
 
 def forward_kinematics(
