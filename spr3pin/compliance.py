@@ -53,14 +53,18 @@ class SpringBlock:
 
     ``kind = "compliance"``: matrix = C (m/N, rad/(N m), PSD); its zero-eigenvalue directions are rigid.
     ``kind = "stiffness"``: matrix = K (PSD); its zero-eigenvalue directions are free.
-    The spring force is f = K dq_idx (the generalised force the spring carries; it acts on the joints
-    as -f); for a compliance block with rigid directions, f includes their reaction, and dq_idx = C f.
+    The spring force is f = K (dq_idx - s r) (the generalised force the spring carries; it acts on the
+    joints as -f); for a compliance block with rigid directions, f includes their reaction, and
+    dq_idx = C f + s r. ``gravity_rest`` r (k,) (default 0): a rest deflection of the spring that gravity
+    causes and that scales with it (s = the gravity factor of the load case, e.g. the self-weight sag of a
+    body that the model keeps rigid); it must lie in the block's compliant directions.
     """
 
     idx: tuple[int, ...]
     matrix: np.ndarray
     kind: Literal["compliance", "stiffness"] = "compliance"
     name: str = ""
+    gravity_rest: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         m = np.atleast_2d(np.asarray(self.matrix, dtype=float))
@@ -78,6 +82,14 @@ class SpringBlock:
             raise InputError(f"spring {self.name!r}: kind is 'compliance' or 'stiffness', not {self.kind!r}")
         object.__setattr__(self, "matrix", 0.5 * (m + m.T))
         object.__setattr__(self, "idx", tuple(int(i) for i in self.idx))
+        if self.gravity_rest is not None:
+            r = np.asarray(self.gravity_rest, dtype=float).reshape(-1)
+            if r.shape != (k,) or not np.all(np.isfinite(r)):
+                raise InputError(f"spring {self.name!r}: gravity_rest must be {k} finite numbers")
+            _, Rb = self.split()
+            if Rb.shape[0] and np.abs(Rb @ r).max() > 1e-12 * max(np.abs(r).max(), np.finfo(float).tiny):
+                raise InputError(f"spring {self.name!r}: gravity_rest moves a rigid direction of the block")
+            object.__setattr__(self, "gravity_rest", r)
 
     def split(self, rtol: float = 1e-12) -> tuple[np.ndarray, np.ndarray]:
         """(K_b, R_b): the block stiffness (k, k) and its rigid rows (r, k) (R_b dq_idx = 0).
@@ -105,6 +117,14 @@ class Springs:
             if seen & set(b.idx) or len(set(b.idx)) != len(b.idx):
                 raise InputError(f"spring {b.name!r}: velocity indices {b.idx} overlap another block")
             seen |= set(b.idx)
+
+    def gravity_rest(self, nv: int) -> np.ndarray:
+        """(nv,) the blocks' gravity rest deflections (:class:`SpringBlock`) as one joint-space vector."""
+        r = np.zeros(nv)
+        for b in self.blocks:
+            if b.gravity_rest is not None:
+                r[list(b.idx)] += b.gravity_rest
+        return r
 
     def check(self, nv: int) -> None:
         for b in self.blocks:
@@ -206,7 +226,8 @@ class StaticsSolution:
     dq: np.ndarray  # (nv,) joint deflections (tangent space at q0)
     lam: np.ndarray  # (nc,) closure-row multipliers (Jc^T lam = tau - K dq), closures first, rigid rows last
     twist: np.ndarray  # (6,) [dp; dtheta] of the frame, LOCAL_WORLD_ALIGNED
-    spring_forces: dict[str, np.ndarray]  # block name -> (k,) f = K dq_idx (+ rigid reactions)
+    spring_forces: dict[str, np.ndarray]  # block name -> (k,) f = K (dq_idx - s r) (+ rigid reactions)
+    rest_scale: float = 0.0  # s: the factor of the springs' gravity rest deflections r in this solution
 
     def strain_energy(self, springs: Springs) -> float:
         """1/2 sum_b f_b^T C_b f_b (compliance blocks) + 1/2 sum_b dq_b^T K_b dq_b (stiffness blocks)."""
@@ -217,7 +238,7 @@ class StaticsSolution:
                 f = self.spring_forces[name]
                 e += 0.5 * f @ b.matrix @ f
             else:
-                d = self.dq[list(b.idx)]
+                d = self.dq[list(b.idx)] - (0.0 if b.gravity_rest is None else self.rest_scale * b.gravity_rest)
                 e += 0.5 * d @ b.matrix @ d
         return float(e)
 
@@ -239,15 +260,21 @@ class LinearStatics:
     _splits: tuple = field(default=(), repr=False)  # SpringBlock.split() of each block
     data: Any = field(default=None, repr=False)  # the pin.Data it was prepared with (reused for the loads)
 
-    def solve(self, tau: np.ndarray) -> StaticsSolution:
-        """The deflection under the generalised load tau (nv,)."""
+    def solve(self, tau: np.ndarray, rest_scale: float = 0.0) -> StaticsSolution:
+        """The deflection under the generalised load tau (nv,) with the springs' gravity rest deflections r
+        scaled by ``rest_scale`` s: K (dq - s r) = tau on ker Jc (the rest acts as the load s K r)."""
         tau = np.asarray(tau, dtype=float)
-        y = cho_solve(self._chol, self.Z.T @ tau)
+        s = float(rest_scale)
+        r = self.springs.gravity_rest(self.model.nv) if s else np.zeros(self.model.nv)
+        t = tau + s * (self.K @ r)
+        y = cho_solve(self._chol, self.Z.T @ t)
         dq = self.Z @ y
-        lam = np.linalg.lstsq(self.Jc.T, tau - self.K @ dq, rcond=None)[0] if self.Jc.shape[0] else np.zeros(0)
-        return StaticsSolution(dq=dq, lam=lam, twist=self.Jf @ dq, spring_forces=self._spring_forces(dq, lam))
+        lam = np.linalg.lstsq(self.Jc.T, t - self.K @ dq, rcond=None)[0] if self.Jc.shape[0] else np.zeros(0)
+        return StaticsSolution(dq=dq, lam=lam, twist=self.Jf @ dq, spring_forces=self._spring_forces(dq - s * r, lam),
+                               rest_scale=s)
 
     def _spring_forces(self, dq: np.ndarray, lam: np.ndarray) -> dict[str, np.ndarray]:
+        """f = K_b dq_b of each block (dq: the elastic part, rest removed) plus the rigid rows' reactions."""
         out = {}
         row = self.n_closure_rows
         splits = self._splits or tuple(b.split() for b in self.springs.blocks)
@@ -285,8 +312,9 @@ class LinearStatics:
     def contributions(self, sol: StaticsSolution, units: list[StaticsSolution] | None = None) -> dict[str, np.ndarray]:
         """block name -> (6,) its share of the twist, by the unit-load method (virtual work).
 
-        twist_i = e_i^T J_f dq = dq_i^T K dq = sum_b f_i,b^T C_b f_b (compliance blocks; dq_i,b^T K_b dq_b for
-        stiffness blocks), dq_i the response to the unit wrench e_i; the shares sum to the twist exactly.
+        twist_i = e_i^T J_f dq = dq_i^T K dq = sum_b f_i,b^T (C_b f_b + s r_b) (compliance blocks;
+        dq_i,b^T K_b dq_b for stiffness blocks), dq_i the response to the unit wrench e_i, s r_b the block's
+        scaled gravity rest deflection; the shares sum to the twist exactly.
         """
         units = self.unit_solutions() if units is None else units
         out = {}
@@ -294,7 +322,11 @@ class LinearStatics:
             name = b.name or f"block{i}"
             if b.kind == "compliance":
                 f = sol.spring_forces[name]
-                out[name] = np.array([u.spring_forces[name] @ b.matrix @ f for u in units])
+                if sol.rest_scale and b.gravity_rest is not None:
+                    f = b.matrix @ f + sol.rest_scale * b.gravity_rest  # the block's deflection C f + s r
+                    out[name] = np.array([u.spring_forces[name] @ f for u in units])
+                else:
+                    out[name] = np.array([u.spring_forces[name] @ b.matrix @ f for u in units])
             else:
                 ix = list(b.idx)
                 out[name] = np.array([u.dq[ix] @ b.matrix @ sol.dq[ix] for u in units])
@@ -307,7 +339,7 @@ class LinearStatics:
             tau += self.gravity_load(float(gravity))
         if wrench is not None:
             tau += self.wrench_load(wrench)
-        return self.solve(tau)
+        return self.solve(tau, float(gravity))
 
 
 def prepare(model: pin.Model, q0: np.ndarray, constraints: Sequence[Any], springs: Springs, frame: int | str,
@@ -476,8 +508,9 @@ def nonlinear_statics(model: pin.Model, q0: np.ndarray, constraints: Sequence[An
                       tol: float = 1e-10, max_iter: int = 30, fd_step: float = 1e-7) -> NonlinearSolution:
     """Equilibrium on the full geometry by load stepping with Newton.
 
-    Unknowns q, lam. Residuals: F = K (q ⊖ q0) + s g(q) - s J_f(q)^T w + Jc(q)^T lam = 0 (springs at rest
-    at q0, dead loads: gravity and a world-fixed wrench at the moving frame origin), r(q) = 0 (closures)
+    Unknowns q, lam. Residuals: F = K (q ⊖ q0 - s_g r) + s_g g(q) - s J_f(q)^T w + Jc(q)^T lam = 0 (springs at
+    rest at q0 plus their gravity rest deflections r scaled like gravity, s_g = gravity s; dead loads: gravity
+    and a world-fixed wrench at the moving frame origin), r(q) = 0 (closures)
     and R (q ⊖ q0) = 0 (rigid spring directions), for s = 1/steps, ..., 1. The tangent dF/dq is K plus
     a central finite difference of the load and constraint-force terms (the geometric stiffness).
     Converged when the Newton step is below ``tol`` times the load step's first; a load step that does not
@@ -490,6 +523,7 @@ def nonlinear_statics(model: pin.Model, q0: np.ndarray, constraints: Sequence[An
     fid = frame_id(model, frame)
     data = model.createData()
     K, R = springs.assemble(model.nv)
+    rest = springs.gravity_rest(model.nv)
     w = np.zeros(6) if wrench is None else np.asarray(wrench, dtype=float)
     nv = model.nv
 
@@ -504,7 +538,7 @@ def nonlinear_statics(model: pin.Model, q0: np.ndarray, constraints: Sequence[An
         for it in range(max_iter):
             dqv = np.array(pin.difference(model, q0, q))
             G, Jc, _ = _nl_terms(model, data, q, lam, sg, sw, w, R, constraints, fid)
-            F = K @ dqv + G
+            F = K @ (dqv - sg * rest) + G
             r = np.concatenate([closure_residual(model, data, q, constraints), R @ dqv])
             res = max(np.abs(F).max(initial=0.0), np.abs(r).max(initial=0.0))
             H = K.copy()
@@ -532,7 +566,7 @@ def nonlinear_statics(model: pin.Model, q0: np.ndarray, constraints: Sequence[An
     dqv = np.array(pin.difference(model, q0, q))
     G = _nl_terms(model, data, q, lam, gravity, 1.0, w, R, constraints, fid)[0]
     r = np.concatenate([closure_residual(model, data, q, constraints), R @ dqv])
-    res = max(np.abs(K @ dqv + G).max(initial=0.0), np.abs(r).max(initial=0.0))
+    res = max(np.abs(K @ (dqv - gravity * rest) + G).max(initial=0.0), np.abs(r).max(initial=0.0))
     return NonlinearSolution(q=q, dq=dqv, lam=lam, twist=_frame_displacement(model, q0, q, fid), iterations=total,
                              residual=float(res), step_iterations=tuple(per_step))
 

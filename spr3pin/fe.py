@@ -56,6 +56,7 @@ import numpy as np
 
 from .errors import InputError, Spr3pinError
 from .kinematics import Kinematics, inverse_kinematics
+from .limbbody import lbody_split
 from .paper import (
     Y_HAT,
     Deflection,
@@ -365,6 +366,7 @@ def build_model(params: Params, pose: object, options: FEOptions = FEOptions()) 
         raise InputError(f"a limb ({q.max():.4f} m) is longer than the limb body 2 l_L = {L} m")
     cyy_lb, cyz_lb = lbody_compliance(params, kin.q)
     cyy_lb, cyz_lb = cyy_lb[0], cyz_lb[0]
+    split = lbody_split(params, kin.q)[0][0]  # (3, 2, 2) [[a, c], [c, b]] per limb
     czz_p = p_joint_axial(params, kin.q)[0]
     lin_values = [c.c_y5y5_rjoint, c.c_z5z5_rjoint, c.c_y4y4_pjoint, c.c_z4z4_lbody, *cyy_lb, *czz_p,
                   *np.linalg.eigvalsh(np.asarray(c.s_joint)).ravel()]
@@ -418,9 +420,8 @@ def build_model(params: Params, pose: object, options: FEOptions = FEOptions()) 
         # P joint (Eq. 32 axially, c_y4y4,P laterally; x4 immaterial)
         a = b = 0.0
         use_coupling = options.lbody_coupling and cyz_lb[i] != 0.0
-        if use_coupling:
-            b = 0.5 * c.c_z4z4_lbody
-            a = 2.0 * cyz_lb[i] ** 2 / b
+        if use_coupling:  # the split shared with the component route
+            a, b = float(split[i, 0, 0]), float(split[i, 1, 1])
         Cp = np.diag([lin_c(c.c_y4y4_pjoint), lin_c(c.c_y4y4_pjoint), lin_c(czz_p[i])])
         # beam nodes
         xs = np.unique(np.concatenate([np.linspace(0.0, q[i], options.n_span + 1), np.linspace(q[i], L, options.n_overhang + 1)]))

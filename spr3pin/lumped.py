@@ -149,14 +149,17 @@ def pose_model(params: Params, kin: Kinematics, idx: int = 0, aux_mass: float = 
     k = kin.take(idx)
     q0 = pm.assemble(m, k.r[0], seeds(lm, k)[0])
     parts = {g: b[0] for g, b in spring_blocks(params, k).items()}  # group -> (3, 2, 2)
-    blocks, groups = [], {}
+    rests = selfweight.lumped_blocks(params, k, 0)
+    blocks, groups, rest_groups = [], {}, {}
     for i in range(3):
         name = f"lumped/limb{i + 1}"
         groups[name] = {g: parts[g][i] for g in GROUPS}
-        blocks.append(cp.SpringBlock(lm.spring_idx[2 * i:2 * i + 2], sum(groups[name].values()), "compliance", name))
+        rest_groups[name] = rests[i][1]
+        blocks.append(cp.SpringBlock(lm.spring_idx[2 * i:2 * i + 2], sum(groups[name].values()), "compliance", name,
+                                     rests[i][0]))
     return PoseSpringModel(model=m.model, q0=q0, constraints=m.constraints, springs=cp.Springs(tuple(blocks)),
                            block_groups=groups, platform_joint=m.model.getJointId(urdf.joint_name(1, "r")),
-                           lumped_idx=list(lm.spring_idx), frame=urdf.TOOL_FRAME)
+                           lumped_idx=list(lm.spring_idx), frame=urdf.TOOL_FRAME, rest_groups=rest_groups)
 
 
 def deflect(params: Params, poses: object = None, wrench: object = None, *, kin: Kinematics | None = None,

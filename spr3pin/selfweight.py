@@ -167,3 +167,15 @@ def rest_offset(params: Params, kin: Kinematics) -> dict[str, np.ndarray]:
     ``-sag`` (``readings.rho2_sign = "minus"``); the ``"printed"`` reading takes Eq. (34)'s printed sign."""
     sign = -1.0 if params.readings.rho2_sign == "minus" else 1.0
     return {g: sign * v for g, v in sag(params, kin).items()}
+
+
+def lumped_blocks(params: Params, kin: Kinematics, idx: int) -> list[tuple[np.ndarray, dict[str, np.ndarray]]]:
+    """Per limb of pose ``idx``: the gravity rest deflection (2,) of the lumped block on (P joint, y4 joint)
+    (:func:`rest_offset` on y4, none on the actuator) and its split {group: (2,)} (the
+    ``gravity_rest`` of :class:`spr3pin.compliance.SpringBlock`)."""
+    rest = rest_offset(params, kin.take(idx))
+    out = []
+    for i in range(3):
+        parts = {g: np.array([0.0, v[0, i]]) for g, v in rest.items()}
+        out.append((sum(parts.values()), parts))
+    return out

@@ -21,13 +21,14 @@ Springs (``kind``):
 * ``"component"``: a spring at each component in its own frame: the S joint's three revolutes, each with
   three virtual prismatic joints along the axes of {R_j,i} and the 3x3 compliance of Tables 3-4; the P
   joint's lead screw, nut, bearing and motor on the actuated joint (Eq. 32) and c_y4y4,P on a virtual
-  prismatic along y_4; the limb body's axial c_z4z4,L_body (virtual prismatic along z_4); the limb body as
-  a beam of N rigid pieces joined by bending revolutes about n_i at (k - 1/2) q / N from A with stiffness
-  EI / (q / N), EI = q^3 / (3 c_y4y4,L_body(q)), carrying the limb mass spread uniformly over [0, 2 l_L]
-  from A (offset t along n_i; the part beyond B rides on the B-end piece); the R joint's linear y_5, z_5
-  and angular x_5 compliances (virtual joints at A_i). Not modelled: the coupling c_y4z4,L_body (a straight
-  beam has none) and the beam's bending about s_5 (in series with the free R joint: it moves no platform
-  point to first order).
+  prismatic along y_4; Table 2's limb body as a coupled spring [[a, c], [c, b]] at B on virtual prismatics
+  along y_4 and z_4 plus a straight beam (the split of :func:`spr3pin.limbbody.lbody_split`, the FE
+  model's): N rigid pieces joined at (k - 1/2) q / N from A by a bending revolute about n_i of stiffness
+  EI / (q / N), EI = q^3 / (3 (c_y4y4,L_body(q) - a)), and an axial prismatic of compliance
+  (q / N) (c_z4z4,L_body - b) / q, carrying the limb mass spread uniformly over [0, 2 l_L] from A (offset t
+  along n_i; the part beyond B rides on the B-end piece); the R joint's linear y_5, z_5 and angular x_5
+  compliances (virtual joints at A_i). Not modelled: the beam's bending about s_5 and the P joint's x_4
+  spring (the limb is pinned about s_5 at A and B: they move no platform point to first order).
 
 The self-weight term of the component route comes out of Pinocchio's gravity on the beam pieces; no rho''
 formula is used.
@@ -42,9 +43,11 @@ import numpy as np
 import pinocchio as pin
 
 from . import compliance as cp
+from . import selfweight
 from .errors import InputError
 from .kinematics import Kinematics, inverse_kinematics
-from .paper import GROUPS, PARTS, TwistSums, _as_wrench, joint_compliance, lbody_compliance, p_joint_axial, s_joint_frames
+from .limbbody import lbody_split
+from .paper import GROUPS, PARTS, TwistSums, _as_wrench, joint_compliance, p_joint_axial, s_joint_frames
 from .params import Params
 
 SpringKind = Literal["lumped", "component"]
@@ -65,6 +68,7 @@ class PoseSpringModel:
     lumped_idx: list[int]  # velocity indices of [P joint, y_4 joint] of each limb (6)
     frame: str = "P"
     data: pin.Data | None = None  # a Data of the model to reuse (creating one costs ~10-30 ms at nv ~ 120)
+    rest_groups: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # block -> group -> its part of the gravity rest
 
 
 class _Chain:
@@ -108,15 +112,21 @@ def build(params: Params, kin: Kinematics, idx: int = 0, kind: SpringKind = "lum
     B, A = kin.b, kin.A[idx]
     n, s4 = kin.n[idx], kin.s4[idx]
     F4 = kin.frame4[idx]
-    cyy_lb = lbody_compliance(params, kin.q)[0][idx]
+    coup, beam_yy, beam_zz, _ = (v[idx] for v in lbody_split(params, kin.q))  # the limb body: beam + spring at B
     blocks: list[cp.SpringBlock] = []
     groups: dict[str, dict[str, np.ndarray]] = {}
     lumped_idx: list[int] = []
     ends: list[tuple[int, pin.SE3]] = []
 
-    def spring(name: str, vidx: list[int], C: np.ndarray, parts: dict[str, np.ndarray]) -> None:
-        blocks.append(cp.SpringBlock(tuple(vidx), C, "compliance", name))
+    rest_groups: dict[str, dict[str, np.ndarray]] = {}
+    rests = selfweight.lumped_blocks(params, kin, idx) if kind == "lumped" else None
+
+    def spring(name: str, vidx: list[int], C: np.ndarray, parts: dict[str, np.ndarray],
+               rest: tuple[np.ndarray, dict[str, np.ndarray]] | None = None) -> None:
+        blocks.append(cp.SpringBlock(tuple(vidx), C, "compliance", name, None if rest is None else rest[0]))
         groups[name] = parts
+        if rest is not None:
+            rest_groups[name] = rest[1]
 
     for i in range(3):
         ch = _Chain(model)
@@ -139,17 +149,18 @@ def build(params: Params, kin: Kinematics, idx: int = 0, kind: SpringKind = "lum
         lumped_idx += [vp, vy]
         if kind == "lumped":
             parts = {g: np.array([[jc[g].caa[idx, i], jc[g].cac[idx, i]], [jc[g].cac[idx, i], jc[g].ccc[idx, i]]]) for g in GROUPS}
-            spring(f"lumped/limb{i + 1}", [vp, vy], sum(parts.values()), parts)
+            spring(f"lumped/limb{i + 1}", [vp, vy], sum(parts.values()), parts, rests[i])  # + the limb's self-weight sag
             ch.mass(m.m_L, A[i] - m.l_L * s4[i] + m.t * n[i])  # the rigid limb, its mass at G_i (Eq. 9)
         else:
             cz = np.array([[p_joint_axial(params, q[i])]])
             spring(f"p_joint/limb{i + 1}/axial", [vp], cz, {"p_joint": cz})
             cy = np.array([[c.c_y4y4_pjoint]])
             spring(f"p_joint/limb{i + 1}/lateral", [vy], cy, {"p_joint": cy})
+            ch.add(pin.JointModelPY(), F4[i], B[i], f"limb{i + 1}_body_y")
+            vby = ch.v()
             ch.add(pin.JointModelPZ(), F4[i], B[i], f"limb{i + 1}_body_axial")
-            ca = np.array([[c.c_z4z4_lbody]])
-            spring(f"limb_body/limb{i + 1}/axial", [ch.v()], ca, {"limb_body": ca})
-            _beam(ch, spring, params, i, q[i], A[i], n[i], s4[i], F4[i], cyy_lb[i], segments)
+            spring(f"limb_body/limb{i + 1}/coupling", [vby, ch.v()], coup[i], {"limb_body": coup[i]})
+            _beam(ch, spring, params, i, q[i], A[i], n[i], s4[i], F4[i], beam_yy[i], beam_zz[i], segments)
             for ax, cc, grp in (("y", c.c_y5y5_rjoint, "y5"), ("z", c.c_z5z5_rjoint, "z5")):
                 ch.add(_AXES[ax][0](), F4[i], A[i], f"limb{i + 1}_R_t{ax}")
                 spring(f"r_joint/limb{i + 1}/{grp}", [ch.v()], np.array([[cc]]), {"r_joint": np.array([[cc]])})
@@ -172,13 +183,15 @@ def build(params: Params, kin: Kinematics, idx: int = 0, kind: SpringKind = "lum
         anchor = pin.SE3(F4[i], A[i])
         cons.append(pin.FrameAnchorConstraintModel(model, ji, Mi.inverse() * anchor, j1, M1.inverse() * anchor))
     return PoseSpringModel(model=model, q0=pin.neutral(model), constraints=cons, springs=cp.Springs(tuple(blocks)),
-                     block_groups=groups, platform_joint=platform_joint, lumped_idx=lumped_idx)
+                     block_groups=groups, platform_joint=platform_joint, lumped_idx=lumped_idx, rest_groups=rest_groups)
 
 
 def _beam(ch: _Chain, spring, params: Params, i: int, q: float, A: np.ndarray, n: np.ndarray, s4: np.ndarray,
-          F4: np.ndarray, c_yy: float, segments: int) -> None:
-    """The limb body from B to A: N bending revolutes about n at xi_k = (k - 1/2) q/N from A, stiffness
-    EI/(q/N), EI = q^3/(3 c_y4y4,L_body); mass m_L uniform over [0, 2 l_L] from A (offset t n)."""
+          F4: np.ndarray, c_yy: float, c_zz: float, segments: int) -> None:
+    """The limb body from B to A: at xi_k = (k - 1/2) q/N from A a bending revolute about n, stiffness
+    EI/(q/N), EI = q^3/(3 c_yy), and an axial prismatic along s4, compliance (q/N) c_zz / q (c_yy, c_zz: the
+    beam's tip compliances, :func:`spr3pin.limbbody.lbody_split`); mass m_L uniform over [0, 2 l_L] from A
+    (offset t n)."""
     m = params.mass
     L = 2.0 * m.l_L
     rho = m.m_L / L
@@ -195,6 +208,9 @@ def _beam(ch: _Chain, spring, params: Params, i: int, q: float, A: np.ndarray, n
         ch.add(pin.JointModelRX(), F4, A - x * s4, f"limb{i + 1}_bend{k + 1}")
         cb = np.array([[h / EI]])
         spring(f"limb_body/limb{i + 1}/bend{k + 1}", [ch.v()], cb, {"limb_body": cb})
+        ch.add(pin.JointModelPZ(), F4, A - x * s4, f"limb{i + 1}_axial{k + 1}")
+        cz = np.array([[h * c_zz / q]])
+        spring(f"limb_body/limb{i + 1}/axial{k + 1}", [ch.v()], cz, {"limb_body": cz})
         nxt = xi[k + 1] if k + 1 < len(xi) else 0.0
         piece(nxt, x)
 
@@ -255,7 +271,7 @@ def pose_statics(sm: PoseSpringModel, wrench: np.ndarray) -> dict:
         "external": ls.solve(ls.wrench_load(wrench)),
         "gravity_platform": ls.solve(-g_p),
         "gravity_limbs_lumped": ls.solve(ls.wrench_load(w_gl)),
-        "gravity_limbs": ls.solve(tau_gl),
+        "gravity_limbs": ls.solve(tau_gl, rest_scale=1.0),  # with the springs' gravity rest deflections
     }
     shares = {k: ls.contributions(s, units) for k, s in sols.items()}
     parts = {k: sols[k].twist for k in ("external", "gravity_platform", "gravity_limbs_lumped")}
@@ -272,7 +288,8 @@ def pose_statics(sm: PoseSpringModel, wrench: np.ndarray) -> dict:
             for p, s in (("external", sols["external"]), ("gravity_platform", sols["gravity_platform"]),
                          ("gravity_limbs_lumped", sols["gravity_limbs_lumped"])):
                 group_parts[g][p] += np.array([f @ Cg @ s.spring_forces[name] for f in fu])
-            full = np.array([f @ Cg @ sols["gravity_limbs"].spring_forces[name] for f in fu])
+            rg = sm.rest_groups.get(name, {}).get(g)
+            full = np.array([f @ (Cg @ sols["gravity_limbs"].spring_forces[name] + (0.0 if rg is None else rg)) for f in fu])
             lump = np.array([f @ Cg @ sols["gravity_limbs_lumped"].spring_forces[name] for f in fu])
             group_parts[g]["gravity_limbs_distributed"] += full - lump
     return {"compliance": ls.compliance, "parts": parts, "wrench_limbs": w_gl, "group_parts": group_parts,

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from spr3pin import component, paper, springs
+from spr3pin.crosscheck import random_workspace_poses
 from spr3pin.kinematics import inverse_kinematics
 from spr3pin.params import paper_params
 
@@ -16,12 +17,12 @@ POSES = np.array([[0.0, -0.2, 1.42], [0.5, -0.1, 1.35], [-0.3, -0.4, 1.5]])
 
 @pytest.mark.parametrize("reading, segments", [("settled", 4), ("r4", 2)])
 def test_urdf_component_route_equals_the_in_code_one(reading: str, segments: int) -> None:
-    """Every output (C, all parts incl. the self-weight $t,GL'', group and spring shares) to 1e-10 relative;
+    """The per-pose URDF (the oracle) against the per-pose model built in code: every output (C, all parts incl. the self-weight $t,GL'', group and spring shares) to 1e-10 relative;
     the URDF's 12-digit numbers set the level (measured ~2e-11)."""
     p = paper_params().replace(readings__s_joint_frames=reading)
     kin = inverse_kinematics(p, POSES)
     w = paper.CUTTING_WRENCH
-    e = component.deflect(p, POSES, w, segments=segments, kin=kin)
+    e = component.oracle_deflect(p, POSES, w, segments=segments, kin=kin)
     o = springs.in_code_deflect(p, POSES, w, springs="component", segments=segments, kin=kin)
     assert rel(e.compliance, o.compliance) < 1e-10
     assert rel(e.wrench_limbs, o.wrench_limbs) < 1e-10
@@ -48,5 +49,63 @@ def test_model_is_the_urdf_tree_with_massless_spring_links() -> None:
     data = m.createData()
     assert np.abs(cp.closure_residual(m, data, sm.q0, sm.constraints)).max() < 1e-12
     names = {m.names[j] for j in range(1, m.njoints)}
-    assert {"limb2_S3_tz", "limb3_bend3", "limb1_R_rx", "limb1_body_axial", "limb2_y4"} <= names
-    assert len(sm.springs.blocks) == 3 * (3 + 2 + 1 + 3 + 3)
+    assert {"limb2_S3_tz", "limb3_bend3", "limb3_axial3", "limb1_R_rx", "limb1_body_axial", "limb1_body_y",
+            "limb2_y4"} <= names
+    assert len(sm.springs.blocks) == 3 * (3 + 2 + 1 + 2 * 3 + 3)
+
+
+@pytest.mark.parametrize("reading, segments", [("settled", 20), ("r4", 3), ("settled", 1)])
+def test_fast_route_equals_the_per_pose_urdf(reading: str, segments: int) -> None:
+    """The fast route (one model, beam set in place, statics batched over chunks) against the per-pose URDF
+    oracle: every output to 1e-10 relative (measured ~1e-11: the URDF's 12 digits), over more poses than
+    one chunk when N is small."""
+    p = paper_params().replace(readings__s_joint_frames=reading)
+    poses = POSES if segments > 1 else random_workspace_poses(p, component.CHUNK + 3, 4)
+    kin = inverse_kinematics(p, poses)
+    w = paper.CUTTING_WRENCH
+    e = component.deflect(p, poses, w, segments=segments, kin=kin)
+    o = component.oracle_deflect(p, poses, w, segments=segments, kin=kin)
+    assert rel(e.compliance, o.compliance) < 1e-10
+    assert rel(e.wrench_limbs, o.wrench_limbs) < 1e-10
+    assert set(e.spring_parts) == set(o.spring_parts) and e.left_out == o.left_out
+    for part in paper.PARTS:
+        scale = np.abs(o.parts[part]).max()
+        assert rel(e.parts[part], o.parts[part]) < 1e-10, part
+        for g in paper.GROUPS:
+            assert np.abs(e.group_parts[g][part] - o.group_parts[g][part]).max() < 1e-10 * scale, (g, part)
+        for b in o.spring_parts:
+            assert np.abs(e.spring_parts[b][part] - o.spring_parts[b][part]).max() < 1e-10 * scale, (b, part)
+
+
+def test_fast_model_is_the_urdf_of_the_pose() -> None:
+    """After set_pose the model's joint placements and inertias are those of the URDF written for that pose."""
+    p = paper_params()
+    kin = inverse_kinematics(p, POSES)
+    fm = component.fast_model(p, 5)
+    for k in range(len(POSES)):
+        component.set_pose(fm, p, kin.q[k])
+        ref = component.build(p, kin, k, 5).model
+        model = fm.robot.model
+        assert list(model.names) == list(ref.names)
+        for j in range(1, model.njoints):
+            assert np.abs(model.jointPlacements[j].homogeneous - ref.jointPlacements[j].homogeneous).max() < 1e-11
+            a, b = model.inertias[j], ref.inertias[j]
+            assert abs(a.mass - b.mass) < 1e-9 and np.abs(a.lever - b.lever).max() < 1e-11
+
+
+def test_component_lands_on_the_fe_model() -> None:
+    """Under gravity the component route (N = 20) equals the FE frame of spr3pin.fe (same components, the
+    limb body a continuous beam) on dy and dthx to within the beam's discretisation (measured <= 8e-6
+    relative over 200 poses by scripts/compare_routes.py; the issue asks <= 0.5 %); at three poses here."""
+    from spr3pin import fe
+
+    if not fe.fe_available():
+        pytest.skip("OpenSeesPy is not installed (pip install -e '.[fe]')")
+    p = paper_params()
+    e = component.deflect(p, POSES, None, segments=20)
+    for k, pose in enumerate(POSES):
+        f = fe.fe_deflect(p, pose)
+        for c in (1, 3):
+            assert abs(e.gravity[k, c] - f.gravity[c]) < 5e-5 * abs(f.gravity[c]), (k, c)
+        assert np.abs(e.gravity[k] - f.gravity).max() < 1e-4 * np.abs(f.gravity).max()
+        assert rel(e.compliance[k][None], fe.fe_compliance(p, pose)[None]) < 1e-4

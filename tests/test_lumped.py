@@ -25,15 +25,21 @@ def batch():
 
 
 def test_closed_form_over_200_poses_with_the_cutting_wrench() -> None:
-    """C, $t,E, $t,GP, $t,GL' to 1e-8 relative over 200 random workspace poses (the issue's cross-check)."""
+    """C, $t,E, $t,GP, $t,GL', $t,GL'' (the limbs' self-weight) and the total to 1e-8 relative over 200 random
+    workspace poses (the issue's cross-check), and the per-group split of every part."""
     p = paper_params()
     poses = random_poses(200, seed=11)
     kin = inverse_kinematics(p, poses)
     d = paper.deflect(p, poses, paper.CUTTING_WRENCH, kin=kin)
     e = lumped.deflect(p, poses, paper.CUTTING_WRENCH, kin=kin)
     assert rel(e.compliance, d.compliance) < 1e-8
-    for part in PARTS3:
+    for part in paper.PARTS:
         assert rel(e.parts[part], d.parts[part]) < 1e-8, part
+    assert rel(e.total, d.total) < 1e-8
+    dc = d.contributions()
+    for g in paper.GROUPS:
+        for part in paper.PARTS:
+            assert np.abs(e.group_parts[g][part] - dc[g][part]).max() < 1e-8 * np.abs(d.parts[part]).max(), (g, part)
 
 
 def test_agrees_with_the_in_code_route(batch) -> None:
@@ -43,7 +49,7 @@ def test_agrees_with_the_in_code_route(batch) -> None:
     o = springs.in_code_deflect(p, poses, w, springs="lumped", kin=kin)
     assert rel(e.compliance, o.compliance) < 1e-10
     assert rel(e.wrench_limbs, o.wrench_limbs) < 1e-10
-    for part in PARTS3:
+    for part in paper.PARTS:
         scale = np.abs(o.parts[part]).max()
         assert rel(e.parts[part], o.parts[part]) < 1e-10, part
         for g in paper.GROUPS:
@@ -51,8 +57,9 @@ def test_agrees_with_the_in_code_route(batch) -> None:
         assert set(e.spring_parts) == set(o.spring_parts)
         for b in o.spring_parts:
             assert np.abs(e.spring_parts[b][part] - o.spring_parts[b][part]).max() < 1e-10 * scale, (b, part)
-    # rigid limbs: no distributed self-weight effect in either route
-    assert np.abs(e.parts["gravity_limbs_distributed"]).max() < 1e-12 * np.abs(e.gravity).max()
+    # the self-weight term is there in both (the y4 springs' gravity rest deflection), and is said so
+    assert np.abs(e.parts["gravity_limbs_distributed"]).max() > 1e-2 * np.abs(e.gravity).max()
+    assert "axial_self_weight" in e.left_out
 
 
 def test_group_shares_sum_to_the_parts(batch) -> None:

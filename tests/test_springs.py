@@ -25,7 +25,8 @@ def rel(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def test_lumped_equals_closed_form_over_200_poses() -> None:
-    """The key cross-check: C, $t,E, $t,GP, $t,GL' agree to 1e-8 relative over 200 random poses."""
+    """The key cross-check: C and every twist part, the self-weight $t,GL'' included, agree to 1e-8
+    relative over 200 random poses."""
     p = paper_params()
     poses = random_poses(200)
     kin = inverse_kinematics(p, poses)
@@ -34,11 +35,10 @@ def test_lumped_equals_closed_form_over_200_poses() -> None:
     d = paper.deflect(p, poses, wE, kin=kin)
     e = springs.pinocchio_deflect(p, poses, wE, springs="lumped", kin=kin)
     assert rel(e.compliance, d.compliance) < 1e-8
-    for part in ("external", "gravity_platform", "gravity_limbs_lumped"):
+    for part in paper.PARTS:
         assert rel(e.parts[part], d.parts[part]) < 1e-8, part
+    assert rel(e.total, d.total) < 1e-8 and rel(e.gravity, d.gravity) < 1e-8
     assert rel(e.wrench_limbs, d.wrench["gravity_limbs"]) < 1e-8
-    # a rigid limb carries no distributed self-weight effect
-    assert np.abs(e.parts["gravity_limbs_distributed"]).max() < 1e-8 * np.abs(e.gravity).max()
     # the group split (unit-load method) equals the closed form's exact split, Fig. 12
     dc = d.contributions()
     for g in paper.GROUPS:
@@ -80,20 +80,26 @@ def test_component_converges_to_closed_form_without_the_unmodelled_coupling() ->
     assert errs[2] < 2e-3
 
 
-def test_component_limb_self_weight_matches_cantilever_formula() -> None:
-    """The limb-body share of $t,GL'' from Pinocchio's gravity on the beam pieces tends to J^-1 rho''_L
-    of the closed form (the settled uniform cantilever model, with the minus sign): same sign, 1/N^2."""
+def test_component_limb_self_weight_converges_with_the_sign_of_the_minus_reading() -> None:
+    """The limb-body share of $t,GL'' from Pinocchio's gravity on the beam pieces (bending and the axial sag
+    the paper neglects) converges as the beam is refined (midpoint hinges: 1/N^2, against N = 32), and its
+    rotation about x has the sign of the closed form's J^-1 rho''_L with the minus reading."""
     p = paper_params()
     kin = inverse_kinematics(p, CONF1)
     d = paper.deflect(p, CONF1, None, kin=kin)
     ref = d.contributions()["limb_body"]["gravity_limbs_distributed"][0]
+
+    def share(n: int) -> np.ndarray:
+        e = springs.pinocchio_deflect(p, CONF1, None, springs="component", segments=n, kin=kin)
+        return e.group_parts["limb_body"]["gravity_limbs_distributed"][0]
+
+    fine = share(32)
     errs = []
     for n in (2, 4, 8):
-        e = springs.pinocchio_deflect(p, CONF1, None, springs="component", segments=n, kin=kin)
-        got = e.group_parts["limb_body"]["gravity_limbs_distributed"][0]
+        got = share(n)
         assert got[3] * ref[3] > 0  # the sign settled in paper-notes ("minus")
-        errs.append(np.abs(got - ref).max() / np.abs(ref).max())
-    assert errs[0] > errs[1] > errs[2] and errs[2] < 5e-3
+        errs.append(np.abs(got - fine).max() / np.abs(fine).max())
+    assert errs[0] > errs[1] > errs[2] and errs[1] / errs[2] == pytest.approx(4.0, rel=0.3)
 
 
 def test_component_parts_add_up() -> None:
@@ -155,7 +161,7 @@ def test_nonlinear_lumped_gap_grows_linearly_with_the_load() -> None:
     """Lumped URDF springs, configuration (1), gravity only. The linearisation error of the twist is second
     order in the load, so the relative gap max|t_nl - t_lin| / max|t_lin| is first order: gap(x10) / gap(x1)
     = 10 up to the next order, whose relative size is the gap itself (7e-4 at x10): measured 10.003, so
-    [9.9, 10.1] is 30 times that deviation. At x1 the gap is 6.971e-5 (scripts/compare_routes.py,
+    [9.9, 10.1] is 30 times that deviation. At x1 the gap is 7.479e-5 (scripts/compare_routes.py,
     docs/compliance_tables.md); Newton stops at a step 1e-10 of the first (force residual ~1e-12 N against
     forces of ~1e3 N) and the load stepping does not move the solution (conservative loads; checked below to
     1e-12), so the computed gap is reproducible to ~1e-6 relative: the 1e-3 band is round-off headroom only."""
@@ -167,7 +173,7 @@ def test_nonlinear_lumped_gap_grows_linearly_with_the_load() -> None:
     for r, s in ((x1, 1.0), (x10, 10.0)):
         assert r.residual < 1e-10 * s  # N and N m (measured 5e-13 x s)
         np.testing.assert_allclose(r.difference, r.twist - r.linear)
-    assert x1.relative_gap == pytest.approx(6.971e-5, rel=1e-3)
+    assert x1.relative_gap == pytest.approx(7.479e-5, rel=1e-3)
     assert 9.9 < x10.relative_gap / x1.relative_gap < 10.1
     # the linear twist of the same model is the batched lumped route's total (gravity x1)
     e = springs.pinocchio_deflect(p, CONF1, None, springs="lumped")
@@ -179,7 +185,8 @@ def test_nonlinear_equilibrium_is_balanced_and_independent_of_the_load_steps() -
     """Gravity x1 and 10 x the cutting wrench: the equilibrium does not depend on the number of load steps
     (dead loads and springs are conservative), the closures hold, and the held-joint forces that balance
     gravity and the wrench at the equilibrium configuration (spr3pin.model.static_equilibrium, another solver
-    on the same URDF model) are the spring forces -K (q ⊖ q0) on the actuated and y_4 joints."""
+    on the same URDF model) are the spring forces -K (q ⊖ q0 - r) on the actuated and y_4 joints (r: the
+    y_4 springs' gravity rest deflection, the limbs' self-weight sag)."""
     from spr3pin import lumped
     from spr3pin import model as pm
 
@@ -194,7 +201,7 @@ def test_nonlinear_equilibrium_is_balanced_and_independent_of_the_load_steps() -
     eq = pm.static_equilibrium(m, three.q, w)
     sm = lumped.pose_model(p, inverse_kinematics(p, CONF1))
     K, _ = sm.springs.assemble(m.nv)
-    f = K @ np.array(pin.difference(m.model, three.q0, three.q))
+    f = K @ (np.array(pin.difference(m.model, three.q0, three.q)) - sm.springs.gravity_rest(m.nv))
     held = np.concatenate([eq.actuator_forces, eq.virtual_forces])
     np.testing.assert_allclose(held, -f[m.held], rtol=0, atol=1e-9 * np.abs(held).max())
     assert three.relative_gap > 0 and np.abs(three.difference).max() < 1e-3 * np.abs(three.linear).max()
@@ -221,13 +228,15 @@ def test_nonlinear_urdf_models_equal_the_in_code_models(pose: list[float]) -> No
 
 def test_nonlinear_component_gap_is_first_order_too() -> None:
     """Component springs (N = 2), configuration (1), gravity only: gap(x10) / gap(x1) = 10 to the next order
-    (measured 9.992), and the linear twist of the same model is the component route's total."""
+    (measured 9.992), and the linear twist of the same model is the component route's total (to 1e-10: the
+    route's model is loaded once and updated in place, the non-linear one is the URDF written for the pose,
+    whose 12-digit numbers differ from it by ~1e-12)."""
     p = paper_params()
     x1 = springs.nonlinear_deflect(p, CONF1, None, springs="component", segments=2, gravity_scale=1.0, steps=1)
     x10 = springs.nonlinear_deflect(p, CONF1, None, springs="component", segments=2, gravity_scale=10.0, steps=2)
     assert 9.9 < x10.relative_gap / x1.relative_gap < 10.1 and x1.residual < 1e-10
     e = springs.pinocchio_deflect(p, CONF1, None, springs="component", segments=2)
-    np.testing.assert_allclose(x1.linear, e.total[0], rtol=0, atol=1e-12 * np.abs(e.total[0]).max())
+    np.testing.assert_allclose(x1.linear, e.total[0], rtol=0, atol=1e-10 * np.abs(e.total[0]).max())
 
 
 @pytest.mark.parametrize("kw, fragment", [
