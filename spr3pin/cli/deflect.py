@@ -107,6 +107,7 @@ def deflection_record(params, pose, wrench, route: str = "paper", springs: str =
     }
     if route == "pinocchio":
         rec["springs"] = springs
+        rec["left_out"] = dict(d.left_out)  # what this route leaves out by design, in words
         if springs == "component":
             rec["segments"] = segments
     if nonlinear:
@@ -133,6 +134,8 @@ def run(args: argparse.Namespace) -> int:
     lines.append(f"  {'twist [mm, 1e-4 rad]':<28s}" + "".join(f"{c:>12s}" for c in ("dx", "dy", "dz", "dthx", "dthy", "dthz")))
     for k in TWIST_KEYS:
         lines.append(f"  {k:<28s}" + "".join(f"{v:>12.5g}" for v in rec["twist"][k] * PAPER_SCALE))
+    for name, words in rec.get("left_out", {}).items():
+        lines.append(f"left out by design: {name}: {words}")
     if "nonlinear" in rec:
         nl = rec["nonlinear"]
         lines.append(f"non-linear equilibrium (gravity x{nl['gravity_scale']:g}, {nl['load_steps']} load steps, "

@@ -12,8 +12,9 @@ from .closedform import CUTTING_WRENCH, deflect
 #: Quantities compared (the compliance matrix and the twist parts of Eqs. 21-22).
 QUANTITIES: tuple[str, ...] = ("compliance", "external", "gravity_platform", "gravity_limbs_lumped",
                                "gravity_limbs_distributed", "gravity", "total")
-#: Those the lumped route must reproduce to round-off (the paper's $t,GL'' is a formula it does not model).
-CHECKED: tuple[str, ...] = ("compliance", "external", "gravity_platform", "gravity_limbs_lumped")
+#: Those the lumped route must reproduce to round-off: all of them ($t,GL'' from the self-weight sag of the
+#: limbs on Pinocchio cantilever chains, spr3pin.spr3.routes.selfweight).
+CHECKED: tuple[str, ...] = QUANTITIES
 LUMPED_TOL = 1e-8
 
 
@@ -23,6 +24,14 @@ def relative_difference(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     num, den = np.abs(a2 - b2).max(axis=1), np.abs(b2).max(axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(den > 0, num / den, np.where(num > 0, np.inf, 0.0))
+
+
+def left_out(springs: str) -> dict[str, str]:
+    """What the Pinocchio route with these springs leaves out by design (name -> words; see
+    :attr:`spr3pin.spr3.routes.result.PinDeflection.left_out`)."""
+    from ..spr3.routes import component, selfweight  # noqa: PLC0415
+
+    return dict(selfweight.LEFT_OUT if springs == "lumped" else component.LEFT_OUT)
 
 
 def compare_routes(params: Params, poses: np.ndarray, springs: str = "lumped", wrench: np.ndarray = CUTTING_WRENCH,

@@ -28,6 +28,21 @@ def test_check_passes_and_reports_json() -> None:
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert out["passed"] and all(out["max_relative_difference"]["lumped"][q] <= LUMPED_TOL for q in CHECKED)
+    # the self-weight term and the total are checked too, and what stays out is said in words
+    assert {"gravity_limbs_distributed", "gravity", "total"} <= set(out["checked"])
+    assert "axial_self_weight" in out["left_out"]["lumped"] and "Section 3.5" in out["left_out"]["lumped"]["axial_self_weight"]
+
+
+def test_check_fails_when_the_self_weight_term_differs(monkeypatch) -> None:
+    """A closed form with the other sign of rho'' differs only in $t,GL'' (and the sums): check sees it."""
+    from spr3pin.paper import crosscheck
+
+    p = paper_params()
+    poses = random_workspace_poses(p.workspace, 3, 1)
+    real = crosscheck.deflect
+    monkeypatch.setattr(crosscheck, "deflect", lambda params, *a, **k: real(params.replace(readings__rho2_sign="printed"), *a, **k))
+    res = compare_routes(p, poses, "lumped")
+    assert res["compliance"] < LUMPED_TOL and res["gravity_limbs_distributed"] > 1.0 and res["total"] > 1e-2
 
 
 def test_check_fails_on_a_broken_route(monkeypatch) -> None:

@@ -28,8 +28,8 @@ from __future__ import annotations
 
 import threading
 from dataclasses import dataclass
-from typing import Sequence
 from functools import lru_cache
+from typing import Sequence
 
 import numpy as np
 import pinocchio as pin

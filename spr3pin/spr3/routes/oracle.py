@@ -45,9 +45,9 @@ from ...closedloop import statics as cp
 from ..components import (
     GROUPS,
     joint_compliance,
+    lbody_split,
     p_joint_axial,
     s_joint_frames,
-    lbody_split,
 )
 from ..kinematics import Kinematics, inverse_kinematics
 from ..params import Params
