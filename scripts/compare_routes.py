@@ -1,6 +1,6 @@
 """Component-spring Pinocchio route vs the paper's closed form: the tables of docs/compliance.md.
 
-Usage: python scripts/compare_routes.py [--out docs/compliance_tables.md] [--poses 40] [--segments 20]
+Usage: python scripts/compare_routes.py [--out docs/compliance_tables.md] [--poses 40] [--segments 20] [--fe-poses 200]
                                       [--nl-segments 20] [--load-steps 10]
 
 Writes (atomically) a markdown file with: configurations (1) and (2) per part and per component group;
@@ -20,7 +20,7 @@ from tqdm import tqdm
 
 from spr3pin.io import write_text_atomic
 from spr3pin.paper import closedform
-from spr3pin.paper.crosscheck import QUANTITIES, compare_routes
+from spr3pin.paper.crosscheck import QUANTITIES, compare_routes, relative_difference
 from spr3pin.spr3 import components, twists
 from spr3pin.spr3.kinematics import inverse_kinematics, random_workspace_poses
 from spr3pin.spr3.params import paper_params
@@ -81,21 +81,54 @@ def workspace(p, n: int, segments: int) -> list[str]:
 
 def convergence(p) -> list[str]:
     pose = np.array([0.0, -p.workspace.f, p.workspace.H + p.workspace.h / 2])
-    p0 = p.replace(compliance__c_y4z4_lbody_min=0.0, compliance__c_y4z4_lbody_max=0.0)
     kin = inverse_kinematics(p, pose)
     d = closedform.deflect(p, pose, None, kin=kin)
-    d0 = closedform.deflect(p0, pose, None, kin=kin)
-    ref = d.contributions()["limb_body"]["gravity_limbs_distributed"][0]
+    ref = dispatch.pinocchio_deflect(p, pose, None, springs="component", segments=64, kin=kin)
+    r = ref.group_parts["limb_body"]["gravity_limbs_distributed"][0]
     out = ["### Limb body as a beam of N segments (configuration (1))", "",
-           "Limb-body share of $t,GL'' (dthx, 1e-4 rad) vs the closed form's cantilever formula, and the relative "
-           "difference of C from the closed form with c_y4z4,L_body = 0 (the one term a straight beam lacks):", "",
-           "| N | dthx limb-body GL'' (component) | closed form | rel. diff | C rel. diff (c_y4z4 = 0) |", "|---|---|---|---|---|"]
+           "Limb-body share of $t,GL'' (dthx, 1e-4 rad; the bending and the axial sag under the limb's own weight) "
+           "against N = 64, and the relative difference of C from the closed form's Eq. (20) (Table 2's coupling "
+           "c_y4z4,L_body included, as the spring at B of the split shared with the FE model):", "",
+           "| N | dthx limb-body GL'' (component) | N = 64 | rel. diff | C rel. diff from Eq. (20) |", "|---|---|---|---|---|"]
     for n in (1, 2, 4, 8, 16, 32):
         e = dispatch.pinocchio_deflect(p, pose, None, springs="component", segments=n, kin=kin)
-        e0 = dispatch.pinocchio_deflect(p0, pose, None, springs="component", segments=n, kin=kin)
         got = e.group_parts["limb_body"]["gravity_limbs_distributed"][0]
-        rc = np.abs(e0.compliance - d0.compliance).max() / np.abs(d0.compliance).max()
-        out.append(f"| {n} | {got[3] * 1e4:.6g} | {ref[3] * 1e4:.6g} | {abs(got[3] - ref[3]) / abs(ref[3]):.2e} | {rc:.2e} |")
+        rc = np.abs(e.compliance - d.compliance).max() / np.abs(d.compliance).max()
+        out.append(f"| {n} | {got[3] * 1e4:.6g} | {r[3] * 1e4:.6g} | {abs(got[3] - r[3]) / abs(r[3]):.2e} | {rc:.2e} |")
+    return out + [""]
+
+
+def fe_comparison(p, n: int, segments: int) -> list[str]:
+    """The component route against the FE frame (spr3pin.fe.opensees) under gravity over n random poses."""
+    from spr3pin.fe import opensees as fe
+    from spr3pin.spr3.routes import oracle, result
+
+    poses = random_workspace_poses(p.workspace, n, 0)
+    F = np.array([fe.fe_deflect(p, x).gravity for x in tqdm(poses, desc="FE", leave=False)])
+    out = [f"### Component route vs the FE frame (`spr3pin fe`) under gravity, {n} random workspace poses (seed 0)", "",
+           "Largest |component - FE| / |FE| of the gravity twist $t,G over the poses:", "",
+           "| N | dy | dthx | all six (relative to the largest) |", "|---|---|---|---|"]
+    for N in (segments, 4 * segments):
+        e = dispatch.pinocchio_deflect(p, poses, None, springs="component", segments=N).gravity
+        dy = np.abs(e[:, 1] - F[:, 1]) / np.abs(F[:, 1])
+        dthx = np.abs(e[:, 3] - F[:, 3]) / np.abs(F[:, 3])
+        out.append(f"| {N} | {dy.max():.2e} | {dthx.max():.2e} | {relative_difference(e, F).max():.2e} |")
+    out += ["", "What the FE frame has and the component route leaves out, added to the in-code model "
+            "(`oracle.pose_model(..., extras=...)`, N = 8, 5 poses): largest relative change of C and of $t,G.", "",
+            "| added | C | $t,G |", "|---|---|---|"]
+    kin = inverse_kinematics(p, poses[:5])
+
+    def grav(r: dict) -> np.ndarray:
+        return sum(r["parts"][k] for k in ("gravity_platform", "gravity_limbs_lumped", "gravity_limbs_distributed"))
+
+    for extra in oracle.EXTRAS:
+        dc = dg = 0.0
+        for k in range(5):
+            a = result.pose_statics(oracle.pose_model(p, kin, k, "component", 8), np.zeros(6))
+            b = result.pose_statics(oracle.pose_model(p, kin, k, "component", 8, (extra,)), np.zeros(6))
+            dc = max(dc, np.abs(b["compliance"] - a["compliance"]).max() / np.abs(a["compliance"]).max())
+            dg = max(dg, np.abs(grav(b) - grav(a)).max() / np.abs(grav(a)).max())
+        out.append(f"| {extra} | {dc:.1e} | {dg:.1e} |")
     return out + [""]
 
 
@@ -142,12 +175,14 @@ def main() -> None:
     ap.add_argument("--segments", type=int, default=20)
     ap.add_argument("--nl-segments", type=int, default=20, help="beam segments in the non-linear study")
     ap.add_argument("--load-steps", type=int, default=10, help="load steps in the non-linear study")
+    ap.add_argument("--fe-poses", type=int, default=200, help="random poses of the component vs FE comparison")
     a = ap.parse_args()
     p = paper_params()
     lines = ["# Pinocchio route vs closed form (generated by scripts/compare_routes.py; do not edit)", ""]
     lines += configurations(p, a.segments)
     lines += workspace(p, a.poses, a.segments)
     lines += convergence(p)
+    lines += fe_comparison(p, a.fe_poses, a.segments)
     lines += sign(p, a.segments)
     lines += nonlinear(p, a.nl_segments, a.load_steps)
     write_text_atomic(a.out, "\n".join(lines) + "\n")

@@ -288,7 +288,7 @@ def clear_cache() -> None:
     _fast_model.cache_clear()
 
 
-@lru_cache(maxsize=8)
+@lru_cache(maxsize=4)
 def _fast_model(params: Params, segments: int, thread: int) -> FastModel:
     ref = inverse_kinematics(params, robot_mod.reference_pose(params))
     m = pm.from_robot(robot(params, ref, 0, segments), params)

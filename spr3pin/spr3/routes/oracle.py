@@ -42,6 +42,7 @@ import numpy as np
 import pinocchio as pin
 
 from ...closedloop import statics as cp
+from ...errors import InputError
 from ..components import (
     GROUPS,
     joint_compliance,
@@ -91,9 +92,19 @@ class _Chain:
 _AXES = {"x": (pin.JointModelPX, pin.JointModelRX), "y": (pin.JointModelPY, pin.JointModelRY), "z": (pin.JointModelPZ, pin.JointModelRZ)}
 
 
-def pose_model(params: Params, kin: Kinematics, idx: int = 0, kind: SpringKind = "lumped", segments: int = 20) -> PoseSpringModel:
-    """The model of pose ``idx`` of ``kin`` with the ``kind`` springs (see the module docstring)."""
+#: Optional joints of the component model that the FE frame has and the route leaves out (immaterial to first
+#: order; ``extras`` of :func:`pose_model`, for measuring that): the beam's bending about s_5 at every hinge
+#: (stiffness EI / (q/N), the same EI as about n) and the P joint's x_4 spring (c_y4y4,P, as the FE's).
+EXTRAS: tuple[str, ...] = ("bend_s5", "p_x4")
+
+
+def pose_model(params: Params, kin: Kinematics, idx: int = 0, kind: SpringKind = "lumped", segments: int = 20,
+               extras: tuple[str, ...] = ()) -> PoseSpringModel:
+    """The model of pose ``idx`` of ``kin`` with the ``kind`` springs (see the module docstring); ``extras``
+    (component springs only) adds joints of :data:`EXTRAS`."""
     segments = check_springs(kind, segments)
+    if set(extras) - set(EXTRAS) or (extras and kind != "component"):
+        raise InputError(f"extras are some of {', '.join(EXTRAS)} with component springs, not {list(extras)}")
     m, c = params.mass, params.compliance
     model = pin.Model()
     model.gravity = pin.Motion(np.array([0.0, -m.g, 0.0, 0.0, 0.0, 0.0]))
@@ -147,11 +158,15 @@ def pose_model(params: Params, kin: Kinematics, idx: int = 0, kind: SpringKind =
             spring(f"p_joint/limb{i + 1}/axial", [vp], cz, {"p_joint": cz})
             cy = np.array([[c.c_y4y4_pjoint]])
             spring(f"p_joint/limb{i + 1}/lateral", [vy], cy, {"p_joint": cy})
+            if "p_x4" in extras:
+                ch.add(pin.JointModelPX(), F4[i], B[i], f"limb{i + 1}_x4")
+                spring(f"p_joint/limb{i + 1}/x4", [ch.v()], cy, {"p_joint": cy})
             ch.add(pin.JointModelPY(), F4[i], B[i], f"limb{i + 1}_body_y")
             vby = ch.v()
             ch.add(pin.JointModelPZ(), F4[i], B[i], f"limb{i + 1}_body_axial")
             spring(f"limb_body/limb{i + 1}/coupling", [vby, ch.v()], coup[i], {"limb_body": coup[i]})
-            _beam(ch, spring, params, i, q[i], A[i], n[i], s4[i], F4[i], beam_yy[i], beam_zz[i], segments)
+            _beam(ch, spring, params, i, q[i], A[i], n[i], s4[i], F4[i], beam_yy[i], beam_zz[i], segments,
+                  "bend_s5" in extras)
             for ax, cc, grp in (("y", c.c_y5y5_rjoint, "y5"), ("z", c.c_z5z5_rjoint, "z5")):
                 ch.add(_AXES[ax][0](), F4[i], A[i], f"limb{i + 1}_R_t{ax}")
                 spring(f"r_joint/limb{i + 1}/{grp}", [ch.v()], np.array([[cc]]), {"r_joint": np.array([[cc]])})
@@ -178,7 +193,7 @@ def pose_model(params: Params, kin: Kinematics, idx: int = 0, kind: SpringKind =
 
 
 def _beam(ch: _Chain, spring, params: Params, i: int, q: float, A: np.ndarray, n: np.ndarray, s4: np.ndarray,
-          F4: np.ndarray, c_yy: float, c_zz: float, segments: int) -> None:
+          F4: np.ndarray, c_yy: float, c_zz: float, segments: int, bend_s5: bool = False) -> None:
     """The limb body from B to A: at xi_k = (k - 1/2) q/N from A a bending revolute about n, stiffness
     EI/(q/N), EI = q^3/(3 c_yy), and an axial prismatic along s4, compliance (q/N) c_zz / q (c_yy, c_zz: the
     beam's tip compliances, :func:`spr3pin.spr3.components.lbody_split`); mass m_L uniform over [0, 2 l_L]
@@ -199,6 +214,9 @@ def _beam(ch: _Chain, spring, params: Params, i: int, q: float, A: np.ndarray, n
         ch.add(pin.JointModelRX(), F4, A - x * s4, f"limb{i + 1}_bend{k + 1}")
         cb = np.array([[h / EI]])
         spring(f"limb_body/limb{i + 1}/bend{k + 1}", [ch.v()], cb, {"limb_body": cb})
+        if bend_s5:  # about s5 = y4, same EI
+            ch.add(pin.JointModelRY(), F4, A - x * s4, f"limb{i + 1}_bend_s5_{k + 1}")
+            spring(f"limb_body/limb{i + 1}/bend_s5_{k + 1}", [ch.v()], cb, {"limb_body": cb})
         ch.add(pin.JointModelPZ(), F4, A - x * s4, f"limb{i + 1}_axial{k + 1}")
         cz = np.array([[h * c_zz / q]])
         spring(f"limb_body/limb{i + 1}/axial{k + 1}", [ch.v()], cz, {"limb_body": cz})
