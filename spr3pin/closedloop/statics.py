@@ -388,20 +388,45 @@ class CoordinateStatics:
         return np.linalg.solve(np.swapaxes(self.Jp, 1, 2), self.forces(tau)[..., None])[..., 0]
 
 
-def coordinate_statics(Jc: np.ndarray, Jf: np.ndarray, idx: Sequence[int], C: np.ndarray,
-                       rtol: float = 1e-10) -> CoordinateStatics:
-    """:class:`CoordinateStatics` from the closure Jacobians Jc (N, nc, nv), the frame Jacobians Jf (N, 6, nv)
-    (LOCAL_WORLD_ALIGNED), the spring joints ``idx`` and their compliance C (N, k, k); MechanismError if
-    the passive joints are not fixed by the closures (rank of Jc[:, other] below nv - k, relative ``rtol``)."""
-    Jc, Jf, C = (np.asarray(a, dtype=float) for a in (Jc, Jf, C))
+@dataclass(frozen=True)
+class CoordinateMap:
+    """The closed-loop velocity map of N configurations from their spring coordinates (see
+    :class:`CoordinateStatics`) without the (N, nv, k) G: G[idx] = I, G[other] = Go."""
+
+    idx: tuple[int, ...]
+    other: tuple[int, ...]  # the passive joints' velocity indices
+    Go: np.ndarray  # (N, nv - k, k)
+    Jp: np.ndarray  # (N, 6, k) frame Jacobian per spring-coordinate rate, J_f G
+
+    def forces(self, tau: np.ndarray) -> np.ndarray:
+        """(N, k) spring forces f = G^T tau = tau[idx] + Go^T tau[other] under generalised loads tau (N, nv)."""
+        tau = np.asarray(tau, dtype=float)
+        return tau[:, list(self.idx)] + np.matmul(tau[:, list(self.other)][:, None, :], self.Go)[:, 0]
+
+    @property
+    def G(self) -> np.ndarray:
+        """(N, nv, k) the full velocity map."""
+        n, k = self.Jp.shape[0], self.Jp.shape[2]
+        G = np.zeros((n, len(self.idx) + len(self.other), k))
+        G[:, list(self.idx), np.arange(k)] = 1.0
+        G[:, list(self.other)] = self.Go
+        return G
+
+
+def coordinate_map(Jc: np.ndarray, Jf: np.ndarray, idx: Sequence[int], rtol: float = 1e-10) -> CoordinateMap:
+    """The velocity map of :class:`CoordinateStatics` from the closure Jacobians Jc (N, nc, nv), the frame
+    Jacobians Jf (N, 6, nv) (LOCAL_WORLD_ALIGNED) and the spring joints ``idx``: Go = -Jc[:, other]^+ Jc[:, idx]
+    (the inverse when square); MechanismError if the passive joints are not fixed by the closures (rank of
+    Jc[:, other] below nv - k, relative ``rtol``) or the closures restrict the spring joints."""
+    Jc, Jf = (np.asarray(a, dtype=float) for a in (Jc, Jf))
     n, nc, nv = Jc.shape
     idx = tuple(int(i) for i in idx)
     k = len(idx)
     other = [j for j in range(nv) if j not in set(idx)]
     if len(set(idx)) != k or (idx and (min(idx) < 0 or max(idx) >= nv)):
         raise InputError(f"spring coordinates {idx} must be distinct velocity indices in 0..{nv - 1}")
-    if C.shape != (n, k, k) or Jf.shape != (n, 6, nv):
-        raise InputError(f"C is {C.shape} and Jf {Jf.shape}; expected {(n, k, k)} and {(n, 6, nv)}")
+    if Jf.shape != (n, 6, nv):
+        raise InputError(f"Jf is {Jf.shape}; expected {(n, 6, nv)}")
     perm = list(idx) + other  # one gather of the columns, then views
     Jcp = Jc[:, :, perm]
     Js, Jo = Jcp[:, :, :k], Jcp[:, :, k:]
@@ -417,12 +442,9 @@ def coordinate_statics(Jc: np.ndarray, Jf: np.ndarray, idx: Sequence[int], C: np
         Go = -(np.linalg.inv(Jo) @ Js if square else np.linalg.pinv(Jo) @ Js)
     else:
         Go = np.zeros((n, 0, k))
-    G = np.zeros((n, nv, k))
-    G[:, list(idx), np.arange(k)] = 1.0
-    G[:, other] = Go
     if nc and not square:  # a square regular Jo satisfies Jc G = Js + Jo Go = 0 by construction
         res = np.abs(Js + Jo @ Go).max(axis=(1, 2))
-        scale = np.abs(Jc).max(axis=(1, 2)) * np.abs(G).max(axis=(1, 2))
+        scale = np.abs(Jc).max(axis=(1, 2)) * np.maximum(np.abs(Go).max(axis=(1, 2), initial=0.0), 1.0)
         bad = ~(res <= 1e-9 * scale)
         if np.any(bad):
             raise MechanismError(
@@ -431,7 +453,20 @@ def coordinate_statics(Jc: np.ndarray, Jf: np.ndarray, idx: Sequence[int], C: np
             )
     Jfp = Jf[:, :, perm]
     Jp = Jfp[:, :, :k] + Jfp[:, :, k:] @ Go
-    return CoordinateStatics(idx=idx, G=G, Jp=Jp, C=C)
+    return CoordinateMap(idx=idx, other=tuple(other), Go=Go, Jp=Jp)
+
+
+def coordinate_statics(Jc: np.ndarray, Jf: np.ndarray, idx: Sequence[int], C: np.ndarray,
+                       rtol: float = 1e-10) -> CoordinateStatics:
+    """:class:`CoordinateStatics` from the closure Jacobians Jc (N, nc, nv), the frame Jacobians Jf (N, 6, nv)
+    (LOCAL_WORLD_ALIGNED), the spring joints ``idx`` and their compliance C (N, k, k) (:func:`coordinate_map`;
+    MechanismError as there)."""
+    C = np.asarray(C, dtype=float)
+    n, k = np.shape(Jc)[0], len(tuple(idx))
+    if C.shape != (n, k, k):
+        raise InputError(f"C is {C.shape}; expected {(n, k, k)}")
+    cm = coordinate_map(Jc, Jf, idx, rtol)
+    return CoordinateStatics(idx=cm.idx, G=cm.G, Jp=cm.Jp, C=C)
 
 
 @dataclass(frozen=True)

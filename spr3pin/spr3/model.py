@@ -44,6 +44,7 @@ from ..closedloop.constraints import (
     frame_id,
     frame_placement,
     stacked_jacobian,
+    stacked_residual,
 )
 from ..closedloop.constraints import closure_jacobian as tree_closure_jacobian
 from ..closedloop.constraints import closure_residual as tree_closure_residual
@@ -227,7 +228,13 @@ def assemble_linearised(m: Spr3Model, pose: Sequence[float], q0: np.ndarray | No
     """(q, Jc (6k, nv), J_tool (6, nv)): :func:`assemble`, then the closure Jacobian and the tool frame's
     Jacobian (LOCAL_WORLD_ALIGNED) at q, read from the forward kinematics of the last Newton iterate (no
     further pass; ``m.data`` is left at q: joint placements, joint Jacobians)."""
-    q = assemble(m, pose, q0, tol=tol)
+    pose = np.asarray(pose, float)
+    q = seed(m, inverse_kinematics(m.params, pose)) if q0 is None else np.asarray(q0, float)
+    cds = calc_closures(m.model, m.data, q, m.constraints, m.constraint_data)
+    err = max(np.abs(stacked_residual(cds)).max(initial=0.0),
+              np.abs(m.data.oMf[m.tool_frame].translation - pose).max())
+    if not err < tol:  # else q0 is assembled already: the pass above is the one the Jacobians need
+        q = assemble(m, pose, q, tol=tol)
     Jc = stacked_jacobian(m.model, m.data, m.constraints, m.constraint_data)
     return q, Jc, np.array(pin.getFrameJacobian(m.model, m.data, m.tool_frame, pin.LOCAL_WORLD_ALIGNED))
 

@@ -364,23 +364,46 @@ def _linearise(fm: FastModel, params: Params, kin: Kinematics, rows: range) -> _
     return _Lin(Jc=Jc, Jf=Jf, g_platform=gp, g_limbs=gl)
 
 
-def _block_diag(values: list[np.ndarray]) -> np.ndarray:
-    """(N, k, k) the block-diagonal matrix of the (N, kb, kb) blocks (the 1x1 ones in one assignment)."""
-    n = values[0].shape[0]
+@dataclass(frozen=True)
+class _BlockCompliance:
+    """The block-diagonal spring compliance of N poses, kept compact: the 1x1 blocks as a diagonal (N, k) and
+    the larger ones (S joints, limb-body coupling) as (start, (N, s, s))."""
+
+    diag: np.ndarray
+    dense: tuple[tuple[int, np.ndarray], ...]
+
+    def times(self, f: np.ndarray) -> np.ndarray:
+        """(N, k) C f."""
+        u = self.diag * f
+        for o, v in self.dense:
+            s = v.shape[1]
+            u[:, o:o + s] = np.matmul(v, f[:, o:o + s, None])[..., 0]
+        return u
+
+    def congruence(self, Jp: np.ndarray) -> np.ndarray:
+        """(N, 6, 6) J_p C J_p^T (symmetrised)."""
+        Cx = np.matmul(Jp * self.diag[:, None, :], np.swapaxes(Jp, 1, 2))
+        for o, v in self.dense:
+            Jb = Jp[:, :, o:o + v.shape[1]]
+            Cx += Jb @ v @ np.swapaxes(Jb, 1, 2)
+        return 0.5 * (Cx + np.swapaxes(Cx, 1, 2))
+
+
+def _compact(values: list[np.ndarray], n: int) -> _BlockCompliance:
     k = sum(v.shape[1] for v in values)
-    C = np.zeros((n, k, k))
+    diag = np.zeros((n, k))
+    pos, col, dense = [], [], []
     o = 0
-    pos, diag = [], []
     for v in values:
         s = v.shape[1]
         if s == 1:
             pos.append(o)
-            diag.append(np.broadcast_to(v[:, 0, 0], (n,)))
+            col.append(np.broadcast_to(v[:, 0, 0], (n,)))
         else:
-            C[:, o:o + s, o:o + s] = v
+            dense.append((o, np.broadcast_to(v, (n, s, s))))
         o += s
-    C[:, pos, pos] = np.stack(diag, -1)
-    return C
+    diag[:, pos] = np.stack(col, -1)
+    return _BlockCompliance(diag=diag, dense=tuple(dense))
 
 
 def deflect(params: Params, poses: object = None, wrench: object = None, *, segments: int = 20,
@@ -405,18 +428,22 @@ def deflect(params: Params, poses: object = None, wrench: object = None, *, segm
     for rows in chunks:
         sub = kin.take(slice(rows.start, rows.stop))
         lin = _linearise(fm, params, kin, rows)
-        C = _block_diag(spring_values(params, sub, segments))
-        st = cp.coordinate_statics(lin.Jc, lin.Jf, lay.flat, C)
-        tau_gl = -lin.g_limbs
-        f_gl = st.forces(tau_gl)
+        C = _compact(spring_values(params, sub, segments), len(rows))
+        cm = cp.coordinate_map(lin.Jc, lin.Jf, lay.flat)
+        Jp = cm.Jp
+        f_gl = cm.forces(-lin.g_limbs)
         lc = list(fm.lumped_cols)
-        w_gl = np.linalg.solve(np.swapaxes(st.Jp[:, :, lc], 1, 2), f_gl[:, lc, None])[..., 0]
-        f = {"external": st.wrench_forces(wE[np.asarray(rows)]), "gravity_platform": st.forces(-lin.g_platform),
-             "gravity_limbs_lumped": st.wrench_forces(w_gl), "gravity_limbs": f_gl}
+        w_gl = np.linalg.solve(np.swapaxes(Jp[:, :, lc], 1, 2), f_gl[:, lc, None])[..., 0]
+
+        def wrench_forces(w: np.ndarray) -> np.ndarray:  # J_p^T w
+            return np.matmul(w[:, None, :], Jp)[:, 0]
+
+        f = {"external": wrench_forces(wE[rows.start:rows.stop]), "gravity_platform": cm.forces(-lin.g_platform),
+             "gravity_limbs_lumped": wrench_forces(w_gl), "gravity_limbs": f_gl}
         # per-coordinate shares J_p[:, :, c] (C f)_c, summed per block (the unit-load method, exact)
-        per = {k: np.add.reduceat(st.Jp * np.matmul(C, v[..., None])[:, None, :, 0], starts, axis=2) for k, v in f.items()}
+        per = {k: np.add.reduceat(Jp * C.times(v)[:, None, :], starts, axis=2) for k, v in f.items()}
         per["gravity_limbs_distributed"] = per.pop("gravity_limbs") - per["gravity_limbs_lumped"]
-        acc["C"].append(st.compliance)
+        acc["C"].append(C.congruence(Jp))
         acc["w"].append(w_gl)
         acc["blocks"].append(per)
     blocks = {p: np.concatenate([b[p] for b in acc["blocks"]]) for p in PARTS}  # part -> (N, 6, blocks)
