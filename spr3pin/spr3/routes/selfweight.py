@@ -131,34 +131,36 @@ def sag(params: Params, kin: Kinematics) -> dict[str, np.ndarray]:
     EI = q**3 / (3.0 * lbody_compliance(params, q)[0])
     bend = w / EI[..., None] if params.readings.self_weight != "none" else np.zeros_like(w)
     comp = np.concatenate([np.broadcast_to([c.c_y5y5_rjoint, c.c_x5a5_rjoint], q.shape + (2,)), bend], -1)  # (N, 3, 6)
-    step = -np.diff(np.concatenate([np.zeros(q.shape + (1,)), x], -1), axis=-1)  # z offsets of the hinges
-    tip = -(q - x[..., -1])
+    step = np.zeros(q.shape + (N_HINGES, 3))  # translations of the hinges, each from the previous joint
+    step[..., 2] = -np.diff(np.concatenate([np.zeros(q.shape + (1,)), x], -1), axis=-1)
+    tip = np.zeros(q.shape + (3,))
+    tip[..., 2] = -(q - x[..., -1])
     mass, zc = _pieces(params, q, x)
-    eye = np.eye(3)
+    lever = np.zeros(mass.shape + (3,))
+    lever[..., 0], lever[..., 2] = m.t, zc
     F4 = kin.frame4  # (N, 3, 3, 3), a computed property: once
     q0 = pin.neutral(model)
-    nv = model.nv
-    out = {"r_joint": np.zeros(q.shape), "limb_body": np.zeros(q.shape)}
+    G = np.empty((kin.size, model.nv))  # generalised gravity, the three chains side by side (6 joints each)
+    J = np.empty((kin.size, 3, 3, 6))  # linear Jacobian of each B over its own chain's joints, world axes
     for n in range(kin.size):
-        for i in range(3):
+        for i in range(3):  # set in place (the model's placements and inertias are references)
             ids = ch.joints[i]
-            model.jointPlacements[ids[0]] = pin.SE3(F4[n, i], np.zeros(3))  # {R4,i} axes at A (origin: any)
+            model.jointPlacements[ids[0]].rotation = F4[n, i]  # {R4,i} axes at A (origin: any)
             for k in range(N_HINGES):
-                model.jointPlacements[ids[2 + k]] = pin.SE3(eye, np.array([0.0, 0.0, step[n, i, k]]))
-            model.frames[ch.tips[i]].placement = pin.SE3(eye, np.array([0.0, 0.0, tip[n, i]]))
+                model.jointPlacements[ids[2 + k]].translation = step[n, i, k]
+            model.frames[ch.tips[i]].placement.translation = tip[n, i]
             for k, j in enumerate(ids[1:]):
-                model.inertias[j] = pin.Inertia(mass[n, i, k], np.array([m.t, 0.0, zc[n, i, k]]), np.zeros((3, 3)))
-        g = np.array(pin.computeGeneralizedGravity(model, data, q0))
+                inertia = model.inertias[j]
+                inertia.mass = mass[n, i, k]
+                inertia.lever = lever[n, i, k]
+        G[n] = pin.computeGeneralizedGravity(model, data, q0)
         pin.computeJointJacobians(model, data, q0)
         pin.updateFramePlacements(model, data)
         for i in range(3):
-            v = slice(6 * i, 6 * i + 6)
-            J = np.array(pin.getFrameJacobian(model, data, ch.tips[i], pin.LOCAL_WORLD_ALIGNED)).reshape(6, nv)
-            Jy = F4[n, i][:, 1] @ J[:3, v]  # the velocity of B along y4 = s5
-            share = Jy * (-comp[n, i] * g[v])
-            out["r_joint"][n, i] = share[:2].sum()
-            out["limb_body"][n, i] = share[2:].sum()
-    return out
+            J[n, i] = pin.getFrameJacobian(model, data, ch.tips[i], pin.LOCAL_WORLD_ALIGNED)[:3, 6 * i:6 * i + 6]
+    Jy = np.einsum("nia,niak->nik", F4[..., 1], J)  # the velocity of B along y4 = s5 per joint rate
+    share = Jy * (-comp * G.reshape(kin.size, 3, 6))  # dq = -C g, joint by joint
+    return {"r_joint": share[..., :2].sum(-1), "limb_body": share[..., 2:].sum(-1)}
 
 
 def rest_offset(params: Params, kin: Kinematics) -> dict[str, np.ndarray]:
