@@ -406,6 +406,11 @@ def _compact(values: list[np.ndarray], n: int) -> _BlockCompliance:
     return _BlockCompliance(diag=diag, dense=tuple(dense))
 
 
+def _wrench_forces(Jp: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """(N, k) spring forces J_p^T w of wrenches w (N, 6) at the frame."""
+    return np.matmul(w[:, None, :], Jp)[:, 0]
+
+
 def deflect(params: Params, poses: object = None, wrench: object = None, *, segments: int = 20,
             kin: Kinematics | None = None, progress: bool = False) -> PinDeflection:
     """The component route at N poses (see :func:`spr3pin.spr3.routes.dispatch.pinocchio_deflect`): the model of
@@ -435,11 +440,8 @@ def deflect(params: Params, poses: object = None, wrench: object = None, *, segm
         lc = list(fm.lumped_cols)
         w_gl = np.linalg.solve(np.swapaxes(Jp[:, :, lc], 1, 2), f_gl[:, lc, None])[..., 0]
 
-        def wrench_forces(w: np.ndarray) -> np.ndarray:  # J_p^T w
-            return np.matmul(w[:, None, :], Jp)[:, 0]
-
-        f = {"external": wrench_forces(wE[rows.start:rows.stop]), "gravity_platform": cm.forces(-lin.g_platform),
-             "gravity_limbs_lumped": wrench_forces(w_gl), "gravity_limbs": f_gl}
+        f = {"external": _wrench_forces(Jp, wE[rows.start:rows.stop]), "gravity_platform": cm.forces(-lin.g_platform),
+             "gravity_limbs_lumped": _wrench_forces(Jp, w_gl), "gravity_limbs": f_gl}
         # per-coordinate shares J_p[:, :, c] (C f)_c, summed per block (the unit-load method, exact)
         per = {k: np.add.reduceat(Jp * C.times(v)[:, None, :], starts, axis=2) for k, v in f.items()}
         per["gravity_limbs_distributed"] = per.pop("gravity_limbs") - per["gravity_limbs_lumped"]

@@ -27,9 +27,9 @@ full model's g), and the route gives the same numbers with aux_mass = 0 (tested 
 from __future__ import annotations
 
 import threading
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Sequence
 
 import numpy as np
 import pinocchio as pin
