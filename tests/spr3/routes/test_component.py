@@ -17,6 +17,21 @@ from .test_dispatch import rel
 POSES = np.array([[0.0, -0.2, 1.42], [0.5, -0.1, 1.35], [-0.3, -0.4, 1.5]])
 
 
+def assert_same(e, o, tol: float = 1e-10) -> None:
+    """Two PinDeflections equal in every output (C, the equivalent wrench, all parts, group and spring shares)
+    to ``tol`` relative."""
+    assert rel(e.compliance, o.compliance) < tol
+    assert rel(e.wrench_limbs, o.wrench_limbs) < tol
+    assert set(e.spring_parts) == set(o.spring_parts)
+    for part in twists.PARTS:
+        scale = np.abs(o.parts[part]).max()
+        assert rel(e.parts[part], o.parts[part]) < tol, part
+        for g in components.GROUPS:
+            assert np.abs(e.group_parts[g][part] - o.group_parts[g][part]).max() < tol * scale, (g, part)
+        for b in o.spring_parts:
+            assert np.abs(e.spring_parts[b][part] - o.spring_parts[b][part]).max() < tol * scale, (b, part)
+
+
 @pytest.mark.parametrize("reading, segments", [("settled", 4), ("r4", 2)])
 def test_urdf_component_route_equals_the_in_code_one(reading: str, segments: int) -> None:
     """The per-pose URDF (the oracle) against the per-pose model built in code: every output (C, all parts incl. the self-weight $t,GL'', group and spring shares) to 1e-10 relative;
@@ -26,16 +41,7 @@ def test_urdf_component_route_equals_the_in_code_one(reading: str, segments: int
     w = closedform.CUTTING_WRENCH
     e = component.oracle_deflect(p, POSES, w, segments=segments, kin=kin)
     o = oracle.in_code_deflect(p, POSES, w, springs="component", segments=segments, kin=kin)
-    assert rel(e.compliance, o.compliance) < 1e-10
-    assert rel(e.wrench_limbs, o.wrench_limbs) < 1e-10
-    assert set(e.spring_parts) == set(o.spring_parts)
-    for part in twists.PARTS:
-        scale = np.abs(o.parts[part]).max()
-        assert rel(e.parts[part], o.parts[part]) < 1e-10, part
-        for g in components.GROUPS:
-            assert np.abs(e.group_parts[g][part] - o.group_parts[g][part]).max() < 1e-10 * scale, (g, part)
-        for b in o.spring_parts:
-            assert np.abs(e.spring_parts[b][part] - o.spring_parts[b][part]).max() < 1e-10 * scale, (b, part)
+    assert_same(e, o)
 
 
 def test_model_is_the_urdf_tree_with_massless_spring_links() -> None:
@@ -66,16 +72,8 @@ def test_fast_route_equals_the_per_pose_urdf(reading: str, segments: int) -> Non
     w = closedform.CUTTING_WRENCH
     e = component.deflect(p, poses, w, segments=segments, kin=kin)
     o = component.oracle_deflect(p, poses, w, segments=segments, kin=kin)
-    assert rel(e.compliance, o.compliance) < 1e-10
-    assert rel(e.wrench_limbs, o.wrench_limbs) < 1e-10
-    assert set(e.spring_parts) == set(o.spring_parts) and e.left_out == o.left_out
-    for part in twists.PARTS:
-        scale = np.abs(o.parts[part]).max()
-        assert rel(e.parts[part], o.parts[part]) < 1e-10, part
-        for g in components.GROUPS:
-            assert np.abs(e.group_parts[g][part] - o.group_parts[g][part]).max() < 1e-10 * scale, (g, part)
-        for b in o.spring_parts:
-            assert np.abs(e.spring_parts[b][part] - o.spring_parts[b][part]).max() < 1e-10 * scale, (b, part)
+    assert_same(e, o)
+    assert e.left_out == o.left_out
 
 
 def test_fast_model_is_the_urdf_of_the_pose() -> None:
