@@ -4,13 +4,13 @@ The studies (compensation, sensitivity, uncertainty, sweeps) take a :data:`Defle
 route that predicts the deflection can be plugged in: the paper's closed form (Eqs. 20-22,
 :func:`closed_form`, ``"paper"``), the Pinocchio route with the paper's lumped springs on the URDF model
 (:func:`pinocchio_lumped`, ``"pinocchio"``) and with a spring per component (:func:`pinocchio_component`,
-``"pinocchio-component"``, a model per pose: about 10 poses/s). A model must be a module-level function
+``"pinocchio-component"``, one model updated in place per pose: about 1,500 poses/s). A model must be a module-level function
 (picklable) so that sweeps can ship it to worker processes or a Dask cluster.
 
-The Pinocchio routes model physics, not the paper's formulas: the lumped route has rigid limbs, so its
-total has no $t,GL'' (the paper's rho'' self-weight formula, Eq. 22); it equals the closed form's
-``total - parts["gravity_limbs_distributed"]`` to round-off. The component route gets the self-weight
-effect from Pinocchio's gravity on the segmented limb bodies.
+The Pinocchio routes model physics, not the paper's formulas: the lumped route takes the limbs' self-weight
+sag from Pinocchio's gravity on a cantilever chain per limb (the y4 springs' rest deflection) and equals the
+closed form's total to round-off; the component route gets the self-weight effect from Pinocchio's gravity on
+the segmented limb bodies and equals the FE frame.
 
 Signature: ``model(params, poses (N, 3) m, wrench (6,) or (N, 6) or None) -> (N, 6)`` total twist
 [dx, dy, dz, dthx, dthy, dthz] (m, rad) at P in {R}, under gravity and the external wrench.

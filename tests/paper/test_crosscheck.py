@@ -71,6 +71,10 @@ def test_deflect_routes_share_the_schema(extra: list[str]) -> None:
     assert set(rec["twist"]) == {"external", "gravity", "gravity_platform", "gravity_limbs_lumped", "gravity_limbs_distributed", "total"}
     assert np.array(rec["compliance"]).shape == (6, 6)
     assert rec["twist"]["external"][0] == pytest.approx(1.723e-5, rel=2e-3)  # dx = 0.01723 mm in all routes
+    if extra:  # a Pinocchio route says what it leaves out by design, in words (JSON and text)
+        assert rec["left_out"] and all(isinstance(v, str) and v for v in rec["left_out"].values())
+        text = _cli("deflect", "--pose", "0", "-0.2", "1.42", *extra).stdout
+        assert "left out by design: " + next(iter(rec["left_out"])) in text
 
 
 def test_bad_input_exits_2() -> None:

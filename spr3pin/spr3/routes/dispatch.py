@@ -1,8 +1,8 @@
 """The batched entry points of the 3-SPR's Pinocchio routes.
 
 :func:`pinocchio_deflect` runs the springs on the URDF model (linear statics, batched): the lumped ones on
-the model built once (:mod:`.lumped`), the component ones with the virtual joints and the per-pose beam
-inserted by the URDF generator (:mod:`.component`). :func:`nonlinear_deflect` solves the geometrically
+the model built once (:mod:`.lumped`), the component ones on the URDF model with the virtual joints, loaded
+once, its beam set in place per pose (:mod:`.component`). :func:`nonlinear_deflect` solves the geometrically
 non-linear equilibrium of one pose on the same URDF models (:func:`pose_model`). The independent oracle of
 both, the same models built in code, is :mod:`.oracle`.
 """
@@ -28,12 +28,12 @@ def pinocchio_deflect(params: Params, poses: object, wrench: object = None, *, s
     gravity and an external wrench at P in {R} (6,) or (N, 6), with the ``springs`` specification.
 
     ``"lumped"``: the URDF model built once (:mod:`spr3pin.spr3.routes.lumped`, fast); ``"component"``: the URDF
-    model with the component springs' virtual joints and, per pose, the limb-body beam pieces
-    (:mod:`spr3pin.spr3.routes.component`; they depend on the limb length). :func:`in_code_deflect` is the
-    independent route on models built in code.
+    model with the component springs' virtual joints loaded once, the limb-body beam pieces (they depend on the
+    limb length) set in place per pose (:mod:`spr3pin.spr3.routes.component`, fast). :func:`in_code_deflect` is
+    the independent route on models built in code.
     Parts named as in :func:`spr3pin.paper.deflect`: $t,E, $t,GP, $t,GL' (the response to the limbs'
-    weight as the equivalent wrench at P) and $t,GL'' (the rest of the limbs' weight response: zero for
-    ``lumped``, the distributed self-weight effect for ``component``).
+    weight as the equivalent wrench at P) and $t,GL'' (the rest of the limbs' weight response: the self-weight
+    sag of the limbs, as the y4 springs' rest deflection for ``lumped``, from the beams for ``component``).
     """
     segments = check_springs(springs, segments)
     if springs == "lumped":
