@@ -432,3 +432,24 @@ def test_coordinate_statics_refuses_dependent_springs() -> None:
         cp.coordinate_statics(Jc[None], Jf[None], [0, 1, 2], np.eye(3)[None] * 1e-3)
     with pytest.raises(cp.MechanismError):  # no spring: the passive joints are not fixed
         cp.coordinate_statics(Jc[None], Jf[None], [], np.zeros((1, 0, 0)))
+
+
+@pytest.mark.parametrize("anchor", ["point", "frame"])
+def test_coordinate_map_is_the_velocity_map(anchor: str) -> None:
+    """coordinate_map without the full G: forces tau[idx] + Go^T tau[other] = G^T tau, Jc G = 0, and J_p = J_f G
+    against a finite difference of the frame position along the mobility (q moved along G, closures kept)."""
+    model, q0, cons = four_bar(anchor)
+    data = model.createData()
+    Jc = constraints.closure_jacobian(model, data, q0, cons)
+    fid = model.getFrameId("P")
+    Jf = constraints.frame_jacobian(model, data, q0, fid)
+    cm = cp.coordinate_map(Jc[None], Jf[None], [0])
+    G = cm.G[0]
+    np.testing.assert_allclose(Jc @ G, 0.0, atol=1e-12)
+    tau = np.random.default_rng(2).normal(size=(1, model.nv))
+    np.testing.assert_allclose(cm.forces(tau), tau @ cm.G[0], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(cm.Jp[0], Jf @ G, rtol=0, atol=1e-12)
+    eps = 1e-6
+    pos = [constraints.frame_placement(model, pin.integrate(model, q0, s * eps * G[:, 0]), fid, data).translation
+           for s in (1.0, -1.0)]
+    np.testing.assert_allclose((pos[0] - pos[1]) / (2 * eps), cm.Jp[0][:3, 0], rtol=0, atol=1e-8)

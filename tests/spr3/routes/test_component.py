@@ -108,3 +108,32 @@ def test_component_lands_on_the_fe_model() -> None:
             assert abs(e.gravity[k, c] - f.gravity[c]) < 5e-5 * abs(f.gravity[c]), (k, c)
         assert np.abs(e.gravity[k] - f.gravity).max() < 1e-4 * np.abs(f.gravity).max()
         assert rel(e.compliance[k][None], fe.fe_compliance(p, pose)[None]) < 1e-4
+
+
+def test_fast_route_platform_gravity_against_finite_differences() -> None:
+    """The platform's generalised gravity from its centre-of-mass Jacobian (g_p = -m_P J_com^T g) equals the
+    central difference of its potential energy V(q) = -m_P g . c(q) along every velocity direction, and the
+    limbs' share is the rest of Pinocchio's g."""
+    import pinocchio as pin
+
+    p = paper_params()
+    kin = inverse_kinematics(p, POSES[1])
+    fm = component.fast_model(p, 3)
+    lin = component._linearise(fm, p, kin, range(1))
+    model = fm.robot.model
+    data = model.createData()
+    q = component.pm.assemble(fm.robot, kin.r[0], component.pm.seeds(fm.robot, kin)[0])
+    inertia = model.inertias[fm.platform]
+    gvec = np.array(model.gravity.linear)
+
+    def energy(qq: np.ndarray) -> float:
+        pin.forwardKinematics(model, data, qq)
+        return float(-inertia.mass * gvec @ data.oMi[fm.platform].act(inertia.lever))
+
+    eps = 1e-6
+    fd = np.array([(energy(pin.integrate(model, q, eps * e)) - energy(pin.integrate(model, q, -eps * e))) / (2 * eps)
+                   for e in np.eye(model.nv)])
+    # the central difference's round-off is ~ |V| eps_machine / eps ~ 1e-7 N m here: bound 1e-8 of the largest
+    np.testing.assert_allclose(lin.g_platform[0], fd, rtol=0, atol=1e-8 * np.abs(fd).max())
+    g = np.array(pin.computeGeneralizedGravity(model, data, q))
+    np.testing.assert_allclose(lin.g_platform[0] + lin.g_limbs[0], g, rtol=0, atol=1e-12 * np.abs(g).max())
