@@ -246,7 +246,7 @@ def pose_model(params: Params, kin: Kinematics, idx: int = 0, segments: int = 20
 def oracle_deflect(params: Params, poses: object = None, wrench: object = None, *, segments: int = 20,
                    kin: Kinematics | None = None, progress: bool = False) -> PinDeflection:
     """The component route with a URDF written and solved per pose (:func:`pose_model`,
-    :func:`spr3pin.spr3.routes.result.pose_statics`): the test oracle of :func:`deflect` (about 100 times slower)."""
+    :func:`spr3pin.spr3.routes.result.pose_statics`): the test oracle of :func:`deflect` (several hundred times slower: docs/compliance.md)."""
     _check_segments(segments)
     if kin is None:
         kin = inverse_kinematics(params, poses)

@@ -80,7 +80,7 @@ class NonlinearDeflection:
 def pose_model(params: Params, kin: Kinematics, idx: int = 0, springs: SpringKind = "lumped",
                segments: int = 20) -> PoseSpringModel:
     """The URDF model of pose ``idx`` with the ``springs`` specification, assembled (q0):
-    :func:`spr3pin.spr3.routes.lumped.pose_model` or :func:`spr3pin.spr3.routes.component.build`."""
+    :func:`spr3pin.spr3.routes.lumped.pose_model` or :func:`spr3pin.spr3.routes.component.pose_model` (the URDF written for the pose)."""
     segments = check_springs(springs, segments)
     if springs == "lumped":
         return lumped.pose_model(params, kin, idx)
