@@ -41,14 +41,14 @@ def run(args: argparse.Namespace) -> int:
     failed = [q for q in CHECKED if "lumped" in res and not res["lumped"][q] <= LUMPED_TOL]
     if args.json:
         print_json({"poses": args.poses, "seed": args.seed, "tolerance_lumped": LUMPED_TOL, "checked": list(CHECKED),
-                    "max_relative_difference": res, "left_out": {k: left_out(k) for k in kinds}, "passed": not failed})
+                    "max_relative_difference": res, "left_out": {k: left_out(params, k) for k in kinds}, "passed": not failed})
     else:
         print(f"largest relative difference from the closed form over {args.poses} random workspace poses")
         print(f"  {'quantity':<28s}" + "".join(f"{k:>14s}" for k in kinds))
         for q in QUANTITIES:
             print(f"  {q:<28s}" + "".join(f"{res[k][q]:>14.3e}" for k in kinds))
         for k in kinds:
-            for name, words in left_out(k).items():
+            for name, words in left_out(params, k).items():
                 print(f"  left out by design ({k}): {name}: {words}")
         if "lumped" in res:
             print("lumped route: " + ("PASS" if not failed else "FAIL (" + ", ".join(failed) + ")")

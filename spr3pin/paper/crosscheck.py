@@ -26,12 +26,12 @@ def relative_difference(a: np.ndarray, b: np.ndarray) -> np.ndarray:
         return np.where(den > 0, num / den, np.where(num > 0, np.inf, 0.0))
 
 
-def left_out(springs: str) -> dict[str, str]:
+def left_out(params: Params, springs: str) -> dict[str, str]:
     """What the Pinocchio route with these springs leaves out by design (name -> words; see
     :attr:`spr3pin.spr3.routes.result.PinDeflection.left_out`)."""
     from ..spr3.routes import component, selfweight  # noqa: PLC0415
 
-    return dict(selfweight.LEFT_OUT if springs == "lumped" else component.LEFT_OUT)
+    return dict(selfweight.LEFT_OUT) if springs == "lumped" else component.left_out(params)
 
 
 def compare_routes(params: Params, poses: np.ndarray, springs: str = "lumped", wrench: np.ndarray = CUTTING_WRENCH,

@@ -71,6 +71,16 @@ LEFT_OUT: dict[str, str] = {
 }
 
 
+def left_out(params: Params) -> dict[str, str]:
+    """What the component route leaves out by design, in words (:data:`LEFT_OUT`, and the self-weight reading
+    when it is not the uniform load the beam carries)."""
+    out = dict(LEFT_OUT)
+    if params.readings.self_weight != "uniform":
+        out["self_weight_reading"] = (f"readings.self_weight is {params.readings.self_weight!r}, but the beam carries "
+                                      "the limb mass uniformly over [0, 2 l_L] (the settled reading)")
+    return out
+
+
 def _prismatic(name: str, axis, xyz=(0.0, 0.0, 0.0)) -> elements.ExtraJoint:
     return elements.ExtraJoint(name, "prismatic", tuple(float(a) for a in axis), xyz=tuple(float(v) for v in xyz), inertial=_MASSLESS)
 
@@ -257,7 +267,7 @@ def oracle_deflect(params: Params, poses: object = None, wrench: object = None, 
 
         it = tqdm(it, desc="pinocchio (component, per-pose URDF)", unit="pose", leave=False)
     d = collect(kin, "component", [pose_statics(pose_model(params, kin, k, segments), wE[k]) for k in it])
-    return PinDeflection(**{**d.__dict__, "left_out": dict(LEFT_OUT)})
+    return PinDeflection(**{**d.__dict__, "left_out": left_out(params)})
 
 
 # ------------------------------------------------------------------------------------------ the fast route
@@ -457,4 +467,4 @@ def deflect(params: Params, poses: object = None, wrench: object = None, *, segm
         group_parts[g] = {p: blocks[p][:, :, sel].sum(axis=2) for p in PARTS}
     return PinDeflection(kin=kin, springs="component", compliance=np.concatenate(acc["C"]), parts=parts,
                          wrench_limbs=np.concatenate(acc["w"]), group_parts=group_parts, spring_parts=spring_parts,
-                         left_out=dict(LEFT_OUT))
+                         left_out=left_out(params))

@@ -138,3 +138,10 @@ def test_fast_route_platform_gravity_against_finite_differences() -> None:
     g = np.array(pin.computeGeneralizedGravity(model, data, q))
     # (the route linearises at the closed-form seed, within the URDF's ~1e-12 of this Newton-assembled q)
     np.testing.assert_allclose(lin.g_platform[0] + lin.g_limbs[0], g, rtol=0, atol=1e-10 * np.abs(g).max())
+
+
+def test_left_out_names_the_self_weight_reading_the_beam_ignores() -> None:
+    """The beam always carries the uniform load: another readings.self_weight is said, not silently used."""
+    p = paper_params()
+    assert "self_weight_reading" not in component.left_out(p)
+    assert "'point'" in component.left_out(p.replace(readings__self_weight="point"))["self_weight_reading"]
