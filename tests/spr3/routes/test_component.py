@@ -145,3 +145,18 @@ def test_left_out_names_the_self_weight_reading_the_beam_ignores() -> None:
     p = paper_params()
     assert "self_weight_reading" not in component.left_out(p)
     assert "'point'" in component.left_out(p.replace(readings__self_weight="point"))["self_weight_reading"]
+
+
+def test_threads_get_their_own_fast_model() -> None:
+    """The fast model is changed in place per pose: threads get their own (cached per thread), and concurrent
+    runs give the serial numbers."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    p = paper_params()
+    batches = [random_workspace_poses(p.workspace, 6, s) for s in range(3)]
+    serial = [component.deflect(p, b, closedform.CUTTING_WRENCH, segments=2).total for b in batches]
+    with ThreadPoolExecutor(3) as ex:
+        par = list(ex.map(lambda b: component.deflect(p, b, closedform.CUTTING_WRENCH, segments=2).total, batches))
+    for a, b in zip(serial, par):
+        np.testing.assert_array_equal(a, b)
+    assert component.fast_model(p, 2) is not ThreadPoolExecutor(1).submit(component.fast_model, p, 2).result()
