@@ -1,7 +1,7 @@
 """The component springs on the URDF model: one model per parameter set, updated in place per pose (fast).
 
 The springs are those of :mod:`spr3pin.spr3.routes.oracle` (``"component"``, see its docstring), here as extra joints
-of the URDF tree (:func:`spr3pin.robot_mod.build_robot` with ``extra=``), all on massless links
+of the URDF tree (:func:`spr3pin.spr3.robot.build_robot` with ``extra=``), all on massless links
 (``aux_mass = 0``: the platform then carries m_P at G0 and no auxiliary mass loads a spring):
 
 * S joint: after each revolute ``limb<i>_s<j>``, three prismatic joints along the axes of the link frame
@@ -10,8 +10,8 @@ of the URDF tree (:func:`spr3pin.robot_mod.build_robot` with ``extra=``), all on
   frame, a spring value);
 * P joint and limb body at B_i, before ``limb<i>_p``, in the {R4,i} axes: prismatic along y_4 (c_y4y4,P);
   then the limb body's coupled spring [[a, c], [c, b]] on prismatic joints along y_4 and z_4
-  (``limb<i>_body_y``, ``limb<i>_body_axial``; c = c_y4z4,L_body(q), the split of :func:`lbody_split`,
-  the same as the FE model's); the actuated joint carries Eq. (32);
+  (``limb<i>_body_y``, ``limb<i>_body_axial``; c = c_y4z4,L_body(q), the split of
+  :func:`spr3pin.spr3.components.lbody_split`, the same as the FE model's); the actuated joint carries Eq. (32);
 * limb body: a beam of N pieces from B to A: at xi_k = (k - 1/2) q / N from A a bending revolute about n_i
   (compliance (q/N) / EI, EI = q^3 / (3 (c_y4y4,L_body - a))) and an axial prismatic along s_4
   (compliance (q/N) (c_z4z4,L_body - b) / q), the limb mass uniform over [0, 2 l_L] from A (offset t n_i)
@@ -20,14 +20,14 @@ of the URDF tree (:func:`spr3pin.robot_mod.build_robot` with ``extra=``), all on
 
 What the FE frame (:mod:`spr3pin.fe.opensees`) has and this model leaves out, both immaterial to first order (the
 limb is pinned at B and at A about s_5, so neither moves a platform point; measured by
-``scripts/compare_routes.py``, options of :class:`ComponentOptions`): the beam's bending about s_5 and the
+``scripts/compare_routes.py`` with ``extras`` of :func:`spr3pin.spr3.routes.oracle.pose_model`): the beam's bending about s_5 and the
 P joint's x_4 spring.
 
 Only the beam depends on the pose (its pieces follow the limb length q), so the model is loaded once per
 parameter set and segment count (:func:`fast_model`); per pose the beam's joint placements and piece
 inertias are set in place, the configuration is assembled from the closed-form seed
-(:func:`spr3pin.spr3.model.assemble`), and the statics of all poses is batched
-(:func:`spr3pin.closedloop.statics.coordinate_statics`: the spring joints are independent coordinates of the
+(:func:`spr3pin.spr3.model.assemble_linearised`: it is assembled to the URDF's rounding, so no Newton step),
+and the statics of all poses is batched (:func:`spr3pin.closedloop.statics.coordinate_map`: the spring joints are independent coordinates of the
 closed-loop mobility, the S and R revolutes passive). :func:`pose_model` writes the URDF of one pose and
 :func:`oracle_deflect` solves it per pose (:func:`spr3pin.spr3.routes.result.pose_statics`): the test oracle.
 """
@@ -86,7 +86,7 @@ def _prismatic(name: str, axis, xyz=(0.0, 0.0, 0.0)) -> elements.ExtraJoint:
 
 
 def spring_joints(params: Params) -> list:
-    """The ``extra`` argument of :func:`spr3pin.robot_mod.build_robot` for the S, P, limb-body coupling and R
+    """The ``extra`` argument of :func:`spr3pin.spr3.robot.build_robot` for the S, P, limb-body coupling and R
     joints' springs (module docstring); pose independent."""
     q_ref = inverse_kinematics(params, robot_mod.reference_pose(params)).q[0]
     out = []
