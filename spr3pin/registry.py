@@ -5,16 +5,16 @@ route that predicts the deflection can be plugged in: the paper's closed form (E
 :func:`closed_form`, ``"paper"``), the completed closed form (the paper's plus the three terms that the FE
 frame shows it leaves out, :mod:`spr3pin.paper.completed`, :func:`completed_form`, ``"completed"``), the
 Pinocchio route with the paper's lumped springs on the URDF model (:func:`pinocchio_lumped`,
-``"pinocchio"``), with a spring per component (:func:`pinocchio_component`, ``"pinocchio-component"``, a
-model per pose: about 10 poses/s) and the OpenSees FE frame (:func:`fe_frame`, ``"fe"``). A model must be a
-module-level function (picklable) so that sweeps can ship it to worker processes or a Dask cluster. The
-closed forms (``paper``, ``completed``) also register their batched ``deflect`` with the decomposition
-(:func:`get_decomposed`), which the maps (Figs. 9-12) and the exact sensitivities need.
+``"pinocchio"``), with a spring per component (:func:`pinocchio_component`, ``"pinocchio-component"``, one
+model updated in place per pose: about 1,500 poses/s) and the OpenSees FE frame (:func:`fe_frame`, ``"fe"``).
+A model must be a module-level function (picklable) so that sweeps can ship it to worker processes or a Dask
+cluster. The closed forms (``paper``, ``completed``) also register their batched ``deflect`` with the
+decomposition (:func:`get_decomposed`), which the maps (Figs. 9-12) and the exact sensitivities need.
 
-The Pinocchio routes model physics, not the paper's formulas: the lumped route has rigid limbs, so its
-total has no $t,GL'' (the paper's rho'' self-weight formula, Eq. 22); it equals the closed form's
-``total - parts["gravity_limbs_distributed"]`` to round-off. The component route gets the self-weight
-effect from Pinocchio's gravity on the segmented limb bodies.
+The Pinocchio routes model physics, not the paper's formulas: the lumped route takes the limbs' self-weight
+sag from Pinocchio's gravity on a cantilever chain per limb (the y4 springs' rest deflection) and equals the
+closed form's total to round-off; the component route gets the self-weight effect from Pinocchio's gravity on
+the segmented limb bodies and equals the FE frame.
 
 Signature: ``model(params, poses (N, 3) m, wrench (6,) or (N, 6) or None) -> (N, 6)`` total twist
 [dx, dy, dz, dthx, dthy, dthz] (m, rad) at P in {R}, under gravity and the external wrench.

@@ -150,6 +150,7 @@ def deflection_record(params, pose, wrench, route: str = "paper", springs: str =
         rec["notes"] = notes
     if route == "pinocchio":
         rec["springs"] = springs
+        rec["left_out"] = dict(d.left_out)  # what this route leaves out by design, in words
         if springs == "component":
             rec["segments"] = segments
     if nonlinear:
@@ -199,6 +200,8 @@ def run(args: argparse.Namespace) -> int:
         lines.append(f"  {k:<28s}" + "".join(f"{v:>12.5g}" for v in rec["twist"][k] * PAPER_SCALE))
     for note in rec.get("notes", {}).values():
         lines.append(f"note: {note}")
+    for name, words in rec.get("left_out", {}).items():
+        lines.append(f"left out by design: {name}: {words}")
     if "nonlinear" in rec:
         nl = rec["nonlinear"]
         lines.append(f"non-linear equilibrium (gravity x{nl['gravity_scale']:g}, {nl['load_steps']} load steps, "

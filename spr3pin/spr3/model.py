@@ -43,6 +43,8 @@ from ..closedloop.constraints import (
     frame_anchors,
     frame_id,
     frame_placement,
+    stacked_jacobian,
+    stacked_residual,
 )
 from ..closedloop.constraints import closure_jacobian as tree_closure_jacobian
 from ..closedloop.constraints import closure_residual as tree_closure_residual
@@ -190,6 +192,14 @@ def seed(m: Spr3Model, kin: Kinematics, index: int = 0) -> np.ndarray:
     return q
 
 
+def seeds(m: Spr3Model, kin: Kinematics) -> np.ndarray:
+    """(N, nq): :func:`seed` of every pose of ``kin`` (batched)."""
+    Q = np.tile(pin.neutral(m.model), (kin.size, 1))
+    for name, v in robot_mod.joint_values(m.params, kin).items():
+        Q[:, m.model.idx_qs[m.model.getJointId(name)]] = v
+    return Q
+
+
 def _newton(m: Spr3Model, q: np.ndarray, free: np.ndarray, target: np.ndarray | None, tol: float,
             max_iter: int) -> tuple[np.ndarray, float, int]:
     """:func:`spr3pin.closedloop.assembly.newton` on the model (tool position = ``target`` if given)."""
@@ -211,6 +221,22 @@ def assemble(m: Spr3Model, pose: Sequence[float], q0: np.ndarray | None = None, 
     if not err < tol:
         raise ReachError(f"pose ({', '.join(f'{v:.6g}' for v in pose)}) m cannot be assembled: residual {err:.3g} after {max_iter} Newton steps")
     return q
+
+
+def assemble_linearised(m: Spr3Model, pose: Sequence[float], q0: np.ndarray | None = None, *,
+                        tol: float = TOL) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(q, Jc (6k, nv), J_tool (6, nv)): :func:`assemble`, then the closure Jacobian and the tool frame's
+    Jacobian (LOCAL_WORLD_ALIGNED) at q, read from the forward kinematics of the last Newton iterate (no
+    further pass; ``m.data`` is left at q: joint placements, joint Jacobians)."""
+    pose = np.asarray(pose, float)
+    q = seed(m, inverse_kinematics(m.params, pose)) if q0 is None else np.asarray(q0, float)
+    cds = calc_closures(m.model, m.data, q, m.constraints, m.constraint_data)
+    err = max(np.abs(stacked_residual(cds)).max(initial=0.0),
+              np.abs(m.data.oMf[m.tool_frame].translation - pose).max())
+    if not err < tol:  # else q0 is assembled already: the pass above is the one the Jacobians need
+        q = assemble(m, pose, q, tol=tol)
+    Jc = stacked_jacobian(m.model, m.data, m.constraints, m.constraint_data)
+    return q, Jc, np.array(pin.getFrameJacobian(m.model, m.data, m.tool_frame, pin.LOCAL_WORLD_ALIGNED))
 
 
 def forward_kinematics(

@@ -43,6 +43,7 @@ class PoseSpringModel:
     lumped_idx: list[int]  # velocity indices of [P joint, y_4 joint] of each limb (6)
     frame: str = "P"
     data: pin.Data | None = None  # a Data of the model to reuse (creating one costs ~10-30 ms at nv ~ 120)
+    rest_groups: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # block -> group -> its part of the gravity rest
 
 
 @dataclass(frozen=True)
@@ -56,6 +57,7 @@ class PinDeflection(TwistSums):
     wrench_limbs: np.ndarray  # (N, 6) the limbs' weight as the equivalent wrench at P (rigid limbs)
     group_parts: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # group -> part -> (N, 6)
     spring_parts: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # block -> part -> (N, 6)
+    left_out: dict[str, str] = field(default_factory=dict)  # what the route leaves out by design: name -> words
 
     def contributions(self) -> dict[str, dict[str, np.ndarray]]:
         """group -> part -> (N, 6), as ``paper.Deflection.contributions``."""
@@ -94,7 +96,7 @@ def pose_statics(sm: PoseSpringModel, wrench: np.ndarray) -> dict:
         "external": ls.solve(ls.wrench_load(wrench)),
         "gravity_platform": ls.solve(-g_p),
         "gravity_limbs_lumped": ls.solve(ls.wrench_load(w_gl)),
-        "gravity_limbs": ls.solve(tau_gl),
+        "gravity_limbs": ls.solve(tau_gl, rest_scale=1.0),  # with the springs' gravity rest deflections
     }
     shares = {k: ls.contributions(s, units) for k, s in sols.items()}
     parts = {k: sols[k].twist for k in ("external", "gravity_platform", "gravity_limbs_lumped")}
@@ -111,7 +113,8 @@ def pose_statics(sm: PoseSpringModel, wrench: np.ndarray) -> dict:
             for p, s in (("external", sols["external"]), ("gravity_platform", sols["gravity_platform"]),
                          ("gravity_limbs_lumped", sols["gravity_limbs_lumped"])):
                 group_parts[g][p] += np.array([f @ Cg @ s.spring_forces[name] for f in fu])
-            full = np.array([f @ Cg @ sols["gravity_limbs"].spring_forces[name] for f in fu])
+            rg = sm.rest_groups.get(name, {}).get(g)
+            full = np.array([f @ (Cg @ sols["gravity_limbs"].spring_forces[name] + (0.0 if rg is None else rg)) for f in fu])
             lump = np.array([f @ Cg @ sols["gravity_limbs_lumped"].spring_forces[name] for f in fu])
             group_parts[g]["gravity_limbs_distributed"] += full - lump
     return {"compliance": ls.compliance, "parts": parts, "wrench_limbs": w_gl, "group_parts": group_parts,
