@@ -14,6 +14,7 @@ from ._common import (
     add_params_arg,
     add_pose_arg,
     add_wrench_arg,
+    model_from,
     params_from,
     print_json,
 )
@@ -44,7 +45,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     params = params_from(args)
-    model = get_model(args.model)
+    model = get_model(model_from(args))
     tols = [parse_tolerance(t, params) for t in args.tol]
     given = {r.name for r in tols}
     ranges = tuple(tols) if args.no_readings else tuple(r for r in READING_RANGES if r.name not in given) + tuple(tols)
@@ -53,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
     stats = {"nominal": b.nominal, "lo": b.lo, "hi": b.hi, "mean": b.mean, "std": b.std, "p2.5": b.percentile(2.5), "p97.5": b.percentile(97.5)}
     if args.json:
         print_json({
-            "method": b.method, "exact": b.exact, "scenarios": len(b.scenarios),
+            "model": args.model, "method": b.method, "exact": b.exact, "scenarios": len(b.scenarios),
             "ranges": [{"name": r.name, "lo": r.lo, "hi": r.hi, "options": r.options} for r in b.ranges],
             "outputs": {k: {s: v[i] for s, v in stats.items()} for i, k in enumerate(b.keys)},
             "units": "SI: m, rad",

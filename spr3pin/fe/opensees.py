@@ -58,6 +58,7 @@ from ..paper.closedform import Deflection, limb_self_weight_sag, normal_reaction
 from ..spr3.components import (
     Y_HAT,
     lbody_compliance,
+    lbody_split,
     p_joint_axial,
     s_joint_compliance_r4,
     s_joint_frames,
@@ -343,6 +344,7 @@ def build_model(params: Params, pose: object, options: FEOptions = FEOptions()) 
         raise InputError(f"a limb ({q.max():.4f} m) is longer than the limb body 2 l_L = {L} m")
     cyy_lb, cyz_lb = lbody_compliance(params, kin.q)
     cyy_lb, cyz_lb = cyy_lb[0], cyz_lb[0]
+    split = lbody_split(params, kin.q)[0][0]  # (3, 2, 2) [[a, c], [c, b]] per limb
     czz_p = p_joint_axial(params, kin.q)[0]
     lin_values = [c.c_y5y5_rjoint, c.c_z5z5_rjoint, c.c_y4y4_pjoint, c.c_z4z4_lbody, *cyy_lb, *czz_p,
                   *np.linalg.eigvalsh(np.asarray(c.s_joint)).ravel()]
@@ -396,9 +398,8 @@ def build_model(params: Params, pose: object, options: FEOptions = FEOptions()) 
         # P joint (Eq. 32 axially, c_y4y4,P laterally; x4 immaterial)
         a = b = 0.0
         use_coupling = options.lbody_coupling and cyz_lb[i] != 0.0
-        if use_coupling:
-            b = 0.5 * c.c_z4z4_lbody
-            a = 2.0 * cyz_lb[i] ** 2 / b
+        if use_coupling:  # the split shared with the component route
+            a, b = float(split[i, 0, 0]), float(split[i, 1, 1])
         Cp = np.diag([lin_c(c.c_y4y4_pjoint), lin_c(c.c_y4y4_pjoint), lin_c(czz_p[i])])
         # beam nodes
         xs = np.unique(np.concatenate([np.linspace(0.0, q[i], options.n_span + 1), np.linspace(q[i], L, options.n_overhang + 1)]))
@@ -622,3 +623,34 @@ def compare(params: Params, pose: object, wrench: object = None, options: FEOpti
         "options": options.__dict__,
         "nodes": len(f.model.frame.nodes),
     }
+
+
+#: Load cases on which the completed model (spr3pin.completed) is held against the FE frame.
+COMPLETED_PARTS_CHECKED: tuple[str, ...] = ("external", "gravity_platform", "gravity_limbs", "total")
+#: Bound of that comparison, max |completed - FE| / max |FE| per load case (measured ~2e-10: round-off).
+COMPLETED_TOL = 1e-6
+
+
+def compare_completed(params: Params, poses: object, wrench: object = None, options: FEOptions = FEOptions(),
+                      progress: bool = False) -> dict[str, float]:
+    """part -> the largest relative difference, max |a - b| / max |b| at each pose, between the completed
+    closed form (:func:`spr3pin.completed.deflect`, batched) and the FE frame (one solve per pose) over
+    ``poses`` (N, 3), for the load cases of :data:`COMPLETED_PARTS_CHECKED`."""
+    from tqdm import tqdm
+
+    from ..paper.completed import deflect as completed_deflect
+
+    pts = np.asarray(poses, float).reshape(-1, 3)
+    w = as_wrench(wrench, len(pts))
+    d = completed_deflect(params, pts, w)
+    ours = {"external": d.parts["external"], "gravity_platform": d.parts["gravity_platform"],
+            "gravity_limbs": d.gravity_limbs, "total": d.total}
+    worst = {k: 0.0 for k in COMPLETED_PARTS_CHECKED}
+    for i in tqdm(range(len(pts)), desc="FE frame", unit="pose", disable=not progress, leave=False):
+        f = fe_deflect(params, pts[i], w[i], options)
+        for k in COMPLETED_PARTS_CHECKED:
+            ref = _fe_part(f, k)
+            den = float(np.abs(ref).max())
+            num = float(np.abs(ours[k][i] - ref).max())
+            worst[k] = max(worst[k], num / den if den > 0 else (np.inf if num > 0 else 0.0))
+    return worst
