@@ -6,13 +6,11 @@ Prints: for the MJCF twin (urdf/spr3.xml, servos on the actuators) the weld viol
 and its largest value over 0.5 s under gravity at configuration (1), and how far the servos let P sag;
 for the MJCF springs twin (spr3_lumped.xml) at configurations (1) and (2) the settled sag of P against
 the lumped Pinocchio route's rigid-limb gravity twist $t,GP + $t,GL' (linear) and against the
-geometrically non-linear equilibrium of the same lumped model (dispatch.nonlinear_deflect), and the gap
+geometrically non-linear equilibrium of the same lumped model (springtwin.rigid_limb_nonlinear), and the gap
 at half and a quarter of the time step (the welds' softness falls as dt^2).
 """
 
 from __future__ import annotations
-
-import re
 
 import mujoco
 
@@ -21,13 +19,6 @@ from spr3pin.paper.reproduce import configurations
 from spr3pin.spr3 import robot as U
 from spr3pin.spr3 import springtwin as T
 from spr3pin.spr3.params import paper_params
-from spr3pin.spr3.routes.dispatch import nonlinear_deflect
-
-
-def _with_timestep(xml: str, dt: float) -> str:
-    """The same MJCF with time step dt and the weld time constant 2 dt (as the writer sets them)."""
-    xml = re.sub(r'timestep="[^"]*"', f'timestep="{dt!r}"', xml)
-    return re.sub(r'solref="[^" ]* ', f'solref="{2 * dt!r} ', xml)
 
 
 def servo_twin(p) -> None:
@@ -48,7 +39,8 @@ def springs_twin(p) -> None:
         xml = T.files(p, pose)[f"{T.STEM}.xml"]
         s = T.settle(xml, 1.0)
         lin = T.rigid_limb_gravity(p, pose)
-        nl = nonlinear_deflect(p, pose, None, springs="lumped").twist
+        lin2, nl = T.rigid_limb_nonlinear(p, pose)
+        assert abs(lin2 - lin).max() < 1e-9 * abs(lin).max(), "the two linear rigid-limb routes disagree"
         def rel(a, b, k):
             return (a[k] - b[k]) / abs(b[k])
         print(f"  configuration ({name}) P = {pose.tolist()} m: MuJoCo dy = {s.twist[1] * 1e3:.5f} mm, "
@@ -61,7 +53,7 @@ def springs_twin(p) -> None:
               f"dthx {rel(s.twist, nl, 3):+.3%}")
         for f in (2, 4):
             dt = W.MJCF_TIMESTEP / f
-            sf = T.settle(_with_timestep(xml, dt), 1.0)
+            sf = T.settle(T.with_timestep(xml, dt), 1.0)
             print(f"    timestep {dt:g} s: MuJoCo - nonlinear dy {rel(sf.twist, nl, 1):+.3%}, dthx {rel(sf.twist, nl, 3):+.3%} "
                   f"(welds {sf.weld_violation[1]:.1e} rad)")
 

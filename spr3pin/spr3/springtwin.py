@@ -55,8 +55,10 @@ __all__ = [
     "lumped_robot",
     "lumped_springs",
     "rigid_limb_gravity",
+    "rigid_limb_nonlinear",
     "settle",
     "twin_robot",
+    "with_timestep",
     "weld_violation",
     "write",
 ]
@@ -163,6 +165,33 @@ def rigid_limb_gravity(params: Params, pose: ArrayLike) -> NDArray[np.float64]:
 
     d = pinocchio_deflect(params, np.asarray(pose, float), None, springs="lumped")
     return d.parts["gravity_platform"][0] + d.parts["gravity_limbs_lumped"][0]
+
+
+def rigid_limb_nonlinear(params: Params, pose: ArrayLike, steps: int = 10) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(linear, non-linear) gravity twists (6,) of the rigid-limb lumped model at ``pose``: the lumped route's
+    URDF model (:func:`spr3pin.spr3.routes.lumped.pose_model`) without the springs' self-weight rest
+    deflections, by the linear statics and by load stepping on the full geometry
+    (:func:`spr3pin.closedloop.statics.nonlinear_statics`): what the springs twin's rest position is, up
+    to MuJoCo's soft welds."""
+    from dataclasses import replace
+
+    from ..closedloop import statics as cp
+    from .routes.lumped import pose_model
+
+    sm = pose_model(params, _kin(params, pose))
+    springs = cp.Springs(tuple(replace(b, gravity_rest=None) for b in sm.springs.blocks))
+    lin = cp.prepare(sm.model, sm.q0, sm.constraints, springs, sm.frame).respond(None, 1.0).twist
+    nl = cp.nonlinear_statics(sm.model, sm.q0, sm.constraints, springs, sm.frame, gravity=1.0, steps=steps)
+    return np.asarray(lin, float), np.asarray(nl.twist, float)
+
+
+def with_timestep(xml: str, dt: float) -> str:
+    """The same MJCF with time step ``dt`` and the welds' time constant 2 ``dt``, as
+    :func:`spr3pin.closedloop.writers.mjcf_text` sets them (to study the welds' softness, which falls as dt^2)."""
+    import re
+
+    xml = re.sub(r'timestep="[^"]*"', f'timestep="{float(dt)!r}"', xml)
+    return re.sub(r'solref="[^" ]* ', f'solref="{2 * float(dt)!r} ', xml)
 
 
 @dataclass(frozen=True)

@@ -72,6 +72,18 @@ def test_springs_twin_settles_to_the_lumped_sag(p, confs, conf):
     assert np.abs(s.twist[3:] - lin[3:]).max() < 0.01 * np.abs(lin[3:]).max()
 
 
+def test_twin_gap_is_the_welds_softness(p, confs):
+    """At configuration (1) MuJoCo's rest position tends to the geometrically non-linear equilibrium of the same
+    rigid-limb model as the time step (and with it the welds' softness) shrinks: the dthx gap falls by about
+    4 per halving (dt^2)."""
+    pose = confs["1"]
+    xml = T.files(p, pose)[f"{T.STEM}.xml"]
+    lin, nl = T.rigid_limb_nonlinear(p, pose)
+    np.testing.assert_allclose(lin, T.rigid_limb_gravity(p, pose), rtol=0, atol=1e-9 * np.abs(lin).max())
+    gaps = [abs(T.settle(T.with_timestep(xml, W.MJCF_TIMESTEP / f), 1.0).twist[3] - nl[3]) for f in (1, 2)]
+    assert gaps[1] < gaps[0] / 3
+
+
 @pytest.mark.parametrize("conf", ["1", "2"])
 def test_twin_springs_are_the_lumped_blocks(p, confs, conf):
     """The principal slide joints of the MJCF twin carry exactly K = C^-1 of the springs file, and their
