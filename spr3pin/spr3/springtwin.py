@@ -58,8 +58,8 @@ __all__ = [
     "rigid_limb_nonlinear",
     "settle",
     "twin_robot",
-    "with_timestep",
     "weld_violation",
+    "with_timestep",
     "write",
 ]
 
