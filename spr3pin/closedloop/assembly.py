@@ -25,9 +25,11 @@ def lstsq(A: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def newton(model: pin.Model, data: pin.Data, q: np.ndarray, constraints: Sequence[Any], datas: Sequence[Any],
            free: np.ndarray, tol: float, max_iter: int, frame: int | None = None,
-           target: np.ndarray | None = None) -> tuple[np.ndarray, float, int]:
-    """Newton on the closure residuals (and, if ``target`` is given, position of ``frame`` = target) over
-    the v indices ``free``; returns (q, final max |residual| (inf if not finite), iterations)."""
+           target: np.ndarray | None = None, axis: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, float, int]:
+    """Newton on the closure residuals (and, if ``target`` is given, position of ``frame`` = target; if
+    ``axis`` = (a in the frame, a* in the world) is given, R a = a*, Jacobian -[R a]x J_omega) over the
+    v indices ``free`` (least squares when not square); returns (q, final max |residual| (inf if not
+    finite), iterations)."""
     q = np.array(q, float)
     err = np.inf
     for it in range(max_iter + 1):
@@ -39,6 +41,11 @@ def newton(model: pin.Model, data: pin.Data, q: np.ndarray, constraints: Sequenc
             Jt = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)[:3]
             r = np.concatenate([r, p - target])
             J = np.vstack([J, Jt])
+        if axis is not None:
+            a = data.oMf[frame].rotation @ axis[0]
+            Jw = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)[3:]
+            r = np.concatenate([r, a - axis[1]])
+            J = np.vstack([J, -pin.skew(a) @ Jw])
         err = float(np.abs(r).max(initial=0.0))
         if not np.isfinite(err):
             break

@@ -1,0 +1,414 @@
+"""A closed-loop machine from its files: URDF + closures YAML + springs file -> a Pinocchio model with its
+closure constraints, its springs and its tool (and, optionally, its workspace). Generic: knows no machine.
+
+Files of a machine folder ``DIR`` (one ``NAME.urdf`` in it):
+
+* ``NAME.urdf``: the kinematic tree (spring and virtual joints included, as ordinary URDF joints);
+* ``NAME.closures.yaml``: the loop closures in the extended-URDF keys ``closed_loop`` (frame pairs),
+  ``type`` (``6d``), ``name_mot`` (actuated joints), plus ``name_virtual`` (joints the kinematics holds,
+  e.g. spring joints), ``tool_frame`` and ``gravity`` (m/s^2, base axes);
+* ``NAME.springs.toml`` (or ``.springs.yaml``): the springs, in SI units, in the joint frames:
+
+  ``[[spring]]`` a block over ``joints = [...]`` (the block's coordinates are those joints' values, in
+  their URDF frames) with ``kind = "compliance"`` (default) or ``"stiffness"``, and either ``matrix``
+  (k x k) or a list of additive ``[[spring.term]]``, each with a ``group`` (a component name, for the
+  split of a deflection) and one of
+    - ``matrix``: a constant k x k block;
+    - ``variable`` (a joint), ``offset`` (m or rad) and ``coefficients`` [M0, M1, ...] (k x k each): the
+      block sum_n M_n s^n, s = offset + value of the joint (e.g. a lead screw whose free length is the
+      actuator's length);
+    - ``frame`` and ``point_compliance`` (3 x 3, m/N): a linear compliance given in the axes of a frame of
+      the model, seen by the block's prismatic joints: A^T R C R^T A, A = (3, k) their axes in the world
+      and R the frame's rotation (the joint-space compliance of a point compliance, as Eqs. 29-31 of the
+      3-SPR paper).
+  A zero compliance direction is rigid (a constraint row), see :mod:`.statics`.
+
+  ``[[beam]]`` a beam as a chain of equal segments already in the URDF: ``length`` (m), ``bending`` (one
+  revolute joint per segment, at its midpoint) with ``EI`` (N m^2), and optionally ``bending2``/``EI2``
+  (the other bending plane), ``axial``/``EA`` (prismatic joints, N), ``torsion``/``GJ``: each joint a
+  stiffness EI/l (EA/l, GJ/l), l = length / segments (midpoint springs: the tip deflection of a
+  cantilever is P L^3 / (3 EI) (1 - 1 / (4 N^2))).
+
+  ``[loads.groups]`` name -> joints whose child bodies form a load group (the gravity of each group is
+  reported on its own; the rest of the weight as ``other``).
+
+  ``[tool]`` (optional): ``frame`` (default the closures' ``tool_frame``), ``axis`` (the tool axis in the
+  tool frame, default [0, 0, 1]), ``orientation_joints`` (joints that set the tool axis: held at their
+  reference value unless a pose gives the axis).
+
+  ``[workspace]`` (optional): ``shape = "cylinder"``, ``centre`` (m, the cylinder's centre), ``axis``,
+  ``radius``, ``height`` (m) and optionally ``tool_axis`` (the world direction of the tool axis over the
+  workspace).
+
+Every error in these files is an :class:`~spr3pin.errors.InputError` of one line naming the file and key.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import pinocchio as pin
+import yaml
+
+from ..errors import InputError
+from .constraints import frame_anchors
+
+CLOSURES_SUFFIX = ".closures.yaml"
+SPRINGS_SUFFIXES = (".springs.toml", ".springs.yaml", ".springs.yml")
+
+
+@dataclass(frozen=True)
+class Term:
+    """One additive part of a spring block's matrix (see the module docstring)."""
+
+    group: str
+    coefficients: tuple[np.ndarray, ...] = ()  # constant (one) or polynomial (several) k x k matrices
+    variable: int = -1  # q index of the polynomial's joint (-1: constant)
+    offset: float = 0.0
+    frame: int = -1  # frame id of a point compliance (-1: none)
+    point: np.ndarray | None = None  # (3, 3) point compliance in the frame's axes
+
+
+@dataclass(frozen=True)
+class BlockSpec:
+    """A spring block of the file: its joints, velocity indices, kind and terms."""
+
+    name: str
+    joints: tuple[str, ...]
+    idx: tuple[int, ...]
+    kind: Literal["compliance", "stiffness"]
+    terms: tuple[Term, ...]
+    jids: tuple[int, ...] = ()  # Pinocchio joint ids
+
+
+@dataclass(frozen=True)
+class Workspace:
+    """A cylindrical workspace: centre (m), unit axis, radius and height (m), optional tool-axis direction."""
+
+    centre: np.ndarray
+    axis: np.ndarray
+    radius: float
+    height: float
+    tool_axis: np.ndarray | None = None
+
+
+@dataclass
+class Machine:
+    """A machine read from its files (see the module docstring); ``q_ref`` = 0 joint values is the URDF's
+    reference configuration."""
+
+    name: str
+    files: dict[str, Path]
+    model: pin.Model
+    constraints: list
+    actuated: tuple[str, ...]
+    act: np.ndarray  # v indices of the actuated joints
+    held: np.ndarray  # v indices the kinematics holds (the virtual joints)
+    tool_frame: str
+    tool_id: int
+    tool_axis: np.ndarray  # (3,) the tool axis in the tool frame
+    orientation: np.ndarray  # v indices of the orientation joints
+    blocks: tuple[BlockSpec, ...]
+    load_groups: dict[str, tuple[int, ...]]  # group -> joint ids whose bodies it holds
+    workspace: Workspace | None = None
+    data: pin.Data = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.data is None:
+            self.data = self.model.createData()
+
+    @property
+    def nv(self) -> int:
+        return self.model.nv
+
+    def v_index(self, joint: str) -> int:
+        return int(self.model.idx_vs[self.model.getJointId(joint)])
+
+
+# ------------------------------------------------------------------------------------------ reading
+
+
+class _Where:
+    """Builds the one-line messages: ``FILE: key: what is wrong``."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+
+    def error(self, key: str, what: str) -> InputError:
+        return InputError(f"{self.path}: {key}: {what}" if key else f"{self.path}: {what}")
+
+
+def _read_mapping(path: Path) -> dict:
+    w = _Where(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise w.error("", f"cannot read: {exc.strerror or exc}") from None
+    try:
+        doc = tomllib.loads(text) if path.suffix == ".toml" else yaml.safe_load(text)
+    except (tomllib.TOMLDecodeError, yaml.YAMLError) as exc:
+        raise w.error("", f"not valid {'TOML' if path.suffix == '.toml' else 'YAML'}: {' '.join(str(exc).split())}") from None
+    if not isinstance(doc, dict):
+        raise w.error("", "expected a mapping of keys at the top level")
+    return doc
+
+
+def _matrix(w: _Where, key: str, value: Any, shape: tuple[int, int]) -> np.ndarray:
+    try:
+        m = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise w.error(key, f"expected a {shape[0]} x {shape[1]} matrix of numbers") from None
+    if m.shape == (1,) and shape == (1, 1):
+        m = m.reshape(1, 1)
+    if m.shape != shape:
+        raise w.error(key, f"expected a {shape[0]} x {shape[1]} matrix, got shape {m.shape}")
+    if not np.all(np.isfinite(m)):
+        raise w.error(key, "entries must be finite")
+    return m
+
+
+def _vector(w: _Where, key: str, value: Any, n: int = 3, unit: bool = False) -> np.ndarray:
+    try:
+        v = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise w.error(key, f"expected {n} numbers") from None
+    if v.shape != (n,) or not np.all(np.isfinite(v)):
+        raise w.error(key, f"expected {n} finite numbers, got {value!r}")
+    if unit:
+        norm = np.linalg.norm(v)
+        if not norm > 0:
+            raise w.error(key, "must be a non-zero direction")
+        v = v / norm
+    return v
+
+
+def _number(w: _Where, key: str, value: Any, positive: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
+        raise w.error(key, f"expected a finite number, got {value!r}")
+    if positive and not value > 0:
+        raise w.error(key, f"must be > 0, got {value!r}")
+    return float(value)
+
+
+def _names(w: _Where, key: str, value: Any) -> list[str]:
+    if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+        raise w.error(key, f"expected a list of names, got {value!r}")
+    return list(value)
+
+
+def _joint(w: _Where, key: str, model: pin.Model, name: Any) -> int:
+    if not isinstance(name, str) or not model.existJointName(name):
+        raise w.error(key, f"no joint {name!r} in the URDF")
+    j = model.getJointId(name)
+    if model.joints[j].nv != 1:
+        raise w.error(key, f"joint {name!r} is not a one-degree-of-freedom joint")
+    return j
+
+
+def _unknown(w: _Where, key: str, table: dict, allowed: set[str]) -> None:
+    extra = sorted(set(table) - allowed)
+    if extra:
+        raise w.error(f"{key}.{extra[0]}" if key else extra[0], f"unknown key (expected one of {', '.join(sorted(allowed))})")
+
+
+def find_files(directory: str | Path) -> dict[str, Path]:
+    """{"urdf", "closures", "springs"} paths of the machine in ``directory`` (InputError naming what is missing)."""
+    d = Path(directory)
+    if not d.is_dir():
+        raise InputError(f"{d}: no such folder")
+    urdfs = sorted(d.glob("*.urdf"))
+    if len(urdfs) != 1:
+        raise InputError(f"{d}: expected exactly one .urdf file, found {len(urdfs)}")
+    stem = urdfs[0].name[: -len(".urdf")]
+    closures = d / (stem + CLOSURES_SUFFIX)
+    if not closures.is_file():
+        raise InputError(f"{closures}: no such file (the loop closures of {urdfs[0].name})")
+    springs = [d / (stem + s) for s in SPRINGS_SUFFIXES if (d / (stem + s)).is_file()]
+    if len(springs) != 1:
+        raise InputError(f"{d / (stem + SPRINGS_SUFFIXES[0])}: " + ("no such file (the springs of " + urdfs[0].name + ")"
+                         if not springs else "more than one springs file"))
+    return {"urdf": urdfs[0], "closures": closures, "springs": springs[0]}
+
+
+def _term(w: _Where, key: str, t: Any, model: pin.Model, k: int, prismatic: bool) -> Term:
+    if not isinstance(t, dict):
+        raise w.error(key, "expected a table")
+    _unknown(w, key, t, {"group", "matrix", "variable", "offset", "coefficients", "frame", "point_compliance"})
+    group = t.get("group", "")
+    if not isinstance(group, str):
+        raise w.error(f"{key}.group", f"expected a name, got {group!r}")
+    kinds = [n for n in ("matrix", "coefficients", "point_compliance") if n in t]
+    if len(kinds) != 1:
+        raise w.error(key, "give exactly one of matrix, coefficients (with variable), point_compliance (with frame)")
+    if "matrix" in t:
+        return Term(group, (_matrix(w, f"{key}.matrix", t["matrix"], (k, k)),))
+    if "coefficients" in t:
+        if "variable" not in t:
+            raise w.error(f"{key}.variable", "missing (the joint the coefficients are a polynomial in)")
+        j = _joint(w, f"{key}.variable", model, t["variable"])
+        cs = t["coefficients"]
+        if not isinstance(cs, list) or not cs:
+            raise w.error(f"{key}.coefficients", "expected a non-empty list of matrices")
+        mats = tuple(_matrix(w, f"{key}.coefficients[{n}]", c, (k, k)) for n, c in enumerate(cs))
+        return Term(group, mats, int(model.idx_qs[j]), _number(w, f"{key}.offset", t.get("offset", 0.0)))
+    if not prismatic:
+        raise w.error(f"{key}.point_compliance", "needs a block of prismatic joints only")
+    frame = t.get("frame")
+    if not isinstance(frame, str) or not model.existFrame(frame):
+        raise w.error(f"{key}.frame", f"no frame {frame!r} in the URDF")
+    C = _matrix(w, f"{key}.point_compliance", t["point_compliance"], (3, 3))
+    return Term(group, (), frame=int(model.getFrameId(frame)), point=C)
+
+
+def _blocks(w: _Where, doc: dict, model: pin.Model) -> list[BlockSpec]:
+    out: list[BlockSpec] = []
+    springs = doc.get("spring", [])
+    if not isinstance(springs, list):
+        raise w.error("spring", "expected an array of tables ([[spring]])")
+    for n, s in enumerate(springs):
+        key = f"spring[{n}]"
+        if not isinstance(s, dict):
+            raise w.error(key, "expected a table")
+        _unknown(w, key, s, {"name", "joints", "kind", "matrix", "group", "term"})
+        name = s.get("name", key)
+        if not isinstance(name, str):
+            raise w.error(f"{key}.name", f"expected a name, got {name!r}")
+        joints = _names(w, f"{key}.joints", s.get("joints"))
+        if not joints:
+            raise w.error(f"{key}.joints", "needs at least one joint")
+        jids = [_joint(w, f"{key}.joints", model, j) for j in joints]
+        kind = s.get("kind", "compliance")
+        if kind not in ("compliance", "stiffness"):
+            raise w.error(f"{key}.kind", f"is 'compliance' or 'stiffness', not {kind!r}")
+        k = len(joints)
+        prismatic = all(model.joints[j].shortname().startswith("JointModelP") for j in jids)
+        if ("matrix" in s) == ("term" in s):
+            raise w.error(key, "give either matrix or [[spring.term]] tables")
+        if "matrix" in s:
+            terms = [Term(str(s.get("group", name)), (_matrix(w, f"{key}.matrix", s["matrix"], (k, k)),))]
+        else:
+            ts = s["term"]
+            if not isinstance(ts, list) or not ts:
+                raise w.error(f"{key}.term", "expected a non-empty array of tables")
+            terms = [_term(w, f"{key}.term[{m}]", t, model, k, prismatic) for m, t in enumerate(ts)]
+        idx = tuple(int(model.idx_vs[j]) for j in jids)
+        out.append(BlockSpec(name, tuple(joints), idx, kind, tuple(terms), tuple(jids)))
+    beams = doc.get("beam", [])
+    if not isinstance(beams, list):
+        raise w.error("beam", "expected an array of tables ([[beam]])")
+    for n, b in enumerate(beams):
+        key = f"beam[{n}]"
+        if not isinstance(b, dict):
+            raise w.error(key, "expected a table")
+        _unknown(w, key, b, {"name", "group", "length", "bending", "EI", "bending2", "EI2", "axial", "EA", "torsion", "GJ"})
+        name = b.get("name", key)
+        group = str(b.get("group", name))
+        if "bending" not in b:
+            raise w.error(f"{key}.bending", "missing (one revolute joint per segment)")
+        length = _number(w, f"{key}.length", b.get("length"), positive=True)
+        nseg = len(_names(w, f"{key}.bending", b["bending"]))
+        if nseg == 0:
+            raise w.error(f"{key}.bending", "needs at least one joint")
+        seg = length / nseg
+        for jkey, ekey in (("bending", "EI"), ("bending2", "EI2"), ("axial", "EA"), ("torsion", "GJ")):
+            if jkey not in b:
+                if ekey in b:
+                    raise w.error(f"{key}.{jkey}", f"missing (the joints that {ekey} acts on)")
+                continue
+            joints = _names(w, f"{key}.{jkey}", b[jkey])
+            if len(joints) != nseg:
+                raise w.error(f"{key}.{jkey}", f"expected one joint per segment ({nseg}), got {len(joints)}")
+            stiff = _number(w, f"{key}.{ekey}", b.get(ekey), positive=True) / seg
+            for jn in joints:
+                j = _joint(w, f"{key}.{jkey}", model, jn)
+                out.append(BlockSpec(f"{name}/{jn}", (jn,), (int(model.idx_vs[j]),), "stiffness",
+                                     (Term(group, (np.array([[stiff]]),)),), (j,)))
+    seen: dict[int, str] = {}
+    for b in out:
+        for j, i in zip(b.joints, b.idx):
+            if i in seen:
+                raise w.error(f"spring {b.name!r}", f"joint {j!r} is already in spring {seen[i]!r}")
+            seen[i] = b.name
+    return out
+
+
+def _workspace(w: _Where, ws: Any) -> Workspace:
+    if not isinstance(ws, dict):
+        raise w.error("workspace", "expected a table")
+    _unknown(w, "workspace", ws, {"shape", "centre", "axis", "radius", "height", "tool_axis"})
+    if ws.get("shape", "cylinder") != "cylinder":
+        raise w.error("workspace.shape", f"only 'cylinder' is supported, not {ws.get('shape')!r}")
+    ta = ws.get("tool_axis")
+    return Workspace(
+        centre=_vector(w, "workspace.centre", ws.get("centre")),
+        axis=_vector(w, "workspace.axis", ws.get("axis", [0.0, 0.0, 1.0]), unit=True),
+        radius=_number(w, "workspace.radius", ws.get("radius"), positive=True),
+        height=_number(w, "workspace.height", ws.get("height"), positive=True),
+        tool_axis=None if ta is None else _vector(w, "workspace.tool_axis", ta, unit=True),
+    )
+
+
+def load(directory: str | Path) -> Machine:
+    """The :class:`Machine` of the files in ``directory`` (see the module docstring)."""
+    files = find_files(directory)
+    wu, wc, ws = (_Where(files[k]) for k in ("urdf", "closures", "springs"))
+    try:
+        model = pin.buildModelFromUrdf(str(files["urdf"]))
+    except (ValueError, RuntimeError) as exc:
+        raise wu.error("", f"not a valid URDF: {' '.join(str(exc).split())}") from None
+    spec = _read_mapping(files["closures"])
+    _unknown(wc, "", spec, {"closed_loop", "type", "name_mot", "name_virtual", "tool_frame", "gravity",
+                            "reference_pose", "reference_lengths"})
+    pairs = spec.get("closed_loop", [])
+    if not isinstance(pairs, list) or not all(isinstance(p, list) and len(p) == 2 for p in pairs):
+        raise wc.error("closed_loop", "expected a list of frame pairs [[A, B], ...]")
+    for n, p in enumerate(pairs):
+        for f in p:
+            if not isinstance(f, str) or not model.existFrame(f):
+                raise wc.error(f"closed_loop[{n}]", f"no frame {f!r} in {files['urdf'].name}")
+    kinds = spec.get("type", ["6d"] * len(pairs))
+    if not isinstance(kinds, list) or len(kinds) != len(pairs):
+        raise wc.error("type", f"expected one type per closure ({len(pairs)})")
+    for n, t in enumerate(kinds):
+        if str(t).lower() != "6d":
+            raise wc.error(f"type[{n}]", f"only 6d closures are supported, got {t!r}")
+    constraints = frame_anchors(model, pairs, kinds)
+    actuated = _names(wc, "name_mot", spec.get("name_mot", []))
+    act = np.array([int(model.idx_vs[_joint(wc, "name_mot", model, j)]) for j in actuated], int)
+    virtual = _names(wc, "name_virtual", spec.get("name_virtual") or [])
+    held = np.array([int(model.idx_vs[_joint(wc, "name_virtual", model, j)]) for j in virtual], int)
+    if "gravity" in spec:
+        model.gravity = pin.Motion(_vector(wc, "gravity", spec["gravity"]), np.zeros(3))
+    doc = _read_mapping(files["springs"])
+    _unknown(ws, "", doc, {"spring", "beam", "loads", "tool", "workspace", "format", "description"})
+    tool = doc.get("tool", {})
+    if not isinstance(tool, dict):
+        raise ws.error("tool", "expected a table")
+    _unknown(ws, "tool", tool, {"frame", "axis", "orientation_joints"})
+    tool_frame = tool.get("frame", spec.get("tool_frame"))
+    if not isinstance(tool_frame, str) or not model.existFrame(tool_frame):
+        where, key = (ws, "tool.frame") if "frame" in tool else (wc, "tool_frame")
+        raise where.error(key, f"no frame {tool_frame!r} in {files['urdf'].name}")
+    tool_axis = _vector(ws, "tool.axis", tool.get("axis", [0.0, 0.0, 1.0]), unit=True)
+    orient = _names(ws, "tool.orientation_joints", tool.get("orientation_joints", []))
+    orientation = np.array([int(model.idx_vs[_joint(ws, "tool.orientation_joints", model, j)]) for j in orient], int)
+    loads = doc.get("loads", {})
+    if not isinstance(loads, dict):
+        raise ws.error("loads", "expected a table")
+    _unknown(ws, "loads", loads, {"groups"})
+    groups_doc = loads.get("groups", {})
+    if not isinstance(groups_doc, dict):
+        raise ws.error("loads.groups", "expected a table of group = [joints]")
+    groups = {g: tuple(_joint(ws, f"loads.groups.{g}", model, j) for j in _names(ws, f"loads.groups.{g}", js))
+              for g, js in groups_doc.items()}
+    blocks = _blocks(ws, doc, model)
+    return Machine(
+        name=files["urdf"].name[: -len(".urdf")], files=files, model=model, constraints=constraints,
+        actuated=tuple(actuated), act=act, held=held, tool_frame=tool_frame, tool_id=int(model.getFrameId(tool_frame)),
+        tool_axis=tool_axis, orientation=orientation, blocks=tuple(blocks), load_groups=groups,
+        workspace=_workspace(ws, doc["workspace"]) if "workspace" in doc else None,
+    )

@@ -1,0 +1,183 @@
+"""Poses, springs and the linear statics of a :class:`~.description.Machine` read from files. Generic.
+
+Pose. A pose is the position of the tool frame's origin (m, base axes) and, optionally, the world
+direction of the tool axis; :func:`assemble` finds the configuration by Newton on [closures; tool
+position; R a - a*] (:func:`spr3pin.closedloop.assembly.newton`) over every joint but the virtual ones
+(and the ``orientation_joints``, held at their reference value, when no axis is given), approaching the
+target from the reference configuration in halving steps if Newton fails (continuation).
+
+Springs at a pose. Each block's matrix is the sum of its terms evaluated at the configuration
+(:mod:`.description`): constant, polynomial in a joint value, or a point compliance in a frame's axes
+seen by the block's prismatic joints, A^T R C R^T A.
+
+Statics (:func:`deflect`): :func:`spr3pin.closedloop.statics.prepare` at the assembled q0 with those
+springs, under the external wrench at the tool frame (w = [F; M about its origin], base axes) and
+gravity, split into the load groups of the file; the twist of the tool frame of every load and the
+share of each spring block and each component group (unit-load method: the shares sum to the twist).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import InputError, ReachError
+from . import statics as st
+from .assembly import newton
+from .description import BlockSpec, Machine
+
+TOL = 1e-12
+MAX_ITER = 30
+
+
+@dataclass(frozen=True)
+class Pose:
+    """Where the tool is: position of the tool frame's origin (m) and, optionally, the tool axis direction."""
+
+    position: np.ndarray
+    axis: np.ndarray | None = None
+
+
+def as_pose(position: Sequence[float], axis: Sequence[float] | None = None) -> Pose:
+    """A checked :class:`Pose` (InputError on a wrong shape or a zero axis)."""
+    p = np.asarray(position, float)
+    if p.shape != (3,) or not np.all(np.isfinite(p)):
+        raise InputError(f"a pose is the tool position (x, y, z) in metres; got {list(np.ravel(p))}")
+    if axis is None:
+        return Pose(p)
+    a = np.asarray(axis, float)
+    n = float(np.linalg.norm(a)) if a.shape == (3,) and np.all(np.isfinite(a)) else 0.0
+    if not n > 0:
+        raise InputError(f"a tool axis is a non-zero direction (ax, ay, az); got {list(np.ravel(a))}")
+    return Pose(p, a / n)
+
+
+def free_joints(m: Machine, with_axis: bool) -> np.ndarray:
+    """v indices Newton moves: all but the virtual joints (and the orientation joints without an axis)."""
+    fixed = set(m.held.tolist()) | (set() if with_axis else set(m.orientation.tolist()))
+    return np.array([i for i in range(m.nv) if i not in fixed], int)
+
+
+def tool_placement(m: Machine, q: np.ndarray) -> pin.SE3:
+    pin.framesForwardKinematics(m.model, m.data, q)
+    return pin.SE3(m.data.oMf[m.tool_id])
+
+
+def assemble(m: Machine, pose: Pose, q0: np.ndarray | None = None, *, tol: float = TOL, max_iter: int = MAX_ITER,
+             max_halvings: int = 5) -> np.ndarray:
+    """The configuration with the tool at ``pose`` and every loop closed (see the module docstring);
+    ReachError when Newton with continuation does not converge."""
+    q_start = pin.neutral(m.model) if q0 is None else np.asarray(q0, float)
+    free = free_joints(m, pose.axis is not None)
+    cds = [c.createData() for c in m.constraints]
+    M0 = tool_placement(m, q_start)
+    p0, a0 = M0.translation.copy(), M0.rotation @ m.tool_axis
+    err = np.inf
+    for halving in range(max_halvings + 1):
+        n = 2**halving
+        q, ok = q_start.copy(), True
+        for k in range(1, n + 1):
+            s = k / n
+            target = p0 + s * (pose.position - p0)
+            axis = None
+            if pose.axis is not None:
+                a = (1 - s) * a0 + s * pose.axis
+                axis = (m.tool_axis, a / np.linalg.norm(a))
+            q, err, _ = newton(m.model, m.data, q, m.constraints, cds, free, tol, max_iter, m.tool_id, target, axis)
+            if not err < tol:
+                ok = False
+                break
+        if ok:
+            return q
+    where = ", ".join(f"{v:.6g}" for v in pose.position)
+    raise ReachError(f"tool position ({where}) m cannot be assembled: residual {err:.3g} after Newton with up to "
+                     f"{2**max_halvings} continuation steps")
+
+
+def block_terms(m: Machine, b: BlockSpec, q: np.ndarray) -> list[np.ndarray]:
+    """The k x k matrix of each term of block ``b`` at q (joint Jacobians and frame placements computed at q)."""
+    out = []
+    for t in b.terms:
+        if t.point is not None:
+            A = np.stack([np.array(pin.getJointJacobian(m.model, m.data, j, pin.WORLD))[:3, i]
+                          for j, i in zip(b.jids, b.idx)], axis=1)
+            R = m.data.oMf[t.frame].rotation
+            out.append(A.T @ R @ t.point @ R.T @ A)
+        elif t.variable >= 0:
+            s = t.offset + q[t.variable]
+            out.append(sum(c * s**n for n, c in enumerate(t.coefficients)))
+        else:
+            out.append(t.coefficients[0])
+    return out
+
+
+def springs_at(m: Machine, q: np.ndarray) -> tuple[st.Springs, dict[str, list[tuple[str, np.ndarray]]]]:
+    """(the springs at q, block -> [(group, term matrix), ...])."""
+    pin.computeJointJacobians(m.model, m.data, q)
+    pin.updateFramePlacements(m.model, m.data)
+    blocks, terms = [], {}
+    for b in m.blocks:
+        mats = block_terms(m, b, q)
+        terms[b.name] = [(t.group, M) for t, M in zip(b.terms, mats)]
+        blocks.append(st.SpringBlock(b.idx, sum(mats), b.kind, b.name))
+    return st.Springs(tuple(blocks)), terms
+
+
+@dataclass(frozen=True)
+class MachineDeflection:
+    """The linear statics of one pose: compliance at the tool frame, twists of the loads, their shares."""
+
+    q: np.ndarray  # assembled configuration
+    placement: np.ndarray  # (4, 4) tool frame placement
+    compliance: np.ndarray  # (6, 6) twist = C w at the tool frame (gravity off)
+    parts: dict[str, np.ndarray]  # "external", "gravity", "gravity/<group>", "total" -> (6,)
+    block_shares: dict[str, dict[str, np.ndarray]]  # block -> part -> (6,)
+    group_shares: dict[str, dict[str, np.ndarray]]  # component group -> part -> (6,)
+    dq: dict[str, np.ndarray]  # part -> (nv,) joint deflections
+    spring_forces: dict[str, dict[str, np.ndarray]]  # part -> block -> (k,)
+
+
+def deflect(m: Machine, pose: Pose | None = None, wrench: Sequence[float] | None = None, *,
+            q: np.ndarray | None = None, gravity: float = 1.0) -> MachineDeflection:
+    """The statics of the module docstring at ``pose`` (or at the assembled configuration ``q``)."""
+    if q is None:
+        if pose is None:
+            raise InputError("deflect needs a pose or a configuration")
+        q = assemble(m, pose)
+    w = np.zeros(6) if wrench is None else np.asarray(wrench, float)
+    if w.shape != (6,) or not np.all(np.isfinite(w)):
+        raise InputError(f"a wrench is [Fx, Fy, Fz, Mx, My, Mz] (finite); got {list(np.ravel(w))}")
+    springs, terms = springs_at(m, q)
+    ls = st.prepare(m.model, q, m.constraints, springs, m.tool_id)
+    taus = {"external": ls.wrench_load(w), "gravity": ls.gravity_load(gravity)}
+    if m.load_groups:
+        rest = taus["gravity"].copy()
+        for g, joints in m.load_groups.items():
+            taus[f"gravity/{g}"] = -gravity * st.partial_gravity(m.model, q, joints)
+            rest -= taus[f"gravity/{g}"]
+        taus["gravity/other"] = rest
+    taus["total"] = taus["external"] + taus["gravity"]
+    sols = {k: ls.solve(t) for k, t in taus.items()}
+    units = ls.unit_solutions()
+    block_shares = {b.name: {} for b in springs.blocks}
+    group_shares: dict[str, dict[str, np.ndarray]] = {}
+    for part, sol in sols.items():
+        shares = ls.contributions(sol, units)
+        for b in springs.blocks:
+            block_shares[b.name][part] = shares[b.name]
+            for g, M in terms[b.name]:
+                if b.kind == "compliance":
+                    s = np.array([u.spring_forces[b.name] @ M @ sol.spring_forces[b.name] for u in units])
+                else:
+                    ix = list(b.idx)
+                    s = np.array([u.dq[ix] @ M @ sol.dq[ix] for u in units])
+                acc = group_shares.setdefault(g, {})
+                acc[part] = acc.get(part, np.zeros(6)) + s
+    return MachineDeflection(
+        q=np.asarray(q, float), placement=np.array(tool_placement(m, q).homogeneous), compliance=ls.compliance,
+        parts={k: s.twist for k, s in sols.items()}, block_shares=block_shares, group_shares=group_shares,
+        dq={k: s.dq for k, s in sols.items()}, spring_forces={k: s.spring_forces for k, s in sols.items()},
+    )
