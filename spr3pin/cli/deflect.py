@@ -21,6 +21,8 @@ from ._common import (
     params_from,
     print_json,
 )
+from .machine_args import add_robot_arg, format_record, pose_from, robot_from
+from .machine_args import deflection_record as robot_record
 
 TWIST_KEYS = ("external", "gravity", "gravity_platform", "gravity_limbs_lumped", "gravity_limbs_distributed", "total")
 
@@ -35,6 +37,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     add_wrench_arg(p)
     add_route_args(p)
     add_params_arg(p)
+    add_robot_arg(p)
     add_json_arg(p)
     return p
 
@@ -115,7 +118,27 @@ def deflection_record(params, pose, wrench, route: str = "paper", springs: str =
     return rec
 
 
+def run_robot(args: argparse.Namespace) -> int:
+    """``deflect --robot PATH``: the linear statics of the machine from files at the tool pose."""
+    from ..closedloop.machine import deflect as machine_deflect
+
+    m = robot_from(args, ("params", "nonlinear", "gravity_scale", "load_steps"))
+    if args.route != "paper" or args.springs != "lumped" or args.segments != 20:
+        raise InputError("--route, --springs and --segments are options of the built-in 3-SPR, not of --robot")
+    pose = pose_from(args)
+    rec = robot_record(m, pose, args.wrench, machine_deflect(m, pose, args.wrench))
+    if args.json:
+        print_json(rec)
+    else:
+        print(format_record(rec, PAPER_SCALE))
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
+    if args.robot is not None:
+        return run_robot(args)
+    if args.axis is not None:
+        raise InputError("--axis needs --robot")
     if not args.nonlinear and (args.gravity_scale is not None or args.load_steps is not None):
         raise InputError("--gravity-scale and --load-steps need --nonlinear")
     params = params_from(args)

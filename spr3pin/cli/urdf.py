@@ -17,12 +17,20 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "equalities. Zero joint values are configuration (1), r = (0, -f, H + h/2).",
     )
     p.add_argument("--out", metavar="DIR", required=True, help="output folder (created if missing)")
+    p.add_argument("--with-springs", action="store_true",
+                   help="also write the machine with its lumped springs for --robot: spr3_lumped.urdf (with the "
+                   "virtual y4 joints), spr3_lumped.closures.yaml and spr3_lumped.springs.toml")
     add_params_arg(p)
     return p
 
 
 def run(args: argparse.Namespace) -> int:
-    written = robot_mod.write(params_from(args), args.out)
+    params = params_from(args)
+    written = robot_mod.write(params, args.out)
+    if args.with_springs:
+        from ..spr3 import description
+
+        written.update(description.write(params, args.out))
     for path in written.values():
         print(path)
     return 0

@@ -1,7 +1,7 @@
 """A closed-loop machine from its files: URDF + closures YAML + springs file -> a Pinocchio model with its
 closure constraints, its springs and its tool (and, optionally, its workspace). Generic: knows no machine.
 
-Files of a machine folder ``DIR`` (one ``NAME.urdf`` in it):
+Files of a machine (``NAME.urdf`` given, or the one ``NAME.urdf`` of a folder that has a springs file):
 
 * ``NAME.urdf``: the kinematic tree (spring and virtual joints included, as ordinary URDF joints);
 * ``NAME.closures.yaml``: the loop closures in the extended-URDF keys ``closed_loop`` (frame pairs),
@@ -215,23 +215,33 @@ def _unknown(w: _Where, key: str, table: dict, allowed: set[str]) -> None:
         raise w.error(f"{key}.{extra[0]}" if key else extra[0], f"unknown key (expected one of {', '.join(sorted(allowed))})")
 
 
-def find_files(directory: str | Path) -> dict[str, Path]:
-    """{"urdf", "closures", "springs"} paths of the machine in ``directory`` (InputError naming what is missing)."""
-    d = Path(directory)
-    if not d.is_dir():
-        raise InputError(f"{d}: no such folder")
-    urdfs = sorted(d.glob("*.urdf"))
-    if len(urdfs) != 1:
-        raise InputError(f"{d}: expected exactly one .urdf file, found {len(urdfs)}")
-    stem = urdfs[0].name[: -len(".urdf")]
-    closures = d / (stem + CLOSURES_SUFFIX)
+def find_files(path: str | Path) -> dict[str, Path]:
+    """{"urdf", "closures", "springs"} paths of the machine at ``path``: a ``NAME.urdf`` file, or a folder
+    holding one ``NAME.urdf`` with a springs file (InputError naming what is missing)."""
+    path = Path(path)
+    if path.suffix == ".urdf":
+        if not path.is_file():
+            raise InputError(f"{path}: no such file")
+        urdf = path
+    else:
+        if not path.is_dir():
+            raise InputError(f"{path}: no such folder or .urdf file")
+        urdfs = sorted(path.glob("*.urdf"))
+        with_springs = [u for u in urdfs if any(u.with_name(u.name[:-5] + s).is_file() for s in SPRINGS_SUFFIXES)]
+        if len(urdfs) == 1 or len(with_springs) == 1:
+            urdf = with_springs[0] if len(with_springs) == 1 else urdfs[0]
+        else:
+            raise InputError(f"{path}: expected one .urdf file with a springs file, found {len(urdfs)} .urdf and "
+                             f"{len(with_springs)} springs files (give the .urdf file itself)")
+    stem = urdf.name[: -len(".urdf")]
+    closures = urdf.with_name(stem + CLOSURES_SUFFIX)
     if not closures.is_file():
-        raise InputError(f"{closures}: no such file (the loop closures of {urdfs[0].name})")
-    springs = [d / (stem + s) for s in SPRINGS_SUFFIXES if (d / (stem + s)).is_file()]
+        raise InputError(f"{closures}: no such file (the loop closures of {urdf.name})")
+    springs = [urdf.with_name(stem + s) for s in SPRINGS_SUFFIXES if urdf.with_name(stem + s).is_file()]
     if len(springs) != 1:
-        raise InputError(f"{d / (stem + SPRINGS_SUFFIXES[0])}: " + ("no such file (the springs of " + urdfs[0].name + ")"
-                         if not springs else "more than one springs file"))
-    return {"urdf": urdfs[0], "closures": closures, "springs": springs[0]}
+        raise InputError(f"{urdf.with_name(stem + SPRINGS_SUFFIXES[0])}: " + (
+            "no such file (the springs of " + urdf.name + ")" if not springs else "more than one springs file"))
+    return {"urdf": urdf, "closures": closures, "springs": springs[0]}
 
 
 def _term(w: _Where, key: str, t: Any, model: pin.Model, k: int, prismatic: bool) -> Term:
@@ -352,9 +362,9 @@ def _workspace(w: _Where, ws: Any) -> Workspace:
     )
 
 
-def load(directory: str | Path) -> Machine:
-    """The :class:`Machine` of the files in ``directory`` (see the module docstring)."""
-    files = find_files(directory)
+def load(path: str | Path) -> Machine:
+    """The :class:`Machine` of the files at ``path`` (a folder or a ``.urdf``; see :func:`find_files`)."""
+    files = find_files(path)
     wu, wc, ws = (_Where(files[k]) for k in ("urdf", "closures", "springs"))
     try:
         model = pin.buildModelFromUrdf(str(files["urdf"]))
@@ -384,7 +394,7 @@ def load(directory: str | Path) -> Machine:
     if "gravity" in spec:
         model.gravity = pin.Motion(_vector(wc, "gravity", spec["gravity"]), np.zeros(3))
     doc = _read_mapping(files["springs"])
-    _unknown(ws, "", doc, {"spring", "beam", "loads", "tool", "workspace", "format", "description"})
+    _unknown(ws, "", doc, {"spring", "beam", "loads", "tool", "workspace", "format", "description", "urdf", "pose"})
     tool = doc.get("tool", {})
     if not isinstance(tool, dict):
         raise ws.error("tool", "expected a table")

@@ -1,0 +1,69 @@
+"""``--robot PATH``: the options and the output of a machine read from files (any closed-loop mechanism:
+URDF + closures YAML + springs file, :mod:`spr3pin.closedloop.description`)."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from ..closedloop.description import Machine, load
+from ..closedloop.machine import MachineDeflection, Pose, as_pose
+from ..errors import InputError
+
+ROBOT_HELP = ("a machine from files instead of the built-in 3-SPR: a folder (or its NAME.urdf) with NAME.urdf, "
+              "NAME.closures.yaml and NAME.springs.toml (docs/design.md); --pose is then the tool frame's position")
+TWIST_UNITS = "[dx, dy, dz] in m, [dthx, dthy, dthz] in rad, base axes, at the tool frame's origin"
+
+
+def add_robot_arg(p: argparse.ArgumentParser, axis: bool = True) -> None:
+    p.add_argument("--robot", metavar="PATH", default=None, help=ROBOT_HELP)
+    if axis:
+        p.add_argument("--axis", nargs=3, type=float, metavar=("AX", "AY", "AZ"), default=None,
+                       help="with --robot: the world direction of the tool axis (frees the file's orientation joints; "
+                       "default: they stay at their reference values)")
+
+
+def robot_from(args: argparse.Namespace, conflicts: tuple[str, ...] = ()) -> Machine:
+    """The machine of ``--robot``; InputError if an option of the built-in 3-SPR is given with it."""
+    for name in conflicts:
+        if getattr(args, name, None) not in (None, False):
+            raise InputError(f"--{name.replace('_', '-')} is an option of the built-in 3-SPR, not of --robot")
+    return load(args.robot)
+
+
+def pose_from(args: argparse.Namespace) -> Pose:
+    return as_pose(args.pose, getattr(args, "axis", None))
+
+
+def joint_values(m: Machine, q: np.ndarray) -> dict[str, float]:
+    """Actuated joint values at q (m or rad from the reference configuration)."""
+    return {n: float(q[i]) for n, i in zip(m.actuated, m.act)}
+
+
+def deflection_record(m: Machine, pose: Pose, wrench: np.ndarray | None, d: MachineDeflection) -> dict:
+    """The JSON record of ``deflect --robot`` (SI units)."""
+    M = d.placement
+    return {
+        "robot": m.name, "files": {k: str(v) for k, v in m.files.items()}, "tool_frame": m.tool_frame,
+        "pose": pose.position, "axis": None if pose.axis is None else pose.axis,
+        "tool_axis_world": M[:3, :3] @ m.tool_axis,
+        "wrench": np.zeros(6) if wrench is None else np.asarray(wrench, float),
+        "actuated": joint_values(m, d.q), "compliance": d.compliance, "twist": d.parts,
+        "groups": {g: {"external": s["external"], "gravity": s["gravity"]} for g, s in d.group_shares.items()},
+        "units": {"twist": TWIST_UNITS, "compliance": "SI (m/N, m/(N m), rad/N, rad/(N m))"},
+    }
+
+
+def format_record(rec: dict, scale: np.ndarray) -> str:
+    """Text of a :func:`deflection_record` (twists in mm and 1e-4 rad)."""
+    lines = [f"robot: {rec['robot']} ({rec['files']['urdf']}), tool frame {rec['tool_frame']}",
+             "tool position (" + ", ".join(f"{v:.4f}" for v in rec["pose"]) + ") m, tool axis ("
+             + ", ".join(f"{v:+.4f}" for v in rec["tool_axis_world"]) + ")",
+             "actuated: " + ", ".join(f"{k} {v:+.6g}" for k, v in rec["actuated"].items()),
+             f"  {'twist [mm, 1e-4 rad]':<28s}" + "".join(f"{c:>12s}" for c in ("dx", "dy", "dz", "dthx", "dthy", "dthz"))]
+    for k, v in rec["twist"].items():
+        lines.append(f"  {k:<28s}" + "".join(f"{x:>12.5g}" for x in v * scale))
+    for g, s in rec["groups"].items():
+        lines.append(f"  {'share of ' + g + ' (gravity)':<28s}" + "".join(f"{x:>12.5g}" for x in s["gravity"] * scale))
+    return "\n".join(lines)
