@@ -1,0 +1,144 @@
+"""Write the 5-axis hybrid robot's files into machines/hybrid5/: the 3-SPR (its URDF with the lumped route's
+virtual y_4 joints and its lumped springs) plus the 2-DOF A/C spindle head of machines/hybrid5/head.toml.
+
+    python scripts/make_hybrid5.py [--head FILE] [--params FILE] [--out DIR]
+
+The files are read by the generic layer alone (spr3pin.closedloop.description): nothing in spr3pin knows
+this machine. The head is, from the platform at P (platform axes {R'} = [u v w]):
+
+    platform -> C bearing (prismatic x, y, z; revolute x, y: virtual spring joints at P)
+             -> head_c (revolute about w, actuated) -> head_c_body (m_C)
+             -> A bearing at a_offset along w (prismatic x, y, z; revolute y, z) -> head_a (revolute about x,
+                actuated) -> head_spindle (m_A) -> fixed frame ``tip`` at tool_length along z (the tool axis).
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from spr3pin.closedloop.elements import Inertial, Joint, Link, Visual, se3
+from spr3pin.closedloop.writers import closures_text, urdf_text
+from spr3pin.io import write_text_atomic
+from spr3pin.spr3 import params as params_mod
+from spr3pin.spr3.description import lumped_robot, lumped_springs_text
+from spr3pin.spr3.robot import LIMBS, TOOL_FRAME, joint_name
+
+ROOT = Path(__file__).resolve().parents[1]
+HEAD = ROOT / "machines" / "hybrid5" / "head.toml"
+NAME = "hybrid5"
+BEARING_C = (("bx", "prismatic", (1, 0, 0)), ("by", "prismatic", (0, 1, 0)), ("bz", "prismatic", (0, 0, 1)),
+             ("tx", "revolute", (1, 0, 0)), ("ty", "revolute", (0, 1, 0)))
+BEARING_A = (("bx", "prismatic", (1, 0, 0)), ("by", "prismatic", (0, 1, 0)), ("bz", "prismatic", (0, 0, 1)),
+             ("ty", "revolute", (0, 1, 0)), ("tz", "revolute", (0, 0, 1)))
+
+
+def cylinder_inertia(m: float, r: float, h: float) -> np.ndarray:
+    return m * np.diag([(3 * r**2 + h**2) / 12, (3 * r**2 + h**2) / 12, r**2 / 2])
+
+
+def head_robot(params, head: dict):
+    """The 3-SPR Description with the head attached (see the module docstring)."""
+    robot = copy.deepcopy(lumped_robot(params))
+    g, m = head["geometry"], head["mass"]
+    robot.name = NAME
+    # the 3-SPR's own spindle stub is replaced by the head
+    robot.links["platform"].visuals = [v for v in robot.links["platform"].visuals if v.material != "spindle"]
+    p_P = robot.joint(f"{TOOL_FRAME}_joint").origin[:3, 3]  # P in the platform link frame
+    robot.materials.update({"head": (0.55, 0.35, 0.65, 1.0), "tool": (0.9, 0.8, 0.2, 1.0)})
+    I4 = np.eye(4)
+
+    def chain(prefix: str, parent: str, origin: np.ndarray, bearing, drive_axis, body: str) -> str:
+        for k, (suffix, kind, axis) in enumerate(bearing):
+            child = f"{prefix}_{suffix}_link"
+            robot.links[child] = Link(child)
+            robot.joints.append(Joint(f"{prefix}_{suffix}", kind, parent, child, origin if k == 0 else I4,
+                                      np.array(axis, float), -0.1, 0.1, virtual=True))
+            parent = child
+        robot.joints.append(Joint(prefix, "revolute", parent, body, I4, np.array(drive_axis, float), -np.pi, np.pi))
+        return body
+
+    c_body = chain("head_c", "platform", se3(np.eye(3), p_P), BEARING_C, (0, 0, 1), "head_c_body")
+    robot.links[c_body] = Link(c_body, Inertial(m["m_C"], np.array(m["com_C"], float), cylinder_inertia(m["m_C"], 0.13, 0.2)),
+                               [Visual("cylinder", (0.13, 0.2), se3(np.eye(3), np.array([0, 0, 0.1])), "head")])
+    chain("head_a", c_body, se3(np.eye(3), np.array([0.0, 0.0, g["a_offset"]])), BEARING_A, (1, 0, 0), "head_spindle")
+    Ry = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # cylinder along x
+    L = g["tool_length"]
+    robot.links["head_spindle"] = Link(
+        "head_spindle", Inertial(m["m_A"], np.array(m["com_A"], float), cylinder_inertia(m["m_A"], 0.08, L)),
+        [Visual("cylinder", (0.07, 0.26), se3(Ry, np.zeros(3)), "head"),
+         Visual("cylinder", (0.08, L - 0.1), se3(np.eye(3), np.array([0, 0, (L - 0.1) / 2])), "spindle"),
+         Visual("cylinder", (0.012, 0.1), se3(np.eye(3), np.array([0, 0, L - 0.05])), "tool")])
+    robot.links["tip"] = Link("tip")
+    robot.joints.append(Joint("tip_joint", "fixed", "head_spindle", "tip", se3(np.eye(3), np.array([0.0, 0.0, L]))))
+    robot.actuated = robot.actuated + ["head_c", "head_a"]
+    robot.tool_frame = "tip"
+    return robot
+
+
+def _mat(M) -> str:
+    return "[" + ", ".join("[" + ", ".join(repr(float(x)) for x in row) + "]" for row in np.atleast_2d(M)) + "]"
+
+
+def springs_text(params, head: dict) -> str:
+    w, c = params.workspace, head["compliance"]
+    L = head["geometry"]["a_offset"] + head["geometry"]["tool_length"]
+    lines = [
+        "# Springs of hybrid5.urdf: the 3-SPR's lumped springs (Wang et al. 2015) and the A/C head's drive and",
+        "# bearing compliances, SI units, generated by scripts/make_hybrid5.py from machines/hybrid5/head.toml.",
+        "# The head's values are ASSUMED (no published data): see head.toml.",
+        'format = "spr3pin-springs/1"',
+        "",
+        "[tool]",
+        'frame = "tip"',
+        "axis = [0.0, 0.0, 1.0]",
+        'orientation_joints = ["head_c", "head_a"]',
+        "",
+        "[workspace]  # the 3-SPR's task workspace (Table 1) shifted by the head's length along z; tool axis along z",
+        'shape = "cylinder"',
+        f"centre = [0.0, {-w.f!r}, {w.H + w.h / 2 + L!r}]",
+        "axis = [0.0, 0.0, 1.0]",
+        f"radius = {w.R!r}",
+        f"height = {w.h!r}",
+        "tool_axis = [0.0, 0.0, 1.0]",
+        "",
+        "[loads.groups]",
+        "platform = [" + ", ".join(f'"{joint_name(i, "r")}"' for i in LIMBS) + "]",
+        "limbs = [" + ", ".join(f'"{joint_name(i, "p")}"' for i in LIMBS) + "]",
+        'head = ["head_c", "head_a"]',
+    ]
+    for axis, bearing in (("C", BEARING_C), ("A", BEARING_A)):
+        pre = f"head_{axis.lower()}"
+        diag = list(c[f"c_bearing_{axis}"]) + list(c[f"c_tilt_{axis}"])
+        lines += ["", "[[spring]]", f'name = "head/{axis}_bearing"',
+                  "joints = [" + ", ".join(f'"{pre}_{s}"' for s, _, _ in bearing) + "]", 'kind = "compliance"',
+                  f'group = "{axis}_bearing"', f"matrix = {_mat(np.diag(diag))}",
+                  "", "[[spring]]", f'name = "head/{axis}_drive"', f'joints = ["{pre}"]', 'kind = "compliance"',
+                  f'group = "{axis}_drive"', f"matrix = [[{float(c[f'c_drive_{axis}'])!r}]]"]
+    return "\n".join(lines) + "\n" + lumped_springs_text(params)
+
+
+def files(params, head: dict) -> dict[str, str]:
+    robot = head_robot(params, head)
+    return {f"{NAME}.urdf": urdf_text(robot), f"{NAME}.closures.yaml": closures_text(robot),
+            f"{NAME}.springs.toml": springs_text(params, head)}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--head", default=str(HEAD), help="head data (TOML, SI units)")
+    ap.add_argument("--params", default=None, help="3-SPR parameter file (default: the paper's)")
+    ap.add_argument("--out", default=str(HEAD.parent), help="output folder")
+    a = ap.parse_args()
+    head = tomllib.loads(Path(a.head).read_text(encoding="utf-8"))
+    params = params_mod.load(a.params) if a.params else params_mod.paper_params()
+    for name, text in files(params, head).items():
+        print(write_text_atomic(Path(a.out) / name, text))
+
+
+if __name__ == "__main__":
+    main()
