@@ -1,0 +1,93 @@
+"""Deflection compensation of a machine from files (any :class:`~spr3pin.closedloop.description.Machine`).
+
+The actuated joints are commanded so that the *deflected* tool lands on the target. Without a tool axis
+(a 3-axis machine such as the 3-SPR, or orientation joints held) only the tool position is corrected:
+command p_c with p_c + dp(q_c) = p*, the rotation follows. With a tool axis (a 5-axis machine: three limbs
+and two head axes) the axis direction is corrected too: command (p_c, a_c) with
+
+    p_c + dp(q_c) = p*,   exp([dtheta(q_c)]) a_c = a*,
+
+solved by the fixed point p_c <- p* - dp(q_c), a_c <- exp(-[dtheta(q_c)]) a* (each step one assembly,
+:func:`spr3pin.closedloop.machine.assemble`, and one linear statics, :func:`~spr3pin.closedloop.machine.deflect`;
+it contracts by |d t / d q| ~ 1e-4 per step). What is left is the rotation of the deflected tool frame
+from the target's, log3(exp([dtheta_c]) R_c R*^T): with five actuators only its component about the tool
+axis, which does not matter for milling.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from ..closedloop.description import Machine
+from ..closedloop.machine import Pose, assemble, deflect, tool_placement
+from ..errors import InputError
+
+
+@dataclass(frozen=True)
+class MachineCompensation:
+    """The compensation of one target pose (SI units)."""
+
+    target: Pose
+    q_target: np.ndarray  # configuration that commands the target (uncompensated)
+    q_command: np.ndarray  # corrected configuration
+    twist_uncompensated: np.ndarray  # (6,) deflection at the target command
+    twist_command: np.ndarray  # (6,) deflection at the corrected command
+    residual_translation: np.ndarray  # (3,) deflected tool position - target
+    rotation_uncompensated: np.ndarray  # (3,) rotation vector of the deflected tool frame from the target's
+    residual_rotation: np.ndarray  # (3,) the same after compensation
+    tool_axis: np.ndarray  # (3,) the target tool axis in the world
+    iterations: int
+    history: tuple[float, ...]  # max |residual| (m, rad) per step
+
+    def dq(self, m: Machine) -> dict[str, float]:
+        """Actuated joint corrections (m or rad)."""
+        return {n: float(self.q_command[i] - self.q_target[i]) for n, i in zip(m.actuated, m.act)}
+
+    @property
+    def residual_about_axis(self) -> float:
+        """The rotation left about the tool axis (rad)."""
+        return float(self.residual_rotation @ self.tool_axis)
+
+    @property
+    def residual_off_axis(self) -> float:
+        """The norm of the rotation left normal to the tool axis (rad)."""
+        r = self.residual_rotation
+        return float(np.linalg.norm(r - (r @ self.tool_axis) * self.tool_axis))
+
+
+def compensate(m: Machine, target: Pose, wrench: Sequence[float] | None = None, *, tol: float = 1e-13,
+               max_iter: int = 20) -> MachineCompensation:
+    """The compensation of the module docstring (the tool axis is corrected when ``target.axis`` is given)."""
+    q_t = assemble(m, target)
+    M_t = tool_placement(m, q_t)
+    t0 = deflect(m, q=q_t, wrench=wrench).parts["total"]
+    axis = M_t.rotation @ m.tool_axis if target.axis is None else target.axis
+    q, t = q_t, t0
+    history: list[float] = []
+    for it in range(1, max_iter + 1):
+        p_c = target.position - t[:3]
+        a_c = None if target.axis is None else pin.exp3(-t[3:]) @ target.axis
+        q = assemble(m, Pose(p_c, a_c), q0=q)
+        t = deflect(m, q=q, wrench=wrench).parts["total"]
+        M = tool_placement(m, q)
+        err_p = M.translation + t[:3] - target.position
+        err = float(np.abs(err_p).max())
+        if target.axis is not None:
+            err = max(err, float(np.abs(pin.exp3(t[3:]) @ M.rotation @ m.tool_axis - target.axis).max()))
+        history.append(err)
+        if err < tol or (it > 2 and err >= history[-2]):
+            break
+    else:
+        raise InputError(f"compensation did not converge in {max_iter} steps (residual {history[-1]:.3g})")
+    M = tool_placement(m, q)
+    return MachineCompensation(
+        target=target, q_target=q_t, q_command=q, twist_uncompensated=t0, twist_command=t,
+        residual_translation=M.translation + t[:3] - target.position,
+        rotation_uncompensated=pin.log3(pin.exp3(t0[3:]) @ M_t.rotation @ M_t.rotation.T),
+        residual_rotation=pin.log3(pin.exp3(t[3:]) @ M.rotation @ M_t.rotation.T),
+        tool_axis=axis, iterations=it, history=tuple(history),
+    )
