@@ -12,6 +12,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..paper.closedform import CUTTING_WRENCH
+from ..paper.reproduce import PAPER_SCALE
 from ..studies.workspace import DEFAULT_CHUNK, parse_grid
 from ..studies.workspace_report import (
     CONVERGENCE_ORDERS,
@@ -22,6 +23,7 @@ from ..studies.workspace_report import (
     write,
 )
 from ._common import add_params_arg, params_from
+from .machine_args import add_robot_arg, robot_from
 
 
 def _orders(text: str) -> tuple[int, ...]:
@@ -45,22 +47,46 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "Writes PNG figures, maps.npz, CSV tables, indices.json, tables.md and params.toml into --out.",
     )
     p.add_argument("--grid", default="31", metavar="N|NRxNT",
-                   help="polar map grid per layer: N radii from 0 to R and 4(N-1) angles, or NR radii x NT angles (default 31)")
+                   help="polar map grid per layer: N radii from 0 to R and 4(N-1) angles, or NR radii x NT angles (default 31; "
+                   "11 with --robot)")
     p.add_argument("--out", default="maps", metavar="DIR", help="output folder (default ./maps)")
     add_params_arg(p)
     p.add_argument("--wrench", nargs=6, type=float, metavar=("FX", "FY", "FZ", "MX", "MY", "MZ"), default=None,
                    help="external wrench at P in the base frame (N, N m); default the paper's cutting wrench 215 -10 -25 1 21.5 0")
-    p.add_argument("--order", type=int, default=INDEX_ORDER, help=f"quadrature order of the global indices (default {INDEX_ORDER})")
+    p.add_argument("--order", type=int, default=INDEX_ORDER, help=f"quadrature order of the global indices (default {INDEX_ORDER}; 4 with --robot)")
     p.add_argument("--orders", default=",".join(map(str, CONVERGENCE_ORDERS)),
                    help="orders of the convergence table, comma separated (default %(default)s)")
     p.add_argument("--symmetry-order", type=int, default=SYMMETRY_ORDER,
                    help=f"quadrature order of the symmetry check (default {SYMMETRY_ORDER})")
     p.add_argument("--chunk", type=int, default=DEFAULT_CHUNK, help=f"poses per batch (default {DEFAULT_CHUNK})")
     p.add_argument("--no-figures", action="store_true", help="write the data files only")
+    add_robot_arg(p, axis=False)
     return p
 
 
+def run_robot(args: argparse.Namespace) -> int:
+    """``map --robot PATH``: the twists at the tool over the workspace of the machine's springs file."""
+    from ..studies.machine_map import machine_map
+    from ..studies.machine_map import write as write_map
+
+    m = robot_from(args, ("params",))
+    n_rho, n_theta = parse_grid("11" if args.grid == "31" else args.grid)
+    if args.order < 1:
+        raise InputError(f"--order must be >= 1, got {args.order}")
+    t0 = time.perf_counter()
+    mp = machine_map(m, n_rho, n_theta, args.wrench, order=min(args.order, 4) if args.order == INDEX_ORDER else args.order,
+                     progress=sys.stderr.isatty())
+    paths = write_map(mp, Path(args.out), with_figures=not args.no_figures)
+    print(f"{m.name}: volume means over the workspace (quadrature order {mp.order}), mm and 1e-4 rad")
+    for k, v in mp.means.items():
+        print(f"  {k:<20s}" + "".join(f"{x:>12.5g}" for x in v * PAPER_SCALE))
+    print(f"wrote {len(paths)} files to {args.out}/ in {time.perf_counter() - t0:.1f} s: " + ", ".join(p.name for p in paths))
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
+    if args.robot is not None:
+        return run_robot(args)
     n_rho, n_theta = parse_grid(args.grid)
     orders = _orders(args.orders)
     for name in ("order", "symmetry_order", "chunk"):

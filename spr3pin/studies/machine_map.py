@@ -1,0 +1,125 @@
+"""Workspace maps and volume means of a machine from files (the workspace cylinder of its springs file).
+
+The cylinder (centre c, unit axis n, radius R, height h) is sampled with the 3-SPR's own grid and
+quadrature (:func:`spr3pin.studies.workspace.layer_grid`, :func:`~spr3pin.studies.workspace.cylinder_quadrature`)
+in cylinder coordinates about its centre (local z along n, from -h/2 to h/2), mapped to the world by
+p = c + Q p_local (Q e_z = n). At every node the tool is put at p (with the file's ``tool_axis`` if it
+gives one) and the linear statics of :func:`spr3pin.closedloop.machine.deflect` gives the twist of every
+load; the map holds them on the three layers z = -h/2, 0, h/2, the means are the volume means.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from ..closedloop.description import Machine, Workspace
+from ..closedloop.machine import Pose, assemble, deflect
+from ..errors import InputError, ReachError
+from ..io import jsonable, write_json_atomic, write_with_atomic
+from ..spr3.params import Workspace as CylinderShape
+from .plots import write_csv
+from .workspace import LayerGrid, cylinder_quadrature, layer_grid
+
+
+def local_cylinder(ws: Workspace) -> CylinderShape:
+    """The cylinder in its own coordinates: axis z through the origin, z from -h/2 to h/2."""
+    return CylinderShape(H=-0.5 * ws.height, R=ws.radius, h=ws.height, f=0.0)
+
+
+def axis_rotation(n: np.ndarray) -> np.ndarray:
+    """A rotation Q with Q e_z = n."""
+    z = np.asarray(n, float) / np.linalg.norm(n)
+    x = np.cross([0.0, 1.0, 0.0], z) if abs(z[1]) < 0.9 else np.cross(z, [1.0, 0.0, 0.0])
+    x = x / np.linalg.norm(x)
+    return np.stack([x, np.cross(z, x), z], axis=1)
+
+
+def to_world(ws: Workspace, local: np.ndarray) -> np.ndarray:
+    """(n, 3) local cylinder points -> world."""
+    return ws.centre + np.asarray(local) @ axis_rotation(ws.axis).T
+
+
+def workspace_of(m: Machine) -> Workspace:
+    if m.workspace is None:
+        raise InputError(f"{m.files['springs']}: workspace: missing (a [workspace] table is needed for a map)")
+    return m.workspace
+
+
+def sweep(m: Machine, points: np.ndarray, wrench: Sequence[float] | None, progress: bool = False) -> dict[str, np.ndarray]:
+    """part -> (n, 6) twists at the world points (each pose assembled from the previous one)."""
+    ws = workspace_of(m)
+    out: dict[str, list[np.ndarray]] = {}
+    it = range(len(points))
+    if progress:
+        from tqdm import tqdm
+
+        it = tqdm(it, desc=f"{m.name} map", unit="pose", leave=False)
+    q = None
+    for k in it:
+        pose = Pose(points[k], ws.tool_axis)
+        try:
+            q = assemble(m, pose, q0=q)
+        except ReachError:  # continuation from the reference configuration instead
+            q = assemble(m, pose)
+        d = deflect(m, q=q, wrench=wrench)
+        for part, t in d.parts.items():
+            out.setdefault(part, []).append(t)
+    return {k: np.array(v) for k, v in out.items()}
+
+
+@dataclass(frozen=True)
+class MachineMap:
+    """The maps (part -> (layers, n_rho, n_theta, 6)) on a polar grid and the volume means (part -> (6,))."""
+
+    machine: str
+    grid: LayerGrid
+    points: np.ndarray  # (layers * n_rho * n_theta, 3) world points, C order
+    twists: dict[str, np.ndarray]
+    means: dict[str, np.ndarray]
+    order: int
+    wrench: np.ndarray
+
+
+def machine_map(m: Machine, n_rho: int = 11, n_theta: int | None = None, wrench: Sequence[float] | None = None,
+                order: int = 4, progress: bool = False) -> MachineMap:
+    """The maps and volume means of the module docstring (quadrature of order ``order``)."""
+    ws = workspace_of(m)
+    shape = local_cylinder(ws)
+    grid = layer_grid(shape, n_rho, n_theta)
+    pts = to_world(ws, grid.poses)
+    tw = sweep(m, pts, wrench, progress)
+    quad = cylinder_quadrature(shape, order)
+    qp, qw = quad.points()
+    qt = sweep(m, to_world(ws, qp), wrench, progress)
+    return MachineMap(machine=m.name, grid=grid, points=pts, twists={k: grid.unflatten(v) for k, v in tw.items()},
+                      means={k: qw @ v for k, v in qt.items()}, order=order,
+                      wrench=np.zeros(6) if wrench is None else np.asarray(wrench, float))
+
+
+def write(mp: MachineMap, out: Path, with_figures: bool = True) -> list[Path]:
+    """maps.npz, map.csv (one row per grid point), means.json and, with figures, one PNG per load."""
+    out = Path(out)
+    paths = [write_with_atomic(out / "maps.npz", lambda f: np.savez(f, points=mp.points, **{
+        k.replace("/", "_"): v for k, v in mp.twists.items()}))]
+    parts = list(mp.twists)
+    header = ["x", "y", "z"] + [f"{p}_{c}" for p in parts for c in ("dx", "dy", "dz", "dthx", "dthy", "dthz")]
+    rows = np.hstack([mp.points] + [mp.twists[p].reshape(-1, 6) for p in parts])
+    paths.append(write_csv(out / "map.csv", header, rows))
+    summary = {"machine": mp.machine, "quadrature_order": mp.order, "wrench": mp.wrench, "volume_means": mp.means,
+               "max_abs_on_grid": {k: np.abs(v).reshape(-1, 6).max(axis=0) for k, v in mp.twists.items()},
+               "units": "m and rad, base axes, at the tool frame"}
+    paths.append(write_json_atomic(out / "means.json", jsonable(summary)))
+    if with_figures:
+        from .workspace_plots import layers_figure
+
+        for part in ("gravity", "external"):
+            if part == "external" and not np.any(mp.wrench):
+                continue
+            fig = layers_figure(mp.grid, mp.twists[part], f"{mp.machine}: {part} twist at the tool "
+                                "(layers about the workspace centre)", "$t")
+            paths.append(write_with_atomic(out / f"map_{part}.png", lambda f, fig=fig: fig.savefig(f, format="png", dpi=90)))
+    return paths
