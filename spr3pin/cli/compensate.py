@@ -22,6 +22,7 @@ from ._common import (
     params_from,
     print_json,
 )
+from .machine_args import add_robot_arg, pose_from, robot_from
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -37,6 +38,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--out", default="compensation_map", metavar="PREFIX", help="output prefix of --map (default: compensation_map)")
     p.add_argument("--grid", nargs=3, type=int, default=(7, 24, 5), metavar=("NRHO", "NTHETA", "NZ"),
                    help="--map grid (boundary included) for the CSV and the statistics; default 7 24 5")
+    add_robot_arg(p)
     add_wrench_arg(p)
     add_model_arg(p)
     add_params_arg(p)
@@ -119,7 +121,45 @@ def _run_map(args, params, model) -> int:
     return 0
 
 
+def run_robot(args: argparse.Namespace) -> int:
+    """``compensate --robot PATH --pose ... [--axis ...]``: the machine from files; with --axis (or a machine
+    whose tool axis is set by orientation joints) the tool axis is corrected too."""
+    from ..studies.machine_compensate import compensate as machine_compensate
+
+    m = robot_from(args, ("params", "map"))
+    if args.model != "paper":
+        raise InputError("--model is an option of the built-in 3-SPR, not of --robot")
+    if args.pose is None:
+        raise InputError("give --pose X Y Z (the tool position) with --robot")
+    c = machine_compensate(m, pose_from(args), args.wrench)
+    rec = {"robot": m.name, "target": c.target.position, "axis": c.target.axis, "tool_axis": c.tool_axis,
+           "corrected_axes": 5 if c.target.axis is not None else 3, "dq": c.dq(m),
+           "twist_uncompensated": c.twist_uncompensated, "twist_command": c.twist_command,
+           "residual_translation": c.residual_translation, "rotation_uncompensated": c.rotation_uncompensated,
+           "residual_rotation": c.residual_rotation, "residual_about_tool_axis": c.residual_about_axis,
+           "residual_off_tool_axis": c.residual_off_axis, "iterations": c.iterations, "history": list(c.history)}
+    if args.json:
+        print_json(rec)
+        return 0
+    f3 = lambda v, s=1e3: "(" + ", ".join(f"{x * s:+.6f}" for x in v) + ")"  # noqa: E731
+    what = "tool position and tool axis" if c.target.axis is not None else "tool position (give --axis to correct the tool axis too)"
+    print("\n".join([
+        f"robot {m.name}: corrects the {what}",
+        f"target tool position {f3(c.target.position)} mm, tool axis {f3(c.tool_axis, 1.0)}",
+        f"deflection there    {f3(c.twist_uncompensated[:3])} mm, rotation {f3(c.rotation_uncompensated, 1e4)} 1e-4 rad",
+        "corrections         " + ", ".join(f"{k} {v:+.6g}" for k, v in c.dq(m).items()) + " (m, rad)",
+        f"residual translation {f3(c.residual_translation, 1e9)} nm ({c.iterations} iterations)",
+        f"residual rotation   {f3(c.residual_rotation, 1e4)} 1e-4 rad: {c.residual_about_axis * 1e4:+.6f} about the tool axis, "
+        f"{c.residual_off_axis * 1e4:.3g} normal to it",
+    ]))
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
+    if args.robot is not None:
+        return run_robot(args)
+    if args.axis is not None:
+        raise InputError("--axis needs --robot")
     params = params_from(args)
     model = get_model(args.model)
     if args.map:

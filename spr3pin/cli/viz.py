@@ -10,6 +10,7 @@ from types import FrameType
 
 from ..errors import InputError
 from ._common import add_params_arg, add_pose_arg, add_wrench_arg, params_from
+from .machine_args import add_robot_arg, pose_from, robot_from
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -33,6 +34,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     out.add_argument("--html", metavar="FILE", help="write the scene as a self-contained HTML page")
     out.add_argument("--serve", action="store_true", help="serve the scene live with Meshcat until Ctrl-C")
     add_params_arg(p)
+    add_robot_arg(p)
     return p
 
 
@@ -50,8 +52,17 @@ def run(args: argparse.Namespace) -> int:
 
     if args.scale is not None and not args.scale > 0:
         raise InputError(f"--scale must be a positive number, got {args.scale}")
-    params = params_from(args)
-    scene = spr3_scene(params, args.pose, args.wrench, scale=args.scale, ghost=args.ghost)
+    if args.robot is not None:
+        from ..viz.machine import machine_scene
+
+        m = robot_from(args, ("params",))
+        if args.ghost != "compliant":
+            raise InputError("--ghost rigid is an option of the built-in 3-SPR; --robot draws the springs' deflection")
+        scene = machine_scene(m, pose_from(args), args.wrench, scale=args.scale)
+    else:
+        if args.axis is not None:
+            raise InputError("--axis needs --robot")
+        scene = spr3_scene(params_from(args), args.pose, args.wrench, scale=args.scale, ghost=args.ghost)
     if args.html:
         path = write_html(scene, args.html)
         print(f"wrote {path} (magnification x{scene.scale:g})")
