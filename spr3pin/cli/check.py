@@ -9,6 +9,7 @@ from ..errors import InputError
 from ..paper.crosscheck import CHECKED, LUMPED_TOL, QUANTITIES, compare_routes
 from ..spr3.kinematics import random_workspace_poses
 from ._common import add_json_arg, add_params_arg, params_from, print_json
+from .machine_args import add_robot_arg, robot_from
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -25,11 +26,34 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--springs", choices=("lumped", "component", "both"), default="both", help="which spring models to check")
     p.add_argument("--segments", type=int, default=10, metavar="N", help="beam segments per limb body (component springs)")
     add_params_arg(p)
+    add_robot_arg(p, axis=False)
     add_json_arg(p)
     return p
 
 
+def run_robot(args: argparse.Namespace) -> int:
+    """``check --robot PATH``: the machine's self-checks (studies.machine_check); exit 1 if one fails."""
+    from ..studies.machine_check import TOLERANCES, check
+
+    m = robot_from(args, ("params",))
+    if args.poses < 1:
+        raise InputError(f"--poses must be at least 1, not {args.poses}")
+    res = check(m, args.poses, args.seed)
+    failed = [k for k, v in res.items() if not v <= TOLERANCES[k]]
+    if args.json:
+        print_json({"robot": m.name, "poses": args.poses, "seed": args.seed, "worst": res, "tolerances": TOLERANCES,
+                    "passed": not failed})
+    else:
+        print(f"{m.name}: self-checks over {args.poses} random workspace poses (largest value, tolerance)")
+        for k, v in res.items():
+            print(f"  {k:<14s}{v:>12.3e}  (<= {TOLERANCES[k]:g})")
+        print("PASS" if not failed else "FAIL (" + ", ".join(failed) + ")")
+    return 1 if failed else 0
+
+
 def run(args: argparse.Namespace) -> int:
+    if args.robot is not None:
+        return run_robot(args)
     if args.poses < 1:
         raise InputError(f"--poses must be at least 1, not {args.poses}")
     if args.segments < 1:
