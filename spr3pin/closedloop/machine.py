@@ -91,10 +91,28 @@ def assemble(m: Machine, pose: Pose, q0: np.ndarray | None = None, *, tol: float
                 ok = False
                 break
         if ok:
-            return q
+            return within_limits(m, q, pose)
     where = ", ".join(f"{v:.6g}" for v in pose.position)
     raise ReachError(f"tool position ({where}) m cannot be assembled: residual {err:.3g} after Newton with up to "
                      f"{2**max_halvings} continuation steps")
+
+
+def within_limits(m: Machine, q: np.ndarray, pose: Pose) -> np.ndarray:
+    """q if every joint but the virtual ones is within its URDF limits (a revolute joint's angle taken modulo
+    2 pi into them when it can be), else ReachError naming the joint."""
+    held = set(m.held.tolist())
+    lo, hi = m.model.lowerPositionLimit, m.model.upperPositionLimit
+    q = np.array(q, float)
+    for j in range(1, m.model.njoints):
+        iq, iv = m.model.idx_qs[j], m.model.idx_vs[j]
+        if m.model.joints[j].shortname().startswith("JointModelR") and m.model.joints[j].nq == 1:
+            mid = 0.5 * (lo[iq] + hi[iq])
+            q[iq] -= 2 * np.pi * np.round((q[iq] - mid) / (2 * np.pi))
+        if m.model.joints[j].nq == 1 and iv not in held and not (lo[iq] - 1e-12 <= q[iq] <= hi[iq] + 1e-12):
+            where = ", ".join(f"{v:.6g}" for v in pose.position)
+            raise ReachError(f"tool position ({where}) m: joint {m.model.names[j]} = {q[iq]:.6g} is outside its "
+                             f"joint limits [{lo[iq]:.6g}, {hi[iq]:.6g}]")
+    return q
 
 
 def block_terms(m: Machine, b: BlockSpec, q: np.ndarray) -> list[np.ndarray]:
