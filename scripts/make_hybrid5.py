@@ -20,13 +20,16 @@ import tomllib
 from pathlib import Path
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from spr3pin.closedloop.elements import Inertial, Joint, Link, Visual, se3
 from spr3pin.closedloop.writers import closures_text, urdf_text
 from spr3pin.io import write_text_atomic
 from spr3pin.spr3 import params as params_mod
 from spr3pin.spr3.description import lumped_robot, lumped_springs_text
-from spr3pin.spr3.robot import LIMBS, TOOL_FRAME, joint_name
+from spr3pin.spr3.kinematics import inverse_kinematics
+from spr3pin.spr3.robot import LIMBS, TOOL_FRAME, joint_name, reference_pose
+from spr3pin.spr3.routes import component
 
 ROOT = Path(__file__).resolve().parents[1]
 HEAD = ROOT / "machines" / "hybrid5" / "head.toml"
@@ -41,11 +44,12 @@ def cylinder_inertia(m: float, r: float, h: float) -> np.ndarray:
     return m * np.diag([(3 * r**2 + h**2) / 12, (3 * r**2 + h**2) / 12, r**2 / 2])
 
 
-def head_robot(params, head: dict):
-    """The 3-SPR Description with the head attached (see the module docstring)."""
-    robot = copy.deepcopy(lumped_robot(params))
+def head_robot(params, head: dict, base=None, name: str = NAME):
+    """The 3-SPR Description (default: with the lumped route's y_4 joints) with the head attached (see the
+    module docstring)."""
+    robot = copy.deepcopy(lumped_robot(params) if base is None else base)
     g, m = head["geometry"], head["mass"]
-    robot.name = NAME
+    robot.name = name
     # the 3-SPR's own spindle stub is replaced by the head
     robot.links["platform"].visuals = [v for v in robot.links["platform"].visuals if v.material != "spindle"]
     p_P = robot.joint(f"{TOOL_FRAME}_joint").origin[:3, 3]  # P in the platform link frame
@@ -84,8 +88,26 @@ def _mat(M) -> str:
     return "[" + ", ".join("[" + ", ".join(repr(float(x)) for x in row) + "]" for row in np.atleast_2d(M)) + "]"
 
 
+def head_springs(head: dict) -> list[str]:
+    """The head's [[spring]] tables: per axis a 5x5 bearing block and the 1x1 drive."""
+    c = head["compliance"]
+    lines: list[str] = []
+    for axis, bearing in (("C", BEARING_C), ("A", BEARING_A)):
+        pre = f"head_{axis.lower()}"
+        diag = list(c[f"c_bearing_{axis}"]) + list(c[f"c_tilt_{axis}"])
+        lines += ["", "[[spring]]", f'name = "head/{axis}_bearing"',
+                  "joints = [" + ", ".join(f'"{pre}_{s}"' for s, _, _ in bearing) + "]", 'kind = "compliance"',
+                  f'group = "{axis}_bearing"', f"matrix = {_mat(np.diag(diag))}",
+                  "", "[[spring]]", f'name = "head/{axis}_drive"', f'joints = ["{pre}"]', 'kind = "compliance"',
+                  f'group = "{axis}_drive"', f"matrix = [[{float(c[f'c_drive_{axis}'])!r}]]"]
+    return lines
+
+
+TOOL = ["[tool]", 'frame = "tip"', "axis = [0.0, 0.0, 1.0]", 'orientation_joints = ["head_c", "head_a"]']
+
+
 def springs_text(params, head: dict) -> str:
-    w, c = params.workspace, head["compliance"]
+    w = params.workspace
     L = head["geometry"]["a_offset"] + head["geometry"]["tool_length"]
     lines = [
         "# Springs of hybrid5.urdf: the 3-SPR's lumped springs (Wang et al. 2015) and the A/C head's drive and",
@@ -93,10 +115,7 @@ def springs_text(params, head: dict) -> str:
         "# The head's values are ASSUMED (no published data): see head.toml.",
         'format = "spr3pin-springs/1"',
         "",
-        "[tool]",
-        'frame = "tip"',
-        "axis = [0.0, 0.0, 1.0]",
-        'orientation_joints = ["head_c", "head_a"]',
+        *TOOL,
         "",
         "[workspace]  # the 3-SPR's task workspace (Table 1) shifted by the head's length along z; tool axis along z",
         'shape = "cylinder"',
@@ -111,15 +130,74 @@ def springs_text(params, head: dict) -> str:
         "limbs = [" + ", ".join(f'"{joint_name(i, "p")}"' for i in LIMBS) + "]",
         'head = ["head_c", "head_a"]',
     ]
-    for axis, bearing in (("C", BEARING_C), ("A", BEARING_A)):
-        pre = f"head_{axis.lower()}"
-        diag = list(c[f"c_bearing_{axis}"]) + list(c[f"c_tilt_{axis}"])
-        lines += ["", "[[spring]]", f'name = "head/{axis}_bearing"',
-                  "joints = [" + ", ".join(f'"{pre}_{s}"' for s, _, _ in bearing) + "]", 'kind = "compliance"',
-                  f'group = "{axis}_bearing"', f"matrix = {_mat(np.diag(diag))}",
-                  "", "[[spring]]", f'name = "head/{axis}_drive"', f'joints = ["{pre}"]', 'kind = "compliance"',
-                  f'group = "{axis}_drive"', f"matrix = [[{float(c[f'c_drive_{axis}'])!r}]]"]
+    lines += head_springs(head)
     return "\n".join(lines) + "\n" + lumped_springs_text(params)
+
+
+def component_files(params, head: dict, segments: int = 20) -> dict[str, str]:
+    """The hybrid on the 3-SPR's component springs (spr3pin.spr3.routes.component: S-joint 3x3 blocks, P and R
+    joint springs, limb bodies as beams of ``segments`` pieces carrying their weight) plus the head, laid out
+    for configuration (1) only (the beam pieces depend on the limb lengths): ``hybrid5c.*``."""
+    kin = inverse_kinematics(params, reference_pose(params))
+    robot = head_robot(params, head, component.robot(params, kin, 0, segments), name=f"{NAME}c")
+    sm = component.pose_model(params, kin, 0, segments)
+    model = sm.model
+    names = {int(model.idx_vs[j]): model.names[j] for j in range(1, model.njoints)}
+    lines = [
+        f"# Springs of {NAME}c.urdf: the 3-SPR's component springs at configuration (1) (limb beams of {segments}",
+        "# pieces laid out for its limb lengths: valid at P = (0, -f, H + h/2) only, with any head angles) and the",
+        "# A/C head's ASSUMED drive and bearing compliances (head.toml). Generated by scripts/make_hybrid5.py.",
+        'format = "spr3pin-springs/1"', "", *TOOL, "", "[loads.groups]", 'head = ["head_c", "head_a"]',
+    ]
+    for b in sm.springs.blocks:
+        (group,) = sm.block_groups[b.name]
+        lines += ["", "[[spring]]", f'name = "{b.name}"', "joints = [" + ", ".join(f'"{names[i]}"' for i in b.idx) + "]",
+                  'kind = "compliance"', f'group = "{group}"', f"matrix = {_mat(b.matrix)}"]
+    lines += head_springs(head)
+    return {f"{NAME}c.urdf": urdf_text(robot), f"{NAME}c.closures.yaml": closures_text(robot),
+            f"{NAME}c.springs.toml": "\n".join(lines) + "\n"}
+
+
+def head_geometry(params, head: dict, P: np.ndarray, c: float, a: float) -> dict[str, np.ndarray]:
+    """The head in the world, written from the data (independent of the URDF): the platform axes R_P of the
+    closed-form kinematics at P, R_C = R_P Rz(c), R_A = R_C Rx(a), the A-axis point and the tip."""
+    g = head["geometry"]
+    R_P = inverse_kinematics(params, np.asarray(P, float)).R[0]
+    R_C = R_P @ Rotation.from_rotvec([0.0, 0.0, c]).as_matrix()
+    R_A = R_C @ Rotation.from_rotvec([a, 0.0, 0.0]).as_matrix()
+    A = np.asarray(P, float) + g["a_offset"] * R_C[:, 2]
+    return {"P": np.asarray(P, float), "R_P": R_P, "R_C": R_C, "R_A": R_A, "A": A, "tip": A + g["tool_length"] * R_A[:, 2]}
+
+
+def fe_head(params, head: dict, P: np.ndarray, c: float, a: float) -> list:
+    """The head for spr3pin.fe.serial: the C body on a bushing at P (bearing and C drive), the A body on a
+    bushing at the A axis (bearing and A drive), rigid bodies with their masses, the tip on the A body."""
+    from spr3pin.fe.serial import SerialBody
+
+    h, ms, cp = head_geometry(params, head, P, c, a), head["mass"], head["compliance"]
+
+    def k(R, comp):
+        return R @ np.diag(1.0 / np.asarray(comp, float)) @ R.T
+
+    return [SerialBody("C", h["P"], k(h["R_P"], cp["c_bearing_C"]), k(h["R_P"], list(cp["c_tilt_C"]) + [cp["c_drive_C"]]),
+                       ms["m_C"], h["P"] + h["R_C"] @ ms["com_C"]),
+            SerialBody("A", h["A"], k(h["R_C"], cp["c_bearing_A"]), k(h["R_C"], [cp["c_drive_A"]] + list(cp["c_tilt_A"])),
+                       ms["m_A"], h["A"] + h["R_A"] @ ms["com_A"], {"tip": h["tip"]})]
+
+
+def fe_gravity_at_tip(params, head: dict, c: float, a: float) -> np.ndarray:
+    """(6,) the FE gravity sag at the tip at configuration (1) with head angles (c, a): spr3pin.fe's 3-SPR
+    frame with the head attached at P (platform and limb weights, head weight)."""
+    from spr3pin.fe.opensees import build_model, load_cases, solve_frame
+    from spr3pin.fe.serial import attach, weight_case
+
+    P = reference_pose(params)
+    fm = build_model(params, P)
+    bodies = fe_head(params, head, P, c, a)
+    frame, labels, coms = attach(fm.frame, fm.P, bodies)
+    cases = {k: v for k, v in load_cases(params, fm).items() if k != "external"}
+    cases["head"] = weight_case(bodies, coms, np.array([0.0, -params.mass.g, 0.0]))
+    return sum(s.disp[labels["tip"]] for s in solve_frame(frame, cases).values())
 
 
 def files(params, head: dict) -> dict[str, str]:
@@ -138,6 +216,8 @@ def main() -> None:
     params = params_mod.load(a.params) if a.params else params_mod.paper_params()
     for name, text in files(params, head).items():
         print(write_text_atomic(Path(a.out) / name, text))
+    for name, text in component_files(params, head).items():
+        print(write_text_atomic(Path(a.out) / "component_conf1" / name, text))
 
 
 if __name__ == "__main__":

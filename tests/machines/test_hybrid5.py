@@ -14,7 +14,6 @@ import pytest
 
 from spr3pin.closedloop import description as cd
 from spr3pin.closedloop import machine as mm
-from spr3pin.spr3.kinematics import inverse_kinematics
 from spr3pin.spr3.params import paper_params
 from spr3pin.spr3.routes.dispatch import pinocchio_deflect
 from spr3pin.studies.machine_compensate import compensate
@@ -38,16 +37,11 @@ def hybrid():
 
 
 def test_files_are_those_the_script_writes():
-    for name, text in script().files(paper_params(), HEAD).items():
+    mod = script()
+    for name, text in mod.files(paper_params(), HEAD).items():
         assert (DIR / name).read_text(encoding="utf-8") == text, f"{name}: rerun python scripts/make_hybrid5.py"
-
-
-def rx(a):
-    return pin.exp3(np.array([a, 0.0, 0.0]))
-
-
-def rz(a):
-    return pin.exp3(np.array([0.0, 0.0, a]))
+    for name, text in mod.component_files(paper_params(), HEAD).items():
+        assert (DIR / "component_conf1" / name).read_text(encoding="utf-8") == text, name
 
 
 def composition(m, q):
@@ -57,12 +51,9 @@ def composition(m, q):
     c, a = q[m.v_index("head_c")], q[m.v_index("head_a")]  # the head's joint values: pose data
     params = paper_params()
     d3 = pinocchio_deflect(params, P[None], None, springs="lumped")
-    RP = inverse_kinematics(params, P).R[0]  # the platform's axes [u v w] from the closed form
-    g, ms, cp = HEAD["geometry"], HEAD["mass"], HEAD["compliance"]
-    RC = RP @ rz(c)
-    RA = RC @ rx(a)
-    Apt = P + g["a_offset"] * RC[:, 2]
-    tip = Apt + g["tool_length"] * RA[:, 2]
+    h = script().head_geometry(params, HEAD, P, c, a)  # the platform's axes from the closed form, then the head data
+    RP, RC, RA, Apt, tip = h["R_P"], h["R_C"], h["R_A"], h["A"], h["tip"]
+    ms, cp = HEAD["mass"], HEAD["compliance"]
     # head springs: (kind, unit axis, point, compliance, bodies it carries)
     bodies = {"C": (ms["m_C"], P + RC @ ms["com_C"]), "A": (ms["m_A"], Apt + RA @ ms["com_A"])}
     springs = [("P", RP[:, k], P, cp["c_bearing_C"][k], "CA") for k in range(3)]
