@@ -16,10 +16,10 @@ from __future__ import annotations
 
 import argparse
 import copy
-import tomllib
 from pathlib import Path
 
 import numpy as np
+import tomllib
 from scipy.spatial.transform import Rotation
 
 from spr3pin.closedloop.elements import Inertial, Joint, Link, Visual, se3

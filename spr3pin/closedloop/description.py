@@ -45,13 +45,13 @@ Every error in these files is an :class:`~spr3pin.errors.InputError` of one line
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
 import pinocchio as pin
+import tomllib
 import yaml
 
 from ..errors import InputError

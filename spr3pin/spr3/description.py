@@ -91,17 +91,17 @@ def lumped_springs_text(params: Params | None = None) -> str:
         lines += ["", "[[spring]]", f'name = "lumped/limb{i}"', f'joints = ["{p}", "{y4}"]  # along s4, s5 at B_{i}',
                   'kind = "compliance"']
         for j, fr in enumerate(frames):
-            lines += ["", "  [[spring.term]]  # S joint, revolute %d: Table 3-4 in {R_%d,%d}" % (j + 1, j + 1, i),
+            lines += ["", f"  [[spring.term]]  # S joint, revolute {j + 1}: Tables 3-4 in {{R_{j + 1},{i}}}",
                       '  group = "s_joint"', f'  frame = "limb{i}_{fr}"',
                       f"  point_compliance = {_mat(np.asarray(c.s_joint[j]))}"]
-        s = ("  variable = \"%s\"\n  offset = %s  # q = q_ref + joint value" % (p, _num(q_ref[i - 1]))).split("\n")
+        s = [f'  variable = "{p}"', f"  offset = {_num(q_ref[i - 1])}  # q = q_ref + joint value"]
         lines += ["", "  [[spring.term]]  # P joint, Eq. (32) and c_y4y4,P", '  group = "p_joint"', *s,
                   f"  coefficients = [{_mat([[p0, 0.0], [0.0, c.c_y4y4_pjoint]])}, {_mat([[p1, 0.0], [0.0, 0.0]])}]"]
         lines += ["", "  [[spring.term]]  # limb body, Table 2 (linear in q)", '  group = "limb_body"', *s,
                   f"  coefficients = [{_mat([[c.c_z4z4_lbody, z0], [z0, y0]])}, {_mat([[0.0, z1], [z1, y1]])}]"]
         lines += ["", "  [[spring.term]]  # R joint, Eq. (27)", '  group = "r_joint"', *s,
-                  f"  coefficients = [{_mat([[c.c_z5z5_rjoint, 0.0], [0.0, c.c_y5y5_rjoint]])}, {_mat(np.zeros((2, 2)))}, "
-                  f"{_mat([[0.0, 0.0], [0.0, c.c_x5a5_rjoint]])}]"]
+                  (f"  coefficients = [{_mat([[c.c_z5z5_rjoint, 0.0], [0.0, c.c_y5y5_rjoint]])}, {_mat(np.zeros((2, 2)))}, "
+                   f"{_mat([[0.0, 0.0], [0.0, c.c_x5a5_rjoint]])}]")]
     return "\n".join(lines) + "\n"
 
 

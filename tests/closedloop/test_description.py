@@ -76,7 +76,7 @@ def cantilever(tmp_path, n: int, length: float, EI: float, EA: float):
                      '<axis xyz="1 0 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>')
     (tmp_path / "beam.urdf").write_text(CANTILEVER.format(links="\n".join(parts), n=n, half=seg / 2))
     (tmp_path / "beam.closures.yaml").write_text("closed_loop: []\ntype: []\nname_mot: []\ntool_frame: tip\ngravity: [0, 0, 0]\n")
-    names = lambda p: "[" + ", ".join(f'"{p}{k}"' for k in range(1, n + 1)) + "]"  # noqa: E731
+    names = lambda p: "[" + ", ".join(f'"{p}{k}"' for k in range(1, n + 1)) + "]"
     (tmp_path / "beam.springs.toml").write_text(
         f'[[beam]]\nname = "beam"\nlength = {length}\nbending = {names("b")}\nEI = {EI}\naxial = {names("x")}\nEA = {EA}\n')
     return cd.load(tmp_path)

@@ -5,12 +5,12 @@ the tool tip on component springs (machines/hybrid5/component_conf1, the generic
 from __future__ import annotations
 
 import importlib.util
-import tomllib
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
+import tomllib
 
 from spr3pin.closedloop import description as cd
 from spr3pin.closedloop import machine as mm

@@ -5,12 +5,12 @@ to the tool tip plus the head's serial compliance J C_h J^T from the head data (
 from __future__ import annotations
 
 import importlib.util
-import tomllib
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
+import tomllib
 
 from spr3pin.closedloop import description as cd
 from spr3pin.closedloop import machine as mm
