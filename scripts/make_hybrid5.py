@@ -19,6 +19,7 @@ import copy
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import tomllib
 from scipy.spatial.transform import Rotation
 
@@ -30,6 +31,7 @@ from spr3pin.spr3.description import lumped_robot, lumped_springs_text
 from spr3pin.spr3.kinematics import inverse_kinematics
 from spr3pin.spr3.robot import LIMBS, TOOL_FRAME, joint_name, reference_pose
 from spr3pin.spr3.routes import component
+from spr3pin.spr3.routes.dispatch import pinocchio_deflect
 
 ROOT = Path(__file__).resolve().parents[1]
 HEAD = ROOT / "machines" / "hybrid5" / "head.toml"
@@ -167,6 +169,45 @@ def head_geometry(params, head: dict, P: np.ndarray, c: float, a: float) -> dict
     R_A = R_C @ Rotation.from_rotvec([a, 0.0, 0.0]).as_matrix()
     A = np.asarray(P, float) + g["a_offset"] * R_C[:, 2]
     return {"P": np.asarray(P, float), "R_P": R_P, "R_C": R_C, "R_A": R_A, "A": A, "tip": A + g["tool_length"] * R_A[:, 2]}
+
+
+def composition(params, head: dict, m, q: np.ndarray):
+    """(tip, C_tip, gravity twist at the tip) of the hybrid at configuration q of its model ``m`` (read for P
+    and the two head angles only), composed independently of the generic path: the 3-SPR's built-in lumped
+    route at P (compliance C_P, gravity twist) transported to the tip, T = [I -[r]x; 0 I], r = tip - P, plus
+    the head's serial compliance J C_h J^T (screws of its ten bearing and two drive springs written from the
+    head data) and, for gravity, C_P times the head's weight at P and J C_h f_head (the loads each head
+    spring carries)."""
+    pin.framesForwardKinematics(m.model, m.data, q)
+    P = np.array(m.data.oMf[m.model.getFrameId("tool")].translation)
+    c, a = q[m.v_index("head_c")], q[m.v_index("head_a")]  # the head's joint values: pose data
+    d3 = pinocchio_deflect(params, P[None], None, springs="lumped")
+    h = head_geometry(params, head, P, c, a)  # the platform's axes from the closed form, then the head data
+    RP, RC, RA, Apt, tip = h["R_P"], h["R_C"], h["R_A"], h["A"], h["tip"]
+    ms, cp = head["mass"], head["compliance"]
+    # head springs: (kind, unit axis, point, compliance, bodies it carries)
+    bodies = {"C": (ms["m_C"], P + RC @ ms["com_C"]), "A": (ms["m_A"], Apt + RA @ ms["com_A"])}
+    springs = [("P", RP[:, k], P, cp["c_bearing_C"][k], "CA") for k in range(3)]
+    springs += [("R", RP[:, k], P, cp["c_tilt_C"][k], "CA") for k in range(2)]
+    springs += [("R", RP[:, 2], P, cp["c_drive_C"], "CA")]
+    springs += [("P", RC[:, k], Apt, cp["c_bearing_A"][k], "A") for k in range(3)]
+    springs += [("R", RC[:, k], Apt, cp["c_tilt_A"][k - 1], "A") for k in (1, 2)]
+    springs += [("R", RC[:, 0], Apt, cp["c_drive_A"], "A")]
+
+    def screw(kind, u, point, at):
+        return np.concatenate([u, np.zeros(3)]) if kind == "P" else np.concatenate([np.cross(u, at - point), u])
+
+    J = np.stack([screw(k, u, p, tip) for k, u, p, _, _ in springs], axis=1)
+    Ch = np.diag([s[3] for s in springs])
+    r = tip - P
+    T = np.block([[np.eye(3), -pin.skew(r)], [np.zeros((3, 3)), np.eye(3)]])
+    C_tip = T @ d3.compliance[0] @ T.T + J @ Ch @ J.T
+    gvec = np.array(m.model.gravity.linear)
+    W = sum(np.concatenate([mass * gvec, np.cross(com - P, mass * gvec)]) for mass, com in bodies.values())
+    f = np.array([sum(screw(k, u, p, bodies[b][1]) @ np.concatenate([bodies[b][0] * gvec, np.zeros(3)])
+                      for b in carried) for k, u, p, _, carried in springs])
+    t_grav = T @ (d3.gravity[0] + d3.compliance[0] @ W) + J @ Ch @ f
+    return tip, C_tip, t_grav
 
 
 def fe_head(params, head: dict, P: np.ndarray, c: float, a: float) -> list:
