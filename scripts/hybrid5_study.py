@@ -88,6 +88,10 @@ def main(argv: list[str] | None = None) -> int:
     for k, v in d.parts.items():
         if k != "gravity/other":
             out.append(row(k, v))
+    with tempfile.TemporaryDirectory() as tmp:
+        spr3_files.write(params, tmp)
+        alone = mm.deflect(cd.load(tmp), mm.as_pose(reference_pose(params)), CUTTING_WRENCH)
+    out.append(row("3-SPR alone at P (its files), gravity", alone.parts["gravity"]))
     out += ["", "Shares of the component groups in the gravity sag at the tip (unit-load method; they sum to it):", "", HEADER]
     for g, s in d.group_shares.items():
         out.append(row(g, s["gravity"]))
