@@ -42,10 +42,9 @@ def newton(model: pin.Model, data: pin.Data, q: np.ndarray, constraints: Sequenc
             r = np.concatenate([r, p - target])
             J = np.vstack([J, Jt])
         if axis is not None:
-            a = data.oMf[frame].rotation @ axis[0]
-            Jw = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)[3:]
-            r = np.concatenate([r, a - axis[1]])
-            J = np.vstack([J, -pin.skew(a) @ Jw])
+            ra, Ja = axis_task(model, data, frame, axis)
+            r = np.concatenate([r, ra])
+            J = np.vstack([J, Ja])
         err = float(np.abs(r).max(initial=0.0))
         if not np.isfinite(err):
             break
@@ -57,6 +56,14 @@ def newton(model: pin.Model, data: pin.Data, q: np.ndarray, constraints: Sequenc
         dv[free] = -lstsq(J[:, free], r)
         q = pin.integrate(model, q, dv)
     return q, err, max_iter
+
+
+def axis_task(model: pin.Model, data: pin.Data, frame: int, axis: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """(R a - a*, its Jacobian -[R a]x J_omega) of a frame's axis a (frame axes) and a target direction a*
+    (world), after the frame placements and joint Jacobians are computed (d(R a) = omega x R a)."""
+    a = data.oMf[frame].rotation @ np.asarray(axis[0], float)
+    Jw = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)[3:]
+    return a - np.asarray(axis[1], float), -pin.skew(a) @ Jw
 
 
 @dataclass(frozen=True)

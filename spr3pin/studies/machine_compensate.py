@@ -44,8 +44,13 @@ class MachineCompensation:
     history: tuple[float, ...]  # max |residual| (m, rad) per step
 
     def dq(self, m: Machine) -> dict[str, float]:
-        """Actuated joint corrections (m or rad)."""
-        return {n: float(self.q_command[i] - self.q_target[i]) for n, i in zip(m.actuated, m.act)}
+        """Actuated joint corrections (m or rad; tangent-space difference, revolute angles wrapped)."""
+        dv = np.array(pin.difference(m.model, self.q_target, self.q_command))
+        for j in range(1, m.model.njoints):
+            if m.model.joints[j].shortname().startswith("JointModelR") and m.model.joints[j].nv == 1:
+                i = m.model.idx_vs[j]
+                dv[i] = (dv[i] + np.pi) % (2 * np.pi) - np.pi
+        return {n: float(dv[i]) for n, i in zip(m.actuated, m.act)}
 
     @property
     def residual_about_axis(self) -> float:

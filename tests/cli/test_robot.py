@@ -132,3 +132,15 @@ def test_missing_files_and_bad_options(spr3_dir, tmp_path, capsys):
         assert cli.main(argv) == 2, argv
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and re.match(r"spr3pin \w+: error: ", err) and all(w in err for w in words), err
+
+
+def test_file_error_by_subprocess(spr3_dir, tmp_path):
+    """The real command: one stderr line naming file and key, exit status 2."""
+    import subprocess
+    import sys
+
+    d = broken(spr3_dir, tmp_path / "m", "spr3_lumped.springs.toml", 'kind = "compliance"', 'kind = "elastic"')
+    p = subprocess.run([sys.executable, "-m", "spr3pin", "deflect", "--robot", str(d), "--pose", "0", "-0.2", "1.42"],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 2 and p.stdout == ""
+    assert p.stderr.count("\n") == 1 and "spr3_lumped.springs.toml: spring[0].kind" in p.stderr

@@ -109,3 +109,50 @@ def test_assembly_continuation_and_axis(spr3_machine):
 def test_bad_poses(pos, axis):
     with pytest.raises(InputError):
         mm.as_pose(pos, axis)
+
+
+def test_axis_task_jacobian_against_finite_differences(spr3_machine):
+    """assembly.axis_task: d(R a)/dv = -[R a]x J_omega, checked by central differences."""
+    import pinocchio as pin
+
+    from spr3pin.closedloop.assembly import axis_task
+
+    m = spr3_machine
+    rng = np.random.default_rng(1)
+    q = pin.integrate(m.model, pin.neutral(m.model), 0.05 * rng.normal(size=m.nv))
+    axis = (np.array([0.2, -0.3, 0.9]), np.array([0.0, 0.0, 1.0]))
+
+    def res(qq):
+        pin.computeJointJacobians(m.model, m.data, qq)
+        pin.updateFramePlacements(m.model, m.data)
+        return axis_task(m.model, m.data, m.tool_id, axis)
+
+    _, J = res(q)
+    h = 1e-6
+    fd = np.stack([(res(pin.integrate(m.model, q, h * e))[0] - res(pin.integrate(m.model, q, -h * e))[0]) / (2 * h)
+                   for e in np.eye(m.nv)], axis=1)
+    assert np.abs(fd - J).max() < 1e-8
+
+
+def test_yaml_springs_file_reads_as_the_toml_one(spr3_machine, tmp_path):
+    import shutil
+
+    import tomllib
+    import yaml
+
+    for k in ("urdf", "closures"):
+        shutil.copy(spr3_machine.files[k], tmp_path / spr3_machine.files[k].name)
+    doc = tomllib.loads(spr3_machine.files["springs"].read_text())
+    (tmp_path / "spr3_lumped.springs.yaml").write_text(yaml.safe_dump(doc))
+    m = cd.load(tmp_path)
+    pose = mm.as_pose([0.2, -0.5, 1.4])
+    a, b = mm.deflect(m, pose, CUTTING_WRENCH), mm.deflect(spr3_machine, pose, CUTTING_WRENCH)
+    assert np.array_equal(a.compliance, b.compliance) and np.array_equal(a.parts["total"], b.parts["total"])
+
+
+def test_map_needs_a_workspace(tmp_path):
+    from spr3pin.studies.machine_map import machine_map
+
+    m = cantilever(tmp_path, 2, 1.0, 1e4, 1e8)
+    with pytest.raises(InputError, match="workspace: missing"):
+        machine_map(m, 3)

@@ -10,6 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import tomllib
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from spr3pin.closedloop import description as cd
 from spr3pin.closedloop import machine as mm
@@ -66,3 +68,15 @@ def test_five_axis_compensation_leaves_only_the_rotation_about_the_tool_axis(hyb
     held = compensate(hybrid, mm.as_pose(d.placement[:3, 3]))  # the head held: the limbs alone
     assert np.abs(held.residual_translation).max() < 1e-12
     assert held.residual_off_axis > 0.1 * np.linalg.norm(held.rotation_uncompensated)
+
+
+@settings(max_examples=20, deadline=None)
+@given(x=st.floats(-0.5, 0.5), y=st.floats(-0.6, 0.2), z=st.floats(1.78, 1.98),
+       ax=st.floats(-0.25, 0.25), ay=st.floats(-0.25, 0.25))
+def test_composition_holds_over_the_workspace(x, y, z, ax, ay):
+    """The same 1e-10 agreement for random tip positions and tool axes in the workspace (hypothesis)."""
+    m = cd.load(DIR)
+    d = mm.deflect(m, mm.as_pose([x, y, z], [ax, ay, 1.0]))
+    _, C, tg = script().composition(paper_params(), HEAD, m, d.q)
+    assert np.abs(d.compliance - C).max() < 1e-10 * np.abs(C).max()
+    assert np.abs(d.parts["gravity"] - tg).max() < 1e-10 * np.abs(tg).max()
