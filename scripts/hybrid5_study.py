@@ -179,13 +179,7 @@ def main(argv: list[str] | None = None) -> int:
         if why:
             print(f"no screenshot: {why}", file=sys.stderr)
             return 1
-        with headless.browser(1200, 800) as ctx:
-            page = ctx.new_page()
-            page.goto((ROOT / "viz" / "hybrid5.html").as_uri())
-            headless.wait_for_meshes(page, ["meshcat", "deflected"], 1)
-            headless.settle(page, 10)
-            page.evaluate("() => { document.querySelectorAll('.dg').forEach(g => g.style.display = 'none'); }")
-            write_bytes_atomic(ROOT / "docs" / "img" / "viz_hybrid5.png", headless.screenshot(page))
+        write_bytes_atomic(ROOT / "docs" / "img" / "viz_hybrid5.png", headless.page_png(ROOT / "viz" / "hybrid5.html"))
         print("docs/img/viz_hybrid5.png")
     return 0
 

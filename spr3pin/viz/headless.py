@@ -9,6 +9,7 @@ from __future__ import annotations
 import contextlib
 import shutil
 import tempfile
+from pathlib import Path
 from typing import Iterator
 
 #: Where Debian's ``apt-get install chromium`` puts the browser.
@@ -73,3 +74,14 @@ def screenshot(page, path: str | None = None) -> bytes:
     """A PNG screenshot of the page after the scene has settled (textures loaded, frames drawn)."""
     settle(page)
     return page.screenshot(path=path)
+
+
+def page_png(html: str | Path, width: int = 1200, height: int = 800) -> bytes:
+    """A PNG of an exported scene page (the deflected ghost drawn, the controls hidden)."""
+    with browser(width, height) as ctx:
+        page = ctx.new_page()
+        page.goto(Path(html).resolve().as_uri())
+        wait_for_meshes(page, ["meshcat", "deflected"], 1)
+        settle(page, 10)
+        page.evaluate("() => { document.querySelectorAll('.dg').forEach(g => g.style.display = 'none'); }")  # hide the controls
+        return screenshot(page)
