@@ -22,7 +22,7 @@ from spr3pin.closedloop import machine as mm
 from spr3pin.closedloop.scene import write_html
 from spr3pin.io import write_bytes_atomic, write_text_atomic, write_with_atomic
 from spr3pin.paper.closedform import CUTTING_WRENCH
-from spr3pin.spr3 import description as spr3_files
+from spr3pin.spr3 import machine_files as spr3_files
 from spr3pin.spr3.params import paper_params
 from spr3pin.spr3.robot import reference_pose
 from spr3pin.studies import compensate as spr3_compensate

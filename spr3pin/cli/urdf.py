@@ -28,9 +28,9 @@ def run(args: argparse.Namespace) -> int:
     params = params_from(args)
     written = robot_mod.write(params, args.out)
     if args.with_springs:
-        from ..spr3 import description
+        from ..spr3 import machine_files
 
-        written.update(description.write(params, args.out))
+        written.update(machine_files.write(params, args.out))
     for path in written.values():
         print(path)
     return 0

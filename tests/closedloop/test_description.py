@@ -10,7 +10,7 @@ from spr3pin.closedloop import description as cd
 from spr3pin.closedloop import machine as mm
 from spr3pin.errors import InputError
 from spr3pin.paper.closedform import CUTTING_WRENCH
-from spr3pin.spr3 import description as spr3_files
+from spr3pin.spr3 import machine_files as spr3_files
 from spr3pin.spr3.kinematics import random_workspace_poses
 from spr3pin.spr3.params import paper_params
 from spr3pin.spr3.routes.dispatch import pinocchio_deflect
