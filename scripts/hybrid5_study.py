@@ -25,6 +25,7 @@ from spr3pin.paper.closedform import CUTTING_WRENCH
 from spr3pin.spr3 import machine_files as spr3_files
 from spr3pin.spr3.params import paper_params
 from spr3pin.spr3.robot import reference_pose
+from spr3pin.spr3.routes.dispatch import pinocchio_deflect
 from spr3pin.studies import compensate as spr3_compensate
 from spr3pin.studies.machine_compensate import compensate
 from spr3pin.studies.machine_map import machine_map
@@ -114,7 +115,21 @@ def main(argv: list[str] | None = None) -> int:
 
     # 3. FE: the hybrid on component springs vs spr3pin.fe with the head
     mc = cd.load(DIR / "component_conf1")
+    P1 = reference_pose(params)
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, text in mod.component_files(params, None).items():
+            (Path(tmp) / name).write_text(text)
+        dc = mm.deflect(cd.load(tmp), mm.as_pose(P1), CUTTING_WRENCH)
+    ref = pinocchio_deflect(params, P1[None], CUTTING_WRENCH, springs="component", segments=20)
+
+    def rel(x, y):
+        return np.abs(x - y).max() / np.abs(y).max()
+
     out += ["### Gravity sag at the tip on component springs vs the FE frame with the head (configuration (1))", "",
+            "The 3-SPR part of these files (the same files without the head, `spr3c.*`) against the built-in component "
+            f"route at configuration (1), N = 20: C {rel(dc.compliance, ref.compliance[0]):.1e}, external twist "
+            f"{rel(dc.parts['external'], ref.parts['external'][0]):.1e}, gravity twist {rel(dc.parts['gravity'], ref.gravity[0]):.1e} "
+            "relative.", "",
             "| head angles (C, A) rad | model | " + " | ".join(COMP) + " |", "|---|---|" + "---:|" * 6]
     for angles in ((0.0, 0.0), (0.0, round(float(a_angle), 3)), (0.4, 0.3)):
         q = pin.neutral(mc.model)

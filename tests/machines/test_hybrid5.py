@@ -80,3 +80,28 @@ def test_composition_holds_over_the_workspace(x, y, z, ax, ay):
     _, C, tg = script().composition(paper_params(), HEAD, m, d.q)
     assert np.abs(d.compliance - C).max() < 1e-10 * np.abs(C).max()
     assert np.abs(d.parts["gravity"] - tg).max() < 1e-10 * np.abs(tg).max()
+
+
+def test_spr3_component_files_equal_the_component_route(tmp_path):
+    """The 3-SPR part of the component files (what the FE check of the hybrid stands on) against the built-in
+    component route at configuration (1), N = 20: C, the external and gravity twists to 1e-10."""
+    from spr3pin.paper.closedform import CUTTING_WRENCH
+    from spr3pin.spr3.robot import reference_pose
+    from spr3pin.spr3.routes.dispatch import pinocchio_deflect
+
+    params = paper_params()
+    for name, text in script().component_files(params, None).items():
+        (tmp_path / name).write_text(text)
+    m = cd.load(tmp_path)
+    P = reference_pose(params)
+    d = mm.deflect(m, mm.as_pose(P), wrench=CUTTING_WRENCH)
+    assert np.abs(d.placement[:3, 3] - P).max() < 1e-12
+    ref = pinocchio_deflect(params, P[None], CUTTING_WRENCH, springs="component", segments=20)
+    rel = lambda a, b: np.abs(a - b).max() / np.abs(b).max()  # noqa: E731
+    assert rel(d.compliance, ref.compliance[0]) < 1e-10
+    assert rel(d.parts["external"], ref.parts["external"][0]) < 1e-10
+    assert rel(d.parts["gravity"], ref.gravity[0]) < 1e-10
+    assert rel(d.parts["gravity/platform"], ref.parts["gravity_platform"][0]) < 1e-10
+    for g, parts in ref.group_parts.items():
+        grav = parts["gravity_platform"][0] + parts["gravity_limbs_lumped"][0] + parts["gravity_limbs_distributed"][0]
+        assert rel(d.group_shares[g]["gravity"], grav) < 1e-10, g
