@@ -119,18 +119,43 @@ def deflection_record(params, pose, wrench, route: str = "paper", springs: str =
 
 
 def run_robot(args: argparse.Namespace) -> int:
-    """``deflect --robot PATH``: the linear statics of the machine from files at the tool pose."""
+    """``deflect --robot PATH``: the linear statics of the machine from files at the tool pose (and, with
+    --nonlinear, the geometrically non-linear equilibrium of the same springs)."""
     from ..closedloop.machine import deflect as machine_deflect
+    from ..closedloop.machine import nonlinear_deflect as machine_nonlinear
 
-    m = robot_from(args, ("params", "nonlinear", "gravity_scale", "load_steps"))
+    m = robot_from(args, ("params",))
     if args.route != "paper" or args.springs != "lumped" or args.segments != 20:
         raise InputError("--route, --springs and --segments are options of the built-in 3-SPR, not of --robot")
+    if not args.nonlinear and (args.gravity_scale is not None or args.load_steps is not None):
+        raise InputError("--gravity-scale and --load-steps need --nonlinear")
     pose = pose_from(args)
-    rec = robot_record(m, pose, args.wrench, machine_deflect(m, pose, args.wrench))
+    d = machine_deflect(m, pose, args.wrench)
+    rec = robot_record(m, pose, args.wrench, d)
+    if args.nonlinear:
+        gs = 1.0 if args.gravity_scale is None else args.gravity_scale
+        steps = 10 if args.load_steps is None else args.load_steps
+        if not math.isfinite(gs):
+            raise InputError(f"--gravity-scale must be finite, not {gs}")
+        if steps < 1:
+            raise InputError(f"--load-steps must be at least 1, not {steps}")
+        nl = machine_nonlinear(m, d.q, args.wrench, gravity_scale=gs, steps=steps)
+        rec["nonlinear"] = {"gravity_scale": gs, "load_steps": steps, "iterations": nl.iterations,
+                            "step_iterations": list(nl.step_iterations), "residual": nl.residual, "total": nl.twist,
+                            "linear_total": nl.linear, "difference": nl.twist - nl.linear,
+                            "relative_difference": nl.relative_gap}
+        rec["units"]["nonlinear"] = NONLINEAR_UNITS
     if args.json:
         print_json(rec)
-    else:
-        print(format_record(rec, PAPER_SCALE))
+        return 0
+    print(format_record(rec, PAPER_SCALE))
+    if "nonlinear" in rec:
+        nl = rec["nonlinear"]
+        print(f"non-linear equilibrium (gravity x{nl['gravity_scale']:g}, {nl['load_steps']} load steps, "
+              f"{nl['iterations']} Newton iterations, residual {nl['residual']:.2g} N, N m):")
+        for label, key in (("total, linear", "linear_total"), ("total, non-linear", "total")):
+            print(f"  {label:<28s}" + "".join(f"{v:>12.5g}" for v in nl[key] * PAPER_SCALE))
+        print(f"  relative difference {nl['relative_difference']:.3e} (max |t_nl - t_lin| / max |t_lin|)")
     return 0
 
 

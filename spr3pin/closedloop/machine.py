@@ -199,3 +199,30 @@ def deflect(m: Machine, pose: Pose | None = None, wrench: Sequence[float] | None
         parts={k: s.twist for k, s in sols.items()}, block_shares=block_shares, group_shares=group_shares,
         dq={k: s.dq for k, s in sols.items()}, spring_forces={k: s.spring_forces for k, s in sols.items()},
     )
+
+
+@dataclass(frozen=True)
+class MachineNonlinear:
+    """The geometrically non-linear equilibrium of one pose next to the linear statics of the same springs."""
+
+    twist: np.ndarray  # (6,) [p - p0; log3(R R0^T)] of the tool frame
+    linear: np.ndarray  # (6,) J dq of the linear statics, same loads
+    relative_gap: float  # max |twist - linear| / max |linear|
+    iterations: int
+    step_iterations: tuple[int, ...]
+    residual: float
+    gravity_scale: float
+    steps: int
+
+
+def nonlinear_deflect(m: Machine, q: np.ndarray, wrench: Sequence[float] | None = None, *, gravity_scale: float = 1.0,
+                      steps: int = 10) -> MachineNonlinear:
+    """:func:`spr3pin.closedloop.statics.nonlinear_statics` at the assembled q with the springs evaluated there
+    (at rest at q), under gravity x ``gravity_scale`` and the wrench, beside the linear twist of the same loads."""
+    w = np.zeros(6) if wrench is None else np.asarray(wrench, float)
+    springs, _ = springs_at(m, q)
+    nl = st.nonlinear_statics(m.model, q, m.constraints, springs, m.tool_id, w, gravity_scale, steps)
+    lin = st.prepare(m.model, q, m.constraints, springs, m.tool_id).respond(w, gravity_scale).twist
+    gap = float(np.abs(nl.twist - lin).max() / max(np.abs(lin).max(), np.finfo(float).tiny))
+    return MachineNonlinear(twist=nl.twist, linear=lin, relative_gap=gap, iterations=nl.iterations,
+                            step_iterations=nl.step_iterations, residual=nl.residual, gravity_scale=gravity_scale, steps=steps)

@@ -144,3 +144,13 @@ def test_file_error_by_subprocess(spr3_dir, tmp_path):
                        capture_output=True, text=True, timeout=300)
     assert p.returncode == 2 and p.stdout == ""
     assert p.stderr.count("\n") == 1 and "spr3_lumped.springs.toml: spring[0].kind" in p.stderr
+
+
+def test_deflect_robot_nonlinear_equals_the_builtin_one(spr3_dir, capsys):
+    pose = ["0.2", "-0.3", "1.4"]
+    a = run_json(capsys, "deflect", "--robot", str(spr3_dir), "--pose", *pose, "--nonlinear", "--gravity-scale", "10")
+    b = run_json(capsys, "deflect", "--pose", *pose, "--route", "pinocchio", "--nonlinear", "--gravity-scale", "10")
+    for k in ("total", "linear_total"):
+        x, y = np.array(a["nonlinear"][k]), np.array(b["nonlinear"][k])
+        assert np.abs(x - y).max() <= 1e-8 * np.abs(y).max(), k
+    assert abs(a["nonlinear"]["relative_difference"] / b["nonlinear"]["relative_difference"] - 1) < 1e-4

@@ -105,3 +105,10 @@ def test_spr3_component_files_equal_the_component_route(tmp_path):
     for g, parts in ref.group_parts.items():
         grav = parts["gravity_platform"][0] + parts["gravity_limbs_lumped"][0] + parts["gravity_limbs_distributed"][0]
         assert rel(d.group_shares[g]["gravity"], grav) < 1e-10, g
+
+
+def test_the_package_does_not_know_the_hybrid():
+    """Issue 15 step 3: the hybrid runs through the generic path alone; no module of spr3pin names it."""
+    pkg = ROOT / "spr3pin"
+    hits = [p.relative_to(ROOT) for p in pkg.rglob("*.py") if any(w in p.read_text(encoding="utf-8") for w in ("hybrid5", "head_c", "head_a"))]
+    assert not hits
