@@ -70,6 +70,9 @@ def run_robot(args: argparse.Namespace) -> int:
     from ..studies.machine_map import write as write_map
 
     m = robot_from(args, ("params",))
+    if (args.orders != ",".join(map(str, CONVERGENCE_ORDERS)) or args.symmetry_order != SYMMETRY_ORDER
+            or args.chunk != DEFAULT_CHUNK):
+        raise InputError("--orders, --symmetry-order and --chunk are options of the built-in 3-SPR's map, not of --robot")
     n_rho, n_theta = parse_grid("11" if args.grid == "31" else args.grid)
     if args.order < 1:
         raise InputError(f"--order must be >= 1, got {args.order}")

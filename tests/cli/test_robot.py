@@ -128,6 +128,9 @@ def test_missing_files_and_bad_options(spr3_dir, tmp_path, capsys):
         (["deflect", "--pose", "0", "-0.2", "1.42", "--axis", "0", "0", "1"], ["--axis needs --robot"]),
         (["deflect", "--robot", str(spr3_dir), "--pose", "9", "9", "9"], ["joint limits"]),
         (["compensate", "--robot", str(spr3_dir)], ["--pose"]),
+        (["map", "--robot", str(spr3_dir), "--chunk", "5"], ["--chunk"]),
+        (["map", "--robot", str(spr3_dir), "--params", "x.toml"], ["--params"]),
+        (["check", "--robot", str(spr3_dir), "--poses", "0"], ["--poses"]),
     ):
         assert cli.main(argv) == 2, argv
         err = capsys.readouterr().err
