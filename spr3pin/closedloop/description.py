@@ -260,6 +260,8 @@ def _term(w: _Where, key: str, t: Any, model: pin.Model, k: int, prismatic: bool
         if "variable" not in t:
             raise w.error(f"{key}.variable", "missing (the joint the coefficients are a polynomial in)")
         j = _joint(w, f"{key}.variable", model, t["variable"])
+        if model.joints[j].nq != 1:
+            raise w.error(f"{key}.variable", f"joint {t['variable']!r} has no scalar position (a continuous joint)")
         cs = t["coefficients"]
         if not isinstance(cs, list) or not cs:
             raise w.error(f"{key}.coefficients", "expected a non-empty list of matrices")
