@@ -19,6 +19,7 @@ from ._common import (
     add_params_arg,
     add_pose_arg,
     add_wrench_arg,
+    model_from,
     params_from,
     print_json,
 )
@@ -58,6 +59,7 @@ def _record(c, i: int) -> dict:
 def _run_pose(args, params, model) -> int:
     c = compensate(params, np.array(args.pose), args.wrench, model=model)
     rec = _record(c, 0)
+    rec["model"] = args.model
     rec["units"] = "SI: m, rad; rotations as rotation vectors in {R}"
     if args.json:
         print_json(rec)
@@ -106,7 +108,7 @@ def _run_map(args, params, model) -> int:
         f"Compensation at z = H + h/2 = {ws.H + ws.h / 2:.3f} m (residual translation max {np.abs(cs.residual_translation).max():.1e} m)",
     )
     summary = {
-        "poses": len(grid), "csv": str(csv), "png": str(png),
+        "model": args.model, "poses": len(grid), "csv": str(csv), "png": str(png),
         "max_dp_before": float(rows[:, 9].max()), "max_dp_after": float(rows[:, 10].max()),
         "max_rot_before": float(rows[:, 11].max()), "max_rot_after": float(rows[:, 12].max()),
         "dq_range": [float(c.dq.min()), float(c.dq.max())], "iterations": c.iterations,
@@ -161,7 +163,7 @@ def run(args: argparse.Namespace) -> int:
     if args.axis is not None:
         raise InputError("--axis needs --robot")
     params = params_from(args)
-    model = get_model(args.model)
+    model = get_model(model_from(args))
     if args.map:
         return _run_map(args, params, model)
     if args.pose is None:

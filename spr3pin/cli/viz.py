@@ -9,7 +9,14 @@ import time
 from types import FrameType
 
 from ..errors import InputError
-from ._common import add_params_arg, add_pose_arg, add_wrench_arg, params_from
+from ._common import (
+    add_model_arg,
+    add_params_arg,
+    add_pose_arg,
+    add_wrench_arg,
+    model_from,
+    params_from,
+)
 from .machine_args import add_robot_arg, pose_from, robot_from
 
 
@@ -17,7 +24,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser(
         "viz", help="Meshcat scene of the deflected pose (HTML page or live server)",
         description="Draw the 3-SPR at P (its URDF geometry) and, as a transparent red ghost, the deflected "
-        "mechanism under gravity and the external wrench (closed form, Eq. 21), the deflection magnified; "
+        "mechanism under gravity and the external wrench (by --model; default the closed form, Eq. 21), the deflection magnified; "
         "arrows for the wrench at P, the weights at the centres of mass and the deflection of P; the task "
         "workspace. Either write a self-contained HTML page (--html, no network needed to open it) or "
         "start a live Meshcat server (--serve; Ctrl-C stops it).",
@@ -30,6 +37,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--ghost", choices=("compliant", "rigid"), default="compliant",
                    help="compliant (default): the joint deflections rho_t = J $t on the actuators and virtual y4 joints, "
                    "loops closed, so the ghost shows the whole twist; rigid: the rigid URDF moved so that P is at P + S dp")
+    add_model_arg(p)
     out = p.add_mutually_exclusive_group(required=True)
     out.add_argument("--html", metavar="FILE", help="write the scene as a self-contained HTML page")
     out.add_argument("--serve", action="store_true", help="serve the scene live with Meshcat until Ctrl-C")
@@ -56,13 +64,15 @@ def run(args: argparse.Namespace) -> int:
         from ..viz.machine import machine_scene
 
         m = robot_from(args, ("params",))
-        if args.ghost != "compliant":
-            raise InputError("--ghost rigid is an option of the built-in 3-SPR; --robot draws the springs' deflection")
+        if args.ghost != "compliant" or args.model != "paper":
+            raise InputError("--ghost and --model are options of the built-in 3-SPR; --robot draws the deflection of the "
+                             "springs in its files")
         scene = machine_scene(m, pose_from(args), args.wrench, scale=args.scale)
     else:
         if args.axis is not None:
             raise InputError("--axis needs --robot")
-        scene = spr3_scene(params_from(args), args.pose, args.wrench, scale=args.scale, ghost=args.ghost)
+        scene = spr3_scene(params_from(args), args.pose, args.wrench, scale=args.scale, ghost=args.ghost,
+                           model=model_from(args))
     if args.html:
         path = write_html(scene, args.html)
         print(f"wrote {path} (magnification x{scene.scale:g})")
