@@ -129,6 +129,8 @@ def test_missing_files_and_bad_options(spr3_dir, tmp_path, capsys):
         (["deflect", "--robot", str(spr3_dir), "--pose", "9", "9", "9"], ["joint limits"]),
         (["compensate", "--robot", str(spr3_dir)], ["--pose"]),
         (["map", "--robot", str(spr3_dir), "--chunk", "5"], ["--chunk"]),
+        (["deflect", "--robot", str(spr3_dir), "--pose", "0", "-0.2", "1.42", "--model", "pinocchio"], ["--model"]),
+        (["check", "--robot", str(spr3_dir), "--model", "completed"], ["--model"]),
         (["map", "--robot", str(spr3_dir), "--params", "x.toml"], ["--params"]),
         (["check", "--robot", str(spr3_dir), "--poses", "0"], ["--poses"]),
     ):
