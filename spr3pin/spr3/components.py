@@ -139,3 +139,18 @@ def joint_compliance(params: Params, kin: Kinematics) -> dict[str, LimbComplianc
         "limb_body": LimbCompliance(np.full_like(q, c.c_z4z4_lbody), cyy_lb, cyz_lb),  # Eq. (27)
         "r_joint": LimbCompliance(np.full_like(q, c.c_z5z5_rjoint), c.c_y5y5_rjoint + q**2 * c.c_x5a5_rjoint, zero),  # Eq. (27)
     }
+
+
+def lbody_split(params: Params, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Table 2's limb body at B (c_y4y4,L_body, c_y4z4,L_body, c_z4z4,L_body; Eq. 27) as a straight beam
+    plus a coupled spring at B: (spring (..., 2, 2) [[a, c], [c, b]] in (y4, z4), beam tip compliance along
+    y4 c_y4y4 - a, beam axial compliance c_z4z4 - b, c), with b = c_z4z4 / 2 and a = 2 c^2 / b when c != 0
+    (a = b = 0 otherwise): the beam has no coupling, the sum at B is Table 2's exactly. The FE model
+    (:mod:`spr3pin.fe.opensees`) and the component route use this same split."""
+    cyy, cyz = lbody_compliance(params, np.asarray(q, float))
+    czz = params.compliance.c_z4z4_lbody
+    coupled = cyz != 0.0
+    b = np.where(coupled, 0.5 * czz, 0.0)
+    a = np.where(coupled, 2.0 * cyz**2 / np.where(coupled, b, 1.0), 0.0)
+    spring = np.stack([np.stack([a, cyz], -1), np.stack([cyz, b], -1)], -2)
+    return spring, cyy - a, czz - b, cyz
