@@ -20,7 +20,12 @@ Files of a machine (``NAME.urdf`` given, or the one ``NAME.urdf`` of a folder th
     - ``frame`` and ``point_compliance`` (3 x 3, m/N): a linear compliance given in the axes of a frame of
       the model, seen by the block's prismatic joints: A^T R C R^T A, A = (3, k) their axes in the world
       and R the frame's rotation (the joint-space compliance of a point compliance, as Eqs. 29-31 of the
-      3-SPR paper).
+      3-SPR paper);
+    - ``gravity_rest`` [r_0, r_1, ...] (k-vectors, m / (m/s^2)) with ``along`` (a joint), ``powers``
+      (integers, default 0, 1, ...), optionally ``variable``/``offset`` and ``load`` (a load group): a rest
+      deflection of the block that gravity causes and that scales with it, (g . a) sum_n r_n s^n, a the
+      world axis of ``along`` (e.g. the self-weight sag of a body the model keeps rigid;
+      :class:`spr3pin.closedloop.statics.SpringBlock` ``gravity_rest``), counted with ``load``'s weight.
   A zero compliance direction is rigid (a constraint row), see :mod:`.statics`.
 
   ``[[beam]]`` a beam as a chain of equal segments already in the URDF: ``length`` (m), ``bending`` (one
@@ -71,6 +76,10 @@ class Term:
     offset: float = 0.0
     frame: int = -1  # frame id of a point compliance (-1: none)
     point: np.ndarray | None = None  # (3, 3) point compliance in the frame's axes
+    rest: tuple[np.ndarray, ...] = ()  # (k,) gravity rest coefficients, one per power
+    powers: tuple[int, ...] = ()
+    along: int = -1  # joint id whose world axis a projects gravity: rest = (g . a) sum_n r_n s^n
+    load: str = ""  # the load group whose weight causes the rest deflection ("" : other)
 
 
 @dataclass(frozen=True)
@@ -247,13 +256,17 @@ def find_files(path: str | Path) -> dict[str, Path]:
 def _term(w: _Where, key: str, t: Any, model: pin.Model, k: int, prismatic: bool) -> Term:
     if not isinstance(t, dict):
         raise w.error(key, "expected a table")
-    _unknown(w, key, t, {"group", "matrix", "variable", "offset", "coefficients", "frame", "point_compliance"})
+    _unknown(w, key, t, {"group", "matrix", "variable", "offset", "coefficients", "frame", "point_compliance",
+                         "gravity_rest", "powers", "along", "load"})
     group = t.get("group", "")
     if not isinstance(group, str):
         raise w.error(f"{key}.group", f"expected a name, got {group!r}")
-    kinds = [n for n in ("matrix", "coefficients", "point_compliance") if n in t]
+    kinds = [n for n in ("matrix", "coefficients", "point_compliance", "gravity_rest") if n in t]
     if len(kinds) != 1:
-        raise w.error(key, "give exactly one of matrix, coefficients (with variable), point_compliance (with frame)")
+        raise w.error(key, "give exactly one of matrix, coefficients (with variable), point_compliance (with frame), "
+                      "gravity_rest (with along)")
+    if "gravity_rest" in t:
+        return _rest_term(w, key, t, model, k, group)
     if "matrix" in t:
         return Term(group, (_matrix(w, f"{key}.matrix", t["matrix"], (k, k)),))
     if "coefficients" in t:
@@ -274,6 +287,34 @@ def _term(w: _Where, key: str, t: Any, model: pin.Model, k: int, prismatic: bool
         raise w.error(f"{key}.frame", f"no frame {frame!r} in the URDF")
     C = _matrix(w, f"{key}.point_compliance", t["point_compliance"], (3, 3))
     return Term(group, (), frame=int(model.getFrameId(frame)), point=C)
+
+
+def _rest_term(w: _Where, key: str, t: dict, model: pin.Model, k: int, group: str) -> Term:
+    """A gravity rest term: rest = (g . a) sum_n r_n s^n, a the world axis of joint ``along``, s = offset +
+    value of joint ``variable`` (s = 1 without one), powers integers (negative allowed)."""
+    if "along" not in t:
+        raise w.error(f"{key}.along", "missing (the joint whose world axis gravity is projected on)")
+    along = _joint(w, f"{key}.along", model, t["along"])
+    rs = t["gravity_rest"]
+    if not isinstance(rs, list) or not rs:
+        raise w.error(f"{key}.gravity_rest", "expected a non-empty list of vectors, one per power")
+    rest = tuple(_vector(w, f"{key}.gravity_rest[{n}]", r, k) for n, r in enumerate(rs))
+    powers = t.get("powers", list(range(len(rest))))
+    if (not isinstance(powers, list) or len(powers) != len(rest)
+            or not all(isinstance(n, int) and not isinstance(n, bool) for n in powers)):
+        raise w.error(f"{key}.powers", f"expected {len(rest)} integers, one per gravity_rest vector")
+    variable, offset = -1, 0.0
+    if "variable" in t:
+        j = _joint(w, f"{key}.variable", model, t["variable"])
+        if model.joints[j].nq != 1:
+            raise w.error(f"{key}.variable", f"joint {t['variable']!r} has no scalar position (a continuous joint)")
+        variable, offset = int(model.idx_qs[j]), _number(w, f"{key}.offset", t.get("offset", 0.0))
+    elif any(n != 0 for n in powers):
+        raise w.error(f"{key}.variable", "missing (the powers need a variable)")
+    load = t.get("load", "")
+    if not isinstance(load, str):
+        raise w.error(f"{key}.load", f"expected a load group name, got {load!r}")
+    return Term(group, (), variable, offset, rest=rest, powers=tuple(powers), along=along, load=load)
 
 
 def _blocks(w: _Where, doc: dict, model: pin.Model) -> list[BlockSpec]:
@@ -418,6 +459,10 @@ def load(path: str | Path) -> Machine:
     groups = {g: tuple(_joint(ws, f"loads.groups.{g}", model, j) for j in _names(ws, f"loads.groups.{g}", js))
               for g, js in groups_doc.items()}
     blocks = _blocks(ws, doc, model)
+    for b in blocks:
+        for n, t in enumerate(b.terms):
+            if t.load and t.load not in groups:
+                raise ws.error(f"spring {b.name!r} term[{n}].load", f"no load group {t.load!r} in [loads.groups]")
     return Machine(
         name=files["urdf"].name[: -len(".urdf")], files=files, model=model, constraints=constraints,
         actuated=tuple(actuated), act=act, held=held, tool_frame=tool_frame, tool_id=int(model.getFrameId(tool_frame)),

@@ -115,32 +115,52 @@ def within_limits(m: Machine, q: np.ndarray, pose: Pose) -> np.ndarray:
     return q
 
 
-def block_terms(m: Machine, b: BlockSpec, q: np.ndarray) -> list[np.ndarray]:
-    """The k x k matrix of each term of block ``b`` at q (joint Jacobians and frame placements computed at q)."""
+@dataclass(frozen=True)
+class TermValue:
+    """A term of a spring block evaluated at a configuration: its k x k matrix and its gravity rest (k,)."""
+
+    group: str
+    matrix: np.ndarray
+    rest: np.ndarray | None = None
+    load: str = ""
+
+
+def block_terms(m: Machine, b: BlockSpec, q: np.ndarray) -> list[TermValue]:
+    """Each term of block ``b`` at q (joint Jacobians and frame placements computed at q)."""
+    k = len(b.idx)
     out = []
     for t in b.terms:
-        if t.point is not None:
+        s = t.offset + q[t.variable] if t.variable >= 0 else 1.0
+        if t.rest:
+            along = m.model.joints[t.along]
+            J = np.array(pin.getJointJacobian(m.model, m.data, t.along, pin.WORLD))[:, along.idx_v]
+            a = J[:3] if along.shortname().startswith("JointModelP") else J[3:]
+            g = float(np.asarray(m.model.gravity.linear) @ a)
+            out.append(TermValue(t.group, np.zeros((k, k)), g * sum(r * s**n for n, r in zip(t.powers, t.rest)), t.load))
+        elif t.point is not None:
             A = np.stack([np.array(pin.getJointJacobian(m.model, m.data, j, pin.WORLD))[:3, i]
                           for j, i in zip(b.jids, b.idx)], axis=1)
             R = m.data.oMf[t.frame].rotation
-            out.append(A.T @ R @ t.point @ R.T @ A)
+            out.append(TermValue(t.group, A.T @ R @ t.point @ R.T @ A))
         elif t.variable >= 0:
-            s = t.offset + q[t.variable]
-            out.append(sum(c * s**n for n, c in enumerate(t.coefficients)))
+            out.append(TermValue(t.group, sum(c * s**n for n, c in enumerate(t.coefficients))))
         else:
-            out.append(t.coefficients[0])
+            out.append(TermValue(t.group, t.coefficients[0]))
     return out
 
 
-def springs_at(m: Machine, q: np.ndarray) -> tuple[st.Springs, dict[str, list[tuple[str, np.ndarray]]]]:
-    """(the springs at q, block -> [(group, term matrix), ...])."""
+def springs_at(m: Machine, q: np.ndarray, loads: set[str] | None = None) -> tuple[st.Springs, dict[str, list[TermValue]]]:
+    """(the springs at q, block -> its terms at q); ``loads``: the load groups whose gravity rest terms are
+    kept (None: all)."""
     pin.computeJointJacobians(m.model, m.data, q)
     pin.updateFramePlacements(m.model, m.data)
     blocks, terms = [], {}
     for b in m.blocks:
-        mats = block_terms(m, b, q)
-        terms[b.name] = [(t.group, M) for t, M in zip(b.terms, mats)]
-        blocks.append(st.SpringBlock(b.idx, sum(mats), b.kind, b.name))
+        tv = [t for t in block_terms(m, b, q) if t.rest is None or loads is None or t.load in loads]
+        terms[b.name] = tv
+        rests = [t.rest for t in tv if t.rest is not None]
+        blocks.append(st.SpringBlock(b.idx, sum(t.matrix for t in tv), b.kind, b.name,
+                                     gravity_rest=sum(rests) if rests else None))
     return st.Springs(tuple(blocks)), terms
 
 
@@ -170,29 +190,44 @@ def deflect(m: Machine, pose: Pose | None = None, wrench: Sequence[float] | None
         raise InputError(f"a wrench is [Fx, Fy, Fz, Mx, My, Mz] (finite); got {list(np.ravel(w))}")
     springs, terms = springs_at(m, q)
     ls = st.prepare(m.model, q, m.constraints, springs, m.tool_id)
-    taus = {"external": ls.wrench_load(w), "gravity": ls.gravity_load(gravity)}
+    g_all = ls.gravity_load(gravity)
+    # part -> (generalised load, rest scale, the load groups whose rest deflections it carries)
+    loads: dict[str, tuple[np.ndarray, float, set[str] | None]] = {
+        "external": (ls.wrench_load(w), 0.0, set()), "gravity": (g_all, gravity, None)}
     if m.load_groups:
-        rest = taus["gravity"].copy()
+        rest = g_all.copy()
         for g, joints in m.load_groups.items():
-            taus[f"gravity/{g}"] = -gravity * st.partial_gravity(m.model, q, joints)
-            rest -= taus[f"gravity/{g}"]
-        taus["gravity/other"] = rest
-    taus["total"] = taus["external"] + taus["gravity"]
-    sols = {k: ls.solve(t) for k, t in taus.items()}
+            tau = -gravity * st.partial_gravity(m.model, q, joints)
+            loads[f"gravity/{g}"] = (tau, gravity, {g})
+            rest -= tau
+        loads["gravity/other"] = (rest, gravity, {""})
+    loads["total"] = (loads["external"][0] + g_all, gravity, None)
+    sols, term_sets = {}, {}
+    for part, (tau, scale, keep) in loads.items():
+        if scale == 0 or keep is None or not any(t.rest is not None for tv in terms.values() for t in tv):
+            sols[part], term_sets[part] = ls.solve(tau, scale), (ls, terms)
+        else:
+            sp, tp = springs_at(m, q, keep)
+            lsp = st.prepare(m.model, q, m.constraints, sp, m.tool_id)
+            sols[part], term_sets[part] = lsp.solve(tau, scale), (lsp, tp)
     units = ls.unit_solutions()
-    block_shares = {b.name: {} for b in springs.blocks}
+    block_shares: dict[str, dict[str, np.ndarray]] = {b.name: {} for b in springs.blocks}
     group_shares: dict[str, dict[str, np.ndarray]] = {}
     for part, sol in sols.items():
-        shares = ls.contributions(sol, units)
-        for b in springs.blocks:
+        lsp, tp = term_sets[part]
+        shares = lsp.contributions(sol, units)
+        for b in lsp.springs.blocks:
             block_shares[b.name][part] = shares[b.name]
-            for g, M in terms[b.name]:
+            for t in tp[b.name]:
                 if b.kind == "compliance":
-                    s = np.array([u.spring_forces[b.name] @ M @ sol.spring_forces[b.name] for u in units])
+                    dvec = t.matrix @ sol.spring_forces[b.name]
+                    if t.rest is not None:
+                        dvec = dvec + sol.rest_scale * t.rest
+                    s = np.array([u.spring_forces[b.name] @ dvec for u in units])
                 else:
                     ix = list(b.idx)
-                    s = np.array([u.dq[ix] @ M @ sol.dq[ix] for u in units])
-                acc = group_shares.setdefault(g, {})
+                    s = np.array([u.dq[ix] @ t.matrix @ sol.dq[ix] for u in units])
+                acc = group_shares.setdefault(t.group, {})
                 acc[part] = acc.get(part, np.zeros(6)) + s
     return MachineDeflection(
         q=np.asarray(q, float), placement=np.array(tool_placement(m, q).homogeneous), compliance=ls.compliance,

@@ -24,12 +24,17 @@ import numpy as np
 
 from ..closedloop.elements import Description
 from ..closedloop.writers import closures_text, urdf_text
+from ..errors import ParameterError
 from ..io import write_text_atomic
 from . import robot as robot_mod
 from .components import lbody_compliance, p_joint_axial
-from .kinematics import inverse_kinematics
+from .kinematics import inverse_kinematics, random_workspace_poses
 from .params import Params, paper_params
+from .routes import selfweight
 from .routes.lumped import y4_joints
+
+#: powers of the limb length in the self-weight rest terms (the cantilever's sag q^-3 c(q) P4(q), Eq. 34)
+REST_POWERS = (-3, -2, -1, 0, 1, 2)
 
 #: file stem of the machine with springs (beside the plain ``spr3.*`` files of :mod:`.robot`)
 STEM = "spr3_lumped"
@@ -76,6 +81,27 @@ def springs_text(params: Params | None = None) -> str:
     return "\n".join(lines) + "\n" + lumped_springs_text(params)
 
 
+def rest_coefficients(params: Params, n_poses: int = 40) -> dict[str, np.ndarray]:
+    """group -> (len(REST_POWERS),) r_n with the lumped route's y4 rest offset of a limb (the limbs' self-weight
+    sag, :func:`spr3pin.spr3.routes.selfweight.rest_offset`) = (g . s5) sum_n r_n q^n: the sag is linear in
+    the gravity component along y4 and, as a cantilever's with EI = q^3 / (3 c(q)), a Laurent polynomial in
+    the limb length q. The r_n are solved from the route's own sag at seeded workspace poses (least squares,
+    exact: the fit's residual is checked to round-off; ParameterError if a reading has no such form)."""
+    kin = inverse_kinematics(params, random_workspace_poses(params.workspace, n_poses, 0))
+    rest = selfweight.rest_offset(params, kin)
+    gs5 = np.einsum("j,nij->ni", np.array([0.0, -params.mass.g, 0.0]), kin.s5).ravel()
+    A = kin.q.ravel()[:, None] ** np.array(REST_POWERS)[None, :]
+    out = {}
+    for g, r in rest.items():
+        y = r.ravel() / gs5
+        c = np.linalg.lstsq(A, y, rcond=None)[0]
+        if np.abs(A @ c - y).max() > 1e-10 * max(np.abs(y).max(), np.finfo(float).tiny):
+            raise ParameterError(f"the limbs' self-weight sag ({g}) of this parameter set is not a Laurent polynomial "
+                                 "in the limb length: it has no springs-file term")
+        out[g] = c
+    return out
+
+
 def lumped_springs_text(params: Params | None = None) -> str:
     """The ``[[spring]]`` tables alone: one 2x2 compliance block ``lumped/limb<i>`` per limb (module docstring)."""
     params = params or paper_params()
@@ -85,6 +111,7 @@ def lumped_springs_text(params: Params | None = None) -> str:
     p0, p1 = _poly(lambda q: p_joint_axial(params, q))
     y0, y1 = _poly(lambda q: lbody_compliance(params, q)[0])
     z0, z1 = _poly(lambda q: lbody_compliance(params, q)[1])
+    rests = rest_coefficients(params)
     lines: list[str] = []
     for i in robot_mod.LIMBS:
         p, y4 = robot_mod.joint_name(i, "p"), f"limb{i}_y4"
@@ -102,6 +129,11 @@ def lumped_springs_text(params: Params | None = None) -> str:
         lines += ["", "  [[spring.term]]  # R joint, Eq. (27)", '  group = "r_joint"', *s,
                   (f"  coefficients = [{_mat([[c.c_z5z5_rjoint, 0.0], [0.0, c.c_y5y5_rjoint]])}, {_mat(np.zeros((2, 2)))}, "
                    f"{_mat([[0.0, 0.0], [0.0, c.c_x5a5_rjoint]])}]")]
+        for g, r in rests.items():
+            lines += ["", f"  [[spring.term]]  # the limb's self-weight sag at B (rho''_tc, Eq. 20; {g}), a rest of y4",
+                      f'  group = "{g}"', '  load = "limbs"', f'  along = "{y4}"  # rest = (g . s5) sum_n r_n q^n', *s,
+                      "  powers = [" + ", ".join(str(n) for n in REST_POWERS) + "]",
+                      "  gravity_rest = [" + ", ".join(f"[0.0, {_num(v)}]" for v in r) + "]"]
     return "\n".join(lines) + "\n"
 
 

@@ -297,6 +297,8 @@
   </link>
   <link name="limb1_y4_link">
   </link>
+  <link name="limb1_body_y_link">
+  </link>
   <link name="limb1_body_axial_link">
   </link>
   <link name="limb1_R_ty_link">
@@ -324,6 +326,8 @@
   <link name="limb2_S3_ty_link">
   </link>
   <link name="limb2_y4_link">
+  </link>
+  <link name="limb2_body_y_link">
   </link>
   <link name="limb2_body_axial_link">
   </link>
@@ -353,6 +357,8 @@
   </link>
   <link name="limb3_y4_link">
   </link>
+  <link name="limb3_body_y_link">
+  </link>
   <link name="limb3_body_axial_link">
   </link>
   <link name="limb3_R_ty_link">
@@ -362,6 +368,8 @@
   <link name="limb3_R_rx_link">
   </link>
   <link name="limb1_bend1_link">
+  </link>
+  <link name="limb1_axial1_link">
     <inertial>
       <origin xyz="0.07243 0 0.0235799417895" rpy="0 0 0"/>
       <mass value="4.38766963038"/>
@@ -369,6 +377,8 @@
     </inertial>
   </link>
   <link name="limb1_bend2_link">
+  </link>
+  <link name="limb1_axial2_link">
     <inertial>
       <origin xyz="0.07243 0 0.0235799417895" rpy="0 0 0"/>
       <mass value="4.38766963038"/>
@@ -376,6 +386,8 @@
     </inertial>
   </link>
   <link name="limb1_bend3_link">
+  </link>
+  <link name="limb1_axial3_link">
     <inertial>
       <origin xyz="0.07243 0 0.0235799417895" rpy="0 0 0"/>
       <mass value="4.38766963038"/>
@@ -383,6 +395,8 @@
     </inertial>
   </link>
   <link name="limb1_bend4_link">
+  </link>
+  <link name="limb1_axial4_link">
     <inertial>
       <origin xyz="0.07243 0 0.0235799417895" rpy="0 0 0"/>
       <mass value="4.38766963038"/>
@@ -390,6 +404,8 @@
     </inertial>
   </link>
   <link name="limb1_bend5_link">
+  </link>
+  <link name="limb1_axial5_link">
     <inertial>
       <origin xyz="0.07243 0 0.0235799417895" rpy="0 0 0"/>
       <mass value="4.38766963038"/>
@@ -397,6 +413,8 @@
     </inertial>
   </link>
   <link name="limb1_bend6_link">
+  </link>
+  <link name="limb1_axial6_link">
     <inertial>
       <origin xyz="0.07243 0 0.0235799417895" rpy="0 0 0"/>
       <mass value="4.38766963038"/>
@@ -404,6 +422,8 @@
     </inertial>
   </link>
   <link name="limb1_bend7_link">
+  </link>
+  <link name="limb1_axial7_link">
     <inertial>
       <origin xyz="0.07243 0 0.0235799417895" rpy="0 0 0"/>
       <mass value="4.38766963038"/>
@@ -411,6 +431,8 @@
     </inertial>
   </link>
   <link name="limb1_bend8_link">
+  </link>
+  <link name="limb1_axial8_link">
     <inertial>
       <origin xyz="0.07243 0 0.0235799417895" rpy="0 0 0"/>
       <mass value="4.38766963038"/>
@@ -418,6 +440,8 @@
     </inertial>
   </link>
   <link name="limb1_bend9_link">
+  </link>
+  <link name="limb1_axial9_link">
     <inertial>
       <origin xyz="0.07243 0 0.0235799417895" rpy="0 0 0"/>
       <mass value="4.38766963038"/>
@@ -425,6 +449,8 @@
     </inertial>
   </link>
   <link name="limb1_bend10_link">
+  </link>
+  <link name="limb1_axial10_link">
     <inertial>
       <origin xyz="0.07243 0 0.0235799417895" rpy="0 0 0"/>
       <mass value="4.38766963038"/>
@@ -432,6 +458,8 @@
     </inertial>
   </link>
   <link name="limb1_bend11_link">
+  </link>
+  <link name="limb1_axial11_link">
     <inertial>
       <origin xyz="0.07243 0 0.0235799417895" rpy="0 0 0"/>
       <mass value="4.38766963038"/>
@@ -439,6 +467,8 @@
     </inertial>
   </link>
   <link name="limb1_bend12_link">
+  </link>
+  <link name="limb1_axial12_link">
     <inertial>
       <origin xyz="0.07243 0 0.0235799417895" rpy="0 0 0"/>
       <mass value="4.38766963038"/>
@@ -446,6 +476,8 @@
     </inertial>
   </link>
   <link name="limb1_bend13_link">
+  </link>
+  <link name="limb1_axial13_link">
     <inertial>
       <origin xyz="0.07243 0 0.0235799417895" rpy="0 0 0"/>
       <mass value="4.38766963038"/>
@@ -453,6 +485,8 @@
     </inertial>
   </link>
   <link name="limb1_bend14_link">
+  </link>
+  <link name="limb1_axial14_link">
     <inertial>
       <origin xyz="0.07243 0 0.0235799417895" rpy="0 0 0"/>
       <mass value="4.38766963038"/>
@@ -460,6 +494,8 @@
     </inertial>
   </link>
   <link name="limb1_bend15_link">
+  </link>
+  <link name="limb1_axial15_link">
     <inertial>
       <origin xyz="0.07243 0 0.0235799417895" rpy="0 0 0"/>
       <mass value="4.38766963038"/>
@@ -467,6 +503,8 @@
     </inertial>
   </link>
   <link name="limb1_bend16_link">
+  </link>
+  <link name="limb1_axial16_link">
     <inertial>
       <origin xyz="0.07243 0 0.0235799417895" rpy="0 0 0"/>
       <mass value="4.38766963038"/>
@@ -474,6 +512,8 @@
     </inertial>
   </link>
   <link name="limb1_bend17_link">
+  </link>
+  <link name="limb1_axial17_link">
     <inertial>
       <origin xyz="0.07243 0 0.0235799417895" rpy="0 0 0"/>
       <mass value="4.38766963038"/>
@@ -481,6 +521,8 @@
     </inertial>
   </link>
   <link name="limb1_bend18_link">
+  </link>
+  <link name="limb1_axial18_link">
     <inertial>
       <origin xyz="0.07243 0 0.0235799417895" rpy="0 0 0"/>
       <mass value="4.38766963038"/>
@@ -488,6 +530,8 @@
     </inertial>
   </link>
   <link name="limb1_bend19_link">
+  </link>
+  <link name="limb1_axial19_link">
     <inertial>
       <origin xyz="0.07243 0 0.0235799417895" rpy="0 0 0"/>
       <mass value="4.38766963038"/>
@@ -495,6 +539,8 @@
     </inertial>
   </link>
   <link name="limb1_bend20_link">
+  </link>
+  <link name="limb1_axial20_link">
     <inertial>
       <origin xyz="0.07243 0 0.0117899708947" rpy="0 0 0"/>
       <mass value="2.19383481519"/>
@@ -502,6 +548,8 @@
     </inertial>
   </link>
   <link name="limb2_bend1_link">
+  </link>
+  <link name="limb2_axial1_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -509,6 +557,8 @@
     </inertial>
   </link>
   <link name="limb2_bend2_link">
+  </link>
+  <link name="limb2_axial2_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -516,6 +566,8 @@
     </inertial>
   </link>
   <link name="limb2_bend3_link">
+  </link>
+  <link name="limb2_axial3_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -523,6 +575,8 @@
     </inertial>
   </link>
   <link name="limb2_bend4_link">
+  </link>
+  <link name="limb2_axial4_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -530,6 +584,8 @@
     </inertial>
   </link>
   <link name="limb2_bend5_link">
+  </link>
+  <link name="limb2_axial5_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -537,6 +593,8 @@
     </inertial>
   </link>
   <link name="limb2_bend6_link">
+  </link>
+  <link name="limb2_axial6_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -544,6 +602,8 @@
     </inertial>
   </link>
   <link name="limb2_bend7_link">
+  </link>
+  <link name="limb2_axial7_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -551,6 +611,8 @@
     </inertial>
   </link>
   <link name="limb2_bend8_link">
+  </link>
+  <link name="limb2_axial8_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -558,6 +620,8 @@
     </inertial>
   </link>
   <link name="limb2_bend9_link">
+  </link>
+  <link name="limb2_axial9_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -565,6 +629,8 @@
     </inertial>
   </link>
   <link name="limb2_bend10_link">
+  </link>
+  <link name="limb2_axial10_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -572,6 +638,8 @@
     </inertial>
   </link>
   <link name="limb2_bend11_link">
+  </link>
+  <link name="limb2_axial11_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -579,6 +647,8 @@
     </inertial>
   </link>
   <link name="limb2_bend12_link">
+  </link>
+  <link name="limb2_axial12_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -586,6 +656,8 @@
     </inertial>
   </link>
   <link name="limb2_bend13_link">
+  </link>
+  <link name="limb2_axial13_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -593,6 +665,8 @@
     </inertial>
   </link>
   <link name="limb2_bend14_link">
+  </link>
+  <link name="limb2_axial14_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -600,6 +674,8 @@
     </inertial>
   </link>
   <link name="limb2_bend15_link">
+  </link>
+  <link name="limb2_axial15_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -607,6 +683,8 @@
     </inertial>
   </link>
   <link name="limb2_bend16_link">
+  </link>
+  <link name="limb2_axial16_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -614,6 +692,8 @@
     </inertial>
   </link>
   <link name="limb2_bend17_link">
+  </link>
+  <link name="limb2_axial17_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -621,6 +701,8 @@
     </inertial>
   </link>
   <link name="limb2_bend18_link">
+  </link>
+  <link name="limb2_axial18_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -628,6 +710,8 @@
     </inertial>
   </link>
   <link name="limb2_bend19_link">
+  </link>
+  <link name="limb2_axial19_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -635,6 +719,8 @@
     </inertial>
   </link>
   <link name="limb2_bend20_link">
+  </link>
+  <link name="limb2_axial20_link">
     <inertial>
       <origin xyz="0.07243 0 0.0126522689636" rpy="0 0 0"/>
       <mass value="2.35428809717"/>
@@ -642,6 +728,8 @@
     </inertial>
   </link>
   <link name="limb3_bend1_link">
+  </link>
+  <link name="limb3_axial1_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -649,6 +737,8 @@
     </inertial>
   </link>
   <link name="limb3_bend2_link">
+  </link>
+  <link name="limb3_axial2_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -656,6 +746,8 @@
     </inertial>
   </link>
   <link name="limb3_bend3_link">
+  </link>
+  <link name="limb3_axial3_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -663,6 +755,8 @@
     </inertial>
   </link>
   <link name="limb3_bend4_link">
+  </link>
+  <link name="limb3_axial4_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -670,6 +764,8 @@
     </inertial>
   </link>
   <link name="limb3_bend5_link">
+  </link>
+  <link name="limb3_axial5_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -677,6 +773,8 @@
     </inertial>
   </link>
   <link name="limb3_bend6_link">
+  </link>
+  <link name="limb3_axial6_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -684,6 +782,8 @@
     </inertial>
   </link>
   <link name="limb3_bend7_link">
+  </link>
+  <link name="limb3_axial7_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -691,6 +791,8 @@
     </inertial>
   </link>
   <link name="limb3_bend8_link">
+  </link>
+  <link name="limb3_axial8_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -698,6 +800,8 @@
     </inertial>
   </link>
   <link name="limb3_bend9_link">
+  </link>
+  <link name="limb3_axial9_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -705,6 +809,8 @@
     </inertial>
   </link>
   <link name="limb3_bend10_link">
+  </link>
+  <link name="limb3_axial10_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -712,6 +818,8 @@
     </inertial>
   </link>
   <link name="limb3_bend11_link">
+  </link>
+  <link name="limb3_axial11_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -719,6 +827,8 @@
     </inertial>
   </link>
   <link name="limb3_bend12_link">
+  </link>
+  <link name="limb3_axial12_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -726,6 +836,8 @@
     </inertial>
   </link>
   <link name="limb3_bend13_link">
+  </link>
+  <link name="limb3_axial13_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -733,6 +845,8 @@
     </inertial>
   </link>
   <link name="limb3_bend14_link">
+  </link>
+  <link name="limb3_axial14_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -740,6 +854,8 @@
     </inertial>
   </link>
   <link name="limb3_bend15_link">
+  </link>
+  <link name="limb3_axial15_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -747,6 +863,8 @@
     </inertial>
   </link>
   <link name="limb3_bend16_link">
+  </link>
+  <link name="limb3_axial16_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -754,6 +872,8 @@
     </inertial>
   </link>
   <link name="limb3_bend17_link">
+  </link>
+  <link name="limb3_axial17_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -761,6 +881,8 @@
     </inertial>
   </link>
   <link name="limb3_bend18_link">
+  </link>
+  <link name="limb3_axial18_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -768,6 +890,8 @@
     </inertial>
   </link>
   <link name="limb3_bend19_link">
+  </link>
+  <link name="limb3_axial19_link">
     <inertial>
       <origin xyz="0.07243 0 0.0253045379272" rpy="0 0 0"/>
       <mass value="4.70857619435"/>
@@ -775,6 +899,8 @@
     </inertial>
   </link>
   <link name="limb3_bend20_link">
+  </link>
+  <link name="limb3_axial20_link">
     <inertial>
       <origin xyz="0.07243 0 0.0126522689636" rpy="0 0 0"/>
       <mass value="2.35428809717"/>
@@ -928,8 +1054,15 @@
     <axis xyz="0 1 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb1_body_axial" type="prismatic">
+  <joint name="limb1_body_y" type="prismatic">
     <parent link="limb1_y4_link"/>
+    <child link="limb1_body_y_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb1_body_axial" type="prismatic">
+    <parent link="limb1_body_y_link"/>
     <child link="limb1_body_axial_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
@@ -949,141 +1082,281 @@
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb1_bend2" type="revolute">
+  <joint name="limb1_axial1" type="prismatic">
     <parent link="limb1_bend1_link"/>
+    <child link="limb1_axial1_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb1_bend2" type="revolute">
+    <parent link="limb1_axial1_link"/>
     <child link="limb1_bend2_link"/>
     <origin xyz="0 0 0.0471598835789" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb1_bend3" type="revolute">
+  <joint name="limb1_axial2" type="prismatic">
     <parent link="limb1_bend2_link"/>
+    <child link="limb1_axial2_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb1_bend3" type="revolute">
+    <parent link="limb1_axial2_link"/>
     <child link="limb1_bend3_link"/>
     <origin xyz="0 0 0.0471598835789" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb1_bend4" type="revolute">
+  <joint name="limb1_axial3" type="prismatic">
     <parent link="limb1_bend3_link"/>
+    <child link="limb1_axial3_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb1_bend4" type="revolute">
+    <parent link="limb1_axial3_link"/>
     <child link="limb1_bend4_link"/>
     <origin xyz="0 0 0.0471598835789" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb1_bend5" type="revolute">
+  <joint name="limb1_axial4" type="prismatic">
     <parent link="limb1_bend4_link"/>
+    <child link="limb1_axial4_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb1_bend5" type="revolute">
+    <parent link="limb1_axial4_link"/>
     <child link="limb1_bend5_link"/>
     <origin xyz="0 0 0.0471598835789" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb1_bend6" type="revolute">
+  <joint name="limb1_axial5" type="prismatic">
     <parent link="limb1_bend5_link"/>
+    <child link="limb1_axial5_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb1_bend6" type="revolute">
+    <parent link="limb1_axial5_link"/>
     <child link="limb1_bend6_link"/>
     <origin xyz="0 0 0.0471598835789" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb1_bend7" type="revolute">
+  <joint name="limb1_axial6" type="prismatic">
     <parent link="limb1_bend6_link"/>
+    <child link="limb1_axial6_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb1_bend7" type="revolute">
+    <parent link="limb1_axial6_link"/>
     <child link="limb1_bend7_link"/>
     <origin xyz="0 0 0.0471598835789" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb1_bend8" type="revolute">
+  <joint name="limb1_axial7" type="prismatic">
     <parent link="limb1_bend7_link"/>
+    <child link="limb1_axial7_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb1_bend8" type="revolute">
+    <parent link="limb1_axial7_link"/>
     <child link="limb1_bend8_link"/>
     <origin xyz="0 0 0.0471598835789" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb1_bend9" type="revolute">
+  <joint name="limb1_axial8" type="prismatic">
     <parent link="limb1_bend8_link"/>
+    <child link="limb1_axial8_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb1_bend9" type="revolute">
+    <parent link="limb1_axial8_link"/>
     <child link="limb1_bend9_link"/>
     <origin xyz="0 0 0.0471598835789" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb1_bend10" type="revolute">
+  <joint name="limb1_axial9" type="prismatic">
     <parent link="limb1_bend9_link"/>
+    <child link="limb1_axial9_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb1_bend10" type="revolute">
+    <parent link="limb1_axial9_link"/>
     <child link="limb1_bend10_link"/>
     <origin xyz="0 0 0.0471598835789" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb1_bend11" type="revolute">
+  <joint name="limb1_axial10" type="prismatic">
     <parent link="limb1_bend10_link"/>
+    <child link="limb1_axial10_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb1_bend11" type="revolute">
+    <parent link="limb1_axial10_link"/>
     <child link="limb1_bend11_link"/>
     <origin xyz="0 0 0.0471598835789" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb1_bend12" type="revolute">
+  <joint name="limb1_axial11" type="prismatic">
     <parent link="limb1_bend11_link"/>
+    <child link="limb1_axial11_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb1_bend12" type="revolute">
+    <parent link="limb1_axial11_link"/>
     <child link="limb1_bend12_link"/>
     <origin xyz="0 0 0.0471598835789" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb1_bend13" type="revolute">
+  <joint name="limb1_axial12" type="prismatic">
     <parent link="limb1_bend12_link"/>
+    <child link="limb1_axial12_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb1_bend13" type="revolute">
+    <parent link="limb1_axial12_link"/>
     <child link="limb1_bend13_link"/>
     <origin xyz="0 0 0.0471598835789" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb1_bend14" type="revolute">
+  <joint name="limb1_axial13" type="prismatic">
     <parent link="limb1_bend13_link"/>
+    <child link="limb1_axial13_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb1_bend14" type="revolute">
+    <parent link="limb1_axial13_link"/>
     <child link="limb1_bend14_link"/>
     <origin xyz="0 0 0.0471598835789" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb1_bend15" type="revolute">
+  <joint name="limb1_axial14" type="prismatic">
     <parent link="limb1_bend14_link"/>
+    <child link="limb1_axial14_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb1_bend15" type="revolute">
+    <parent link="limb1_axial14_link"/>
     <child link="limb1_bend15_link"/>
     <origin xyz="0 0 0.0471598835789" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb1_bend16" type="revolute">
+  <joint name="limb1_axial15" type="prismatic">
     <parent link="limb1_bend15_link"/>
+    <child link="limb1_axial15_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb1_bend16" type="revolute">
+    <parent link="limb1_axial15_link"/>
     <child link="limb1_bend16_link"/>
     <origin xyz="0 0 0.0471598835789" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb1_bend17" type="revolute">
+  <joint name="limb1_axial16" type="prismatic">
     <parent link="limb1_bend16_link"/>
+    <child link="limb1_axial16_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb1_bend17" type="revolute">
+    <parent link="limb1_axial16_link"/>
     <child link="limb1_bend17_link"/>
     <origin xyz="0 0 0.0471598835789" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb1_bend18" type="revolute">
+  <joint name="limb1_axial17" type="prismatic">
     <parent link="limb1_bend17_link"/>
+    <child link="limb1_axial17_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb1_bend18" type="revolute">
+    <parent link="limb1_axial17_link"/>
     <child link="limb1_bend18_link"/>
     <origin xyz="0 0 0.0471598835789" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb1_bend19" type="revolute">
+  <joint name="limb1_axial18" type="prismatic">
     <parent link="limb1_bend18_link"/>
+    <child link="limb1_axial18_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb1_bend19" type="revolute">
+    <parent link="limb1_axial18_link"/>
     <child link="limb1_bend19_link"/>
     <origin xyz="0 0 0.0471598835789" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb1_bend20" type="revolute">
+  <joint name="limb1_axial19" type="prismatic">
     <parent link="limb1_bend19_link"/>
+    <child link="limb1_axial19_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb1_bend20" type="revolute">
+    <parent link="limb1_axial19_link"/>
     <child link="limb1_bend20_link"/>
     <origin xyz="0 0 0.0471598835789" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb1_R_ty" type="prismatic">
+  <joint name="limb1_axial20" type="prismatic">
     <parent link="limb1_bend20_link"/>
+    <child link="limb1_axial20_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb1_R_ty" type="prismatic">
+    <parent link="limb1_axial20_link"/>
     <child link="limb1_R_ty_link"/>
     <origin xyz="0 0 0.0235799417895" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
@@ -1201,8 +1474,15 @@
     <axis xyz="0 1 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb2_body_axial" type="prismatic">
+  <joint name="limb2_body_y" type="prismatic">
     <parent link="limb2_y4_link"/>
+    <child link="limb2_body_y_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb2_body_axial" type="prismatic">
+    <parent link="limb2_body_y_link"/>
     <child link="limb2_body_axial_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
@@ -1222,141 +1502,281 @@
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb2_bend2" type="revolute">
+  <joint name="limb2_axial1" type="prismatic">
     <parent link="limb2_bend1_link"/>
+    <child link="limb2_axial1_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb2_bend2" type="revolute">
+    <parent link="limb2_axial1_link"/>
     <child link="limb2_bend2_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb2_bend3" type="revolute">
+  <joint name="limb2_axial2" type="prismatic">
     <parent link="limb2_bend2_link"/>
+    <child link="limb2_axial2_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb2_bend3" type="revolute">
+    <parent link="limb2_axial2_link"/>
     <child link="limb2_bend3_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb2_bend4" type="revolute">
+  <joint name="limb2_axial3" type="prismatic">
     <parent link="limb2_bend3_link"/>
+    <child link="limb2_axial3_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb2_bend4" type="revolute">
+    <parent link="limb2_axial3_link"/>
     <child link="limb2_bend4_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb2_bend5" type="revolute">
+  <joint name="limb2_axial4" type="prismatic">
     <parent link="limb2_bend4_link"/>
+    <child link="limb2_axial4_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb2_bend5" type="revolute">
+    <parent link="limb2_axial4_link"/>
     <child link="limb2_bend5_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb2_bend6" type="revolute">
+  <joint name="limb2_axial5" type="prismatic">
     <parent link="limb2_bend5_link"/>
+    <child link="limb2_axial5_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb2_bend6" type="revolute">
+    <parent link="limb2_axial5_link"/>
     <child link="limb2_bend6_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb2_bend7" type="revolute">
+  <joint name="limb2_axial6" type="prismatic">
     <parent link="limb2_bend6_link"/>
+    <child link="limb2_axial6_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb2_bend7" type="revolute">
+    <parent link="limb2_axial6_link"/>
     <child link="limb2_bend7_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb2_bend8" type="revolute">
+  <joint name="limb2_axial7" type="prismatic">
     <parent link="limb2_bend7_link"/>
+    <child link="limb2_axial7_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb2_bend8" type="revolute">
+    <parent link="limb2_axial7_link"/>
     <child link="limb2_bend8_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb2_bend9" type="revolute">
+  <joint name="limb2_axial8" type="prismatic">
     <parent link="limb2_bend8_link"/>
+    <child link="limb2_axial8_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb2_bend9" type="revolute">
+    <parent link="limb2_axial8_link"/>
     <child link="limb2_bend9_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb2_bend10" type="revolute">
+  <joint name="limb2_axial9" type="prismatic">
     <parent link="limb2_bend9_link"/>
+    <child link="limb2_axial9_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb2_bend10" type="revolute">
+    <parent link="limb2_axial9_link"/>
     <child link="limb2_bend10_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb2_bend11" type="revolute">
+  <joint name="limb2_axial10" type="prismatic">
     <parent link="limb2_bend10_link"/>
+    <child link="limb2_axial10_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb2_bend11" type="revolute">
+    <parent link="limb2_axial10_link"/>
     <child link="limb2_bend11_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb2_bend12" type="revolute">
+  <joint name="limb2_axial11" type="prismatic">
     <parent link="limb2_bend11_link"/>
+    <child link="limb2_axial11_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb2_bend12" type="revolute">
+    <parent link="limb2_axial11_link"/>
     <child link="limb2_bend12_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb2_bend13" type="revolute">
+  <joint name="limb2_axial12" type="prismatic">
     <parent link="limb2_bend12_link"/>
+    <child link="limb2_axial12_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb2_bend13" type="revolute">
+    <parent link="limb2_axial12_link"/>
     <child link="limb2_bend13_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb2_bend14" type="revolute">
+  <joint name="limb2_axial13" type="prismatic">
     <parent link="limb2_bend13_link"/>
+    <child link="limb2_axial13_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb2_bend14" type="revolute">
+    <parent link="limb2_axial13_link"/>
     <child link="limb2_bend14_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb2_bend15" type="revolute">
+  <joint name="limb2_axial14" type="prismatic">
     <parent link="limb2_bend14_link"/>
+    <child link="limb2_axial14_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb2_bend15" type="revolute">
+    <parent link="limb2_axial14_link"/>
     <child link="limb2_bend15_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb2_bend16" type="revolute">
+  <joint name="limb2_axial15" type="prismatic">
     <parent link="limb2_bend15_link"/>
+    <child link="limb2_axial15_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb2_bend16" type="revolute">
+    <parent link="limb2_axial15_link"/>
     <child link="limb2_bend16_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb2_bend17" type="revolute">
+  <joint name="limb2_axial16" type="prismatic">
     <parent link="limb2_bend16_link"/>
+    <child link="limb2_axial16_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb2_bend17" type="revolute">
+    <parent link="limb2_axial16_link"/>
     <child link="limb2_bend17_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb2_bend18" type="revolute">
+  <joint name="limb2_axial17" type="prismatic">
     <parent link="limb2_bend17_link"/>
+    <child link="limb2_axial17_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb2_bend18" type="revolute">
+    <parent link="limb2_axial17_link"/>
     <child link="limb2_bend18_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb2_bend19" type="revolute">
+  <joint name="limb2_axial18" type="prismatic">
     <parent link="limb2_bend18_link"/>
+    <child link="limb2_axial18_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb2_bend19" type="revolute">
+    <parent link="limb2_axial18_link"/>
     <child link="limb2_bend19_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb2_bend20" type="revolute">
+  <joint name="limb2_axial19" type="prismatic">
     <parent link="limb2_bend19_link"/>
+    <child link="limb2_axial19_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb2_bend20" type="revolute">
+    <parent link="limb2_axial19_link"/>
     <child link="limb2_bend20_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb2_R_ty" type="prismatic">
+  <joint name="limb2_axial20" type="prismatic">
     <parent link="limb2_bend20_link"/>
+    <child link="limb2_axial20_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb2_R_ty" type="prismatic">
+    <parent link="limb2_axial20_link"/>
     <child link="limb2_R_ty_link"/>
     <origin xyz="0 0 0.0253045379272" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
@@ -1474,8 +1894,15 @@
     <axis xyz="0 1 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb3_body_axial" type="prismatic">
+  <joint name="limb3_body_y" type="prismatic">
     <parent link="limb3_y4_link"/>
+    <child link="limb3_body_y_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb3_body_axial" type="prismatic">
+    <parent link="limb3_body_y_link"/>
     <child link="limb3_body_axial_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
@@ -1495,141 +1922,281 @@
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb3_bend2" type="revolute">
+  <joint name="limb3_axial1" type="prismatic">
     <parent link="limb3_bend1_link"/>
+    <child link="limb3_axial1_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb3_bend2" type="revolute">
+    <parent link="limb3_axial1_link"/>
     <child link="limb3_bend2_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb3_bend3" type="revolute">
+  <joint name="limb3_axial2" type="prismatic">
     <parent link="limb3_bend2_link"/>
+    <child link="limb3_axial2_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb3_bend3" type="revolute">
+    <parent link="limb3_axial2_link"/>
     <child link="limb3_bend3_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb3_bend4" type="revolute">
+  <joint name="limb3_axial3" type="prismatic">
     <parent link="limb3_bend3_link"/>
+    <child link="limb3_axial3_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb3_bend4" type="revolute">
+    <parent link="limb3_axial3_link"/>
     <child link="limb3_bend4_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb3_bend5" type="revolute">
+  <joint name="limb3_axial4" type="prismatic">
     <parent link="limb3_bend4_link"/>
+    <child link="limb3_axial4_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb3_bend5" type="revolute">
+    <parent link="limb3_axial4_link"/>
     <child link="limb3_bend5_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb3_bend6" type="revolute">
+  <joint name="limb3_axial5" type="prismatic">
     <parent link="limb3_bend5_link"/>
+    <child link="limb3_axial5_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb3_bend6" type="revolute">
+    <parent link="limb3_axial5_link"/>
     <child link="limb3_bend6_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb3_bend7" type="revolute">
+  <joint name="limb3_axial6" type="prismatic">
     <parent link="limb3_bend6_link"/>
+    <child link="limb3_axial6_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb3_bend7" type="revolute">
+    <parent link="limb3_axial6_link"/>
     <child link="limb3_bend7_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb3_bend8" type="revolute">
+  <joint name="limb3_axial7" type="prismatic">
     <parent link="limb3_bend7_link"/>
+    <child link="limb3_axial7_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb3_bend8" type="revolute">
+    <parent link="limb3_axial7_link"/>
     <child link="limb3_bend8_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb3_bend9" type="revolute">
+  <joint name="limb3_axial8" type="prismatic">
     <parent link="limb3_bend8_link"/>
+    <child link="limb3_axial8_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb3_bend9" type="revolute">
+    <parent link="limb3_axial8_link"/>
     <child link="limb3_bend9_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb3_bend10" type="revolute">
+  <joint name="limb3_axial9" type="prismatic">
     <parent link="limb3_bend9_link"/>
+    <child link="limb3_axial9_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb3_bend10" type="revolute">
+    <parent link="limb3_axial9_link"/>
     <child link="limb3_bend10_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb3_bend11" type="revolute">
+  <joint name="limb3_axial10" type="prismatic">
     <parent link="limb3_bend10_link"/>
+    <child link="limb3_axial10_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb3_bend11" type="revolute">
+    <parent link="limb3_axial10_link"/>
     <child link="limb3_bend11_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb3_bend12" type="revolute">
+  <joint name="limb3_axial11" type="prismatic">
     <parent link="limb3_bend11_link"/>
+    <child link="limb3_axial11_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb3_bend12" type="revolute">
+    <parent link="limb3_axial11_link"/>
     <child link="limb3_bend12_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb3_bend13" type="revolute">
+  <joint name="limb3_axial12" type="prismatic">
     <parent link="limb3_bend12_link"/>
+    <child link="limb3_axial12_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb3_bend13" type="revolute">
+    <parent link="limb3_axial12_link"/>
     <child link="limb3_bend13_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb3_bend14" type="revolute">
+  <joint name="limb3_axial13" type="prismatic">
     <parent link="limb3_bend13_link"/>
+    <child link="limb3_axial13_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb3_bend14" type="revolute">
+    <parent link="limb3_axial13_link"/>
     <child link="limb3_bend14_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb3_bend15" type="revolute">
+  <joint name="limb3_axial14" type="prismatic">
     <parent link="limb3_bend14_link"/>
+    <child link="limb3_axial14_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb3_bend15" type="revolute">
+    <parent link="limb3_axial14_link"/>
     <child link="limb3_bend15_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb3_bend16" type="revolute">
+  <joint name="limb3_axial15" type="prismatic">
     <parent link="limb3_bend15_link"/>
+    <child link="limb3_axial15_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb3_bend16" type="revolute">
+    <parent link="limb3_axial15_link"/>
     <child link="limb3_bend16_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb3_bend17" type="revolute">
+  <joint name="limb3_axial16" type="prismatic">
     <parent link="limb3_bend16_link"/>
+    <child link="limb3_axial16_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb3_bend17" type="revolute">
+    <parent link="limb3_axial16_link"/>
     <child link="limb3_bend17_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb3_bend18" type="revolute">
+  <joint name="limb3_axial17" type="prismatic">
     <parent link="limb3_bend17_link"/>
+    <child link="limb3_axial17_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb3_bend18" type="revolute">
+    <parent link="limb3_axial17_link"/>
     <child link="limb3_bend18_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb3_bend19" type="revolute">
+  <joint name="limb3_axial18" type="prismatic">
     <parent link="limb3_bend18_link"/>
+    <child link="limb3_axial18_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb3_bend19" type="revolute">
+    <parent link="limb3_axial18_link"/>
     <child link="limb3_bend19_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb3_bend20" type="revolute">
+  <joint name="limb3_axial19" type="prismatic">
     <parent link="limb3_bend19_link"/>
+    <child link="limb3_axial19_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb3_bend20" type="revolute">
+    <parent link="limb3_axial19_link"/>
     <child link="limb3_bend20_link"/>
     <origin xyz="0 0 0.0506090758544" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
   </joint>
-  <joint name="limb3_R_ty" type="prismatic">
+  <joint name="limb3_axial20" type="prismatic">
     <parent link="limb3_bend20_link"/>
+    <child link="limb3_axial20_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.1" upper="0.1" effort="10000" velocity="10"/>
+  </joint>
+  <joint name="limb3_R_ty" type="prismatic">
+    <parent link="limb3_axial20_link"/>
     <child link="limb3_R_ty_link"/>
     <origin xyz="0 0 0.0253045379272" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
