@@ -24,6 +24,7 @@ from spr3pin.io import write_bytes_atomic, write_text_atomic, write_with_atomic
 from spr3pin.paper.closedform import CUTTING_WRENCH
 from spr3pin.spr3 import machine_files as spr3_files
 from spr3pin.spr3.params import paper_params
+from spr3pin.spr3.kinematics import random_workspace_poses
 from spr3pin.spr3.robot import reference_pose
 from spr3pin.spr3.routes.dispatch import pinocchio_deflect
 from spr3pin.studies import compensate as spr3_compensate
@@ -76,6 +77,26 @@ def main(argv: list[str] | None = None) -> int:
     head = tomllib.loads((DIR / "head.toml").read_text())
     m = cd.load(DIR)
     out: list[str] = ["<!-- written by scripts/hybrid5_study.py; do not edit -->", ""]
+
+    # 0. the 3-SPR from its own files against the built-in lumped route
+    poses = np.vstack([reference_pose(params), random_workspace_poses(params.workspace, 6, 3)])
+    ref = pinocchio_deflect(params, poses, CUTTING_WRENCH, springs="lumped")
+    worst: dict[str, float] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        spr3_files.write(params, tmp)
+        s3 = cd.load(tmp)
+        for k, p in enumerate(poses):
+            r = mm.deflect(s3, mm.as_pose(p), CUTTING_WRENCH)
+            gl = ref.parts["gravity_limbs_lumped"][k] + ref.parts["gravity_limbs_distributed"][k]
+            pairs = [("C", r.compliance, ref.compliance[k]), ("external twist", r.parts["external"], ref.parts["external"][k]),
+                     ("gravity twist", r.parts["gravity"], ref.gravity[k]), ("limbs' weight", r.parts["gravity/limbs"], gl)]
+            pairs += [("group shares", r.group_shares[g]["gravity"], sum(ref.group_parts[g][q][k] for q in ("gravity_platform", "gravity_limbs_lumped", "gravity_limbs_distributed")))
+                      for g in ref.group_parts]
+            for name, x, y in pairs:
+                worst[name] = max(worst.get(name, 0.0), float(np.abs(x - y).max() / np.abs(y).max()))
+    out += ["### The 3-SPR from its own files (`spr3pin urdf --with-springs`) against the built-in lumped route", "",
+            f"Largest relative gap over {len(poses)} poses (configuration (1) and six seeded workspace poses): "
+            + ", ".join(f"{k} {v:.1e}" for k, v in worst.items()) + ".", ""]
 
     # 1. configuration (1): P = (0, -0.2, 1.42) m, tool axis along z
     tip = conf1_tip(m)
@@ -138,7 +159,7 @@ def main(argv: list[str] | None = None) -> int:
         tf = mod.fe_gravity_at_tip(params, head, *angles)
         out.append(f"| {angles} | Pinocchio, component springs (N = 20) | " + " | ".join(f"{v:.5g}" for v in t * SCALE) + " |")
         out.append("| | FE (OpenSees) + head | " + " | ".join(f"{v:.5g}" for v in tf * SCALE) + " |")
-        out.append("| | gap (Pinocchio - FE) / abs(FE) | " + " | ".join(f"{v:+.2%}" for v in (t - tf) / np.abs(tf)) + " |")
+        out.append("| | gap (Pinocchio - FE) / abs(FE) | " + " | ".join(f"{v:+.1e}" for v in (t - tf) / np.abs(tf)) + " |")
     out += ["", "(mm and 1e-4 rad.)", ""]
 
     # 4. compensation
@@ -158,7 +179,7 @@ def main(argv: list[str] | None = None) -> int:
 
     out.append(f"| 3-SPR, closed form (Eq. 21; today's study) | P: 3 limbs | {vec(cf.rotation_uncompensated[0])} | "
                f"{vec(cf.residual_rotation[0])} | | |")
-    for label, what, c in (("3-SPR from its files (lumped springs: no rho'' term)", "P: 3 limbs", c3),
+    for label, what, c in (("3-SPR from its files (lumped springs with the limbs' self-weight rest)", "P: 3 limbs", c3),
                            ("hybrid5, head held", "tip: 3 limbs", c3h),
                            ("hybrid5, 5-axis", "tip and tool axis: 3 limbs + A + C", c5)):
         out.append(f"| {label} | {what} | {vec(c.rotation_uncompensated)} | {vec(c.residual_rotation)} | "
