@@ -48,12 +48,13 @@ def get_value(p: Params, name: str) -> Any:
     return val
 
 
-def with_value(p: Params, name: str, value: Any) -> Params:
-    """A copy of ``p`` with the scalar parameter ``name`` set to ``value`` (validated)."""
+def _field_update(p: Params, pending: dict[str, Any], name: str, value: Any) -> None:
+    """Record in ``pending`` (``section__field`` -> new field value) the change of the scalar ``name``."""
     get_value(p, name)  # checks the address
     parts = _split(name)
     sec, fld = parts[0], parts[1]
-    cur = getattr(getattr(p, sec), fld)
+    key = f"{sec}__{fld}"
+    cur = pending.get(key, getattr(getattr(p, sec), fld))
     if sec == "compliance" and fld == "s_joint":
         j, a, b = _sj_index(parts, name)
         mats = [[list(row) for row in m] for m in cur]
@@ -66,19 +67,26 @@ def with_value(p: Params, name: str, value: Any) -> Params:
         new = tuple(lst)
     else:
         new = value if isinstance(value, str) else float(value)
-    return p.replace(**{f"{sec}__{fld}": new})
+    pending[key] = new
+
+
+def with_value(p: Params, name: str, value: Any) -> Params:
+    """A copy of ``p`` with the scalar parameter ``name`` set to ``value`` (validated)."""
+    pending: dict[str, Any] = {}
+    _field_update(p, pending, name, value)
+    return p.replace(**pending)
 
 
 def with_values(p: Params, names: Sequence[str], values: Sequence[Any], *, what: str = "point") -> Params:
-    """A copy of ``p`` with each ``names[k]`` set to ``values[k]``; a bad value raises an
-    :class:`~spr3pin.errors.InputError` naming the whole ``what`` (e.g. the sweep point) it belongs to."""
-    q = p
+    """A copy of ``p`` with each ``names[k]`` set to ``values[k]`` (validated once, as a whole); a bad value
+    raises an :class:`~spr3pin.errors.InputError` naming the whole ``what`` (e.g. the sweep point) it belongs to."""
+    pending: dict[str, Any] = {}
     try:
         for name, v in zip(names, values):
-            q = with_value(q, name, v)
+            _field_update(p, pending, name, v)
+        return p.replace(**pending) if pending else p
     except Spr3pinError as exc:
         raise InputError(f"{what} {dict(zip(names, values))}: {exc}") from None
-    return q
 
 
 def scalar_names(p: Params, sections: tuple[str, ...] = ("geometry", "workspace", "compliance", "mass")) -> list[str]:

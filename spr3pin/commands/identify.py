@@ -1,0 +1,167 @@
+"""``spr3pin identify``: fit the compliances to measured deflections (``--data``), or plan the measurements (``--design``)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..experiment import CRITERIA, DEFAULT_LOADS, TARGETS, candidates, design, parse_load
+from ..identifiability import identifiability, short
+from ..identify import DEFAULT_PRIOR_REL, Fit, default_fit_names, fit, fitted_params_toml, make_prior, parse_prior, predict_gravity, worst_residuals
+from ..io import write_text_atomic
+from ..measurements import DEFAULT_SIGMA, KNOWN_COLUMNS, TWIST_COLUMNS, measurements_csv, read_measurements, read_poses
+from ..models import get_model
+from ._common import add_json_arg, add_model_arg, add_params_arg, params_from, print_json
+
+DEFAULT_SET = "compliances"
+
+
+def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    p = sub.add_parser(
+        "identify", help="fit the compliances to measured deflections of P, or design the measurements",
+        description="Elastostatic identification (docs/identify.md). With --data: weighted non-linear least squares in ln p "
+        "with a Gaussian prior, written as a complete parameter file (--out); the report gives each parameter's prior, fitted "
+        "value and posterior one-sigma, chi2/dof, the worst residuals and what the data can and cannot identify. With "
+        "--design N: the N poses x load cases of a workspace grid that best pin down the workspace-mean gravity dy and dthx, "
+        "written in the input format with empty measurement cells (--out). CSV columns: " + ", ".join(KNOWN_COLUMNS) + ".",
+    )
+    what = p.add_mutually_exclusive_group(required=True)
+    what.add_argument("--data", metavar="FILE.csv", help="measurements, one per row (columns: see docs/identify.md)")
+    what.add_argument("--design", type=int, metavar="N", help="plan N measurements instead of fitting")
+    p.add_argument("--out", required=True, metavar="FILE",
+                   help="output: the fitted parameter file (TOML) with --data, the plan (CSV) with --design")
+    p.add_argument("--fit", nargs="+", metavar="NAME", default=None,
+                   help=f"parameters to fit (section.field, e.g. compliance.c_motor mass.m_L); '{DEFAULT_SET}' stands for "
+                   "the default set: every compliance coefficient of Tables 2-5 except the couplings, L0, EA and the lead")
+    p.add_argument("--prior", action="append", default=[], metavar="NAME=REL",
+                   help="prior one-sigma of ln p for one fitted parameter, e.g. compliance.c_motor=10%% (repeatable)")
+    p.add_argument("--prior-default", type=str, default=f"{DEFAULT_PRIOR_REL:.0%}", metavar="REL",
+                   help=f"prior one-sigma of ln p for the others (default {DEFAULT_PRIOR_REL:.0%})")
+    p.add_argument("--sigma", nargs=2, type=float, default=list(DEFAULT_SIGMA), metavar=("T", "R"),
+                   help=f"noise one-sigma of translations (m) and rotations (rad) where the file has no sd_ column "
+                   f"(default {DEFAULT_SIGMA[0]:g} {DEFAULT_SIGMA[1]:g})")
+    p.add_argument("--predict", metavar="POSES.csv",
+                   help="with --data: predict the gravity twist at these poses (columns x, y, z) with one-sigma bands")
+    p.add_argument("--loads", nargs="+", metavar="LOAD", default=None,
+                   help="with --design: candidate load cases, each KEY=VALUE[,KEY=VALUE] with keys fx fy fz mx my mz (N, N m, "
+                   "at P) and dm_L (kg added to each limb); default: 1 kN along each axis and 100 N m about each")
+    p.add_argument("--measure", nargs="+", metavar="COMP", default=list(TWIST_COLUMNS), choices=TWIST_COLUMNS,
+                   help="with --design: the components the instrument measures (default all six; a tracker: dx dy dz)")
+    p.add_argument("--criterion", choices=CRITERIA, default="variance",
+                   help="with --design: 'variance' (of the workspace-mean gravity dy and dthx; default) or 'd-optimal'")
+    p.add_argument("--jacobian", choices=("auto", "analytic", "fd"), default="auto",
+                   help="Jacobian of the fit: exact for the closed form ('analytic'), batched central differences ('fd'); default auto")
+    add_model_arg(p)
+    add_params_arg(p)
+    add_json_arg(p)
+    return p
+
+
+def _prior(args: argparse.Namespace, params):
+    names: list[str] = []
+    for n in args.fit or [DEFAULT_SET]:
+        names += default_fit_names(params) if n == DEFAULT_SET else [n]
+    _, default = parse_prior(f"default={args.prior_default}")
+    widths = dict(parse_prior(t) for t in args.prior)
+    return make_prior(params, names, widths, default)
+
+
+def run(args: argparse.Namespace) -> int:
+    params = params_from(args)
+    model = get_model(args.model)
+    prior = _prior(args, params)
+    if args.design is not None:
+        return _run_design(args, params, model, prior)
+    if args.loads is not None or args.measure != list(TWIST_COLUMNS):
+        raise InputError("--loads and --measure belong to --design")
+    meas = read_measurements(args.data, args.sigma)
+    poses = read_poses(args.predict) if args.predict else None
+    f = fit(model, params, prior, meas, jacobian=args.jacobian)
+    pred = predict_gravity(model, f, poses, jacobian=args.jacobian) if poses is not None else None
+    ident = identifiability(f)
+    worst = worst_residuals(f, meas)
+    out = write_text_atomic(Path(args.out), fitted_params_toml(f, str(args.data), args.model))
+    rows = _parameter_rows(f, ident.sd_ratio)
+    if args.json:
+        print_json({
+            "model": args.model, "data": str(args.data), "out": str(out), "rows": meas.size, "values": f.n_values,
+            "chi2": f.chi2, "dof": f.dof, "chi2_dof": f.chi2 / f.dof, "effective_parameters": f.effective_parameters,
+            "parameters": rows, "worst_residuals": worst,
+            "identifiability": {
+                "singular_values": ident.singular_values,
+                "pinned": [{"singular_value": c.singular_value, "posterior_sd": c.posterior_sd, "weights": c.weights,
+                            "description": c.description} for c in ident.pinned],
+                "tied": [{"names": g.names, "coefficients": g.coefficients, "description": g.description} for g in ident.tied],
+                "unseen": ident.unseen,
+            },
+            "predictions": [] if pred is None else [
+                {"pose": r, "gravity": g, "gravity_sd": s, "gravity_prior_sd": s0}
+                for r, g, s, s0 in zip(pred.poses, pred.gravity, pred.sd, pred.prior_sd)],
+            "units": "SI: m, rad; *_sd_rel and posterior_sd: one-sigma of ln p",
+        })
+        return 0
+    lines = [f"fit of {prior.size} parameters to {f.n_values} values ({meas.size} rows of {args.data}), model {args.model}: "
+             f"chi2/dof = {f.chi2:.4g}/{f.dof:.4g} = {f.chi2 / f.dof:.3f} ({f.effective_parameters:.2f} effective parameters)"]
+    lines.append(f"  {'parameter':<28s}{'prior':>12s}{'+-':>7s}{'fitted':>12s}{'+-':>7s}{'moved':>8s}  status")
+    for r in rows:
+        lines.append(f"  {short(r['name']):<28s}{r['prior']:>12.4g}{r['prior_sd_rel']:>7.1%}{r['fitted']:>12.4g}"
+                     f"{r['posterior_sd_rel']:>7.1%}{r['shift_prior_sd']:>+7.2f}s  {r['status']}")
+    lines.append("worst residuals (z = (measured - fitted) / sigma):")
+    for w in worst:
+        lines.append(f"  line {w['line']:>4d} {w['component']:<5s} measured {w['measured']:+.4g}  fitted {w['predicted']:+.4g}  "
+                     f"sigma {w['sd']:.3g}  z {w['z']:+.2f}")
+    lines.append("identifiability: singular values of the prior-scaled Jacobian: " + " ".join(f"{s:.3g}" for s in ident.singular_values))
+    for c in ident.pinned:
+        lines.append(f"  pinned (sv {c.singular_value:.3g}, posterior {c.posterior_sd:.2g} prior sigma): {c.description}")
+    for g in ident.tied:
+        lines.append(f"  only the sum is seen: {g.description}")
+    lines.append("  unseen (posterior sigma > 95 % of the prior): " + (", ".join(short(n) for n in ident.unseen) or "none"))
+    if pred is not None:
+        lines.append("gravity twist at the --predict poses, posterior one-sigma in brackets (mm, 1e-4 rad):")
+        for r, g, s in zip(pred.poses, pred.gravity, pred.sd):
+            lines.append(f"  ({r[0]:+.3f}, {r[1]:+.3f}, {r[2]:+.3f}) m: " + "  ".join(
+                f"{c} {v * sc:+.4g} ({e * sc:.2g})" for c, v, e, sc in zip(TWIST_COLUMNS, g, s, (1e3,) * 3 + (1e4,) * 3)))
+    lines.append(f"wrote {out}")
+    print("\n".join(lines))
+    return 0
+
+
+def _parameter_rows(f: Fit, ratio: dict[str, float]) -> list[dict[str, object]]:
+    rows = []
+    for k, n in enumerate(f.prior.names):
+        moved = abs(f.theta[k] - f.prior.theta0[k]) > 2 * f.sd[k]
+        status = "unseen" if ratio[n] > 0.95 else ("moved" if moved else "seen")
+        rows.append({"name": n, "prior": float(f.prior.nominal[k]), "prior_sd_rel": float(f.prior.sd[k]),
+                     "fitted": float(f.values[k]), "posterior_sd_rel": float(f.sd[k]), "shift_prior_sd": float(f.shift[k]),
+                     "sd_ratio": ratio[n], "status": status})
+    return rows
+
+
+def _run_design(args: argparse.Namespace, params, model, prior) -> int:
+    if args.predict:
+        raise InputError("--predict belongs to --data")
+    loads = tuple(parse_load(t) for t in args.loads) if args.loads else DEFAULT_LOADS
+    d = design(model, params, prior, candidates(params, loads, sigma=args.sigma), args.design, measured=args.measure,
+               criterion=args.criterion)
+    out = write_text_atomic(Path(args.out), measurements_csv(d.plan, with_values=False, with_sd=False))
+    if args.json:
+        print_json({"model": args.model, "out": str(out), "criterion": d.criterion, "measured": args.measure,
+                    "loads": [c.label for c in loads], "rows": d.plan.size,
+                    "targets": {t: {"prior_sd": a, "posterior_sd": b} for t, a, b in zip(TARGETS, d.prior_sd, d.posterior_sd)},
+                    "parameters": [{"name": n, "prior_sd_rel": a, "posterior_sd_rel": b}
+                                   for n, a, b in zip(prior.names, d.prior_parameter_sd, d.posterior_parameter_sd)],
+                    "units": "SI: m, rad"})
+        return 0
+    lines = [f"design of {d.plan.size} measurements ({d.criterion}; measuring {' '.join(args.measure)}; noise "
+             f"{args.sigma[0]:g} m, {args.sigma[1]:g} rad) from {len(loads)} load cases x the workspace grid, model {args.model}:"]
+    for t, a, b in zip(TARGETS, d.prior_sd, d.posterior_sd):
+        sc, unit = (1e3, "mm") if t.endswith("dy") else (1e4, "1e-4 rad")
+        lines.append(f"  {t}: one-sigma {a * sc:.3g} {unit} before, {b * sc:.3g} {unit} expected after ({b / a:.1%})")
+    used = np.bincount([i % len(loads) for i in d.chosen], minlength=len(loads))
+    lines.append("  load cases used: " + ", ".join(f"{c.label} x{u}" for c, u in zip(loads, used) if u))
+    lines.append(f"wrote {out} (fill in the measured columns, then: spr3pin identify --data {out} --out fitted.toml)")
+    print("\n".join(lines))
+    return 0
