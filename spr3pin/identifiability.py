@@ -68,8 +68,9 @@ class Identifiability:
     effective_parameters: float
 
 
-def describe(weights: dict[str, float], cover: float = 0.9, max_terms: int = 4) -> str:
-    """Words for a unit combination of ln p's: the fewest terms that carry ``cover`` of its squared weight."""
+def describe(weights: dict[str, float], tied: list[TiedGroup] = (), cover: float = 0.9, max_terms: int = 4) -> str:  # type: ignore[assignment]
+    """Words for a unit combination of ln p's: the fewest terms that carry ``cover`` of its squared weight,
+    or "the sum ..." of a tied group when those terms all belong to it."""
     items = sorted(weights.items(), key=lambda kv: -abs(kv[1]))
     if items and items[0][1] < 0:
         items = [(k, -v) for k, v in items]
@@ -79,6 +80,9 @@ def describe(weights: dict[str, float], cover: float = 0.9, max_terms: int = 4) 
         acc += v * v
         if acc >= cover:
             break
+    for g in tied:
+        if {k for k, _ in terms} <= set(g.names):
+            return f"the sum {g.description}"
     if len(terms) > max_terms:
         return f"a spread combination of {len(weights)} parameters (largest: " + ", ".join(short(k) for k, _ in terms[:max_terms]) + ")"
     if len(terms) == 1:
@@ -112,12 +116,13 @@ def identifiability(f: Fit, *, unseen_ratio: float = 0.95, pinned_at: float = 1.
     """The identifiability report of ``f`` (module docstring)."""
     sv, V = right_singular(f.scaled_jacobian)
     names = f.prior.names
+    tied = tied_groups(f)
     pinned, weak = [], []
     for s, v in zip(sv, V.T):
         w = {n: float(x) for n, x in zip(names, v)}
-        c = Combination(float(s), w, float(1 / np.sqrt(1 + s * s)), describe(w))
+        c = Combination(float(s), w, float(1 / np.sqrt(1 + s * s)), describe(w, tied))
         (pinned if s >= pinned_at else weak).append(c)
     ratio = {n: float(r) for n, r in zip(names, f.sd / f.prior.sd)}
-    return Identifiability(singular_values=np.asarray(sv, dtype=float), pinned=pinned, weak=weak, tied=tied_groups(f),
+    return Identifiability(singular_values=np.asarray(sv, dtype=float), pinned=pinned, weak=weak, tied=tied,
                            unseen=[n for n in names if ratio[n] > unseen_ratio], sd_ratio=ratio,
                            effective_parameters=f.effective_parameters)

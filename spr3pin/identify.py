@@ -58,9 +58,10 @@ NOT_FITTED_BY_DEFAULT = ("compliance.L0", "compliance.EA", "compliance.lead", "c
 FD_STEP = 1e-5
 
 
-def default_fit_names(params: Params) -> list[str]:
+def default_fit_names(params: Params, model: DeflectionModel | None = None) -> list[str]:
     """Every compliance coefficient of Tables 2-5 with a non-zero value, without the couplings (the S-joint
-    off-diagonal entries and c_y4z4,L_body) and without L0, EA and the lead."""
+    off-diagonal entries and c_y4z4,L_body) and without L0, EA and the lead; with ``model``, only those
+    the model uses (:func:`unused_parameters`)."""
     out = []
     for name in scalar_names(params, ("compliance",)):
         if name in NOT_FITTED_BY_DEFAULT:
@@ -69,7 +70,24 @@ def default_fit_names(params: Params) -> list[str]:
             continue
         if float(get_value(params, name)) != 0.0:
             out.append(name)
+    if model is not None:
+        unused = set(unused_parameters(model, params, out))
+        out = [n for n in out if n not in unused]
     return out
+
+
+def unused_parameters(model: DeflectionModel, params: Params, names: Sequence[str], rtol: float = 1e-9) -> list[str]:
+    """The ``names`` that change neither the gravity twist nor the twist under a generic wrench at P at a few
+    workspace poses: |d t / d ln p| <= ``rtol`` times the largest (e.g. the S joint's x4 x4 entry,
+    ``compliance.s_joint.3.xx``, which Eq. 25 drops)."""
+    from .quadrature import cylinder_grid
+
+    prior = Prior(tuple(names), np.array([float(get_value(params, n)) for n in names]), np.ones(len(names)))
+    poses = cylinder_grid(params.workspace, 2, 3, 2)
+    wrench = np.array([300.0, -200.0, 100.0, 30.0, 20.0, -10.0])
+    J = np.concatenate([twist_jacobian(model, params, prior, prior.theta0, poses, w) for w in (None, wrench)])
+    col = np.abs(J).reshape(-1, len(names)).max(axis=0)
+    return [n for n, c in zip(names, col) if c <= rtol * col.max()]
 
 
 @dataclass(frozen=True)

@@ -35,7 +35,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    help="output: the fitted parameter file (TOML) with --data, the plan (CSV) with --design")
     p.add_argument("--fit", nargs="+", metavar="NAME", default=None,
                    help=f"parameters to fit (section.field, e.g. compliance.c_motor mass.m_L); '{DEFAULT_SET}' stands for "
-                   "the default set: every compliance coefficient of Tables 2-5 except the couplings, L0, EA and the lead")
+                   "the default set: every compliance coefficient of Tables 2-5 that the model uses, except the couplings, L0, EA and the lead")
     p.add_argument("--prior", action="append", default=[], metavar="NAME=REL",
                    help="prior one-sigma of ln p for one fitted parameter, e.g. compliance.c_motor=10%% (repeatable)")
     p.add_argument("--prior-default", type=str, default=f"{DEFAULT_PRIOR_REL:.0%}", metavar="REL",
@@ -60,10 +60,10 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     return p
 
 
-def _prior(args: argparse.Namespace, params):
+def _prior(args: argparse.Namespace, params, model):
     names: list[str] = []
     for n in args.fit or [DEFAULT_SET]:
-        names += default_fit_names(params) if n == DEFAULT_SET else [n]
+        names += default_fit_names(params, model) if n == DEFAULT_SET else [n]
     _, default = parse_prior(f"default={args.prior_default}")
     widths = dict(parse_prior(t) for t in args.prior)
     return make_prior(params, names, widths, default)
@@ -72,7 +72,7 @@ def _prior(args: argparse.Namespace, params):
 def run(args: argparse.Namespace) -> int:
     params = params_from(args)
     model = get_model(args.model)
-    prior = _prior(args, params)
+    prior = _prior(args, params, model)
     if args.design is not None:
         return _run_design(args, params, model, prior)
     if args.loads is not None or args.measure != list(TWIST_COLUMNS):
