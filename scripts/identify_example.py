@@ -21,27 +21,38 @@ import os
 os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core (BLAS threads), for the timing
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import argparse  # noqa: E402
-import contextlib  # noqa: E402
-import io  # noqa: E402
-import sys  # noqa: E402
-import time  # noqa: E402
-from pathlib import Path  # noqa: E402
+import argparse
+import contextlib
+import io
+import sys
+import time
+from pathlib import Path
 
-import numpy as np  # noqa: E402
-from tqdm import tqdm  # noqa: E402
+import numpy as np
+from tqdm import tqdm
 
-from spr3pin import fe  # noqa: E402
-from spr3pin.cli import main  # noqa: E402
-from spr3pin.experiment import DEFAULT_LOADS, candidates, parse_load  # noqa: E402
-from spr3pin.identify import default_fit_names, fit, make_prior, predict_gravity, predict_measurements  # noqa: E402
-from spr3pin.identify_plots import plot_gravity_bands  # noqa: E402
-from spr3pin.io import write_text_atomic  # noqa: E402
-from spr3pin.kinematics import cylinder_points, random_workspace_poses  # noqa: E402
-from spr3pin.measurements import Measurements, measurements_csv, read_measurements  # noqa: E402
-from spr3pin.models import get_model  # noqa: E402
-from spr3pin.params import Params, paper_params  # noqa: E402
-from spr3pin.quadrature import cylinder_rule  # noqa: E402
+from spr3pin.cli import main
+from spr3pin.errors import InputError
+from spr3pin.fe import opensees as fe
+from spr3pin.io import write_text_atomic
+from spr3pin.registry import get_model
+from spr3pin.spr3.kinematics import cylinder_points, random_workspace_poses
+from spr3pin.spr3.params import Params, paper_params
+from spr3pin.studies.experiment import DEFAULT_LOADS, candidates
+from spr3pin.studies.identify import (
+    default_fit_names,
+    fit,
+    make_prior,
+    predict_gravity,
+    predict_measurements,
+)
+from spr3pin.studies.identify_plots import plot_gravity_bands
+from spr3pin.studies.measurements import (
+    Measurements,
+    measurements_csv,
+    read_measurements,
+)
+from spr3pin.studies.quadrature import cylinder_rule
 
 BEGIN, END = "<!-- identify:begin -->", "<!-- identify:end -->"
 MODEL = "paper"
@@ -69,14 +80,14 @@ def run_cli(argv: list[str]) -> str:
 
 
 def truth_params(p0: Params) -> Params:
-    from spr3pin.paramspace import get_value, with_values
+    from spr3pin.spr3.paramspace import get_value, with_values
 
     return with_values(p0, list(TRUTH), [float(get_value(p0, n)) * f for n, f in TRUTH.items()], what="truth")
 
 
 def fe_measure(truth: Params, m: Measurements) -> np.ndarray:
     """(N, 6) FE twists, loaded (wrench, m_L + dm_L) minus unloaded (no wrench, m_L), at each row's pose."""
-    from spr3pin.paramspace import with_values
+    from spr3pin.spr3.paramspace import with_values
 
     out = np.zeros((m.size, 6))
     unloaded: dict[tuple, np.ndarray] = {}
@@ -93,6 +104,15 @@ def fe_gravity(truth: Params, poses: np.ndarray) -> np.ndarray:
     return np.array([fe.fe_deflect(truth, r).gravity for r in tqdm(poses, desc="FE gravity", leave=False)])
 
 
+def draw_truth(p0: Params, prior, rng: np.random.Generator) -> tuple[np.ndarray, Params]:
+    """Compliances drawn from the prior; a draw outside the valid region (c_min > c_max) is drawn again."""
+    for _ in range(1000):
+        theta = prior.theta0 + prior.sd * rng.standard_normal(prior.size)
+        with contextlib.suppress(InputError):
+            return theta, prior.params(p0, theta)
+    raise RuntimeError("no valid draw in 1000")
+
+
 def coverage(p0: Params, model, plan: Measurements, draws: int, seed: int, rel: float = 0.3) -> dict[str, float]:
     """Coverage of the 1- and 2-sigma bands over ``draws`` truths drawn from the prior (the model as truth)."""
     prior = make_prior(p0, default_fit_names(p0, model), default=rel)
@@ -102,13 +122,7 @@ def coverage(p0: Params, model, plan: Measurements, draws: int, seed: int, rel: 
     hits: dict[str, list[np.ndarray]] = {k: [] for k in ("dy1", "dy2", "dthx1", "dthx2", "mean1", "mean2", "par1", "par2")}
     chi = []
     for _ in tqdm(range(draws), desc="calibration draws", leave=False):
-        while True:
-            theta = prior.theta0 + prior.sd * rng.standard_normal(prior.size)
-            try:
-                truth = prior.params(p0, theta)
-                break
-            except Exception:  # noqa: BLE001 - a draw outside the valid region (c_min > c_max): draw again
-                continue
+        theta, truth = draw_truth(p0, prior, rng)
         clean = predict_measurements(model, truth, plan)
         m = Measurements(plan.poses, plan.wrenches, plan.added_mass, clean + plan.sd * rng.standard_normal(clean.shape), plan.sd,
                          plan.lines)
