@@ -38,7 +38,9 @@ from spr3pin.io import write_text_atomic
 from spr3pin.registry import get_model
 from spr3pin.spr3.kinematics import cylinder_points, random_workspace_poses
 from spr3pin.spr3.params import Params, paper_params
+from spr3pin.spr3.paramspace import get_value
 from spr3pin.studies.experiment import DEFAULT_LOADS, candidates
+from spr3pin.studies.identifiability import identifiability, short
 from spr3pin.studies.identify import (
     default_fit_names,
     fit,
@@ -80,7 +82,7 @@ def run_cli(argv: list[str]) -> str:
 
 
 def truth_params(p0: Params) -> Params:
-    from spr3pin.spr3.paramspace import get_value, with_values
+    from spr3pin.spr3.paramspace import with_values
 
     return with_values(p0, list(TRUTH), [float(get_value(p0, n)) * f for n, f in TRUTH.items()], what="truth")
 
@@ -232,6 +234,25 @@ def compute(draws: int) -> str:
             s = SCALE[j]
             rows.append([tag, f"mean gravity {c}", f"{nominal * s:.5g} ± {sd0 * s:.2g}", f"{mean[j] * s:.5g} ± {sd * s:.2g}",
                          f"{t_fe * s:.5g}", f"{(mean[j] - t_fe) / sd:+.1f}", f"{t_model * s:.5g}", f"{(mean[j] - t_model) / sd:+.1f}"])
+    rec = []
+    truth_theta = {n: np.log(abs(float(get_value(truth, n)))) for n in prior.names}
+    for tag, f in fits.items():
+        ident = identifiability(f)
+        for g in ident.tied:
+            idx = [prior.names.index(n) for n in g.names]
+            a = np.array(g.coefficients)
+            grad = np.zeros(prior.size)
+            grad[idx] = a * f.values[idx]
+            sd = float(np.sqrt(grad @ f.covariance @ grad))
+            s_true = float(a @ np.exp([truth_theta[n] for n in g.names]))
+            s_fit = float(a @ f.values[idx])
+            rec.append([tag, g.description, f"{a @ prior.nominal[idx]:.4g}", f"{s_true:.4g}", f"{s_fit:.4g} ± {sd / s_fit:.2%}",
+                        f"{(s_fit - s_true) / sd:+.2f}"])
+        for k, n in enumerate(prior.names):
+            if ident.sd_ratio[n] < 0.9:
+                t = np.exp(truth_theta[n])
+                rec.append([tag, short(n), f"{prior.nominal[k]:.4g}", f"{t:.4g}", f"{f.values[k]:.4g} ± {f.sd[k]:.2%}",
+                            f"{(f.theta[k] - truth_theta[n]) / f.sd[k]:+.2f}"])
     f = fits["loads at P"]
     pr_line = predict_gravity(model, f, line)
     plot_gravity_bands(FIG, line_x, (model(p0, line, None), pr_line.prior_sd), (pr_line.gravity, pr_line.sd),
@@ -265,6 +286,11 @@ def compute(draws: int) -> str:
     md.append("")
     keep = [ln for ln in report_m.splitlines() if ln.startswith(("fit of", "identifiability", "  pinned", "  only", "  unseen"))]
     md.append("```\n" + "\n".join(keep) + "\n```")
+    md.append("")
+    md.append("**Recovery**: the sums the data see (tied groups) and every parameter whose sigma the data shrink by more "
+              "than 10 %, against the truth; z = (fitted − true) / posterior sigma (for a sum: of the sum, propagated):")
+    md.append("")
+    md.append(fmt_table(rec, ["data", "quantity", "prior", "true", "fitted ± posterior sigma", "z"], "llrrrr"))
     md.append("")
     md.append("**Workspace-mean gravity sag** (second Eq. 33, a 4 x 8 x 2 rule) before and after, against the FE truth and "
               f"against the {MODEL} model at the true compliances; z = (posterior − truth) / posterior sigma:")

@@ -1,8 +1,8 @@
 """Experiment design for the identification: which poses and load cases to measure.
 
-Candidates: every pose of a grid over the task workspace (``spr3pin.quadrature.cylinder_grid``) times every
-load case (a wrench at P and an optional added limb mass, :mod:`spr3pin.measurements`). In the
-prior-scaled coordinates u = (theta - theta_0) / s of :mod:`spr3pin.identify` the prior information is I and
+Candidates: every pose of a grid over the task workspace (``spr3pin.studies.quadrature.cylinder_grid``) times every
+load case (a wrench at P and an optional added limb mass, :mod:`spr3pin.studies.measurements`). In the
+prior-scaled coordinates u = (theta - theta_0) / s of :mod:`spr3pin.studies.identify` the prior information is I and
 a candidate i adds A_i^T A_i (A_i its scaled weighted Jacobian rows over the measured components), so after a
 set S the Gauss-Newton posterior is F_S^-1, F_S = I + sum_{i in S} A_i^T A_i. Greedy selection (each candidate
 at most once) of N candidates that minimise

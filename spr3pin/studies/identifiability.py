@@ -1,6 +1,6 @@
 """What a set of measurements can tell about the fitted parameters: the identifiability report of a fit.
 
-With A_s = A diag(s) the prior-scaled weighted Jacobian of the fit (:mod:`spr3pin.identify`; column k is
+With A_s = A diag(s) the prior-scaled weighted Jacobian of the fit (:mod:`spr3pin.studies.identify`; column k is
 d((h - y)/sigma)/d theta_k times the prior one-sigma s_k of theta_k = ln |p_k|) and its SVD
 A_s = U diag(sv) V^T:
 

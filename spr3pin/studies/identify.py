@@ -1,22 +1,22 @@
 """Elastostatic identification: fit compliances to measured deflections of P, with a Gaussian prior.
 
-Parameters. Each fitted parameter p_k (a :mod:`spr3pin.paramspace` name, e.g. ``compliance.c_motor``)
+Parameters. Each fitted parameter p_k (a :mod:`spr3pin.spr3.paramspace` name, e.g. ``compliance.c_motor``)
 is fitted in its log, theta_k = ln |p_k| (the sign of the nominal value is kept), with the Gaussian prior
 theta_k ~ N(ln |p_k,0|, s_k^2): s_k = 0.3 is "30 % one-sigma" (first order). Everything else stays at
 the values of the given parameter set.
 
 Measurement model. Row i has the commanded pose r_i, the wrench w_i at P and the added limb mass dm_i
-(:mod:`spr3pin.measurements`); its predicted value is
+(:mod:`spr3pin.studies.measurements`); its predicted value is
 
     h_i(theta) = t(p(theta) with m_L + dm_i; r_i, w_i) - t(p(theta); r_i, 0),
 
-the total twist of the deflection model (``spr3pin.models``: gravity plus wrench) loaded minus unloaded,
+the total twist of the deflection model (``spr3pin.registry``: gravity plus wrench) loaded minus unloaded,
 so the weight of the machine cancels unless dm_i != 0. With noise sigma_ij the fit minimises
 
     chi2(theta) + |(theta - theta_0) / s|^2,   chi2 = sum over measured (i, j) of ((y_ij - h_ij) / sigma_ij)^2
 
 (``scipy.optimize.least_squares``, the maximum a posteriori estimate). Jacobian: exact for the closed
-form (``spr3pin.sensitivity.twist_derivatives``, the closed form's linear structure in the compliances and
+form (``spr3pin.studies.sensitivity.twist_derivatives``, the closed form's linear structure in the compliances and
 masses) and batched central differences for any other model (one batched model call per parameter and
 side, all rows at once); both are checked against finite differences in the tests.
 
@@ -31,7 +31,6 @@ Predictions: the gravity twist t(p; r, 0) with one-sigma bands sqrt(diag(G Sigma
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -41,9 +40,10 @@ from scipy.optimize import least_squares
 
 from ..errors import InputError, Spr3pinError
 from ..registry import DeflectionModel, closed_form
-from ..spr3.params import Params
+from ..spr3.params import Params, dumps
 from ..spr3.paramspace import get_value, scalar_names, with_values
-from .measurements import Measurements
+from .measurements import TWIST_COLUMNS, Measurements
+from .quadrature import cylinder_grid
 from .sensitivity import GROUP_OF, twist_derivatives
 
 FloatArray = npt.NDArray[np.float64]
@@ -80,8 +80,6 @@ def unused_parameters(model: DeflectionModel, params: Params, names: Sequence[st
     """The ``names`` that change neither the gravity twist nor the twist under a generic wrench at P at a few
     workspace poses: |d t / d ln p| <= ``rtol`` times the largest (e.g. the S joint's x4 x4 entry,
     ``compliance.s_joint.3.xx``, which Eq. 25 drops)."""
-    from .quadrature import cylinder_grid
-
     prior = Prior(tuple(names), np.array([float(get_value(params, n)) for n in names]), np.ones(len(names)))
     poses = cylinder_grid(params.workspace, 2, 3, 2)
     wrench = np.array([300.0, -200.0, 100.0, 30.0, 20.0, -10.0])
@@ -172,7 +170,7 @@ def predict_measurements(model: DeflectionModel, params: Params, meas: Measureme
 
 
 def has_analytic_derivatives(model: DeflectionModel, names: Sequence[str]) -> bool:
-    """True if the exact derivatives of :mod:`spr3pin.sensitivity` apply (closed form, compliances and masses)."""
+    """True if the exact derivatives of :mod:`spr3pin.studies.sensitivity` apply (closed form, compliances and masses)."""
     return model is closed_form and all(n in GROUP_OF for n in names)
 
 
@@ -276,11 +274,6 @@ def right_singular(A: FloatArray) -> tuple[FloatArray, FloatArray]:
     return np.sqrt(np.maximum(w[order], 0.0)), V[:, order]
 
 
-def weighted_residuals(model: DeflectionModel, base: Params, prior: Prior, theta: FloatArray, meas: Measurements) -> FloatArray:
-    """(N, 6) (y - h(theta)) / sigma, NaN where not measured."""
-    return (meas.values - predict_measurements(model, prior.params(base, theta), meas)) / meas.sd
-
-
 def fit(model: DeflectionModel, base: Params, prior: Prior, meas: Measurements, *, jacobian: str = "auto") -> Fit:
     """Maximum a posteriori fit of ``prior.names`` to ``meas`` (module docstring)."""
     mask = meas.measured
@@ -325,8 +318,6 @@ def fit(model: DeflectionModel, base: Params, prior: Prior, meas: Measurements, 
 
 def worst_residuals(f: Fit, meas: Measurements, k: int = 5) -> list[dict[str, object]]:
     """The ``k`` largest |normalized residuals|: file line, component, measured, predicted, sigma, z."""
-    from .measurements import TWIST_COLUMNS
-
     z = np.where(np.isfinite(f.normalized), np.abs(f.normalized), -1.0)
     order = np.argsort(z, axis=None)[::-1][:k]
     out = []
@@ -369,14 +360,7 @@ def predict_gravity(model: DeflectionModel, f: Fit, poses: npt.ArrayLike, *, jac
 
 def fitted_params_toml(f: Fit, source: str, model_name: str) -> str:
     """The complete fitted parameter set as TOML, with a comment naming where it came from."""
-    from ..spr3.params import dumps
-
     head = [f"# Fitted by `spr3pin identify` (model {model_name}) from {source}:",
             f"# chi2/dof = {f.chi2:.4g}/{f.dof:.4g}; fitted (posterior one-sigma of ln p):"]
     head += [f"#   {n} = {v:.6g} ({s:.3g})" for n, v, s in zip(f.prior.names, f.values, f.sd)]
     return "\n".join(head) + "\n" + dumps(f.params)
-
-
-def replace_prior_nominal(prior: Prior, values: npt.ArrayLike) -> Prior:
-    """The same prior widths around other nominal values (e.g. a truth drawn for a simulation)."""
-    return dataclasses.replace(prior, nominal=np.asarray(values, dtype=float))
