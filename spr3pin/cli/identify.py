@@ -69,7 +69,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--prior", action="append", default=[], metavar="NAME=REL",
                    help="prior one-sigma of ln p for one fitted parameter, e.g. compliance.c_motor=10%% (repeatable)")
     p.add_argument("--prior-default", type=str, default=f"{DEFAULT_PRIOR_REL:.0%}", metavar="REL",
-                   help=f"prior one-sigma of ln p for the others (default {DEFAULT_PRIOR_REL:.0%})")
+                   help=f"prior one-sigma of ln p for the others (default {DEFAULT_PRIOR_REL * 100:.0f}%%)")
     p.add_argument("--sigma", nargs=2, type=float, default=list(DEFAULT_SIGMA), metavar=("T", "R"),
                    help=f"noise one-sigma of translations (m) and rotations (rad) where the file has no sd_ column "
                    f"(default {DEFAULT_SIGMA[0]:g} {DEFAULT_SIGMA[1]:g})")
@@ -135,7 +135,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     lines = [(f"fit of {prior.size} parameters to {f.n_values} values ({meas.size} rows of {args.data}), model {args.model}: "
               f"chi2/dof = {f.chi2:.4g}/{f.dof:.4g} = {f.chi2 / f.dof:.3f} ({f.effective_parameters:.2f} effective parameters)")]
-    lines.append(f"  {'parameter':<28s}{'prior':>12s}{'+-':>7s}{'fitted':>12s}{'+-':>7s}{'moved':>8s}  status")
+    lines.append(f"  {'parameter':<28s}{'prior':>12s}{'+-':>7s}{'fitted':>12s}{'+-':>7s}{'shift':>8s}  status (shift in prior sigmas)")
     for r in rows:
         lines.append(f"  {short(r['name']):<28s}{r['prior']:>12.4g}{r['prior_sd_rel']:>7.1%}{r['fitted']:>12.4g}"
                      f"{r['posterior_sd_rel']:>7.1%}{r['shift_prior_sd']:>+7.2f}s  {r['status']}")

@@ -88,8 +88,8 @@ def describe(weights: dict[str, float], tied: list[TiedGroup] = (), cover: float
     if len(terms) == 1:
         return f"ln {short(terms[0][0])} alone"
     body = " ".join(f"{'+' if v >= 0 else '-'} {abs(v):.2f} ln {short(k)}" for k, v in terms).lstrip("+ ")
-    kind = "a weighted product (all signs equal)" if all(v > 0 for _, v in terms) else "a ratio"
-    return f"{body}  ({kind})"
+    kind = "a product of powers" if all(v > 0 for _, v in terms) else "a ratio"
+    return f"{body}: {kind}"
 
 
 def tied_groups(f: Fit) -> list[TiedGroup]:
