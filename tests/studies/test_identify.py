@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 
+import hypothesis.extra.numpy as hnp
+import hypothesis.strategies as st
 import numpy as np
 import pytest
+from hypothesis import given
 
 from spr3pin.cli import main
 from spr3pin.errors import InputError
@@ -73,12 +77,20 @@ def test_parse_good_file():
     assert np.allclose(m.sd[0], [2e-6] * 3 + [3e-6] * 3)
 
 
-def test_csv_round_trip_with_sd_and_added_mass():
-    rng = np.random.default_rng(0)
-    m0 = plan(2, 1, DEFAULT_LOADS[:2] + (parse_load("dm_L=15"),))
-    vals = rng.normal(size=(m0.size, 6)) * 1e-5
-    vals[0, 3:] = np.nan
-    m = Measurements(m0.poses, m0.wrenches, m0.added_mass, vals, m0.sd * rng.uniform(1, 2, m0.sd.shape), m0.lines)
+finite = st.floats(-1e3, 1e3, allow_nan=False, width=64)
+
+
+@given(st.integers(2, 6).flatmap(lambda n: st.tuples(
+    hnp.arrays(np.float64, (n, 9), elements=finite),
+    hnp.arrays(np.float64, (n, 6), elements=st.one_of(st.just(np.nan), st.floats(-1e-3, 1e-3, width=64))),
+    hnp.arrays(np.float64, (n, 6), elements=st.floats(1e-9, 1e-3, width=64)),
+    hnp.arrays(np.float64, (n,), elements=st.floats(0, 50, width=64)))))
+def test_csv_round_trip(table):
+    """Writing measurements in the input format and reading them back gives the same numbers, NaN included."""
+    pw, vals, sd, dm = table
+    pw[0, 3] = 1.0  # a load on some row
+    vals[0, 0] = 1e-6  # a measured value
+    m = Measurements(pw[:, :3], pw[:, 3:], dm, vals, sd, tuple(range(2, len(pw) + 2)))
     back = parse_measurements(measurements_csv(m))
     for a in ("poses", "wrenches", "added_mass", "values", "sd"):
         assert np.array_equal(getattr(back, a), getattr(m, a), equal_nan=True), a
@@ -308,6 +320,17 @@ def test_fe_measurements_recovered_within_two_sigma():
 
 
 # ------------------------------------------------------------------------------------ design, command
+
+
+def test_design_information_only_grows():
+    """Each further measurement can only shrink the expected posterior sigmas (the greedy order is kept)."""
+    prior = make_prior(P0, TEN)
+    cands = candidates(P0, DEFAULT_LOADS, grid=(3, 6, 2))
+    sds = [design(closed_form, P0, prior, cands, n) for n in (2, 6, 12)]
+    for a, b in itertools.pairwise(sds):
+        assert b.chosen[: len(a.chosen)] == a.chosen
+        assert np.all(b.posterior_parameter_sd <= a.posterior_parameter_sd * (1 + 1e-12))
+        assert np.all(b.posterior_sd <= a.posterior_sd * (1 + 1e-12))
 
 
 def test_design_beats_random_subsets():
