@@ -46,14 +46,24 @@ class Combination:
 
 @dataclass(frozen=True)
 class TiedGroup:
-    """Parameters seen only through sum_k coefficients[k] * p_k (coefficients relative to the first)."""
+    """Parameters seen only through sum_k coefficients[k] * p_k (coefficients relative to the first);
+    ``symbols`` maps a coefficient's text to the value it stands for (e.g. ``(lead/2pi)^2``)."""
 
     names: tuple[str, ...]
     coefficients: tuple[float, ...]
+    symbols: tuple[tuple[str, float], ...] = ()
+
+    def _coefficient(self, c: float) -> str:
+        if abs(c - 1) < 1e-6:
+            return ""
+        for text, v in self.symbols:
+            if abs(c / v - 1) < 1e-6:
+                return f"{text} "
+        return f"{c:.4g} "
 
     @property
     def description(self) -> str:
-        terms = [short(n) if abs(c - 1) < 1e-6 else f"{c:.4g}*{short(n)}" for n, c in zip(self.names, self.coefficients)]
+        terms = [f"{self._coefficient(c)}{short(n)}" for n, c in zip(self.names, self.coefficients)]
         return " + ".join(terms).replace("+ -", "- ")
 
 
@@ -97,6 +107,7 @@ def tied_groups(f: Fit) -> list[TiedGroup]:
     A = f.scaled_jacobian / f.prior.sd / f.values  # d((h - y)/sigma)/dp: theta = ln|p| gives dp = p dtheta
     norms = np.linalg.norm(A, axis=0)
     left = [k for k in range(f.prior.size) if norms[k] > 0]
+    symbols = (("(lead/2π)²", (f.params.compliance.lead / (2 * np.pi)) ** 2),)  # c_motor's weight in Eq. (32)
     groups = []
     while left:
         k = left.pop(0)
@@ -108,7 +119,7 @@ def tied_groups(f: Fit) -> list[TiedGroup]:
                 coefs.append(float(A[:, k] @ A[:, j]) / norms[k] ** 2)
                 left.remove(j)
         if len(members) > 1:
-            groups.append(TiedGroup(tuple(f.prior.names[m] for m in members), tuple(coefs)))
+            groups.append(TiedGroup(tuple(f.prior.names[m] for m in members), tuple(coefs), symbols))
     return groups
 
 
