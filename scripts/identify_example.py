@@ -35,7 +35,7 @@ from spr3pin.cli import main
 from spr3pin.errors import InputError
 from spr3pin.fe import opensees as fe
 from spr3pin.io import write_text_atomic
-from spr3pin.registry import get_model
+from spr3pin.registry import get_model, model_names
 from spr3pin.spr3.kinematics import cylinder_points, random_workspace_poses
 from spr3pin.spr3.params import Params, paper_params
 from spr3pin.spr3.paramspace import get_value
@@ -57,7 +57,10 @@ from spr3pin.studies.measurements import (
 from spr3pin.studies.quadrature import cylinder_rule
 
 BEGIN, END = "<!-- identify:begin -->", "<!-- identify:end -->"
-MODEL = "paper"
+#: The model fitted (the command's default): the completed closed form when it is registered, else the paper's.
+MODEL = "completed" if "completed" in model_names() else "paper"
+#: Every closed form of the registry, for the comparison of the predictions with the FE truth.
+CLOSED_FORMS = tuple(m for m in ("completed", "paper") if m in model_names())
 OUT = Path("docs/identify_example")
 FIG = Path("docs/img/identify_bands.png")
 SIGMA = (1e-6, 2e-6)
@@ -195,16 +198,18 @@ def compute(draws: int) -> str:
     for tag, path in (("loads at P", plan_p), ("with added limb mass", plan_m)):
         plan = read_measurements(path, SIGMA, require_values=False)
         clean = fe_measure(truth, plan)
-        model_clean = predict_measurements(model, truth, plan)
         noisy = clean + plan.sd * rng.standard_normal(clean.shape)
         meas = Measurements(plan.poses, plan.wrenches, plan.added_mass, noisy, plan.sd, plan.lines)
         data = OUT / ("measurements.csv" if tag == "loads at P" else "measurements_mass.csv")
         write_text_atomic(data, measurements_csv(meas, with_sd=False))
         dm = plan.added_mass > 0
-        gap = {"P": float(np.abs(clean[~dm] - model_clean[~dm]).max() / np.abs(clean[~dm]).max())}
-        if dm.any():
-            gap["dm"] = float(np.abs(clean[dm] - model_clean[dm]).max() / plan.sd[0, 0])
-            gap["dm_rel"] = float(np.abs(clean[dm] - model_clean[dm]).max() / np.abs(clean[dm]).max())
+        gap = {}
+        for name in CLOSED_FORMS:  # the FE against each closed form at the true compliances, noise-free
+            mc = predict_measurements(get_model(name), truth, plan)
+            gap[name, "P"] = float(np.abs(clean[~dm] - mc[~dm]).max() / np.abs(clean[~dm]).max())
+            if dm.any():
+                gap[name, "dm"] = float(np.abs(clean[dm] - mc[dm]).max() / plan.sd[0, 0])
+                gap[name, "dm_rel"] = float(np.abs(clean[dm] - mc[dm]).max() / np.abs(clean[dm]).max())
         results[tag] = (plan, meas, data, gap)
     poses = OUT / "poses.csv"
     write_text_atomic(poses, "x,y,z\n0,-0.2,1.42\n0.75,-0.2,1.42\n")
@@ -213,27 +218,31 @@ def compute(draws: int) -> str:
     report_m = run_cli(["identify", "--data", str(results["with added limb mass"][2]), "--out", str(OUT / "fitted_mass.toml"),
                         "--model", MODEL])
     # 3. predictions against the FE truth
-    prior = make_prior(p0, default_fit_names(p0, model))
+    prior = make_prior(p0, default_fit_names(p0, model))  # the fitted model's
     line_x = np.linspace(-p0.workspace.R, p0.workspace.R, 25)
     line = cylinder_points(p0.workspace, np.abs(line_x), np.where(line_x < 0, np.pi, 0.0), np.full_like(line_x, p0.workspace.H + p0.workspace.h / 2))
     rule = cylinder_rule(p0.workspace, 4, 8, 2)
     fe_line, fe_rule = fe_gravity(truth, line), fe_gravity(truth, rule.points)
     rows = []
     fits = {}
-    for tag, (plan, meas, data, gap) in results.items():
-        f = fit(model, p0, prior, meas)
-        fits[tag] = f
-        pr = predict_gravity(model, f, rule.points)
-        mean, G = rule.mean(pr.gravity), rule.mean(pr.jacobian)
-        for j, c in ((1, "dy (mm)"), (3, "dthx (1e-4 rad)")):
-            sd = float(np.sqrt(G[j] @ f.covariance @ G[j]))
-            sd0 = float(np.sqrt(G[j] @ np.diag(prior.sd**2) @ G[j]))
-            t_fe = float(rule.mean(fe_rule)[j])
-            t_model = float(rule.mean(model(truth, rule.points, None))[j])
-            nominal = float(rule.mean(model(p0, rule.points, None))[j])
-            s = SCALE[j]
-            rows.append([tag, f"mean gravity {c}", f"{nominal * s:.5g} ± {sd0 * s:.2g}", f"{mean[j] * s:.5g} ± {sd * s:.2g}",
-                         f"{t_fe * s:.5g}", f"{(mean[j] - t_fe) / sd:+.1f}", f"{t_model * s:.5g}", f"{(mean[j] - t_model) / sd:+.1f}"])
+    for name in CLOSED_FORMS:
+        mod = get_model(name)
+        pri = make_prior(p0, default_fit_names(p0, mod))
+        for tag, (plan, meas, data, gap) in results.items():
+            f = fit(mod, p0, pri, meas)
+            if name == MODEL:
+                fits[tag] = f
+            pr = predict_gravity(mod, f, rule.points)
+            mean, G = rule.mean(pr.gravity), rule.mean(pr.jacobian)
+            for j, c in ((1, "dy (mm)"), (3, "dthx (1e-4 rad)")):
+                sd = float(np.sqrt(G[j] @ f.covariance @ G[j]))
+                sd0 = float(np.sqrt(G[j] @ np.diag(pri.sd**2) @ G[j]))
+                t_fe = float(rule.mean(fe_rule)[j])
+                t_model = float(rule.mean(mod(truth, rule.points, None))[j])
+                nominal = float(rule.mean(mod(p0, rule.points, None))[j])
+                sc = SCALE[j]
+                rows.append([name, tag, f"mean gravity {c}", f"{nominal * sc:.5g} ± {sd0 * sc:.2g}", f"{mean[j] * sc:.5g} ± {sd * sc:.2g}",
+                             f"{t_fe * sc:.5g}", f"{(mean[j] - t_fe) / sd:+.1f}", f"{t_model * sc:.5g}", f"{(mean[j] - t_model) / sd:+.1f}"])
     rec = []
     truth_theta = {n: np.log(abs(float(get_value(truth, n)))) for n in prior.names}
     for tag, f in fits.items():
@@ -273,10 +282,11 @@ def compute(draws: int) -> str:
     md.append("")
     md.append("```\n" + design_p.strip() + "\n```\n\n```\n" + design_m.strip() + "\n```")
     md.append("")
-    md.append(f"**The FE measurements against the model at the true compliances**, noise-free: under the loads at P the FE's "
-              f"loaded-minus-unloaded twist equals the closed form's C w to {gp['P']:.1e} (relative; round-off), so the weight of the "
-              f"limbs, where the two models differ, cancels. The added-mass rows go through that load path: there the FE and the "
-              f"closed form differ by up to {gm['dm']:.2f} noise sigmas ({gm['dm_rel']:.1%} of the largest component).")
+    md.append("**The FE measurements against the closed forms at the true compliances**, noise-free (largest difference, "
+              "relative to the largest value; for the added-mass rows also in noise sigmas):")
+    md.append("")
+    md.append(fmt_table([[name, f"{gp[name, 'P']:.1e}", f"{gm[name, 'P']:.1e}", f"{gm[name, 'dm_rel']:.1e} ({gm[name, 'dm']:.2g} σ)"]
+                         for name in CLOSED_FORMS], ["model", "loads at P (plan 1)", "loads at P (plan 2)", "added-mass rows"], "lrrr"))
     md.append("")
     md.append("**The fit** (`spr3pin identify --data measurements.csv --out fitted.toml --predict poses.csv`):")
     md.append("")
@@ -293,10 +303,10 @@ def compute(draws: int) -> str:
     md.append(fmt_table(rec, ["data", "quantity", "prior", "true", "fitted ± posterior sigma", "z"], "llrrrr"))
     md.append("")
     md.append("**Workspace-mean gravity sag** (second Eq. 33, a 4 x 8 x 2 rule) before and after, against the FE truth and "
-              f"against the {MODEL} model at the true compliances; z = (posterior − truth) / posterior sigma:")
+              "against the fitted model at the true compliances, for each closed form; z = (posterior − truth) / posterior sigma:")
     md.append("")
-    md.append(fmt_table(rows, ["data", "quantity", "prior", "posterior", "FE truth", "z vs FE", "model at truth", "z vs model"],
-                        "llrrrrrr"))
+    md.append(fmt_table(rows, ["model", "data", "quantity", "prior", "posterior", "FE truth", "z vs FE", "model at truth", "z vs model"],
+                        "lllrrrrrr"))
     md.append("")
     md.append(f"![prior vs posterior bands of the gravity dy and dthx]({Path('img') / FIG.name})")
     md.append("")
