@@ -14,7 +14,7 @@ from hypothesis import given
 from spr3pin.cli import main
 from spr3pin.errors import InputError
 from spr3pin.fe import opensees as fe
-from spr3pin.registry import closed_form
+from spr3pin.registry import closed_form, get_model, model_names
 from spr3pin.spr3.kinematics import random_workspace_poses
 from spr3pin.spr3.params import load, paper_params
 from spr3pin.studies.experiment import DEFAULT_LOADS, candidates, design, parse_load
@@ -319,6 +319,41 @@ def test_fe_measurements_recovered_within_two_sigma():
     assert 0.8 < f.chi2 / f.dof < 1.2
 
 
+needs_completed = pytest.mark.skipif("completed" not in model_names(), reason="the completed model is not registered")
+
+
+@needs_completed
+def test_completed_model_exact_jacobian_against_finite_differences():
+    """The completed closed form's exact derivatives (its three extra terms under the limbs' weight) in the
+    added-mass rows and the gravity predictions, against batched central differences."""
+    comp = get_model("completed")
+    m = plan(3, 8, DEFAULT_LOADS[:2] + (parse_load("dm_L=20"),))
+    prior = make_prior(P0, default_fit_names(P0, comp) + ["compliance.c_y4z4_lbody_max"])
+    Ha = measurement_jacobian(comp, P0, prior, prior.theta0, m, method="analytic")
+    Hf = measurement_jacobian(comp, P0, prior, prior.theta0, m, method="fd")
+    scale = np.abs(Ha).max(axis=(0, 1))
+    assert np.all(np.abs(Ha - Hf).max(axis=(0, 1)) <= 1e-6 * scale + 1e-10 * scale.max())
+    Ga = twist_jacobian(comp, P0, prior, prior.theta0, m.poses, None, method="analytic")
+    Gf = twist_jacobian(comp, P0, prior, prior.theta0, m.poses, None, method="fd")
+    assert np.abs(Ga - Gf).max() < 1e-6 * np.abs(Ga).max()
+
+
+@needs_fe
+@needs_completed
+def test_fe_added_mass_rows_are_the_completed_model():
+    """The limbs' load path: the FE's added-mass response equals the completed model's to round-off and
+    differs from the paper's form (by the named terms of docs/fe.md)."""
+    from spr3pin.spr3.paramspace import with_values
+
+    m = plan(3, 9, (parse_load("dm_L=20"),))
+    heavy = with_values(P0, ["mass.m_L"], [P0.mass.m_L + 20.0])
+    h_fe = np.array([fe.fe_deflect(heavy, r).gravity - fe.fe_deflect(P0, r).gravity for r in m.poses])
+    h_c = predict_measurements(get_model("completed"), P0, m)
+    h_p = predict_measurements(closed_form, P0, m)
+    assert np.abs(h_fe - h_c).max() < 1e-8 * np.abs(h_fe).max()
+    assert np.abs(h_fe - h_p).max() > 1e-3 * np.abs(h_fe).max()
+
+
 # ------------------------------------------------------------------------------------ design, command
 
 
@@ -368,9 +403,10 @@ def test_command_fit_predict_and_design(tmp_path, capsys):
     assert rep["identifiability"]["tied"] and "unseen" in rep["identifiability"]
     p = load(fitted, partial=False)  # complete
     assert p.compliance.c_motor == pytest.approx(rep["parameters"][0]["fitted"])
-    assert main(["deflect", "--pose", "0", "-0.2", "1.42", "--params", str(fitted), "--json"]) == 0
-    dj = json.loads(capsys.readouterr().out)
-    assert dj["twist"]["gravity"] == pytest.approx(rep["predictions"][0]["gravity"], rel=1e-9)
+    g = get_model(rep["model"])(p, np.array([[0, -0.2, 1.42], [0.75, -0.2, 1.42]]), None)
+    assert np.allclose(g, [q["gravity"] for q in rep["predictions"]], rtol=1e-9, atol=0)
+    assert main(["deflect", "--pose", "0", "-0.2", "1.42", "--params", str(fitted), "--json"]) == 0  # other commands take it
+    capsys.readouterr()
     assert main(["identify", "--data", str(data), "--out", str(fitted), "--fit", *TEN]) == 0
     text = capsys.readouterr().out
     assert "chi2/dof" in text and "only the sum is seen" in text and "wrote" in text
