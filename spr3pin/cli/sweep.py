@@ -15,6 +15,7 @@ from ._common import (
     add_model_arg,
     add_params_arg,
     add_wrench_arg,
+    model_from,
     params_from,
     print_json,
 )
@@ -45,7 +46,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     params = params_from(args)
-    model = get_model(args.model)
+    model = get_model(model_from(args))
     axes = tuple(parse_axis(t, params) for t in args.param)
     res = run_sweep(params, axes, args.wrench, model=model, workers=args.workers, scheduler=args.scheduler, progress=True)
     names = [a.name for a in axes]
@@ -56,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
     series = {lab: res.table[:, SUMMARY_KEYS.index(k)] * s for k, (lab, s) in PLOTTED.items()}
     png = plot_sweep(prefix.with_name(prefix.name + ".png"), names, ax_vals, series, "spr3pin sweep (gravity" + (" + wrench)" if args.wrench else ")"))
     if args.json:
-        print_json({"parameters": names, "columns": [*names, *SUMMARY_KEYS], "rows": rows, "csv": str(csv), "png": str(png)})
+        print_json({"model": args.model, "parameters": names, "columns": [*names, *SUMMARY_KEYS], "rows": rows, "csv": str(csv), "png": str(png)})
         return 0
     wn = [max(12, len(n) + 2) for n in names]
     wl = [len(lab) + 2 for lab, _ in PLOTTED.values()]

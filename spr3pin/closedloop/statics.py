@@ -61,14 +61,18 @@ class SpringBlock:
 
     ``kind = "compliance"``: matrix = C (m/N, rad/(N m), PSD); its zero-eigenvalue directions are rigid.
     ``kind = "stiffness"``: matrix = K (PSD); its zero-eigenvalue directions are free.
-    The spring force is f = K dq_idx (the generalised force the spring carries; it acts on the joints
-    as -f); for a compliance block with rigid directions, f includes their reaction, and dq_idx = C f.
+    The spring force is f = K (dq_idx - s r) (the generalised force the spring carries; it acts on the
+    joints as -f); for a compliance block with rigid directions, f includes their reaction, and
+    dq_idx = C f + s r. ``gravity_rest`` r (k,) (default 0): a rest deflection of the spring that gravity
+    causes and that scales with it (s = the gravity factor of the load case, e.g. the self-weight sag of a
+    body that the model keeps rigid); it must lie in the block's compliant directions.
     """
 
     idx: tuple[int, ...]
     matrix: np.ndarray
     kind: Literal["compliance", "stiffness"] = "compliance"
     name: str = ""
+    gravity_rest: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         m = np.atleast_2d(np.asarray(self.matrix, dtype=float))
@@ -86,6 +90,14 @@ class SpringBlock:
             raise InputError(f"spring {self.name!r}: kind is 'compliance' or 'stiffness', not {self.kind!r}")
         object.__setattr__(self, "matrix", 0.5 * (m + m.T))
         object.__setattr__(self, "idx", tuple(int(i) for i in self.idx))
+        if self.gravity_rest is not None:
+            r = np.asarray(self.gravity_rest, dtype=float).reshape(-1)
+            if r.shape != (k,) or not np.all(np.isfinite(r)):
+                raise InputError(f"spring {self.name!r}: gravity_rest must be {k} finite numbers")
+            _, Rb = self.split()
+            if Rb.shape[0] and np.abs(Rb @ r).max() > 1e-12 * max(np.abs(r).max(), np.finfo(float).tiny):
+                raise InputError(f"spring {self.name!r}: gravity_rest moves a rigid direction of the block")
+            object.__setattr__(self, "gravity_rest", r)
 
     def split(self, rtol: float = 1e-12) -> tuple[np.ndarray, np.ndarray]:
         """(K_b, R_b): the block stiffness (k, k) and its rigid rows (r, k) (R_b dq_idx = 0).
@@ -113,6 +125,14 @@ class Springs:
             if seen & set(b.idx) or len(set(b.idx)) != len(b.idx):
                 raise InputError(f"spring {b.name!r}: velocity indices {b.idx} overlap another block")
             seen |= set(b.idx)
+
+    def gravity_rest(self, nv: int) -> np.ndarray:
+        """(nv,) the blocks' gravity rest deflections (:class:`SpringBlock`) as one joint-space vector."""
+        r = np.zeros(nv)
+        for b in self.blocks:
+            if b.gravity_rest is not None:
+                r[list(b.idx)] += b.gravity_rest
+        return r
 
     def check(self, nv: int) -> None:
         for b in self.blocks:
@@ -159,7 +179,8 @@ class StaticsSolution:
     dq: np.ndarray  # (nv,) joint deflections (tangent space at q0)
     lam: np.ndarray  # (nc,) closure-row multipliers (Jc^T lam = tau - K dq), closures first, rigid rows last
     twist: np.ndarray  # (6,) [dp; dtheta] of the frame, LOCAL_WORLD_ALIGNED
-    spring_forces: dict[str, np.ndarray]  # block name -> (k,) f = K dq_idx (+ rigid reactions)
+    spring_forces: dict[str, np.ndarray]  # block name -> (k,) f = K (dq_idx - s r) (+ rigid reactions)
+    rest_scale: float = 0.0  # s: the factor of the springs' gravity rest deflections r in this solution
 
     def strain_energy(self, springs: Springs) -> float:
         """1/2 sum_b f_b^T C_b f_b (compliance blocks) + 1/2 sum_b dq_b^T K_b dq_b (stiffness blocks)."""
@@ -170,7 +191,7 @@ class StaticsSolution:
                 f = self.spring_forces[name]
                 e += 0.5 * f @ b.matrix @ f
             else:
-                d = self.dq[list(b.idx)]
+                d = self.dq[list(b.idx)] - (0.0 if b.gravity_rest is None else self.rest_scale * b.gravity_rest)
                 e += 0.5 * d @ b.matrix @ d
         return float(e)
 
@@ -192,15 +213,21 @@ class LinearStatics:
     _splits: tuple = field(default=(), repr=False)  # SpringBlock.split() of each block
     data: Any = field(default=None, repr=False)  # the pin.Data it was prepared with (reused for the loads)
 
-    def solve(self, tau: np.ndarray) -> StaticsSolution:
-        """The deflection under the generalised load tau (nv,)."""
+    def solve(self, tau: np.ndarray, rest_scale: float = 0.0) -> StaticsSolution:
+        """The deflection under the generalised load tau (nv,) with the springs' gravity rest deflections r
+        scaled by ``rest_scale`` s: K (dq - s r) = tau on ker Jc (the rest acts as the load s K r)."""
         tau = np.asarray(tau, dtype=float)
-        y = cho_solve(self._chol, self.Z.T @ tau)
+        s = float(rest_scale)
+        r = self.springs.gravity_rest(self.model.nv) if s else np.zeros(self.model.nv)
+        t = tau + s * (self.K @ r)
+        y = cho_solve(self._chol, self.Z.T @ t)
         dq = self.Z @ y
-        lam = np.linalg.lstsq(self.Jc.T, tau - self.K @ dq, rcond=None)[0] if self.Jc.shape[0] else np.zeros(0)
-        return StaticsSolution(dq=dq, lam=lam, twist=self.Jf @ dq, spring_forces=self._spring_forces(dq, lam))
+        lam = np.linalg.lstsq(self.Jc.T, t - self.K @ dq, rcond=None)[0] if self.Jc.shape[0] else np.zeros(0)
+        return StaticsSolution(dq=dq, lam=lam, twist=self.Jf @ dq, spring_forces=self._spring_forces(dq - s * r, lam),
+                               rest_scale=s)
 
     def _spring_forces(self, dq: np.ndarray, lam: np.ndarray) -> dict[str, np.ndarray]:
+        """f = K_b dq_b of each block (dq: the elastic part, rest removed) plus the rigid rows' reactions."""
         out = {}
         row = self.n_closure_rows
         splits = self._splits or tuple(b.split() for b in self.springs.blocks)
@@ -238,8 +265,9 @@ class LinearStatics:
     def contributions(self, sol: StaticsSolution, units: list[StaticsSolution] | None = None) -> dict[str, np.ndarray]:
         """block name -> (6,) its share of the twist, by the unit-load method (virtual work).
 
-        twist_i = e_i^T J_f dq = dq_i^T K dq = sum_b f_i,b^T C_b f_b (compliance blocks; dq_i,b^T K_b dq_b for
-        stiffness blocks), dq_i the response to the unit wrench e_i; the shares sum to the twist exactly.
+        twist_i = e_i^T J_f dq = dq_i^T K dq = sum_b f_i,b^T (C_b f_b + s r_b) (compliance blocks;
+        dq_i,b^T K_b dq_b for stiffness blocks), dq_i the response to the unit wrench e_i, s r_b the block's
+        scaled gravity rest deflection; the shares sum to the twist exactly.
         """
         units = self.unit_solutions() if units is None else units
         out = {}
@@ -247,7 +275,11 @@ class LinearStatics:
             name = b.name or f"block{i}"
             if b.kind == "compliance":
                 f = sol.spring_forces[name]
-                out[name] = np.array([u.spring_forces[name] @ b.matrix @ f for u in units])
+                if sol.rest_scale and b.gravity_rest is not None:
+                    f = b.matrix @ f + sol.rest_scale * b.gravity_rest  # the block's deflection C f + s r
+                    out[name] = np.array([u.spring_forces[name] @ f for u in units])
+                else:
+                    out[name] = np.array([u.spring_forces[name] @ b.matrix @ f for u in units])
             else:
                 ix = list(b.idx)
                 out[name] = np.array([u.dq[ix] @ b.matrix @ sol.dq[ix] for u in units])
@@ -260,7 +292,7 @@ class LinearStatics:
             tau += self.gravity_load(float(gravity))
         if wrench is not None:
             tau += self.wrench_load(wrench)
-        return self.solve(tau)
+        return self.solve(tau, float(gravity))
 
 
 def prepare(model: pin.Model, q0: np.ndarray, constraints: Sequence[Any], springs: Springs, frame: int | str,
@@ -331,7 +363,7 @@ class CoordinateStatics:
 
     def forces(self, tau: np.ndarray) -> np.ndarray:
         """(N, k) spring forces f = G^T tau under the generalised loads tau (N, nv)."""
-        return np.einsum("nvk,nv->nk", self.G, tau)
+        return np.matmul(np.asarray(tau)[:, None, :], self.G)[:, 0]
 
     def wrench_forces(self, wrench: np.ndarray) -> np.ndarray:
         """(N, k) spring forces under a wrench (N, 6) at the frame: f = J_p^T w."""
@@ -356,21 +388,49 @@ class CoordinateStatics:
         return np.linalg.solve(np.swapaxes(self.Jp, 1, 2), self.forces(tau)[..., None])[..., 0]
 
 
-def coordinate_statics(Jc: np.ndarray, Jf: np.ndarray, idx: Sequence[int], C: np.ndarray,
-                       rtol: float = 1e-10) -> CoordinateStatics:
-    """:class:`CoordinateStatics` from the closure Jacobians Jc (N, nc, nv), the frame Jacobians Jf (N, 6, nv)
-    (LOCAL_WORLD_ALIGNED), the spring joints ``idx`` and their compliance C (N, k, k); MechanismError if
-    the passive joints are not fixed by the closures (rank of Jc[:, other] below nv - k, relative ``rtol``)."""
-    Jc, Jf, C = (np.asarray(a, dtype=float) for a in (Jc, Jf, C))
+@dataclass(frozen=True)
+class CoordinateMap:
+    """The closed-loop velocity map of N configurations from their spring coordinates (see
+    :class:`CoordinateStatics`) without the (N, nv, k) G: G[idx] = I, G[other] = Go."""
+
+    idx: tuple[int, ...]
+    other: tuple[int, ...]  # the passive joints' velocity indices
+    Go: np.ndarray  # (N, nv - k, k)
+    Jp: np.ndarray  # (N, 6, k) frame Jacobian per spring-coordinate rate, J_f G
+
+    def forces(self, tau: np.ndarray) -> np.ndarray:
+        """(N, k) spring forces f = G^T tau = tau[idx] + Go^T tau[other] under generalised loads tau (N, nv)."""
+        tau = np.asarray(tau, dtype=float)
+        return tau[:, list(self.idx)] + np.matmul(tau[:, list(self.other)][:, None, :], self.Go)[:, 0]
+
+    @property
+    def G(self) -> np.ndarray:
+        """(N, nv, k) the full velocity map."""
+        n, k = self.Jp.shape[0], self.Jp.shape[2]
+        G = np.zeros((n, len(self.idx) + len(self.other), k))
+        G[:, list(self.idx), np.arange(k)] = 1.0
+        G[:, list(self.other)] = self.Go
+        return G
+
+
+def coordinate_map(Jc: np.ndarray, Jf: np.ndarray, idx: Sequence[int], rtol: float = 1e-10) -> CoordinateMap:
+    """The velocity map of :class:`CoordinateStatics` from the closure Jacobians Jc (N, nc, nv), the frame
+    Jacobians Jf (N, 6, nv) (LOCAL_WORLD_ALIGNED) and the spring joints ``idx``: Go = -Jc[:, other]^+ Jc[:, idx]
+    (the inverse when square); MechanismError if the passive joints are not fixed by the closures (rank of
+    Jc[:, other] below nv - k, relative ``rtol``) or the closures restrict the spring joints."""
+    Jc, Jf = (np.asarray(a, dtype=float) for a in (Jc, Jf))
     n, nc, nv = Jc.shape
     idx = tuple(int(i) for i in idx)
     k = len(idx)
     other = [j for j in range(nv) if j not in set(idx)]
     if len(set(idx)) != k or (idx and (min(idx) < 0 or max(idx) >= nv)):
         raise InputError(f"spring coordinates {idx} must be distinct velocity indices in 0..{nv - 1}")
-    if C.shape != (n, k, k) or Jf.shape != (n, 6, nv):
-        raise InputError(f"C is {C.shape} and Jf {Jf.shape}; expected {(n, k, k)} and {(n, 6, nv)}")
-    Jo, Js = Jc[:, :, other], Jc[:, :, list(idx)]
+    if Jf.shape != (n, 6, nv):
+        raise InputError(f"Jf is {Jf.shape}; expected {(n, 6, nv)}")
+    perm = list(idx) + other  # one gather of the columns, then views
+    Jcp = Jc[:, :, perm]
+    Js, Jo = Jcp[:, :, :k], Jcp[:, :, k:]
+    square = nc == len(other)
     if other:
         s = np.linalg.svd(Jo, compute_uv=False)
         bad = s[:, -1] <= rtol * s[:, 0] if nc >= len(other) else np.ones(n, bool)
@@ -379,22 +439,34 @@ def coordinate_statics(Jc: np.ndarray, Jf: np.ndarray, idx: Sequence[int], C: np
                 f"the closures leave the passive joints free at {int(bad.sum())} of {n} configuration(s) "
                 "(a singular pose, or springs that are not independent coordinates of the mobility)"
             )
-        Go = -(np.linalg.solve(Jo, Js) if nc == len(other) else np.linalg.pinv(Jo) @ Js)
+        Go = -(np.linalg.inv(Jo) @ Js if square else np.linalg.pinv(Jo) @ Js)
     else:
         Go = np.zeros((n, 0, k))
-    G = np.zeros((n, nv, k))
-    G[:, list(idx)] = np.eye(k)
-    G[:, other] = Go
-    if nc:
-        res = np.abs(Jc @ G).max(axis=(1, 2))
-        scale = np.abs(Jc).max(axis=(1, 2)) * np.abs(G).max(axis=(1, 2))
+    if nc and not square:  # a square regular Jo satisfies Jc G = Js + Jo Go = 0 by construction
+        res = np.abs(Js + Jo @ Go).max(axis=(1, 2))
+        scale = np.abs(Jc).max(axis=(1, 2)) * np.maximum(np.abs(Go).max(axis=(1, 2), initial=0.0), 1.0)
         bad = ~(res <= 1e-9 * scale)
         if np.any(bad):
             raise MechanismError(
                 f"the spring joints {idx} are not independent coordinates of the mobility at {int(bad.sum())} of {n} "
                 "configuration(s): the closures restrict them (use compliance.prepare)"
             )
-    return CoordinateStatics(idx=idx, G=G, Jp=Jf @ G, C=C)
+    Jfp = Jf[:, :, perm]
+    Jp = Jfp[:, :, :k] + Jfp[:, :, k:] @ Go
+    return CoordinateMap(idx=idx, other=tuple(other), Go=Go, Jp=Jp)
+
+
+def coordinate_statics(Jc: np.ndarray, Jf: np.ndarray, idx: Sequence[int], C: np.ndarray,
+                       rtol: float = 1e-10) -> CoordinateStatics:
+    """:class:`CoordinateStatics` from the closure Jacobians Jc (N, nc, nv), the frame Jacobians Jf (N, 6, nv)
+    (LOCAL_WORLD_ALIGNED), the spring joints ``idx`` and their compliance C (N, k, k) (:func:`coordinate_map`;
+    MechanismError as there)."""
+    C = np.asarray(C, dtype=float)
+    n, k = np.shape(Jc)[0], len(tuple(idx))
+    if C.shape != (n, k, k):
+        raise InputError(f"C is {C.shape}; expected {(n, k, k)}")
+    cm = coordinate_map(Jc, Jf, idx, rtol)
+    return CoordinateStatics(idx=cm.idx, G=cm.G, Jp=cm.Jp, C=C)
 
 
 @dataclass(frozen=True)
@@ -415,8 +487,9 @@ def nonlinear_statics(model: pin.Model, q0: np.ndarray, constraints: Sequence[An
                       tol: float = 1e-10, max_iter: int = 30, fd_step: float = 1e-7) -> NonlinearSolution:
     """Equilibrium on the full geometry by load stepping with Newton.
 
-    Unknowns q, lam. Residuals: F = K (q ⊖ q0) + s g(q) - s J_f(q)^T w + Jc(q)^T lam = 0 (springs at rest
-    at q0, dead loads: gravity and a world-fixed wrench at the moving frame origin), r(q) = 0 (closures)
+    Unknowns q, lam. Residuals: F = K (q ⊖ q0 - s_g r) + s_g g(q) - s J_f(q)^T w + Jc(q)^T lam = 0 (springs at
+    rest at q0 plus their gravity rest deflections r scaled like gravity, s_g = gravity s; dead loads: gravity
+    and a world-fixed wrench at the moving frame origin), r(q) = 0 (closures)
     and R (q ⊖ q0) = 0 (rigid spring directions), for s = 1/steps, ..., 1. The tangent dF/dq is K plus
     a central finite difference of the load and constraint-force terms (the geometric stiffness).
     Converged when the Newton step is below ``tol`` times the load step's first; a load step that does not
@@ -429,6 +502,7 @@ def nonlinear_statics(model: pin.Model, q0: np.ndarray, constraints: Sequence[An
     fid = frame_id(model, frame)
     data = model.createData()
     K, R = springs.assemble(model.nv)
+    rest = springs.gravity_rest(model.nv)
     w = np.zeros(6) if wrench is None else np.asarray(wrench, dtype=float)
     nv = model.nv
 
@@ -443,7 +517,7 @@ def nonlinear_statics(model: pin.Model, q0: np.ndarray, constraints: Sequence[An
         for it in range(max_iter):
             dqv = np.array(pin.difference(model, q0, q))
             G, Jc, _ = _nl_terms(model, data, q, lam, sg, sw, w, R, constraints, fid)
-            F = K @ dqv + G
+            F = K @ (dqv - sg * rest) + G
             r = np.concatenate([closure_residual(model, data, q, constraints), R @ dqv])
             res = max(np.abs(F).max(initial=0.0), np.abs(r).max(initial=0.0))
             H = K.copy()
@@ -471,7 +545,7 @@ def nonlinear_statics(model: pin.Model, q0: np.ndarray, constraints: Sequence[An
     dqv = np.array(pin.difference(model, q0, q))
     G = _nl_terms(model, data, q, lam, gravity, 1.0, w, R, constraints, fid)[0]
     r = np.concatenate([closure_residual(model, data, q, constraints), R @ dqv])
-    res = max(np.abs(K @ dqv + G).max(initial=0.0), np.abs(r).max(initial=0.0))
+    res = max(np.abs(K @ (dqv - gravity * rest) + G).max(initial=0.0), np.abs(r).max(initial=0.0))
     return NonlinearSolution(q=q, dq=dqv, lam=lam, twist=frame_displacement(model, q0, q, fid), iterations=total,
                              residual=float(res), step_iterations=tuple(per_step))
 

@@ -10,9 +10,17 @@ from ..errors import InputError
 PARTS: tuple[str, ...] = ("external", "gravity_platform", "gravity_limbs_lumped", "gravity_limbs_distributed")
 
 
+def gravity_limbs_of(parts: dict[str, np.ndarray]) -> np.ndarray:
+    """$t,GL = $t,GL' + $t,GL'' (Eq. 22) of a ``parts`` dict (PARTS -> twists). A key beyond PARTS is a
+    further term of the limbs' weight that an extended model adds (the completed model's named terms,
+    ``spr3pin.paper.completed.TERMS``), and is summed in too."""
+    extra = [v for k, v in parts.items() if k not in PARTS]
+    return parts["gravity_limbs_lumped"] + parts["gravity_limbs_distributed"] + sum(extra)
+
+
 def gravity_of(parts: dict[str, np.ndarray]) -> np.ndarray:
-    """$t,G = $t,GP + $t,GL' + $t,GL'' (Eq. 22) of a ``parts`` dict (PARTS -> twists)."""
-    return parts["gravity_platform"] + parts["gravity_limbs_lumped"] + parts["gravity_limbs_distributed"]
+    """$t,G = $t,GP + $t,GL (Eq. 22) of a ``parts`` dict (see :func:`gravity_limbs_of`)."""
+    return parts["gravity_platform"] + gravity_limbs_of(parts)
 
 
 class TwistSums:
@@ -22,13 +30,13 @@ class TwistSums:
 
     @property
     def gravity(self) -> np.ndarray:
-        """$t,G = $t,GP + $t,GL' + $t,GL'' (Eq. 22)."""
+        """$t,G = $t,GP + $t,GL (Eq. 22, :func:`gravity_of`)."""
         return gravity_of(self.parts)
 
     @property
     def gravity_limbs(self) -> np.ndarray:
-        """$t,GL = $t,GL' + $t,GL'' (Eq. 22)."""
-        return self.parts["gravity_limbs_lumped"] + self.parts["gravity_limbs_distributed"]
+        """$t,GL = $t,GL' + $t,GL'' (Eq. 22), plus any further limb-weight term (:func:`gravity_limbs_of`)."""
+        return gravity_limbs_of(self.parts)
 
     @property
     def total(self) -> np.ndarray:
