@@ -42,11 +42,14 @@ from ._common import (
     add_json_arg,
     add_model_arg,
     add_params_arg,
+    model_from,
     params_from,
     print_json,
 )
 
 DEFAULT_SET = "compliances"
+#: The model fitted by default: the closed form that matches the FE frame in the limbs' load path too.
+DEFAULT_MODEL = "completed"
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -84,7 +87,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    help="with --design: 'variance' (of the workspace-mean gravity dy and dthx; default) or 'd-optimal'")
     p.add_argument("--jacobian", choices=("auto", "analytic", "fd"), default="auto",
                    help="Jacobian of the fit: exact for the closed form ('analytic'), batched central differences ('fd'); default auto")
-    add_model_arg(p)
+    add_model_arg(p, default=DEFAULT_MODEL, default_text=f"{DEFAULT_MODEL} (the paper's closed form plus the three terms of docs/fe.md)")
     add_params_arg(p)
     add_json_arg(p)
     return p
@@ -101,6 +104,7 @@ def _prior(args: argparse.Namespace, params, model):
 
 def run(args: argparse.Namespace) -> int:
     params = params_from(args)
+    args.model = model_from(args)
     model = get_model(args.model)
     prior = _prior(args, params, model)
     if args.design is not None:

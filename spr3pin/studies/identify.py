@@ -16,8 +16,8 @@ so the weight of the machine cancels unless dm_i != 0. With noise sigma_ij the f
     chi2(theta) + |(theta - theta_0) / s|^2,   chi2 = sum over measured (i, j) of ((y_ij - h_ij) / sigma_ij)^2
 
 (``scipy.optimize.least_squares``, the maximum a posteriori estimate). Jacobian: exact for the closed
-form (``spr3pin.studies.sensitivity.twist_derivatives``, the closed form's linear structure in the compliances and
-masses) and batched central differences for any other model (one batched model call per parameter and
+forms of the registry (``paper``, ``completed``: ``spr3pin.studies.sensitivity.twist_derivatives``, their linear
+structure in the compliances and masses) and batched central differences for any other model (one batched model call per parameter and
 side, all rows at once); both are checked against finite differences in the tests.
 
 Posterior (Gauss-Newton with the prior): with A the weighted data Jacobian d((h - y)/sigma)/d theta,
@@ -39,7 +39,13 @@ import numpy.typing as npt
 from scipy.optimize import least_squares
 
 from ..errors import InputError, Spr3pinError
-from ..registry import DeflectionModel, closed_form
+from ..registry import (
+    DecomposedModel,
+    DeflectionModel,
+    decomposed_names,
+    get_decomposed,
+    get_model,
+)
 from ..spr3.params import Params, dumps
 from ..spr3.paramspace import get_value, scalar_names, with_values
 from .measurements import TWIST_COLUMNS, Measurements
@@ -169,9 +175,19 @@ def predict_measurements(model: DeflectionModel, params: Params, meas: Measureme
     return out
 
 
+def exact_form(model: DeflectionModel) -> DecomposedModel | None:
+    """The registered closed form with the decomposition whose total twist ``model`` is (``paper``,
+    ``completed``), for the exact derivatives; None for any other model."""
+    for name in decomposed_names():
+        if get_model(name) is model:
+            return get_decomposed(name)
+    return None
+
+
 def has_analytic_derivatives(model: DeflectionModel, names: Sequence[str]) -> bool:
-    """True if the exact derivatives of :mod:`spr3pin.studies.sensitivity` apply (closed form, compliances and masses)."""
-    return model is closed_form and all(n in GROUP_OF for n in names)
+    """True if the exact derivatives of :mod:`spr3pin.studies.sensitivity` apply (a closed form of the registry,
+    compliances and masses)."""
+    return exact_form(model) is not None and all(n in GROUP_OF for n in names)
 
 
 def twist_jacobian(model: DeflectionModel, params: Params, prior: Prior, theta: FloatArray, poses: FloatArray,
@@ -183,8 +199,8 @@ def twist_jacobian(model: DeflectionModel, params: Params, prior: Prior, theta: 
     values = prior.values(theta)
     if method == "analytic":
         if not has_analytic_derivatives(model, prior.names):
-            raise InputError("analytic derivatives exist for the closed form's compliances and masses only")
-        der = twist_derivatives(params, poses, wrench)
+            raise InputError("analytic derivatives exist for the closed forms' compliances and masses only")
+        der = twist_derivatives(params, poses, wrench, d=exact_form(model)(params, poses, wrench))
         return np.stack([der[n] * v for n, v in zip(prior.names, values)], axis=-1)
     if method != "fd":
         raise InputError(f"unknown Jacobian method {method!r}")
