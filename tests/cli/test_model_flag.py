@@ -41,6 +41,7 @@ MINIMAL = {
     "sweep": ["sweep", "--param", "mass.m_P=140:150:2", "--workers", "1"],
     "check": ["check", "--poses", "2"],
     "viz": ["viz", "--pose", *CONF1],
+    "identify": ["identify", "--design", "2", "--out", "plan.csv"],
 }
 
 
