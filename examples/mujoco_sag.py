@@ -18,11 +18,11 @@ from spr3pin.spr3.params import paper_params
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("pose", nargs="*", type=float, default=[0.0, -0.2, 1.42], help="P in the base frame (m)")
-    ap.add_argument("--out", default=None, help="also write the four lumped-springs files into DIR")
+    ap.add_argument("--out", default=None, help="also write the MJCF springs twin spr3_lumped.xml into DIR")
     args = ap.parse_args()
     p = paper_params()
     pose = np.array(args.pose)
-    texts = springtwin.files(p, pose)  # the URDF with y4 joints, closures, springs file, MJCF springs twin
+    texts = springtwin.files(p, pose)  # {spr3_lumped.xml: the MJCF springs twin at the pose}
     if args.out:
         for path in springtwin.write(p, args.out, pose).values():
             print("wrote", path)

@@ -35,7 +35,7 @@ ARGS = {
     "load_meshcat": (["--out", "robot.html"], "robot.html"),
     "compliance_at_pose": (["0.75", "-0.2", "1.42"], None),
     "workspace_map": (["--out", "map.png", "--grid", "6"], "map.png"),
-    "mujoco_sag": (["--out", "files"], "files/spr3_lumped.springs.toml"),
+    "mujoco_sag": (["--out", "files"], "files/spr3_lumped.xml"),
     "other_tools": ([], None),
 }
 

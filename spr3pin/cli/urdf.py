@@ -18,16 +18,17 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "frames {R_j,i}, prismatic actuator along s4, limb body, R joint along s5, platform on limb 1), the "
         "loop closures (extended-URDF keys closed_loop, type, name_mot) and an MJCF twin closed by <weld> "
         "equalities with position servos on the actuators. Zero joint values are configuration (1), "
-        "r = (0, -f, H + h/2). --with-springs also writes the lumped-springs files: spr3_lumped.urdf and "
-        ".closures.yaml (with the virtual y4 joints), spr3_lumped.springs.toml (the 2x2 compliance blocks) "
-        "and spr3_lumped.xml (the MJCF springs twin that settles under gravity in MuJoCo).",
+        "r = (0, -f, H + h/2). --with-springs also writes the machine with its lumped springs (spr3_lumped.urdf, "
+        ".closures.yaml, .springs.toml, for --robot) and the MJCF springs twin spr3_lumped.xml.",
     )
     p.add_argument("--out", metavar="DIR", required=True, help="output folder (created if missing)")
     p.add_argument("--with-springs", action="store_true",
-                   help="also write the lumped springs: spr3_lumped.urdf/.closures.yaml/.springs.toml/.xml")
+                   help="also write the machine with its lumped springs for --robot: spr3_lumped.urdf (with the "
+                   "virtual y4 joints), spr3_lumped.closures.yaml and spr3_lumped.springs.toml, and the MJCF springs "
+                   "twin spr3_lumped.xml (settles under gravity in MuJoCo)")
     p.add_argument("--pose", nargs=3, type=float, metavar=("X", "Y", "Z"), default=None,
-                   help="with --with-springs: the pose of P (m) at which the spring blocks are evaluated and the "
-                   "springs twin starts (default: configuration (1))")
+                   help="with --with-springs: the pose of P (m) at which the MJCF springs twin's blocks are evaluated "
+                   "and where it starts (default: configuration (1); the springs file holds every pose)")
     add_params_arg(p)
     return p
 
@@ -38,8 +39,9 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--pose needs --with-springs (the plain files are always written at configuration (1))")
     texts = robot_mod.files(params)
     if args.with_springs:
-        from ..spr3 import springtwin
+        from ..spr3 import machine_files, springtwin
 
+        texts.update(machine_files.files(params))
         texts.update(springtwin.files(params, args.pose))  # all computed (and checked) before anything is written
     out = Path(args.out)
     for name, text in texts.items():

@@ -38,6 +38,7 @@ from typing import Any, Literal, Sequence
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import cho_factor, cho_solve
 
 from ..errors import InputError, Spr3pinError
@@ -558,3 +559,24 @@ def _nl_terms(model: pin.Model, data: pin.Data, q: np.ndarray, lam: np.ndarray, 
     Jf = frame_jacobian(model, data, q, fid)
     Jc = np.vstack([Jcl, R])
     return sg * g - sw * Jf.T @ w + Jc.T @ lam, Jc, Jcl
+
+
+def principal_springs(K: ArrayLike, rtol: float = 1e-12) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Principal axes of a symmetric positive semi-definite (n, n) stiffness: K = V diag(k) V^T.
+
+    Returns (k (n,), V (n, n) orthonormal columns); an eigenvalue below ``rtol * max(k)`` is a free
+    direction and returned as exactly 0. Uncoupled springs k_m along v_m have the stiffness
+    sum_m k_m v_m v_m^T = K exactly (energy 1/2 u^T K u = 1/2 sum_m k_m (v_m . u)^2).
+    """
+    K = np.asarray(K, dtype=float)
+    n = K.shape[0] if K.ndim == 2 else 0
+    if n == 0 or K.shape != (n, n) or not np.allclose(K, K.T, rtol=1e-10, atol=1e-12 * float(np.abs(K).max(initial=0.0))):
+        raise InputError(f"a spring block is a symmetric square matrix, got {K.tolist()}")
+    k, V = np.linalg.eigh(0.5 * (K + K.T))
+    top = max(float(np.abs(k).max()), 0.0)
+    if top == 0.0:
+        return np.zeros(n), V
+    if k.min() < -1e-9 * top:
+        raise InputError(f"a spring block must be positive semi-definite (eigenvalues {k.tolist()})")
+    k = np.where(k <= rtol * top, 0.0, k)
+    return k, V

@@ -63,7 +63,7 @@ from ..spr3.components import (
     s_joint_compliance_r4,
     s_joint_frames,
 )
-from ..closedloop.springsfile import principal_springs
+from ..closedloop.statics import principal_springs
 from ..spr3.kinematics import Kinematics, inverse_kinematics
 from ..spr3.params import Params
 from ..spr3.twists import as_wrench

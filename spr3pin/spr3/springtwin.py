@@ -1,24 +1,17 @@
-"""The 3-SPR with the paper's lumped springs as files: a URDF with the virtual y_4 joints, its springs file,
-and an MJCF springs twin that settles under gravity in MuJoCo (``spr3pin urdf --out DIR --with-springs``).
+"""The MJCF springs twin of the 3-SPR: the mechanism with the paper's lumped springs in MuJoCo, which settles
+under gravity to a static sag (``spr3pin urdf --out DIR --with-springs [--pose X Y Z]`` writes it as
+``spr3_lumped.xml`` beside the machine files of :mod:`spr3pin.spr3.machine_files`).
 
-Files (:func:`files`; stem :data:`STEM`):
-
-* ``spr3_lumped.urdf`` / ``spr3_lumped.closures.yaml``: the tree of :mod:`spr3pin.spr3.robot` with the lumped
-  route's virtual prismatic joint ``limb<i>_y4`` along y_4 at B_i (:func:`spr3pin.spr3.routes.lumped.y4_joints`;
-  ``name_virtual`` in the closure file), zero joint values = configuration (1).
-* ``spr3_lumped.springs.toml`` (:mod:`spr3pin.closedloop.springsfile`): per limb the 2x2 compliance of Eq. (18),
-  [c_aa c_ac; c_ac c_cc] = sum over the groups of ``spr3.components.joint_compliance``, on the joints
-  (``limb<i>_p``, ``limb<i>_y4``), evaluated at ``pose`` (the blocks depend on the pose through the limb
-  length and the S-joint frames).
-* ``spr3_lumped.xml``: the MJCF springs twin at ``pose``. The actuator and the y_4 joint of each limb are
-  two translations in the carriage's (y_4, z_4) plane, so the coupled block K = C^-1 becomes two slide
-  joints ``limb<i>_k1``, ``limb<i>_k2`` along its principal axes (:func:`spr3pin.closedloop.springsfile.principal_springs`,
-  as :mod:`spr3pin.fe` does), each with MuJoCo's joint ``stiffness`` k_m, ``springref`` = the actuator's
-  commanded length at ``pose`` along that axis, and ``damping`` 2 sqrt(k_m (m_L + m_P / 3)) (about
-  critical for the mass a limb carries; the statics does not depend on it). No position servos: the
-  springs are the actuators' stiffness. The keyframe ``pose`` is the assembled mechanism at ``pose``
-  (closed-form joint values). The masses are those of the URDF (solid auxiliary parts whose weight does no
-  work, :func:`spr3pin.spr3.robot.aux_inertials`), plus a point mass ``AUX_MASS`` on each ``limb<i>_k1_link``.
+At ``pose`` (default configuration (1)): the actuator and the virtual y_4 joint of each limb are two
+translations in the carriage's (y_4, z_4) plane, so the coupled 2x2 block K = C^-1 of Eq. (18) (the sum over
+the groups of :func:`spr3pin.spr3.routes.lumped.spring_blocks`, evaluated at the pose) becomes two slide
+joints ``limb<i>_k1``, ``limb<i>_k2`` along its principal axes (:func:`spr3pin.closedloop.statics.principal_springs`,
+as :mod:`spr3pin.fe` does), each with MuJoCo's joint ``stiffness`` k_m, ``springref`` = the actuator's
+commanded length at ``pose`` along that axis, and ``damping`` 2 sqrt(k_m (m_L + m_P / 3)) (about critical
+for the mass a limb carries; the statics does not depend on it). No position servos: the springs are the
+actuators' stiffness. The keyframe ``pose`` is the assembled mechanism at ``pose`` (closed-form joint
+values). The masses are those of the URDF (solid auxiliary parts whose weight does no work,
+:func:`spr3pin.spr3.robot.aux_inertials`), plus a point mass ``AUX_MASS`` on each ``limb<i>_k1_link``.
 
 What settling the twin gives (:func:`settle`): the rigid-limb gravity twist of P,
 $t,GP + $t,GL' of the lumped route (:func:`spr3pin.spr3.routes.dispatch.pinocchio_deflect` with ``springs="lumped"``),
@@ -38,12 +31,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..closedloop import elements
-from ..closedloop.springsfile import SpringSpec, principal_springs, springs_text
-from ..closedloop.writers import closures_text, mjcf_text, urdf_text
+from ..closedloop.statics import principal_springs
+from ..closedloop.writers import mjcf_text
 from ..errors import InputError
 from ..io import write_text_atomic
 from . import robot as urdf
 from .kinematics import Kinematics, inverse_kinematics
+from .machine_files import STEM
 from .params import Params, paper_params
 
 __all__ = [
@@ -52,8 +46,6 @@ __all__ = [
     "Settled",
     "files",
     "gravity_run",
-    "lumped_robot",
-    "lumped_springs",
     "rigid_limb_gravity",
     "rigid_limb_nonlinear",
     "settle",
@@ -62,9 +54,6 @@ __all__ = [
     "with_timestep",
     "write",
 ]
-
-STEM = "spr3_lumped"
-
 
 def _kin(params: Params, pose: ArrayLike | None) -> Kinematics:
     """The kinematics of ``pose``; InputError unless its limb lengths lie in the actuators' joint range of
@@ -80,25 +69,12 @@ def _kin(params: Params, pose: ArrayLike | None) -> Kinematics:
     return kin
 
 
-def lumped_robot(params: Params) -> elements.Description:
-    """The URDF tree with the lumped route's ``limb<i>_y4`` joints (:func:`spr3pin.spr3.routes.lumped.y4_joints`)."""
-    from .routes.lumped import y4_joints
-
-    return urdf.build_robot(params, extra=y4_joints(params))
-
-
 def _blocks(params: Params, kin: Kinematics) -> NDArray[np.float64]:
     """(3, 2, 2) the lumped compliance of each limb on (p, y4) at the pose of ``kin`` (Eq. 18)."""
     from .routes.lumped import spring_blocks
 
     blocks = spring_blocks(params, kin)
     return np.sum([b[0] for b in blocks.values()], axis=0)
-
-
-def lumped_springs(params: Params, pose: ArrayLike | None = None) -> list[SpringSpec]:
-    """Per limb the 2x2 compliance block ``lumped/limb<i>`` on (``limb<i>_p``, ``limb<i>_y4``) at ``pose``."""
-    C = _blocks(params, _kin(params, pose))
-    return [SpringSpec(f"lumped/limb{i}", (urdf.joint_name(i, "p"), f"limb{i}_y4"), "compliance", C[i - 1]) for i in urdf.LIMBS]
 
 
 def twin_robot(params: Params, pose: ArrayLike | None = None) -> tuple[elements.Description, dict[str, float]]:
@@ -130,25 +106,11 @@ def twin_robot(params: Params, pose: ArrayLike | None = None) -> tuple[elements.
     return robot, qpos
 
 
-def _comments(params: Params, kin: Kinematics) -> list[str]:
-    return [f"Springs of {STEM}.urdf (spr3pin.spr3.springtwin; do not edit): per limb the lumped 2x2 compliance of Eq. (18)",
-            "on (limb<i>_p, limb<i>_y4), m/N, in the joint frames (displacements along z_4 and y_4 at B_i),",
-            f"evaluated at the pose P = ({', '.join(f'{v:.6g}' for v in kin.r[0])}) m (the blocks depend on the pose)."]
-
-
 def files(params: Params | None = None, pose: ArrayLike | None = None) -> dict[str, str]:
-    """{file name: text} of the four files of the module docstring at ``pose`` (default configuration (1))."""
+    """{``spr3_lumped.xml``: the MJCF springs twin at ``pose``} (default configuration (1))."""
     params = params or paper_params()
-    kin = _kin(params, pose)
-    tree = lumped_robot(params)
-    twin, qpos = twin_robot(params, kin.r[0])
-    specs = lumped_springs(params, kin.r[0])
-    return {
-        f"{STEM}.urdf": urdf_text(tree),
-        f"{STEM}.closures.yaml": closures_text(tree),
-        f"{STEM}.springs.toml": springs_text(specs, comments=_comments(params, kin), urdf=f"{STEM}.urdf", pose=kin.r[0]),
-        f"{STEM}.xml": mjcf_text(twin, qpos=qpos),
-    }
+    twin, qpos = twin_robot(params, pose)
+    return {f"{STEM}.xml": mjcf_text(twin, qpos=qpos)}
 
 
 def write(params: Params | None, out_dir: str | Path, pose: ArrayLike | None = None) -> dict[str, Path]:

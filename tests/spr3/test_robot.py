@@ -112,10 +112,10 @@ def test_pybullet_loads_without_defaulted_inertials(tmp_path, p, which):
     if which == "plain":
         path = URDF_DIR / robot_mod.URDF_NAME
     else:
-        from spr3pin.spr3 import springtwin
+        from spr3pin.spr3 import machine_files
 
-        path = tmp_path / f"{springtwin.STEM}.urdf"
-        path.write_text(writers.urdf_text(springtwin.lumped_robot(p)), encoding="utf-8")
+        path = tmp_path / f"{machine_files.STEM}.urdf"
+        path.write_text(writers.urdf_text(machine_files.lumped_robot(p)), encoding="utf-8")
     res = subprocess.run([sys.executable, "-c", _PYBULLET, str(path)], capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr
     out = res.stdout + res.stderr

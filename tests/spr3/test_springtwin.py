@@ -1,5 +1,5 @@
-"""The MJCF twin under gravity in MuJoCo (welds, servos), the lumped-springs files (URDF with y4 joints,
-springs file, MJCF springs twin) against the lumped Pinocchio route, and ``spr3pin urdf --with-springs``."""
+"""The MJCF twin under gravity in MuJoCo (welds, servos), the MJCF springs twin against the lumped Pinocchio
+route (rigid limbs), and ``spr3pin urdf --with-springs``."""
 
 from __future__ import annotations
 
@@ -8,17 +8,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from spr3pin.closedloop import statics as cp
-from spr3pin.spr3 import model as pm
 from spr3pin.cli import main
 from spr3pin.closedloop import writers as W
-from spr3pin.closedloop.springsfile import read_springs, to_springs
 from spr3pin.paper.reproduce import configurations
 from spr3pin.spr3 import robot as U
 from spr3pin.spr3 import springtwin as T
 from spr3pin.spr3.kinematics import inverse_kinematics
 from spr3pin.spr3.params import paper_params
-from spr3pin.spr3.routes.dispatch import pinocchio_deflect
+from spr3pin.spr3.routes.lumped import spring_blocks
 
 U_DIR = Path(__file__).resolve().parents[2] / "urdf"
 mujoco = pytest.importorskip("mujoco", reason="MuJoCo is not installed (pip install mujoco, in the test extra)")
@@ -91,8 +88,9 @@ def test_twin_springs_are_the_lumped_blocks(p, confs, conf):
     pose = confs[conf]
     texts = T.files(p, pose)
     mm = mujoco.MjModel.from_xml_string(texts[f"{T.STEM}.xml"])
-    specs = T.lumped_springs(p, pose)
-    for i, spec in zip(U.LIMBS, specs):
+    kin = inverse_kinematics(p, pose)
+    C = sum(spring_blocks(p, kin).values())[0]  # (3, 2, 2) on (p, y4), Eq. (18)
+    for i in U.LIMBS:
         K = np.zeros((2, 2))
         rest = np.zeros(2)
         for n in (1, 2):
@@ -102,7 +100,7 @@ def test_twin_springs_are_the_lumped_blocks(p, confs, conf):
             assert ax[0] == 0.0
             K += mm.jnt_stiffness[j.id] * np.outer(v, v)
             rest += mm.qpos_spring[mm.jnt_qposadr[j.id]] * v
-        np.testing.assert_allclose(K, np.linalg.inv(spec.matrix), rtol=1e-10)
+        np.testing.assert_allclose(K, np.linalg.inv(C[i - 1]), rtol=1e-10)
         dq = inverse_kinematics(p, pose).q[0, i - 1] - inverse_kinematics(p, U.reference_pose(p)).q[0, i - 1]
         np.testing.assert_allclose(rest, [dq, 0.0], atol=1e-12)
     # the keyframe is the assembled mechanism at the pose
@@ -111,24 +109,6 @@ def test_twin_springs_are_the_lumped_blocks(p, confs, conf):
     mujoco.mj_forward(mm, md)
     np.testing.assert_allclose(md.site(U.TOOL_FRAME).xpos, pose, atol=1e-9)
     assert max(T.weld_violation(mm, md)) < 1e-9
-
-
-@pytest.mark.parametrize("conf", ["1", "2"])
-def test_files_reproduce_the_lumped_route(tmp_path, p, confs, conf):
-    """The URDF with y4 joints + its closures + the springs file, through the generic statics alone, give
-    the lumped route's compliance and gravity twist (1e-10 relative)."""
-    pose = confs[conf]
-    assert main(["urdf", "--out", str(tmp_path), "--with-springs", "--pose", *map(str, pose)]) == 0
-    m = pm.load(tmp_path / f"{T.STEM}.urdf", tmp_path / f"{T.STEM}.closures.yaml")
-    specs = read_springs(tmp_path / f"{T.STEM}.springs.toml")
-    assert [s.joints for s in specs] == [(f"limb{i}_p", f"limb{i}_y4") for i in U.LIMBS]
-    q0 = pm.assemble(m, pose)
-    ls = cp.prepare(m.model, q0, m.constraints, to_springs(m.model, specs), U.TOOL_FRAME)
-    d = pinocchio_deflect(p, pose, None, springs="lumped")
-    np.testing.assert_allclose(ls.compliance, d.compliance[0], rtol=1e-10, atol=1e-10 * np.abs(d.compliance[0]).max())
-    t = ls.respond(None, True).twist
-    rigid = T.rigid_limb_gravity(p, pose)
-    np.testing.assert_allclose(t, rigid, rtol=0, atol=1e-10 * np.abs(rigid).max())
 
 
 def test_cli_with_springs_writes_seven_files(tmp_path, capsys):
