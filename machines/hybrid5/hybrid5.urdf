@@ -49,12 +49,36 @@
       <geometry><box size="0.0275 0.1216824 0.1216824"/></geometry>
       <material name="base"/>
     </visual>
+    <collision>
+      <origin xyz="0 -0.285 -0.04125" rpy="0 0 -1.57079632679"/>
+      <geometry><box size="0.57 0.055 0.0275"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 -0.480058349965 -0.0191176878824" rpy="0 -0.209439510239 -1.57079632679"/>
+      <geometry><box size="0.0275 0.1216824 0.1216824"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0.275 0 -0.04125" rpy="0 0 0"/>
+      <geometry><box size="0.55 0.055 0.0275"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0.460058349965 0 -0.0191176878824" rpy="0 -0.209439510239 0"/>
+      <geometry><box size="0.0275 0.1216824 0.1216824"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="-0.275 0 -0.04125" rpy="0 0 3.14159265359"/>
+      <geometry><box size="0.55 0.055 0.0275"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="-0.460058349965 0 -0.0191176878824" rpy="0 -0.209439510239 3.14159265359"/>
+      <geometry><box size="0.0275 0.1216824 0.1216824"/></geometry>
+    </collision>
   </link>
   <link name="limb1_fork">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.001"/>
-      <inertia ixx="1e-06" ixy="0" ixz="0" iyy="1e-06" iyz="0" izz="1e-06"/>
+      <mass value="2.17446609638"/>
+      <inertia ixx="0.00154000942782" ixy="0" ixz="0" iyy="0.00154000942782" iyz="0" izz="0.00154000942782"/>
     </inertial>
     <visual>
       <origin xyz="-0.064451 0 0" rpy="0 1.57079632679 0"/>
@@ -71,12 +95,24 @@
       <geometry><box size="0.06337625 0.0101402 0.0304206"/></geometry>
       <material name="fork"/>
     </visual>
+    <collision>
+      <origin xyz="-0.064451 0 0" rpy="0 1.57079632679 0"/>
+      <geometry><cylinder radius="0.0253505" length="0.0275"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="-0.0253505 0.050701 0" rpy="0 0 0"/>
+      <geometry><box size="0.06337625 0.0101402 0.0304206"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="-0.0253505 -0.050701 0" rpy="0 0 0"/>
+      <geometry><box size="0.06337625 0.0101402 0.0304206"/></geometry>
+    </collision>
   </link>
   <link name="limb1_block">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.001"/>
-      <inertia ixx="1e-06" ixy="0" ixz="0" iyy="1e-06" iyz="0" izz="1e-06"/>
+      <mass value="2.17446609638"/>
+      <inertia ixx="0.00154000942782" ixy="0" ixz="0" iyy="0.00154000942782" iyz="0" izz="0.00154000942782"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -88,18 +124,30 @@
       <geometry><cylinder radius="0.01267525" length="0.101402"/></geometry>
       <material name="block"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.065187 0.065187 0.065187"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 -1.57079632679 -1.57079632679"/>
+      <geometry><cylinder radius="0.01267525" length="0.101402"/></geometry>
+    </collision>
   </link>
   <link name="limb1_carriage">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.001"/>
-      <inertia ixx="1e-06" ixy="0" ixz="0" iyy="1e-06" iyz="0" izz="1e-06"/>
+      <mass value="9.10812870657"/>
+      <inertia ixx="0.0168291815611" ixy="0" ixz="0" iyy="0.0168291815611" iyz="0" izz="0.015290303564"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><cylinder radius="0.057944" length="0.11"/></geometry>
       <material name="carriage"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.057944" length="0.11"/></geometry>
+    </collision>
   </link>
   <link name="limb1_body">
     <inertial>
@@ -122,12 +170,24 @@
       <geometry><cylinder radius="0.0253505" length="0.0919861"/></geometry>
       <material name="rjoint"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 -0.9351" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.036215" length="1.8702"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0.07243 0 -1.8702" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.057944" length="0.18702"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="1.57079632679 1.34444482568 3.14159265359"/>
+      <geometry><cylinder radius="0.0253505" length="0.0919861"/></geometry>
+    </collision>
   </link>
   <link name="platform">
     <inertial>
-      <origin xyz="-0.00251003474097 0.233339907819 0.181262508824" rpy="0 0 0"/>
-      <mass value="144.498"/>
-      <inertia ixx="4.8205616535" ixy="0" ixz="0" iyy="4.8205616535" iyz="0" izz="4.1615424"/>
+      <origin xyz="-0.00273037329331 0.232755264489 0.197174288106" rpy="0 0 0"/>
+      <mass value="132.837147539"/>
+      <inertia ixx="4.43154686976" ixy="0" ixz="0" iyy="4.43154686976" iyz="0" izz="3.82570984912"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="-0.125977366205 0 0"/>
@@ -149,12 +209,28 @@
       <geometry><box size="0.325576411922 0.055 0.022"/></geometry>
       <material name="platform"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="-0.125977366205 0 0"/>
+      <geometry><sphere radius="0.02788555"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0.11 0.12 0" rpy="0 0 0.828849058789"/>
+      <geometry><box size="0.325576411922 0.055 0.022"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0.24 0" rpy="0 0 3.14159265359"/>
+      <geometry><box size="0.44 0.055 0.022"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="-0.11 0.12 0" rpy="0 0 -0.828849058789"/>
+      <geometry><box size="0.325576411922 0.055 0.022"/></geometry>
+    </collision>
   </link>
   <link name="limb2_fork">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.001"/>
-      <inertia ixx="1e-06" ixy="0" ixz="0" iyy="1e-06" iyz="0" izz="1e-06"/>
+      <mass value="2.17446609638"/>
+      <inertia ixx="0.00154000942782" ixy="0" ixz="0" iyy="0.00154000942782" iyz="0" izz="0.00154000942782"/>
     </inertial>
     <visual>
       <origin xyz="-0.064451 0 0" rpy="0 1.57079632679 0"/>
@@ -171,12 +247,24 @@
       <geometry><box size="0.06337625 0.0101402 0.0304206"/></geometry>
       <material name="fork"/>
     </visual>
+    <collision>
+      <origin xyz="-0.064451 0 0" rpy="0 1.57079632679 0"/>
+      <geometry><cylinder radius="0.0253505" length="0.0275"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="-0.0253505 0.050701 0" rpy="0 0 0"/>
+      <geometry><box size="0.06337625 0.0101402 0.0304206"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="-0.0253505 -0.050701 0" rpy="0 0 0"/>
+      <geometry><box size="0.06337625 0.0101402 0.0304206"/></geometry>
+    </collision>
   </link>
   <link name="limb2_block">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.001"/>
-      <inertia ixx="1e-06" ixy="0" ixz="0" iyy="1e-06" iyz="0" izz="1e-06"/>
+      <mass value="2.17446609638"/>
+      <inertia ixx="0.00154000942782" ixy="0" ixz="0" iyy="0.00154000942782" iyz="0" izz="0.00154000942782"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -188,18 +276,30 @@
       <geometry><cylinder radius="0.01267525" length="0.101402"/></geometry>
       <material name="block"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.065187 0.065187 0.065187"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 -1.57079632679 -1.57079632679"/>
+      <geometry><cylinder radius="0.01267525" length="0.101402"/></geometry>
+    </collision>
   </link>
   <link name="limb2_carriage">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.001"/>
-      <inertia ixx="1e-06" ixy="0" ixz="0" iyy="1e-06" iyz="0" izz="1e-06"/>
+      <mass value="9.10812870657"/>
+      <inertia ixx="0.0168291815611" ixy="0" ixz="0" iyy="0.0168291815611" iyz="0" izz="0.015290303564"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><cylinder radius="0.057944" length="0.11"/></geometry>
       <material name="carriage"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.057944" length="0.11"/></geometry>
+    </collision>
   </link>
   <link name="limb2_body">
     <inertial>
@@ -222,24 +322,40 @@
       <geometry><cylinder radius="0.0253505" length="0.0919861"/></geometry>
       <material name="rjoint"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 -0.9351" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.036215" length="1.8702"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0.07243 0 -1.8702" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.057944" length="0.18702"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="-1.57079632679 -1.23869687984 0"/>
+      <geometry><cylinder radius="0.0253505" length="0.0919861"/></geometry>
+    </collision>
   </link>
   <link name="limb2_tip">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.001"/>
-      <inertia ixx="1e-06" ixy="0" ixz="0" iyy="1e-06" iyz="0" izz="1e-06"/>
+      <mass value="5.83142623051"/>
+      <inertia ixx="0.00785941005476" ixy="0" ixz="0" iyy="0.00749510706185" iyz="0" izz="0.00785941005476"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="-0.125977366205 0 0"/>
       <geometry><sphere radius="0.02788555"/></geometry>
       <material name="rjoint"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="-0.125977366205 0 0"/>
+      <geometry><sphere radius="0.02788555"/></geometry>
+    </collision>
   </link>
   <link name="limb3_fork">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.001"/>
-      <inertia ixx="1e-06" ixy="0" ixz="0" iyy="1e-06" iyz="0" izz="1e-06"/>
+      <mass value="2.17446609638"/>
+      <inertia ixx="0.00154000942782" ixy="0" ixz="0" iyy="0.00154000942782" iyz="0" izz="0.00154000942782"/>
     </inertial>
     <visual>
       <origin xyz="-0.064451 0 0" rpy="0 1.57079632679 0"/>
@@ -256,12 +372,24 @@
       <geometry><box size="0.06337625 0.0101402 0.0304206"/></geometry>
       <material name="fork"/>
     </visual>
+    <collision>
+      <origin xyz="-0.064451 0 0" rpy="0 1.57079632679 0"/>
+      <geometry><cylinder radius="0.0253505" length="0.0275"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="-0.0253505 0.050701 0" rpy="0 0 0"/>
+      <geometry><box size="0.06337625 0.0101402 0.0304206"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="-0.0253505 -0.050701 0" rpy="0 0 0"/>
+      <geometry><box size="0.06337625 0.0101402 0.0304206"/></geometry>
+    </collision>
   </link>
   <link name="limb3_block">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.001"/>
-      <inertia ixx="1e-06" ixy="0" ixz="0" iyy="1e-06" iyz="0" izz="1e-06"/>
+      <mass value="2.17446609638"/>
+      <inertia ixx="0.00154000942782" ixy="0" ixz="0" iyy="0.00154000942782" iyz="0" izz="0.00154000942782"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -273,18 +401,30 @@
       <geometry><cylinder radius="0.01267525" length="0.101402"/></geometry>
       <material name="block"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.065187 0.065187 0.065187"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 -1.57079632679 -1.57079632679"/>
+      <geometry><cylinder radius="0.01267525" length="0.101402"/></geometry>
+    </collision>
   </link>
   <link name="limb3_carriage">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.001"/>
-      <inertia ixx="1e-06" ixy="0" ixz="0" iyy="1e-06" iyz="0" izz="1e-06"/>
+      <mass value="9.10812870657"/>
+      <inertia ixx="0.0168291815611" ixy="0" ixz="0" iyy="0.0168291815611" iyz="0" izz="0.015290303564"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><cylinder radius="0.057944" length="0.11"/></geometry>
       <material name="carriage"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.057944" length="0.11"/></geometry>
+    </collision>
   </link>
   <link name="limb3_body">
     <inertial>
@@ -307,46 +447,132 @@
       <geometry><cylinder radius="0.0253505" length="0.0919861"/></geometry>
       <material name="rjoint"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 -0.9351" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.036215" length="1.8702"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0.07243 0 -1.8702" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.057944" length="0.18702"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="1.57079632679 1.23869687984 -3.14159265359"/>
+      <geometry><cylinder radius="0.0253505" length="0.0919861"/></geometry>
+    </collision>
   </link>
   <link name="limb3_tip">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.001"/>
-      <inertia ixx="1e-06" ixy="0" ixz="0" iyy="1e-06" iyz="0" izz="1e-06"/>
+      <mass value="5.83142623051"/>
+      <inertia ixx="0.00785941005476" ixy="0" ixz="0" iyy="0.00749510706185" iyz="0" izz="0.00785941005476"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="-0.125977366205 0 0"/>
       <geometry><sphere radius="0.02788555"/></geometry>
       <material name="rjoint"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="-0.125977366205 0 0"/>
+      <geometry><sphere radius="0.02788555"/></geometry>
+    </collision>
   </link>
   <link name="closure2_A">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="closure2_B">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="closure3_A">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="closure3_B">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="tool">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="platform_centre">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_y4_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_y4_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_y4_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="head_c_bx_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="head_c_by_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="head_c_bz_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="head_c_tx_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="head_c_ty_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="head_c_body">
     <inertial>
@@ -359,16 +585,45 @@
       <geometry><cylinder radius="0.13" length="0.2"/></geometry>
       <material name="head"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.13" length="0.2"/></geometry>
+    </collision>
   </link>
   <link name="head_a_bx_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="head_a_by_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="head_a_bz_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="head_a_ty_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="head_a_tz_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="head_spindle">
     <inertial>
@@ -391,8 +646,25 @@
       <geometry><cylinder radius="0.012" length="0.1"/></geometry>
       <material name="tool"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 1.57079632679 0"/>
+      <geometry><cylinder radius="0.07" length="0.26"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0.09" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.08" length="0.18"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0.23" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.012" length="0.1"/></geometry>
+    </collision>
   </link>
   <link name="tip">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <joint name="limb1_s1" type="revolute">
     <parent link="base"/>

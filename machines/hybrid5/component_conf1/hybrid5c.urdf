@@ -49,8 +49,37 @@
       <geometry><box size="0.0275 0.1216824 0.1216824"/></geometry>
       <material name="base"/>
     </visual>
+    <collision>
+      <origin xyz="0 -0.285 -0.04125" rpy="0 0 -1.57079632679"/>
+      <geometry><box size="0.57 0.055 0.0275"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 -0.480058349965 -0.0191176878824" rpy="0 -0.209439510239 -1.57079632679"/>
+      <geometry><box size="0.0275 0.1216824 0.1216824"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0.275 0 -0.04125" rpy="0 0 0"/>
+      <geometry><box size="0.55 0.055 0.0275"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0.460058349965 0 -0.0191176878824" rpy="0 -0.209439510239 0"/>
+      <geometry><box size="0.0275 0.1216824 0.1216824"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="-0.275 0 -0.04125" rpy="0 0 3.14159265359"/>
+      <geometry><box size="0.55 0.055 0.0275"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="-0.460058349965 0 -0.0191176878824" rpy="0 -0.209439510239 3.14159265359"/>
+      <geometry><box size="0.0275 0.1216824 0.1216824"/></geometry>
+    </collision>
   </link>
   <link name="limb1_fork">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
     <visual>
       <origin xyz="-0.064451 0 0" rpy="0 1.57079632679 0"/>
       <geometry><cylinder radius="0.0253505" length="0.0275"/></geometry>
@@ -66,8 +95,25 @@
       <geometry><box size="0.06337625 0.0101402 0.0304206"/></geometry>
       <material name="fork"/>
     </visual>
+    <collision>
+      <origin xyz="-0.064451 0 0" rpy="0 1.57079632679 0"/>
+      <geometry><cylinder radius="0.0253505" length="0.0275"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="-0.0253505 0.050701 0" rpy="0 0 0"/>
+      <geometry><box size="0.06337625 0.0101402 0.0304206"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="-0.0253505 -0.050701 0" rpy="0 0 0"/>
+      <geometry><box size="0.06337625 0.0101402 0.0304206"/></geometry>
+    </collision>
   </link>
   <link name="limb1_block">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><box size="0.065187 0.065187 0.065187"/></geometry>
@@ -78,13 +124,30 @@
       <geometry><cylinder radius="0.01267525" length="0.101402"/></geometry>
       <material name="block"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.065187 0.065187 0.065187"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 -1.57079632679 -1.57079632679"/>
+      <geometry><cylinder radius="0.01267525" length="0.101402"/></geometry>
+    </collision>
   </link>
   <link name="limb1_carriage">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><cylinder radius="0.057944" length="0.11"/></geometry>
       <material name="carriage"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.057944" length="0.11"/></geometry>
+    </collision>
   </link>
   <link name="limb1_body">
     <inertial>
@@ -107,6 +170,18 @@
       <geometry><cylinder radius="0.0253505" length="0.0919861"/></geometry>
       <material name="rjoint"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 -0.9351" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.036215" length="1.8702"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0.07243 0 -1.8702" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.057944" length="0.18702"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="1.57079632679 1.34444482568 3.14159265359"/>
+      <geometry><cylinder radius="0.0253505" length="0.0919861"/></geometry>
+    </collision>
   </link>
   <link name="platform">
     <inertial>
@@ -134,8 +209,29 @@
       <geometry><box size="0.325576411922 0.055 0.022"/></geometry>
       <material name="platform"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="-0.125977366205 0 0"/>
+      <geometry><sphere radius="0.02788555"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0.11 0.12 0" rpy="0 0 0.828849058789"/>
+      <geometry><box size="0.325576411922 0.055 0.022"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0.24 0" rpy="0 0 3.14159265359"/>
+      <geometry><box size="0.44 0.055 0.022"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="-0.11 0.12 0" rpy="0 0 -0.828849058789"/>
+      <geometry><box size="0.325576411922 0.055 0.022"/></geometry>
+    </collision>
   </link>
   <link name="limb2_fork">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
     <visual>
       <origin xyz="-0.064451 0 0" rpy="0 1.57079632679 0"/>
       <geometry><cylinder radius="0.0253505" length="0.0275"/></geometry>
@@ -151,8 +247,25 @@
       <geometry><box size="0.06337625 0.0101402 0.0304206"/></geometry>
       <material name="fork"/>
     </visual>
+    <collision>
+      <origin xyz="-0.064451 0 0" rpy="0 1.57079632679 0"/>
+      <geometry><cylinder radius="0.0253505" length="0.0275"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="-0.0253505 0.050701 0" rpy="0 0 0"/>
+      <geometry><box size="0.06337625 0.0101402 0.0304206"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="-0.0253505 -0.050701 0" rpy="0 0 0"/>
+      <geometry><box size="0.06337625 0.0101402 0.0304206"/></geometry>
+    </collision>
   </link>
   <link name="limb2_block">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><box size="0.065187 0.065187 0.065187"/></geometry>
@@ -163,13 +276,30 @@
       <geometry><cylinder radius="0.01267525" length="0.101402"/></geometry>
       <material name="block"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.065187 0.065187 0.065187"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 -1.57079632679 -1.57079632679"/>
+      <geometry><cylinder radius="0.01267525" length="0.101402"/></geometry>
+    </collision>
   </link>
   <link name="limb2_carriage">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><cylinder radius="0.057944" length="0.11"/></geometry>
       <material name="carriage"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.057944" length="0.11"/></geometry>
+    </collision>
   </link>
   <link name="limb2_body">
     <inertial>
@@ -192,15 +322,41 @@
       <geometry><cylinder radius="0.0253505" length="0.0919861"/></geometry>
       <material name="rjoint"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 -0.9351" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.036215" length="1.8702"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0.07243 0 -1.8702" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.057944" length="0.18702"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="-1.57079632679 -1.23869687984 0"/>
+      <geometry><cylinder radius="0.0253505" length="0.0919861"/></geometry>
+    </collision>
   </link>
   <link name="limb2_tip">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="-0.125977366205 0 0"/>
       <geometry><sphere radius="0.02788555"/></geometry>
       <material name="rjoint"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="-0.125977366205 0 0"/>
+      <geometry><sphere radius="0.02788555"/></geometry>
+    </collision>
   </link>
   <link name="limb3_fork">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
     <visual>
       <origin xyz="-0.064451 0 0" rpy="0 1.57079632679 0"/>
       <geometry><cylinder radius="0.0253505" length="0.0275"/></geometry>
@@ -216,8 +372,25 @@
       <geometry><box size="0.06337625 0.0101402 0.0304206"/></geometry>
       <material name="fork"/>
     </visual>
+    <collision>
+      <origin xyz="-0.064451 0 0" rpy="0 1.57079632679 0"/>
+      <geometry><cylinder radius="0.0253505" length="0.0275"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="-0.0253505 0.050701 0" rpy="0 0 0"/>
+      <geometry><box size="0.06337625 0.0101402 0.0304206"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="-0.0253505 -0.050701 0" rpy="0 0 0"/>
+      <geometry><box size="0.06337625 0.0101402 0.0304206"/></geometry>
+    </collision>
   </link>
   <link name="limb3_block">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><box size="0.065187 0.065187 0.065187"/></geometry>
@@ -228,13 +401,30 @@
       <geometry><cylinder radius="0.01267525" length="0.101402"/></geometry>
       <material name="block"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.065187 0.065187 0.065187"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 -1.57079632679 -1.57079632679"/>
+      <geometry><cylinder radius="0.01267525" length="0.101402"/></geometry>
+    </collision>
   </link>
   <link name="limb3_carriage">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><cylinder radius="0.057944" length="0.11"/></geometry>
       <material name="carriage"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.057944" length="0.11"/></geometry>
+    </collision>
   </link>
   <link name="limb3_body">
     <inertial>
@@ -257,117 +447,398 @@
       <geometry><cylinder radius="0.0253505" length="0.0919861"/></geometry>
       <material name="rjoint"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 -0.9351" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.036215" length="1.8702"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0.07243 0 -1.8702" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.057944" length="0.18702"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="1.57079632679 1.23869687984 -3.14159265359"/>
+      <geometry><cylinder radius="0.0253505" length="0.0919861"/></geometry>
+    </collision>
   </link>
   <link name="limb3_tip">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="-0.125977366205 0 0"/>
       <geometry><sphere radius="0.02788555"/></geometry>
       <material name="rjoint"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="-0.125977366205 0 0"/>
+      <geometry><sphere radius="0.02788555"/></geometry>
+    </collision>
   </link>
   <link name="closure2_A">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="closure2_B">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="closure3_A">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="closure3_B">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="tool">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="platform_centre">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_S1_tx_parent">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_S1_tx_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_S1_ty_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_S2_tx_parent">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_S2_tx_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_S2_ty_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_S3_tx_parent">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_S3_tx_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_S3_ty_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_y4_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_body_y_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_body_axial_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_R_ty_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_R_tz_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_R_rx_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_S1_tx_parent">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_S1_tx_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_S1_ty_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_S2_tx_parent">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_S2_tx_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_S2_ty_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_S3_tx_parent">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_S3_tx_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_S3_ty_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_y4_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_body_y_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_body_axial_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_R_ty_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_R_tz_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_R_rx_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_S1_tx_parent">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_S1_tx_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_S1_ty_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_S2_tx_parent">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_S2_tx_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_S2_ty_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_S3_tx_parent">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_S3_tx_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_S3_ty_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_y4_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_body_y_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_body_axial_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_R_ty_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_R_tz_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_R_rx_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_bend1_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_axial1_link">
     <inertial>
@@ -377,6 +848,11 @@
     </inertial>
   </link>
   <link name="limb1_bend2_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_axial2_link">
     <inertial>
@@ -386,6 +862,11 @@
     </inertial>
   </link>
   <link name="limb1_bend3_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_axial3_link">
     <inertial>
@@ -395,6 +876,11 @@
     </inertial>
   </link>
   <link name="limb1_bend4_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_axial4_link">
     <inertial>
@@ -404,6 +890,11 @@
     </inertial>
   </link>
   <link name="limb1_bend5_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_axial5_link">
     <inertial>
@@ -413,6 +904,11 @@
     </inertial>
   </link>
   <link name="limb1_bend6_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_axial6_link">
     <inertial>
@@ -422,6 +918,11 @@
     </inertial>
   </link>
   <link name="limb1_bend7_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_axial7_link">
     <inertial>
@@ -431,6 +932,11 @@
     </inertial>
   </link>
   <link name="limb1_bend8_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_axial8_link">
     <inertial>
@@ -440,6 +946,11 @@
     </inertial>
   </link>
   <link name="limb1_bend9_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_axial9_link">
     <inertial>
@@ -449,6 +960,11 @@
     </inertial>
   </link>
   <link name="limb1_bend10_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_axial10_link">
     <inertial>
@@ -458,6 +974,11 @@
     </inertial>
   </link>
   <link name="limb1_bend11_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_axial11_link">
     <inertial>
@@ -467,6 +988,11 @@
     </inertial>
   </link>
   <link name="limb1_bend12_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_axial12_link">
     <inertial>
@@ -476,6 +1002,11 @@
     </inertial>
   </link>
   <link name="limb1_bend13_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_axial13_link">
     <inertial>
@@ -485,6 +1016,11 @@
     </inertial>
   </link>
   <link name="limb1_bend14_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_axial14_link">
     <inertial>
@@ -494,6 +1030,11 @@
     </inertial>
   </link>
   <link name="limb1_bend15_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_axial15_link">
     <inertial>
@@ -503,6 +1044,11 @@
     </inertial>
   </link>
   <link name="limb1_bend16_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_axial16_link">
     <inertial>
@@ -512,6 +1058,11 @@
     </inertial>
   </link>
   <link name="limb1_bend17_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_axial17_link">
     <inertial>
@@ -521,6 +1072,11 @@
     </inertial>
   </link>
   <link name="limb1_bend18_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_axial18_link">
     <inertial>
@@ -530,6 +1086,11 @@
     </inertial>
   </link>
   <link name="limb1_bend19_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_axial19_link">
     <inertial>
@@ -539,6 +1100,11 @@
     </inertial>
   </link>
   <link name="limb1_bend20_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb1_axial20_link">
     <inertial>
@@ -548,6 +1114,11 @@
     </inertial>
   </link>
   <link name="limb2_bend1_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_axial1_link">
     <inertial>
@@ -557,6 +1128,11 @@
     </inertial>
   </link>
   <link name="limb2_bend2_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_axial2_link">
     <inertial>
@@ -566,6 +1142,11 @@
     </inertial>
   </link>
   <link name="limb2_bend3_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_axial3_link">
     <inertial>
@@ -575,6 +1156,11 @@
     </inertial>
   </link>
   <link name="limb2_bend4_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_axial4_link">
     <inertial>
@@ -584,6 +1170,11 @@
     </inertial>
   </link>
   <link name="limb2_bend5_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_axial5_link">
     <inertial>
@@ -593,6 +1184,11 @@
     </inertial>
   </link>
   <link name="limb2_bend6_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_axial6_link">
     <inertial>
@@ -602,6 +1198,11 @@
     </inertial>
   </link>
   <link name="limb2_bend7_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_axial7_link">
     <inertial>
@@ -611,6 +1212,11 @@
     </inertial>
   </link>
   <link name="limb2_bend8_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_axial8_link">
     <inertial>
@@ -620,6 +1226,11 @@
     </inertial>
   </link>
   <link name="limb2_bend9_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_axial9_link">
     <inertial>
@@ -629,6 +1240,11 @@
     </inertial>
   </link>
   <link name="limb2_bend10_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_axial10_link">
     <inertial>
@@ -638,6 +1254,11 @@
     </inertial>
   </link>
   <link name="limb2_bend11_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_axial11_link">
     <inertial>
@@ -647,6 +1268,11 @@
     </inertial>
   </link>
   <link name="limb2_bend12_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_axial12_link">
     <inertial>
@@ -656,6 +1282,11 @@
     </inertial>
   </link>
   <link name="limb2_bend13_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_axial13_link">
     <inertial>
@@ -665,6 +1296,11 @@
     </inertial>
   </link>
   <link name="limb2_bend14_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_axial14_link">
     <inertial>
@@ -674,6 +1310,11 @@
     </inertial>
   </link>
   <link name="limb2_bend15_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_axial15_link">
     <inertial>
@@ -683,6 +1324,11 @@
     </inertial>
   </link>
   <link name="limb2_bend16_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_axial16_link">
     <inertial>
@@ -692,6 +1338,11 @@
     </inertial>
   </link>
   <link name="limb2_bend17_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_axial17_link">
     <inertial>
@@ -701,6 +1352,11 @@
     </inertial>
   </link>
   <link name="limb2_bend18_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_axial18_link">
     <inertial>
@@ -710,6 +1366,11 @@
     </inertial>
   </link>
   <link name="limb2_bend19_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_axial19_link">
     <inertial>
@@ -719,6 +1380,11 @@
     </inertial>
   </link>
   <link name="limb2_bend20_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb2_axial20_link">
     <inertial>
@@ -728,6 +1394,11 @@
     </inertial>
   </link>
   <link name="limb3_bend1_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_axial1_link">
     <inertial>
@@ -737,6 +1408,11 @@
     </inertial>
   </link>
   <link name="limb3_bend2_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_axial2_link">
     <inertial>
@@ -746,6 +1422,11 @@
     </inertial>
   </link>
   <link name="limb3_bend3_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_axial3_link">
     <inertial>
@@ -755,6 +1436,11 @@
     </inertial>
   </link>
   <link name="limb3_bend4_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_axial4_link">
     <inertial>
@@ -764,6 +1450,11 @@
     </inertial>
   </link>
   <link name="limb3_bend5_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_axial5_link">
     <inertial>
@@ -773,6 +1464,11 @@
     </inertial>
   </link>
   <link name="limb3_bend6_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_axial6_link">
     <inertial>
@@ -782,6 +1478,11 @@
     </inertial>
   </link>
   <link name="limb3_bend7_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_axial7_link">
     <inertial>
@@ -791,6 +1492,11 @@
     </inertial>
   </link>
   <link name="limb3_bend8_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_axial8_link">
     <inertial>
@@ -800,6 +1506,11 @@
     </inertial>
   </link>
   <link name="limb3_bend9_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_axial9_link">
     <inertial>
@@ -809,6 +1520,11 @@
     </inertial>
   </link>
   <link name="limb3_bend10_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_axial10_link">
     <inertial>
@@ -818,6 +1534,11 @@
     </inertial>
   </link>
   <link name="limb3_bend11_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_axial11_link">
     <inertial>
@@ -827,6 +1548,11 @@
     </inertial>
   </link>
   <link name="limb3_bend12_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_axial12_link">
     <inertial>
@@ -836,6 +1562,11 @@
     </inertial>
   </link>
   <link name="limb3_bend13_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_axial13_link">
     <inertial>
@@ -845,6 +1576,11 @@
     </inertial>
   </link>
   <link name="limb3_bend14_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_axial14_link">
     <inertial>
@@ -854,6 +1590,11 @@
     </inertial>
   </link>
   <link name="limb3_bend15_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_axial15_link">
     <inertial>
@@ -863,6 +1604,11 @@
     </inertial>
   </link>
   <link name="limb3_bend16_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_axial16_link">
     <inertial>
@@ -872,6 +1618,11 @@
     </inertial>
   </link>
   <link name="limb3_bend17_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_axial17_link">
     <inertial>
@@ -881,6 +1632,11 @@
     </inertial>
   </link>
   <link name="limb3_bend18_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_axial18_link">
     <inertial>
@@ -890,6 +1646,11 @@
     </inertial>
   </link>
   <link name="limb3_bend19_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_axial19_link">
     <inertial>
@@ -899,6 +1660,11 @@
     </inertial>
   </link>
   <link name="limb3_bend20_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="limb3_axial20_link">
     <inertial>
@@ -908,14 +1674,39 @@
     </inertial>
   </link>
   <link name="head_c_bx_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="head_c_by_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="head_c_bz_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="head_c_tx_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="head_c_ty_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="head_c_body">
     <inertial>
@@ -928,16 +1719,45 @@
       <geometry><cylinder radius="0.13" length="0.2"/></geometry>
       <material name="head"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.13" length="0.2"/></geometry>
+    </collision>
   </link>
   <link name="head_a_bx_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="head_a_by_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="head_a_bz_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="head_a_ty_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="head_a_tz_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <link name="head_spindle">
     <inertial>
@@ -960,8 +1780,25 @@
       <geometry><cylinder radius="0.012" length="0.1"/></geometry>
       <material name="tool"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 1.57079632679 0"/>
+      <geometry><cylinder radius="0.07" length="0.26"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0.09" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.08" length="0.18"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0.23" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.012" length="0.1"/></geometry>
+    </collision>
   </link>
   <link name="tip">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
   </link>
   <joint name="limb1_s1" type="revolute">
     <parent link="base"/>
