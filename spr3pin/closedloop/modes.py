@@ -1,0 +1,232 @@
+"""Natural frequencies and mode shapes of a closed-loop mechanism on springs. Generic: knows no machine.
+
+Small free vibrations about an assembled configuration q0 (the springs at rest there, as in
+:mod:`.statics`: no gravity preload stiffness). The admissible velocities are dq = Z x, Z a basis of
+the closures' (and rigid spring directions') null space (:func:`.statics.prepare`), or the velocity
+map G of independent spring coordinates (:func:`.statics.coordinate_statics`). With the joint-space
+mass matrix M(q0) (Pinocchio's CRBA) and the spring stiffness K:
+
+    kinetic energy 1/2 x'^T M_r x',  M_r = Z^T M Z;     strain energy 1/2 x^T K_r x,  K_r = Z^T K Z,
+    K_r phi_k = w_k^2 M_r phi_k  (generalized symmetric eigenproblem, scipy.linalg.eigh),
+    phi_k^T M_r phi_l = delta_kl (unit modal mass), joint-space shape dq_k = Z phi_k.
+
+Massless directions (M_r singular: e.g. a node between two springs in series that carries no mass)
+have infinite frequency; they are condensed statically (exact for massless coordinates): with
+M_r = V diag(mu) V^T split into the massive V_m and massless V_0 eigenvectors,
+K_c = K_mm - K_m0 K_00^-1 K_0m is solved against diag(mu_m), and a mode's massless part is
+-K_00^-1 K_0m a. The static flexibility then splits exactly into the modes and a residual:
+
+    K_r^-1 = sum_k phi_k phi_k^T / w_k^2 + V_0 K_00^-1 V_0^T          (modal expansion),
+
+so the Cartesian compliance of the statics is C = J_f Z K_r^-1 Z^T J_f^T = sum_k t_k t_k^T / w_k^2 +
+residual, t_k = J_f Z phi_k the modal twist of the frame (zero residual when M_r is regular).
+
+Effective modal mass: a uniform acceleration a of the base (or field) loads the joints with
+tau = -(sum_b m_b J_b^T) a = -m J_com^T a (J_com the centre-of-mass Jacobian); the participation of
+mode k along the world axis d is Gamma_kd = phi_k^T Z^T m J_com^T d and its effective mass Gamma_kd^2
+(kg). Strain energy share of a spring block b in mode k: 1/2 dq_b^T K_b dq_b / (1/2 w_k^2); the
+shares of all blocks sum to 1. A block that is a series of parts with compliances C_p (C = sum_p C_p)
+splits its share as 1/2 f^T C_p f, f = K_b dq_b the spring force (:func:`series_energy`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+import scipy.linalg
+
+from ..errors import InputError
+from .statics import CoordinateStatics, LinearStatics, MechanismError, Springs
+
+Array = npt.NDArray[np.float64]
+#: Relative size below which an eigenvalue of M_r is a massless direction (round-off of an exact zero).
+MASS_RTOL = 1e-12
+
+
+def mass_matrix(model: pin.Model, data: pin.Data, q: Array) -> Array:
+    """(nv, nv) joint-space mass matrix M(q) by the composite rigid body algorithm (symmetrised)."""
+    M = np.array(pin.crba(model, data, np.asarray(q, float)))
+    return np.triu(M) + np.triu(M, 1).T
+
+
+def acceleration_loads(model: pin.Model, data: pin.Data, q: Array) -> Array:
+    """(nv, 3) m J_com(q)^T: column d is the generalised inertia force of a unit acceleration of the base
+    along world axis d (with the sign reversed), sum_b m_b J_b^T e_d."""
+    Jcom = np.array(pin.jacobianCenterOfMass(model, data, np.asarray(q, float), False))
+    return float(data.mass[0]) * Jcom.T
+
+
+@dataclass(frozen=True)
+class ReducedModes:
+    """The eigen-solution of a reduced pencil (K_r, M_r): w^2 (m,) ascending, mass-normalised shapes
+    (nz, m) and the residual flexibility (nz, nz) of the massless directions (see the module doc)."""
+
+    omega2: Array
+    shapes: Array
+    residual: Array
+    massless: int  # number of massless (condensed) directions
+
+
+def reduced_modes(Kr: Array, Mr: Array, rtol: float = MASS_RTOL) -> ReducedModes:
+    """Solve K_r phi = w^2 M_r phi (scipy.linalg.eigh) with static condensation of the massless
+    directions of M_r (eigenvalues below ``rtol`` times the largest: round-off of exact zeros);
+    MechanismError if K_r is not positive definite on them or if a mode has w^2 <= 0 (a free mobility)."""
+    Kr = 0.5 * (np.asarray(Kr, float) + np.asarray(Kr, float).T)
+    Mr = 0.5 * (np.asarray(Mr, float) + np.asarray(Mr, float).T)
+    nz = Kr.shape[0]
+    if Kr.shape != (nz, nz) or Mr.shape != (nz, nz):
+        raise InputError(f"K_r {Kr.shape} and M_r {Mr.shape} must be square of one size")
+    if nz == 0:
+        return ReducedModes(np.zeros(0), np.zeros((0, 0)), np.zeros((0, 0)), 0)
+    mu, V = np.linalg.eigh(Mr)
+    top = max(float(mu.max()), 0.0)
+    if top <= 0.0:
+        raise MechanismError("the mass matrix is zero: no mode has a finite frequency")
+    heavy = mu > rtol * top
+    if heavy.all():
+        w2, X = scipy.linalg.eigh(Kr, Mr)
+        R = np.zeros((nz, nz))
+    else:
+        Vm, V0 = V[:, heavy], V[:, ~heavy]
+        Kmm, Km0, K00 = Vm.T @ Kr @ Vm, Vm.T @ Kr @ V0, V0.T @ Kr @ V0
+        try:
+            c00 = scipy.linalg.cho_factor(K00)
+        except np.linalg.LinAlgError:
+            raise MechanismError("a massless direction has no stiffness (a free massless mobility)") from None
+        T = scipy.linalg.cho_solve(c00, Km0.T)  # K_00^-1 K_0m
+        Kc = Kmm - Km0 @ T
+        w2, A = scipy.linalg.eigh(0.5 * (Kc + Kc.T), np.diag(mu[heavy]))
+        X = Vm @ A - V0 @ (T @ A)
+        R = V0 @ scipy.linalg.cho_solve(c00, V0.T)
+        R = 0.5 * (R + R.T)
+    if w2.size and w2.min() <= 0.0:
+        raise MechanismError(f"{int((w2 <= 0).sum())} mode(s) of zero or negative stiffness: the springs leave a mobility")
+    return ReducedModes(omega2=w2, shapes=X, residual=R, massless=int((~heavy).sum()))
+
+
+@dataclass(frozen=True)
+class Modes:
+    """The first m modes of N configurations (batched).
+
+    ``omega2`` (N, m) rad^2/s^2; ``shapes`` (N, nv, m) joint-space shapes dq_k = Z phi_k at unit modal
+    mass; ``twist`` (N, 6, m) the frame's modal twist J_f dq_k (LOCAL_WORLD_ALIGNED) at unit modal mass
+    (m/sqrt(kg), rad/sqrt(kg)); ``participation`` (N, 3, m) Gamma along world x, y, z (sqrt(kg));
+    ``energy`` block name -> (N, m) strain energy shares; ``residual_compliance`` (N, 6, 6) the part of
+    the frame compliance in the massless directions (zero when every direction carries mass).
+    """
+
+    omega2: Array
+    shapes: Array
+    twist: Array
+    participation: Array
+    energy: dict[str, Array]
+    residual_compliance: Array
+    massless: tuple[int, ...] = ()
+
+    @property
+    def omega(self) -> Array:
+        """(N, m) circular frequencies w (rad/s)."""
+        return np.sqrt(self.omega2)
+
+    @property
+    def frequency(self) -> Array:
+        """(N, m) natural frequencies f = w / (2 pi) (Hz)."""
+        return self.omega / (2.0 * np.pi)
+
+    @property
+    def effective_mass(self) -> Array:
+        """(N, 3, m) effective modal masses Gamma^2 along world x, y, z (kg)."""
+        return self.participation**2
+
+    def compliance(self) -> Array:
+        """(N, 6, 6) the frame compliance by modal expansion over the kept modes, plus the residual:
+        sum_k t_k t_k^T / w_k^2 + residual (equals the statics' C when all modes are kept)."""
+        C = np.einsum("nik,njk,nk->nij", self.twist, self.twist, 1.0 / self.omega2)
+        return C + self.residual_compliance
+
+
+def _keep(n: int | None, total: int) -> int:
+    if n is None:
+        return total
+    if isinstance(n, bool) or int(n) != n or n < 1:
+        raise InputError(f"the number of modes must be a whole number >= 1, not {n}")
+    return min(int(n), total)
+
+
+def block_energy(springs: Springs, splits: Sequence[tuple[Array, Array]], dq: Array) -> dict[str, Array]:
+    """block name -> (m,) strain energy 1/2 dq_b^T K_b dq_b of each column of dq (nv, m); ``splits`` are
+    the blocks' :meth:`~.statics.SpringBlock.split` (K_b, rigid rows)."""
+    out = {}
+    for i, b in enumerate(springs.blocks):
+        d = dq[list(b.idx)]
+        out[b.name or f"block{i}"] = 0.5 * np.einsum("km,kl,lm->m", d, splits[i][0], d)
+    return out
+
+
+def series_energy(K_b: Array, parts: dict[str, Array], dq_b: Array) -> dict[str, Array]:
+    """part -> (..., m) strain energy 1/2 f^T C_p f, f = K_b dq_b, of the parts of a block in series
+    (C_b = sum_p C_p); ``K_b`` (..., k, k), ``dq_b`` (..., k, m), each C_p (..., k, k)."""
+    f = K_b @ dq_b
+    return {p: 0.5 * np.einsum("...km,...kl,...lm->...m", f, C, f) for p, C in parts.items()}
+
+
+def modes(ls: LinearStatics, n: int | None = None, rtol: float = MASS_RTOL) -> Modes:
+    """The first ``n`` modes (all when None) of the linear statics ``ls`` (:func:`.statics.prepare`:
+    its K, Z and J_f at q0), with M from CRBA at q0 (one configuration: arrays with N = 1)."""
+    model, data = ls.model, (ls.data if ls.data is not None else ls.model.createData())
+    M = mass_matrix(model, data, ls.q0)
+    Z = ls.Z
+    rm = reduced_modes(Z.T @ ls.K @ Z, Z.T @ M @ Z, rtol)
+    k = _keep(n, rm.omega2.size)
+    dq = Z @ rm.shapes[:, :k]
+    loads = acceleration_loads(model, data, ls.q0)
+    splits = tuple(b.split() for b in ls.springs.blocks)
+    energy = block_energy(ls.springs, splits, dq)
+    energy = {name: e / (0.5 * rm.omega2[:k]) for name, e in energy.items()}
+    A = ls.Jf @ Z
+    return Modes(omega2=rm.omega2[None, :k], shapes=dq[None], twist=(ls.Jf @ dq)[None],
+                 participation=(loads.T @ dq)[None], energy={b: e[None] for b, e in energy.items()},
+                 residual_compliance=(A @ rm.residual @ A.T)[None], massless=(rm.massless,))
+
+
+def coordinate_modes(st: CoordinateStatics, M: Array, loads: Array, blocks: dict[str, Sequence[int]],
+                     n: int | None = None, rtol: float = MASS_RTOL) -> Modes:
+    """The first ``n`` modes of N configurations whose springs are independent coordinates
+    (:func:`.statics.coordinate_statics`, Z = G, K_r = C^-1): M (N, nv, nv) from CRBA, ``loads``
+    (N, nv, 3) from :func:`acceleration_loads`, ``blocks`` name -> the block's positions in ``st.idx``
+    (the blocks must tile C: C block diagonal over them). C must be regular (no rigid direction)."""
+    G, C = st.G, st.C
+    N, _, kk = G.shape
+    if M.shape != (N, G.shape[1], G.shape[1]) or loads.shape != (N, G.shape[1], 3):
+        raise InputError(f"M {M.shape} and loads {loads.shape} do not match G {G.shape}")
+    Mr = np.swapaxes(G, 1, 2) @ M @ G
+    try:
+        Kr = np.linalg.inv(C)
+    except np.linalg.LinAlgError:
+        raise MechanismError("a spring coordinate is rigid (zero compliance): use modes() on prepared statics") from None
+    k = _keep(n, kk)
+    w2, X = np.empty((N, k)), np.empty((N, kk, k))
+    for p in range(N):
+        rm = reduced_modes(Kr[p], Mr[p], rtol)
+        if rm.massless:
+            raise MechanismError(f"configuration {p}: {rm.massless} spring coordinate direction(s) move no mass")
+        w2[p], X[p] = rm.omega2[:k], rm.shapes[:, :k]
+    f = Kr @ X  # (N, kk, k) modal spring forces
+    energy = {}
+    for name, cols in blocks.items():
+        c = list(cols)
+        energy[name] = 0.5 * np.einsum("nam,nab,nbm->nm", f[:, c], C[:, c][:, :, c], f[:, c]) / (0.5 * w2)
+    return Modes(omega2=w2, shapes=G @ X, twist=st.Jp @ X, participation=np.swapaxes(loads, 1, 2) @ (G @ X),
+                 energy=energy, residual_compliance=np.zeros((N, 6, 6)), massless=(0,) * N)
+
+
+def constrained_modes(model: pin.Model, q0: Array, constraints: Sequence[Any], springs: Springs, frame: int | str,
+                      n: int | None = None, data: pin.Data | None = None) -> Modes:
+    """One-call form: :func:`modes` of :func:`.statics.prepare` (model, q0, closures, springs, frame)."""
+    from .statics import prepare
+
+    return modes(prepare(model, q0, constraints, springs, frame, data=data), n)
