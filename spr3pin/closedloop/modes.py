@@ -11,12 +11,12 @@ mass matrix M(q0) (Pinocchio's CRBA) and the spring stiffness K:
     phi_k^T M_r phi_l = delta_kl (unit modal mass), joint-space shape dq_k = Z phi_k.
 
 Massless directions (M_r singular: e.g. a node between two springs in series that carries no mass)
-have infinite frequency; they are condensed statically (exact for massless coordinates): with
-M_r = V diag(mu) V^T split into the massive V_m and massless V_0 eigenvectors,
-K_c = K_mm - K_m0 K_00^-1 K_0m is solved against diag(mu_m), and a mode's massless part is
--K_00^-1 K_0m a. The static flexibility then splits exactly into the modes and a residual:
+have infinite frequency. The pencil is solved the other way round, M_r psi = lambda K_r psi with
+K_r positive definite (lambda = 1 / w^2; psi^T K_r psi = 1), which is well posed however singular
+M_r is: lambda = 0 (to round-off) are the massless directions, the rest the modes. Since
+sum_all psi psi^T = K_r^-1, the static flexibility splits exactly into the modes and a residual:
 
-    K_r^-1 = sum_k phi_k phi_k^T / w_k^2 + V_0 K_00^-1 V_0^T          (modal expansion),
+    K_r^-1 = sum_k phi_k phi_k^T / w_k^2 + sum_(lambda = 0) psi psi^T          (modal expansion),
 
 so the Cartesian compliance of the statics is C = J_f Z K_r^-1 Z^T J_f^T = sum_k t_k t_k^T / w_k^2 +
 residual, t_k = J_f Z phi_k the modal twist of the frame (zero residual when M_r is regular).
@@ -43,8 +43,9 @@ from ..errors import InputError
 from .statics import CoordinateStatics, LinearStatics, MechanismError, Springs
 
 Array = npt.NDArray[np.float64]
-#: Relative size below which an eigenvalue of M_r is a massless direction (round-off of an exact zero).
-MASS_RTOL = 1e-12
+#: lambda = 1 / w^2 below this times the largest is a massless direction (round-off of lambda = 0: about
+#: 1e-16 on the 3-SPR's component model, whose smallest true lambda is 6e-12 times the largest).
+MASS_RTOL = 1e-14
 
 
 def mass_matrix(model: pin.Model, data: pin.Data, q: Array) -> Array:
@@ -72,9 +73,12 @@ class ReducedModes:
 
 
 def reduced_modes(Kr: Array, Mr: Array, rtol: float = MASS_RTOL) -> ReducedModes:
-    """Solve K_r phi = w^2 M_r phi (scipy.linalg.eigh) with static condensation of the massless
-    directions of M_r (eigenvalues below ``rtol`` times the largest: round-off of exact zeros);
-    MechanismError if K_r is not positive definite on them or if a mode has w^2 <= 0 (a free mobility)."""
+    """Solve K_r phi = w^2 M_r phi as M_r psi = lambda K_r psi (scipy.linalg.eigh; K_r positive definite,
+    psi^T K_r psi = 1, lambda = 1 / w^2): stable however singular M_r is. Directions with lambda below
+    ``rtol`` times the largest are massless (round-off of lambda = 0, infinite frequency); the others are
+    the modes, w^2 = 1 / lambda, phi = psi / sqrt(lambda) (unit modal mass). K_r^-1 = sum psi psi^T
+    exactly, split into the modes' sum phi phi^T / w^2 and the massless directions' residual.
+    MechanismError if K_r is not positive definite (a free mobility)."""
     Kr = 0.5 * (np.asarray(Kr, float) + np.asarray(Kr, float).T)
     Mr = 0.5 * (np.asarray(Mr, float) + np.asarray(Mr, float).T)
     nz = Kr.shape[0]
@@ -82,30 +86,18 @@ def reduced_modes(Kr: Array, Mr: Array, rtol: float = MASS_RTOL) -> ReducedModes
         raise InputError(f"K_r {Kr.shape} and M_r {Mr.shape} must be square of one size")
     if nz == 0:
         return ReducedModes(np.zeros(0), np.zeros((0, 0)), np.zeros((0, 0)), 0)
-    mu, V = np.linalg.eigh(Mr)
-    top = max(float(mu.max()), 0.0)
+    try:
+        lam, Psi = scipy.linalg.eigh(Mr, Kr)
+    except np.linalg.LinAlgError:
+        raise MechanismError("the reduced stiffness is not positive definite: the springs leave a mobility") from None
+    lam, Psi = lam[::-1], Psi[:, ::-1]  # descending lambda = ascending w^2
+    top = float(lam[0])
     if top <= 0.0:
         raise MechanismError("the mass matrix is zero: no mode has a finite frequency")
-    heavy = mu > rtol * top
-    if heavy.all():
-        w2, X = scipy.linalg.eigh(Kr, Mr)
-        R = np.zeros((nz, nz))
-    else:
-        Vm, V0 = V[:, heavy], V[:, ~heavy]
-        Kmm, Km0, K00 = Vm.T @ Kr @ Vm, Vm.T @ Kr @ V0, V0.T @ Kr @ V0
-        try:
-            c00 = scipy.linalg.cho_factor(K00)
-        except np.linalg.LinAlgError:
-            raise MechanismError("a massless direction has no stiffness (a free massless mobility)") from None
-        T = scipy.linalg.cho_solve(c00, Km0.T)  # K_00^-1 K_0m
-        Kc = Kmm - Km0 @ T
-        w2, A = scipy.linalg.eigh(0.5 * (Kc + Kc.T), np.diag(mu[heavy]))
-        X = Vm @ A - V0 @ (T @ A)
-        R = V0 @ scipy.linalg.cho_solve(c00, V0.T)
-        R = 0.5 * (R + R.T)
-    if w2.size and w2.min() <= 0.0:
-        raise MechanismError(f"{int((w2 <= 0).sum())} mode(s) of zero or negative stiffness: the springs leave a mobility")
-    return ReducedModes(omega2=w2, shapes=X, residual=R, massless=int((~heavy).sum()))
+    heavy = lam > rtol * top
+    X = Psi[:, heavy] / np.sqrt(lam[heavy])
+    R = Psi[:, ~heavy] @ Psi[:, ~heavy].T
+    return ReducedModes(omega2=1.0 / lam[heavy], shapes=X, residual=0.5 * (R + R.T), massless=int((~heavy).sum()))
 
 
 @dataclass(frozen=True)

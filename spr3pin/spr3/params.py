@@ -116,6 +116,17 @@ class Mass:
     g: float = 9.81
 
 
+@dataclass(frozen=True)
+class Inertia:
+    """Factors on the bodies' rotational inertias about their mass centres (Table 6 gives masses only;
+    the approximations are :mod:`spr3pin.spr3.robot`'s): ``limb`` on the limb body's thin-walled tube of
+    radius t and length 2 l_L, ``platform`` on the platform's solid cylinder of radius a1 and height e.
+    They matter for the modes only (statics needs no inertia)."""
+
+    limb: float = 1.0
+    platform: float = 1.0
+
+
 Rho2Sign = Literal["minus", "printed"]
 SelfWeight = Literal["uniform", "point", "none"]
 QRule = Literal["linear", "min", "max"]
@@ -151,6 +162,7 @@ class Params:
     compliance: Compliance = field(default_factory=Compliance)
     mass: Mass = field(default_factory=Mass)
     readings: Readings = field(default_factory=Readings)
+    inertia: Inertia = field(default_factory=Inertia)
 
     def __post_init__(self) -> None:
         validate(self)
@@ -182,6 +194,7 @@ _SECTIONS: dict[str, type] = {
     "compliance": Compliance,
     "mass": Mass,
     "readings": Readings,
+    "inertia": Inertia,
 }
 
 # Fields that may be zero or negative (coordinates and angles); every other number must be > 0,
@@ -271,6 +284,7 @@ _UNITS = {
     "compliance": "m/N, rad/(N m); s_joint: three 3x3 matrices in the frames {R_j,i}",
     "mass": "kg, m, m/s^2",
     "readings": "named options",
+    "inertia": "factors on the rod/plate approximations of the inertias",
 }
 
 

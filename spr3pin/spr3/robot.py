@@ -36,8 +36,10 @@ Masses (Table 6)
     ``limb<i>_body``: m_L at G_i = A_i - l_L s4 + t n_i. Inertia (not in the paper, statics does not
     depend on it): a thin-walled tube of radius t and length 2 l_L centred at G_i (the length over
     which the self-weight reading spreads the limb's weight): I_xx = I_yy = m_L (t^2/2 + (2 l_L)^2/12),
-    I_zz = m_L t^2 in the limb axes [n, s5, s4].
-    ``platform``: m_P at G0 (r_G0 in {R'}); inertia of a solid cylinder of radius a1 and height e along w.
+    I_zz = m_L t^2 in the limb axes [n, s5, s4], times ``params.inertia.limb``.
+    ``platform``: m_P at G0 (r_G0 in {R'}); inertia of a solid cylinder of radius a1 and height e along w,
+    I_uu = I_vv = m (3 a1^2 + e^2) / 12, I_ww = m a1^2 / 2, times ``params.inertia.platform``.
+    Only the modes (:mod:`spr3pin.spr3.modes`) depend on these inertias.
     Auxiliary links (fork, block, carriage and the R-joint tips of limbs 2 and 3) carry ``aux_mass``
     (default 1e-3 kg) and ``aux_inertia`` (1e-6 kg m^2 on the diagonal) so that the mass matrix is
     regular. *Effect on gravity: none.* The fork, block and carriage have their centre of mass at B_i,
@@ -338,7 +340,7 @@ def build_robot(
     aux = Inertial.point(aux_mass, inertia=aux_inertia)
     # limb body: tube of radius t, length 2 l_L, centred at G_i = A_i - l_L s4 + t n (limb axes [n, s5, s4])
     L = 2 * m.l_L
-    I_lb = m.m_L * np.diag([m.t**2 / 2 + L**2 / 12, m.t**2 / 2 + L**2 / 12, m.t**2])
+    I_lb = params.inertia.limb * m.m_L * np.diag([m.t**2 / 2 + L**2 / 12, m.t**2 / 2 + L**2 / 12, m.t**2])
     # platform: solid cylinder radius a1, height e along w; carries m_P - 2 aux with the COM shifted so
     # that platform + tips weigh m_P at G0 (tips at A_2, A_3)
     rG0 = np.asarray(m.r_G0) - a0[0]  # G0 in the platform link frame (axes {R'}, origin A_1)
@@ -347,7 +349,7 @@ def build_robot(
         raise InputError(f"aux_mass {aux_mass} kg is too large for the platform mass {m.m_P} kg")
     com_plat = (m.m_P * rG0 - aux_mass * ((a0[1] - a0[0]) + (a0[2] - a0[0]))) / m_plat
     r, h = g.a1, g.e
-    I_p = m_plat * np.diag([(3 * r**2 + h**2) / 12, (3 * r**2 + h**2) / 12, r**2 / 2])
+    I_p = params.inertia.platform * m_plat * np.diag([(3 * r**2 + h**2) / 12, (3 * r**2 + h**2) / 12, r**2 / 2])
     for i in LIMBS:
         for jname, parent, child, kind in _chain(i):
             O = se3_inv(W[parent]) @ W[child]
