@@ -15,7 +15,7 @@ from .. import __version__
 from ..errors import Spr3pinError
 
 #: Subcommand modules, in the order ``--help`` lists them.
-COMMANDS: tuple[str, ...] = ("paper", "deflect", "map", "check", "urdf", "viz", "fe", "compensate", "sensitivity", "uncertainty", "sweep")
+COMMANDS: tuple[str, ...] = ("paper", "deflect", "map", "check", "urdf", "viz", "fe", "compensate", "sensitivity", "uncertainty", "sweep", "modes")
 
 
 class _Parser(argparse.ArgumentParser):

@@ -33,7 +33,7 @@ def _closed(grid: LayerGrid, values: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return close(x) * 1e3, close(y) * 1e3, close(values)
 
 
-def _panel(ax, grid: LayerGrid, values: np.ndarray, vmin: float, vmax: float, cmap: str):
+def layer_panel(ax, grid: LayerGrid, values: np.ndarray, vmin: float, vmax: float, cmap: str):
     """One colour map of ``values`` (n_rho, n_theta), in paper units, on the polar layer grid; returns the mesh."""
     X, Y, V = _closed(grid, values)
     mesh = ax.pcolormesh(X, Y, V, shading="gouraud", cmap=cmap, vmin=vmin, vmax=vmax, rasterized=True)
@@ -49,7 +49,7 @@ def _panel(ax, grid: LayerGrid, values: np.ndarray, vmin: float, vmax: float, cm
     return mesh
 
 
-def _limits(values: np.ndarray) -> tuple[float, float, str]:
+def colour_limits(values: np.ndarray) -> tuple[float, float, str]:
     """Colour limits and map: a diverging map centred on 0 if the values change sign."""
     finite = values[np.isfinite(values)]
     lo, hi = float(finite.min()), float(finite.max())
@@ -69,10 +69,10 @@ def layers_figure(grid: LayerGrid, twist: np.ndarray, title: str, symbol: str) -
     axes = fig.subplots(nl, 6, squeeze=False)
     for c in range(6):
         vals = twist[..., c] * PAPER_SCALE[c]
-        vmin, vmax, cmap = _limits(vals)
+        vmin, vmax, cmap = colour_limits(vals)
         for l in range(nl):
             ax = axes[l, c]
-            mesh = _panel(ax, grid, vals[l], vmin, vmax, cmap)
+            mesh = layer_panel(ax, grid, vals[l], vmin, vmax, cmap)
             if l == 0:
                 ax.set_title(_esc(f"{component_title(symbol, c)} ({PAPER_UNITS[c]})"), fontsize=10)
             if c == 0:
@@ -95,9 +95,9 @@ def split_figure(grid: LayerGrid, rows: list[tuple[str, str, np.ndarray]], compo
     for r, (label, symbol, tw) in enumerate(rows):
         for j, c in enumerate(components):
             vals = tw[..., c] * PAPER_SCALE[c]
-            vmin, vmax, cmap = _limits(vals)
+            vmin, vmax, cmap = colour_limits(vals)
             ax = axes[r, j]
-            mesh = _panel(ax, grid, vals, vmin, vmax, cmap)
+            mesh = layer_panel(ax, grid, vals, vmin, vmax, cmap)
             ax.set_title(_esc(f"{label}: {component_title(symbol, c)}"), fontsize=10)
             ax.set_xlabel("x (mm)", fontsize=9)
             ax.set_ylabel("y (mm)", fontsize=9)
