@@ -3,9 +3,9 @@
 chunked by spr3pin.studies.workspace.evaluate), of a plain per-pose Python loop over the same closed form, and of the
 Pinocchio lumped route (spr3pin.spr3.routes.dispatch.pinocchio_deflect, picked up automatically where it exists), with their
 ratios, all measured in this run; then the paper-resolution map and the streamed global indices of
-10^7 quadrature nodes with the peak resident memory.
+10^7 quadrature nodes with the peak resident memory; the modes (spr3pin.spr3.modes) at one pose and over the map.
 
-    python scripts/benchmark.py [--n 200000] [--loop 2000] [--big 10000000]
+    python scripts/benchmark.py [--n 200000] [--loop 2000] [--big 10000000] [--no-modes]
 """
 
 from __future__ import annotations
@@ -75,6 +75,8 @@ def main() -> int:
     ap.add_argument("--big", type=int, default=10_000_000, help="quadrature nodes of the streamed run (0: skip)")
     ap.add_argument("--repeat", type=int, default=3, help="best of this many runs")
     ap.add_argument("--chunk", type=int, default=DEFAULT_CHUNK)
+    ap.add_argument("--modes", action=argparse.BooleanOptionalAction, default=True,
+                    help="also time the modes (one pose, the 11,160-pose map, one component pose)")
     ap.add_argument("--save", metavar="FILE", help="also write the report to FILE (atomically)")
     ap.add_argument("--doc", metavar="MD", help="also put the report between <!-- benchmark:begin/end --> in MD")
     args = ap.parse_args()
@@ -141,6 +143,20 @@ def main() -> int:
     quad = cylinder_quadrature(p.workspace, 16)
     t_idx = best_time(lambda: global_indices(p, quad, CUTTING_WRENCH, chunk=args.chunk), args.repeat)
     print(f"global indices with contributions, order 16 ({quad.size} nodes): {t_idx:.3f} s")
+
+    if args.modes:
+        from spr3pin.spr3.modes import machine_modes
+
+        one = poses[0]
+        machine_modes(p, one)  # warm-up (builds the cached lumped model)
+        reps = 200
+        t_pose = best_time(lambda: [machine_modes(p, one) for _ in range(reps)], args.repeat) / reps
+        t_mmap = best_time(lambda: machine_modes(p, gp), 1)
+        t_comp = best_time(lambda: machine_modes(p, one, springs="component"), 1)
+        print(f"\nmodes, lumped springs, one pose (first six, spr3pin.spr3.modes.machine_modes): {t_pose * 1e3:.2f} ms")
+        print(f"modes, lumped springs, the map grid ({len(gp)} poses, batched): {t_mmap:.2f} s = {t_mmap / len(gp) * 1e3:.3f} ms/pose")
+        print(f"modes, component springs (20 segments), one pose: {t_comp * 1e3:.0f} ms")
+        print(f"ratio one-pose / batched per-pose time (lumped): {t_pose / (t_mmap / len(gp)):.1f}")
 
     if args.save:
         from spr3pin.io import write_text_atomic

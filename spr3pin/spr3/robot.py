@@ -84,6 +84,7 @@ Inserting extra (virtual, spring) joints
 from __future__ import annotations
 
 import copy
+import functools
 import math
 from pathlib import Path
 from typing import Iterable, Sequence
@@ -202,20 +203,28 @@ def _joint_axes_world(kin: Kinematics) -> dict[str, np.ndarray]:
     return out
 
 
+@functools.lru_cache(maxsize=16)
+def _joint_origins(params: Params) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """joint -> (origin O_j in the parent link frame, axis in the child frame) of the tree's original
+    joints, from the reference pose (cached per parameter set; read only)."""
+    ref = inverse_kinematics(params, reference_pose(params))
+    W0 = {k: v[0] for k, v in link_frames(params, ref).items()}
+    axes0 = _joint_axes_world(ref)
+    return {jname: (se3_inv(W0[parent]) @ W0[child], W0[child][:3, :3].T @ axes0[jname][0])
+            for i in LIMBS for jname, parent, child, _ in _chain(i)}
+
+
 def joint_values(params: Params, kin: Kinematics) -> dict[str, np.ndarray]:
     """(N,) value of every original joint of the tree at the closed-form poses ``kin`` (the seed of the
     model's Newton): W_child = W_parent O_j exp(theta axis) with O_j the joint origin of the tree.
     Extra joints inserted by :func:`insert_joints` are zero at these values."""
-    ref = inverse_kinematics(params, reference_pose(params))
-    W0 = {k: v[0] for k, v in link_frames(params, ref).items()}
+    origins = _joint_origins(params)
     W = link_frames(params, kin)
-    axes0 = _joint_axes_world(ref)
     out = {}
     for i in LIMBS:
         for jname, parent, child, kind in _chain(i):
-            O = se3_inv(W0[parent]) @ W0[child]
+            O, a = origins[jname]
             rel = se3_inv(W[parent] @ O) @ W[child]
-            a = W0[child][:3, :3].T @ axes0[jname][0]
             if kind == "prismatic":
                 out[jname] = rel[:, :3, 3] @ a
             else:
