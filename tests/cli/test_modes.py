@@ -1,0 +1,68 @@
+"""``spr3pin modes``: at a pose (text, JSON), the map, and bad input."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from spr3pin import cli
+from spr3pin.spr3.components import GROUPS
+from spr3pin.spr3.modes import machine_modes
+from spr3pin.spr3.params import paper_params
+
+
+def run(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "spr3pin", "modes", *args], capture_output=True, text=True, timeout=300)
+
+
+def test_json_matches_the_library(capsys):
+    assert cli.main(["modes", "--pose", "0.3", "-0.4", "1.35", "--json"]) == 0
+    rec = json.loads(capsys.readouterr().out)
+    md = machine_modes(paper_params(), np.array([0.3, -0.4, 1.35]))
+    assert rec["model"] == "lumped" and len(rec["modes"]) == 6
+    for k, m in enumerate(rec["modes"]):
+        assert m["frequency_hz"] == pytest.approx(md.frequency[0, k], rel=1e-12)
+        assert np.allclose(m["twist"], md.modes.twist[0, :, k])
+        assert set(m["energy_share"]) == set(GROUPS)
+        assert sum(m["energy_share"].values()) == pytest.approx(1.0, abs=1e-9)
+        assert sum(m["spring_energy_share"].values()) == pytest.approx(1.0, abs=1e-9)
+    f = [m["frequency_hz"] for m in rec["modes"]]
+    assert f == sorted(f)
+
+
+def test_text_and_component(capsys):
+    assert cli.main(["modes", "--pose", "0", "-0.2", "1.42", "--model", "pinocchio-component", "--segments", "4", "--n", "8"]) == 0
+    out = capsys.readouterr().out
+    assert "component springs, 4 beam segments" in out
+    assert len([ln for ln in out.splitlines() if ln.strip().startswith("8 ")]) == 2  # the table row and the twist row
+
+
+def test_map_writes_its_files(tmp_path, capsys):
+    assert cli.main(["modes", "--map", "--grid", "3x8", "--order", "2", "--n", "2", "--out", str(tmp_path), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["poses"] == 3 * 3 * 8 and len(summary["modes"]) == 2
+    for name in ("modes.npz", "modes.csv", "modes.json", "params.toml", "fig_modes_f1.png"):
+        assert (tmp_path / name).stat().st_size > 0
+    data = np.load(tmp_path / "modes.npz")
+    assert data["frequency"].shape == (3, 3, 8, 2)
+    assert summary["modes"][0]["min_hz"] == pytest.approx(data["frequency"][..., 0].min())
+
+
+@pytest.mark.parametrize("args, text", [
+    (["--pose", "0", "-0.2", "1.42", "--n", "0"], "--n must be at least 1"),
+    (["--pose", "0", "-0.2", "1.42", "--n", "7"], "six modes"),
+    ([], "give --pose"),
+    (["--map", "--pose", "0", "-0.2", "1.42"], "drop --pose"),
+    (["--pose", "0", "-0.2", "1.42", "--model", "pinocchio-component", "--segments", "0"], "at least one segment"),
+    (["--pose", "0", "-0.2", "1.42", "--model", "paper"], "invalid choice"),
+])
+def test_bad_input_is_one_line_exit_2(args, text):
+    r = run(*args)
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "error:" in lines[0] and text in lines[0]
+    assert lines[0].startswith("spr3pin modes: error:")
