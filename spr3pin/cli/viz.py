@@ -29,6 +29,9 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--ghost", choices=("compliant", "rigid"), default="compliant",
                    help="compliant (default): the joint deflections rho_t = J $t on the actuators and virtual y4 joints, "
                    "loops closed, so the ghost shows the whole twist; rigid: the rigid URDF moved so that P is at P + S dp")
+    p.add_argument("--mode", type=int, default=None, metavar="K",
+                   help="instead of the deflection, animate natural mode K (1-6, lumped springs): the ghost oscillates "
+                   "along the mode shape, magnified by --scale (the exported HTML plays the animation in a loop)")
     out = p.add_mutually_exclusive_group(required=True)
     out.add_argument("--html", metavar="FILE", help="write the scene as a self-contained HTML page")
     out.add_argument("--serve", action="store_true", help="serve the scene live with Meshcat until Ctrl-C")
@@ -46,12 +49,17 @@ def run(args: argparse.Namespace) -> int:
         draw,
         write_html,
     )
-    from ..viz.scene import spr3_scene
+    from ..viz.scene import mode_scene, spr3_scene
 
     if args.scale is not None and not args.scale > 0:
         raise InputError(f"--scale must be a positive number, got {args.scale}")
     params = params_from(args)
-    scene = spr3_scene(params, args.pose, args.wrench, scale=args.scale, ghost=args.ghost)
+    if args.mode is not None:
+        if args.wrench is not None or args.ghost != "compliant":
+            raise InputError("--mode animates a free vibration: it takes no --wrench and no --ghost rigid")
+        scene = mode_scene(params, args.pose, args.mode, scale=args.scale)
+    else:
+        scene = spr3_scene(params, args.pose, args.wrench, scale=args.scale, ghost=args.ghost)
     if args.html:
         path = write_html(scene, args.html)
         print(f"wrote {path} (magnification x{scene.scale:g})")

@@ -211,6 +211,8 @@ class Scene:
     size: float
     solve: Solve
     camera: tuple[np.ndarray, np.ndarray] | None = None  # (target, position) in {R}
+    animation: tuple[np.ndarray, ...] = ()  # ghost configurations of one period, played in a loop (e.g. a mode)
+    fps: int = 30  # frames per second of the animation
 
 
 def heavy_bodies(robot: SceneModel, q: np.ndarray, fraction: float = HEAVY_FRACTION) -> list[tuple[str, float, np.ndarray]]:
@@ -411,6 +413,8 @@ def draw(vis, scene: Scene, *, label_width: float | None = None) -> None:
     ghost.initViewer(viewer=vis)
     ghost.loadViewerModel(rootNodeName="deflected", visual_color=list(COLORS["ghost"]))
     ghost.display(scene.q_deflected)
+    if scene.animation:
+        animate_ghost(vis, ghost, scene.animation, scene.fps)
     radius = 0.004 * scene.size
     for a in scene.arrows:
         draw_arrow(vis["arrows"][a.name], a, radius)
@@ -435,6 +439,31 @@ def draw(vis, scene: Scene, *, label_width: float | None = None) -> None:
     node.set_object(mg.Box([wlab, wlab * aspect, 1e-4]), mg.MeshBasicMaterial(map=tex, side=0, transparent=True, depthTest=False, depthWrite=False))
     node.set_transform(_homogeneous(np.eye(3), np.array([0.0, half - 0.5 * wlab * aspect - 0.03 * half, -1.0])))
     node.set_property("renderOrder", 999)
+
+
+#: How many times the HTML page plays an animation (meshcat 0.3 has no endless loop; the GUI replays it).
+ANIMATION_REPETITIONS = 10_000
+
+
+def animate_ghost(vis, ghost, configurations: Sequence[np.ndarray], fps: int) -> None:
+    """A meshcat animation (one keyframe per configuration, looped) of the ghost's geometries: their
+    placements at each configuration, on the node paths where ``ghost`` (a MeshcatVisualizer) draws them."""
+    from meshcat.animation import Animation
+    from pinocchio.visualize.meshcat_visualizer import (
+        applyScalingOnHomegeneousTransform,
+    )
+
+    anim = Animation(default_framerate=int(fps))
+    gm, gd = ghost.visual_model, ghost.visual_model.createData()
+    data = ghost.model.createData()
+    for k, q in enumerate([*configurations, configurations[0]]):  # the last keyframe closes the loop
+        pin.forwardKinematics(ghost.model, data, np.asarray(q, float))
+        pin.updateGeometryPlacements(ghost.model, data, gm, gd)
+        with anim.at_frame(vis, k) as frame:
+            for gid, g in enumerate(gm.geometryObjects):
+                T = applyScalingOnHomegeneousTransform(gd.oMg[gid].homogeneous, g.meshScale)
+                frame[ghost.getViewerNodeName(g, pin.GeometryType.VISUAL)].set_transform(T)
+    vis.set_animation(anim, play=True, repetitions=ANIMATION_REPETITIONS)
 
 
 # ---------------------------------------------------------------------------------- the server

@@ -111,3 +111,45 @@ def spr3_scene(
     )
 
 
+
+
+#: Keyframes per period of a mode animation.
+MODE_FRAMES = 24
+
+
+def mode_scene(params: Params | None, pose: Sequence[float], mode: int, *, scale: float | None = None,
+               frames: int = MODE_FRAMES) -> Scene:
+    """The 3-SPR at P = ``pose`` with mode ``mode`` (1-based) of the lumped springs
+    (:func:`spr3pin.spr3.modes.lumped_modes`): the ghost at the peak S dq_k of the joint-space shape (unit
+    modal mass, magnified by S; loops re-closed by the passive joints) and an animation of one period,
+    S sin(2 pi j / frames) dq_k, j = 0..frames-1, played in a loop at one period per second."""
+    import dataclasses
+
+    from ..closedloop.scene import joint_deflection_configuration
+    from ..spr3.components import GROUPS
+    from ..spr3.modes import lumped_modes
+
+    params = params or paper_params()
+    if isinstance(mode, bool) or int(mode) != mode or not 1 <= mode <= 6:
+        raise InputError(f"the lumped springs have modes 1 to 6, not {mode}")
+    if isinstance(frames, bool) or int(frames) != frames or frames < 4:
+        raise InputError(f"a mode animation needs at least 4 frames, not {frames}")
+    k = int(mode) - 1
+    pose = np.asarray(pose, float)
+    robot, m = spr3_robot(params, compliant=True)
+    mm = lumped_modes(params, pose.reshape(1, 3), None)
+    md = mm.modes
+    if md.shapes.shape[1] != m.model.nv:
+        raise InputError("the scene model and the lumped model differ")  # pragma: no cover - same tree by construction
+    q0 = model_mod.assemble(m, pose)
+    dq, t = md.shapes[0, :, k], md.twist[0, :, k]
+    shares = ", ".join(f"{g} {100 * mm.groups[g][0, k]:.0f} %" for g in GROUPS)
+    meff = md.effective_mass[0, :, k]
+    scene = build_scene(
+        robot, q0, t, scale=scale, cylinders=(workspace_cylinder(params),), joint_deflection=dq,
+        title=f"3-SPR mode {mode}: f = {md.frequency[0, k]:.3f} Hz (lumped springs, unit modal mass x S)",
+        extra_label=(f"strain energy: {shares}", f"effective mass x, y, z: {fmt_vec(meff, 1.0, '{:.1f}')} kg"),
+    )
+    S = scene.scale
+    anim = tuple(joint_deflection_configuration(robot, q0, dq, S * np.sin(2 * np.pi * j / frames)).q for j in range(frames))
+    return dataclasses.replace(scene, animation=anim, fps=int(frames))
