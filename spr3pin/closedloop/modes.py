@@ -61,6 +61,19 @@ def acceleration_loads(model: pin.Model, data: pin.Data, q: Array) -> Array:
     return float(data.mass[0]) * Jcom.T
 
 
+def rigid_bodies(model: pin.Model, data: pin.Data, q: Array) -> list[tuple[str, float, Array, Array]]:
+    """[(joint name, mass, centre of mass (3,), inertia about it (3, 3))] in the world at q, for every body
+    with mass (the mass model of the modes, for an independent model to use)."""
+    pin.forwardKinematics(model, data, np.asarray(q, float))
+    out = []
+    for j in range(1, model.njoints):
+        Y = model.inertias[j]
+        if Y.mass > 0:
+            R = np.array(data.oMi[j].rotation)
+            out.append((model.names[j], float(Y.mass), np.array(data.oMi[j].act(Y.lever)), R @ np.array(Y.inertia) @ R.T))
+    return out
+
+
 @dataclass(frozen=True)
 class ReducedModes:
     """The eigen-solution of a reduced pencil (K_r, M_r): w^2 (m,) ascending, mass-normalised shapes

@@ -243,6 +243,26 @@ def solve_frame(frame: Frame, cases: Mapping[str, LoadCase]) -> dict[str, FrameS
     return out
 
 
+def eigen_frame(frame: Frame, masses: Mapping[int, float], n: int) -> np.ndarray:
+    """(n,) the lowest eigenvalues w^2 (rad^2/s^2) of ``frame`` with translational point masses (kg) at
+    nodes (``ops.mass``, no rotary inertia: give a rigid body's inertia as masses on rigidly linked nodes),
+    by OpenSees ``eigen`` (ARPACK, exact ``Transformation`` constraints for the rigid links)."""
+    ops = _ops()
+    _build(ops, frame)
+    for node, m in masses.items():
+        ops.mass(int(node) + 1, float(m), float(m), float(m), 0.0, 0.0, 0.0)
+    ops.constraints("Transformation")
+    ops.numberer("Plain")
+    ops.system("BandGeneral")
+    try:
+        w2 = ops.eigen(int(n))
+    except Exception as exc:  # OpenSeesError: ARPACK or the factorisation failed
+        ops.wipe()
+        raise Spr3pinError(f"the FE eigen analysis failed ({exc}): a free mechanism or too few mass degrees of freedom") from None
+    ops.wipe()
+    return np.asarray(w2, float)
+
+
 def _beam_tag(frame: Frame, b: int) -> int:
     return 1 + b
 
@@ -298,18 +318,32 @@ class FEOptions:
       the conditioning: the round-off grows in proportion to it (about rigid_factor * 4e-14 in a
       sweep from 1e3 to 1e8), hence 1e3.
     * ``lbody_coupling``: model Table 2's c_y4z4,L_body by a coupled spring at B (see the module doc).
+    * ``p_joint_x4``: the P joint's compliance along x4 at B: ``"lateral"`` (default: c_y4y4,P, immaterial to
+      the statics under the external wrench) or ``"rigid"`` (a penalty, as the Pinocchio routes have it). It
+      is not immaterial to the modes: it carries the limb's swing about the R joint's axis s5.
+    * ``lbody_axial``: the limb body's axial compliance c_z4z4,L_body ``"beam"`` (default: EA of the beam, spread
+      over A-B) or ``"at_b"`` (a spring at B in series with the P joint's, the beam axially rigid: the
+      Pinocchio component route's layout). The same statics under the external wrench; the modes differ,
+      since spread the compliance lets part of the limb's mass move less. :func:`named_differences`
+      assumes ``"beam"``.
     """
 
     n_span: int = 4
     n_overhang: int = 2
     rigid_factor: float = 1e3
     lbody_coupling: bool = True
+    p_joint_x4: str = "lateral"
+    lbody_axial: str = "beam"
 
     def __post_init__(self) -> None:
         if self.n_span < 1 or self.n_overhang < 1:
             raise InputError("FE options: n_span and n_overhang must be >= 1")
         if not self.rigid_factor > 1.0:
             raise InputError("FE options: rigid_factor must be > 1")
+        if self.p_joint_x4 not in ("lateral", "rigid"):
+            raise InputError(f"FE options: p_joint_x4 is 'lateral' or 'rigid', not {self.p_joint_x4!r}")
+        if self.lbody_axial not in ("beam", "at_b"):
+            raise InputError(f"FE options: lbody_axial is 'beam' or 'at_b', not {self.lbody_axial!r}")
 
 
 @dataclass(frozen=True)
@@ -418,7 +452,9 @@ def build_model(params: Params, pose: object, options: FEOptions = FEOptions()) 
         if use_coupling:
             b = 0.5 * c.c_z4z4_lbody
             a = 2.0 * cyz_lb[i] ** 2 / b
-        Cp = np.diag([lin_c(c.c_y4y4_pjoint), lin_c(c.c_y4y4_pjoint), lin_c(czz_p[i])])
+        c_x4 = lin_c(c.c_y4y4_pjoint) if options.p_joint_x4 == "lateral" else c_rigid_lin
+        at_b = options.lbody_axial == "at_b"
+        Cp = np.diag([c_x4, lin_c(c.c_y4y4_pjoint), lin_c(czz_p[i] + (c.c_z4z4_lbody - b if at_b else 0.0))])
         # beam nodes
         xs = np.unique(np.concatenate([np.linspace(0.0, q[i], options.n_span + 1), np.linspace(q[i], L, options.n_overhang + 1)]))
         xs = xs[np.concatenate([[True], np.diff(xs) > 1e-9])]
@@ -437,7 +473,7 @@ def build_model(params: Params, pose: object, options: FEOptions = FEOptions()) 
         else:
             springs.append(Spring(prev, nB, lin=_stiff(F4, Cp), name=f"P joint {i + 1}"))
         c_beam_yy[i] = cyy_lb[i] - a
-        c_beam_zz[i] = c.c_z4z4_lbody - b
+        c_beam_zz[i] = c_rigid_lin if at_b else c.c_z4z4_lbody - b
         if c_beam_yy[i] <= 0 or c_beam_zz[i] <= 0:
             c_beam_yy[i] = max(c_beam_yy[i], c_rigid_lin)
             c_beam_zz[i] = max(c_beam_zz[i], c_rigid_lin)

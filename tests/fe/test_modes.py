@@ -1,0 +1,51 @@
+"""OpenSees ``eigen`` on the FE frame with the component model's masses against the Pinocchio modes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from spr3pin.fe.modes import fe_modes, inertia_points
+from spr3pin.fe.opensees import fe_available
+from spr3pin.spr3.kinematics import random_workspace_poses
+from spr3pin.spr3.modes import machine_modes
+from spr3pin.spr3.params import paper_params
+
+from ..strategies import WORKSPACE
+
+needs_fe = pytest.mark.skipif(not fe_available(), reason="openseespy is not installed (extra [fe])")
+PARAMS = paper_params()
+
+
+@given(st.floats(0.1, 100.0), st.lists(st.floats(0.01, 10.0), min_size=3, max_size=3),
+       st.lists(st.floats(-1.0, 1.0), min_size=4, max_size=4))
+@settings(max_examples=30, deadline=None)
+def test_inertia_points_have_the_body_mass_centre_and_inertia(m, moments, quat):
+    q = np.asarray(quat) + np.array([1e-3, 0, 0, 0])
+    q = q / np.linalg.norm(q)
+    w, x, y, z = q
+    R = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                  [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                  [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    a, b, c = sorted(moments)
+    c = min(c, a + b)  # a physical inertia: the triangle inequality
+    I = R @ np.diag([a, b, c]) @ R.T
+    com = np.array([0.3, -0.2, 1.1])
+    pts, ms = inertia_points(m, com, I)
+    assert ms.sum() == pytest.approx(m)
+    assert np.allclose(ms @ pts / m, com)
+    r = pts - com
+    I_pts = sum(mk * (rk @ rk * np.eye(3) - np.outer(rk, rk)) for mk, rk in zip(ms, r))
+    assert np.allclose(I_pts, I, atol=1e-9 * max(c, 1e-12))
+
+
+@needs_fe
+@pytest.mark.parametrize("pose", [np.array([0.0, -0.2, 1.42]), np.array([0.75, -0.2, 1.42]),
+                                  *random_workspace_poses(WORKSPACE, 2, 23)])
+def test_first_six_frequencies_agree_with_opensees(pose):
+    f = fe_modes(PARAMS, pose, 6)
+    assert f.mass == pytest.approx(PARAMS.mass.m_P + 3 * PARAMS.mass.m_L, rel=1e-12)
+    c = machine_modes(PARAMS, pose, 6, springs="component").frequency[0]
+    assert np.abs(f.frequency / c - 1).max() < 1e-2
