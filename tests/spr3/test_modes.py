@@ -152,3 +152,41 @@ def test_inertia_factors_reach_the_urdf():
     f0 = sm.machine_modes(PARAMS, POSES[:1]).frequency
     f1 = sm.machine_modes(PARAMS.replace(inertia__limb=1.3), POSES[:1]).frequency
     assert np.all(f1 < f0)  # more inertia, lower frequencies (Rayleigh)
+
+
+def test_reduced_mass_against_finite_differences_of_the_bodies():
+    """M_r = G^T M G (CRBA through the closures) against the kinetic energy of the bodies: displace each
+    spring coordinate by +-eps, close the loops, difference every body's centre of mass and orientation
+    (velocities V_b, W_b per unit rate) and sum m_b V_b^T V_b + W_b^T I_b W_b."""
+    from spr3pin.closedloop.statics import coordinate_statics
+
+    kin = inverse_kinematics(PARAMS, POSES[3:4])
+    lm = lumped.lumped_model(PARAMS)
+    m = lm.robot
+    lin = lumped.linearise(lm, kin)
+    q0 = lin.q[0]
+    st = coordinate_statics(lin.Jc, lin.Jf, lm.spring_idx, np.tile(np.eye(6), (1, 1, 1)))
+    Mr = st.G[0].T @ cm.mass_matrix(m.model, m.data, q0) @ st.G[0]
+    passive = np.array([j for j in range(m.nv) if j not in lm.spring_idx])
+    cds = [c.createData() for c in m.constraints]
+    data = m.model.createData()
+    bodies0 = cm.rigid_bodies(m.model, data, q0)
+    R0 = [np.array(data.oMi[m.model.getJointId(b[0])].rotation) for b in bodies0]
+    eps = 1e-6
+    V = np.zeros((len(bodies0), 3, 6))
+    W = np.zeros((len(bodies0), 3, 6))
+    for i, v in enumerate(lm.spring_idx):
+        ends = []
+        for s in (1.0, -1.0):
+            dv = np.zeros(m.nv)
+            dv[v] = s * eps
+            q, err, _ = assembly.newton(m.model, m.data, pin.integrate(m.model, q0, dv), m.constraints, cds, passive, 1e-14, 30)
+            assert err < 1e-12
+            bs = cm.rigid_bodies(m.model, data, q)
+            rots = [np.array(data.oMi[m.model.getJointId(b[0])].rotation) for b in bs]
+            ends.append(([b[2] for b in bs], [pin.log3(R @ R0[k].T) for k, R in enumerate(rots)]))
+        for k in range(len(bodies0)):
+            V[k, :, i] = (ends[0][0][k] - ends[1][0][k]) / (2 * eps)
+            W[k, :, i] = (ends[0][1][k] - ends[1][1][k]) / (2 * eps)
+    Mfd = sum(b[1] * V[k].T @ V[k] + W[k].T @ b[3] @ W[k] for k, b in enumerate(bodies0))
+    assert np.allclose(Mfd, Mr, rtol=1e-6, atol=1e-6 * np.abs(Mr).max())
