@@ -40,7 +40,7 @@ import pinocchio as pin
 import scipy.linalg
 
 from ..errors import InputError
-from .statics import CoordinateStatics, LinearStatics, MechanismError, Springs
+from .statics import CoordinateStatics, LinearStatics, MechanismError, Springs, prepare
 
 Array = npt.NDArray[np.float64]
 #: lambda = 1 / w^2 below this times the largest is a massless direction (round-off of lambda = 0: about
@@ -232,6 +232,4 @@ def coordinate_modes(st: CoordinateStatics, M: Array, loads: Array, blocks: dict
 def constrained_modes(model: pin.Model, q0: Array, constraints: Sequence[Any], springs: Springs, frame: int | str,
                       n: int | None = None, data: pin.Data | None = None) -> Modes:
     """One-call form: :func:`modes` of :func:`.statics.prepare` (model, q0, closures, springs, frame)."""
-    from .statics import prepare
-
     return modes(prepare(model, q0, constraints, springs, frame, data=data), n)

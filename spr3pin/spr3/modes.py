@@ -97,22 +97,21 @@ def component_modes(params: Params, poses: object = None, n: int | None = N_MODE
         from tqdm import tqdm
 
         it = tqdm(it, desc="modes (component)", unit="pose", leave=False)
-    recs = []
+    recs, block_groups = [], {}
     for k in it:
         sm = component.pose_model(params, kin, k, segments)
         recs.append(cm.modes(cp.prepare(sm.model, sm.q0, sm.constraints, sm.springs, sm.frame, data=sm.data), n))
-        recs[-1] = (recs[-1], sm.block_groups)
-    m = min(r.omega2.shape[1] for r, _ in recs)
+        block_groups = sm.block_groups  # the same blocks and groups at every pose
+    m = min(r.omega2.shape[1] for r in recs)
     md = cm.Modes(
-        omega2=np.concatenate([r.omega2[:, :m] for r, _ in recs]),
-        shapes=np.concatenate([r.shapes[:, :, :m] for r, _ in recs]),
-        twist=np.concatenate([r.twist[:, :, :m] for r, _ in recs]),
-        participation=np.concatenate([r.participation[:, :, :m] for r, _ in recs]),
-        energy={b: np.concatenate([r.energy[b][:, :m] for r, _ in recs]) for b in recs[0][0].energy},
-        residual_compliance=np.concatenate([r.residual_compliance for r, _ in recs]),
-        massless=tuple(x for r, _ in recs for x in r.massless),
+        omega2=np.concatenate([r.omega2[:, :m] for r in recs]),
+        shapes=np.concatenate([r.shapes[:, :, :m] for r in recs]),
+        twist=np.concatenate([r.twist[:, :, :m] for r in recs]),
+        participation=np.concatenate([r.participation[:, :, :m] for r in recs]),
+        energy={b: np.concatenate([r.energy[b][:, :m] for r in recs]) for b in recs[0].energy},
+        residual_compliance=np.concatenate([r.residual_compliance for r in recs]),
+        massless=tuple(x for r in recs for x in r.massless),
     )
-    block_groups = recs[0][1]
     groups = {g: np.zeros(md.omega2.shape) for g in GROUPS}
     for b, e in md.energy.items():
         (g,) = block_groups[b]
