@@ -6,9 +6,9 @@ segments (so that its nodes are the Pinocchio pieces' mass centres along the lim
 spring (the Pinocchio routes have none), the P joint rigid along x4 (as the Pinocchio routes have it:
 see ``FEOptions.p_joint_x4``; the default ``"lateral"`` gives the limbs a swing about s5 that the static
 routes do not have) and the limb body's axial compliance at B (``FEOptions.lbody_axial = "at_b"``, the
-component route's layout; spread over the beam, the default, it raises the axial mode by about 3 %). What still differs: the FE beam also bends about s5 and its torsion, the R joint's
-x5 and its z5 rotation are penalties instead of rigid; the beam is Euler-Bernoulli instead of rigid
-pieces on hinges.
+component route's layout; spread over the beam, the default, it raises the axial mode by about 3 %).
+What still differs: the FE beam also bends about s5; its torsion, the R joint's x5 and its z5 rotation
+are penalties instead of rigid; the beam is Euler-Bernoulli instead of rigid pieces on hinges.
 
 Masses: every body of the Pinocchio model with mass (:func:`spr3pin.closedloop.modes.rigid_bodies`: the
 platform, the limb-body pieces) as six point masses m/6 at c +- d_k e_k on nodes rigidly linked to its FE

@@ -25,7 +25,8 @@ def chain(kind: str, L: float, n: int, rho: float, stiff: float) -> tuple[pin.Mo
         jm = pin.JointModelRX() if kind == "bending" else pin.JointModelPZ()
         parent = model.addJoint(parent, jm, pin.SE3(np.eye(3), np.array([0.0, 0.0, at])), f"j{k}")
         a, b = xi[k], (xi[k + 1] if k + 1 < n else L)
-        model.appendBodyToJoint(parent, pin.Inertia(rho * (b - a), np.array([0.0, 0.0, 0.5 * (a + b) - xi[k]]), 1e-12 * np.eye(3)), pin.SE3.Identity())
+        piece = pin.Inertia(rho * (b - a), np.array([0.0, 0.0, 0.5 * (a + b) - xi[k]]), 1e-12 * np.eye(3))
+        model.appendBodyToJoint(parent, piece, pin.SE3.Identity())
     model.addFrame(pin.Frame("tip", parent, 0, pin.SE3(np.eye(3), np.array([0.0, 0.0, L - xi[-1]])), pin.FrameType.OP_FRAME))
     springs = cp.Springs(tuple(cp.SpringBlock((k,), np.array([[stiff / h]]), "stiffness", f"j{k}") for k in range(n)))
     return model, springs
