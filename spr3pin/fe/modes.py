@@ -3,7 +3,7 @@ the masses of the Pinocchio component model: an independent check of :func:`spr3
 
 Stiffness: the FE frame of :func:`spr3pin.fe.opensees.build_model` with ``n_span`` = the Pinocchio beam's
 segments (so that its nodes are the Pinocchio pieces' mass centres along the limb), no limb-body coupling
-spring (the Pinocchio routes have none), the P joint rigid along x4 (as the Pinocchio routes have it:
+spring (the component route has none), the P joint rigid along x4 (as the Pinocchio routes have it:
 see ``FEOptions.p_joint_x4``; the default ``"lateral"`` gives the limbs a swing about s5 that the static
 routes do not have) and the limb body's axial compliance at B (``FEOptions.lbody_axial = "at_b"``, the
 component route's layout; spread over the beam, the default, it raises the axial mode by about 3 %).
