@@ -190,3 +190,21 @@ def test_reduced_mass_against_finite_differences_of_the_bodies():
             W[k, :, i] = (ends[0][1][k] - ends[1][1][k]) / (2 * eps)
     Mfd = sum(b[1] * V[k].T @ V[k] + W[k].T @ b[3] @ W[k] for k, b in enumerate(bodies0))
     assert np.allclose(Mfd, Mr, rtol=1e-6, atol=1e-6 * np.abs(Mr).max())
+
+
+@settings(max_examples=5, deadline=None)
+@given(workspace_pose())
+def test_modes_on_the_mirror_plane_are_symmetric_or_antisymmetric(pose):
+    """At x = 0 (mirror-symmetric data) each mode of distinct frequency is its own mirror image up to sign:
+    S t = +-t, S = (-1, 1, 1, 1, -1, -1) on the twist [v; w]."""
+    p = pose * np.array([0.0, 1.0, 1.0])
+    md = sm.machine_modes(SYM, p, None).modes
+    w = md.omega2[0]
+    S = np.array([-1.0, 1.0, 1.0, 1.0, -1.0, -1.0])
+    t = md.twist[0]
+    for k in range(6):
+        gaps = np.abs(w - w[k]) / w[k]
+        if np.sort(gaps)[1] < 1e-6:
+            continue  # a repeated frequency: its shapes are any mix
+        even, odd = np.abs(S * t[:, k] - t[:, k]).max(), np.abs(S * t[:, k] + t[:, k]).max()
+        assert min(even, odd) < 1e-7 * np.abs(t[:, k]).max()
