@@ -74,11 +74,14 @@ def fe_table(p) -> list[str]:
         "FE defaults (P lateral along x4, axial compliance spread over the beam)": FEOptions(n_span=20, n_overhang=2,
                                                                                             lbody_coupling=False),
     }
-    gaps = {name: [] for name in variants}
+    lumped_row = "lumped route, FE with its masses (rigid limbs, tube inertia) and the limb compliance at B, R joint at A"
+    gaps = {name: [] for name in [*variants, lumped_row]}
     for pose in poses:
         c = machine_modes(p, pose, 6, springs="component").frequency[0]
         for name, opt in variants.items():
             gaps[name].append(fe_modes(p, pose, 6, options=opt).frequency / c - 1)
+        cl = machine_modes(p, pose, 6).frequency[0]
+        gaps[lumped_row].append(fe_modes(p, pose, 6, springs="lumped").frequency / cl - 1)
     out = [row(["FE model", "poses", *(f"f{k + 1} gap (%), largest" for k in range(6))]), row(["---"] * 8)]
     for name, g in gaps.items():
         g = np.array(g)
@@ -111,7 +114,8 @@ def main() -> int:
     lines += ["", "**Modal expansion** against the static route's compliance (configurations (1) and (2), all modes kept):", ""]
     lines += expansion(p)
     lines += ["", "**OpenSees eigen** on the FE frame with the component model's masses, against the component route "
-              "(configurations (1), (2) and 3 seeded random poses; gap = f_FE / f_Pinocchio - 1, the largest over the poses):", ""]
+              "(configurations (1), (2) and 3 seeded random poses; gap = f_FE / f_Pinocchio - 1, the largest over the poses; "
+              "the last row against the lumped route):", ""]
     lines += fe_table(p)
     text = "\n".join(lines)
     print(text)

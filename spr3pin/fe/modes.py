@@ -27,7 +27,7 @@ from ..closedloop.modes import rigid_bodies
 from ..errors import InputError
 from ..spr3.kinematics import inverse_kinematics
 from ..spr3.params import Params
-from ..spr3.routes import component
+from ..spr3.routes import component, lumped
 from .opensees import FEOptions, build_model, eigen_frame
 
 
@@ -53,23 +53,40 @@ class FEModes:
         return np.sqrt(self.omega2) / (2 * np.pi)
 
 
-def fe_modes(params: Params, pose: object, n: int = 6, segments: int = 20, options: FEOptions | None = None) -> FEModes:
-    """The lowest ``n`` natural frequencies of the FE frame with the component model's masses (module doc)."""
+#: FEOptions that put the FE frame in each Pinocchio route's layout (module doc).
+LAYOUTS: dict[str, dict[str, object]] = {
+    "component": {"lbody_coupling": False, "p_joint_x4": "rigid", "lbody_axial": "at_b"},
+    "lumped": {"lbody_coupling": True, "p_joint_x4": "rigid", "lbody_axial": "at_b", "lbody_bending": "at_b"},
+}
+
+
+def fe_modes(params: Params, pose: object, n: int = 6, segments: int = 20, options: FEOptions | None = None,
+             springs: str = "component") -> FEModes:
+    """The lowest ``n`` natural frequencies of the FE frame with the masses of the Pinocchio model of
+    ``springs`` (``"component"``: the beam pieces; ``"lumped"``: the rigid limbs with their tube inertia),
+    in that route's layout (:data:`LAYOUTS`) unless ``options`` are given (module doc)."""
     if isinstance(n, bool) or int(n) != n or n < 1:
         raise InputError(f"the number of modes must be a whole number >= 1, not {n}")
+    if springs not in LAYOUTS:
+        raise InputError(f"springs are one of {', '.join(LAYOUTS)}, not {springs!r}")
     kin = inverse_kinematics(params, np.asarray(pose, float).reshape(1, 3))
-    options = options or FEOptions(n_span=segments, n_overhang=2, lbody_coupling=False, p_joint_x4="rigid",
-                                   lbody_axial="at_b")
+    options = options or FEOptions(n_span=segments, n_overhang=2, **LAYOUTS[springs])
     fe = build_model(params, kin.r[0], options)
-    sm = component.pose_model(params, kin, 0, segments)
-    data = sm.model.createData()
+    if springs == "component":
+        sm = component.pose_model(params, kin, 0, segments)
+        model, q0 = sm.model, sm.q0
+    else:
+        lm = lumped.lumped_model(params)
+        model, q0 = lm.robot.model, lumped.linearise(lm, kin).q[0]
     nodes = list(fe.frame.nodes)
     rigid = list(fe.frame.rigid)
     masses: dict[int, float] = {}
     total = 0.0
-    for name, m, c, I in rigid_bodies(sm.model, data, sm.q0):
+    for name, m, c, I in rigid_bodies(model, model.createData(), q0):
+        if name.split("_")[1] in ("s1", "s2", "s3"):
+            continue  # the lumped model's S-joint links: centre at B, which does not move
         limb = int(name[4]) - 1
-        if name.endswith("_r"):  # the platform (and the massless tips)
+        if name.endswith("_r"):  # the platform and the tips welded to it
             master = fe.P
         else:
             beam = np.array(fe.limbs[limb].beam)

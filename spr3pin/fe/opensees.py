@@ -326,6 +326,9 @@ class FEOptions:
       Pinocchio component route's layout). The same statics under the external wrench; the modes differ,
       since spread the compliance lets part of the limb's mass move less. :func:`named_differences`
       assumes ``"beam"``.
+    * ``lbody_bending``: the limb body's bending compliance c_y4y4,L_body ``"beam"`` (default: EI of the beam)
+      or ``"at_b"`` (a spring along y4 at B in series with the P joint's, the beam rigid: the lumped route's
+      rigid limb). The same statics under the external wrench; :func:`named_differences` assumes ``"beam"``.
     """
 
     n_span: int = 4
@@ -334,6 +337,7 @@ class FEOptions:
     lbody_coupling: bool = True
     p_joint_x4: str = "lateral"
     lbody_axial: str = "beam"
+    lbody_bending: str = "beam"
 
     def __post_init__(self) -> None:
         if self.n_span < 1 or self.n_overhang < 1:
@@ -344,6 +348,8 @@ class FEOptions:
             raise InputError(f"FE options: p_joint_x4 is 'lateral' or 'rigid', not {self.p_joint_x4!r}")
         if self.lbody_axial not in ("beam", "at_b"):
             raise InputError(f"FE options: lbody_axial is 'beam' or 'at_b', not {self.lbody_axial!r}")
+        if self.lbody_bending not in ("beam", "at_b"):
+            raise InputError(f"FE options: lbody_bending is 'beam' or 'at_b', not {self.lbody_bending!r}")
 
 
 @dataclass(frozen=True)
@@ -454,7 +460,9 @@ def build_model(params: Params, pose: object, options: FEOptions = FEOptions()) 
             a = 2.0 * cyz_lb[i] ** 2 / b
         c_x4 = lin_c(c.c_y4y4_pjoint) if options.p_joint_x4 == "lateral" else c_rigid_lin
         at_b = options.lbody_axial == "at_b"
-        Cp = np.diag([c_x4, lin_c(c.c_y4y4_pjoint), lin_c(czz_p[i] + (c.c_z4z4_lbody - b if at_b else 0.0))])
+        bend_b = options.lbody_bending == "at_b"
+        Cp = np.diag([c_x4, lin_c(c.c_y4y4_pjoint + (cyy_lb[i] - a if bend_b else 0.0)),
+                      lin_c(czz_p[i] + (c.c_z4z4_lbody - b if at_b else 0.0))])
         # beam nodes
         xs = np.unique(np.concatenate([np.linspace(0.0, q[i], options.n_span + 1), np.linspace(q[i], L, options.n_overhang + 1)]))
         xs = xs[np.concatenate([[True], np.diff(xs) > 1e-9])]
@@ -468,11 +476,11 @@ def build_model(params: Params, pose: object, options: FEOptions = FEOptions()) 
             fixed[nP] = held
             springs.append(Spring(prev, nP, lin=_stiff(F4, Cp), name=f"P joint {i + 1}"))
             chain.append(nP)
-            Cc = np.array([[lin_c(c.c_y4y4_pjoint), 0.0, 0.0], [0.0, a, cyz_lb[i]], [0.0, cyz_lb[i], b]])
+            Cc = np.array([[c_x4, 0.0, 0.0], [0.0, a, cyz_lb[i]], [0.0, cyz_lb[i], b]])
             springs.append(Spring(nP, nB, lin=_stiff(F4, Cc), name=f"limb body coupling {i + 1}"))
         else:
             springs.append(Spring(prev, nB, lin=_stiff(F4, Cp), name=f"P joint {i + 1}"))
-        c_beam_yy[i] = cyy_lb[i] - a
+        c_beam_yy[i] = c_rigid_lin if bend_b else cyy_lb[i] - a
         c_beam_zz[i] = c_rigid_lin if at_b else c.c_z4z4_lbody - b
         if c_beam_yy[i] <= 0 or c_beam_zz[i] <= 0:
             c_beam_yy[i] = max(c_beam_yy[i], c_rigid_lin)
