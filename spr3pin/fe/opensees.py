@@ -323,12 +323,14 @@ class FEOptions:
       is not immaterial to the modes: it carries the limb's swing about the R joint's axis s5.
     * ``lbody_axial``: the limb body's axial compliance c_z4z4,L_body ``"beam"`` (default: EA of the beam, spread
       over A-B) or ``"at_b"`` (a spring at B in series with the P joint's, the beam axially rigid: the
-      Pinocchio component route's layout). The same statics under the external wrench; the modes differ,
-      since spread the compliance lets part of the limb's mass move less. :func:`named_differences`
+      Pinocchio component route's layout). The same statics under the external wrench (to the penalty
+      beam's compliance in series, 2e-5 of C at the default ``rigid_factor``); the modes differ,
+      since spreading the compliance lets part of the limb's mass move less. :func:`named_differences`
       assumes ``"beam"``.
     * ``lbody_bending``: the limb body's bending compliance c_y4y4,L_body ``"beam"`` (default: EI of the beam)
       or ``"at_b"`` (a spring along y4 at B in series with the P joint's, the beam rigid: the lumped route's
-      rigid limb). The same statics under the external wrench; :func:`named_differences` assumes ``"beam"``.
+      rigid limb). The same statics under the external wrench (to the penalty beam, 4e-6 of C);
+      :func:`named_differences` assumes ``"beam"``.
     """
 
     n_span: int = 4

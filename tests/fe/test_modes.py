@@ -49,3 +49,35 @@ def test_first_six_frequencies_agree_with_opensees(pose):
     assert f.mass == pytest.approx(PARAMS.mass.m_P + 3 * PARAMS.mass.m_L, rel=1e-12)
     c = machine_modes(PARAMS, pose, 6, springs="component").frequency[0]
     assert np.abs(f.frequency / c - 1).max() < 1e-2
+
+
+@needs_fe
+def test_layout_options_keep_the_compliance_under_the_external_wrench():
+    """p_joint_x4 = rigid moves nothing the wrench loads (x4 at B carries no force: to round-off);
+    lbody_axial / lbody_bending = at_b move the limb body's compliance along the limb to B and leave the beam
+    a penalty (compliance c_min / rigid_factor in series): the compliance at P changes by that penalty only,
+    below 1e-4 of it at the default factor, and in proportion to 1 / rigid_factor for the axial one."""
+    from spr3pin.fe.opensees import FEOptions, fe_compliance
+
+    pose = np.array([0.3, -0.4, 1.35])
+    C0 = fe_compliance(PARAMS, pose)
+
+    def gap(**kw) -> float:
+        rf = kw.get("rigid_factor", 1e3)
+        ref = C0 if rf == 1e3 else fe_compliance(PARAMS, pose, FEOptions(rigid_factor=rf))
+        return float(np.abs(fe_compliance(PARAMS, pose, FEOptions(**kw)) - ref).max() / np.abs(ref).max())
+
+    assert gap(p_joint_x4="rigid") < 1e-9
+    assert gap(lbody_axial="at_b") < 1e-4 and gap(lbody_bending="at_b") < 1e-4
+    assert gap(lbody_axial="at_b") / gap(lbody_axial="at_b", rigid_factor=1e4) > 5
+
+
+def test_bad_layout_options_are_refused():
+    from spr3pin.errors import InputError
+    from spr3pin.fe.opensees import FEOptions
+
+    for kw in ({"p_joint_x4": "soft"}, {"lbody_axial": "x"}, {"lbody_bending": "x"}):
+        with pytest.raises(InputError):
+            FEOptions(**kw)
+    with pytest.raises(InputError):
+        fe_modes(PARAMS, [0.0, -0.2, 1.42], 6, springs="oracle")
