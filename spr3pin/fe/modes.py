@@ -2,8 +2,8 @@
 the masses of the Pinocchio component model: an independent check of :func:`spr3pin.spr3.modes.component_modes`.
 
 Stiffness: the FE frame of :func:`spr3pin.fe.opensees.build_model` with ``n_span`` = the Pinocchio beam's
-segments (so that its nodes are the Pinocchio pieces' mass centres along the limb), no limb-body coupling
-spring (the component route has none), the P joint rigid along x4 (as the Pinocchio routes have it:
+segments (so that its nodes are the Pinocchio pieces' mass centres along the limb), the limb-body coupling
+spring split as the component route splits it, the P joint rigid along x4 (as the Pinocchio routes have it:
 see ``FEOptions.p_joint_x4``; the default ``"lateral"`` gives the limbs a swing about s5 that the static
 routes do not have) and the limb body's axial compliance at B (``FEOptions.lbody_axial = "at_b"``, the
 component route's layout; spread over the beam, the default, it raises the axial mode by about 3 %).
@@ -55,7 +55,7 @@ class FEModes:
 
 #: FEOptions that put the FE frame in each Pinocchio route's layout (module doc).
 LAYOUTS: dict[str, dict[str, object]] = {
-    "component": {"lbody_coupling": False, "p_joint_x4": "rigid", "lbody_axial": "at_b"},
+    "component": {"lbody_coupling": True, "p_joint_x4": "rigid", "lbody_axial": "at_b"},
     "lumped": {"lbody_coupling": True, "p_joint_x4": "rigid", "lbody_axial": "at_b", "lbody_bending": "at_b"},
 }
 
