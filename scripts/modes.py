@@ -68,11 +68,10 @@ def fe_table(p) -> list[str]:
         return ["(openseespy not installed: no FE comparison)"]
     poses = np.vstack([*CONFS.values(), random_workspace_poses(p.workspace, 3, 5)])
     variants = {
-        "component layout (P rigid along x4, limb axial compliance at B)": None,
-        "P rigid along x4, axial compliance spread over the beam": FEOptions(n_span=20, n_overhang=2, lbody_coupling=False,
-                                                                            p_joint_x4="rigid"),
-        "FE defaults (P lateral along x4, axial compliance spread over the beam)": FEOptions(n_span=20, n_overhang=2,
-                                                                                            lbody_coupling=False),
+        "component layout (P rigid along x4)": None,
+        "P rigid along x4, limb axial compliance lumped at B": FEOptions(n_span=20, n_overhang=2, p_joint_x4="rigid",
+                                                                        lbody_axial="at_b"),
+        "FE defaults (P lateral along x4)": FEOptions(n_span=20, n_overhang=2),
     }
     lumped_row = "lumped route, FE with its masses (rigid limbs, tube inertia) and the limb compliance at B, R joint at A"
     gaps = {name: [] for name in [*variants, lumped_row]}

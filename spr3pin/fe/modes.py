@@ -2,13 +2,13 @@
 the masses of the Pinocchio component model: an independent check of :func:`spr3pin.spr3.modes.component_modes`.
 
 Stiffness: the FE frame of :func:`spr3pin.fe.opensees.build_model` with ``n_span`` = the Pinocchio beam's
-segments (so that its nodes are the Pinocchio pieces' mass centres along the limb), the limb-body coupling
-spring split as the component route splits it, the P joint rigid along x4 (as the Pinocchio routes have it:
-see ``FEOptions.p_joint_x4``; the default ``"lateral"`` gives the limbs a swing about s5 that the static
-routes do not have) and the limb body's axial compliance at B (``FEOptions.lbody_axial = "at_b"``, the
-component route's layout; spread over the beam, the default, it raises the axial mode by about 3 %).
-What still differs: the FE beam also bends about s5; its torsion, the R joint's x5 and its z5 rotation
-are penalties instead of rigid; the beam is Euler-Bernoulli instead of rigid pieces on hinges.
+segments (so that its nodes are the Pinocchio pieces' mass centres along the limb; the limb-body coupling
+spring is split as the component route splits it) and the P joint rigid along x4, as the Pinocchio routes
+have it (``FEOptions.p_joint_x4``; the default ``"lateral"`` gives the limbs a swing about s5 that the
+static routes do not have). For the lumped route (:data:`LAYOUTS`) the limb body's compliance moves to B
+as well (``lbody_axial``, ``lbody_bending`` = ``"at_b"``: a rigid limb). What still differs from the
+component route: the FE beam also bends about s5; its torsion, the R joint's x5 and its z5 rotation are
+penalties instead of rigid; the beam is Euler-Bernoulli instead of rigid pieces on hinges.
 
 Masses: every body of the Pinocchio model with mass (:func:`spr3pin.closedloop.modes.rigid_bodies`: the
 platform, the limb-body pieces) as six point masses m/6 at c +- d_k e_k on nodes rigidly linked to its FE
@@ -55,7 +55,7 @@ class FEModes:
 
 #: FEOptions that put the FE frame in each Pinocchio route's layout (module doc).
 LAYOUTS: dict[str, dict[str, object]] = {
-    "component": {"lbody_coupling": True, "p_joint_x4": "rigid", "lbody_axial": "at_b"},
+    "component": {"lbody_coupling": True, "p_joint_x4": "rigid"},
     "lumped": {"lbody_coupling": True, "p_joint_x4": "rigid", "lbody_axial": "at_b", "lbody_bending": "at_b"},
 }
 

@@ -64,7 +64,7 @@ def test_lumped_mode_orthonormal_in_the_reduced_mass():
 
 
 def test_limb_clamped_at_a_is_a_cantilever():
-    """The component route's beam of limb 1 (pieces and hinges of component.beam_joints), clamped at A
+    """The component route's beam of limb 1 (hinges and pieces of component.beam_joints), clamped at A
     and free at B (length q, the mass of [0, q] only): its first three bending frequencies against the
     Euler-Bernoulli cantilever's beta_n^2 sqrt(EI / (rho q^4)), to the rigid-piece discretisation error
     (second order in the number of pieces)."""
@@ -76,16 +76,18 @@ def test_limb_clamped_at_a_is_a_cantilever():
     exact = np.array([1.8751040687, 4.6940911330, 7.8547574382]) ** 2 * np.sqrt(EI / (rho * q**4))
     errs = []
     for n in (20, 40):
-        joints = component.beam_joints(PARAMS, 1, q, n)  # B end first; joint k at xi_k from A
-        xi = np.array([-j.xyz[2] for j in joints])
+        joints = component.beam_joints(PARAMS, 1, q, n)  # B end first: hinge k at xi_k from A, then its piece
+        bends = [j for j in joints if j.kind == "revolute"]
+        pieces = [j for j in joints if j.kind == "prismatic"]  # the axial joints' links carry the pieces
+        xi = np.array([-j.xyz[2] for j in bends])
         model = pin.Model()
         parent, at = 0, 0.0
         for k in range(n - 1, -1, -1):  # from A outwards: the piece beyond hinge k is joint k-1's (or the tip)
             parent = model.addJoint(parent, pin.JointModelRX(), pin.SE3(np.eye(3), np.array([0.0, 0.0, xi[k] - at])), f"b{k}")
             at = xi[k]
             if k:
-                mass = joints[k - 1].inertial.mass
-                mid = xi[k - 1] + joints[k - 1].inertial.com[2] * -1.0
+                mass = pieces[k - 1].inertial.mass
+                mid = xi[k - 1] - pieces[k - 1].inertial.com[2]
             else:
                 mass, mid = rho * (q - xi[0]), 0.5 * (q + xi[0])
             model.appendBodyToJoint(parent, pin.Inertia(mass, np.array([0.0, 0.0, mid - xi[k]]), 1e-12 * np.eye(3)), pin.SE3.Identity())
