@@ -15,7 +15,14 @@ from ..spr3.components import GROUPS
 from ..spr3.modes import N_MODES, machine_modes
 from ..studies import modes_map
 from ..studies.workspace import parse_grid
-from ._common import add_json_arg, add_params_arg, params_from, print_json
+from ._common import (
+    add_json_arg,
+    add_model_arg,
+    add_params_arg,
+    model_from,
+    params_from,
+    print_json,
+)
 
 #: --model names (those of the registry's Pinocchio routes) -> spring kinds.
 MODELS = {"pinocchio": "lumped", "pinocchio-component": "component"}
@@ -35,9 +42,9 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "volume mean) into --out.",
     )
     p.add_argument("--pose", nargs=3, type=float, metavar=("X", "Y", "Z"), help="position of P in the base frame (m)")
-    p.add_argument("--model", choices=tuple(MODELS), default="pinocchio",
-                   help="pinocchio: the lumped springs (rigid limbs, six modes); pinocchio-component: a spring per "
-                   "component and each limb body a beam (its own bending modes)")
+    add_model_arg(p, accepts=tuple(MODELS), why="the modes need the Pinocchio model's masses", default="pinocchio",
+                  default_text="pinocchio (the lumped springs: rigid limbs, six modes); pinocchio-component: a spring "
+                  "per component and each limb body a beam (its own bending modes)")
     p.add_argument("--segments", type=int, default=20, metavar="N", help="beam segments of each limb body (pinocchio-component)")
     p.add_argument("--n", type=int, default=N_MODES, metavar="N", help=f"number of modes (default {N_MODES})")
     p.add_argument("--map", action="store_true",
@@ -90,7 +97,7 @@ def _text(rec: dict) -> str:
 def run(args: argparse.Namespace) -> int:
     if args.n < 1:
         raise InputError(f"--n must be at least 1, not {args.n}")
-    springs = MODELS[args.model]
+    springs = MODELS[model_from(args)]
     if springs == "lumped" and args.n > 6:
         raise InputError(f"the lumped springs give six modes; --n {args.n} needs --model pinocchio-component")
     params = params_from(args)

@@ -58,7 +58,7 @@ def test_map_writes_its_files(tmp_path, capsys):
     ([], "give --pose"),
     (["--map", "--pose", "0", "-0.2", "1.42"], "drop --pose"),
     (["--pose", "0", "-0.2", "1.42", "--model", "pinocchio-component", "--segments", "0"], "at least one segment"),
-    (["--pose", "0", "-0.2", "1.42", "--model", "paper"], "invalid choice"),
+    (["--pose", "0", "-0.2", "1.42", "--model", "paper"], "this command accepts --model pinocchio, pinocchio-component"),
 ])
 def test_bad_input_is_one_line_exit_2(args, text):
     r = run(*args)
