@@ -23,9 +23,8 @@ from ._common import (
     params_from,
     print_json,
 )
+from .check import SPRINGS_OF  # --model -> spring kind of the Pinocchio routes
 
-#: --model names (those of the registry's Pinocchio routes) -> spring kinds.
-MODELS = {"pinocchio": "lumped", "pinocchio-component": "component"}
 UNITS = ("frequency_hz: Hz; omega: rad/s; twist: modal displacement of P at unit modal mass, [dx dy dz] m/sqrt(kg), "
          "[dthx dthy dthz] rad/sqrt(kg), base frame {R}; effective_mass: kg along x, y, z of {R}; energy shares: "
          "fractions of the mode's strain energy")
@@ -42,7 +41,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "volume mean) into --out.",
     )
     p.add_argument("--pose", nargs=3, type=float, metavar=("X", "Y", "Z"), help="position of P in the base frame (m)")
-    add_model_arg(p, accepts=tuple(MODELS), why="the modes need the Pinocchio model's masses", default="pinocchio",
+    add_model_arg(p, accepts=tuple(SPRINGS_OF), why="the modes need the Pinocchio model's masses", default="pinocchio",
                   default_text="pinocchio (the lumped springs: rigid limbs, six modes); pinocchio-component: a spring "
                   "per component and each limb body a beam (its own bending modes)")
     p.add_argument("--segments", type=int, default=20, metavar="N", help="beam segments of each limb body (pinocchio-component)")
@@ -97,7 +96,7 @@ def _text(rec: dict) -> str:
 def run(args: argparse.Namespace) -> int:
     if args.n < 1:
         raise InputError(f"--n must be at least 1, not {args.n}")
-    springs = MODELS[model_from(args)]
+    springs = SPRINGS_OF[model_from(args)]
     if springs == "lumped" and args.n > 6:
         raise InputError(f"the lumped springs give six modes; --n {args.n} needs --model pinocchio-component")
     params = params_from(args)
