@@ -7,8 +7,10 @@ the springs' stiffness, ``scipy.linalg.eigh``); this module supplies the 3-SPR's
   compliance of Eq. (18) on the P joint and the virtual y_4 joint at B_i): six spring coordinates, six
   modes, batched over poses (:func:`spr3pin.closedloop.modes.coordinate_modes`, Z = G).
 * ``"component"``: the model of :mod:`spr3pin.spr3.routes.component` (a spring per component, each limb
-  body a beam of ``segments`` rigid pieces carrying its mass): one model per pose, Z = ker Jc
-  (:func:`spr3pin.closedloop.modes.modes`); its massless nodes (between springs in series) are condensed.
+  body a beam of ``segments`` rigid pieces on bending hinges and axial springs, carrying its mass): the
+  route's model loaded once with the beams set in place per pose (``component.fast_model``, ``set_pose``),
+  Z = ker Jc (:func:`spr3pin.closedloop.modes.modes`); its massless nodes (between springs in series) are
+  condensed.
 
 Masses and inertias are the URDF's (:mod:`spr3pin.spr3.robot`): m_L at G_i with a thin-walled tube's
 inertia and m_P at G0 with a solid cylinder's, each scaled by ``params.inertia`` (Table 6 gives masses
@@ -26,6 +28,8 @@ import numpy as np
 from ..closedloop import modes as cm
 from ..closedloop import statics as cp
 from ..errors import InputError
+from . import model as pm
+from . import robot as robot_mod
 from .components import GROUPS
 from .kinematics import Kinematics, inverse_kinematics
 from .params import Params
@@ -97,11 +101,17 @@ def component_modes(params: Params, poses: object = None, n: int | None = N_MODE
         from tqdm import tqdm
 
         it = tqdm(it, desc="modes (component)", unit="pose", leave=False)
-    recs, block_groups = [], {}
+    fm = component.fast_model(params, segments)  # loaded once; the beams are set in place per pose
+    m, lay = fm.robot, fm.layout
+    values = component.spring_values(params, kin, segments)
+    seeds = pm.seeds(m, kin)
+    recs = []
     for k in it:
-        sm = component.pose_model(params, kin, k, segments)
-        recs.append(cm.modes(cp.prepare(sm.model, sm.q0, sm.constraints, sm.springs, sm.frame, data=sm.data), n))
-        block_groups = sm.block_groups  # the same blocks and groups at every pose
+        component.set_pose(fm, params, kin.q[k])
+        q0 = pm.assemble(m, kin.r[k], seeds[k])
+        springs = cp.Springs(tuple(cp.SpringBlock(ix, C[k], "compliance", name) for name, ix, C in zip(lay.names, lay.idx, values)))
+        recs.append(cm.modes(cp.prepare(m.model, q0, m.constraints, springs, robot_mod.TOOL_FRAME, data=m.data), n))
+    block_groups = dict(zip(lay.names, lay.groups))
     m = min(r.omega2.shape[1] for r in recs)
     md = cm.Modes(
         omega2=np.concatenate([r.omega2[:, :m] for r in recs]),
@@ -114,8 +124,7 @@ def component_modes(params: Params, poses: object = None, n: int | None = N_MODE
     )
     groups = {g: np.zeros(md.omega2.shape) for g in GROUPS}
     for b, e in md.energy.items():
-        (g,) = block_groups[b]
-        groups[g] += e
+        groups[block_groups[b]] += e
     return MachineModes(kin=kin, springs="component", segments=segments, modes=md, groups=groups)
 
 

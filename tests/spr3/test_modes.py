@@ -210,3 +210,14 @@ def test_modes_on_the_mirror_plane_are_symmetric_or_antisymmetric(pose):
             continue  # a repeated frequency: its shapes are any mix
         even, odd = np.abs(S * t[:, k] - t[:, k]).max(), np.abs(S * t[:, k] + t[:, k]).max()
         assert min(even, odd) < 1e-7 * np.abs(t[:, k]).max()
+
+
+def test_component_modes_on_the_fast_model_equal_the_per_pose_urdf():
+    """The modes on the component model loaded once (beams set in place) against a URDF written per pose."""
+    kin = inverse_kinematics(PARAMS, POSES[:2])
+    md = sm.component_modes(PARAMS, kin=kin, n=12, segments=6)
+    for k in range(2):
+        p = component.pose_model(PARAMS, kin, k, 6)
+        ref = cm.modes(cp.prepare(p.model, p.q0, p.constraints, p.springs, p.frame, data=p.data), 12)
+        assert np.allclose(md.modes.omega2[k], ref.omega2[0], rtol=1e-9)
+        assert np.allclose(np.abs(md.modes.twist[k]), np.abs(ref.twist[0]), rtol=1e-6, atol=1e-9 * np.abs(ref.twist).max())
