@@ -162,10 +162,11 @@ def main() -> int:
         reps = 200
         t_pose = best_time(lambda: [machine_modes(p, one) for _ in range(reps)], args.repeat) / reps
         t_mmap = best_time(lambda: machine_modes(p, gp), 1)
-        t_comp = best_time(lambda: machine_modes(p, one, springs="component"), 1)
+        machine_modes(p, one, springs="component")  # warm-up (loads the component model once)
+        t_comp = best_time(lambda: machine_modes(p, poses[:20], springs="component"), 1) / 20
         print(f"\nmodes, lumped springs, one pose (first six, spr3pin.spr3.modes.machine_modes): {t_pose * 1e3:.2f} ms")
         print(f"modes, lumped springs, the map grid ({len(gp)} poses, batched): {t_mmap:.2f} s = {t_mmap / len(gp) * 1e3:.3f} ms/pose")
-        print(f"modes, component springs (20 segments), one pose: {t_comp * 1e3:.0f} ms")
+        print(f"modes, component springs (20 segments), per pose (20 poses, model loaded): {t_comp * 1e3:.0f} ms")
         print(f"ratio one-pose / batched per-pose time (lumped): {t_pose / (t_mmap / len(gp)):.1f}")
 
     if args.save:

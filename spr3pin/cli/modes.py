@@ -48,7 +48,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--n", type=int, default=N_MODES, metavar="N", help=f"number of modes (default {N_MODES})")
     p.add_argument("--map", action="store_true",
                    help="map the frequencies over the task workspace instead (with --model; the component springs take "
-                   "about 0.3 s per pose)")
+                   "about 35 ms per pose)")
     p.add_argument("--out", default="modes", metavar="DIR", help="with --map: output folder (default ./modes)")
     p.add_argument("--grid", default="31", metavar="N|NRxNT",
                    help="with --map: polar grid per layer, N radii and 4(N-1) angles or NR x NT (default 31: 11,160 poses)")
