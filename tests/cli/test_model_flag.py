@@ -42,6 +42,7 @@ MINIMAL = {
     "check": ["check", "--poses", "2"],
     "viz": ["viz", "--pose", *CONF1],
     "identify": ["identify", "--design", "2", "--out", "plan.csv"],
+    "modes": ["modes", "--pose", *CONF1],
 }
 
 
@@ -79,6 +80,7 @@ def test_unknown_model_is_one_line_on_every_command(command, capsys, tmp_path, m
     (MINIMAL["map"] + ["--model", "fe"], "paper, completed"),
     (MINIMAL["check"] + ["--model", "paper"], "pinocchio, pinocchio-component, completed"),
     (MINIMAL["check"] + ["--model", "fe"], "pinocchio, pinocchio-component, completed"),
+    (MINIMAL["modes"] + ["--model", "paper"], "pinocchio, pinocchio-component"),
 ])
 def test_a_model_a_command_cannot_run_is_refused_naming_the_accepted_ones(argv, accepted, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
