@@ -17,6 +17,7 @@ from ._common import (
     model_from,
     params_from,
 )
+from .machine_args import add_robot_arg, pose_from, robot_from
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -44,6 +45,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     out.add_argument("--html", metavar="FILE", help="write the scene as a self-contained HTML page")
     out.add_argument("--serve", action="store_true", help="serve the scene live with Meshcat until Ctrl-C")
     add_params_arg(p)
+    add_robot_arg(p)
     return p
 
 
@@ -61,14 +63,24 @@ def run(args: argparse.Namespace) -> int:
 
     if args.scale is not None and not args.scale > 0:
         raise InputError(f"--scale must be a positive number, got {args.scale}")
-    model = model_from(args)
-    params = params_from(args)
     if args.mode is not None:
-        if args.wrench is not None or args.ghost != "compliant" or args.model != "paper":
-            raise InputError("--mode animates a free vibration of the lumped springs: it takes no --wrench, --ghost rigid or --model")
-        scene = mode_scene(params, args.pose, args.mode, scale=args.scale)
+        if args.robot is not None or args.wrench is not None or args.ghost != "compliant" or args.model != "paper":
+            raise InputError("--mode animates a free vibration of the built-in 3-SPR's lumped springs: it takes no "
+                             "--robot, --wrench, --ghost rigid or --model")
+        scene = mode_scene(params_from(args), args.pose, args.mode, scale=args.scale)
+    elif args.robot is not None:
+        from ..viz.machine import machine_scene
+
+        m = robot_from(args, ("params",))
+        if args.ghost != "compliant" or args.model != "paper":
+            raise InputError("--ghost and --model are options of the built-in 3-SPR; --robot draws the deflection of the "
+                             "springs in its files")
+        scene = machine_scene(m, pose_from(args), args.wrench, scale=args.scale)
     else:
-        scene = spr3_scene(params, args.pose, args.wrench, scale=args.scale, ghost=args.ghost, model=model)
+        if args.axis is not None:
+            raise InputError("--axis needs --robot")
+        scene = spr3_scene(params_from(args), args.pose, args.wrench, scale=args.scale, ghost=args.ghost,
+                           model=model_from(args))
     if args.html:
         path = write_html(scene, args.html)
         print(f"wrote {path} (magnification x{scene.scale:g})")

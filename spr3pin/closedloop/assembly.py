@@ -25,9 +25,11 @@ def lstsq(A: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def newton(model: pin.Model, data: pin.Data, q: np.ndarray, constraints: Sequence[Any], datas: Sequence[Any],
            free: np.ndarray, tol: float, max_iter: int, frame: int | None = None,
-           target: np.ndarray | None = None) -> tuple[np.ndarray, float, int]:
-    """Newton on the closure residuals (and, if ``target`` is given, position of ``frame`` = target) over
-    the v indices ``free``; returns (q, final max |residual| (inf if not finite), iterations)."""
+           target: np.ndarray | None = None, axis: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, float, int]:
+    """Newton on the closure residuals (and, if ``target`` is given, position of ``frame`` = target; if
+    ``axis`` = (a in the frame, a* in the world) is given, R a = a*, Jacobian -[R a]x J_omega) over the
+    v indices ``free`` (least squares when not square); returns (q, final max |residual| (inf if not
+    finite), iterations)."""
     q = np.array(q, float)
     err = np.inf
     for it in range(max_iter + 1):
@@ -39,6 +41,10 @@ def newton(model: pin.Model, data: pin.Data, q: np.ndarray, constraints: Sequenc
             Jt = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)[:3]
             r = np.concatenate([r, p - target])
             J = np.vstack([J, Jt])
+        if axis is not None:
+            ra, Ja = axis_task(model, data, frame, axis)
+            r = np.concatenate([r, ra])
+            J = np.vstack([J, Ja])
         err = float(np.abs(r).max(initial=0.0))
         if not np.isfinite(err):
             break
@@ -50,6 +56,14 @@ def newton(model: pin.Model, data: pin.Data, q: np.ndarray, constraints: Sequenc
         dv[free] = -lstsq(J[:, free], r)
         q = pin.integrate(model, q, dv)
     return q, err, max_iter
+
+
+def axis_task(model: pin.Model, data: pin.Data, frame: int, axis: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """(R a - a*, its Jacobian -[R a]x J_omega) of a frame's axis a (frame axes) and a target direction a*
+    (world), after the frame placements and joint Jacobians are computed (d(R a) = omega x R a)."""
+    a = data.oMf[frame].rotation @ np.asarray(axis[0], float)
+    Jw = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)[3:]
+    return a - np.asarray(axis[1], float), -pin.skew(a) @ Jw
 
 
 @dataclass(frozen=True)
