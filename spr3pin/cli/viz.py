@@ -37,6 +37,9 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--ghost", choices=("compliant", "rigid"), default="compliant",
                    help="compliant (default): the joint deflections rho_t = J $t on the actuators and virtual y4 joints, "
                    "loops closed, so the ghost shows the whole twist; rigid: the rigid URDF moved so that P is at P + S dp")
+    p.add_argument("--mode", type=int, default=None, metavar="K",
+                   help="instead of the deflection, animate natural mode K (1-6, lumped springs): the ghost oscillates "
+                   "along the mode shape, magnified by --scale (the exported HTML plays the animation in a loop)")
     add_model_arg(p)
     out = p.add_mutually_exclusive_group(required=True)
     out.add_argument("--html", metavar="FILE", help="write the scene as a self-contained HTML page")
@@ -56,11 +59,16 @@ def run(args: argparse.Namespace) -> int:
         draw,
         write_html,
     )
-    from ..viz.scene import spr3_scene
+    from ..viz.scene import mode_scene, spr3_scene
 
     if args.scale is not None and not args.scale > 0:
         raise InputError(f"--scale must be a positive number, got {args.scale}")
-    if args.robot is not None:
+    if args.mode is not None:
+        if args.robot is not None or args.wrench is not None or args.ghost != "compliant" or args.model != "paper":
+            raise InputError("--mode animates a free vibration of the built-in 3-SPR's lumped springs: it takes no "
+                             "--robot, --wrench, --ghost rigid or --model")
+        scene = mode_scene(params_from(args), args.pose, args.mode, scale=args.scale)
+    elif args.robot is not None:
         from ..viz.machine import machine_scene
 
         m = robot_from(args, ("params",))

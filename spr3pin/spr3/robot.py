@@ -36,8 +36,10 @@ Masses (Table 6)
     ``limb<i>_body``: m_L at G_i = A_i - l_L s4 + t n_i. Inertia (not in the paper, statics does not
     depend on it): a thin-walled tube of radius t and length 2 l_L centred at G_i (the length over
     which the self-weight reading spreads the limb's weight): I_xx = I_yy = m_L (t^2/2 + (2 l_L)^2/12),
-    I_zz = m_L t^2 in the limb axes [n, s5, s4].
-    ``platform``: m_P at G0 (r_G0 in {R'}); inertia of a solid cylinder of radius a1 and height e along w.
+    I_zz = m_L t^2 in the limb axes [n, s5, s4], times ``params.inertia.limb``.
+    ``platform``: m_P at G0 (r_G0 in {R'}); inertia of a solid cylinder of radius a1 and height e along w,
+    I_uu = I_vv = m (3 a1^2 + e^2) / 12, I_ww = m a1^2 / 2, times ``params.inertia.platform``.
+    Only the modes (:mod:`spr3pin.spr3.modes`) depend on these inertias.
     Auxiliary links (fork, block, carriage and the R-joint tips of limbs 2 and 3) are solid steel parts
     sized from Tables 1 and 6 (:func:`aux_inertials`: 2.2 kg cubes for fork and block, the 9.1 kg nut
     housing, 5.8 kg R-joint housings for the tips), so that every tool gets a well-conditioned mass
@@ -53,7 +55,7 @@ Masses (Table 6)
 MJCF twin (:func:`spr3pin.closedloop.writers.mjcf_text`)
     The same bodies, joints and inertias, loops closed by stiff ``<weld>`` equalities (body1 the
     platform), position servos on the three actuators; ``scripts/mujoco_twin.py`` measures the welds
-    under gravity. :mod:`spr3pin.springtwin` writes the twin with the lumped springs instead of servos.
+    under gravity. :mod:`spr3pin.spr3.springtwin` writes the twin with the lumped springs instead of servos.
 
 Inserting extra (virtual, spring) joints
     Build the tree with :func:`build_robot`, then call :func:`insert_joints` (or pass ``extra=`` to
@@ -90,6 +92,7 @@ Inserting extra (virtual, spring) joints
 from __future__ import annotations
 
 import copy
+import functools
 import math
 from pathlib import Path
 from typing import Iterable, Sequence
@@ -209,20 +212,28 @@ def _joint_axes_world(kin: Kinematics) -> dict[str, np.ndarray]:
     return out
 
 
+@functools.lru_cache(maxsize=16)
+def _joint_origins(params: Params) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """joint -> (origin O_j in the parent link frame, axis in the child frame) of the tree's original
+    joints, from the reference pose (cached per parameter set; read only)."""
+    ref = inverse_kinematics(params, reference_pose(params))
+    W0 = {k: v[0] for k, v in link_frames(params, ref).items()}
+    axes0 = _joint_axes_world(ref)
+    return {jname: (se3_inv(W0[parent]) @ W0[child], W0[child][:3, :3].T @ axes0[jname][0])
+            for i in LIMBS for jname, parent, child, _ in _chain(i)}
+
+
 def joint_values(params: Params, kin: Kinematics) -> dict[str, np.ndarray]:
     """(N,) value of every original joint of the tree at the closed-form poses ``kin`` (the seed of the
     model's Newton): W_child = W_parent O_j exp(theta axis) with O_j the joint origin of the tree.
     Extra joints inserted by :func:`insert_joints` are zero at these values."""
-    ref = inverse_kinematics(params, reference_pose(params))
-    W0 = {k: v[0] for k, v in link_frames(params, ref).items()}
+    origins = _joint_origins(params)
     W = link_frames(params, kin)
-    axes0 = _joint_axes_world(ref)
     out = {}
     for i in LIMBS:
         for jname, parent, child, kind in _chain(i):
-            O = se3_inv(W0[parent]) @ W0[child]
+            O, a = origins[jname]
             rel = se3_inv(W[parent] @ O) @ W[child]
-            a = W0[child][:3, :3].T @ axes0[jname][0]
             if kind == "prismatic":
                 out[jname] = rel[:, :3, 3] @ a
             else:
@@ -394,7 +405,7 @@ def build_robot(
     joints: list[Joint] = []
     # limb body: tube of radius t, length 2 l_L, centred at G_i = A_i - l_L s4 + t n (limb axes [n, s5, s4])
     L = 2 * m.l_L
-    I_lb = m.m_L * np.diag([m.t**2 / 2 + L**2 / 12, m.t**2 / 2 + L**2 / 12, m.t**2])
+    I_lb = params.inertia.limb * m.m_L * np.diag([m.t**2 / 2 + L**2 / 12, m.t**2 / 2 + L**2 / 12, m.t**2])
     # platform: solid cylinder radius a1, height e along w; carries m_P minus the tips with the COM shifted so
     # that platform + tips weigh m_P at G0 (tips at A_2, A_3)
     rG0 = np.asarray(m.r_G0) - a0[0]  # G0 in the platform link frame (axes {R'}, origin A_1)
@@ -404,7 +415,7 @@ def build_robot(
         raise InputError(f"the R-joint tips ({sum(t.mass for t in tips)} kg) are too heavy for the platform mass {m.m_P} kg")
     com_plat = (m.m_P * rG0 - sum(t.mass * (a0[i] - a0[0] + t.com) for t, i in zip(tips, (1, 2)))) / m_plat
     r, h = g.a1, g.e
-    I_p = m_plat * np.diag([(3 * r**2 + h**2) / 12, (3 * r**2 + h**2) / 12, r**2 / 2])
+    I_p = params.inertia.platform * m_plat * np.diag([(3 * r**2 + h**2) / 12, (3 * r**2 + h**2) / 12, r**2 / 2])
     for i in LIMBS:
         for jname, parent, child, kind in _chain(i):
             O = se3_inv(W[parent]) @ W[child]
