@@ -22,8 +22,8 @@ Signature: ``model(params, poses (N, 3) m, wrench (6,) or (N, 6) or None) -> (N,
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 

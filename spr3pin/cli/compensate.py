@@ -151,8 +151,8 @@ def run_robot(args: argparse.Namespace) -> int:
         f"deflection there    {f3(c.twist_uncompensated[:3])} mm, rotation {f3(c.rotation_uncompensated, 1e4)} 1e-4 rad",
         "corrections         " + ", ".join(f"{k} {v:+.6g}" for k, v in c.dq(m).items()) + " (m, rad)",
         f"residual translation {f3(c.residual_translation, 1e9)} nm ({c.iterations} iterations)",
-        f"residual rotation   {f3(c.residual_rotation, 1e4)} 1e-4 rad: {c.residual_about_axis * 1e4:+.6f} about the tool axis, "
-        f"{c.residual_off_axis * 1e4:.3g} normal to it",
+        (f"residual rotation   {f3(c.residual_rotation, 1e4)} 1e-4 rad: {c.residual_about_axis * 1e4:+.6f} about the tool axis, "
+        f"{c.residual_off_axis * 1e4:.3g} normal to it"),
     ]))
     return 0
 

@@ -3,8 +3,9 @@ target. Generic (see :mod:`.constraints` for the residuals and Jacobians)."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -115,7 +116,9 @@ def solve_prioritized(model: pin.Model, constraints: Sequence[Any], q0: np.ndarr
             out.append((Jf[3:], pin.log3(np.asarray(rotation) @ M.rotation.T)))
         return out
 
-    for it in range(1, max_iter + 1):
+    it = 0
+    while it < max_iter:
+        it += 1
         ts = tasks(q)
         dx = prioritized_step([(J[:, free], e) for J, e in ts], free.size)
         dv = np.zeros(model.nv)

@@ -9,7 +9,8 @@ Jacobians are LOCAL_WORLD_ALIGNED: twists [v of the frame origin; omega] in worl
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 import pinocchio as pin

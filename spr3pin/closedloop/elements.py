@@ -16,8 +16,9 @@ from __future__ import annotations
 
 import copy
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Literal, Sequence
+from typing import Literal
 
 import numpy as np
 
@@ -37,7 +38,7 @@ class Inertial:
     inertia: np.ndarray
 
     @staticmethod
-    def point(mass: float, com: Sequence[float] = (0.0, 0.0, 0.0), inertia: float = AUX_INERTIA) -> "Inertial":
+    def point(mass: float, com: Sequence[float] = (0.0, 0.0, 0.0), inertia: float = AUX_INERTIA) -> Inertial:
         return Inertial(float(mass), np.asarray(com, float), inertia * np.eye(3))
 
 

@@ -18,8 +18,8 @@ share of each spring block and each component group (unit-load method: the share
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 import pinocchio as pin

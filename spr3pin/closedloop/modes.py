@@ -31,8 +31,9 @@ splits its share as 1/2 f^T C_p f, f = K_b dq_b the spring force (:func:`series_
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt

@@ -22,9 +22,9 @@ from __future__ import annotations
 import contextlib
 import io
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -291,8 +291,8 @@ def build_scene(
         f"P = {fmt_vec(np.round(P, 6) + 0.0, 1.0, '{:.4g}')} m",
         f"deflection of P: {fmt_vec(twist[:3], 1e3)} mm, |dP| = {np.linalg.norm(twist[:3]) * 1e3:.4g} mm",
         f"rotation: {fmt_vec(twist[3:], 1e6)} \u00b5rad",
-        f"red ghost magnified x{scale:g}: largest shown displacement {disp * 1e3:.3g} mm"
-        f" ({100 * disp / size:.2g} % of {size:.2g} m)",
+        (f"red ghost magnified x{scale:g}: largest shown displacement {disp * 1e3:.3g} mm"
+        f" ({100 * disp / size:.2g} % of {size:.2g} m)"),
         (f"ghost rotation (rigid joints through P'): {fmt_vec(got[3:], 1e6)} \u00b5rad" if joint_deflection is None else
          f"the ghost shows {fmt_vec(got[:3], 1e3, '{:+.3g}')} mm, {fmt_vec(got[3:], 1e6)} \u00b5rad (/ S)"),
         "arrows: blue weights, green force, purple moment (2 heads), orange deflection of P (x S)",
@@ -472,6 +472,7 @@ def animate_ghost(vis, ghost, configurations: Sequence[np.ndarray], fps: int) ->
 # ---------------------------------------------------------------------------------- the server
 
 
+
 class MeshcatServer:
     """A meshcat server as a context manager: started quietly (meshcat prints its URL on stdout), killed
     and reaped on exit. ``vis`` the visualizer, ``url`` the page, ``pid`` the server process."""
@@ -506,7 +507,7 @@ class MeshcatServer:
             with contextlib.suppress(Exception):
                 f.close()
 
-    def __enter__(self) -> "MeshcatServer":
+    def __enter__(self) -> MeshcatServer:  # noqa: PYI034  (typing.Self needs Python 3.11)
         return self
 
     def __exit__(self, *exc: object) -> None:

@@ -33,8 +33,9 @@ configurations in compliance form, without the per-configuration SVD and KKT sol
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Literal, Sequence
+from typing import Any, Literal
 
 import numpy as np
 import pinocchio as pin
@@ -159,7 +160,7 @@ class Springs:
 def partial_model(model: pin.Model, joints: Sequence[int]) -> pin.Model:
     """A copy of ``model`` in which only the bodies attached to ``joints`` keep their inertia."""
     m = pin.Model(model)
-    keep = set(int(j) for j in joints)
+    keep = {int(j) for j in joints}
     for j in range(1, m.njoints):
         if j not in keep:
             m.inertias[j] = pin.Inertia.Zero()

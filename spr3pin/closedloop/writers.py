@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Iterable, Mapping
+from collections.abc import Iterable, Mapping
 
 import numpy as np
 
@@ -30,8 +30,8 @@ def _fs(vs: Iterable[float]) -> str:
     return " ".join(_f(v) for v in vs)
 
 
-def _inertia6(I: np.ndarray) -> tuple[float, ...]:
-    return I[0, 0], I[0, 1], I[0, 2], I[1, 1], I[1, 2], I[2, 2]
+def _inertia6(inertia: np.ndarray) -> tuple[float, ...]:
+    return tuple(float(inertia[i, j]) for i, j in ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)))
 
 
 def urdf_text(robot: Description) -> str:
@@ -194,7 +194,7 @@ def mjcf_text(robot: Description, *, actuators: bool = True, qpos: Mapping[str, 
     if qpos is not None:
         unknown = set(qpos) - set(order)
         if unknown:
-            raise InputError(f"keyframe: no joint named {sorted(unknown)[0]!r} in the robot")
+            raise InputError(f"keyframe: no joint named {min(unknown)!r} in the robot")
         out.append("  <keyframe>")
         out.append(f'    <key name="pose" qpos="{_fs(float(qpos.get(n, 0.0)) for n in order)}"/>')
         out.append("  </keyframe>")

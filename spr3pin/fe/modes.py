@@ -33,8 +33,8 @@ from .opensees import FEOptions, build_model, eigen_frame
 
 def inertia_points(mass: float, com: np.ndarray, inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(6, 3) points and (6,) masses with the given mass, centre and inertia tensor about it (module doc)."""
-    I, E = np.linalg.eigh(0.5 * (inertia + inertia.T))
-    J = np.maximum(0.5 * I.sum() - I, 0.0)
+    Ip, E = np.linalg.eigh(0.5 * (inertia + inertia.T))  # principal moments and axes
+    J = np.maximum(0.5 * Ip.sum() - Ip, 0.0)
     d = np.sqrt(3.0 * J / mass)
     pts = np.concatenate([com + d[k] * E[:, k] * s for k in range(3) for s in (1.0, -1.0)]).reshape(6, 3)
     return pts, np.full(6, mass / 6.0)
@@ -82,7 +82,7 @@ def fe_modes(params: Params, pose: object, n: int = 6, segments: int = 20, optio
     rigid = list(fe.frame.rigid)
     masses: dict[int, float] = {}
     total = 0.0
-    for name, m, c, I in rigid_bodies(model, model.createData(), q0):
+    for name, m, c, inertia in rigid_bodies(model, model.createData(), q0):
         if name.split("_")[1] in ("s1", "s2", "s3"):
             continue  # the lumped model's S-joint links: centre at B, which does not move
         limb = int(name[4]) - 1
@@ -91,7 +91,7 @@ def fe_modes(params: Params, pose: object, n: int = 6, segments: int = 20, optio
         else:
             beam = np.array(fe.limbs[limb].beam)
             master = int(beam[np.argmin(np.linalg.norm(fe.frame.nodes[beam] - c, axis=1))])
-        pts, ms = inertia_points(m, c, I)
+        pts, ms = inertia_points(m, c, inertia)
         for p, mk in zip(pts, ms):
             nodes.append(p)
             rigid.append((master, len(nodes) - 1))

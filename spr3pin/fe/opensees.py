@@ -48,11 +48,12 @@ import atexit
 import functools
 import os
 import sys
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Mapping
 
 import numpy as np
 
+from ..closedloop.statics import principal_springs
 from ..errors import InputError, Spr3pinError
 from ..paper.closedform import Deflection, limb_self_weight_sag, normal_reaction
 from ..spr3.components import (
@@ -63,7 +64,6 @@ from ..spr3.components import (
     s_joint_compliance_r4,
     s_joint_frames,
 )
-from ..closedloop.statics import principal_springs
 from ..spr3.kinematics import Kinematics, inverse_kinematics
 from ..spr3.params import Params
 from ..spr3.twists import as_wrench
@@ -79,8 +79,8 @@ class FEUnavailableError(Spr3pinError, ImportError):
 def _ops():
     """The OpenSees interpreter module, or :class:`FEUnavailableError` with the fix."""
     try:
-        import openseespy.opensees as ops  # noqa: PLC0415
-    except Exception as exc:  # ImportError, or RuntimeError when the system BLAS is missing
+        import openseespy.opensees as ops
+    except Exception as exc:  # noqa: BLE001  (ImportError, or RuntimeError when the system BLAS is missing)
         raise FEUnavailableError(
             "the FE model needs OpenSeesPy: pip install 'spr3pin[fe]' (on Debian it also needs "
             f"libblas3 and liblapack3: apt-get install libblas3 liblapack3); import failed: {exc}"
@@ -238,7 +238,7 @@ def eigen_frame(frame: Frame, masses: Mapping[int, float], n: int) -> np.ndarray
     ops.system("BandGeneral")
     try:
         w2 = ops.eigen(int(n))
-    except Exception as exc:  # OpenSeesError: ARPACK or the factorisation failed
+    except Exception as exc:  # noqa: BLE001  (OpenSees raises a bare Exception: ARPACK or the factorisation failed)
         ops.wipe()
         raise Spr3pinError(f"the FE eigen analysis failed ({exc}): a free mechanism or too few mass degrees of freedom") from None
     ops.wipe()
@@ -691,7 +691,7 @@ def compare_completed(params: Params, poses: object, wrench: object = None, opti
     d = completed_deflect(params, pts, w)
     ours = {"external": d.parts["external"], "gravity_platform": d.parts["gravity_platform"],
             "gravity_limbs": d.gravity_limbs, "total": d.total}
-    worst = {k: 0.0 for k in COMPLETED_PARTS_CHECKED}
+    worst = dict.fromkeys(COMPLETED_PARTS_CHECKED, 0.0)
     for i in tqdm(range(len(pts)), desc="FE frame", unit="pose", disable=not progress, leave=False):
         f = fe_deflect(params, pts[i], w[i], options)
         for k in COMPLETED_PARTS_CHECKED:

@@ -12,8 +12,8 @@ tool tip). Its weight is a nodal load at the centre of mass. Rigid links chain f
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Mapping, Sequence
 
 import numpy as np
 

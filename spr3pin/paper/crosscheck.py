@@ -29,7 +29,7 @@ def relative_difference(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def left_out(params: Params, springs: str) -> dict[str, str]:
     """What the Pinocchio route with these springs leaves out by design (name -> words; see
     :attr:`spr3pin.spr3.routes.result.PinDeflection.left_out`)."""
-    from ..spr3.routes import component, selfweight  # noqa: PLC0415
+    from ..spr3.routes import component, selfweight
 
     return dict(selfweight.LEFT_OUT) if springs == "lumped" else component.left_out(params)
 

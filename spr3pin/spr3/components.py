@@ -39,7 +39,7 @@ class LimbCompliance:
         out[:, i + 3, i] = self.cac
         return out
 
-    def __add__(self, other: "LimbCompliance") -> "LimbCompliance":
+    def __add__(self, other: LimbCompliance) -> LimbCompliance:
         return LimbCompliance(self.caa + other.caa, self.ccc + other.ccc, self.cac + other.cac)
 
 

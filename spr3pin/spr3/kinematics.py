@@ -61,7 +61,7 @@ class Kinematics:
         """(N, 3, 3, 3) the limb frames {R4,i} = [n_i, s_5,i, s_4,i] (columns) at B_i."""
         return np.stack([self.n, self.s5, self.s4], axis=-1)
 
-    def take(self, idx: int | slice) -> "Kinematics":
+    def take(self, idx: int | slice) -> Kinematics:
         """The single-pose kinematics of pose ``idx`` (kept batched, N = 1), or of the poses of a slice."""
         sl = idx if isinstance(idx, slice) else slice(idx, idx + 1)
         return Kinematics(**{k: (v if k == "b" else v[sl]) for k, v in self.__dict__.items()})

@@ -17,8 +17,8 @@ evaluated from :mod:`.components` (one implementation of the data).
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Iterable
 
 import numpy as np
 

@@ -29,9 +29,9 @@ closure file / parameters); Pinocchio's ``LOCAL_WORLD_ALIGNED`` frame Jacobians,
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -358,7 +358,7 @@ def static_equilibrium(m: Spr3Model, q: np.ndarray, wrench: Sequence[float] | No
                        closure_wrenches=x[nh:].reshape(-1, 6), wrench=w)
 
 
-def external_forces(m: Spr3Model, eq: Equilibrium) -> "pin.StdVec_Force":
+def external_forces(m: Spr3Model, eq: Equilibrium) -> pin.StdVec_Force:
     """The closure wrenches and the external wrench of ``eq`` as Pinocchio external forces (per joint,
     LOCAL), such that ``pin.rnea(model, data, q, 0, 0, fext)`` = S_held^T tau: the torques of the passive
     joints vanish (checked in the tests)."""

@@ -167,7 +167,7 @@ class Params:
     def __post_init__(self) -> None:
         validate(self)
 
-    def replace(self, **changes: Any) -> "Params":
+    def replace(self, **changes: Any) -> Params:
         """A copy with fields changed, addressed as ``section__field`` (e.g. ``mass__m_P=100.0``)."""
         sections: dict[str, dict[str, Any]] = {}
         for key, value in changes.items():
@@ -321,7 +321,7 @@ def from_dict(data: dict[str, Any], *, partial: bool = False) -> Params:
             if key not in names:
                 raise ParameterError(f"unknown parameter {sec}.{key} (known: {', '.join(names)})")
         vals = {}
-        for name, f in names.items():
+        for name in names.keys():
             if name not in given:
                 if not partial:
                     raise ParameterError(f"missing parameter {sec}.{name}")

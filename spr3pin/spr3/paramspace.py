@@ -6,7 +6,8 @@ and finite differences; changes go through :meth:`Params.replace` (so they are v
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 from ..errors import InputError, ParameterError, Spr3pinError
 from .params import Params

@@ -94,8 +94,8 @@ from __future__ import annotations
 import copy
 import functools
 import math
+from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import Iterable, Sequence
 
 import numpy as np
 
@@ -232,8 +232,8 @@ def joint_values(params: Params, kin: Kinematics) -> dict[str, np.ndarray]:
     out = {}
     for i in LIMBS:
         for jname, parent, child, kind in _chain(i):
-            O, a = origins[jname]
-            rel = se3_inv(W[parent] @ O) @ W[child]
+            origin, a = origins[jname]
+            rel = se3_inv(W[parent] @ origin) @ W[child]
             if kind == "prismatic":
                 out[jname] = rel[:, :3, 3] @ a
             else:
@@ -418,14 +418,14 @@ def build_robot(
     I_p = params.inertia.platform * m_plat * np.diag([(3 * r**2 + h**2) / 12, (3 * r**2 + h**2) / 12, r**2 / 2])
     for i in LIMBS:
         for jname, parent, child, kind in _chain(i):
-            O = se3_inv(W[parent]) @ W[child]
+            origin = se3_inv(W[parent]) @ W[child]
             axis = W[child][:3, :3].T @ axes[jname]
             axis = np.where(np.abs(axis) < 1e-14, 0.0, axis)
             if kind == "prismatic":
                 lo, hi = params.compliance.L0 - q_ref[i - 1], 2 * m.l_L - q_ref[i - 1]
             else:
                 lo, hi = -REVOLUTE_RANGE, REVOLUTE_RANGE
-            joints.append(Joint(jname, kind, parent, child, O, axis, lo, hi))
+            joints.append(Joint(jname, kind, parent, child, origin, axis, lo, hi))
             if child.endswith("_body"):
                 inert = Inertial(m.m_L, np.array([m.t, 0.0, -m.l_L]), I_lb)
             elif child == "platform":

@@ -78,7 +78,8 @@ def compensate(
     history = [float(best.max())]
     cmd = target - tw_t[:, :3]
     it = 0
-    for it in range(1, max_iter + 1):
+    while it < max_iter:
+        it += 1
         tw = np.asarray(model(params, cmd, wrench), dtype=float)
         res = cmd + tw[:, :3] - target
         nrm = np.linalg.norm(res, axis=1)

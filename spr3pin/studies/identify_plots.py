@@ -28,7 +28,7 @@ def plot_gravity_bands(path: Path, x: FloatArray, prior: tuple[FloatArray, Float
                              gridspec_kw={"height_ratios": (3, 2)}, sharex=True)
     styles = ("k-", "C3--", "C2:")
     ref_name, ref = next(iter(truths.items()))
-    for ax, (j, label, sc) in zip(axes[1], components):
+    for ax, (j, _label, sc) in zip(axes[1], components):
         c, s = posterior
         ax.fill_between(x, (c[:, j] - ref[:, j] - 2 * s[:, j]) * sc, (c[:, j] - ref[:, j] + 2 * s[:, j]) * sc, color="C1",
                         alpha=0.55, lw=0, label="posterior ±2σ")

@@ -10,9 +10,9 @@ load; the map holds them on the three layers z = -h/2, 0, h/2, the means are the
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 

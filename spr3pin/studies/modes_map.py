@@ -109,11 +109,11 @@ def figure(mm: ModeMap, mode: int = 0) -> Figure:
     vmin, vmax, cmap = colour_limits(vals)
     fig = Figure(figsize=(12, 4.4), layout="constrained")
     axes = fig.subplots(1, len(g.z), squeeze=False)[0]
-    for l, ax in enumerate(axes):
-        mesh = layer_panel(ax, g, vals[l], vmin, vmax, cmap)
-        ax.set_title(f"z = {g.z[l] * 1e3:.0f} mm", fontsize=10)
+    for layer, ax in enumerate(axes):
+        mesh = layer_panel(ax, g, vals[layer], vmin, vmax, cmap)
+        ax.set_title(f"z = {g.z[layer] * 1e3:.0f} mm", fontsize=10)
         ax.set_xlabel("x (mm)", fontsize=9)
-        if l == 0:
+        if layer == 0:
             ax.set_ylabel("y (mm)", fontsize=9)
     cb = fig.colorbar(mesh, ax=list(axes), location="right", shrink=0.9)
     cb.set_label(f"f{mode + 1} (Hz)", fontsize=9)
@@ -129,8 +129,8 @@ def summary(mm: ModeMap) -> dict[str, Any]:
         "units": "Hz; poses in m",
         "modes": [{"mode": k + 1, "min_hz": mm.minimum[k], "argmin": mm.argmin[k], "mean_hz": mm.mean[k],
                    "max_hz": float(mm.frequency[..., k].max()),
-                   "layers": [{"z": z, "min_hz": float(mm.frequency[l, ..., k].min()), "max_hz": float(mm.frequency[l, ..., k].max())}
-                              for l, z in enumerate(mm.grid.z)]}
+                   "layers": [{"z": z, "min_hz": float(mm.frequency[layer, ..., k].min()), "max_hz": float(mm.frequency[layer, ..., k].max())}
+                              for layer, z in enumerate(mm.grid.z)]}
                   for k in range(mm.frequency.shape[-1])],
         "first_mode_energy_share_mean": {g: float(v.mean()) for g, v in mm.groups.items()},
     }

@@ -7,8 +7,9 @@ back in the order of the items whatever the executor, so a parallel run equals t
 from __future__ import annotations
 
 import os
+from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
-from typing import Any, Callable, Sequence
+from typing import Any
 
 from ..errors import InputError
 

@@ -12,8 +12,8 @@ maps); here it is materialised as (points, weights) for the studies, with a doub
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 

@@ -26,8 +26,8 @@ share one matrix); and the limb-body coupling c_y4z4 (y_4 = s_5 is reversed like
 from __future__ import annotations
 
 import sys
+from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Iterator
 
 import numpy as np
 

@@ -70,14 +70,14 @@ def layers_figure(grid: LayerGrid, twist: np.ndarray, title: str, symbol: str) -
     for c in range(6):
         vals = twist[..., c] * PAPER_SCALE[c]
         vmin, vmax, cmap = colour_limits(vals)
-        for l in range(nl):
-            ax = axes[l, c]
-            mesh = layer_panel(ax, grid, vals[l], vmin, vmax, cmap)
-            if l == 0:
+        for layer in range(nl):
+            ax = axes[layer, c]
+            mesh = layer_panel(ax, grid, vals[layer], vmin, vmax, cmap)
+            if layer == 0:
                 ax.set_title(_esc(f"{component_title(symbol, c)} ({PAPER_UNITS[c]})"), fontsize=10)
             if c == 0:
-                ax.set_ylabel(f"z = {grid.z[l] * 1e3:.0f} mm\ny (mm)", fontsize=9)
-            if l == nl - 1:
+                ax.set_ylabel(f"z = {grid.z[layer] * 1e3:.0f} mm\ny (mm)", fontsize=9)
+            if layer == nl - 1:
                 ax.set_xlabel("x (mm)", fontsize=9)
         cb = fig.colorbar(mesh, ax=axes[:, c], location="bottom", shrink=0.9, aspect=25)
         cb.set_label(f"{COMPONENTS[c]} ({PAPER_UNITS[c]})", fontsize=9)

@@ -5,12 +5,13 @@ numbers (:func:`compute`), and write them as PNG, ``.npz``, CSV and JSON, each f
 from __future__ import annotations
 
 import csv
-import sys
 import io
+import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -124,8 +125,8 @@ def maps_csv(report: MapReport) -> str:
     """One row per grid point (layer, rho, theta): x, y, z (m), rho (m), theta (rad) and every map field (SI)."""
     g = report.grid
     P = g.poses
-    Z, Rh, Th = np.meshgrid(g.z, g.rho, g.theta, indexing="ij")
-    header = ["x_m", "y_m", "z_m", "rho_m", "theta_rad"] + sum((_cols(k) for k in report.fields), [])
+    _Z, Rh, Th = np.meshgrid(g.z, g.rho, g.theta, indexing="ij")
+    header = ["x_m", "y_m", "z_m", "rho_m", "theta_rad"] + [c for k in report.fields for c in _cols(k)]
     vals = np.concatenate([P, Rh.reshape(-1, 1), Th.reshape(-1, 1)] + [report.maps[k].reshape(-1, 6) for k in report.fields], axis=1)
     rows = [[float(t) for t in v] for v in vals]
     return _csv(report, "deflection maps on the layers z = H, H + h/2, H + h, polar grid about the workspace axis "
@@ -187,8 +188,8 @@ def format_tables(report: MapReport) -> str:
     """Markdown tables (paper units) of the global indices, their convergence and the symmetry check."""
     idx = report.indices
     u = PAPER_UNITS
-    out = [f"Global indices Phi (second Eq. 33), volume means over the task workspace, model {report.model}, quadrature "
-           f"n_rho, n_theta, n_z = {idx.order[0]}, {idx.order[1]}, {idx.order[2]} ({idx.n_points} nodes):", ""]
+    out = [(f"Global indices Phi (second Eq. 33), volume means over the task workspace, model {report.model}, quadrature "
+           f"n_rho, n_theta, n_z = {idx.order[0]}, {idx.order[1]}, {idx.order[2]} ({idx.n_points} nodes):"), ""]
     out.append("| quantity | " + " | ".join(f"{c} ({un})" for c, un in zip(COMPONENTS, u)) + " |")
     out.append("|---" * 7 + "|")
 
@@ -213,8 +214,8 @@ def format_tables(report: MapReport) -> str:
         g, e = gi.gravity * PAPER_SCALE, gi.external * PAPER_SCALE
         out.append(f"| {gi.order[0]} | {gi.n_points} | {g[1]:.12f} | {g[2]:.12f} | {g[3]:.12f} | {e[0]:.12f} | {e[4]:.12f} | "
                    f"{max(r[-2], r[-1]):.1e} |")
-    out += ["", "Mirror parity about the y-O-z plane of $t,G: RMS of the wrong-parity part / RMS of the component "
-            "(claimed: 2, 3, 4 symmetric; 1, 5, 6 antisymmetric):", ""]
+    out += ["", ("Mirror parity about the y-O-z plane of $t,G: RMS of the wrong-parity part / RMS of the component "
+            "(claimed: 2, 3, 4 symmetric; 1, 5, 6 antisymmetric):"), ""]
     out.append("| data | " + " | ".join(f"{c} ({'sym' if CLAIMED_PARITY[i] > 0 else 'anti'})" for i, c in enumerate(COMPONENTS)) + " |")
     out.append("|---" * 7 + "|")
     for case, fields in report.symmetry.items():
@@ -364,4 +365,4 @@ def write(report: MapReport, out: Path, *, with_figures: bool = True, dpi: int =
     return written
 
 
-__all__ = ["MapReport", "compute", "write", "format_tables", "compare_models", "figures", "figure_makers", "FIGURES", "DATA", "PAPER_UNITS"]
+__all__ = ["DATA", "FIGURES", "PAPER_UNITS", "MapReport", "compare_models", "compute", "figure_makers", "figures", "format_tables", "write"]

@@ -9,8 +9,8 @@ from __future__ import annotations
 import contextlib
 import shutil
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Iterator
 
 #: Where Debian's ``apt-get install chromium`` puts the browser.
 CHROMIUM = "/usr/bin/chromium"

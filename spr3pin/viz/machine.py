@@ -9,7 +9,7 @@ so it shows the whole twist, head included, to first order in the magnified defl
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import pinocchio as pin

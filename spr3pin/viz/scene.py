@@ -31,7 +31,7 @@ Magnified deflected pose. Two ghosts (``spr3_scene(..., ghost=...)``):
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import pinocchio as pin
