@@ -50,14 +50,19 @@ Every error in these files is an :class:`~spr3pin.errors.InputError` of one line
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
 import pinocchio as pin
-import tomllib
 import yaml
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
 
 from ..errors import InputError
 from .constraints import frame_anchors

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 import pinocchio as pin
@@ -136,14 +137,14 @@ def block_terms(m: Machine, b: BlockSpec, q: np.ndarray) -> list[TermValue]:
             J = np.array(pin.getJointJacobian(m.model, m.data, t.along, pin.WORLD))[:, along.idx_v]
             a = J[:3] if along.shortname().startswith("JointModelP") else J[3:]
             g = float(np.asarray(m.model.gravity.linear) @ a)
-            out.append(TermValue(t.group, np.zeros((k, k)), g * sum(r * s**n for n, r in zip(t.powers, t.rest)), t.load))
+            out.append(TermValue(t.group, np.zeros((k, k)), g * cast(np.ndarray, sum(r * s**n for n, r in zip(t.powers, t.rest))), t.load))
         elif t.point is not None:
             A = np.stack([np.array(pin.getJointJacobian(m.model, m.data, j, pin.WORLD))[:3, i]
                           for j, i in zip(b.jids, b.idx)], axis=1)
             R = m.data.oMf[t.frame].rotation
             out.append(TermValue(t.group, A.T @ R @ t.point @ R.T @ A))
         elif t.variable >= 0:
-            out.append(TermValue(t.group, sum(c * s**n for n, c in enumerate(t.coefficients))))
+            out.append(TermValue(t.group, cast(np.ndarray, sum(c * s**n for n, c in enumerate(t.coefficients)))))
         else:
             out.append(TermValue(t.group, t.coefficients[0]))
     return out
@@ -159,8 +160,8 @@ def springs_at(m: Machine, q: np.ndarray, loads: set[str] | None = None) -> tupl
         tv = [t for t in block_terms(m, b, q) if t.rest is None or loads is None or t.load in loads]
         terms[b.name] = tv
         rests = [t.rest for t in tv if t.rest is not None]
-        blocks.append(st.SpringBlock(b.idx, sum(t.matrix for t in tv), b.kind, b.name,
-                                     gravity_rest=sum(rests) if rests else None))
+        blocks.append(st.SpringBlock(b.idx, cast(np.ndarray, sum(t.matrix for t in tv)), b.kind, b.name,
+                                     gravity_rest=cast(np.ndarray, sum(rests)) if rests else None))
     return st.Springs(tuple(blocks)), terms
 
 

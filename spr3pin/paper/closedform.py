@@ -25,6 +25,7 @@ cantilever clamped at A with EI = q^3 / (3 c_y4y4,L_body(q)) carrying the limb w
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 
@@ -131,7 +132,7 @@ class Deflection(TwistSums):
     @property
     def cbar(self) -> np.ndarray:
         """(N, 6, 6) joint-space compliance Cbar (Eq. 20)."""
-        return sum(self.cbar_groups.values())
+        return cast(np.ndarray, sum(self.cbar_groups.values()))
 
     @property
     def compliance(self) -> np.ndarray:
@@ -145,7 +146,7 @@ class Deflection(TwistSums):
 
     @property
     def rho2(self) -> np.ndarray:
-        return sum(self.rho2_groups.values())
+        return cast(np.ndarray, sum(self.rho2_groups.values()))
 
 
     def contributions(self) -> dict[str, dict[str, np.ndarray]]:
@@ -172,7 +173,7 @@ def deflect(params: Params, poses: object, wrench: object = None, *, kin: Kinema
     """Closed-form deflection at one pose (3,) or a batch (N, 3) under gravity and an external wrench
     at P in {R} (6,) or (N, 6) (Eqs. 20-22). No Python loop per pose."""
     check = kin is None
-    if check:  # the condition check of J is made below, with the J^-1 computed here anyway
+    if kin is None:  # the condition check of J is made below, with the J^-1 computed here anyway
         kin = inverse_kinematics(params, poses, condition=False)
     n = kin.size
     wE = as_wrench(wrench, n)

@@ -73,7 +73,7 @@ def as_poses(poses: object) -> tuple[np.ndarray, bool]:
     single = arr.ndim == 1
     arr = np.atleast_2d(arr)
     if arr.ndim != 2 or arr.shape[1] != 3:
-        raise InputError(f"a pose is (x, y, z) in metres; got an array of shape {np.shape(poses)}")
+        raise InputError(f"a pose is (x, y, z) in metres; got an array of shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise InputError("poses must be finite numbers")
     return arr, single

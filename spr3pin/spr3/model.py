@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import yaml
+from numpy.typing import ArrayLike
 
 from ..closedloop import assembly
 from ..closedloop.constraints import (
@@ -207,34 +208,34 @@ def _newton(m: Spr3Model, q: np.ndarray, free: np.ndarray, target: np.ndarray | 
                            m.tool_frame, target)
 
 
-def assemble(m: Spr3Model, pose: Sequence[float], q0: np.ndarray | None = None, *, tol: float = TOL, max_iter: int = MAX_ITER) -> np.ndarray:
+def assemble(m: Spr3Model, pose: ArrayLike, q0: np.ndarray | None = None, *, tol: float = TOL, max_iter: int = MAX_ITER) -> np.ndarray:
     """Configuration with the tool frame at P = ``pose`` and all loops closed: Newton on
     [closure residuals; P(q) - pose] over the actuated and passive joints (virtual joints held), from
     the closed-form IK (:func:`seed`) or from ``q0``."""
-    pose = np.asarray(pose, float)
-    if pose.shape != (3,):
-        raise InputError(f"a pose is (x, y, z) in metres; got shape {pose.shape}")
+    r = np.asarray(pose, float)
+    if r.shape != (3,):
+        raise InputError(f"a pose is (x, y, z) in metres; got shape {r.shape}")
     if q0 is None:
-        q0 = seed(m, inverse_kinematics(m.params, pose))
+        q0 = seed(m, inverse_kinematics(m.params, r))
     free = np.concatenate([m.act, m.passive])
-    q, err, _ = _newton(m, np.asarray(q0, float), free, pose, tol, max_iter)
+    q, err, _ = _newton(m, np.asarray(q0, float), free, r, tol, max_iter)
     if not err < tol:
-        raise ReachError(f"pose ({', '.join(f'{v:.6g}' for v in pose)}) m cannot be assembled: residual {err:.3g} after {max_iter} Newton steps")
+        raise ReachError(f"pose ({', '.join(f'{v:.6g}' for v in r)}) m cannot be assembled: residual {err:.3g} after {max_iter} Newton steps")
     return q
 
 
-def assemble_linearised(m: Spr3Model, pose: Sequence[float], q0: np.ndarray | None = None, *,
+def assemble_linearised(m: Spr3Model, pose: ArrayLike, q0: np.ndarray | None = None, *,
                         tol: float = TOL) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(q, Jc (6k, nv), J_tool (6, nv)): :func:`assemble`, then the closure Jacobian and the tool frame's
     Jacobian (LOCAL_WORLD_ALIGNED) at q, read from the forward kinematics of the last Newton iterate (no
     further pass; ``m.data`` is left at q: joint placements, joint Jacobians)."""
-    pose = np.asarray(pose, float)
-    q = seed(m, inverse_kinematics(m.params, pose)) if q0 is None else np.asarray(q0, float)
+    r = np.asarray(pose, float)
+    q = seed(m, inverse_kinematics(m.params, r)) if q0 is None else np.asarray(q0, float)
     cds = calc_closures(m.model, m.data, q, m.constraints, m.constraint_data)
     err = max(np.abs(stacked_residual(cds)).max(initial=0.0),
-              np.abs(m.data.oMf[m.tool_frame].translation - pose).max())
+              np.abs(m.data.oMf[m.tool_frame].translation - r).max())
     if not err < tol:  # else q0 is assembled already: the pass above is the one the Jacobians need
-        q = assemble(m, pose, q, tol=tol)
+        q = assemble(m, r, q, tol=tol)
     Jc = stacked_jacobian(m.model, m.data, m.constraints, m.constraint_data)
     return q, Jc, np.array(pin.getFrameJacobian(m.model, m.data, m.tool_frame, pin.LOCAL_WORLD_ALIGNED))
 
@@ -253,11 +254,11 @@ def forward_kinematics(
     the reference configuration). If Newton fails, the lengths are approached in smaller steps from
     ``q0``'s (continuation, up to 2^max_halvings steps). Raises :class:`ReachError` when the lengths
     cannot be assembled."""
-    lengths = np.asarray(lengths, float)
-    if lengths.shape != (3,) or not np.all(np.isfinite(lengths)):
-        raise InputError(f"three finite actuator lengths (m) are needed; got {lengths.tolist()}")
-    if np.any(lengths <= 0):
-        raise ReachError(f"actuator lengths {lengths.tolist()} m cannot be assembled: lengths must be > 0")
+    target = np.asarray(lengths, float)
+    if target.shape != (3,) or not np.all(np.isfinite(target)):
+        raise InputError(f"three finite actuator lengths (m) are needed; got {target.tolist()}")
+    if np.any(target <= 0):
+        raise ReachError(f"actuator lengths {target.tolist()} m cannot be assembled: lengths must be > 0")
     q_start = pin.neutral(m.model) if q0 is None else np.asarray(q0, float).copy()
     start = limb_lengths(m, q_start)
     err = np.inf
@@ -266,16 +267,16 @@ def forward_kinematics(
         q = q_start.copy()
         ok = True
         for k in range(1, n_steps + 1):
-            q[m.act] = start + (lengths - start) * k / n_steps - m.reference_lengths
+            q[m.act] = start + (target - start) * k / n_steps - m.reference_lengths
             q, err, _ = _newton(m, q, m.passive, None, tol, max_iter)
             if not err < tol:
                 ok = False
                 break
         if ok:
-            _check_branch(m, q, lengths)
+            _check_branch(m, q, target)
             return q
     raise ReachError(
-        f"actuator lengths ({', '.join(f'{v:.6g}' for v in lengths)}) m cannot be assembled: the loop-closure "
+        f"actuator lengths ({', '.join(f'{v:.6g}' for v in target)}) m cannot be assembled: the loop-closure "
         f"residual stays at {err:.3g} (m, rad) after Newton with up to {2**max_halvings} continuation steps"
     )
 

@@ -22,6 +22,7 @@ in the lumped route a limb's block is the series sum of the groups (Eq. 26), spl
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -66,7 +67,7 @@ def lumped_modes(params: Params, poses: object = None, n: int | None = N_MODES, 
     lm = lumped.lumped_model(params)
     lin = lumped.linearise(lm, kin, progress)
     parts = lumped.spring_blocks(params, kin)  # group -> (N, 3, 2, 2)
-    Cl = sum(parts.values())
+    Cl = cast(np.ndarray, sum(parts.values()))
     N = kin.size
     C = np.zeros((N, 6, 6))
     for i in range(3):

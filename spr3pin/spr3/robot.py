@@ -106,6 +106,7 @@ from ..closedloop.elements import (
     ExtraJoint,
     Inertial,
     Joint,
+    JointKind,
     Link,
     Visual,
     insert_joints,
@@ -191,7 +192,7 @@ def link_frames(params: Params, kin: Kinematics) -> dict[str, np.ndarray]:
     return out
 
 
-def _chain(i: int) -> list[tuple[str, str, str, str]]:
+def _chain(i: int) -> list[tuple[str, str, str, JointKind]]:
     """(joint, parent link, child link, kind) of limb i's original chain."""
     last = "platform" if i == 1 else f"limb{i}_tip"
     return [

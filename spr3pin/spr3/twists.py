@@ -52,7 +52,7 @@ def as_wrench(wrench: object, n: int) -> np.ndarray:
     if w.shape == (6,):
         w = np.broadcast_to(w, (n, 6))
     if w.shape != (n, 6):
-        raise InputError(f"a wrench is [Fx, Fy, Fz, Mx, My, Mz] (N, N m), one or one per pose; got shape {np.shape(wrench)}")
+        raise InputError(f"a wrench is [Fx, Fy, Fz, Mx, My, Mz] (N, N m), one or one per pose; got shape {w.shape}")
     if not np.all(np.isfinite(w)):
         raise InputError("the wrench must be finite")
     return np.array(w)

@@ -30,6 +30,7 @@ import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import cast
 
 import numpy as np
 import pinocchio as pin
@@ -182,7 +183,7 @@ def deflect(params: Params, poses: object = None, wrench: object = None, *, kin:
     lm = lumped_model(params, aux_mass)
     lin = linearise(lm, kin, progress)
     blocks = spring_blocks(params, kin)
-    Cl = sum(blocks.values())  # (N, 3, 2, 2)
+    Cl = cast(np.ndarray, sum(blocks.values()))  # (N, 3, 2, 2)
     C = np.zeros((n, 6, 6))
     for i in range(3):
         C[:, 2 * i:2 * i + 2, 2 * i:2 * i + 2] = Cl[:, i]
@@ -200,7 +201,7 @@ def deflect(params: Params, poses: object = None, wrench: object = None, *, kin:
         cols = [2 * i + 1 for i in limbs]
         return np.einsum("nik,nk->ni", st.Jp[:, :, cols], u[:, list(limbs)])
 
-    parts["gravity_limbs_distributed"] = st.twist(f_gl) - parts["gravity_limbs_lumped"] + offset_twist(sum(rest.values()))
+    parts["gravity_limbs_distributed"] = st.twist(f_gl) - parts["gravity_limbs_lumped"] + offset_twist(cast(np.ndarray, sum(rest.values())))
 
     def shares(Cb: np.ndarray, i: int, u: np.ndarray | None) -> dict[str, np.ndarray]:
         cols = (2 * i, 2 * i + 1)
@@ -210,7 +211,7 @@ def deflect(params: Params, poses: object = None, wrench: object = None, *, kin:
             out["gravity_limbs_distributed"] = out["gravity_limbs_distributed"] + offset_twist(u, (i,))
         return out
 
-    spring_parts = {f"lumped/limb{i + 1}": shares(Cl[:, i], i, sum(rest.values())) for i in range(3)}
+    spring_parts = {f"lumped/limb{i + 1}": shares(Cl[:, i], i, cast(np.ndarray, sum(rest.values()))) for i in range(3)}
     group_parts = {}
     for g in GROUPS:
         per = [shares(blocks[g][:, i], i, rest.get(g)) for i in range(3)]

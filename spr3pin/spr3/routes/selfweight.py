@@ -34,6 +34,7 @@ from __future__ import annotations
 import threading
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import cast
 
 import numpy as np
 import pinocchio as pin
@@ -179,5 +180,5 @@ def lumped_blocks(params: Params, kin: Kinematics, idx: int) -> list[tuple[np.nd
     out = []
     for i in range(3):
         parts = {g: np.array([0.0, v[0, i]]) for g, v in rest.items()}
-        out.append((sum(parts.values()), parts))
+        out.append((cast(np.ndarray, sum(parts.values())), parts))
     return out
