@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -31,7 +32,7 @@ from .errors import InputError
 from .paper import closedform, completed
 from .spr3.params import Params
 
-DeflectionModel = Callable[[Params, np.ndarray, "np.ndarray | None"], np.ndarray]
+DeflectionModel = Callable[[Params, np.ndarray, Any], np.ndarray]  # (params, poses (N, 3), wrench or None) -> (N, 6)
 
 
 def closed_form(params: Params, poses: np.ndarray, wrench: np.ndarray | None = None) -> np.ndarray:

@@ -35,8 +35,9 @@ from .assembly import Solve, solve_prioritized
 from .constraints import frame_displacement, frame_placement
 
 #: Colours (0xRRGGBB) of the scene elements.
-COLORS = {
-    "ghost": (1.0, 0.1, 0.1, 0.45),
+#: The ghost's RGBA.
+GHOST_RGBA = (1.0, 0.1, 0.1, 0.45)
+COLORS: dict[str, int] = {
     "force": 0x1B7837,  # external force at P
     "moment": 0x762A83,  # external moment at P (double head)
     "weight": 0x2166AC,  # weights at the centres of mass
@@ -414,7 +415,7 @@ def draw(vis, scene: Scene, *, label_width: float | None = None) -> None:
             moving.addGeometryObject(g)
     ghost = MeshcatVisualizer(robot.model, pin.GeometryModel(), moving, copy_models=True)
     ghost.initViewer(viewer=vis)
-    ghost.loadViewerModel(rootNodeName="deflected", visual_color=list(COLORS["ghost"]))
+    ghost.loadViewerModel(rootNodeName="deflected", visual_color=list(GHOST_RGBA))
     ghost.display(scene.q_deflected)
     if scene.animation:
         animate_ghost(vis, ghost, scene.animation, scene.fps)

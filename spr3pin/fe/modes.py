@@ -22,6 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..closedloop.modes import rigid_bodies
 from ..errors import InputError
@@ -60,7 +61,7 @@ LAYOUTS: dict[str, dict[str, object]] = {
 }
 
 
-def fe_modes(params: Params, pose: object, n: int = 6, segments: int = 20, options: FEOptions | None = None,
+def fe_modes(params: Params, pose: ArrayLike, n: int = 6, segments: int = 20, options: FEOptions | None = None,
              springs: str = "component") -> FEModes:
     """The lowest ``n`` natural frequencies of the FE frame with the masses of the Pinocchio model of
     ``springs`` (``"component"``: the beam pieces; ``"lumped"``: the rigid limbs with their tube inertia),

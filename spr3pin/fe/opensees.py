@@ -50,8 +50,10 @@ import os
 import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..closedloop.statics import principal_springs
 from ..errors import InputError, Spr3pinError
@@ -371,7 +373,7 @@ def _stiff(F: np.ndarray, C: np.ndarray) -> np.ndarray:
     return np.linalg.inv(0.5 * (Cg + Cg.T))
 
 
-def build_model(params: Params, pose: object, options: FEOptions = FEOptions()) -> SPRModel:
+def build_model(params: Params, pose: ArrayLike, options: FEOptions = FEOptions()) -> SPRModel:
     """The FE frame of the 3-SPR at one pose r = (x, y, z) of P (m). See the module docstring."""
     kin = inverse_kinematics(params, np.asarray(pose, float).reshape(1, 3))
     if params.readings.self_weight == "none":
@@ -489,7 +491,7 @@ def build_model(params: Params, pose: object, options: FEOptions = FEOptions()) 
                     c_rigid_lin=c_rigid_lin, c_rigid_ang=c_rigid_ang)
 
 
-def load_cases(params: Params, model: SPRModel, wrench: object = None) -> dict[str, LoadCase]:
+def load_cases(params: Params, model: SPRModel, wrench: ArrayLike | None = None) -> dict[str, LoadCase]:
     """The three load cases: ``external`` (the wrench at P), ``gravity_platform`` (-m_P g y at G0) and
     ``gravity_limbs`` (each limb's weight, uniform over [0, 2 l_L] from A with its offset couple, or, for
     ``readings.self_weight = "point"``, a point load at x = l_L inside its element (exact fixed-end forces)
@@ -561,7 +563,7 @@ class FEDeflection:
         return np.einsum("kab,ka->kb", kin.frame4[0], self.base_forces[part])
 
 
-def fe_deflect(params: Params, pose: object, wrench: object = None, options: FEOptions = FEOptions()) -> FEDeflection:
+def fe_deflect(params: Params, pose: ArrayLike, wrench: ArrayLike | None = None, options: FEOptions = FEOptions()) -> FEDeflection:
     """FE deflection of P at one pose under the external wrench (at P, in {R}) and under gravity."""
     model = build_model(params, pose, options)
     sols = solve_frame(model.frame, load_cases(params, model, wrench))
@@ -570,7 +572,7 @@ def fe_deflect(params: Params, pose: object, wrench: object = None, options: FEO
     return FEDeflection(model=model, parts=parts, base_forces=forces)
 
 
-def fe_compliance(params: Params, pose: object, options: FEOptions = FEOptions()) -> np.ndarray:
+def fe_compliance(params: Params, pose: ArrayLike, options: FEOptions = FEOptions()) -> np.ndarray:
     """(6, 6) Cartesian compliance at P in {R} of the FE model: column k is the twist under a unit wrench e_k."""
     model = build_model(params, pose, options)
     cases = {str(k): LoadCase(nodal=((model.P, np.eye(6)[k]),)) for k in range(6)}
@@ -642,7 +644,7 @@ def _fe_part(f: FEDeflection, part: str) -> np.ndarray:
             "gravity_limbs": f.gravity_limbs, "gravity": f.gravity, "total": f.total}[part]
 
 
-def compare(params: Params, pose: object, wrench: object = None, options: FEOptions = FEOptions()) -> dict[str, object]:
+def compare(params: Params, pose: ArrayLike, wrench: ArrayLike | None = None, options: FEOptions = FEOptions()) -> dict[str, Any]:
     """FE against the closed form (``spr3pin.paper.deflect``) at one pose: the twists of both routes per part
     (6,), their difference, the named modelling differences under the limbs' weight (:func:`named_differences`)
     and what is left after them (round-off). SI units, {R}, at P."""
@@ -677,7 +679,7 @@ COMPLETED_PARTS_CHECKED: tuple[str, ...] = ("external", "gravity_platform", "gra
 COMPLETED_TOL = 1e-6
 
 
-def compare_completed(params: Params, poses: object, wrench: object = None, options: FEOptions = FEOptions(),
+def compare_completed(params: Params, poses: ArrayLike, wrench: ArrayLike | None = None, options: FEOptions = FEOptions(),
                       progress: bool = False) -> dict[str, float]:
     """part -> the largest relative difference, max |a - b| / max |b| at each pose, between the completed
     closed form (:func:`spr3pin.completed.deflect`, batched) and the FE frame (one solve per pose) over

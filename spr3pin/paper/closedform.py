@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 from typing import cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import ReachError
 from ..spr3.components import GROUPS, Y_HAT, joint_compliance, lbody_compliance
@@ -169,7 +170,7 @@ class Deflection(TwistSums):
         return out
 
 
-def deflect(params: Params, poses: object, wrench: object = None, *, kin: Kinematics | None = None) -> Deflection:
+def deflect(params: Params, poses: ArrayLike, wrench: ArrayLike | None = None, *, kin: Kinematics | None = None) -> Deflection:
     """Closed-form deflection at one pose (3,) or a batch (N, 3) under gravity and an external wrench
     at P in {R} (6,) or (N, 6) (Eqs. 20-22). No Python loop per pose."""
     check = kin is None

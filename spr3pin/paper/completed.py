@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import numpy.typing as npt
+from numpy.typing import ArrayLike
 
 from ..errors import InputError
 from ..spr3.components import GROUPS, lbody_compliance, s_joint_r4_entries
@@ -152,7 +153,7 @@ class CompletedDeflection(Deflection):
         return out
 
 
-def deflect(params: Params, poses: object, wrench: object = None, *, kin: Kinematics | None = None) -> CompletedDeflection:
+def deflect(params: Params, poses: ArrayLike, wrench: ArrayLike | None = None, *, kin: Kinematics | None = None) -> CompletedDeflection:
     """The completed model at one pose (3,) or a batch (N, 3) under gravity and an external wrench at P in {R}
     (6,) or (N, 6): :func:`spr3pin.paper.deflect` (Eqs. 20-22) plus J^-1 delta rho of each named term
     (module docstring). No Python loop per pose."""

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from typing import cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..closedloop import modes as cm
 from ..closedloop import statics as cp
@@ -59,7 +60,7 @@ class MachineModes:
         return self.modes.frequency
 
 
-def lumped_modes(params: Params, poses: object = None, n: int | None = N_MODES, *, kin: Kinematics | None = None,
+def lumped_modes(params: Params, poses: ArrayLike | None = None, n: int | None = N_MODES, *, kin: Kinematics | None = None,
                  progress: bool = False) -> MachineModes:
     """The first ``n`` (at most six) modes at N poses with the lumped springs (batched over the poses)."""
     if kin is None:
@@ -92,7 +93,7 @@ def lumped_modes(params: Params, poses: object = None, n: int | None = N_MODES, 
     return MachineModes(kin=kin, springs="lumped", segments=None, modes=md, groups=groups)
 
 
-def component_modes(params: Params, poses: object = None, n: int | None = N_MODES, *, segments: int = 20,
+def component_modes(params: Params, poses: ArrayLike | None = None, n: int | None = N_MODES, *, segments: int = 20,
                     kin: Kinematics | None = None, progress: bool = False) -> MachineModes:
     """The first ``n`` modes at N poses with the component springs (one model per pose)."""
     if kin is None:
@@ -129,7 +130,7 @@ def component_modes(params: Params, poses: object = None, n: int | None = N_MODE
     return MachineModes(kin=kin, springs="component", segments=segments, modes=md, groups=groups)
 
 
-def machine_modes(params: Params, poses: object = None, n: int | None = N_MODES, *, springs: str = "lumped",
+def machine_modes(params: Params, poses: ArrayLike | None = None, n: int | None = N_MODES, *, springs: str = "lumped",
                   segments: int = 20, kin: Kinematics | None = None, progress: bool = False) -> MachineModes:
     """The modes with the ``springs`` of the static routes (``"lumped"`` or ``"component"``)."""
     segments = check_springs(springs, segments)

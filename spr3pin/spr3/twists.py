@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputError
 
@@ -44,7 +45,7 @@ class TwistSums:
         return self.parts["external"] + self.gravity
 
 
-def as_wrench(wrench: object, n: int) -> np.ndarray:
+def as_wrench(wrench: ArrayLike | None, n: int) -> np.ndarray:
     """(n, 6) wrench [F; M] at P in {R} from None (zero), one (6,) or one per pose (n, 6); finite."""
     if wrench is None:
         return np.zeros((n, 6))

@@ -26,6 +26,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.spatial.transform import Rotation
 
 from ..registry import DeflectionModel, closed_form
@@ -66,7 +67,7 @@ def deflected_orientation(R: np.ndarray, twist: np.ndarray) -> np.ndarray:
 
 
 def compensate(
-    params: Params, targets: object, wrench: object = None, *, model: DeflectionModel = closed_form, max_iter: int = 50
+    params: Params, targets: ArrayLike, wrench: ArrayLike | None = None, *, model: DeflectionModel = closed_form, max_iter: int = 50
 ) -> Compensation:
     """Corrected commands for one target (3,) or a batch (N, 3) of P, under gravity and ``wrench``."""
     target, _ = as_poses(targets)
@@ -108,7 +109,7 @@ def compensate(
     )
 
 
-def motion_twist(params: Params, poses: object, v: np.ndarray) -> np.ndarray:
+def motion_twist(params: Params, poses: ArrayLike, v: np.ndarray) -> np.ndarray:
     """(N, 6) the rigid-body twist [v; w] of the platform whose P moves by v: Jc [v; w] = 0 (Eq. 12)."""
     kin = inverse_kinematics(params, poses)
     J = jacobian(kin)
@@ -118,7 +119,7 @@ def motion_twist(params: Params, poses: object, v: np.ndarray) -> np.ndarray:
     return np.concatenate([v, w], axis=1)
 
 
-def linear_correction(params: Params, targets: object, twist: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def linear_correction(params: Params, targets: ArrayLike, twist: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """First-order compensation: (dq (N, 3), residual rotation (N, 3)) for the deflection ``twist``.
 
     The commanded motion is the rigid twist T = [-dp; w] (:func:`motion_twist`); dq = Ja T (Eq. 12)

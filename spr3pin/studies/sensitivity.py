@@ -38,6 +38,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..paper.closedform import (
     Deflection,
@@ -197,7 +198,7 @@ def term_derivatives(params: Params, d: CompletedDeflection) -> dict[str, np.nda
     return out
 
 
-def twist_derivatives(params: Params, poses: object, wrench: object = None, *, d: Deflection | None = None) -> dict[str, np.ndarray]:
+def twist_derivatives(params: Params, poses: ArrayLike, wrench: ArrayLike | None = None, *, d: Deflection | None = None) -> dict[str, np.ndarray]:
     """parameter -> (N, 6) exact d$t/dp of the total twist (gravity + ``wrench``) for every compliance
     parameter and mass (:data:`GROUP_OF`), of the closed form ``d`` was computed by (default: the paper's;
     a :class:`~spr3pin.completed.CompletedDeflection` adds :func:`term_derivatives`)."""
@@ -252,7 +253,7 @@ class Sensitivity:
         return sorted(el, key=lambda k: -abs(el[k][component]))
 
 
-def mean_sensitivity(params: Params, wrench: object = None, rule: CylinderRule | None = None, *,
+def mean_sensitivity(params: Params, wrench: ArrayLike | None = None, rule: CylinderRule | None = None, *,
                      model: str = "paper", progress: bool = False) -> Sensitivity:
     """dPhi/dp of the workspace means (second Eq. 33) over all compliance parameters and masses: exact for the
     closed forms (``model`` ``"paper"`` or ``"completed"``), central finite differences
@@ -275,7 +276,7 @@ def mean_sensitivity(params: Params, wrench: object = None, rule: CylinderRule |
 
 
 def fd_mean_derivatives(
-    params: Params, names: list[str], wrench: object = None, *, rule: CylinderRule | None = None,
+    params: Params, names: list[str], wrench: ArrayLike | None = None, *, rule: CylinderRule | None = None,
     model: DeflectionModel = closed_form, rel_step: float = 1e-4, progress: bool = False,
 ) -> dict[str, np.ndarray]:
     """Central finite differences of the workspace means for any parameters and any deflection model

@@ -13,6 +13,7 @@ import itertools
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputError
 from ..registry import DeflectionModel, closed_form
@@ -29,7 +30,7 @@ GRID_SIZES = (7, 24, 5)
 
 
 def workspace_summary(
-    params: Params, wrench: object = None, model: DeflectionModel = closed_form,
+    params: Params, wrench: ArrayLike | None = None, model: DeflectionModel = closed_form,
     rule_sizes: tuple[int, int, int] = RULE_SIZES, grid_sizes: tuple[int, int, int] = GRID_SIZES,
 ) -> np.ndarray:
     """(len(SUMMARY_KEYS),) means (Eq. 33) and grid worst cases of the total twist (SI units)."""
@@ -95,7 +96,7 @@ def grid_params(base: Params, axes: tuple[Axis, ...]) -> tuple[list[tuple], list
 
 
 def run_sweep(
-    base: Params, axes: tuple[Axis, ...], wrench: object = None, *, model: DeflectionModel = closed_form,
+    base: Params, axes: tuple[Axis, ...], wrench: ArrayLike | None = None, *, model: DeflectionModel = closed_form,
     workers: int | None = 1, scheduler: object = None, progress: bool = False,
     rule_sizes: tuple[int, int, int] = RULE_SIZES, grid_sizes: tuple[int, int, int] = GRID_SIZES,
 ) -> SweepResult:

@@ -26,6 +26,7 @@ import itertools
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputError
 from ..registry import DeflectionModel, closed_form
@@ -158,7 +159,7 @@ COMPONENTS = ("dx", "dy", "dz", "dthx", "dthy", "dthz")
 
 
 def uncertainty(
-    params: Params, ranges: tuple[Range, ...] = READING_RANGES, *, pose: object = None, wrench: object = None,
+    params: Params, ranges: tuple[Range, ...] = READING_RANGES, *, pose: ArrayLike | None = None, wrench: ArrayLike | None = None,
     method: str = "interval", n: int = 200, seed: int = 0, model: DeflectionModel = closed_form,
     rule_sizes: tuple[int, int, int] = (8, 16, 4), workers: int | None = 1, scheduler: object = None, progress: bool = False,
 ) -> Bands:

@@ -30,6 +30,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputError
 from ..registry import get_decomposed
@@ -123,7 +124,7 @@ def _chunks(n: int, chunk: int, progress: bool, desc: str) -> Iterator[slice]:
             bar.update(e - s)
 
 
-def evaluate(params: Params, poses: np.ndarray, wrench: object = None, *, chunk: int = DEFAULT_CHUNK,
+def evaluate(params: Params, poses: np.ndarray, wrench: ArrayLike | None = None, *, chunk: int = DEFAULT_CHUNK,
              progress: bool = False, model: str = "paper") -> dict[str, np.ndarray]:
     """The twist parts at each pose, part -> (N, 6), computed in chunks: the four of Eqs. (21)-(22) (and the
     completed model's named terms).
@@ -231,7 +232,7 @@ class GlobalIndices:
         return gravity_of(self.contributions[group])
 
 
-def global_indices(params: Params, quad: CylinderQuadrature, wrench: object = None, *, chunk: int = DEFAULT_CHUNK,
+def global_indices(params: Params, quad: CylinderQuadrature, wrench: ArrayLike | None = None, *, chunk: int = DEFAULT_CHUNK,
                    progress: bool = False, model: str = "paper") -> GlobalIndices:
     """Phi = sum_k w_k $_t(p_k) for every part and every (group, part), streamed over chunks of nodes
     (memory independent of the number of nodes)."""
@@ -249,7 +250,7 @@ def global_indices(params: Params, quad: CylinderQuadrature, wrench: object = No
     return GlobalIndices(parts=parts, contributions=contr, order=quad.shape, n_points=quad.size)
 
 
-def convergence(params: Params, orders: tuple[int, ...], wrench: object = None, *, chunk: int = DEFAULT_CHUNK,
+def convergence(params: Params, orders: tuple[int, ...], wrench: ArrayLike | None = None, *, chunk: int = DEFAULT_CHUNK,
                 progress: bool = False, model: str = "paper") -> list[GlobalIndices]:
     """The global indices for the rules ``cylinder_quadrature(ws, n)``, n in ``orders``."""
     return [global_indices(params, cylinder_quadrature(params.workspace, n), wrench, chunk=chunk, progress=progress,

@@ -31,10 +31,9 @@ Magnified deflected pose. Two ghosts (``spr3_scene(..., ghost=...)``):
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from ..closedloop.elements import AUX_MASS
 from ..closedloop.scene import Cylinder, Scene, SceneModel, build_scene, fmt_vec
@@ -48,7 +47,7 @@ from ..spr3.params import Params, paper_params
 from ..spr3.routes.lumped import y4_joints
 
 
-def spr3_robot(params: Params | None = None, *, compliant: bool = False) -> tuple[SceneModel, object]:
+def spr3_robot(params: Params | None = None, *, compliant: bool = False) -> tuple[SceneModel, model_mod.Spr3Model]:
     """The 3-SPR of :mod:`spr3pin.spr3.robot` / :mod:`spr3pin.spr3.model` as a :class:`SceneModel`, and its ``Spr3Model``.
 
     ``compliant=False``: the rigid URDF; the solver moves the actuated and passive joints.
@@ -64,7 +63,7 @@ def spr3_robot(params: Params | None = None, *, compliant: bool = False) -> tupl
     return robot, m
 
 
-def spring_deflection(robot_model: object, kin_twist: np.ndarray, J: np.ndarray) -> np.ndarray:
+def spring_deflection(robot_model: SceneModel, kin_twist: np.ndarray, J: np.ndarray) -> np.ndarray:
     """(nv,) the joint-space deflection of the compliant 3-SPR model for the platform twist ``kin_twist``
     at P: rho_t = J $t (Eqs. 14-15), the displacements at B_i along z_4 (on the actuators ``limb<i>_p``)
     and y_4 (on the virtual joints ``limb<i>_y4``); the passive joints are left to the loop closure."""
@@ -84,7 +83,7 @@ def workspace_cylinder(params: Params) -> Cylinder:
 
 
 def spr3_scene(
-    params: Params | None, pose: Sequence[float], wrench: Sequence[float] | None = None, *, scale: float | None = None,
+    params: Params | None, pose: ArrayLike, wrench: ArrayLike | None = None, *, scale: float | None = None,
     title: str | None = None, ghost: str = "compliant", model: str = "paper",
 ) -> Scene:
     """The 3-SPR at P = ``pose`` under gravity and the external ``wrench`` at P: the nominal assembly
@@ -99,11 +98,11 @@ def spr3_scene(
         raise InputError(f"ghost must be 'compliant' or 'rigid', not {ghost!r}")
     fun = get_model(model)
     params = params or paper_params()
-    pose = np.asarray(pose, float)
-    total = np.asarray(fun(params, pose.reshape(1, 3), wrench), float)[0]
+    r = np.asarray(pose, float)
+    total = np.asarray(fun(params, r.reshape(1, 3), wrench), dtype=np.float64)[0]
     robot, m = spr3_robot(params, compliant=ghost == "compliant")
-    q0 = model_mod.assemble(m, pose)
-    dv = spring_deflection(robot, total, jacobian(inverse_kinematics(params, pose))[0]) if ghost == "compliant" else None
+    q0 = model_mod.assemble(m, r)
+    dv = spring_deflection(robot, total, jacobian(inverse_kinematics(params, r))[0]) if ghost == "compliant" else None
     w = None if wrench is None else np.asarray(wrench, float)
     wtxt = "no external wrench" if w is None or not np.any(w) else (
         f"wrench at P: F = {fmt_vec(w[:3], 1.0, '{:.4g}')} N, M = {fmt_vec(w[3:], 1.0, '{:.4g}')} N m")
@@ -121,7 +120,7 @@ def spr3_scene(
 MODE_FRAMES = 24
 
 
-def mode_scene(params: Params | None, pose: Sequence[float], mode: int, *, scale: float | None = None,
+def mode_scene(params: Params | None, pose: ArrayLike, mode: int, *, scale: float | None = None,
                frames: int = MODE_FRAMES) -> Scene:
     """The 3-SPR at P = ``pose`` with mode ``mode`` (1-based) of the lumped springs
     (:func:`spr3pin.spr3.modes.lumped_modes`): the ghost at the peak S dq_k of the joint-space shape (unit
@@ -139,13 +138,13 @@ def mode_scene(params: Params | None, pose: Sequence[float], mode: int, *, scale
     if isinstance(frames, bool) or int(frames) != frames or frames < 4:
         raise InputError(f"a mode animation needs at least 4 frames, not {frames}")
     k = int(mode) - 1
-    pose = np.asarray(pose, float)
+    r = np.asarray(pose, float)
     robot, m = spr3_robot(params, compliant=True)
-    mm = lumped_modes(params, pose.reshape(1, 3), None)
+    mm = lumped_modes(params, r.reshape(1, 3), None)
     md = mm.modes
     if md.shapes.shape[1] != m.model.nv:
         raise InputError("the scene model and the lumped model differ")  # pragma: no cover - same tree by construction
-    q0 = model_mod.assemble(m, pose)
+    q0 = model_mod.assemble(m, r)
     dq, t = md.shapes[0, :, k], md.twist[0, :, k]
     shares = ", ".join(f"{g} {100 * mm.groups[g][0, k]:.0f} %" for g in GROUPS)
     meff = md.effective_mass[0, :, k]

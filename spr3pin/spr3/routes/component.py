@@ -40,6 +40,7 @@ from functools import lru_cache
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from ...closedloop import elements
 from ...closedloop import statics as cp
@@ -253,7 +254,7 @@ def pose_model(params: Params, kin: Kinematics, idx: int = 0, segments: int = 20
                            lumped_idx=lumped_idx, frame=robot_mod.TOOL_FRAME, data=m.data)
 
 
-def oracle_deflect(params: Params, poses: object = None, wrench: object = None, *, segments: int = 20,
+def oracle_deflect(params: Params, poses: ArrayLike | None = None, wrench: ArrayLike | None = None, *, segments: int = 20,
                    kin: Kinematics | None = None, progress: bool = False) -> PinDeflection:
     """The component route with a URDF written and solved per pose (:func:`pose_model`,
     :func:`spr3pin.spr3.routes.result.pose_statics`): the test oracle of :func:`deflect` (several hundred times slower: docs/compliance.md)."""
@@ -421,7 +422,7 @@ def _wrench_forces(Jp: np.ndarray, w: np.ndarray) -> np.ndarray:
     return np.matmul(w[:, None, :], Jp)[:, 0]
 
 
-def deflect(params: Params, poses: object = None, wrench: object = None, *, segments: int = 20,
+def deflect(params: Params, poses: ArrayLike | None = None, wrench: ArrayLike | None = None, *, segments: int = 20,
             kin: Kinematics | None = None, progress: bool = False) -> PinDeflection:
     """The component route at N poses (see :func:`spr3pin.spr3.routes.dispatch.pinocchio_deflect`): the model of
     :func:`fast_model` updated in place per pose, the statics batched (module docstring). Equal to

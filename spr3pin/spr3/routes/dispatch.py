@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ...closedloop import statics as cp
 from ...errors import InputError
@@ -22,7 +23,7 @@ from . import component, lumped
 from .result import PinDeflection, PoseSpringModel, SpringKind, check_springs
 
 
-def pinocchio_deflect(params: Params, poses: object, wrench: object = None, *, springs: SpringKind = "lumped",
+def pinocchio_deflect(params: Params, poses: ArrayLike, wrench: ArrayLike | None = None, *, springs: SpringKind = "lumped",
                       segments: int = 20, kin: Kinematics | None = None, progress: bool = False) -> PinDeflection:
     """The Pinocchio route (batched entry point): deflection of P at one pose (3,) or N poses (N, 3) under
     gravity and an external wrench at P in {R} (6,) or (N, 6), with the ``springs`` specification.
@@ -87,7 +88,7 @@ def pose_model(params: Params, kin: Kinematics, idx: int = 0, springs: SpringKin
     return component.pose_model(params, kin, idx, segments)
 
 
-def nonlinear_deflect(params: Params, pose: object, wrench: object = None, *, springs: SpringKind = "lumped",
+def nonlinear_deflect(params: Params, pose: ArrayLike, wrench: ArrayLike | None = None, *, springs: SpringKind = "lumped",
                       segments: int = 20, gravity_scale: float = 1.0, steps: int = 10,
                       kin: Kinematics | None = None) -> NonlinearDeflection:
     """The geometrically non-linear equilibrium of P at one pose (3,) on the URDF spring model

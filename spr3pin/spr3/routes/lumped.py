@@ -34,6 +34,7 @@ from typing import cast
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from ...closedloop import elements
 from ...closedloop import statics as cp
@@ -166,7 +167,7 @@ def pose_model(params: Params, kin: Kinematics, idx: int = 0, aux_mass: float = 
                            lumped_idx=list(lm.spring_idx), frame=robot_mod.TOOL_FRAME, rest_groups=rest_groups)
 
 
-def deflect(params: Params, poses: object = None, wrench: object = None, *, kin: Kinematics | None = None,
+def deflect(params: Params, poses: ArrayLike | None = None, wrench: ArrayLike | None = None, *, kin: Kinematics | None = None,
             progress: bool = False, aux_mass: float = elements.AUX_MASS):
     """The lumped Pinocchio route at N poses: a :class:`spr3pin.spr3.routes.result.PinDeflection` (see
     :func:`spr3pin.spr3.routes.dispatch.pinocchio_deflect`). $t,GL' is the response to the limbs' weight as the

@@ -42,6 +42,7 @@ from typing import cast
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from ...closedloop import statics as cp
 from ...errors import InputError
@@ -232,7 +233,7 @@ def deflect_one(params: Params, kin: Kinematics, idx: int, wrench: np.ndarray, k
     return pose_statics(pose_model(params, kin, idx, kind, segments), wrench)
 
 
-def in_code_deflect(params: Params, poses: object, wrench: object = None, *, springs: SpringKind = "lumped",
+def in_code_deflect(params: Params, poses: ArrayLike, wrench: ArrayLike | None = None, *, springs: SpringKind = "lumped",
                     segments: int = 20, kin: Kinematics | None = None, progress: bool = False) -> PinDeflection:
     """The Pinocchio route on the per-pose models built in code (:func:`pose_model`), one linear constrained
     statics per pose (:func:`spr3pin.closedloop.statics.prepare`): the independent oracle of :mod:`spr3pin.spr3.routes.lumped`
