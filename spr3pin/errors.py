@@ -6,6 +6,8 @@ subclass of :class:`Spr3pinError`, so that the command line can print it as one 
 
 from __future__ import annotations
 
+__all__ = ["InputError", "ParameterError", "ReachError", "Spr3pinError"]
+
 
 class Spr3pinError(Exception):
     """Base class of the errors that a user's input can cause."""

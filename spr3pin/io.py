@@ -12,6 +12,8 @@ from typing import Any
 
 import numpy as np
 
+__all__ = ["jsonable", "write_bytes_atomic", "write_json_atomic", "write_text_atomic", "write_with_atomic"]
+
 
 def _umask() -> int:
     mask = os.umask(0)

@@ -32,6 +32,8 @@ from .errors import InputError
 from .paper import closedform, completed
 from .spr3.params import Params
 
+__all__ = ["DecomposedModel", "DeflectionModel", "ModelInfo", "closed_form", "completed_form", "decomposed_names", "fe_frame", "get_decomposed", "get_model", "model_info", "model_names", "pinocchio_component", "pinocchio_lumped", "register"]
+
 DeflectionModel = Callable[[Params, np.ndarray, Any], np.ndarray]  # (params, poses (N, 3), wrench or None) -> (N, 6)
 
 

@@ -19,6 +19,8 @@ from ._common import (
 )
 from .machine_args import add_robot_arg, robot_from
 
+__all__ = ["SPRINGS_OF", "add_parser", "run", "run_robot"]
+
 #: --model -> the --springs kind of the Pinocchio routes.
 SPRINGS_OF = {"pinocchio": "lumped", "pinocchio-component": "component"}
 

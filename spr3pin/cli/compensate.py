@@ -25,6 +25,8 @@ from ._common import (
 )
 from .machine_args import add_robot_arg, pose_from, robot_from
 
+__all__ = ["add_parser", "run", "run_robot"]
+
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser(

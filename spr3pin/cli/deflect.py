@@ -27,6 +27,8 @@ from ._common import (
 from .machine_args import add_robot_arg, format_record, pose_from, robot_from
 from .machine_args import deflection_record as robot_record
 
+__all__ = ["NONLINEAR_UNITS", "ROUTE_OF", "TWIST_KEYS", "add_parser", "add_route_args", "deflection_record", "nonlinear_record", "resolve_model", "run", "run_robot"]
+
 TWIST_KEYS = ("external", "gravity", "gravity_platform", "gravity_limbs_lumped", "gravity_limbs_distributed", "total")
 #: --model -> (route, springs) of the --route/--springs aliases.
 ROUTE_OF = {"paper": ("paper", None), "completed": ("paper", None), "pinocchio": ("pinocchio", "lumped"),

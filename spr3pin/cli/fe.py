@@ -18,6 +18,8 @@ from ._common import (
     print_json,
 )
 
+__all__ = ["LABELS", "add_parser", "run"]
+
 LABELS = {
     "external": "$t,E  external wrench",
     "gravity_platform": "$t,GP platform weight",

@@ -47,6 +47,8 @@ from ._common import (
     print_json,
 )
 
+__all__ = ["DEFAULT_MODEL", "DEFAULT_SET", "add_parser", "run"]
+
 DEFAULT_SET = "compliances"
 #: The model fitted by default: the closed form that matches the FE frame in the limbs' load path too.
 DEFAULT_MODEL = "completed"

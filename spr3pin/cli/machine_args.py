@@ -11,6 +11,8 @@ from ..closedloop.description import Machine, load
 from ..closedloop.machine import MachineDeflection, Pose, as_pose
 from ..errors import InputError
 
+__all__ = ["ROBOT_HELP", "TWIST_UNITS", "add_robot_arg", "deflection_record", "format_record", "joint_values", "pose_from", "robot_from"]
+
 ROBOT_HELP = ("a machine from files instead of the built-in 3-SPR: a folder (or its NAME.urdf) with NAME.urdf, "
               "NAME.closures.yaml and NAME.springs.toml (docs/design.md); --pose is then the tool frame's position")
 TWIST_UNITS = "[dx, dy, dz] in m, [dthx, dthy, dthz] in rad, base axes, at the tool frame's origin"

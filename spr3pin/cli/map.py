@@ -25,6 +25,8 @@ from ..studies.workspace_report import (
 from ._common import add_model_arg, add_params_arg, model_from, params_from
 from .machine_args import add_robot_arg, robot_from
 
+__all__ = ["add_parser", "run", "run_robot"]
+
 
 def _orders(text: str) -> tuple[int, ...]:
     try:

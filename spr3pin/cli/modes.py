@@ -25,6 +25,8 @@ from ._common import (
 )
 from .check import SPRINGS_OF  # --model -> spring kind of the Pinocchio routes
 
+__all__ = ["UNITS", "add_parser", "record", "run"]
+
 UNITS = ("frequency_hz: Hz; omega: rad/s; twist: modal displacement of P at unit modal mass, [dx dy dz] m/sqrt(kg), "
          "[dthx dthy dthz] rad/sqrt(kg), base frame {R}; effective_mass: kg along x, y, z of {R}; energy shares: "
          "fractions of the mode's strain energy")

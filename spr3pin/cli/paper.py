@@ -8,6 +8,8 @@ from ..paper.reproduce import COMPONENTS, PAPER_SCALE, reproduce
 from ..spr3.twists import gravity_of
 from ._common import add_json_arg, add_params_arg, params_from, print_json
 
+__all__ = ["PART_LABELS", "add_parser", "run"]
+
 PART_LABELS = {
     "external": "$t,E   cutting wrench",
     "gravity_platform": "$t,GP  platform weight",

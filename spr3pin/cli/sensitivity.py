@@ -19,6 +19,8 @@ from ._common import (
     print_json,
 )
 
+__all__ = ["SCALE", "UNIT", "add_parser", "run"]
+
 SCALE = PAPER_SCALE
 UNIT = ("mm", "mm", "mm", "1e-4 rad", "1e-4 rad", "1e-4 rad")
 

@@ -20,6 +20,8 @@ from ._common import (
     print_json,
 )
 
+__all__ = ["PLOTTED", "add_parser", "run"]
+
 PLOTTED = {"mean_dy": ("mean dy (mm)", 1e3), "mean_dthx": ("mean dthx (1e-4 rad)", 1e4),
            "max_dp": ("worst |dp| (mm)", 1e3), "max_rot": ("worst |dtheta| (1e-4 rad)", 1e4)}
 

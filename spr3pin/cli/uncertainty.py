@@ -19,6 +19,8 @@ from ._common import (
     print_json,
 )
 
+__all__ = ["add_parser", "run"]
+
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser(

@@ -10,6 +10,8 @@ from ..io import write_text_atomic
 from ..spr3 import robot as robot_mod
 from ._common import add_params_arg, params_from
 
+__all__ = ["add_parser", "run"]
+
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser(

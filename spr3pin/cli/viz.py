@@ -19,6 +19,8 @@ from ._common import (
 )
 from .machine_args import add_robot_arg, pose_from, robot_from
 
+__all__ = ["add_parser", "run"]
+
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser(

@@ -12,6 +12,8 @@ import pinocchio as pin
 
 from .constraints import calc_closures, stacked_jacobian, stacked_residual
 
+__all__ = ["Solve", "axis_task", "lstsq", "newton", "prioritized_step", "solve_prioritized"]
+
 
 def lstsq(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Least-squares solution of A x = b; a square regular A (the usual Newton step) by LU, which is

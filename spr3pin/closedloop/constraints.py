@@ -17,6 +17,8 @@ import pinocchio as pin
 
 from ..errors import InputError
 
+__all__ = ["calc_closures", "closure_jacobian", "closure_residual", "frame_anchors", "frame_displacement", "frame_id", "frame_jacobian", "frame_placement", "null_space", "stacked_jacobian", "stacked_residual"]
+
 
 def frame_id(model: pin.Model, frame: int | str) -> int:
     """The index of a frame given by name or index (InputError if unknown)."""

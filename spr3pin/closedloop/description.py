@@ -67,6 +67,8 @@ else:  # pragma: no cover
 from ..errors import InputError
 from .constraints import frame_anchors
 
+__all__ = ["CLOSURES_SUFFIX", "SPRINGS_SUFFIXES", "BlockSpec", "Machine", "Term", "Workspace", "find_files", "load"]
+
 CLOSURES_SUFFIX = ".closures.yaml"
 SPRINGS_SUFFIXES = (".springs.toml", ".springs.yaml", ".springs.yml")
 

@@ -24,6 +24,8 @@ import numpy as np
 
 from ..errors import InputError
 
+__all__ = ["AUX_INERTIA", "AUX_MASS", "Description", "ExtraJoint", "Inertial", "Joint", "JointKind", "Link", "Visual", "insert_joints", "matrix_quat", "matrix_rpy", "rpy_matrix", "se3", "se3_inv"]
+
 AUX_MASS = 1e-3  # kg: the default mass of auxiliary links, so that the mass matrix is regular
 AUX_INERTIA = 1e-6  # kg m^2
 JointKind = Literal["revolute", "prismatic", "fixed"]

@@ -30,6 +30,8 @@ from . import statics as st
 from .assembly import newton
 from .description import BlockSpec, Machine
 
+__all__ = ["MAX_ITER", "TOL", "MachineDeflection", "MachineNonlinear", "Pose", "TermValue", "as_pose", "assemble", "block_terms", "deflect", "free_joints", "nonlinear_deflect", "springs_at", "tool_placement", "within_limits"]
+
 TOL = 1e-12
 MAX_ITER = 30
 

@@ -43,6 +43,8 @@ import scipy.linalg
 from ..errors import InputError
 from .statics import CoordinateStatics, LinearStatics, MechanismError, Springs, prepare
 
+__all__ = ["MASS_RTOL", "Array", "Modes", "ReducedModes", "acceleration_loads", "block_energy", "constrained_modes", "coordinate_modes", "mass_matrix", "modes", "reduced_modes", "rigid_bodies", "series_energy"]
+
 Array = npt.NDArray[np.float64]
 #: lambda = 1 / w^2 below this times the largest is a massless direction (round-off of lambda = 0: about
 #: 1e-16 on the 3-SPR's component model, whose smallest true lambda is 6e-12 times the largest).

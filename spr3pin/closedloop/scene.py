@@ -34,6 +34,8 @@ from ..io import write_text_atomic
 from .assembly import Solve, solve_prioritized
 from .constraints import frame_displacement, frame_placement
 
+__all__ = ["ANIMATION_REPETITIONS", "CAMERA_DIRECTION", "CAMERA_DISTANCE", "COLORS", "DEFAULT_FRACTION", "FOV", "GHOST_RGBA", "HEAVY_FRACTION", "Arrow", "Cylinder", "MeshcatServer", "Scene", "SceneModel", "achieved_twist", "animate_ghost", "build_scene", "default_camera", "default_scale", "deflected_configuration", "draw", "draw_arrow", "example_robot", "fmt_vec", "geometry_points", "heavy_bodies", "joint_deflection_configuration", "label_png", "largest_displacement", "load_arrows", "nice_floor", "points", "robot_size", "solve", "static_html", "tool_placement", "view_rotation", "write_html"]
+
 #: Colours (0xRRGGBB) of the scene elements.
 #: The ghost's RGBA.
 GHOST_RGBA = (1.0, 0.1, 0.1, 0.45)

@@ -52,6 +52,8 @@ from .constraints import (
     null_space,
 )
 
+__all__ = ["CoordinateMap", "CoordinateStatics", "LinearStatics", "MechanismError", "NonlinearSolution", "SpringBlock", "Springs", "StaticsSolution", "coordinate_map", "coordinate_statics", "linear_statics", "nonlinear_statics", "partial_gravity", "partial_model", "prepare", "principal_springs"]
+
 
 class MechanismError(Spr3pinError):
     """The springs and closures leave a mobility (a zero-stiffness direction): the statics is singular."""

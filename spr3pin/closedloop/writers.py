@@ -9,6 +9,8 @@ import numpy as np
 from ..errors import InputError
 from .elements import Description, Inertial, Joint, matrix_quat, matrix_rpy, se3_inv
 
+__all__ = ["MJCF_TIMESTEP", "SERVO_KP", "SERVO_KV", "WELD_SOLIMP", "WELD_SOLREF", "closures_text", "mjcf_text", "urdf_text"]
+
 #: MJCF twin: time step (s), weld softness (MuJoCo's solref = (time constant, damping ratio) and solimp),
 #: position servos on the actuated joints (N/m, N s/m): see :func:`mjcf_text`.
 MJCF_TIMESTEP = 2.5e-4

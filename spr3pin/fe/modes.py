@@ -31,6 +31,8 @@ from ..spr3.params import Params
 from ..spr3.routes import component, lumped
 from .opensees import FEOptions, build_model, eigen_frame
 
+__all__ = ["LAYOUTS", "FEModes", "fe_modes", "inertia_points"]
+
 
 def inertia_points(mass: float, com: np.ndarray, inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(6, 3) points and (6,) masses with the given mass, centre and inertia tensor about it (module doc)."""

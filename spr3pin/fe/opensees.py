@@ -70,6 +70,8 @@ from ..spr3.kinematics import Kinematics, inverse_kinematics
 from ..spr3.params import Params
 from ..spr3.twists import as_wrench
 
+__all__ = ["COMPARED_PARTS", "COMPLETED_PARTS_CHECKED", "COMPLETED_TOL", "DIFFERENCES", "FE_PARTS", "Beam", "FEDeflection", "FEOptions", "FEUnavailableError", "Frame", "FrameSolution", "LimbNodes", "LoadCase", "SPRModel", "Spring", "beam_axes", "build_model", "compare", "compare_completed", "eigen_frame", "fe_available", "fe_compliance", "fe_deflect", "load_cases", "named_differences", "solve_frame"]
+
 #: Twist parts that :func:`fe_deflect` returns, as in spr3pin.paper (the limb weight is one load case).
 FE_PARTS: tuple[str, ...] = ("external", "gravity_platform", "gravity_limbs")
 

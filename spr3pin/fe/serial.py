@@ -19,6 +19,8 @@ import numpy as np
 
 from .opensees import Frame, LoadCase, Spring
 
+__all__ = ["SerialBody", "attach", "weight_case"]
+
 
 @dataclass(frozen=True)
 class SerialBody:

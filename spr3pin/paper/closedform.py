@@ -42,6 +42,8 @@ from ..spr3.kinematics import (
 from ..spr3.params import Params
 from ..spr3.twists import TwistSums, as_wrench
 
+__all__ = ["CUTTING_WRENCH", "PAPER_SCALE", "Deflection", "deflect", "gravity_wrenches", "limb_self_weight_sag", "normal_reaction", "rho2"]
+
 #: Factor from SI (m, rad) to the paper's units (mm, 1e-4 rad) per twist component: tables and plots only.
 PAPER_SCALE = np.array([1e3, 1e3, 1e3, 1e4, 1e4, 1e4])
 

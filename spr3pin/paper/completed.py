@@ -42,6 +42,8 @@ from ..spr3.twists import PARTS
 from .closedform import Deflection, limb_self_weight_sag, normal_reaction
 from .closedform import deflect as paper_deflect
 
+__all__ = ["COMPLETED_PARTS", "TERMS", "TERM_GROUPS", "CompletedDeflection", "FloatArray", "axial_share", "beam_compliance", "deflect", "lbody_split", "term_displacements"]
+
 #: The three named terms, in the order of docs/fe.md.
 TERMS: tuple[str, ...] = ("s_joint_x4_row", "axial_self_weight", "beam_split")
 #: Twist parts of a :class:`CompletedDeflection`: the paper's four (Eqs. 21-22) and the three terms.

@@ -9,6 +9,8 @@ from ..spr3.params import Params
 from ..spr3.routes.dispatch import pinocchio_deflect
 from .closedform import CUTTING_WRENCH, deflect
 
+__all__ = ["CHECKED", "LUMPED_TOL", "QUANTITIES", "compare_routes", "left_out", "relative_difference"]
+
 #: Quantities compared (the compliance matrix and the twist parts of Eqs. 21-22).
 QUANTITIES: tuple[str, ...] = ("compliance", "external", "gravity_platform", "gravity_limbs_lumped",
                                "gravity_limbs_distributed", "gravity", "total")

@@ -17,6 +17,8 @@ from ..spr3.twists import PARTS
 from .closedform import CUTTING_WRENCH, PAPER_SCALE, deflect
 from .completed import deflect as completed_deflect
 
+__all__ = ["COMPONENTS", "DOMINANT", "TABLE7", "configurations", "reproduce"]
+
 COMPONENTS = ("dx (mm)", "dy (mm)", "dz (mm)", "dthx (1e-4 rad)", "dthy (1e-4 rad)", "dthz (1e-4 rad)")
 
 #: Table 7 of the paper at configuration (1): $t,E under the cutting wrench and $t,G (mm, 1e-4 rad).

@@ -15,6 +15,8 @@ import numpy as np
 from .kinematics import Kinematics, cross, limb_length_range
 from .params import Params
 
+__all__ = ["GROUPS", "Y_HAT", "LimbCompliance", "joint_compliance", "lbody_compliance", "lbody_split", "p_joint_axial", "s_joint_compliance_limb", "s_joint_compliance_r4", "s_joint_frames", "s_joint_r4_entries"]
+
 Y_HAT = np.array([0.0, 1.0, 0.0])  # against gravity (the paper's y-hat)
 #: The component groups of Section 3.4 (Fig. 12).
 GROUPS: tuple[str, ...] = ("s_joint", "p_joint", "limb_body", "r_joint")

@@ -22,6 +22,8 @@ import numpy as np
 from ..errors import InputError, ReachError
 from .params import Geometry, Params, Workspace
 
+__all__ = ["MAX_JACOBIAN_CONDITION", "Kinematics", "alpha_printed", "as_poses", "base_points", "check_condition", "cross", "cylinder_points", "in_workspace", "inverse_kinematics", "jacobian", "limb_length_range", "limb_lengths", "orientation", "platform_points", "random_workspace_poses"]
+
 #: Largest acceptable 2-norm condition number of the generalized Jacobian J = [Ja; Jc].
 MAX_JACOBIAN_CONDITION = 1e6
 

@@ -33,6 +33,8 @@ from .params import Params, paper_params
 from .routes import selfweight
 from .routes.lumped import y4_joints
 
+__all__ = ["REST_POWERS", "STEM", "files", "lumped_robot", "lumped_springs_text", "rest_coefficients", "springs_text", "write"]
+
 #: powers of the limb length in the self-weight rest terms (the cantilever's sag q^-3 c(q) P4(q), Eq. 34)
 REST_POWERS = (-3, -2, -1, 0, 1, 2)
 

@@ -57,6 +57,8 @@ from . import robot as robot_mod
 from .kinematics import Kinematics, inverse_kinematics
 from .params import Params, paper_params
 
+__all__ = ["MAX_ITER", "TOL", "Equilibrium", "Spr3Model", "assemble", "assemble_linearised", "build", "closure_jacobian", "closure_residual", "external_forces", "forward_kinematics", "frame_jacobian", "from_robot", "limb_lengths", "limb_reactions", "load", "platform_jacobian", "seed", "seeds", "static_equilibrium", "tool_placement", "velocity_map"]
+
 #: libyaml's safe loader where available (same result as yaml.safe_load, ten times faster)
 _SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 #: Newton stops when the largest residual component is below this (m and rad).

@@ -38,6 +38,8 @@ from .params import Params
 from .routes import component, lumped
 from .routes.result import check_springs
 
+__all__ = ["N_MODES", "MachineModes", "component_modes", "lumped_modes", "machine_modes"]
+
 #: Default number of modes reported.
 N_MODES = 6
 

@@ -35,6 +35,8 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
+__all__ = ["MM", "NM", "Compliance", "Geometry", "Inertia", "Mass", "Matrix3", "Params", "QRule", "Readings", "Rho2Sign", "SFrames", "SelfWeight", "Vector3", "Workspace", "dumps", "from_dict", "load", "loads", "paper_params", "save", "to_dict", "validate"]
+
 Matrix3 = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
 Vector3 = tuple[float, float, float]
 

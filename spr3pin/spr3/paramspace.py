@@ -12,6 +12,8 @@ from typing import Any
 from ..errors import InputError, ParameterError, Spr3pinError
 from .params import Params
 
+__all__ = ["SJ_ENTRIES", "get_value", "scalar_names", "with_value", "with_values"]
+
 _AX = {"x": 0, "y": 1, "z": 2, "1": 0, "2": 1, "3": 2}
 SJ_ENTRIES = ("xx", "yy", "zz", "xy", "xz", "yz")
 

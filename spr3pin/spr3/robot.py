@@ -120,6 +120,8 @@ from .components import s_joint_frames
 from .kinematics import Kinematics, inverse_kinematics, platform_points
 from .params import Params, paper_params
 
+__all__ = ["CLOSURES_NAME", "LIMBS", "LIMB_JOINTS", "MATERIALS", "MJCF_NAME", "REVOLUTE_RANGE", "STEEL_DENSITY", "TOOL_FRAME", "URDF_NAME", "aux_inertials", "build_robot", "closure_frames", "files", "joint_name", "joint_values", "link_frames", "reference_pose", "write"]
+
 URDF_NAME = "spr3.urdf"
 CLOSURES_NAME = "spr3.closures.yaml"
 MJCF_NAME = "spr3.xml"

@@ -7,6 +7,8 @@ from numpy.typing import ArrayLike
 
 from ..errors import InputError
 
+__all__ = ["PARTS", "TwistSums", "as_wrench", "gravity_limbs_of", "gravity_of"]
+
 #: The parts of the twist, Eqs. (21)-(22): $t,E, $t,GP, $t,GL', $t,GL''.
 PARTS: tuple[str, ...] = ("external", "gravity_platform", "gravity_limbs_lumped", "gravity_limbs_distributed")
 

@@ -33,6 +33,8 @@ from ..registry import DeflectionModel, closed_form
 from ..spr3.kinematics import as_poses, inverse_kinematics, jacobian
 from ..spr3.params import Params
 
+__all__ = ["Compensation", "compensate", "deflected_orientation", "linear_correction", "motion_twist", "rotation_error"]
+
 
 @dataclass(frozen=True)
 class Compensation:

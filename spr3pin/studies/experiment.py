@@ -36,6 +36,8 @@ from .measurements import (
 )
 from .quadrature import CylinderRule, cylinder_grid, cylinder_rule
 
+__all__ = ["CRITERIA", "DEFAULT_LOADS", "TARGETS", "Design", "FloatArray", "LoadCase", "candidates", "design", "parse_load", "target_gradients"]
+
 FloatArray = npt.NDArray[np.float64]
 #: The design targets: workspace means of the gravity dy and dthx (indices into the twist).
 TARGETS = {"mean gravity dy": 1, "mean gravity dthx": 3}

@@ -24,6 +24,8 @@ import numpy.typing as npt
 
 from .identify import Fit, right_singular
 
+__all__ = ["PARALLEL_TOL", "Combination", "FloatArray", "Identifiability", "TiedGroup", "describe", "identifiability", "short", "tied_groups"]
+
 FloatArray = npt.NDArray[np.float64]
 PARALLEL_TOL = 1e-9
 

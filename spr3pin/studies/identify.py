@@ -52,6 +52,8 @@ from .measurements import TWIST_COLUMNS, Measurements
 from .quadrature import cylinder_grid
 from .sensitivity import GROUP_OF, twist_derivatives
 
+__all__ = ["DEFAULT_PRIOR_REL", "FD_STEP", "NOT_FITTED_BY_DEFAULT", "Fit", "FloatArray", "Prediction", "Prior", "band", "default_fit_names", "exact_form", "fit", "fitted_params_toml", "has_analytic_derivatives", "make_prior", "measurement_jacobian", "parse_prior", "predict_gravity", "predict_measurements", "right_singular", "twist_jacobian", "unused_parameters", "worst_residuals"]
+
 FloatArray = npt.NDArray[np.float64]
 
 #: Default one-sigma of the prior on ln p (0.3: "30 %").

@@ -10,6 +10,8 @@ import numpy.typing as npt
 
 from ..io import write_with_atomic
 
+__all__ = ["FloatArray", "plot_gravity_bands"]
+
 FloatArray = npt.NDArray[np.float64]
 
 

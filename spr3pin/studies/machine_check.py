@@ -21,6 +21,8 @@ from ..closedloop.machine import Pose, assemble, deflect, springs_at, tool_place
 from ..spr3.kinematics import random_workspace_poses
 from .machine_map import local_cylinder, to_world, workspace_of
 
+__all__ = ["TOLERANCES", "check"]
+
 TOLERANCES = {"assembly": 1e-10, "definiteness": 1e-12, "energy": 1e-10, "shares": 1e-10}
 
 

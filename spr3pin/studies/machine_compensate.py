@@ -26,6 +26,8 @@ from ..closedloop.description import Machine
 from ..closedloop.machine import Pose, assemble, deflect, tool_placement
 from ..errors import InputError
 
+__all__ = ["MachineCompensation", "compensate"]
+
 
 @dataclass(frozen=True)
 class MachineCompensation:

@@ -24,6 +24,8 @@ from ..spr3.params import Workspace as CylinderShape
 from .plots import write_csv
 from .workspace import LayerGrid, cylinder_quadrature, layer_grid
 
+__all__ = ["MachineMap", "axis_rotation", "local_cylinder", "machine_map", "sweep", "to_world", "workspace_of", "write"]
+
 
 def local_cylinder(ws: Workspace) -> CylinderShape:
     """The cylinder in its own coordinates: axis z through the origin, z from -h/2 to h/2."""

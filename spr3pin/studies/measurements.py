@@ -32,6 +32,8 @@ import numpy.typing as npt
 from ..errors import InputError
 from ..io import write_text_atomic
 
+__all__ = ["ADDED_MASS_COLUMN", "DEFAULT_SIGMA", "KNOWN_COLUMNS", "POSE_COLUMNS", "REQUIRED_COLUMNS", "SD_COLUMNS", "TWIST_COLUMNS", "WRENCH_COLUMNS", "FloatArray", "Measurements", "default_sd", "measurements_csv", "parse_measurements", "parse_poses", "read_measurements", "read_poses", "write_measurements"]
+
 POSE_COLUMNS = ("x", "y", "z")
 WRENCH_COLUMNS = ("fx", "fy", "fz", "mx", "my", "mz")
 TWIST_COLUMNS = ("dx", "dy", "dz", "dthx", "dthy", "dthz")

@@ -27,6 +27,8 @@ from .plots import csv_text
 from .workspace import LayerGrid, cylinder_quadrature, layer_grid
 from .workspace_plots import colour_limits, layer_panel
 
+__all__ = ["CHUNK", "INERTIAS", "MEAN_ORDER", "ModeMap", "compute", "figure", "inertia_sensitivity", "summary", "volume_mean", "write"]
+
 #: Quadrature order (n_rho; n_theta = 4 n_rho, n_z = n_rho) of the volume mean.
 MEAN_ORDER = 8
 #: The inertia factors varied by :func:`inertia_sensitivity`.

@@ -13,6 +13,8 @@ from typing import Any
 
 from ..errors import InputError
 
+__all__ = ["dask_client", "default_workers", "map_tasks"]
+
 
 def default_workers() -> int:
     """All the cores this process may use."""

@@ -9,6 +9,8 @@ import numpy as np
 
 from ..io import write_text_atomic, write_with_atomic
 
+__all__ = ["csv_text", "plot_compensation_map", "plot_sweep", "write_csv"]
+
 
 def csv_text(header: Sequence[str], rows: np.ndarray | Sequence[Sequence[object]]) -> str:
     """CSV text (comma separated, repr-precision floats)."""

@@ -21,6 +21,8 @@ from ..spr3.kinematics import cylinder_points
 from ..spr3.params import Workspace
 from .workspace import cylinder_quadrature
 
+__all__ = ["CylinderRule", "converged_rule", "cylinder_grid", "cylinder_rule"]
+
 
 @dataclass(frozen=True)
 class CylinderRule:

@@ -60,6 +60,8 @@ from ..spr3.params import Params
 from ..spr3.paramspace import SJ_ENTRIES, get_value, with_value
 from .quadrature import CylinderRule, cylinder_rule
 
+__all__ = ["COMPLIANCE_PARAMS", "COMPONENT_NAMES", "EQ33", "GROUP_OF", "MASS_PARAMS", "NOT_HOMOGENEOUS", "Sensitivity", "coefficient_derivatives", "fd_mean_derivatives", "lbody_weights", "mean_sensitivity", "s_joint_entry_derivatives", "term_derivatives", "twist_derivatives"]
+
 _AX = {"x": 0, "y": 1, "z": 2}
 
 #: Parameter -> component group (the paper's Fig. 12 groups, plus the masses).

@@ -22,6 +22,8 @@ from ..spr3.paramspace import get_value, with_values
 from .parallel import map_tasks
 from .quadrature import cylinder_grid, cylinder_rule
 
+__all__ = ["GRID_SIZES", "RULE_SIZES", "SUMMARY_KEYS", "Axis", "SweepResult", "grid_params", "parse_axis", "run_sweep", "workspace_summary"]
+
 SUMMARY_KEYS: tuple[str, ...] = (
     "mean_dx", "mean_dy", "mean_dz", "mean_dthx", "mean_dthy", "mean_dthz", "max_dp", "max_rot", "max_abs_dy", "max_abs_dthx",
 )

@@ -35,6 +35,8 @@ from ..spr3.paramspace import get_value, with_values
 from .parallel import map_tasks
 from .quadrature import cylinder_rule
 
+__all__ = ["COMPONENTS", "MAX_VERTICES", "READING_RANGES", "Bands", "Range", "is_exact", "parse_tolerance", "scenarios", "uncertainty"]
+
 
 @dataclass(frozen=True)
 class Range:

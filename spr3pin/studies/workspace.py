@@ -39,6 +39,8 @@ from ..spr3.kinematics import cylinder_points
 from ..spr3.params import Params, Workspace
 from ..spr3.twists import PARTS, gravity_of
 
+__all__ = ["CLAIMED_PARITY", "COMPONENTS", "DEFAULT_CHUNK", "MIRROR_SIGNS", "PAPER_UNITS", "SYMMETRY_FIELDS", "CylinderQuadrature", "GlobalIndices", "LayerGrid", "Symmetry", "convergence", "cylinder_quadrature", "evaluate", "global_indices", "layer_grid", "layers", "mirror", "mirror_symmetric_params", "parse_grid", "symmetry"]
+
 #: Poses per call of :func:`spr3pin.paper.deflect` (the fastest size measured: 4096-8192; ~50 MB working set).
 DEFAULT_CHUNK = 8192
 #: Twist component names, the paper's $_t(1..6).

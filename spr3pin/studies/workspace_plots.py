@@ -11,6 +11,8 @@ from ..paper.closedform import PAPER_SCALE
 from ..spr3.components import GROUPS
 from .workspace import COMPONENTS, PAPER_UNITS, GlobalIndices, LayerGrid
 
+__all__ = ["COMPONENT_NAMES", "GROUP_COLOURS", "GROUP_LABELS", "colour_limits", "component_title", "contributions_figure", "convergence_figure", "layer_panel", "layers_figure", "split_figure"]
+
 COMPONENT_NAMES = ("δx", "δy", "δz", "δθx", "δθy", "δθz")
 
 

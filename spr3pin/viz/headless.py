@@ -12,6 +12,8 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
+__all__ = ["CHROMIUM", "CHROMIUM_ARGS", "COUNT_MESHES_JS", "SET_VISIBLE_JS", "browser", "missing", "page_png", "screenshot", "settle", "wait_for_meshes"]
+
 #: Where Debian's ``apt-get install chromium`` puts the browser.
 CHROMIUM = "/usr/bin/chromium"
 #: Flags that make WebGL work headless as root (without ``--enable-unsafe-swiftshader`` the page is white).

@@ -18,6 +18,8 @@ from ..closedloop.description import Machine
 from ..closedloop.machine import Pose, deflect
 from ..closedloop.scene import Cylinder, Scene, SceneModel, build_scene, fmt_vec
 
+__all__ = ["machine_scene", "scene_model"]
+
 
 def scene_model(m: Machine) -> SceneModel:
     """The machine as a :class:`SceneModel`: URDF visuals, closures, the tool frame; the solver moves the

@@ -46,6 +46,8 @@ from ..spr3.kinematics import inverse_kinematics, jacobian
 from ..spr3.params import Params, paper_params
 from ..spr3.routes.lumped import y4_joints
 
+__all__ = ["MODE_FRAMES", "mode_scene", "spr3_robot", "spr3_scene", "spring_deflection", "workspace_cylinder"]
+
 
 def spr3_robot(params: Params | None = None, *, compliant: bool = False) -> tuple[SceneModel, model_mod.Spr3Model]:
     """The 3-SPR of :mod:`spr3pin.spr3.robot` / :mod:`spr3pin.spr3.model` as a :class:`SceneModel`, and its ``Spr3Model``.

@@ -53,6 +53,8 @@ from ..params import Params
 from ..twists import PARTS, as_wrench
 from .result import PinDeflection, PoseSpringModel, collect, pose_statics
 
+__all__ = ["ASSEMBLY_TOL", "CHUNK", "LEFT_OUT", "FastModel", "Layout", "beam_joints", "clear_cache", "deflect", "fast_model", "layout", "left_out", "oracle_deflect", "pose_model", "robot", "s_spring_compliance", "set_pose", "spring_joints", "spring_values"]
+
 _MASSLESS = elements.Inertial.point(0.0, inertia=0.0)
 _AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 #: The rotational inertia of each beam piece (kg m^2; irrelevant to statics, keeps the URDF valid).

@@ -22,6 +22,8 @@ from ..twists import as_wrench
 from . import component, lumped
 from .result import PinDeflection, PoseSpringModel, SpringKind, check_springs
 
+__all__ = ["NonlinearDeflection", "nonlinear_deflect", "pinocchio_deflect", "pose_model"]
+
 
 def pinocchio_deflect(params: Params, poses: ArrayLike, wrench: ArrayLike | None = None, *, springs: SpringKind = "lumped",
                       segments: int = 20, kin: Kinematics | None = None, progress: bool = False) -> PinDeflection:

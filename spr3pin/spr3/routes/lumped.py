@@ -46,6 +46,8 @@ from ..params import Params
 from ..twists import PARTS, as_wrench
 from . import selfweight
 
+__all__ = ["Linearisation", "LumpedModel", "clear_cache", "deflect", "linearise", "lumped_model", "pose_model", "seeds", "spring_blocks", "y4_joints"]
+
 
 def y4_joints(params: Params) -> list[tuple[str, str, list[elements.ExtraJoint]]]:
     """The ``extra`` argument of :func:`spr3pin.spr3.robot.build_robot`: ``limb<i>_y4`` before ``limb<i>_p``,

@@ -66,6 +66,8 @@ from .result import (
     pose_statics,
 )
 
+__all__ = ["EXTRAS", "deflect_one", "in_code_deflect", "pose_model"]
+
 _TINY = pin.Inertia(0.0, np.zeros(3), np.zeros((3, 3)))
 
 

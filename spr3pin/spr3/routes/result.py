@@ -15,6 +15,8 @@ from ..components import GROUPS
 from ..kinematics import Kinematics
 from ..twists import PARTS, TwistSums
 
+__all__ = ["SPRING_KINDS", "PinDeflection", "PoseSpringModel", "SpringKind", "check_springs", "collect", "equivalent_wrench", "platform_gravity", "pose_statics"]
+
 SpringKind = Literal["lumped", "component"]
 SPRING_KINDS: tuple[str, ...] = ("lumped", "component")
 

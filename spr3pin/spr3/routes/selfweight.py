@@ -43,6 +43,8 @@ from ..components import lbody_compliance
 from ..kinematics import Kinematics
 from ..params import Params
 
+__all__ = ["LEFT_OUT", "N_HINGES", "Cantilever", "cantilever", "hinges", "lumped_blocks", "rest_offset", "sag"]
+
 #: Two-point Gauss-Legendre nodes on [0, 1] (each with weight 1/2).
 _GAUSS = (0.5 - 0.5 / np.sqrt(3.0), 0.5 + 0.5 / np.sqrt(3.0))
 N_HINGES = 4
