@@ -44,7 +44,7 @@ def newton(model: pin.Model, data: pin.Data, q: np.ndarray, constraints: Sequenc
             Jt = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)[:3]
             r = np.concatenate([r, p - target])
             J = np.vstack([J, Jt])
-        if axis is not None:
+        if axis is not None and frame is not None:
             ra, Ja = axis_task(model, data, frame, axis)
             r = np.concatenate([r, ra])
             J = np.vstack([J, Ja])

@@ -187,7 +187,7 @@ def matrix_quat(R: np.ndarray) -> tuple[float, float, float, float]:
     q /= np.linalg.norm(q)
     if q[0] < 0:
         q = -q
-    return tuple(float(c) for c in q)
+    return float(q[0]), float(q[1]), float(q[2]), float(q[3])
 
 
 def insert_joints(

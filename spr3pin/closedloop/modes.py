@@ -31,7 +31,7 @@ splits its share as 1/2 f^T C_p f, f = K_b dq_b the spring force (:func:`series_
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -201,7 +201,7 @@ def modes(ls: LinearStatics, n: int | None = None, rtol: float = MASS_RTOL) -> M
                  residual_compliance=(A @ rm.residual @ A.T)[None], massless=(rm.massless,))
 
 
-def coordinate_modes(st: CoordinateStatics, M: Array, loads: Array, blocks: dict[str, Sequence[int]],
+def coordinate_modes(st: CoordinateStatics, M: Array, loads: Array, blocks: Mapping[str, Sequence[int]],
                      n: int | None = None, rtol: float = MASS_RTOL) -> Modes:
     """The first ``n`` modes of N configurations whose springs are independent coordinates
     (:func:`.statics.coordinate_statics`, Z = G, K_r = C^-1): M (N, nv, nv) from CRBA, ``loads``

@@ -7,6 +7,7 @@ import numpy as np
 from ..spr3.kinematics import inverse_kinematics
 from ..spr3.params import Params
 from ..spr3.routes.dispatch import pinocchio_deflect
+from ..spr3.routes.result import SpringKind
 from .closedform import CUTTING_WRENCH, deflect
 
 __all__ = ["CHECKED", "LUMPED_TOL", "QUANTITIES", "compare_routes", "left_out", "relative_difference"]
@@ -36,7 +37,7 @@ def left_out(params: Params, springs: str) -> dict[str, str]:
     return dict(selfweight.LEFT_OUT) if springs == "lumped" else component.left_out(params)
 
 
-def compare_routes(params: Params, poses: np.ndarray, springs: str = "lumped", wrench: np.ndarray = CUTTING_WRENCH,
+def compare_routes(params: Params, poses: np.ndarray, springs: SpringKind = "lumped", wrench: np.ndarray = CUTTING_WRENCH,
                    segments: int = 10, progress: bool = False) -> dict[str, float]:
     """quantity -> the largest relative difference (Pinocchio route vs closed form) over the poses."""
     kin = inverse_kinematics(params, poses)

@@ -21,6 +21,7 @@ from collections.abc import Iterable
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..closedloop.elements import Description
 from ..closedloop.writers import closures_text, urdf_text
@@ -46,7 +47,7 @@ def _num(v: float) -> str:
     return repr(float(v))
 
 
-def _mat(M: np.ndarray) -> str:
+def _mat(M: ArrayLike) -> str:
     return "[" + ", ".join("[" + ", ".join(_num(x) for x in row) + "]" for row in np.atleast_2d(M)) + "]"
 
 

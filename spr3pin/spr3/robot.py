@@ -96,6 +96,7 @@ import functools
 import math
 from collections.abc import Iterable, Sequence
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -282,7 +283,8 @@ def _visuals(params: Params, W: dict[str, np.ndarray], kin: Kinematics) -> dict[
     I3 = np.eye(3)
     out: dict[str, list[Visual]] = {name: [] for name in W}
 
-    def put(link: str, shape: str, size: tuple[float, ...], R_world: np.ndarray, p_world: np.ndarray, mat: str) -> None:
+    def put(link: str, shape: Literal["box", "cylinder", "sphere"], size: tuple[float, ...], R_world: np.ndarray,
+            p_world: np.ndarray, mat: str) -> None:
         T = se3_inv(W[link]) @ se3(R_world, p_world)
         out[link].append(Visual(shape, tuple(float(v) for v in size), T, mat))
 
@@ -292,7 +294,7 @@ def _visuals(params: Params, W: dict[str, np.ndarray], kin: Kinematics) -> dict[
         s1, s4 = kin.s1[0, k], kin.s4[0, k]
         # base: a beam from O to B_i, behind the base plane, and the canted seat normal to s1
         arm = B.copy()
-        put("base", "box", (np.linalg.norm(arm), s["beam"], 0.5 * s["beam"]), _frame_from_x(arm, zhat), 0.5 * arm - 0.75 * s["beam"] * zhat, "base")
+        put("base", "box", (float(np.linalg.norm(arm)), s["beam"], 0.5 * s["beam"]), _frame_from_x(arm, zhat), 0.5 * arm - 0.75 * s["beam"] * zhat, "base")
         seat = _frame_from_x(s1, zhat if abs(s1 @ zhat) < 0.9 else I3[:, 1])
         put("base", "box", (0.5 * s["beam"], 2.4 * s["fork_gap"], 2.4 * s["fork_gap"]), seat, B - (s["fork_gap"] + 0.75 * s["beam"]) * s1, "base")
         # fork: bearing along s1, two prongs at +-y1 carrying the s2 pin
@@ -324,7 +326,7 @@ def _visuals(params: Params, W: dict[str, np.ndarray], kin: Kinematics) -> dict[
     w = kin.R[0][:, 2]
     for a, b in ((0, 1), (1, 2), (2, 0)):
         e = A[b] - A[a]
-        put("platform", "box", (np.linalg.norm(e), s["plate"], 0.4 * s["plate"]), _frame_from_x(e, w), 0.5 * (A[a] + A[b]), "platform")
+        put("platform", "box", (float(np.linalg.norm(e)), s["plate"], 0.4 * s["plate"]), _frame_from_x(e, w), 0.5 * (A[a] + A[b]), "platform")
     v = kin.R[0][:, 1]
     Op = kin.r[0] + g.d * v - g.e * w  # O' = P + d v - e w (Eq. 3)
     put("platform", "cylinder", (s["spindle_r"], g.e), kin.R[0], Op - g.d * v + 0.5 * g.e * w, "spindle")
@@ -378,7 +380,7 @@ def build_robot(
     *,
     aux_mass: float | None = None,
     aux_inertia: float = AUX_INERTIA,
-    extra: Iterable[tuple[str, str, Sequence[ExtraJoint]]] = (),
+    extra: Iterable[tuple[str, Literal["before", "after"], Sequence[ExtraJoint]]] = (),
 ) -> Description:
     """The tree at the reference pose (configuration (1)), with ``extra`` = [(joint, "before"|"after",
     [ExtraJoint, ...]), ...] inserted (see :func:`insert_joints`).

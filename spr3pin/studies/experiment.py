@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 import numpy.typing as npt
@@ -89,7 +90,8 @@ def parse_load(text: str) -> LoadCase:
 
 #: Default load cases: 1 kN along each axis and 100 N m about each axis, at P.
 DEFAULT_LOADS: tuple[LoadCase, ...] = tuple(
-    LoadCase(tuple(float(v) for v in np.eye(6)[k] * (1000.0 if k < 3 else 100.0))) for k in range(6)  # type: ignore[misc]
+    LoadCase(cast(tuple[float, float, float, float, float, float], tuple(float(v) for v in np.eye(6)[k] * (1000.0 if k < 3 else 100.0))))
+    for k in range(6)
 )
 
 

@@ -130,7 +130,8 @@ def identifiability(f: Fit, *, unseen_ratio: float = 0.95, pinned_at: float = 1.
     sv, V = right_singular(f.scaled_jacobian)
     names = f.prior.names
     tied = tied_groups(f)
-    pinned, weak = [], []
+    pinned: list = []
+    weak: list = []
     for s, v in zip(sv, V.T):
         w = {n: float(x) for n, x in zip(names, v)}
         c = Combination(float(s), w, float(1 / np.sqrt(1 + s * s)), describe(w, tied))

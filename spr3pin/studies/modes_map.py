@@ -55,7 +55,8 @@ class ModeMap:
 
 def _frequencies(params: Params, poses: np.ndarray, n: int, springs: str, progress: bool,
                  desc: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    freqs, groups = [], {g: [] for g in GROUPS}
+    freqs: list[np.ndarray] = []
+    groups: dict[str, list[np.ndarray]] = {g: [] for g in GROUPS}
     starts = range(0, len(poses), CHUNK)
     if progress:
         from tqdm import tqdm

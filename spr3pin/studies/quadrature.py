@@ -55,7 +55,7 @@ def converged_rule(
     prev = rule.mean(f(rule.points))
     change = np.inf
     for _ in range(max_doublings):
-        sizes = tuple(2 * s for s in sizes)
+        sizes = (2 * sizes[0], 2 * sizes[1], 2 * sizes[2])
         nxt_rule = cylinder_rule(ws, *sizes)
         nxt = nxt_rule.mean(f(nxt_rule.points))
         scale = np.abs(nxt).max()

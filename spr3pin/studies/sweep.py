@@ -63,8 +63,8 @@ def parse_axis(text: str, base: Params) -> Axis:
     cur = get_value(base, name)
     try:
         if ":" in spec:
-            start, stop, n = spec.split(":")
-            n = int(n)
+            start, stop, count = spec.split(":")
+            n = int(count)
             if n < 1:
                 raise ValueError("N must be >= 1")
             values: tuple = tuple(float(v) for v in np.linspace(float(start), float(stop), n))

@@ -30,7 +30,7 @@ import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import cast
+from typing import Literal, cast
 
 import numpy as np
 import pinocchio as pin
@@ -49,7 +49,7 @@ from . import selfweight
 __all__ = ["Linearisation", "LumpedModel", "clear_cache", "deflect", "linearise", "lumped_model", "pose_model", "seeds", "spring_blocks", "y4_joints"]
 
 
-def y4_joints(params: Params) -> list[tuple[str, str, list[elements.ExtraJoint]]]:
+def y4_joints(params: Params) -> list[tuple[str, Literal["before", "after"], list[elements.ExtraJoint]]]:
     """The ``extra`` argument of :func:`spr3pin.spr3.robot.build_robot`: ``limb<i>_y4`` before ``limb<i>_p``,
     prismatic along y_4 with its origin at B_i (the location frame is {R4,i} axes at A_i of the
     reference pose, so the offset is -q_ref,i along z_4), on a massless link."""
