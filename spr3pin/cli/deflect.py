@@ -8,11 +8,12 @@ import math
 import numpy as np
 
 from ..errors import InputError
+from ..paper.closedform import Deflection
 from ..paper.completed import TERMS
 from ..paper.reproduce import PAPER_SCALE
 from ..registry import get_decomposed
 from ..spr3.routes.dispatch import nonlinear_deflect, pinocchio_deflect
-from ..spr3.routes.result import SPRING_KINDS
+from ..spr3.routes.result import SPRING_KINDS, PinDeflection, SpringKind
 from ._common import (
     TWIST_UNITS,
     add_json_arg,
@@ -31,7 +32,7 @@ __all__ = ["NONLINEAR_UNITS", "ROUTE_OF", "TWIST_KEYS", "add_parser", "add_route
 
 TWIST_KEYS = ("external", "gravity", "gravity_platform", "gravity_limbs_lumped", "gravity_limbs_distributed", "total")
 #: --model -> (route, springs) of the --route/--springs aliases.
-ROUTE_OF = {"paper": ("paper", None), "completed": ("paper", None), "pinocchio": ("pinocchio", "lumped"),
+ROUTE_OF: dict[str, tuple[str, SpringKind | None]] = {"paper": ("paper", None), "completed": ("paper", None), "pinocchio": ("pinocchio", "lumped"),
             "pinocchio-component": ("pinocchio", "component"), "fe": ("fe", None)}
 
 
@@ -74,7 +75,7 @@ NONLINEAR_UNITS = ("total, linear_total, difference: [P - P0 (m); log3(R R0^T) (
                    "max |linear_total|; residual: max |force residual| (N, N m)")
 
 
-def nonlinear_record(params, pose, wrench, springs: str = "lumped", segments: int = 20, gravity_scale: float = 1.0,
+def nonlinear_record(params, pose, wrench, springs: SpringKind = "lumped", segments: int = 20, gravity_scale: float = 1.0,
                      load_steps: int = 10) -> dict:
     """The ``nonlinear`` object of the JSON record (SI units, see NONLINEAR_UNITS)."""
     if not math.isfinite(gravity_scale):
@@ -114,7 +115,7 @@ def deflection_record(params, pose, wrench, route: str = "paper", springs: str =
     ``route``/``springs``."""
     if model is None:
         model = "paper" if route == "paper" else "pinocchio-component" if springs == "component" else "pinocchio"
-    route, springs = ROUTE_OF.get(model, (model, None))
+    route, kind = ROUTE_OF.get(model, (model, None))
     if nonlinear and route != "pinocchio":
         raise InputError("--nonlinear needs --route pinocchio (--model pinocchio or pinocchio-component; the closed "
                          "forms are linear)")
@@ -122,7 +123,7 @@ def deflection_record(params, pose, wrench, route: str = "paper", springs: str =
     if route == "pinocchio":
         if segments < 1:
             raise InputError(f"--segments must be at least 1, not {segments}")
-        d = pinocchio_deflect(params, pose, wrench, springs=springs, segments=segments)
+        d: PinDeflection | Deflection = pinocchio_deflect(params, pose, wrench, springs=kind or "lumped", segments=segments)
     elif route == "fe":
         return _fe_record(params, pose, wrench)
     else:
@@ -153,13 +154,13 @@ def deflection_record(params, pose, wrench, route: str = "paper", springs: str =
     }
     if notes:
         rec["notes"] = notes
-    if route == "pinocchio":
-        rec["springs"] = springs
+    if route == "pinocchio" and isinstance(d, PinDeflection):
+        rec["springs"] = d.springs
         rec["left_out"] = dict(d.left_out)  # what this route leaves out by design, in words
-        if springs == "component":
+        if d.springs == "component":
             rec["segments"] = segments
     if nonlinear:
-        rec["nonlinear"] = nonlinear_record(params, pose, wrench, springs, segments, gravity_scale, load_steps)
+        rec["nonlinear"] = nonlinear_record(params, pose, wrench, kind or "lumped", segments, gravity_scale, load_steps)
         rec["units"]["nonlinear"] = NONLINEAR_UNITS
     return rec
 
