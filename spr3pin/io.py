@@ -52,7 +52,7 @@ def write_json_atomic(path: Path, obj: Any) -> Path:
     return write_text_atomic(path, json.dumps(obj, indent=2) + "\n")
 
 
-def write_with_atomic(path: Path, writer: Callable[[Path], None]) -> Path:
+def write_with_atomic(path: Path, writer: Callable[[Path], object]) -> Path:
     """Call ``writer(tmp_path)`` (e.g. ``np.savez`` or ``fig.savefig``), then rename to ``path``.
 
     The temporary file keeps the target's suffix, so that writers that choose a format by suffix work.

@@ -55,7 +55,7 @@ def attach(frame: Frame, attach_node: int, bodies: Sequence[SerialBody]) -> tupl
         rigid.append((parent, on_parent))
         master = add(b.at, f"{b.name}_bushing")
         springs.append(Spring(on_parent, master, lin=b.lin, ang=b.ang, name=f"{b.name} bushing"))
-        if b.mass > 0:
+        if b.mass > 0 and b.com is not None:
             coms.append(add(b.com, f"{b.name}_com"))
             rigid.append((master, coms[-1]))
         else:

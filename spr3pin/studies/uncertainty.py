@@ -105,8 +105,10 @@ def scenarios(params: Params, ranges: tuple[Range, ...], method: str, n: int = 2
         for r in ranges:
             if r.options is not None:
                 cols.append([r.options[i] for i in rng.integers(0, len(r.options), n)])
-            else:
+            elif r.lo is not None and r.hi is not None:
                 cols.append([float(v) for v in rng.uniform(r.lo, r.hi, n)])
+            else:  # pragma: no cover - a range is either options or an interval (checked where it is made)
+                raise InputError(f"the uncertain value {r.name} has neither options nor an interval")
         return list(zip(*cols)) if cols else [()] * n
     raise InputError(f"unknown method {method!r} (interval or montecarlo)")
 

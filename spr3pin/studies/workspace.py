@@ -141,7 +141,7 @@ def evaluate(params: Params, poses: np.ndarray, wrench: ArrayLike | None = None,
     w = None if wrench is None else np.asarray(wrench, float)
     per_pose_wrench = w is not None and w.ndim == 2
     for sl in _chunks(n, chunk, progress, "deflection map"):
-        d = deflect(params, poses[sl], w[sl] if per_pose_wrench else w)
+        d = deflect(params, poses[sl], w[sl] if (per_pose_wrench and w is not None) else w)
         for k, v in d.parts.items():
             out.setdefault(k, np.empty((n, 6)))[sl] = v
     return out
