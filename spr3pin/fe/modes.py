@@ -20,6 +20,7 @@ tensor. Dropped: the S-joint links' 1e-6 kg m^2 (massless links; OpenSees node m
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -57,7 +58,7 @@ class FEModes:
 
 
 #: FEOptions that put the FE frame in each Pinocchio route's layout (module doc).
-LAYOUTS: dict[str, dict[str, object]] = {
+LAYOUTS: dict[str, dict[str, Any]] = {
     "component": {"lbody_coupling": True, "p_joint_x4": "rigid"},
     "lumped": {"lbody_coupling": True, "p_joint_x4": "rigid", "lbody_axial": "at_b", "lbody_bending": "at_b"},
 }

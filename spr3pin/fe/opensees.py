@@ -275,13 +275,13 @@ def _build(ops, frame: Frame) -> None:
         for block, dirs in ((s.lin, (1, 2, 3)), (s.ang, (4, 5, 6))):
             if block is None:
                 continue
-            k, V = principal_springs(block)
-            use = [m for m in range(3) if k[m] > 0.0]
+            stiff, V = principal_springs(block)
+            use = [m for m in range(3) if stiff[m] > 0.0]
             if not use:
                 continue
             mats = []
             for m in use:
-                ops.uniaxialMaterial("Elastic", mat, float(k[m]))
+                ops.uniaxialMaterial("Elastic", mat, float(stiff[m]))
                 mats.append(mat)
                 mat += 1
             ops.element("zeroLength", tag, s.i + 1, s.j + 1, "-mat", *mats, "-dir", *[dirs[m] for m in use], "-orient", *map(float, V[:, 0]), *map(float, V[:, 1]))

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -123,5 +124,5 @@ def write(mp: MachineMap, out: Path, with_figures: bool = True) -> list[Path]:
                 continue
             fig = layers_figure(mp.grid, mp.twists[part], f"{mp.machine}: {part} twist at the tool "
                                 "(layers about the workspace centre)", "$t")
-            paths.append(write_with_atomic(out / f"map_{part}.png", lambda f, fig=fig: fig.savefig(f, format="png", dpi=90)))
+            paths.append(write_with_atomic(out / f"map_{part}.png", partial(fig.savefig, format="png", dpi=90)))
     return paths

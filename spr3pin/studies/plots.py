@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -12,7 +13,7 @@ from ..io import write_text_atomic, write_with_atomic
 __all__ = ["csv_text", "plot_compensation_map", "plot_sweep", "write_csv"]
 
 
-def csv_text(header: Sequence[str], rows: np.ndarray | Sequence[Sequence[object]]) -> str:
+def csv_text(header: Sequence[str], rows: np.ndarray | Sequence[Sequence[Any]]) -> str:
     """CSV text (comma separated, repr-precision floats)."""
     lines = [",".join(header)]
     for row in rows:

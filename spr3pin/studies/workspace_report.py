@@ -361,7 +361,7 @@ def write(report: MapReport, out: Path, *, with_figures: bool = True, dpi: int =
         makers = figure_makers(report)
         for name in tqdm(makers, desc="figures", unit="figure", file=sys.stderr, disable=not progress, leave=False):
             fig = makers[name]()
-            written.append(write_with_atomic(out / name, lambda p, fig=fig: fig.savefig(p, dpi=dpi)))
+            written.append(write_with_atomic(out / name, partial(fig.savefig, dpi=dpi)))
     return written
 
 

@@ -85,7 +85,8 @@ def left_out(params: Params) -> dict[str, str]:
 
 
 def _prismatic(name: str, axis, xyz=(0.0, 0.0, 0.0)) -> elements.ExtraJoint:
-    return elements.ExtraJoint(name, "prismatic", tuple(float(a) for a in axis), xyz=tuple(float(v) for v in xyz), inertial=_MASSLESS)
+    ax, at = [float(a) for a in axis], [float(v) for v in xyz]
+    return elements.ExtraJoint(name, "prismatic", (ax[0], ax[1], ax[2]), xyz=(at[0], at[1], at[2]), inertial=_MASSLESS)
 
 
 def spring_joints(params: Params) -> list:
