@@ -389,9 +389,9 @@ def _blocks(w: _Where, doc: dict, model: pin.Model) -> list[BlockSpec]:
                                      (Term(group, (np.array([[stiff]]),)),), (j,)))
     seen: dict[int, str] = {}
     for b in out:
-        for j, i in zip(b.joints, b.idx):
+        for jname, i in zip(b.joints, b.idx):
             if i in seen:
-                raise w.error(f"spring {b.name!r}", f"joint {j!r} is already in spring {seen[i]!r}")
+                raise w.error(f"spring {b.name!r}", f"joint {jname!r} is already in spring {seen[i]!r}")
             seen[i] = b.name
     return out
 

@@ -124,7 +124,7 @@ def s_spring_compliance(params: Params, kin: Kinematics | None = None) -> np.nda
     return np.einsum("nkjab,jbc,nkjdc->nkjad", R, Cj, R)
 
 
-def _pieces(params: Params, q: float, segments: int) -> tuple[np.ndarray, float, float, float]:
+def _pieces(params: Params, q: float, segments: int) -> tuple[np.ndarray, float, float, tuple[float, float]]:
     """(xi (N,) hinge positions from A, B end first; mass of a middle piece; mass of the A-end piece;
     (mass, z of the centre) of the B-end piece [xi_1, max(2 l_L, q)] in the limb body frame)."""
     m = params.mass
@@ -133,7 +133,7 @@ def _pieces(params: Params, q: float, segments: int) -> tuple[np.ndarray, float,
     h = q / segments
     xi = (np.arange(segments, 0, -1) - 0.5) * h
     lo, hi = xi[0], max(L, q)
-    return xi, rho * h, rho * 0.5 * h, (rho * (hi - lo), -0.5 * (lo + hi))
+    return xi, rho * h, rho * 0.5 * h, (float(rho * (hi - lo)), float(-0.5 * (lo + hi)))
 
 
 def beam_joints(params: Params, limb: int, q: float, segments: int) -> list[elements.ExtraJoint]:
