@@ -1,26 +1,86 @@
 """The ``spr3pin`` command: argument parsing and printing only; the maths lives in the modules.
 
 Each subcommand is a module in :mod:`spr3pin.commands` with ``add_parser(subparsers)`` and ``run(args)``.
-Errors a user can cause are printed as one line on stderr with exit status 2, never as a traceback.
+Errors a user can cause are printed as one line on stderr with exit status 2, never as a traceback:
+the project's errors, file-system errors and running out of memory. The command's stdout is held until it
+returns (and passed on at each explicit flush, for long-running commands), so that a failed run prints
+nothing on stdout, and a result with a non-finite number (an overflow) is an error, never printed.
+Warnings raised during a run (e.g. numpy's RuntimeWarning) are dropped when the run fails and printed as
+``spr3pin CMD: warning: ...`` lines when it succeeds. An unexpected exception is an internal error
+(one line, exit 70); set ``SPR3PIN_DEBUG=1`` to see its traceback.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import io
+import os
+import re
 import sys
-from typing import Sequence
+import warnings
+from typing import Sequence, TextIO
 
 from . import __version__
-from .errors import Spr3pinError
+from .errors import InputError, Spr3pinError
+
+#: A negative number in any float spelling (-1, -2e-1, -.5, -1E+3, -inf, -nan): an option value, not an option.
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
+
+#: A non-finite number printed as a word (nan, inf, -inf, Infinity), which no result may contain.
+_NONFINITE = re.compile(r"(?<![\w.])[-+]?(nan|inf|infinity)(?![\w.])", re.IGNORECASE)
+
+#: Exit status of an internal error (EX_SOFTWARE of sysexits.h).
+EXIT_INTERNAL = 70
 
 #: Subcommand modules, in the order ``--help`` lists them.
 COMMANDS: tuple[str, ...] = ("paper", "deflect", "map", "check", "urdf", "viz", "fe", "compensate", "sensitivity", "uncertainty", "sweep")
 
 
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER  # accept -2e-1 as a value (argparse: only -2, -.2)
+
     def error(self, message: str) -> None:  # one line, exit 2 (argparse's own convention)
-        self.exit(2, f"{self.prog}: error: {message}\n")
+        self.exit(2, f"{self.prog}: error: {_one_line(message)}\n")
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+class _HeldOutput(io.TextIOBase):
+    """stdout of a command, held until :meth:`release` (or an explicit ``flush()``), and checked then:
+    a non-finite number in the text raises :class:`InputError` and nothing of it is printed."""
+
+    def __init__(self, target: TextIO) -> None:
+        self.target = target
+        self.buf: list[str] = []
+
+    def writable(self) -> bool:
+        return True
+
+    def write(self, text: str) -> int:
+        self.buf.append(text)
+        return len(text)
+
+    def isatty(self) -> bool:
+        return False
+
+    def flush(self) -> None:
+        self.release()
+
+    def release(self) -> None:
+        text = "".join(self.buf)
+        self.buf.clear()
+        m = _NONFINITE.search(text)
+        if m:
+            line = text[text.rfind("\n", 0, m.start()) + 1:].split("\n", 1)[0].strip()
+            raise InputError(f"the result is not finite ({line[:120]!r}): the input is beyond what the model can compute")
+        if text:
+            self.target.write(text)
+            self.target.flush()
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -39,20 +99,52 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse has printed its one line; --help and --version exit 0
+        if exc.code == 2:
+            return 2
+        raise
     if not getattr(args, "_run", None):
         parser.print_help(sys.stderr)
         return 2
-    try:
-        return int(args._run(args) or 0)
-    except Spr3pinError as exc:
-        print(f"spr3pin {args.command}: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(f"spr3pin {args.command}: interrupted", file=sys.stderr)
-        return 130
-    except BrokenPipeError:  # e.g. piped into head
-        return 0
+    name = f"spr3pin {args.command}"
+    real_stdout = sys.stdout
+    held = _HeldOutput(real_stdout)
+
+    def fail(message: str, status: int = 2) -> int:
+        print(f"{name}: error: {_one_line(message)}", file=sys.stderr)
+        return status
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            sys.stdout = held
+            try:
+                status = int(args._run(args) or 0)
+                held.release()
+            finally:
+                sys.stdout = real_stdout
+        except Spr3pinError as exc:
+            return fail(str(exc))
+        except KeyboardInterrupt:
+            print(f"{name}: interrupted", file=sys.stderr)
+            return 130
+        except BrokenPipeError:  # e.g. piped into head
+            return 0
+        except MemoryError:
+            return fail("out of memory: the input asks for more than this machine has (reduce the grid, order or count)")
+        except OSError as exc:  # a file that cannot be written or read after the checks passed
+            where = f" {exc.filename}" if getattr(exc, "filename", None) else ""
+            return fail(f"file system:{where}: {exc.strerror or exc}")
+        except Exception as exc:  # noqa: BLE001 - the last net: one line, never a traceback
+            if os.environ.get("SPR3PIN_DEBUG"):
+                raise
+            return fail(f"internal error ({type(exc).__name__}: {exc}); please report it (SPR3PIN_DEBUG=1 shows the traceback)",
+                        EXIT_INTERNAL)
+    for w in caught:
+        print(f"{name}: warning: {_one_line(str(w.message))}", file=sys.stderr)
+    return status
 
 
 if __name__ == "__main__":  # pragma: no cover

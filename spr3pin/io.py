@@ -1,5 +1,6 @@
 """Atomic file output: write to a temporary file in the target folder, then rename over the target,
-so that an interrupted run never leaves a half-written result."""
+so that an interrupted run never leaves a half-written result; and the checks of an output location made
+before any computation (so that a bad location fails at once, with nothing written)."""
 
 from __future__ import annotations
 
@@ -7,7 +8,71 @@ import json
 import os
 import tempfile
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Iterable
+
+from .errors import InputError
+
+#: Prefix and suffix of the temporary files of :func:`_atomic` (``.NAME.XXXXXXXX.tmp[.SUFFIX]``).
+TMP_SUFFIX = ".tmp"
+
+
+def _probe(folder: Path, what: str) -> None:
+    """Raise :class:`InputError` unless a file can be created in ``folder`` (tried, then removed)."""
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".spr3pin-probe.", dir=folder)
+    except OSError as exc:
+        raise InputError(f"{what}: cannot write into {folder}: {exc.strerror or exc}") from None
+    os.close(fd)
+    os.unlink(tmp)
+
+
+def check_output_file(path: str | os.PathLike, what: str = "output") -> Path:
+    """An output file's path, checked before anything is computed: not empty, not a folder, in an
+    existing folder that accepts new files. An existing file is replaced (atomically) at the end."""
+    text = os.fspath(path)
+    if not text.strip():
+        raise InputError(f"{what}: the path is empty")
+    p = Path(text)
+    if p.is_dir():
+        raise InputError(f"{what}: {p} is a folder, not a file")
+    folder = p.parent
+    if not folder.is_dir():
+        raise InputError(f"{what}: the folder {folder} does not exist" if not folder.exists()
+                         else f"{what}: {folder} is not a folder")
+    _probe(folder, what)
+    return p
+
+
+def check_output_dir(path: str | os.PathLike, what: str = "output folder") -> Path:
+    """An output folder's path, checked before anything is computed: not empty, not a file, either an
+    existing writable folder or a new one whose parent exists (it is created when the results are written)."""
+    text = os.fspath(path)
+    if not text.strip():
+        raise InputError(f"{what}: the path is empty")
+    p = Path(text)
+    if p.exists():
+        if not p.is_dir():
+            raise InputError(f"{what}: {p} exists and is not a folder")
+        _probe(p, what)
+        return p
+    parent = p.parent
+    if not parent.is_dir():
+        raise InputError(f"{what}: the folder {parent} does not exist" if not parent.exists() else f"{what}: {parent} is not a folder")
+    _probe(parent, what)
+    return p
+
+
+def remove_stale_temporaries(folder: Path, names: Iterable[str]) -> list[Path]:
+    """Delete the temporary files an interrupted (killed) atomic write of one of ``names`` left in ``folder``."""
+    removed = []
+    if not Path(folder).is_dir():
+        return removed
+    for name in names:
+        for tmp in Path(folder).glob(f".{name}.*{TMP_SUFFIX}*"):
+            if tmp.is_file():
+                tmp.unlink(missing_ok=True)
+                removed.append(tmp)
+    return removed
 
 
 def _umask() -> int:
@@ -19,7 +84,7 @@ def _umask() -> int:
 def _atomic(path: Path, write: Callable[[Path], None]) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=TMP_SUFFIX, dir=path.parent)
     os.close(fd)
     tmp_path = Path(tmp)
     os.chmod(tmp_path, 0o666 & ~_umask())  # mkstemp makes 0600; give the result the usual permissions
@@ -44,7 +109,7 @@ def write_bytes_atomic(path: Path, data: bytes) -> Path:
 
 def write_json_atomic(path: Path, obj: Any) -> Path:
     """Write ``obj`` as indented JSON to ``path`` atomically."""
-    return write_text_atomic(path, json.dumps(obj, indent=2) + "\n")
+    return write_text_atomic(path, json.dumps(obj, indent=2, allow_nan=False) + "\n")
 
 
 def write_with_atomic(path: Path, writer: Callable[[Path], None]) -> Path:

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InputError, ReachError
+from .errors import InputError, ReachError, StrokeError
 from .params import Geometry, Params, Workspace
 
 #: Largest acceptable 2-norm condition number of the generalized Jacobian J = [Ja; Jc].
@@ -296,3 +296,29 @@ def _limb_length_range(g: Geometry, ws: Workspace) -> tuple[float, float]:
 def limb_length_range(params: Params) -> tuple[float, float]:
     """(q_min, q_max): the smallest and largest limb length of any limb over the task workspace (m)."""
     return _limb_length_range(params.geometry, params.workspace)
+
+
+#: Relative tolerance of :func:`check_stroke` on the ends of the stroke (round-off of the range's polish).
+STROKE_RTOL = 1e-6
+
+
+def check_stroke(params: Params, poses: object) -> Kinematics:
+    """The kinematics of ``poses`` if every limb length lies in the stroke [q_min, q_max] of
+    :func:`limb_length_range` (the limb lengths the task workspace needs); else :class:`ReachError`
+    naming the first pose, its limb lengths and the stroke (:class:`StrokeError` if reachable but outside)."""
+    kin = inverse_kinematics(params, poses)
+    lo, hi = limb_length_range(params)
+    tol = STROKE_RTOL * hi
+    out = ~((kin.q >= lo - tol) & (kin.q <= hi + tol)).all(axis=1)
+    if np.any(out):
+        i = int(np.flatnonzero(out)[0])
+        raise StrokeError(
+            f"pose {_fmt(kin.r[i])} m needs limb lengths {_fmt(kin.q[i])} m, outside the stroke "
+            f"[{lo:.4f}, {hi:.4f}] m (the limb lengths of the task workspace)"
+        )
+    return kin
+
+
+def condition_number(kin: Kinematics) -> np.ndarray:
+    """(N,) 2-norm condition number of the generalized Jacobian J (Eq. 12) at each pose."""
+    return np.linalg.cond(jacobian(kin))

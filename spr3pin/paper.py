@@ -139,8 +139,14 @@ def lbody_compliance(params: Params, q: np.ndarray) -> tuple[np.ndarray, np.ndar
 
 
 def p_joint_axial(params: Params, q: np.ndarray) -> np.ndarray:
-    """c_z4z4,P_joint = (q - L0)/EA + c_nut + c_bearing + (l_b / 2 pi)^2 c_motor, Eq. (32) (m/N)."""
+    """c_z4z4,P_joint = (q - L0)/EA + c_nut + c_bearing + (l_b / 2 pi)^2 c_motor, Eq. (32) (m/N).
+
+    Every route takes the screw's compliance from here, so a limb not longer than L0 (a negative screw
+    length, which would flip the sign of the sag) is a :class:`ReachError` on all of them."""
     c = params.compliance
+    short = np.asarray(q) <= c.L0
+    if np.any(short):
+        raise ReachError(f"a limb ({float(np.min(q)):.4f} m) is shorter than L0 = {c.L0} m (Eq. 32)")
     return (q - c.L0) / c.EA + c.c_nut + c.c_bearing + (c.lead / (2 * np.pi)) ** 2 * c.c_motor
 
 
@@ -335,9 +341,6 @@ def deflect(params: Params, poses: object, wrench: object = None, *, kin: Kinema
         raise
     if check:
         check_condition(kin.r, J, Jinv)
-    if np.any(kin.q <= params.compliance.L0):
-        i = int(np.flatnonzero((kin.q <= params.compliance.L0).any(axis=1))[0])
-        raise ReachError(f"pose {i}: a limb ({kin.q[i].min():.4f} m) is shorter than L0 = {params.compliance.L0} m (Eq. 32)")
     jc = joint_compliance(params, kin)
     cbar_groups = {k: v.matrix() for k, v in jc.items()}
     wGP, wGL = gravity_wrenches(params, kin)

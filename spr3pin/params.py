@@ -189,6 +189,17 @@ _SECTIONS: dict[str, type] = {
 _SIGNED = {"geometry.gamma", "mass.r_G0", "compliance.s_joint", "geometry.phi", "compliance.c_y4z4_lbody_min", "compliance.c_y4z4_lbody_max"}
 _NONNEG_PREFIX = "c_"
 
+#: The shape of each field's value, by its annotation: a number, 3 numbers, three 3x3 matrices.
+_SHAPES: dict[str, tuple[int, ...]] = {"float": (), "Vector3": (3,), "tuple[Matrix3, Matrix3, Matrix3]": (3, 3, 3)}
+_SHAPE_NAMES = {(): "a number", (3,): "a list of 3 numbers", (3, 3, 3): "three 3x3 matrices (a list of 3 lists of 3 lists of 3 numbers)"}
+
+#: Magnitudes every number must lie within (SI; zero allowed where the field allows it): beyond them the
+#: products of the model (m g c l^2, q^3 / c, ...) overflow or underflow double precision.
+MAGNITUDE = (1e-30, 1e12)
+
+#: Largest parameter file read (bytes): a parameter set is a few kB.
+MAX_FILE_SIZE = 1 << 20
+
 
 def paper_params() -> Params:
     """The paper's data (Tables 1-6) with the settled readings: the default parameter set."""
@@ -197,10 +208,13 @@ def paper_params() -> Params:
 
 def _check_number(name: str, value: Any, *, signed: bool, nonneg: bool) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise ParameterError(f"parameter {name} must be a number, got {value!r}")
+        raise ParameterError(f"parameter {name} must be a number, got {_short(value)}")
     v = float(value)
     if not math.isfinite(v):
         raise ParameterError(f"parameter {name} must be finite, got {v}")
+    if v != 0.0 and not MAGNITUDE[0] <= abs(v) <= MAGNITUDE[1]:
+        raise ParameterError(f"parameter {name} = {v:g} is out of range: |value| must be 0 or within "
+                             f"[{MAGNITUDE[0]:g}, {MAGNITUDE[1]:g}] (SI units)")
     if not signed:
         if nonneg and v < 0:
             raise ParameterError(f"parameter {name} must be >= 0, got {v}")
@@ -229,19 +243,14 @@ def validate(p: Params) -> None:
                 if value not in options:
                     raise ParameterError(f"parameter {name} must be one of {', '.join(options)}; got {value!r}")
                 continue
-            arr = np.asarray(value, dtype=object)
+            shape = _SHAPES[f.type if isinstance(f.type, str) else f.type.__name__]
             signed = name in _SIGNED
             nonneg = f.name.startswith(_NONNEG_PREFIX)
-            for v in arr.reshape(-1):
+            for v in _entries(name, value, shape):
                 _check_number(name, v, signed=signed, nonneg=nonneg)
     c = p.compliance
     for j, m in enumerate(c.s_joint, start=1):
-        mm = np.asarray(m, dtype=float)
-        if mm.shape != (3, 3):
-            raise ParameterError(f"compliance.s_joint[{j}] must be 3x3, got shape {mm.shape}")
-        _check_psd(f"compliance.s_joint[{j}]", mm)
-    if len(p.geometry.gamma) != 3 or len(p.mass.r_G0) != 3:
-        raise ParameterError("geometry.gamma and mass.r_G0 must have 3 entries")
+        _check_psd(f"compliance.s_joint[{j}]", np.asarray(m, dtype=float))
     for lo, hi in (("c_y4y4_lbody_min", "c_y4y4_lbody_max"), ("c_y4z4_lbody_min", "c_y4z4_lbody_max")):
         if getattr(c, lo) > getattr(c, hi):
             raise ParameterError(f"compliance.{lo} ({getattr(c, lo)}) exceeds compliance.{hi} ({getattr(c, hi)})")
@@ -253,6 +262,31 @@ def validate(p: Params) -> None:
     g = p.geometry
     if g.d >= g.e:
         raise ParameterError(f"geometry.d ({g.d}) must be smaller than geometry.e ({g.e})")
+
+
+def _entries(name: str, value: Any, shape: tuple[int, ...]) -> list[Any]:
+    """The numbers of ``value`` in order, if it is nested lists/tuples of exactly ``shape`` (a number for
+    ``()``); else :class:`ParameterError` naming the field and the shape it needs."""
+    if not shape:
+        if isinstance(value, (list, tuple, dict, str)) or isinstance(value, np.ndarray) and value.ndim:
+            raise ParameterError(f"parameter {name} must be {_SHAPE_NAMES.get(shape, 'a number')}, got {_short(value)}")
+        return [value]
+    if not isinstance(value, (list, tuple, np.ndarray)) or len(value) != shape[0]:
+        full = _SHAPE_NAMES.get(shape, f"an array of shape {shape}")
+        raise ParameterError(f"parameter {name} must be {full}, got {_short(value)}")
+    out: list[Any] = []
+    for v in value:
+        try:
+            out += _entries(name, v, shape[1:])
+        except ParameterError:
+            raise ParameterError(f"parameter {name} must be {_SHAPE_NAMES.get(shape, f'an array of shape {shape}')}, "
+                                 f"got {_short(value)}") from None
+    return out
+
+
+def _short(value: Any, width: int = 80) -> str:
+    text = repr(value)
+    return text if len(text) <= width else text[: width - 5] + " ...)"
 
 
 def _options(tp: Any) -> tuple[str, ...] | None:
@@ -362,9 +396,19 @@ def load(path: str | Path, *, partial: bool = True) -> Params:
     """Read a parameter file. By default a file may give only the values it changes (``partial``)."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        if not path.is_file():
+            raise ParameterError(f"cannot read parameter file {path}: "
+                                 + ("no such file" if not path.exists() else "not a regular file"))
+        with open(path, "rb") as fh:
+            raw = fh.read(MAX_FILE_SIZE + 1)
     except OSError as exc:
         raise ParameterError(f"cannot read parameter file {path}: {exc.strerror or exc}") from None
+    if len(raw) > MAX_FILE_SIZE:
+        raise ParameterError(f"parameter file {path} is larger than {MAX_FILE_SIZE // 1024} KiB: not a parameter set")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ParameterError(f"parameter file {path} is not UTF-8 text (byte {exc.start}: {raw[exc.start:exc.start + 1]!r})") from None
     try:
         return loads(text, partial=partial)
     except ParameterError as exc:

@@ -25,6 +25,8 @@ SUMMARY_KEYS: tuple[str, ...] = (
     "mean_dx", "mean_dy", "mean_dz", "mean_dthx", "mean_dthy", "mean_dthz", "max_dp", "max_rot", "max_abs_dy", "max_abs_dthx",
 )
 RULE_SIZES = (8, 16, 4)
+#: Most grid points of one sweep (each is a workspace mean and a worst case: about 10 ms).
+MAX_POINTS = 10_000
 GRID_SIZES = (7, 24, 5)
 
 
@@ -62,8 +64,8 @@ def parse_axis(text: str, base: Params) -> Axis:
         if ":" in spec:
             start, stop, n = spec.split(":")
             n = int(n)
-            if n < 1:
-                raise ValueError("N must be >= 1")
+            if not 1 <= n <= MAX_POINTS:
+                raise ValueError(f"N must be an integer from 1 to {MAX_POINTS:,}")
             values: tuple = tuple(float(v) for v in np.linspace(float(start), float(stop), n))
         elif isinstance(cur, str):
             values = tuple(v.strip() for v in spec.split(","))
@@ -71,6 +73,8 @@ def parse_axis(text: str, base: Params) -> Axis:
             values = tuple(float(v) for v in spec.split(","))
     except ValueError as exc:
         raise InputError(f"bad values for {name}: {spec!r} ({exc})") from None
+    if not isinstance(cur, str) and not np.all(np.isfinite(values)):
+        raise InputError(f"bad values for {name}: {spec!r} (the values must be finite numbers)")
     return Axis(name, values)
 
 
@@ -103,6 +107,11 @@ def run_sweep(
     local processes, or on the Dask cluster ``scheduler``."""
     if not 1 <= len(axes) <= 2:
         raise InputError("a sweep takes one or two parameters")
+    if len({a.name for a in axes}) != len(axes):
+        raise InputError(f"a sweep takes two different parameters; {axes[0].name} is given twice")
+    total = int(np.prod([len(a.values) for a in axes]))
+    if total > MAX_POINTS:
+        raise InputError(f"the sweep has {total:,} grid points; the limit is {MAX_POINTS:,}")
     points, sets = grid_params(base, axes)
     w = None if wrench is None else np.asarray(wrench, dtype=float)
     items = [(p, w, model, tuple(rule_sizes), tuple(grid_sizes)) for p in sets]

@@ -82,6 +82,8 @@ def parse_tolerance(text: str, params: Params) -> Range:
             lo, hi = cur - d, cur + d
     except ValueError:
         raise InputError(f"bad tolerance for {name}: {spec!r}") from None
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        raise InputError(f"bad tolerance for {name}: {spec!r} (the bounds must be finite numbers)")
     if not lo <= hi:
         raise InputError(f"tolerance {name}: lo ({lo}) > hi ({hi})")
     return Range(name, lo, hi)

@@ -117,8 +117,8 @@ def test_deflect_nonlinear_json_and_text(capsys):
     (["--route", "paper", "--nonlinear"], "--nonlinear needs --route pinocchio"),
     (["--route", "pinocchio", "--gravity-scale", "2"], "need --nonlinear"),
     (["--route", "pinocchio", "--load-steps", "3"], "need --nonlinear"),
-    (["--route", "pinocchio", "--nonlinear", "--load-steps", "0"], "--load-steps must be at least 1"),
-    (["--route", "pinocchio", "--nonlinear", "--gravity-scale", "nan"], "--gravity-scale must be finite"),
+    (["--route", "pinocchio", "--nonlinear", "--load-steps", "0"], "argument --load-steps: must be an integer from 1 to 1,000, got 0"),
+    (["--route", "pinocchio", "--nonlinear", "--gravity-scale", "nan"], "argument --gravity-scale: must be a finite number"),
 ])
 def test_deflect_nonlinear_errors_are_one_line_exit_2(extra, fragment, capsys):
     assert cli.main(["deflect", "--pose", "0", "-0.2", "1.42", *extra]) == 2

@@ -1,15 +1,79 @@
-"""Argument helpers shared by the subcommands: poses, wrenches, parameter files, JSON output."""
+"""Argument helpers shared by the subcommands: poses, wrenches, parameter files, JSON output, and the
+checks every command applies to its input (float spellings, size limits, output locations)."""
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
 import sys
-from typing import Any
+from pathlib import Path
+from typing import Any, Callable
 
 import numpy as np
 
+from ..errors import InputError
+from ..io import check_output_file
 from ..params import Params, load, paper_params
+
+#: Size limits of the commands' inputs: beyond them a run would not fit in memory or not end in minutes on
+#: a workstation (measured in scripts/hostile_limits.py). Each refusal names the limit.
+LIMITS = {
+    "poses_closed_form": 2_000_000,  # poses of one chunked closed-form pass (map grids, quadratures)
+    "poses_unchunked": 100_000,  # poses evaluated at once (compensate --map, sensitivity)
+    "poses_pinocchio": 2_000,  # poses on the Pinocchio routes (check)
+    "segments": 200,  # beam segments per limb body (component springs)
+    "fe_elements": 100,  # FE beam elements per limb part
+    "load_steps": 1_000,  # non-linear load increments
+    "samples": 20_000,  # Monte Carlo samples
+    "workers": 256,  # local worker processes
+    "chunk": 1_000_000,  # poses per batch
+    "seed": 2**63 - 1,  # numpy seeds are non-negative integers
+}
+
+
+def finite_float(text: str) -> float:
+    """argparse type: any float spelling (1, -2e-1, .5, 1E+3), finite."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid float value: {text!r}") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+    return v
+
+
+def bounded_int(lo: int, hi: int | str | None = None) -> Callable[[str], int]:
+    """argparse type: an integer in [lo, hi]; ``hi`` a number or a key of :data:`LIMITS`."""
+    top = LIMITS[hi] if isinstance(hi, str) else hi
+
+    def parse(text: str) -> int:
+        try:
+            v = int(text.strip())
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"invalid integer value: {text!r}") from None
+        if v < lo or (top is not None and v > top):
+            raise argparse.ArgumentTypeError(f"must be an integer from {lo} to {top:,}, got {v}" if top is not None
+                                             else f"must be an integer >= {lo}, got {v}")
+        return v
+
+    parse.__name__ = "int"
+    return parse
+
+
+def check_size(what: str, n: int, limit: str) -> None:
+    """Refuse ``n`` items of ``what`` beyond ``LIMITS[limit]`` (a run that would not fit or not end)."""
+    if n > LIMITS[limit]:
+        raise InputError(f"{what} makes {n:,} poses or points; the limit is {LIMITS[limit]:,}")
+
+
+def check_output_prefix(prefix: str, suffixes: tuple[str, ...], what: str = "--out") -> list[Path]:
+    """The files ``PREFIX + suffix``, each checked by :func:`spr3pin.io.check_output_file`."""
+    if not str(prefix).strip() or str(prefix).endswith(("/", os.sep)):
+        raise InputError(f"{what}: a prefix of file names is needed (e.g. results/sweep), got {prefix!r}")
+    p = Path(prefix)
+    return [check_output_file(p.with_name(p.name + s), what) for s in suffixes]
 
 TWIST_UNITS = "[dx, dy, dz] in m, [dthx, dthy, dthz] in rad, in the base frame {R}, at P"
 WRENCH_UNITS = "[Fx, Fy, Fz] in N, [Mx, My, Mz] in N m, at P, in the base frame {R}"
@@ -20,12 +84,14 @@ def add_params_arg(p: argparse.ArgumentParser) -> None:
 
 
 def add_pose_arg(p: argparse.ArgumentParser, required: bool = True) -> None:
-    p.add_argument("--pose", nargs=3, type=float, metavar=("X", "Y", "Z"), required=required, help="position of P in the base frame (m)")
+    p.add_argument("--pose", nargs=3, type=finite_float, metavar=("X", "Y", "Z"), required=required, help="position of P in the base frame (m)")
+    p.add_argument("--allow-outside", action="store_true",
+                   help="accept a pose whose limb lengths leave the stroke (the limb-length range over the task workspace)")
 
 
 def add_wrench_arg(p: argparse.ArgumentParser) -> None:
     p.add_argument(
-        "--wrench", nargs=6, type=float, metavar=("FX", "FY", "FZ", "MX", "MY", "MZ"), default=None,
+        "--wrench", nargs=6, type=finite_float, metavar=("FX", "FY", "FZ", "MX", "MY", "MZ"), default=None,
         help="external wrench at P in the base frame (N, N m); default zero. The paper's cutting wrench is 215 -10 -25 1 21.5 0",
     )
 
@@ -35,7 +101,53 @@ def add_json_arg(p: argparse.ArgumentParser) -> None:
 
 
 def params_from(args: argparse.Namespace) -> Params:
-    return load(args.params) if getattr(args, "params", None) else paper_params()
+    path = getattr(args, "params", None)
+    if path is None:
+        return paper_params()
+    if not str(path).strip():
+        raise InputError("--params must name a file, got an empty string")
+    return load(path)
+
+
+def pose_from(args: argparse.Namespace, params: Params) -> np.ndarray:
+    """``--pose`` as an array, checked against the stroke unless ``--allow-outside``
+    (:func:`spr3pin.kinematics.check_stroke`)."""
+    from ..errors import StrokeError
+    from ..kinematics import check_stroke
+
+    pose = np.array(args.pose, dtype=float)
+    if not getattr(args, "allow_outside", False):
+        try:
+            check_stroke(params, pose)
+        except StrokeError as exc:
+            raise StrokeError(f"{exc}; --allow-outside accepts it") from None
+    return pose
+
+
+def require_finite(obj: Any, what: str = "the result") -> Any:
+    """``obj`` unchanged if every number in it is finite; else :class:`InputError` (an overflow, e.g. a
+    wrench of 1e308, is an error, never a NaN printed as a number)."""
+    bad = _first_nonfinite(jsonable(obj), "")
+    if bad is not None:
+        raise InputError(f"{what} is not finite ({bad}): the input is beyond what the model can compute "
+                         "(check the magnitudes of the wrench, pose and parameters)")
+    return obj
+
+
+def _first_nonfinite(obj: Any, path: str) -> str | None:
+    if isinstance(obj, float):
+        return None if math.isfinite(obj) else f"{path.lstrip('.') or 'value'} = {obj}"
+    if isinstance(obj, dict):
+        items = obj.items()
+    elif isinstance(obj, list):
+        items = enumerate(obj)
+    else:
+        return None
+    for k, v in items:
+        bad = _first_nonfinite(v, f"{path}.{k}")
+        if bad is not None:
+            return bad
+    return None
 
 
 def jsonable(obj: Any) -> Any:
@@ -55,8 +167,9 @@ def jsonable(obj: Any) -> Any:
 
 
 def print_json(obj: Any) -> None:
-    json.dump(jsonable(obj), sys.stdout, indent=2)
-    sys.stdout.write("\n")
+    """Strict JSON (no NaN or Infinity tokens): a non-finite number is an error (:func:`require_finite`)."""
+    data = jsonable(require_finite(obj))
+    sys.stdout.write(json.dumps(data, indent=2, allow_nan=False) + "\n")
 
 
 def fmt_twist_paper_units(t: np.ndarray) -> list[str]:

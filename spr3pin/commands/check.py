@@ -8,7 +8,7 @@ import sys
 
 from ..crosscheck import CHECKED, LUMPED_TOL, QUANTITIES, compare_routes, random_workspace_poses
 from ..errors import InputError
-from ._common import add_json_arg, add_params_arg, params_from, print_json
+from ._common import LIMITS, bounded_int, add_json_arg, add_params_arg, params_from, print_json
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -20,10 +20,10 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         f"quantity's entries. Exits 1 when the lumped route differs by more than {LUMPED_TOL:g} in "
         f"{', '.join(CHECKED)}.",
     )
-    p.add_argument("--poses", type=int, default=50, metavar="N", help="number of random workspace poses (default 50)")
-    p.add_argument("--seed", type=int, default=0, help="random seed of the poses")
+    p.add_argument("--poses", type=bounded_int(1, "poses_pinocchio"), default=50, metavar="N", help=f"number of random workspace poses (default 50, at most {LIMITS['poses_pinocchio']:,})")
+    p.add_argument("--seed", type=bounded_int(0, "seed"), default=0, help="random seed of the poses")
     p.add_argument("--springs", choices=("lumped", "component", "both"), default="both", help="which spring models to check")
-    p.add_argument("--segments", type=int, default=10, metavar="N", help="beam segments per limb body (component springs)")
+    p.add_argument("--segments", type=bounded_int(1, "segments"), default=10, metavar="N", help=f"beam segments per limb body (component springs; at most {LIMITS['segments']})")
     add_params_arg(p)
     add_json_arg(p)
     return p

@@ -13,7 +13,7 @@ from ..kinematics import cylinder_points
 from ..models import get_model
 from ..quadrature import cylinder_grid
 from ..studyplots import plot_compensation_map, write_csv
-from ._common import add_json_arg, add_model_arg, add_params_arg, add_pose_arg, add_wrench_arg, params_from, print_json
+from ._common import bounded_int, check_output_prefix, check_size, pose_from, add_json_arg, add_model_arg, add_params_arg, add_pose_arg, add_wrench_arg, params_from, print_json
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -27,7 +27,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     add_pose_arg(p, required=False)
     p.add_argument("--map", action="store_true", help="compensate over the whole task workspace; write PREFIX.csv and PREFIX.png")
     p.add_argument("--out", default="compensation_map", metavar="PREFIX", help="output prefix of --map (default: compensation_map)")
-    p.add_argument("--grid", nargs=3, type=int, default=(7, 24, 5), metavar=("NRHO", "NTHETA", "NZ"),
+    p.add_argument("--grid", nargs=3, type=bounded_int(1), default=(7, 24, 5), metavar=("NRHO", "NTHETA", "NZ"),
                    help="--map grid (boundary included) for the CSV and the statistics; default 7 24 5")
     add_wrench_arg(p)
     add_model_arg(p)
@@ -46,7 +46,7 @@ def _record(c, i: int) -> dict:
 
 
 def _run_pose(args, params, model) -> int:
-    c = compensate(params, np.array(args.pose), args.wrench, model=model)
+    c = compensate(params, pose_from(args, params), args.wrench, model=model)
     rec = _record(c, 0)
     rec["units"] = "SI: m, rad; rotations as rotation vectors in {R}"
     if args.json:
@@ -67,8 +67,10 @@ def _run_pose(args, params, model) -> int:
 
 
 def _run_map(args, params, model) -> int:
-    if min(args.grid) < 1 or args.grid[0] < 2:
+    if args.grid[0] < 2:
         raise InputError("--grid needs NRHO >= 2, NTHETA >= 1, NZ >= 1")
+    check_size("--grid " + " ".join(map(str, args.grid)), int(np.prod(args.grid)), "poses_unchunked")
+    check_output_prefix(args.out, (".csv", ".png"))
     ws = params.workspace
     grid = cylinder_grid(ws, *args.grid)
     c = compensate(params, grid, args.wrench, model=model)

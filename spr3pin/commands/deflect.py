@@ -12,7 +12,7 @@ from ..errors import InputError
 from ..paper import deflect
 from ..springs import SPRING_KINDS, nonlinear_deflect, pinocchio_deflect
 from ..reproduce import PAPER_SCALE
-from ._common import TWIST_UNITS, add_json_arg, add_params_arg, add_pose_arg, add_wrench_arg, params_from, print_json
+from ._common import LIMITS, bounded_int, finite_float, pose_from, TWIST_UNITS, add_json_arg, add_params_arg, add_pose_arg, add_wrench_arg, params_from, print_json
 
 TWIST_KEYS = ("external", "gravity", "gravity_platform", "gravity_limbs_lumped", "gravity_limbs_distributed", "total")
 
@@ -37,14 +37,14 @@ def add_route_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--springs", choices=SPRING_KINDS, default="lumped",
                    help="with --route pinocchio: lumped (the paper's 2x2 joint-space springs) or component (a spring per "
                    "component, limb body as a beam carrying its own weight)")
-    p.add_argument("--segments", type=int, default=20, metavar="N", help="beam segments of each limb body (component springs)")
+    p.add_argument("--segments", type=bounded_int(1, "segments"), default=20, metavar="N", help=f"beam segments of each limb body (component springs; at most {LIMITS['segments']})")
     p.add_argument("--nonlinear", action="store_true",
                    help="with --route pinocchio: also solve the geometrically non-linear equilibrium (load stepping with "
                    "Newton on the full geometry) and compare its total twist with the linear one of the same model")
-    p.add_argument("--gravity-scale", type=float, default=None, metavar="S",
+    p.add_argument("--gravity-scale", type=finite_float, default=None, metavar="S",
                    help="with --nonlinear: gravity x S in the non-linear comparison (default 1; the decomposition "
                    "above stays at the machine's own weight)")
-    p.add_argument("--load-steps", type=int, default=None, metavar="N",
+    p.add_argument("--load-steps", type=bounded_int(1, "load_steps"), default=None, metavar="N",
                    help="with --nonlinear: number of equal load increments (default 10)")
 
 
@@ -113,7 +113,7 @@ def run(args: argparse.Namespace) -> int:
     params = params_from(args)
     gs = 1.0 if args.gravity_scale is None else args.gravity_scale
     steps = 10 if args.load_steps is None else args.load_steps
-    rec = deflection_record(params, np.array(args.pose), args.wrench, args.route, args.springs, args.segments,
+    rec = deflection_record(params, pose_from(args, params), args.wrench, args.route, args.springs, args.segments,
                             args.nonlinear, gs, steps)
     if args.json:
         print_json(rec)

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..fe import COMPARED_PARTS, DIFFERENCES, FEOptions, compare
 from ..reproduce import PAPER_SCALE
-from ._common import TWIST_UNITS, add_json_arg, add_params_arg, add_pose_arg, add_wrench_arg, params_from, print_json
+from ._common import LIMITS, bounded_int, pose_from, TWIST_UNITS, add_json_arg, add_params_arg, add_pose_arg, add_wrench_arg, params_from, print_json
 
 LABELS = {
     "external": "$t,E  external wrench",
@@ -30,8 +30,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     add_pose_arg(p)
     add_wrench_arg(p)
     add_params_arg(p)
-    p.add_argument("--elements", nargs=2, type=int, metavar=("SPAN", "OVERHANG"), default=(4, 2),
-                   help="beam elements per limb between A and B and beyond B (default 4 2; the result does not depend on them)")
+    p.add_argument("--elements", nargs=2, type=bounded_int(1, "fe_elements"), metavar=("SPAN", "OVERHANG"), default=(4, 2),
+                   help="beam elements per limb between A and B and beyond B (default 4 2, at most " + str(LIMITS["fe_elements"]) + " each; the result does not depend on them)")
     add_json_arg(p)
     return p
 
@@ -39,7 +39,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     params = params_from(args)
     options = FEOptions(n_span=args.elements[0], n_overhang=args.elements[1])
-    rec = compare(params, np.array(args.pose), args.wrench, options)
+    rec = compare(params, pose_from(args, params), args.wrench, options)
     if args.json:
         print_json(rec)
         return 0

@@ -6,7 +6,6 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -14,7 +13,8 @@ from ..errors import InputError
 from ..paper import CUTTING_WRENCH
 from ..workspace import DEFAULT_CHUNK, parse_grid
 from ..workspace_report import CONVERGENCE_ORDERS, INDEX_ORDER, SYMMETRY_ORDER, compute, format_tables, write
-from ._common import add_params_arg, params_from
+from ..io import check_output_dir
+from ._common import bounded_int, check_size, finite_float, add_params_arg, params_from
 
 
 def _orders(text: str) -> tuple[int, ...]:
@@ -41,14 +41,14 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    help="polar map grid per layer: N radii from 0 to R and 4(N-1) angles, or NR radii x NT angles (default 31)")
     p.add_argument("--out", default="maps", metavar="DIR", help="output folder (default ./maps)")
     add_params_arg(p)
-    p.add_argument("--wrench", nargs=6, type=float, metavar=("FX", "FY", "FZ", "MX", "MY", "MZ"), default=None,
+    p.add_argument("--wrench", nargs=6, type=finite_float, metavar=("FX", "FY", "FZ", "MX", "MY", "MZ"), default=None,
                    help="external wrench at P in the base frame (N, N m); default the paper's cutting wrench 215 -10 -25 1 21.5 0")
-    p.add_argument("--order", type=int, default=INDEX_ORDER, help=f"quadrature order of the global indices (default {INDEX_ORDER})")
+    p.add_argument("--order", type=bounded_int(1), default=INDEX_ORDER, help=f"quadrature order of the global indices (default {INDEX_ORDER})")
     p.add_argument("--orders", default=",".join(map(str, CONVERGENCE_ORDERS)),
                    help="orders of the convergence table, comma separated (default %(default)s)")
-    p.add_argument("--symmetry-order", type=int, default=SYMMETRY_ORDER,
+    p.add_argument("--symmetry-order", type=bounded_int(1), default=SYMMETRY_ORDER,
                    help=f"quadrature order of the symmetry check (default {SYMMETRY_ORDER})")
-    p.add_argument("--chunk", type=int, default=DEFAULT_CHUNK, help=f"poses per batch (default {DEFAULT_CHUNK})")
+    p.add_argument("--chunk", type=bounded_int(1, "chunk"), default=DEFAULT_CHUNK, help=f"poses per batch (default {DEFAULT_CHUNK})")
     p.add_argument("--no-figures", action="store_true", help="write the data files only")
     return p
 
@@ -56,15 +56,17 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     n_rho, n_theta = parse_grid(args.grid)
     orders = _orders(args.orders)
-    for name in ("order", "symmetry_order", "chunk"):
-        if getattr(args, name) < 1:
-            raise InputError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+    check_size(f"--grid {args.grid}", 3 * n_rho * (4 * (n_rho - 1) if n_theta is None else n_theta), "poses_closed_form")
+    # cylinder_quadrature of order n: n radii x 4n angles x n heights
+    for opt, n in (("--order", args.order), ("--symmetry-order", args.symmetry_order), *(("--orders", o) for o in orders)):
+        check_size(f"{opt} {n}", 4 * n**3, "poses_closed_form")
+    out = check_output_dir(args.out, "--out")
     params = params_from(args)
     wrench = CUTTING_WRENCH if args.wrench is None else np.array(args.wrench)
     t0 = time.perf_counter()
     report = compute(params, n_rho, n_theta, wrench, index_order=args.order, orders=orders, symmetry_order=args.symmetry_order,
                      chunk=args.chunk, progress=sys.stderr.isatty())
-    paths = write(report, Path(args.out), with_figures=not args.no_figures)
+    paths = write(report, out, with_figures=not args.no_figures)
     print(format_tables(report))
     print(f"wrote {len(paths)} files to {args.out}/ in {time.perf_counter() - t0:.1f} s: " + ", ".join(p.name for p in paths))
     return 0

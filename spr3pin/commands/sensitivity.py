@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import argparse
 
-from ..errors import InputError
+import numpy as np
+
 from ..paper import PAPER_SCALE
 from ..quadrature import cylinder_rule
 from ..sensitivity import COMPONENT_NAMES, EQ33, GROUP_OF, mean_sensitivity
-from ._common import add_json_arg, add_params_arg, add_wrench_arg, params_from, print_json
+from ._common import bounded_int, check_size, add_json_arg, add_params_arg, add_wrench_arg, params_from, print_json
 
 SCALE = PAPER_SCALE
 UNIT = ("mm", "mm", "mm", "1e-4 rad", "1e-4 rad", "1e-4 rad")
@@ -23,8 +24,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "summed per component group.",
     )
     p.add_argument("--rank-by", choices=[COMPONENT_NAMES[i] for i in EQ33], default="dy", help="mean component to rank by (default dy)")
-    p.add_argument("--top", type=int, default=0, metavar="N", help="print only the N first rows (default: all)")
-    p.add_argument("--grid", nargs=3, type=int, default=(8, 16, 4), metavar=("NRHO", "NTHETA", "NZ"),
+    p.add_argument("--top", type=bounded_int(1), default=None, metavar="N", help="print only the N first rows, N >= 1 (default: all)")
+    p.add_argument("--grid", nargs=3, type=bounded_int(1), default=(8, 16, 4), metavar=("NRHO", "NTHETA", "NZ"),
                    help="quadrature nodes (Gauss-Legendre x trapezoid x Gauss-Legendre); default 8 16 4, converged to ~1e-8")
     add_wrench_arg(p)
     add_params_arg(p)
@@ -33,10 +34,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    if min(args.grid) < 1:
-        raise InputError("--grid counts must be >= 1")
-    if args.top < 0:
-        raise InputError("--top must be >= 0")
+    check_size("--grid " + " ".join(map(str, args.grid)), int(np.prod(args.grid)), "poses_unchunked")
     params = params_from(args)
     s = mean_sensitivity(params, args.wrench, cylinder_rule(params.workspace, *args.grid))
     comp = COMPONENT_NAMES.index(args.rank_by)

@@ -10,7 +10,7 @@ import numpy as np
 from ..models import get_model
 from ..studyplots import plot_sweep, write_csv
 from ..sweep import SUMMARY_KEYS, parse_axis, run_sweep
-from ._common import add_json_arg, add_model_arg, add_params_arg, add_wrench_arg, params_from, print_json
+from ._common import bounded_int, check_output_prefix, add_json_arg, add_model_arg, add_params_arg, add_wrench_arg, params_from, print_json
 
 PLOTTED = {"mean_dy": ("mean dy (mm)", 1e3), "mean_dthx": ("mean dthx (1e-4 rad)", 1e4),
            "max_dp": ("worst |dp| (mm)", 1e3), "max_rot": ("worst |dtheta| (1e-4 rad)", 1e4)}
@@ -27,7 +27,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--param", action="append", required=True, metavar="NAME=START:STOP:N",
                    help="swept parameter, NAME=START:STOP:N (SI units, ends included) or NAME=V1,V2,...; give it once or twice")
     p.add_argument("--out", default="sweep", metavar="PREFIX", help="output prefix (default: sweep)")
-    p.add_argument("--workers", type=int, default=None, metavar="N", help="local worker processes (default: all cores; 1 = serial)")
+    p.add_argument("--workers", type=bounded_int(1, "workers"), default=None, metavar="N", help="local worker processes (default: all cores; 1 = serial)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run on the Dask cluster at ADDRESS (e.g. tcp://10.0.0.5:8786)")
     add_wrench_arg(p)
     add_model_arg(p)
@@ -37,6 +37,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
+    check_output_prefix(args.out, (".csv", ".png"))
     params = params_from(args)
     model = get_model(args.model)
     axes = tuple(parse_axis(t, params) for t in args.param)

@@ -4,11 +4,9 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
-
 from ..models import get_model
 from ..uncertainty import READING_RANGES, parse_tolerance, uncertainty
-from ._common import add_json_arg, add_model_arg, add_params_arg, add_pose_arg, add_wrench_arg, params_from, print_json
+from ._common import LIMITS, bounded_int, pose_from, add_json_arg, add_model_arg, add_params_arg, add_pose_arg, add_wrench_arg, params_from, print_json
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -24,9 +22,9 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    help="a tolerance: NAME=LO:HI (SI), NAME=5%% (nominal +- 5 %%), NAME=+-X, or NAME=A,B (reading options); repeatable")
     p.add_argument("--no-readings", action="store_true", help="keep the settled readings fixed (only the --tol ranges)")
     p.add_argument("--method", choices=("interval", "montecarlo"), default="interval", help="default: interval")
-    p.add_argument("--samples", type=int, default=200, metavar="N", help="Monte Carlo samples (default 200)")
-    p.add_argument("--seed", type=int, default=0, help="Monte Carlo seed (default 0)")
-    p.add_argument("--workers", type=int, default=1, metavar="N", help="local worker processes (default 1)")
+    p.add_argument("--samples", type=bounded_int(1, "samples"), default=200, metavar="N", help=f"Monte Carlo samples (default 200, at most {LIMITS['samples']:,})")
+    p.add_argument("--seed", type=bounded_int(0, "seed"), default=0, help="Monte Carlo seed (default 0)")
+    p.add_argument("--workers", type=bounded_int(1, "workers"), default=1, metavar="N", help="local worker processes (default 1)")
     add_wrench_arg(p)
     add_model_arg(p)
     add_params_arg(p)
@@ -40,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
     tols = [parse_tolerance(t, params) for t in args.tol]
     given = {r.name for r in tols}
     ranges = tuple(tols) if args.no_readings else tuple(r for r in READING_RANGES if r.name not in given) + tuple(tols)
-    b = uncertainty(params, ranges, pose=None if args.pose is None else np.array(args.pose), wrench=args.wrench,
+    b = uncertainty(params, ranges, pose=None if args.pose is None else pose_from(args, params), wrench=args.wrench,
                     method=args.method, n=args.samples, seed=args.seed, model=model, workers=args.workers, progress=True)
     stats = {"nominal": b.nominal, "lo": b.lo, "hi": b.hi, "mean": b.mean, "std": b.std, "p2.5": b.percentile(2.5), "p97.5": b.percentile(97.5)}
     if args.json:

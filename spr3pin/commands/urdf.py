@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from .. import urdf
+from ..io import check_output_dir
 from ._common import add_params_arg, params_from
 
 
@@ -22,6 +23,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
+    check_output_dir(args.out, "--out")
     written = urdf.write(params_from(args), args.out)
     for path in written.values():
         print(path)

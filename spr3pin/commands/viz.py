@@ -9,7 +9,8 @@ import time
 from types import FrameType
 
 from ..errors import InputError
-from ._common import add_params_arg, add_pose_arg, add_wrench_arg, params_from
+from ..io import check_output_file
+from ._common import finite_float, pose_from, add_params_arg, add_pose_arg, add_wrench_arg, params_from
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -23,7 +24,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     )
     add_pose_arg(p)
     add_wrench_arg(p)
-    p.add_argument("--scale", type=float, default=None, metavar="S",
+    p.add_argument("--scale", type=finite_float, default=None, metavar="S",
                    help="magnification of the deflection (default: a round number such that the largest "
                    "displacement shows as about 4%% of the machine's size)")
     p.add_argument("--ghost", choices=("compliant", "rigid"), default="compliant",
@@ -45,9 +46,11 @@ def run(args: argparse.Namespace) -> int:
 
     if args.scale is not None and not args.scale > 0:
         raise InputError(f"--scale must be a positive number, got {args.scale}")
+    if args.html is not None:
+        check_output_file(args.html, "--html")
     params = params_from(args)
-    scene = viz.spr3_scene(params, args.pose, args.wrench, scale=args.scale, ghost=args.ghost)
-    if args.html:
+    scene = viz.spr3_scene(params, pose_from(args, params), args.wrench, scale=args.scale, ghost=args.ghost)
+    if args.html is not None:
         path = viz.write_html(scene, args.html)
         print(f"wrote {path} (magnification x{scene.scale:g})")
         return 0
