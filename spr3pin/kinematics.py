@@ -24,6 +24,9 @@ from .params import Geometry, Params, Workspace
 
 #: Largest acceptable 2-norm condition number of the generalized Jacobian J = [Ja; Jc].
 MAX_JACOBIAN_CONDITION = 1e6
+#: Condition number above which a pose is near-singular (the commands warn): 70 times the largest over
+#: the paper's task workspace (13.6, scripts/hostile_limits.py).
+WARN_JACOBIAN_CONDITION = 1e3
 
 
 @dataclass(frozen=True)
@@ -67,9 +70,29 @@ class Kinematics:
         return Kinematics(**{k: (v if k == "b" else v[sl]) for k, v in self.__dict__.items()})
 
 
+def as_real_array(value: object, name: str) -> np.ndarray:
+    """``value`` as a float array; :class:`InputError` naming ``name`` for strings, ragged lists, complex
+    numbers or anything else that is not real numbers."""
+    try:
+        arr = np.asarray(value)
+        if arr.dtype.kind not in "biuf":
+            raise TypeError(f"entries of type {arr.dtype}")
+        return arr.astype(float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{name} must be real numbers, got {str(value)[:60]!r} ({exc})") from None
+
+
+def as_params(params: object) -> Params:
+    """``params`` if it is a :class:`Params`; else :class:`InputError` (e.g. ``None`` or a dict)."""
+    if not isinstance(params, Params):
+        raise InputError(f"params must be a spr3pin.params.Params (e.g. paper_params() or params.load(FILE)), "
+                         f"got {type(params).__name__}")
+    return params
+
+
 def as_poses(poses: object) -> tuple[np.ndarray, bool]:
     """(N, 3) float array of poses and whether the input was a single pose."""
-    arr = np.asarray(poses, dtype=float)
+    arr = as_real_array(poses, "a pose")
     single = arr.ndim == 1
     arr = np.atleast_2d(arr)
     if arr.ndim != 2 or arr.shape[1] != 3:
@@ -151,7 +174,7 @@ def inverse_kinematics(params: Params, poses: object, *, check: bool = True, con
     the task workspace is allowed and flagged in ``in_workspace``. ``condition=False`` skips the last
     check, for callers that invert J anyway and call :func:`check_condition` with it.
     """
-    g = params.geometry
+    g = as_params(params).geometry
     r, _ = as_poses(poses)
     x, y, z = r[:, 0], r[:, 1], r[:, 2]
     disc = y**2 + z**2 - g.d**2

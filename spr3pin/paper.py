@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import InputError, ReachError
-from .kinematics import Kinematics, check_condition, cross, inverse_kinematics, jacobian, limb_length_range
+from .kinematics import Kinematics, as_real_array, check_condition, cross, inverse_kinematics, jacobian, limb_length_range
 from .params import Params
 
 Y_HAT = np.array([0.0, 1.0, 0.0])  # against gravity (the paper's y-hat)
@@ -314,7 +314,7 @@ class Deflection(TwistSums):
 def _as_wrench(wrench: object, n: int) -> np.ndarray:
     if wrench is None:
         return np.zeros((n, 6))
-    w = np.asarray(wrench, dtype=float)
+    w = as_real_array(wrench, "the wrench")
     if w.shape == (6,):
         w = np.broadcast_to(w, (n, 6))
     if w.shape != (n, 6):

@@ -7,6 +7,8 @@ back in the order of the items whatever the executor, so a parallel run equals t
 from __future__ import annotations
 
 import os
+import re
+import socket
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any, Callable, Sequence
 
@@ -27,16 +29,40 @@ def _bar(total: int, desc: str, enabled: bool):
     return tqdm(total=total, desc=desc, disable=not enabled, leave=False)
 
 
+#: A Dask scheduler address: [PROTOCOL://]HOST:PORT (the protocols of dask.distributed's comms).
+_ADDRESS = re.compile(r"^(?:(?P<proto>tcp|tls|ws|wss|ucx)://)?(?P<host>\[[0-9a-fA-F:.]+\]|[A-Za-z0-9_.-]+):(?P<port>\d{1,5})/?$")
+
+#: Seconds to wait for a scheduler's TCP port before giving up.
+CONNECT_TIMEOUT = 5.0
+
+
+def parse_scheduler(address: str) -> tuple[str, str, int]:
+    """(protocol, host, port) of a scheduler address ``[tcp://]HOST:PORT``; :class:`InputError` if malformed."""
+    m = _ADDRESS.match(str(address).strip())
+    port = int(m["port"]) if m else 0
+    if not m or not 1 <= port <= 65535:
+        raise InputError(f"a Dask scheduler address is [tcp://]HOST:PORT (e.g. tcp://10.0.0.5:8786), got {str(address)!r}")
+    return m["proto"] or "tcp", m["host"].strip("[]"), port
+
+
 def dask_client(scheduler: Any):
-    """A ``distributed.Client`` for an address (``tcp://host:8786``), or the client itself if given one."""
+    """A ``distributed.Client`` for an address (``tcp://host:8786``), or the client itself if given one.
+
+    The address is parsed and its port tried first (at most :data:`CONNECT_TIMEOUT` s), so that a wrong
+    address is one clear error and no half-made client is left behind."""
     try:
         from distributed import Client
     except ImportError:
         raise InputError("a Dask scheduler needs dask.distributed: pip install 'spr3pin[dask]'") from None
     if isinstance(scheduler, Client):
         return scheduler, False
+    proto, host, port = parse_scheduler(scheduler)
     try:
-        return Client(str(scheduler), timeout=10, set_as_default=False), True
+        socket.create_connection((host, port), timeout=CONNECT_TIMEOUT).close()
+    except OSError as exc:
+        raise InputError(f"cannot connect to the Dask scheduler at {scheduler}: {exc.strerror or exc}") from None
+    try:
+        return Client(f"{proto}://{host}:{port}", timeout=10, set_as_default=False), True
     except (OSError, TimeoutError, ValueError) as exc:
         raise InputError(f"cannot connect to the Dask scheduler at {scheduler}: {exc}") from None
 

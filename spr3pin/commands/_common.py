@@ -8,6 +8,7 @@ import json
 import math
 import os
 import sys
+import warnings
 from pathlib import Path
 from typing import Any, Callable
 
@@ -15,7 +16,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..io import check_output_file
-from ..params import Params, load, paper_params
+from ..params import MAGNITUDE, Params, load, paper_params
 
 #: Size limits of the commands' inputs: beyond them a run would not fit in memory or not end in minutes on
 #: a workstation (measured in scripts/hostile_limits.py). Each refusal names the limit.
@@ -34,13 +35,16 @@ LIMITS = {
 
 
 def finite_float(text: str) -> float:
-    """argparse type: any float spelling (1, -2e-1, .5, 1E+3), finite."""
+    """argparse type: any float spelling (1, -2e-1, .5, 1E+3), finite and of magnitude at most
+    ``MAGNITUDE[1]`` (1e12: a pose in m, a wrench in N, a factor; the bound of the parameters too)."""
     try:
         v = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"invalid float value: {text!r}") from None
     if not math.isfinite(v):
         raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+    if abs(v) > MAGNITUDE[1]:
+        raise argparse.ArgumentTypeError(f"{text} is out of range: |value| must be at most {MAGNITUDE[1]:g} (SI units)")
     return v
 
 
@@ -113,9 +117,13 @@ def pose_from(args: argparse.Namespace, params: Params) -> np.ndarray:
     """``--pose`` as an array, checked against the stroke unless ``--allow-outside``
     (:func:`spr3pin.kinematics.check_stroke`)."""
     from ..errors import StrokeError
-    from ..kinematics import check_stroke
+    from ..kinematics import WARN_JACOBIAN_CONDITION, check_stroke, condition_number, inverse_kinematics
 
     pose = np.array(args.pose, dtype=float)
+    cond = float(condition_number(inverse_kinematics(params, pose))[0])
+    if cond > WARN_JACOBIAN_CONDITION:
+        warnings.warn(f"the pose is near-singular: cond(J) = {cond:.3g} > {WARN_JACOBIAN_CONDITION:g}; "
+                      "the linear model's deflection there is unreliable")
     if not getattr(args, "allow_outside", False):
         try:
             check_stroke(params, pose)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 
@@ -30,14 +31,14 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.poses < 1:
-        raise InputError(f"--poses must be at least 1, not {args.poses}")
-    if args.segments < 1:
-        raise InputError(f"--segments must be at least 1, not {args.segments}")
     params = params_from(args)
     poses = random_workspace_poses(params, args.poses, args.seed)
     kinds = ("lumped", "component") if args.springs == "both" else (args.springs,)
     res = {k: compare_routes(params, poses, k, segments=args.segments, progress=sys.stderr.isatty()) for k in kinds}
+    undefined = [f"{q} ({k} springs)" for k in kinds for q in QUANTITIES if not math.isfinite(res[k][q])]
+    if undefined:
+        raise InputError("the relative difference is undefined where the closed form gives zero and the Pinocchio route "
+                         f"does not: {', '.join(undefined[:3])} (are all the compliances zero?)")
     failed = [q for q in CHECKED if "lumped" in res and not res["lumped"][q] <= LUMPED_TOL]
     if args.json:
         print_json({"poses": args.poses, "seed": args.seed, "tolerance_lumped": LUMPED_TOL, "checked": list(CHECKED),

@@ -9,6 +9,7 @@ import math
 import numpy as np
 
 from ..errors import InputError
+from ..kinematics import condition_number
 from ..paper import deflect
 from ..springs import SPRING_KINDS, nonlinear_deflect, pinocchio_deflect
 from ..reproduce import PAPER_SCALE
@@ -93,6 +94,7 @@ def deflection_record(params, pose, wrench, route: str = "paper", springs: str =
         "in_workspace": bool(d.kin.in_workspace[0]),
         "wrench": np.zeros(6) if wrench is None else np.asarray(wrench, float),
         "limb_lengths": d.kin.q[0],
+        "condition_number": float(condition_number(d.kin)[0]),
         "compliance": d.compliance[0],
         "twist": tw,
         "units": {"twist": TWIST_UNITS, "compliance": "SI (m/N, m/(N m), rad/N, rad/(N m))"},
@@ -121,7 +123,7 @@ def run(args: argparse.Namespace) -> int:
     pose = ", ".join(f"{v:.4f}" for v in rec["pose"])
     route = rec["route"] + (f" ({rec['springs']} springs)" if "springs" in rec else "")
     lines = [f"route: {route}", f"pose r = ({pose}) m" + ("" if rec["in_workspace"] else "  [outside the task workspace]")]
-    lines.append("limb lengths q = (" + ", ".join(f"{v:.4f}" for v in rec["limb_lengths"]) + ") m")
+    lines.append("limb lengths q = (" + ", ".join(f"{v:.4f}" for v in rec["limb_lengths"]) + f") m; cond(J) = {rec['condition_number']:.3g}")
     lines.append(f"  {'twist [mm, 1e-4 rad]':<28s}" + "".join(f"{c:>12s}" for c in ("dx", "dy", "dz", "dthx", "dthy", "dthz")))
     for k in TWIST_KEYS:
         lines.append(f"  {k:<28s}" + "".join(f"{v:>12.5g}" for v in rec["twist"][k] * PAPER_SCALE))

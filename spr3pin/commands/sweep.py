@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ..models import get_model
+from ..parallel import parse_scheduler
 from ..studyplots import plot_sweep, write_csv
 from ..sweep import SUMMARY_KEYS, parse_axis, run_sweep
 from ._common import bounded_int, check_output_prefix, add_json_arg, add_model_arg, add_params_arg, add_wrench_arg, params_from, print_json
@@ -38,6 +39,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     check_output_prefix(args.out, (".csv", ".png"))
+    if args.scheduler is not None:
+        parse_scheduler(args.scheduler)
     params = params_from(args)
     model = get_model(args.model)
     axes = tuple(parse_axis(t, params) for t in args.param)
