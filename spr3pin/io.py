@@ -1,6 +1,7 @@
-"""Atomic file output: write to a temporary file in the target folder, then rename over the target,
-so that an interrupted run never leaves a half-written result; and the checks of an output location made
-before any computation (so that a bad location fails at once, with nothing written)."""
+"""Output: atomic files (write to a temporary file in the target folder, then rename over the target,
+so that an interrupted run never leaves a half-written result), the checks of an output location made
+before any computation (so that a bad location fails at once, with nothing written), and JSON-ready
+plain data."""
 
 from __future__ import annotations
 
@@ -9,6 +10,8 @@ import os
 import tempfile
 from pathlib import Path
 from typing import Any, Callable, Iterable
+
+import numpy as np
 
 from .errors import InputError
 
@@ -128,3 +131,20 @@ def write_with_atomic(path: Path, writer: Callable[[Path], None]) -> Path:
             real.unlink(missing_ok=True)
 
     return _atomic(path, write)
+
+
+def jsonable(obj: Any) -> Any:
+    """``obj`` with numpy arrays and scalars turned into lists, floats, ints and bools (dict keys str)."""
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return jsonable(obj.tolist())
+    if isinstance(obj, (np.floating,)):
+        return float(obj)
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    return obj
