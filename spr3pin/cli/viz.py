@@ -5,8 +5,7 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
-import time
-from types import FrameType
+import threading
 
 from ..errors import InputError
 from ..io import check_output_file
@@ -44,8 +43,28 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     return p
 
 
-def _sigterm(signum: int, frame: FrameType | None) -> None:
-    raise KeyboardInterrupt
+def _serve(server, scene, draw) -> int:
+    """Draw, print the URL, wait until Ctrl-C (SIGINT) or SIGTERM, then stop the server and return 0.
+
+    The signals only set an event that the loop polls: the shutdown runs in order, never from an
+    exception raised inside a zmq call, and ends the server process and the zmq context before returning."""
+    stop = threading.Event()
+    handler = lambda signum, frame: stop.set()  # noqa: E731
+    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        draw(server.vis, scene)
+        if not stop.is_set():
+            print(f"Meshcat server (pid {server.pid}) at {server.url}  (magnification x{scene.scale:g}); Ctrl-C to stop", flush=True)
+        while not stop.wait(0.2):
+            if server.proc.poll() is not None:
+                print("the Meshcat server exited", file=sys.stderr)
+                return 1
+        print("stopped", file=sys.stderr)
+        return 0
+    finally:
+        server.shutdown()
+        for s, h in old.items():
+            signal.signal(s, h)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -66,18 +85,4 @@ def run(args: argparse.Namespace) -> int:
         path = write_html(scene, args.html)
         print(f"wrote {path} (magnification x{scene.scale:g})")
         return 0
-    server = MeshcatServer()
-    old = signal.signal(signal.SIGTERM, _sigterm)
-    try:
-        draw(server.vis, scene)
-        print(f"Meshcat server (pid {server.pid}) at {server.url}  (magnification x{scene.scale:g}); Ctrl-C to stop", flush=True)
-        while server.proc.poll() is None:
-            time.sleep(0.2)
-        print("the Meshcat server exited", file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:
-        print("stopped", file=sys.stderr)
-        return 0
-    finally:
-        server.close()
-        signal.signal(signal.SIGTERM, old)
+    return _serve(MeshcatServer(), scene, draw)

@@ -474,6 +474,17 @@ class MeshcatServer:
             with contextlib.suppress(Exception):
                 f.close()
 
+    def shutdown(self) -> None:
+        """:meth:`close`, then destroy the zmq context (no socket left to block the interpreter's exit):
+        for a process that ends with the server. Later servers in the same process get a new context."""
+        self.close()
+        window = type(self.vis.window)
+        with contextlib.suppress(Exception):
+            window.context.destroy(linger=0)
+            import zmq
+
+            window.context = zmq.Context()
+
     def __enter__(self) -> "MeshcatServer":
         return self
 
