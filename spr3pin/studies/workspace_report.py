@@ -5,6 +5,7 @@ numbers (:func:`compute`), and write them as PNG, ``.npz``, CSV and JSON, each f
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
 from dataclasses import dataclass
 from pathlib import Path
@@ -13,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
-from ..io import jsonable, write_json_atomic, write_text_atomic, write_with_atomic
+from ..io import jsonable, remove_stale_temporaries, write_json_atomic, write_text_atomic, write_with_atomic
 from ..paper.closedform import CUTTING_WRENCH, PAPER_SCALE
 from ..spr3.components import GROUPS
 from ..spr3.params import Params, dumps
@@ -267,9 +268,21 @@ def figures(report: MapReport) -> dict[str, Any]:
     }
 
 
+#: Written last by :func:`write`: the files of the run that completed, with their sizes and SHA-256.
+MANIFEST = "manifest.json"
+
+
 def write(report: MapReport, out: Path, *, with_figures: bool = True, dpi: int = 110) -> list[Path]:
-    """Write every product into ``out`` (created), each file atomically; returns the paths."""
+    """Write every product into ``out`` (created), each file atomically; returns the paths.
+
+    An interrupted run is visible and never mistaken for a complete one: the temporary files a killed run
+    left are removed first, the old :data:`MANIFEST` is removed before the first file is replaced, and the
+    new one (listing this run's files) is written last. A folder whose manifest is missing, or does not list
+    a file, holds an incomplete or older run."""
     out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    remove_stale_temporaries(out, (*DATA, *FIGURES, MANIFEST))
+    (out / MANIFEST).unlink(missing_ok=True)
     written = []
     meta = {"spr3pin_version": np.array(__version__), "params_toml": np.array(dumps(report.params)),
             "wrench": report.wrench, "layout": np.array("maps[field]: (layer, rho, theta, component); x, y: (rho, theta)"),
@@ -289,6 +302,8 @@ def write(report: MapReport, out: Path, *, with_figures: bool = True, dpi: int =
     if with_figures:
         for name, fig in figures(report).items():
             written.append(write_with_atomic(out / name, lambda p, fig=fig: fig.savefig(p, dpi=dpi)))
+    files = {p.name: {"bytes": p.stat().st_size, "sha256": hashlib.sha256(p.read_bytes()).hexdigest()} for p in written}
+    written.append(write_json_atomic(out / MANIFEST, {"spr3pin_version": __version__, "complete": True, "files": files}))
     return written
 
 

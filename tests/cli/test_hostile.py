@@ -373,3 +373,64 @@ def test_bad_input_in_a_real_process(command, argv, hostile_dir, tmp_path):
     p = subprocess.run([sys.executable, "-m", "spr3pin", *argv], capture_output=True, text=True, timeout=120, env=env)
     assert_refused(command, argv, out, p.returncode, p.stdout, p.stderr)
     assert p.stdout == "" and list(out.iterdir()) == []
+
+
+# --------------------------------------------------------------------------------------- interrupted map
+
+MAP_SMALL = ["map", "--grid", "3", "--order", "2", "--orders", "1,2", "--symmetry-order", "2", "--no-figures"]
+
+
+def test_map_writes_its_manifest_last_and_cleans_stale_temporaries(tmp_path):
+    out = tmp_path / "maps"
+    out.mkdir()
+    stale = [out / ".maps.csv.k1ll3d.tmp", out / ".maps.npz.x7.tmp.npz"]
+    for p in stale:
+        p.write_text("left by a killed run")
+    foreign = out / ".notes.tmp"
+    foreign.write_text("the user's")
+    code, _, err = run_main([*MAP_SMALL, "--out", str(out)])
+    assert code == 0, err
+    assert not any(p.exists() for p in stale) and foreign.exists()
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["complete"] and set(manifest["files"]) == {p.name for p in out.iterdir()} - {"manifest.json", ".notes.tmp"}
+    for name, entry in manifest["files"].items():
+        assert (out / name).stat().st_size == entry["bytes"]
+
+
+def test_an_interrupted_map_leaves_no_manifest(tmp_path, monkeypatch):
+    from spr3pin.studies import workspace_report
+
+    out = tmp_path / "maps"
+    assert run_main([*MAP_SMALL, "--out", str(out)])[0] == 0
+    assert (out / "manifest.json").exists()
+    real = workspace_report.write_text_atomic
+
+    def interrupted(path, text):
+        if Path(path).name == "symmetry.csv":
+            raise KeyboardInterrupt
+        return real(path, text)
+
+    monkeypatch.setattr(workspace_report, "write_text_atomic", interrupted)
+    code, _, err = run_main([*MAP_SMALL, "--out", str(out)])
+    assert code == 130 and err.strip() == "spr3pin map: interrupted"
+    assert not (out / "manifest.json").exists()  # the folder now holds a mix: no manifest marks it
+    assert not list(out.glob(".*"))
+
+
+def test_sigkill_during_map_leaves_a_folder_without_manifest_that_the_next_run_repairs(tmp_path):
+    import signal
+    import time
+
+    out = tmp_path / "maps"
+    env = {**os.environ}
+    p = subprocess.Popen([sys.executable, "-m", "spr3pin", "map", "--grid", "31", "--out", str(out)],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (out.is_dir() and any(out.iterdir())):
+        time.sleep(0.05)
+    p.send_signal(signal.SIGKILL)
+    p.wait()
+    assert not (out / "manifest.json").exists()
+    code, _, err = run_main([*MAP_SMALL, "--out", str(out)])
+    assert code == 0, err
+    assert (out / "manifest.json").exists() and not list(out.glob(".*.tmp*"))
