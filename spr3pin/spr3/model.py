@@ -50,6 +50,7 @@ from ..closedloop.constraints import frame_jacobian as tree_frame_jacobian
 from ..closedloop.elements import Description
 from ..closedloop.writers import closures_text, urdf_text
 from ..errors import InputError, ParameterError, ReachError
+from . import loadcheck
 from . import robot as robot_mod
 from .kinematics import Kinematics, inverse_kinematics
 from .params import Params, paper_params
@@ -148,12 +149,16 @@ def load(urdf_path: str | Path, closures_path: str | Path | None = None, params:
     for p in (urdf_path, closures_path):
         if not p.is_file():
             raise InputError(f"cannot read {p}: no such file")
+    params = params or paper_params()
     try:
         spec = yaml.safe_load(closures_path.read_text(encoding="utf-8"))
+        loadcheck.check_urdf_numbers(urdf_path)
         model = pin.buildModelFromUrdf(str(urdf_path))
     except (yaml.YAMLError, ValueError, RuntimeError) as exc:
         raise InputError(f"cannot load {urdf_path} / {closures_path}: {exc}") from None
-    return _from_model(model, spec, params or paper_params())
+    loadcheck.check_closures(spec, model, closures_path)
+    loadcheck.check_kinematics(model, pin.buildModelFromXML(urdf_text(robot_mod.build_robot(params))), urdf_path)
+    return _from_model(model, spec, params)
 
 
 # --------------------------------------------------------------------------------------- kinematics

@@ -1,0 +1,130 @@
+"""Checks of the files :func:`spr3pin.spr3.model.load` reads: the loader trusts nothing it loads.
+
+* the closure file (``spr3.closures.yaml``) against its schema: every key present with the right type and
+  size, names that exist in the URDF;
+* the URDF's inertials and origins: finite numbers, positive masses, positive semi-definite inertias (a
+  ``<mass value="nan">`` that Pinocchio would drop, or a negative mass, is an error, not a lighter robot);
+* the URDF's kinematics against the parameters: every joint placement and axis, and the tool frame, equal
+  to those of the model generated from the parameters (a moved base joint or tool is an error).
+
+Each failure is an :class:`~spr3pin.errors.InputError` (or ParameterError) naming the file, key or element.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import InputError, ParameterError
+
+#: Tolerance (m, rad, relative) of the comparison of the URDF's kinematics with the parameters'.
+KINEMATICS_TOL = 1e-9
+
+_OTHER = " was generated with other parameters or edited"
+
+_LISTS = {"closed_loop": "a list of [frame, frame] pairs", "type": "a list of closure types",
+          "name_mot": "a list of joint names"}
+
+
+def check_closures(spec: Any, model: pin.Model, path: Path) -> dict:
+    """``spec`` (the parsed closure YAML) if it fits the schema and names frames/joints of ``model``."""
+    where = f"closure file {path}"
+    if not isinstance(spec, dict):
+        raise InputError(f"{where}: must be a mapping of keys (closed_loop, type, name_mot, ...), got {type(spec).__name__}")
+    for key, what in _LISTS.items():
+        if not isinstance(spec.get(key), list):
+            raise InputError(f"{where}: {key} must be {what}, got {spec.get(key)!r}")
+    pairs = spec["closed_loop"]
+    if not all(isinstance(p, list) and len(p) == 2 and all(isinstance(n, str) for n in p) for p in pairs):
+        raise InputError(f"{where}: closed_loop must be {_LISTS['closed_loop']}, got {pairs!r}")
+    if len(spec["type"]) != len(pairs):
+        raise InputError(f"{where}: type has {len(spec['type'])} entries for {len(pairs)} closures")
+    for name in (n for p in pairs for n in p):
+        if not model.existFrame(name):
+            raise InputError(f"{where}: closed_loop names the frame {name!r}, which the URDF does not have")
+    virtual = spec.get("name_virtual") or []
+    if not isinstance(virtual, list):
+        raise InputError(f"{where}: name_virtual must be a list of joint names, got {virtual!r}")
+    for key, names in (("name_mot", spec["name_mot"]), ("name_virtual", virtual)):
+        for n in names:
+            if not isinstance(n, str) or not model.existJointName(n):
+                raise InputError(f"{where}: {key} names the joint {n!r}, which the URDF does not have")
+    tool = spec.get("tool_frame", "tool")
+    if not isinstance(tool, str) or not model.existFrame(tool):
+        raise InputError(f"{where}: tool_frame {tool!r} is not a frame of the URDF")
+    for key in ("gravity", "reference_pose", "reference_lengths"):
+        v = spec.get(key)
+        if not (isinstance(v, list) and len(v) == 3 and all(_is_number(x) for x in v)):
+            raise InputError(f"{where}: {key} must be a list of 3 finite numbers, got {v!r}")
+    return spec
+
+
+def check_urdf_numbers(path: Path) -> None:
+    """Every inertial of the URDF: finite positive mass, finite PSD inertia; every origin finite."""
+    try:
+        root = ET.parse(path).getroot()
+    except ET.ParseError as exc:
+        raise InputError(f"URDF {path}: not valid XML ({exc})") from None
+    for link in root.iter("link"):
+        name = link.get("name", "?")
+        for inertial in link.iter("inertial"):
+            mass = inertial.find("mass")
+            m = _number(mass.get("value") if mass is not None else None)
+            if m is None or not m > 0:
+                raise InputError(f"URDF {path}: link {name}: the mass must be a finite number > 0, got "
+                                 f"{None if mass is None else mass.get('value')!r}")
+            inertia = inertial.find("inertia")
+            keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+            vals = [_number(inertia.get(k)) if inertia is not None else None for k in keys]
+            if any(v is None for v in vals):
+                raise InputError(f"URDF {path}: link {name}: the inertia needs six finite numbers {', '.join(keys)}")
+            ixx, ixy, ixz, iyy, iyz, izz = vals
+            w = np.linalg.eigvalsh(np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]))
+            if w.min() < -1e-12 * max(abs(w).max(), 1e-300):
+                raise InputError(f"URDF {path}: link {name}: the inertia is not positive semi-definite (eigenvalues {w.tolist()})")
+    for el in root.iter("origin"):
+        for attr in ("xyz", "rpy"):
+            text = el.get(attr)
+            if text is not None and (len(text.split()) != 3 or any(_number(t) is None for t in text.split())):
+                raise InputError(f"URDF {path}: an origin has {attr}={text!r}: three finite numbers are needed")
+
+
+def check_kinematics(model: pin.Model, reference: pin.Model, path: Path) -> None:
+    """The joints (names, types, placements, axes) and frames of ``model`` equal those of ``reference``
+    (the model generated from the parameters); else :class:`ParameterError` naming the first difference."""
+    names = list(model.names)
+    if names != list(reference.names):
+        raise ParameterError(f"URDF {path}{_OTHER}: its joints {names[1:]} are not those the parameters give {list(reference.names)[1:]}")
+    for k in range(1, model.njoints):
+        a, b = model.joints[k], reference.joints[k]
+        if a.shortname() != b.shortname():
+            raise ParameterError(f"URDF {path}{_OTHER}: joint {names[k]} is {a.shortname()}, the parameters give {b.shortname()}")
+        if not model.jointPlacements[k].isApprox(reference.jointPlacements[k], KINEMATICS_TOL):
+            raise ParameterError(f"URDF {path}{_OTHER}: joint {names[k]} is placed differently from the parameters' model "
+                                 f"(translation {model.jointPlacements[k].translation.tolist()} m, the parameters give "
+                                 f"{reference.jointPlacements[k].translation.tolist()} m)")
+    for f in reference.frames:
+        if not model.existFrame(f.name):
+            raise ParameterError(f"URDF {path}{_OTHER}: the frame {f.name} of the parameters' model is missing")
+        g = model.frames[model.getFrameId(f.name)]
+        if not g.placement.isApprox(f.placement, KINEMATICS_TOL):
+            raise ParameterError(f"URDF {path}{_OTHER}: frame {f.name} is placed differently from the parameters' model "
+                                 f"(translation {g.placement.translation.tolist()} m, the parameters give "
+                                 f"{f.placement.translation.tolist()} m)")
+
+
+def _is_number(x: Any) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def _number(text: str | None) -> float | None:
+    try:
+        v = float(text)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return None
+    return v if math.isfinite(v) else None
