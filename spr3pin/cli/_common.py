@@ -19,15 +19,16 @@ from ..io import check_output_file, jsonable
 from ..spr3.params import MAGNITUDE, Params, load, paper_params
 
 #: Size limits of the commands' inputs: beyond them a run would not fit in memory or not end in minutes on
-#: a workstation (measured in scripts/hostile_limits.py). Each refusal names the limit.
+#: a workstation (measured by scripts/hostile_limits.py, docs/limits.md). Each refusal names the limit.
 LIMITS = {
     "poses_closed_form": 2_000_000,  # poses of one chunked closed-form pass (map grids, quadratures)
     "poses_unchunked": 100_000,  # poses evaluated at once (compensate --map, sensitivity)
     "poses_pinocchio": 2_000,  # poses on the Pinocchio routes (check)
-    "segments": 200,  # beam segments per limb body (component springs)
+    "segments": 50,  # beam segments per limb body (component springs; 1.3 GB at one pose with --nonlinear)
+    "pose_segments": 10_000,  # poses x segments on the component route (check: ~0.03 s each)
     "fe_elements": 100,  # FE beam elements per limb part
-    "load_steps": 1_000,  # non-linear load increments
-    "samples": 20_000,  # Monte Carlo samples
+    "load_steps": 200,  # non-linear load increments
+    "samples": 10_000,  # Monte Carlo samples
     "workers": 256,  # local worker processes
     "chunk": 1_000_000,  # poses per batch
     "seed": 2**63 - 1,  # numpy seeds are non-negative integers

@@ -11,6 +11,7 @@ from ..paper.crosscheck import CHECKED, LUMPED_TOL, QUANTITIES, compare_routes
 from ..spr3.kinematics import random_workspace_poses
 from ._common import (
     LIMITS,
+    check_size,
     add_json_arg,
     add_params_arg,
     bounded_int,
@@ -38,6 +39,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.springs in ("component", "both"):
+        check_size(f"--poses {args.poses} x --segments {args.segments} (component springs)", args.poses * args.segments, "pose_segments")
     params = params_from(args)
     poses = random_workspace_poses(params.workspace, args.poses, args.seed)
     kinds = ("lumped", "component") if args.springs == "both" else (args.springs,)
