@@ -434,3 +434,17 @@ def test_sigkill_during_map_leaves_a_folder_without_manifest_that_the_next_run_r
     code, _, err = run_main([*MAP_SMALL, "--out", str(out)])
     assert code == 0, err
     assert (out / "manifest.json").exists() and not list(out.glob(".*.tmp*"))
+
+
+def test_the_readme_states_the_limits_the_code_enforces():
+    from spr3pin.cli._common import LIMITS
+    from spr3pin.spr3 import kinematics, params
+    from spr3pin.studies.sweep import MAX_POINTS
+
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    for key in ("poses_closed_form", "poses_unchunked", "poses_pinocchio", "segments", "fe_elements", "samples"):
+        assert f"{LIMITS[key]:,}" in readme, key
+    assert f"{MAX_POINTS:,} sweep points" in readme
+    assert f"[{params.MAGNITUDE[0]:g}, {params.MAGNITUDE[1]:g}]" in readme and f"most {params.MAGNITUDE[1]:g} in magnitude" in readme
+    assert f"at most {params.MAX_FILE_SIZE >> 20} MiB" in readme
+    assert f"cond(J) = {kinematics.WARN_JACOBIAN_CONDITION:g}" in readme and f"cond(J) < {kinematics.MAX_JACOBIAN_CONDITION:g}" in readme
