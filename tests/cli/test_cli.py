@@ -117,7 +117,7 @@ def test_deflect_nonlinear_json_and_text(capsys):
     (["--route", "paper", "--nonlinear"], "--nonlinear needs --route pinocchio"),
     (["--route", "pinocchio", "--gravity-scale", "2"], "need --nonlinear"),
     (["--route", "pinocchio", "--load-steps", "3"], "need --nonlinear"),
-    (["--route", "pinocchio", "--nonlinear", "--load-steps", "0"], "argument --load-steps: must be an integer from 1 to 1,000, got 0"),
+    (["--route", "pinocchio", "--nonlinear", "--load-steps", "0"], "argument --load-steps: must be an integer from 1 to 200, got 0"),
     (["--route", "pinocchio", "--nonlinear", "--gravity-scale", "nan"], "argument --gravity-scale: must be a finite number"),
 ])
 def test_deflect_nonlinear_errors_are_one_line_exit_2(extra, fragment, capsys):
