@@ -243,7 +243,7 @@ def validate(p: Params) -> None:
                 if value not in options:
                     raise ParameterError(f"parameter {name} must be one of {', '.join(options)}; got {value!r}")
                 continue
-            shape = _SHAPES[f.type if isinstance(f.type, str) else f.type.__name__]
+            shape = _SHAPES[f.type]  # the annotation as text (from __future__ import annotations)
             signed = name in _SIGNED
             nonneg = f.name.startswith(_NONNEG_PREFIX)
             for v in _entries(name, value, shape):

@@ -1,4 +1,5 @@
 import math
+import re
 
 import numpy as np
 import pytest
@@ -84,3 +85,108 @@ def test_replace_rejects_unknown(params):
     with pytest.raises(ParameterError, match="unknown parameter mass.zz"):
         params.replace(mass__zz=1.0)
     assert params.replace(mass__m_P=1.0).mass.m_P == 1.0
+
+
+# ---------------------------------------------------------------- messages and boundaries (issue 13)
+
+def _sj(m3):
+    """Three S-joint matrices: the paper's first two and ``m3``."""
+    p = P.paper_params().compliance.s_joint
+    return (p[0], p[1], tuple(tuple(float(x) for x in row) for row in m3))
+
+
+@pytest.mark.parametrize("text, message", [
+    ("[mass]\nm_P = [1.0, 2.0]\n", "parameter mass.m_P must be a number, got (1.0, 2.0)"),
+    ("[mass]\nm_P = 'x'\n", "parameter mass.m_P must be a number, got 'x'"),
+    ("[mass]\nm_P = true\n", "parameter mass.m_P must be a number, got True"),
+    ("[mass]\nr_G0 = 0.1\n", "parameter mass.r_G0 must be a list of 3 numbers, got 0.1"),
+    ("[mass]\nr_G0 = [0.1, 0.2]\n", "parameter mass.r_G0 must be a list of 3 numbers, got (0.1, 0.2)"),
+    ("[mass]\nr_G0 = [0.1, 0.2, [0.3]]\n", "parameter mass.r_G0 must be a list of 3 numbers, got (0.1, 0.2, (0.3,))"),
+    ("[compliance]\ns_joint = 1e-9\n", "parameter compliance.s_joint must be three 3x3 matrices (a list of 3 lists of 3 lists of 3 numbers), got 1e-09"),
+    ("[mass]\nm_P = 1e13\n", "parameter mass.m_P = 1e+13 is out of range: |value| must be 0 or within [1e-30, 1e+12] (SI units)"),
+    ("[mass]\nm_P = -1.0\n", "parameter mass.m_P must be > 0, got -1.0"),
+    ("[compliance]\nc_nut = -1e-9\n", "parameter compliance.c_nut must be >= 0, got -1e-09"),
+    ("[mass]\nm_P = nan\n", "parameter mass.m_P must be finite, got nan"),
+    ("[readings]\nrho2_sign = 'plus'\n", "parameter readings.rho2_sign must be one of minus, printed; got 'plus'"),
+    ("[geometry]\nd = 0.477\n", "geometry.d (0.477) must be smaller than geometry.e (0.477)"),
+    ("[compliance]\nc_y4y4_lbody_min = 8e-9\n", "compliance.c_y4y4_lbody_min (8e-09) exceeds compliance.c_y4y4_lbody_max (7.592e-09)"),
+    ("[compliance]\nc_y4z4_lbody_min = 1e-8\nc_y4z4_lbody_max = 1e-8\n",
+     "compliance matrix compliance limb body (y4, z4) at q_min is not positive semi-definite"),
+    ("mass = 1.0\n", "parameter section [mass] must be a table"),
+    ("[masses]\n", "unknown parameter section [masses] (known: geometry, workspace, compliance, mass, readings)"),
+    ("[workspace]\nQ = 1.0\n", "unknown parameter workspace.Q (known: H, R, h, f)"),
+])
+def test_the_message_names_the_field_and_the_rule(text, message):
+    with pytest.raises(ParameterError) as e:
+        P.loads(text, partial=True)
+    assert str(e.value).startswith(message), str(e.value)
+
+
+def test_loads_is_complete_by_default_and_names_the_missing_section():
+    with pytest.raises(ParameterError, match=r"^missing parameter section \[geometry\]$"):
+        P.loads("[mass]\nm_P = 1.0\n")
+    with pytest.raises(ParameterError, match="^parameters must be a table of sections$"):
+        P.from_dict([1, 2])
+
+
+def test_magnitude_bounds_are_inclusive_and_zero_is_allowed():
+    lo, hi = P.MAGNITUDE
+    assert P.loads(f"[mass]\nm_P = {hi!r}\n", partial=True).mass.m_P == hi
+    assert P.loads(f"[compliance]\nc_nut = {lo!r}\n", partial=True).compliance.c_nut == lo
+    assert P.loads("[compliance]\nc_nut = 0.0\n", partial=True).compliance.c_nut == 0.0  # a rigid nut
+    for bad in (hi * 1.0000001, lo * 0.9999999):
+        with pytest.raises(ParameterError, match="out of range"):
+            P.loads(f"[compliance]\nc_nut = {bad!r}\n", partial=True)
+
+
+def test_psd_check_accepts_singular_and_rigid_and_refuses_small_negative_eigenvalues(params):
+    assert params.replace(compliance__s_joint=_sj(np.zeros((3, 3)))).compliance.s_joint[2][0][0] == 0.0
+    assert params.replace(compliance__s_joint=_sj(np.diag([1e-9, 1e-9, 0.0]))).compliance.s_joint[2][2][2] == 0.0
+    with pytest.raises(ParameterError, match=r"compliance.s_joint\[3\] is not positive semi-definite"):
+        params.replace(compliance__s_joint=_sj(np.diag([1e-9, 1e-9, -1e-20])))  # -1e-11 relative < -1e-12
+    m = np.diag([1e-9, 1e-9, 1e-9])
+    m[0, 1], m[1, 0] = 1e-10, 1e-10 * (1 + 1e-6)  # asymmetric by 1e-6 relative: refused (rtol 1e-9)
+    with pytest.raises(ParameterError, match=r"compliance matrix compliance.s_joint\[3\] is not symmetric"):
+        params.replace(compliance__s_joint=_sj(m))
+    m[1, 0] = 1e-10 * (1 + 1e-12)  # round-off: accepted
+    params.replace(compliance__s_joint=_sj(m))
+
+
+def test_replace_splits_at_the_first_double_underscore(params):
+    with pytest.raises(ParameterError, match=r"^unknown parameter mass\.m__P$"):
+        params.replace(mass__m__P=1.0)
+    with pytest.raises(ParameterError, match=r"^replace\(\) takes section__field keys, got 'm_P'$"):
+        params.replace(m_P=1.0)
+    with pytest.raises(ParameterError, match=r"^unknown parameter section 'masses'$"):
+        params.replace(masses__m_P=1.0)
+
+
+def test_short_repr_cuts_long_values_at_80_characters():
+    assert P._short("x" * 78) == repr("x" * 78)  # 80 characters with the quotes: kept
+    long = P._short("x" * 79)
+    assert len(long) == 80 and long.endswith(" ...)") and long.startswith("'xxx")
+
+
+def test_toml_writes_strings_booleans_and_refuses_other_values():
+    assert P._toml_value('a"b\\c') == '"a\\"b\\\\c"'
+    assert P._toml_value(True) == "true" and P._toml_value(False) == "false"
+    assert P.loads(P.dumps(P.paper_params())) == P.paper_params()
+    assert P.dumps(P.paper_params()).startswith("# spr3pin parameter set (SI units). Generated by spr3pin.spr3.params.dumps.\n\n[geometry]")
+    with pytest.raises(ParameterError, match=r"^cannot write \{1: 2\} to TOML$"):
+        P._toml_value({1: 2})
+
+
+def test_load_refuses_folders_large_files_and_other_encodings(tmp_path):
+    with pytest.raises(ParameterError, match=rf"^cannot read parameter file {re.escape(str(tmp_path))}: not a regular file$"):
+        P.load(tmp_path)
+    with pytest.raises(ParameterError, match=r": no such file$"):
+        P.load(tmp_path / "missing.toml")
+    f = tmp_path / "big.toml"
+    f.write_bytes(b"#" * P.MAX_FILE_SIZE)  # exactly the limit: read (a comment is valid TOML)
+    assert P.load(f) == P.paper_params()
+    f.write_bytes(b"#" * (P.MAX_FILE_SIZE + 1))
+    with pytest.raises(ParameterError, match=r"is larger than 1024 KiB: not a parameter set$"):
+        P.load(f)
+    f.write_bytes("[mass]\n# caf\xe9\n".encode("latin-1"))
+    with pytest.raises(ParameterError, match=r"is not UTF-8 text \(byte 12: b'\\xe9'\)$"):
+        P.load(f)
