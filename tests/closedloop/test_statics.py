@@ -432,3 +432,161 @@ def test_coordinate_statics_refuses_dependent_springs() -> None:
         cp.coordinate_statics(Jc[None], Jf[None], [0, 1, 2], np.eye(3)[None] * 1e-3)
     with pytest.raises(cp.MechanismError):  # no spring: the passive joints are not fixed
         cp.coordinate_statics(Jc[None], Jf[None], [], np.zeros((1, 0, 0)))
+
+
+# ------------------------------------------------- validation messages and exact results (mutation tests)
+
+def test_spring_block_messages_and_normalised_fields() -> None:
+    with pytest.raises(InputError, match=r"^spring 'a': matrix is \(1, 2\), expected \(2, 2\) for indices \(0, 1\)$"):
+        cp.SpringBlock((0, 1), np.array([[1.0, 0.0]]), name="a")
+    with pytest.raises(InputError, match=r"^spring 'a': matrix must be finite$"):
+        cp.SpringBlock((0,), np.array([[np.nan]]), name="a")
+    with pytest.raises(InputError, match=r"^spring 'a': matrix is not symmetric$"):
+        cp.SpringBlock((0, 1), np.array([[1.0, 1e-10], [0.0, 1.0]]), name="a")  # 1e-10 > 1e-12 relative
+    with pytest.raises(InputError, match=r"^spring 'a': matrix is not positive semi-definite$"):
+        cp.SpringBlock((0, 1), np.diag([1.0, -1e-10]), name="a")
+    with pytest.raises(InputError, match=r"^spring 'a': kind is 'compliance' or 'stiffness', not 'spring'$"):
+        cp.SpringBlock((0,), np.eye(1), "spring", name="a")
+    b = cp.SpringBlock(np.array([1, 0]), [[2.0, 1.0 + 1e-13], [1.0, 3.0]], name="b")  # round-off asymmetry: kept, symmetrised
+    assert b.idx == (1, 0) and all(type(i) is int for i in b.idx)
+    np.testing.assert_array_equal(b.matrix, b.matrix.T)
+    assert b.matrix.dtype == float and b.matrix[0, 1] == pytest.approx(1.0 + 5e-14, rel=1e-15)
+    tiny = cp.SpringBlock((0, 1), np.diag([1e-30, 0.0]), name="tiny")  # scale-relative checks at any magnitude
+    assert tiny.matrix[0, 0] == 1e-30
+
+
+def test_split_keeps_stiffness_and_finds_the_rigid_directions() -> None:
+    K, R = cp.SpringBlock((0, 1), np.diag([4.0, 5.0]), "stiffness").split()
+    np.testing.assert_array_equal(K, np.diag([4.0, 5.0]))
+    assert R.shape == (0, 2)
+    K, R = cp.SpringBlock((0, 1), np.diag([0.5, 0.0])).split()  # compliance with one rigid direction
+    np.testing.assert_allclose(K, np.diag([2.0, 0.0]))
+    np.testing.assert_allclose(np.abs(R), [[0.0, 1.0]])
+    K, R = cp.SpringBlock((0, 1), np.diag([1.0, 1e-12])).split()  # c <= 1e-12 max c: rigid, as documented
+    assert R.shape == (1, 2)
+    K, R = cp.SpringBlock((0, 1), np.diag([1.0, 2e-12])).split()
+    assert R.shape == (0, 2) and K[1, 1] == pytest.approx(5e11)
+    K, R = cp.SpringBlock((0, 1), np.zeros((2, 2))).split()  # a rigid block: two rigid rows, no stiffness
+    assert R.shape == (2, 2) and not K.any()
+    K, R = cp.SpringBlock((0,), np.array([[1e-20]])).split()  # a small compliance is a spring, not rigid
+    assert R.shape == (0, 1) and K[0, 0] == pytest.approx(1e20)
+
+
+def test_springs_validate_indices_and_assemble_by_adding() -> None:
+    with pytest.raises(InputError, match=r"^spring 'b': velocity indices \(1, 2\) overlap another block$"):
+        cp.Springs((cp.SpringBlock((0, 1), np.eye(2), name="a"), cp.SpringBlock((2,), np.eye(1), name="c"),
+                    cp.SpringBlock((1, 2), np.eye(2), name="b")))
+    s = cp.Springs([cp.SpringBlock((0,), [[2.0]], "stiffness", "a"), cp.SpringBlock((2,), [[0.0]], name="r")])
+    assert isinstance(s.blocks, tuple)
+    with pytest.raises(InputError, match=r"^spring 'r': velocity indices \(2,\) outside 0\.\.1$"):
+        s.check(2)
+    s.check(3)
+    with pytest.raises(InputError, match=r"outside 0\.\.1$"):
+        cp.Springs((cp.SpringBlock((-1,), np.eye(1), name="n"),)).check(2)
+    K, R = s.assemble(3)
+    np.testing.assert_array_equal(K, np.diag([2.0, 0.0, 0.0]))
+    np.testing.assert_array_equal(np.abs(R), [[0.0, 0.0, 1.0]])
+    K, R = cp.Springs((cp.SpringBlock((0, 1), [[1.0, 0.5], [0.5, 2.0]], "stiffness"),)).assemble(2)
+    np.testing.assert_array_equal(K, [[1.0, 0.5], [0.5, 2.0]]) and R.shape == (0, 2)
+
+
+def _synthetic(n: int = 2, seed: int = 0):
+    """Closure Jacobians of a 3-dof chain with one spring joint (0) and two passive joints fixed by two rows."""
+    rng = np.random.default_rng(seed)
+    Jc = rng.normal(size=(n, 2, 3))
+    Jf = rng.normal(size=(n, 6, 3))
+    C = np.abs(rng.normal(size=(n, 1, 1)))
+    return Jc, Jf, C
+
+
+def test_coordinate_statics_velocity_map_exactly() -> None:
+    Jc, Jf, C = _synthetic()
+    cs = cp.coordinate_statics(Jc.tolist(), Jf, np.array([0]), C)
+    assert cs.idx == (0,) and cs.G.shape == (2, 3, 1)
+    np.testing.assert_allclose(cs.G[:, 0, 0], 1.0)
+    np.testing.assert_allclose(np.einsum("nij,njk->nik", Jc, cs.G), 0.0, atol=1e-12)  # closures respected
+    np.testing.assert_allclose(cs.G[:, 1:, 0], -np.linalg.solve(Jc[:, :, 1:], Jc[:, :, :1])[..., 0], rtol=1e-12)
+    np.testing.assert_allclose(cs.Jp, Jf @ cs.G, rtol=1e-15)
+    tau = np.array([[1.0, 2.0, 3.0], [-1.0, 0.5, 0.0]])
+    f = cs.forces(tau)
+    np.testing.assert_allclose(f[:, 0], np.einsum("nv,nv->n", cs.G[:, :, 0], tau))
+    np.testing.assert_allclose(cs.twist(f), cs.Jp[:, :, 0] * (C[:, 0, 0] * f[:, 0])[:, None])
+
+
+def test_coordinate_statics_refusals_name_the_problem() -> None:
+    Jc, Jf, C = _synthetic()
+    with pytest.raises(InputError, match=r"^spring coordinates \(0, 0\) must be distinct velocity indices in 0\.\.2$"):
+        cp.coordinate_statics(Jc, Jf, (0, 0), np.ones((2, 2, 2)))
+    with pytest.raises(InputError, match=r"^spring coordinates \(3,\) must be distinct velocity indices in 0\.\.2$"):
+        cp.coordinate_statics(Jc, Jf, (3,), C)
+    with pytest.raises(InputError, match=r"^spring coordinates \(-1,\) must be"):
+        cp.coordinate_statics(Jc, Jf, (-1,), C)
+    with pytest.raises(InputError, match=r"^C is \(2, 2, 2\) and Jf \(2, 6, 3\); expected \(2, 1, 1\) and \(2, 6, 3\)$"):
+        cp.coordinate_statics(Jc, Jf, (0,), np.ones((2, 2, 2)))
+    with pytest.raises(InputError, match=r"^C is \(2, 1, 1\) and Jf \(2, 5, 3\); expected"):
+        cp.coordinate_statics(Jc, Jf[:, :5], (0,), C)
+    Js = Jc.copy()
+    Js[1, :, 2] = 0.0  # configuration 2: joint 2 not fixed by the closures
+    with pytest.raises(cp.MechanismError, match=r"^the closures leave the passive joints free at 1 of 2 configuration\(s\) "
+                       r"\(a singular pose, or springs that are not independent coordinates of the mobility\)$"):
+        cp.coordinate_statics(Js, Jf, (0,), C)
+    with pytest.raises(cp.MechanismError, match="free at 2 of 2"):  # one closure row for two passive joints
+        cp.coordinate_statics(Jc[:, :1], Jf, (0,), C)
+    # three closure rows on two passive joints: least squares; dependent unless row 3 agrees
+    Jo = np.concatenate([Jc, Jc[:, :1] + Jc[:, 1:]], axis=1)
+    cp.coordinate_statics(Jo, Jf, (0,), C)  # a consistent third row: accepted
+    Jo[0, 2, 0] += 1.0
+    with pytest.raises(cp.MechanismError, match=r"^the spring joints \(0,\) are not independent coordinates of the mobility at 1 of 2 "
+                       r"configuration\(s\): the closures restrict them \(use compliance\.prepare\)$"):
+        cp.coordinate_statics(Jo, Jf, (0,), C)
+
+
+def test_coordinate_statics_without_passive_joints_and_the_equivalent_wrench() -> None:
+    rng = np.random.default_rng(3)
+    Jf = rng.normal(size=(2, 6, 6))
+    C = np.broadcast_to(np.eye(6), (2, 6, 6)).copy()
+    cs = cp.coordinate_statics(np.zeros((2, 0, 6)), Jf, range(6), C)
+    np.testing.assert_array_equal(cs.G, np.broadcast_to(np.eye(6), (2, 6, 6)))
+    tau = rng.normal(size=(2, 6))
+    w = cs.equivalent_wrench(tau)
+    np.testing.assert_allclose(np.einsum("nij,ni->nj", Jf, w), tau, rtol=1e-10, atol=1e-12)  # J_p^T w = G^T tau
+    np.testing.assert_allclose(cs.wrench_forces(w), cs.forces(tau), rtol=1e-10, atol=1e-12)
+    Jc, Jf3, C1 = _synthetic()
+    with pytest.raises(InputError, match=r"^an equivalent wrench needs six spring coordinates, not 1$"):
+        cp.coordinate_statics(Jc, Jf3, (0,), C1).equivalent_wrench(np.zeros((2, 3)))
+
+
+def test_nonlinear_statics_bookkeeping_and_newton_convergence() -> None:
+    m, length, k, th0 = 2.0, 0.8, 40.0, 0.3
+    model = pendulum(m, length)
+    springs = cp.Springs((cp.SpringBlock((0,), np.array([[k]]), "stiffness", "j"),))
+    sol = cp.nonlinear_statics(model, [th0], [], springs, "tip")  # defaults: gravity 1, 10 load steps
+    same = cp.nonlinear_statics(model, np.array([th0]), [], springs, "tip", gravity=1.0, steps=10)
+    np.testing.assert_array_equal(sol.q, same.q)
+    th = brentq(lambda t: k * (t - th0) + m * G0 * length * math.cos(t), th0 - 3.0, th0)
+    assert sol.q[0] == pytest.approx(th, abs=1e-10)
+    assert len(sol.step_iterations) == 10 and min(sol.step_iterations) >= 1 and sol.iterations == sum(sol.step_iterations)
+    assert max(sol.step_iterations) <= 5  # Newton with the exact (finite-difference) tangent: quadratic convergence
+    np.testing.assert_allclose(sol.dq, sol.q - th0, rtol=1e-12)
+    assert sol.lam.shape == (0,) and sol.residual < 1e-9
+    one = cp.nonlinear_statics(model, [th0], [], springs, "tip", steps=1, wrench=[0.0] * 6)
+    assert len(one.step_iterations) == 1 and one.q[0] == pytest.approx(th, abs=1e-10)
+    for bad in (0, 1.5, -2):
+        with pytest.raises(InputError, match=rf"^non-linear statics needs at least one load step, not {bad}$"):
+            cp.nonlinear_statics(model, [th0], [], springs, "tip", steps=bad)
+    with pytest.raises(cp.MechanismError, match=r"^non-linear statics: load step 1/5 did not converge in 1 Newton iterations$"):
+        cp.nonlinear_statics(model, [th0], [], springs, "tip", steps=5, max_iter=1)
+
+
+def test_prepare_messages() -> None:
+    model = pendulum()
+    springs = cp.Springs((cp.SpringBlock((0,), np.array([[40.0]]), "stiffness", "j"),))
+    with pytest.raises(InputError, match=r"^q0 has shape \(2,\), the model has nq = 1$"):
+        cp.prepare(model, [0.1, 0.2], [], springs, "tip")
+    free = cp.Springs((cp.SpringBlock((0,), np.array([[0.0]]), "stiffness", "j"),))
+    with pytest.raises(cp.MechanismError, match=r"^the springs and closures leave 1 free mobility direction\(s\): "
+                       r"the constrained stiffness is singular$"):
+        cp.prepare(model, [0.1], [], free, "tip")
+    ls = cp.prepare(model, [0.1], [], springs, "tip")
+    assert ls.frame == model.getFrameId("tip") and ls.respond().dq[0] == pytest.approx(ls.respond(None, True).dq[0])
+    assert ls.respond(None, False).dq[0] == 0.0 and ls.respond(None, 2.0).dq[0] == pytest.approx(2 * ls.respond().dq[0])
