@@ -226,3 +226,37 @@ def test_configuration_1_values() -> None:
     assert d.parts["external"][0, 4] * 1e4 == pytest.approx(0.1179, abs=5e-5)
     assert d.gravity[0, 1] * 1e3 == pytest.approx(-0.3153, abs=5e-5)
     assert d.gravity[0, 3] * 1e4 == pytest.approx(1.2895, abs=5e-5)
+
+
+# ------------------------------------------------------------------- beyond the load, singular poses
+
+@pytest.mark.parametrize("model", ["uniform", "point"])
+def test_self_weight_sag_is_a_straight_line_beyond_the_load(model):
+    """Past the loaded length (2 l_L uniform, l_L point) a cantilever carries no load: its deflection is
+    the deflection at the load end plus the end slope times the distance (C1 continuity, then linear)."""
+    p = paper_params().replace(readings__self_weight=model)
+    end = 2 * p.mass.l_L if model == "uniform" else p.mass.l_L
+    h = 1e-4
+    x = np.array([end - h, end, end + h, end + 0.3, end + 0.6])
+    c = np.full_like(x, 5e-9)
+    load = np.full_like(x, -p.mass.m_L * p.mass.g)
+    s = closedform.limb_self_weight_sag(p, x, load, c)
+    # EI = q^3 / (3 c) depends on q (Table 2's compliance is at the tip): scale c so that EI is the same for every x
+    s_fixed = closedform.limb_self_weight_sag(p, x, load, c * x**3 / x[1] ** 3)
+    slope = (s_fixed[1] - s_fixed[0]) / h
+    np.testing.assert_allclose(s_fixed[2:], s_fixed[1] + slope * (x[2:] - end), rtol=1e-3)
+    assert np.all(np.isfinite(s)) and np.all(s < 0)
+    none = closedform.limb_self_weight_sag(p.replace(readings__self_weight="none"), x, load, c)
+    assert none.shape == x.shape and not none.any()
+
+
+def test_deflect_names_a_near_singular_pose(monkeypatch):
+    from spr3pin.errors import ReachError
+    from spr3pin.spr3 import kinematics
+
+    poses = random_workspace_poses(WORKSPACE, 3, 0)
+    cond = kinematics.condition_number(inverse_kinematics(paper_params(), poses))
+    monkeypatch.setattr(kinematics, "MAX_JACOBIAN_CONDITION", float(np.sort(cond)[1]))  # two poses at or above it
+    i = int(np.flatnonzero(cond >= np.sort(cond)[1])[0])
+    with pytest.raises(ReachError, match=rf"^pose {i} \(.*\) m is \(near\) singular: cond\(J\) = "):
+        deflect(paper_params(), poses, CUTTING_WRENCH)

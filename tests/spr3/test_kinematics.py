@@ -194,3 +194,34 @@ def test_workspace_poses_pass_the_screen_without_svd() -> None:
     bound = np.linalg.norm(J, axis=(1, 2)) * np.linalg.norm(Jinv, axis=(1, 2))
     assert np.all(bound >= np.linalg.cond(J) * (1 - 1e-12))  # it is an upper bound
     assert np.all(bound < MAX_JACOBIAN_CONDITION)
+
+
+def test_random_workspace_poses_fill_the_cylinder_reproducibly():
+    from spr3pin.spr3.params import paper_params
+
+    ws = paper_params().workspace
+    r = K.random_workspace_poses(ws, 4000)
+    np.testing.assert_array_equal(r, K.random_workspace_poses(ws, 4000, 0))  # the default seed is 0
+    assert not np.array_equal(r, K.random_workspace_poses(ws, 4000, 1))
+    assert r.shape == (4000, 3) and K.in_workspace(ws, r).all()
+    rho2 = (r[:, 0] ** 2 + (r[:, 1] + ws.f) ** 2) / ws.R**2
+    theta = np.arctan2(r[:, 1] + ws.f, r[:, 0])
+    zeta = (r[:, 2] - ws.H) / ws.h
+    for u in (rho2, (theta + np.pi) / (2 * np.pi), zeta):  # uniform in area, angle and height: each U(0, 1)
+        assert abs(u.mean() - 0.5) < 0.02 and u.min() < 0.01 and u.max() > 0.99
+
+
+def test_errors_print_poses_as_tuples():
+    from spr3pin.spr3.params import paper_params
+
+    with pytest.raises(ReachError, match=r"^pose 0 \(x, y, z\) = \(0, 0.5, -1\) m cannot be reached"):
+        K.inverse_kinematics(paper_params(), [0.0, 0.5, -1.0])
+
+
+def test_alpha_printed_is_quiet_at_the_0_over_0_point():
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        a = K.alpha_printed(np.array([0.02, 0.02 + 1e-14, 0.1]), np.array([1.4, 1.4, 1.4]), 0.02)
+    assert a[0] == pytest.approx(-2 * np.arctan(0.02 / 1.4)) and np.isfinite(a).all()
