@@ -52,7 +52,7 @@ from ..closedloop.writers import closures_text, urdf_text
 from ..errors import InputError, ParameterError, ReachError
 from . import loadcheck
 from . import robot as robot_mod
-from .kinematics import Kinematics, inverse_kinematics
+from .kinematics import Kinematics, as_real_array, inverse_kinematics
 from .params import Params, paper_params
 
 #: libyaml's safe loader where available (same result as yaml.safe_load, ten times faster)
@@ -164,25 +164,33 @@ def load(urdf_path: str | Path, closures_path: str | Path | None = None, params:
 # --------------------------------------------------------------------------------------- kinematics
 
 
+def as_configuration(m: Spr3Model, q: object) -> np.ndarray:
+    """``q`` as an (nq,) float array of finite numbers; :class:`InputError` naming its length otherwise."""
+    arr = as_real_array(q, "a configuration q")
+    if arr.shape != (m.model.nq,) or not np.all(np.isfinite(arr)):
+        raise InputError(f"a configuration q has nq = {m.model.nq} finite entries; got shape {arr.shape}")
+    return arr
+
+
 def closure_residual(m: Spr3Model, q: np.ndarray) -> np.ndarray:
     """(6k,) closure residuals at q: log6 of the relative placement of each frame pair."""
-    return tree_closure_residual(m.model, m.data, q, m.constraints, m.constraint_data)
+    return tree_closure_residual(m.model, m.data, as_configuration(m, q), m.constraints, m.constraint_data)
 
 
 def closure_jacobian(m: Spr3Model, q: np.ndarray) -> np.ndarray:
     """(6k, nv) Jacobian of the closure residuals (Pinocchio's constraint Jacobian)."""
-    return tree_closure_jacobian(m.model, m.data, q, m.constraints, m.constraint_data)
+    return tree_closure_jacobian(m.model, m.data, as_configuration(m, q), m.constraints, m.constraint_data)
 
 
 def tool_placement(m: Spr3Model, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(P (3,), R (3, 3)) of the tool frame in {R} at q."""
-    M = frame_placement(m.model, q, m.tool_frame, m.data)
+    M = frame_placement(m.model, as_configuration(m, q), m.tool_frame, m.data)
     return np.array(M.translation), np.array(M.rotation)
 
 
 def limb_lengths(m: Spr3Model, q: np.ndarray) -> np.ndarray:
     """(3,) limb lengths q_i = reference_lengths + actuator joint values (m)."""
-    return m.reference_lengths + np.asarray(q)[m.act]
+    return m.reference_lengths + as_configuration(m, q)[m.act]
 
 
 def seed(m: Spr3Model, kin: Kinematics, index: int = 0) -> np.ndarray:
@@ -206,7 +214,7 @@ def assemble(m: Spr3Model, pose: Sequence[float], q0: np.ndarray | None = None, 
     """Configuration with the tool frame at P = ``pose`` and all loops closed: Newton on
     [closure residuals; P(q) - pose] over the actuated and passive joints (virtual joints held), from
     the closed-form IK (:func:`seed`) or from ``q0``."""
-    pose = np.asarray(pose, float)
+    pose = as_real_array(pose, "a pose")
     if pose.shape != (3,):
         raise InputError(f"a pose is (x, y, z) in metres; got shape {pose.shape}")
     if q0 is None:
@@ -287,7 +295,7 @@ def velocity_map(m: Spr3Model, q: np.ndarray) -> np.ndarray:
 def frame_jacobian(m: Spr3Model, q: np.ndarray, frame: int | str | None = None) -> np.ndarray:
     """(6, nv) tree Jacobian of a frame (default the tool) in LOCAL_WORLD_ALIGNED: [v origin; omega]."""
     fid = m.tool_frame if frame is None else frame_id(m.model, frame)
-    return tree_frame_jacobian(m.model, m.data, q, fid)
+    return tree_frame_jacobian(m.model, m.data, as_configuration(m, q), fid)
 
 
 def platform_jacobian(m: Spr3Model, q: np.ndarray) -> np.ndarray:
@@ -319,7 +327,7 @@ def static_equilibrium(m: Spr3Model, q: np.ndarray, wrench: Sequence[float] | No
     """Actuator forces and closure wrenches that hold the mechanism at q against gravity and an external
     wrench ``w`` = [F; M at P] in {R} on the platform (default zero): solve
     [S_held^T  Jc^T] [tau; lam] = g(q) - J_P(q)^T w (square and regular away from singularities)."""
-    q = np.asarray(q, float)
+    q = as_configuration(m, q)
     w = np.zeros(6) if wrench is None else np.asarray(wrench, float)
     if w.shape != (6,):
         raise InputError(f"a wrench is [Fx, Fy, Fz, Mx, My, Mz]; got shape {w.shape}")
