@@ -144,8 +144,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 raise
             return fail(f"internal error ({type(exc).__name__}: {exc}); please report it (SPR3PIN_DEBUG=1 shows the traceback)",
                         EXIT_INTERNAL)
-    for w in caught:
-        print(f"{name}: warning: {_one_line(str(w.message))}", file=sys.stderr)
+    for text in dict.fromkeys(_one_line(str(w.message)) for w in caught):  # each distinct warning once, in order
+        print(f"{name}: warning: {text}", file=sys.stderr)
     return status
 
 

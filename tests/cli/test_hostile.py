@@ -448,3 +448,16 @@ def test_the_readme_states_the_limits_the_code_enforces():
     assert f"[{params.MAGNITUDE[0]:g}, {params.MAGNITUDE[1]:g}]" in readme and f"most {params.MAGNITUDE[1]:g} in magnitude" in readme
     assert f"at most {params.MAX_FILE_SIZE >> 20} MiB" in readme
     assert f"cond(J) = {kinematics.WARN_JACOBIAN_CONDITION:g}" in readme and f"cond(J) < {kinematics.MAX_JACOBIAN_CONDITION:g}" in readme
+
+
+def test_a_near_singular_pose_warns_once_in_one_line(monkeypatch):
+    from spr3pin.spr3 import kinematics
+    from spr3pin.spr3.params import paper_params
+
+    pose = [0.0, -0.2, 1.42]
+    cond = float(kinematics.condition_number(kinematics.inverse_kinematics(paper_params(), pose))[0])
+    monkeypatch.setattr(kinematics, "WARN_JACOBIAN_CONDITION", cond / 2)  # this pose counts as near-singular
+    code, out, err = run_main(["deflect", "--pose", *map(str, pose), "--json"])
+    assert code == 0 and json.loads(out)["condition_number"] == pytest.approx(cond)
+    assert err.splitlines() == [f"spr3pin deflect: warning: the pose is near-singular: cond(J) = {cond:.3g} > {cond / 2:g}; "
+                                "the linear model's deflection there is unreliable"]
