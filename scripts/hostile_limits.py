@@ -10,14 +10,13 @@ cost at the limit, and the largest condition number of J over the workspace. Wri
 from __future__ import annotations
 
 import sys
-import time
 from pathlib import Path
 
-import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from benchmark import best_time  # noqa: E402  (scripts/benchmark.py)
 from spr3pin.cli._common import LIMITS  # noqa: E402
 from spr3pin.paper.closedform import deflect  # noqa: E402
 from spr3pin.spr3.kinematics import (  # noqa: E402
@@ -31,34 +30,25 @@ from spr3pin.spr3.routes.dispatch import pinocchio_deflect  # noqa: E402
 from spr3pin.studies.sweep import MAX_POINTS, workspace_summary  # noqa: E402
 
 
-def _time(fn, repeat: int = 3) -> float:
-    best = np.inf
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
-
-
 def main() -> int:
     p = paper_params()
     ws = p.workspace
     rows = []
     poses = random_workspace_poses(ws, 20_000, 0)
     deflect(p, poses[:10])
-    t = _time(lambda: deflect(p, poses)) / len(poses)
+    t = best_time(lambda: deflect(p, poses), 3) / len(poses)
     rows.append(("closed form, one batch (compensate --map, sensitivity)", "poses_unchunked", LIMITS["poses_unchunked"], t))
     rows.append(("closed form, chunked (map grids, quadratures)", "poses_closed_form", LIMITS["poses_closed_form"], t))
     pin_poses = poses[:5]
     pinocchio_deflect(p, pin_poses[:1])
-    t_pin = _time(lambda: pinocchio_deflect(p, pin_poses), 1) / len(pin_poses)
+    t_pin = best_time(lambda: pinocchio_deflect(p, pin_poses), 1) / len(pin_poses)
     rows.append(("Pinocchio lumped route (check, per pose)", "poses_pinocchio", LIMITS["poses_pinocchio"], t_pin))
     seg = 10
     pinocchio_deflect(p, pin_poses[:1], springs="component", segments=seg)
-    t_comp = _time(lambda: pinocchio_deflect(p, pin_poses[:2], springs="component", segments=seg), 1) / (2 * seg)
+    t_comp = best_time(lambda: pinocchio_deflect(p, pin_poses[:2], springs="component", segments=seg), 1) / (2 * seg)
     rows.append((f"Pinocchio component route (check, per pose and segment, at {seg} segments)", "pose_segments",
                  LIMITS["pose_segments"], t_comp))
-    t_sum = _time(lambda: workspace_summary(p), 2)
+    t_sum = best_time(lambda: workspace_summary(p), 2)
     rows.append(("workspace summary (sweep point)", "MAX_POINTS", MAX_POINTS, t_sum))
     rows.append(("workspace mean (Monte Carlo sample)", "samples", LIMITS["samples"], t_sum))
     cond = condition_number(inverse_kinematics(p, poses))
