@@ -139,9 +139,8 @@ def test_joint_deflection_hook(spr3):
 def test_cli_rejects_bad_input(capsys):
     assert main(["viz", "--pose", "0", "-0.2", "1.42", "--scale", "-1", "--html", "x.html"]) == 2
     assert "--scale" in capsys.readouterr().err
-    with pytest.raises(SystemExit) as e:
-        main(["viz", "--pose", "0", "-0.2", "1.42"])
-    assert e.value.code == 2
+    assert main(["viz", "--pose", "0", "-0.2", "1.42"]) == 2  # neither --html nor --serve
+    assert "one of the arguments --html --serve is required" in capsys.readouterr().err
     assert main(["viz", "--pose", "0", "0", "0", "--html", "x.html"]) == 2
 
 
