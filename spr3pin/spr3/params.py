@@ -246,7 +246,10 @@ def validate(p: Params) -> None:
             shape = _SHAPES[f.type]  # the annotation as text (from __future__ import annotations)
             signed = name in _SIGNED
             nonneg = f.name.startswith(_NONNEG_PREFIX)
-            for v in _entries(name, value, shape):
+            entries = _entries(value, shape)
+            if entries is None:
+                raise ParameterError(f"parameter {name} must be {_SHAPE_NAMES[shape]}, got {_short(value)}")
+            for v in entries:
                 _check_number(name, v, signed=signed, nonneg=nonneg)
     c = p.compliance
     for j, m in enumerate(c.s_joint, start=1):
@@ -264,23 +267,20 @@ def validate(p: Params) -> None:
         raise ParameterError(f"geometry.d ({g.d}) must be smaller than geometry.e ({g.e})")
 
 
-def _entries(name: str, value: Any, shape: tuple[int, ...]) -> list[Any]:
-    """The numbers of ``value`` in order, if it is nested lists/tuples of exactly ``shape`` (a number for
-    ``()``); else :class:`ParameterError` naming the field and the shape it needs."""
+def _entries(value: Any, shape: tuple[int, ...]) -> list[Any] | None:
+    """The entries of ``value`` in order if it is nested lists/tuples of exactly ``shape`` (one entry, not a
+    sequence, for ``()``); else None."""
     if not shape:
-        if isinstance(value, (list, tuple, dict, str)) or isinstance(value, np.ndarray) and value.ndim:
-            raise ParameterError(f"parameter {name} must be {_SHAPE_NAMES.get(shape, 'a number')}, got {_short(value)}")
-        return [value]
+        seq = isinstance(value, (list, tuple, dict, str)) or isinstance(value, np.ndarray) and value.ndim > 0
+        return None if seq else [value]
     if not isinstance(value, (list, tuple, np.ndarray)) or len(value) != shape[0]:
-        full = _SHAPE_NAMES.get(shape, f"an array of shape {shape}")
-        raise ParameterError(f"parameter {name} must be {full}, got {_short(value)}")
+        return None
     out: list[Any] = []
     for v in value:
-        try:
-            out += _entries(name, v, shape[1:])
-        except ParameterError:
-            raise ParameterError(f"parameter {name} must be {_SHAPE_NAMES.get(shape, f'an array of shape {shape}')}, "
-                                 f"got {_short(value)}") from None
+        sub = _entries(v, shape[1:])
+        if sub is None:
+            return None
+        out += sub
     return out
 
 
@@ -347,10 +347,7 @@ def from_dict(data: dict[str, Any], *, partial: bool = False) -> Params:
                     raise ParameterError(f"missing parameter {sec}.{name}")
                 continue
             vals[name] = _to_tuple(given[name])
-        try:
-            kwargs[sec] = cls(**vals)
-        except TypeError as exc:  # pragma: no cover - defensive
-            raise ParameterError(f"bad parameter section [{sec}]: {exc}") from None
+        kwargs[sec] = cls(**vals)  # the names are checked above
     return Params(**kwargs)
 
 

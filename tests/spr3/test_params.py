@@ -1,5 +1,6 @@
 import math
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -190,3 +191,24 @@ def test_load_refuses_folders_large_files_and_other_encodings(tmp_path):
     f.write_bytes("[mass]\n# caf\xe9\n".encode("latin-1"))
     with pytest.raises(ParameterError, match=r"is not UTF-8 text \(byte 12: b'\\xe9'\)$"):
         P.load(f)
+
+
+@pytest.mark.parametrize("text, message", [
+    ("[mass]\nr_G0 = [nan, 0.0, 0.0]\n", "parameter mass.r_G0 must be finite, got nan"),  # every entry is checked
+    ("[geometry]\ngamma = [-1e13, 0.0, 3.0]\n", "parameter geometry.gamma = -1e+13 is out of range"),
+    ("[compliance]\ns_joint = [" + ", ".join(["[[1e-9, 0.0, 0.0], [0.0, 1e-9, 0.0], [0.0, 0.0, 1e-9]]"] * 2
+                                             + ["[[1e-9, 0.0, 0.0], [0.0, 1e-9, 0.0], [0.0, 0.0, nan]]"]) + "]\n",
+     "parameter compliance.s_joint must be finite, got nan"),  # the last entry of the last matrix
+])
+def test_every_entry_of_a_vector_or_matrix_is_checked(text, message):
+    with pytest.raises(ParameterError) as e:
+        P.loads(text, partial=True)
+    assert str(e.value).startswith(message), str(e.value)
+
+
+def test_an_unreadable_file_is_one_error():
+    path = Path("/proc/self/mem")  # a regular file whose read fails (EIO)
+    if not path.is_file():
+        pytest.skip("no /proc")
+    with pytest.raises(ParameterError, match=r"^cannot read parameter file /proc/self/mem: Input/output error$"):
+        P.load(path)
