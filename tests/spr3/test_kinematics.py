@@ -225,3 +225,101 @@ def test_alpha_printed_is_quiet_at_the_0_over_0_point():
         warnings.simplefilter("error")
         a = K.alpha_printed(np.array([0.02, 0.02 + 1e-14, 0.1]), np.array([1.4, 1.4, 1.4]), 0.02)
     assert a[0] == pytest.approx(-2 * np.arctan(0.02 / 1.4)) and np.isfinite(a).all()
+
+
+# -------------------------------------------------------- input conversion, boundaries (mutation tests)
+
+def test_input_conversion_messages_and_types():
+    import warnings
+
+    from spr3pin.spr3.params import paper_params
+
+    a = K.as_real_array([1, 2, True], "v")
+    assert a.dtype == np.float64 and a.tolist() == [1.0, 2.0, 1.0]
+    with pytest.raises(InputError, match=r"^v must be real numbers, got 'abc' \(entries of type <U3\)$"):
+        K.as_real_array("abc", "v")
+    long = "x" * 100
+    with pytest.raises(InputError, match=rf"^v must be real numbers, got '{'x' * 60}' \("):
+        K.as_real_array(long, "v")
+    with pytest.raises(InputError, match=r"^params must be a spr3pin.spr3.params.Params \(e.g. paper_params\(\) or "
+                       r"params.load\(FILE\)\), got NoneType$"):
+        K.as_params(None)
+    assert K.as_params(paper_params()) is not None
+    r, single = K.as_poses([0, -0.2, 1])
+    assert single is True and r.shape == (1, 3) and r.dtype == np.float64
+    r, single = K.as_poses([[0, -0.2, 1]])
+    assert single is False and r.shape == (1, 3)
+    with pytest.raises(InputError, match=r"^a pose must be real numbers, got '\[0j, 1, 2\]'"):
+        K.as_poses([0j, 1, 2])
+    with pytest.raises(InputError, match=r"^a pose is \(x, y, z\) in metres; got an array of shape \(2,\)$"):
+        K.as_poses([1.0, 2.0])
+    with pytest.raises(InputError, match=r"^poses must be finite numbers$"):
+        K.as_poses([[0, 0, 1], [0, 0, np.inf]])
+    with warnings.catch_warnings():  # unreachable poses without the check: no floating-point warnings
+        warnings.simplefilter("error")
+        kin = K.inverse_kinematics(paper_params(), [[0.0, 0.0, 0.0], [0.0, 0.0, -1.0]], check=False)
+        K.check_condition(np.zeros((2, 3)), np.broadcast_to(1e200 * np.eye(6), (2, 6, 6)).copy())
+    assert kin.size == 2
+
+
+def test_workspace_boundaries_are_inclusive():
+    from spr3pin.spr3.params import paper_params
+
+    ws = paper_params().workspace
+    on = np.array([[ws.R, -ws.f, ws.H], [0.0, -ws.f + ws.R, ws.H + ws.h], [0.0, -ws.f - ws.R, ws.H]])
+    assert K.in_workspace(ws, on, tol=0.0).all()
+    out = np.array([[ws.R + 0.01, -ws.f, ws.H + 0.1], [0.0, -ws.f + ws.R + 0.01, ws.H + 0.1], [0.0, -ws.f, ws.H - 1e-6],
+                    [0.0, -ws.f, ws.H + ws.h + 1e-6]])
+    assert not K.in_workspace(ws, out, tol=0.0).any()
+    tol = 1e-6
+    near = np.array([[ws.R + tol / 2, -ws.f, ws.H], [0.0, -ws.f, ws.H - tol / 2], [0.0, -ws.f, ws.H + ws.h + tol / 2]])
+    assert K.in_workspace(ws, near, tol=tol).all()
+    np.testing.assert_allclose(K.cylinder_points(ws, ws.R, np.pi / 2, 1.4), [0.0, -ws.f + ws.R, 1.4], atol=1e-15)
+
+
+def test_reach_boundaries_and_low_poses():
+    from spr3pin.spr3.params import paper_params
+
+    p = paper_params()
+    for bad in ([0.0, 0.5, 0.0], [0.0, 0.0, p.geometry.d]):  # z = 0; y^2 + z^2 = d^2 exactly
+        with pytest.raises(ReachError, match="cannot be reached"):
+            K.inverse_kinematics(p, bad)
+    low = K.inverse_kinematics(p, [0.0, -0.2, 0.9])  # y^2 + z^2 - d^2 < 1 and z < 1: still reachable
+    np.testing.assert_allclose(low.alpha, K.alpha_printed(np.array([-0.2]), np.array([0.9]), p.geometry.d), rtol=1e-12)
+    np.testing.assert_allclose(low.R, K.orientation(low.alpha, low.beta))
+    np.testing.assert_allclose(low.a, np.einsum("nij,kj->nki", low.R, K.platform_points(p.geometry)))
+
+
+def test_a_limb_along_its_first_s_axis_is_singular():
+    import math
+
+    from spr3pin.spr3.params import paper_params
+
+    p = paper_params().replace(geometry__a1=0.57, geometry__phi=math.pi / 2)  # limb 1 vertical above B1 at y = -d
+    with pytest.raises(ReachError, match=r"^pose 1 \(0, -0.02, 1.4\) m: a limb is aligned with its S joint's first axis \(singular\)$"):
+        K.inverse_kinematics(p, [[0.0, -0.1, 1.4], [0.0, -0.02, 1.4]], condition=False)
+
+
+def test_condition_limit_is_strict_and_checked_by_default(monkeypatch):
+    from spr3pin.spr3.params import paper_params
+
+    pose = np.array([[0.1, -0.3, 1.4]])
+    kin = K.inverse_kinematics(paper_params(), pose)
+    cond = float(np.linalg.cond(K.jacobian(kin))[0])
+    monkeypatch.setattr(K, "MAX_JACOBIAN_CONDITION", cond)  # cond(J) >= the limit: refused
+    with pytest.raises(ReachError, match=r"^pose 0 \(0.1, -0.3, 1.4\) m is \(near\) singular"):
+        K.check_condition(pose, K.jacobian(kin))
+    with pytest.raises(ReachError, match="singular"):
+        K.inverse_kinematics(paper_params(), pose)  # condition=True is the default
+    K.inverse_kinematics(paper_params(), pose, condition=False)
+    monkeypatch.setattr(K, "MAX_JACOBIAN_CONDITION", cond * (1 + 1e-9))
+    K.check_condition(pose, K.jacobian(kin))
+    with pytest.raises(ReachError, match=r"^pose 1 \(0, 0, 1\) m is \(near\) singular"):  # an exactly singular J
+        K.check_condition(np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 1.0]]), np.stack([np.eye(6), np.zeros((6, 6))]))
+
+
+def test_cross_broadcasts_like_numpy():
+    a = np.array([1.0, 2.0, 3.0])
+    b = np.arange(6.0).reshape(2, 3)
+    np.testing.assert_array_equal(K.cross(a, b), np.cross(a, b))
+    np.testing.assert_array_equal(K.cross(b, a), np.cross(b, a))
