@@ -590,3 +590,29 @@ def test_prepare_messages() -> None:
     ls = cp.prepare(model, [0.1], [], springs, "tip")
     assert ls.frame == model.getFrameId("tip") and ls.respond().dq[0] == pytest.approx(ls.respond(None, True).dq[0])
     assert ls.respond(None, False).dq[0] == 0.0 and ls.respond(None, 2.0).dq[0] == pytest.approx(2 * ls.respond().dq[0])
+
+
+def test_reactions_of_several_rigid_blocks_are_the_loads_they_hold(ur5) -> None:
+    """Serial chain, joints 0-2 rigid (three one-dof compliance blocks of zero), 3-5 springs: each rigid joint's
+    reaction is the generalised load at that joint (nothing moves there)."""
+    model, q0 = ur5
+    blocks = [cp.SpringBlock((j,), np.zeros((1, 1)), name=f"rigid{j}") for j in range(3)]
+    blocks.append(cp.SpringBlock((3, 4, 5), np.diag([2e-3, 3e-3, 4e-3]), name="wrist"))
+    ls = cp.prepare(model, q0, [], cp.Springs(tuple(blocks)), _tool(model))
+    w = np.array([10.0, -20.0, 5.0, 1.0, 2.0, -3.0])
+    sol = ls.respond(w, True)
+    tau = ls.wrench_load(w) + ls.gravity_load(1.0)
+    for j in range(3):
+        assert sol.dq[j] == 0.0
+        np.testing.assert_allclose(sol.spring_forces[f"rigid{j}"], [tau[j]], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(sol.spring_forces["wrist"], tau[3:], rtol=1e-9, atol=1e-9)
+
+
+def test_no_mobility_left_gives_zero_deflection_and_tiny_stiffness_is_a_spring() -> None:
+    model = pendulum()
+    rigid = cp.Springs((cp.SpringBlock((0,), np.array([[0.0]]), name="j"),))  # compliance 0: rigid
+    sol = cp.prepare(model, [0.2], [], rigid, "tip").respond([1.0, 2.0, 0.0, 0.0, 0.0, 0.0], True)
+    assert sol.dq.tolist() == [0.0] and not sol.twist.any()
+    soft = cp.Springs((cp.SpringBlock((0,), np.array([[1e-13]]), "stiffness", "j"),))  # small, but a spring
+    ls = cp.prepare(model, [0.2], [], soft, "tip")
+    assert ls.respond(None, True).dq[0] == pytest.approx(ls.gravity_load(1.0)[0] / 1e-13, rel=1e-9)
