@@ -9,7 +9,10 @@ A timeout counts as killed (the mutant made the tests hang, so they noticed it),
 pytest runs with -x (the first failing test kills a mutant) and hypothesis without shrinking
 (tests/conftest.py, profile "mutation": the same examples, a failure is not minimised).
 
-    python scripts/mutation.py [--max-children N] [--report-only]
+    python scripts/mutation.py [--max-children N] [--report-only | --survivors]
+
+``--survivors`` runs again only the mutants that survived the last run (after tests were added: a killed
+mutant stays killed when tests are only added; mutmut keeps cached verdicts and does not rerun survivors).
 """
 
 from __future__ import annotations
@@ -103,9 +106,11 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--max-children", type=int, default=2, help="parallel mutant runs (default 2)")
     ap.add_argument("--report-only", action="store_true", help="only rewrite docs/mutation.md from ./mutants")
+    ap.add_argument("--survivors", action="store_true", help="run again only the mutants that survived the last run")
     args = ap.parse_args()
     if not args.report_only:
-        subprocess.run([sys.executable, "-m", "mutmut", "run", "--max-children", str(args.max_children)], cwd=ROOT, check=False)
+        names = [n for m in modules() for n in survivors(m)] if args.survivors else []
+        subprocess.run([sys.executable, "-m", "mutmut", "run", "--max-children", str(args.max_children), *names], cwd=ROOT, check=False)
     score = write_doc()
     print(f"mutation score {score:.1%}; wrote {DOC.relative_to(ROOT)}")
     return 0
