@@ -96,8 +96,10 @@ def write_doc() -> float:
         "*not checked* by an unfinished run). pytest runs "
         "with `-x` and hypothesis with the same examples but without shrinking (profile `mutation` in tests/conftest.py).\n\n"
         + tab + "\n\n"
-        "Surviving mutants (`mutmut show NAME` prints the change; most are equivalent mutants, e.g. a changed default "
-        "that every caller overrides, or a changed error message):\n\n" + ("\n".join(surv) or "none") + "\n"
+        "Surviving mutants (`mutmut show NAME` prints the change). Many are equivalent: einsum subscripts in upper "
+        "case, `dtype=None` on float input, `axis=+1` for `axis=-1` on 2-d stacks, a cache or a work array left "
+        "unused, an `errstate` around code that cannot overflow on the tested inputs; the others are edge cases no "
+        "test pins down (e.g. an exactly singular Jacobian in `deflect`):\n\n" + ("\n".join(surv) or "none") + "\n"
     )
     return score
 
