@@ -1,11 +1,13 @@
 #!/usr/bin/env python
 """Speed of the closed-form routes, on one core: poses/s of the batched closed form (spr3pin.paper.deflect,
-chunked by spr3pin.studies.workspace.evaluate), of a plain per-pose Python loop over the same closed form, and of the
-Pinocchio lumped route (spr3pin.spr3.routes.dispatch.pinocchio_deflect, picked up automatically where it exists), with their
+chunked by spr3pin.studies.workspace.evaluate), of the batched completed model (spr3pin.paper.completed.deflect,
+the same chunks, timed alternately with the paper's form so that both see the same load), of a plain per-pose
+Python loop over the closed form, and of the Pinocchio lumped route (spr3pin.spr3.routes.dispatch.pinocchio_deflect,
+picked up automatically where it exists), with their
 ratios, all measured in this run; then the paper-resolution map and the streamed global indices of
-10^7 quadrature nodes with the peak resident memory.
+10^7 quadrature nodes with the peak resident memory; the modes (spr3pin.spr3.modes) at one pose and over the map.
 
-    python scripts/benchmark.py [--n 200000] [--loop 2000] [--big 10000000]
+    python scripts/benchmark.py [--n 200000] [--loop 2000] [--big 10000000] [--no-modes]
 """
 
 from __future__ import annotations
@@ -75,6 +77,8 @@ def main() -> int:
     ap.add_argument("--big", type=int, default=10_000_000, help="quadrature nodes of the streamed run (0: skip)")
     ap.add_argument("--repeat", type=int, default=3, help="best of this many runs")
     ap.add_argument("--chunk", type=int, default=DEFAULT_CHUNK)
+    ap.add_argument("--modes", action=argparse.BooleanOptionalAction, default=True,
+                    help="also time the modes (one pose, the 11,160-pose map, one component pose)")
     ap.add_argument("--save", metavar="FILE", help="also write the report to FILE (atomically)")
     ap.add_argument("--doc", metavar="MD", help="also put the report between <!-- benchmark:begin/end --> in MD")
     args = ap.parse_args()
@@ -105,8 +109,14 @@ def main() -> int:
     poses = random_poses(p, args.n)
     evaluate(p, poses[:1000], CUTTING_WRENCH)  # warm-up
 
-    t_batch = best_time(lambda: evaluate(p, poses, CUTTING_WRENCH, chunk=args.chunk), args.repeat)
+    evaluate(p, poses[:1000], CUTTING_WRENCH, model="completed")  # warm-up
+    t_batch = t_completed = np.inf
+    for _ in range(args.repeat):  # alternate, best of each: side by side under the same load
+        t_batch = min(t_batch, best_time(lambda: evaluate(p, poses, CUTTING_WRENCH, chunk=args.chunk), 1))
+        t_completed = min(t_completed, best_time(
+            lambda: evaluate(p, poses, CUTTING_WRENCH, chunk=args.chunk, model="completed"), 1))
     rate_batch = args.n / t_batch
+    rate_completed = args.n / t_completed
     t_one = best_time(lambda: deflect(p, poses, CUTTING_WRENCH), 1)
     rss_one = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     loop_poses = poses[: args.loop]
@@ -118,6 +128,8 @@ def main() -> int:
     t_loop = best_time(loop, args.repeat)
     rate_loop = args.loop / t_loop
     print(f"\nclosed form, batched (chunks of {args.chunk}): {rate_batch:12,.0f} poses/s  ({args.n} poses in {t_batch:.3f} s)")
+    print(f"completed model, batched (same chunks)      : {rate_completed:12,.0f} poses/s  ({args.n} poses in {t_completed:.3f} s)")
+    print(f"ratio completed / closed form, batched      : {rate_completed / rate_batch:12.2f}")
     print(f"closed form, one unchunked call             : {args.n / t_one:12,.0f} poses/s  (peak RSS after it {rss_one:.0f} MB)")
     print(f"closed form, per-pose Python loop           : {rate_loop:12,.0f} poses/s  ({args.loop} poses)")
     print(f"ratio batched / loop                        : {rate_batch / rate_loop:12.1f}")
@@ -141,6 +153,21 @@ def main() -> int:
     quad = cylinder_quadrature(p.workspace, 16)
     t_idx = best_time(lambda: global_indices(p, quad, CUTTING_WRENCH, chunk=args.chunk), args.repeat)
     print(f"global indices with contributions, order 16 ({quad.size} nodes): {t_idx:.3f} s")
+
+    if args.modes:
+        from spr3pin.spr3.modes import machine_modes
+
+        one = poses[0]
+        machine_modes(p, one)  # warm-up (builds the cached lumped model)
+        reps = 200
+        t_pose = best_time(lambda: [machine_modes(p, one) for _ in range(reps)], args.repeat) / reps
+        t_mmap = best_time(lambda: machine_modes(p, gp), 1)
+        machine_modes(p, one, springs="component")  # warm-up (loads the component model once)
+        t_comp = best_time(lambda: machine_modes(p, poses[:20], springs="component"), 1) / 20
+        print(f"\nmodes, lumped springs, one pose (first six, spr3pin.spr3.modes.machine_modes): {t_pose * 1e3:.2f} ms")
+        print(f"modes, lumped springs, the map grid ({len(gp)} poses, batched): {t_mmap:.2f} s = {t_mmap / len(gp) * 1e3:.3f} ms/pose")
+        print(f"modes, component springs (20 segments), per pose (20 poses, model loaded): {t_comp * 1e3:.0f} ms")
+        print(f"ratio one-pose / batched per-pose time (lumped): {t_pose / (t_mmap / len(gp)):.1f}")
 
     if args.save:
         from spr3pin.io import write_text_atomic

@@ -16,8 +16,8 @@ from ._common import (
     add_pose_arg,
     add_wrench_arg,
     bounded_int,
+    checked_pose,
     params_from,
-    pose_from,
     print_json,
 )
 
@@ -50,7 +50,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     params = params_from(args)
     options = FEOptions(n_span=args.elements[0], n_overhang=args.elements[1])
-    rec = compare(params, pose_from(args, params), args.wrench, options)
+    rec = compare(params, checked_pose(args, params), args.wrench, options)
     if args.json:
         print_json(rec)
         return 0

@@ -18,6 +18,7 @@ from ._common import (
     add_wrench_arg,
     bounded_int,
     check_output_prefix,
+    model_from,
     params_from,
     print_json,
 )
@@ -51,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
     if args.scheduler is not None:
         parse_scheduler(args.scheduler)
     params = params_from(args)
-    model = get_model(args.model)
+    model = get_model(model_from(args))
     axes = tuple(parse_axis(t, params) for t in args.param)
     res = run_sweep(params, axes, args.wrench, model=model, workers=args.workers, scheduler=args.scheduler, progress=True)
     names = [a.name for a in axes]
@@ -62,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
     series = {lab: res.table[:, SUMMARY_KEYS.index(k)] * s for k, (lab, s) in PLOTTED.items()}
     png = plot_sweep(prefix.with_name(prefix.name + ".png"), names, ax_vals, series, "spr3pin sweep (gravity" + (" + wrench)" if args.wrench else ")"))
     if args.json:
-        print_json({"parameters": names, "columns": [*names, *SUMMARY_KEYS], "rows": rows, "csv": str(csv), "png": str(png)})
+        print_json({"model": args.model, "parameters": names, "columns": [*names, *SUMMARY_KEYS], "rows": rows, "csv": str(csv), "png": str(png)})
         return 0
     wn = [max(12, len(n) + 2) for n in names]
     wl = [len(lab) + 2 for lab, _ in PLOTTED.values()]

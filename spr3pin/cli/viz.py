@@ -10,20 +10,23 @@ import threading
 from ..errors import InputError
 from ..io import check_output_file
 from ._common import (
+    add_model_arg,
     add_params_arg,
     add_pose_arg,
     add_wrench_arg,
+    checked_pose,
     finite_float,
+    model_from,
     params_from,
-    pose_from,
 )
+from .machine_args import add_robot_arg, pose_from, robot_from
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser(
         "viz", help="Meshcat scene of the deflected pose (HTML page or live server)",
         description="Draw the 3-SPR at P (its URDF geometry) and, as a transparent red ghost, the deflected "
-        "mechanism under gravity and the external wrench (closed form, Eq. 21), the deflection magnified; "
+        "mechanism under gravity and the external wrench (by --model; default the closed form, Eq. 21), the deflection magnified; "
         "arrows for the wrench at P, the weights at the centres of mass and the deflection of P; the task "
         "workspace. Either write a self-contained HTML page (--html, no network needed to open it) or "
         "start a live Meshcat server (--serve; Ctrl-C stops it).",
@@ -36,10 +39,15 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--ghost", choices=("compliant", "rigid"), default="compliant",
                    help="compliant (default): the joint deflections rho_t = J $t on the actuators and virtual y4 joints, "
                    "loops closed, so the ghost shows the whole twist; rigid: the rigid URDF moved so that P is at P + S dp")
+    p.add_argument("--mode", type=int, default=None, metavar="K",
+                   help="instead of the deflection, animate natural mode K (1-6, lumped springs): the ghost oscillates "
+                   "along the mode shape, magnified by --scale (the exported HTML plays the animation in a loop)")
+    add_model_arg(p)
     out = p.add_mutually_exclusive_group(required=True)
     out.add_argument("--html", metavar="FILE", help="write the scene as a self-contained HTML page")
     out.add_argument("--serve", action="store_true", help="serve the scene live with Meshcat until Ctrl-C")
     add_params_arg(p)
+    add_robot_arg(p)
     return p
 
 
@@ -73,14 +81,32 @@ def run(args: argparse.Namespace) -> int:
         draw,
         write_html,
     )
-    from ..viz.scene import spr3_scene
+    from ..viz.scene import mode_scene, spr3_scene
 
     if args.scale is not None and not args.scale > 0:
         raise InputError(f"--scale must be a positive number, got {args.scale}")
     if args.html is not None:
         check_output_file(args.html, "--html")
-    params = params_from(args)
-    scene = spr3_scene(params, pose_from(args, params), args.wrench, scale=args.scale, ghost=args.ghost)
+    if args.mode is not None:
+        if args.robot is not None or args.wrench is not None or args.ghost != "compliant" or args.model != "paper":
+            raise InputError("--mode animates a free vibration of the built-in 3-SPR's lumped springs: it takes no "
+                             "--robot, --wrench, --ghost rigid or --model")
+        params = params_from(args)
+        scene = mode_scene(params, checked_pose(args, params), args.mode, scale=args.scale)
+    elif args.robot is not None:
+        from ..viz.machine import machine_scene
+
+        m = robot_from(args, ("params",))
+        if args.ghost != "compliant" or args.model != "paper":
+            raise InputError("--ghost and --model are options of the built-in 3-SPR; --robot draws the deflection of the "
+                             "springs in its files")
+        scene = machine_scene(m, pose_from(args), args.wrench, scale=args.scale)
+    else:
+        if args.axis is not None:
+            raise InputError("--axis needs --robot")
+        params = params_from(args)
+        scene = spr3_scene(params, checked_pose(args, params), args.wrench, scale=args.scale, ghost=args.ghost,
+                           model=model_from(args))
     if args.html is not None:
         path = write_html(scene, args.html)
         print(f"wrote {path} (magnification x{scene.scale:g})")

@@ -58,6 +58,7 @@ from ..paper.closedform import Deflection, limb_self_weight_sag, normal_reaction
 from ..spr3.components import (
     Y_HAT,
     lbody_compliance,
+    lbody_split,
     p_joint_axial,
     s_joint_compliance_r4,
     s_joint_frames,
@@ -243,6 +244,26 @@ def solve_frame(frame: Frame, cases: Mapping[str, LoadCase]) -> dict[str, FrameS
     return out
 
 
+def eigen_frame(frame: Frame, masses: Mapping[int, float], n: int) -> np.ndarray:
+    """(n,) the lowest eigenvalues w^2 (rad^2/s^2) of ``frame`` with translational point masses (kg) at
+    nodes (``ops.mass``, no rotary inertia: give a rigid body's inertia as masses on rigidly linked nodes),
+    by OpenSees ``eigen`` (ARPACK, exact ``Transformation`` constraints for the rigid links)."""
+    ops = _ops()
+    _build(ops, frame)
+    for node, m in masses.items():
+        ops.mass(int(node) + 1, float(m), float(m), float(m), 0.0, 0.0, 0.0)
+    ops.constraints("Transformation")
+    ops.numberer("Plain")
+    ops.system("BandGeneral")
+    try:
+        w2 = ops.eigen(int(n))
+    except Exception as exc:  # OpenSeesError: ARPACK or the factorisation failed
+        ops.wipe()
+        raise Spr3pinError(f"the FE eigen analysis failed ({exc}): a free mechanism or too few mass degrees of freedom") from None
+    ops.wipe()
+    return np.asarray(w2, float)
+
+
 def _beam_tag(frame: Frame, b: int) -> int:
     return 1 + b
 
@@ -298,18 +319,40 @@ class FEOptions:
       the conditioning: the round-off grows in proportion to it (about rigid_factor * 4e-14 in a
       sweep from 1e3 to 1e8), hence 1e3.
     * ``lbody_coupling``: model Table 2's c_y4z4,L_body by a coupled spring at B (see the module doc).
+    * ``p_joint_x4``: the P joint's compliance along x4 at B: ``"lateral"`` (default: c_y4y4,P, immaterial to
+      the statics under the external wrench) or ``"rigid"`` (a penalty, as the Pinocchio routes have it). It
+      is not immaterial to the modes: it carries the limb's swing about the R joint's axis s5.
+    * ``lbody_axial``: the limb body's axial compliance c_z4z4,L_body ``"beam"`` (default: EA of the beam, spread
+      over A-B) or ``"at_b"`` (a spring at B in series with the P joint's, the beam axially rigid: the
+      Pinocchio component route's layout). The same statics under the external wrench (to the penalty
+      beam's compliance in series, 2e-5 of C at the default ``rigid_factor``); the modes differ,
+      since spreading the compliance lets part of the limb's mass move less. :func:`named_differences`
+      assumes ``"beam"``.
+    * ``lbody_bending``: the limb body's bending compliance c_y4y4,L_body ``"beam"`` (default: EI of the beam)
+      or ``"at_b"`` (a spring along y4 at B in series with the P joint's, the beam rigid: the lumped route's
+      rigid limb). The same statics under the external wrench (to the penalty beam, 4e-6 of C);
+      :func:`named_differences` assumes ``"beam"``.
     """
 
     n_span: int = 4
     n_overhang: int = 2
     rigid_factor: float = 1e3
     lbody_coupling: bool = True
+    p_joint_x4: str = "lateral"
+    lbody_axial: str = "beam"
+    lbody_bending: str = "beam"
 
     def __post_init__(self) -> None:
         if self.n_span < 1 or self.n_overhang < 1:
             raise InputError("FE options: n_span and n_overhang must be >= 1")
         if not self.rigid_factor > 1.0:
             raise InputError("FE options: rigid_factor must be > 1")
+        if self.p_joint_x4 not in ("lateral", "rigid"):
+            raise InputError(f"FE options: p_joint_x4 is 'lateral' or 'rigid', not {self.p_joint_x4!r}")
+        if self.lbody_axial not in ("beam", "at_b"):
+            raise InputError(f"FE options: lbody_axial is 'beam' or 'at_b', not {self.lbody_axial!r}")
+        if self.lbody_bending not in ("beam", "at_b"):
+            raise InputError(f"FE options: lbody_bending is 'beam' or 'at_b', not {self.lbody_bending!r}")
 
 
 @dataclass(frozen=True)
@@ -362,6 +405,7 @@ def build_model(params: Params, pose: object, options: FEOptions = FEOptions()) 
         raise InputError(f"a limb ({q.max():.4f} m) is longer than the limb body 2 l_L = {L} m")
     cyy_lb, cyz_lb = lbody_compliance(params, kin.q)
     cyy_lb, cyz_lb = cyy_lb[0], cyz_lb[0]
+    split = lbody_split(params, kin.q)[0][0]  # (3, 2, 2) [[a, c], [c, b]] per limb
     czz_p = p_joint_axial(params, kin.q)[0]
     lin_values = [c.c_y5y5_rjoint, c.c_z5z5_rjoint, c.c_y4y4_pjoint, c.c_z4z4_lbody, *cyy_lb, *czz_p,
                   *np.linalg.eigvalsh(np.asarray(c.s_joint)).ravel()]
@@ -415,10 +459,13 @@ def build_model(params: Params, pose: object, options: FEOptions = FEOptions()) 
         # P joint (Eq. 32 axially, c_y4y4,P laterally; x4 immaterial)
         a = b = 0.0
         use_coupling = options.lbody_coupling and cyz_lb[i] != 0.0
-        if use_coupling:
-            b = 0.5 * c.c_z4z4_lbody
-            a = 2.0 * cyz_lb[i] ** 2 / b
-        Cp = np.diag([lin_c(c.c_y4y4_pjoint), lin_c(c.c_y4y4_pjoint), lin_c(czz_p[i])])
+        if use_coupling:  # the split shared with the component route
+            a, b = float(split[i, 0, 0]), float(split[i, 1, 1])
+        c_x4 = lin_c(c.c_y4y4_pjoint) if options.p_joint_x4 == "lateral" else c_rigid_lin
+        at_b = options.lbody_axial == "at_b"
+        bend_b = options.lbody_bending == "at_b"
+        Cp = np.diag([c_x4, lin_c(c.c_y4y4_pjoint + (cyy_lb[i] - a if bend_b else 0.0)),
+                      lin_c(czz_p[i] + (c.c_z4z4_lbody - b if at_b else 0.0))])
         # beam nodes
         xs = np.unique(np.concatenate([np.linspace(0.0, q[i], options.n_span + 1), np.linspace(q[i], L, options.n_overhang + 1)]))
         xs = xs[np.concatenate([[True], np.diff(xs) > 1e-9])]
@@ -432,12 +479,12 @@ def build_model(params: Params, pose: object, options: FEOptions = FEOptions()) 
             fixed[nP] = held
             springs.append(Spring(prev, nP, lin=_stiff(F4, Cp), name=f"P joint {i + 1}"))
             chain.append(nP)
-            Cc = np.array([[lin_c(c.c_y4y4_pjoint), 0.0, 0.0], [0.0, a, cyz_lb[i]], [0.0, cyz_lb[i], b]])
+            Cc = np.array([[c_x4, 0.0, 0.0], [0.0, a, cyz_lb[i]], [0.0, cyz_lb[i], b]])
             springs.append(Spring(nP, nB, lin=_stiff(F4, Cc), name=f"limb body coupling {i + 1}"))
         else:
             springs.append(Spring(prev, nB, lin=_stiff(F4, Cp), name=f"P joint {i + 1}"))
-        c_beam_yy[i] = cyy_lb[i] - a
-        c_beam_zz[i] = c.c_z4z4_lbody - b
+        c_beam_yy[i] = c_rigid_lin if bend_b else cyy_lb[i] - a
+        c_beam_zz[i] = c_rigid_lin if at_b else c.c_z4z4_lbody - b
         if c_beam_yy[i] <= 0 or c_beam_zz[i] <= 0:
             c_beam_yy[i] = max(c_beam_yy[i], c_rigid_lin)
             c_beam_zz[i] = max(c_beam_zz[i], c_rigid_lin)
@@ -641,3 +688,34 @@ def compare(params: Params, pose: object, wrench: object = None, options: FEOpti
         "options": options.__dict__,
         "nodes": len(f.model.frame.nodes),
     }
+
+
+#: Load cases on which the completed model (spr3pin.completed) is held against the FE frame.
+COMPLETED_PARTS_CHECKED: tuple[str, ...] = ("external", "gravity_platform", "gravity_limbs", "total")
+#: Bound of that comparison, max |completed - FE| / max |FE| per load case (measured ~2e-10: round-off).
+COMPLETED_TOL = 1e-6
+
+
+def compare_completed(params: Params, poses: object, wrench: object = None, options: FEOptions = FEOptions(),
+                      progress: bool = False) -> dict[str, float]:
+    """part -> the largest relative difference, max |a - b| / max |b| at each pose, between the completed
+    closed form (:func:`spr3pin.completed.deflect`, batched) and the FE frame (one solve per pose) over
+    ``poses`` (N, 3), for the load cases of :data:`COMPLETED_PARTS_CHECKED`."""
+    from tqdm import tqdm
+
+    from ..paper.completed import deflect as completed_deflect
+
+    pts = np.asarray(poses, float).reshape(-1, 3)
+    w = as_wrench(wrench, len(pts))
+    d = completed_deflect(params, pts, w)
+    ours = {"external": d.parts["external"], "gravity_platform": d.parts["gravity_platform"],
+            "gravity_limbs": d.gravity_limbs, "total": d.total}
+    worst = {k: 0.0 for k in COMPLETED_PARTS_CHECKED}
+    for i in tqdm(range(len(pts)), desc="FE frame", unit="pose", disable=not progress, leave=False):
+        f = fe_deflect(params, pts[i], w[i], options)
+        for k in COMPLETED_PARTS_CHECKED:
+            ref = _fe_part(f, k)
+            den = float(np.abs(ref).max())
+            num = float(np.abs(ours[k][i] - ref).max())
+            worst[k] = max(worst[k], num / den if den > 0 else (np.inf if num > 0 else 0.0))
+    return worst

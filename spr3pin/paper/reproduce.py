@@ -15,6 +15,7 @@ from ..spr3.kinematics import limb_length_range
 from ..spr3.params import Params
 from ..spr3.twists import PARTS
 from .closedform import CUTTING_WRENCH, PAPER_SCALE, deflect
+from .completed import deflect as completed_deflect
 
 COMPONENTS = ("dx (mm)", "dy (mm)", "dz (mm)", "dthx (1e-4 rad)", "dthy (1e-4 rad)", "dthz (1e-4 rad)")
 
@@ -54,16 +55,21 @@ def _twists(params: Params, pose: np.ndarray) -> dict[str, Any]:
 
 
 def reproduce(params: Params) -> dict[str, Any]:
-    """Table 7 side by side with the computed values, and the twists at configurations (1) and (2)."""
+    """Table 7 side by side with the computed values (the paper's closed form, and the completed model of
+    :mod:`spr3pin.completed` in ``completed``), and the twists at configurations (1) and (2)."""
     conf = configurations(params)
     res = {k: _twists(params, p) for k, p in conf.items()}
+    dc = completed_deflect(params, conf["1"], CUTTING_WRENCH)
+    completed = {"external": dc.parts["external"][0], "gravity": dc.gravity[0]}
     rows = []
     for row, paper_vals in TABLE7.items():
         comp = res["1"]["twist"][row] * PAPER_SCALE
+        compl = completed[row] * PAPER_SCALE
         for i, (pv, cv) in enumerate(zip(paper_vals, comp)):
             rows.append({
                 "row": row, "component": COMPONENTS[i], "paper": pv, "computed": float(cv),
                 "relative_error": float((cv - pv) / abs(pv)), "dominant": i in DOMINANT[row],
+                "completed": float(compl[i]), "completed_relative_error": float((compl[i] - pv) / abs(pv)),
             })
     qmin, qmax = limb_length_range(params)
     return {

@@ -39,9 +39,10 @@ import pinocchio as pin
 from ..closedloop.scene import Cylinder, Scene, SceneModel, build_scene, fmt_vec
 from ..closedloop.writers import urdf_text
 from ..errors import InputError
-from ..paper.closedform import deflect
+from ..registry import get_model
 from ..spr3 import model as model_mod
 from ..spr3 import robot as robot_mod
+from ..spr3.kinematics import inverse_kinematics, jacobian
 from ..spr3.params import Params, paper_params
 from ..spr3.routes.lumped import y4_joints
 
@@ -83,11 +84,11 @@ def workspace_cylinder(params: Params) -> Cylinder:
 
 def spr3_scene(
     params: Params | None, pose: Sequence[float], wrench: Sequence[float] | None = None, *, scale: float | None = None,
-    title: str | None = None, ghost: str = "compliant",
+    title: str | None = None, ghost: str = "compliant", model: str = "paper",
 ) -> Scene:
     """The 3-SPR at P = ``pose`` under gravity and the external ``wrench`` at P: the nominal assembly
-    (:func:`spr3pin.spr3.model.assemble`) and the ghost for the closed-form total twist
-    ``spr3pin.paper.deflect(params, pose, wrench).total`` (Eq. 21), magnified.
+    (:func:`spr3pin.spr3.model.assemble`) and the ghost for the total twist of the registered deflection
+    ``model`` (default ``"paper"``: ``spr3pin.paper.deflect(params, pose, wrench).total``, Eq. 21), magnified.
 
     ``ghost="compliant"`` (default): the joint-space deflection rho_t = J $t on the actuators and on
     virtual y_4 joints at B_i (:func:`spring_deflection`), magnified, loops re-closed by the passive
@@ -95,19 +96,63 @@ def spr3_scene(
     deflection; the label prints what it shows). ``ghost="rigid"``: the rigid URDF through P + S dp."""
     if ghost not in ("compliant", "rigid"):
         raise InputError(f"ghost must be 'compliant' or 'rigid', not {ghost!r}")
+    fun = get_model(model)
     params = params or paper_params()
     pose = np.asarray(pose, float)
-    d = deflect(params, pose, wrench)
+    total = np.asarray(fun(params, pose.reshape(1, 3), wrench), float)[0]
     robot, m = spr3_robot(params, compliant=ghost == "compliant")
     q0 = model_mod.assemble(m, pose)
-    dv = spring_deflection(robot, d.total[0], d.J[0]) if ghost == "compliant" else None
+    dv = spring_deflection(robot, total, jacobian(inverse_kinematics(params, pose))[0]) if ghost == "compliant" else None
     w = None if wrench is None else np.asarray(wrench, float)
     wtxt = "no external wrench" if w is None or not np.any(w) else (
         f"wrench at P: F = {fmt_vec(w[:3], 1.0, '{:.4g}')} N, M = {fmt_vec(w[3:], 1.0, '{:.4g}')} N m")
+    what = "closed form, Eq. 21" if model == "paper" else f"model {model}"
     return build_scene(
-        robot, q0, d.total[0], wrench=w, scale=scale, cylinders=(workspace_cylinder(params),),
-        title=title or "3-SPR under gravity + external wrench (closed form, Eq. 21)", extra_label=(wtxt,),
+        robot, q0, total, wrench=w, scale=scale, cylinders=(workspace_cylinder(params),),
+        title=title or f"3-SPR under gravity + external wrench ({what})", extra_label=(wtxt,),
         joint_deflection=dv,
     )
 
 
+
+
+#: Keyframes per period of a mode animation.
+MODE_FRAMES = 24
+
+
+def mode_scene(params: Params | None, pose: Sequence[float], mode: int, *, scale: float | None = None,
+               frames: int = MODE_FRAMES) -> Scene:
+    """The 3-SPR at P = ``pose`` with mode ``mode`` (1-based) of the lumped springs
+    (:func:`spr3pin.spr3.modes.lumped_modes`): the ghost at the peak S dq_k of the joint-space shape (unit
+    modal mass, magnified by S; loops re-closed by the passive joints) and an animation of one period,
+    S sin(2 pi j / frames) dq_k, j = 0..frames-1, played in a loop at one period per second."""
+    import dataclasses
+
+    from ..closedloop.scene import joint_deflection_configuration
+    from ..spr3.components import GROUPS
+    from ..spr3.modes import lumped_modes
+
+    params = params or paper_params()
+    if isinstance(mode, bool) or int(mode) != mode or not 1 <= mode <= 6:
+        raise InputError(f"the lumped springs have modes 1 to 6, not {mode}")
+    if isinstance(frames, bool) or int(frames) != frames or frames < 4:
+        raise InputError(f"a mode animation needs at least 4 frames, not {frames}")
+    k = int(mode) - 1
+    pose = np.asarray(pose, float)
+    robot, m = spr3_robot(params, compliant=True)
+    mm = lumped_modes(params, pose.reshape(1, 3), None)
+    md = mm.modes
+    if md.shapes.shape[1] != m.model.nv:
+        raise InputError("the scene model and the lumped model differ")  # pragma: no cover - same tree by construction
+    q0 = model_mod.assemble(m, pose)
+    dq, t = md.shapes[0, :, k], md.twist[0, :, k]
+    shares = ", ".join(f"{g} {100 * mm.groups[g][0, k]:.0f} %" for g in GROUPS)
+    meff = md.effective_mass[0, :, k]
+    scene = build_scene(
+        robot, q0, t, scale=scale, cylinders=(workspace_cylinder(params),), joint_deflection=dq,
+        title=f"3-SPR mode {mode}: f = {md.frequency[0, k]:.3f} Hz (lumped springs, unit modal mass x S)",
+        extra_label=(f"strain energy: {shares}", f"effective mass x, y, z: {fmt_vec(meff, 1.0, '{:.1f}')} kg"),
+    )
+    S = scene.scale
+    anim = tuple(joint_deflection_configuration(robot, q0, dq, S * np.sin(2 * np.pi * j / frames)).q for j in range(frames))
+    return dataclasses.replace(scene, animation=anim, fps=int(frames))

@@ -521,9 +521,9 @@ def test_coordinate_statics_refusals_name_the_problem() -> None:
         cp.coordinate_statics(Jc, Jf, (3,), C)
     with pytest.raises(InputError, match=r"^spring coordinates \(-1,\) must be"):
         cp.coordinate_statics(Jc, Jf, (-1,), C)
-    with pytest.raises(InputError, match=r"^C is \(2, 2, 2\) and Jf \(2, 6, 3\); expected \(2, 1, 1\) and \(2, 6, 3\)$"):
+    with pytest.raises(InputError, match=r"^C is \(2, 2, 2\); expected \(2, 1, 1\)$"):
         cp.coordinate_statics(Jc, Jf, (0,), np.ones((2, 2, 2)))
-    with pytest.raises(InputError, match=r"^C is \(2, 1, 1\) and Jf \(2, 5, 3\); expected"):
+    with pytest.raises(InputError, match=r"^Jf is \(2, 5, 3\); expected \(2, 6, 3\)$"):
         cp.coordinate_statics(Jc, Jf[:, :5], (0,), C)
     Js = Jc.copy()
     Js[1, :, 2] = 0.0  # configuration 2: joint 2 not fixed by the closures
@@ -616,3 +616,24 @@ def test_no_mobility_left_gives_zero_deflection_and_tiny_stiffness_is_a_spring()
     soft = cp.Springs((cp.SpringBlock((0,), np.array([[1e-13]]), "stiffness", "j"),))  # small, but a spring
     ls = cp.prepare(model, [0.2], [], soft, "tip")
     assert ls.respond(None, True).dq[0] == pytest.approx(ls.gravity_load(1.0)[0] / 1e-13, rel=1e-9)
+
+
+@pytest.mark.parametrize("anchor", ["point", "frame"])
+def test_coordinate_map_is_the_velocity_map(anchor: str) -> None:
+    """coordinate_map without the full G: forces tau[idx] + Go^T tau[other] = G^T tau, Jc G = 0, and J_p = J_f G
+    against a finite difference of the frame position along the mobility (q moved along G, closures kept)."""
+    model, q0, cons = four_bar(anchor)
+    data = model.createData()
+    Jc = constraints.closure_jacobian(model, data, q0, cons)
+    fid = model.getFrameId("P")
+    Jf = constraints.frame_jacobian(model, data, q0, fid)
+    cm = cp.coordinate_map(Jc[None], Jf[None], [0])
+    G = cm.G[0]
+    np.testing.assert_allclose(Jc @ G, 0.0, atol=1e-12)
+    tau = np.random.default_rng(2).normal(size=(1, model.nv))
+    np.testing.assert_allclose(cm.forces(tau), tau @ cm.G[0], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(cm.Jp[0], Jf @ G, rtol=0, atol=1e-12)
+    eps = 1e-6
+    pos = [constraints.frame_placement(model, pin.integrate(model, q0, s * eps * G[:, 0]), fid, data).translation
+           for s in (1.0, -1.0)]
+    np.testing.assert_allclose((pos[0] - pos[1]) / (2 * eps), cm.Jp[0][:3, 0], rtol=0, atol=1e-8)

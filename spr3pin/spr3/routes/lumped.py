@@ -27,6 +27,7 @@ full model's g), and the route gives the same numbers with aux_mass = 0 (tested 
 from __future__ import annotations
 
 import threading
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -41,6 +42,7 @@ from ..components import GROUPS, joint_compliance
 from ..kinematics import Kinematics, inverse_kinematics
 from ..params import Params
 from ..twists import PARTS, as_wrench
+from . import selfweight
 
 
 def y4_joints(params: Params) -> list[tuple[str, str, list[elements.ExtraJoint]]]:
@@ -90,11 +92,7 @@ def _build(params: Params, aux_mass: float, thread: int) -> LumpedModel:
 
 def seeds(lm: LumpedModel, kin: Kinematics) -> np.ndarray:
     """(N, nq) closed-form configurations (:func:`spr3pin.spr3.robot.joint_values`, batched; virtual joints 0)."""
-    model = lm.robot.model
-    Q = np.tile(pin.neutral(model), (kin.size, 1))
-    for name, v in robot_mod.joint_values(lm.robot.params, kin).items():
-        Q[:, model.idx_qs[model.getJointId(name)]] = v
-    return Q
+    return pm.seeds(lm.robot, kin)
 
 
 @dataclass(frozen=True)
@@ -124,10 +122,8 @@ def linearise(lm: LumpedModel, kin: Kinematics, progress: bool = False) -> Linea
 
         it = tqdm(it, desc="pinocchio (lumped)", unit="pose", leave=False)
     for k in it:
-        qk = pm.assemble(m, kin.r[k], Q0[k])
+        qk, Jc[k], Jf[k] = pm.assemble_linearised(m, kin.r[k], Q0[k])
         q[k] = qk
-        Jc[k] = pm.closure_jacobian(m, qk)
-        Jf[k] = pm.frame_jacobian(m, qk)
         gp[k] = pin.computeGeneralizedGravity(mp, dp, qk)
         gl[k] = pin.computeGeneralizedGravity(ml, dl, qk)
     return Linearisation(q=q, Jc=Jc, Jf=Jf, g_platform=gp, g_limbs=gl)
@@ -156,21 +152,27 @@ def pose_model(params: Params, kin: Kinematics, idx: int = 0, aux_mass: float = 
     k = kin.take(idx)
     q0 = pm.assemble(m, k.r[0], seeds(lm, k)[0])
     parts = {g: b[0] for g, b in spring_blocks(params, k).items()}  # group -> (3, 2, 2)
-    blocks, groups = [], {}
+    rests = selfweight.lumped_blocks(params, k, 0)
+    blocks, groups, rest_groups = [], {}, {}
     for i in range(3):
         name = f"lumped/limb{i + 1}"
         groups[name] = {g: parts[g][i] for g in GROUPS}
-        blocks.append(cp.SpringBlock(lm.spring_idx[2 * i:2 * i + 2], sum(groups[name].values()), "compliance", name))
+        rest_groups[name] = rests[i][1]
+        blocks.append(cp.SpringBlock(lm.spring_idx[2 * i:2 * i + 2], sum(groups[name].values()), "compliance", name,
+                                     rests[i][0]))
     return PoseSpringModel(model=m.model, q0=q0, constraints=m.constraints, springs=cp.Springs(tuple(blocks)),
                            block_groups=groups, platform_joint=m.model.getJointId(robot_mod.joint_name(1, "r")),
-                           lumped_idx=list(lm.spring_idx), frame=robot_mod.TOOL_FRAME)
+                           lumped_idx=list(lm.spring_idx), frame=robot_mod.TOOL_FRAME, rest_groups=rest_groups)
 
 
 def deflect(params: Params, poses: object = None, wrench: object = None, *, kin: Kinematics | None = None,
             progress: bool = False, aux_mass: float = elements.AUX_MASS):
     """The lumped Pinocchio route at N poses: a :class:`spr3pin.spr3.routes.result.PinDeflection` (see
     :func:`spr3pin.spr3.routes.dispatch.pinocchio_deflect`). $t,GL' is the response to the limbs' weight as the
-    equivalent wrench at P; $t,GL'' is what the limbs' weight does beyond it (round-off: rigid limbs)."""
+    equivalent wrench at P; $t,GL'' is what the limbs' weight does beyond it: the rest offset of the y4
+    springs by the self-weight sag of each limb (:func:`spr3pin.spr3.routes.selfweight.rest_offset`,
+    Pinocchio's gravity on a cantilever chain of the limb; rho''_tc of Eq. 20) seen through J_p, plus the
+    round-off of the rigid limbs' response beyond the equivalent wrench."""
     from .result import PinDeflection
 
     if kin is None:
@@ -191,18 +193,27 @@ def deflect(params: Params, poses: object = None, wrench: object = None, *, kin:
          "gravity_limbs_lumped": st.wrench_forces(w_gl)}
     f_gl = st.forces(tau_gl)
     parts = {k: st.twist(v) for k, v in f.items()}
-    parts["gravity_limbs_distributed"] = st.twist(f_gl) - parts["gravity_limbs_lumped"]
+    # the limbs' self-weight: the y4 springs' rest offset rho''_tc from the Pinocchio cantilevers
+    rest = selfweight.rest_offset(params, kin)  # group -> (N, 3)
 
-    def shares(Cb: np.ndarray, i: int) -> dict[str, np.ndarray]:
+    def offset_twist(u: np.ndarray, limbs: Sequence[int] = (0, 1, 2)) -> np.ndarray:  # J_p[:, y4 columns] u
+        cols = [2 * i + 1 for i in limbs]
+        return np.einsum("nik,nk->ni", st.Jp[:, :, cols], u[:, list(limbs)])
+
+    parts["gravity_limbs_distributed"] = st.twist(f_gl) - parts["gravity_limbs_lumped"] + offset_twist(sum(rest.values()))
+
+    def shares(Cb: np.ndarray, i: int, u: np.ndarray | None) -> dict[str, np.ndarray]:
         cols = (2 * i, 2 * i + 1)
         out = {k: st.share(v, cols, Cb) for k, v in f.items()}
         out["gravity_limbs_distributed"] = st.share(f_gl, cols, Cb) - out["gravity_limbs_lumped"]
+        if u is not None:
+            out["gravity_limbs_distributed"] = out["gravity_limbs_distributed"] + offset_twist(u, (i,))
         return out
 
-    spring_parts = {f"lumped/limb{i + 1}": shares(Cl[:, i], i) for i in range(3)}
+    spring_parts = {f"lumped/limb{i + 1}": shares(Cl[:, i], i, sum(rest.values())) for i in range(3)}
     group_parts = {}
     for g in GROUPS:
-        per = [shares(blocks[g][:, i], i) for i in range(3)]
+        per = [shares(blocks[g][:, i], i, rest.get(g)) for i in range(3)]
         group_parts[g] = {p: per[0][p] + per[1][p] + per[2][p] for p in PARTS}
     return PinDeflection(kin=kin, springs="lumped", compliance=st.compliance, parts=parts, wrench_limbs=w_gl,
-                         group_parts=group_parts, spring_parts=spring_parts)
+                         group_parts=group_parts, spring_parts=spring_parts, left_out=dict(selfweight.LEFT_OUT))

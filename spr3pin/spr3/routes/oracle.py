@@ -21,13 +21,16 @@ Springs (``kind``):
 * ``"component"``: a spring at each component in its own frame: the S joint's three revolutes, each with
   three virtual prismatic joints along the axes of {R_j,i} and the 3x3 compliance of Tables 3-4; the P
   joint's lead screw, nut, bearing and motor on the actuated joint (Eq. 32) and c_y4y4,P on a virtual
-  prismatic along y_4; the limb body's axial c_z4z4,L_body (virtual prismatic along z_4); the limb body as
-  a beam of N rigid pieces joined by bending revolutes about n_i at (k - 1/2) q / N from A with stiffness
-  EI / (q / N), EI = q^3 / (3 c_y4y4,L_body(q)), carrying the limb mass spread uniformly over [0, 2 l_L]
-  from A (offset t along n_i; the part beyond B rides on the B-end piece); the R joint's linear y_5, z_5
-  and angular x_5 compliances (virtual joints at A_i). Not modelled: the coupling c_y4z4,L_body (a straight
-  beam has none) and the beam's bending about s_5 (in series with the free R joint: it moves no platform
-  point to first order).
+  prismatic along y_4; Table 2's limb body as a coupled spring [[a, c], [c, b]] at B on virtual prismatics
+  along y_4 and z_4 plus a straight beam (the split of :func:`spr3pin.spr3.components.lbody_split`, the FE
+  model's): N rigid pieces joined at (k - 1/2) q / N from A by a bending revolute about n_i of stiffness
+  EI / (q / N), EI = q^3 / (3 (c_y4y4,L_body(q) - a)), and an axial prismatic of compliance
+  (q / N) (c_z4z4,L_body - b) / q, carrying the limb mass spread uniformly over [0, 2 l_L] from A (offset t
+  along n_i; the part beyond B rides on the B-end piece); the R joint's linear y_5, z_5 and angular x_5
+  compliances (virtual joints at A_i). Not modelled: the beam's bending about s_5 and the P joint's x_4
+  spring (the limb is pinned about s_5 at A and B: they move no platform point to first order).
+  The lumped springs carry the limbs' self-weight sag as the y_4 springs' gravity rest deflection
+  (:func:`spr3pin.spr3.routes.selfweight.lumped_blocks`).
 
 The self-weight term of the component route comes out of Pinocchio's gravity on the beam pieces; no rho''
 formula is used.
@@ -39,16 +42,19 @@ import numpy as np
 import pinocchio as pin
 
 from ...closedloop import statics as cp
+from ...errors import InputError
 from ..components import (
     GROUPS,
+    check_screw_length,
     joint_compliance,
-    lbody_compliance,
+    lbody_split,
     p_joint_axial,
     s_joint_frames,
 )
 from ..kinematics import Kinematics, inverse_kinematics
 from ..params import Params
 from ..twists import as_wrench
+from . import selfweight
 from .result import (
     PinDeflection,
     PoseSpringModel,
@@ -87,9 +93,19 @@ class _Chain:
 _AXES = {"x": (pin.JointModelPX, pin.JointModelRX), "y": (pin.JointModelPY, pin.JointModelRY), "z": (pin.JointModelPZ, pin.JointModelRZ)}
 
 
-def pose_model(params: Params, kin: Kinematics, idx: int = 0, kind: SpringKind = "lumped", segments: int = 20) -> PoseSpringModel:
-    """The model of pose ``idx`` of ``kin`` with the ``kind`` springs (see the module docstring)."""
+#: Optional joints of the component model that the FE frame has and the route leaves out (immaterial to first
+#: order; ``extras`` of :func:`pose_model`, for measuring that): the beam's bending about s_5 at every hinge
+#: (stiffness EI / (q/N), the same EI as about n) and the P joint's x_4 spring (c_y4y4,P, as the FE's).
+EXTRAS: tuple[str, ...] = ("bend_s5", "p_x4")
+
+
+def pose_model(params: Params, kin: Kinematics, idx: int = 0, kind: SpringKind = "lumped", segments: int = 20,
+               extras: tuple[str, ...] = ()) -> PoseSpringModel:
+    """The model of pose ``idx`` of ``kin`` with the ``kind`` springs (see the module docstring); ``extras``
+    (component springs only) adds joints of :data:`EXTRAS`."""
     segments = check_springs(kind, segments)
+    if set(extras) - set(EXTRAS) or (extras and kind != "component"):
+        raise InputError(f"extras are some of {', '.join(EXTRAS)} with component springs, not {list(extras)}")
     m, c = params.mass, params.compliance
     model = pin.Model()
     model.gravity = pin.Motion(np.array([0.0, -m.g, 0.0, 0.0, 0.0, 0.0]))
@@ -99,15 +115,21 @@ def pose_model(params: Params, kin: Kinematics, idx: int = 0, kind: SpringKind =
     B, A = kin.b, kin.A[idx]
     n, s4 = kin.n[idx], kin.s4[idx]
     F4 = kin.frame4[idx]
-    cyy_lb = lbody_compliance(params, kin.q)[0][idx]
+    coup, beam_yy, beam_zz, _ = (v[idx] for v in lbody_split(params, kin.q))  # the limb body: beam + spring at B
     blocks: list[cp.SpringBlock] = []
     groups: dict[str, dict[str, np.ndarray]] = {}
     lumped_idx: list[int] = []
     ends: list[tuple[int, pin.SE3]] = []
 
-    def spring(name: str, vidx: list[int], C: np.ndarray, parts: dict[str, np.ndarray]) -> None:
-        blocks.append(cp.SpringBlock(tuple(vidx), C, "compliance", name))
+    rest_groups: dict[str, dict[str, np.ndarray]] = {}
+    rests = selfweight.lumped_blocks(params, kin, idx) if kind == "lumped" else None
+
+    def spring(name: str, vidx: list[int], C: np.ndarray, parts: dict[str, np.ndarray],
+               rest: tuple[np.ndarray, dict[str, np.ndarray]] | None = None) -> None:
+        blocks.append(cp.SpringBlock(tuple(vidx), C, "compliance", name, None if rest is None else rest[0]))
         groups[name] = parts
+        if rest is not None:
+            rest_groups[name] = rest[1]
 
     for i in range(3):
         ch = _Chain(model)
@@ -130,17 +152,23 @@ def pose_model(params: Params, kin: Kinematics, idx: int = 0, kind: SpringKind =
         lumped_idx += [vp, vy]
         if kind == "lumped":
             parts = {g: np.array([[jc[g].caa[idx, i], jc[g].cac[idx, i]], [jc[g].cac[idx, i], jc[g].ccc[idx, i]]]) for g in GROUPS}
-            spring(f"lumped/limb{i + 1}", [vp, vy], sum(parts.values()), parts)
+            spring(f"lumped/limb{i + 1}", [vp, vy], sum(parts.values()), parts, rests[i])  # + the limb's self-weight sag
             ch.mass(m.m_L, A[i] - m.l_L * s4[i] + m.t * n[i])  # the rigid limb, its mass at G_i (Eq. 9)
         else:
+            check_screw_length(params, q[i])
             cz = np.array([[p_joint_axial(params, q[i])]])
             spring(f"p_joint/limb{i + 1}/axial", [vp], cz, {"p_joint": cz})
             cy = np.array([[c.c_y4y4_pjoint]])
             spring(f"p_joint/limb{i + 1}/lateral", [vy], cy, {"p_joint": cy})
+            if "p_x4" in extras:
+                ch.add(pin.JointModelPX(), F4[i], B[i], f"limb{i + 1}_x4")
+                spring(f"p_joint/limb{i + 1}/x4", [ch.v()], cy, {"p_joint": cy})
+            ch.add(pin.JointModelPY(), F4[i], B[i], f"limb{i + 1}_body_y")
+            vby = ch.v()
             ch.add(pin.JointModelPZ(), F4[i], B[i], f"limb{i + 1}_body_axial")
-            ca = np.array([[c.c_z4z4_lbody]])
-            spring(f"limb_body/limb{i + 1}/axial", [ch.v()], ca, {"limb_body": ca})
-            _beam(ch, spring, params, i, q[i], A[i], n[i], s4[i], F4[i], cyy_lb[i], segments)
+            spring(f"limb_body/limb{i + 1}/coupling", [vby, ch.v()], coup[i], {"limb_body": coup[i]})
+            _beam(ch, spring, params, i, q[i], A[i], n[i], s4[i], F4[i], beam_yy[i], beam_zz[i], segments,
+                  "bend_s5" in extras)
             for ax, cc, grp in (("y", c.c_y5y5_rjoint, "y5"), ("z", c.c_z5z5_rjoint, "z5")):
                 ch.add(_AXES[ax][0](), F4[i], A[i], f"limb{i + 1}_R_t{ax}")
                 spring(f"r_joint/limb{i + 1}/{grp}", [ch.v()], np.array([[cc]]), {"r_joint": np.array([[cc]])})
@@ -163,13 +191,15 @@ def pose_model(params: Params, kin: Kinematics, idx: int = 0, kind: SpringKind =
         anchor = pin.SE3(F4[i], A[i])
         cons.append(pin.FrameAnchorConstraintModel(model, ji, Mi.inverse() * anchor, j1, M1.inverse() * anchor))
     return PoseSpringModel(model=model, q0=pin.neutral(model), constraints=cons, springs=cp.Springs(tuple(blocks)),
-                     block_groups=groups, platform_joint=platform_joint, lumped_idx=lumped_idx)
+                     block_groups=groups, platform_joint=platform_joint, lumped_idx=lumped_idx, rest_groups=rest_groups)
 
 
 def _beam(ch: _Chain, spring, params: Params, i: int, q: float, A: np.ndarray, n: np.ndarray, s4: np.ndarray,
-          F4: np.ndarray, c_yy: float, segments: int) -> None:
-    """The limb body from B to A: N bending revolutes about n at xi_k = (k - 1/2) q/N from A, stiffness
-    EI/(q/N), EI = q^3/(3 c_y4y4,L_body); mass m_L uniform over [0, 2 l_L] from A (offset t n)."""
+          F4: np.ndarray, c_yy: float, c_zz: float, segments: int, bend_s5: bool = False) -> None:
+    """The limb body from B to A: at xi_k = (k - 1/2) q/N from A a bending revolute about n, stiffness
+    EI/(q/N), EI = q^3/(3 c_yy), and an axial prismatic along s4, compliance (q/N) c_zz / q (c_yy, c_zz: the
+    beam's tip compliances, :func:`spr3pin.spr3.components.lbody_split`); mass m_L uniform over [0, 2 l_L]
+    from A (offset t n)."""
     m = params.mass
     L = 2.0 * m.l_L
     rho = m.m_L / L
@@ -186,6 +216,12 @@ def _beam(ch: _Chain, spring, params: Params, i: int, q: float, A: np.ndarray, n
         ch.add(pin.JointModelRX(), F4, A - x * s4, f"limb{i + 1}_bend{k + 1}")
         cb = np.array([[h / EI]])
         spring(f"limb_body/limb{i + 1}/bend{k + 1}", [ch.v()], cb, {"limb_body": cb})
+        if bend_s5:  # about s5 = y4, same EI
+            ch.add(pin.JointModelRY(), F4, A - x * s4, f"limb{i + 1}_bend_s5_{k + 1}")
+            spring(f"limb_body/limb{i + 1}/bend_s5_{k + 1}", [ch.v()], cb, {"limb_body": cb})
+        ch.add(pin.JointModelPZ(), F4, A - x * s4, f"limb{i + 1}_axial{k + 1}")
+        cz = np.array([[h * c_zz / q]])
+        spring(f"limb_body/limb{i + 1}/axial{k + 1}", [ch.v()], cz, {"limb_body": cz})
         nxt = xi[k + 1] if k + 1 < len(xi) else 0.0
         piece(nxt, x)
 
