@@ -114,7 +114,7 @@ def _sj(m3):
     ("[compliance]\nc_y4z4_lbody_min = 1e-8\nc_y4z4_lbody_max = 1e-8\n",
      "compliance matrix compliance limb body (y4, z4) at q_min is not positive semi-definite"),
     ("mass = 1.0\n", "parameter section [mass] must be a table"),
-    ("[masses]\n", "unknown parameter section [masses] (known: geometry, workspace, compliance, mass, readings, completed)"),
+    ("[masses]\n", "unknown parameter section [masses] (known: geometry, workspace, compliance, mass, readings, inertia)"),
     ("[workspace]\nQ = 1.0\n", "unknown parameter workspace.Q (known: H, R, h, f)"),
 ])
 def test_the_message_names_the_field_and_the_rule(text, message):
