@@ -24,6 +24,7 @@ LIMITS = {
     "poses_closed_form": 2_000_000,  # poses of one chunked closed-form pass (map grids, quadratures)
     "poses_unchunked": 100_000,  # poses evaluated at once (compensate --map, sensitivity)
     "poses_pinocchio": 2_000,  # poses on the Pinocchio routes (check)
+    "poses_pinocchio_map": 20_000,  # poses of a map on the Pinocchio model (modes --map: ~1-35 ms each)
     "segments": 50,  # beam segments per limb body (component springs; 1.3 GB at one pose with --nonlinear)
     "pose_segments": 10_000,  # poses x segments on the component route (check: ~0.03 s each)
     "fe_elements": 100,  # FE beam elements per limb part

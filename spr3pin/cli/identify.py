@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ..io import write_text_atomic
+from ..io import check_output_file, write_text_atomic
 from ..registry import get_model
 from ..studies.experiment import (
     CRITERIA,
@@ -42,6 +42,8 @@ from ._common import (
     add_json_arg,
     add_model_arg,
     add_params_arg,
+    bounded_int,
+    finite_float,
     model_from,
     params_from,
     print_json,
@@ -63,7 +65,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     )
     what = p.add_mutually_exclusive_group(required=True)
     what.add_argument("--data", metavar="FILE.csv", help="measurements, one per row (columns: see docs/identify.md)")
-    what.add_argument("--design", type=int, metavar="N", help="plan N measurements instead of fitting")
+    what.add_argument("--design", type=bounded_int(1, 10_000), metavar="N", help="plan N measurements instead of fitting")
     p.add_argument("--out", required=True, metavar="FILE",
                    help="output: the fitted parameter file (TOML) with --data, the plan (CSV) with --design")
     p.add_argument("--fit", nargs="+", metavar="NAME", default=None,
@@ -73,7 +75,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    help="prior one-sigma of ln p for one fitted parameter, e.g. compliance.c_motor=10%% (repeatable)")
     p.add_argument("--prior-default", type=str, default=f"{DEFAULT_PRIOR_REL:.0%}", metavar="REL",
                    help=f"prior one-sigma of ln p for the others (default {DEFAULT_PRIOR_REL * 100:.0f}%%)")
-    p.add_argument("--sigma", nargs=2, type=float, default=list(DEFAULT_SIGMA), metavar=("T", "R"),
+    p.add_argument("--sigma", nargs=2, type=finite_float, default=list(DEFAULT_SIGMA), metavar=("T", "R"),
                    help=f"noise one-sigma of translations (m) and rotations (rad) where the file has no sd_ column "
                    f"(default {DEFAULT_SIGMA[0]:g} {DEFAULT_SIGMA[1]:g})")
     p.add_argument("--predict", metavar="POSES.csv",
@@ -103,6 +105,7 @@ def _prior(args: argparse.Namespace, params, model):
 
 
 def run(args: argparse.Namespace) -> int:
+    check_output_file(args.out, "--out")
     params = params_from(args)
     args.model = model_from(args)
     model = get_model(args.model)

@@ -6,11 +6,11 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
+from ..io import check_output_dir
 from ..spr3.components import GROUPS
 from ..spr3.modes import N_MODES, machine_modes
 from ..studies import modes_map
@@ -19,6 +19,10 @@ from ._common import (
     add_json_arg,
     add_model_arg,
     add_params_arg,
+    add_pose_arg,
+    bounded_int,
+    check_size,
+    checked_pose,
     model_from,
     params_from,
     print_json,
@@ -40,19 +44,19 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "With --map: the first frequency over the task workspace on the three layers (figure, data, minimum and "
         "volume mean) into --out.",
     )
-    p.add_argument("--pose", nargs=3, type=float, metavar=("X", "Y", "Z"), help="position of P in the base frame (m)")
+    add_pose_arg(p, required=False)
     add_model_arg(p, accepts=tuple(SPRINGS_OF), why="the modes need the Pinocchio model's masses", default="pinocchio",
                   default_text="pinocchio (the lumped springs: rigid limbs, six modes); pinocchio-component: a spring "
                   "per component and each limb body a beam (its own bending modes)")
-    p.add_argument("--segments", type=int, default=20, metavar="N", help="beam segments of each limb body (pinocchio-component)")
-    p.add_argument("--n", type=int, default=N_MODES, metavar="N", help=f"number of modes (default {N_MODES})")
+    p.add_argument("--segments", type=bounded_int(1, "segments"), default=20, metavar="N", help="beam segments of each limb body (pinocchio-component)")
+    p.add_argument("--n", type=bounded_int(1, 100), default=N_MODES, metavar="N", help=f"number of modes (default {N_MODES})")
     p.add_argument("--map", action="store_true",
                    help="map the frequencies over the task workspace instead (with --model; the component springs take "
                    "about 35 ms per pose)")
     p.add_argument("--out", default="modes", metavar="DIR", help="with --map: output folder (default ./modes)")
     p.add_argument("--grid", default="31", metavar="N|NRxNT",
                    help="with --map: polar grid per layer, N radii and 4(N-1) angles or NR x NT (default 31: 11,160 poses)")
-    p.add_argument("--order", type=int, default=modes_map.MEAN_ORDER,
+    p.add_argument("--order", type=bounded_int(1), default=modes_map.MEAN_ORDER,
                    help=f"with --map: quadrature order of the volume mean (default {modes_map.MEAN_ORDER})")
     p.add_argument("--sensitivity", action="store_true",
                    help="with --map: also the first frequency's minimum and mean with each inertia factor at 0.7 and 1.3")
@@ -106,9 +110,11 @@ def run(args: argparse.Namespace) -> int:
         if args.order < 1:
             raise InputError(f"--order must be at least 1, not {args.order}")
         n_rho, n_theta = parse_grid(args.grid)
+        check_size(f"--grid {args.grid}", 3 * n_rho * (4 * (n_rho - 1) if n_theta is None else n_theta), "poses_pinocchio_map")
+        check_size(f"--order {args.order}", 4 * args.order**3, "poses_pinocchio_map")
+        out = check_output_dir(args.out, "--out")
         t0 = time.perf_counter()
         mm = modes_map.compute(params, n_rho, n_theta, args.n, order=args.order, springs=springs, progress=sys.stderr.isatty())
-        out = Path(args.out)
         paths = modes_map.write(mm, out, with_figures=not args.no_figures)
         summary = modes_map.summary(mm)
         if args.sensitivity:
@@ -125,7 +131,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if args.pose is None:
         raise InputError("give --pose X Y Z (or --map)")
-    rec = record(params, args.pose, springs, args.n, args.segments)
+    rec = record(params, checked_pose(args, params), springs, args.n, args.segments)
     if args.json:
         print_json(rec)
     else:

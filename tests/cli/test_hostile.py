@@ -46,8 +46,10 @@ BASE: dict[str, list[str]] = {
     "sensitivity": ["sensitivity", "--grid", "2", "2", "2"],
     "uncertainty": ["uncertainty", "--no-readings", "--tol", "mass.m_P=5%"],
     "sweep": ["sweep", "--param", "mass.m_P=100:150:2", "--workers", "1", "--out", "{out}/sweep"],
+    "identify": ["identify", "--design", "4", "--out", "{out}/plan.csv"],
+    "modes": ["modes", *POSE],
 }
-POSE_COMMANDS = ("deflect", "viz", "fe", "compensate", "uncertainty")
+POSE_COMMANDS = ("deflect", "viz", "fe", "compensate", "uncertainty", "modes")
 WRENCH_COMMANDS = ("deflect", "map", "viz", "fe", "compensate", "sensitivity", "uncertainty", "sweep")
 
 #: Parameter files that must be refused at load time (content as bytes).
@@ -161,7 +163,7 @@ def _cases() -> list[tuple[str, str, list[str]]]:
         for path in ("", " ", "{params}/missing.toml", "{params}", "/dev/zero", "/proc/self/mem", "{params}/../bad.toml/x"):
             add("params-path", command, _with(command, "--params", path))
     # output locations
-    files = {"viz": ("--html",), "sweep": ("--out",), "compensate": ("--out",)}
+    files = {"viz": ("--html",), "sweep": ("--out",), "compensate": ("--out",), "identify": ("--out",)}
     for command, opts in files.items():
         for opt in opts:
             base = _with(command, "--map") if command == "compensate" else BASE[command]
@@ -174,7 +176,7 @@ def _cases() -> list[tuple[str, str, list[str]]]:
                     argv += [opt, target]
                 if command == "compensate":
                     argv += ["--grid", "2", "1", "1"]
-                if target.endswith("adir") and command != "viz":
+                if target.endswith("adir") and command not in ("viz", "identify"):
                     continue  # a prefix "adir" writes adir.csv next to the folder: valid
                 add("output", command, argv)
     for command in ("urdf", "map"):
@@ -194,12 +196,17 @@ def _cases() -> list[tuple[str, str, list[str]]]:
         "fe": [["--elements", "100000", "100000"], ["--elements", "0", "2"], ["--elements", "4", "-1"]],
         "deflect": [["--route", "pinocchio", "--springs", "component", "--segments", "100000"], ["--segments", "0"],
                     ["--route", "pinocchio", "--nonlinear", "--load-steps", "10000000"]],
+        "modes": [["--n", "0"], ["--n", "1000"], ["--segments", "100000"], ["--map", "--grid", "1001", "--out", "{out}/m"],
+                  ["--map", "--order", "1000", "--out", "{out}/m"], ["--map", "--out", "/proc/x"]],
+        "identify": [["--design", "0"], ["--design", "100000000"]],
         "sweep": [["--param", "mass.m_P=1:2:100000000"], ["--param", "mass.m_P=1:2:10001"], ["--workers", "0"],
                   ["--param", "mass.m_P=1:2:0"]],
     }
     for command, extras in sizes.items():
         for extra in extras:
-            drop = ("--grid",) if "--grid" in extra else ()
+            drop = ("--grid",) if "--grid" in extra and command != "modes" else ()
+            if command == "modes" and "--map" in extra:
+                drop = ("--pose",)  # a map takes no pose
             if command == "sweep" and "--param" in extra:
                 add("size", command, _with(command, *extra, drop=("--param",)))
             else:
