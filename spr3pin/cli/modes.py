@@ -98,8 +98,6 @@ def _text(rec: dict) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.n < 1:
-        raise InputError(f"--n must be at least 1, not {args.n}")
     springs = SPRINGS_OF[model_from(args)]
     if springs == "lumped" and args.n > 6:
         raise InputError(f"the lumped springs give six modes; --n {args.n} needs --model pinocchio-component")

@@ -53,11 +53,11 @@ def test_map_writes_its_files(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("args, text", [
-    (["--pose", "0", "-0.2", "1.42", "--n", "0"], "--n must be at least 1"),
+    (["--pose", "0", "-0.2", "1.42", "--n", "0"], "argument --n: must be an integer from 1 to 100, got 0"),
     (["--pose", "0", "-0.2", "1.42", "--n", "7"], "six modes"),
     ([], "give --pose"),
     (["--map", "--pose", "0", "-0.2", "1.42"], "drop --pose"),
-    (["--pose", "0", "-0.2", "1.42", "--model", "pinocchio-component", "--segments", "0"], "at least one segment"),
+    (["--pose", "0", "-0.2", "1.42", "--model", "pinocchio-component", "--segments", "0"], "argument --segments: must be an integer from 1 to 50, got 0"),
     (["--pose", "0", "-0.2", "1.42", "--model", "paper"], "this command accepts --model pinocchio, pinocchio-component"),
 ])
 def test_bad_input_is_one_line_exit_2(args, text):
