@@ -12,11 +12,11 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from benchmark import best_time  # noqa: E402  (scripts/benchmark.py)
+
 from spr3pin.cli._common import LIMITS  # noqa: E402
 from spr3pin.paper.closedform import deflect  # noqa: E402
 from spr3pin.spr3.kinematics import (  # noqa: E402
@@ -25,6 +25,7 @@ from spr3pin.spr3.kinematics import (  # noqa: E402
     inverse_kinematics,
     random_workspace_poses,
 )
+from spr3pin.spr3.modes import machine_modes  # noqa: E402
 from spr3pin.spr3.params import paper_params  # noqa: E402
 from spr3pin.spr3.routes.dispatch import pinocchio_deflect  # noqa: E402
 from spr3pin.studies.sweep import MAX_POINTS, workspace_summary  # noqa: E402
@@ -48,6 +49,9 @@ def main() -> int:
     t_comp = best_time(lambda: pinocchio_deflect(p, pin_poses[:2], springs="component", segments=seg), 1) / (2 * seg)
     rows.append((f"Pinocchio component route (check, per pose and segment, at {seg} segments)", "pose_segments",
                  LIMITS["pose_segments"], t_comp))
+    machine_modes(p, pin_poses[:1], 6, springs="lumped")
+    t_modes = best_time(lambda: machine_modes(p, pin_poses, 6, springs="lumped"), 1) / len(pin_poses)
+    rows.append(("modes, lumped springs (modes --map, per pose)", "poses_pinocchio_map", LIMITS["poses_pinocchio_map"], t_modes))
     t_sum = best_time(lambda: workspace_summary(p), 2)
     rows.append(("workspace summary (sweep point)", "MAX_POINTS", MAX_POINTS, t_sum))
     rows.append(("workspace mean (Monte Carlo sample)", "samples", LIMITS["samples"], t_sum))
