@@ -26,7 +26,7 @@ LIMITS = {
     "poses_pinocchio": 2_000,  # poses on the Pinocchio routes (check)
     "poses_pinocchio_map": 20_000,  # poses of a map on the Pinocchio model (modes --map: ~1-35 ms each)
     "segments": 50,  # beam segments per limb body (component springs; 1.3 GB at one pose with --nonlinear)
-    "pose_segments": 10_000,  # poses x segments on the component route (check: ~0.03 s each)
+    "pose_segments": 200_000,  # poses x segments on the component route (check)
     "fe_elements": 100,  # FE beam elements per limb part
     "load_steps": 200,  # non-linear load increments
     "samples": 10_000,  # Monte Carlo samples
