@@ -637,3 +637,53 @@ def test_coordinate_map_is_the_velocity_map(anchor: str) -> None:
     pos = [constraints.frame_placement(model, pin.integrate(model, q0, s * eps * G[:, 0]), fid, data).translation
            for s in (1.0, -1.0)]
     np.testing.assert_allclose((pos[0] - pos[1]) / (2 * eps), cm.Jp[0][:3, 0], rtol=0, atol=1e-8)
+
+
+def test_gravity_rest_is_validated_and_normalised() -> None:
+    b = cp.SpringBlock((0, 1), np.diag([1.0, 2.0]), name="g", gravity_rest=[[1e-3], [2e-3]])  # any shape of k numbers
+    assert b.gravity_rest.shape == (2,) and b.gravity_rest.dtype == float and b.gravity_rest.tolist() == [1e-3, 2e-3]
+    assert cp.SpringBlock((0,), np.eye(1)).gravity_rest is None
+    for bad in ([1.0], [1.0, 2.0, 3.0], [1.0, np.nan], [np.inf, 0.0]):
+        with pytest.raises(InputError, match=r"^spring 'g': gravity_rest must be 2 finite numbers$"):
+            cp.SpringBlock((0, 1), np.eye(2), name="g", gravity_rest=bad)
+    with pytest.raises(InputError, match=r"^spring 'g': gravity_rest moves a rigid direction of the block$"):
+        cp.SpringBlock((0, 1), np.diag([1.0, 0.0]), name="g", gravity_rest=[0.0, 1e-6])  # the rigid coordinate 1
+    ok = cp.SpringBlock((0, 1), np.diag([1.0, 0.0]), name="g", gravity_rest=[1e-6, 0.0])
+    assert ok.gravity_rest.tolist() == [1e-6, 0.0]
+    st = cp.SpringBlock((0, 1), np.eye(2), "stiffness", name="g", gravity_rest=[0.0, 1e-6])  # a stiffness has no rigid rows
+    assert st.gravity_rest[1] == 1e-6
+
+
+def test_coordinate_map_refusals_and_exact_map() -> None:
+    Jc, Jf, _ = _synthetic()
+    cm = cp.coordinate_map(Jc.tolist(), Jf.tolist(), np.array([0]))
+    assert cm.idx == (0,) and cm.other == (1, 2) and cm.Go.shape == (2, 2, 1)
+    np.testing.assert_allclose(cm.Go[..., 0], -np.linalg.solve(Jc[:, :, 1:], Jc[:, :, :1])[..., 0], rtol=1e-12)
+    G = cm.G
+    np.testing.assert_allclose(np.einsum("nij,njk->nik", Jc, G), 0.0, atol=1e-12)
+    np.testing.assert_allclose(cm.Jp, Jf @ G, rtol=1e-12)
+    tau = np.array([[1.0, 2.0, 3.0], [-1.0, 0.5, 0.0]])
+    np.testing.assert_allclose(cm.forces(tau), np.einsum("nvk,nv->nk", G, tau), rtol=1e-12)
+    with pytest.raises(InputError, match=r"^spring coordinates \(1, 1\) must be distinct velocity indices in 0\.\.2$"):
+        cp.coordinate_map(Jc, Jf, (1, 1))
+    with pytest.raises(InputError, match=r"^spring coordinates \(3,\) must be distinct velocity indices in 0\.\.2$"):
+        cp.coordinate_map(Jc, Jf, (3,))
+    with pytest.raises(InputError, match=r"^spring coordinates \(-1,\) must be"):
+        cp.coordinate_map(Jc, Jf, (-1,))
+    with pytest.raises(InputError, match=r"^Jf is \(2, 7, 3\); expected \(2, 6, 3\)$"):
+        cp.coordinate_map(Jc, np.zeros((2, 7, 3)), (0,))
+    Js = Jc.copy()
+    Js[0, :, 1] = Js[0, :, 2]  # configuration 1: the passive columns dependent (rank 1 of 2)
+    with pytest.raises(cp.MechanismError, match=r"^the closures leave the passive joints free at 1 of 2 configuration\(s\)"):
+        cp.coordinate_map(Js, Jf, (0,))
+    with pytest.raises(cp.MechanismError, match="free at 2 of 2"):
+        cp.coordinate_map(Jc[:, :1], Jf, (0,))  # fewer closure rows than passive joints
+    Jo = np.concatenate([Jc, Jc[:, :1] + Jc[:, 1:]], axis=1)
+    over = cp.coordinate_map(Jo, Jf, (0,))  # consistent extra row: least squares gives the same map
+    np.testing.assert_allclose(over.Go, cm.Go, rtol=1e-9)
+    Jo[1, 2, 0] += 1.0
+    with pytest.raises(cp.MechanismError, match=r"^the spring joints \(0,\) are not independent coordinates of the mobility at 1 of 2 "):
+        cp.coordinate_map(Jo, Jf, (0,))
+    none = cp.coordinate_map(np.zeros((2, 0, 3)), Jf, (0, 1, 2))  # no passive joint
+    assert none.Go.shape == (2, 0, 3) and none.other == ()
+    np.testing.assert_allclose(none.Jp, Jf)
