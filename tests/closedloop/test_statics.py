@@ -687,3 +687,24 @@ def test_coordinate_map_refusals_and_exact_map() -> None:
     none = cp.coordinate_map(np.zeros((2, 0, 3)), Jf, (0, 1, 2))  # no passive joint
     assert none.Go.shape == (2, 0, 3) and none.other == ()
     np.testing.assert_allclose(none.Jp, Jf)
+
+
+@pytest.mark.parametrize("kind", ["compliance", "stiffness"])
+def test_gravity_rest_shifts_the_deflection_by_the_scaled_rest(kind: str) -> None:
+    """One spring on a pendulum: dq = c tau + s r (s the gravity scale, r the rest deflection); the spring's
+    force and strain energy see only the elastic part dq - s r; the shares still sum to the twist."""
+    model = pendulum()
+    c, r = 1 / 40.0, 2e-3
+    mat = np.array([[c]]) if kind == "compliance" else np.array([[1 / c]])
+    plain = cp.prepare(model, [0.3], [], cp.Springs((cp.SpringBlock((0,), mat, kind, "j"),)), "tip")
+    rest = cp.prepare(model, [0.3], [], cp.Springs((cp.SpringBlock((0,), mat, kind, "j", gravity_rest=[r]),)), "tip")
+    w = np.array([3.0, -1.0, 0.0, 0.0, 0.0, 0.5])
+    for s in (0.0, 1.0, 2.5):
+        a, b = plain.respond(w, s), rest.respond(w, s)
+        assert b.dq[0] == pytest.approx(a.dq[0] + s * r, rel=1e-12, abs=1e-15)
+        assert b.rest_scale == s
+        np.testing.assert_allclose(b.spring_forces["j"], a.spring_forces["j"], rtol=1e-12)
+        assert b.strain_energy(rest.springs) == pytest.approx(a.strain_energy(plain.springs), rel=1e-12)
+        shares = rest.contributions(b)
+        np.testing.assert_allclose(sum(shares.values()), b.twist, rtol=1e-10, atol=1e-15)
+    assert rest.solve(rest.wrench_load(w)).dq[0] == pytest.approx(plain.solve(plain.wrench_load(w)).dq[0])  # default s = 0
