@@ -1,16 +1,86 @@
-"""Argument helpers shared by the subcommands: poses, wrenches, parameter files, JSON output."""
+"""Argument helpers shared by the subcommands: poses, wrenches, parameter files, JSON output, and the
+checks every command applies to its input (float spellings, size limits, output locations)."""
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
 import sys
+import warnings
+from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..io import jsonable
-from ..spr3.params import Params, load, paper_params
+from ..errors import InputError
+from ..io import check_output_file, jsonable
+from ..spr3.params import MAGNITUDE, Params, load, paper_params
+
+#: Size limits of the commands' inputs: beyond them a run would not fit in memory or not end in minutes on
+#: a workstation (measured by scripts/hostile_limits.py, docs/limits.md). Each refusal names the limit.
+LIMITS = {
+    "poses_closed_form": 2_000_000,  # poses of one chunked closed-form pass (map grids, quadratures)
+    "poses_unchunked": 100_000,  # poses evaluated at once (compensate --map, sensitivity)
+    "poses_pinocchio": 2_000,  # poses on the Pinocchio routes (check)
+    "poses_pinocchio_map": 20_000,  # poses of a map on the Pinocchio model (modes --map: ~1-35 ms each)
+    "segments": 50,  # beam segments per limb body (component springs; 1.3 GB at one pose with --nonlinear)
+    "pose_segments": 200_000,  # poses x segments on the component route (check)
+    "fe_elements": 100,  # FE beam elements per limb part
+    "load_steps": 200,  # non-linear load increments
+    "samples": 10_000,  # Monte Carlo samples
+    "workers": 256,  # local worker processes
+    "chunk": 1_000_000,  # poses per batch
+    "seed": 2**63 - 1,  # numpy seeds are non-negative integers
+}
+
+
+def finite_float(text: str) -> float:
+    """argparse type: any float spelling (1, -2e-1, .5, 1E+3), finite and of magnitude at most
+    ``MAGNITUDE[1]`` (1e12: a pose in m, a wrench in N, a factor; the bound of the parameters too)."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid float value: {text!r}") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+    if abs(v) > MAGNITUDE[1]:
+        raise argparse.ArgumentTypeError(f"{text} is out of range: |value| must be at most {MAGNITUDE[1]:g} (SI units)")
+    return v
+
+
+def bounded_int(lo: int, hi: int | str | None = None) -> Callable[[str], int]:
+    """argparse type: an integer in [lo, hi]; ``hi`` a number or a key of :data:`LIMITS`."""
+    top = LIMITS[hi] if isinstance(hi, str) else hi
+
+    def parse(text: str) -> int:
+        try:
+            v = int(text.strip())
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"invalid integer value: {text!r}") from None
+        if v < lo or (top is not None and v > top):
+            raise argparse.ArgumentTypeError(f"must be an integer from {lo} to {top:,}, got {v}" if top is not None
+                                             else f"must be an integer >= {lo}, got {v}")
+        return v
+
+    parse.__name__ = "int"
+    return parse
+
+
+def check_size(what: str, n: int, limit: str) -> None:
+    """Refuse ``n`` items of ``what`` beyond ``LIMITS[limit]`` (a run that would not fit or not end)."""
+    if n > LIMITS[limit]:
+        raise InputError(f"{what} makes {n:,} poses or points; the limit is {LIMITS[limit]:,}")
+
+
+def check_output_prefix(prefix: str, suffixes: tuple[str, ...], what: str = "--out") -> list[Path]:
+    """The files ``PREFIX + suffix``, each checked by :func:`spr3pin.io.check_output_file`."""
+    if not str(prefix).strip() or str(prefix).endswith(("/", os.sep)):
+        raise InputError(f"{what}: a prefix of file names is needed (e.g. results/sweep), got {prefix!r}")
+    p = Path(prefix)
+    return [check_output_file(p.with_name(p.name + s), what) for s in suffixes]
 
 TWIST_UNITS = "[dx, dy, dz] in m, [dthx, dthy, dthz] in rad, in the base frame {R}, at P"
 WRENCH_UNITS = "[Fx, Fy, Fz] in N, [Mx, My, Mz] in N m, at P, in the base frame {R}"
@@ -21,12 +91,14 @@ def add_params_arg(p: argparse.ArgumentParser) -> None:
 
 
 def add_pose_arg(p: argparse.ArgumentParser, required: bool = True) -> None:
-    p.add_argument("--pose", nargs=3, type=float, metavar=("X", "Y", "Z"), required=required, help="position of P in the base frame (m)")
+    p.add_argument("--pose", nargs=3, type=finite_float, metavar=("X", "Y", "Z"), required=required, help="position of P in the base frame (m)")
+    p.add_argument("--allow-outside", action="store_true",
+                   help="accept a pose whose limb lengths leave the stroke (the limb-length range over the task workspace)")
 
 
 def add_wrench_arg(p: argparse.ArgumentParser) -> None:
     p.add_argument(
-        "--wrench", nargs=6, type=float, metavar=("FX", "FY", "FZ", "MX", "MY", "MZ"), default=None,
+        "--wrench", nargs=6, type=finite_float, metavar=("FX", "FY", "FZ", "MX", "MY", "MZ"), default=None,
         help="external wrench at P in the base frame (N, N m); default zero. The paper's cutting wrench is 215 -10 -25 1 21.5 0",
     )
 
@@ -36,12 +108,68 @@ def add_json_arg(p: argparse.ArgumentParser) -> None:
 
 
 def params_from(args: argparse.Namespace) -> Params:
-    return load(args.params) if getattr(args, "params", None) else paper_params()
+    path = getattr(args, "params", None)
+    if path is None:
+        return paper_params()
+    if not str(path).strip():
+        raise InputError("--params must name a file, got an empty string")
+    return load(path)
+
+
+def checked_pose(args: argparse.Namespace, params: Params) -> np.ndarray:
+    """``--pose`` as an array, checked against the stroke unless ``--allow-outside``
+    (:func:`spr3pin.spr3.kinematics.check_stroke`)."""
+    from ..errors import StrokeError
+    from ..spr3.kinematics import (
+        WARN_JACOBIAN_CONDITION,
+        check_stroke,
+        condition_number,
+        inverse_kinematics,
+    )
+
+    pose = np.array(args.pose, dtype=float)
+    cond = float(condition_number(inverse_kinematics(params, pose))[0])
+    if cond > WARN_JACOBIAN_CONDITION:
+        warnings.warn(f"the pose is near-singular: cond(J) = {cond:.3g} > {WARN_JACOBIAN_CONDITION:g}; "
+                      "the linear model's deflection there is unreliable", stacklevel=2)
+    if not getattr(args, "allow_outside", False):
+        try:
+            check_stroke(params, pose)
+        except StrokeError as exc:
+            raise StrokeError(f"{exc}; --allow-outside accepts it") from None
+    return pose
+
+
+def require_finite(obj: Any, what: str = "the result") -> Any:
+    """``obj`` unchanged if every number in it is finite; else :class:`InputError` (an overflow, e.g. a
+    wrench of 1e308, is an error, never a NaN printed as a number)."""
+    bad = _first_nonfinite(jsonable(obj), "")
+    if bad is not None:
+        raise InputError(f"{what} is not finite ({bad}): the input is beyond what the model can compute "
+                         "(check the magnitudes of the wrench, pose and parameters)")
+    return obj
+
+
+def _first_nonfinite(obj: Any, path: str) -> str | None:
+    if isinstance(obj, float):
+        return None if math.isfinite(obj) else f"{path.lstrip('.') or 'value'} = {obj}"
+    if isinstance(obj, dict):
+        items = obj.items()
+    elif isinstance(obj, list):
+        items = enumerate(obj)
+    else:
+        return None
+    for k, v in items:
+        bad = _first_nonfinite(v, f"{path}.{k}")
+        if bad is not None:
+            return bad
+    return None
 
 
 def print_json(obj: Any) -> None:
-    json.dump(jsonable(obj), sys.stdout, indent=2)
-    sys.stdout.write("\n")
+    """Strict JSON (no NaN or Infinity tokens): a non-finite number is an error (:func:`require_finite`)."""
+    data = jsonable(require_finite(obj))
+    sys.stdout.write(json.dumps(data, indent=2, allow_nan=False) + "\n")
 
 
 def fmt_twist_paper_units(t: np.ndarray) -> list[str]:

@@ -4,15 +4,19 @@ routes against the closed form, the completed closed form against the FE frame."
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 from ..errors import InputError
 from ..paper.crosscheck import CHECKED, LUMPED_TOL, QUANTITIES, compare_routes, left_out
 from ..spr3.kinematics import random_workspace_poses
 from ._common import (
+    LIMITS,
     add_json_arg,
     add_model_arg,
     add_params_arg,
+    bounded_int,
+    check_size,
     model_from,
     params_from,
     print_json,
@@ -35,8 +39,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         f"{', '.join(CHECKED)}. With --model completed: the completed closed form against the OpenSees FE frame "
         "(spr3pin[fe]) per load case, exit 1 above 1e-6.",
     )
-    p.add_argument("--poses", type=int, default=50, metavar="N", help="number of random workspace poses (default 50)")
-    p.add_argument("--seed", type=int, default=0, help="random seed of the poses")
+    p.add_argument("--poses", type=bounded_int(1, "poses_pinocchio"), default=50, metavar="N", help=f"number of random workspace poses (default 50, at most {LIMITS['poses_pinocchio']:,})")
+    p.add_argument("--seed", type=bounded_int(0, "seed"), default=0, help="random seed of the poses")
     add_model_arg(p, accepts=("pinocchio", "pinocchio-component", "completed"), default=None,
                   default_text="both Pinocchio routes",
                   why="check holds a model against an independent one: the Pinocchio routes against the paper's "
@@ -44,7 +48,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--springs", choices=("lumped", "component", "both"), default=None,
                    help="alias of --model for the Pinocchio routes: lumped = pinocchio, component = pinocchio-component, "
                    "both (default)")
-    p.add_argument("--segments", type=int, default=10, metavar="N", help="beam segments per limb body (component springs)")
+    p.add_argument("--segments", type=bounded_int(1, "segments"), default=10, metavar="N", help=f"beam segments per limb body (component springs; at most {LIMITS['segments']})")
     add_params_arg(p)
     add_robot_arg(p, axis=False)
     add_json_arg(p)
@@ -74,13 +78,11 @@ def run_robot(args: argparse.Namespace) -> int:
 def run(args: argparse.Namespace) -> int:
     if args.robot is not None:
         return run_robot(args)
-    if args.poses < 1:
-        raise InputError(f"--poses must be at least 1, not {args.poses}")
-    if args.segments < 1:
-        raise InputError(f"--segments must be at least 1, not {args.segments}")
     model = None if args.model is None else model_from(args)
     if model is not None and args.springs is not None and SPRINGS_OF.get(model) != args.springs:
         raise InputError(f"--springs {args.springs} contradicts --model {model}")
+    if (args.springs or "both") in ("component", "both") and model != "completed":
+        check_size(f"--poses {args.poses} x --segments {args.segments} (component springs)", args.poses * args.segments, "pose_segments")
     params = params_from(args)
     poses = random_workspace_poses(params.workspace, args.poses, args.seed)
     if model == "completed":
@@ -88,6 +90,10 @@ def run(args: argparse.Namespace) -> int:
     springs = SPRINGS_OF[model] if model else (args.springs or "both")
     kinds = ("lumped", "component") if springs == "both" else (springs,)
     res = {k: compare_routes(params, poses, k, segments=args.segments, progress=sys.stderr.isatty()) for k in kinds}
+    undefined = [f"{q} ({k} springs)" for k in kinds for q in QUANTITIES if not math.isfinite(res[k][q])]
+    if undefined:
+        raise InputError("the relative difference is undefined where the closed form gives zero and the Pinocchio route "
+                         f"does not: {', '.join(undefined[:3])} (are all the compliances zero?)")
     failed = [q for q in CHECKED if "lumped" in res and not res["lumped"][q] <= LUMPED_TOL]
     if args.json:
         print_json({"poses": args.poses, "seed": args.seed, "tolerance_lumped": LUMPED_TOL, "checked": list(CHECKED),

@@ -12,15 +12,20 @@ from ..paper.closedform import Deflection
 from ..paper.completed import TERMS
 from ..paper.reproduce import PAPER_SCALE
 from ..registry import get_decomposed
+from ..spr3.kinematics import condition_number
 from ..spr3.routes.dispatch import nonlinear_deflect, pinocchio_deflect
 from ..spr3.routes.result import SPRING_KINDS, PinDeflection, SpringKind
 from ._common import (
+    LIMITS,
     TWIST_UNITS,
     add_json_arg,
     add_model_arg,
     add_params_arg,
     add_pose_arg,
     add_wrench_arg,
+    bounded_int,
+    checked_pose,
+    finite_float,
     model_from,
     params_from,
     print_json,
@@ -59,14 +64,14 @@ def add_route_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--springs", choices=SPRING_KINDS, default=None,
                    help="with --route pinocchio: lumped (the paper's 2x2 joint-space springs, default) or component (a "
                    "spring per component, limb body as a beam carrying its own weight)")
-    p.add_argument("--segments", type=int, default=20, metavar="N", help="beam segments of each limb body (component springs)")
+    p.add_argument("--segments", type=bounded_int(1, "segments"), default=20, metavar="N", help=f"beam segments of each limb body (component springs; at most {LIMITS['segments']})")
     p.add_argument("--nonlinear", action="store_true",
                    help="with --route pinocchio: also solve the geometrically non-linear equilibrium (load stepping with "
                    "Newton on the full geometry) and compare its total twist with the linear one of the same model")
-    p.add_argument("--gravity-scale", type=float, default=None, metavar="S",
+    p.add_argument("--gravity-scale", type=finite_float, default=None, metavar="S",
                    help="with --nonlinear: gravity x S in the non-linear comparison (default 1; the decomposition "
                    "above stays at the machine's own weight)")
-    p.add_argument("--load-steps", type=int, default=None, metavar="N",
+    p.add_argument("--load-steps", type=bounded_int(1, "load_steps"), default=None, metavar="N",
                    help="with --nonlinear: number of equal load increments (default 10)")
 
 
@@ -148,6 +153,7 @@ def deflection_record(params, pose, wrench, route: str = "paper", springs: str =
         "in_workspace": bool(d.kin.in_workspace[0]),
         "wrench": np.zeros(6) if wrench is None else np.asarray(wrench, float),
         "limb_lengths": d.kin.q[0],
+        "condition_number": float(condition_number(d.kin)[0]),
         "compliance": d.compliance[0],
         "twist": tw,
         "units": {"twist": TWIST_UNITS, "compliance": "SI (m/N, m/(N m), rad/N, rad/(N m))"},
@@ -235,7 +241,7 @@ def run(args: argparse.Namespace) -> int:
     params = params_from(args)
     gs = 1.0 if args.gravity_scale is None else args.gravity_scale
     steps = 10 if args.load_steps is None else args.load_steps
-    rec = deflection_record(params, np.array(args.pose), args.wrench, segments=args.segments, nonlinear=args.nonlinear,
+    rec = deflection_record(params, checked_pose(args, params), args.wrench, segments=args.segments, nonlinear=args.nonlinear,
                             gravity_scale=gs, load_steps=steps, model=model)
     if args.json:
         print_json(rec)
@@ -243,7 +249,7 @@ def run(args: argparse.Namespace) -> int:
     pose = ", ".join(f"{v:.4f}" for v in rec["pose"])
     route = rec["model"] + (f" ({rec['springs']} springs)" if "springs" in rec else "")
     lines = [f"model: {route}", f"pose r = ({pose}) m" + ("" if rec["in_workspace"] else "  [outside the task workspace]")]
-    lines.append("limb lengths q = (" + ", ".join(f"{v:.4f}" for v in rec["limb_lengths"]) + ") m")
+    lines.append("limb lengths q = (" + ", ".join(f"{v:.4f}" for v in rec["limb_lengths"]) + f") m; cond(J) = {rec['condition_number']:.3g}")
     lines.append(f"  {'twist [mm, 1e-4 rad]':<28s}" + "".join(f"{c:>12s}" for c in ("dx", "dy", "dz", "dthx", "dthy", "dthz")))
     keys = [k for k in TWIST_KEYS if k in rec["twist"]]
     keys[-1:-1] = [k for k in rec["twist"] if k not in TWIST_KEYS and k != "total"]  # terms / FE parts, before total

@@ -9,11 +9,14 @@ import numpy as np
 from ..fe.opensees import COMPARED_PARTS, DIFFERENCES, FEOptions, compare
 from ..paper.reproduce import PAPER_SCALE
 from ._common import (
+    LIMITS,
     TWIST_UNITS,
     add_json_arg,
     add_params_arg,
     add_pose_arg,
     add_wrench_arg,
+    bounded_int,
+    checked_pose,
     params_from,
     print_json,
 )
@@ -40,8 +43,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     add_pose_arg(p)
     add_wrench_arg(p)
     add_params_arg(p)
-    p.add_argument("--elements", nargs=2, type=int, metavar=("SPAN", "OVERHANG"), default=(4, 2),
-                   help="beam elements per limb between A and B and beyond B (default 4 2; the result does not depend on them)")
+    p.add_argument("--elements", nargs=2, type=bounded_int(1, "fe_elements"), metavar=("SPAN", "OVERHANG"), default=(4, 2),
+                   help="beam elements per limb between A and B and beyond B (default 4 2, at most " + str(LIMITS["fe_elements"]) + " each; the result does not depend on them)")
     add_json_arg(p)
     return p
 
@@ -49,7 +52,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     params = params_from(args)
     options = FEOptions(n_span=args.elements[0], n_overhang=args.elements[1])
-    rec = compare(params, np.array(args.pose), args.wrench, options)
+    rec = compare(params, checked_pose(args, params), args.wrench, options)
     if args.json:
         print_json(rec)
         return 0

@@ -6,11 +6,11 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
+from ..io import check_output_dir
 from ..paper.closedform import CUTTING_WRENCH
 from ..paper.reproduce import PAPER_SCALE
 from ..studies.workspace import DEFAULT_CHUNK, parse_grid
@@ -22,7 +22,15 @@ from ..studies.workspace_report import (
     format_tables,
     write,
 )
-from ._common import add_model_arg, add_params_arg, model_from, params_from
+from ._common import (
+    add_model_arg,
+    add_params_arg,
+    bounded_int,
+    check_size,
+    finite_float,
+    model_from,
+    params_from,
+)
 from .machine_args import add_robot_arg, robot_from
 
 __all__ = ["add_parser", "run", "run_robot"]
@@ -53,14 +61,14 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    "11 with --robot)")
     p.add_argument("--out", default="maps", metavar="DIR", help="output folder (default ./maps)")
     add_params_arg(p)
-    p.add_argument("--wrench", nargs=6, type=float, metavar=("FX", "FY", "FZ", "MX", "MY", "MZ"), default=None,
+    p.add_argument("--wrench", nargs=6, type=finite_float, metavar=("FX", "FY", "FZ", "MX", "MY", "MZ"), default=None,
                    help="external wrench at P in the base frame (N, N m); default the paper's cutting wrench 215 -10 -25 1 21.5 0")
-    p.add_argument("--order", type=int, default=INDEX_ORDER, help=f"quadrature order of the global indices (default {INDEX_ORDER}; 4 with --robot)")
+    p.add_argument("--order", type=bounded_int(1), default=INDEX_ORDER, help=f"quadrature order of the global indices (default {INDEX_ORDER}; 4 with --robot)")
     p.add_argument("--orders", default=",".join(map(str, CONVERGENCE_ORDERS)),
                    help="orders of the convergence table, comma separated (default %(default)s)")
-    p.add_argument("--symmetry-order", type=int, default=SYMMETRY_ORDER,
+    p.add_argument("--symmetry-order", type=bounded_int(1), default=SYMMETRY_ORDER,
                    help=f"quadrature order of the symmetry check (default {SYMMETRY_ORDER})")
-    p.add_argument("--chunk", type=int, default=DEFAULT_CHUNK, help=f"poses per batch (default {DEFAULT_CHUNK})")
+    p.add_argument("--chunk", type=bounded_int(1, "chunk"), default=DEFAULT_CHUNK, help=f"poses per batch (default {DEFAULT_CHUNK})")
     p.add_argument("--no-figures", action="store_true", help="write the data files only")
     add_model_arg(p, accepts=("paper", "completed"),
                   why="the maps need a batched closed form with the decomposition of Eqs. (21)-(22) and the group "
@@ -81,12 +89,12 @@ def run_robot(args: argparse.Namespace) -> int:
             or args.chunk != DEFAULT_CHUNK):
         raise InputError("--orders, --symmetry-order and --chunk are options of the built-in 3-SPR's map, not of --robot")
     n_rho, n_theta = parse_grid("11" if args.grid == "31" else args.grid)
-    if args.order < 1:
-        raise InputError(f"--order must be >= 1, got {args.order}")
+    check_size(f"--order {args.order}", 4 * args.order**3, "poses_closed_form")
+    out = check_output_dir(args.out, "--out")
     t0 = time.perf_counter()
     mp = machine_map(m, n_rho, n_theta, args.wrench, order=min(args.order, 4) if args.order == INDEX_ORDER else args.order,
                      progress=sys.stderr.isatty())
-    paths = write_map(mp, Path(args.out), with_figures=not args.no_figures)
+    paths = write_map(mp, out, with_figures=not args.no_figures)
     print(f"{m.name}: volume means over the workspace (quadrature order {mp.order}), mm and 1e-4 rad")
     for k, v in mp.means.items():
         print(f"  {k:<20s}" + "".join(f"{x:>12.5g}" for x in v * PAPER_SCALE))
@@ -99,16 +107,18 @@ def run(args: argparse.Namespace) -> int:
         return run_robot(args)
     n_rho, n_theta = parse_grid(args.grid)
     orders = _orders(args.orders)
-    for name in ("order", "symmetry_order", "chunk"):
-        if getattr(args, name) < 1:
-            raise InputError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+    check_size(f"--grid {args.grid}", 3 * n_rho * (4 * (n_rho - 1) if n_theta is None else n_theta), "poses_closed_form")
+    # cylinder_quadrature of order n: n radii x 4n angles x n heights
+    for opt, n in (("--order", args.order), ("--symmetry-order", args.symmetry_order), *(("--orders", o) for o in orders)):
+        check_size(f"{opt} {n}", 4 * n**3, "poses_closed_form")
+    out = check_output_dir(args.out, "--out")
     model = model_from(args)
     params = params_from(args)
     wrench = CUTTING_WRENCH if args.wrench is None else np.array(args.wrench)
     t0 = time.perf_counter()
     report = compute(params, n_rho, n_theta, wrench, index_order=args.order, orders=orders, symmetry_order=args.symmetry_order,
                      chunk=args.chunk, progress=sys.stderr.isatty(), model=model)
-    paths = write(report, Path(args.out), with_figures=not args.no_figures, progress=sys.stderr.isatty())
+    paths = write(report, out, with_figures=not args.no_figures, progress=sys.stderr.isatty())
     print(format_tables(report))
     print(f"wrote {len(paths)} files to {args.out}/ in {time.perf_counter() - t0:.1f} s: " + ", ".join(p.name for p in paths))
     return 0

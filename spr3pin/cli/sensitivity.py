@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ..errors import InputError
+import numpy as np
+
 from ..paper.closedform import PAPER_SCALE
 from ..studies.quadrature import cylinder_rule
 from ..studies.sensitivity import COMPONENT_NAMES, EQ33, GROUP_OF, mean_sensitivity
@@ -14,6 +15,8 @@ from ._common import (
     add_model_arg,
     add_params_arg,
     add_wrench_arg,
+    bounded_int,
+    check_size,
     model_from,
     params_from,
     print_json,
@@ -35,8 +38,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "differences for the other models (2 evaluations per parameter over the quadrature nodes).",
     )
     p.add_argument("--rank-by", choices=[COMPONENT_NAMES[i] for i in EQ33], default="dy", help="mean component to rank by (default dy)")
-    p.add_argument("--top", type=int, default=0, metavar="N", help="print only the N first rows (default: all)")
-    p.add_argument("--grid", nargs=3, type=int, default=(8, 16, 4), metavar=("NRHO", "NTHETA", "NZ"),
+    p.add_argument("--top", type=bounded_int(1), default=None, metavar="N", help="print only the N first rows, N >= 1 (default: all)")
+    p.add_argument("--grid", nargs=3, type=bounded_int(1), default=(8, 16, 4), metavar=("NRHO", "NTHETA", "NZ"),
                    help="quadrature nodes (Gauss-Legendre x trapezoid x Gauss-Legendre); default 8 16 4, converged to ~1e-8")
     add_wrench_arg(p)
     add_model_arg(p)
@@ -46,10 +49,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    if min(args.grid) < 1:
-        raise InputError("--grid counts must be >= 1")
-    if args.top < 0:
-        raise InputError("--top must be >= 0")
+    check_size("--grid " + " ".join(map(str, args.grid)), int(np.prod(args.grid)), "poses_unchunked")
     model = model_from(args)
     params = params_from(args)
     s = mean_sensitivity(params, args.wrench, cylinder_rule(params.workspace, *args.grid), model=model,

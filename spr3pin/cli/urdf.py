@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from ..errors import InputError
-from ..io import write_text_atomic
+from ..io import check_output_dir, write_text_atomic
 from ..spr3 import robot as robot_mod
 from ._common import add_params_arg, params_from
 
@@ -36,6 +36,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
+    check_output_dir(args.out, "--out")
     params = params_from(args)
     if args.pose is not None and not args.with_springs:
         raise InputError("--pose needs --with-springs (the plain files are always written at configuration (1))")

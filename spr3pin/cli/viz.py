@@ -5,15 +5,17 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
-import time
-from types import FrameType
+import threading
 
 from ..errors import InputError
+from ..io import check_output_file
 from ._common import (
     add_model_arg,
     add_params_arg,
     add_pose_arg,
     add_wrench_arg,
+    checked_pose,
+    finite_float,
     model_from,
     params_from,
 )
@@ -33,7 +35,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     )
     add_pose_arg(p)
     add_wrench_arg(p)
-    p.add_argument("--scale", type=float, default=None, metavar="S",
+    p.add_argument("--scale", type=finite_float, default=None, metavar="S",
                    help="magnification of the deflection (default: a round number such that the largest "
                    "displacement shows as about 4%% of the machine's size)")
     p.add_argument("--ghost", choices=("compliant", "rigid"), default="compliant",
@@ -51,8 +53,28 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     return p
 
 
-def _sigterm(signum: int, frame: FrameType | None) -> None:
-    raise KeyboardInterrupt
+def _serve(server, scene, draw) -> int:
+    """Draw, print the URL, wait until Ctrl-C (SIGINT) or SIGTERM, then stop the server and return 0.
+
+    The signals only set an event that the loop polls: the shutdown runs in order, never from an
+    exception raised inside a zmq call, and ends the server process and the zmq context before returning."""
+    stop = threading.Event()
+    handler = lambda signum, frame: stop.set()  # noqa: E731
+    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        draw(server.vis, scene)
+        if not stop.is_set():
+            print(f"Meshcat server (pid {server.pid}) at {server.url}  (magnification x{scene.scale:g}); Ctrl-C to stop", flush=True)
+        while not stop.wait(0.2):
+            if server.proc.poll() is not None:
+                print("the Meshcat server exited", file=sys.stderr)
+                return 1
+        print("stopped", file=sys.stderr)
+        return 0
+    finally:
+        server.shutdown()
+        for s, h in old.items():
+            signal.signal(s, h)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -65,11 +87,14 @@ def run(args: argparse.Namespace) -> int:
 
     if args.scale is not None and not args.scale > 0:
         raise InputError(f"--scale must be a positive number, got {args.scale}")
+    if args.html is not None:
+        check_output_file(args.html, "--html")
     if args.mode is not None:
         if args.robot is not None or args.wrench is not None or args.ghost != "compliant" or args.model != "paper":
             raise InputError("--mode animates a free vibration of the built-in 3-SPR's lumped springs: it takes no "
                              "--robot, --wrench, --ghost rigid or --model")
-        scene = mode_scene(params_from(args), args.pose, args.mode, scale=args.scale)
+        params = params_from(args)
+        scene = mode_scene(params, checked_pose(args, params), args.mode, scale=args.scale)
     elif args.robot is not None:
         from ..viz.machine import machine_scene
 
@@ -81,24 +106,11 @@ def run(args: argparse.Namespace) -> int:
     else:
         if args.axis is not None:
             raise InputError("--axis needs --robot")
-        scene = spr3_scene(params_from(args), args.pose, args.wrench, scale=args.scale, ghost=args.ghost,
+        params = params_from(args)
+        scene = spr3_scene(params, checked_pose(args, params), args.wrench, scale=args.scale, ghost=args.ghost,
                            model=model_from(args))
-    if args.html:
+    if args.html is not None:
         path = write_html(scene, args.html)
         print(f"wrote {path} (magnification x{scene.scale:g})")
         return 0
-    server = MeshcatServer()
-    old = signal.signal(signal.SIGTERM, _sigterm)
-    try:
-        draw(server.vis, scene)
-        print(f"Meshcat server (pid {server.pid}) at {server.url}  (magnification x{scene.scale:g}); Ctrl-C to stop", flush=True)
-        while server.proc.poll() is None:
-            time.sleep(0.2)
-        print("the Meshcat server exited", file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:
-        print("stopped", file=sys.stderr)
-        return 0
-    finally:
-        server.close()
-        signal.signal(signal.SIGTERM, old)
+    return _serve(MeshcatServer(), scene, draw)

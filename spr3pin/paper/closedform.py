@@ -30,7 +30,6 @@ from typing import cast
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..errors import ReachError
 from ..spr3.components import GROUPS, Y_HAT, joint_compliance, lbody_compliance
 from ..spr3.kinematics import (
     Kinematics,
@@ -189,9 +188,6 @@ def deflect(params: Params, poses: ArrayLike, wrench: ArrayLike | None = None, *
         raise
     if check:
         check_condition(kin.r, J, Jinv)
-    if np.any(kin.q <= params.compliance.L0):
-        i = int(np.flatnonzero((kin.q <= params.compliance.L0).any(axis=1))[0])
-        raise ReachError(f"pose {i}: a limb ({kin.q[i].min():.4f} m) is shorter than L0 = {params.compliance.L0} m (Eq. 32)")
     jc = joint_compliance(params, kin)
     cbar_groups = {k: v.matrix() for k, v in jc.items()}
     wGP, wGL = gravity_wrenches(params, kin)

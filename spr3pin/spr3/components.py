@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import ReachError
 from .kinematics import Kinematics, cross, limb_length_range
 from .params import Params
 
@@ -123,8 +124,18 @@ def lbody_compliance(params: Params, q: np.ndarray) -> tuple[np.ndarray, np.ndar
     )
 
 
+def check_screw_length(params: Params, q: np.ndarray) -> None:
+    """:class:`ReachError` if a limb is not longer than L0 (Eq. 32): the screw length q - L0 would be negative,
+    which flips the sign of its compliance and of the sag. Every route checks the limb lengths of its poses here
+    (the closed form and the lumped routes through :func:`joint_compliance`)."""
+    L0 = params.compliance.L0
+    if np.any(np.asarray(q) <= L0):
+        raise ReachError(f"a limb ({float(np.min(q)):.4f} m) is shorter than L0 = {L0} m (Eq. 32)")
+
+
 def p_joint_axial(params: Params, q: np.ndarray) -> np.ndarray:
-    """c_z4z4,P_joint = (q - L0)/EA + c_nut + c_bearing + (l_b / 2 pi)^2 c_motor, Eq. (32) (m/N)."""
+    """c_z4z4,P_joint = (q - L0)/EA + c_nut + c_bearing + (l_b / 2 pi)^2 c_motor, Eq. (32) (m/N); the limb
+    lengths of a pose are checked by :func:`check_screw_length` first."""
     c = params.compliance
     return (q - c.L0) / c.EA + c.c_nut + c.c_bearing + (c.lead / (2 * np.pi)) ** 2 * c.c_motor
 
@@ -133,6 +144,7 @@ def joint_compliance(params: Params, kin: Kinematics) -> dict[str, LimbComplianc
     """Per-group joint-space compliances (Eqs. 26-32): S joint, P joint, limb body, R joint."""
     c = params.compliance
     q = kin.q
+    check_screw_length(params, q)
     zero = np.zeros_like(q)
     cyy_lb, cyz_lb = lbody_compliance(params, q)
     return {

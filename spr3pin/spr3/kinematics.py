@@ -19,13 +19,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InputError, ReachError
+from ..errors import InputError, ReachError, StrokeError
 from .params import Geometry, Params, Workspace
 
 __all__ = ["MAX_JACOBIAN_CONDITION", "Kinematics", "alpha_printed", "as_poses", "base_points", "check_condition", "cross", "cylinder_points", "in_workspace", "inverse_kinematics", "jacobian", "limb_length_range", "limb_lengths", "orientation", "platform_points", "random_workspace_poses"]
 
 #: Largest acceptable 2-norm condition number of the generalized Jacobian J = [Ja; Jc].
 MAX_JACOBIAN_CONDITION = 1e6
+#: Condition number above which a pose is near-singular (the commands warn): 70 times the largest over
+#: the paper's task workspace (13.6, scripts/hostile_limits.py).
+WARN_JACOBIAN_CONDITION = 1e3
 
 
 @dataclass(frozen=True)
@@ -69,9 +72,29 @@ class Kinematics:
         return Kinematics(**{k: (v if k == "b" else v[sl]) for k, v in self.__dict__.items()})
 
 
+def as_real_array(value: object, name: str) -> np.ndarray:
+    """``value`` as a float array; :class:`InputError` naming ``name`` for strings, ragged lists, complex
+    numbers or anything else that is not real numbers."""
+    try:
+        arr = np.asarray(value)
+        if arr.dtype.kind not in "biuf":
+            raise TypeError(f"entries of type {arr.dtype}")
+        return arr.astype(float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{name} must be real numbers, got {str(value)[:60]!r} ({exc})") from None
+
+
+def as_params(params: object) -> Params:
+    """``params`` if it is a :class:`Params`; else :class:`InputError` (e.g. ``None`` or a dict)."""
+    if not isinstance(params, Params):
+        raise InputError(f"params must be a spr3pin.spr3.params.Params (e.g. paper_params() or params.load(FILE)), "
+                         f"got {type(params).__name__}")
+    return params
+
+
 def as_poses(poses: object) -> tuple[np.ndarray, bool]:
     """(N, 3) float array of poses and whether the input was a single pose."""
-    arr = np.asarray(poses, dtype=float)
+    arr = as_real_array(poses, "a pose")
     single = arr.ndim == 1
     arr = np.atleast_2d(arr)
     if arr.ndim != 2 or arr.shape[1] != 3:
@@ -153,7 +176,7 @@ def inverse_kinematics(params: Params, poses: object, *, check: bool = True, con
     the task workspace is allowed and flagged in ``in_workspace``. ``condition=False`` skips the last
     check, for callers that invert J anyway and call :func:`check_condition` with it.
     """
-    g = params.geometry
+    g = as_params(params).geometry
     r, _ = as_poses(poses)
     x, y, z = r[:, 0], r[:, 1], r[:, 2]
     disc = y**2 + z**2 - g.d**2
@@ -298,3 +321,29 @@ def _limb_length_range(g: Geometry, ws: Workspace) -> tuple[float, float]:
 def limb_length_range(params: Params) -> tuple[float, float]:
     """(q_min, q_max): the smallest and largest limb length of any limb over the task workspace (m)."""
     return _limb_length_range(params.geometry, params.workspace)
+
+
+#: Relative tolerance of :func:`check_stroke` on the ends of the stroke (round-off of the range's polish).
+STROKE_RTOL = 1e-6
+
+
+def check_stroke(params: Params, poses: object) -> Kinematics:
+    """The kinematics of ``poses`` if every limb length lies in the stroke [q_min, q_max] of
+    :func:`limb_length_range` (the limb lengths the task workspace needs); else :class:`ReachError`
+    naming the first pose, its limb lengths and the stroke (:class:`StrokeError` if reachable but outside)."""
+    kin = inverse_kinematics(params, poses)
+    lo, hi = limb_length_range(params)
+    tol = STROKE_RTOL * hi
+    out = ~((kin.q >= lo - tol) & (kin.q <= hi + tol)).all(axis=1)
+    if np.any(out):
+        i = int(np.flatnonzero(out)[0])
+        raise StrokeError(
+            f"pose {_fmt(kin.r[i])} m needs limb lengths {_fmt(kin.q[i])} m, outside the stroke "
+            f"[{lo:.4f}, {hi:.4f}] m (the limb lengths of the task workspace)"
+        )
+    return kin
+
+
+def condition_number(kin: Kinematics) -> np.ndarray:
+    """(N,) 2-norm condition number of the generalized Jacobian J (Eq. 12) at each pose."""
+    return np.linalg.cond(jacobian(kin))

@@ -53,8 +53,9 @@ from ..closedloop.constraints import frame_jacobian as tree_frame_jacobian
 from ..closedloop.elements import Description
 from ..closedloop.writers import closures_text, urdf_text
 from ..errors import InputError, ParameterError, ReachError
+from . import loadcheck
 from . import robot as robot_mod
-from .kinematics import Kinematics, inverse_kinematics
+from .kinematics import Kinematics, as_real_array, inverse_kinematics
 from .params import Params, paper_params
 
 __all__ = ["MAX_ITER", "TOL", "Equilibrium", "Spr3Model", "assemble", "assemble_linearised", "build", "closure_jacobian", "closure_residual", "external_forces", "forward_kinematics", "frame_jacobian", "from_robot", "limb_lengths", "limb_reactions", "load", "platform_jacobian", "seed", "seeds", "static_equilibrium", "tool_placement", "velocity_map"]
@@ -153,36 +154,48 @@ def load(urdf_path: str | Path, closures_path: str | Path | None = None, params:
     for p in (urdf_path, closures_path):
         if not p.is_file():
             raise InputError(f"cannot read {p}: no such file")
+    params = params or paper_params()
     try:
         spec = yaml.safe_load(closures_path.read_text(encoding="utf-8"))
+        loadcheck.check_urdf_numbers(urdf_path)
         model = pin.buildModelFromUrdf(str(urdf_path))
     except (yaml.YAMLError, ValueError, RuntimeError) as exc:
         raise InputError(f"cannot load {urdf_path} / {closures_path}: {exc}") from None
-    return _from_model(model, spec, params or paper_params())
+    loadcheck.check_closures(spec, model, closures_path)
+    loadcheck.check_kinematics(model, pin.buildModelFromXML(urdf_text(robot_mod.build_robot(params))), urdf_path)
+    return _from_model(model, spec, params)
 
 
 # --------------------------------------------------------------------------------------- kinematics
 
 
+def as_configuration(m: Spr3Model, q: object) -> np.ndarray:
+    """``q`` as an (nq,) float array of finite numbers; :class:`InputError` naming its length otherwise."""
+    arr = as_real_array(q, "a configuration q")
+    if arr.shape != (m.model.nq,) or not np.all(np.isfinite(arr)):
+        raise InputError(f"a configuration q has nq = {m.model.nq} finite entries; got shape {arr.shape}")
+    return arr
+
+
 def closure_residual(m: Spr3Model, q: np.ndarray) -> np.ndarray:
     """(6k,) closure residuals at q: log6 of the relative placement of each frame pair."""
-    return tree_closure_residual(m.model, m.data, q, m.constraints, m.constraint_data)
+    return tree_closure_residual(m.model, m.data, as_configuration(m, q), m.constraints, m.constraint_data)
 
 
 def closure_jacobian(m: Spr3Model, q: np.ndarray) -> np.ndarray:
     """(6k, nv) Jacobian of the closure residuals (Pinocchio's constraint Jacobian)."""
-    return tree_closure_jacobian(m.model, m.data, q, m.constraints, m.constraint_data)
+    return tree_closure_jacobian(m.model, m.data, as_configuration(m, q), m.constraints, m.constraint_data)
 
 
 def tool_placement(m: Spr3Model, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(P (3,), R (3, 3)) of the tool frame in {R} at q."""
-    M = frame_placement(m.model, q, m.tool_frame, m.data)
+    M = frame_placement(m.model, as_configuration(m, q), m.tool_frame, m.data)
     return np.array(M.translation), np.array(M.rotation)
 
 
 def limb_lengths(m: Spr3Model, q: np.ndarray) -> np.ndarray:
     """(3,) limb lengths q_i = reference_lengths + actuator joint values (m)."""
-    return m.reference_lengths + np.asarray(q)[m.act]
+    return m.reference_lengths + as_configuration(m, q)[m.act]
 
 
 def seed(m: Spr3Model, kin: Kinematics, index: int = 0) -> np.ndarray:
@@ -214,7 +227,7 @@ def assemble(m: Spr3Model, pose: ArrayLike, q0: np.ndarray | None = None, *, tol
     """Configuration with the tool frame at P = ``pose`` and all loops closed: Newton on
     [closure residuals; P(q) - pose] over the actuated and passive joints (virtual joints held), from
     the closed-form IK (:func:`seed`) or from ``q0``."""
-    r = np.asarray(pose, float)
+    r = as_real_array(pose, "a pose")
     if r.shape != (3,):
         raise InputError(f"a pose is (x, y, z) in metres; got shape {r.shape}")
     if q0 is None:
@@ -311,7 +324,7 @@ def velocity_map(m: Spr3Model, q: np.ndarray) -> np.ndarray:
 def frame_jacobian(m: Spr3Model, q: np.ndarray, frame: int | str | None = None) -> np.ndarray:
     """(6, nv) tree Jacobian of a frame (default the tool) in LOCAL_WORLD_ALIGNED: [v origin; omega]."""
     fid = m.tool_frame if frame is None else frame_id(m.model, frame)
-    return tree_frame_jacobian(m.model, m.data, q, fid)
+    return tree_frame_jacobian(m.model, m.data, as_configuration(m, q), fid)
 
 
 def platform_jacobian(m: Spr3Model, q: np.ndarray) -> np.ndarray:
@@ -343,7 +356,7 @@ def static_equilibrium(m: Spr3Model, q: np.ndarray, wrench: Sequence[float] | No
     """Actuator forces and closure wrenches that hold the mechanism at q against gravity and an external
     wrench ``w`` = [F; M at P] in {R} on the platform (default zero): solve
     [S_held^T  Jc^T] [tau; lam] = g(q) - J_P(q)^T w (square and regular away from singularities)."""
-    q = np.asarray(q, float)
+    q = as_configuration(m, q)
     w = np.zeros(6) if wrench is None else np.asarray(wrench, float)
     if w.shape != (6,):
         raise InputError(f"a wrench is [Fx, Fy, Fz, Mx, My, Mz]; got shape {w.shape}")

@@ -6,6 +6,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import InputError
+from .kinematics import as_real_array
 
 __all__ = ["PARTS", "TwistSums", "as_wrench", "gravity_limbs_of", "gravity_of"]
 
@@ -51,7 +52,7 @@ def as_wrench(wrench: ArrayLike | None, n: int) -> np.ndarray:
     """(n, 6) wrench [F; M] at P in {R} from None (zero), one (6,) or one per pose (n, 6); finite."""
     if wrench is None:
         return np.zeros((n, 6))
-    w = np.asarray(wrench, dtype=float)
+    w = as_real_array(wrench, "the wrench")
     if w.shape == (6,):
         w = np.broadcast_to(w, (n, 6))
     if w.shape != (n, 6):

@@ -5,6 +5,7 @@ numbers (:func:`compute`), and write them as PNG, ``.npz``, CSV and JSON, each f
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
 import sys
 from collections.abc import Callable
@@ -16,7 +17,7 @@ from typing import Any, cast
 import numpy as np
 
 from .. import __version__
-from ..io import jsonable, write_json_atomic, write_text_atomic, write_with_atomic
+from ..io import jsonable, remove_stale_temporaries, write_json_atomic, write_text_atomic, write_with_atomic
 from ..paper.closedform import CUTTING_WRENCH, PAPER_SCALE
 from ..spr3.components import GROUPS
 from ..spr3.params import Params, dumps
@@ -330,15 +331,27 @@ def figure_makers(report: MapReport) -> dict[str, Callable[[], Any]]:
     }
 
 
+#: Written last by :func:`write`: the files of the run that completed, with their sizes and SHA-256.
+MANIFEST = "manifest.json"
+
+
 def figures(report: MapReport) -> dict[str, Any]:
     """name -> matplotlib Figure."""
     return {name: make() for name, make in figure_makers(report).items()}
 
 
 def write(report: MapReport, out: Path, *, with_figures: bool = True, dpi: int = 110, progress: bool = False) -> list[Path]:
-    """Write every product into ``out`` (created), each file atomically; returns the paths. ``progress``: a
-    progress bar over the figures (drawing and saving them is most of the time), on stderr."""
+    """Write every product into ``out`` (created), each file atomically; returns the paths.
+
+    An interrupted run is visible and never mistaken for a complete one: the temporary files a killed run
+    left are removed first, the old :data:`MANIFEST` is removed before the first file is replaced, and the
+    new one (listing this run's files) is written last. A folder whose manifest is missing, or does not list
+    a file, holds an incomplete or older run. ``progress``: a progress bar over the figures (drawing and saving
+    them is most of the time), on stderr."""
     out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    remove_stale_temporaries(out, (*DATA, *FIGURES, MANIFEST))
+    (out / MANIFEST).unlink(missing_ok=True)
     written = []
     meta = {"spr3pin_version": np.array(__version__), "params_toml": np.array(dumps(report.params)),
             "wrench": report.wrench, "layout": np.array("maps[field]: (layer, rho, theta, component); x, y: (rho, theta)"),
@@ -362,6 +375,8 @@ def write(report: MapReport, out: Path, *, with_figures: bool = True, dpi: int =
         for name in tqdm(makers, desc="figures", unit="figure", file=sys.stderr, disable=not progress, leave=False):
             fig = makers[name]()
             written.append(write_with_atomic(out / name, partial(fig.savefig, dpi=dpi)))
+    files = {p.name: {"bytes": p.stat().st_size, "sha256": hashlib.sha256(p.read_bytes()).hexdigest()} for p in written}
+    written.append(write_json_atomic(out / MANIFEST, {"spr3pin_version": __version__, "complete": True, "files": files}))
     return written
 
 

@@ -47,7 +47,7 @@ from ...closedloop import statics as cp
 from ...errors import InputError
 from .. import model as pm
 from .. import robot as robot_mod
-from ..components import GROUPS, lbody_split, p_joint_axial, s_joint_frames
+from ..components import GROUPS, check_screw_length, lbody_split, p_joint_axial, s_joint_frames
 from ..kinematics import Kinematics, inverse_kinematics
 from ..params import Params
 from ..twists import PARTS, as_wrench
@@ -224,6 +224,7 @@ def spring_values(params: Params, kin: Kinematics, segments: int) -> list[np.nda
     h = kin.q / segments
     bend = h / (kin.q**3 / (3.0 * c_yy))
     axial = h * c_zz / kin.q
+    check_screw_length(params, kin.q)
     paxial = p_joint_axial(params, kin.q)
 
     def const(v: float) -> np.ndarray:

@@ -48,6 +48,7 @@ from ...closedloop import statics as cp
 from ...errors import InputError
 from ..components import (
     GROUPS,
+    check_screw_length,
     joint_compliance,
     lbody_split,
     p_joint_axial,
@@ -159,6 +160,7 @@ def pose_model(params: Params, kin: Kinematics, idx: int = 0, kind: SpringKind =
             spring(f"lumped/limb{i + 1}", [vp, vy], cast(np.ndarray, sum(parts.values())), parts, rests[i])  # + the limb's self-weight sag
             ch.mass(m.m_L, A[i] - m.l_L * s4[i] + m.t * n[i])  # the rigid limb, its mass at G_i (Eq. 9)
         else:
+            check_screw_length(params, q[i])
             cz = np.array([[p_joint_axial(params, q[i])]])
             spring(f"p_joint/limb{i + 1}/axial", [vp], cz, {"p_joint": cz})
             cy = np.array([[c.c_y4y4_pjoint]])
