@@ -95,10 +95,11 @@ def as_params(params: object) -> Params:
 def as_poses(poses: object) -> tuple[np.ndarray, bool]:
     """(N, 3) float array of poses and whether the input was a single pose."""
     arr = as_real_array(poses, "a pose")
+    given = arr.shape
     single = arr.ndim == 1
     arr = np.atleast_2d(arr)
     if arr.ndim != 2 or arr.shape[1] != 3:
-        raise InputError(f"a pose is (x, y, z) in metres; got an array of shape {arr.shape}")
+        raise InputError(f"a pose is (x, y, z) in metres; got an array of shape {given}")
     if not np.all(np.isfinite(arr)):
         raise InputError("poses must be finite numbers")
     return arr, single
