@@ -148,3 +148,27 @@ def jsonable(obj: Any) -> Any:
     if isinstance(obj, np.bool_):
         return bool(obj)
     return obj
+
+
+#: The largest input text file read (parameters, closures, springs, measurements, poses): 64 MiB.
+MAX_TEXT_FILE = 64 * 1024 * 1024
+
+
+def read_text_file(path: str | Path, what: str, error: type[Exception], max_bytes: int = MAX_TEXT_FILE) -> str:
+    """The UTF-8 text of the regular file ``path``, at most ``max_bytes``; anything else raises ``error``
+    with one line naming the file (``what``: e.g. "parameter file"). Never reads a device or a FIFO."""
+    path = Path(path)
+    try:
+        if not path.is_file():
+            raise error(f"cannot read {what} {path}: " + ("no such file" if not path.exists() else "not a regular file"))
+        with open(path, "rb") as fh:
+            raw = fh.read(max_bytes + 1)
+    except OSError as exc:
+        raise error(f"cannot read {what} {path}: {exc.strerror or exc}") from None
+    if len(raw) > max_bytes:
+        size = f"{max_bytes // 1024} KiB" if max_bytes < 1024 * 1024 else f"{max_bytes // (1024 * 1024)} MiB"
+        raise error(f"{what} {path} is larger than {size}")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise error(f"{what} {path} is not UTF-8 text (byte {exc.start}: {raw[exc.start:exc.start + 1]!r})") from None

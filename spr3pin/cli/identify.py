@@ -115,7 +115,7 @@ def run(args: argparse.Namespace) -> int:
     if args.loads is not None or args.measure != list(TWIST_COLUMNS):
         raise InputError("--loads and --measure belong to --design")
     meas = read_measurements(args.data, args.sigma)
-    poses = read_poses(args.predict) if args.predict else None
+    poses = read_poses(args.predict) if args.predict is not None else None
     f = fit(model, params, prior, meas, jacobian=args.jacobian)
     pred = predict_gravity(model, f, poses, jacobian=args.jacobian) if poses is not None else None
     ident = identifiability(f)
@@ -178,7 +178,7 @@ def _parameter_rows(f: Fit, ratio: dict[str, float]) -> list[dict[str, object]]:
 
 
 def _run_design(args: argparse.Namespace, params, model, prior) -> int:
-    if args.predict:
+    if args.predict is not None:
         raise InputError("--predict belongs to --data")
     loads = tuple(parse_load(t) for t in args.loads) if args.loads else DEFAULT_LOADS
     d = design(model, params, prior, candidates(params, loads, sigma=args.sigma), args.design, measured=args.measure,

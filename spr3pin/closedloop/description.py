@@ -60,6 +60,7 @@ import tomllib
 import yaml
 
 from ..errors import InputError
+from ..io import read_text_file
 from .constraints import frame_anchors
 
 CLOSURES_SUFFIX = ".closures.yaml"
@@ -153,10 +154,7 @@ class _Where:
 
 def _read_mapping(path: Path) -> dict:
     w = _Where(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise w.error("", f"cannot read: {exc.strerror or exc}") from None
+    text = read_text_file(path, "file", InputError)
     try:
         doc = tomllib.loads(text) if path.suffix == ".toml" else yaml.safe_load(text)
     except (tomllib.TOMLDecodeError, yaml.YAMLError) as exc:

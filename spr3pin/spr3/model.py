@@ -52,6 +52,7 @@ from ..closedloop.constraints import frame_jacobian as tree_frame_jacobian
 from ..closedloop.elements import Description
 from ..closedloop.writers import closures_text, urdf_text
 from ..errors import InputError, ParameterError, ReachError
+from ..io import read_text_file
 from . import loadcheck
 from . import robot as robot_mod
 from .kinematics import Kinematics, as_real_array, inverse_kinematics
@@ -153,7 +154,7 @@ def load(urdf_path: str | Path, closures_path: str | Path | None = None, params:
             raise InputError(f"cannot read {p}: no such file")
     params = params or paper_params()
     try:
-        spec = yaml.safe_load(closures_path.read_text(encoding="utf-8"))
+        spec = yaml.safe_load(read_text_file(closures_path, "closure file", InputError))
         loadcheck.check_urdf_numbers(urdf_path)
         model = pin.buildModelFromUrdf(str(urdf_path))
     except (yaml.YAMLError, ValueError, RuntimeError) as exc:

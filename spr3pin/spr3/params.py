@@ -29,6 +29,7 @@ from typing import Any, Literal, get_args, get_origin
 import numpy as np
 
 from ..errors import ParameterError
+from ..io import read_text_file
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -406,20 +407,7 @@ def loads(text: str, *, partial: bool = False) -> Params:
 def load(path: str | Path, *, partial: bool = True) -> Params:
     """Read a parameter file. By default a file may give only the values it changes (``partial``)."""
     path = Path(path)
-    try:
-        if not path.is_file():
-            raise ParameterError(f"cannot read parameter file {path}: "
-                                 + ("no such file" if not path.exists() else "not a regular file"))
-        with open(path, "rb") as fh:
-            raw = fh.read(MAX_FILE_SIZE + 1)
-    except OSError as exc:
-        raise ParameterError(f"cannot read parameter file {path}: {exc.strerror or exc}") from None
-    if len(raw) > MAX_FILE_SIZE:
-        raise ParameterError(f"parameter file {path} is larger than {MAX_FILE_SIZE // 1024} KiB: not a parameter set")
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ParameterError(f"parameter file {path} is not UTF-8 text (byte {exc.start}: {raw[exc.start:exc.start + 1]!r})") from None
+    text = read_text_file(path, "parameter file", ParameterError, MAX_FILE_SIZE)
     try:
         return loads(text, partial=partial)
     except ParameterError as exc:

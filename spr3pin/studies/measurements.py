@@ -30,7 +30,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..errors import InputError
-from ..io import write_text_atomic
+from ..io import read_text_file, write_text_atomic
 
 POSE_COLUMNS = ("x", "y", "z")
 WRENCH_COLUMNS = ("fx", "fy", "fz", "mx", "my", "mz")
@@ -209,12 +209,7 @@ def read_poses(path: str | Path) -> FloatArray:
 
 
 def _read(path: str | Path, what: str) -> str:
-    try:
-        return Path(path).read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: the {what} file is not UTF-8 text") from None
-    except OSError as exc:
-        raise InputError(f"cannot read the {what} file {path}: {exc.strerror or exc}") from None
+    return read_text_file(path, f"the {what} file", InputError)
 
 
 def measurements_csv(m: Measurements, *, with_values: bool = True, with_sd: bool = True) -> str:

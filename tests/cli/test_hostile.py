@@ -162,6 +162,17 @@ def _cases() -> list[tuple[str, str, list[str]]]:
     for command in BASE:
         for path in ("", " ", "{params}/missing.toml", "{params}", "/dev/zero", "/proc/self/mem", "{params}/../bad.toml/x"):
             add("params-path", command, _with(command, "--params", path))
+    # every other input file (measurements, poses to predict, machine descriptions): devices, folders, missing
+    inputs = {
+        "identify-data": ["identify", "--data", "{path}", "--out", "{out}/fitted.toml"],
+        "identify-predict": ["identify", "--design", "4", "--predict", "{path}", "--out", "{out}/plan.csv"],
+        "robot": ["deflect", "--robot", "{path}", "--pose", "0", "-0.2", "1.42"],
+    }
+    for name, argv in inputs.items():
+        for path in ("", "{params}/missing.csv", "{params}", "/dev/zero", "/proc/self/mem", "/dev/null"):
+            if name == "robot" and path == "{params}":
+                continue  # a folder is what --robot takes; its missing files are the "robot" class below
+            add("input-files", argv[0], [path if a == "{path}" else a for a in argv])
     # output locations
     files = {"viz": ("--html",), "sweep": ("--out",), "compensate": ("--out",), "identify": ("--out",)}
     for command, opts in files.items():
@@ -285,7 +296,7 @@ def test_bad_input_is_one_line_exit_2(cls, command, argv, hostile_dir, tmp_path)
 
 def test_the_matrix_covers_every_command_and_class():
     assert {m for _, m, _ in CASES} == set(cli.COMMANDS)
-    assert {c for c, _, _ in CASES} == {"params", "params-path", "output", "size", "number", "pose", "silent", "dask", "argv"}
+    assert {c for c, _, _ in CASES} == {"params", "params-path", "output", "size", "number", "pose", "silent", "dask", "argv", "input-files"}
     assert len(CASES) >= 500
 
 

@@ -186,7 +186,7 @@ def test_load_refuses_folders_large_files_and_other_encodings(tmp_path):
     f.write_bytes(b"#" * P.MAX_FILE_SIZE)  # exactly the limit: read (a comment is valid TOML)
     assert P.load(f) == P.paper_params()
     f.write_bytes(b"#" * (P.MAX_FILE_SIZE + 1))
-    with pytest.raises(ParameterError, match=r"is larger than 1024 KiB: not a parameter set$"):
+    with pytest.raises(ParameterError, match=r"is larger than 1 MiB$"):
         P.load(f)
     f.write_bytes("[mass]\n# caf\xe9\n".encode("latin-1"))
     with pytest.raises(ParameterError, match=r"is not UTF-8 text \(byte 12: b'\\xe9'\)$"):
