@@ -68,7 +68,7 @@ def check_output_dir(path: str | os.PathLike, what: str = "output folder") -> Pa
 
 def remove_stale_temporaries(folder: Path, names: Iterable[str]) -> list[Path]:
     """Delete the temporary files an interrupted (killed) atomic write of one of ``names`` left in ``folder``."""
-    removed = []
+    removed: list[Path] = []
     if not Path(folder).is_dir():
         return removed
     for name in names:

@@ -26,3 +26,9 @@ def _tool(name: str) -> list[str]:
 def test_ruff_is_clean_on_the_package():
     res = subprocess.run([*_tool("ruff"), "check", "spr3pin"], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stdout[-4000:] + res.stderr[-2000:]
+
+
+def test_mypy_is_clean_on_the_package():
+    res = subprocess.run([*_tool("mypy"), "--no-incremental", "spr3pin"], cwd=ROOT, capture_output=True, text=True,
+                         timeout=600)
+    assert res.returncode == 0, res.stdout[-4000:] + res.stderr[-2000:]

@@ -33,7 +33,11 @@ def _imports() -> tuple[set[str], set[str]]:
     top, lazy = set(), set()
     for path in PKG.rglob("*.py"):
         tree = ast.parse(path.read_text(encoding="utf-8"))
-        module_level = {id(n) for n in tree.body} | {id(n) for node in tree.body if isinstance(node, ast.If) for n in node.body + node.orelse}
+        def type_checking(node: ast.If) -> bool:  # `if TYPE_CHECKING:` imports are for the type checker only
+            return isinstance(node.test, ast.Name) and node.test.id == "TYPE_CHECKING"
+
+        module_level = {id(n) for n in tree.body} | {id(n) for node in tree.body if isinstance(node, ast.If)
+                                                      and not type_checking(node) for n in node.body + node.orelse}
         for node in ast.walk(tree):
             if isinstance(node, ast.Import):
                 names = [a.name.split(".")[0] for a in node.names]

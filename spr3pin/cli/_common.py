@@ -9,7 +9,7 @@ import math
 import os
 import sys
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
@@ -153,6 +153,7 @@ def require_finite(obj: Any, what: str = "the result") -> Any:
 def _first_nonfinite(obj: Any, path: str) -> str | None:
     if isinstance(obj, float):
         return None if math.isfinite(obj) else f"{path.lstrip('.') or 'value'} = {obj}"
+    items: Iterable[tuple[Any, Any]]
     if isinstance(obj, dict):
         items = obj.items()
     elif isinstance(obj, list):

@@ -6,10 +6,12 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from typing import cast
 
 from ..errors import InputError
 from ..paper.crosscheck import CHECKED, LUMPED_TOL, QUANTITIES, compare_routes, left_out
 from ..spr3.kinematics import random_workspace_poses
+from ..spr3.routes.result import SpringKind
 from ._common import (
     LIMITS,
     add_json_arg,
@@ -89,7 +91,7 @@ def run(args: argparse.Namespace) -> int:
         return _run_completed(args, params, poses)
     springs = SPRINGS_OF[model] if model else (args.springs or "both")
     kinds = ("lumped", "component") if springs == "both" else (springs,)
-    res = {k: compare_routes(params, poses, k, segments=args.segments, progress=sys.stderr.isatty()) for k in kinds}
+    res = {k: compare_routes(params, poses, cast(SpringKind, k), segments=args.segments, progress=sys.stderr.isatty()) for k in kinds}
     undefined = [f"{q} ({k} springs)" for k in kinds for q in QUANTITIES if not math.isfinite(res[k][q])]
     if undefined:
         raise InputError("the relative difference is undefined where the closed form gives zero and the Pinocchio route "

@@ -146,7 +146,7 @@ def run(args: argparse.Namespace) -> int:
               f"chi2/dof = {f.chi2:.4g}/{f.dof:.4g} = {f.chi2 / f.dof:.3f} ({f.effective_parameters:.2f} effective parameters)")]
     lines.append(f"  {'parameter':<28s}{'prior':>12s}{'+-':>7s}{'fitted':>12s}{'+-':>7s}{'shift':>8s}  status (shift in prior sigmas)")
     for r in rows:
-        lines.append(f"  {short(r['name']):<28s}{r['prior']:>12.4g}{r['prior_sd_rel']:>7.1%}{r['fitted']:>12.4g}"
+        lines.append(f"  {short(str(r['name'])):<28s}{r['prior']:>12.4g}{r['prior_sd_rel']:>7.1%}{r['fitted']:>12.4g}"
                      f"{r['posterior_sd_rel']:>7.1%}{r['shift_prior_sd']:>+7.2f}s  {r['status']}")
     lines.append("worst residuals (z = (measured - fitted) / sigma):")
     for w in worst:

@@ -404,7 +404,7 @@ def build_model(params: Params, pose: ArrayLike, options: FEOptions = FEOptions(
         return v if v > 0 else c_rigid_lin
 
     nodes: list[np.ndarray] = []
-    fixed: dict[int, tuple[int, ...]] = {}
+    fixed: dict[int, tuple[int, int, int, int, int, int]] = {}
     springs: list[Spring] = []
     beams: list[Beam] = []
     rigid: list[tuple[int, int]] = []

@@ -15,6 +15,7 @@ n_i = s_5,i x s_4,i (Eq. 9). Arrays are laid out [pose, limb, xyz].
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -295,11 +296,17 @@ def _limb_length_range(g: Geometry, ws: Workspace) -> tuple[float, float]:
     th = np.linspace(-np.pi, np.pi, 721)
     rr = np.linspace(0.0, ws.R, 61)
     zz = np.linspace(ws.H, ws.H + ws.h, 61)
-    faces = [
-        (lambda a, b_, z0=z0: cylinder_points(ws, b_, a, np.full_like(a, z0)), (th, rr), ((-np.pi, np.pi), (0.0, ws.R)))
-        for z0 in (ws.H, ws.H + ws.h)
+    def disc(z0: float) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:  # an end disc: (theta, rho)
+        return lambda a, b_: cylinder_points(ws, b_, a, np.full_like(a, z0))
+
+    def lateral(a: np.ndarray, b_: np.ndarray) -> np.ndarray:  # the lateral surface: (theta, z)
+        return cylinder_points(ws, np.full_like(a, ws.R), a, b_)
+
+    faces: list[tuple[Callable[[np.ndarray, np.ndarray], np.ndarray], tuple[np.ndarray, np.ndarray],
+                      tuple[tuple[float, float], tuple[float, float]]]] = [
+        (disc(z0), (th, rr), ((-np.pi, np.pi), (0.0, ws.R))) for z0 in (ws.H, ws.H + ws.h)
     ]
-    faces.append((lambda a, b_: cylinder_points(ws, np.full_like(a, ws.R), a, b_), (th, zz), ((-np.pi, np.pi), (ws.H, ws.H + ws.h))))
+    faces.append((lateral, (th, zz), ((-np.pi, np.pi), (ws.H, ws.H + ws.h))))
     lo, hi = np.inf, -np.inf
     for make, (ga, gb), bounds in faces:
         A_, B_ = np.meshgrid(ga, gb, indexing="ij")

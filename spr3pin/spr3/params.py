@@ -259,7 +259,7 @@ def validate(p: Params) -> None:
                 if value not in options:
                     raise ParameterError(f"parameter {name} must be one of {', '.join(options)}; got {value!r}")
                 continue
-            shape = _SHAPES[f.type]  # the annotation as text (from __future__ import annotations)
+            shape = _SHAPES[str(f.type)]  # the annotation as text (from __future__ import annotations)
             signed = name in _SIGNED
             nonneg = f.name.startswith(_NONNEG_PREFIX)
             entries = _entries(value, shape)

@@ -159,9 +159,9 @@ def make_prior(params: Params, names: Sequence[str], widths: Mapping[str, float]
 # ------------------------------------------------------------------------------------ forward model
 
 
-def _loaded_states(params: Params, meas: Measurements) -> list[tuple[FloatArray, Params]]:
+def _loaded_states(params: Params, meas: Measurements) -> list[tuple[npt.NDArray[np.intp], Params]]:
     """(rows, parameter set of the loaded state) per distinct added limb mass."""
-    out = []
+    out: list[tuple[npt.NDArray[np.intp], Params]] = []
     for dm in np.unique(meas.added_mass):
         rows = np.flatnonzero(meas.added_mass == dm)
         p = params if dm == 0 else with_values(params, ["mass.m_L"], [params.mass.m_L + float(dm)], what="added limb mass")
@@ -200,9 +200,10 @@ def twist_jacobian(model: DeflectionModel, params: Params, prior: Prior, theta: 
         method = "analytic" if has_analytic_derivatives(model, prior.names) else "fd"
     values = prior.values(theta)
     if method == "analytic":
-        if not has_analytic_derivatives(model, prior.names):
+        form = exact_form(model)
+        if form is None or not has_analytic_derivatives(model, prior.names):
             raise InputError("analytic derivatives exist for the closed forms' compliances and masses only")
-        der = twist_derivatives(params, poses, wrench, d=exact_form(model)(params, poses, wrench))
+        der = twist_derivatives(params, poses, wrench, d=form(params, poses, wrench))
         return np.stack([der[n] * v for n, v in zip(prior.names, values)], axis=-1)
     if method != "fd":
         raise InputError(f"unknown Jacobian method {method!r}")

@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -106,8 +107,8 @@ def machine_map(m: Machine, n_rho: int = 11, n_theta: int | None = None, wrench:
 def write(mp: MachineMap, out: Path, with_figures: bool = True) -> list[Path]:
     """maps.npz, map.csv (one row per grid point), means.json and, with figures, one PNG per load."""
     out = Path(out)
-    paths = [write_with_atomic(out / "maps.npz", lambda f: np.savez(f, points=mp.points, **{
-        k.replace("/", "_"): v for k, v in mp.twists.items()}))]
+    arrays: dict[str, Any] = {"points": mp.points, **{k.replace("/", "_"): v for k, v in mp.twists.items()}}
+    paths = [write_with_atomic(out / "maps.npz", lambda f: np.savez(f, **arrays))]
     parts = list(mp.twists)
     header = ["x", "y", "z"] + [f"{p}_{c}" for p in parts for c in ("dx", "dy", "dz", "dthx", "dthy", "dthz")]
     rows = np.hstack([mp.points] + [mp.twists[p].reshape(-1, 6) for p in parts])

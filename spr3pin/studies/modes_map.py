@@ -145,9 +145,10 @@ def write(mm: ModeMap, out: Path, *, with_figures: bool = True, dpi: int = 110) 
     out = Path(out)
     g = mm.grid
     x, y = g.xy
-    paths = [write_with_atomic(out / "modes.npz", lambda p: np.savez_compressed(
-        p, rho=g.rho, theta=g.theta, z=g.z, x=x, y=y, frequency=mm.frequency, **{f"share_{k}": v for k, v in mm.groups.items()},
-        layout=np.array("frequency: (layer, rho, theta, mode) Hz")))]
+    arrays: dict[str, Any] = {"rho": g.rho, "theta": g.theta, "z": g.z, "x": x, "y": y, "frequency": mm.frequency,
+                              **{f"share_{k}": v for k, v in mm.groups.items()},
+                              "layout": np.array("frequency: (layer, rho, theta, mode) Hz")}
+    paths = [write_with_atomic(out / "modes.npz", lambda p: np.savez_compressed(p, **arrays))]
     m = mm.frequency.shape[-1]
     rows = np.column_stack([g.poses, mm.frequency.reshape(-1, m)])
     paths.append(write_text_atomic(out / "modes.csv", csv_text(["x_m", "y_m", "z_m"] + [f"f{k + 1}_hz" for k in range(m)], rows)))

@@ -11,6 +11,10 @@ import shutil
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from playwright.sync_api import BrowserContext
 
 __all__ = ["CHROMIUM", "CHROMIUM_ARGS", "COUNT_MESHES_JS", "SET_VISIBLE_JS", "browser", "missing", "page_png", "screenshot", "settle", "wait_for_meshes"]
 
@@ -46,7 +50,7 @@ def missing() -> str | None:
 
 
 @contextlib.contextmanager
-def browser(width: int = 1200, height: int = 900) -> Iterator[object]:
+def browser(width: int = 1200, height: int = 900) -> Iterator[BrowserContext]:
     """A Playwright persistent browser context on Debian's Chromium in a fresh profile directory."""
     from playwright.sync_api import sync_playwright
 

@@ -157,7 +157,7 @@ def pose_model(params: Params, kin: Kinematics, idx: int = 0, kind: SpringKind =
         lumped_idx += [vp, vy]
         if kind == "lumped":
             parts = {g: np.array([[jc[g].caa[idx, i], jc[g].cac[idx, i]], [jc[g].cac[idx, i], jc[g].ccc[idx, i]]]) for g in GROUPS}
-            spring(f"lumped/limb{i + 1}", [vp, vy], cast(np.ndarray, sum(parts.values())), parts, rests[i])  # + the limb's self-weight sag
+            spring(f"lumped/limb{i + 1}", [vp, vy], cast(np.ndarray, sum(parts.values())), parts, None if rests is None else rests[i])  # + the limb's self-weight sag
             ch.mass(m.m_L, A[i] - m.l_L * s4[i] + m.t * n[i])  # the rigid limb, its mass at G_i (Eq. 9)
         else:
             check_screw_length(params, q[i])
