@@ -27,7 +27,7 @@ from ._common import (
     params_from,
     print_json,
 )
-from .machine_args import add_robot_arg, pose_from, robot_from
+from .machine_args import add_robot_arg, pose_from, refuse_axis_without_robot, robot_from
 
 __all__ = ["add_parser", "run", "run_robot"]
 
@@ -168,8 +168,7 @@ def run_robot(args: argparse.Namespace) -> int:
 def run(args: argparse.Namespace) -> int:
     if args.robot is not None:
         return run_robot(args)
-    if args.axis is not None:
-        raise InputError("--axis needs --robot")
+    refuse_axis_without_robot(args)
     params = params_from(args)
     model = get_model(model_from(args))
     if args.map:

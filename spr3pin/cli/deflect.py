@@ -30,7 +30,7 @@ from ._common import (
     params_from,
     print_json,
 )
-from .machine_args import add_robot_arg, format_record, pose_from, robot_from
+from .machine_args import add_robot_arg, format_record, pose_from, refuse_axis_without_robot, robot_from
 from .machine_args import deflection_record as robot_record
 
 __all__ = ["NONLINEAR_UNITS", "ROUTE_OF", "TWIST_KEYS", "add_parser", "add_route_args", "deflection_record", "nonlinear_record", "resolve_model", "run", "run_robot"]
@@ -233,8 +233,7 @@ def run_robot(args: argparse.Namespace) -> int:
 def run(args: argparse.Namespace) -> int:
     if args.robot is not None:
         return run_robot(args)
-    if args.axis is not None:
-        raise InputError("--axis needs --robot")
+    refuse_axis_without_robot(args)
     if not args.nonlinear and (args.gravity_scale is not None or args.load_steps is not None):
         raise InputError("--gravity-scale and --load-steps need --nonlinear")
     model = model_from(args, resolve_model(args.model, args.route, args.springs))

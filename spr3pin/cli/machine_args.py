@@ -11,7 +11,7 @@ from ..closedloop.description import Machine, load
 from ..closedloop.machine import MachineDeflection, Pose, as_pose
 from ..errors import InputError
 
-__all__ = ["ROBOT_HELP", "TWIST_UNITS", "add_robot_arg", "deflection_record", "format_record", "joint_values", "pose_from", "robot_from"]
+__all__ = ["ROBOT_HELP", "TWIST_UNITS", "add_robot_arg", "deflection_record", "format_record", "joint_values", "pose_from", "refuse_axis_without_robot", "robot_from"]
 
 ROBOT_HELP = ("a machine from files instead of the built-in 3-SPR: a folder (or its NAME.urdf) with NAME.urdf, "
               "NAME.closures.yaml and NAME.springs.toml (docs/design.md); --pose is then the tool frame's position")
@@ -32,6 +32,12 @@ def robot_from(args: argparse.Namespace, conflicts: tuple[str, ...] = ()) -> Mac
         if getattr(args, name, None) not in (None, False):
             raise InputError(f"--{name.replace('_', '-')} is an option of the built-in 3-SPR, not of --robot")
     return load(args.robot)
+
+
+def refuse_axis_without_robot(args: argparse.Namespace) -> None:
+    """``--axis`` sets a machine file's tool axis: an error on the built-in 3-SPR."""
+    if getattr(args, "axis", None) is not None:
+        raise InputError("--axis needs --robot")
 
 
 def pose_from(args: argparse.Namespace) -> Pose:

@@ -19,7 +19,7 @@ from ._common import (
     model_from,
     params_from,
 )
-from .machine_args import add_robot_arg, pose_from, robot_from
+from .machine_args import add_robot_arg, pose_from, refuse_axis_without_robot, robot_from
 
 __all__ = ["add_parser", "run"]
 
@@ -104,8 +104,7 @@ def run(args: argparse.Namespace) -> int:
                              "springs in its files")
         scene = machine_scene(m, pose_from(args), args.wrench, scale=args.scale)
     else:
-        if args.axis is not None:
-            raise InputError("--axis needs --robot")
+        refuse_axis_without_robot(args)
         params = params_from(args)
         scene = spr3_scene(params, checked_pose(args, params), args.wrench, scale=args.scale, ghost=args.ghost,
                            model=model_from(args))
