@@ -30,7 +30,7 @@ from . import statics as st
 from .assembly import newton
 from .description import BlockSpec, Machine
 
-__all__ = ["MAX_ITER", "TOL", "MachineDeflection", "MachineNonlinear", "Pose", "TermValue", "as_pose", "assemble", "block_terms", "deflect", "free_joints", "nonlinear_deflect", "springs_at", "tool_placement", "within_limits"]
+__all__ = ["MAX_ITER", "TOL", "MachineDeflection", "MachineNonlinear", "Pose", "TermValue", "as_pose", "assemble", "block_terms", "deflect", "free_joints", "nonlinear_deflect", "rpy_matrix", "springs_at", "tool_placement", "within_limits"]
 
 TOL = 1e-12
 MAX_ITER = 30
@@ -38,17 +38,34 @@ MAX_ITER = 30
 
 @dataclass(frozen=True)
 class Pose:
-    """Where the tool is: position of the tool frame's origin (m) and, optionally, the tool axis direction."""
+    """Where the tool is: position of the tool frame's origin (m, world axes) and, optionally, the tool axis
+    direction (world, unit) or the full orientation ``rotation`` (3, 3) of the tool frame in the world.
+    A field left None is a freedom the user did not give (see :func:`assemble` for how it is resolved)."""
 
     position: np.ndarray
     axis: np.ndarray | None = None
+    rotation: np.ndarray | None = None
 
 
-def as_pose(position: Sequence[float], axis: Sequence[float] | None = None) -> Pose:
-    """A checked :class:`Pose` (InputError on a wrong shape or a zero axis)."""
+def rpy_matrix(rpy: Sequence[float]) -> np.ndarray:
+    """R = Rz(yaw) Ry(pitch) Rx(roll) of (roll, pitch, yaw) in radians, world axes (``pin.rpy.rpyToMatrix``);
+    InputError unless three finite numbers."""
+    r = np.asarray(rpy, float)
+    if r.shape != (3,) or not np.all(np.isfinite(r)):
+        raise InputError(f"an orientation is (roll, pitch, yaw) in radians, finite; got {[float(v) for v in np.ravel(r)]}")
+    return np.array(pin.rpy.rpyToMatrix(r))
+
+
+def as_pose(position: Sequence[float], axis: Sequence[float] | None = None, rpy: Sequence[float] | None = None) -> Pose:
+    """A checked :class:`Pose` (InputError on a wrong shape, a non-finite number, a zero axis, or an axis and
+    an orientation given together); ``rpy`` = (roll, pitch, yaw), see :func:`rpy_matrix`."""
     p = np.asarray(position, float)
     if p.shape != (3,) or not np.all(np.isfinite(p)):
         raise InputError(f"a pose is the tool position (x, y, z) in metres; got {list(np.ravel(p))}")
+    if axis is not None and rpy is not None:
+        raise InputError("give the tool axis or the orientation (roll, pitch, yaw), not both: the orientation fixes the axis")
+    if rpy is not None:
+        return Pose(p, rotation=rpy_matrix(rpy))
     if axis is None:
         return Pose(p)
     a = np.asarray(axis, float)
