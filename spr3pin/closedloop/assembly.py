@@ -12,18 +12,29 @@ import pinocchio as pin
 
 from .constraints import calc_closures, stacked_jacobian, stacked_residual
 
-__all__ = ["Solve", "axis_task", "lstsq", "newton", "prioritized_step", "solve_prioritized"]
+__all__ = ["ILL_CONDITIONED", "RCOND", "GaussNewton", "Solve", "axis_task", "gauss_newton", "lstsq", "newton",
+           "normal_plane", "prioritized_step", "rotation_task", "solve_prioritized", "tilt_task"]
+
+RCOND = 1e-10  # singular values below RCOND * the largest are dropped from a Gauss-Newton step
+ILL_CONDITIONED = 1e10  # a square system whose LU solution shows cond(A) >= this is solved by truncated SVD
 
 
-def lstsq(A: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Least-squares solution of A x = b; a square regular A (the usual Newton step) by LU, which is
-    the same solution and several times cheaper than the SVD of ``np.linalg.lstsq``."""
+def lstsq(A: np.ndarray, b: np.ndarray, rcond: float | None = None) -> np.ndarray:
+    """Least-squares solution of A x = b. A square A (the usual Newton step) by LU, which is the same
+    solution and several times cheaper than the SVD of ``np.linalg.lstsq``, unless the LU solution shows
+    the matrix singular or ill-conditioned: ||A|| ||x|| / ||b|| (a lower bound of cond(A), inf-norms)
+    >= ILL_CONDITIONED; then, and for a non-square A, the SVD solution with singular values below
+    ``rcond`` x the largest dropped (``rcond`` None: numpy's default, or RCOND for a singular square A)."""
     if A.shape[0] == A.shape[1]:
         try:
-            return np.linalg.solve(A, b)
+            x = np.linalg.solve(A, b)
+            if np.all(np.isfinite(x)) and (np.abs(A).sum(axis=1).max(initial=0.0) * np.abs(x).max(initial=0.0)
+                                           < ILL_CONDITIONED * np.abs(b).max(initial=0.0) or not np.any(x)):
+                return x
         except np.linalg.LinAlgError:
             pass
-    return np.linalg.lstsq(A, b, rcond=None)[0]
+        rcond = RCOND if rcond is None else rcond
+    return np.linalg.lstsq(A, b, rcond=rcond)[0]
 
 
 def newton(model: pin.Model, data: pin.Data, q: np.ndarray, constraints: Sequence[Any], datas: Sequence[Any],
@@ -67,6 +78,123 @@ def axis_task(model: pin.Model, data: pin.Data, frame: int, axis: tuple[np.ndarr
     a = data.oMf[frame].rotation @ np.asarray(axis[0], float)
     Jw = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)[3:]
     return a - np.asarray(axis[1], float), -pin.skew(a) @ Jw
+
+
+def normal_plane(n: np.ndarray) -> np.ndarray:
+    """(2, 3) an orthonormal basis (rows) of the plane normal to the unit vector n."""
+    n = np.asarray(n, float)
+    e = np.eye(3)[int(np.argmin(np.abs(n)))]
+    u = np.cross(n, e)
+    u /= np.linalg.norm(u)
+    return np.stack([u, np.cross(n, u)])
+
+
+def tilt_task(model: pin.Model, data: pin.Data, frame: int, axis: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """The axis condition of rank 2: (B R a, -B [R a]x J_omega) with B (2, 3) an orthonormal basis of the
+    plane normal to a* (:func:`normal_plane`): zero iff R a is parallel to a* (the sign is checked by the
+    caller); the two rows are the tilt of R a away from a*, the spin about a* has no row (it does not move
+    the axis), so the task is well-posed where :func:`axis_task` (3 rows, rank 2) is not."""
+    r, J = axis_task(model, data, frame, axis)
+    B = normal_plane(axis[1])
+    return B @ (r + np.asarray(axis[1], float)), B @ J
+
+
+def rotation_task(model: pin.Model, data: pin.Data, frame: int, rotation: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(log3(R R*^T), Jlog3(X) X^T J_omega) with X = R R*^T: the world rotation vector from the target
+    orientation R* to the frame's R and its exact Jacobian (R -> exp(omega) R gives X -> exp(omega) X and
+    d log3(X) = Jlog3(X) X^T omega; J_omega LOCAL_WORLD_ALIGNED), after the frame placements and joint
+    Jacobians are computed. At the target it is J_omega; the residual of ``solve_prioritized`` is its negative."""
+    X = data.oMf[frame].rotation @ np.asarray(rotation, float).T
+    Jw = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)[3:]
+    return np.array(pin.log3(X)), np.array(pin.Jlog3(X)) @ X.T @ Jw
+
+
+@dataclass(frozen=True)
+class GaussNewton:
+    """Result of :func:`gauss_newton`: q, max |primary residual| (inf if not finite), iterations, why it
+    stopped ("converged", "stalled": no step lowers the residual, "iterations"), the primary residual and
+    Jacobian (over the free v indices) at q, and the secondary task's residual at q (None without one)."""
+
+    q: np.ndarray
+    err: float
+    iterations: int
+    status: str
+    residual: np.ndarray
+    jacobian: np.ndarray
+    secondary: np.ndarray | None = None
+
+
+def gauss_newton(model: pin.Model, data: pin.Data, q: np.ndarray, constraints: Sequence[Any], datas: Sequence[Any],
+                 free: np.ndarray, tol: float, max_iter: int, frame: int | None = None, *,
+                 position: np.ndarray | None = None, axis: tuple[np.ndarray, np.ndarray] | None = None,
+                 rotation: np.ndarray | None = None, secondary: np.ndarray | None = None,
+                 rcond: float = RCOND, max_halvings: int = 12) -> GaussNewton:
+    """Damped Gauss-Newton on the primary tasks r(q) = [closures; position of ``frame`` - ``position``;
+    :func:`tilt_task` of ``axis``; :func:`rotation_task` of ``rotation``] (those given) over the v indices
+    ``free``: the step dx = -J+ r by the SVD with singular values below ``rcond`` x the largest dropped
+    (rank-revealing: the minimum-norm step, never a step along a singular direction, also when J is square:
+    LU "solves" a singular square system with a pivot of rounding size), halved until |r| (2-norm) decreases (at most ``max_halvings`` times, else "stalled": a
+    least-squares minimum of r that is not zero, or a singular configuration). With ``secondary`` (a target
+    orientation R'), the step is :func:`prioritized_step` of (primary, :func:`rotation_task` of R'): R' is
+    approached in the null space of the primary tasks only, and the iteration ends when max |r| < ``tol``
+    and the step is below ``tol``. Without it, when max |r| < ``tol`` (the numbers of :func:`newton` on a
+    regular square system)."""
+    q = np.array(q, float)
+
+    def evaluate(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray] | None]:
+        cds = calc_closures(model, data, q, constraints, datas)
+        rs, Js = [stacked_residual(cds)], [stacked_jacobian(model, data, constraints, cds)]
+        if frame is not None:
+            if position is not None:
+                rs.append(data.oMf[frame].translation - position)
+                Js.append(pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)[:3])
+            for task in ((tilt_task(model, data, frame, axis) if axis is not None else None),
+                         (rotation_task(model, data, frame, rotation) if rotation is not None else None)):
+                if task is not None:
+                    rs.append(task[0])
+                    Js.append(task[1])
+        sec = rotation_task(model, data, frame, secondary) if secondary is not None and frame is not None else None
+        return np.concatenate(rs), np.vstack(Js)[:, free], sec
+
+    r, J, sec = evaluate(q)
+    status, it = "iterations", 0
+    for it in range(max_iter + 1):
+        err = float(np.abs(r).max(initial=0.0)) if np.all(np.isfinite(r)) else np.inf
+        if not np.isfinite(err):
+            status = "stalled"
+            break
+        if err < tol and sec is None:
+            status = "converged"
+            break
+        if sec is None:
+            dx = -np.linalg.lstsq(J, r, rcond=rcond)[0]
+        else:
+            dx = prioritized_step([(J, -r), (sec[1][:, free], -sec[0])], free.size, rcond)
+            if err < tol and np.abs(dx).max(initial=0.0) < tol:
+                status = "converged"
+                break
+        if it == max_iter:
+            break
+        norm, t = float(np.linalg.norm(r)), 1.0
+        for _ in range(max_halvings + 1):
+            dv = np.zeros(model.nv)
+            dv[free] = t * dx
+            qn = pin.integrate(model, q, dv)
+            rn, Jn, secn = evaluate(qn)
+            nn = float(np.linalg.norm(rn))
+            better = nn < norm or (sec is not None and secn is not None and nn <= max(norm, tol)
+                                   and np.linalg.norm(secn[0]) < np.linalg.norm(sec[0]))
+            if np.isfinite(nn) and better:
+                break
+            t *= 0.5
+        else:
+            r, J, sec = evaluate(q)  # data back at q
+            status = "stalled"
+            break
+        q, r, J, sec = qn, rn, Jn, secn
+    err = float(np.abs(r).max(initial=0.0)) if np.all(np.isfinite(r)) else np.inf
+    return GaussNewton(q=q, err=err, iterations=it, status=status, residual=r, jacobian=J,
+                       secondary=None if sec is None else sec[0])
 
 
 @dataclass(frozen=True)

@@ -27,10 +27,11 @@ import pinocchio as pin
 
 from ..errors import InputError, ReachError
 from . import statics as st
-from .assembly import newton
+from .assembly import GaussNewton, gauss_newton
+from .constraints import calc_closures, stacked_jacobian, stacked_residual
 from .description import BlockSpec, Machine
 
-__all__ = ["MAX_ITER", "TOL", "MachineDeflection", "MachineNonlinear", "Pose", "TermValue", "as_pose", "assemble", "block_terms", "deflect", "free_joints", "nonlinear_deflect", "rpy_matrix", "springs_at", "tool_placement", "within_limits"]
+__all__ = ["MAX_ITER", "SINGULAR", "TOL", "Assembled", "MachineDeflection", "MachineNonlinear", "Pose", "TermValue", "as_pose", "assemble", "assemble_pose", "block_terms", "deflect", "free_joints", "nonlinear_deflect", "orientation_mobility", "pose_text", "reference_rotation", "rpy_matrix", "rpy_text", "smallest_turn", "springs_at", "tool_placement", "within_limits"]
 
 TOL = 1e-12
 MAX_ITER = 30
@@ -86,35 +87,164 @@ def tool_placement(m: Machine, q: np.ndarray) -> pin.SE3:
     return pin.SE3(m.data.oMf[m.tool_id])
 
 
-def assemble(m: Machine, pose: Pose, q0: np.ndarray | None = None, *, tol: float = TOL, max_iter: int = MAX_ITER,
-             max_halvings: int = 5) -> np.ndarray:
-    """The configuration with the tool at ``pose`` and every loop closed (see the module docstring);
-    ReachError when Newton with continuation does not converge."""
+SINGULAR = 1e-8  # a singular value below SINGULAR x the largest counts as lost rank (mobility, singularity)
+
+
+def _rank(A: np.ndarray) -> int:
+    s = np.linalg.svd(A, compute_uv=False) if A.size else np.zeros(0)
+    return int(np.sum(s > SINGULAR * s[0])) if s.size and s[0] > 0 else 0
+
+
+def _primary(m: Machine, q: np.ndarray, free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(closures and tool position Jacobian, tool angular Jacobian) over ``free`` at q (LOCAL_WORLD_ALIGNED)."""
+    cds = calc_closures(m.model, m.data, q, m.constraints)
+    Jf = pin.getFrameJacobian(m.model, m.data, m.tool_id, pin.LOCAL_WORLD_ALIGNED)
+    return np.vstack([stacked_jacobian(m.model, m.data, m.constraints, cds), Jf[:3]])[:, free], Jf[3:, free]
+
+
+def orientation_mobility(m: Machine, free: np.ndarray) -> int:
+    """How many rotations of the tool the joints ``free`` can make with the loops closed and the tool position
+    fixed, at the reference configuration: rank(J_omega N), N the null space of [closures; tool position]
+    (0 for the 3-SPR: its orientation follows its position; 3 for a 6-DOF machine)."""
+    J, Jw = _primary(m, pin.neutral(m.model), free)
+    _, s, Vt = np.linalg.svd(J, full_matrices=True)
+    rank = int(np.sum(s > SINGULAR * s[0])) if s.size and s[0] > 0 else 0
+    return _rank(Jw @ Vt[rank:].T)
+
+
+def reference_rotation(m: Machine) -> np.ndarray:
+    """The tool frame's orientation at the reference configuration (zero joint values)."""
+    return np.array(tool_placement(m, pin.neutral(m.model)).rotation)
+
+
+def smallest_turn(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The rotation of least angle taking the unit vector a onto the unit vector b (about a x b)."""
+    c = np.cross(a, b)
+    n = float(np.linalg.norm(c))
+    angle = float(np.arctan2(n, float(a @ b)))
+    if n < 1e-15:
+        if angle < 1.0:
+            return np.eye(3)
+        c, n = np.cross(a, np.eye(3)[int(np.argmin(np.abs(a)))]), 1.0  # a half turn about a normal to a
+        c /= np.linalg.norm(c)
+    return np.array(pin.exp3(c / n * angle))
+
+
+def rpy_text(R: np.ndarray) -> str:
+    return "(" + ", ".join(f"{v:.6g}" for v in pin.rpy.matrixToRpy(R)) + ") rad"
+
+
+@dataclass(frozen=True)
+class Assembled:
+    """An assembled pose: the configuration q and how the orientation freedoms the pose did not give were
+    resolved: ``mobility`` rotations of the tool possible at a fixed position, ``open`` of them not given,
+    ``resolved`` one line saying how they were set."""
+
+    q: np.ndarray
+    mobility: int
+    open: int
+    resolved: str
+
+
+def _resolve(m: Machine, pose: Pose) -> tuple[np.ndarray, int, int, str, np.ndarray | None, np.ndarray | None]:
+    """(free v indices, mobility, open rotations, the line, a primary orientation target, a secondary one)."""
+    oriented = pose.axis is not None or pose.rotation is not None
+    free = free_joints(m, oriented)
+    k = orientation_mobility(m, free)
+    given = 3 if pose.rotation is not None else 2 if pose.axis is not None else 0
+    held = "" if oriented or not m.orientation.size else (
+        "the orientation joints " + ", ".join(m.model.names[j] for j in range(1, m.model.njoints)
+                                              if m.model.idx_vs[j] in m.orientation.tolist()) + " held at their reference values; ")
+    if pose.rotation is not None:
+        return free, k, 0, "orientation: as given", None, None
+    if k <= given:
+        what = "the tool axis as given, " if given else held
+        return free, k, 0, f"orientation: {what}the rest set by the position (no orientation freedom left)", None, None
+    R_ref = reference_rotation(m)
+    if pose.axis is None:
+        target, how = R_ref, f"held at the reference orientation (roll, pitch, yaw) = {rpy_text(R_ref)}"
+    else:
+        target = smallest_turn(R_ref @ m.tool_axis, pose.axis) @ R_ref
+        how = "the reference orientation turned onto the tool axis by the smallest rotation (no spin about the axis)"
+    n = k - given
+    head = f"orientation: {held}{n} rotation{'s' if n > 1 else ''} not given: "
+    if k == 3:  # full rotational mobility: the target is reachable, a primary task
+        return free, k, n, head + how, target, None
+    return free, k, n, head + "as close as the machine allows to " + how.replace("held at ", ""), None, target
+
+
+def assemble_pose(m: Machine, pose: Pose, q0: np.ndarray | None = None, *, tol: float = TOL, max_iter: int = MAX_ITER,
+                  max_halvings: int = 5) -> Assembled:
+    """The configuration with the tool at ``pose`` and every loop closed, and how the orientation the pose
+    left open was resolved (see the module docstring); ReachError when the damped Gauss-Newton with
+    continuation does not converge (naming the residual, and a singular configuration when the assembly
+    Jacobian lost rank there)."""
     q_start = pin.neutral(m.model) if q0 is None else np.asarray(q0, float)
-    free = free_joints(m, pose.axis is not None)
+    free, k, n_open, line, R_primary, R_secondary = _resolve(m, pose)
+    rotation = pose.rotation if pose.rotation is not None else R_primary
     cds = [c.createData() for c in m.constraints]
     M0 = tool_placement(m, q_start)
-    p0, a0 = M0.translation.copy(), M0.rotation @ m.tool_axis
-    err = np.inf
+    p0, a0, R0 = M0.translation.copy(), M0.rotation @ m.tool_axis, M0.rotation.copy()
+    turn = None if rotation is None else np.array(pin.log3(rotation @ R0.T))
+    first = None
     for halving in range(max_halvings + 1):
         n = 2**halving
         q, ok = q_start.copy(), True
-        for k in range(1, n + 1):
-            s = k / n
-            target = p0 + s * (pose.position - p0)
+        for j in range(1, n + 1):
+            s = j / n
             axis = None
-            if pose.axis is not None:
+            if pose.axis is not None and rotation is None:
                 a = (1 - s) * a0 + s * pose.axis
                 axis = (m.tool_axis, a / np.linalg.norm(a))
-            q, err, _ = newton(m.model, m.data, q, m.constraints, cds, free, tol, max_iter, m.tool_id, target, axis)
-            if not err < tol:
+            res = gauss_newton(m.model, m.data, q, m.constraints, cds, free, tol, max_iter, m.tool_id,
+                               position=p0 + s * (pose.position - p0), axis=axis,
+                               rotation=None if turn is None else np.array(pin.exp3(s * turn)) @ R0,
+                               secondary=R_secondary)
+            q = res.q
+            if first is None:
+                first = res
+            if not res.err < tol or (axis is not None and (tool_placement(m, q).rotation @ m.tool_axis) @ axis[1] <= 0):
                 ok = False
                 break
         if ok:
-            return within_limits(m, q, pose)
-    where = ", ".join(f"{v:.6g}" for v in pose.position)
-    raise ReachError(f"tool position ({where}) m cannot be assembled: residual {err:.3g} after Newton with up to "
-                     f"{2**max_halvings} continuation steps")
+            return Assembled(within_limits(m, q, pose), k, n_open, line)
+    assert first is not None
+    raise ReachError(_failure(m, pose, free, first))
+
+
+def assemble(m: Machine, pose: Pose, q0: np.ndarray | None = None, *, tol: float = TOL, max_iter: int = MAX_ITER,
+             max_halvings: int = 5) -> np.ndarray:
+    """The configuration of :func:`assemble_pose`."""
+    return assemble_pose(m, pose, q0, tol=tol, max_iter=max_iter, max_halvings=max_halvings).q
+
+
+def pose_text(pose: Pose) -> str:
+    out = "tool position (" + ", ".join(f"{v:.6g}" for v in pose.position) + ") m"
+    if pose.rotation is not None:
+        out += ", (roll, pitch, yaw) " + rpy_text(pose.rotation)
+    elif pose.axis is not None:
+        out += ", axis (" + ", ".join(f"{v:.6g}" for v in pose.axis) + ")"
+    return out
+
+
+def _failure(m: Machine, pose: Pose, free: np.ndarray, res: GaussNewton) -> str:
+    """The one line of a pose that cannot be assembled: the residual of each task at the closest
+    configuration of the direct (one-step) attempt, and a singular configuration when the primary Jacobian
+    has lower rank there than at the reference configuration."""
+    nc = stacked_residual(calc_closures(m.model, m.data, res.q, m.constraints)).size
+    r = res.residual
+    parts = [f"closures {np.abs(r[:nc]).max(initial=0.0):.3g}", f"position {np.abs(r[nc:nc + 3]).max(initial=0.0):.3g} m"]
+    if r.size > nc + 3:
+        parts.append(f"orientation {np.linalg.norm(r[nc + 3:]):.3g} rad")
+    why = "out of the machine's reach"
+    if np.all(np.isfinite(res.q)):
+        at, ref = (np.vstack(_primary(m, q, free)) for q in (res.q, pin.neutral(m.model)))
+        if _rank(at) < _rank(ref):
+            s = np.linalg.svd(at, compute_uv=False)
+            why = (f"near a singular configuration (the Jacobian of the closures and the tool frame lost rank there: "
+                   f"singular values down to {s[_rank(ref) - 1] / s[0]:.2g} of the largest)")
+    return (f"{pose_text(pose)} cannot be assembled: {why}; closest residual: {', '.join(parts)} "
+            f"(damped Gauss-Newton, {res.status}, then up to 32 continuation steps)")
 
 
 def within_limits(m: Machine, q: np.ndarray, pose: Pose) -> np.ndarray:
