@@ -52,7 +52,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    "both (default)")
     p.add_argument("--segments", type=bounded_int(1, "segments"), default=10, metavar="N", help=f"beam segments per limb body (component springs; at most {LIMITS['segments']})")
     add_params_arg(p)
-    add_robot_arg(p, axis=False)
+    add_robot_arg(p, axis=False, rpy=False)
     add_json_arg(p)
     return p
 

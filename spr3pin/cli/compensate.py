@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 
 from ..errors import InputError
 from ..registry import get_model
@@ -142,8 +143,10 @@ def run_robot(args: argparse.Namespace) -> int:
     if args.pose is None:
         raise InputError("give --pose X Y Z (the tool position) with --robot")
     c = machine_compensate(m, pose_from(args), args.wrench)
+    corrected = 6 if c.target.rotation is not None else 5 if c.target.axis is not None else 3
     rec = {"robot": m.name, "target": c.target.position, "axis": c.target.axis, "tool_axis": c.tool_axis,
-           "corrected_axes": 5 if c.target.axis is not None else 3, "dq": c.dq(m),
+           "rpy": None if c.target.rotation is None else pin.rpy.matrixToRpy(c.target.rotation),
+           "corrected_axes": corrected, "dq": c.dq(m),
            "twist_uncompensated": c.twist_uncompensated, "twist_command": c.twist_command,
            "residual_translation": c.residual_translation, "rotation_uncompensated": c.rotation_uncompensated,
            "residual_rotation": c.residual_rotation, "residual_about_tool_axis": c.residual_about_axis,
@@ -152,7 +155,8 @@ def run_robot(args: argparse.Namespace) -> int:
         print_json(rec)
         return 0
     f3 = lambda v, s=1e3: "(" + ", ".join(f"{x * s:+.6f}" for x in v) + ")"  # noqa: E731
-    what = "tool position and tool axis" if c.target.axis is not None else "tool position (give --axis to correct the tool axis too)"
+    what = {6: "tool position and orientation", 5: "tool position and tool axis",
+            3: "tool position (give --axis or --rpy to correct the tool's orientation too)"}[corrected]
     print("\n".join([
         f"robot {m.name}: corrects the {what}",
         f"target tool position {f3(c.target.position)} mm, tool axis {f3(c.tool_axis, 1.0)}",

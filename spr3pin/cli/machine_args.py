@@ -6,24 +6,30 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
+import pinocchio as pin
 
 from ..closedloop.description import Machine, load
 from ..closedloop.machine import MachineDeflection, Pose, as_pose
 from ..errors import InputError
 
-__all__ = ["ROBOT_HELP", "TWIST_UNITS", "add_robot_arg", "deflection_record", "format_record", "joint_values", "pose_from", "refuse_axis_without_robot", "robot_from"]
+__all__ = ["ROBOT_HELP", "TWIST_UNITS", "add_robot_arg", "deflection_record", "format_record", "joint_values", "pose_from", "refuse_axis_without_robot", "robot_from", "tool_pose"]
 
 ROBOT_HELP = ("a machine from files instead of the built-in 3-SPR: a folder (or its NAME.urdf) with NAME.urdf, "
               "NAME.closures.yaml and NAME.springs.toml (docs/design.md); --pose is then the tool frame's position")
 TWIST_UNITS = "[dx, dy, dz] in m, [dthx, dthy, dthz] in rad, base axes, at the tool frame's origin"
 
 
-def add_robot_arg(p: argparse.ArgumentParser, axis: bool = True) -> None:
+def add_robot_arg(p: argparse.ArgumentParser, axis: bool = True, rpy: bool = True) -> None:
     p.add_argument("--robot", metavar="PATH", default=None, help=ROBOT_HELP)
     if axis:
         p.add_argument("--axis", nargs=3, type=float, metavar=("AX", "AY", "AZ"), default=None,
                        help="with --robot: the world direction of the tool axis (frees the file's orientation joints; "
                        "default: they stay at their reference values)")
+    if rpy:
+        p.add_argument("--rpy", nargs=3, type=float, metavar=("ROLL", "PITCH", "YAW"), default=None,
+                       help="with --robot: the tool frame's orientation, rad, world axes, R = Rz(yaw) Ry(pitch) Rx(roll) "
+                       "(not with --axis; without either, the orientation the machine leaves free is held at the "
+                       "reference configuration's, and the output says how it was set)")
 
 
 def robot_from(args: argparse.Namespace, conflicts: tuple[str, ...] = ()) -> Machine:
@@ -35,13 +41,22 @@ def robot_from(args: argparse.Namespace, conflicts: tuple[str, ...] = ()) -> Mac
 
 
 def refuse_axis_without_robot(args: argparse.Namespace) -> None:
-    """``--axis`` sets a machine file's tool axis: an error on the built-in 3-SPR."""
-    if getattr(args, "axis", None) is not None:
-        raise InputError("--axis needs --robot")
+    """``--axis`` and ``--rpy`` set a machine file's tool orientation: an error on the built-in 3-SPR."""
+    for name in ("axis", "rpy"):
+        if getattr(args, name, None) is not None:
+            raise InputError(f"--{name} needs --robot")
 
 
 def pose_from(args: argparse.Namespace) -> Pose:
-    return as_pose(args.pose, getattr(args, "axis", None))
+    return as_pose(args.pose, getattr(args, "axis", None), getattr(args, "rpy", None))
+
+
+def tool_pose(m: Machine, placement: np.ndarray) -> dict:
+    """The assembled tool pose of a (4, 4) placement: position (m), rotation matrix, (roll, pitch, yaw) (rad,
+    R = Rz Ry Rx) and the tool axis, world axes."""
+    R = np.asarray(placement)[:3, :3]
+    return {"position": np.asarray(placement)[:3, 3], "rotation": R, "rpy": np.array(pin.rpy.matrixToRpy(R)),
+            "axis": R @ m.tool_axis}
 
 
 def joint_values(m: Machine, q: np.ndarray) -> dict[str, float]:
@@ -55,7 +70,8 @@ def deflection_record(m: Machine, pose: Pose, wrench: np.ndarray | None, d: Mach
     return {
         "robot": m.name, "files": {k: str(v) for k, v in m.files.items()}, "tool_frame": m.tool_frame,
         "pose": pose.position, "axis": None if pose.axis is None else pose.axis,
-        "tool_axis_world": M[:3, :3] @ m.tool_axis,
+        "rpy": None if pose.rotation is None else np.array(pin.rpy.matrixToRpy(pose.rotation)),
+        "tool_axis_world": M[:3, :3] @ m.tool_axis, "tool_pose": tool_pose(m, M), "orientation": d.resolved,
         "wrench": np.zeros(6) if wrench is None else np.asarray(wrench, float),
         "actuated": joint_values(m, d.q), "compliance": d.compliance, "twist": d.parts,
         "groups": {g: {"external": s["external"], "gravity": s["gravity"]} for g, s in d.group_shares.items()},
@@ -67,7 +83,9 @@ def format_record(rec: dict, scale: np.ndarray) -> str:
     """Text of a :func:`deflection_record` (twists in mm and 1e-4 rad)."""
     lines = [f"robot: {rec['robot']} ({rec['files']['urdf']}), tool frame {rec['tool_frame']}",
              "tool position (" + ", ".join(f"{v:.4f}" for v in rec["pose"]) + ") m, tool axis ("
-             + ", ".join(f"{v:+.4f}" for v in rec["tool_axis_world"]) + ")",
+             + ", ".join(f"{v:+.4f}" for v in rec["tool_axis_world"]) + "), (roll, pitch, yaw) ("
+             + ", ".join(f"{v:+.6f}" for v in rec["tool_pose"]["rpy"]) + ") rad",
+             *([rec["orientation"]] if rec.get("orientation") else []),
              "actuated: " + ", ".join(f"{k} {v:+.6g}" for k, v in rec["actuated"].items()),
              f"  {'twist [mm, 1e-4 rad]':<28s}" + "".join(f"{c:>12s}" for c in ("dx", "dy", "dz", "dthx", "dthy", "dthz"))]
     for k, v in rec["twist"].items():

@@ -73,7 +73,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     add_model_arg(p, accepts=("paper", "completed"),
                   why="the maps need a batched closed form with the decomposition of Eqs. (21)-(22) and the group "
                   "contributions of Fig. 12 (1e4-1e7 poses)")
-    add_robot_arg(p, axis=False)
+    add_robot_arg(p, axis=False, rpy=False)
     return p
 
 

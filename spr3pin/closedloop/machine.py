@@ -31,7 +31,7 @@ from .assembly import GaussNewton, gauss_newton
 from .constraints import calc_closures, stacked_jacobian, stacked_residual
 from .description import BlockSpec, Machine
 
-__all__ = ["MAX_ITER", "SINGULAR", "TOL", "Assembled", "MachineDeflection", "MachineNonlinear", "Pose", "TermValue", "as_pose", "assemble", "assemble_pose", "block_terms", "deflect", "free_joints", "nonlinear_deflect", "orientation_mobility", "pose_text", "reference_rotation", "rpy_matrix", "rpy_text", "smallest_turn", "springs_at", "tool_placement", "within_limits"]
+__all__ = ["MAX_ITER", "NEAR_SINGULAR", "SINGULAR", "TOL", "Assembled", "MachineDeflection", "MachineNonlinear", "Pose", "TermValue", "as_pose", "assemble", "assemble_pose", "block_terms", "deflect", "free_joints", "nonlinear_deflect", "orientation_mobility", "pose_text", "reference_rotation", "rpy_matrix", "rpy_text", "smallest_turn", "springs_at", "tool_placement", "within_limits"]
 
 TOL = 1e-12
 MAX_ITER = 30
@@ -87,7 +87,9 @@ def tool_placement(m: Machine, q: np.ndarray) -> pin.SE3:
     return pin.SE3(m.data.oMf[m.tool_id])
 
 
-SINGULAR = 1e-8  # a singular value below SINGULAR x the largest counts as lost rank (mobility, singularity)
+SINGULAR = 1e-8  # a singular value below SINGULAR x the largest counts as lost rank (mobility)
+NEAR_SINGULAR = 1e-2  # a failed assembly is "near a singular configuration" when the Jacobian's conditioning
+# (smallest kept / largest singular value) there is below NEAR_SINGULAR x its value at the reference configuration
 
 
 def _rank(A: np.ndarray) -> int:
@@ -209,7 +211,7 @@ def assemble_pose(m: Machine, pose: Pose, q0: np.ndarray | None = None, *, tol: 
         if ok:
             return Assembled(within_limits(m, q, pose), k, n_open, line)
     assert first is not None
-    raise ReachError(_failure(m, pose, free, first))
+    raise ReachError(_failure(m, pose, free, k, first))
 
 
 def assemble(m: Machine, pose: Pose, q0: np.ndarray | None = None, *, tol: float = TOL, max_iter: int = MAX_ITER,
@@ -227,22 +229,29 @@ def pose_text(pose: Pose) -> str:
     return out
 
 
-def _failure(m: Machine, pose: Pose, free: np.ndarray, res: GaussNewton) -> str:
+def _failure(m: Machine, pose: Pose, free: np.ndarray, mobility: int, res: GaussNewton) -> str:
     """The one line of a pose that cannot be assembled: the residual of each task at the closest
-    configuration of the direct (one-step) attempt, and a singular configuration when the primary Jacobian
-    has lower rank there than at the reference configuration."""
+    configuration of the direct (one-step) attempt; why: an orientation beyond the machine's ``mobility``
+    (rotations at a fixed position), a singular configuration (the Jacobian of the closures and the tool
+    frame has lower rank there than at the reference configuration), or else out of reach."""
     nc = stacked_residual(calc_closures(m.model, m.data, res.q, m.constraints)).size
     r = res.residual
     parts = [f"closures {np.abs(r[:nc]).max(initial=0.0):.3g}", f"position {np.abs(r[nc:nc + 3]).max(initial=0.0):.3g} m"]
     if r.size > nc + 3:
         parts.append(f"orientation {np.linalg.norm(r[nc + 3:]):.3g} rad")
     why = "out of the machine's reach"
-    if np.all(np.isfinite(res.q)):
+    given = 3 if pose.rotation is not None else 2 if pose.axis is not None else 0
+    if given > mobility:
+        why = (f"at a fixed tool position the machine turns the tool about {mobility} ax{'i' if mobility == 1 else 'e'}s, "
+               f"the pose sets {given}: this orientation is out of its mobility")
+    elif np.all(np.isfinite(res.q)):
         at, ref = (np.vstack(_primary(m, q, free)) for q in (res.q, pin.neutral(m.model)))
-        if _rank(at) < _rank(ref):
-            s = np.linalg.svd(at, compute_uv=False)
-            why = (f"near a singular configuration (the Jacobian of the closures and the tool frame lost rank there: "
-                   f"singular values down to {s[_rank(ref) - 1] / s[0]:.2g} of the largest)")
+        k = _rank(ref)
+        s_at, s_ref = (np.linalg.svd(a, compute_uv=False) for a in (at, ref))
+        ratio_at, ratio_ref = s_at[k - 1] / s_at[0], s_ref[k - 1] / s_ref[0]
+        if k and ratio_at < NEAR_SINGULAR * ratio_ref:
+            why = (f"near a singular configuration (the Jacobian of the closures and the tool frame there has singular "
+                   f"values down to {ratio_at:.2g} of the largest, {ratio_ref:.2g} at the reference configuration)")
     return (f"{pose_text(pose)} cannot be assembled: {why}; closest residual: {', '.join(parts)} "
             f"(damped Gauss-Newton, {res.status}, then up to 32 continuation steps)")
 
@@ -326,15 +335,18 @@ class MachineDeflection:
     group_shares: dict[str, dict[str, np.ndarray]]  # component group -> part -> (6,)
     dq: dict[str, np.ndarray]  # part -> (nv,) joint deflections
     spring_forces: dict[str, dict[str, np.ndarray]]  # part -> block -> (k,)
+    resolved: str = ""  # how the orientation freedoms the pose did not give were set (Assembled.resolved)
 
 
 def deflect(m: Machine, pose: Pose | None = None, wrench: Sequence[float] | None = None, *,
             q: np.ndarray | None = None, gravity: float = 1.0) -> MachineDeflection:
     """The statics of the module docstring at ``pose`` (or at the assembled configuration ``q``)."""
+    resolved = ""
     if q is None:
         if pose is None:
             raise InputError("deflect needs a pose or a configuration")
-        q = assemble(m, pose)
+        a = assemble_pose(m, pose)
+        q, resolved = a.q, a.resolved
     w = np.zeros(6) if wrench is None else np.asarray(wrench, float)
     if w.shape != (6,) or not np.all(np.isfinite(w)):
         raise InputError(f"a wrench is [Fx, Fy, Fz, Mx, My, Mz] (finite); got {list(np.ravel(w))}")
@@ -383,6 +395,7 @@ def deflect(m: Machine, pose: Pose | None = None, wrench: Sequence[float] | None
         q=np.asarray(q, float), placement=np.array(tool_placement(m, q).homogeneous), compliance=ls.compliance,
         parts={k: s.twist for k, s in sols.items()}, block_shares=block_shares, group_shares=group_shares,
         dq={k: s.dq for k, s in sols.items()}, spring_forces={k: s.spring_forces for k, s in sols.items()},
+        resolved=resolved,
     )
 
 

@@ -11,7 +11,8 @@ solved by the fixed point p_c <- p* - dp(q_c), a_c <- exp(-[dtheta(q_c)]) a* (ea
 :func:`spr3pin.closedloop.machine.assemble`, and one linear statics, :func:`~spr3pin.closedloop.machine.deflect`;
 it contracts by |d t / d q| ~ 1e-4 per step). What is left is the rotation of the deflected tool frame
 from the target's, log3(exp([dtheta_c]) R_c R*^T): with five actuators only its component about the tool
-axis, which does not matter for milling.
+axis, which does not matter for milling. With a full orientation (``target.rotation`` R*, a 6-DOF machine)
+the orientation is corrected too: R_c <- exp(-[dtheta(q_c)]) R*, and nothing is left but round-off.
 """
 
 from __future__ import annotations
@@ -68,7 +69,8 @@ class MachineCompensation:
 
 def compensate(m: Machine, target: Pose, wrench: Sequence[float] | None = None, *, tol: float = 1e-13,
                max_iter: int = 20) -> MachineCompensation:
-    """The compensation of the module docstring (the tool axis is corrected when ``target.axis`` is given)."""
+    """The compensation of the module docstring (the tool axis is corrected when ``target.axis`` is given, the
+    whole orientation when ``target.rotation`` is)."""
     q_t = assemble(m, target)
     M_t = tool_placement(m, q_t)
     t0 = deflect(m, q=q_t, wrench=wrench).parts["total"]
@@ -78,13 +80,16 @@ def compensate(m: Machine, target: Pose, wrench: Sequence[float] | None = None, 
     for it in range(1, max_iter + 1):
         p_c = target.position - t[:3]
         a_c = None if target.axis is None else pin.exp3(-t[3:]) @ target.axis
-        q = assemble(m, Pose(p_c, a_c), q0=q)
+        R_c = None if target.rotation is None else pin.exp3(-t[3:]) @ target.rotation
+        q = assemble(m, Pose(p_c, a_c, R_c), q0=q)
         t = deflect(m, q=q, wrench=wrench).parts["total"]
         M = tool_placement(m, q)
         err_p = M.translation + t[:3] - target.position
         err = float(np.abs(err_p).max())
         if target.axis is not None:
             err = max(err, float(np.abs(pin.exp3(t[3:]) @ M.rotation @ m.tool_axis - target.axis).max()))
+        if target.rotation is not None:
+            err = max(err, float(np.abs(pin.log3(pin.exp3(t[3:]) @ M.rotation @ target.rotation.T)).max()))
         history.append(err)
         if err < tol or (it > 2 and err >= history[-2]):
             break

@@ -241,6 +241,15 @@ def _cases() -> list[tuple[str, str, list[str]]]:
         add("number", "sweep", _with("sweep", "--param", spec, drop=("--param",)))
     for tol in ("mass.m_P=1:inf", "mass.m_P=nan%", "mass.m_P=+-inf", "mass.m_P=2:1", "mass.m_P=-5:-1", "nosuch=1:2", "mass.m_P"):
         add("number", "uncertainty", _with("uncertainty", "--tol", tol, drop=()))
+    # the tool orientation of a machine from files: non-finite, with --axis, without --robot, unreachable
+    hybrid = str(Path(__file__).resolve().parents[2] / "machines" / "hybrid5")
+    for command in ("deflect", "viz", "compensate"):
+        robot = _with(command, "--robot", hybrid, "--pose", "0", "-0.2", "1.88", drop=("--pose",))
+        for rpy in (["nan", "0", "0"], ["0", "inf", "0"], ["0", "0", "-inf"], ["1e400", "0", "0"], ["0x1", "0", "0"], ["0", "0"]):
+            add("number", command, [*robot, "--rpy", *rpy])
+        add("argv", command, [*robot, "--rpy", "0", "0", "0", "--axis", "0", "0", "1"])
+        add("argv", command, _with(command, "--rpy", "0", "0", "0"))
+        add("pose", command, [*robot, "--rpy", "0", "0", "0.3"])  # a 5-axis machine cannot turn the tool about it
     # poses the machine cannot take (outside the stroke without --allow-outside, unreachable, singular)
     for command in POSE_COMMANDS:
         for pose in (["5", "5", "5"], ["0", "-0.2", "0.05"], ["0", "-0.2", "-1"], ["0", "0", "0"], ["0.75", "-0.2", "3.0"]):
