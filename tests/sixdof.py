@@ -8,10 +8,21 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+import pinocchio as pin
+
 LINKS = [("j1", "0 0 1", "0 0 0.1", "0 0 0"), ("j2", "0 1 0", "0 0 0.2", "0 0 0"), ("j3", "0 1 0", "0 0 0.4", "0 1.0 0"),
          ("j4", "0 0 1", "0 0 0.35", "0 0 0"), ("j5", "0 1 0", "0 0 0.0", "0 0.6 0"), ("j6", "0 0 1", "0 0 0.0", "0 0 0")]
 STIFFNESS = [2e5, 3e5, 1.5e5, 5e4, 5e4, 2e4]  # N m / rad
 WRIST_SINGULAR_J5 = -0.6
+#: the tool frame's orientation at zero joint values (roll, pitch, yaw): a generic one, far from pitch = +-pi/2
+REFERENCE_RPY = (0.2, 0.15, 0.1)
+
+
+def _tool_origin_rpy() -> str:
+    """The fixed tool joint's rpy that puts the tool frame at REFERENCE_RPY (the chain turns it by Ry(1.6))."""
+    R = np.array(pin.exp3(np.array([0.0, -1.6, 0.0]))) @ np.array(pin.rpy.rpyToMatrix(np.array(REFERENCE_RPY)))
+    return " ".join(f"{v:.17g}" for v in pin.rpy.matrixToRpy(R))
 
 
 def urdf() -> str:
@@ -25,7 +36,7 @@ def urdf() -> str:
                    f'<origin xyz="{xyz}" rpy="{rpy}"/><axis xyz="{axis}"/><limit lower="-3.1" upper="3.1" effort="1" velocity="1"/></joint>')
         parent = child
     out.append('  <link name="tool"/>')
-    out.append(f'  <joint name="tool_joint" type="fixed"><parent link="{parent}"/><child link="tool"/><origin xyz="0 0 0.1"/></joint>')
+    out.append(f'  <joint name="tool_joint" type="fixed"><parent link="{parent}"/><child link="tool"/><origin xyz="0 0 0.1" rpy="{_tool_origin_rpy()}"/></joint>')
     out.append("</robot>")
     return "\n".join(out) + "\n"
 
