@@ -43,4 +43,4 @@ def machine_scene(m: Machine, pose: Pose, wrench: Sequence[float] | None = None,
         f"wrench at the tool: F = {fmt_vec(w[:3], 1.0, '{:.4g}')} N, M = {fmt_vec(w[3:], 1.0, '{:.4g}')} N m")
     return build_scene(robot, d.q, d.parts["total"], wrench=w, scale=scale, cylinders=cyl,
                        title=title or f"{m.name} under gravity + external wrench (springs of {m.files['springs'].name})",
-                       extra_label=(wtxt,), joint_deflection=d.dq["total"])
+                       extra_label=(wtxt, *((d.resolved,) if d.resolved else ())), joint_deflection=d.dq["total"])
