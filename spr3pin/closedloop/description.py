@@ -43,7 +43,8 @@ Files of a machine (``NAME.urdf`` given, or the one ``NAME.urdf`` of a folder th
 
   ``[workspace]`` (optional): ``shape = "cylinder"``, ``centre`` (m, the cylinder's centre), ``axis``,
   ``radius``, ``height`` (m) and optionally ``tool_axis`` (the world direction of the tool axis over the
-  workspace).
+  workspace) or ``tool_rpy`` (the tool frame's orientation over it: roll, pitch, yaw in rad, world axes,
+  R = Rz(yaw) Ry(pitch) Rx(roll)).
 
 Every error in these files is an :class:`~spr3pin.errors.InputError` of one line naming the file and key.
 """
@@ -104,13 +105,15 @@ class BlockSpec:
 
 @dataclass(frozen=True)
 class Workspace:
-    """A cylindrical workspace: centre (m), unit axis, radius and height (m), optional tool-axis direction."""
+    """A cylindrical workspace: centre (m), unit axis, radius and height (m), optional tool-axis direction or
+    tool orientation (a rotation matrix, from ``tool_rpy``)."""
 
     centre: np.ndarray
     axis: np.ndarray
     radius: float
     height: float
     tool_axis: np.ndarray | None = None
+    tool_rotation: np.ndarray | None = None
 
 
 @dataclass
@@ -397,16 +400,19 @@ def _blocks(w: _Where, doc: dict, model: pin.Model) -> list[BlockSpec]:
 def _workspace(w: _Where, ws: Any) -> Workspace:
     if not isinstance(ws, dict):
         raise w.error("workspace", "expected a table")
-    _unknown(w, "workspace", ws, {"shape", "centre", "axis", "radius", "height", "tool_axis"})
+    _unknown(w, "workspace", ws, {"shape", "centre", "axis", "radius", "height", "tool_axis", "tool_rpy"})
     if ws.get("shape", "cylinder") != "cylinder":
         raise w.error("workspace.shape", f"only 'cylinder' is supported, not {ws.get('shape')!r}")
-    ta = ws.get("tool_axis")
+    ta, rpy = ws.get("tool_axis"), ws.get("tool_rpy")
+    if ta is not None and rpy is not None:
+        raise w.error("workspace.tool_rpy", "give tool_axis or tool_rpy, not both (the orientation fixes the axis)")
     return Workspace(
         centre=_vector(w, "workspace.centre", ws.get("centre")),
         axis=_vector(w, "workspace.axis", ws.get("axis", [0.0, 0.0, 1.0]), unit=True),
         radius=_number(w, "workspace.radius", ws.get("radius"), positive=True),
         height=_number(w, "workspace.height", ws.get("height"), positive=True),
         tool_axis=None if ta is None else _vector(w, "workspace.tool_axis", ta, unit=True),
+        tool_rotation=None if rpy is None else np.array(pin.rpy.rpyToMatrix(_vector(w, "workspace.tool_rpy", rpy))),
     )
 
 

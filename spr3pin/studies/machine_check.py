@@ -1,8 +1,9 @@
 """Self-checks of a machine from files over random workspace poses (``spr3pin check --robot``).
 
-At each pose (uniform in the workspace cylinder, seeded; the file's tool axis if it gives one):
+At each pose (uniform in the workspace cylinder, seeded; the file's tool axis or tool orientation if it gives one):
 
-* ``assembly``: the largest closure residual and tool position error of the assembled configuration (m, rad);
+* ``assembly``: the largest closure residual and tool position error of the assembled configuration (m, rad),
+  and its tool axis or orientation error when the file gives one (rad);
 * ``definiteness``: -min(eig C) / max(eig C) of the Cartesian compliance at the tool (< 0 when C is
   positive definite; the worst pose is reported);
 * ``energy``: |w^T C w - 2 U| / (w^T C w) for a random unit-scaled wrench, U the springs' strain energy
@@ -13,6 +14,7 @@ At each pose (uniform in the workspace cylinder, seeded; the file's tool axis if
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 
 from ..closedloop import statics as st
 from ..closedloop.constraints import closure_residual
@@ -33,9 +35,14 @@ def check(m: Machine, n: int, seed: int = 0) -> dict[str, float]:
     rng = np.random.default_rng(seed)
     worst = dict.fromkeys(TOLERANCES, -np.inf)
     for p in pts:
-        q = assemble(m, Pose(p, ws.tool_axis))
+        q = assemble(m, Pose(p, ws.tool_axis, ws.tool_rotation))
+        M = tool_placement(m, q)
         err = max(np.abs(closure_residual(m.model, m.data, q, m.constraints)).max(initial=0.0),
-                  np.abs(tool_placement(m, q).translation - p).max())
+                  np.abs(M.translation - p).max())
+        if ws.tool_axis is not None:
+            err = max(err, float(np.abs(M.rotation @ m.tool_axis - ws.tool_axis).max()))
+        if ws.tool_rotation is not None:
+            err = max(err, float(np.abs(pin.log3(M.rotation @ ws.tool_rotation.T)).max()))
         w = rng.normal(size=6) * np.array([100.0, 100.0, 100.0, 10.0, 10.0, 10.0])
         d = deflect(m, q=q, wrench=w, gravity=0.0)
         C = d.compliance

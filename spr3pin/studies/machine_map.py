@@ -3,7 +3,7 @@
 The cylinder (centre c, unit axis n, radius R, height h) is sampled with the 3-SPR's own grid and
 quadrature (:func:`spr3pin.studies.workspace.layer_grid`, :func:`~spr3pin.studies.workspace.cylinder_quadrature`)
 in cylinder coordinates about its centre (local z along n, from -h/2 to h/2), mapped to the world by
-p = c + Q p_local (Q e_z = n). At every node the tool is put at p (with the file's ``tool_axis`` if it
+p = c + Q p_local (Q e_z = n). At every node the tool is put at p (with the file's ``tool_axis`` or ``tool_rpy`` if it
 gives one) and the linear statics of :func:`spr3pin.closedloop.machine.deflect` gives the twist of every
 load; the map holds them on the three layers z = -h/2, 0, h/2, the means are the volume means.
 """
@@ -64,7 +64,7 @@ def sweep(m: Machine, points: np.ndarray, wrench: Sequence[float] | None, progre
         it = tqdm(it, desc=f"{m.name} map", unit="pose", leave=False)
     q = None
     for k in it:
-        pose = Pose(points[k], ws.tool_axis)
+        pose = Pose(points[k], ws.tool_axis, ws.tool_rotation)
         try:
             q = assemble(m, pose, q0=q)
         except ReachError:  # continuation from the reference configuration instead

@@ -274,3 +274,30 @@ def test_partial_mobility_takes_the_reference_orientation_as_a_secondary_task(hy
             a_n = mm.assemble_pose(m, mm.as_pose(p, (M.rotation @ m.tool_axis) + 0.01 * (axis_s - [0, 0, 1])))
             Rn = placement(m, a_n.q).rotation
             assert np.linalg.norm(pin.log3(Rn @ R_ref.T)) >= dist - 1e-9
+
+
+# ------------------------------------------------------------------------------------------ workspace orientation
+
+
+def test_workspace_tool_rpy_is_the_orientation_of_check_and_map(tmp_path):
+    from spr3pin.studies.machine_check import check
+    from spr3pin.studies.machine_map import sweep
+
+    d = sixdof.write(tmp_path / "arm")
+    f = d / "arm6.springs.toml"
+    f.write_text(f.read_text().replace("height = 0.1\n", "height = 0.1\ntool_rpy = [0.25, 0.1, 0.05]\n"))
+    m = cd.load(d)
+    R = np.array(pin.rpy.rpyToMatrix(0.25, 0.1, 0.05))
+    assert np.abs(m.workspace.tool_rotation - R).max() == 0.0
+    assert check(m, 3)["assembly"] < 1e-10  # position and orientation on target at every pose
+    pts = m.workspace.centre + np.array([[0.05, 0.0, 0.0], [0.0, -0.05, 0.02]])
+    tw = sweep(m, pts, None)
+    for p, t in zip(pts, tw["total"]):
+        ref = mm.deflect(m, mm.as_pose(p, rpy=[0.25, 0.1, 0.05])).parts["total"]
+        assert np.abs(t - ref).max() <= 1e-12 * np.abs(ref).max()
+    f.write_text(f.read_text().replace("tool_rpy", "tool_axis = [0, 0, 1]\ntool_rpy"))
+    with pytest.raises(InputError, match="tool_axis or tool_rpy, not both"):
+        cd.load(d)
+    f.write_text(f.read_text().replace("tool_axis = [0, 0, 1]\ntool_rpy = [0.25, 0.1, 0.05]", "tool_rpy = [0.25, nan, 0.05]"))
+    with pytest.raises(InputError, match=r"workspace\.tool_rpy"):
+        cd.load(d)
