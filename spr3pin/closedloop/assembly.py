@@ -82,11 +82,15 @@ def axis_task(model: pin.Model, data: pin.Data, frame: int, axis: tuple[np.ndarr
 
 def normal_plane(n: np.ndarray) -> np.ndarray:
     """(2, 3) an orthonormal basis (rows) of the plane normal to the unit vector n."""
-    n = np.asarray(n, float)
-    e = np.eye(3)[int(np.argmin(np.abs(n)))]
-    u = np.cross(n, e)
+    x, y, z = (float(c) for c in n)
+    if abs(x) <= abs(y) and abs(x) <= abs(z):  # u = n x e_x, then n x u (written out: np.cross is slow)
+        u = np.array([0.0, z, -y])
+    elif abs(y) <= abs(z):
+        u = np.array([-z, 0.0, x])
+    else:
+        u = np.array([y, -x, 0.0])
     u /= np.linalg.norm(u)
-    return np.stack([u, np.cross(n, u)])
+    return np.array([u, [y * u[2] - z * u[1], z * u[0] - x * u[2], x * u[1] - y * u[0]]])
 
 
 def tilt_task(model: pin.Model, data: pin.Data, frame: int, axis: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
@@ -167,7 +171,9 @@ def gauss_newton(model: pin.Model, data: pin.Data, q: np.ndarray, constraints: S
             status = "converged"
             break
         if sec is None:
-            dx = -np.linalg.lstsq(J, r, rcond=rcond)[0]
+            U, sv, Vt = np.linalg.svd(J, full_matrices=False)
+            k = int(np.sum(sv > rcond * sv[0])) if sv.size and sv[0] > 0 else 0
+            dx = -Vt[:k].T @ ((U[:, :k].T @ r) / sv[:k])
         else:
             dx = prioritized_step([(J, -r), (sec[1][:, free], -sec[0])], free.size, rcond)
             if err < tol and np.abs(dx).max(initial=0.0) < tol:

@@ -136,6 +136,8 @@ class Machine:
     load_groups: dict[str, tuple[int, ...]]  # group -> joint ids whose bodies it holds
     workspace: Workspace | None = None
     data: pin.Data = field(default=None, repr=False)
+    # values computed once per machine by closedloop.machine (e.g. its orientation mobility); not copied by replace()
+    cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.data is None:

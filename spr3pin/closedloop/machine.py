@@ -108,15 +108,20 @@ def orientation_mobility(m: Machine, free: np.ndarray) -> int:
     """How many rotations of the tool the joints ``free`` can make with the loops closed and the tool position
     fixed, at the reference configuration: rank(J_omega N), N the null space of [closures; tool position]
     (0 for the 3-SPR: its orientation follows its position; 3 for a 6-DOF machine)."""
-    J, Jw = _primary(m, pin.neutral(m.model), free)
-    _, s, Vt = np.linalg.svd(J, full_matrices=True)
-    rank = int(np.sum(s > SINGULAR * s[0])) if s.size and s[0] > 0 else 0
-    return _rank(Jw @ Vt[rank:].T)
+    key = ("orientation_mobility", tuple(free.tolist()))
+    if key not in m.cache:
+        J, Jw = _primary(m, pin.neutral(m.model), free)
+        _, s, Vt = np.linalg.svd(J, full_matrices=True)
+        rank = int(np.sum(s > SINGULAR * s[0])) if s.size and s[0] > 0 else 0
+        m.cache[key] = _rank(Jw @ Vt[rank:].T)
+    return int(m.cache[key])
 
 
 def reference_rotation(m: Machine) -> np.ndarray:
     """The tool frame's orientation at the reference configuration (zero joint values)."""
-    return np.array(tool_placement(m, pin.neutral(m.model)).rotation)
+    if "reference_rotation" not in m.cache:
+        m.cache["reference_rotation"] = np.array(tool_placement(m, pin.neutral(m.model)).rotation)
+    return np.array(m.cache["reference_rotation"])
 
 
 def smallest_turn(a: np.ndarray, b: np.ndarray) -> np.ndarray:
