@@ -44,7 +44,7 @@ def reference(arm_dir):
 def test_deflect_rpy_round_trip_and_tool_pose(arm_dir, capsys):
     _, M0 = reference(arm_dir)
     p = M0.translation + [0.04, -0.03, 0.02]
-    rpy = np.array(sixdof.REFERENCE_RPY) + [0.1, -0.15, 0.2]
+    rpy = np.array(sixdof.REFERENCE_RPY) + [0.1, -0.25, 0.2]
     rec = run_json(capsys, "deflect", "--robot", str(arm_dir), "--pose", *nums(p), "--rpy", *nums(rpy))
     tp = {k: np.array(v) for k, v in rec["tool_pose"].items()}
     assert np.abs(tp["rpy"] - rpy).max() < 1e-10 and np.abs(np.array(rec["rpy"]) - rpy).max() < 1e-12
