@@ -273,8 +273,7 @@ def within_limits(m: Machine, q: np.ndarray, pose: Pose) -> np.ndarray:
             mid = 0.5 * (lo[iq] + hi[iq])
             q[iq] -= 2 * np.pi * np.round((q[iq] - mid) / (2 * np.pi))
         if m.model.joints[j].nq == 1 and iv not in held and not (lo[iq] - 1e-12 <= q[iq] <= hi[iq] + 1e-12):
-            where = ", ".join(f"{v:.6g}" for v in pose.position)
-            raise ReachError(f"tool position ({where}) m: joint {m.model.names[j]} = {q[iq]:.6g} is outside its "
+            raise ReachError(f"{pose_text(pose)}: joint {m.model.names[j]} = {q[iq]:.6g} is outside its "
                              f"joint limits [{lo[iq]:.6g}, {hi[iq]:.6g}]")
     return q
 

@@ -132,6 +132,20 @@ def test_gauss_newton_equals_newton_on_the_3spr_square_system(spr3):
     assert np.abs(pin.difference(m.model, qa, res.q)).max() < 1e-12
 
 
+def test_hybrid5_assembly_equals_the_old_newton_path(hybrid):
+    """hybrid5 with and without an axis: the new assembly lands on the configuration of the old Newton on
+    [closures; position; R a - a*] (3 axis rows, least squares) to 1e-12, so its numbers do not move."""
+    m = hybrid
+    cds = [c.createData() for c in m.constraints]
+    for p, axis in (([0.0, -0.2, 1.88], [0.0, 0.0, 1.0]), ([0.1, -0.3, 1.9], None), ([0.1, -0.3, 1.9], [0.1, 0.05, 1.0])):
+        pose = mm.as_pose(p, axis)
+        ax = None if pose.axis is None else (m.tool_axis, pose.axis)
+        q_old, err, _ = assembly.newton(m.model, m.data, pin.neutral(m.model), m.constraints, cds,
+                                        mm.free_joints(m, axis is not None), 1e-13, 30, m.tool_id, pose.position, ax)
+        assert err < 1e-13
+        assert np.abs(pin.difference(m.model, q_old, mm.assemble(m, pose))).max() < 1e-12
+
+
 # ------------------------------------------------------------------------------------------ the 6-DOF arm
 
 
