@@ -14,7 +14,7 @@ import pytest
 
 from spr3pin import cli
 
-from .. import sixdof
+from .. import sixdof, stewart6
 
 HYBRID = Path(__file__).resolve().parents[2] / "machines" / "hybrid5"
 
@@ -111,3 +111,16 @@ def test_refusals_are_one_line(arm_dir, capsys):
         assert cli.main(argv) == 2
         cap = capsys.readouterr()
         assert cap.out == "" and len(cap.err.splitlines()) == 1 and words in cap.err, cap.err
+
+
+def test_the_issue_20_stewart_command_with_axis(tmp_path, capsys):
+    """``deflect --robot stewart --pose 0.1 0 0.8 --axis 0 0 1`` ("residual 8e+47" before) and compensate."""
+    d = str(stewart6.write(tmp_path / "stewart6"))
+    pose = ["--pose", "0.1", "0", "0.8"]
+    rec = run_json(capsys, "deflect", "--robot", d, *pose, "--axis", "0", "0", "1")
+    assert np.abs(np.array(rec["tool_pose"]["axis"]) - [0, 0, 1]).max() < 1e-12
+    assert np.abs(np.array(rec["tool_pose"]["position"]) - [0.1, 0, 0.8]).max() < 1e-12
+    assert "1 rotation not given" in rec["orientation"]
+    c = run_json(capsys, "compensate", "--robot", d, *pose, "--rpy", "0.05", "0", "0.1")
+    assert c["corrected_axes"] == 6 and np.abs(c["residual_rotation"]).max() < 1e-12
+    assert np.abs(c["residual_translation"]).max() < 1e-12

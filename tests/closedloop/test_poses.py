@@ -21,7 +21,7 @@ from spr3pin.errors import InputError, ReachError
 from spr3pin.spr3 import machine_files as spr3_files
 from spr3pin.spr3.params import paper_params
 
-from .. import sixdof
+from .. import sixdof, stewart6
 
 HYBRID = Path(__file__).resolve().parents[2] / "machines" / "hybrid5"
 NUMBER = re.compile(r"[-+]?\d+(?:\.\d*)?(?:e[-+]?\d+)?", re.IGNORECASE)
@@ -315,3 +315,55 @@ def test_workspace_tool_rpy_is_the_orientation_of_check_and_map(tmp_path):
     f.write_text(f.read_text().replace("tool_axis = [0, 0, 1]\ntool_rpy = [0.25, 0.1, 0.05]", "tool_rpy = [0.25, nan, 0.05]"))
     with pytest.raises(InputError, match=r"workspace\.tool_rpy"):
         cd.load(d)
+
+
+# ------------------------------------------------------------------------------------------ a 6-UPS platform
+
+
+@pytest.fixture(scope="module")
+def platform(tmp_path_factory):
+    return cd.load(stewart6.write(tmp_path_factory.mktemp("stewart6")))
+
+
+def test_stewart_position_axis_and_rpy(platform):
+    """The closed-loop 6-DOF machine: issue 20's failing --axis case (a square rank-deficient system, residual
+    8e+47 before) assembles; position only keeps the reference orientation; rpy is met and reported back."""
+    m = platform
+    R_ref = mm.reference_rotation(m)
+    a = mm.assemble_pose(m, mm.as_pose([0.1, 0.0, 0.8]))
+    M = placement(m, a.q)
+    assert (a.mobility, a.open) == (3, 3) and np.abs(pin.log3(M.rotation @ R_ref.T)).max() < 1e-10
+    for axis in ([0.0, 0.0, 1.0], [0.2, 0.1, 1.0]):
+        pose = mm.as_pose([0.1, 0.0, 0.8], axis)
+        M = placement(m, mm.assemble(m, pose))
+        assert np.abs(M.rotation @ m.tool_axis - pose.axis).max() < 1e-10 and np.abs(M.translation - [0.1, 0, 0.8]).max() < 1e-10
+        assert np.abs(M.rotation - mm.smallest_turn(R_ref @ m.tool_axis, pose.axis) @ R_ref).max() < 1e-10
+    rpy = np.array([0.1, -0.12, 0.25])
+    M = placement(m, mm.assemble(m, mm.as_pose([0.05, 0.02, 0.82], rpy=rpy)))
+    assert np.abs(np.array(pin.rpy.matrixToRpy(M.rotation)) - rpy).max() < 1e-10
+    assert np.abs(M.translation - [0.05, 0.02, 0.82]).max() < 1e-10
+
+
+def test_stewart_compliance_is_the_textbook_one_at_a_full_pose(platform):
+    """Independent model: legs of stiffness k between U and S, C = (J^T k J)^-1 with the rows of J
+    [u_i, r_i x u_i] (u_i the unit leg, r_i its platform anchor from the tool origin, world axes)."""
+    m = platform
+    d = mm.deflect(m, mm.as_pose([0.04, -0.03, 0.83], rpy=[0.08, 0.05, -0.15]))
+    pin.framesForwardKinematics(m.model, m.data, d.q)
+    tool = m.data.oMf[m.tool_id].translation
+    b, _ = stewart6.anchors()
+    rows = []
+    for i in range(6):
+        top = m.data.oMf[m.model.getFrameId(f"leg{i + 1}_end")].translation
+        u = (top - b[i]) / np.linalg.norm(top - b[i])
+        rows.append(np.concatenate([u, np.cross(top - tool, u)]))
+    J = np.array(rows)
+    C = np.linalg.inv(J.T @ (stewart6.LEG_K * J))
+    assert np.abs(d.compliance - C).max() < 1e-10 * np.abs(C).max()
+
+
+def test_stewart_beyond_the_stroke_is_one_clear_line(platform):
+    for pose in (mm.as_pose([0.0, 0.0, 1.4]), mm.as_pose([0.0, 0.0, 0.8], rpy=[1.2, 0.0, 0.0])):
+        with pytest.raises(ReachError) as e:
+            mm.assemble(platform, pose)
+        assert_clear(str(e.value))
