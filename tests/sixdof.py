@@ -41,18 +41,28 @@ def urdf() -> str:
     return "\n".join(out) + "\n"
 
 
-def write(folder: Path) -> Path:
-    """The three files of the arm in ``folder`` (returned)."""
+def write_files(folder: Path, name: str, urdf_text: str, closures: str, springs: list[str]) -> Path:
+    """NAME.urdf, NAME.closures.yaml and NAME.springs.toml in ``folder`` (returned)."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    (folder / "arm6.urdf").write_text(urdf())
-    names = ", ".join(n for n, *_ in LINKS)
-    (folder / "arm6.closures.yaml").write_text(f"closed_loop: []\nname_mot: [{names}]\ntool_frame: tool\ngravity: [0, 0, -9.81]\n")
-    springs = ['format = "spr3pin-springs/1"', "", "[tool]", 'frame = "tool"', "axis = [0.0, 0.0, 1.0]", "",
-               "[workspace]", 'shape = "cylinder"', "centre = [0.4, 0.0, 0.6]", "axis = [0.0, 0.0, 1.0]", "radius = 0.1",
-               "height = 0.1", ""]
-    for (n, *_), k in zip(LINKS, STIFFNESS):
-        springs += ["[[spring]]", f'name = "{n}"', f'joints = ["{n}"]', 'kind = "stiffness"', f'group = "{n}"',
-                    f"matrix = [[{k}]]", ""]
-    (folder / "arm6.springs.toml").write_text("\n".join(springs))
+    (folder / f"{name}.urdf").write_text(urdf_text)
+    (folder / f"{name}.closures.yaml").write_text(closures)
+    (folder / f"{name}.springs.toml").write_text("\n".join(['format = "spr3pin-springs/1"', "", *springs]))
     return folder
+
+
+def spring(name: str, joint: str, k: float, group: str) -> list[str]:
+    """A one-joint stiffness block of a springs file."""
+    return ["[[spring]]", f'name = "{name}"', f'joints = ["{joint}"]', 'kind = "stiffness"', f'group = "{group}"',
+            f"matrix = [[{k}]]", ""]
+
+
+def write(folder: Path) -> Path:
+    """The three files of the arm in ``folder`` (returned)."""
+    names = ", ".join(n for n, *_ in LINKS)
+    springs = ["[tool]", 'frame = "tool"', "axis = [0.0, 0.0, 1.0]", "", "[workspace]", 'shape = "cylinder"',
+               "centre = [0.4, 0.0, 0.6]", "axis = [0.0, 0.0, 1.0]", "radius = 0.1", "height = 0.1", ""]
+    for (n, *_), k in zip(LINKS, STIFFNESS):
+        springs += spring(n, n, k, n)
+    return write_files(folder, "arm6", urdf(), f"closed_loop: []\nname_mot: [{names}]\ntool_frame: tool\ngravity: [0, 0, -9.81]\n",
+                       springs)

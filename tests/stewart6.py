@@ -11,6 +11,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from .sixdof import spring, write_files
+
 BASE_R, PLATFORM_R, HEIGHT, TOOL = 0.5, 0.3, 0.8, 0.05
 LEG_K = 2e7  # N/m, each leg's axial stiffness
 STROKE = 0.3  # m, each leg's stroke either side of its reference length
@@ -75,16 +77,12 @@ def urdf() -> str:
 
 
 def write(folder: Path) -> Path:
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    (folder / "stewart6.urdf").write_text(urdf())
+    """The three files of the platform in ``folder`` (returned)."""
     pairs = ", ".join(f"[leg{i}_end, anchor{i}]" for i in range(2, 7))
     legs = ", ".join(f"leg{i}_p" for i in range(1, 7))
-    (folder / "stewart6.closures.yaml").write_text(
-        f"closed_loop: [{pairs}]\ntype: [{', '.join(['6d'] * 5)}]\nname_mot: [{legs}]\ntool_frame: tool\ngravity: [0, 0, -9.81]\n")
-    springs = ['format = "spr3pin-springs/1"', "", "[tool]", 'frame = "tool"', "axis = [0.0, 0.0, 1.0]", ""]
+    closures = (f"closed_loop: [{pairs}]\ntype: [{', '.join(['6d'] * 5)}]\nname_mot: [{legs}]\ntool_frame: tool\n"
+                "gravity: [0, 0, -9.81]\n")
+    springs = ["[tool]", 'frame = "tool"', "axis = [0.0, 0.0, 1.0]", ""]
     for i in range(1, 7):
-        springs += ["[[spring]]", f'name = "leg{i}"', f'joints = ["leg{i}_p"]', 'kind = "stiffness"', 'group = "legs"',
-                    f"matrix = [[{LEG_K}]]", ""]
-    (folder / "stewart6.springs.toml").write_text("\n".join(springs))
-    return folder
+        springs += spring(f"leg{i}", f"leg{i}_p", LEG_K, "legs")
+    return write_files(folder, "stewart6", urdf(), closures, springs)

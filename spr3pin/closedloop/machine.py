@@ -1,10 +1,21 @@
 """Poses, springs and the linear statics of a :class:`~.description.Machine` read from files. Generic.
 
 Pose. A pose is the position of the tool frame's origin (m, base axes) and, optionally, the world
-direction of the tool axis; :func:`assemble` finds the configuration by Newton on [closures; tool
-position; R a - a*] (:func:`spr3pin.closedloop.assembly.newton`) over every joint but the virtual ones
-(and the ``orientation_joints``, held at their reference value, when no axis is given), approaching the
-target from the reference configuration in halving steps if Newton fails (continuation).
+direction of the tool axis a* or the tool frame's whole orientation R* (:func:`as_pose`, rpy = (roll,
+pitch, yaw), R = Rz Ry Rx). :func:`assemble_pose` finds the configuration by damped, rank-revealing
+Gauss-Newton (:func:`spr3pin.closedloop.assembly.gauss_newton`) on [closures; p - p*; the tilt of R a
+from a* (2 rows); log3(R R*^T)] (those given) over every joint but the virtual ones (and the
+``orientation_joints``, held at their reference value, when no orientation is given), approaching the
+target from the reference configuration in halving steps if it fails (continuation).
+
+Open freedoms. k = :func:`orientation_mobility`, the rotations the tool can still make at a fixed
+position. Those the pose does not give are set so: none open (k = 0 as the 3-SPR, or the orientation
+joints held, or an axis on a 5-axis machine) - nothing to set; k = 3 (a 6-DOF machine) - position only:
+the reference orientation R_ref (zero joint values) as a target, with an axis: R* = (the smallest turn
+taking R_ref a onto a*) R_ref, i.e. no spin about the axis; 0 < k < 3 without orientation joints - R_ref
+(or the turned one) as a secondary task in the null space of the others (as close as the machine
+allows). :class:`Assembled` ``resolved`` says which, in one line. Failure is a one-line ReachError
+naming each task's residual and why (beyond the mobility, near a singular configuration, out of reach).
 
 Springs at a pose. Each block's matrix is the sum of its terms evaluated at the configuration
 (:mod:`.description`): constant, polynomial in a joint value, or a point compliance in a frame's axes
