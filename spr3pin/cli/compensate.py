@@ -28,7 +28,7 @@ from ._common import (
     params_from,
     print_json,
 )
-from .machine_args import add_robot_arg, pose_from, refuse_axis_without_robot, robot_from
+from .machine_args import add_robot_arg, pose_from, refuse_axis_without_robot, robot_from, tool_pose
 
 __all__ = ["add_parser", "run", "run_robot"]
 
@@ -135,6 +135,7 @@ def _run_map(args, params, model) -> int:
 def run_robot(args: argparse.Namespace) -> int:
     """``compensate --robot PATH --pose ... [--axis ...]``: the machine from files; with --axis (or a machine
     whose tool axis is set by orientation joints) the tool axis is corrected too."""
+    from ..closedloop.machine import tool_placement
     from ..studies.machine_compensate import compensate as machine_compensate
 
     m = robot_from(args, ("params", "map"))
@@ -150,7 +151,8 @@ def run_robot(args: argparse.Namespace) -> int:
            "twist_uncompensated": c.twist_uncompensated, "twist_command": c.twist_command,
            "residual_translation": c.residual_translation, "rotation_uncompensated": c.rotation_uncompensated,
            "residual_rotation": c.residual_rotation, "residual_about_tool_axis": c.residual_about_axis,
-           "residual_off_tool_axis": c.residual_off_axis, "iterations": c.iterations, "history": list(c.history)}
+           "residual_off_tool_axis": c.residual_off_axis, "iterations": c.iterations, "history": list(c.history),
+           "target_tool_pose": tool_pose(m, tool_placement(m, c.q_target).homogeneous), "orientation": c.resolved}
     if args.json:
         print_json(rec)
         return 0
@@ -160,6 +162,7 @@ def run_robot(args: argparse.Namespace) -> int:
     print("\n".join([
         f"robot {m.name}: corrects the {what}",
         f"target tool position {f3(c.target.position)} mm, tool axis {f3(c.tool_axis, 1.0)}",
+        c.resolved,
         f"deflection there    {f3(c.twist_uncompensated[:3])} mm, rotation {f3(c.rotation_uncompensated, 1e4)} 1e-4 rad",
         "corrections         " + ", ".join(f"{k} {v:+.6g}" for k, v in c.dq(m).items()) + " (m, rad)",
         f"residual translation {f3(c.residual_translation, 1e9)} nm ({c.iterations} iterations)",

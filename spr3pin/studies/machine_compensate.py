@@ -24,7 +24,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..closedloop.description import Machine
-from ..closedloop.machine import Pose, assemble, deflect, tool_placement
+from ..closedloop.machine import Pose, assemble, assemble_pose, deflect, tool_placement
 from ..errors import InputError
 
 __all__ = ["MachineCompensation", "compensate"]
@@ -45,6 +45,7 @@ class MachineCompensation:
     tool_axis: np.ndarray  # (3,) the target tool axis in the world
     iterations: int
     history: tuple[float, ...]  # max |residual| (m, rad) per step
+    resolved: str = ""  # how the target's open orientation freedoms were set (closedloop.machine.Assembled)
 
     def dq(self, m: Machine) -> dict[str, float]:
         """Actuated joint corrections (m or rad; tangent-space difference, revolute angles wrapped)."""
@@ -71,7 +72,8 @@ def compensate(m: Machine, target: Pose, wrench: Sequence[float] | None = None, 
                max_iter: int = 20) -> MachineCompensation:
     """The compensation of the module docstring (the tool axis is corrected when ``target.axis`` is given, the
     whole orientation when ``target.rotation`` is)."""
-    q_t = assemble(m, target)
+    a_t = assemble_pose(m, target)
+    q_t = a_t.q
     M_t = tool_placement(m, q_t)
     t0 = deflect(m, q=q_t, wrench=wrench).parts["total"]
     axis = M_t.rotation @ m.tool_axis if target.axis is None else target.axis
@@ -101,5 +103,5 @@ def compensate(m: Machine, target: Pose, wrench: Sequence[float] | None = None, 
         residual_translation=M.translation + t[:3] - target.position,
         rotation_uncompensated=pin.log3(pin.exp3(t0[3:]) @ M_t.rotation @ M_t.rotation.T),
         residual_rotation=pin.log3(pin.exp3(t[3:]) @ M.rotation @ M_t.rotation.T),
-        tool_axis=axis, iterations=it, history=tuple(history),
+        tool_axis=axis, iterations=it, history=tuple(history), resolved=a_t.resolved,
     )

@@ -123,4 +123,5 @@ def test_the_issue_20_stewart_command_with_axis(tmp_path, capsys):
     assert "1 rotation not given" in rec["orientation"]
     c = run_json(capsys, "compensate", "--robot", d, *pose, "--rpy", "0.05", "0", "0.1")
     assert c["corrected_axes"] == 6 and np.abs(c["residual_rotation"]).max() < 1e-12
-    assert np.abs(c["residual_translation"]).max() < 1e-12
+    assert np.abs(c["residual_translation"]).max() < 1e-12 and c["orientation"] == "orientation: as given"
+    assert np.abs(np.array(c["target_tool_pose"]["rpy"]) - [0.05, 0, 0.1]).max() < 1e-10
