@@ -367,3 +367,18 @@ def test_stewart_beyond_the_stroke_is_one_clear_line(platform):
         with pytest.raises(ReachError) as e:
             mm.assemble(platform, pose)
         assert_clear(str(e.value))
+
+
+def test_stewart_check_and_map_with_a_workspace_tool_axis(tmp_path):
+    """Issue 20: ``check`` and ``map`` with a workspace ``tool_axis`` on a 6-DOF machine (diverged before)."""
+    from spr3pin.studies.machine_check import check
+    from spr3pin.studies.machine_map import machine_map
+
+    d = stewart6.write(tmp_path / "s")
+    f = d / "stewart6.springs.toml"
+    f.write_text(f.read_text().replace("[tool]", '[workspace]\nshape = "cylinder"\ncentre = [0.0, 0.0, 0.85]\n'
+                                       "radius = 0.1\nheight = 0.05\ntool_axis = [0.0, 0.1, 1.0]\n\n[tool]"))
+    m = cd.load(d)
+    assert check(m, 3)["assembly"] < 1e-10
+    mp = machine_map(m, n_rho=2, n_theta=4, order=1)
+    assert all(np.all(np.isfinite(v)) for v in mp.twists.values())
