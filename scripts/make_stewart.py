@@ -57,10 +57,10 @@ def joint_points(data: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(A (6, 3), B (6, 3), O (3,)): base and platform joint centres and the platform origin at the reference."""
     g = data["geometry"]
     a, b = attachment_angles(g)
-    O = np.array([0.0, 0.0, g["home_height"]])
+    o_ref = np.array([0.0, 0.0, g["home_height"]])
     A = g["base_radius"] * np.stack([np.cos(a), np.sin(a), np.zeros(6)], axis=1)
-    B = O + g["platform_radius"] * np.stack([np.cos(b), np.sin(b), np.zeros(6)], axis=1)
-    return A, B, O
+    B = o_ref + g["platform_radius"] * np.stack([np.cos(b), np.sin(b), np.zeros(6)], axis=1)
+    return A, B, o_ref
 
 
 def leg_frame(u: np.ndarray) -> np.ndarray:
@@ -77,7 +77,7 @@ def cylinder_inertia(m: float, r: float, h: float) -> np.ndarray:
 def robot(data: dict) -> Description:
     """The tree, its closures and reference data (the module docstring)."""
     ms, lim = data["mass"], data["limits"]
-    A, B, O = joint_points(data)
+    A, B, o_ref = joint_points(data)
     I3, I4 = np.eye(3), np.eye(4)
     ru, rs, stroke = np.radians(lim["u_joint_deg"]), np.radians(lim["s_joint_deg"]), float(lim["stroke"])
     links: dict[str, Link] = {"base": Link("base", None, [Visual("cylinder", (0.6, 0.04), se3(I3, np.array([0, 0, -0.02])), "base")])}
@@ -111,19 +111,19 @@ def robot(data: dict) -> Description:
     links["platform"] = Link(
         "platform", Inertial(ms["platform"], np.array(ms["platform_com"], float), ms["platform"] * k**2 * I3),
         [Visual("cylinder", (data["geometry"]["platform_radius"] + 0.05, 0.04), se3(I3, np.array([0, 0, 0.02])), "platform")])
-    joints.append(Joint("platform_joint", "fixed", "leg1_s3_link", "platform", se3(I3, O - B[0])))
+    joints.append(Joint("platform_joint", "fixed", "leg1_s3_link", "platform", se3(I3, o_ref - B[0])))
     closures = []
     for i in LEGS[1:]:
         links[f"closure{i}_A"], links[f"closure{i}_B"] = Link(f"closure{i}_A"), Link(f"closure{i}_B")
         joints.append(Joint(f"closure{i}_A_joint", "fixed", f"leg{i}_s3_link", f"closure{i}_A", I4))
-        joints.append(Joint(f"closure{i}_B_joint", "fixed", "platform", f"closure{i}_B", se3(I3, B[i - 1] - O)))
+        joints.append(Joint(f"closure{i}_B_joint", "fixed", "platform", f"closure{i}_B", se3(I3, B[i - 1] - o_ref)))
         closures.append((f"closure{i}_A", f"closure{i}_B"))
     tool = np.array([0.0, 0.0, data["geometry"]["tool_offset"]])
     links["tool"] = Link("tool", None, [Visual("cylinder", (0.03, tool[2]), se3(I3, -tool / 2), "tool")])
     joints.append(Joint("tool_joint", "fixed", "platform", "tool", se3(I3, tool)))
     return Description(
         name=NAME, links=links, joints=joints, closures=closures, actuated=[f"leg{i}_p" for i in LEGS],
-        reference_pose=O + tool, reference_lengths=lengths, gravity=np.array(data["gravity"]["vector"], float),
+        reference_pose=o_ref + tool, reference_lengths=lengths, gravity=np.array(data["gravity"]["vector"], float),
         tool_frame="tool",
         materials={"base": (0.35, 0.35, 0.4, 1.0), "platform": (0.3, 0.5, 0.75, 1.0), "cylinder": (0.6, 0.6, 0.62, 1.0),
                    "rod": (0.85, 0.85, 0.88, 1.0), "joint": (0.8, 0.4, 0.2, 1.0), "tool": (0.9, 0.8, 0.2, 1.0)})
@@ -133,8 +133,8 @@ def springs_text(data: dict) -> str:
     """The springs file: one axial stiffness per leg on its prismatic joint, the tool, the workspace, the
     load groups (the platform: the bodies of leg1_s3, i.e. its massless link and the platform merged into it
     by the fixed joint; the legs: the bodies of the u2 and p joints, the cylinders and the rods)."""
-    _, _, O = joint_points(data)
-    centre = O + np.array([0.0, 0.0, data["geometry"]["tool_offset"]])
+    _, _, o_ref = joint_points(data)
+    centre = o_ref + np.array([0.0, 0.0, data["geometry"]["tool_offset"]])
     ws, k = data["workspace"], float(data["stiffness"]["leg_axial"])
     lines = [
         "# Springs of stewart.urdf: one axial spring per leg on its actuated prismatic joint (the leg's",

@@ -48,8 +48,6 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 from spr3pin.closedloop import description as cd
 from spr3pin.closedloop import machine as mm
@@ -89,17 +87,17 @@ def reference_points() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     deg = np.pi / 180
     a = np.array([120 * k + s * G["base_half_angle_deg"] for k in range(3) for s in (-1, 1)]) * deg
     b = np.array([120 * k + s * (60 - G["platform_half_angle_deg"]) for k in range(3) for s in (-1, 1)]) * deg
-    O = np.array([0.0, 0.0, G["home_height"]])
+    o_ref = np.array([0.0, 0.0, G["home_height"]])
     A = np.array([[G["base_radius"] * np.cos(x), G["base_radius"] * np.sin(x), 0.0] for x in a])
-    B = np.array([O + [G["platform_radius"] * np.cos(x), G["platform_radius"] * np.sin(x), 0.0] for x in b])
-    return A, B, O
+    B = np.array([o_ref + [G["platform_radius"] * np.cos(x), G["platform_radius"] * np.sin(x), 0.0] for x in b])
+    return A, B, o_ref
 
 
 def textbook(p: np.ndarray, R: np.ndarray) -> dict[str, np.ndarray]:
     """The module docstring's J, C, the platform's and the legs' weight wrenches at the tool pose (p, R)."""
-    A, B0, O = reference_points()
+    A, B0, o_ref = reference_points()
     Op = p - R @ np.array([0.0, 0.0, G["tool_offset"]])
-    B = Op + (B0 - O) @ R.T
+    B = Op + (B0 - o_ref) @ R.T
     L = np.linalg.norm(B - A, axis=1)
     u = (B - A) / L[:, None]
     J = np.hstack([u, np.cross(B - p, u)])
@@ -210,10 +208,10 @@ def test_the_legs_weight_wrench_is_the_gradient_of_their_potential():
     of their potential energy sum m g.c (centres c at A_i + d_1 u_i and B_i - d_2 u_i) along each platform
     twist (B_i -> p + e v + exp(e [omega]) (B_i - p)); central differences, step 1e-6, error O(e^2) ~ 1e-12
     relative, round-off ~ 1e-16 * 1e3 N m / 1e-6 ~ 1e-7 N against forces of ~1e2 N: 1e-8 relative."""
-    A, B0, O = reference_points()
+    A, B0, o_ref = reference_points()
     p, R = HOME + [0.03, 0.02, -0.04], pin.rpy.rpyToMatrix(0.05, -0.03, 0.1)
     Op = p - R @ np.array([0.0, 0.0, G["tool_offset"]])
-    B = Op + (B0 - O) @ R.T
+    B = Op + (B0 - o_ref) @ R.T
 
     def potential(t: np.ndarray) -> float:
         Bt = p + t[:3] + (B - p) @ pin.exp3(t[3:]).T
