@@ -83,6 +83,7 @@ def head_robot(params, head: dict, base=None, name: str = NAME):
     robot.joints.append(Joint("tip_joint", "fixed", "head_spindle", "tip", se3(np.eye(3), np.array([0.0, 0.0, L]))))
     robot.actuated = robot.actuated + ["head_c", "head_a"]
     robot.tool_frame = "tip"
+    robot.reference_pose = robot.world_frames()["tip"][:3, 3]  # reference_pose: the tool frame (tip) at zero joint values
     return robot
 
 

@@ -8,6 +8,6 @@ name_mot: [limb1_p, limb2_p, limb3_p, head_c, head_a]
 name_virtual: [limb1_y4, limb2_y4, limb3_y4, head_c_bx, head_c_by, head_c_bz, head_c_tx, head_c_ty, head_a_bx, head_a_by, head_a_bz, head_a_ty, head_a_tz]
 tool_frame: tip
 # zero joint values = this position of the tool frame in the base frame (the reference configuration), m
-reference_pose: [0, -0.2, 1.42]
+reference_pose: [0, -0.25779643051, 1.87635465662]
 reference_lengths: [0.943197671578, 1.01218151709, 1.01218151709]
 gravity: [0, -9.81, 0]
