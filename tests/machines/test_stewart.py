@@ -48,6 +48,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from spr3pin.closedloop import description as cd
 from spr3pin.closedloop import machine as mm
@@ -165,17 +167,19 @@ def test_closure_frames_coincide_at_zero_joint_values(stewart):
 # ------------------------------------------------------------------ statics against the textbook
 
 
-POSES = [HOME, HOME + [0.05, -0.03, 0.04]]
+POSES = [(HOME, None), (HOME + [0.05, -0.03, 0.04], None), (HOME + [-0.04, 0.05, 0.02], (0.06, -0.04, 0.12))]
 WRENCH = np.array([120.0, -80.0, 300.0, 15.0, -20.0, 10.0])
 
 
-@pytest.mark.parametrize("position", POSES)
-def test_compliance_and_twists_against_the_textbook(stewart, position):
+@pytest.mark.parametrize(("position", "rpy"), POSES)
+def test_compliance_and_twists_against_the_textbook(stewart, position, rpy):
     """C, the twist under a wrench and under the platform's weight, the spring forces: the textbook's to 1e-12
-    at the pose the package assembled (its placement read back: the textbook takes any orientation)."""
-    d = mm.deflect(stewart, mm.as_pose(position), WRENCH)
+    at the pose the package assembled (its placement read back; the orientation is the reference one when
+    no rpy is given, the platform level here)."""
+    d = mm.deflect(stewart, mm.as_pose(position, rpy=rpy), WRENCH)
     p, R = d.placement[:3, 3], d.placement[:3, :3]
     assert np.abs(p - position).max() < 1e-12
+    assert np.abs(R - (np.eye(3) if rpy is None else pin.rpy.rpyToMatrix(*rpy))).max() < 1e-12  # reference orientation if not given
     tb = textbook(p, R)
     strokes = np.array([d.q[stewart.model.idx_qs[stewart.model.getJointId(f"leg{i}_p")]] for i in range(1, 7)])
     A, B0, _ = reference_points()
@@ -187,11 +191,11 @@ def test_compliance_and_twists_against_the_textbook(stewart, position):
     assert close(np.array([d.spring_forces["external"][f"leg{i}/axial"][0] for i in range(1, 7)]), f, tb["rtol"])
 
 
-@pytest.mark.parametrize("position", POSES)
-def test_the_legs_weight_against_the_hand_computation(stewart, position):
+@pytest.mark.parametrize(("position", "rpy"), POSES)
+def test_the_legs_weight_against_the_hand_computation(stewart, position, rpy):
     """The legs' weight (the module docstring's F_i at B_i): the twist and each leg spring's force; the whole
     weight is the platform's plus the legs' (the U and S links are massless: 'other' is zero)."""
-    d = mm.deflect(stewart, mm.as_pose(position))
+    d = mm.deflect(stewart, mm.as_pose(position, rpy=rpy))
     tb = textbook(d.placement[:3, 3], d.placement[:3, :3])
     assert close(d.parts["gravity/legs"], tb["C"] @ tb["w_legs"], tb["rtol"])
     f = K_LEG * tb["J"] @ tb["C"] @ tb["w_legs"]
@@ -223,3 +227,27 @@ def test_the_legs_weight_wrench_is_the_gradient_of_their_potential():
     grad = np.array([(potential(e * n) - potential(-e * n)) / (2 * e) for n in np.eye(6)])
     w = textbook(p, R)["w_legs"]
     assert close(-grad, w, 1e-8)
+
+
+# ------------------------------------------------------------------ invariants (hypothesis)
+
+
+MIRROR = np.diag([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])  # y -> -y: velocities (1, -1, 1), rotations (-1, 1, -1)
+
+
+@settings(max_examples=15, deadline=None)
+@given(x=st.floats(-0.08, 0.08), z=st.floats(-0.05, 0.05), pitch=st.floats(-0.15, 0.15))
+def test_compliance_is_mirror_symmetric_and_positive_definite(x, z, pitch):
+    """The machine is its own mirror image in the xz-plane (legs 1<->2, 3<->6, 4<->5): at a pose in that plane
+    with a mirror-symmetric orientation the compliance is T C T, T = diag(1, -1, 1, -1, 1, -1) (rotations are
+    pseudovectors); C is symmetric positive definite at every pose. Tolerance: the file's mirror symmetry holds
+    to its 12 digits, so as the textbook comparison: 4 delta cond(K), cond(K) = cond(C)."""
+    m = cd.load(DIR)
+    d = mm.deflect(m, mm.as_pose(HOME + [x, 0.0, z], rpy=[0.0, pitch, 0.0]))
+    R = d.placement[:3, :3]
+    M3 = np.diag([1.0, -1.0, 1.0])
+    assert np.abs(M3 @ R @ M3 - R).max() < 1e-12  # the pose is in the mirror plane
+    C = d.compliance
+    assert close(C, C.T, 1e-13)
+    assert close(MIRROR @ C @ MIRROR, C, 4 * DELTA * np.linalg.cond(C))
+    assert np.linalg.eigvalsh(0.5 * (C + C.T)).min() > 0
