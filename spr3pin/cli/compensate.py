@@ -133,7 +133,8 @@ def _run_map(args, params, model) -> int:
 
 def run_robot(args: argparse.Namespace) -> int:
     """``compensate --robot PATH --pose ... [--axis ...]``: the machine from files; with --axis (or a machine
-    whose tool axis is set by orientation joints) the tool axis is corrected too."""
+    whose tool axis is set by orientation joints) the tool axis is corrected too; on a 6-axis machine
+    (six actuators, three orientation freedoms) the whole orientation unless --axis is given."""
     from ..studies.machine_compensate import compensate as machine_compensate
 
     m = robot_from(args, ("params", "map"))
@@ -143,7 +144,7 @@ def run_robot(args: argparse.Namespace) -> int:
         raise InputError("give --pose X Y Z (the tool position) with --robot")
     c = machine_compensate(m, pose_from(args), args.wrench)
     rec = {"robot": m.name, "target": c.target.position, "axis": c.target.axis, "tool_axis": c.tool_axis,
-           "corrected_axes": 5 if c.target.axis is not None else 3, "dq": c.dq(m),
+           "corrected_axes": c.corrected_axes, "dq": c.dq(m),
            "twist_uncompensated": c.twist_uncompensated, "twist_command": c.twist_command,
            "residual_translation": c.residual_translation, "rotation_uncompensated": c.rotation_uncompensated,
            "residual_rotation": c.residual_rotation, "residual_about_tool_axis": c.residual_about_axis,
@@ -152,7 +153,8 @@ def run_robot(args: argparse.Namespace) -> int:
         print_json(rec)
         return 0
     f3 = lambda v, s=1e3: "(" + ", ".join(f"{x * s:+.6f}" for x in v) + ")"  # noqa: E731
-    what = "tool position and tool axis" if c.target.axis is not None else "tool position (give --axis to correct the tool axis too)"
+    what = {6: "tool position and orientation (6 axes)", 5: "tool position and tool axis"}.get(
+        c.corrected_axes, "tool position (give --axis to correct the tool axis too)")
     print("\n".join([
         f"robot {m.name}: corrects the {what}",
         f"target tool position {f3(c.target.position)} mm, tool axis {f3(c.tool_axis, 1.0)}",

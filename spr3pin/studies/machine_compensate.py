@@ -12,6 +12,18 @@ solved by the fixed point p_c <- p* - dp(q_c), a_c <- exp(-[dtheta(q_c)]) a* (ea
 it contracts by |d t / d q| ~ 1e-4 per step). What is left is the rotation of the deflected tool frame
 from the target's, log3(exp([dtheta_c]) R_c R*^T): with five actuators only its component about the tool
 axis, which does not matter for milling.
+
+With a full orientation (a 6-axis machine such as the Gough-Stewart platform: six actuators and three
+rotations of the tool at a fixed position) the whole pose is corrected: command (p_c, R_c) with
+
+    p_c + dp(q_c) = p*,   exp([dtheta(q_c)]) R_c = R*,
+
+by the same fixed point, R_c <- exp(-[dtheta(q_c)]) R*, each step assembling the full pose
+(:func:`spr3pin.closedloop.machine.assemble` with ``Pose.rotation``); R* is the target's orientation, or,
+when the target gives none, the orientation the uncompensated command assembles to. Nothing is left but
+round-off. Which of the three applies: a target with a rotation -> 6 axes (refused on a machine that cannot
+turn its tool three ways at a fixed position); with an axis -> 5; neither -> 6 on a machine with at least
+six actuators and three orientation freedoms, else 3 (the position only).
 """
 
 from __future__ import annotations
@@ -23,7 +35,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..closedloop.description import Machine
-from ..closedloop.machine import Pose, assemble, deflect, tool_placement
+from ..closedloop.machine import Pose, assemble, deflect, free_joints, orientation_mobility, tool_placement
 from ..errors import InputError
 
 __all__ = ["MachineCompensation", "compensate"]
@@ -44,6 +56,7 @@ class MachineCompensation:
     tool_axis: np.ndarray  # (3,) the target tool axis in the world
     iterations: int
     history: tuple[float, ...]  # max |residual| (m, rad) per step
+    corrected_axes: int = 3  # 3: the tool position; 5: and the tool axis; 6: position and orientation
 
     def dq(self, m: Machine) -> dict[str, float]:
         """Actuated joint corrections (m or rad; tangent-space difference, revolute angles wrapped)."""
@@ -68,22 +81,36 @@ class MachineCompensation:
 
 def compensate(m: Machine, target: Pose, wrench: Sequence[float] | None = None, *, tol: float = 1e-13,
                max_iter: int = 20) -> MachineCompensation:
-    """The compensation of the module docstring (the tool axis is corrected when ``target.axis`` is given)."""
+    """The compensation of the module docstring (the tool axis is corrected when ``target.axis`` is given, the
+    whole orientation when ``target.rotation`` is, or on a 6-axis machine when neither is)."""
+    full = target.rotation is not None
+    if full or target.axis is None:
+        six = len(m.act) >= 6 and orientation_mobility(m, free_joints(m, True)) == 3
+        if full and not six:
+            raise InputError(f"{m.name}: a full orientation is compensated by a machine with six actuators and three "
+                             "rotations of the tool at a fixed position; give the tool axis (--axis) instead")
+        full = six
     q_t = assemble(m, target)
     M_t = tool_placement(m, q_t)
     t0 = deflect(m, q=q_t, wrench=wrench).parts["total"]
     axis = M_t.rotation @ m.tool_axis if target.axis is None else target.axis
+    R_t = np.array(M_t.rotation) if target.rotation is None else np.asarray(target.rotation, float)
     q, t = q_t, t0
     history: list[float] = []
     for it in range(1, max_iter + 1):
         p_c = target.position - t[:3]
-        a_c = None if target.axis is None else pin.exp3(-t[3:]) @ target.axis
-        q = assemble(m, Pose(p_c, a_c), q0=q)
+        if full:
+            command = Pose(p_c, rotation=np.array(pin.exp3(-t[3:])) @ R_t)
+        else:
+            command = Pose(p_c, None if target.axis is None else pin.exp3(-t[3:]) @ target.axis)
+        q = assemble(m, command, q0=q)
         t = deflect(m, q=q, wrench=wrench).parts["total"]
         M = tool_placement(m, q)
         err_p = M.translation + t[:3] - target.position
         err = float(np.abs(err_p).max())
-        if target.axis is not None:
+        if full:
+            err = max(err, float(np.abs(pin.log3(pin.exp3(t[3:]) @ M.rotation @ R_t.T)).max()))
+        elif target.axis is not None:
             err = max(err, float(np.abs(pin.exp3(t[3:]) @ M.rotation @ m.tool_axis - target.axis).max()))
         history.append(err)
         if err < tol or (it > 2 and err >= history[-2]):
@@ -94,7 +121,8 @@ def compensate(m: Machine, target: Pose, wrench: Sequence[float] | None = None, 
     return MachineCompensation(
         target=target, q_target=q_t, q_command=q, twist_uncompensated=t0, twist_command=t,
         residual_translation=M.translation + t[:3] - target.position,
-        rotation_uncompensated=pin.log3(pin.exp3(t0[3:]) @ M_t.rotation @ M_t.rotation.T),
-        residual_rotation=pin.log3(pin.exp3(t[3:]) @ M.rotation @ M_t.rotation.T),
+        rotation_uncompensated=pin.log3(pin.exp3(t0[3:]) @ M_t.rotation @ R_t.T),
+        residual_rotation=pin.log3(pin.exp3(t[3:]) @ M.rotation @ R_t.T),
         tool_axis=axis, iterations=it, history=tuple(history),
+        corrected_axes=6 if full else 5 if target.axis is not None else 3,
     )

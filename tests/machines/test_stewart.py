@@ -53,6 +53,8 @@ from hypothesis import strategies as st
 
 from spr3pin.closedloop import description as cd
 from spr3pin.closedloop import machine as mm
+from spr3pin.errors import InputError
+from spr3pin.studies.machine_compensate import compensate
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -227,6 +229,36 @@ def test_the_legs_weight_wrench_is_the_gradient_of_their_potential():
     grad = np.array([(potential(e * n) - potential(-e * n)) / (2 * e) for n in np.eye(6)])
     w = textbook(p, R)["w_legs"]
     assert close(-grad, w, 1e-8)
+
+
+# ------------------------------------------------------------------ 6-axis compensation
+
+
+@pytest.mark.parametrize("rpy", [None, (0.05, -0.08, 0.1)])
+def test_six_axis_compensation_puts_the_loaded_tool_pose_on_target(stewart, rpy):
+    """Six legs correct position and orientation: at the corrected command the loaded tool frame (its
+    placement moved by the twist there, computed again here) is the target pose to the assembly's tolerance
+    (1e-12), from a deflection of ~1e-5 m and ~1e-6 rad; without an rpy the target orientation is the
+    reference one the pose assembles to."""
+    target = mm.as_pose(HOME + [0.03, 0.02, 0.02], rpy=rpy)
+    c = compensate(stewart, target, WRENCH)
+    assert c.corrected_axes == 6
+    R_star = np.eye(3) if rpy is None else pin.rpy.rpyToMatrix(*rpy)
+    d = mm.deflect(stewart, q=c.q_command, wrench=WRENCH)
+    p, R = d.placement[:3, 3] + d.parts["total"][:3], pin.exp3(d.parts["total"][3:]) @ d.placement[:3, :3]
+    before = mm.deflect(stewart, target, WRENCH).parts["total"]
+    assert np.abs(before[:3]).max() > 1e-6 and np.abs(before[3:]).max() > 1e-7
+    assert np.abs(p - target.position).max() < 1e-12
+    assert np.abs(pin.log3(R @ R_star.T)).max() < 1e-12
+    assert np.abs(c.residual_translation).max() < 1e-12 and np.abs(c.residual_rotation).max() < 1e-12
+    with_axis = compensate(stewart, mm.as_pose(target.position, [0.0, 0.0, 1.0]), WRENCH)  # five axes: the spin is left
+    assert with_axis.corrected_axes == 5 and with_axis.residual_off_axis < 1e-12
+    assert abs(with_axis.residual_about_axis) > 0.1 * np.linalg.norm(with_axis.rotation_uncompensated)
+
+
+def test_a_full_orientation_is_refused_on_a_five_axis_machine():
+    with pytest.raises(InputError, match="six actuators"):
+        compensate(cd.load(ROOT / "machines" / "hybrid5"), mm.as_pose([0.0, -0.2226, 1.8786], rpy=[0.0, 0.0, 0.0]))
 
 
 # ------------------------------------------------------------------ invariants (hypothesis)
