@@ -73,3 +73,21 @@ def test_compensate_corrects_six_axes(capsys):
     assert c5["corrected_axes"] == 5 and c5["residual_off_tool_axis"] < 1e-12
     assert cli.main(["compensate", "--robot", STEWART, "--pose", *POSE]) == 0
     assert "corrects the tool position and orientation (6 axes)" in capsys.readouterr().out
+
+
+def test_rpy_gives_the_full_pose_and_six_axis_compensation(capsys):
+    """--rpy on the Stewart platform: the record's assembled tool pose is the one asked for, the statics
+    are the library's there, compensate corrects six axes; --axis with --rpy is refused (one line, exit 2)."""
+    rpy = ["0.05", "-0.08", "0.1"]
+    rec = run_json(capsys, "deflect", "--robot", STEWART, "--pose", *POSE, "--rpy", *rpy)
+    R = mm.rpy_matrix([float(v) for v in rpy])
+    assert np.abs(np.array(rec["tool_pose"]["rotation"]) - R).max() < 1e-12
+    assert np.abs(np.array(rec["tool_pose"]["position"]) - [float(v) for v in POSE]).max() < 1e-12
+    d = mm.deflect(cd.load(STEWART), mm.as_pose([float(v) for v in POSE], rpy=[float(v) for v in rpy]))
+    assert np.abs(np.array(rec["compliance"]) - d.compliance).max() <= 1e-14 * np.abs(d.compliance).max()
+    c = run_json(capsys, "compensate", "--robot", STEWART, "--pose", *POSE, "--rpy", *rpy, "--wrench", *WRENCH)
+    assert c["corrected_axes"] == 6 and np.abs(c["residual_rotation"]).max() < 1e-12
+    assert np.abs(c["residual_translation"]).max() < 1e-12
+    assert cli.main(["deflect", "--robot", STEWART, "--pose", *POSE, "--rpy", *rpy, "--axis", "0", "0", "1"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("spr3pin deflect: error: ")
