@@ -34,8 +34,12 @@ Files of a machine (``NAME.urdf`` given, or the one ``NAME.urdf`` of a folder th
   stiffness EI/l (EA/l, GJ/l), l = length / segments (midpoint springs: the tip deflection of a
   cantilever is P L^3 / (3 EI) (1 - 1 / (4 N^2))).
 
-  ``[loads.groups]`` name -> joints whose child bodies form a load group (the gravity of each group is
-  reported on its own; the rest of the weight as ``other``).
+  ``[loads.groups]`` name -> joints whose bodies form a load group (the gravity of each group is
+  reported on its own; the rest of the weight as ``other``). A joint's body is its child link and the
+  links fixed to it (Pinocchio merges them), not the subtree below it.
+
+  A joint in no block is a free passive joint (actuated joints included: give each its drive's spring or
+  a zero compliance); a spherical joint is three revolute joints. docs/machines.md lists these rules.
 
   ``[tool]`` (optional): ``frame`` (default the closures' ``tool_frame``), ``axis`` (the tool axis in the
   tool frame, default [0, 0, 1]), ``orientation_joints`` (joints that set the tool axis: held at their
