@@ -34,7 +34,7 @@ Tolerances: the package's model is the URDF, whose numbers are written to 12 sig
 geometry is the geometry file's to delta = 5e-13 relative. J's entries are products of two such numbers
 (2 delta), K = J^T k J of two J's (4 delta), and the solve for C amplifies a relative error of K by at most
 its condition number kappa (~1e2 here): the tolerance is 4 delta kappa relative to the largest entry
-(~2e-10; measured 4e-12 to 8e-12). The twists are C times wrenches the test computes in double precision
+(~2e-10; measured 4e-12 to 1e-11, scripts/stewart_study.py). The twists are C times wrenches the test computes in double precision
 (the same bound). The generated files' numbers are compared to 1e-11 relative (their 12 digits).
 """
 
