@@ -94,7 +94,7 @@ def robot(data: dict) -> Description:
             [Visual("cylinder", (0.04, 2 * d1), se3(I3, np.array([0.0, 0.0, d1])), "cylinder")])
         links[f"{pre}_upper"] = Link(
             f"{pre}_upper", Inertial(ms["leg_upper"], np.array([0.0, 0.0, L - d2]), cylinder_inertia(ms["leg_upper"], 0.02, 2 * d2)),
-            [Visual("cylinder", (0.02, 2 * d2), se3(I3, np.array([0.0, 0.0, L - d2])), "rod")])
+            [Visual("cylinder", (0.02, 2 * d2 + stroke), se3(I3, np.array([0.0, 0.0, L - d2 - stroke / 2])), "rod")])  # into the cylinder
         for s in ("s1", "s2"):
             links[f"{pre}_{s}_link"] = Link(f"{pre}_{s}_link")
         links[f"{pre}_s3_link"] = Link(f"{pre}_s3_link", None, [Visual("sphere", (0.03,), I4, "joint")])

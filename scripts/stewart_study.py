@@ -1,7 +1,8 @@
 """The Gough-Stewart platform (machines/stewart) through the generic path: every number of the walk-through
-in docs/machines.md. Writes docs/machines_stewart_tables.md.
+in docs/machines.md. Writes docs/machines_stewart_tables.md, viz/stewart.html and (with headless Chromium)
+docs/img/viz_stewart.png.
 
-    PYTHONPATH=. python scripts/stewart_study.py [--grid N]
+    PYTHONPATH=. python scripts/stewart_study.py [--grid N] [--no-screenshot]
 """
 
 from __future__ import annotations
@@ -16,9 +17,11 @@ import pinocchio as pin
 
 from spr3pin.closedloop import description as cd
 from spr3pin.closedloop import machine as mm
-from spr3pin.io import write_text_atomic
+from spr3pin.closedloop.scene import write_html
+from spr3pin.io import write_bytes_atomic, write_text_atomic
 from spr3pin.studies.machine_compensate import compensate
 from spr3pin.studies.machine_map import machine_map
+from spr3pin.viz.machine import machine_scene
 
 ROOT = Path(__file__).resolve().parents[1]
 DIR = ROOT / "machines" / "stewart"
@@ -43,6 +46,7 @@ def the_test():
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--grid", type=int, default=5, help="map radii per layer (default 5)")
+    ap.add_argument("--no-screenshot", action="store_true")
     args = ap.parse_args(argv)
     m = cd.load(DIR)
     home = np.round(mm.tool_placement(m, pin.neutral(m.model)).translation, 9) + 0.0  # the URDF's 12 digits; no -0
@@ -108,6 +112,21 @@ def main(argv: list[str] | None = None) -> int:
     out += ["", f"Largest |dz| on the {args.grid}-radius grid: {np.abs(mp.twists['gravity'][..., 2]).max() * 1e6:.4f} um.", ""]
     write_text_atomic(ROOT / "docs" / "machines_stewart_tables.md", "\n".join(out) + "\n")
     print("\n".join(out))
+
+    # 6. viz
+    scene = machine_scene(m, mm.as_pose(p1, rpy=[0.05, -0.08, 0.1]), WRENCH,
+                          title="Gough-Stewart platform: gravity + wrench, (roll, pitch, yaw) = (0.05, -0.08, 0.1) rad")
+    write_html(scene, ROOT / "viz" / "stewart.html")
+    print(f"viz/stewart.html x{scene.scale:g}")
+    if not args.no_screenshot:
+        from spr3pin.viz import headless
+
+        why = headless.missing()
+        if why:
+            print(f"no screenshot: {why}", file=sys.stderr)
+            return 1
+        write_bytes_atomic(ROOT / "docs" / "img" / "viz_stewart.png", headless.page_png(ROOT / "viz" / "stewart.html"))
+        print("docs/img/viz_stewart.png")
     return 0
 
 

@@ -63,13 +63,13 @@
       <inertia ixx="0.0268666666667" ixy="0" ixz="0" iyy="0.0268666666667" iyz="0" izz="0.0004"/>
     </inertial>
     <visual>
-      <origin xyz="0 0 0.703744646852" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.02" length="0.4"/></geometry>
+      <origin xyz="0 0 0.578744646852" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.65"/></geometry>
       <material name="rod"/>
     </visual>
     <collision>
-      <origin xyz="0 0 0.703744646852" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.02" length="0.4"/></geometry>
+      <origin xyz="0 0 0.578744646852" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.65"/></geometry>
     </collision>
   </link>
   <link name="leg1_s1_link">
@@ -141,13 +141,13 @@
       <inertia ixx="0.0268666666667" ixy="0" ixz="0" iyy="0.0268666666667" iyz="0" izz="0.0004"/>
     </inertial>
     <visual>
-      <origin xyz="0 0 0.703744646852" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.02" length="0.4"/></geometry>
+      <origin xyz="0 0 0.578744646852" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.65"/></geometry>
       <material name="rod"/>
     </visual>
     <collision>
-      <origin xyz="0 0 0.703744646852" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.02" length="0.4"/></geometry>
+      <origin xyz="0 0 0.578744646852" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.65"/></geometry>
     </collision>
   </link>
   <link name="leg2_s1_link">
@@ -219,13 +219,13 @@
       <inertia ixx="0.0268666666667" ixy="0" ixz="0" iyy="0.0268666666667" iyz="0" izz="0.0004"/>
     </inertial>
     <visual>
-      <origin xyz="0 0 0.703744646852" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.02" length="0.4"/></geometry>
+      <origin xyz="0 0 0.578744646852" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.65"/></geometry>
       <material name="rod"/>
     </visual>
     <collision>
-      <origin xyz="0 0 0.703744646852" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.02" length="0.4"/></geometry>
+      <origin xyz="0 0 0.578744646852" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.65"/></geometry>
     </collision>
   </link>
   <link name="leg3_s1_link">
@@ -297,13 +297,13 @@
       <inertia ixx="0.0268666666667" ixy="0" ixz="0" iyy="0.0268666666667" iyz="0" izz="0.0004"/>
     </inertial>
     <visual>
-      <origin xyz="0 0 0.703744646852" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.02" length="0.4"/></geometry>
+      <origin xyz="0 0 0.578744646852" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.65"/></geometry>
       <material name="rod"/>
     </visual>
     <collision>
-      <origin xyz="0 0 0.703744646852" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.02" length="0.4"/></geometry>
+      <origin xyz="0 0 0.578744646852" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.65"/></geometry>
     </collision>
   </link>
   <link name="leg4_s1_link">
@@ -375,13 +375,13 @@
       <inertia ixx="0.0268666666667" ixy="0" ixz="0" iyy="0.0268666666667" iyz="0" izz="0.0004"/>
     </inertial>
     <visual>
-      <origin xyz="0 0 0.703744646852" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.02" length="0.4"/></geometry>
+      <origin xyz="0 0 0.578744646852" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.65"/></geometry>
       <material name="rod"/>
     </visual>
     <collision>
-      <origin xyz="0 0 0.703744646852" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.02" length="0.4"/></geometry>
+      <origin xyz="0 0 0.578744646852" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.65"/></geometry>
     </collision>
   </link>
   <link name="leg5_s1_link">
@@ -453,13 +453,13 @@
       <inertia ixx="0.0268666666667" ixy="0" ixz="0" iyy="0.0268666666667" iyz="0" izz="0.0004"/>
     </inertial>
     <visual>
-      <origin xyz="0 0 0.703744646852" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.02" length="0.4"/></geometry>
+      <origin xyz="0 0 0.578744646852" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.65"/></geometry>
       <material name="rod"/>
     </visual>
     <collision>
-      <origin xyz="0 0 0.703744646852" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.02" length="0.4"/></geometry>
+      <origin xyz="0 0 0.578744646852" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.65"/></geometry>
     </collision>
   </link>
   <link name="leg6_s1_link">
