@@ -116,9 +116,9 @@ def main(argv: list[str] | None = None) -> int:
     out.append(row("3-SPR alone at P (its files), gravity", alone.parts["gravity"]))
     cmd = np.round(tip, 4) + 0.0  # the documented command: the tip rounded to 0.1 mm (+ 0.0: no -0)
     dc1 = mm.deflect(m, mm.as_pose(cmd, [0, 0, 1]))
-    out += ["", f"The documented command `spr3pin deflect --robot machines/hybrid5 --pose {' '.join(f'{v:g}' for v in cmd)} "
-            f"--axis 0 0 1` (configuration (1), the tip rounded to 0.1 mm) gives under gravity dy = "
-            f"{dc1.parts['gravity'][1] * 1e3:.4f} mm, dthx = {dc1.parts['gravity'][3] * 1e4:.4f}e-4 rad."]
+    out += ["", (f"The documented command `spr3pin deflect --robot machines/hybrid5 --pose {' '.join(f'{v:g}' for v in cmd)} "
+                 f"--axis 0 0 1` (configuration (1), the tip rounded to 0.1 mm) gives under gravity dy = "
+                 f"{dc1.parts['gravity'][1] * 1e3:.4f} mm, dthx = {dc1.parts['gravity'][3] * 1e4:.4f}e-4 rad.")]
     out += ["", "Shares of the component groups in the gravity sag at the tip (unit-load method; they sum to it):", "", HEADER]
     for g, s in d.group_shares.items():
         out.append(row(g, s["gravity"]))
