@@ -1,10 +1,21 @@
 """Poses, springs and the linear statics of a :class:`~.description.Machine` read from files. Generic.
 
 Pose. A pose is the position of the tool frame's origin (m, base axes) and, optionally, the world
-direction of the tool axis; :func:`assemble` finds the configuration by Newton on [closures; tool
-position; R a - a*] (:func:`spr3pin.closedloop.assembly.newton`) over every joint but the virtual ones
-(and the ``orientation_joints``, held at their reference value, when no axis is given), approaching the
-target from the reference configuration in halving steps if Newton fails (continuation).
+direction of the tool axis a* or the tool frame's whole orientation R* (:func:`as_pose`, rpy = (roll,
+pitch, yaw), R = Rz Ry Rx). :func:`assemble_pose` finds the configuration by damped, rank-revealing
+Gauss-Newton (:func:`spr3pin.closedloop.assembly.gauss_newton`) on [closures; p - p*; the tilt of R a
+from a* (2 rows); log3(R R*^T)] (those given) over every joint but the virtual ones (and the
+``orientation_joints``, held at their reference value, when no orientation is given), approaching the
+target from the reference configuration in halving steps if it fails (continuation).
+
+Open freedoms. k = :func:`orientation_mobility`, the rotations the tool can still make at a fixed
+position. Those the pose does not give are set so: none open (k = 0 as the 3-SPR, or the orientation
+joints held, or an axis on a 5-axis machine) - nothing to set; k = 3 (a 6-DOF machine) - position only:
+the reference orientation R_ref (zero joint values) as a target, with an axis: R* = (the smallest turn
+taking R_ref a onto a*) R_ref, i.e. no spin about the axis; 0 < k < 3 without orientation joints - R_ref
+(or the turned one) as a secondary task in the null space of the others (as close as the machine
+allows). :class:`Assembled` ``resolved`` says which, in one line. Failure is a one-line ReachError
+naming each task's residual and why (beyond the mobility, near a singular configuration, out of reach).
 
 Springs at a pose. Each block's matrix is the sum of its terms evaluated at the configuration
 (:mod:`.description`): constant, polynomial in a joint value, or a point compliance in a frame's axes
@@ -108,15 +119,20 @@ def orientation_mobility(m: Machine, free: np.ndarray) -> int:
     """How many rotations of the tool the joints ``free`` can make with the loops closed and the tool position
     fixed, at the reference configuration: rank(J_omega N), N the null space of [closures; tool position]
     (0 for the 3-SPR: its orientation follows its position; 3 for a 6-DOF machine)."""
-    J, Jw = _primary(m, pin.neutral(m.model), free)
-    _, s, Vt = np.linalg.svd(J, full_matrices=True)
-    rank = int(np.sum(s > SINGULAR * s[0])) if s.size and s[0] > 0 else 0
-    return _rank(Jw @ Vt[rank:].T)
+    key = ("orientation_mobility", tuple(free.tolist()))
+    if key not in m.cache:
+        J, Jw = _primary(m, pin.neutral(m.model), free)
+        _, s, Vt = np.linalg.svd(J, full_matrices=True)
+        rank = int(np.sum(s > SINGULAR * s[0])) if s.size and s[0] > 0 else 0
+        m.cache[key] = _rank(Jw @ Vt[rank:].T)
+    return int(m.cache[key])
 
 
 def reference_rotation(m: Machine) -> np.ndarray:
     """The tool frame's orientation at the reference configuration (zero joint values)."""
-    return np.array(tool_placement(m, pin.neutral(m.model)).rotation)
+    if "reference_rotation" not in m.cache:
+        m.cache["reference_rotation"] = np.array(tool_placement(m, pin.neutral(m.model)).rotation)
+    return np.array(m.cache["reference_rotation"])
 
 
 def smallest_turn(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -268,8 +284,7 @@ def within_limits(m: Machine, q: np.ndarray, pose: Pose) -> np.ndarray:
             mid = 0.5 * (lo[iq] + hi[iq])
             q[iq] -= 2 * np.pi * np.round((q[iq] - mid) / (2 * np.pi))
         if m.model.joints[j].nq == 1 and iv not in held and not (lo[iq] - 1e-12 <= q[iq] <= hi[iq] + 1e-12):
-            where = ", ".join(f"{v:.6g}" for v in pose.position)
-            raise ReachError(f"tool position ({where}) m: joint {m.model.names[j]} = {q[iq]:.6g} is outside its "
+            raise ReachError(f"{pose_text(pose)}: joint {m.model.names[j]} = {q[iq]:.6g} is outside its "
                              f"joint limits [{lo[iq]:.6g}, {hi[iq]:.6g}]")
     return q
 
