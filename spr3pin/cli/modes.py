@@ -1,5 +1,5 @@
 """``spr3pin modes``: natural frequencies and mode shapes at a pose, or the first frequency over the
-task workspace (``--map``)."""
+task workspace (``--map``); of the built-in 3-SPR or of a machine from files (``--robot``)."""
 
 from __future__ import annotations
 
@@ -9,11 +9,13 @@ import time
 
 import numpy as np
 
+from ..closedloop.machine_modes import machine_modes as file_modes
 from ..errors import InputError
 from ..io import check_output_dir
 from ..spr3.components import GROUPS
 from ..spr3.modes import N_MODES, machine_modes
 from ..studies import modes_map
+from ..studies.machine_map import workspace_of
 from ..studies.workspace import parse_grid
 from ._common import (
     add_json_arg,
@@ -28,12 +30,17 @@ from ._common import (
     print_json,
 )
 from .check import SPRINGS_OF  # --model -> spring kind of the Pinocchio routes
+from .machine_args import add_robot_arg, joint_values, pose_from, refuse_axis_without_robot, robot_from
 
-__all__ = ["UNITS", "add_parser", "record", "run"]
+__all__ = ["ROBOT_UNITS", "UNITS", "add_parser", "record", "robot_record", "run", "run_robot"]
 
 UNITS = ("frequency_hz: Hz; omega: rad/s; twist: modal displacement of P at unit modal mass, [dx dy dz] m/sqrt(kg), "
          "[dthx dthy dthz] rad/sqrt(kg), base frame {R}; effective_mass: kg along x, y, z of {R}; energy shares: "
          "fractions of the mode's strain energy")
+ROBOT_UNITS = ("frequency_hz: Hz; omega: rad/s; twist: modal displacement of the tool frame at unit modal mass, "
+               "[dx dy dz] m/sqrt(kg), [dthx dthy dthz] rad/sqrt(kg), base axes; effective_mass: kg along the base "
+               "x, y, z; energy_share (component groups) and spring_energy_share (blocks): fractions of the mode's "
+               "strain energy")
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -44,7 +51,9 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "the generalized symmetric eigenproblem. Per mode: the frequency, the modal displacement of P at unit modal "
         "mass, the effective modal masses along x, y, z and the share of strain energy per component group. "
         "With --map: the first frequency over the task workspace on the three layers (figure, data, minimum and "
-        "volume mean) into --out.",
+        "volume mean) into --out. With --robot: the same for a machine from files (mass matrix from its URDF through "
+        "its closures, stiffness from its springs file at the assembled pose, shares per block and component group; "
+        "--map over its [workspace] cylinder).",
     )
     add_pose_arg(p, required=False)
     add_model_arg(p, accepts=tuple(SPRINGS_OF), why="the modes need the Pinocchio model's masses", default="pinocchio",
@@ -65,6 +74,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--no-figures", action="store_true", help="with --map: write the data files only")
     add_params_arg(p)
     add_json_arg(p)
+    add_robot_arg(p)
     return p
 
 
@@ -99,7 +109,82 @@ def _text(rec: dict) -> str:
     return "\n".join(lines)
 
 
+def robot_record(m, pose, n: int) -> dict:
+    """The JSON record of ``modes --robot`` at one pose (SI units, see ROBOT_UNITS)."""
+    mm = file_modes(m, pose, n)
+    md = mm.modes
+    modes = [{"mode": k + 1, "frequency_hz": float(md.frequency[0, k]), "omega": float(md.omega[0, k]),
+              "twist": md.twist[0, :, k], "effective_mass": md.effective_mass[0, :, k],
+              "energy_share": {g: float(v[0, k]) for g, v in mm.groups.items()},
+              "spring_energy_share": {b: float(e[0, k]) for b, e in md.energy.items()}}
+             for k in range(md.omega2.shape[1])]
+    return {"robot": m.name, "files": {k: str(v) for k, v in m.files.items()}, "tool_frame": m.tool_frame,
+            "pose": pose.position, "axis": pose.axis, "actuated": joint_values(m, mm.q),
+            "massless_directions": md.massless[0], "units": ROBOT_UNITS, "modes": modes}
+
+
+def _robot_text(rec: dict) -> str:
+    groups = list(rec["modes"][0]["energy_share"]) if rec["modes"] else []
+    w = max([9] + [len(g) + 1 for g in groups])
+    lines = [f"modes of {rec['robot']} at the tool position ({', '.join(f'{v:.4g}' for v in rec['pose'])}) m"
+             + ("" if rec["axis"] is None else f", tool axis ({', '.join(f'{v:+.4f}' for v in rec['axis'])})")
+             + f", tool frame {rec['tool_frame']}; {rec['massless_directions']} massless direction(s) condensed"]
+    lines.append(f"{'mode':>4} {'f (Hz)':>10} {'m_eff,x':>9} {'m_eff,y':>9} {'m_eff,z':>9} (kg)  strain energy: "
+                 + " ".join(f"{g:>{w}}" for g in groups))
+    for m in rec["modes"]:
+        lines.append(f"{m['mode']:>4} {m['frequency_hz']:>10.3f} " + " ".join(f"{v:9.2f}" for v in m["effective_mass"])
+                     + " " * 21 + " ".join(f"{100 * m['energy_share'][g]:{w - 1}.1f}%" for g in groups))
+    lines.append("modal twist of the tool frame at unit modal mass ([dx dy dz] mm/sqrt(kg), [dthx dthy dthz] 1e-4 rad/sqrt(kg)):")
+    for m in rec["modes"]:
+        t = np.asarray(m["twist"])
+        lines.append(f"{m['mode']:>4} " + " ".join(f"{v:+10.4g}" for v in np.concatenate([t[:3] * 1e3, t[3:] * 1e4])))
+    return "\n".join(lines)
+
+
+def _print_map_summary(summary: dict) -> None:
+    for m in summary["modes"]:
+        print(f"f{m['mode']}: min {m['min_hz']:.3f} Hz at ({', '.join(f'{v:.3f}' for v in m['argmin'])}) m, "
+              f"volume mean {m['mean_hz']:.3f} Hz, max {m['max_hz']:.3f} Hz")
+
+
+def run_robot(args: argparse.Namespace) -> int:
+    """``modes --robot PATH``: the modes of a machine from files at a tool pose, or mapped (``--map``)."""
+    m = robot_from(args, ("params", "allow_outside", "sensitivity"))
+    if args.model != "pinocchio" or args.segments != 20:
+        raise InputError("--model and --segments are options of the built-in 3-SPR, not of --robot")
+    if args.map:
+        if args.pose is not None or args.axis is not None:
+            raise InputError("--map maps the machine's workspace (its tool axis from the springs file): drop --pose and --axis")
+        n_rho, n_theta = parse_grid("11" if args.grid == "31" else args.grid)
+        order = 4 if args.order == modes_map.MEAN_ORDER else args.order
+        check_size(f"--grid {args.grid}", 3 * n_rho * (4 * (n_rho - 1) if n_theta is None else n_theta), "poses_pinocchio_map")
+        check_size(f"--order {order}", 4 * order**3, "poses_pinocchio_map")
+        workspace_of(m)
+        out = check_output_dir(args.out, "--out")
+        t0 = time.perf_counter()
+        mm = modes_map.compute_machine(m, n_rho, n_theta, args.n, order=order, progress=sys.stderr.isatty())
+        paths = modes_map.write(mm, out, with_figures=not args.no_figures)
+        summary = modes_map.summary(mm)
+        if args.json:
+            print_json(summary)
+            return 0
+        _print_map_summary(summary)
+        print(f"wrote {len(paths)} files to {out}/ in {time.perf_counter() - t0:.1f} s: " + ", ".join(p.name for p in paths))
+        return 0
+    if args.pose is None:
+        raise InputError("give --pose X Y Z (the tool position; or --map)")
+    rec = robot_record(m, pose_from(args), args.n)
+    if args.json:
+        print_json(rec)
+    else:
+        print(_robot_text(rec))
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
+    if args.robot is not None:
+        return run_robot(args)
+    refuse_axis_without_robot(args)
     springs = SPRINGS_OF[model_from(args)]
     if springs == "lumped" and args.n > 6:
         raise InputError(f"the lumped springs give six modes; --n {args.n} needs --model pinocchio-component")
@@ -122,9 +207,7 @@ def run(args: argparse.Namespace) -> int:
         if args.json:
             print_json(summary)
         else:
-            for m in summary["modes"]:
-                print(f"f{m['mode']}: min {m['min_hz']:.3f} Hz at ({', '.join(f'{v:.3f}' for v in m['argmin'])}) m, "
-                      f"volume mean {m['mean_hz']:.3f} Hz, max {m['max_hz']:.3f} Hz")
+            _print_map_summary(summary)
             for r in summary.get("inertia_sensitivity", []):
                 print(f"{r['parameter']} x {r['factor']:.2f}: f1 min {r['min_hz']:.3f} Hz, mean {r['mean_hz']:.3f} Hz")
             print(f"wrote {len(paths)} files to {out}/ in {time.perf_counter() - t0:.1f} s: " + ", ".join(p.name for p in paths))

@@ -10,7 +10,7 @@ load; the map holds them on the three layers z = -h/2, 0, h/2, the means are the
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
@@ -26,7 +26,7 @@ from ..spr3.params import Workspace as CylinderShape
 from .plots import write_csv
 from .workspace import LayerGrid, cylinder_quadrature, layer_grid
 
-__all__ = ["MachineMap", "axis_rotation", "local_cylinder", "machine_map", "sweep", "to_world", "workspace_of", "write"]
+__all__ = ["MachineMap", "axis_rotation", "configurations", "local_cylinder", "machine_map", "sweep", "to_world", "workspace_of", "write"]
 
 
 def local_cylinder(ws: Workspace) -> CylinderShape:
@@ -53,15 +53,15 @@ def workspace_of(m: Machine) -> Workspace:
     return m.workspace
 
 
-def sweep(m: Machine, points: np.ndarray, wrench: Sequence[float] | None, progress: bool = False) -> dict[str, np.ndarray]:
-    """part -> (n, 6) twists at the world points (each pose assembled from the previous one)."""
+def configurations(m: Machine, points: np.ndarray, progress: bool = False, desc: str = "map") -> Iterator[np.ndarray]:
+    """The assembled configuration at each world point with the workspace's tool axis, in order (each pose
+    assembled from the previous one, or from the reference configuration when that fails)."""
     ws = workspace_of(m)
-    out: dict[str, list[np.ndarray]] = {}
     it = range(len(points))
     if progress:
         from tqdm import tqdm
 
-        it = tqdm(it, desc=f"{m.name} map", unit="pose", leave=False)
+        it = tqdm(it, desc=f"{m.name} {desc}", unit="pose", leave=False)
     q = None
     for k in it:
         pose = Pose(points[k], ws.tool_axis)
@@ -69,6 +69,13 @@ def sweep(m: Machine, points: np.ndarray, wrench: Sequence[float] | None, progre
             q = assemble(m, pose, q0=q)
         except ReachError:  # continuation from the reference configuration instead
             q = assemble(m, pose)
+        yield q
+
+
+def sweep(m: Machine, points: np.ndarray, wrench: Sequence[float] | None, progress: bool = False) -> dict[str, np.ndarray]:
+    """part -> (n, 6) twists at the world points (:func:`configurations`)."""
+    out: dict[str, list[np.ndarray]] = {}
+    for q in configurations(m, points, progress):
         d = deflect(m, q=q, wrench=wrench)
         for part, t in d.parts.items():
             out.setdefault(part, []).append(t)

@@ -7,6 +7,10 @@ angles x 3 layers = 11,160 poses by default), modes by :func:`spr3pin.spr3.modes
 weighting) by :func:`spr3pin.studies.workspace.cylinder_quadrature` of order ``order``.
 Inertia sensitivity: the minimum and mean of the first frequency with ``inertia.limb`` and
 ``inertia.platform`` (factors on the URDF's tube/cylinder approximations) at 1 +- ``delta``.
+
+A machine from files (:func:`compute_machine`): the same grid and quadrature in its workspace cylinder's
+own coordinates (:mod:`spr3pin.studies.machine_map`), each pose assembled from the previous one, modes
+by :func:`spr3pin.closedloop.machine_modes.machine_modes`, shares per the file's component groups.
 """
 
 from __future__ import annotations
@@ -18,16 +22,19 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
+from ..closedloop.description import Machine
+from ..closedloop.machine_modes import machine_modes as file_modes
 from ..io import jsonable, write_json_atomic, write_text_atomic, write_with_atomic
 from ..spr3.components import GROUPS
 from ..spr3.modes import machine_modes
 from ..spr3.params import Params, dumps
 from ..spr3.paramspace import with_value
+from .machine_map import configurations, local_cylinder, to_world, workspace_of
 from .plots import csv_text
 from .workspace import LayerGrid, cylinder_quadrature, layer_grid
 from .workspace_plots import colour_limits, layer_panel
 
-__all__ = ["CHUNK", "INERTIAS", "MEAN_ORDER", "ModeMap", "compute", "figure", "inertia_sensitivity", "summary", "volume_mean", "write"]
+__all__ = ["CHUNK", "INERTIAS", "MEAN_ORDER", "ModeMap", "compute", "compute_machine", "figure", "inertia_sensitivity", "summary", "volume_mean", "write"]
 
 #: Quadrature order (n_rho; n_theta = 4 n_rho, n_z = n_rho) of the volume mean.
 MEAN_ORDER = 8
@@ -40,9 +47,11 @@ CHUNK = 2048
 class ModeMap:
     """Frequencies over the layers: ``frequency`` (n_layers, n_rho, n_theta, m) Hz, ``groups`` group ->
     (n_layers, n_rho, n_theta) strain-energy share of the first mode; the minimum of each frequency over
-    the map poses and where it is; the volume mean of each by the quadrature of ``order``."""
+    the map poses and where it is; the volume mean of each by the quadrature of ``order``. ``params``: the
+    3-SPR's (None for a machine from files, ``machine`` its name, ``points`` the world points of the grid;
+    the grid is then in the workspace cylinder's own coordinates)."""
 
-    params: Params
+    params: Params | None
     springs: str
     grid: LayerGrid
     frequency: np.ndarray
@@ -51,6 +60,8 @@ class ModeMap:
     argmin: np.ndarray  # (m, 3) poses (m)
     mean: np.ndarray  # (m,) Hz
     order: int
+    machine: str = "3-SPR"
+    points: np.ndarray | None = None  # (poses, 3) world points of a machine from files (C order of the grid)
 
 
 def _frequencies(params: Params, poses: np.ndarray, n: int, springs: str, progress: bool,
@@ -105,6 +116,31 @@ def inertia_sensitivity(params: Params, delta: float = 0.3, n_rho: int = 31, ord
     return rows
 
 
+def _file_frequencies(m: Machine, points: np.ndarray, n: int, progress: bool, desc: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    recs = [file_modes(m, n=n, q=q) for q in configurations(m, points, progress, desc)]
+    k = min(r.frequency.shape[1] for r in recs)
+    groups = sorted({g for r in recs for g in r.groups})
+    f = np.array([r.frequency[0, :k] for r in recs])
+    return f, {g: np.array([r.groups[g][0, 0] if g in r.groups else 0.0 for r in recs]) for g in groups}
+
+
+def compute_machine(m: Machine, n_rho: int = 11, n_theta: int | None = None, n: int = 6, *, order: int = 4,
+                    progress: bool = False) -> ModeMap:
+    """The :class:`ModeMap` of the first ``n`` modes of a machine from files over its workspace cylinder."""
+    ws = workspace_of(m)
+    shape = local_cylinder(ws)
+    grid = layer_grid(shape, n_rho, n_theta)
+    pts = to_world(ws, grid.poses)
+    f, g = _file_frequencies(m, pts, n, progress, "modes map")
+    qp, qw = cylinder_quadrature(shape, order).points()
+    fq, _ = _file_frequencies(m, to_world(ws, qp), n, progress, "modes mean")
+    k = min(f.shape[1], fq.shape[1])
+    f = f[:, :k]
+    return ModeMap(params=None, springs="file", grid=grid, frequency=grid.unflatten(f),
+                   groups={name: grid.unflatten(v) for name, v in g.items()}, minimum=f.min(axis=0),
+                   argmin=pts[np.argmin(f, axis=0)], mean=qw @ fq[:, :k], order=order, machine=m.name, points=pts)
+
+
 def figure(mm: ModeMap, mode: int = 0) -> Figure:
     """The frequency of mode ``mode`` (0-based) on the three layers, one colour scale (Hz)."""
     g = mm.grid
@@ -120,7 +156,7 @@ def figure(mm: ModeMap, mode: int = 0) -> Figure:
             ax.set_ylabel("y (mm)", fontsize=9)
     cb = fig.colorbar(mesh, ax=list(axes), location="right", shrink=0.9)
     cb.set_label(f"f{mode + 1} (Hz)", fontsize=9)
-    fig.suptitle(f"Natural frequency f{mode + 1} over the task workspace ({mm.springs} springs): min {mm.minimum[mode]:.2f} Hz, "
+    fig.suptitle(f"Natural frequency f{mode + 1} over the task workspace ({mm.springs + ' springs' if mm.params is not None else mm.machine}): min {mm.minimum[mode]:.2f} Hz, "
                  f"volume mean {mm.mean[mode]:.2f} Hz", fontsize=11)
     return fig
 
@@ -128,7 +164,7 @@ def figure(mm: ModeMap, mode: int = 0) -> Figure:
 def summary(mm: ModeMap) -> dict[str, Any]:
     """The JSON summary: per mode the minimum (and where), the volume mean, the range of each layer."""
     return {
-        "springs": mm.springs, "poses": int(np.prod(mm.frequency.shape[:3])), "mean_order": mm.order,
+        "machine": mm.machine, "springs": mm.springs, "poses": int(np.prod(mm.frequency.shape[:3])), "mean_order": mm.order,
         "units": "Hz; poses in m",
         "modes": [{"mode": k + 1, "min_hz": mm.minimum[k], "argmin": mm.argmin[k], "mean_hz": mm.mean[k],
                    "max_hz": float(mm.frequency[..., k].max()),
@@ -150,10 +186,11 @@ def write(mm: ModeMap, out: Path, *, with_figures: bool = True, dpi: int = 110) 
                               "layout": np.array("frequency: (layer, rho, theta, mode) Hz")}
     paths = [write_with_atomic(out / "modes.npz", lambda p: np.savez_compressed(p, **arrays))]
     m = mm.frequency.shape[-1]
-    rows = np.column_stack([g.poses, mm.frequency.reshape(-1, m)])
+    rows = np.column_stack([g.poses if mm.points is None else mm.points, mm.frequency.reshape(-1, m)])
     paths.append(write_text_atomic(out / "modes.csv", csv_text(["x_m", "y_m", "z_m"] + [f"f{k + 1}_hz" for k in range(m)], rows)))
     paths.append(write_json_atomic(out / "modes.json", jsonable(summary(mm))))
-    paths.append(write_text_atomic(out / "params.toml", dumps(mm.params)))
+    if mm.params is not None:
+        paths.append(write_text_atomic(out / "params.toml", dumps(mm.params)))
     if with_figures:
         fig = figure(mm)
         paths.append(write_with_atomic(out / "fig_modes_f1.png", lambda p: fig.savefig(p, dpi=dpi)))

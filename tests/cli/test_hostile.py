@@ -49,6 +49,16 @@ BASE: dict[str, list[str]] = {
     "identify": ["identify", "--design", "4", "--out", "{out}/plan.csv"],
     "modes": ["modes", *POSE],
 }
+HYBRID5 = str(Path(__file__).resolve().parents[2] / "machines" / "hybrid5")
+#: Commands on a machine from files (--robot), with arguments that succeed.
+ROBOT_BASE: dict[str, list[str]] = {
+    "modes": ["modes", "--robot", HYBRID5, "--pose", "0.1", "-0.3", "1.9"],
+}
+#: Options of the built-in 3-SPR that --robot refuses, per command (with their values).
+ROBOT_REFUSES: dict[str, list[list[str]]] = {
+    "modes": [["--params", "{params}/long_L0.toml"], ["--model", "pinocchio-component"], ["--segments", "4"], ["--allow-outside"],
+              ["--sensitivity"]],
+}
 POSE_COMMANDS = ("deflect", "viz", "fe", "compensate", "uncertainty", "modes")
 WRENCH_COMMANDS = ("deflect", "map", "viz", "fe", "compensate", "sensitivity", "uncertainty", "sweep")
 
@@ -258,6 +268,26 @@ def _cases() -> list[tuple[str, str, list[str]]]:
     # Dask scheduler strings
     for addr in ("", "not a url", "foo://x:1", "tcp://", "tcp://host", "tcp://127.0.0.1:0", "tcp://127.0.0.1:99999", "tcp://127.0.0.1:1"):
         add("dask", "sweep", _with("sweep", "--scheduler", addr))
+    # a machine from files (--robot): the built-in 3-SPR's options, sizes, numbers, poses, outputs, the files
+    for command, base in ROBOT_BASE.items():
+        for extra in ROBOT_REFUSES[command]:
+            add("robot-flags", command, [*base, *extra])
+        for path in ("", "{params}/missing", "/dev/zero", "/dev/null"):
+            add("input-files", command, [command, "--robot", path, *base[3:]])
+    mode_map = ["modes", "--robot", HYBRID5, "--map", "--no-figures"]
+    add("robot-flags", "modes", [*mode_map, "--pose", "0.1", "-0.3", "1.9", "--out", "{out}/m"])
+    add("robot-flags", "modes", [*mode_map, "--axis", "0", "0", "1", "--out", "{out}/m"])
+    add("robot-flags", "modes", ["modes", "--robot", HYBRID5])  # no pose
+    for extra in (["--grid", "1001"], ["--grid", "0"], ["--order", "1000"], ["--order", "0"], ["--n", "0"]):
+        add("size", "modes", [*mode_map, *extra, "--out", "{out}/m"])
+    for target in ("", "/proc/x", "{out}/afile", "{out}/missing/x"):
+        add("output", "modes", [*mode_map, "--grid", "2x4", "--order", "1", "--out", target])
+    for pose in (["nan", "0", "1"], ["1e400", "0", "1"], ["0x1", "0", "1"]):
+        add("number", "modes", ["modes", "--robot", HYBRID5, "--pose", *pose])
+    for axis in (["0", "0", "0"], ["nan", "0", "1"], ["inf", "0", "0"]):
+        add("number", "modes", [*ROBOT_BASE["modes"], "--axis", *axis])
+    for pose in (["5", "5", "5"], ["0", "-0.2", "0.05"], ["0", "0", "0"]):
+        add("pose", "modes", ["modes", "--robot", HYBRID5, "--pose", *pose, "--axis", "0", "0", "1"])
     # argparse-level mistakes on every command
     for command in BASE:
         add("argv", command, [command, "--no-such-option"])
@@ -296,7 +326,8 @@ def test_bad_input_is_one_line_exit_2(cls, command, argv, hostile_dir, tmp_path)
 
 def test_the_matrix_covers_every_command_and_class():
     assert {m for _, m, _ in CASES} == set(cli.COMMANDS)
-    assert {c for c, _, _ in CASES} == {"params", "params-path", "output", "size", "number", "pose", "silent", "dask", "argv", "input-files"}
+    assert {c for c, _, _ in CASES} == {"params", "params-path", "output", "size", "number", "pose", "silent", "dask", "argv", "input-files",
+                                         "robot-flags"}
     assert len(CASES) >= 500
 
 
