@@ -68,7 +68,7 @@ from ..errors import InputError
 from ..io import read_text_file
 from .constraints import frame_anchors
 
-__all__ = ["CLOSURES_SUFFIX", "SPRINGS_SUFFIXES", "BlockSpec", "Machine", "Term", "Workspace", "find_files", "load"]
+__all__ = ["BEAM_PROPERTIES", "CLOSURES_SUFFIX", "SPRINGS_SUFFIXES", "BeamProperty", "BeamSpec", "BlockSpec", "Machine", "Source", "Term", "Workspace", "find_files", "load"]
 
 CLOSURES_SUFFIX = ".closures.yaml"
 SPRINGS_SUFFIXES = (".springs.toml", ".springs.yaml", ".springs.yml")
@@ -102,6 +102,46 @@ class BlockSpec:
     jids: tuple[int, ...] = ()  # Pinocchio joint ids
 
 
+#: A beam's section properties: (joints key, property key, unit) as in the springs file.
+BEAM_PROPERTIES = (("bending", "EI", "N m^2"), ("bending2", "EI2", "N m^2"), ("axial", "EA", "N"), ("torsion", "GJ", "N m^2"))
+
+
+@dataclass(frozen=True)
+class BeamProperty:
+    """One section property of a beam (``EI``, ``EI2``, ``EA`` or ``GJ``), its value and the joints (one per
+    segment) it acts on; each joint is a stiffness block ``BEAM/JOINT`` of value / segment length."""
+
+    key: str
+    joints_key: str
+    value: float
+    joints: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class BeamSpec:
+    """A ``[[beam]]`` of the file: its name, group, length (m) and section properties."""
+
+    name: str
+    group: str
+    length: float
+    properties: tuple[BeamProperty, ...]
+
+    @property
+    def segment(self) -> float:
+        return self.length / len(self.properties[0].joints)
+
+
+@dataclass(frozen=True)
+class Source:
+    """What the files gave, before any parameter was changed (:mod:`.parameters`): the spring blocks (beams'
+    included), the beams, the URDF text and the gravity vector (m/s^2)."""
+
+    blocks: tuple[BlockSpec, ...]
+    beams: tuple[BeamSpec, ...]
+    urdf: str
+    gravity: np.ndarray
+
+
 @dataclass(frozen=True)
 class Workspace:
     """A cylindrical workspace: centre (m), unit axis, radius and height (m), optional tool-axis direction."""
@@ -133,6 +173,8 @@ class Machine:
     load_groups: dict[str, tuple[int, ...]]  # group -> joint ids whose bodies it holds
     workspace: Workspace | None = None
     data: pin.Data = field(default=None, repr=False)
+    source: Source | None = field(default=None, repr=False)  # the files' values (None: built in code)
+    settings: dict[str, float] = field(default_factory=dict)  # parameters set away from the files (.parameters)
 
     def __post_init__(self) -> None:
         if self.data is None:
@@ -322,8 +364,9 @@ def _rest_term(w: _Where, key: str, t: dict, model: pin.Model, k: int, group: st
     return Term(group, (), variable, offset, rest=rest, powers=tuple(powers), along=along, load=load)
 
 
-def _blocks(w: _Where, doc: dict, model: pin.Model) -> list[BlockSpec]:
+def _blocks(w: _Where, doc: dict, model: pin.Model) -> tuple[list[BlockSpec], list[BeamSpec]]:
     out: list[BlockSpec] = []
+    beam_specs: list[BeamSpec] = []
     springs = doc.get("spring", [])
     if not isinstance(springs, list):
         raise w.error("spring", "expected an array of tables ([[spring]])")
@@ -372,7 +415,8 @@ def _blocks(w: _Where, doc: dict, model: pin.Model) -> list[BlockSpec]:
         if nseg == 0:
             raise w.error(f"{key}.bending", "needs at least one joint")
         seg = length / nseg
-        for jkey, ekey in (("bending", "EI"), ("bending2", "EI2"), ("axial", "EA"), ("torsion", "GJ")):
+        props = []
+        for jkey, ekey, _unit in BEAM_PROPERTIES:
             if jkey not in b:
                 if ekey in b:
                     raise w.error(f"{key}.{jkey}", f"missing (the joints that {ekey} acts on)")
@@ -380,18 +424,21 @@ def _blocks(w: _Where, doc: dict, model: pin.Model) -> list[BlockSpec]:
             joints = _names(w, f"{key}.{jkey}", b[jkey])
             if len(joints) != nseg:
                 raise w.error(f"{key}.{jkey}", f"expected one joint per segment ({nseg}), got {len(joints)}")
-            stiff = _number(w, f"{key}.{ekey}", b.get(ekey), positive=True) / seg
+            value = _number(w, f"{key}.{ekey}", b.get(ekey), positive=True)
+            props.append(BeamProperty(ekey, jkey, value, tuple(joints)))
+            stiff = value / seg
             for jn in joints:
                 j = _joint(w, f"{key}.{jkey}", model, jn)
                 out.append(BlockSpec(f"{name}/{jn}", (jn,), (int(model.idx_vs[j]),), "stiffness",
                                      (Term(group, (np.array([[stiff]]),)),), (j,)))
+        beam_specs.append(BeamSpec(name, group, length, tuple(props)))
     seen: dict[int, str] = {}
     for b in out:
         for jname, i in zip(b.joints, b.idx):
             if i in seen:
                 raise w.error(f"spring {b.name!r}", f"joint {jname!r} is already in spring {seen[i]!r}")
             seen[i] = b.name
-    return out
+    return out, beam_specs
 
 
 def _workspace(w: _Where, ws: Any) -> Workspace:
@@ -414,6 +461,7 @@ def load(path: str | Path) -> Machine:
     """The :class:`Machine` of the files at ``path`` (a folder or a ``.urdf``; see :func:`find_files`)."""
     files = find_files(path)
     wu, wc, ws = (_Where(files[k]) for k in ("urdf", "closures", "springs"))
+    urdf_text = read_text_file(files["urdf"], "file", InputError)
     try:
         model = pin.buildModelFromUrdf(str(files["urdf"]))
     except (ValueError, RuntimeError) as exc:
@@ -463,7 +511,7 @@ def load(path: str | Path) -> Machine:
         raise ws.error("loads.groups", "expected a table of group = [joints]")
     groups = {g: tuple(_joint(ws, f"loads.groups.{g}", model, j) for j in _names(ws, f"loads.groups.{g}", js))
               for g, js in groups_doc.items()}
-    blocks = _blocks(ws, doc, model)
+    blocks, beams = _blocks(ws, doc, model)
     for b in blocks:
         for n, t in enumerate(b.terms):
             if t.load and t.load not in groups:
@@ -473,4 +521,5 @@ def load(path: str | Path) -> Machine:
         actuated=tuple(actuated), act=act, held=held, tool_frame=tool_frame, tool_id=int(model.getFrameId(tool_frame)),
         tool_axis=tool_axis, orientation=orientation, blocks=tuple(blocks), load_groups=groups,
         workspace=_workspace(ws, doc["workspace"]) if "workspace" in doc else None,
+        source=Source(tuple(blocks), tuple(beams), urdf_text, np.array(model.gravity.linear, float)),
     )
