@@ -39,7 +39,7 @@ import pinocchio as pin
 from ..errors import InputError
 from .description import BEAM_PROPERTIES, BlockSpec, Machine, Source, Term
 
-__all__ = ["INERTIA_KEYS", "Parameter", "beam_of_block", "link_masses", "parameter_names", "parameters", "source_of", "spring_groups", "urdf_with_masses", "values", "with_values"]
+__all__ = ["INERTIA_KEYS", "Parameter", "beam_of_block", "link_masses", "parameter_names", "parameters", "source_of", "spring_groups", "unknown_name", "urdf_with_masses", "values", "with_values"]
 
 INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 _UNITS = {key: unit for _, key, unit in BEAM_PROPERTIES}

@@ -13,6 +13,7 @@ import pytest
 from spr3pin.closedloop import description as cd
 from spr3pin.closedloop import machine as mm
 from spr3pin.closedloop import parameters as cp
+from spr3pin.closedloop.derivatives import derivatives as cd_derivatives
 from spr3pin.closedloop.export import write_machine
 from spr3pin.errors import InputError
 
@@ -205,3 +206,52 @@ def test_write_refuses_the_machines_own_folder_and_a_foreign_one(h5, tmp_path):
 def test_bad_values(h5, name, value, match):
     with pytest.raises(InputError, match=match):
         cp.with_values(h5, {name: value})
+
+
+# ------------------------------------------------------------------------------------------ derivatives
+
+
+def _central(m, q, name, rel_step=1e-4, wrench=None):
+    v = cp.values(m)[name]
+    h = rel_step * v
+    d = [mm.deflect(cp.with_values(m, {name: v + s * h}), q=q, wrench=wrench) for s in (1.0, -1.0)]
+    return (d[0].compliance - d[1].compliance) / (2 * h), (d[0].parts["gravity"] - d[1].parts["gravity"]) / (2 * h)
+
+
+def _close(exact, fd, tol):
+    scale = np.abs(exact).max()
+    return np.abs(exact - fd).max() <= tol * scale if scale > 0 else np.abs(fd).max() == 0
+
+
+H5_NAMES = ["spring.lumped/limb1", "spring.head/A_bearing", "spring.lumped/limb2.s_joint", "spring.lumped/limb3.r_joint",
+            "gravity", "mass.platform", "mass.head_spindle", "mass.limb1_body"]
+
+
+def test_derivatives_against_central_differences(h5, q0):
+    """closedloop.derivatives (unit-load shares, exact) against central differences of the whole statics,
+    at a machine whose scales are away from 1 (the derivative is share / p, not the share)."""
+    m = cp.with_values(h5, {"spring.lumped/limb1": 1.2, "spring.head/A_bearing": 0.7, "spring.lumped/limb3.r_joint": 1.5})
+    d = cd_derivatives(m, q0, H5_NAMES)
+    ref = mm.deflect(m, q=q0)
+    assert np.allclose(d.compliance, ref.compliance, rtol=1e-14, atol=0)
+    assert np.allclose(d.gravity, ref.parts["gravity"], rtol=1e-14, atol=0)
+    for n in H5_NAMES:
+        fdC, fdg = _central(m, q0, n)
+        assert _close(d.d_compliance[n], fdC, 1e-6), n
+        assert _close(d.d_gravity[n], fdg, 1e-6), n
+
+
+def test_derivatives_of_stiffness_blocks_and_beams(beam_with_spring):
+    m = cp.with_values(beam_with_spring, {"spring.axial": 1.3, "beam.beam.EI": 4.0e4})
+    q = np.zeros(m.model.nq)
+    d = cd_derivatives(m, q, ["spring.axial", "beam.beam.EI"])
+    for n in ("spring.axial", "beam.beam.EI"):
+        fdC, _ = _central(m, q, n)
+        assert _close(d.d_compliance[n], fdC, 1e-6), n
+    # axial compliance 1 / (p k) per joint: d C_xx / d p = -C_xx / p exactly
+    assert d.d_compliance["spring.axial"][0, 0] == pytest.approx(-d.compliance[0, 0] / 1.3, rel=1e-12)
+
+
+def test_derivatives_refuse_unknown_names(h5, q0):
+    with pytest.raises(InputError, match="closest"):
+        cd_derivatives(h5, q0, ["spring.lumped/limb9"])
