@@ -1,4 +1,5 @@
-"""``spr3pin sensitivity``: ranked exact sensitivities of the workspace-mean deflections (Eq. 33)."""
+"""``spr3pin sensitivity``: ranked exact sensitivities of the workspace-mean deflections (Eq. 33), of the
+built-in 3-SPR or of a machine from files (``--robot``: its named parameters)."""
 
 from __future__ import annotations
 
@@ -7,6 +8,7 @@ import sys
 
 import numpy as np
 
+from ..errors import InputError
 from ..paper.closedform import PAPER_SCALE
 from ..studies.quadrature import cylinder_rule
 from ..studies.sensitivity import COMPONENT_NAMES, EQ33, GROUP_OF, mean_sensitivity
@@ -21,8 +23,13 @@ from ._common import (
     params_from,
     print_json,
 )
+from .machine_args import add_robot_arg, robot_from
 
-__all__ = ["SCALE", "UNIT", "add_parser", "run"]
+__all__ = ["ROBOT_GRID", "SCALE", "UNIT", "add_parser", "run", "run_robot"]
+
+#: Default quadrature of --robot (n_rho, n_theta, n_z): each node is a pose of the generic statics.
+ROBOT_GRID = (4, 8, 2)
+_GRID = (8, 16, 4)
 
 SCALE = PAPER_SCALE
 UNIT = ("mm", "mm", "mm", "1e-4 rad", "1e-4 rad", "1e-4 rad")
@@ -35,20 +42,78 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "Eq. (33): volume means of dy, dz, dthx over the task cylinder, with respect to every compliance coefficient and "
         "mass, with the elasticities d ln|mean| / d ln p (a 1 %% softer part -> e %% more mean deflection), ranked, and "
         "summed per component group. Exact for the closed forms (--model paper, completed); central finite "
-        "differences for the other models (2 evaluations per parameter over the quadrature nodes).",
+        "differences for the other models (2 evaluations per parameter over the quadrature nodes). With --robot: the "
+        "volume means of the six twist components over the machine's [workspace] cylinder and their exact derivatives in "
+        "its named parameters (spr3pin params --robot: spring scales, beam EI/EA/GJ, link masses, gravity), through the "
+        "linear structure of its statics (unit-load shares), ranked, and summed per kind of parameter.",
     )
     p.add_argument("--rank-by", choices=[COMPONENT_NAMES[i] for i in EQ33], default="dy", help="mean component to rank by (default dy)")
     p.add_argument("--top", type=bounded_int(1), default=None, metavar="N", help="print only the N first rows, N >= 1 (default: all)")
-    p.add_argument("--grid", nargs=3, type=bounded_int(1), default=(8, 16, 4), metavar=("NRHO", "NTHETA", "NZ"),
-                   help="quadrature nodes (Gauss-Legendre x trapezoid x Gauss-Legendre); default 8 16 4, converged to ~1e-8")
+    p.add_argument("--grid", nargs=3, type=bounded_int(1), default=_GRID, metavar=("NRHO", "NTHETA", "NZ"),
+                   help="quadrature nodes (Gauss-Legendre x trapezoid x Gauss-Legendre); default 8 16 4, converged to ~1e-8 "
+                   f"({' '.join(map(str, ROBOT_GRID))} with --robot)")
     add_wrench_arg(p)
     add_model_arg(p)
     add_params_arg(p)
     add_json_arg(p)
+    add_robot_arg(p, axis=False)
     return p
 
 
+def _defined(v: np.ndarray) -> dict[str, float | None]:
+    return {c: float(x) if np.isfinite(x) else None for c, x in zip(COMPONENT_NAMES, v)}
+
+
+def _cell(v: float) -> str:
+    return f"{v:>+10.4f}" if np.isfinite(v) else f"{'-':>10s}"
+
+
+def run_robot(args: argparse.Namespace) -> int:
+    """``sensitivity --robot PATH``: the workspace means' exact derivatives in the machine's named parameters."""
+    from ..studies.machine_sensitivity import machine_sensitivity
+
+    m = robot_from(args, ("params",))
+    if args.model != "paper":
+        raise InputError("--model is an option of the built-in 3-SPR, not of --robot")
+    grid = ROBOT_GRID if tuple(args.grid) == _GRID else tuple(args.grid)
+    check_size("--grid " + " ".join(map(str, grid)), int(np.prod(grid)), "poses_pinocchio")
+    s = machine_sensitivity(m, None, args.wrench, grid, progress=sys.stderr.isatty())
+    comp = COMPONENT_NAMES.index(args.rank_by)
+    order = s.ranked(comp)[: args.top] if args.top else s.ranked(comp)
+    el = s.elasticity
+    if args.json:
+        print_json({
+            "robot": m.name, "method": "exact", "mean": dict(zip(COMPONENT_NAMES, s.mean)), "rank_by": args.rank_by,
+            "quadrature": s.sizes,
+            "rows": [{"parameter": k, "kind": k.split(".", 1)[0], "value": s.value[k], "unit": s.unit[k],
+                      "derivative": dict(zip(COMPONENT_NAMES, s.derivative[k])),
+                      "elasticity": _defined(el[k])} for k in order],
+            "kind_elasticity": {g: _defined(v) for g, v in s.kind_elasticity().items()},
+            "units": "SI; mean in m and rad (base axes, tool frame); derivative in (m or rad) per unit of the parameter",
+        })
+        return 0
+    means = ", ".join(f"{c} {v * SCALE[i]:+.5g} {UNIT[i]}" for i, (c, v) in enumerate(zip(COMPONENT_NAMES, s.mean)))
+    w = max([30] + [len(k) + 1 for k in order])
+    out = [f"{m.name}: derivatives exact (unit-load shares of the statics), {len(s.derivative)} named parameters",
+           f"workspace means ({s.sizes} nodes): {means}",
+           f"ranked by |elasticity| of mean {args.rank_by}; elasticity = d ln|mean| / d ln p, derivative of mean {args.rank_by} per 1 % of p",
+           f"  {'rank':>4s} {'parameter':<{w}s} {'value':>11s} {'unit':<6s} {'d mean/1%':>12s}"
+           + "".join(f"{'e(' + c + ')':>10s}" for c in COMPONENT_NAMES)]
+    for r, k in enumerate(order, 1):
+        d1 = 0.01 * s.value[k] * s.derivative[k][comp] * SCALE[comp]
+        out.append(f"  {r:>4d} {k:<{w}s} {s.value[k]:>11.4g} {s.unit[k]:<6s} {d1:>+12.4g}"
+                   + "".join(_cell(v) for v in el[k]))
+    out.append(f"  (d mean/1% in {UNIT[comp]}; '-': a mean component that is zero to round-off has no elasticity)")
+    out.append("per kind (sum of the elasticities: scaling all of a kind's parameters by 1 + x):")
+    for g, v in s.kind_elasticity().items():
+        out.append(f"  {g:<10s}" + "".join(f"{c:>6s} {x:+.4f}" if np.isfinite(x) else f"{c:>6s} {'-':>7s}" for c, x in zip(COMPONENT_NAMES, v)))
+    print("\n".join(out))
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
+    if args.robot is not None:
+        return run_robot(args)
     check_size("--grid " + " ".join(map(str, args.grid)), int(np.prod(args.grid)), "poses_unchunked")
     model = model_from(args)
     params = params_from(args)
