@@ -1,16 +1,20 @@
-"""``spr3pin sweep``: workspace-mean and worst-case deflection over one or two parameters (table + plot)."""
+"""``spr3pin sweep``: workspace-mean and worst-case deflection over one or two parameters (table + plot), of
+the built-in 3-SPR or of a machine from files (``--robot``: its named parameters)."""
 
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 import numpy as np
 
+from ..errors import InputError
 from ..registry import get_model
 from ..studies.parallel import parse_scheduler
 from ..studies.plots import plot_sweep, write_csv
-from ..studies.sweep import SUMMARY_KEYS, parse_axis, run_sweep
+from ..studies.sweep import SUMMARY_KEYS, SweepResult, machine_sweep, parse_axis, run_sweep
+from ..studies.uncertainty import machine_value
 from ._common import (
     add_json_arg,
     add_model_arg,
@@ -22,8 +26,9 @@ from ._common import (
     params_from,
     print_json,
 )
+from .machine_args import add_robot_arg, robot_from
 
-__all__ = ["PLOTTED", "add_parser", "run"]
+__all__ = ["PLOTTED", "add_parser", "robot_plotted", "run", "run_robot"]
 
 PLOTTED = {"mean_dy": ("mean dy (mm)", 1e3), "mean_dthx": ("mean dthx (1e-4 rad)", 1e4),
            "max_dp": ("worst |dp| (mm)", 1e3), "max_rot": ("worst |dtheta| (1e-4 rad)", 1e4)}
@@ -35,7 +40,9 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         description="Workspace-mean (second Eq. 33) and worst-case deflection of P under gravity (and --wrench) over a grid "
         "of one or two parameters, written as PREFIX.csv and PREFIX.png. Parameters are section.field "
         "(e.g. mass.m_P, compliance.c_y4y4_lbody_max, compliance.s_joint.1.xx, readings.self_weight). Runs on all local "
-        "cores, or on a Dask cluster with --scheduler.",
+        "cores, or on a Dask cluster with --scheduler. With --robot: over one or two of the machine's named parameters "
+        "(spr3pin params --robot), the means over its [workspace] cylinder and the worst cases over a grid of it that "
+        "includes the boundary, at the tool frame, in one process.",
     )
     p.add_argument("--param", action="append", required=True, metavar="NAME=START:STOP:N",
                    help="swept parameter, NAME=START:STOP:N (SI units, ends included) or NAME=V1,V2,...; give it once or twice")
@@ -46,32 +53,60 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     add_model_arg(p)
     add_params_arg(p)
     add_json_arg(p)
+    add_robot_arg(p, axis=False)
     return p
+
+
+def robot_plotted(table: np.ndarray) -> dict[str, tuple[str, float]]:
+    """The plotted columns of a machine: the mean translation and rotation components of the largest |mean|
+    (over the sweep; which ones depends on the machine), and the worst |dp| and |dtheta|."""
+    means = np.abs(table[:, :6]).max(axis=0)
+    t, r = int(np.argmax(means[:3])), 3 + int(np.argmax(means[3:]))
+    return {SUMMARY_KEYS[t]: (f"{SUMMARY_KEYS[t].replace('_', ' ')} (mm)", 1e3), SUMMARY_KEYS[r]: (f"{SUMMARY_KEYS[r].replace('_', ' ')} (1e-4 rad)", 1e4),
+            "max_dp": ("worst |dp| (mm)", 1e3), "max_rot": ("worst |dtheta| (1e-4 rad)", 1e4)}
+
+
+def _write_and_print(args: argparse.Namespace, res: SweepResult, plotted: dict[str, tuple[str, float]], head: dict, title: str) -> int:
+    names = [a.name for a in res.axes]
+    prefix = Path(args.out)
+    rows = [[*(v if isinstance(v, str) else float(v) for v in pt), *row] for pt, row in zip(res.points, res.table)]
+    csv = write_csv(prefix.with_name(prefix.name + ".csv"), [*names, *SUMMARY_KEYS], rows)
+    ax_vals = [np.arange(len(a.values)) if isinstance(a.values[0], str) else np.array(a.values) for a in res.axes]
+    series = {lab: res.table[:, SUMMARY_KEYS.index(k)] * s for k, (lab, s) in plotted.items()}
+    png = plot_sweep(prefix.with_name(prefix.name + ".png"), names, ax_vals, series, title + " (gravity" + (" + wrench)" if args.wrench else ")"))
+    if args.json:
+        print_json({**head, "parameters": names, "columns": [*names, *SUMMARY_KEYS], "rows": rows, "csv": str(csv), "png": str(png)})
+        return 0
+    wn = [max(12, len(n) + 2) for n in names]
+    wl = [len(lab) + 2 for lab, _ in plotted.values()]
+    print("".join(f"{n:>{w}s}" for n, w in zip(names, wn)) + "".join(f"{lab:>{w}s}" for (lab, _), w in zip(plotted.values(), wl)))
+    for pt, row in zip(res.points, res.table):
+        vals = "".join(f"{v:>{w}s}" if isinstance(v, str) else f"{v:>{w}.5g}" for v, w in zip(pt, wn))
+        print(vals + "".join(f"{row[SUMMARY_KEYS.index(k)] * s:>{w}.5g}" for (k, (_, s)), w in zip(plotted.items(), wl)))
+    print(f"wrote {csv} and {png}")
+    return 0
+
+
+def run_robot(args: argparse.Namespace) -> int:
+    """``sweep --robot PATH``: the summary over one or two of the machine's named parameters."""
+    m = robot_from(args, ("params",))
+    if args.model != "paper":
+        raise InputError("--model is an option of the built-in 3-SPR, not of --robot")
+    if args.scheduler is not None or args.workers not in (None, 1):
+        raise InputError("--workers and --scheduler: a machine from files runs in one process (its poses are assembled once for every point)")
+    axes = tuple(parse_axis(t, machine_value(m)) for t in args.param)
+    res = machine_sweep(m, axes, args.wrench, progress=sys.stderr.isatty())
+    return _write_and_print(args, res, robot_plotted(res.table), {"robot": m.name}, f"spr3pin sweep --robot {m.name}")
 
 
 def run(args: argparse.Namespace) -> int:
     check_output_prefix(args.out, (".csv", ".png"))
+    if args.robot is not None:
+        return run_robot(args)
     if args.scheduler is not None:
         parse_scheduler(args.scheduler)
     params = params_from(args)
     model = get_model(model_from(args))
     axes = tuple(parse_axis(t, params) for t in args.param)
     res = run_sweep(params, axes, args.wrench, model=model, workers=args.workers, scheduler=args.scheduler, progress=True)
-    names = [a.name for a in axes]
-    prefix = Path(args.out)
-    rows = [[*(v if isinstance(v, str) else float(v) for v in pt), *row] for pt, row in zip(res.points, res.table)]
-    csv = write_csv(prefix.with_name(prefix.name + ".csv"), [*names, *SUMMARY_KEYS], rows)
-    ax_vals = [np.arange(len(a.values)) if isinstance(a.values[0], str) else np.array(a.values) for a in axes]
-    series = {lab: res.table[:, SUMMARY_KEYS.index(k)] * s for k, (lab, s) in PLOTTED.items()}
-    png = plot_sweep(prefix.with_name(prefix.name + ".png"), names, ax_vals, series, "spr3pin sweep (gravity" + (" + wrench)" if args.wrench else ")"))
-    if args.json:
-        print_json({"model": args.model, "parameters": names, "columns": [*names, *SUMMARY_KEYS], "rows": rows, "csv": str(csv), "png": str(png)})
-        return 0
-    wn = [max(12, len(n) + 2) for n in names]
-    wl = [len(lab) + 2 for lab, _ in PLOTTED.values()]
-    print("".join(f"{n:>{w}s}" for n, w in zip(names, wn)) + "".join(f"{lab:>{w}s}" for (lab, _), w in zip(PLOTTED.values(), wl)))
-    for pt, row in zip(res.points, res.table):
-        vals = "".join(f"{v:>{w}s}" if isinstance(v, str) else f"{v:>{w}.5g}" for v, w in zip(pt, wn))
-        print(vals + "".join(f"{row[SUMMARY_KEYS.index(k)] * s:>{w}.5g}" for (k, (_, s)), w in zip(PLOTTED.items(), wl)))
-    print(f"wrote {csv} and {png}")
-    return 0
+    return _write_and_print(args, res, PLOTTED, {"model": args.model}, "spr3pin sweep")

@@ -1,11 +1,16 @@
-"""``spr3pin uncertainty``: deflection bands under the paper's uncertain readings and user tolerances."""
+"""``spr3pin uncertainty``: deflection bands under the paper's uncertain readings and user tolerances, or
+(``--robot``) under tolerances on a machine's named parameters."""
 
 from __future__ import annotations
 
 import argparse
+import sys
 
+import numpy as np
+
+from ..errors import InputError
 from ..registry import get_model
-from ..studies.uncertainty import READING_RANGES, parse_tolerance, uncertainty
+from ..studies.uncertainty import READING_RANGES, Bands, machine_uncertainty, machine_value, parse_tolerance, uncertainty
 from ._common import (
     LIMITS,
     add_json_arg,
@@ -14,13 +19,18 @@ from ._common import (
     add_pose_arg,
     add_wrench_arg,
     bounded_int,
+    check_size,
     checked_pose,
     model_from,
     params_from,
     print_json,
 )
+from .machine_args import add_robot_arg, pose_from, refuse_axis_without_robot, robot_from
 
-__all__ = ["add_parser", "run"]
+__all__ = ["ROBOT_GRID", "add_parser", "run", "run_robot"]
+
+#: The quadrature of --robot (n_rho, n_theta, n_z): each node is a pose of the generic statics per scenario.
+ROBOT_GRID = (4, 8, 2)
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -29,7 +39,10 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         description="Bands of the deflection at a pose and of the workspace means (second Eq. 33) over the readings the "
         "paper leaves open: " + "; ".join(
             f"{r.name} in [{r.lo:g}, {r.hi:g}]" if r.options is None else f"{r.name} in {{{', '.join(r.options)}}}" for r in READING_RANGES
-        ) + ", and over --tol ranges. --method interval (vertex enumeration: exact for compliances and masses) or montecarlo.",
+        ) + ", and over --tol ranges. --method interval (vertex enumeration: exact for compliances and masses) or montecarlo. "
+        "With --robot: over --tol ranges of the machine's named parameters (spr3pin params --robot), the twist at the tool "
+        "(--pose, --axis) and the volume means over its [workspace] cylinder; the interval band is exact for link masses "
+        "and gravity, a vertex band otherwise.",
     )
     add_pose_arg(p, required=False)
     p.add_argument("--tol", action="append", default=[], metavar="NAME=RANGE",
@@ -43,10 +56,58 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     add_model_arg(p)
     add_params_arg(p)
     add_json_arg(p)
+    add_robot_arg(p)
+    p.add_argument("--grid", nargs=3, type=bounded_int(1), default=None, metavar=("NRHO", "NTHETA", "NZ"),
+                   help=f"with --robot: the quadrature nodes of the means (default {' '.join(map(str, ROBOT_GRID))})")
     return p
 
 
+def _report(b: Bands, args: argparse.Namespace, model: str | None, robot: str | None) -> None:
+    stats = {"nominal": b.nominal, "lo": b.lo, "hi": b.hi, "mean": b.mean, "std": b.std, "p2.5": b.percentile(2.5), "p97.5": b.percentile(97.5)}
+    if args.json:
+        head = {"model": model} if robot is None else {"robot": robot}
+        print_json({
+            **head, "method": b.method, "exact": b.exact, "scenarios": len(b.scenarios),
+            "ranges": [{"name": r.name, "lo": r.lo, "hi": r.hi, "options": r.options} for r in b.ranges],
+            "outputs": {k: {s: v[i] for s, v in stats.items()} for i, k in enumerate(b.keys)},
+            "units": "SI: m, rad",
+        })
+        return
+    kind = "exact interval" if b.exact else ("vertex band (not a guaranteed bound)" if b.method == "interval" else f"Monte Carlo, seed {args.seed}")
+    out = ([] if robot is None else [f"robot {robot}: twist at the tool frame, base axes"]) + [f"{len(b.scenarios)} scenarios ({kind}) over: " + "; ".join(
+        f"{r.name} [{r.lo:g}, {r.hi:g}]" if r.options is None else f"{r.name} {{{', '.join(r.options)}}}" for r in b.ranges)]
+    out.append(f"  {'output [mm, 1e-4 rad]':<22s}" + "".join(f"{s:>11s}" for s in stats))
+    for i, k in enumerate(b.keys):
+        sc = 1e3 if k[-2:] in ("dx", "dy", "dz") else 1e4
+        out.append(f"  {k:<22s}" + "".join(f"{v[i] * sc:>11.4g}" for v in stats.values()))
+    print("\n".join(out))
+
+
+def run_robot(args: argparse.Namespace) -> int:
+    """``uncertainty --robot PATH``: bands over tolerances on the machine's named parameters."""
+    m = robot_from(args, ("params", "allow_outside", "no_readings"))
+    if args.model != "paper":
+        raise InputError("--model is an option of the built-in 3-SPR, not of --robot")
+    if args.workers != 1:
+        raise InputError("--workers: a machine from files runs in one process (its poses are assembled once for every scenario)")
+    if not args.tol:
+        raise InputError("give at least one --tol NAME=RANGE of the machine's named parameters (spr3pin params --robot lists them)")
+    grid = ROBOT_GRID if args.grid is None else tuple(args.grid)
+    check_size("--grid " + " ".join(map(str, grid)), int(np.prod(grid)), "poses_pinocchio")
+    ranges = tuple(parse_tolerance(t, machine_value(m)) for t in args.tol)
+    pose = None if args.pose is None else pose_from(args)
+    b = machine_uncertainty(m, ranges, pose=pose, wrench=args.wrench, method=args.method, n=args.samples, seed=args.seed,
+                            sizes=grid, progress=sys.stderr.isatty())
+    _report(b, args, None, m.name)
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
+    if args.robot is not None:
+        return run_robot(args)
+    refuse_axis_without_robot(args)
+    if args.grid is not None:
+        raise InputError("--grid needs --robot (the 3-SPR's means use the converged quadrature)")
     params = params_from(args)
     model = get_model(model_from(args))
     tols = [parse_tolerance(t, params) for t in args.tol]
@@ -54,21 +115,5 @@ def run(args: argparse.Namespace) -> int:
     ranges = tuple(tols) if args.no_readings else tuple(r for r in READING_RANGES if r.name not in given) + tuple(tols)
     b = uncertainty(params, ranges, pose=None if args.pose is None else checked_pose(args, params), wrench=args.wrench,
                     method=args.method, n=args.samples, seed=args.seed, model=model, workers=args.workers, progress=True)
-    stats = {"nominal": b.nominal, "lo": b.lo, "hi": b.hi, "mean": b.mean, "std": b.std, "p2.5": b.percentile(2.5), "p97.5": b.percentile(97.5)}
-    if args.json:
-        print_json({
-            "model": args.model, "method": b.method, "exact": b.exact, "scenarios": len(b.scenarios),
-            "ranges": [{"name": r.name, "lo": r.lo, "hi": r.hi, "options": r.options} for r in b.ranges],
-            "outputs": {k: {s: v[i] for s, v in stats.items()} for i, k in enumerate(b.keys)},
-            "units": "SI: m, rad",
-        })
-        return 0
-    kind = "exact interval" if b.exact else ("vertex band (not a guaranteed bound)" if b.method == "interval" else f"Monte Carlo, seed {args.seed}")
-    out = [f"{len(b.scenarios)} scenarios ({kind}) over: " + "; ".join(
-        f"{r.name} [{r.lo:g}, {r.hi:g}]" if r.options is None else f"{r.name} {{{', '.join(r.options)}}}" for r in b.ranges)]
-    out.append(f"  {'output [mm, 1e-4 rad]':<22s}" + "".join(f"{s:>11s}" for s in stats))
-    for i, k in enumerate(b.keys):
-        sc = 1e3 if k[-2:] in ("dx", "dy", "dz") else 1e4
-        out.append(f"  {k:<22s}" + "".join(f"{v[i] * sc:>11.4g}" for v in stats.values()))
-    print("\n".join(out))
+    _report(b, args, args.model, None)
     return 0

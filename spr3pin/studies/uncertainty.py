@@ -18,24 +18,40 @@ percentiles of the scenarios):
   from ``numpy.random.default_rng(seed)``.
 
 Outputs: the twist at ``pose`` (if given) and the workspace means (second Eq. 33) of the six components.
+
+A machine from files (:func:`machine_uncertainty`): the ranges are over its named parameters
+(:mod:`spr3pin.closedloop.parameters`), the poses (the quadrature nodes of its workspace cylinder and the
+pose) assembled once (:mod:`.machine_nodes`: the parameters do not move the kinematics) and the statics
+solved per scenario. The interval band is exact when every range is a link mass or |g| (the twist
+C w + t_g is multi-affine in them: t_g = |g| (sum_l m_l a_l + b)); with a spring scale or a beam property
+it is the vertex band (the twist is not affine in a compliance where the machine is statically
+indeterminate), ``exact = False``.
 """
 
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..closedloop.description import Machine
+from ..closedloop.machine import Pose
+from ..closedloop.parameters import unknown_name
+from ..closedloop.parameters import values as machine_values
+from ..closedloop.parameters import with_values as machine_with_values
 from ..errors import InputError
 from ..registry import DeflectionModel, closed_form
 from ..spr3.params import Params
 from ..spr3.paramspace import get_value, with_values
+from .machine_nodes import nodes, twists
 from .parallel import map_tasks
 from .quadrature import cylinder_rule
 
-__all__ = ["COMPONENTS", "MAX_VERTICES", "READING_RANGES", "Bands", "Range", "is_exact", "parse_tolerance", "scenarios", "uncertainty"]
+__all__ = ["COMPONENTS", "MAX_VERTICES", "READING_RANGES", "Bands", "Range", "is_exact", "machine_uncertainty", "machine_value", "parse_tolerance",
+           "scenarios", "uncertainty"]
 
 
 @dataclass(frozen=True)
@@ -65,13 +81,26 @@ _MULTI_AFFINE = ("mass.m_P", "mass.m_L", "mass.g")
 MAX_VERTICES = 4096
 
 
-def parse_tolerance(text: str, params: Params) -> Range:
+def machine_value(m: Machine) -> Callable[[str], float]:
+    """name -> current value of a machine's named parameter (InputError naming the closest for another name)."""
+    vals = machine_values(m)
+
+    def get(name: str) -> float:
+        if name not in vals:
+            raise unknown_name(name, list(vals))
+        return vals[name]
+
+    return get
+
+
+def parse_tolerance(text: str, params: Params | Callable[[str], float | str]) -> Range:
     """``NAME=LO:HI`` (absolute, SI), ``NAME=5%`` (nominal +- 5 %), ``NAME=+-X`` (nominal +- X), or
-    ``NAME=A,B,...`` (options of a reading)."""
+    ``NAME=A,B,...`` (options of a reading); ``params``: the 3-SPR's parameters, or a lookup name -> value
+    (:func:`machine_value`)."""
     if "=" not in text:
         raise InputError(f"a tolerance is NAME=LO:HI, NAME=P%, NAME=+-X or NAME=A,B; got {text!r}")
     name, spec = (s.strip() for s in text.split("=", 1))
-    cur = get_value(params, name)
+    cur = get_value(params, name) if isinstance(params, Params) else params(name)
     if isinstance(cur, str):
         return Range(name, options=tuple(v.strip() for v in spec.split(",")))
     try:
@@ -92,7 +121,7 @@ def parse_tolerance(text: str, params: Params) -> Range:
     return Range(name, lo, hi)
 
 
-def scenarios(params: Params, ranges: tuple[Range, ...], method: str, n: int = 200, seed: int = 0) -> list[tuple]:
+def scenarios(params: Params | None, ranges: tuple[Range, ...], method: str, n: int = 200, seed: int = 0) -> list[tuple]:
     """The scenario values (one tuple per scenario, in the order of ``ranges``)."""
     if method == "interval":
         count = int(np.prod([len(r.vertices) for r in ranges])) if ranges else 1
@@ -183,3 +212,37 @@ def uncertainty(
     keys = tuple(([f"pose_{c}" for c in COMPONENTS] if pose is not None else []) + [f"mean_{c}" for c in COMPONENTS])
     return Bands(keys=keys, nominal=nominal, samples=np.array(rows), scenarios=vals, ranges=tuple(ranges), method=method,
                  exact=method == "interval" and is_exact(tuple(ranges)))
+
+
+def machine_uncertainty(
+    m: Machine, ranges: tuple[Range, ...], *, pose: Pose | None = None, wrench: ArrayLike | None = None,
+    method: str = "interval", n: int = 200, seed: int = 0, sizes: tuple[int, int, int] = (4, 8, 2), progress: bool = False,
+) -> Bands:
+    """Bands of the twist at ``pose`` and of the workspace means of a machine from files over the scenarios of
+    ``ranges`` (its named parameters; module docstring)."""
+    names = [r.name for r in ranges]
+    if not ranges:
+        raise InputError("give at least one range of a named parameter (NAME=LO:HI, NAME=P% or NAME=+-X)")
+    if len(set(names)) != len(names):
+        raise InputError("a parameter is given two ranges")
+    if any(r.options is not None for r in ranges):
+        raise InputError("a machine's named parameters are numbers: give LO:HI, P% or +-X, not options")
+    vals = scenarios(None, ranges, method, n, seed)
+    sets = [machine_with_values(m, dict(zip(names, v))) for v in vals]  # every scenario checked before computing
+    w = None if wrench is None else np.asarray(wrench, float)
+    nd = nodes(m, sizes, pose=pose, progress=progress)
+
+    def row(mm: Machine) -> np.ndarray:
+        tw = twists(mm, nd, w)
+        mean = nd.mean(tw)
+        return mean if pose is None else np.concatenate([tw[0], mean])
+
+    it = sets
+    if progress:
+        from tqdm import tqdm
+
+        it = tqdm(sets, desc="scenarios", unit="scenario", leave=False)
+    rows = [row(mm) for mm in it]
+    keys = tuple(([f"pose_{c}" for c in COMPONENTS] if pose is not None else []) + [f"mean_{c}" for c in COMPONENTS])
+    exact = method == "interval" and all(r.name.startswith("mass.") or r.name == "gravity" for r in ranges)
+    return Bands(keys=keys, nominal=row(m), samples=np.array(rows), scenarios=vals, ranges=tuple(ranges), method=method, exact=exact)
