@@ -53,11 +53,19 @@ HYBRID5 = str(Path(__file__).resolve().parents[2] / "machines" / "hybrid5")
 #: Commands on a machine from files (--robot), with arguments that succeed.
 ROBOT_BASE: dict[str, list[str]] = {
     "modes": ["modes", "--robot", HYBRID5, "--pose", "0.1", "-0.3", "1.9"],
+    "sensitivity": ["sensitivity", "--robot", HYBRID5, "--grid", "1", "4", "1"],
+    "uncertainty": ["uncertainty", "--robot", HYBRID5, "--grid", "1", "4", "1", "--tol", "gravity=1%"],
+    "sweep": ["sweep", "--robot", HYBRID5, "--param", "gravity=9:10:2", "--out", "{out}/sw"],
 }
 #: Options of the built-in 3-SPR that --robot refuses, per command (with their values).
 ROBOT_REFUSES: dict[str, list[list[str]]] = {
     "modes": [["--params", "{params}/long_L0.toml"], ["--model", "pinocchio-component"], ["--segments", "4"], ["--allow-outside"],
               ["--sensitivity"]],
+    "sensitivity": [["--params", "{params}/long_L0.toml"], ["--model", "completed"]],
+    "uncertainty": [["--params", "{params}/long_L0.toml"], ["--model", "completed"], ["--no-readings"], ["--allow-outside"],
+                    ["--workers", "2"]],
+    "sweep": [["--params", "{params}/long_L0.toml"], ["--model", "completed"], ["--workers", "2"],
+              ["--scheduler", "tcp://127.0.0.1:1"]],
 }
 POSE_COMMANDS = ("deflect", "viz", "fe", "compensate", "uncertainty", "modes")
 WRENCH_COMMANDS = ("deflect", "map", "viz", "fe", "compensate", "sensitivity", "uncertainty", "sweep")
@@ -288,6 +296,24 @@ def _cases() -> list[tuple[str, str, list[str]]]:
         add("number", "modes", [*ROBOT_BASE["modes"], "--axis", *axis])
     for pose in (["5", "5", "5"], ["0", "-0.2", "0.05"], ["0", "0", "0"]):
         add("pose", "modes", ["modes", "--robot", HYBRID5, "--pose", *pose, "--axis", "0", "0", "1"])
+        add("pose", "uncertainty", [*ROBOT_BASE["uncertainty"], "--pose", *pose, "--axis", "0", "0", "1"])
+    # the named parameters: unknown names, values they cannot take, ranges and sweeps without numbers
+    for tol in ("mass.m_P=5%", "spring.nosuch=1:2", "gravity=1:inf", "gravity=nan%", "gravity=2:1", "spring.head/C_drive=-1:1",
+                "mass.platform=-200:1", "gravity", "gravity=a,b"):
+        add("number", "uncertainty", ["uncertainty", "--robot", HYBRID5, "--grid", "1", "4", "1", "--tol", tol])
+    for spec in ("mass.m_P=1:2:2", "spring.head/C_drive=0:1:2", "gravity=-1,1", "gravity=1:inf:2", "gravity=a:b:c", "gravity"):
+        add("number", "sweep", ["sweep", "--robot", HYBRID5, "--param", spec, "--out", "{out}/sw"])
+    for extra in (["--grid", "1000", "1000", "1000"], ["--grid", "0", "1", "1"], ["--top", "0"]):
+        add("size", "sensitivity", ["sensitivity", "--robot", HYBRID5, *extra])
+    add("size", "uncertainty", [*ROBOT_BASE["uncertainty"][:3], "--tol", "gravity=1%", "--grid", "1000", "1000", "1000"])
+    add("size", "uncertainty", [*ROBOT_BASE["uncertainty"], "--method", "montecarlo", "--samples", "0"])
+    add("size", "sweep", ["sweep", "--robot", HYBRID5, "--param", "gravity=1:2:10001", "--out", "{out}/sw"])
+    add("robot-flags", "uncertainty", ["uncertainty", "--robot", HYBRID5])  # no range
+    for target in ("", "/proc/x", "{out}/missing/x", "{out}/afile/x"):
+        add("output", "sweep", ["sweep", "--robot", HYBRID5, "--param", "gravity=9:10:2", "--out", target])
+    for w in (["nan"] + ["0"] * 5, ["1e13"] + ["0"] * 5):
+        for command in ("sensitivity", "uncertainty", "sweep"):
+            add("number", command, [*ROBOT_BASE[command], "--wrench", *w])
     # argparse-level mistakes on every command
     for command in BASE:
         add("argv", command, [command, "--no-such-option"])

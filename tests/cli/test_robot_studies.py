@@ -1,0 +1,88 @@
+"""``sensitivity``, ``uncertainty`` and ``sweep`` with ``--robot``: the JSON against the library, the files,
+and the built-in 3-SPR's options refused."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from spr3pin import cli
+from spr3pin.closedloop.description import load
+from spr3pin.closedloop.machine import as_pose
+from spr3pin.closedloop.parameters import values
+from spr3pin.studies.machine_sensitivity import machine_sensitivity
+from spr3pin.studies.sweep import Axis, machine_sweep
+from spr3pin.studies.uncertainty import Range, machine_uncertainty
+
+MACHINES = Path(__file__).resolve().parents[2] / "machines"
+HYBRID5, STEWART = str(MACHINES / "hybrid5"), str(MACHINES / "stewart")
+
+
+def _json(capsys, *argv: str) -> dict:
+    assert cli.main(list(argv)) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_sensitivity_json_matches_the_library(capsys):
+    rec = _json(capsys, "sensitivity", "--robot", STEWART, "--grid", "2", "4", "1", "--rank-by", "dz", "--top", "4", "--json")
+    s = machine_sensitivity(load(STEWART), sizes=(2, 4, 1))
+    assert rec["robot"] == "stewart" and rec["method"] == "exact" and len(rec["rows"]) == 4
+    assert rec["rows"][0]["parameter"] == s.ranked(2)[0]
+    for row in rec["rows"]:
+        assert np.allclose(list(row["derivative"].values()), s.derivative[row["parameter"]], rtol=1e-12)
+        assert row["elasticity"]["dx"] is None  # the mean sag of the symmetric platform has no dx: no elasticity
+    assert rec["kind_elasticity"]["spring"]["dz"] == pytest.approx(-1.0, rel=1e-9)  # legs: stiffness blocks, degree -1
+
+
+def test_sensitivity_text(capsys):
+    assert cli.main(["sensitivity", "--robot", HYBRID5, "--grid", "1", "4", "1", "--top", "3"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("hybrid5: derivatives exact") and "per kind" in out
+    assert len([ln for ln in out.splitlines() if ln.strip()[:2] in ("1 ", "2 ", "3 ")]) == 3
+
+
+def test_uncertainty_json_matches_the_library(capsys):
+    rec = _json(capsys, "uncertainty", "--robot", HYBRID5, "--tol", "mass.platform=10%", "--pose", "0", "-0.2", "1.88",
+                "--axis", "0", "0", "1", "--grid", "2", "4", "1", "--json")
+    m = load(HYBRID5)
+    p0 = values(m)["mass.platform"]
+    b = machine_uncertainty(m, (Range("mass.platform", rec["ranges"][0]["lo"], rec["ranges"][0]["hi"]),),
+                            pose=as_pose([0, -0.2, 1.88], [0, 0, 1]), sizes=(2, 4, 1))
+    assert rec["robot"] == "hybrid5" and rec["exact"] is True and rec["scenarios"] == 2
+    assert rec["ranges"][0]["lo"] == pytest.approx(0.9 * p0, rel=1e-12)
+    for i, k in enumerate(b.keys):
+        assert rec["outputs"][k]["lo"] == pytest.approx(b.lo[i], rel=1e-12, abs=1e-18)
+        assert rec["outputs"][k]["hi"] == pytest.approx(b.hi[i], rel=1e-12, abs=1e-18)
+
+
+def test_sweep_writes_its_files(tmp_path, capsys):
+    out = tmp_path / "sw"
+    rec = _json(capsys, "sweep", "--robot", STEWART, "--param", "spring.leg1/axial=0.5:2:3", "--out", str(out), "--json")
+    assert rec["robot"] == "stewart" and rec["parameters"] == ["spring.leg1/axial"] and len(rec["rows"]) == 3
+    assert (tmp_path / "sw.csv").stat().st_size > 0 and (tmp_path / "sw.png").stat().st_size > 0
+    res = machine_sweep(load(STEWART), (Axis("spring.leg1/axial", (0.5, 1.25, 2.0)),))
+    assert np.allclose(np.array(rec["rows"])[:, 1:], res.table, rtol=1e-12, atol=1e-18)
+
+
+@pytest.mark.parametrize("argv, text", [
+    (["sensitivity", "--robot", STEWART, "--model", "completed"], "--model is an option of the built-in 3-SPR"),
+    (["sensitivity", "--robot", STEWART, "--params", "x.toml"], "--params is an option of the built-in 3-SPR"),
+    (["uncertainty", "--robot", STEWART], "give at least one --tol"),
+    (["uncertainty", "--robot", STEWART, "--tol", "mass.m_P=5%"], "no parameter 'mass.m_P'"),
+    (["uncertainty", "--robot", STEWART, "--tol", "gravity=5%", "--no-readings"], "--no-readings is an option of the built-in 3-SPR"),
+    (["uncertainty", "--robot", STEWART, "--tol", "gravity=5%", "--workers", "2"], "runs in one process"),
+    (["uncertainty", "--tol", "mass.m_P=5%", "--grid", "2", "4", "1"], "--grid needs --robot"),
+    (["uncertainty", "--tol", "mass.m_P=5%", "--axis", "0", "0", "1"], "--axis needs --robot"),
+    (["sweep", "--robot", STEWART, "--param", "gravity=1:2:2", "--workers", "2", "--out", "{tmp}/s"], "runs in one process"),
+    (["sweep", "--robot", STEWART, "--param", "spring.leg1/axial=0:1:2", "--out", "{tmp}/s"], "must be > 0"),
+])
+def test_bad_input_is_one_line(argv, text, tmp_path, capsys):
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    assert cli.main(argv) == 2
+    cap = capsys.readouterr()
+    lines = cap.err.strip().splitlines()
+    assert len(lines) == 1 and text in lines[0] and cap.out == "", lines
+    assert list(tmp_path.iterdir()) == []
