@@ -94,19 +94,25 @@ def record(params, pose, springs: str, n: int, segments: int) -> dict:
             "units": UNITS, "modes": modes}
 
 
-def _text(rec: dict) -> str:
-    lines = [f"modes at P = ({', '.join(f'{v:.4g}' for v in rec['pose'])}) m, {rec['model']} springs"
-             + (f", {rec['segments']} beam segments per limb" if rec["segments"] else "")]
-    lines.append(f"{'mode':>4} {'f (Hz)':>10} {'m_eff,x':>9} {'m_eff,y':>9} {'m_eff,z':>9} (kg)  strain energy: "
-                 + " ".join(f"{g:>9}" for g in GROUPS))
-    for m in rec["modes"]:
+def _table(head: str, modes: list[dict], groups: list[str], frame: str, w: int = 9) -> str:
+    """The text of a record: ``head``, per mode its frequency, effective masses and energy share per group
+    (columns ``w`` wide), then the modal twists of ``frame``."""
+    lines = [head, f"{'mode':>4} {'f (Hz)':>10} {'m_eff,x':>9} {'m_eff,y':>9} {'m_eff,z':>9} (kg)  strain energy: "
+             + " ".join(f"{g:>{w}}" for g in groups)]
+    for m in modes:
         lines.append(f"{m['mode']:>4} {m['frequency_hz']:>10.3f} " + " ".join(f"{v:9.2f}" for v in m["effective_mass"])
-                     + " " * 21 + " ".join(f"{100 * m['energy_share'][g]:8.1f}%" for g in GROUPS))
-    lines.append("modal twist of P at unit modal mass ([dx dy dz] mm/sqrt(kg), [dthx dthy dthz] 1e-4 rad/sqrt(kg)):")
-    for m in rec["modes"]:
+                     + " " * 21 + " ".join(f"{100 * m['energy_share'][g]:{w - 1}.1f}%" for g in groups))
+    lines.append(f"modal twist of {frame} at unit modal mass ([dx dy dz] mm/sqrt(kg), [dthx dthy dthz] 1e-4 rad/sqrt(kg)):")
+    for m in modes:
         t = np.asarray(m["twist"])
         lines.append(f"{m['mode']:>4} " + " ".join(f"{v:+10.4g}" for v in np.concatenate([t[:3] * 1e3, t[3:] * 1e4])))
     return "\n".join(lines)
+
+
+def _text(rec: dict) -> str:
+    head = (f"modes at P = ({', '.join(f'{v:.4g}' for v in rec['pose'])}) m, {rec['model']} springs"
+            + (f", {rec['segments']} beam segments per limb" if rec["segments"] else ""))
+    return _table(head, rec["modes"], list(GROUPS), "P")
 
 
 def robot_record(m, pose, n: int) -> dict:
@@ -124,21 +130,11 @@ def robot_record(m, pose, n: int) -> dict:
 
 
 def _robot_text(rec: dict) -> str:
+    head = (f"modes of {rec['robot']} at the tool position ({', '.join(f'{v:.4g}' for v in rec['pose'])}) m"
+            + ("" if rec["axis"] is None else f", tool axis ({', '.join(f'{v:+.4f}' for v in rec['axis'])})")
+            + f", tool frame {rec['tool_frame']}; {rec['massless_directions']} massless direction(s) condensed")
     groups = list(rec["modes"][0]["energy_share"]) if rec["modes"] else []
-    w = max([9] + [len(g) + 1 for g in groups])
-    lines = [f"modes of {rec['robot']} at the tool position ({', '.join(f'{v:.4g}' for v in rec['pose'])}) m"
-             + ("" if rec["axis"] is None else f", tool axis ({', '.join(f'{v:+.4f}' for v in rec['axis'])})")
-             + f", tool frame {rec['tool_frame']}; {rec['massless_directions']} massless direction(s) condensed"]
-    lines.append(f"{'mode':>4} {'f (Hz)':>10} {'m_eff,x':>9} {'m_eff,y':>9} {'m_eff,z':>9} (kg)  strain energy: "
-                 + " ".join(f"{g:>{w}}" for g in groups))
-    for m in rec["modes"]:
-        lines.append(f"{m['mode']:>4} {m['frequency_hz']:>10.3f} " + " ".join(f"{v:9.2f}" for v in m["effective_mass"])
-                     + " " * 21 + " ".join(f"{100 * m['energy_share'][g]:{w - 1}.1f}%" for g in groups))
-    lines.append("modal twist of the tool frame at unit modal mass ([dx dy dz] mm/sqrt(kg), [dthx dthy dthz] 1e-4 rad/sqrt(kg)):")
-    for m in rec["modes"]:
-        t = np.asarray(m["twist"])
-        lines.append(f"{m['mode']:>4} " + " ".join(f"{v:+10.4g}" for v in np.concatenate([t[:3] * 1e3, t[3:] * 1e4])))
-    return "\n".join(lines)
+    return _table(head, rec["modes"], groups, "the tool frame", max([9] + [len(g) + 1 for g in groups]))
 
 
 def _print_map_summary(summary: dict) -> None:

@@ -164,7 +164,7 @@ def figure(mm: ModeMap, mode: int = 0) -> Figure:
 def summary(mm: ModeMap) -> dict[str, Any]:
     """The JSON summary: per mode the minimum (and where), the volume mean, the range of each layer."""
     return {
-        "machine": mm.machine, "springs": mm.springs, "poses": int(np.prod(mm.frequency.shape[:3])), "mean_order": mm.order,
+        **({} if mm.params is not None else {"machine": mm.machine}), "springs": mm.springs, "poses": int(np.prod(mm.frequency.shape[:3])), "mean_order": mm.order,
         "units": "Hz; poses in m",
         "modes": [{"mode": k + 1, "min_hz": mm.minimum[k], "argmin": mm.argmin[k], "mean_hz": mm.mean[k],
                    "max_hz": float(mm.frequency[..., k].max()),
