@@ -31,6 +31,7 @@ from spr3pin.studies.uncertainty import READING_RANGES, uncertainty
 P = paper_params()
 CONF1 = np.array([0.0, -P.workspace.f, P.workspace.H + P.workspace.h / 2])
 DOC = ROOT / "docs" / "studies.md"
+ROBOT_SECTION = "## A machine from files (`--robot`)"
 
 
 def cli(*args: str) -> str:
@@ -177,7 +178,10 @@ def main() -> None:
     w("")
     w("![sweep](img/sweep_mP_lbody.png)")
     w("")
-    write_text_atomic(DOC, "\n".join(out) + "\n")
+    # the section on machines from files is written by hand, its numbers by scripts/robot_studies.py: kept as it is
+    old = DOC.read_text(encoding="utf-8") if DOC.exists() else ""
+    kept = old[old.index(ROBOT_SECTION):] if ROBOT_SECTION in old else ""
+    write_text_atomic(DOC, "\n".join(out) + "\n" + kept)
     print(f"wrote {DOC}")
 
 
