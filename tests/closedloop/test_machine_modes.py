@@ -3,6 +3,8 @@ legs against its rigid-body model written here, and the 5-axis hybrid robot's ph
 
 from __future__ import annotations
 
+import importlib.util
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -11,9 +13,15 @@ import pytest
 import scipy.linalg
 
 from spr3pin.closedloop.description import load
-from spr3pin.closedloop.machine import Pose, assemble, deflect
+from spr3pin.closedloop.machine import Pose, as_pose, assemble, deflect, rpy_matrix
 from spr3pin.closedloop.machine_modes import machine_modes
+from spr3pin.closedloop.parameters import parameters, with_values
 from spr3pin.errors import InputError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
 
 from . import stewart_files as sf
 
@@ -84,3 +92,20 @@ def test_hybrid5_physical_checks():
 def test_needs_a_pose(stewart):
     with pytest.raises(InputError, match="pose or a configuration"):
         machine_modes(stewart)
+
+
+def test_shipped_stewart_with_massless_legs_matches_its_geometry_file():
+    """machines/stewart with every leg mass at 0 (closedloop.parameters.with_values) against the rigid platform
+    of scripts/robot_studies.py, written from geometry.toml alone (the number docs/modes.md prints)."""
+    root = Path(__file__).resolve().parents[2]
+    spec = importlib.util.spec_from_file_location("robot_studies", root / "scripts" / "robot_studies.py")
+    rs = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(rs)
+    data = tomllib.loads((root / "machines" / "stewart" / "geometry.toml").read_text(encoding="utf-8"))
+    st = load(root / "machines" / "stewart")
+    m = with_values(st, {p.name: 0.0 for p in parameters(st) if p.name.startswith("mass.leg")})
+    pos = np.array([0.02, 0.03, data["geometry"]["home_height"] + data["geometry"]["tool_offset"] - 0.02])
+    rpy = (-0.03, 0.06, -0.08)
+    f = machine_modes(m, q=assemble(m, as_pose(pos, rpy=rpy))).frequency[0]
+    w2 = rs.stewart_rigid(data, pos, rpy_matrix(rpy))
+    assert np.abs(f / (np.sqrt(w2) / (2 * np.pi)) - 1).max() < 1e-9
