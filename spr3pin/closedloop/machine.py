@@ -1,10 +1,21 @@
 """Poses, springs and the linear statics of a :class:`~.description.Machine` read from files. Generic.
 
 Pose. A pose is the position of the tool frame's origin (m, base axes) and, optionally, the world
-direction of the tool axis; :func:`assemble` finds the configuration by Newton on [closures; tool
-position; R a - a*] (:func:`spr3pin.closedloop.assembly.newton`) over every joint but the virtual ones
-(and the ``orientation_joints``, held at their reference value, when no axis is given), approaching the
-target from the reference configuration in halving steps if Newton fails (continuation).
+direction of the tool axis a* or the tool frame's whole orientation R* (:func:`as_pose`, rpy = (roll,
+pitch, yaw), R = Rz Ry Rx). :func:`assemble_pose` finds the configuration by damped, rank-revealing
+Gauss-Newton (:func:`spr3pin.closedloop.assembly.gauss_newton`) on [closures; p - p*; the tilt of R a
+from a* (2 rows); log3(R R*^T)] (those given) over every joint but the virtual ones (and the
+``orientation_joints``, held at their reference value, when no orientation is given), approaching the
+target from the reference configuration in halving steps if it fails (continuation).
+
+Open freedoms. k = :func:`orientation_mobility`, the rotations the tool can still make at a fixed
+position. Those the pose does not give are set so: none open (k = 0 as the 3-SPR, or the orientation
+joints held, or an axis on a 5-axis machine) - nothing to set; k = 3 (a 6-DOF machine) - position only:
+the reference orientation R_ref (zero joint values) as a target, with an axis: R* = (the smallest turn
+taking R_ref a onto a*) R_ref, i.e. no spin about the axis; 0 < k < 3 without orientation joints - R_ref
+(or the turned one) as a secondary task in the null space of the others (as close as the machine
+allows). :class:`Assembled` ``resolved`` says which, in one line. Failure is a one-line ReachError
+naming each task's residual and why (beyond the mobility, near a singular configuration, out of reach).
 
 Springs at a pose. Each block's matrix is the sum of its terms evaluated at the configuration
 (:mod:`.description`): constant, polynomial in a joint value, or a point compliance in a frame's axes
@@ -31,7 +42,7 @@ from .assembly import GaussNewton, gauss_newton
 from .constraints import calc_closures, stacked_jacobian, stacked_residual
 from .description import BlockSpec, Machine
 
-__all__ = ["MAX_ITER", "SINGULAR", "TOL", "Assembled", "MachineDeflection", "MachineNonlinear", "Pose", "TermValue", "as_pose", "assemble", "assemble_pose", "block_terms", "deflect", "free_joints", "nonlinear_deflect", "orientation_mobility", "pose_text", "reference_rotation", "rpy_matrix", "rpy_text", "smallest_turn", "springs_at", "tool_placement", "within_limits"]
+__all__ = ["MAX_ITER", "NEAR_SINGULAR", "SINGULAR", "TOL", "Assembled", "MachineDeflection", "MachineNonlinear", "Pose", "TermValue", "as_pose", "assemble", "assemble_pose", "block_terms", "deflect", "free_joints", "nonlinear_deflect", "orientation_mobility", "pose_text", "reference_rotation", "rpy_matrix", "rpy_text", "smallest_turn", "springs_at", "tool_placement", "within_limits"]
 
 TOL = 1e-12
 MAX_ITER = 30
@@ -87,7 +98,9 @@ def tool_placement(m: Machine, q: np.ndarray) -> pin.SE3:
     return pin.SE3(m.data.oMf[m.tool_id])
 
 
-SINGULAR = 1e-8  # a singular value below SINGULAR x the largest counts as lost rank (mobility, singularity)
+SINGULAR = 1e-8  # a singular value below SINGULAR x the largest counts as lost rank (mobility)
+NEAR_SINGULAR = 1e-2  # a failed assembly is "near a singular configuration" when the Jacobian's conditioning
+# (smallest kept / largest singular value) there is below NEAR_SINGULAR x its value at the reference configuration
 
 
 def _rank(A: np.ndarray) -> int:
@@ -106,15 +119,20 @@ def orientation_mobility(m: Machine, free: np.ndarray) -> int:
     """How many rotations of the tool the joints ``free`` can make with the loops closed and the tool position
     fixed, at the reference configuration: rank(J_omega N), N the null space of [closures; tool position]
     (0 for the 3-SPR: its orientation follows its position; 3 for a 6-DOF machine)."""
-    J, Jw = _primary(m, pin.neutral(m.model), free)
-    _, s, Vt = np.linalg.svd(J, full_matrices=True)
-    rank = int(np.sum(s > SINGULAR * s[0])) if s.size and s[0] > 0 else 0
-    return _rank(Jw @ Vt[rank:].T)
+    key = ("orientation_mobility", tuple(free.tolist()))
+    if key not in m.cache:
+        J, Jw = _primary(m, pin.neutral(m.model), free)
+        _, s, Vt = np.linalg.svd(J, full_matrices=True)
+        rank = int(np.sum(s > SINGULAR * s[0])) if s.size and s[0] > 0 else 0
+        m.cache[key] = _rank(Jw @ Vt[rank:].T)
+    return int(m.cache[key])
 
 
 def reference_rotation(m: Machine) -> np.ndarray:
     """The tool frame's orientation at the reference configuration (zero joint values)."""
-    return np.array(tool_placement(m, pin.neutral(m.model)).rotation)
+    if "reference_rotation" not in m.cache:
+        m.cache["reference_rotation"] = np.array(tool_placement(m, pin.neutral(m.model)).rotation)
+    return np.array(m.cache["reference_rotation"])
 
 
 def smallest_turn(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -209,7 +227,7 @@ def assemble_pose(m: Machine, pose: Pose, q0: np.ndarray | None = None, *, tol: 
         if ok:
             return Assembled(within_limits(m, q, pose), k, n_open, line)
     assert first is not None
-    raise ReachError(_failure(m, pose, free, first))
+    raise ReachError(_failure(m, pose, free, k, first))
 
 
 def assemble(m: Machine, pose: Pose, q0: np.ndarray | None = None, *, tol: float = TOL, max_iter: int = MAX_ITER,
@@ -227,22 +245,29 @@ def pose_text(pose: Pose) -> str:
     return out
 
 
-def _failure(m: Machine, pose: Pose, free: np.ndarray, res: GaussNewton) -> str:
+def _failure(m: Machine, pose: Pose, free: np.ndarray, mobility: int, res: GaussNewton) -> str:
     """The one line of a pose that cannot be assembled: the residual of each task at the closest
-    configuration of the direct (one-step) attempt, and a singular configuration when the primary Jacobian
-    has lower rank there than at the reference configuration."""
+    configuration of the direct (one-step) attempt; why: an orientation beyond the machine's ``mobility``
+    (rotations at a fixed position), a singular configuration (the Jacobian of the closures and the tool
+    frame has lower rank there than at the reference configuration), or else out of reach."""
     nc = stacked_residual(calc_closures(m.model, m.data, res.q, m.constraints)).size
     r = res.residual
     parts = [f"closures {np.abs(r[:nc]).max(initial=0.0):.3g}", f"position {np.abs(r[nc:nc + 3]).max(initial=0.0):.3g} m"]
     if r.size > nc + 3:
         parts.append(f"orientation {np.linalg.norm(r[nc + 3:]):.3g} rad")
     why = "out of the machine's reach"
-    if np.all(np.isfinite(res.q)):
+    given = 3 if pose.rotation is not None else 2 if pose.axis is not None else 0
+    if given > mobility:
+        why = (f"at a fixed tool position the machine turns the tool about {mobility} ax{'i' if mobility == 1 else 'e'}s, "
+               f"the pose sets {given}: this orientation is out of its mobility")
+    elif np.all(np.isfinite(res.q)):
         at, ref = (np.vstack(_primary(m, q, free)) for q in (res.q, pin.neutral(m.model)))
-        if _rank(at) < _rank(ref):
-            s = np.linalg.svd(at, compute_uv=False)
-            why = (f"near a singular configuration (the Jacobian of the closures and the tool frame lost rank there: "
-                   f"singular values down to {s[_rank(ref) - 1] / s[0]:.2g} of the largest)")
+        k = _rank(ref)
+        s_at, s_ref = (np.linalg.svd(a, compute_uv=False) for a in (at, ref))
+        ratio_at, ratio_ref = s_at[k - 1] / s_at[0], s_ref[k - 1] / s_ref[0]
+        if k and ratio_at < NEAR_SINGULAR * ratio_ref:
+            why = (f"near a singular configuration (the Jacobian of the closures and the tool frame there has singular "
+                   f"values down to {ratio_at:.2g} of the largest, {ratio_ref:.2g} at the reference configuration)")
     return (f"{pose_text(pose)} cannot be assembled: {why}; closest residual: {', '.join(parts)} "
             f"(damped Gauss-Newton, {res.status}, then up to 32 continuation steps)")
 
@@ -259,8 +284,7 @@ def within_limits(m: Machine, q: np.ndarray, pose: Pose) -> np.ndarray:
             mid = 0.5 * (lo[iq] + hi[iq])
             q[iq] -= 2 * np.pi * np.round((q[iq] - mid) / (2 * np.pi))
         if m.model.joints[j].nq == 1 and iv not in held and not (lo[iq] - 1e-12 <= q[iq] <= hi[iq] + 1e-12):
-            where = ", ".join(f"{v:.6g}" for v in pose.position)
-            raise ReachError(f"tool position ({where}) m: joint {m.model.names[j]} = {q[iq]:.6g} is outside its "
+            raise ReachError(f"{pose_text(pose)}: joint {m.model.names[j]} = {q[iq]:.6g} is outside its "
                              f"joint limits [{lo[iq]:.6g}, {hi[iq]:.6g}]")
     return q
 
@@ -326,15 +350,18 @@ class MachineDeflection:
     group_shares: dict[str, dict[str, np.ndarray]]  # component group -> part -> (6,)
     dq: dict[str, np.ndarray]  # part -> (nv,) joint deflections
     spring_forces: dict[str, dict[str, np.ndarray]]  # part -> block -> (k,)
+    resolved: str = ""  # how the orientation freedoms the pose did not give were set (Assembled.resolved)
 
 
 def deflect(m: Machine, pose: Pose | None = None, wrench: Sequence[float] | None = None, *,
             q: np.ndarray | None = None, gravity: float = 1.0) -> MachineDeflection:
     """The statics of the module docstring at ``pose`` (or at the assembled configuration ``q``)."""
+    resolved = ""
     if q is None:
         if pose is None:
             raise InputError("deflect needs a pose or a configuration")
-        q = assemble(m, pose)
+        a = assemble_pose(m, pose)
+        q, resolved = a.q, a.resolved
     w = np.zeros(6) if wrench is None else np.asarray(wrench, float)
     if w.shape != (6,) or not np.all(np.isfinite(w)):
         raise InputError(f"a wrench is [Fx, Fy, Fz, Mx, My, Mz] (finite); got {list(np.ravel(w))}")
@@ -383,6 +410,7 @@ def deflect(m: Machine, pose: Pose | None = None, wrench: Sequence[float] | None
         q=np.asarray(q, float), placement=np.array(tool_placement(m, q).homogeneous), compliance=ls.compliance,
         parts={k: s.twist for k, s in sols.items()}, block_shares=block_shares, group_shares=group_shares,
         dq={k: s.dq for k, s in sols.items()}, spring_forces={k: s.spring_forces for k, s in sols.items()},
+        resolved=resolved,
     )
 
 
