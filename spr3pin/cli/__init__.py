@@ -35,7 +35,7 @@ _NONFINITE = re.compile(r"(?<![\w.])[-+]?(nan|inf|infinity)(?![\w.])", re.IGNORE
 EXIT_INTERNAL = 70
 
 #: Subcommand modules, in the order ``--help`` lists them.
-COMMANDS: tuple[str, ...] = ("paper", "deflect", "map", "check", "urdf", "viz", "fe", "compensate", "sensitivity", "uncertainty", "sweep", "identify", "modes")
+COMMANDS: tuple[str, ...] = ("paper", "deflect", "map", "check", "urdf", "viz", "fe", "compensate", "sensitivity", "uncertainty", "sweep", "identify", "modes", "params")
 
 
 class _Parser(argparse.ArgumentParser):

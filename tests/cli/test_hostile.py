@@ -48,7 +48,9 @@ BASE: dict[str, list[str]] = {
     "sweep": ["sweep", "--param", "mass.m_P=100:150:2", "--workers", "1", "--out", "{out}/sweep"],
     "identify": ["identify", "--design", "4", "--out", "{out}/plan.csv"],
     "modes": ["modes", *POSE],
+    "params": ["params"],
 }
+HYBRID5 = str(Path(__file__).resolve().parents[2] / "machines" / "hybrid5")
 POSE_COMMANDS = ("deflect", "viz", "fe", "compensate", "uncertainty", "modes")
 WRENCH_COMMANDS = ("deflect", "map", "viz", "fe", "compensate", "sensitivity", "uncertainty", "sweep")
 
@@ -258,6 +260,17 @@ def _cases() -> list[tuple[str, str, list[str]]]:
     # Dask scheduler strings
     for addr in ("", "not a url", "foo://x:1", "tcp://", "tcp://host", "tcp://127.0.0.1:0", "tcp://127.0.0.1:99999", "tcp://127.0.0.1:1"):
         add("dask", "sweep", _with("sweep", "--scheduler", addr))
+    # the named parameters of a machine from files: bad settings, bad output folders, options without --robot
+    robot = ["params", "--robot", HYBRID5]
+    for setting in ("spring.head/C_drive=nan", "spring.head/C_drive=inf", "spring.head/C_drive=-1", "spring.head/C_drive=0",
+                    "mass.head_spindle=-5", "gravity=1e400", "gravity=abc", "spring.head/C_drive", "=1", "nosuch.x=1",
+                    "spring.head/C_driv=1"):
+        add("number", "params", [*robot, "--set", setting])
+    for target in ("", " ", "{out}/missing/x", "/proc/x", "/sys/x", "{out}/afile", HYBRID5):
+        add("output", "params", [*robot, "--set", "gravity=9.7", "--out", target])
+    add("argv", "params", ["params", "--set", "mass.m_P=1"])
+    add("argv", "params", ["params", "--out", "{out}/m"])
+    add("argv", "params", [*robot, "--params", "{params}/nan.toml"])
     # argparse-level mistakes on every command
     for command in BASE:
         add("argv", command, [command, "--no-such-option"])
