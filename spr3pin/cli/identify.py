@@ -7,8 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ..closedloop.export import check_machine_out, write_machine
 from ..errors import InputError
-from ..io import check_output_file, write_text_atomic
+from ..io import check_output_dir, check_output_file, write_text_atomic
 from ..registry import get_model
 from ..studies.experiment import (
     CRITERIA,
@@ -30,12 +31,24 @@ from ..studies.identify import (
     predict_gravity,
     worst_residuals,
 )
+from ..studies.identify_machine import (
+    block_scale_names,
+    check_rows,
+    fit_machine,
+    machine_candidates,
+    machine_design,
+    machine_prior,
+    poses_of,
+    predict_machine_gravity,
+)
 from ..studies.measurements import (
+    AXIS_COLUMNS,
     DEFAULT_SIGMA,
     KNOWN_COLUMNS,
     TWIST_COLUMNS,
     measurements_csv,
     read_measurements,
+    read_pose_rows,
     read_poses,
 )
 from ._common import (
@@ -48,10 +61,13 @@ from ._common import (
     params_from,
     print_json,
 )
+from .machine_args import add_robot_arg, robot_from
 
-__all__ = ["DEFAULT_MODEL", "DEFAULT_SET", "add_parser", "run"]
+__all__ = ["DEFAULT_MODEL", "DEFAULT_SET", "ROBOT_DEFAULT_SET", "add_parser", "run"]
 
 DEFAULT_SET = "compliances"
+#: With --robot: the default fitted set, every spring block's scale.
+ROBOT_DEFAULT_SET = "blocks"
 #: The model fitted by default: the closed form that matches the FE frame in the limbs' load path too.
 DEFAULT_MODEL = "completed"
 
@@ -63,16 +79,20 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "with a Gaussian prior, written as a complete parameter file (--out); the report gives each parameter's prior, fitted "
         "value and posterior one-sigma, chi2/dof, the worst residuals and what the data can and cannot identify. With "
         "--design N: the N poses x load cases of a workspace grid that best pin down the workspace-mean gravity dy and dthx, "
-        "written in the input format with empty measurement cells (--out). CSV columns: " + ", ".join(KNOWN_COLUMNS) + ".",
+        "written in the input format with empty measurement cells (--out). With --robot DIR: the same for a machine from files "
+        "(default fitted set: every spring block's scale; exact Jacobian; --out a folder with the fitted machine's files, which "
+        "every --robot command reads). CSV columns: " + ", ".join(KNOWN_COLUMNS) + " (ax, ay, az: the tool axis, --robot only).",
     )
     what = p.add_mutually_exclusive_group(required=True)
     what.add_argument("--data", metavar="FILE.csv", help="measurements, one per row (columns: see docs/identify.md)")
     what.add_argument("--design", type=bounded_int(1, 10_000), metavar="N", help="plan N measurements instead of fitting")
     p.add_argument("--out", required=True, metavar="FILE",
-                   help="output: the fitted parameter file (TOML) with --data, the plan (CSV) with --design")
+                   help="output: the fitted parameter file (TOML) with --data (with --robot: a folder for the fitted machine's files), "
+                   "the plan (CSV) with --design")
     p.add_argument("--fit", nargs="+", metavar="NAME", default=None,
                    help=f"parameters to fit (section.field, e.g. compliance.c_motor mass.m_L); '{DEFAULT_SET}' stands for "
-                   "the default set: every compliance coefficient of Tables 2-5 that the model uses, except the couplings, L0, EA and the lead")
+                   "the default set: every compliance coefficient of Tables 2-5 that the model uses, except the couplings, L0, EA and the lead; "
+                   f"with --robot: names of spr3pin params --robot, '{ROBOT_DEFAULT_SET}' (default) every spring block's scale")
     p.add_argument("--prior", action="append", default=[], metavar="NAME=REL",
                    help="prior one-sigma of ln p for one fitted parameter, e.g. compliance.c_motor=10%% (repeatable)")
     p.add_argument("--prior-default", type=str, default=f"{DEFAULT_PRIOR_REL:.0%}", metavar="REL",
@@ -91,7 +111,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    help="with --design: 'variance' (of the workspace-mean gravity dy and dthx; default) or 'd-optimal'")
     p.add_argument("--jacobian", choices=("auto", "analytic", "fd"), default="auto",
                    help="Jacobian of the fit: exact for the closed form ('analytic'), batched central differences ('fd'); default auto")
-    add_model_arg(p, default=DEFAULT_MODEL, default_text=f"{DEFAULT_MODEL} (the paper's closed form plus the three terms of docs/fe.md)")
+    add_robot_arg(p, axis=False)
+    add_model_arg(p, default=None, default_text=f"{DEFAULT_MODEL} (the paper's closed form plus the three terms of docs/fe.md)")
     add_params_arg(p)
     add_json_arg(p)
     return p
@@ -107,9 +128,11 @@ def _prior(args: argparse.Namespace, params, model):
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.robot is not None:
+        return _run_robot(args)
     check_output_file(args.out, "--out")
     params = params_from(args)
-    args.model = model_from(args)
+    args.model = model_from(args, args.model or DEFAULT_MODEL)
     model = get_model(args.model)
     prior = _prior(args, params, model)
     if args.design is not None:
@@ -117,16 +140,24 @@ def run(args: argparse.Namespace) -> int:
     if args.loads is not None or args.measure != list(TWIST_COLUMNS):
         raise InputError("--loads and --measure belong to --design")
     meas = read_measurements(args.data, args.sigma)
+    if meas.axes is not None:
+        raise InputError(f"{args.data}: the tool-axis columns {', '.join(AXIS_COLUMNS)} need --robot (a machine from files)")
     poses = read_poses(args.predict) if args.predict is not None else None
     f = fit(model, params, prior, meas, jacobian=args.jacobian)
     pred = predict_gravity(model, f, poses, jacobian=args.jacobian) if poses is not None else None
+    out = write_text_atomic(Path(args.out), fitted_params_toml(f, str(args.data), args.model))
+    return _report(args, f, meas, pred, str(out), args.model)
+
+
+def _report(args: argparse.Namespace, f: Fit, meas, pred, out: str, model_name: str) -> int:
+    """The report of a fit (text or JSON), the same for the 3-SPR and a machine from files."""
+    prior = f.prior
     ident = identifiability(f)
     worst = worst_residuals(f, meas)
-    out = write_text_atomic(Path(args.out), fitted_params_toml(f, str(args.data), args.model))
     rows = _parameter_rows(f, ident.sd_ratio)
     if args.json:
         print_json({
-            "model": args.model, "data": str(args.data), "out": str(out), "rows": meas.size, "values": f.n_values,
+            "model": model_name, "data": str(args.data), "out": out, "rows": meas.size, "values": f.n_values,
             "chi2": f.chi2, "dof": f.dof, "chi2_dof": f.chi2 / f.dof, "effective_parameters": f.effective_parameters,
             "parameters": rows, "worst_residuals": worst,
             "identifiability": {
@@ -142,7 +173,7 @@ def run(args: argparse.Namespace) -> int:
             "units": "SI: m, rad; *_sd_rel and posterior_sd: one-sigma of ln p",
         })
         return 0
-    lines = [(f"fit of {prior.size} parameters to {f.n_values} values ({meas.size} rows of {args.data}), model {args.model}: "
+    lines = [(f"fit of {prior.size} parameters to {f.n_values} values ({meas.size} rows of {args.data}), model {model_name}: "
               f"chi2/dof = {f.chi2:.4g}/{f.dof:.4g} = {f.chi2 / f.dof:.3f} ({f.effective_parameters:.2f} effective parameters)")]
     lines.append(f"  {'parameter':<28s}{'prior':>12s}{'+-':>7s}{'fitted':>12s}{'+-':>7s}{'shift':>8s}  status (shift in prior sigmas)")
     for r in rows:
@@ -186,21 +217,63 @@ def _run_design(args: argparse.Namespace, params, model, prior) -> int:
     d = design(model, params, prior, candidates(params, loads, sigma=args.sigma), args.design, measured=args.measure,
                criterion=args.criterion)
     out = write_text_atomic(Path(args.out), measurements_csv(d.plan, with_values=False, with_sd=False))
+    return _design_report(args, d, loads, out, args.model, f"spr3pin identify --data {out} --out fitted.toml")
+
+
+def _design_report(args: argparse.Namespace, d, loads, out: Path, model_name: str, then: str) -> int:
     if args.json:
-        print_json({"model": args.model, "out": str(out), "criterion": d.criterion, "measured": args.measure,
+        print_json({"model": model_name, "out": str(out), "criterion": d.criterion, "measured": args.measure,
                     "loads": [c.label for c in loads], "rows": d.plan.size,
                     "targets": {t: {"prior_sd": a, "posterior_sd": b} for t, a, b in zip(TARGETS, d.prior_sd, d.posterior_sd)},
                     "parameters": [{"name": n, "prior_sd_rel": a, "posterior_sd_rel": b}
-                                   for n, a, b in zip(prior.names, d.prior_parameter_sd, d.posterior_parameter_sd)],
+                                   for n, a, b in zip(d.names, d.prior_parameter_sd, d.posterior_parameter_sd)],
                     "units": "SI: m, rad"})
         return 0
     lines = [(f"design of {d.plan.size} measurements ({d.criterion}; measuring {' '.join(args.measure)}; noise "
-              f"{args.sigma[0]:g} m, {args.sigma[1]:g} rad) from {len(loads)} load cases x the workspace grid, model {args.model}:")]
+              f"{args.sigma[0]:g} m, {args.sigma[1]:g} rad) from {len(loads)} load cases x the workspace grid, model {model_name}:")]
     for t, a, b in zip(TARGETS, d.prior_sd, d.posterior_sd):
         sc, unit = (1e3, "mm") if t.endswith("dy") else (1e4, "1e-4 rad")
         lines.append(f"  {t}: one-sigma {a * sc:.3g} {unit} before, {b * sc:.3g} {unit} expected after ({b / a:.1%})")
     used = np.bincount([i % len(loads) for i in d.chosen], minlength=len(loads))
     lines.append("  load cases used: " + ", ".join(f"{c.label} x{u}" for c, u in zip(loads, used) if u))
-    lines.append(f"wrote {out} (fill in the measured columns, then: spr3pin identify --data {out} --out fitted.toml)")
+    lines.append(f"wrote {out} (fill in the measured columns, then: {then})")
     print("\n".join(lines))
     return 0
+
+
+def _run_robot(args: argparse.Namespace) -> int:
+    """identify --robot: the fit (or the design) of a machine from files (spr3pin.studies.identify_machine)."""
+    if args.model is not None:
+        raise InputError("--model names a deflection model of the built-in 3-SPR; --robot uses the machine's own statics")
+    if args.jacobian != "auto":
+        raise InputError("--jacobian is an option of the built-in 3-SPR: a machine's Jacobian is always exact")
+    if args.design is not None:
+        check_output_file(args.out, "--out")
+    else:
+        check_output_dir(args.out, "--out")
+    m = robot_from(args, conflicts=("params",))
+    if args.design is None:
+        check_machine_out(m, Path(args.out))
+    names: list[str] = []
+    for n in args.fit or [ROBOT_DEFAULT_SET]:
+        names += block_scale_names(m) if n == ROBOT_DEFAULT_SET else [n]
+    _, default = parse_prior(f"default={args.prior_default}")
+    prior = machine_prior(m, names, dict(parse_prior(t) for t in args.prior), default)
+    label = f"{m.name} (--robot, exact statics)"
+    if args.design is not None:
+        if args.predict is not None:
+            raise InputError("--predict belongs to --data")
+        loads = tuple(parse_load(t) for t in args.loads) if args.loads else DEFAULT_LOADS
+        d = machine_design(m, prior, machine_candidates(m, loads, args.sigma), args.design, measured=args.measure,
+                           criterion=args.criterion)
+        out = write_text_atomic(Path(args.out), measurements_csv(d.plan, with_values=False, with_sd=False))
+        return _design_report(args, d, loads, out, label, f"spr3pin identify --robot {args.robot} --data {out} --out FITTED_DIR")
+    if args.loads is not None or args.measure != list(TWIST_COLUMNS):
+        raise InputError("--loads and --measure belong to --design")
+    meas = read_measurements(args.data, args.sigma)
+    check_rows(meas)
+    poses = poses_of(*read_pose_rows(args.predict)) if args.predict is not None else None
+    f = fit_machine(m, prior, meas)
+    pred = predict_machine_gravity(m, f, poses) if poses is not None else None
+    files = write_machine(f.params, args.out)
+    return _report(args, f, meas, pred, str(Path(files["springs"]).parent), label)

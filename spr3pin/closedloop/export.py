@@ -18,7 +18,7 @@ from ..io import check_output_dir, read_text_file, write_text_atomic
 from .description import CLOSURES_SUFFIX, SPRINGS_SUFFIXES, Machine, Term
 from .parameters import beam_of_block, parameters, source_of, urdf_with_masses
 
-__all__ = ["SPRINGS_FORMAT", "closures_yaml", "springs_toml", "write_machine"]
+__all__ = ["SPRINGS_FORMAT", "check_machine_out", "closures_yaml", "springs_toml", "write_machine"]
 
 SPRINGS_FORMAT = "spr3pin-springs/1"
 
@@ -118,9 +118,9 @@ def closures_yaml(m: Machine) -> str:
     return f"# Loop closures of {m.name}.urdf, written by spr3pin from {path}.\n" + yaml.safe_dump(doc, sort_keys=False, default_flow_style=None)
 
 
-def write_machine(m: Machine, out_dir: str | Path, name: str | None = None) -> dict[str, Path]:
-    """Write ``NAME.urdf``, ``NAME.closures.yaml`` and ``NAME.springs.toml`` of ``m`` into ``out_dir`` (module
-    docstring); InputError if the folder is the machine's own or holds another machine's files."""
+def check_machine_out(m: Machine, out_dir: str | Path, name: str | None = None) -> Path:
+    """The output folder of :func:`write_machine`, checked before anything is computed: a writable folder (or a
+    new one), not the machine's own, holding no other machine's files."""
     out = check_output_dir(out_dir, "the machine's output folder")
     name = name or m.name
     own = {Path(p).resolve().parent for p in m.files.values()}
@@ -131,6 +131,14 @@ def write_machine(m: Machine, out_dir: str | Path, name: str | None = None) -> d
                   or any(p.name.endswith(s) and p.name != f"{name}{SPRINGS_SUFFIXES[0]}" for s in SPRINGS_SUFFIXES)]
         if others:
             raise InputError(f"{out}: holds other machine files ({', '.join(sorted(others))}); choose an empty folder")
+    return out
+
+
+def write_machine(m: Machine, out_dir: str | Path, name: str | None = None) -> dict[str, Path]:
+    """Write ``NAME.urdf``, ``NAME.closures.yaml`` and ``NAME.springs.toml`` of ``m`` into ``out_dir`` (module
+    docstring); InputError if the folder is the machine's own or holds another machine's files."""
+    out = check_machine_out(m, out_dir, name)
+    name = name or m.name
     src = source_of(m)
     masses = {p.name[len("mass."):]: p.value for p in parameters(m) if p.kind == "mass" and p.value != p.file_value}
     texts = {"urdf": urdf_with_masses(src.urdf, masses), "closures": closures_yaml(m), "springs": springs_toml(m)}

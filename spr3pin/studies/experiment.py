@@ -37,7 +37,7 @@ from .measurements import (
 )
 from .quadrature import CylinderRule, cylinder_grid, cylinder_rule
 
-__all__ = ["CRITERIA", "DEFAULT_LOADS", "TARGETS", "Design", "FloatArray", "LoadCase", "candidates", "design", "parse_load", "target_gradients"]
+__all__ = ["CRITERIA", "DEFAULT_LOADS", "TARGETS", "Design", "FloatArray", "LoadCase", "candidates", "design", "design_from", "parse_load", "target_gradients"]
 
 FloatArray = npt.NDArray[np.float64]
 #: The design targets: workspace means of the gravity dy and dthx (indices into the twist).
@@ -128,11 +128,20 @@ class Design:
     posterior_sd: FloatArray
     prior_parameter_sd: FloatArray
     posterior_parameter_sd: FloatArray
+    names: tuple[str, ...] = ()  # the fitted parameters, in the order of the *_parameter_sd
 
 
 def design(model: DeflectionModel, params: Params, prior: Prior, cands: Measurements, n: int, *,
            measured: Sequence[str] = TWIST_COLUMNS, criterion: str = "variance", rule: CylinderRule | None = None) -> Design:
     """Greedy choice of ``n`` candidates (module docstring)."""
+    H = measurement_jacobian(model, params, prior, prior.theta0, cands)  # (C, 6, p)
+    return design_from(H, target_gradients(model, params, prior, rule), prior, cands, n, measured=measured, criterion=criterion)
+
+
+def design_from(H: FloatArray, gradients: FloatArray, prior: Prior, cands: Measurements, n: int, *,
+                measured: Sequence[str] = TWIST_COLUMNS, criterion: str = "variance") -> Design:
+    """The greedy choice of the module docstring from the candidates' Jacobian ``H`` (C, 6, p) = d h / d theta and
+    the targets' ``gradients`` (2, p) = d Phi_c / d theta, for any forward model."""
     if criterion not in CRITERIA:
         raise InputError(f"unknown design criterion {criterion!r} (known: {', '.join(CRITERIA)})")
     if not 1 <= n <= cands.size:
@@ -141,10 +150,9 @@ def design(model: DeflectionModel, params: Params, prior: Prior, cands: Measurem
     if bad or not measured:
         raise InputError(f"measured components are among {', '.join(TWIST_COLUMNS)}; got {', '.join(measured) or 'none'}")
     cols = [TWIST_COLUMNS.index(c) for c in measured]
-    H = measurement_jacobian(model, params, prior, prior.theta0, cands)  # (C, 6, p)
     A = (H / cands.sd[..., None])[:, cols] * prior.sd  # (C, k, p) scaled
     info = np.einsum("cki,ckj->cij", A, A)
-    g = target_gradients(model, params, prior, rule) * prior.sd  # (2, p) scaled
+    g = gradients * prior.sd  # (2, p) scaled
     gn = np.sum(g * g, axis=1)
     F = np.eye(prior.size)
     chosen: list[int] = []
@@ -164,6 +172,7 @@ def design(model: DeflectionModel, params: Params, prior: Prior, cands: Measurem
     Finv = np.linalg.inv(F)
     post = np.sqrt(np.einsum("ci,ij,cj->c", g, Finv, g))
     plan = cands.take(chosen)
-    plan = Measurements(plan.poses, plan.wrenches, plan.added_mass, plan.values, plan.sd, tuple(range(2, n + 2)))
+    plan = Measurements(plan.poses, plan.wrenches, plan.added_mass, plan.values, plan.sd, tuple(range(2, n + 2)), plan.axes)
     return Design(plan=plan, chosen=tuple(chosen), criterion=criterion, prior_sd=np.sqrt(gn), posterior_sd=post,
-                  prior_parameter_sd=prior.sd.copy(), posterior_parameter_sd=prior.sd * np.sqrt(np.diag(Finv)))
+                  prior_parameter_sd=prior.sd.copy(), posterior_parameter_sd=prior.sd * np.sqrt(np.diag(Finv)),
+                  names=prior.names)

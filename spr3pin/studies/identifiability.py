@@ -109,7 +109,7 @@ def tied_groups(f: Fit) -> list[TiedGroup]:
     A = f.scaled_jacobian / f.prior.sd / f.values  # d((h - y)/sigma)/dp: theta = ln|p| gives dp = p dtheta
     norms = np.linalg.norm(A, axis=0)
     left = [k for k in range(f.prior.size) if norms[k] > 0]
-    symbols = (("(lead/2π)²", (f.params.compliance.lead / (2 * np.pi)) ** 2),)  # c_motor's weight in Eq. (32)
+    symbols = f.symbols
     groups = []
     while left:
         k = left.pop(0)

@@ -31,8 +31,9 @@ Predictions: the gravity twist t(p; r, 0) with one-sigma bands sqrt(diag(G Sigma
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -52,7 +53,7 @@ from .measurements import TWIST_COLUMNS, Measurements
 from .quadrature import cylinder_grid
 from .sensitivity import GROUP_OF, twist_derivatives
 
-__all__ = ["DEFAULT_PRIOR_REL", "FD_STEP", "NOT_FITTED_BY_DEFAULT", "Fit", "FloatArray", "Prediction", "Prior", "band", "default_fit_names", "exact_form", "fit", "fitted_params_toml", "has_analytic_derivatives", "make_prior", "measurement_jacobian", "parse_prior", "predict_gravity", "predict_measurements", "right_singular", "twist_jacobian", "unused_parameters", "worst_residuals"]
+__all__ = ["DEFAULT_PRIOR_REL", "FD_STEP", "NOT_FITTED_BY_DEFAULT", "Fit", "FloatArray", "Prediction", "Prior", "band", "default_fit_names", "exact_form", "fit", "fitted_params_toml", "has_analytic_derivatives", "make_prior", "map_fit", "measurement_jacobian", "parse_prior", "predict_gravity", "predict_measurements", "right_singular", "twist_jacobian", "unused_parameters", "worst_residuals"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -245,13 +246,14 @@ class Fit:
 
     prior: Prior
     theta: FloatArray
-    params: Params
+    params: Any  # the fitted parameter set: Params (the 3-SPR) or a machine from files
     covariance: FloatArray
     predicted: FloatArray
     normalized: FloatArray
     scaled_jacobian: FloatArray
     singular_values: FloatArray
     nfev: int
+    symbols: tuple[tuple[str, float], ...] = ()  # named coefficients for the identifiability report
 
     @property
     def values(self) -> FloatArray:
@@ -295,10 +297,6 @@ def right_singular(A: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 def fit(model: DeflectionModel, base: Params, prior: Prior, meas: Measurements, *, jacobian: str = "auto") -> Fit:
     """Maximum a posteriori fit of ``prior.names`` to ``meas`` (module docstring)."""
-    mask = meas.measured
-    if not mask.any():
-        raise InputError("no finite measurement to fit")
-    theta0 = prior.theta0
     cache: dict[bytes, Params] = {}
 
     def at(theta: FloatArray) -> Params:
@@ -308,12 +306,29 @@ def fit(model: DeflectionModel, base: Params, prior: Prior, meas: Measurements, 
             cache[key] = prior.params(base, theta)
         return cache[key]
 
+    return map_fit(prior, meas, lambda th: predict_measurements(model, at(th), meas),
+                   lambda th: measurement_jacobian(model, at(th), prior, th, meas, method=jacobian), at,
+                   symbols=(("(lead/2π)²", (base.compliance.lead / (2 * np.pi)) ** 2),))  # c_motor's weight in Eq. (32)
+
+
+def map_fit(prior: Prior, meas: Measurements, predict: Callable[[FloatArray], FloatArray],
+            jacobian: Callable[[FloatArray], FloatArray], at: Callable[[FloatArray], Any], *,
+            symbols: tuple[tuple[str, float], ...] = ()) -> Fit:
+    """The maximum a posteriori fit and its posterior (module docstring) for any forward model: ``predict(theta)``
+    (N, 6) the rows' predicted values h, ``jacobian(theta)`` (N, 6, p) d h / d theta, ``at(theta)`` the fitted
+    parameter set (a :class:`Params`, a machine, ...) kept in :attr:`Fit.params`; ``symbols`` name coefficients
+    for the identifiability report."""
+    mask = meas.measured
+    if not mask.any():
+        raise InputError("no finite measurement to fit")
+    theta0 = prior.theta0
+
     def fun(theta: FloatArray) -> FloatArray:
-        h = predict_measurements(model, at(theta), meas)
+        h = predict(theta)
         return np.concatenate([((h - meas.values) / meas.sd)[mask], (theta - theta0) / prior.sd])
 
     def jac(theta: FloatArray) -> FloatArray:
-        H = measurement_jacobian(model, at(theta), prior, theta, meas, method=jacobian)
+        H = jacobian(theta)
         return np.concatenate([(H / meas.sd[..., None])[mask], np.diag(1 / prior.sd)])
 
     try:
@@ -322,17 +337,16 @@ def fit(model: DeflectionModel, base: Params, prior: Prior, meas: Measurements, 
     except Spr3pinError as exc:
         raise InputError(f"the fit left the valid parameter region ({exc}); fit fewer parameters or narrow the priors") from None
     theta = np.asarray(res.x, dtype=float)
-    p = at(theta)
-    H = measurement_jacobian(model, p, prior, theta, meas, method=jacobian)
+    H = jacobian(theta)
     A = (H / meas.sd[..., None])[mask]
     As = A * prior.sd
     sv, V = right_singular(As)
     # Sigma = diag(s) (As^T As + I)^-1 diag(s) = diag(s) V diag(1 / (1 + sv^2)) V^T diag(s).
     cov = (prior.sd[:, None] * V) @ np.diag(1 / (1 + sv**2)) @ (V.T * prior.sd[None, :])
-    predicted = predict_measurements(model, p, meas)
+    predicted = predict(theta)
     normalized = np.where(mask, (meas.values - predicted) / meas.sd, np.nan)
-    return Fit(prior=prior, theta=theta, params=p, covariance=cov, predicted=predicted, normalized=normalized,
-               scaled_jacobian=As, singular_values=sv, nfev=int(res.nfev))
+    return Fit(prior=prior, theta=theta, params=at(theta), covariance=cov, predicted=predicted, normalized=normalized,
+               scaled_jacobian=As, singular_values=sv, nfev=int(res.nfev), symbols=symbols)
 
 
 def worst_residuals(f: Fit, meas: Measurements, k: int = 5) -> list[dict[str, object]]:

@@ -2,14 +2,17 @@
 
 One measurement per row, a header line required, SI units, columns (case and surrounding blanks ignored):
 
-* ``x, y, z`` (required): the commanded pose of P in the base frame {R} (m).
+* ``x, y, z`` (required): the commanded pose of P in the base frame {R} (m); for a machine from files
+  (``--robot``), the position of its tool frame's origin.
+* ``ax, ay, az`` (optional, a machine from files only): the world direction of the tool axis at that pose
+  (all three cells, or none for the file's reference orientation; :class:`spr3pin.closedloop.machine.Pose`).
 * ``fx, fy, fz, mx, my, mz`` (required): the known external wrench at P in {R} (N, N m).
 * ``dx, dy, dz, dthx, dthy, dthz`` (required columns): the measured twist of P under that load, loaded
   minus unloaded at the same commanded pose (so the weight of the machine cancels), in {R} (m, rad). An
   empty or ``nan`` cell means "not measured".
 * ``sd_dx`` ... ``sd_dthz`` (optional): the one-sigma noise of each value (> 0); an empty cell or a missing
   column takes the default (``sigma``: one value for translations, one for rotations).
-* ``dm_L`` (optional, kg, >= 0, default 0): a known mass added to **each limb**, distributed like the
+* ``dm_L`` (optional, kg, >= 0, default 0; the built-in 3-SPR only): a known mass added to **each limb**, distributed like the
   limb's own mass (the model's ``mass.m_L`` becomes ``m_L + dm_L`` in the loaded state). This load goes
   through the limbs' gravity load path, which a load at P does not excite (docs/identify.md).
 
@@ -32,15 +35,16 @@ import numpy.typing as npt
 from ..errors import InputError
 from ..io import read_text_file, write_text_atomic
 
-__all__ = ["ADDED_MASS_COLUMN", "DEFAULT_SIGMA", "KNOWN_COLUMNS", "POSE_COLUMNS", "REQUIRED_COLUMNS", "SD_COLUMNS", "TWIST_COLUMNS", "WRENCH_COLUMNS", "FloatArray", "Measurements", "default_sd", "measurements_csv", "parse_measurements", "parse_poses", "read_measurements", "read_poses", "write_measurements"]
+__all__ = ["ADDED_MASS_COLUMN", "AXIS_COLUMNS", "DEFAULT_SIGMA", "KNOWN_COLUMNS", "POSE_COLUMNS", "REQUIRED_COLUMNS", "SD_COLUMNS", "TWIST_COLUMNS", "WRENCH_COLUMNS", "FloatArray", "Measurements", "default_sd", "measurements_csv", "parse_measurements", "parse_pose_rows", "parse_poses", "read_measurements", "read_pose_rows", "read_poses", "write_measurements"]
 
 POSE_COLUMNS = ("x", "y", "z")
+AXIS_COLUMNS = ("ax", "ay", "az")
 WRENCH_COLUMNS = ("fx", "fy", "fz", "mx", "my", "mz")
 TWIST_COLUMNS = ("dx", "dy", "dz", "dthx", "dthy", "dthz")
 SD_COLUMNS = tuple(f"sd_{c}" for c in TWIST_COLUMNS)
 ADDED_MASS_COLUMN = "dm_L"
 REQUIRED_COLUMNS = POSE_COLUMNS + WRENCH_COLUMNS + TWIST_COLUMNS
-KNOWN_COLUMNS = REQUIRED_COLUMNS + SD_COLUMNS + (ADDED_MASS_COLUMN,)
+KNOWN_COLUMNS = REQUIRED_COLUMNS + SD_COLUMNS + (ADDED_MASS_COLUMN,) + AXIS_COLUMNS
 #: Default one-sigma noise: translations (m), rotations (rad).
 DEFAULT_SIGMA = (1e-6, 2e-6)
 
@@ -51,7 +55,8 @@ FloatArray = npt.NDArray[np.float64]
 class Measurements:
     """N measurements: ``poses`` (N, 3) m, ``wrenches`` (N, 6) N and N m, ``added_mass`` (N,) kg per limb,
     ``values`` (N, 6) m and rad (NaN = not measured), ``sd`` (N, 6) one-sigma noise, and the file
-    line number of each row (``lines``, for messages)."""
+    line number of each row (``lines``, for messages); ``axes`` (N, 3) the tool-axis directions (NaN rows:
+    none given) or None when the file has no axis columns."""
 
     poses: FloatArray
     wrenches: FloatArray
@@ -59,6 +64,7 @@ class Measurements:
     values: FloatArray
     sd: FloatArray
     lines: tuple[int, ...]
+    axes: FloatArray | None = None
 
     @property
     def size(self) -> int:
@@ -72,7 +78,7 @@ class Measurements:
     def take(self, rows: npt.ArrayLike) -> Measurements:
         r = np.asarray(rows)
         return Measurements(self.poses[r], self.wrenches[r], self.added_mass[r], self.values[r], self.sd[r],
-                            tuple(np.asarray(self.lines)[r].tolist()))
+                            tuple(np.asarray(self.lines)[r].tolist()), None if self.axes is None else self.axes[r])
 
 
 def default_sd(sigma: Sequence[float] = DEFAULT_SIGMA) -> FloatArray:
@@ -169,11 +175,33 @@ def parse_measurements(text: str, sigma: Sequence[float] = DEFAULT_SIGMA, *, req
             if not (m >= 0 and math.isfinite(m)):
                 raise InputError(f"line {line}, column {ADDED_MASS_COLUMN}: an added limb mass must be finite and >= 0 kg, got {m:g}")
             added[i] = m
+    axes = _axes(header, rows)
     if not (np.any(wrenches != 0) or np.any(added != 0)):
         raise InputError("no load on any row: every wrench is zero (and no limb mass is added), so nothing can be identified")
     if require_values and not np.isfinite(values).any():
         raise InputError("no finite measurement: every cell of dx ... dthz is empty or nan")
-    return Measurements(poses, wrenches, added, values, sd, tuple(line for line, _ in rows))
+    return Measurements(poses, wrenches, added, values, sd, tuple(line for line, _ in rows), axes)
+
+
+def _axes(header: list[str], rows: list[tuple[int, list[str]]]) -> FloatArray | None:
+    """(N, 3) unit tool-axis directions of the ``ax, ay, az`` columns (NaN rows where all three are empty), or
+    None without those columns; InputError for one or two of them, a partial row or a zero direction."""
+    have = [c for c in AXIS_COLUMNS if c in header]
+    if not have:
+        return None
+    if len(have) != 3:
+        raise InputError(f"the tool-axis columns are {', '.join(AXIS_COLUMNS)} together; the header has only {', '.join(have)}")
+    idx = [header.index(c) for c in AXIS_COLUMNS]
+    out = np.full((len(rows), 3), np.nan)
+    for i, (line, row) in enumerate(rows):
+        a = np.array([_number(row[j], line, c) for j, c in zip(idx, AXIS_COLUMNS)])
+        if np.all(np.isnan(a)):
+            continue
+        n = float(np.linalg.norm(a)) if np.all(np.isfinite(a)) else 0.0
+        if not n > 0:
+            raise InputError(f"line {line}: a tool axis (ax, ay, az) is a finite non-zero direction or three empty cells")
+        out[i] = a / n
+    return out
 
 
 def read_measurements(path: str | Path, sigma: Sequence[float] = DEFAULT_SIGMA, *, require_values: bool = True) -> Measurements:
@@ -201,6 +229,21 @@ def parse_poses(text: str) -> FloatArray:
     return out
 
 
+def parse_pose_rows(text: str) -> tuple[FloatArray, FloatArray | None]:
+    """(M, 3) poses and (M, 3) tool axes (NaN rows: none; None without the ``ax, ay, az`` columns)."""
+    header, rows = _table(text, POSE_COLUMNS)
+    return parse_poses(text), _axes(header, rows)
+
+
+def read_pose_rows(path: str | Path) -> tuple[FloatArray, FloatArray | None]:
+    """Read a pose file with optional tool axes (:func:`parse_pose_rows`); errors name the file."""
+    text = _read(path, "pose")
+    try:
+        return parse_pose_rows(text)
+    except InputError as exc:
+        raise InputError(f"{path}: {exc}") from None
+
+
 def read_poses(path: str | Path) -> FloatArray:
     """Read a pose file (:func:`parse_poses`); errors name the file."""
     text = _read(path, "pose")
@@ -218,6 +261,7 @@ def measurements_csv(m: Measurements, *, with_values: bool = True, with_sd: bool
     """CSV text of ``m`` in the input format (``with_values=False``: measurement cells empty, a plan).
     Written with ``repr`` precision, so that reading it back gives the same numbers."""
     cols = list(REQUIRED_COLUMNS) + (list(SD_COLUMNS) if with_sd else []) + [ADDED_MASS_COLUMN]
+    cols += list(AXIS_COLUMNS) if m.axes is not None else []
     buf = io.StringIO()
     wr = csv.writer(buf, lineterminator="\n")
     wr.writerow(cols)
@@ -231,6 +275,8 @@ def measurements_csv(m: Measurements, *, with_values: bool = True, with_sd: bool
         if with_sd:
             row += [cell(v) for v in m.sd[i]]
         row.append(cell(m.added_mass[i]))
+        if m.axes is not None:
+            row += [cell(v) for v in m.axes[i]]
         wr.writerow(row)
     return buf.getvalue()
 
