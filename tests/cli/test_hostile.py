@@ -271,6 +271,23 @@ def _cases() -> list[tuple[str, str, list[str]]]:
     add("argv", "params", ["params", "--set", "mass.m_P=1"])
     add("argv", "params", ["params", "--out", "{out}/m"])
     add("argv", "params", [*robot, "--params", "{params}/nan.toml"])
+    # identify --robot: input files, output locations (a folder for the fitted machine, a file for a plan), names,
+    # sizes, options of the built-in 3-SPR
+    ident = ["identify", "--robot", HYBRID5]
+    for path in ("", "{params}/missing.csv", "{params}", "/dev/zero", "/proc/self/mem", "/dev/null"):
+        add("input-files", "identify", [*ident, "--data", path, "--out", "{out}/fitted"])
+        add("input-files", "identify", [*ident, "--data", "{params}/missing.csv", "--predict", path, "--out", "{out}/fitted"])
+    for target in ("", " ", "{out}/missing/x", "/proc/x", "/sys/x", "{out}/afile", HYBRID5):
+        add("output", "identify", [*ident, "--data", "{params}/missing.csv", "--out", target])
+    for target in ("", "{out}/missing/x", "/proc/x", "{out}/adir"):
+        add("output", "identify", [*ident, "--design", "2", "--out", target])
+    for extra in (["--fit", "spring.nosuch"], ["--fit", "compliance.c_motor"], ["--prior", "spring.head/C_drive=nan%"],
+                  ["--prior-default", "-5%"], ["--sigma", "nan", "1e-6"], ["--fit", "mass.tip"]):
+        add("number", "identify", [*ident, "--design", "2", "--out", "{out}/plan.csv", *extra])
+    for n in ("0", "100000000", "-1"):
+        add("size", "identify", [*ident, "--design", n, "--out", "{out}/plan.csv"])
+    for extra in (["--model", "paper"], ["--jacobian", "fd"], ["--params", "{params}/nan.toml"], ["--loads", "dm_L=5"]):
+        add("argv", "identify", [*ident, "--design", "2", "--out", "{out}/plan.csv", *extra])
     # argparse-level mistakes on every command
     for command in BASE:
         add("argv", command, [command, "--no-such-option"])
