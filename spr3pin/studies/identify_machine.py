@@ -143,10 +143,11 @@ class MachineModel:
         return np.einsum("nijk,nj->nik", dC[self.row_pose], wrenches)
 
 
-def fit_machine(m: Machine, prior: Prior, meas: Measurements) -> Fit:
-    """The fit of the module docstring; :attr:`Fit.params` is the fitted machine (:func:`with_values`)."""
+def fit_machine(m: Machine, prior: Prior, meas: Measurements, model: MachineModel | None = None) -> Fit:
+    """The fit of the module docstring; :attr:`Fit.params` is the fitted machine (:func:`with_values`).
+    ``model``: the forward model of these rows' poses, if already built (e.g. for repeated fits)."""
     check_rows(meas)
-    model = MachineModel(m, prior, poses_of(meas.poses, meas.axes), meas.lines)
+    model = model or MachineModel(m, prior, poses_of(meas.poses, meas.axes), meas.lines)
     return map_fit(prior, meas, lambda th: model.predict(th, meas.wrenches), lambda th: model.jacobian(th, meas.wrenches),
                    model.at)
 
