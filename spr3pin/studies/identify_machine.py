@@ -116,21 +116,20 @@ class MachineModel:
             self._theta = key
         return self._cache
 
+    def _stacked(self, theta: FloatArray, value: str, derivative: str) -> tuple[FloatArray, FloatArray]:
+        _, ds = self._evaluate(theta)
+        p = self.prior.values(theta)
+        x = np.array([getattr(d, value) for d in ds])
+        dx = np.array([np.stack([getattr(d, derivative)[n] * v for n, v in zip(self.prior.names, p)], axis=-1) for d in ds])
+        return x, dx  # d / d theta = p d / d p
+
     def compliance(self, theta: FloatArray) -> tuple[FloatArray, FloatArray]:
         """(P, 6, 6) C per distinct pose and (P, 6, 6, p) d C / d theta."""
-        _, ds = self._evaluate(theta)
-        values = self.prior.values(theta)
-        C = np.array([d.compliance for d in ds])
-        dC = np.array([np.stack([d.d_compliance[n] * v for n, v in zip(self.prior.names, values)], axis=-1) for d in ds])
-        return C, dC
+        return self._stacked(theta, "compliance", "d_compliance")
 
     def gravity(self, theta: FloatArray) -> tuple[FloatArray, FloatArray]:
         """(P, 6) t_g per distinct pose and (P, 6, p) d t_g / d theta."""
-        _, ds = self._evaluate(theta)
-        values = self.prior.values(theta)
-        g = np.array([d.gravity for d in ds])
-        G = np.array([np.stack([d.d_gravity[n] * v for n, v in zip(self.prior.names, values)], axis=-1) for d in ds])
-        return g, G
+        return self._stacked(theta, "gravity", "d_gravity")
 
     def predict(self, theta: FloatArray, wrenches: FloatArray) -> FloatArray:
         """(N, 6) h = C w of the rows."""
