@@ -9,6 +9,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from spr3pin.closedloop import description as cd
 from spr3pin.closedloop import machine as mm
@@ -255,3 +257,21 @@ def test_derivatives_of_stiffness_blocks_and_beams(beam_with_spring):
 def test_derivatives_refuse_unknown_names(h5, q0):
     with pytest.raises(InputError, match="closest"):
         cd_derivatives(h5, q0, ["spring.lumped/limb9"])
+
+
+_SCALES = ["spring.head/C_bearing", "spring.lumped/limb1", "spring.lumped/limb1.s_joint", "spring.lumped/limb2.r_joint", "gravity"]
+
+
+@settings(max_examples=25, deadline=None)
+@given(a=st.dictionaries(st.sampled_from(_SCALES), st.floats(0.25, 4.0)), b=st.dictionaries(st.sampled_from(_SCALES), st.floats(0.25, 4.0)))
+def test_settings_compose_from_the_files(h5, q0, a, b):
+    """Setting a then b is setting {a, b} at once (every value starts from the files): the same values and the
+    same springs at a configuration, bit for bit."""
+    m1 = cp.with_values(cp.with_values(h5, a), b)
+    m2 = cp.with_values(h5, {**a, **b})
+    assert cp.values(m1) == cp.values(m2)
+    s1, _ = mm.springs_at(m1, q0)
+    s2, _ = mm.springs_at(m2, q0)
+    for x, y in zip(s1.blocks, s2.blocks):
+        assert np.array_equal(x.matrix, y.matrix)
+        assert (x.gravity_rest is None and y.gravity_rest is None) or np.array_equal(x.gravity_rest, y.gravity_rest)
