@@ -44,7 +44,7 @@ BEGIN, END = "<!-- identify_machine_example: begin -->", "<!-- identify_machine_
 SEED = 21
 NOISE = (0.5e-6, 1e-6)
 N_POSES, N_OTHER = 24, 12
-DRAWS = 10
+DRAWS = 40
 LOADS = np.array([[1000.0, 0, 0, 0, 0, 0], [0, 1000.0, 0, 0, 0, 0], [0, 0, 1000.0, 0, 0, 0], [0, 0, 0, 100.0, 100.0, 100.0]])
 COMPONENTS = ("dx", "dy", "dz", "dthx", "dthy", "dthz")
 
