@@ -79,11 +79,12 @@ def derivatives(m: Machine, q: np.ndarray, names: Sequence[str]) -> PoseDerivati
     def block_part(bname: str, group: str | None) -> tuple[np.ndarray, np.ndarray]:
         """(d C, d t_g) times p for the block's matrix (and rest), or only its terms of ``group``."""
         b = blocks[bname]
+        k = len(b.idx)
         tv = [t for t in terms[bname] if group is None or t.group == group]
-        M = cast(np.ndarray, sum(t.matrix for t in tv))
+        M = cast(np.ndarray, sum(np.reshape(t.matrix, (k, k)) for t in tv))  # one configuration: (k, k)
         if b.kind == "compliance":
-            rests = [t.rest for t in tv if t.rest is not None]
-            r = cast(np.ndarray, sum(rests)) if rests else np.zeros(len(b.idx))
+            rests = [np.reshape(t.rest, k) for t in tv if t.rest is not None]
+            r = cast(np.ndarray, sum(rests)) if rests else np.zeros(k)
             F = np.stack([u.spring_forces[bname] for u in units])  # (6, k)
             return F @ M @ F.T, F @ (M @ grav.spring_forces[bname] + grav.rest_scale * r)
         ix = list(b.idx)

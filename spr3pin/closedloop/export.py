@@ -11,6 +11,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import yaml
 
 from ..errors import InputError
@@ -92,6 +93,9 @@ def springs_toml(m: Machine) -> str:
                   f"radius = {_num(ws.radius)}", f"height = {_num(ws.height)}"]
         if ws.tool_axis is not None:
             lines.append(f"tool_axis = {_arr(ws.tool_axis)}")
+        rotation = getattr(ws, "tool_rotation", None)  # a tool orientation over the workspace, where the reader has one
+        if rotation is not None:
+            lines.append(f"tool_rpy = {_arr(pin.rpy.matrixToRpy(np.asarray(rotation, float)))}")
     if m.load_groups:
         lines += ["", "[loads.groups]"]
         lines += [f"{_s(g)} = {_names([str(m.model.names[j]) for j in js])}" for g, js in m.load_groups.items()]
