@@ -76,8 +76,8 @@ def check_rows(meas: Measurements) -> None:
 
 
 def poses_of(positions: FloatArray, axes: FloatArray | None) -> list[Pose]:
-    """Poses of (M, 3) positions with (M, 3) tool axes (NaN rows: none)."""
-    return [as_pose(p, None if axes is None or np.isnan(axes[i]).all() else axes[i]) for i, p in enumerate(positions)]
+    """Poses of (M, 3) positions with (M, 3) tool axes (None: the orientation joints at their reference values)."""
+    return [as_pose(p, None if axes is None else axes[i]) for i, p in enumerate(positions)]
 
 
 def _key(pose: Pose) -> bytes:

@@ -5,7 +5,8 @@ One measurement per row, a header line required, SI units, columns (case and sur
 * ``x, y, z`` (required): the commanded pose of P in the base frame {R} (m); for a machine from files
   (``--robot``), the position of its tool frame's origin.
 * ``ax, ay, az`` (optional, a machine from files only): the world direction of the tool axis at that pose
-  (all three cells, or none for the file's reference orientation; :class:`spr3pin.closedloop.machine.Pose`).
+  (all three columns or none; without them the orientation joints stay at their reference values;
+  :class:`spr3pin.closedloop.machine.Pose`).
 * ``fx, fy, fz, mx, my, mz`` (required): the known external wrench at P in {R} (N, N m).
 * ``dx, dy, dz, dthx, dthy, dthz`` (required columns): the measured twist of P under that load, loaded
   minus unloaded at the same commanded pose (so the weight of the machine cancels), in {R} (m, rad). An
@@ -55,8 +56,8 @@ FloatArray = npt.NDArray[np.float64]
 class Measurements:
     """N measurements: ``poses`` (N, 3) m, ``wrenches`` (N, 6) N and N m, ``added_mass`` (N,) kg per limb,
     ``values`` (N, 6) m and rad (NaN = not measured), ``sd`` (N, 6) one-sigma noise, and the file
-    line number of each row (``lines``, for messages); ``axes`` (N, 3) the tool-axis directions (NaN rows:
-    none given) or None when the file has no axis columns."""
+    line number of each row (``lines``, for messages); ``axes`` (N, 3) the unit tool-axis directions, or None
+    when the file has no axis columns."""
 
     poses: FloatArray
     wrenches: FloatArray
@@ -184,23 +185,26 @@ def parse_measurements(text: str, sigma: Sequence[float] = DEFAULT_SIGMA, *, req
 
 
 def _axes(header: list[str], rows: list[tuple[int, list[str]]]) -> FloatArray | None:
-    """(N, 3) unit tool-axis directions of the ``ax, ay, az`` columns (NaN rows where all three are empty), or
-    None without those columns; InputError for one or two of them, a partial row or a zero direction."""
+    """(N, 3) unit tool-axis directions of the ``ax, ay, az`` columns, or None without them; InputError for one
+    or two of the columns, a cell that is not a finite number or a zero direction (as the tool-path reader)."""
     have = [c for c in AXIS_COLUMNS if c in header]
     if not have:
         return None
     if len(have) != 3:
-        raise InputError(f"the tool-axis columns are {', '.join(AXIS_COLUMNS)} together; the header has only {', '.join(have)}")
+        raise InputError(f"columns {', '.join(have)} without {', '.join(c for c in AXIS_COLUMNS if c not in have)} "
+                         "(give all three or none)")
     idx = [header.index(c) for c in AXIS_COLUMNS]
-    out = np.full((len(rows), 3), np.nan)
+    out = np.zeros((len(rows), 3))
     for i, (line, row) in enumerate(rows):
-        a = np.array([_number(row[j], line, c) for j, c in zip(idx, AXIS_COLUMNS)])
-        if np.all(np.isnan(a)):
-            continue
-        n = float(np.linalg.norm(a)) if np.all(np.isfinite(a)) else 0.0
+        for k, (j, c) in enumerate(zip(idx, AXIS_COLUMNS)):
+            v = _number(row[j], line, c)
+            if not math.isfinite(v):
+                raise InputError(f"line {line}, column {c}: must be a finite number, got {row[j].strip()!r}")
+            out[i, k] = v
+        n = float(np.linalg.norm(out[i]))
         if not n > 0:
-            raise InputError(f"line {line}: a tool axis (ax, ay, az) is a finite non-zero direction or three empty cells")
-        out[i] = a / n
+            raise InputError(f"line {line}, columns ax, ay, az: a tool axis is a non-zero direction")
+        out[i] /= n
     return out
 
 
@@ -230,7 +234,7 @@ def parse_poses(text: str) -> FloatArray:
 
 
 def parse_pose_rows(text: str) -> tuple[FloatArray, FloatArray | None]:
-    """(M, 3) poses and (M, 3) tool axes (NaN rows: none; None without the ``ax, ay, az`` columns)."""
+    """(M, 3) poses and (M, 3) unit tool axes (None without the ``ax, ay, az`` columns)."""
     header, rows = _table(text, POSE_COLUMNS)
     return parse_poses(text), _axes(header, rows)
 

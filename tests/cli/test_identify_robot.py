@@ -38,7 +38,7 @@ def data(tmp_path_factory):
     model = im.MachineModel(m, prior, im.poses_of(plan.poses, plan.axes))
     y = model.predict(np.log(list(TRUE.values())), plan.wrenches) + np.random.default_rng(0).normal(size=plan.values.shape) * plan.sd
     (d / "data.csv").write_text(measurements_csv(Measurements(plan.poses, plan.wrenches, plan.added_mass, y, plan.sd, plan.lines, plan.axes)))
-    (d / "predict.csv").write_text("x,y,z,ax,ay,az\n0,-0.2,1.88,,,\n0.2,-0.1,1.9,0.05,0,1\n")
+    (d / "predict.csv").write_text("x,y,z,ax,ay,az\n0,-0.2,1.88,0,0,1\n0.2,-0.1,1.9,0.05,0,1\n")
     return d
 
 

@@ -234,9 +234,9 @@ def test_derivatives_against_central_differences(h5, q0):
     at a machine whose scales are away from 1 (the derivative is share / p, not the share)."""
     m = cp.with_values(h5, {"spring.lumped/limb1": 1.2, "spring.head/A_bearing": 0.7, "spring.lumped/limb3.r_joint": 1.5})
     d = cd_derivatives(m, q0, H5_NAMES)
-    ref = mm.deflect(m, q=q0)
-    assert np.allclose(d.compliance, ref.compliance, rtol=1e-14, atol=0)
-    assert np.allclose(d.gravity, ref.parts["gravity"], rtol=1e-14, atol=0)
+    ref = mm.deflect(m, q=q0)  # the same statics, possibly on another code path: round-off of the largest entry
+    assert np.abs(d.compliance - ref.compliance).max() <= 1e-12 * np.abs(ref.compliance).max()
+    assert np.abs(d.gravity - ref.parts["gravity"]).max() <= 1e-12 * np.abs(ref.parts["gravity"]).max()
     for n in H5_NAMES:
         fdC, fdg = _central(m, q0, n)
         assert _close(d.d_compliance[n], fdC, 1e-6), n

@@ -27,7 +27,7 @@ def h5():
 
 def _poses(m):
     c = m.workspace.centre
-    return [as_pose(c + d, a) for d, a in (([0.0, 0.0, 0.0], None), ([0.3, -0.2, 0.05], [0.1, 0.0, 1.0]),
+    return [as_pose(c + d, a) for d, a in (([0.0, 0.0, 0.0], [0.0, 0.0, 1.0]), ([0.3, -0.2, 0.05], [0.1, 0.0, 1.0]),
                                               ([-0.25, 0.3, -0.08], [0.0, -0.1, 1.0]), ([0.1, 0.4, 0.1], [0.08, 0.08, 1.0]))]
 
 
@@ -62,7 +62,7 @@ def _synthetic(m, prior, true_theta, rng, noise=(0.5e-6, 1e-6)):
     W = np.tile(LOADS, (4, 1))
     sd = np.tile([noise[0]] * 3 + [noise[1]] * 3, (len(rows), 1))
     y = im.MachineModel(m, prior, rows).predict(true_theta, W) + rng.normal(size=sd.shape) * sd
-    axes = np.array([np.full(3, np.nan) if p.axis is None else p.axis for p in rows])
+    axes = np.array([p.axis for p in rows])
     return Measurements(np.array([p.position for p in rows]), W, np.zeros(len(rows)), y, sd, tuple(range(2, len(rows) + 2)), axes)
 
 
@@ -111,10 +111,10 @@ def test_refusals(h5):
 
 
 @pytest.mark.parametrize("text, match", [
-    ("x,y,z,ax,ay\n0,0,1,0,0\n", "together"),
+    ("x,y,z,ax,ay\n0,0,1,0,0\n", "give all three or none"),
     ("x,y,z,ax,ay,az\n0,0,1,0,0,0\n", "non-zero direction"),
-    ("x,y,z,ax,ay,az\n0,0,1,0,,1\n", "three empty cells"),
-    ("x,y,z,ax,ay,az\n0,0,1,nan,0,1\n", "non-zero direction"),
+    ("x,y,z,ax,ay,az\n0,0,1,0,,1\n", "column ay"),
+    ("x,y,z,ax,ay,az\n0,0,1,nan,0,1\n", "column ax"),
 ])
 def test_axis_columns_are_checked(text, match):
     from spr3pin.studies.measurements import parse_pose_rows
