@@ -9,6 +9,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from spr3pin.closedloop import description as cd
 from spr3pin.closedloop import machine as mm
@@ -232,9 +234,9 @@ def test_derivatives_against_central_differences(h5, q0):
     at a machine whose scales are away from 1 (the derivative is share / p, not the share)."""
     m = cp.with_values(h5, {"spring.lumped/limb1": 1.2, "spring.head/A_bearing": 0.7, "spring.lumped/limb3.r_joint": 1.5})
     d = cd_derivatives(m, q0, H5_NAMES)
-    ref = mm.deflect(m, q=q0)
-    assert np.allclose(d.compliance, ref.compliance, rtol=1e-14, atol=0)
-    assert np.allclose(d.gravity, ref.parts["gravity"], rtol=1e-14, atol=0)
+    ref = mm.deflect(m, q=q0)  # the same statics, possibly on another code path: round-off of the largest entry
+    assert np.abs(d.compliance - ref.compliance).max() <= 1e-12 * np.abs(ref.compliance).max()
+    assert np.abs(d.gravity - ref.parts["gravity"]).max() <= 1e-12 * np.abs(ref.parts["gravity"]).max()
     for n in H5_NAMES:
         fdC, fdg = _central(m, q0, n)
         assert _close(d.d_compliance[n], fdC, 1e-6), n
@@ -255,3 +257,21 @@ def test_derivatives_of_stiffness_blocks_and_beams(beam_with_spring):
 def test_derivatives_refuse_unknown_names(h5, q0):
     with pytest.raises(InputError, match="closest"):
         cd_derivatives(h5, q0, ["spring.lumped/limb9"])
+
+
+_SCALES = ["spring.head/C_bearing", "spring.lumped/limb1", "spring.lumped/limb1.s_joint", "spring.lumped/limb2.r_joint", "gravity"]
+
+
+@settings(max_examples=25, deadline=None)
+@given(a=st.dictionaries(st.sampled_from(_SCALES), st.floats(0.25, 4.0)), b=st.dictionaries(st.sampled_from(_SCALES), st.floats(0.25, 4.0)))
+def test_settings_compose_from_the_files(h5, q0, a, b):
+    """Setting a then b is setting {a, b} at once (every value starts from the files): the same values and the
+    same springs at a configuration, bit for bit."""
+    m1 = cp.with_values(cp.with_values(h5, a), b)
+    m2 = cp.with_values(h5, {**a, **b})
+    assert cp.values(m1) == cp.values(m2)
+    s1, _ = mm.springs_at(m1, q0)
+    s2, _ = mm.springs_at(m2, q0)
+    for x, y in zip(s1.blocks, s2.blocks):
+        assert np.array_equal(x.matrix, y.matrix)
+        assert (x.gravity_rest is None and y.gravity_rest is None) or np.array_equal(x.gravity_rest, y.gravity_rest)
