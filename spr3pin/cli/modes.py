@@ -9,6 +9,7 @@ import time
 
 import numpy as np
 
+from ..closedloop.machine import tool_placement
 from ..closedloop.machine_modes import machine_modes as file_modes
 from ..errors import InputError
 from ..io import check_output_dir
@@ -30,7 +31,7 @@ from ._common import (
     print_json,
 )
 from .check import SPRINGS_OF  # --model -> spring kind of the Pinocchio routes
-from .machine_args import add_robot_arg, joint_values, pose_from, refuse_axis_without_robot, robot_from
+from .machine_args import add_robot_arg, joint_values, pose_from, refuse_axis_without_robot, robot_from, tool_pose
 
 __all__ = ["ROBOT_UNITS", "UNITS", "add_parser", "record", "robot_record", "run", "run_robot"]
 
@@ -125,14 +126,15 @@ def robot_record(m, pose, n: int) -> dict:
               "spring_energy_share": {b: float(e[0, k]) for b, e in md.energy.items()}}
              for k in range(md.omega2.shape[1])]
     return {"robot": m.name, "files": {k: str(v) for k, v in m.files.items()}, "tool_frame": m.tool_frame,
-            "pose": pose.position, "axis": pose.axis, "actuated": joint_values(m, mm.q),
+            "pose": pose.position, "axis": pose.axis, "tool": tool_pose(m, np.array(tool_placement(m, mm.q).homogeneous)),
+            "actuated": joint_values(m, mm.q),
             "massless_directions": md.massless[0], "units": ROBOT_UNITS, "modes": modes}
 
 
 def _robot_text(rec: dict) -> str:
     head = (f"modes of {rec['robot']} at the tool position ({', '.join(f'{v:.4g}' for v in rec['pose'])}) m"
-            + ("" if rec["axis"] is None else f", tool axis ({', '.join(f'{v:+.4f}' for v in rec['axis'])})")
-            + f", tool frame {rec['tool_frame']}; {rec['massless_directions']} massless direction(s) condensed")
+             f", tool axis ({', '.join(f'{v:+.4f}' for v in rec['tool']['axis'])}), rpy ({', '.join(f'{v:+.4f}' for v in rec['tool']['rpy'])}) rad"
+             f", tool frame {rec['tool_frame']}; {rec['massless_directions']} massless direction(s) condensed")
     groups = list(rec["modes"][0]["energy_share"]) if rec["modes"] else []
     return _table(head, rec["modes"], groups, "the tool frame", max([9] + [len(g) + 1 for g in groups]))
 
@@ -149,8 +151,8 @@ def run_robot(args: argparse.Namespace) -> int:
     if args.model != "pinocchio" or args.segments != 20:
         raise InputError("--model and --segments are options of the built-in 3-SPR, not of --robot")
     if args.map:
-        if args.pose is not None or args.axis is not None:
-            raise InputError("--map maps the machine's workspace (its tool axis from the springs file): drop --pose and --axis")
+        if args.pose is not None or args.axis is not None or args.rpy is not None:
+            raise InputError("--map maps the machine's workspace (its tool orientation from the springs file): drop --pose, --axis and --rpy")
         n_rho, n_theta = parse_grid("11" if args.grid == "31" else args.grid)
         order = 4 if args.order == modes_map.MEAN_ORDER else args.order
         check_size(f"--grid {args.grid}", 3 * n_rho * (4 * (n_rho - 1) if n_theta is None else n_theta), "poses_pinocchio_map")

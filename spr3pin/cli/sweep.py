@@ -53,7 +53,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     add_model_arg(p)
     add_params_arg(p)
     add_json_arg(p)
-    add_robot_arg(p, axis=False)
+    add_robot_arg(p, axis=False, rpy=False)
     return p
 
 

@@ -295,6 +295,10 @@ def _cases() -> list[tuple[str, str, list[str]]]:
     mode_map = ["modes", "--robot", HYBRID5, "--map", "--no-figures"]
     add("robot-flags", "modes", [*mode_map, "--pose", "0.1", "-0.3", "1.9", "--out", "{out}/m"])
     add("robot-flags", "modes", [*mode_map, "--axis", "0", "0", "1", "--out", "{out}/m"])
+    add("robot-flags", "modes", [*mode_map, "--rpy", "0", "0", "0", "--out", "{out}/m"])
+    add("robot-flags", "modes", [*ROBOT_BASE["modes"], "--axis", "0", "0", "1", "--rpy", "0", "0", "0"])
+    for command in ("sensitivity", "sweep"):
+        add("argv", command, [*ROBOT_BASE[command], "--rpy", "0", "0", "0"])  # no pose: no orientation
     add("robot-flags", "modes", ["modes", "--robot", HYBRID5])  # no pose
     for extra in (["--grid", "1001"], ["--grid", "0"], ["--order", "1000"], ["--order", "0"], ["--n", "0"]):
         add("size", "modes", [*mode_map, *extra, "--out", "{out}/m"])

@@ -129,7 +129,7 @@ def test_robot_map_writes_its_files(tmp_path, capsys):
     (["--robot", HYBRID5, *H5_POSE, "--model", "pinocchio-component"], "options of the built-in 3-SPR"),
     (["--robot", HYBRID5, *H5_POSE, "--params", "x.toml"], "--params is an option of the built-in 3-SPR"),
     (["--robot", HYBRID5, *H5_POSE, "--allow-outside"], "--allow-outside is an option of the built-in 3-SPR"),
-    (["--robot", HYBRID5, "--map", *H5_POSE], "drop --pose and --axis"),
+    (["--robot", HYBRID5, "--map", *H5_POSE], "drop --pose, --axis and --rpy"),
     (["--robot", HYBRID5, "--map", "--sensitivity"], "--sensitivity is an option of the built-in 3-SPR"),
     (["--pose", "0", "-0.2", "1.42", "--axis", "0", "0", "1"], "--axis needs --robot"),
     (["--robot", HYBRID5, "--pose", "5", "5", "5"], "outside its joint limits"),
@@ -140,3 +140,15 @@ def test_robot_bad_input_is_one_line_exit_2(args, text):
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and text in lines[0], lines
     assert lines[0].startswith("spr3pin modes: error:") and r.stdout == ""
+
+
+def test_robot_full_orientation(capsys):
+    """--rpy sets the whole tool orientation; the record gives the assembled tool frame's."""
+    stewart = str(Path(__file__).resolve().parents[2] / "machines" / "stewart")
+    assert cli.main(["modes", "--robot", stewart, "--pose", "0.01", "0", "0.95", "--rpy", "0.02", "-0.01", "0.05", "--json"]) == 0
+    rec = json.loads(capsys.readouterr().out)
+    assert np.allclose(rec["tool"]["rpy"], [0.02, -0.01, 0.05], atol=1e-10)
+    assert np.allclose(rec["tool"]["position"], [0.01, 0.0, 0.95], atol=1e-10)
+    m = load(stewart)
+    mm = file_modes(m, as_pose([0.01, 0, 0.95], rpy=[0.02, -0.01, 0.05]))
+    assert [md["frequency_hz"] for md in rec["modes"]] == pytest.approx(list(mm.frequency[0, :6]), rel=1e-12)
