@@ -133,6 +133,7 @@ class Machine:
     load_groups: dict[str, tuple[int, ...]]  # group -> joint ids whose bodies it holds
     workspace: Workspace | None = None
     data: pin.Data = field(default=None, repr=False)
+    cache: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)  # per-machine data of the batched statics
 
     def __post_init__(self) -> None:
         if self.data is None:

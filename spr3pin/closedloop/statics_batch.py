@@ -1,0 +1,101 @@
+"""The linearised constrained statics of :mod:`.statics` for N configurations at once (batched numpy). Generic.
+
+The same model and the same method as :func:`spr3pin.closedloop.statics.prepare`, written over arrays with a
+leading axis of configurations: Z spans ker Jc (SVD of each configuration, rank with the relative ``rtol``),
+
+    dq = Z (Z^T K Z)^-1 Z^T t,   twist = J_f dq,   C = J_f Z (Z^T K Z)^-1 Z^T J_f^T,
+
+and lam is the least-squares (minimum-norm) solution of Jc^T lam = t - K dq. All loads of all
+configurations are one batched solve. A batch holds configurations of equal shapes: the caller groups
+configurations whose ranks differ (:func:`null_space_ranks` gives them, :func:`group_rows` groups).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .statics import MechanismError
+
+__all__ = ["BatchStatics", "batch_statics", "group_rows", "null_space_ranks"]
+
+
+def group_rows(keys: np.ndarray) -> list[np.ndarray]:
+    """The row indices of each distinct row of ``keys`` (N, m), in the order of first appearance."""
+    keys = np.asarray(keys).reshape(len(keys), -1)
+    if len(keys) == 0:
+        return []
+    if keys.shape[1] == 0 or np.all(keys == keys[0]):
+        return [np.arange(len(keys))]
+    _, first, inv = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    inv = np.ravel(inv)
+    return [np.flatnonzero(inv == u) for u in np.argsort(first)]
+
+
+def null_space_ranks(Jc: np.ndarray, rtol: float = 1e-10) -> tuple[np.ndarray, np.ndarray]:
+    """(ranks (N,), Vt (N, nv, nv)) of the SVDs of Jc (N, nc, nv): ker Jc[i] = span of the rows of
+    Vt[i, rank_i:] (rank: singular values above ``rtol`` times the largest)."""
+    n, nc, nv = Jc.shape
+    if nc == 0:
+        return np.zeros(n, int), np.broadcast_to(np.eye(nv), (n, nv, nv))
+    _, s, Vt = np.linalg.svd(Jc)
+    top = s.max(axis=1)
+    ranks = np.where(top > 0, (s > rtol * top[:, None]).sum(axis=1), 0)
+    return ranks, Vt
+
+
+@dataclass(frozen=True)
+class BatchStatics:
+    """n configurations of equal shapes: K (n, nv, nv), Jc (n, nc, nv), J_f (n, 6, nv), Z (n, nv, nz) and
+    Z^T K Z (n, nz, nz)."""
+
+    K: np.ndarray
+    Jc: np.ndarray
+    Jf: np.ndarray
+    Z: np.ndarray
+    Kr: np.ndarray
+
+    def solve(self, t: np.ndarray) -> np.ndarray:
+        """(n, nv, P) deflections dq = Z (Z^T K Z)^-1 Z^T t of the loads t (n, nv, P)."""
+        if self.Z.shape[2] == 0:
+            return np.zeros(t.shape)
+        return self.Z @ np.linalg.solve(self.Kr, np.swapaxes(self.Z, 1, 2) @ t)
+
+    def multipliers(self, t: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """(n, nc, P) lam = the minimum-norm least-squares solution of Jc^T lam = t - K dq (``np.linalg.lstsq``'s
+        cut-off of small singular values: eps max(nv, nc))."""
+        n, nc, nv = self.Jc.shape
+        if nc == 0:
+            return np.zeros((n, 0, t.shape[2]))
+        P = np.linalg.pinv(np.swapaxes(self.Jc, 1, 2), rtol=np.finfo(float).eps * max(nc, nv))
+        return P @ (t - self.K @ dq)
+
+    def compliance_and_units(self) -> tuple[np.ndarray, np.ndarray]:
+        """((n, 6, 6) Cartesian compliance, (n, nv, 6) responses dq_i to the unit wrenches e_i at the frame)."""
+        n, nv, nz = self.Z.shape
+        if nz == 0:
+            return np.zeros((n, 6, 6)), np.zeros((n, nv, 6))
+        A = self.Jf @ self.Z
+        Y = np.linalg.solve(self.Kr, np.swapaxes(A, 1, 2))
+        C = A @ Y
+        return 0.5 * (C + np.swapaxes(C, 1, 2)), self.Z @ Y
+
+
+def batch_statics(K: np.ndarray, Jc: np.ndarray, Jf: np.ndarray, Z: np.ndarray, rtol: float = 1e-10,
+                  labels: Sequence[str] | None = None) -> BatchStatics:
+    """:class:`BatchStatics` with Z^T K Z checked as :func:`spr3pin.closedloop.statics.prepare` does
+    (MechanismError if singular; ``labels``: a name for each configuration, e.g. "pose 3", for the message)."""
+    Kr = np.swapaxes(Z, 1, 2) @ K @ Z
+    Kr = 0.5 * (Kr + np.swapaxes(Kr, 1, 2))
+    if Kr.shape[1]:
+        ev = np.linalg.eigvalsh(Kr)
+        top = np.maximum(ev.max(axis=1), 0.0)
+        bad = (ev.min(axis=1) <= rtol * top) | (ev.max(axis=1) <= 0)
+        if np.any(bad):
+            i = int(np.flatnonzero(bad)[0])
+            raise MechanismError(
+                f"the springs and closures leave {int((ev[i] <= rtol * top[i]).sum())} free mobility direction(s)"
+                f"{' at ' + labels[i] if labels else ''}: the constrained stiffness is singular")
+    return BatchStatics(K=K, Jc=Jc, Jf=Jf, Z=Z, Kr=Kr)

@@ -1,0 +1,156 @@
+"""The batched statics of a machine from files (closedloop.machine_path, issue 20 item 3): every field of every
+pose equal to the one-pose statics as they were (tests/closedloop/reference_machine.py) to 1e-10, on hybrid5,
+the 3-SPR's files and a beam of stiffness blocks; the one-pose deflect is the batched call with N = 1."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from spr3pin.closedloop import description as cd
+from spr3pin.closedloop import machine as mm
+from spr3pin.closedloop.machine_path import CHUNK, assemble_path, deflect_path
+from spr3pin.errors import InputError
+from spr3pin.paper.closedform import CUTTING_WRENCH
+from spr3pin.spr3 import machine_files as spr3_files
+from spr3pin.spr3.kinematics import random_workspace_poses
+from spr3pin.spr3.params import paper_params
+
+from ..strategies import WORKSPACE
+from .reference_machine import reference_deflect
+from .test_description import cantilever
+
+HYBRID = Path(__file__).resolve().parents[2] / "machines" / "hybrid5"
+TOL = 1e-10
+
+
+@pytest.fixture(scope="module")
+def hybrid():
+    return cd.load(HYBRID)
+
+
+@pytest.fixture(scope="module")
+def spr3_machine(tmp_path_factory):
+    d = tmp_path_factory.mktemp("spr3")
+    spr3_files.write(paper_params(), d)
+    return cd.load(d)
+
+
+def hybrid_poses(m, n):
+    ws = m.workspace
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    pts = ws.centre + np.stack([0.5 * ws.radius * np.cos(t), 0.5 * ws.radius * np.sin(t), 0.4 * ws.height * np.sin(3 * t)], axis=1)
+    return [mm.Pose(p, ws.tool_axis) for p in pts]
+
+
+def assert_record_equal(d, ref):
+    """Every field of a MachineDeflection against the reference dict: same keys, values to TOL relative to the
+    field's scale (a part's spring forces: the largest force of that part; a share: the part's twist)."""
+    def close(a, b, scale, what):
+        a, b = np.asarray(a), np.asarray(b)
+        assert a.shape == b.shape, what
+        assert np.abs(a - b).max(initial=0.0) <= TOL * max(scale, 1e-300), (what, np.abs(a - b).max(), scale)
+
+    for f in ("q", "placement", "compliance"):
+        close(getattr(d, f), ref[f], np.abs(ref[f]).max(), f)
+    assert list(d.parts) == list(ref["parts"])
+    for p, t in ref["parts"].items():
+        scale = np.abs(t).max()
+        close(d.parts[p], t, scale, f"parts {p}")
+        close(d.dq[p], ref["dq"][p], np.abs(ref["dq"][p]).max(), f"dq {p}")
+        assert list(d.spring_forces[p]) == list(ref["spring_forces"][p])
+        fs = max(np.abs(v).max() for v in ref["spring_forces"][p].values())
+        for b, v in ref["spring_forces"][p].items():
+            close(d.spring_forces[p][b], v, fs, f"spring force {p} {b}")
+    for kind in ("block_shares", "group_shares"):
+        got, want = getattr(d, kind), ref[kind]
+        assert list(got) == list(want), kind
+        for name, parts in want.items():
+            assert list(got[name]) == list(parts), (kind, name)
+            for p, v in parts.items():
+                close(got[name][p], v, np.abs(ref["parts"][p]).max(), f"{kind} {name} {p}")
+
+
+def test_hybrid5_path_equals_the_one_pose_statics(hybrid):
+    poses = hybrid_poses(hybrid, 9)
+    qs = assemble_path(hybrid, poses)
+    path = deflect_path(hybrid, wrench=CUTTING_WRENCH, qs=qs)
+    assert len(path) == len(poses)
+    for i, q in enumerate(qs):
+        assert_record_equal(path[i], reference_deflect(hybrid, q, CUTTING_WRENCH))
+        assert np.abs(path.placement[i, :3, 3] - poses[i].position).max() < 1e-11
+
+
+@pytest.mark.parametrize("n", [5, 40])
+def test_hybrid5_path_from_poses_equals_the_one_pose_command(hybrid, n):
+    """deflect_path assembles each pose from its neighbour (40 poses on a circle: warm starts; 5: the neighbours
+    are far, so the poses are assembled as single poses); the record is the one-pose deflect's (assembled from
+    the reference configuration) to 1e-10."""
+    poses = hybrid_poses(hybrid, n)
+    path = deflect_path(hybrid, poses, CUTTING_WRENCH)
+    for i, pose in enumerate(poses):
+        one = mm.deflect(hybrid, pose, CUTTING_WRENCH)
+        assert_record_equal(path[i], {f: getattr(one, f) for f in ("q", "placement", "compliance", "parts", "block_shares",
+                                                                   "group_shares", "dq", "spring_forces")})
+
+
+def test_spr3_files_path_equals_the_one_pose_statics(spr3_machine):
+    m = spr3_machine
+    pts = np.vstack([[0.0, -0.2, 1.42], random_workspace_poses(WORKSPACE, 6, 5)])
+    qs = assemble_path(m, [mm.as_pose(p) for p in pts])
+    path = deflect_path(m, wrench=CUTTING_WRENCH, qs=qs, gravity=0.7)
+    for i, q in enumerate(qs):
+        assert_record_equal(path[i], reference_deflect(m, q, CUTTING_WRENCH, gravity=0.7))
+
+
+def test_beam_stiffness_blocks_equal_the_one_pose_statics(tmp_path):
+    m = cantilever(tmp_path, 3, 1.2, 3.0e4, 2.0e8)
+    rng = np.random.default_rng(3)
+    qs = rng.uniform(-0.05, 0.05, (4, m.model.nq))
+    path = deflect_path(m, wrench=[10.0, 2.0, -100.0, 1.0, 0.5, 0.2], qs=qs)
+    for i, q in enumerate(qs):
+        assert_record_equal(path[i], reference_deflect(m, q, [10.0, 2.0, -100.0, 1.0, 0.5, 0.2]))
+
+
+def test_one_pose_deflect_is_the_batched_call(hybrid):
+    pose = hybrid_poses(hybrid, 3)[1]
+    q = mm.assemble(hybrid, pose)
+    one, path = mm.deflect(hybrid, q=q, wrench=CUTTING_WRENCH), deflect_path(hybrid, wrench=CUTTING_WRENCH, qs=q[None])
+    assert np.array_equal(one.compliance, path.compliance[0])
+    assert all(np.array_equal(one.parts[k], path.parts[k][0]) for k in one.parts)
+
+
+def test_chunks_give_the_same_records(spr3_machine):
+    """A path longer than one chunk of the batched statics: the records do not depend on the chunking."""
+    m = spr3_machine
+    qs = assemble_path(m, [mm.as_pose([0.0, -0.2, 1.42])])
+    many = np.repeat(qs, CHUNK + 3, axis=0)
+    path = deflect_path(m, wrench=CUTTING_WRENCH, qs=many)
+    assert len(path) == CHUNK + 3
+    one = deflect_path(m, wrench=CUTTING_WRENCH, qs=qs)
+    for i in (0, CHUNK - 1, CHUNK, CHUNK + 2):
+        assert np.abs(path.parts["total"][i] - one.parts["total"][0]).max() <= 1e-14 * np.abs(one.parts["total"]).max()
+
+
+def test_bad_inputs(hybrid):
+    with pytest.raises(InputError, match="wrench"):
+        deflect_path(hybrid, wrench=[1.0, 2.0], qs=np.zeros((1, hybrid.model.nq)))
+    with pytest.raises(InputError, match="configurations"):
+        deflect_path(hybrid, qs=np.zeros((2, 3)))
+    with pytest.raises(InputError, match="pose or a configuration"):
+        deflect_path(hybrid)
+
+
+def test_a_block_that_turns_indefinite_on_the_path_is_named(tmp_path):
+    """A polynomial block checked over the batch (not per pose): the error names the block and the pose."""
+    m = cantilever(tmp_path, 1, 1.0, 1.0e4, 1.0e8)
+    (tmp_path / "beam.springs.toml").write_text(
+        '[[spring]]\nname = "soft"\njoints = ["b1"]\nkind = "stiffness"\n'
+        '[[spring.term]]\ngroup = "g"\nvariable = "b1"\ncoefficients = [[[1.0]], [[-10.0]]]\n'
+        '[[spring]]\nname = "axial"\njoints = ["x1"]\nkind = "stiffness"\nmatrix = [[1e8]]\n')
+    m = cd.load(tmp_path)
+    qs = np.array([[0.0, 0.0], [0.5, 0.0]])
+    with pytest.raises(InputError, match=r"spring 'soft': matrix is not positive semi-definite at pose 2"):
+        deflect_path(m, qs=qs)
