@@ -45,6 +45,7 @@ class _Cache:
     frames: tuple[int, ...]
     groups: tuple[tuple[pin.Model, pin.Data], ...]
     cdatas: list[Any]
+    revolute: np.ndarray  # v indices of the one-angle revolute joints
 
 
 def _cache(m: Machine) -> _Cache:
@@ -52,7 +53,9 @@ def _cache(m: Machine) -> _Cache:
     if c is None:
         groups = tuple((pm, pm.createData()) for pm in (st.partial_model(m.model, j) for j in m.load_groups.values()))
         c = _Cache(varying=ms.check_blocks(m), frames=ms.frames_used(m), groups=groups,
-                   cdatas=[cm.createData() for cm in m.constraints])
+                   cdatas=[cm.createData() for cm in m.constraints],
+                   revolute=np.array([m.model.idx_vs[j] for j in range(1, m.model.njoints)
+                                      if m.model.joints[j].shortname().startswith("JointModelR") and m.model.joints[j].nq == 1], int))
         m.cache["path"] = c
     return c
 
@@ -144,7 +147,15 @@ def _progress(it: Iterable[Any], total: int, desc: str, show: bool | None) -> It
 
 #: A warm-started pose whose joints move more than this from the neighbour's (rad or m) is assembled again from
 #: the reference configuration, as a single pose is: Newton from a distant neighbour may land on another branch.
-MAX_JOINT_STEP = 0.25
+MAX_JOINT_STEP = 0.5
+
+
+def _joint_step(m: Machine, q0: np.ndarray, q1: np.ndarray) -> float:
+    """max |q1 - q0| over the joints, a revolute angle's modulo 2 pi (the assembly takes them into their limits)."""
+    d = np.asarray(pin.difference(m.model, q0, q1))
+    rev = _cache(m).revolute
+    d[rev] = (d[rev] + np.pi) % (2 * np.pi) - np.pi
+    return float(np.abs(d).max(initial=0.0))
 
 
 def assemble_path(m: Machine, poses: Sequence[Pose], *, progress: bool | None = False) -> np.ndarray:
@@ -161,7 +172,7 @@ def assemble_path(m: Machine, poses: Sequence[Pose], *, progress: bool | None = 
                     qk = assemble(m, pose, q0=q)
                 except ReachError:
                     pass
-                if qk is not None and np.abs(pin.difference(m.model, q, qk)).max() > MAX_JOINT_STEP:
+                if qk is not None and _joint_step(m, q, qk) > MAX_JOINT_STEP:
                     qk = None
             q = assemble(m, pose) if qk is None else qk
         except ReachError as exc:

@@ -11,7 +11,7 @@ import pytest
 
 from spr3pin.closedloop import description as cd
 from spr3pin.closedloop import machine as mm
-from spr3pin.closedloop.machine_path import CHUNK, assemble_path, deflect_path
+from spr3pin.closedloop.machine_path import CHUNK, MAX_JOINT_STEP, assemble_path, deflect_path
 from spr3pin.errors import InputError
 from spr3pin.paper.closedform import CUTTING_WRENCH
 from spr3pin.spr3 import machine_files as spr3_files
@@ -47,7 +47,9 @@ def hybrid_poses(m, n):
 
 def assert_record_equal(d, ref):
     """Every field of a MachineDeflection against the reference dict: same keys, values to TOL relative to the
-    field's scale (a part's spring forces: the largest force of that part; a share: the part's twist)."""
+    record's scale of that quantity (twists and shares: the largest twist of any part; dq: the largest joint
+    deflection; spring forces: the largest spring force), so that a part that is zero (gravity/other) is
+    compared at the scale of the others, not of its rounding noise."""
     def close(a, b, scale, what):
         a, b = np.asarray(a), np.asarray(b)
         assert a.shape == b.shape, what
@@ -56,12 +58,13 @@ def assert_record_equal(d, ref):
     for f in ("q", "placement", "compliance"):
         close(getattr(d, f), ref[f], np.abs(ref[f]).max(), f)
     assert list(d.parts) == list(ref["parts"])
+    tw = max(np.abs(t).max() for t in ref["parts"].values())
+    dqs = max(np.abs(v).max() for v in ref["dq"].values())
+    fs = max(np.abs(v).max() for f in ref["spring_forces"].values() for v in f.values())
     for p, t in ref["parts"].items():
-        scale = np.abs(t).max()
-        close(d.parts[p], t, scale, f"parts {p}")
-        close(d.dq[p], ref["dq"][p], np.abs(ref["dq"][p]).max(), f"dq {p}")
+        close(d.parts[p], t, tw, f"parts {p}")
+        close(d.dq[p], ref["dq"][p], dqs, f"dq {p}")
         assert list(d.spring_forces[p]) == list(ref["spring_forces"][p])
-        fs = max(np.abs(v).max() for v in ref["spring_forces"][p].values())
         for b, v in ref["spring_forces"][p].items():
             close(d.spring_forces[p][b], v, fs, f"spring force {p} {b}")
     for kind in ("block_shares", "group_shares"):
@@ -70,7 +73,7 @@ def assert_record_equal(d, ref):
         for name, parts in want.items():
             assert list(got[name]) == list(parts), (kind, name)
             for p, v in parts.items():
-                close(got[name][p], v, np.abs(ref["parts"][p]).max(), f"{kind} {name} {p}")
+                close(got[name][p], v, tw, f"{kind} {name} {p}")
 
 
 def test_hybrid5_path_equals_the_one_pose_statics(hybrid):
@@ -83,17 +86,43 @@ def test_hybrid5_path_equals_the_one_pose_statics(hybrid):
         assert np.abs(path.placement[i, :3, 3] - poses[i].position).max() < 1e-11
 
 
+def one_pose_fields(m, pose, wrench):
+    one = mm.deflect(m, pose, wrench)
+    return {f: getattr(one, f) for f in ("q", "placement", "compliance", "parts", "block_shares", "group_shares", "dq", "spring_forces")}
+
+
 @pytest.mark.parametrize("n", [5, 40])
-def test_hybrid5_path_from_poses_equals_the_one_pose_command(hybrid, n):
+def test_hybrid5_path_from_poses_and_the_one_pose_command(hybrid, n):
     """deflect_path assembles each pose from its neighbour (40 poses on a circle: warm starts; 5: the neighbours
-    are far, so the poses are assembled as single poses); the record is the one-pose deflect's (assembled from
-    the reference configuration) to 1e-10."""
+    are far, so each pose is assembled as a single pose). Where the one-pose command (assembled from the
+    reference configuration) reaches the same configuration, the records are equal to 1e-10; where not, it is
+    the A/C head's other branch for the same tool axis (C + pi, -A), which the path does not jump to."""
     poses = hybrid_poses(hybrid, n)
     path = deflect_path(hybrid, poses, CUTTING_WRENCH)
+    ic, ia = (int(hybrid.model.idx_qs[hybrid.model.getJointId(j)]) for j in ("head_c", "head_a"))
+    same = 0
     for i, pose in enumerate(poses):
-        one = mm.deflect(hybrid, pose, CUTTING_WRENCH)
-        assert_record_equal(path[i], {f: getattr(one, f) for f in ("q", "placement", "compliance", "parts", "block_shares",
-                                                                   "group_shares", "dq", "spring_forces")})
+        ref = one_pose_fields(hybrid, pose, CUTTING_WRENCH)
+        if np.abs(ref["q"] - path.q[i]).max() < 1e-9:
+            assert_record_equal(path[i], ref)
+            same += 1
+        else:
+            assert np.isclose(abs((ref["q"][ic] - path.q[i][ic]) % (2 * np.pi)), np.pi) and np.isclose(ref["q"][ia], -path.q[i][ia])
+        assert np.abs(path.placement[i, :3, 3] - pose.position).max() < 1e-11
+    assert same > 0  # (17 of the 40, all of the 5: the one-pose command changes branch along the circle)
+    if n == 40:  # the path is continuous: no joint jumps between neighbours
+        step = np.diff(path.q, axis=0)
+        assert np.abs((step + np.pi) % (2 * np.pi) - np.pi).max() < MAX_JOINT_STEP  # angles modulo 2 pi
+
+
+def test_spr3_files_path_equals_the_one_pose_command(spr3_machine):
+    """The 3-SPR's configuration is unique at a position: every record is the one-pose command's."""
+    t = np.linspace(0, 2 * np.pi, 12, endpoint=False)
+    pts = np.stack([0.3 * np.cos(t), -0.2 + 0.3 * np.sin(t), 1.35 + 0.05 * np.sin(2 * t)], axis=1)
+    poses = [mm.as_pose(p) for p in pts]
+    path = deflect_path(spr3_machine, poses, CUTTING_WRENCH)
+    for i, pose in enumerate(poses):
+        assert_record_equal(path[i], one_pose_fields(spr3_machine, pose, CUTTING_WRENCH))
 
 
 def test_spr3_files_path_equals_the_one_pose_statics(spr3_machine):
