@@ -26,6 +26,7 @@ LIMITS = {
     "poses_unchunked": 100_000,  # poses evaluated at once (compensate --map, sensitivity)
     "poses_pinocchio": 2_000,  # poses on the Pinocchio routes (check)
     "poses_pinocchio_map": 20_000,  # poses of a map on the Pinocchio model (modes --map: ~1-35 ms each)
+    "poses_path": 20_000,  # rows of a --poses tool path on a machine from files (batched: ~10 kB of output each)
     "segments": 50,  # beam segments per limb body (component springs; 1.3 GB at one pose with --nonlinear)
     "pose_segments": 200_000,  # poses x segments on the component route (check)
     "fe_elements": 100,  # FE beam elements per limb part

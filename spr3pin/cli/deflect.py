@@ -32,6 +32,8 @@ from ._common import (
 )
 from .machine_args import add_robot_arg, format_record, pose_from, refuse_axis_without_robot, robot_from
 from .machine_args import deflection_record as robot_record
+from .path_args import add_poses_args, check_csv, format_table, poses_from_file
+from .path_args import write_csv as write_path_csv
 
 __all__ = ["NONLINEAR_UNITS", "ROUTE_OF", "TWIST_KEYS", "add_parser", "add_route_args", "deflection_record", "nonlinear_record", "resolve_model", "run", "run_robot"]
 
@@ -47,12 +49,13 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         description="Deflection twist of P at one pose under the weight of the platform and limbs and an external "
         "wrench, with its decomposition (Eqs. 20-22) and the Cartesian compliance matrix. " + TWIST_UNITS + ".",
     )
-    add_pose_arg(p)
+    add_pose_arg(p, required=False)
     add_wrench_arg(p)
     add_model_arg(p, default=None, default_text="paper, or what --route/--springs name")
     add_route_args(p)
     add_params_arg(p)
     add_robot_arg(p)
+    add_poses_args(p)
     add_json_arg(p)
     return p
 
@@ -195,11 +198,16 @@ def run_robot(args: argparse.Namespace) -> int:
     from ..closedloop.machine import deflect as machine_deflect
     from ..closedloop.machine import nonlinear_deflect as machine_nonlinear
 
+    if (args.pose is None) == (args.poses is None):
+        raise InputError("give --pose X Y Z or --poses FILE.csv (one of them)")
+    csv_path = check_csv(args)
     m = robot_from(args, ("params", "model", "route", "springs"))
     if args.segments != 20:
         raise InputError("--segments is an option of the built-in 3-SPR, not of --robot")
     if not args.nonlinear and (args.gravity_scale is not None or args.load_steps is not None):
         raise InputError("--gravity-scale and --load-steps need --nonlinear")
+    if args.poses is not None:
+        return run_robot_path(args, m, csv_path)
     pose = pose_from(args)
     d = machine_deflect(m, pose, args.wrench)
     rec = robot_record(m, pose, args.wrench, d)
@@ -230,10 +238,33 @@ def run_robot(args: argparse.Namespace) -> int:
     return 0
 
 
+def run_robot_path(args: argparse.Namespace, m, csv_path=None) -> int:
+    """``deflect --robot PATH --poses FILE.csv``: the linear statics at every pose of a tool path (batched,
+    :func:`spr3pin.closedloop.machine_path.deflect_path`); each record is the one-pose command's record."""
+    from ..closedloop.machine_path import deflect_path
+
+    if args.nonlinear:
+        raise InputError("--nonlinear takes one --pose, not --poses")
+    poses, table = poses_from_file(args)
+    path = deflect_path(m, poses, args.wrench, progress=None)
+    records = [robot_record(m, pose, args.wrench, path[i]) for i, pose in enumerate(poses)]
+    if args.json:
+        print_json({"poses": records})
+    else:
+        print(format_table(m, records, PAPER_SCALE))
+    if csv_path is not None:
+        write_path_csv(csv_path, m, table, records)
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     if args.robot is not None:
         return run_robot(args)
     refuse_axis_without_robot(args)
+    if args.poses is not None or args.csv is not None:
+        raise InputError("--poses and --csv need --robot")
+    if args.pose is None:
+        raise InputError("the following arguments are required: --pose")
     if not args.nonlinear and (args.gravity_scale is not None or args.load_steps is not None):
         raise InputError("--gravity-scale and --load-steps need --nonlinear")
     model = model_from(args, resolve_model(args.model, args.route, args.springs))

@@ -130,9 +130,6 @@ class PathDeflection:
             dq={k: v[i] for k, v in self.dq.items()},
             spring_forces={p: {b: v[i] for b, v in s.items()} for p, s in self.spring_forces.items()})
 
-    def __iter__(self) -> Iterable[MachineDeflection]:  # type: ignore[override]
-        return (self[i] for i in range(len(self)))
-
 
 def _progress(it: Iterable[Any], total: int, desc: str, show: bool | None) -> Iterable[Any]:
     """tqdm on stderr when ``show`` (None: when stderr is a terminal and the path is long)."""
@@ -221,10 +218,10 @@ def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays
         if b.spec.kind == "stiffness":
             Kb, Rb = b.matrix, np.zeros((n, 0, len(ix)))
         else:
-            r = int(cnt[0]) if n else 0
-            Up, cp = U[:, :, r:], c[:, r:]
+            nr = int(cnt[0]) if n else 0
+            Up, cp = U[:, :, nr:], c[:, nr:]
             Kb = (Up / cp[:, None, :]) @ np.swapaxes(Up, 1, 2)
-            Rb = np.swapaxes(U[:, :, :r], 1, 2)
+            Rb = np.swapaxes(U[:, :, :nr], 1, 2)
         K[:, ix[:, None], ix[None, :]] += Kb
         if Rb.shape[1]:
             Rr = np.zeros((n, Rb.shape[1], nv))
@@ -250,11 +247,11 @@ def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays
         tau, s, keep = loads[p]
         rb = [b.rest(keep) if s else None for b in blocks]
         rests[p] = rb
-        r = np.zeros((n, nv))
+        rv = np.zeros((n, nv))
         for b, x in zip(blocks, rb):
             if x is not None:
-                r[:, list(b.spec.idx)] += x
-        T[:, :, j] = tau + s * (K @ r[:, :, None])[:, :, 0]
+                rv[:, list(b.spec.idx)] += x
+        T[:, :, j] = tau + s * (K @ rv[:, :, None])[:, :, 0]
         _check_rests(blocks, rb, Rb_all, labels)
     D = bs.solve(T)
     rigid = Jc.shape[1] > kin.Jc.shape[1]
@@ -266,13 +263,13 @@ def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays
     row = kin.Jc.shape[1]
     F, Fu = [], []
     for bi, b in enumerate(blocks):
-        ix = list(b.spec.idx)
-        E = D[:, ix, :].copy()
+        cols = list(b.spec.idx)
+        E = D[:, cols, :].copy()
         for j, p in enumerate(parts):
             x = rests[p][bi]
             if x is not None:
                 E[:, :, j] -= loads[p][1] * x
-        f, fu = Kb_all[bi] @ E, Kb_all[bi] @ dq_u[:, ix, :]
+        f, fu = Kb_all[bi] @ E, Kb_all[bi] @ dq_u[:, cols, :]
         nr = Rb_all[bi].shape[1]
         if nr:
             Rt = np.swapaxes(Rb_all[bi], 1, 2)
@@ -287,7 +284,7 @@ def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays
         out["dq"][p] = D[:, :, j]
         out["spring_forces"][p] = {b.spec.name: F[bi][:, :, j] for bi, b in enumerate(blocks)}
         for bi, b in enumerate(blocks):
-            ix = list(b.spec.idx)
+            cols = list(b.spec.idx)
             f, fu = F[bi][:, :, j], Fu[bi]
             x = rests[p][bi]
             if b.spec.kind == "compliance":
@@ -296,7 +293,7 @@ def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays
                     vec = vec + s * x
                 share = np.einsum("nki,nk->ni", fu, vec)
             else:
-                share = np.einsum("nki,nk->ni", dq_u[:, ix, :], (b.matrix @ D[:, ix, j:j + 1])[:, :, 0])
+                share = np.einsum("nki,nk->ni", dq_u[:, cols, :], (b.matrix @ D[:, cols, j:j + 1])[:, :, 0])
             out["block_shares"].setdefault(b.spec.name, {})[p] = share
             for t in b.kept(keep):
                 if b.spec.kind == "compliance":
@@ -305,7 +302,7 @@ def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays
                         dvec = dvec + s * t.rest
                     gs = np.einsum("nki,nk->ni", fu, dvec)
                 else:
-                    gs = np.einsum("nki,nk->ni", dq_u[:, ix, :], (t.matrix @ D[:, ix, j:j + 1])[:, :, 0])
+                    gs = np.einsum("nki,nk->ni", dq_u[:, cols, :], (t.matrix @ D[:, cols, j:j + 1])[:, :, 0])
                 acc = out["group_shares"].setdefault(t.group, {})
                 acc[p] = acc.get(p, np.zeros((n, 6))) + gs
     return out

@@ -93,6 +93,10 @@ def check_blocks(m: Machine) -> tuple[bool, ...]:
     return tuple(varying)
 
 
+def _at(labels: Sequence[str] | None, i: int) -> str:
+    return f" at {labels[i]}" if labels else ""
+
+
 def check_batch(blocks: Sequence[BlockArrays], varying: Sequence[bool], labels: Sequence[str] | None = None) -> None:
     """The q-dependent block sums: finite and positive semi-definite at every configuration (InputError
     naming the block, and the configuration by ``labels``)."""
@@ -102,16 +106,15 @@ def check_batch(blocks: Sequence[BlockArrays], varying: Sequence[bool], labels: 
         for t in b.terms:
             if t.rest is not None:
                 fin &= np.isfinite(t.rest).all(axis=1)
-        at = (lambda i: f" at {labels[i]}" if labels else "")
         if not fin.all():
             i = int(np.flatnonzero(~fin)[0])
-            raise InputError(f"spring {b.spec.name!r}: matrix must be finite{at(i)}")
+            raise InputError(f"spring {b.spec.name!r}: matrix must be finite{_at(labels, i)}")
         if not v:
             continue
         scale = np.maximum(np.abs(M).max(axis=(1, 2)), np.finfo(float).tiny)
         bad = np.linalg.eigvalsh(M).min(axis=1) < -1e-12 * scale
         if bad.any():
-            raise InputError(f"spring {b.spec.name!r}: matrix is not positive semi-definite{at(int(np.flatnonzero(bad)[0]))}")
+            raise InputError(f"spring {b.spec.name!r}: matrix is not positive semi-definite{_at(labels, int(np.flatnonzero(bad)[0]))}")
 
 
 def _powers(coefs: Sequence[np.ndarray], powers: Sequence[int], s: np.ndarray) -> np.ndarray:
@@ -147,8 +150,8 @@ def evaluate(m: Machine, q: np.ndarray, J: np.ndarray, rotations: dict[int, np.n
             else:
                 terms.append(TermArrays(t.group, np.broadcast_to(np.asarray(t.coefficients[0], float), (n, k, k))))
         total = terms[0].matrix
-        for t in terms[1:]:
-            total = total + t.matrix
+        for tv in terms[1:]:
+            total = total + tv.matrix
         out.append(BlockArrays(b, 0.5 * (total + np.swapaxes(total, 1, 2)), tuple(terms)))
     return tuple(out)
 

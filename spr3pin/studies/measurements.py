@@ -31,6 +31,7 @@ import numpy.typing as npt
 
 from ..errors import InputError
 from ..io import read_text_file, write_text_atomic
+from .pose_file import parse_pose_table, read_pose_table
 
 __all__ = ["ADDED_MASS_COLUMN", "DEFAULT_SIGMA", "KNOWN_COLUMNS", "POSE_COLUMNS", "REQUIRED_COLUMNS", "SD_COLUMNS", "TWIST_COLUMNS", "WRENCH_COLUMNS", "FloatArray", "Measurements", "default_sd", "measurements_csv", "parse_measurements", "parse_poses", "read_measurements", "read_poses", "write_measurements"]
 
@@ -109,6 +110,7 @@ def _header(row: list[str]) -> list[str]:
 
 
 def _table(text: str, required: Sequence[str]) -> tuple[list[str], list[tuple[int, list[str]]]]:
+    text = text.removeprefix("\ufeff")  # a UTF-8 byte-order mark
     reader = csv.reader(io.StringIO(text))
     header: list[str] | None = None
     rows: list[tuple[int, list[str]]] = []
@@ -186,28 +188,14 @@ def read_measurements(path: str | Path, sigma: Sequence[float] = DEFAULT_SIGMA, 
 
 
 def parse_poses(text: str) -> FloatArray:
-    """(M, 3) poses from CSV text with the columns x, y, z (other known columns are ignored)."""
-    header, rows = _table(text, POSE_COLUMNS)
-    if not rows:
-        raise InputError("no pose rows")
-    idx = [header.index(c) for c in POSE_COLUMNS]
-    out = np.zeros((len(rows), 3))
-    for i, (line, row) in enumerate(rows):
-        for k, (j, c) in enumerate(zip(idx, POSE_COLUMNS)):
-            v = _number(row[j], line, c)
-            if not math.isfinite(v):
-                raise InputError(f"line {line}, column {c}: a pose must be finite, got {row[j].strip()!r}")
-            out[i, k] = v
-    return out
+    """(M, 3) positions from CSV text with the columns x, y, z (:func:`spr3pin.studies.pose_file.parse_pose_table`;
+    the other columns of a measurement file are ignored)."""
+    return parse_pose_table(text, ignored=KNOWN_COLUMNS).positions
 
 
 def read_poses(path: str | Path) -> FloatArray:
     """Read a pose file (:func:`parse_poses`); errors name the file."""
-    text = _read(path, "pose")
-    try:
-        return parse_poses(text)
-    except InputError as exc:
-        raise InputError(f"{path}: {exc}") from None
+    return read_pose_table(path, ignored=KNOWN_COLUMNS).positions
 
 
 def _read(path: str | Path, what: str) -> str:

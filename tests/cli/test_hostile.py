@@ -30,6 +30,7 @@ from spr3pin import cli
 NONFINITE = re.compile(r"(?<![\w.])[-+]?(nan|inf|infinity)(?![\w.])", re.IGNORECASE)
 POSE = ["--pose", "0", "-0.2", "1.42"]
 WRENCH = ["--wrench", "215", "-10", "-25", "1", "21.5", "0"]
+HYBRID = str(Path(__file__).resolve().parents[2] / "machines" / "hybrid5")
 BIG_WRENCH = ["--wrench", "1e12", "1e12", "-1e12", "1e12", "1e12", "1e12"]
 M3 = "[[1e-9, 0.0, 0.0], [0.0, 1e-9, 0.0], [0.0, 0.0, 1e-9]]"
 
@@ -167,6 +168,7 @@ def _cases() -> list[tuple[str, str, list[str]]]:
         "identify-data": ["identify", "--data", "{path}", "--out", "{out}/fitted.toml"],
         "identify-predict": ["identify", "--design", "4", "--predict", "{path}", "--out", "{out}/plan.csv"],
         "robot": ["deflect", "--robot", "{path}", "--pose", "0", "-0.2", "1.42"],
+        "poses": ["deflect", "--robot", HYBRID, "--poses", "{path}"],
     }
     for name, argv in inputs.items():
         for path in ("", "{params}/missing.csv", "{params}", "/dev/zero", "/proc/self/mem", "/dev/null"):
@@ -190,6 +192,9 @@ def _cases() -> list[tuple[str, str, list[str]]]:
                 if target.endswith("adir") and command not in ("viz", "identify"):
                     continue  # a prefix "adir" writes adir.csv next to the folder: valid
                 add("output", command, argv)
+    for target in ("", " ", "{out}/missing/x", "/proc/x", "/proc/self/x", "/sys/x", "{out}/afile/x", "{out}/adir", "{out}/adir/"):
+        add("output", "deflect", ["deflect", "--robot", HYBRID, "--poses", "{params}/path_ok.csv", "--csv", target])
+    add("output", "deflect", ["deflect", "--robot", HYBRID, "--pose", "0", "-0.2226", "1.8786", "--csv", "{out}/x.csv"])
     for command in ("urdf", "map"):
         for target in ("", " ", "{out}/missing/x", "/proc/x", "/sys/x", "{out}/afile", "{out}/afile/x"):
             argv = list(BASE[command])
@@ -222,6 +227,15 @@ def _cases() -> list[tuple[str, str, list[str]]]:
                 add("size", command, _with(command, *extra, drop=("--param",)))
             else:
                 add("size", command, _with(command, *extra, drop=drop))
+    # a tool path beyond the row limit; bad pose files (one line naming the file, line and column)
+    add("size", "deflect", ["deflect", "--robot", HYBRID, "--poses", "{params}/path_too_long.csv", "--csv", "{out}/p.csv"])
+    for name in BAD_POSE_FILES:
+        add("number", "deflect", ["deflect", "--robot", HYBRID, "--poses", "{params}/path_" + name + ".csv", "--csv", "{out}/p.csv"])
+    add("pose", "deflect", ["deflect", "--robot", HYBRID, "--poses", "{params}/path_unreachable.csv", "--csv", "{out}/p.csv"])
+    for extra in (["--nonlinear"], ["--pose", "0", "-0.2226", "1.8786"], ["--axis", "0", "0", "1"]):
+        add("argv", "deflect", ["deflect", "--robot", HYBRID, "--poses", "{params}/path_axes.csv", *extra])
+    add("argv", "deflect", ["deflect", "--poses", "{params}/path_ok.csv"])
+    add("argv", "deflect", ["deflect", "--robot", HYBRID])
     # a second sweep axis beyond the limit together with the first
     add("size", "sweep", _with("sweep", "--param", "mass.m_L=100:200:6000"))
     # non-finite or overflowing numbers
@@ -266,6 +280,26 @@ def _cases() -> list[tuple[str, str, list[str]]]:
     return cases
 
 
+#: Tool path files (deflect --robot --poses) that must be refused (content as bytes).
+BAD_POSE_FILES: dict[str, bytes] = {
+    "empty": b"",
+    "bom_only": b"\xef\xbb\xbf",
+    "binary": bytes(range(256)),
+    "utf16": "x,y,z\n0,-0.2226,1.8786\n".encode("utf-16"),
+    "header_only": b"x,y,z\n",
+    "missing_column": b"x,y\n0,-0.2226\n",
+    "unknown_column": b"x,y,z,w\n0,-0.2226,1.8786,1\n",
+    "partial_rpy": b"x,y,z,roll\n0,-0.2226,1.8786,0\n",
+    "axes_and_rpy": b"x,y,z,roll,pitch,yaw,ax,ay,az\n0,-0.2226,1.8786,0,0,0,0,0,1\n",
+    "bad_cell": b"x,y,z\n0,-0.2226,1.8786\n0,abc,1.8786\n",
+    "empty_cell": b"x,y,z\n0,,1.8786\n",
+    "nan_cell": b"x,y,z\n0,nan,1.8786\n",
+    "inf_cell": b"x,y,z\n0,-0.2226,inf\n",
+    "huge_cell": b"x,y,z\n0,-0.2226,1e400\n",
+    "ragged_row": b"x,y,z\n0,-0.2226\n",
+    "zero_axis": b"x,y,z,ax,ay,az\n0,-0.2226,1.8786,0,0,0\n",
+    "nan_rpy": b"x,y,z,roll,pitch,yaw\n0,-0.2226,1.8786,0,nan,0\n",
+}
 CASES = _cases()
 
 
@@ -281,6 +315,14 @@ def hostile_dir(tmp_path_factory) -> Path:
     zero += ["s_joint = [" + ", ".join(["[[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]"] * 3) + "]", "EA = 1e12"]
     (d / "params" / "zero_compliance.toml").write_text("\n".join(zero) + "\n")
     (d / "params" / "long_L0.toml").write_text("[compliance]\nL0 = 1.2\n")
+    for name, data in BAD_POSE_FILES.items():
+        (d / "params" / f"path_{name}.csv").write_bytes(data)
+    (d / "params" / "path_ok.csv").write_text("x,y,z\n0,-0.2226,1.8786\n")
+    (d / "params" / "path_axes.csv").write_text("x,y,z,ax,ay,az\n0,-0.2226,1.8786,0,0,1\n")
+    (d / "params" / "path_unreachable.csv").write_text("x,y,z\n0,-0.2226,1.8786\n5,5,5\n")
+    from spr3pin.cli._common import LIMITS
+
+    (d / "params" / "path_too_long.csv").write_text("x,y,z\n" + "0,-0.2226,1.8786\n" * (LIMITS["poses_path"] + 1))
     return d
 
 
