@@ -295,7 +295,7 @@ def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays
             else:
                 share = np.einsum("nki,nk->ni", dq_u[:, cols, :], (b.matrix @ D[:, cols, j:j + 1])[:, :, 0])
             out["block_shares"].setdefault(b.spec.name, {})[p] = share
-            for t in b.kept(keep):
+            for t in b.kept(keep if s else None):  # a part without rest (external) lists every term
                 if b.spec.kind == "compliance":
                     dvec = (t.matrix @ f[:, :, None])[:, :, 0]
                     if t.rest is not None:

@@ -4,8 +4,8 @@ The cylinder (centre c, unit axis n, radius R, height h) is sampled with the 3-S
 quadrature (:func:`spr3pin.studies.workspace.layer_grid`, :func:`~spr3pin.studies.workspace.cylinder_quadrature`)
 in cylinder coordinates about its centre (local z along n, from -h/2 to h/2), mapped to the world by
 p = c + Q p_local (Q e_z = n). At every node the tool is put at p (with the file's ``tool_axis`` if it
-gives one) and the linear statics of :func:`spr3pin.closedloop.machine.deflect` gives the twist of every
-load; the map holds them on the three layers z = -h/2, 0, h/2, the means are the volume means.
+gives one) and the linear statics gives the twist of every load (the batched
+:func:`spr3pin.closedloop.machine_path.deflect_path` over the grid, then over the quadrature nodes); the map holds them on the three layers z = -h/2, 0, h/2, the means are the volume means.
 """
 
 from __future__ import annotations
@@ -19,8 +19,9 @@ from typing import Any
 import numpy as np
 
 from ..closedloop.description import Machine, Workspace
-from ..closedloop.machine import Pose, assemble, deflect
-from ..errors import InputError, ReachError
+from ..closedloop.machine import Pose
+from ..closedloop.machine_path import deflect_path
+from ..errors import InputError
 from ..io import jsonable, write_json_atomic, write_with_atomic
 from ..spr3.params import Workspace as CylinderShape
 from .plots import write_csv
@@ -53,26 +54,11 @@ def workspace_of(m: Machine) -> Workspace:
     return m.workspace
 
 
-def sweep(m: Machine, points: np.ndarray, wrench: Sequence[float] | None, progress: bool = False) -> dict[str, np.ndarray]:
-    """part -> (n, 6) twists at the world points (each pose assembled from the previous one)."""
+def sweep(m: Machine, points: np.ndarray, wrench: Sequence[float] | None, progress: bool | None = False) -> dict[str, np.ndarray]:
+    """part -> (n, 6) twists at the world points: the batched statics of a tool path
+    (:func:`spr3pin.closedloop.machine_path.deflect_path`, each pose assembled from the previous one)."""
     ws = workspace_of(m)
-    out: dict[str, list[np.ndarray]] = {}
-    it = range(len(points))
-    if progress:
-        from tqdm import tqdm
-
-        it = tqdm(it, desc=f"{m.name} map", unit="pose", leave=False)
-    q = None
-    for k in it:
-        pose = Pose(points[k], ws.tool_axis)
-        try:
-            q = assemble(m, pose, q0=q)
-        except ReachError:  # continuation from the reference configuration instead
-            q = assemble(m, pose)
-        d = deflect(m, q=q, wrench=wrench)
-        for part, t in d.parts.items():
-            out.setdefault(part, []).append(t)
-    return {k: np.array(v) for k, v in out.items()}
+    return dict(deflect_path(m, [Pose(p, ws.tool_axis) for p in points], wrench, progress=progress).parts)
 
 
 @dataclass(frozen=True)

@@ -183,3 +183,26 @@ def test_a_block_that_turns_indefinite_on_the_path_is_named(tmp_path):
     qs = np.array([[0.0, 0.0], [0.5, 0.0]])
     with pytest.raises(InputError, match=r"spring 'soft': matrix is not positive semi-definite at pose 2"):
         deflect_path(m, qs=qs)
+
+
+def test_rigid_directions_of_compliance_blocks_equal_the_one_pose_statics(tmp_path):
+    """Compliance blocks with a zero eigenvalue (a rigid direction, a constraint row with its reaction in the
+    spring force) and a gravity rest in the compliant direction, over several configurations."""
+    cantilever(tmp_path, 2, 1.0, 1.0e4, 1.0e8)
+    c, s = np.cos(0.5), np.sin(0.5)
+    C1 = 1e-4 * np.outer([c, s], [c, s])  # rigid along (-s, c)
+    (tmp_path / "beam.closures.yaml").write_text("closed_loop: []\ntype: []\nname_mot: []\ntool_frame: tip\ngravity: [0, 0, -9.81]\n")
+    (tmp_path / "beam.springs.toml").write_text(
+        '[loads.groups]\nfirst = ["b1", "x1"]\n'
+        f'[[spring]]\nname = "seg1"\njoints = ["b1", "x1"]\n[[spring.term]]\ngroup = "g1"\nmatrix = {C1.tolist()}\n'
+        f'[[spring.term]]\ngroup = "sag"\nload = "first"\nalong = "x1"\ngravity_rest = [[{c * 1e-6}, {s * 1e-6}]]\n'
+        '[[spring]]\nname = "seg2"\njoints = ["b2", "x2"]\n[[spring.term]]\ngroup = "g2"\nvariable = "x2"\n'
+        'coefficients = [[[2e-4, 1e-9], [1e-9, 1e-8]], [[1e-5, 0.0], [0.0, 0.0]]]\n')
+    m = cd.load(tmp_path)
+    qs = np.random.default_rng(5).uniform(-0.1, 0.1, (3, m.model.nq))
+    W = [3.0, 1.0, -20.0, 0.5, 0.2, 0.1]
+    path = deflect_path(m, wrench=W, qs=qs)
+    for i, q in enumerate(qs):
+        ref = reference_deflect(m, q, W)
+        assert_record_equal(path[i], ref)
+        assert np.abs(ref["spring_forces"]["total"]["seg1"]).max() > 0

@@ -1,0 +1,121 @@
+"""Speed of the statics of machines from files (--robot): the batched tool path against the per-pose path and
+the built-in lumped route, single-threaded, measured in one run.
+
+    python scripts/bench_machines.py [--poses 2000] [--per-pose 30] [--repeat 2] [--out docs/benchmark_machines.txt]
+
+For each machine (machines/hybrid5, the 3-SPR's own files written by spr3pin.spr3.machine_files, and
+machines/stewart when present) on a smooth tool path of --poses poses through its workspace (the 3-SPR: a
+path through the task workspace), cutting wrench, gravity, every part, compliance and share computed:
+
+* per pose: spr3pin.closedloop.machine.deflect(m, pose, w) in a loop over the first --per-pose poses (what a
+  loop of one-pose commands computes: each pose assembled from the reference configuration, statics N = 1);
+* batched: spr3pin.closedloop.machine_path.deflect_path(m, poses, w) (assembly warm-started from the
+  neighbouring pose, statics over all poses as arrays), also split into its assembly (assemble_path) and its
+  statics (deflect_path at the assembled configurations);
+* the 3-SPR's built-in lumped route (spr3pin.spr3.routes.dispatch.pinocchio_deflect, springs="lumped") on
+  the same poses: the same machine and springs, written in code.
+Each rate is the best of --repeat runs (the machine is shared). BLAS threads are pinned to 1.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")
+
+import argparse  # noqa: E402
+import platform  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+from collections.abc import Callable  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from spr3pin.closedloop import description, machine  # noqa: E402
+from spr3pin.closedloop.machine_path import assemble_path, deflect_path  # noqa: E402
+from spr3pin.io import write_text_atomic  # noqa: E402
+from spr3pin.paper.closedform import CUTTING_WRENCH  # noqa: E402
+from spr3pin.spr3 import machine_files  # noqa: E402
+from spr3pin.spr3.params import paper_params  # noqa: E402
+from spr3pin.spr3.routes import dispatch  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def best_time(fn: Callable[[], object], repeat: int) -> float:
+    best = np.inf
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def tool_path(centre: np.ndarray, radius: float, height: float, n: int) -> np.ndarray:
+    """(n, 3) a smooth closed path: two turns of a Lissajous curve inside the cylinder (0.6 R, 0.4 h)."""
+    t = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+    return centre + np.stack([0.6 * radius * np.cos(2 * t), 0.6 * radius * np.sin(3 * t), 0.4 * height * np.sin(t)], axis=1)
+
+
+def bench(name: str, m: description.Machine, pts: np.ndarray, axis: np.ndarray | None, per_pose: int, repeat: int,
+          lines: list[str]) -> dict[str, float]:
+    poses = [machine.Pose(p, axis) for p in pts]
+    w = CUTTING_WRENCH
+    n = len(poses)
+    t_one = best_time(lambda: [machine.deflect(m, pq, w) for pq in poses[:per_pose]], repeat) / per_pose
+    t_path = best_time(lambda: deflect_path(m, poses, w), repeat) / n
+    qs = assemble_path(m, poses)
+    t_asm = best_time(lambda: assemble_path(m, poses), repeat) / n
+    t_st = best_time(lambda: deflect_path(m, wrench=w, qs=qs), repeat) / n
+    lines += [f"{name} (nv = {m.model.nv}, {len(m.blocks)} spring blocks, {n} poses):",
+              f"  per pose, machine.deflect in a loop ({per_pose} poses) {1 / t_one:>10.0f} poses/s",
+              f"  batched, deflect_path                      {1 / t_path:>10.0f} poses/s   x{t_one / t_path:.1f} the per-pose path",
+              f"    of which the assembly (assemble_path)     {1 / t_asm:>10.0f} poses/s   ({100 * t_asm / (t_asm + t_st):.0f} % of the time)",
+              f"    of which the statics (deflect_path at q)  {1 / t_st:>10.0f} poses/s"]
+    return {"one": 1 / t_one, "path": 1 / t_path, "assembly": 1 / t_asm, "statics": 1 / t_st}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--poses", type=int, default=2000, help="poses of each tool path")
+    ap.add_argument("--per-pose", type=int, default=30, help="poses of the per-pose loops")
+    ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--out", type=Path, default=None, help="also write the report here (e.g. docs/benchmark_machines.txt)")
+    args = ap.parse_args()
+    lines = [f"spr3pin machines from files: speed of the statics along a tool path (scripts/bench_machines.py --poses "
+             f"{args.poses} --per-pose {args.per_pose} --repeat {args.repeat})",
+             f"python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}, 1 BLAS thread; "
+             "best of the repeats", ""]
+    h5 = description.load(ROOT / "machines" / "hybrid5")
+    assert h5.workspace is not None
+    ws = h5.workspace
+    bench("machines/hybrid5 (tool axis along z)", h5, tool_path(ws.centre, ws.radius, ws.height, args.poses), ws.tool_axis,
+          args.per_pose, args.repeat, lines)
+    lines.append("")
+    with tempfile.TemporaryDirectory() as d:
+        params = paper_params()
+        machine_files.write(params, Path(d))
+        spr3 = description.load(Path(d))
+        pts = tool_path(np.array([0.0, -0.2, 1.42]), 0.75, 0.24, args.poses)
+        r = bench("the 3-SPR from its files (spr3pin.spr3.machine_files)", spr3, pts, None, args.per_pose, args.repeat, lines)
+        t_l = best_time(lambda: dispatch.pinocchio_deflect(params, pts, CUTTING_WRENCH, springs="lumped"), args.repeat) / len(pts)
+        lines += [f"  built-in lumped route, pinocchio_deflect     {1 / t_l:>10.0f} poses/s   "
+                  f"(the batched path is x{r['path'] * t_l:.2f} its speed)"]
+    stewart = ROOT / "machines" / "stewart"
+    if stewart.is_dir():
+        lines.append("")
+        st = description.load(stewart)
+        c = st.workspace.centre if st.workspace is not None else machine.tool_placement(st, np.zeros(st.model.nq)).translation
+        rad, hgt = (st.workspace.radius, st.workspace.height) if st.workspace is not None else (0.05, 0.05)
+        bench("machines/stewart", st, tool_path(c, rad, hgt, args.poses), None, args.per_pose, args.repeat, lines)
+    text = "\n".join(lines) + "\n"
+    print(text, end="")
+    if args.out is not None:
+        write_text_atomic(args.out, text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
