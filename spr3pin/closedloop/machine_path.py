@@ -29,7 +29,7 @@ from ..errors import InputError, ReachError
 from . import machine_springs as ms
 from . import statics as st
 from .description import Machine
-from .machine import MachineDeflection, Pose, assemble
+from .machine import MachineDeflection, Pose, assemble_pose
 from .statics_batch import batch_statics, group_rows, null_space_ranks
 
 __all__ = ["CHUNK", "MAX_JOINT_STEP", "MachineKinematics", "PathDeflection", "assemble_path", "deflect_path", "kinematics"]
@@ -117,6 +117,7 @@ class PathDeflection:
     group_shares: dict[str, dict[str, np.ndarray]]  # group -> part -> (N, 6)
     dq: dict[str, np.ndarray]  # part -> (N, nv)
     spring_forces: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # part -> block -> (N, k)
+    resolved: tuple[str, ...] = ()  # per pose: how the orientation freedoms it did not give were set ("" at a given q)
 
     def __len__(self) -> int:
         return len(self.q)
@@ -128,7 +129,8 @@ class PathDeflection:
             block_shares={b: {p: v[i] for p, v in s.items()} for b, s in self.block_shares.items()},
             group_shares={g: {p: v[i] for p, v in s.items()} for g, s in self.group_shares.items()},
             dq={k: v[i] for k, v in self.dq.items()},
-            spring_forces={p: {b: v[i] for b, v in s.items()} for p, s in self.spring_forces.items()})
+            spring_forces={p: {b: v[i] for b, v in s.items()} for p, s in self.spring_forces.items()},
+            resolved=self.resolved[i] if self.resolved else "")
 
 
 def _progress(it: Iterable[Any], total: int, desc: str, show: bool | None) -> Iterable[Any]:
@@ -157,25 +159,32 @@ def _joint_step(m: Machine, q0: np.ndarray, q1: np.ndarray) -> float:
 
 def assemble_path(m: Machine, poses: Sequence[Pose], *, progress: bool | None = False) -> np.ndarray:
     """(N, nq) the configurations of the poses, each assembled by Newton from the previous pose's; from the
-    reference configuration (:func:`spr3pin.closedloop.machine.assemble`, as a single pose) if that fails or
-    moves a joint by more than :data:`MAX_JOINT_STEP`. ReachError naming the pose."""
+    reference configuration (:func:`spr3pin.closedloop.machine.assemble_pose`, as a single pose) if that fails
+    or moves a joint by more than :data:`MAX_JOINT_STEP`. ReachError naming the pose."""
+    return _assemble(m, poses, progress)[0]
+
+
+def _assemble(m: Machine, poses: Sequence[Pose], progress: bool | None) -> tuple[np.ndarray, tuple[str, ...]]:
+    """(configurations, how each pose's open orientation freedoms were set) of :func:`assemble_path`."""
     out = np.zeros((len(poses), m.model.nq))
+    resolved = []
     q = None
     for k, pose in enumerate(_progress(poses, len(poses), f"{m.name}: assembly", progress)):
         try:
-            qk = None
+            a = None
             if q is not None:
                 try:
-                    qk = assemble(m, pose, q0=q)
+                    a = assemble_pose(m, pose, q0=q)
                 except ReachError:
                     pass
-                if qk is not None and _joint_step(m, q, qk) > MAX_JOINT_STEP:
-                    qk = None
-            q = assemble(m, pose) if qk is None else qk
+                if a is not None and _joint_step(m, q, a.q) > MAX_JOINT_STEP:
+                    a = None
+            a = assemble_pose(m, pose) if a is None else a
         except ReachError as exc:
             raise ReachError(f"pose {k + 1}: {exc}" if len(poses) > 1 else str(exc)) from None
-        out[k] = q
-    return out
+        q = out[k] = a.q
+        resolved.append(a.resolved)
+    return out, tuple(resolved)
 
 
 def _loads(m: Machine, kin: MachineKinematics, w: np.ndarray, gravity: float) -> dict[str, tuple[np.ndarray, float, set[str] | None]]:
@@ -363,10 +372,11 @@ def deflect_path(m: Machine, poses: Sequence[Pose] | None = None, wrench: Sequen
     """The statics of the module docstring at the poses (assembled by :func:`assemble_path`) or at the
     assembled configurations ``qs`` (N, nq), under one wrench w = [F; M] at the tool frame and gravity x
     ``gravity``. ``progress``: a progress bar on stderr (None: when stderr is a terminal and the path long)."""
+    resolved: tuple[str, ...] = ()
     if qs is None:
         if poses is None:
             raise InputError("deflect needs a pose or a configuration")
-        qs = assemble_path(m, poses, progress=progress)
+        qs, resolved = _assemble(m, poses, progress)
     qs = np.atleast_2d(np.asarray(qs, float))
     if qs.ndim != 2 or qs.shape[1] != m.model.nq:
         raise InputError(f"configurations are (N, nq = {m.model.nq}); got {qs.shape}")
@@ -382,4 +392,4 @@ def deflect_path(m: Machine, poses: Sequence[Pose] | None = None, wrench: Sequen
     placement = np.concatenate([p for _, p, _ in pieces])
     return PathDeflection(q=qs, placement=placement, compliance=res["compliance"], parts=res["parts"],
                           block_shares=res["block_shares"], group_shares=res["group_shares"], dq=res["dq"],
-                          spring_forces=res["spring_forces"])
+                          spring_forces=res["spring_forces"], resolved=resolved)

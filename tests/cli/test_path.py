@@ -83,7 +83,7 @@ def test_poses_json_records_are_the_one_pose_records(tmp_path, capsys):
                        "--wrench", *WRENCH)
         assert r.keys() == one.keys()
         for k in one:
-            if k in ("twist", "groups", "compliance", "actuated", "tool_axis_world"):
+            if k in ("twist", "groups", "compliance", "actuated", "tool_axis_world", "tool_pose"):
                 assert _close(r[k], one[k]), k
             else:
                 assert r[k] == one[k], k
