@@ -12,8 +12,23 @@ import pinocchio as pin
 
 from .constraints import calc_closures, stacked_jacobian, stacked_residual
 
-__all__ = ["ILL_CONDITIONED", "RCOND", "GaussNewton", "Solve", "axis_task", "gauss_newton", "lstsq", "newton",
-           "normal_plane", "prioritized_step", "rotation_task", "solve_prioritized", "tilt_task"]
+__all__ = [
+    "ILL_CONDITIONED",
+    "RCOND",
+    "GaussNewton",
+    "Solve",
+    "axis_task",
+    "cross",
+    "gauss_newton",
+    "lstsq",
+    "min_norm_step",
+    "newton",
+    "normal_plane",
+    "prioritized_step",
+    "rotation_task",
+    "solve_prioritized",
+    "tilt_task",
+]
 
 RCOND = 1e-10  # singular values below RCOND * the largest are dropped from a Gauss-Newton step
 ILL_CONDITIONED = 1e10  # a square system whose LU solution shows cond(A) >= this is solved by truncated SVD
@@ -80,22 +95,41 @@ def axis_task(model: pin.Model, data: pin.Data, frame: int, axis: tuple[np.ndarr
     return a - np.asarray(axis[1], float), -pin.skew(a) @ Jw
 
 
+def min_norm_step(J: np.ndarray, r: np.ndarray, rcond: float) -> np.ndarray:
+    """``np.linalg.lstsq(J, r, rcond)[0]``: the minimum-norm least-squares solution, singular values below
+    ``rcond`` x the largest dropped. A square J whose singular values are all above that (the usual Gauss-Newton
+    step) is solved by LU instead: the same (unique) solution, and the singular values without the vectors
+    cost less than the full SVD of lstsq."""
+    if J.shape[0] == J.shape[1] and J.size:
+        s = np.linalg.svd(J, compute_uv=False)
+        if s[-1] > rcond * s[0]:
+            return np.linalg.solve(J, r)
+    return np.linalg.lstsq(J, r, rcond=rcond)[0]
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b of two 3-vectors (``np.cross``'s numbers, without its general-axis overhead: this is in the
+    assembly's inner loop)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def normal_plane(n: np.ndarray) -> np.ndarray:
     """(2, 3) an orthonormal basis (rows) of the plane normal to the unit vector n."""
     n = np.asarray(n, float)
     e = np.eye(3)[int(np.argmin(np.abs(n)))]
-    u = np.cross(n, e)
+    u = cross(n, e)
     u /= np.linalg.norm(u)
-    return np.stack([u, np.cross(n, u)])
+    return np.stack([u, cross(n, u)])
 
 
-def tilt_task(model: pin.Model, data: pin.Data, frame: int, axis: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+def tilt_task(model: pin.Model, data: pin.Data, frame: int, axis: tuple[np.ndarray, np.ndarray],
+              plane: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The axis condition of rank 2: (B R a, -B [R a]x J_omega) with B (2, 3) an orthonormal basis of the
     plane normal to a* (:func:`normal_plane`): zero iff R a is parallel to a* (the sign is checked by the
     caller); the two rows are the tilt of R a away from a*, the spin about a* has no row (it does not move
     the axis), so the task is well-posed where :func:`axis_task` (3 rows, rank 2) is not."""
     r, J = axis_task(model, data, frame, axis)
-    B = normal_plane(axis[1])
+    B = normal_plane(axis[1]) if plane is None else plane  # ``plane``: normal_plane(a*), computed by the caller once
     return B @ (r + np.asarray(axis[1], float)), B @ J
 
 
@@ -140,6 +174,7 @@ def gauss_newton(model: pin.Model, data: pin.Data, q: np.ndarray, constraints: S
     and the step is below ``tol``. Without it, when max |r| < ``tol`` (the numbers of :func:`newton` on a
     regular square system)."""
     q = np.array(q, float)
+    plane = None if axis is None else normal_plane(axis[1])
 
     def evaluate(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray] | None]:
         cds = calc_closures(model, data, q, constraints, datas)
@@ -148,7 +183,7 @@ def gauss_newton(model: pin.Model, data: pin.Data, q: np.ndarray, constraints: S
             if position is not None:
                 rs.append(data.oMf[frame].translation - position)
                 Js.append(pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)[:3])
-            for task in ((tilt_task(model, data, frame, axis) if axis is not None else None),
+            for task in ((tilt_task(model, data, frame, axis, plane) if axis is not None else None),
                          (rotation_task(model, data, frame, rotation) if rotation is not None else None)):
                 if task is not None:
                     rs.append(task[0])
@@ -167,7 +202,7 @@ def gauss_newton(model: pin.Model, data: pin.Data, q: np.ndarray, constraints: S
             status = "converged"
             break
         if sec is None:
-            dx = -np.linalg.lstsq(J, r, rcond=rcond)[0]
+            dx = -min_norm_step(J, r, rcond)
         else:
             dx = prioritized_step([(J, -r), (sec[1][:, free], -sec[0])], free.size, rcond)
             if err < tol and np.abs(dx).max(initial=0.0) < tol:

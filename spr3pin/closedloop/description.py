@@ -133,7 +133,7 @@ class Machine:
     load_groups: dict[str, tuple[int, ...]]  # group -> joint ids whose bodies it holds
     workspace: Workspace | None = None
     data: pin.Data = field(default=None, repr=False)
-    cache: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)  # per-machine data of the batched statics
+    cache: dict[Any, Any] = field(default_factory=dict, init=False, repr=False, compare=False)  # data computed once per machine (a copy starts empty)
 
     def __post_init__(self) -> None:
         if self.data is None:

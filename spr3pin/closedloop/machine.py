@@ -26,12 +26,12 @@ import pinocchio as pin
 
 from ..errors import InputError, ReachError
 from . import statics as st
-from .assembly import GaussNewton, gauss_newton
+from .assembly import GaussNewton, cross, gauss_newton
 from .constraints import calc_closures, stacked_jacobian, stacked_residual
 from .description import Machine
 from .machine_springs import TermArrays, evaluate, world_jacobians
 
-__all__ = ["MAX_ITER", "NEAR_SINGULAR", "SINGULAR", "TOL", "Assembled", "MachineDeflection", "MachineNonlinear", "Pose", "as_pose", "assemble", "assemble_pose", "deflect", "free_joints", "nonlinear_deflect", "orientation_mobility", "pose_text", "reference_rotation", "rpy_matrix", "rpy_text", "smallest_turn", "springs_at", "tool_placement", "within_limits"]
+__all__ = ["MAX_ITER", "NEAR_SINGULAR", "SINGULAR", "TOL", "Assembled", "MachineDeflection", "MachineNonlinear", "Pose", "as_pose", "assemble", "assemble_pose", "constraint_datas", "deflect", "free_joints", "nonlinear_deflect", "orientation_mobility", "pose_text", "reference_rotation", "rpy_matrix", "rpy_text", "smallest_turn", "springs_at", "tool_placement", "within_limits"]
 
 TOL = 1e-12
 MAX_ITER = 30
@@ -78,8 +78,11 @@ def as_pose(position: Sequence[float], axis: Sequence[float] | None = None, rpy:
 
 def free_joints(m: Machine, with_axis: bool) -> np.ndarray:
     """v indices Newton moves: all but the virtual joints (and the orientation joints without an axis)."""
-    fixed = set(m.held.tolist()) | (set() if with_axis else set(m.orientation.tolist()))
-    return np.array([i for i in range(m.nv) if i not in fixed], int)
+    key = ("free_joints", bool(with_axis))
+    if key not in m.cache:
+        fixed = set(m.held.tolist()) | (set() if with_axis else set(m.orientation.tolist()))
+        m.cache[key] = np.array([i for i in range(m.nv) if i not in fixed], int)
+    return np.array(m.cache[key])
 
 
 def tool_placement(m: Machine, q: np.ndarray) -> pin.SE3:
@@ -108,26 +111,31 @@ def orientation_mobility(m: Machine, free: np.ndarray) -> int:
     """How many rotations of the tool the joints ``free`` can make with the loops closed and the tool position
     fixed, at the reference configuration: rank(J_omega N), N the null space of [closures; tool position]
     (0 for the 3-SPR: its orientation follows its position; 3 for a 6-DOF machine)."""
-    J, Jw = _primary(m, pin.neutral(m.model), free)
-    _, s, Vt = np.linalg.svd(J, full_matrices=True)
-    rank = int(np.sum(s > SINGULAR * s[0])) if s.size and s[0] > 0 else 0
-    return _rank(Jw @ Vt[rank:].T)
+    key = ("orientation_mobility", tuple(int(i) for i in free))
+    if key not in m.cache:  # a property of the machine: computed once
+        J, Jw = _primary(m, pin.neutral(m.model), free)
+        _, s, Vt = np.linalg.svd(J, full_matrices=True)
+        rank = int(np.sum(s > SINGULAR * s[0])) if s.size and s[0] > 0 else 0
+        m.cache[key] = _rank(Jw @ Vt[rank:].T)
+    return int(m.cache[key])
 
 
 def reference_rotation(m: Machine) -> np.ndarray:
     """The tool frame's orientation at the reference configuration (zero joint values)."""
-    return np.array(tool_placement(m, pin.neutral(m.model)).rotation)
+    if "reference_rotation" not in m.cache:
+        m.cache["reference_rotation"] = np.array(tool_placement(m, pin.neutral(m.model)).rotation)
+    return np.array(m.cache["reference_rotation"])
 
 
 def smallest_turn(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """The rotation of least angle taking the unit vector a onto the unit vector b (about a x b)."""
-    c = np.cross(a, b)
+    c = cross(a, b)
     n = float(np.linalg.norm(c))
     angle = float(np.arctan2(n, float(a @ b)))
     if n < 1e-15:
         if angle < 1.0:
             return np.eye(3)
-        c, n = np.cross(a, np.eye(3)[int(np.argmin(np.abs(a)))]), 1.0  # a half turn about a normal to a
+        c, n = cross(a, np.eye(3)[int(np.argmin(np.abs(a)))]), 1.0  # a half turn about a normal to a
         c /= np.linalg.norm(c)
     return np.array(pin.exp3(c / n * angle))
 
@@ -184,7 +192,7 @@ def assemble_pose(m: Machine, pose: Pose, q0: np.ndarray | None = None, *, tol: 
     q_start = pin.neutral(m.model) if q0 is None else np.asarray(q0, float)
     free, k, n_open, line, R_primary, R_secondary = _resolve(m, pose)
     rotation = pose.rotation if pose.rotation is not None else R_primary
-    cds = [c.createData() for c in m.constraints]
+    cds = constraint_datas(m)
     M0 = tool_placement(m, q_start)
     p0, a0, R0 = M0.translation.copy(), M0.rotation @ m.tool_axis, M0.rotation.copy()
     turn = None if rotation is None else np.array(pin.log3(rotation @ R0.T))
@@ -256,22 +264,42 @@ def _failure(m: Machine, pose: Pose, free: np.ndarray, mobility: int, res: Gauss
             f"(damped Gauss-Newton, {res.status}, then up to 32 continuation steps)")
 
 
+def _limits(m: Machine) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(q indices of the one-angle revolute joints, their mid-ranges, joint ids of the checked joints (one
+    coordinate, not virtual), their q indices, ...) of :func:`within_limits`, computed once per machine."""
+    if "limits" not in m.cache:
+        held = set(m.held.tolist())
+        lo, hi = m.model.lowerPositionLimit, m.model.upperPositionLimit
+        rev = [j for j in range(1, m.model.njoints)
+               if m.model.joints[j].shortname().startswith("JointModelR") and m.model.joints[j].nq == 1]
+        checked = [j for j in range(1, m.model.njoints) if m.model.joints[j].nq == 1 and m.model.idx_vs[j] not in held]
+        rq = np.array([m.model.idx_qs[j] for j in rev], int)
+        m.cache["limits"] = (rq, 0.5 * (lo[rq] + hi[rq]), np.array(checked, int),
+                             np.array([m.model.idx_qs[j] for j in checked], int), np.array([lo, hi]))
+    return m.cache["limits"]
+
+
 def within_limits(m: Machine, q: np.ndarray, pose: Pose) -> np.ndarray:
     """q if every joint but the virtual ones is within its URDF limits (a revolute joint's angle taken modulo
     2 pi into them when it can be), else ReachError naming the joint."""
-    held = set(m.held.tolist())
-    lo, hi = m.model.lowerPositionLimit, m.model.upperPositionLimit
+    rq, mid, checked, cq, (lo, hi) = _limits(m)
     q = np.array(q, float)
-    for j in range(1, m.model.njoints):
-        iq, iv = m.model.idx_qs[j], m.model.idx_vs[j]
-        if m.model.joints[j].shortname().startswith("JointModelR") and m.model.joints[j].nq == 1:
-            mid = 0.5 * (lo[iq] + hi[iq])
-            q[iq] -= 2 * np.pi * np.round((q[iq] - mid) / (2 * np.pi))
-        if m.model.joints[j].nq == 1 and iv not in held and not (lo[iq] - 1e-12 <= q[iq] <= hi[iq] + 1e-12):
-            where = ", ".join(f"{v:.6g}" for v in pose.position)
-            raise ReachError(f"tool position ({where}) m: joint {m.model.names[j]} = {q[iq]:.6g} is outside its "
-                             f"joint limits [{lo[iq]:.6g}, {hi[iq]:.6g}]")
+    q[rq] -= 2 * np.pi * np.round((q[rq] - mid) / (2 * np.pi))
+    bad = ~((lo[cq] - 1e-12 <= q[cq]) & (q[cq] <= hi[cq] + 1e-12))
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        j, iq = int(checked[k]), int(cq[k])
+        where = ", ".join(f"{v:.6g}" for v in pose.position)
+        raise ReachError(f"tool position ({where}) m: joint {m.model.names[j]} = {q[iq]:.6g} is outside its "
+                         f"joint limits [{lo[iq]:.6g}, {hi[iq]:.6g}]")
     return q
+
+
+def constraint_datas(m: Machine) -> list:
+    """The machine's closure constraint datas, created once and reused by every assembly."""
+    if "constraint_datas" not in m.cache:
+        m.cache["constraint_datas"] = [c.createData() for c in m.constraints]
+    return m.cache["constraint_datas"]
 
 
 def springs_at(m: Machine, q: np.ndarray, loads: set[str] | None = None) -> tuple[st.Springs, dict[str, tuple[TermArrays, ...]]]:

@@ -151,10 +151,15 @@ MAX_JOINT_STEP = 0.5
 
 def _joint_step(m: Machine, q0: np.ndarray, q1: np.ndarray) -> float:
     """max |q1 - q0| over the joints, a revolute angle's modulo 2 pi (the assembly takes them into their limits)."""
-    d = np.asarray(pin.difference(m.model, q0, q1))
+    return float(np.abs(_wrapped(m, pin.difference(m.model, q0, q1))).max(initial=0.0))
+
+
+def _wrapped(m: Machine, dv: np.ndarray) -> np.ndarray:
+    """A joint step with the revolute angles' taken into [-pi, pi)."""
+    d = np.array(dv, float)
     rev = _cache(m).revolute
     d[rev] = (d[rev] + np.pi) % (2 * np.pi) - np.pi
-    return float(np.abs(d).max(initial=0.0))
+    return d
 
 
 def assemble_path(m: Machine, poses: Sequence[Pose], *, progress: bool | None = False) -> np.ndarray:
@@ -168,17 +173,20 @@ def _assemble(m: Machine, poses: Sequence[Pose], progress: bool | None) -> tuple
     """(configurations, how each pose's open orientation freedoms were set) of :func:`assemble_path`."""
     out = np.zeros((len(poses), m.model.nq))
     resolved = []
-    q = None
+    q = q_before = None  # the previous pose's configuration, and the one before if q was a warm start
     for k, pose in enumerate(_progress(poses, len(poses), f"{m.name}: assembly", progress)):
         try:
             a = None
             if q is not None:
+                # start: the previous configuration, moved on by the last step (a secant predictor)
+                start = q if q_before is None else pin.integrate(m.model, q, _wrapped(m, pin.difference(m.model, q_before, q)))
                 try:
-                    a = assemble_pose(m, pose, q0=q)
+                    a = assemble_pose(m, pose, q0=start)
                 except ReachError:
                     pass
                 if a is not None and _joint_step(m, q, a.q) > MAX_JOINT_STEP:
                     a = None
+            q_before = q if a is not None else None
             a = assemble_pose(m, pose) if a is None else a
         except ReachError as exc:
             raise ReachError(f"pose {k + 1}: {exc}" if len(poses) > 1 else str(exc)) from None
