@@ -12,9 +12,11 @@ path through the task workspace), cutting wrench, gravity, every part, complianc
 * batched: spr3pin.closedloop.machine_path.deflect_path(m, poses, w) (assembly warm-started from the
   neighbouring pose, statics over all poses as arrays), also split into its assembly (assemble_path) and its
   statics (deflect_path at the assembled configurations);
+* map --robot machines/hybrid5 at its default grid and order (spr3pin.studies.machine_map.machine_map), wall time;
 * the 3-SPR's built-in lumped route (spr3pin.spr3.routes.dispatch.pinocchio_deflect, springs="lumped") on
   the same poses: the same machine and springs, written in code.
-Each rate is the best of --repeat runs (the machine is shared). BLAS threads are pinned to 1.
+Each rate is the best of --repeat runs in CPU time of the process (the machine is shared: time spent waiting
+for a core is not counted). BLAS threads are pinned to 1.
 """
 
 from __future__ import annotations
@@ -40,16 +42,20 @@ from spr3pin.paper.closedform import CUTTING_WRENCH  # noqa: E402
 from spr3pin.spr3 import machine_files  # noqa: E402
 from spr3pin.spr3.params import paper_params  # noqa: E402
 from spr3pin.spr3.routes import dispatch  # noqa: E402
+from spr3pin.studies.machine_map import local_cylinder, machine_map  # noqa: E402
+from spr3pin.studies.workspace import cylinder_quadrature  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def best_time(fn: Callable[[], object], repeat: int) -> float:
+    """The least CPU time of this process (s) over ``repeat`` runs of ``fn`` (one BLAS thread: the CPU time is
+    the wall time of an idle machine; the machine this runs on is shared, and waiting for a core is not counted)."""
     best = np.inf
     for _ in range(repeat):
-        t = time.perf_counter()
+        t = time.process_time()
         fn()
-        best = min(best, time.perf_counter() - t)
+        best = min(best, time.process_time() - t)
     return best
 
 
@@ -84,10 +90,10 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=2)
     ap.add_argument("--out", type=Path, default=None, help="also write the report here (e.g. docs/benchmark_machines.txt)")
     args = ap.parse_args()
-    lines = [f"spr3pin machines from files: speed of the statics along a tool path (scripts/bench_machines.py --poses "
-             f"{args.poses} --per-pose {args.per_pose} --repeat {args.repeat})",
-             f"python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}, 1 BLAS thread; "
-             "best of the repeats", ""]
+    lines = [(f"spr3pin machines from files: speed of the statics along a tool path (scripts/bench_machines.py --poses "
+             f"{args.poses} --per-pose {args.per_pose} --repeat {args.repeat})"),
+             (f"python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}, 1 BLAS thread; "
+             "best of the repeats"), ""]
     h5 = description.load(ROOT / "machines" / "hybrid5")
     assert h5.workspace is not None
     ws = h5.workspace
@@ -101,8 +107,14 @@ def main() -> int:
         pts = tool_path(np.array([0.0, -0.2, 1.42]), 0.75, 0.24, args.poses)
         r = bench("the 3-SPR from its files (spr3pin.spr3.machine_files)", spr3, pts, None, args.per_pose, args.repeat, lines)
         t_l = best_time(lambda: dispatch.pinocchio_deflect(params, pts, CUTTING_WRENCH, springs="lumped"), args.repeat) / len(pts)
-        lines += [f"  built-in lumped route, pinocchio_deflect     {1 / t_l:>10.0f} poses/s   "
-                  f"(the batched path is x{r['path'] * t_l:.2f} its speed)"]
+        lines += [(f"  built-in lumped route, pinocchio_deflect     {1 / t_l:>10.0f} poses/s   "
+                  f"(the batched path is x{r['path'] * t_l:.2f} its speed)")]
+    t = time.process_time()
+    mp = machine_map(h5)
+    t_map = time.process_time() - t
+    n_map = len(mp.points) + len(cylinder_quadrature(local_cylinder(ws), mp.order).points()[0])
+    lines += ["", (f"map --robot machines/hybrid5 at the defaults (grid 11, order 4: {n_map} poses): {t_map:.1f} s CPU "
+              f"({n_map / t_map:.0f} poses/s, one run)")]
     stewart = ROOT / "machines" / "stewart"
     if stewart.is_dir():
         lines.append("")

@@ -30,7 +30,7 @@ from . import machine_springs as ms
 from . import statics as st
 from .description import Machine
 from .machine import MachineDeflection, Pose, assemble_pose
-from .statics_batch import batch_statics, group_rows, null_space_ranks
+from .statics_batch import batch_statics, group_rows, null_spaces
 
 __all__ = ["CHUNK", "MAX_JOINT_STEP", "MachineKinematics", "PathDeflection", "assemble_path", "deflect_path", "kinematics"]
 
@@ -247,14 +247,12 @@ def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays
         Kb_all.append(Kb)
         Rb_all.append(Rb)
     Jc = np.concatenate(rows, axis=1)
-    ranks, Vt = null_space_ranks(Jc)
-    groups = group_rows(ranks)
-    if len(groups) > 1:  # ranks differ: solve each rank on its own
+    spaces = null_spaces(Jc)
+    if len(spaces) > 1:  # kernels of different dimensions (or bases): each group on its own
         return _merge(n, [(ix, _statics(m, _take(kin, ix), [_take_block(b, ix) for b in blocks],
                                         {p: (t[ix], s, k) for p, (t, s, k) in loads.items()}, [labels[i] for i in ix]))
-                          for ix in groups])
-    rank = int(ranks[0]) if n else 0
-    Z = np.swapaxes(Vt[:, rank:, :], 1, 2)
+                          for ix, _ in spaces])
+    Z = spaces[0][1] if spaces else np.zeros((0, nv, 0))
     bs = batch_statics(K, Jc, kin.Jf, Z, labels=labels if len(labels) > 1 else None)
     C, dq_u = bs.compliance_and_units()
     parts = list(loads)

@@ -19,7 +19,7 @@ import numpy as np
 
 from .statics import MechanismError
 
-__all__ = ["BatchStatics", "batch_statics", "group_rows", "null_space_ranks"]
+__all__ = ["BatchStatics", "batch_statics", "group_rows", "null_space_ranks", "null_spaces"]
 
 
 def group_rows(keys: np.ndarray) -> list[np.ndarray]:
@@ -32,6 +32,39 @@ def group_rows(keys: np.ndarray) -> list[np.ndarray]:
     _, first, inv = np.unique(keys, axis=0, return_index=True, return_inverse=True)
     inv = np.ravel(inv)
     return [np.flatnonzero(inv == u) for u in np.argsort(first)]
+
+
+def null_spaces(Jc: np.ndarray, rtol: float = 1e-10) -> list[tuple[np.ndarray, np.ndarray]]:
+    """[(configuration indices, Z (n, nv, nz) orthonormal bases of ker Jc)] over groups of equal rank.
+
+    Where the closures have full row rank with a regular square block: Jc = [Jd, Ji] (columns d chosen by a
+    pivoted QR of the first configuration), ker Jc = span [-Jd^-1 Ji; I], orthonormalised by QR: the kernel
+    the SVD gives (the same subspace, so the same statics), at a fraction of the cost of the SVD of Jc. The
+    block is taken where its smallest singular value is above 1e-6 ||Jc||_F (then rank Jc = nc under the SVD's
+    criterion too); the other configurations get the SVD of :func:`null_space_ranks`."""
+    n, nc, nv = Jc.shape
+    out: list[tuple[np.ndarray, np.ndarray]] = []
+    rest = np.arange(n)
+    if 0 < nc < nv and n:
+        from scipy.linalg import qr
+
+        perm = qr(Jc[0], pivoting=True, mode="r")[1]
+        d, i = np.sort(perm[:nc]), np.sort(perm[nc:])
+        Jd = Jc[:, :, d]
+        s = np.linalg.svd(Jd, compute_uv=False)
+        good = s[:, -1] > 1e-6 * np.sqrt((Jc**2).sum(axis=(1, 2)))
+        if good.any():
+            g = np.flatnonzero(good)
+            Z0 = np.zeros((g.size, nv, nv - nc))
+            Z0[:, d] = -np.linalg.solve(Jd[g], Jc[g][:, :, i])
+            Z0[:, i, np.arange(nv - nc)] = 1.0
+            out.append((g, np.linalg.qr(Z0)[0]))
+            rest = np.flatnonzero(~good)
+    if rest.size:
+        ranks, Vt = null_space_ranks(Jc[rest], rtol)
+        for ix in group_rows(ranks):
+            out.append((rest[ix], np.swapaxes(Vt[ix, int(ranks[ix[0]]):, :], 1, 2)))
+    return out
 
 
 def null_space_ranks(Jc: np.ndarray, rtol: float = 1e-10) -> tuple[np.ndarray, np.ndarray]:

@@ -104,6 +104,6 @@ def reference_deflect(m: Machine, q: np.ndarray, wrench=None, gravity: float = 1
                 acc = group_shares.setdefault(t.group, {})
                 acc[part] = acc.get(part, np.zeros(6)) + s
     pin.framesForwardKinematics(m.model, m.data, q)
-    return dict(q=np.asarray(q, float), placement=np.array(m.data.oMf[m.tool_id].homogeneous), compliance=ls.compliance,
-                parts={k: s.twist for k, s in sols.items()}, block_shares=block_shares, group_shares=group_shares,
-                dq={k: s.dq for k, s in sols.items()}, spring_forces={k: s.spring_forces for k, s in sols.items()})
+    return {"q": np.asarray(q, float), "placement": np.array(m.data.oMf[m.tool_id].homogeneous), "compliance": ls.compliance,
+                "parts": {k: s.twist for k, s in sols.items()}, "block_shares": block_shares, "group_shares": group_shares,
+                "dq": {k: s.dq for k, s in sols.items()}, "spring_forces": {k: s.spring_forces for k, s in sols.items()}}

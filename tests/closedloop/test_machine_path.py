@@ -206,3 +206,24 @@ def test_rigid_directions_of_compliance_blocks_equal_the_one_pose_statics(tmp_pa
         ref = reference_deflect(m, q, W)
         assert_record_equal(path[i], ref)
         assert np.abs(ref["spring_forces"]["total"]["seg1"]).max() > 0
+
+
+def test_null_spaces_are_the_svd_kernels():
+    """statics_batch.null_spaces: orthonormal bases of ker Jc, the subspace of the SVD's, grouped by rank; a
+    configuration whose closures lose rank (a repeated row) gets the SVD's larger kernel."""
+    from spr3pin.closedloop.statics_batch import null_space_ranks, null_spaces
+
+    rng = np.random.default_rng(7)
+    Jc = rng.standard_normal((5, 4, 9))
+    Jc[3, 3] = Jc[3, 0]  # rank 3
+    groups = null_spaces(Jc)
+    seen = np.concatenate([ix for ix, _ in groups])
+    assert sorted(seen.tolist()) == list(range(5))
+    for ix, Z in groups:
+        ranks, Vt = null_space_ranks(Jc[ix])
+        for j, i in enumerate(ix):
+            z = Z[j]
+            assert np.abs(z.T @ z - np.eye(z.shape[1])).max() < 1e-12 and np.abs(Jc[i] @ z).max() < 1e-12
+            zs = Vt[j, ranks[j]:].T
+            assert z.shape == zs.shape == (9, 9 - (3 if i == 3 else 4))
+            assert np.abs(z @ z.T - zs @ zs.T).max() < 1e-12  # the same projector: the same subspace
