@@ -7,8 +7,11 @@ For each machine (machines/hybrid5, the 3-SPR's own files written by spr3pin.spr
 machines/stewart when present) on a smooth tool path of --poses poses through its workspace (the 3-SPR: a
 path through the task workspace), cutting wrench, gravity, every part, compliance and share computed:
 
-* per pose: spr3pin.closedloop.machine.deflect(m, pose, w) in a loop over the first --per-pose poses (what a
-  loop of one-pose commands computes: each pose assembled from the reference configuration, statics N = 1);
+* per pose, before: the one-pose statics as they were before the batched path (kept as the tests' reference,
+  tests/closedloop/reference_machine.py: springs and SpringBlocks built and checked per pose, statics.prepare
+  per load part) after machine.assemble, in a loop over the first --per-pose poses;
+* per pose, now: spr3pin.closedloop.machine.deflect(m, pose, w) in that loop (what a loop of one-pose
+  commands computes: each pose assembled from the reference configuration, the batched statics with N = 1);
 * batched: spr3pin.closedloop.machine_path.deflect_path(m, poses, w) (assembly warm-started from the
   neighbouring pose, statics over all poses as arrays), also split into its assembly (assemble_path) and its
   statics (deflect_path at the assembled configurations);
@@ -28,6 +31,7 @@ for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import platform  # noqa: E402
+import sys  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
 from collections.abc import Callable  # noqa: E402
@@ -46,6 +50,8 @@ from spr3pin.studies.machine_map import local_cylinder, machine_map  # noqa: E40
 from spr3pin.studies.workspace import cylinder_quadrature  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+from tests.closedloop.reference_machine import reference_deflect  # noqa: E402  (the one-pose statics of before)
 
 
 def best_time(fn: Callable[[], object], repeat: int) -> float:
@@ -71,15 +77,20 @@ def bench(name: str, m: description.Machine, pts: np.ndarray, axis: np.ndarray |
     w = CUTTING_WRENCH
     n = len(poses)
     t_one = best_time(lambda: [machine.deflect(m, pq, w) for pq in poses[:per_pose]], repeat) / per_pose
+    t_old = best_time(lambda: [reference_deflect(m, machine.assemble(m, pq), w) for pq in poses[:per_pose]], repeat) / per_pose
     t_path = best_time(lambda: deflect_path(m, poses, w), repeat) / n
     qs = assemble_path(m, poses)
     t_asm = best_time(lambda: assemble_path(m, poses), repeat) / n
     t_st = best_time(lambda: deflect_path(m, wrench=w, qs=qs), repeat) / n
     lines += [f"{name} (nv = {m.model.nv}, {len(m.blocks)} spring blocks, {n} poses):",
-              f"  per pose, machine.deflect in a loop ({per_pose} poses) {1 / t_one:>10.0f} poses/s",
-              f"  batched, deflect_path                      {1 / t_path:>10.0f} poses/s   x{t_one / t_path:.1f} the per-pose path",
-              f"    of which the assembly (assemble_path)     {1 / t_asm:>10.0f} poses/s   ({100 * t_asm / (t_asm + t_st):.0f} % of the time)",
-              f"    of which the statics (deflect_path at q)  {1 / t_st:>10.0f} poses/s"]
+              f"  {'per pose, before (assemble + the one-pose statics of before)':<62s}{1 / t_old:>8.0f} poses/s",
+              f"  {'per pose, now (machine.deflect in a loop)':<62s}{1 / t_one:>8.0f} poses/s",
+              (f"  {'batched (deflect_path)':<62s}{1 / t_path:>8.0f} poses/s   x{t_old / t_path:.1f} the per-pose path of "
+              f"before, x{t_one / t_path:.1f} the one of now"),
+              (f"  {'  of which the assembly (assemble_path)':<62s}{1 / t_asm:>8.0f} poses/s   "
+              f"({100 * t_asm / (t_asm + t_st):.0f} % of the time)"),
+              f"  {'  of which the statics (deflect_path at the configurations)':<62s}{1 / t_st:>8.0f} poses/s",
+              f"  (the per-pose loops over the first {per_pose} poses)"]
     return {"one": 1 / t_one, "path": 1 / t_path, "assembly": 1 / t_asm, "statics": 1 / t_st}
 
 
@@ -93,7 +104,7 @@ def main() -> int:
     lines = [(f"spr3pin machines from files: speed of the statics along a tool path (scripts/bench_machines.py --poses "
              f"{args.poses} --per-pose {args.per_pose} --repeat {args.repeat})"),
              (f"python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}, 1 BLAS thread; "
-             "best of the repeats"), ""]
+             "CPU time of the process, best of the repeats"), ""]
     h5 = description.load(ROOT / "machines" / "hybrid5")
     assert h5.workspace is not None
     ws = h5.workspace
@@ -107,8 +118,8 @@ def main() -> int:
         pts = tool_path(np.array([0.0, -0.2, 1.42]), 0.75, 0.24, args.poses)
         r = bench("the 3-SPR from its files (spr3pin.spr3.machine_files)", spr3, pts, None, args.per_pose, args.repeat, lines)
         t_l = best_time(lambda: dispatch.pinocchio_deflect(params, pts, CUTTING_WRENCH, springs="lumped"), args.repeat) / len(pts)
-        lines += [(f"  built-in lumped route, pinocchio_deflect     {1 / t_l:>10.0f} poses/s   "
-                  f"(the batched path is x{r['path'] * t_l:.2f} its speed)")]
+        lines += [(f"  {'built-in lumped route (pinocchio_deflect), same poses':<62s}{1 / t_l:>8.0f} poses/s   "
+                   f"(the batched path is x{r['path'] * t_l:.2f} its speed)")]
     t = time.process_time()
     mp = machine_map(h5)
     t_map = time.process_time() - t

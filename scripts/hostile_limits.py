@@ -18,6 +18,9 @@ sys.path.insert(0, str(ROOT))
 from benchmark import best_time  # noqa: E402  (scripts/benchmark.py)
 
 from spr3pin.cli._common import LIMITS  # noqa: E402
+from spr3pin.closedloop.description import load as load_machine  # noqa: E402
+from spr3pin.closedloop.machine import Pose  # noqa: E402
+from spr3pin.closedloop.machine_path import deflect_path  # noqa: E402
 from spr3pin.paper.closedform import deflect  # noqa: E402
 from spr3pin.spr3.kinematics import (  # noqa: E402
     WARN_JACOBIAN_CONDITION,
@@ -52,6 +55,13 @@ def main() -> int:
     machine_modes(p, pin_poses[:1], 6, springs="lumped")
     t_modes = best_time(lambda: machine_modes(p, pin_poses, 6, springs="lumped"), 1) / len(pin_poses)
     rows.append(("modes, lumped springs (modes --map, per pose)", "poses_pinocchio_map", LIMITS["poses_pinocchio_map"], t_modes))
+    h5 = load_machine(ROOT / "machines" / "hybrid5")
+    assert h5.workspace is not None
+    path = [Pose(h5.workspace.centre + [0.01 * k, 0.0, 0.0], h5.workspace.tool_axis) for k in range(200)]
+    deflect_path(h5, path[:2])
+    t_path = best_time(lambda: deflect_path(h5, path), 1) / len(path)
+    rows.append(("tool path on a machine from files (deflect --robot machines/hybrid5 --poses, per pose)", "poses_path",
+                 LIMITS["poses_path"], t_path))
     t_sum = best_time(lambda: workspace_summary(p), 2)
     rows.append(("workspace summary (sweep point)", "MAX_POINTS", MAX_POINTS, t_sum))
     rows.append(("workspace mean (Monte Carlo sample)", "samples", LIMITS["samples"], t_sum))
