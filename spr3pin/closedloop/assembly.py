@@ -115,11 +115,15 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def normal_plane(n: np.ndarray) -> np.ndarray:
     """(2, 3) an orthonormal basis (rows) of the plane normal to the unit vector n."""
-    n = np.asarray(n, float)
-    e = np.eye(3)[int(np.argmin(np.abs(n)))]
-    u = cross(n, e)
+    x, y, z = (float(c) for c in n)
+    if abs(x) <= abs(y) and abs(x) <= abs(z):  # u = n x e_x, then n x u (written out: np.cross is slow)
+        u = np.array([0.0, z, -y])
+    elif abs(y) <= abs(z):
+        u = np.array([-z, 0.0, x])
+    else:
+        u = np.array([y, -x, 0.0])
     u /= np.linalg.norm(u)
-    return np.stack([u, cross(n, u)])
+    return np.array([u, [y * u[2] - z * u[1], z * u[0] - x * u[2], x * u[1] - y * u[0]]])
 
 
 def tilt_task(model: pin.Model, data: pin.Data, frame: int, axis: tuple[np.ndarray, np.ndarray],

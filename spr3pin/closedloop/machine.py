@@ -111,8 +111,8 @@ def orientation_mobility(m: Machine, free: np.ndarray) -> int:
     """How many rotations of the tool the joints ``free`` can make with the loops closed and the tool position
     fixed, at the reference configuration: rank(J_omega N), N the null space of [closures; tool position]
     (0 for the 3-SPR: its orientation follows its position; 3 for a 6-DOF machine)."""
-    key = ("orientation_mobility", tuple(int(i) for i in free))
-    if key not in m.cache:  # a property of the machine: computed once
+    key = ("orientation_mobility", tuple(free.tolist()))
+    if key not in m.cache:
         J, Jw = _primary(m, pin.neutral(m.model), free)
         _, s, Vt = np.linalg.svd(J, full_matrices=True)
         rank = int(np.sum(s > SINGULAR * s[0])) if s.size and s[0] > 0 else 0
@@ -289,8 +289,7 @@ def within_limits(m: Machine, q: np.ndarray, pose: Pose) -> np.ndarray:
     if bad.any():
         k = int(np.flatnonzero(bad)[0])
         j, iq = int(checked[k]), int(cq[k])
-        where = ", ".join(f"{v:.6g}" for v in pose.position)
-        raise ReachError(f"tool position ({where}) m: joint {m.model.names[j]} = {q[iq]:.6g} is outside its "
+        raise ReachError(f"{pose_text(pose)}: joint {m.model.names[j]} = {q[iq]:.6g} is outside its "
                          f"joint limits [{lo[iq]:.6g}, {hi[iq]:.6g}]")
     return q
 

@@ -3,9 +3,10 @@
 The cylinder (centre c, unit axis n, radius R, height h) is sampled with the 3-SPR's own grid and
 quadrature (:func:`spr3pin.studies.workspace.layer_grid`, :func:`~spr3pin.studies.workspace.cylinder_quadrature`)
 in cylinder coordinates about its centre (local z along n, from -h/2 to h/2), mapped to the world by
-p = c + Q p_local (Q e_z = n). At every node the tool is put at p (with the file's ``tool_axis`` if it
+p = c + Q p_local (Q e_z = n). At every node the tool is put at p (with the file's ``tool_axis`` or ``tool_rpy`` if it
 gives one) and the linear statics gives the twist of every load (the batched
-:func:`spr3pin.closedloop.machine_path.deflect_path` over the grid, then over the quadrature nodes); the map holds them on the three layers z = -h/2, 0, h/2, the means are the volume means.
+:func:`spr3pin.closedloop.machine_path.deflect_path` over the grid, then over the quadrature nodes); the map
+holds them on the three layers z = -h/2, 0, h/2, the means are the volume means.
 """
 
 from __future__ import annotations
@@ -58,7 +59,7 @@ def sweep(m: Machine, points: np.ndarray, wrench: Sequence[float] | None, progre
     """part -> (n, 6) twists at the world points: the batched statics of a tool path
     (:func:`spr3pin.closedloop.machine_path.deflect_path`, each pose assembled from the previous one)."""
     ws = workspace_of(m)
-    return dict(deflect_path(m, [Pose(p, ws.tool_axis) for p in points], wrench, progress=progress).parts)
+    return dict(deflect_path(m, [Pose(p, ws.tool_axis, ws.tool_rotation) for p in points], wrench, progress=progress).parts)
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,7 @@ from spr3pin.errors import InputError, ReachError
 from spr3pin.spr3 import machine_files as spr3_files
 from spr3pin.spr3.params import paper_params
 
-from .. import sixdof
+from .. import sixdof, stewart6
 
 HYBRID = Path(__file__).resolve().parents[2] / "machines" / "hybrid5"
 NUMBER = re.compile(r"[-+]?\d+(?:\.\d*)?(?:e[-+]?\d+)?", re.IGNORECASE)
@@ -130,6 +130,20 @@ def test_gauss_newton_equals_newton_on_the_3spr_square_system(spr3):
     res = assembly.gauss_newton(m.model, m.data, q0, m.constraints, cds, free, 1e-13, 30, m.tool_id, position=target)
     assert err_a < 1e-13 and res.err < 1e-13 and res.status == "converged"
     assert np.abs(pin.difference(m.model, qa, res.q)).max() < 1e-12
+
+
+def test_hybrid5_assembly_equals_the_old_newton_path(hybrid):
+    """hybrid5 with and without an axis: the new assembly lands on the configuration of the old Newton on
+    [closures; position; R a - a*] (3 axis rows, least squares) to 1e-12, so its numbers do not move."""
+    m = hybrid
+    cds = [c.createData() for c in m.constraints]
+    for p, axis in (([0.0, -0.2, 1.88], [0.0, 0.0, 1.0]), ([0.1, -0.3, 1.9], None), ([0.1, -0.3, 1.9], [0.1, 0.05, 1.0])):
+        pose = mm.as_pose(p, axis)
+        ax = None if pose.axis is None else (m.tool_axis, pose.axis)
+        q_old, err, _ = assembly.newton(m.model, m.data, pin.neutral(m.model), m.constraints, cds,
+                                        mm.free_joints(m, axis is not None), 1e-13, 30, m.tool_id, pose.position, ax)
+        assert err < 1e-13
+        assert np.abs(pin.difference(m.model, q_old, mm.assemble(m, pose))).max() < 1e-12
 
 
 # ------------------------------------------------------------------------------------------ the 6-DOF arm
@@ -274,3 +288,82 @@ def test_partial_mobility_takes_the_reference_orientation_as_a_secondary_task(hy
             a_n = mm.assemble_pose(m, mm.as_pose(p, (M.rotation @ m.tool_axis) + 0.01 * (axis_s - [0, 0, 1])))
             Rn = placement(m, a_n.q).rotation
             assert np.linalg.norm(pin.log3(Rn @ R_ref.T)) >= dist - 1e-9
+
+
+# ------------------------------------------------------------------------------------------ workspace orientation
+
+
+def test_workspace_tool_rpy_is_the_orientation_of_check_and_map(tmp_path):
+    from spr3pin.studies.machine_check import check
+    from spr3pin.studies.machine_map import sweep
+
+    d = sixdof.write(tmp_path / "arm")
+    f = d / "arm6.springs.toml"
+    f.write_text(f.read_text().replace("height = 0.1\n", "height = 0.1\ntool_rpy = [0.25, 0.1, 0.05]\n"))
+    m = cd.load(d)
+    R = np.array(pin.rpy.rpyToMatrix(0.25, 0.1, 0.05))
+    assert np.abs(m.workspace.tool_rotation - R).max() == 0.0
+    assert check(m, 3)["assembly"] < 1e-10  # position and orientation on target at every pose
+    pts = m.workspace.centre + np.array([[0.05, 0.0, 0.0], [0.0, -0.05, 0.02]])
+    tw = sweep(m, pts, None)
+    for p, t in zip(pts, tw["total"]):
+        ref = mm.deflect(m, mm.as_pose(p, rpy=[0.25, 0.1, 0.05])).parts["total"]
+        assert np.abs(t - ref).max() <= 1e-12 * np.abs(ref).max()
+    f.write_text(f.read_text().replace("tool_rpy", "tool_axis = [0, 0, 1]\ntool_rpy"))
+    with pytest.raises(InputError, match="tool_axis or tool_rpy, not both"):
+        cd.load(d)
+    f.write_text(f.read_text().replace("tool_axis = [0, 0, 1]\ntool_rpy = [0.25, 0.1, 0.05]", "tool_rpy = [0.25, nan, 0.05]"))
+    with pytest.raises(InputError, match=r"workspace\.tool_rpy"):
+        cd.load(d)
+
+
+# ------------------------------------------------------------------------------------------ a 6-UPS platform
+
+
+@pytest.fixture(scope="module")
+def platform(tmp_path_factory):
+    return cd.load(stewart6.write(tmp_path_factory.mktemp("stewart6")))
+
+
+def test_stewart_position_axis_and_rpy(platform):
+    """The closed-loop 6-DOF machine: issue 20's failing --axis case (a square rank-deficient system, residual
+    8e+47 before) assembles; position only keeps the reference orientation; rpy is met and reported back."""
+    m = platform
+    R_ref = mm.reference_rotation(m)
+    a = mm.assemble_pose(m, mm.as_pose([0.1, 0.0, 0.8]))
+    M = placement(m, a.q)
+    assert (a.mobility, a.open) == (3, 3) and np.abs(pin.log3(M.rotation @ R_ref.T)).max() < 1e-10
+    for axis in ([0.0, 0.0, 1.0], [0.2, 0.1, 1.0]):
+        pose = mm.as_pose([0.1, 0.0, 0.8], axis)
+        M = placement(m, mm.assemble(m, pose))
+        assert np.abs(M.rotation @ m.tool_axis - pose.axis).max() < 1e-10 and np.abs(M.translation - [0.1, 0, 0.8]).max() < 1e-10
+        assert np.abs(M.rotation - mm.smallest_turn(R_ref @ m.tool_axis, pose.axis) @ R_ref).max() < 1e-10
+    rpy = np.array([0.1, -0.12, 0.25])
+    M = placement(m, mm.assemble(m, mm.as_pose([0.05, 0.02, 0.82], rpy=rpy)))
+    assert np.abs(np.array(pin.rpy.matrixToRpy(M.rotation)) - rpy).max() < 1e-10
+    assert np.abs(M.translation - [0.05, 0.02, 0.82]).max() < 1e-10
+
+
+def test_stewart_compliance_is_the_textbook_one_at_a_full_pose(platform):
+    """Independent model: legs of stiffness k between U and S, C = (J^T k J)^-1 with the rows of J
+    [u_i, r_i x u_i] (u_i the unit leg, r_i its platform anchor from the tool origin, world axes)."""
+    m = platform
+    d = mm.deflect(m, mm.as_pose([0.04, -0.03, 0.83], rpy=[0.08, 0.05, -0.15]))
+    pin.framesForwardKinematics(m.model, m.data, d.q)
+    tool = m.data.oMf[m.tool_id].translation
+    b, _ = stewart6.anchors()
+    rows = []
+    for i in range(6):
+        top = m.data.oMf[m.model.getFrameId(f"leg{i + 1}_end")].translation
+        u = (top - b[i]) / np.linalg.norm(top - b[i])
+        rows.append(np.concatenate([u, np.cross(top - tool, u)]))
+    J = np.array(rows)
+    C = np.linalg.inv(J.T @ (stewart6.LEG_K * J))
+    assert np.abs(d.compliance - C).max() < 1e-10 * np.abs(C).max()
+
+
+def test_stewart_beyond_the_stroke_is_one_clear_line(platform):
+    for pose in (mm.as_pose([0.0, 0.0, 1.4]), mm.as_pose([0.0, 0.0, 0.8], rpy=[1.2, 0.0, 0.0])):
+        with pytest.raises(ReachError) as e:
+            mm.assemble(platform, pose)
+        assert_clear(str(e.value))
