@@ -15,6 +15,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+import numpy as np  # noqa: E402
 from benchmark import best_time  # noqa: E402  (scripts/benchmark.py)
 
 from spr3pin.cli._common import LIMITS  # noqa: E402
@@ -57,7 +58,8 @@ def main() -> int:
     rows.append(("modes, lumped springs (modes --map, per pose)", "poses_pinocchio_map", LIMITS["poses_pinocchio_map"], t_modes))
     h5 = load_machine(ROOT / "machines" / "hybrid5")
     assert h5.workspace is not None
-    path = [Pose(h5.workspace.centre + [0.01 * k, 0.0, 0.0], h5.workspace.tool_axis) for k in range(200)]
+    th = np.linspace(0.0, 2 * np.pi, 200, endpoint=False)
+    path = [Pose(h5.workspace.centre + 0.3 * np.array([np.cos(t), np.sin(t), 0.0]), h5.workspace.tool_axis) for t in th]
     deflect_path(h5, path[:2])
     t_path = best_time(lambda: deflect_path(h5, path), 1) / len(path)
     rows.append(("tool path on a machine from files (deflect --robot machines/hybrid5 --poses, per pose)", "poses_path",
