@@ -7,13 +7,14 @@ position; R a - a*] (:func:`spr3pin.closedloop.assembly.newton`) over every join
 target from the reference configuration in halving steps if Newton fails (continuation).
 
 Springs at a pose. Each block's matrix is the sum of its terms evaluated at the configuration
-(:mod:`.description`): constant, polynomial in a joint value, or a point compliance in a frame's axes
-seen by the block's prismatic joints, A^T R C R^T A.
+(:mod:`.description`, evaluated by :mod:`.machine_springs`): constant, polynomial in a joint value, or a
+point compliance in a frame's axes seen by the block's prismatic joints, A^T R C R^T A.
 
-Statics (:func:`deflect`): :func:`spr3pin.closedloop.statics.prepare` at the assembled q0 with those
+Statics (:func:`deflect`): the linearised statics (:mod:`.statics`) at the assembled q0 with those
 springs, under the external wrench at the tool frame (w = [F; M about its origin], base axes) and
 gravity, split into the load groups of the file; the twist of the tool frame of every load and the
 share of each spring block and each component group (unit-load method: the shares sum to the twist).
+It is :func:`spr3pin.closedloop.machine_path.deflect_path`, the batched statics of a tool path, with one pose.
 """
 
 from __future__ import annotations
