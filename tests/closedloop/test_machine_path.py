@@ -227,3 +227,22 @@ def test_null_spaces_are_the_svd_kernels():
             zs = Vt[j, ranks[j]:].T
             assert z.shape == zs.shape == (9, 9 - (3 if i == 3 else 4))
             assert np.abs(z @ z.T - zs @ zs.T).max() < 1e-12  # the same projector: the same subspace
+
+
+@pytest.mark.parametrize("orientation", ["rpy", "none"])
+def test_stewart_path_equals_the_one_pose_command(tmp_path, orientation):
+    """A 6-UPS platform (tests/stewart6.py) along a path of full poses (position + rpy) and of positions only
+    (the orientation held at the reference: resolved the same from any start): every record is the one-pose
+    command's to 1e-10, and the statics the reference's."""
+    from .. import stewart6
+
+    m = cd.load(stewart6.write(tmp_path / "s"))
+    t = np.linspace(0, 2 * np.pi, 8, endpoint=False)
+    pts = np.stack([0.05 * np.cos(t), 0.05 * np.sin(t), 0.85 + 0.02 * np.sin(2 * t)], axis=1)
+    rpy = np.stack([0.03 * np.sin(t), 0.02 * np.cos(t), 0.05 * np.sin(t)], axis=1)
+    poses = [mm.as_pose(p, rpy=r if orientation == "rpy" else None) for p, r in zip(pts, rpy)]
+    path = deflect_path(m, poses, CUTTING_WRENCH)
+    for i, pose in enumerate(poses):
+        assert_record_equal(path[i], one_pose_fields(m, pose, CUTTING_WRENCH))
+        assert_record_equal(path[i], reference_deflect(m, path.q[i], CUTTING_WRENCH))
+        assert path.resolved[i] == mm.deflect(m, pose).resolved
