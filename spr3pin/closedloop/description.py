@@ -182,8 +182,9 @@ class Machine:
     data: pin.Data = field(default=None, repr=False)
     source: Source | None = field(default=None, repr=False)  # the files' values (None: built in code)
     settings: dict[str, float] = field(default_factory=dict)  # parameters set away from the files (.parameters)
-    # values computed once per machine by closedloop.machine (e.g. its orientation mobility); not copied by replace()
-    cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+    # values computed once per machine by closedloop (orientation mobility, joint limits, the batched statics' data);
+    # not copied by replace()
+    cache: dict[Any, Any] = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.data is None:

@@ -18,31 +18,32 @@ allows). :class:`Assembled` ``resolved`` says which, in one line. Failure is a o
 naming each task's residual and why (beyond the mobility, near a singular configuration, out of reach).
 
 Springs at a pose. Each block's matrix is the sum of its terms evaluated at the configuration
-(:mod:`.description`): constant, polynomial in a joint value, or a point compliance in a frame's axes
-seen by the block's prismatic joints, A^T R C R^T A.
+(:mod:`.description`, evaluated by :mod:`.machine_springs`): constant, polynomial in a joint value, or a
+point compliance in a frame's axes seen by the block's prismatic joints, A^T R C R^T A.
 
-Statics (:func:`deflect`): :func:`spr3pin.closedloop.statics.prepare` at the assembled q0 with those
+Statics (:func:`deflect`): the linearised statics (:mod:`.statics`) at the assembled q0 with those
 springs, under the external wrench at the tool frame (w = [F; M about its origin], base axes) and
 gravity, split into the load groups of the file; the twist of the tool frame of every load and the
 share of each spring block and each component group (unit-load method: the shares sum to the twist).
+It is :func:`spr3pin.closedloop.machine_path.deflect_path`, the batched statics of a tool path, with one pose.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import cast
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pinocchio as pin
 
 from ..errors import InputError, ReachError
 from . import statics as st
-from .assembly import GaussNewton, gauss_newton
+from .assembly import GaussNewton, cross, gauss_newton
 from .constraints import calc_closures, stacked_jacobian, stacked_residual
-from .description import BlockSpec, Machine
+from .description import Machine
+from .machine_springs import TermArrays, evaluate, world_jacobians
 
-__all__ = ["MAX_ITER", "NEAR_SINGULAR", "SINGULAR", "TOL", "Assembled", "MachineDeflection", "MachineNonlinear", "Pose", "TermValue", "as_pose", "assemble", "assemble_pose", "block_terms", "deflect", "free_joints", "nonlinear_deflect", "orientation_mobility", "pose_text", "reference_rotation", "rpy_matrix", "rpy_text", "smallest_turn", "springs_at", "tool_placement", "within_limits"]
+__all__ = ["MAX_ITER", "NEAR_SINGULAR", "SINGULAR", "TOL", "Assembled", "MachineDeflection", "MachineNonlinear", "Pose", "as_pose", "assemble", "assemble_pose", "constraint_datas", "deflect", "free_joints", "nonlinear_deflect", "orientation_mobility", "pose_text", "reference_rotation", "rpy_matrix", "rpy_text", "smallest_turn", "springs_at", "tool_placement", "within_limits"]
 
 TOL = 1e-12
 MAX_ITER = 30
@@ -89,8 +90,11 @@ def as_pose(position: Sequence[float], axis: Sequence[float] | None = None, rpy:
 
 def free_joints(m: Machine, with_axis: bool) -> np.ndarray:
     """v indices Newton moves: all but the virtual joints (and the orientation joints without an axis)."""
-    fixed = set(m.held.tolist()) | (set() if with_axis else set(m.orientation.tolist()))
-    return np.array([i for i in range(m.nv) if i not in fixed], int)
+    key = ("free_joints", bool(with_axis))
+    if key not in m.cache:
+        fixed = set(m.held.tolist()) | (set() if with_axis else set(m.orientation.tolist()))
+        m.cache[key] = np.array([i for i in range(m.nv) if i not in fixed], int)
+    return np.array(m.cache[key])
 
 
 def tool_placement(m: Machine, q: np.ndarray) -> pin.SE3:
@@ -137,13 +141,13 @@ def reference_rotation(m: Machine) -> np.ndarray:
 
 def smallest_turn(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """The rotation of least angle taking the unit vector a onto the unit vector b (about a x b)."""
-    c = np.cross(a, b)
+    c = cross(a, b)
     n = float(np.linalg.norm(c))
     angle = float(np.arctan2(n, float(a @ b)))
     if n < 1e-15:
         if angle < 1.0:
             return np.eye(3)
-        c, n = np.cross(a, np.eye(3)[int(np.argmin(np.abs(a)))]), 1.0  # a half turn about a normal to a
+        c, n = cross(a, np.eye(3)[int(np.argmin(np.abs(a)))]), 1.0  # a half turn about a normal to a
         c /= np.linalg.norm(c)
     return np.array(pin.exp3(c / n * angle))
 
@@ -200,7 +204,7 @@ def assemble_pose(m: Machine, pose: Pose, q0: np.ndarray | None = None, *, tol: 
     q_start = pin.neutral(m.model) if q0 is None else np.asarray(q0, float)
     free, k, n_open, line, R_primary, R_secondary = _resolve(m, pose)
     rotation = pose.rotation if pose.rotation is not None else R_primary
-    cds = [c.createData() for c in m.constraints]
+    cds = constraint_datas(m)
     M0 = tool_placement(m, q_start)
     p0, a0, R0 = M0.translation.copy(), M0.rotation @ m.tool_axis, M0.rotation.copy()
     turn = None if rotation is None else np.array(pin.log3(rotation @ R0.T))
@@ -272,69 +276,54 @@ def _failure(m: Machine, pose: Pose, free: np.ndarray, mobility: int, res: Gauss
             f"(damped Gauss-Newton, {res.status}, then up to 32 continuation steps)")
 
 
+def _limits(m: Machine) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(q indices of the one-angle revolute joints, their mid-ranges, joint ids of the checked joints (one
+    coordinate, not virtual), their q indices, ...) of :func:`within_limits`, computed once per machine."""
+    if "limits" not in m.cache:
+        held = set(m.held.tolist())
+        lo, hi = m.model.lowerPositionLimit, m.model.upperPositionLimit
+        rev = [j for j in range(1, m.model.njoints)
+               if m.model.joints[j].shortname().startswith("JointModelR") and m.model.joints[j].nq == 1]
+        checked = [j for j in range(1, m.model.njoints) if m.model.joints[j].nq == 1 and m.model.idx_vs[j] not in held]
+        rq = np.array([m.model.idx_qs[j] for j in rev], int)
+        m.cache["limits"] = (rq, 0.5 * (lo[rq] + hi[rq]), np.array(checked, int),
+                             np.array([m.model.idx_qs[j] for j in checked], int), np.array([lo, hi]))
+    return m.cache["limits"]
+
+
 def within_limits(m: Machine, q: np.ndarray, pose: Pose) -> np.ndarray:
     """q if every joint but the virtual ones is within its URDF limits (a revolute joint's angle taken modulo
     2 pi into them when it can be), else ReachError naming the joint."""
-    held = set(m.held.tolist())
-    lo, hi = m.model.lowerPositionLimit, m.model.upperPositionLimit
+    rq, mid, checked, cq, (lo, hi) = _limits(m)
     q = np.array(q, float)
-    for j in range(1, m.model.njoints):
-        iq, iv = m.model.idx_qs[j], m.model.idx_vs[j]
-        if m.model.joints[j].shortname().startswith("JointModelR") and m.model.joints[j].nq == 1:
-            mid = 0.5 * (lo[iq] + hi[iq])
-            q[iq] -= 2 * np.pi * np.round((q[iq] - mid) / (2 * np.pi))
-        if m.model.joints[j].nq == 1 and iv not in held and not (lo[iq] - 1e-12 <= q[iq] <= hi[iq] + 1e-12):
-            raise ReachError(f"{pose_text(pose)}: joint {m.model.names[j]} = {q[iq]:.6g} is outside its "
-                             f"joint limits [{lo[iq]:.6g}, {hi[iq]:.6g}]")
+    q[rq] -= 2 * np.pi * np.round((q[rq] - mid) / (2 * np.pi))
+    bad = ~((lo[cq] - 1e-12 <= q[cq]) & (q[cq] <= hi[cq] + 1e-12))
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        j, iq = int(checked[k]), int(cq[k])
+        raise ReachError(f"{pose_text(pose)}: joint {m.model.names[j]} = {q[iq]:.6g} is outside its "
+                         f"joint limits [{lo[iq]:.6g}, {hi[iq]:.6g}]")
     return q
 
 
-@dataclass(frozen=True)
-class TermValue:
-    """A term of a spring block evaluated at a configuration: its k x k matrix and its gravity rest (k,)."""
-
-    group: str
-    matrix: np.ndarray
-    rest: np.ndarray | None = None
-    load: str = ""
+def constraint_datas(m: Machine) -> list:
+    """The machine's closure constraint datas, created once and reused by every assembly."""
+    if "constraint_datas" not in m.cache:
+        m.cache["constraint_datas"] = [c.createData() for c in m.constraints]
+    return m.cache["constraint_datas"]
 
 
-def block_terms(m: Machine, b: BlockSpec, q: np.ndarray) -> list[TermValue]:
-    """Each term of block ``b`` at q (joint Jacobians and frame placements computed at q)."""
-    k = len(b.idx)
-    out = []
-    for t in b.terms:
-        s = t.offset + q[t.variable] if t.variable >= 0 else 1.0
-        if t.rest:
-            along = m.model.joints[t.along]
-            J = np.array(pin.getJointJacobian(m.model, m.data, t.along, pin.WORLD))[:, along.idx_v]
-            a = J[:3] if along.shortname().startswith("JointModelP") else J[3:]
-            g = float(np.asarray(m.model.gravity.linear) @ a)
-            out.append(TermValue(t.group, np.zeros((k, k)), g * cast(np.ndarray, sum(r * s**n for n, r in zip(t.powers, t.rest))), t.load))
-        elif t.point is not None:
-            A = np.stack([np.array(pin.getJointJacobian(m.model, m.data, j, pin.WORLD))[:3, i]
-                          for j, i in zip(b.jids, b.idx)], axis=1)
-            R = m.data.oMf[t.frame].rotation
-            out.append(TermValue(t.group, A.T @ R @ t.point @ R.T @ A))
-        elif t.variable >= 0:
-            out.append(TermValue(t.group, cast(np.ndarray, sum(c * s**n for n, c in enumerate(t.coefficients)))))
-        else:
-            out.append(TermValue(t.group, t.coefficients[0]))
-    return out
-
-
-def springs_at(m: Machine, q: np.ndarray, loads: set[str] | None = None) -> tuple[st.Springs, dict[str, list[TermValue]]]:
-    """(the springs at q, block -> its terms at q); ``loads``: the load groups whose gravity rest terms are
-    kept (None: all)."""
-    pin.computeJointJacobians(m.model, m.data, q)
-    pin.updateFramePlacements(m.model, m.data)
+def springs_at(m: Machine, q: np.ndarray, loads: set[str] | None = None) -> tuple[st.Springs, dict[str, tuple[TermArrays, ...]]]:
+    """(the springs at q, block -> its terms at q, arrays over one configuration); ``loads``: the load groups
+    whose gravity rest terms are kept (None: all). The terms are :func:`spr3pin.closedloop.machine_springs.evaluate`'s."""
+    J, rot = world_jacobians(m, np.asarray(q, float))
     blocks, terms = [], {}
-    for b in m.blocks:
-        tv = [t for t in block_terms(m, b, q) if t.rest is None or loads is None or t.load in loads]
-        terms[b.name] = tv
-        rests = [t.rest for t in tv if t.rest is not None]
-        blocks.append(st.SpringBlock(b.idx, cast(np.ndarray, sum(t.matrix for t in tv)), b.kind, b.name,
-                                     gravity_rest=cast(np.ndarray, sum(rests)) if rests else None))
+    for b in evaluate(m, np.asarray(q, float)[None], J, rot):
+        tv = b.kept(loads)
+        terms[b.spec.name] = tv
+        r = b.rest(loads)
+        blocks.append(st.SpringBlock(b.spec.idx, b.matrix[0], b.spec.kind, b.spec.name,
+                                     gravity_rest=None if r is None else r[0]))
     return st.Springs(tuple(blocks)), terms
 
 
@@ -355,63 +344,17 @@ class MachineDeflection:
 
 def deflect(m: Machine, pose: Pose | None = None, wrench: Sequence[float] | None = None, *,
             q: np.ndarray | None = None, gravity: float = 1.0) -> MachineDeflection:
-    """The statics of the module docstring at ``pose`` (or at the assembled configuration ``q``)."""
+    """The statics of the module docstring at ``pose`` (or at the assembled configuration ``q``): the batched
+    :func:`spr3pin.closedloop.machine_path.deflect_path` with one pose."""
+    from .machine_path import deflect_path
+
     resolved = ""
     if q is None:
         if pose is None:
             raise InputError("deflect needs a pose or a configuration")
         a = assemble_pose(m, pose)
         q, resolved = a.q, a.resolved
-    w = np.zeros(6) if wrench is None else np.asarray(wrench, float)
-    if w.shape != (6,) or not np.all(np.isfinite(w)):
-        raise InputError(f"a wrench is [Fx, Fy, Fz, Mx, My, Mz] (finite); got {list(np.ravel(w))}")
-    springs, terms = springs_at(m, q)
-    ls = st.prepare(m.model, q, m.constraints, springs, m.tool_id)
-    g_all = ls.gravity_load(gravity)
-    # part -> (generalised load, rest scale, the load groups whose rest deflections it carries)
-    loads: dict[str, tuple[np.ndarray, float, set[str] | None]] = {
-        "external": (ls.wrench_load(w), 0.0, set()), "gravity": (g_all, gravity, None)}
-    if m.load_groups:
-        rest = g_all.copy()
-        for g, joints in m.load_groups.items():
-            tau = -gravity * st.partial_gravity(m.model, q, joints)
-            loads[f"gravity/{g}"] = (tau, gravity, {g})
-            rest -= tau
-        loads["gravity/other"] = (rest, gravity, {""})
-    loads["total"] = (loads["external"][0] + g_all, gravity, None)
-    sols, term_sets = {}, {}
-    for part, (tau, scale, keep) in loads.items():
-        if scale == 0 or keep is None or not any(t.rest is not None for tv in terms.values() for t in tv):
-            sols[part], term_sets[part] = ls.solve(tau, scale), (ls, terms)
-        else:
-            sp, tp = springs_at(m, q, keep)
-            lsp = st.prepare(m.model, q, m.constraints, sp, m.tool_id)
-            sols[part], term_sets[part] = lsp.solve(tau, scale), (lsp, tp)
-    units = ls.unit_solutions()
-    block_shares: dict[str, dict[str, np.ndarray]] = {b.name: {} for b in springs.blocks}
-    group_shares: dict[str, dict[str, np.ndarray]] = {}
-    for part, sol in sols.items():
-        lsp, tp = term_sets[part]
-        shares = lsp.contributions(sol, units)
-        for b in lsp.springs.blocks:
-            block_shares[b.name][part] = shares[b.name]
-            for t in tp[b.name]:
-                if b.kind == "compliance":
-                    dvec = t.matrix @ sol.spring_forces[b.name]
-                    if t.rest is not None:
-                        dvec = dvec + sol.rest_scale * t.rest
-                    s = np.array([u.spring_forces[b.name] @ dvec for u in units])
-                else:
-                    ix = list(b.idx)
-                    s = np.array([u.dq[ix] @ t.matrix @ sol.dq[ix] for u in units])
-                acc = group_shares.setdefault(t.group, {})
-                acc[part] = acc.get(part, np.zeros(6)) + s
-    return MachineDeflection(
-        q=np.asarray(q, float), placement=np.array(tool_placement(m, q).homogeneous), compliance=ls.compliance,
-        parts={k: s.twist for k, s in sols.items()}, block_shares=block_shares, group_shares=group_shares,
-        dq={k: s.dq for k, s in sols.items()}, spring_forces={k: s.spring_forces for k, s in sols.items()},
-        resolved=resolved,
-    )
+    return replace(deflect_path(m, wrench=wrench, qs=np.asarray(q, float)[None], gravity=gravity)[0], resolved=resolved)
 
 
 @dataclass(frozen=True)
