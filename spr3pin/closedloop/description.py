@@ -34,8 +34,12 @@ Files of a machine (``NAME.urdf`` given, or the one ``NAME.urdf`` of a folder th
   stiffness EI/l (EA/l, GJ/l), l = length / segments (midpoint springs: the tip deflection of a
   cantilever is P L^3 / (3 EI) (1 - 1 / (4 N^2))).
 
-  ``[loads.groups]`` name -> joints whose child bodies form a load group (the gravity of each group is
-  reported on its own; the rest of the weight as ``other``).
+  ``[loads.groups]`` name -> joints whose bodies form a load group (the gravity of each group is
+  reported on its own; the rest of the weight as ``other``). A joint's body is its child link and the
+  links fixed to it (Pinocchio merges them), not the subtree below it.
+
+  A joint in no block is a free passive joint (actuated joints included: give each its drive's spring or
+  a zero compliance); a spherical joint is three revolute joints. docs/machines.md lists these rules.
 
   ``[tool]`` (optional): ``frame`` (default the closures' ``tool_frame``), ``axis`` (the tool axis in the
   tool frame, default [0, 0, 1]), ``orientation_joints`` (joints that set the tool axis: held at their
@@ -43,7 +47,8 @@ Files of a machine (``NAME.urdf`` given, or the one ``NAME.urdf`` of a folder th
 
   ``[workspace]`` (optional): ``shape = "cylinder"``, ``centre`` (m, the cylinder's centre), ``axis``,
   ``radius``, ``height`` (m) and optionally ``tool_axis`` (the world direction of the tool axis over the
-  workspace).
+  workspace) or ``tool_rpy`` (the tool frame's orientation over it: roll, pitch, yaw in rad, world axes,
+  R = Rz(yaw) Ry(pitch) Rx(roll)).
 
 Every error in these files is an :class:`~spr3pin.errors.InputError` of one line naming the file and key.
 """
@@ -144,13 +149,15 @@ class Source:
 
 @dataclass(frozen=True)
 class Workspace:
-    """A cylindrical workspace: centre (m), unit axis, radius and height (m), optional tool-axis direction."""
+    """A cylindrical workspace: centre (m), unit axis, radius and height (m), optional tool-axis direction or
+    tool orientation (a rotation matrix, from ``tool_rpy``)."""
 
     centre: np.ndarray
     axis: np.ndarray
     radius: float
     height: float
     tool_axis: np.ndarray | None = None
+    tool_rotation: np.ndarray | None = None
 
 
 @dataclass
@@ -175,6 +182,8 @@ class Machine:
     data: pin.Data = field(default=None, repr=False)
     source: Source | None = field(default=None, repr=False)  # the files' values (None: built in code)
     settings: dict[str, float] = field(default_factory=dict)  # parameters set away from the files (.parameters)
+    # values computed once per machine by closedloop.machine (e.g. its orientation mobility); not copied by replace()
+    cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.data is None:
@@ -444,16 +453,19 @@ def _blocks(w: _Where, doc: dict, model: pin.Model) -> tuple[list[BlockSpec], li
 def _workspace(w: _Where, ws: Any) -> Workspace:
     if not isinstance(ws, dict):
         raise w.error("workspace", "expected a table")
-    _unknown(w, "workspace", ws, {"shape", "centre", "axis", "radius", "height", "tool_axis"})
+    _unknown(w, "workspace", ws, {"shape", "centre", "axis", "radius", "height", "tool_axis", "tool_rpy"})
     if ws.get("shape", "cylinder") != "cylinder":
         raise w.error("workspace.shape", f"only 'cylinder' is supported, not {ws.get('shape')!r}")
-    ta = ws.get("tool_axis")
+    ta, rpy = ws.get("tool_axis"), ws.get("tool_rpy")
+    if ta is not None and rpy is not None:
+        raise w.error("workspace.tool_rpy", "give tool_axis or tool_rpy, not both (the orientation fixes the axis)")
     return Workspace(
         centre=_vector(w, "workspace.centre", ws.get("centre")),
         axis=_vector(w, "workspace.axis", ws.get("axis", [0.0, 0.0, 1.0]), unit=True),
         radius=_number(w, "workspace.radius", ws.get("radius"), positive=True),
         height=_number(w, "workspace.height", ws.get("height"), positive=True),
         tool_axis=None if ta is None else _vector(w, "workspace.tool_axis", ta, unit=True),
+        tool_rotation=None if rpy is None else np.array(pin.rpy.rpyToMatrix(_vector(w, "workspace.tool_rpy", rpy))),
     )
 
 

@@ -93,9 +93,8 @@ def springs_toml(m: Machine) -> str:
                   f"radius = {_num(ws.radius)}", f"height = {_num(ws.height)}"]
         if ws.tool_axis is not None:
             lines.append(f"tool_axis = {_arr(ws.tool_axis)}")
-        rotation = getattr(ws, "tool_rotation", None)  # a tool orientation over the workspace, where the reader has one
-        if rotation is not None:
-            lines.append(f"tool_rpy = {_arr(pin.rpy.matrixToRpy(np.asarray(rotation, float)))}")
+        if ws.tool_rotation is not None:
+            lines.append(f"tool_rpy = {_arr(pin.rpy.matrixToRpy(np.asarray(ws.tool_rotation, float)))}")
     if m.load_groups:
         lines += ["", "[loads.groups]"]
         lines += [f"{_s(g)} = {_names([str(m.model.names[j]) for j in js])}" for g, js in m.load_groups.items()]
