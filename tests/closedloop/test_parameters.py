@@ -275,3 +275,18 @@ def test_settings_compose_from_the_files(h5, q0, a, b):
     for x, y in zip(s1.blocks, s2.blocks):
         assert np.array_equal(x.matrix, y.matrix)
         assert (x.gravity_rest is None and y.gravity_rest is None) or np.array_equal(x.gravity_rest, y.gravity_rest)
+
+
+def test_derivatives_on_the_stewart_platform():
+    """Stiffness blocks (the legs' axial springs) and link masses of the Stewart platform: exact derivatives
+    against central differences at a tilted pose."""
+    m0 = cd.load(HYBRID5.parent / "stewart")
+    m = cp.with_values(m0, {"spring.leg2/axial": 1.3, "spring.leg5/axial": 0.8})
+    ws = m.workspace
+    q = mm.assemble(m, mm.as_pose(ws.centre + [0.02, -0.01, 0.0], rpy=[0.03, -0.02, 0.05]))
+    names = ["spring.leg1/axial", "spring.leg2/axial", "spring.leg5/axial", "mass.leg1_upper", "mass.leg3_lower", "gravity"]
+    d = cd_derivatives(m, q, names)
+    for n in names:
+        fdC, fdg = _central(m, q, n)
+        assert _close(d.d_compliance[n], fdC, 1e-6), n
+        assert _close(d.d_gravity[n], fdg, 1e-6), n
