@@ -35,7 +35,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..closedloop.description import Machine
-from ..closedloop.machine import Pose, assemble, deflect, free_joints, orientation_mobility, tool_placement
+from ..closedloop.machine import Pose, assemble, assemble_pose, deflect, free_joints, orientation_mobility, tool_placement
 from ..errors import InputError
 
 __all__ = ["MachineCompensation", "compensate"]
@@ -57,6 +57,7 @@ class MachineCompensation:
     iterations: int
     history: tuple[float, ...]  # max |residual| (m, rad) per step
     corrected_axes: int = 3  # 3: the tool position; 5: and the tool axis; 6: position and orientation
+    resolved: str = ""  # how the target's open orientation freedoms were set (closedloop.machine.Assembled)
 
     def dq(self, m: Machine) -> dict[str, float]:
         """Actuated joint corrections (m or rad; tangent-space difference, revolute angles wrapped)."""
@@ -90,7 +91,8 @@ def compensate(m: Machine, target: Pose, wrench: Sequence[float] | None = None, 
             raise InputError(f"{m.name}: a full orientation is compensated by a machine with six actuators and three "
                              "rotations of the tool at a fixed position; give the tool axis (--axis) instead")
         full = six
-    q_t = assemble(m, target)
+    a_t = assemble_pose(m, target)
+    q_t = a_t.q
     M_t = tool_placement(m, q_t)
     t0 = deflect(m, q=q_t, wrench=wrench).parts["total"]
     axis = M_t.rotation @ m.tool_axis if target.axis is None else target.axis
@@ -124,5 +126,5 @@ def compensate(m: Machine, target: Pose, wrench: Sequence[float] | None = None, 
         rotation_uncompensated=pin.log3(pin.exp3(t0[3:]) @ M_t.rotation @ R_t.T),
         residual_rotation=pin.log3(pin.exp3(t[3:]) @ M.rotation @ R_t.T),
         tool_axis=axis, iterations=it, history=tuple(history),
-        corrected_axes=6 if full else 5 if target.axis is not None else 3,
+        corrected_axes=6 if full else 5 if target.axis is not None else 3, resolved=a_t.resolved,
     )
