@@ -35,7 +35,7 @@ from .measurements import DEFAULT_SIGMA, TWIST_COLUMNS, Measurements, default_sd
 from .quadrature import cylinder_grid, cylinder_rule
 
 __all__ = ["DESIGN_GRID", "DESIGN_RULE", "MachineModel", "block_scale_names", "check_rows", "fit_machine", "machine_candidates",
-           "machine_design", "machine_prior", "poses_of", "predict_machine_gravity"]
+           "machine_design", "machine_prior", "poses_of", "predict_machine_gravity", "workspace_axis"]
 
 #: The design's candidate grid (n_rho, n_theta, n_z) over the workspace and the targets' quadrature rule.
 DESIGN_GRID = (3, 8, 2)
@@ -78,6 +78,15 @@ def check_rows(meas: Measurements) -> None:
 def poses_of(positions: FloatArray, axes: FloatArray | None) -> list[Pose]:
     """Poses of (M, 3) positions with (M, 3) tool axes (None: the orientation joints at their reference values)."""
     return [as_pose(p, None if axes is None else axes[i]) for i, p in enumerate(positions)]
+
+
+def workspace_axis(m: Machine) -> np.ndarray | None:
+    """The world tool axis over the workspace: ``tool_axis``, or the tool axis of ``tool_rpy``'s orientation (the
+    rows of a plan carry an axis, ``ax, ay, az``; the spin about it is set by the machine's rule), or None."""
+    ws = workspace_of(m)
+    if ws.tool_rotation is not None:
+        return np.asarray(ws.tool_rotation, float) @ m.tool_axis
+    return ws.tool_axis
 
 
 def _key(pose: Pose) -> bytes:
@@ -171,7 +180,8 @@ def machine_candidates(m: Machine, loads: Sequence[LoadCase] = DEFAULT_LOADS, si
     ws = workspace_of(m)
     r = to_world(ws, cylinder_grid(local_cylinder(ws), *grid))
     n = len(r) * len(loads)
-    axes = None if ws.tool_axis is None else np.tile(ws.tool_axis, (n, 1))
+    axis = workspace_axis(m)
+    axes = None if axis is None else np.tile(axis, (n, 1))
     return Measurements(np.repeat(r, len(loads), axis=0), np.array([c.wrench for c in loads] * len(r), float), np.zeros(n),
                         np.full((n, 6), np.nan), np.tile(default_sd(sigma), (n, 1)), tuple(range(2, n + 2)), axes)
 
@@ -183,7 +193,8 @@ def _target_gradients(m: Machine, prior: Prior, rule: tuple[int, int, int]) -> F
 
     ws = workspace_of(m)
     q = cylinder_rule(local_cylinder(ws), *rule)
-    poses = poses_of(to_world(ws, q.points), None if ws.tool_axis is None else np.tile(ws.tool_axis, (len(q.points), 1)))
+    axis = workspace_axis(m)
+    poses = poses_of(to_world(ws, q.points), None if axis is None else np.tile(axis, (len(q.points), 1)))
     model = MachineModel(m, prior, poses)
     _, G = model.gravity(prior.theta0)
     mean = q.mean(G[model.row_pose])  # (6, p)
