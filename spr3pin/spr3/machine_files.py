@@ -29,7 +29,7 @@ from ..errors import ParameterError
 from ..io import write_text_atomic
 from . import robot as robot_mod
 from .components import lbody_compliance, p_joint_axial
-from .kinematics import inverse_kinematics, random_workspace_poses
+from .kinematics import inverse_kinematics, limb_length_range
 from .params import Params, paper_params
 from .routes import selfweight
 from .routes.lumped import y4_joints
@@ -37,7 +37,7 @@ from .routes.lumped import y4_joints
 __all__ = ["REST_POWERS", "STEM", "files", "lumped_robot", "lumped_springs_text", "rest_coefficients", "springs_text", "write"]
 
 #: powers of the limb length in the self-weight rest terms (the cantilever's sag q^-3 c(q) P4(q), Eq. 34)
-REST_POWERS = (-3, -2, -1, 0, 1, 2)
+REST_POWERS = selfweight.SAG_POWERS
 
 #: file stem of the machine with springs (beside the plain ``spr3.*`` files of :mod:`.robot`)
 STEM = "spr3_lumped"
@@ -84,25 +84,22 @@ def springs_text(params: Params | None = None) -> str:
     return "\n".join(lines) + "\n" + lumped_springs_text(params)
 
 
-def rest_coefficients(params: Params, n_poses: int = 40) -> dict[str, np.ndarray]:
+def rest_coefficients(params: Params) -> dict[str, np.ndarray]:
     """group -> (len(REST_POWERS),) r_n with the lumped route's y4 rest offset of a limb (the limbs' self-weight
     sag, :func:`spr3pin.spr3.routes.selfweight.rest_offset`) = (g . s5) sum_n r_n q^n: the sag is linear in
     the gravity component along y4 and, as a cantilever's with EI = q^3 / (3 c(q)), a Laurent polynomial in
-    the limb length q. The r_n are solved from the route's own sag at seeded workspace poses (least squares,
-    exact: the fit's residual is checked to round-off; ParameterError if a reading has no such form)."""
-    kin = inverse_kinematics(params, random_workspace_poses(params.workspace, n_poses, 0))
-    rest = selfweight.rest_offset(params, kin)
-    gs5 = np.einsum("j,nij->ni", np.array([0.0, -params.mass.g, 0.0]), kin.s5).ravel()
-    A = kin.q.ravel()[:, None] ** np.array(REST_POWERS)[None, :]
-    out = {}
-    for g, r in rest.items():
-        y = r.ravel() / gs5
-        c = np.linalg.lstsq(A, y, rcond=None)[0]
-        if np.abs(A @ c - y).max() > 1e-10 * max(np.abs(y).max(), np.finfo(float).tiny):
-            raise ParameterError(f"the limbs' self-weight sag ({g}) of this parameter set is not a Laurent polynomial "
-                                 "in the limb length: it has no springs-file term")
-        out[g] = c
-    return out
+    the limb length q on each side of the load's end. The r_n are those the route itself evaluates
+    (:func:`spr3pin.spr3.routes.selfweight.sag_polynomial`, fitted exactly from its Pinocchio chains), times the
+    compatibility sign; ParameterError if the stroke straddles the load's end (two polynomials) or the fit is
+    not exact (no springs-file term)."""
+    poly = selfweight.sag_polynomial(params)
+    qmin, qmax = limb_length_range(params)
+    branch = [k for k, (a, b) in enumerate(poly.branches) if a <= qmin and qmax <= b]
+    if not poly.exact or not branch:
+        raise ParameterError("the limbs' self-weight sag of this parameter set is not one Laurent polynomial in the limb "
+                             "length over the stroke: it has no springs-file term")
+    sign = -1.0 if params.readings.rho2_sign == "minus" else 1.0
+    return {g: sign * c[branch[0]] for g, c in poly.coefficients.items()}
 
 
 def lumped_springs_text(params: Params | None = None) -> str:

@@ -40,10 +40,11 @@ import numpy as np
 import pinocchio as pin
 
 from ..components import lbody_compliance
-from ..kinematics import Kinematics
+from ..kinematics import Kinematics, limb_length_range
 from ..params import Params
 
-__all__ = ["LEFT_OUT", "N_HINGES", "Cantilever", "cantilever", "hinges", "lumped_blocks", "rest_offset", "sag"]
+__all__ = ["LEFT_OUT", "N_HINGES", "SAG_POWERS", "Cantilever", "SagPolynomial", "cantilever", "chain_sag", "hinges", "lumped_blocks", "rest_offset", "sag",
+           "sag_polynomial"]
 
 #: Two-point Gauss-Legendre nodes on [0, 1] (each with weight 1/2).
 _GAUSS = (0.5 - 0.5 / np.sqrt(3.0), 0.5 + 0.5 / np.sqrt(3.0))
@@ -122,14 +123,15 @@ def _pieces(params: Params, q: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, n
     return m.m_L / L * (b - a), -(0.5 * (a + b) - lo)
 
 
-def sag(params: Params, kin: Kinematics) -> dict[str, np.ndarray]:
-    """group -> (N, 3): the sag of B_i along y4 under limb i's own weight, clamped at A_i and B_i released
-    (m), split into the R joint's springs (``"r_joint"``) and the limb body's bending (``"limb_body"``)."""
+def chain_sag(params: Params, q: np.ndarray, F4: np.ndarray) -> dict[str, np.ndarray]:
+    """group -> (N, 3): the sag of B_i along y4 under limb i's own weight from the Pinocchio chains, pose by pose,
+    for limb lengths ``q`` (N, 3) and limb frames ``F4`` (N, 3, 3, 3) = {R4,i} (:attr:`Kinematics.frame4`): clamped
+    at A_i, B_i released (m), split into the R joint's springs (``"r_joint"``) and the limb body's bending
+    (``"limb_body"``). The reference of :func:`sag` (which evaluates it once per parameter set)."""
     c, m = params.compliance, params.mass
     ch = cantilever()
     model, data = ch.model, ch.data
     model.gravity = pin.Motion(np.array([0.0, -m.g, 0.0, 0.0, 0.0, 0.0]))
-    q = kin.q
     x, w = hinges(params, q)
     EI = q**3 / (3.0 * lbody_compliance(params, q)[0])
     bend = w / EI[..., None] if params.readings.self_weight != "none" else np.zeros_like(w)
@@ -141,11 +143,11 @@ def sag(params: Params, kin: Kinematics) -> dict[str, np.ndarray]:
     mass, zc = _pieces(params, q, x)
     lever = np.zeros(mass.shape + (3,))
     lever[..., 0], lever[..., 2] = m.t, zc
-    F4 = kin.frame4  # (N, 3, 3, 3), a computed property: once
+    size = len(q)
     q0 = pin.neutral(model)
-    G = np.empty((kin.size, model.nv))  # generalised gravity, the three chains side by side (6 joints each)
-    J = np.empty((kin.size, 3, 3, 6))  # linear Jacobian of each B over its own chain's joints, world axes
-    for n in range(kin.size):
+    G = np.empty((size, model.nv))  # generalised gravity, the three chains side by side (6 joints each)
+    J = np.empty((size, 3, 3, 6))  # linear Jacobian of each B over its own chain's joints, world axes
+    for n in range(size):
         for i in range(3):  # set in place (the model's placements and inertias are references)
             ids = ch.joints[i]
             model.jointPlacements[ids[0]].rotation = F4[n, i]  # {R4,i} axes at A (origin: any)
@@ -162,9 +164,104 @@ def sag(params: Params, kin: Kinematics) -> dict[str, np.ndarray]:
         for i in range(3):
             J[n, i] = pin.getFrameJacobian(model, data, ch.tips[i], pin.LOCAL_WORLD_ALIGNED)[:3, 6 * i:6 * i + 6]
     Jy = np.einsum("nia,niak->nik", F4[..., 1], J)  # the velocity of B along y4 = s5 per joint rate
-    share = Jy * (-comp * G.reshape(kin.size, 3, 6))  # dq = -C g, joint by joint
+    share = Jy * (-comp * G.reshape(size, 3, 6))  # dq = -C g, joint by joint
     return {"r_joint": share[..., :2].sum(-1), "limb_body": share[..., 2:].sum(-1)}
 
+
+#: Powers of the limb length q in the sag per unit load along y4 on each side of the load's end (the
+#: cantilever's with EI = q^3 / (3 c(q)), c linear in q: a Laurent polynomial, module docstring).
+SAG_POWERS = (-3, -2, -1, 0, 1, 2)
+#: Chebyshev nodes per branch at which :func:`chain_sag` is evaluated to fit the polynomial, and the largest
+#: relative residual (at these and at as many check nodes between them) for the fit to count as exact.
+_FIT_NODES = 16
+_FIT_RTOL = 1e-13
+
+
+@dataclass(frozen=True)
+class SagPolynomial:
+    """The sag of B along y4 per unit of the gravity component along y4, (g . s5) sum_n r_n q^n, on branches
+    [lo, hi] of the limb length (one on each side of the load's end), per group; fitted from the Pinocchio
+    chains (:func:`chain_sag`) once per parameter set. ``exact``: the fit reproduced the chains to
+    :data:`_FIT_RTOL` (relative) at every node; where it did not, or q lies outside the branches, :func:`sag`
+    asks the chains."""
+
+    branches: tuple[tuple[float, float], ...]
+    coefficients: dict[str, tuple[np.ndarray, ...]]  # group -> per branch (len(SAG_POWERS),)
+    exact: bool
+
+
+def _chebyshev(lo: float, hi: float, n: int) -> np.ndarray:
+    k = np.arange(n)
+    return 0.5 * (lo + hi) + 0.5 * (hi - lo) * np.cos(np.pi * (k + 0.5) / n)
+
+
+def _unit_frames(n: int) -> np.ndarray:
+    """(n, 3, 3, 3) limb frames {R4} = identity: gravity (0, -g, 0) is then along -y4 (g . s5 = -g)."""
+    return np.broadcast_to(np.eye(3), (n, 3, 3, 3)).copy()
+
+
+def _chain_per_unit(params: Params, q: np.ndarray) -> dict[str, np.ndarray]:
+    """group -> (len(q),) the chains' sag per unit of g . s5 at limb lengths ``q`` (1-D)."""
+    pad = (-len(q)) % 3
+    qq = np.concatenate([q, np.full(pad, q[-1])]).reshape(-1, 3)
+    out = chain_sag(params, qq, _unit_frames(len(qq)))
+    return {g: v.ravel()[: len(q)] / -params.mass.g for g, v in out.items()}
+
+
+@lru_cache(maxsize=64)
+def sag_polynomial(params: Params) -> SagPolynomial:
+    """The :class:`SagPolynomial` of ``params``: branches cover [q_min / 2, 2 q_max] (the task workspace's
+    stroke, :func:`spr3pin.spr3.kinematics.limb_length_range`, widened), split at the load's end (2 l_L for
+    ``readings.self_weight = "uniform"``, l_L for ``"point"``); per branch the r_n solved (least squares) from
+    the chains at :data:`_FIT_NODES` Chebyshev nodes and checked at the nodes between them."""
+    qmin, qmax = limb_length_range(params)
+    lo, hi = 0.5 * qmin, 2.0 * qmax
+    m = params.mass
+    end = m.l_L if params.readings.self_weight == "point" else 2.0 * m.l_L
+    cuts = [lo] + ([end] if lo < end < hi else []) + [hi]
+    branches = tuple((a, b) for a, b in zip(cuts[:-1], cuts[1:]))
+    coef: dict[str, list[np.ndarray]] = {}
+    exact = True
+    for a, b in branches:
+        nodes = _chebyshev(a, b, 2 * _FIT_NODES)  # the even ones fit, the odd ones check
+        vals = _chain_per_unit(params, nodes)
+        for g, v in vals.items():
+            A = nodes[:, None] ** np.array(SAG_POWERS, float)[None, :]
+            scale = np.abs(A).max(axis=0)
+            r = np.linalg.lstsq(A[0::2] / scale, v[0::2], rcond=None)[0] / scale
+            err = np.abs(A @ r - v).max()
+            exact &= bool(err <= _FIT_RTOL * max(np.abs(v).max(), np.finfo(float).tiny))
+            coef.setdefault(g, []).append(r)
+    return SagPolynomial(branches=branches, coefficients={g: tuple(c) for g, c in coef.items()}, exact=exact)
+
+
+def sag(params: Params, kin: Kinematics) -> dict[str, np.ndarray]:
+    """group -> (N, 3): the sag of B_i along y4 under limb i's own weight, clamped at A_i and B_i released
+    (m), split into the R joint's springs (``"r_joint"``) and the limb body's bending (``"limb_body"``).
+
+    The Pinocchio chains (:func:`chain_sag`) evaluated once per parameter set (:func:`sag_polynomial`): the sag
+    is (g . s5) times a Laurent polynomial in q on each side of the load's end, so no chain is built per pose.
+    Poses whose limb lengths the polynomial does not cover (or a parameter set whose fit is not exact) go
+    through the chains."""
+    poly = sag_polynomial(params)
+    q = kin.q
+    gs5 = -params.mass.g * kin.s5[..., 1]
+    out = {g: np.zeros_like(q) for g in poly.coefficients}
+    covered = np.zeros(q.shape, dtype=bool)
+    if poly.exact:
+        powers = q[..., None] ** np.array(SAG_POWERS, float)
+        for k, (a, b) in enumerate(poly.branches):
+            inside = (q >= a) & (q <= b) & ~covered
+            for g, c in poly.coefficients.items():
+                out[g] = np.where(inside, gs5 * (powers @ c[k]), out[g])
+            covered |= inside
+    rest = ~covered.all(axis=1)
+    if np.any(rest):
+        idx = np.flatnonzero(rest)
+        got = chain_sag(params, q[idx], kin.frame4[idx])
+        for g, v in got.items():
+            out[g][idx] = v
+    return out
 
 def rest_offset(params: Params, kin: Kinematics) -> dict[str, np.ndarray]:
     """group -> (N, 3): the rest offset of the lumped route's y4 spring coordinates, rho''_tc of Eq. (20):

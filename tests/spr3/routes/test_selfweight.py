@@ -51,3 +51,31 @@ def test_sag_is_linear_in_the_limb_weight(scale: float, g: float) -> None:
     other = selfweight.sag(p.replace(mass__m_L=p.mass.m_L * scale, mass__g=g), kin)
     for k in base:
         np.testing.assert_allclose(other[k], base[k] * scale * g / p.mass.g, rtol=1e-12, atol=0)
+
+
+@pytest.mark.parametrize("reading", [{}, {"readings__self_weight": "point"}, {"readings__self_weight": "none"},
+                                     {"readings__lbody_q_rule": "max"}, {"mass__l_L": 0.5}, {"mass__l_L": 0.3, "readings__self_weight": "point"}])
+def test_sag_polynomial_is_the_chains(reading: dict) -> None:
+    """The sag from the polynomial fitted once per parameter set equals the Pinocchio chains built pose by pose
+    (the oracle, selfweight.chain_sag) to 1e-10 relative (measured ~2e-15), on either side of the load's end."""
+    p = paper_params().replace(**reading)
+    poly = selfweight.sag_polynomial(p)
+    assert poly.exact
+    kin = inverse_kinematics(p, random_workspace_poses(p.workspace, 60, 11))
+    got = selfweight.sag(p, kin)
+    ref = selfweight.chain_sag(p, kin.q, kin.frame4)
+    for g, v in ref.items():
+        assert np.abs(got[g] - v).max() <= 1e-10 * max(np.abs(v).max(), 1e-300), g
+
+
+def test_sag_outside_the_polynomial_asks_the_chains(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Limb lengths outside the fitted branches (here: branches narrowed to nothing) go through the chains."""
+    p = paper_params()
+    kin = inverse_kinematics(p, random_workspace_poses(p.workspace, 6, 2))
+    poly = selfweight.sag_polynomial(p)
+    narrow = selfweight.SagPolynomial(branches=((0.0, 0.0),), coefficients={g: (c[0],) for g, c in poly.coefficients.items()}, exact=True)
+    monkeypatch.setattr(selfweight, "sag_polynomial", lambda params: narrow)
+    got = selfweight.sag(p, kin)
+    ref = selfweight.chain_sag(p, kin.q, kin.frame4)
+    for g, v in ref.items():
+        np.testing.assert_array_equal(got[g], v)
