@@ -29,23 +29,25 @@ from typing import Any
 import numpy as np
 
 from .errors import InputError
-from .paper import closedform, completed
+from .paper import closedform, completed, fast
 from .spr3.params import Params
 
-__all__ = ["DecomposedModel", "DeflectionModel", "ModelInfo", "closed_form", "completed_form", "decomposed_names", "fe_frame", "get_decomposed", "get_model", "model_info", "model_names", "pinocchio_component", "pinocchio_lumped", "register"]
+__all__ = ["DecomposedModel", "DeflectionModel", "ModelInfo", "PartsModel", "closed_form", "completed_form", "decomposed_names", "fe_frame", "get_decomposed", "get_model", "get_parts", "model_info", "model_names", "pinocchio_component", "pinocchio_lumped", "register"]
 
 DeflectionModel = Callable[[Params, np.ndarray, Any], np.ndarray]  # (params, poses (N, 3), wrench or None) -> (N, 6)
 
 
 def closed_form(params: Params, poses: np.ndarray, wrench: np.ndarray | None = None) -> np.ndarray:
-    """(N, 6) total twist $t = $t,E + $t,G of the paper's closed form (Eqs. 20-22)."""
-    return closedform.deflect(params, poses, wrench).total
+    """(N, 6) total twist $t = $t,E + $t,G of the paper's closed form (Eqs. 20-22), by :func:`spr3pin.paper.fast.total`
+    (the compiled kernel if numba is installed, else the numpy reference in chunks: the same numbers to 1e-12)."""
+    return fast.total(params, poses, wrench, model="paper")
 
 
 def completed_form(params: Params, poses: np.ndarray, wrench: np.ndarray | None = None) -> np.ndarray:
     """(N, 6) total twist of the completed closed form (:func:`spr3pin.paper.completed.deflect`): Eqs. (20-22) plus
-    the S joint's x4 row, the axial self-weight sag and the beam/coupling split of docs/fe.md."""
-    return completed.deflect(params, poses, wrench).total
+    the S joint's x4 row, the axial self-weight sag and the beam/coupling split of docs/fe.md; by
+    :func:`spr3pin.paper.fast.total` like :func:`closed_form`."""
+    return fast.total(params, poses, wrench, model="completed")
 
 
 def pinocchio_lumped(params: Params, poses: np.ndarray, wrench: np.ndarray | None = None) -> np.ndarray:
@@ -77,6 +79,9 @@ def fe_frame(params: Params, poses: np.ndarray, wrench: np.ndarray | None = None
 #: A batched closed form with the decomposition of Eqs. (21)-(22): ``deflect(params, poses, wrench)`` ->
 #: :class:`spr3pin.paper.closedform.Deflection` (``parts``, ``contributions()``, ``total``).
 DecomposedModel = Callable[..., closedform.Deflection]
+#: The twist parts alone of a batched closed form: ``parts(params, poses, wrench)`` -> part -> (N, 6), equal to
+#: the decomposed model's ``.parts`` (:func:`spr3pin.paper.fast.parts`: no per-pose matrices, fast).
+PartsModel = Callable[..., dict[str, np.ndarray]]
 
 
 @dataclass(frozen=True)
@@ -87,20 +92,23 @@ class ModelInfo:
     total: DeflectionModel
     summary: str = ""
     decomposed: DecomposedModel | None = None
+    parts: PartsModel | None = None
 
 
 _MODELS: dict[str, ModelInfo] = {}
 
 
-def register(name: str, model: DeflectionModel, summary: str = "", decomposed: DecomposedModel | None = None) -> None:
+def register(name: str, model: DeflectionModel, summary: str = "", decomposed: DecomposedModel | None = None,
+             parts: PartsModel | None = None) -> None:
     """Make ``model`` available by ``name`` (e.g. for ``--model NAME`` on the command line); ``decomposed``:
-    the batched closed form with parts and group contributions, if the model has one."""
-    _MODELS[name] = ModelInfo(total=model, summary=summary, decomposed=decomposed)
+    the batched closed form with parts and group contributions, if the model has one; ``parts``: the same
+    parts without the decomposition, faster (default: ``decomposed(...).parts``)."""
+    _MODELS[name] = ModelInfo(total=model, summary=summary, decomposed=decomposed, parts=parts)
 
 
-register("paper", closed_form, "the paper's closed form, Eqs. (9)-(34)", closedform.deflect)
+register("paper", closed_form, "the paper's closed form, Eqs. (9)-(34)", closedform.deflect, fast.paper_parts)
 register("completed", completed_form, "the closed form plus the three terms the FE shows it leaves out (docs/fe.md)",
-         completed.deflect)
+         completed.deflect, fast.completed_parts)
 register("pinocchio", pinocchio_lumped, "Pinocchio statics on the URDF, the paper's lumped springs (rigid limbs)")
 register("pinocchio-component", pinocchio_component, "Pinocchio statics on the URDF, a spring per component (slow)")
 register("fe", fe_frame, "the OpenSees FE frame of spr3pin.fe (needs spr3pin[fe]; one solve per pose)")
@@ -132,6 +140,16 @@ def get_decomposed(name: str) -> DecomposedModel:
         raise InputError(f"model {name!r} has no closed-form decomposition (parts, group contributions); "
                          f"use one of: {', '.join(decomposed_names())}")
     return info.decomposed
+
+
+def get_parts(name: str) -> PartsModel:
+    """The twist parts of the closed form registered as ``name``: its ``parts`` function, else its decomposed
+    model's ``.parts``; :class:`InputError` as :func:`get_decomposed` if it has neither."""
+    info = model_info(name)
+    if info.parts is not None:
+        return info.parts
+    deflect = get_decomposed(name)
+    return lambda params, poses, wrench=None: deflect(params, poses, wrench).parts
 
 
 def model_names() -> tuple[str, ...]:

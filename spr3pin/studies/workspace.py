@@ -33,7 +33,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import InputError
-from ..registry import get_decomposed
+from ..paper.fast import DEFAULT_CHUNK, prepare
+from ..registry import get_decomposed, get_parts
 from ..spr3.components import GROUPS
 from ..spr3.kinematics import cylinder_points
 from ..spr3.params import Params, Workspace
@@ -41,8 +42,6 @@ from ..spr3.twists import PARTS, gravity_of
 
 __all__ = ["CLAIMED_PARITY", "COMPONENTS", "DEFAULT_CHUNK", "MIRROR_SIGNS", "PAPER_UNITS", "SYMMETRY_FIELDS", "CylinderQuadrature", "GlobalIndices", "LayerGrid", "Symmetry", "convergence", "cylinder_quadrature", "evaluate", "global_indices", "layer_grid", "layers", "mirror", "mirror_symmetric_params", "parse_grid", "symmetry"]
 
-#: Poses per call of :func:`spr3pin.paper.deflect` (the fastest size measured: 4096-8192; ~50 MB working set).
-DEFAULT_CHUNK = 8192
 #: Twist component names, the paper's $_t(1..6).
 COMPONENTS: tuple[str, ...] = ("dx", "dy", "dz", "dthx", "dthy", "dthz")
 PAPER_UNITS: tuple[str, ...] = ("mm", "mm", "mm", "1e-4 rad", "1e-4 rad", "1e-4 rad")
@@ -132,17 +131,20 @@ def evaluate(params: Params, poses: np.ndarray, wrench: ArrayLike | None = None,
     completed model's named terms).
 
     Memory: the outputs (N x 24 floats) plus one chunk's working set; equal to one unchunked
-    ``deflect`` call to round-off (the same arithmetic per pose).
+    ``deflect`` call to round-off. The parts come from the model's registered parts function
+    (:func:`spr3pin.registry.get_parts`: for the closed forms :func:`spr3pin.paper.fast.parts`, the compiled
+    kernel where numba is installed, equal to the numpy reference to 1e-12).
     """
-    deflect = get_decomposed(model)
+    parts_of = get_parts(model)
     poses = np.asarray(poses, float).reshape(-1, 3)
     n = len(poses)
+    prepare(n)  # a large job: the compiled kernel for its chunks, if installed
     out: dict[str, np.ndarray] = {}
     w = None if wrench is None else np.asarray(wrench, float)
     per_pose_wrench = w is not None and w.ndim == 2
     for sl in _chunks(n, chunk, progress, "deflection map"):
-        d = deflect(params, poses[sl], w[sl] if (per_pose_wrench and w is not None) else w)
-        for k, v in d.parts.items():
+        d = parts_of(params, poses[sl], w[sl] if (per_pose_wrench and w is not None) else w)
+        for k, v in d.items():
             out.setdefault(k, np.empty((n, 6)))[sl] = v
     return out
 
@@ -308,13 +310,14 @@ def symmetry(params: Params, quad: CylinderQuadrature, *, chunk: int = DEFAULT_C
     completed model's terms included), measured at the nodes of ``quad`` and their mirror images, volume
     weighted. The external wrench is left out: a general wrench (the cutting wrench, Fx = 215 N) is not
     mirror symmetric."""
-    deflect = get_decomposed(model)
+    parts_of = get_parts(model)
+    prepare(2 * quad.size)
     num = {f: np.zeros(6) for f in SYMMETRY_FIELDS}
     den = {f: np.zeros(6) for f in SYMMETRY_FIELDS}
     worst = {f: np.zeros(6) for f in SYMMETRY_FIELDS}
     for sl in _chunks(quad.size, chunk, progress, "symmetry"):
         pts, w = quad.points(sl)
-        a, b = deflect(params, pts).parts, deflect(params, mirror(pts)).parts
+        a, b = parts_of(params, pts), parts_of(params, mirror(pts))
         for f, keys in SYMMETRY_FIELDS.items():
             t, tm = (gravity_of(a), gravity_of(b)) if f == "gravity" else (sum(a[k] for k in keys), sum(b[k] for k in keys))
             bad = 0.5 * (t - MIRROR_SIGNS * tm)

@@ -34,6 +34,7 @@ from __future__ import annotations
 import threading
 from dataclasses import dataclass
 from functools import lru_cache
+from itertools import pairwise
 from typing import cast
 
 import numpy as np
@@ -219,7 +220,7 @@ def sag_polynomial(params: Params) -> SagPolynomial:
     m = params.mass
     end = m.l_L if params.readings.self_weight == "point" else 2.0 * m.l_L
     cuts = [lo] + ([end] if lo < end < hi else []) + [hi]
-    branches = tuple((a, b) for a, b in zip(cuts[:-1], cuts[1:]))
+    branches = tuple(pairwise(cuts))
     coef: dict[str, list[np.ndarray]] = {}
     exact = True
     for a, b in branches:
