@@ -246,12 +246,24 @@ def assemble_linearised(m: Spr3Model, pose: ArrayLike, q0: np.ndarray | None = N
     Jacobian (LOCAL_WORLD_ALIGNED) at q, read from the forward kinematics of the last Newton iterate (no
     further pass; ``m.data`` is left at q: joint placements, joint Jacobians)."""
     r = np.asarray(pose, float)
-    q = seed(m, inverse_kinematics(m.params, r)) if q0 is None else np.asarray(q0, float)
-    cds = calc_closures(m.model, m.data, q, m.constraints, m.constraint_data)
-    err = max(np.abs(stacked_residual(cds)).max(initial=0.0),
-              np.abs(m.data.oMf[m.tool_frame].translation - r).max())
-    if not err < tol:  # else q0 is assembled already: the pass above is the one the Jacobians need
-        q = assemble(m, r, q, tol=tol)
+    q = q_seed = seed(m, inverse_kinematics(m.params, r)) if q0 is None else np.asarray(q0, float)
+    for step in range(2):  # the seed, then at most one Newton step here (the URDF's 12 digits need one)
+        cds = calc_closures(m.model, m.data, q, m.constraints, m.constraint_data)
+        res = stacked_residual(cds)
+        tool = m.data.oMf[m.tool_frame].translation - r
+        err = max(np.abs(res).max(initial=0.0), np.abs(tool).max())
+        if err < tol:  # assembled: the pass above is the one the Jacobians need
+            break
+        if step == 1 or not np.isfinite(err):  # not there in one step: :func:`assemble` from the seed (its result, its error)
+            q = assemble(m, r, q_seed, tol=tol)
+            break
+        # the first iteration of :func:`spr3pin.closedloop.assembly.newton`, from the pass above (the same arithmetic)
+        J = np.vstack([stacked_jacobian(m.model, m.data, m.constraints, cds),
+                       pin.getFrameJacobian(m.model, m.data, m.tool_frame, pin.LOCAL_WORLD_ALIGNED)[:3]])
+        free = np.concatenate([m.act, m.passive])
+        dv = np.zeros(m.model.nv)
+        dv[free] = -assembly.lstsq(J[:, free], np.concatenate([res, tool]))
+        q = pin.integrate(m.model, q, dv)
     Jc = stacked_jacobian(m.model, m.data, m.constraints, m.constraint_data)
     return q, Jc, np.array(pin.getFrameJacobian(m.model, m.data, m.tool_frame, pin.LOCAL_WORLD_ALIGNED))
 
