@@ -372,10 +372,12 @@ def write(report: MapReport, out: Path, *, with_figures: bool = True, dpi: int =
     if with_figures:
         from tqdm import tqdm
 
+        from .workspace_plots import save_png
+
         makers = figure_makers(report)
         for name in tqdm(makers, desc="figures", unit="figure", file=sys.stderr, disable=not progress, leave=False):
             fig = makers[name]()
-            written.append(write_with_atomic(out / name, partial(fig.savefig, dpi=dpi)))
+            written.append(write_with_atomic(out / name, partial(save_png, fig, dpi=dpi)))
     files = {p.name: {"bytes": p.stat().st_size, "sha256": hashlib.sha256(p.read_bytes()).hexdigest()} for p in written}
     written.append(write_json_atomic(out / MANIFEST, {"spr3pin_version": __version__, "complete": True, "files": files}))
     return written
