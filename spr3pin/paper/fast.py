@@ -33,7 +33,7 @@ from numpy.typing import ArrayLike
 from ..errors import InputError
 from ..spr3.kinematics import MAX_JACOBIAN_CONDITION, as_params, as_poses, base_points, limb_length_range, platform_points
 from ..spr3.params import Params
-from ..spr3.twists import PARTS, as_wrench
+from ..spr3.twists import PARTS, TwistSums, as_wrench
 from . import closedform, completed
 
 __all__ = ["DEFAULT_CHUNK", "KERNELS", "KERNEL_MIN_POSES", "Kernel", "completed_parts", "kernel_available", "pack", "paper_parts", "parts", "prepare", "total"]
@@ -107,13 +107,15 @@ def pack(params: Params, model: str) -> tuple[np.ndarray, ...]:
         c.c_y5y5_rjoint, c.c_z5z5_rjoint, c.c_x5a5_rjoint, qmin, qmax)
     gam = np.asarray(g.gamma)
     s1 = np.stack([np.cos(g.phi) * np.cos(gam), np.cos(g.phi) * np.sin(gam), np.full(3, np.sin(g.phi))], axis=-1)
-    codes = np.zeros(4, np.int64)
+    codes = np.zeros(6, np.int64)
     codes[kn.FRAMES_R4] = rd.s_joint_frames == "r4"
     codes[kn.Q_RULE] = {"linear": kn.RULE_LINEAR, "min": kn.RULE_MIN, "max": kn.RULE_MAX}[rd.lbody_q_rule]
     codes[kn.SELF_WEIGHT] = {"uniform": kn.WEIGHT_UNIFORM, "point": kn.WEIGHT_POINT, "none": kn.WEIGHT_NONE}[rd.self_weight]
     codes[kn.COMPLETED] = model == "completed"
+    Cj = np.ascontiguousarray(c.s_joint, dtype=float)
+    codes[kn.SYMMETRIC] = np.array_equal(Cj, np.swapaxes(Cj, 1, 2))
     sign = np.array(-1.0 if rd.rho2_sign == "minus" else 1.0)
-    return (pv, np.ascontiguousarray(c.s_joint, dtype=float), base_points(g), platform_points(g), s1, codes, sign)
+    return (pv, Cj, base_points(g), platform_points(g), s1, codes, sign)
 
 
 def _reference(params: Params, poses: np.ndarray, wrench: np.ndarray | None, model: str, chunk: int) -> np.ndarray:
@@ -131,7 +133,9 @@ def _reference(params: Params, poses: np.ndarray, wrench: np.ndarray | None, mod
     return out
 
 
-def _array(params: Params, poses: ArrayLike, wrench: ArrayLike | None, model: str, chunk: int, kernel: str) -> np.ndarray:
+def _array(params: Params, poses: ArrayLike, wrench: ArrayLike | None, model: str, chunk: int, kernel: str,
+           total: bool = False) -> np.ndarray:
+    """(N, P, 6) the parts, or with ``total`` (N, 6) their sum in the order of :class:`spr3pin.spr3.twists.TwistSums`."""
     if model not in _REFERENCE:
         raise InputError(f"no fast closed form for model {model!r} (known: {', '.join(_REFERENCE)})")
     if chunk < 1:
@@ -141,17 +145,34 @@ def _array(params: Params, poses: ArrayLike, wrench: ArrayLike | None, model: st
     n = len(pts)
     w = None if wrench is None else np.asarray(as_wrench(wrench, n if np.ndim(wrench) == 2 else 1))
     if _choose(kernel, n) == "numpy":
-        return _reference(params, pts, w if (w is None or w.shape[0] == n) else w[0], model, chunk)
+        ref = _reference(params, pts, w if (w is None or w.shape[0] == n) else w[0], model, chunk)
+        return _sum(ref, model) if total else ref
     kn = _kernel_module()
     pv, Cj, b, a0, s1, codes, sign = pack(params, model)
     assert kn.MAX_CONDITION == MAX_JACOBIAN_CONDITION
-    out = np.empty((n, len(_NAMES[model]), 6))
+    if total:
+        codes = codes.copy()
+        codes[kn.TOTAL] = 1
+    out = np.empty((n, 1 if total else len(_NAMES[model]), 6))
     flags = np.empty(n, np.int8)
     kn.parts(np.ascontiguousarray(pts), np.zeros((1, 6)) if w is None else np.ascontiguousarray(w), pv, Cj, b, a0, s1,
              codes, float(sign), out, flags)
     if np.any(flags):  # the reference decides: its error, or its numbers (e.g. a near-singular pose)
-        return _reference(params, pts, w if (w is None or w.shape[0] == n) else w[0], model, max(chunk, n))
-    return out
+        ref = _reference(params, pts, w if (w is None or w.shape[0] == n) else w[0], model, max(chunk, n))
+        return _sum(ref, model) if total else ref
+    return out[:, 0] if total else out
+
+
+def _sum(arr: np.ndarray, model: str) -> np.ndarray:
+    """(N, 6) the total twist of (N, P, 6) parts, summed as :class:`spr3pin.spr3.twists.TwistSums` sums them."""
+    return _Parts({name: arr[:, k] for k, name in enumerate(_NAMES[model])}).total
+
+
+class _Parts(TwistSums):
+    """A bare parts dict with the sums of Eqs. (21)-(22)."""
+
+    def __init__(self, parts: dict[str, np.ndarray]) -> None:
+        self.parts = parts
 
 
 def parts(params: Params, poses: ArrayLike, wrench: ArrayLike | None = None, *, model: str = "paper",
@@ -169,7 +190,7 @@ def parts(params: Params, poses: ArrayLike, wrench: ArrayLike | None = None, *, 
 def total(params: Params, poses: ArrayLike, wrench: ArrayLike | None = None, *, model: str = "paper",
           chunk: int = DEFAULT_CHUNK, kernel: str = "auto") -> np.ndarray:
     """(N, 6) total twist $t = $t,E + $t,G (Eq. 21) of :func:`parts` (the sum over the parts)."""
-    return _array(params, poses, wrench, model, chunk, kernel).sum(axis=1)
+    return _array(params, poses, wrench, model, chunk, kernel, total=True)
 
 
 def paper_parts(params: Params, poses: ArrayLike, wrench: ArrayLike | None = None, *, chunk: int = DEFAULT_CHUNK) -> dict[str, np.ndarray]:

@@ -32,7 +32,8 @@ L0, EA, C_NUT, C_BEARING, C_MOTOR_LEAD, C_YY_PJ = 11, 12, 13, 14, 15, 16
 C_ZZ_LB, CYY_MIN, CYY_MAX, CYZ_MIN, CYZ_MAX, C_YY_R, C_ZZ_R, C_XA_R, Q_MIN, Q_MAX = 17, 18, 19, 20, 21, 22, 23, 24, 25, 26
 N_PARAMS = 27
 # Integer codes.
-FRAMES_R4, Q_RULE, SELF_WEIGHT, COMPLETED = 0, 1, 2, 3
+# SYMMETRIC: every C_j exactly symmetric; TOTAL: write the total twist alone, out (N, 1, 6)
+FRAMES_R4, Q_RULE, SELF_WEIGHT, COMPLETED, SYMMETRIC, TOTAL = 0, 1, 2, 3, 4, 5
 RULE_LINEAR, RULE_MIN, RULE_MAX = 0, 1, 2
 WEIGHT_UNIFORM, WEIGHT_POINT, WEIGHT_NONE = 0, 1, 2
 MAX_CONDITION = 1e6  # spr3pin.spr3.kinematics.MAX_JACOBIAN_CONDITION (passed in by the caller's check)
@@ -103,7 +104,8 @@ def _invert(J: np.ndarray, A: np.ndarray, Jinv: np.ndarray, perm: np.ndarray) ->
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
 def parts(poses: np.ndarray, wrench: np.ndarray, pv: np.ndarray, Cj: np.ndarray, bpts: np.ndarray, a0: np.ndarray,
           s1: np.ndarray, codes: np.ndarray, sign: float, out: np.ndarray, flags: np.ndarray) -> None:
-    """Twist parts of every pose into ``out`` (N, 4 or 7, 6): PARTS (and TERMS with ``codes[COMPLETED]``);
+    """Twist parts of every pose into ``out`` (N, 4 or 7, 6): PARTS (and TERMS with ``codes[COMPLETED]``), or with
+    ``codes[TOTAL]`` their sum into ``out`` (N, 1, 6);
     ``flags`` (N,) per pose (module constants). ``wrench``: (1, 6) for all poses or (N, 6)."""
     n = poses.shape[0]
     per_pose = wrench.shape[0] == n and n > 1
@@ -111,6 +113,8 @@ def parts(poses: np.ndarray, wrench: np.ndarray, pv: np.ndarray, Cj: np.ndarray,
     mP, mL, g, lL, t = pv[M_P], pv[M_L], pv[G], pv[L_L], pv[T]
     frames_r4 = codes[FRAMES_R4] == 1
     rule, weight, completed = codes[Q_RULE], codes[SELF_WEIGHT], codes[COMPLETED] == 1
+    symmetric = codes[SYMMETRIC] == 1
+    total = codes[TOTAL] == 1
     J = np.empty((6, 6))
     A = np.empty((6, 6))
     Ji = np.empty((6, 6))
@@ -133,6 +137,7 @@ def parts(poses: np.ndarray, wrench: np.ndarray, pv: np.ndarray, Cj: np.ndarray,
     rho = np.empty(6)
     rhs = np.empty((4, 6))  # joint-space vectors: the three Cbar J^-T w and rho''
     terms = np.empty((3, 6))
+    sag_lb = np.empty(3)
     for k in range(n):
         flags[k] = OK
         x, y, z = poses[k, 0], poses[k, 1], poses[k, 2]
@@ -207,9 +212,13 @@ def parts(poses: np.ndarray, wrench: np.ndarray, pv: np.ndarray, Cj: np.ndarray,
                     e11 += proj[1, row] * ap1
                     e12 += proj[1, row] * ap2
                     if completed:
-                        ap0 = Cj[j, row, 0] * proj[0, 0] + Cj[j, row, 1] * proj[0, 1] + Cj[j, row, 2] * proj[0, 2]
-                        e20 += proj[2, row] * ap0
-                        e10 += proj[1, row] * ap0
+                        if symmetric:  # p2' C p0 = p0' C p2, p1' C p0 = p0' C p1
+                            e20 += proj[0, row] * ap2
+                            e10 += proj[0, row] * ap1
+                        else:
+                            ap0 = Cj[j, row, 0] * proj[0, 0] + Cj[j, row, 1] * proj[0, 1] + Cj[j, row, 2] * proj[0, 2]
+                            e20 += proj[2, row] * ap0
+                            e10 += proj[1, row] * ap0
             for j in range(n_frames, 3):
                 e22 += Cj[j, 2, 2]
                 e11 += Cj[j, 1, 1]
@@ -296,8 +305,9 @@ def parts(poses: np.ndarray, wrench: np.ndarray, pv: np.ndarray, Cj: np.ndarray,
         for i in range(3):
             load = -mL * g * s5[i, 1]
             sag_r = load * (pv[C_YY_R] + lL * q[i] * pv[C_XA_R])
+            sag_lb[i] = _sag(weight, q[i], load, cyy[i], lL)
             rhs[3, i] = 0.0
-            rhs[3, 3 + i] = sign * (sag_r + _sag(weight, q[i], load, cyy[i], lL))
+            rhs[3, 3 + i] = sign * (sag_r + sag_lb[i])
         if completed:
             for i in range(3):
                 fx = -mL * g / q[i] * (t * s4[i, 1] + lL * nn[i, 1])  # Eq. (11)
@@ -318,21 +328,32 @@ def parts(poses: np.ndarray, wrench: np.ndarray, pv: np.ndarray, Cj: np.ndarray,
                     L = 2.0 * lL
                     share = (L - 0.5 * q[i]) / L if q[i] <= L else 0.5 * L / q[i]
                 terms[1, i] = Wa * pv[C_ZZ_R] + Wa * c_zz * share
-                load = -mL * g * s5[i, 1]
-                terms[2, 3 + i] = sign * (_sag(weight, q[i], load, c_yy, lL) - _sag(weight, q[i], load, cyy[i], lL))
+                # sag(c_beam,yy) - sag(c_y4y4,L_body): the sag is linear in the compliance (EI = q^3 / (3 c)), so
+                # this is sag(-a) = sag(c_y4y4,L_body) (-a / c_y4y4,L_body)
+                terms[2, 3 + i] = sign * (sag_lb[i] * (-aa / cyy[i]))
             if flags[k] != OK:
                 continue
-        # $t = J^-1 (...) per part (Eqs. 20-22) and J^-1 delta rho per term
-        for pidx in range(4):
-            for i in range(6):
-                s = 0.0
+        # $t = J^-1 (...) per part (Eqs. 20-22) and J^-1 delta rho per term; rho'' and the beam split have no
+        # rho_ta, the axial sag no rho_tc: only their nonzero half enters
+        for i in range(6):
+            s0 = s1_ = s2 = 0.0
+            for j in range(6):
+                s0 += Ji[i, j] * rhs[0, j]
+                s1_ += Ji[i, j] * rhs[1, j]
+                s2 += Ji[i, j] * rhs[2, j]
+            s3 = Ji[i, 3] * rhs[3, 3] + Ji[i, 4] * rhs[3, 4] + Ji[i, 5] * rhs[3, 5]
+            t0 = t1 = t2 = 0.0
+            if completed:
                 for j in range(6):
-                    s += Ji[i, j] * rhs[pidx, j]
-                out[k, pidx, i] = s
-        if completed:
-            for m in range(3):
-                for i in range(6):
-                    s = 0.0
-                    for j in range(6):
-                        s += Ji[i, j] * terms[m, j]
-                    out[k, 4 + m, i] = s
+                    t0 += Ji[i, j] * terms[0, j]
+                t1 = Ji[i, 0] * terms[1, 0] + Ji[i, 1] * terms[1, 1] + Ji[i, 2] * terms[1, 2]
+                t2 = Ji[i, 3] * terms[2, 3] + Ji[i, 4] * terms[2, 4] + Ji[i, 5] * terms[2, 5]
+            if total:  # $t = $t,E + ($t,GP + ($t,GL' + $t,GL'' + terms)), the order of spr3pin.spr3.twists
+                gl = s2 + s3
+                if completed:
+                    gl = gl + ((t0 + t1) + t2)
+                out[k, 0, i] = s0 + (s1_ + gl)
+            else:
+                out[k, 0, i], out[k, 1, i], out[k, 2, i], out[k, 3, i] = s0, s1_, s2, s3
+                if completed:
+                    out[k, 4, i], out[k, 5, i], out[k, 6, i] = t0, t1, t2

@@ -145,3 +145,30 @@ def test_symmetry_is_unchanged_by_the_fast_parts(monkeypatch: pytest.MonkeyPatch
     ref = symmetry(p, quad)
     for f in got:
         np.testing.assert_allclose(got[f].rms, ref[f].rms, rtol=1e-12)
+
+
+@needs_numba
+def test_kernel_with_an_asymmetric_s_joint_compliance() -> None:
+    """The kernel's shortcut for exactly symmetric C_j is not taken for a matrix symmetric only to the
+    parameter check's 1e-9."""
+    p = paper_params()
+    C = np.array(p.compliance.s_joint)
+    C[0, 0, 1] *= 1 + 5e-10
+    p = p.replace(compliance__s_joint=tuple(tuple(tuple(float(v) for v in r) for r in m) for m in C))
+    assert fast.pack(p, "completed")[5][4] == 0
+    poses = random_workspace_poses(p.workspace, 100, 9)
+    close(fast.parts(p, poses, CUTTING_WRENCH, model="completed", kernel="numba"), completed.deflect(p, poses, CUTTING_WRENCH).parts)
+
+
+@pytest.mark.parametrize("kernel", ["numpy", pytest.param("numba", marks=needs_numba)])
+@pytest.mark.parametrize("model", ["paper", "completed"])
+def test_total_is_the_sum_of_the_parts(kernel: str, model: str) -> None:
+    """fast.total (the kernel sums in place) against the reference's total, in the same order: to round-off."""
+    p = paper_params()
+    poses = random_workspace_poses(p.workspace, 200, 5)
+    ref = REFERENCE[model](p, poses, CUTTING_WRENCH).total
+    got = fast.total(p, poses, CUTTING_WRENCH, model=model, kernel=kernel)
+    assert got.shape == ref.shape
+    assert np.abs(got - ref).max() <= TOL * np.abs(ref).max()
+    if kernel == "numpy":
+        np.testing.assert_array_equal(got, ref)
