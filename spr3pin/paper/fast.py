@@ -36,7 +36,7 @@ from ..spr3.params import Params
 from ..spr3.twists import PARTS, TwistSums, as_wrench
 from . import closedform, completed
 
-__all__ = ["DEFAULT_CHUNK", "KERNELS", "KERNEL_MIN_POSES", "Kernel", "completed_parts", "kernel_available", "pack", "paper_parts", "parts", "prepare", "total"]
+__all__ = ["DEFAULT_CHUNK", "FILLS", "KERNELS", "KERNEL_MIN_POSES", "Kernel", "completed_parts", "kernel_available", "pack", "paper_parts", "part_names", "parts", "prepare", "total"]
 
 #: Poses per call of the numpy reference (the fastest size measured: 4096-8192; ~50 MB working set).
 DEFAULT_CHUNK = 8192
@@ -118,12 +118,13 @@ def pack(params: Params, model: str) -> tuple[np.ndarray, ...]:
     return (pv, Cj, base_points(g), platform_points(g), s1, codes, sign)
 
 
-def _reference(params: Params, poses: np.ndarray, wrench: np.ndarray | None, model: str, chunk: int) -> np.ndarray:
-    """(N, P, 6) the parts of the numpy reference, in chunks."""
+def _reference(params: Params, poses: np.ndarray, wrench: np.ndarray | None, model: str, chunk: int,
+               out: np.ndarray | None = None) -> np.ndarray:
+    """(N, P, 6) the parts of the numpy reference, in chunks (into ``out`` if given)."""
     deflect = _REFERENCE[model]
     names = _NAMES[model]
     n = len(poses)
-    out = np.empty((n, len(names), 6))
+    out = np.empty((n, len(names), 6)) if out is None else out
     per_pose = wrench is not None and wrench.ndim == 2
     for s in range(0, n, chunk):
         sl = slice(s, min(s + chunk, n))
@@ -134,7 +135,7 @@ def _reference(params: Params, poses: np.ndarray, wrench: np.ndarray | None, mod
 
 
 def _array(params: Params, poses: ArrayLike, wrench: ArrayLike | None, model: str, chunk: int, kernel: str,
-           total: bool = False) -> np.ndarray:
+           total: bool = False, out: np.ndarray | None = None) -> np.ndarray:
     """(N, P, 6) the parts, or with ``total`` (N, 6) their sum in the order of :class:`spr3pin.spr3.twists.TwistSums`."""
     if model not in _REFERENCE:
         raise InputError(f"no fast closed form for model {model!r} (known: {', '.join(_REFERENCE)})")
@@ -144,8 +145,11 @@ def _array(params: Params, poses: ArrayLike, wrench: ArrayLike | None, model: st
     pts, _ = as_poses(poses)
     n = len(pts)
     w = None if wrench is None else np.asarray(as_wrench(wrench, n if np.ndim(wrench) == 2 else 1))
+    shape = (n, len(_NAMES[model]), 6)
+    if out is not None and (out.shape != shape or out.dtype != np.float64 or not out.flags.c_contiguous or total):
+        raise InputError(f"out must be a C-contiguous float array of shape {shape} (the parts, not the total)")
     if _choose(kernel, n) == "numpy":
-        ref = _reference(params, pts, w if (w is None or w.shape[0] == n) else w[0], model, chunk)
+        ref = _reference(params, pts, w if (w is None or w.shape[0] == n) else w[0], model, chunk, out)
         return _sum(ref, model) if total else ref
     kn = _kernel_module()
     pv, Cj, b, a0, s1, codes, sign = pack(params, model)
@@ -153,12 +157,13 @@ def _array(params: Params, poses: ArrayLike, wrench: ArrayLike | None, model: st
     if total:
         codes = codes.copy()
         codes[kn.TOTAL] = 1
-    out = np.empty((n, 1 if total else len(_NAMES[model]), 6))
+    out = np.empty((n, 1 if total else len(_NAMES[model]), 6)) if out is None else out
     flags = np.empty(n, np.int8)
     kn.parts(np.ascontiguousarray(pts), np.zeros((1, 6)) if w is None else np.ascontiguousarray(w), pv, Cj, b, a0, s1,
              codes, float(sign), out, flags)
     if np.any(flags):  # the reference decides: its error, or its numbers (e.g. a near-singular pose)
-        ref = _reference(params, pts, w if (w is None or w.shape[0] == n) else w[0], model, max(chunk, n))
+        ref = _reference(params, pts, w if (w is None or w.shape[0] == n) else w[0], model, max(chunk, n),
+                         None if total else out)
         return _sum(ref, model) if total else ref
     return out[:, 0] if total else out
 
@@ -176,14 +181,15 @@ class _Parts(TwistSums):
 
 
 def parts(params: Params, poses: ArrayLike, wrench: ArrayLike | None = None, *, model: str = "paper",
-          chunk: int = DEFAULT_CHUNK, kernel: str = "auto") -> dict[str, np.ndarray]:
+          chunk: int = DEFAULT_CHUNK, kernel: str = "auto", out: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """part -> (N, 6): the twist parts of the closed form ``model`` ("paper": Eqs. 21-22; "completed": and the
     three named terms) at one pose (3,) or a batch (N, 3) under gravity and ``wrench`` (6,) or (N, 6) at P in {R}.
 
     ``kernel``: "auto" (the compiled kernel if numba is installed and it is loaded already or the call has at least
     :data:`KERNEL_MIN_POSES` poses, unless ``SPR3PIN_KERNEL=numpy``), "numba" or "numpy" (the reference, in chunks
-    of ``chunk`` poses). Equal to ``deflect(...).parts`` to 1e-12."""
-    arr = _array(params, poses, wrench, model, chunk, kernel)
+    of ``chunk`` poses). Equal to ``deflect(...).parts`` to 1e-12. ``out``: an (N, P, 6) array (P parts in the
+    order of :func:`part_names`) to write into; the values are then its views ``out[:, k]``."""
+    arr = _array(params, poses, wrench, model, chunk, kernel, out=out)
     return {name: arr[:, k] for k, name in enumerate(_NAMES[model])}
 
 
@@ -193,11 +199,22 @@ def total(params: Params, poses: ArrayLike, wrench: ArrayLike | None = None, *, 
     return _array(params, poses, wrench, model, chunk, kernel, total=True)
 
 
-def paper_parts(params: Params, poses: ArrayLike, wrench: ArrayLike | None = None, *, chunk: int = DEFAULT_CHUNK) -> dict[str, np.ndarray]:
+def part_names(model: str) -> tuple[str, ...]:
+    """The parts of ``model`` ("paper": PARTS; "completed": and TERMS), in the order of ``out``."""
+    return _NAMES[model]
+
+
+def paper_parts(params: Params, poses: ArrayLike, wrench: ArrayLike | None = None, *, chunk: int = DEFAULT_CHUNK,
+                out: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """:func:`parts` of the paper's closed form (module-level: picklable, for the registry)."""
-    return parts(params, poses, wrench, model="paper", chunk=chunk)
+    return parts(params, poses, wrench, model="paper", chunk=chunk, out=out)
 
 
-def completed_parts(params: Params, poses: ArrayLike, wrench: ArrayLike | None = None, *, chunk: int = DEFAULT_CHUNK) -> dict[str, np.ndarray]:
+def completed_parts(params: Params, poses: ArrayLike, wrench: ArrayLike | None = None, *, chunk: int = DEFAULT_CHUNK,
+                    out: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """:func:`parts` of the completed closed form (module-level: picklable, for the registry)."""
-    return parts(params, poses, wrench, model="completed", chunk=chunk)
+    return parts(params, poses, wrench, model="completed", chunk=chunk, out=out)
+
+
+#: The registry's parts functions that write into an ``out`` block, and their models.
+FILLS: dict[Callable[..., dict[str, np.ndarray]], str] = {paper_parts: "paper", completed_parts: "completed"}

@@ -33,7 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import InputError
-from ..paper.fast import DEFAULT_CHUNK, prepare
+from ..paper.fast import DEFAULT_CHUNK, FILLS, part_names, prepare
 from ..registry import get_decomposed, get_parts
 from ..spr3.components import GROUPS
 from ..spr3.kinematics import cylinder_points
@@ -142,10 +142,17 @@ def evaluate(params: Params, poses: np.ndarray, wrench: ArrayLike | None = None,
     out: dict[str, np.ndarray] = {}
     w = None if wrench is None else np.asarray(wrench, float)
     per_pose_wrench = w is not None and w.ndim == 2
+    fills = FILLS.get(parts_of) if n else None  # a closed form of spr3pin.paper.fast writes its chunks into one block
+    block = np.empty((n, len(part_names(fills)), 6)) if fills else None
     for sl in _chunks(n, chunk, progress, "deflection map"):
-        d = parts_of(params, poses[sl], w[sl] if (per_pose_wrench and w is not None) else w)
-        for k, v in d.items():
+        wk = w[sl] if (per_pose_wrench and w is not None) else w
+        if block is not None:
+            parts_of(params, poses[sl], wk, out=block[sl])
+            continue
+        for k, v in parts_of(params, poses[sl], wk).items():
             out.setdefault(k, np.empty((n, 6)))[sl] = v
+    if block is not None and fills is not None:
+        out = {k: block[:, j] for j, k in enumerate(part_names(fills))}
     return out
 
 

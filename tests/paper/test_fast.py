@@ -172,3 +172,18 @@ def test_total_is_the_sum_of_the_parts(kernel: str, model: str) -> None:
     assert np.abs(got - ref).max() <= TOL * np.abs(ref).max()
     if kernel == "numpy":
         np.testing.assert_array_equal(got, ref)
+
+
+@pytest.mark.parametrize("kernel", ["numpy", pytest.param("numba", marks=needs_numba)])
+def test_parts_into_a_block(kernel: str) -> None:
+    """``out=``: the parts written into one (N, P, 6) block (what evaluate uses), the same values as without."""
+    p = paper_params()
+    poses = random_workspace_poses(p.workspace, 30, 8)
+    block = np.empty((30, len(fast.part_names("completed")), 6))
+    got = fast.parts(p, poses, CUTTING_WRENCH, model="completed", kernel=kernel, out=block)
+    ref = fast.parts(p, poses, CUTTING_WRENCH, model="completed", kernel=kernel)
+    for j, k in enumerate(fast.part_names("completed")):
+        np.testing.assert_array_equal(got[k], ref[k])
+        np.testing.assert_array_equal(block[:, j], ref[k])
+    with pytest.raises(InputError, match="out must be"):
+        fast.parts(p, poses, CUTTING_WRENCH, model="paper", kernel=kernel, out=block)
