@@ -12,7 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 
@@ -360,7 +360,8 @@ def write(report: MapReport, out: Path, *, with_figures: bool = True, dpi: int =
     g = report.grid
     x, y = g.xy
     arrays = {"rho": g.rho, "theta": g.theta, "z": g.z, "x": x, "y": y, **report.maps}
-    written.append(write_with_atomic(out / "maps.npz", lambda p: np.savez_compressed(p, **cast(dict[str, Any], {**arrays, **meta}))))
+    payload: dict[str, Any] = {**arrays, **meta}
+    written.append(write_with_atomic(out / "maps.npz", lambda p: np.savez_compressed(p, **payload)))
     written.append(write_text_atomic(out / "maps.csv", maps_csv(report)))
     written.append(write_text_atomic(out / "global_indices.csv", indices_csv(report)))
     written.append(write_text_atomic(out / "convergence.csv", convergence_csv(report)))
@@ -371,10 +372,12 @@ def write(report: MapReport, out: Path, *, with_figures: bool = True, dpi: int =
     if with_figures:
         from tqdm import tqdm
 
+        from .workspace_plots import save_png
+
         makers = figure_makers(report)
         for name in tqdm(makers, desc="figures", unit="figure", file=sys.stderr, disable=not progress, leave=False):
             fig = makers[name]()
-            written.append(write_with_atomic(out / name, partial(fig.savefig, dpi=dpi)))
+            written.append(write_with_atomic(out / name, partial(save_png, fig, dpi=dpi)))
     files = {p.name: {"bytes": p.stat().st_size, "sha256": hashlib.sha256(p.read_bytes()).hexdigest()} for p in written}
     written.append(write_json_atomic(out / MANIFEST, {"spr3pin_version": __version__, "complete": True, "files": files}))
     return written
