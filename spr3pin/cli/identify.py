@@ -45,12 +45,13 @@ from ..studies.measurements import (
     AXIS_COLUMNS,
     DEFAULT_SIGMA,
     KNOWN_COLUMNS,
+    RPY_COLUMNS,
     TWIST_COLUMNS,
     measurements_csv,
     read_measurements,
-    read_pose_rows,
     read_poses,
 )
+from ..studies.pose_file import read_pose_table
 from ._common import (
     add_json_arg,
     add_model_arg,
@@ -81,7 +82,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "--design N: the N poses x load cases of a workspace grid that best pin down the workspace-mean gravity dy and dthx, "
         "written in the input format with empty measurement cells (--out). With --robot DIR: the same for a machine from files "
         "(default fitted set: every spring block's scale; exact Jacobian; --out a folder with the fitted machine's files, which "
-        "every --robot command reads). CSV columns: " + ", ".join(KNOWN_COLUMNS) + " (ax, ay, az: the tool axis, --robot only).",
+        "every --robot command reads). CSV columns: " + ", ".join(KNOWN_COLUMNS) + " (roll, pitch, yaw: the tool orientation, or ax, ay, az: the tool axis; --robot only, the columns of "
+        "deflect --poses).",
     )
     what = p.add_mutually_exclusive_group(required=True)
     what.add_argument("--data", metavar="FILE.csv", help="measurements, one per row (columns: see docs/identify.md)")
@@ -140,8 +142,9 @@ def run(args: argparse.Namespace) -> int:
     if args.loads is not None or args.measure != list(TWIST_COLUMNS):
         raise InputError("--loads and --measure belong to --design")
     meas = read_measurements(args.data, args.sigma)
-    if meas.axes is not None:
-        raise InputError(f"{args.data}: the tool-axis columns {', '.join(AXIS_COLUMNS)} need --robot (a machine from files)")
+    if meas.axes is not None or meas.rpy is not None:
+        cols = AXIS_COLUMNS if meas.axes is not None else RPY_COLUMNS
+        raise InputError(f"{args.data}: the orientation columns {', '.join(cols)} need --robot (a machine from files)")
     poses = read_poses(args.predict) if args.predict is not None else None
     f = fit(model, params, prior, meas, jacobian=args.jacobian)
     pred = predict_gravity(model, f, poses, jacobian=args.jacobian) if poses is not None else None
@@ -272,7 +275,8 @@ def _run_robot(args: argparse.Namespace) -> int:
         raise InputError("--loads and --measure belong to --design")
     meas = read_measurements(args.data, args.sigma)
     check_rows(meas)
-    poses = poses_of(*read_pose_rows(args.predict)) if args.predict is not None else None
+    table = read_pose_table(args.predict, ignored=KNOWN_COLUMNS) if args.predict is not None else None
+    poses = poses_of(table.positions, table.axes, table.rpy) if table is not None else None
     f = fit_machine(m, prior, meas)
     pred = predict_machine_gravity(m, f, poses) if poses is not None else None
     files = write_machine(f.params, args.out)

@@ -172,7 +172,7 @@ def design_from(H: FloatArray, gradients: FloatArray, prior: Prior, cands: Measu
     Finv = np.linalg.inv(F)
     post = np.sqrt(np.einsum("ci,ij,cj->c", g, Finv, g))
     plan = cands.take(chosen)
-    plan = Measurements(plan.poses, plan.wrenches, plan.added_mass, plan.values, plan.sd, tuple(range(2, n + 2)), plan.axes)
+    plan = Measurements(plan.poses, plan.wrenches, plan.added_mass, plan.values, plan.sd, tuple(range(2, n + 2)), plan.axes, plan.rpy)
     return Design(plan=plan, chosen=tuple(chosen), criterion=criterion, prior_sd=np.sqrt(gn), posterior_sd=post,
                   prior_parameter_sd=prior.sd.copy(), posterior_parameter_sd=prior.sd * np.sqrt(np.diag(Finv)),
                   names=prior.names)

@@ -3,7 +3,7 @@
 
 The same fit and report as the 3-SPR's (:mod:`spr3pin.studies.identify`: theta_k = ln p_k, Gaussian prior
 N(ln p_k,0, s_k^2), the maximum a posteriori estimate, the Gauss-Newton posterior), on the machine's forward
-model. A row has the tool pose (position, optional tool-axis direction; assembled once, the kinematics do not
+model. A row has the tool pose (position, optional tool-axis direction or orientation; assembled once, the kinematics do not
 depend on the fitted parameters) and the wrench w at the tool frame; its prediction is the loaded-minus-
 unloaded twist of the linear statics,
 
@@ -75,9 +75,10 @@ def check_rows(meas: Measurements) -> None:
                          "the tool frame with the wrench columns only")
 
 
-def poses_of(positions: FloatArray, axes: FloatArray | None) -> list[Pose]:
-    """Poses of (M, 3) positions with (M, 3) tool axes (None: the orientation joints at their reference values)."""
-    return [as_pose(p, None if axes is None else axes[i]) for i, p in enumerate(positions)]
+def poses_of(positions: FloatArray, axes: FloatArray | None, rpy: FloatArray | None = None) -> list[Pose]:
+    """Poses of (M, 3) positions with (M, 3) tool axes or (M, 3) (roll, pitch, yaw) in rad (both None: the
+    orientation joints at their reference values)."""
+    return [as_pose(p, None if axes is None else axes[i], None if rpy is None else rpy[i]) for i, p in enumerate(positions)]
 
 
 def workspace_axis(m: Machine) -> np.ndarray | None:
@@ -90,7 +91,8 @@ def workspace_axis(m: Machine) -> np.ndarray | None:
 
 
 def _key(pose: Pose) -> bytes:
-    return pose.position.tobytes() + (b"" if pose.axis is None else pose.axis.tobytes())
+    return (pose.position.tobytes() + (b"" if pose.axis is None else b"a" + pose.axis.tobytes())
+            + (b"" if pose.rotation is None else b"R" + pose.rotation.tobytes()))
 
 
 def _assembled(m: Machine, pose: Pose, line: int | None) -> np.ndarray:
@@ -155,7 +157,7 @@ def fit_machine(m: Machine, prior: Prior, meas: Measurements, model: MachineMode
     """The fit of the module docstring; :attr:`Fit.params` is the fitted machine (:func:`with_values`).
     ``model``: the forward model of these rows' poses, if already built (e.g. for repeated fits)."""
     check_rows(meas)
-    model = model or MachineModel(m, prior, poses_of(meas.poses, meas.axes), meas.lines)
+    model = model or MachineModel(m, prior, poses_of(meas.poses, meas.axes, meas.rpy), meas.lines)
     return map_fit(prior, meas, lambda th: model.predict(th, meas.wrenches), lambda th: model.jacobian(th, meas.wrenches),
                    model.at)
 
@@ -204,6 +206,6 @@ def _target_gradients(m: Machine, prior: Prior, rule: tuple[int, int, int]) -> F
 def machine_design(m: Machine, prior: Prior, cands: Measurements, n: int, *, measured: Sequence[str] = TWIST_COLUMNS,
                    criterion: str = "variance", rule: tuple[int, int, int] = DESIGN_RULE) -> Design:
     """The greedy design (:func:`spr3pin.studies.experiment.design_from`) of ``n`` of the candidates for the machine."""
-    model = MachineModel(m, prior, poses_of(cands.poses, cands.axes), cands.lines)
+    model = MachineModel(m, prior, poses_of(cands.poses, cands.axes, cands.rpy), cands.lines)
     H = model.jacobian(prior.theta0, cands.wrenches)
     return design_from(H, _target_gradients(m, prior, rule), prior, cands, n, measured=measured, criterion=criterion)

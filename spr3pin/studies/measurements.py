@@ -4,8 +4,10 @@ One measurement per row, a header line required, SI units, columns (case and sur
 
 * ``x, y, z`` (required): the commanded pose of P in the base frame {R} (m); for a machine from files
   (``--robot``), the position of its tool frame's origin.
-* ``ax, ay, az`` (optional, a machine from files only): the world direction of the tool axis at that pose
-  (all three columns or none; without them the orientation joints stay at their reference values;
+* ``roll, pitch, yaw`` (rad) or ``ax, ay, az`` (optional, a machine from files only): the tool frame's
+  orientation (R = Rz(yaw) Ry(pitch) Rx(roll), world axes) or the world direction of the tool axis at that
+  pose, all three of a group or none, not both groups (the pose columns of the tool-path reader,
+  :mod:`.pose_file`, which reads them; without them the orientation joints stay at their reference values;
   :class:`spr3pin.closedloop.machine.Pose`).
 * ``fx, fy, fz, mx, my, mz`` (required): the known external wrench at P in {R} (N, N m).
 * ``dx, dy, dz, dthx, dthy, dthz`` (required columns): the measured twist of P under that load, loaded
@@ -35,18 +37,16 @@ import numpy.typing as npt
 
 from ..errors import InputError
 from ..io import read_text_file, write_text_atomic
-from .pose_file import parse_pose_table, read_pose_table
+from .pose_file import AXIS_COLUMNS, POSE_COLUMNS, RPY_COLUMNS, parse_pose_table, read_pose_table
 
-__all__ = ["ADDED_MASS_COLUMN", "AXIS_COLUMNS", "DEFAULT_SIGMA", "KNOWN_COLUMNS", "POSE_COLUMNS", "REQUIRED_COLUMNS", "SD_COLUMNS", "TWIST_COLUMNS", "WRENCH_COLUMNS", "FloatArray", "Measurements", "default_sd", "measurements_csv", "parse_measurements", "parse_pose_rows", "parse_poses", "read_measurements", "read_pose_rows", "read_poses", "write_measurements"]
+__all__ = ["ADDED_MASS_COLUMN", "AXIS_COLUMNS", "DEFAULT_SIGMA", "KNOWN_COLUMNS", "POSE_COLUMNS", "REQUIRED_COLUMNS", "RPY_COLUMNS", "SD_COLUMNS", "TWIST_COLUMNS", "WRENCH_COLUMNS", "FloatArray", "Measurements", "default_sd", "measurements_csv", "parse_measurements", "parse_poses", "read_measurements", "read_poses", "write_measurements"]
 
-POSE_COLUMNS = ("x", "y", "z")
-AXIS_COLUMNS = ("ax", "ay", "az")
 WRENCH_COLUMNS = ("fx", "fy", "fz", "mx", "my", "mz")
 TWIST_COLUMNS = ("dx", "dy", "dz", "dthx", "dthy", "dthz")
 SD_COLUMNS = tuple(f"sd_{c}" for c in TWIST_COLUMNS)
 ADDED_MASS_COLUMN = "dm_L"
 REQUIRED_COLUMNS = POSE_COLUMNS + WRENCH_COLUMNS + TWIST_COLUMNS
-KNOWN_COLUMNS = REQUIRED_COLUMNS + SD_COLUMNS + (ADDED_MASS_COLUMN,) + AXIS_COLUMNS
+KNOWN_COLUMNS = REQUIRED_COLUMNS + SD_COLUMNS + (ADDED_MASS_COLUMN,) + RPY_COLUMNS + AXIS_COLUMNS
 #: Default one-sigma noise: translations (m), rotations (rad).
 DEFAULT_SIGMA = (1e-6, 2e-6)
 
@@ -58,7 +58,8 @@ class Measurements:
     """N measurements: ``poses`` (N, 3) m, ``wrenches`` (N, 6) N and N m, ``added_mass`` (N,) kg per limb,
     ``values`` (N, 6) m and rad (NaN = not measured), ``sd`` (N, 6) one-sigma noise, and the file
     line number of each row (``lines``, for messages); ``axes`` (N, 3) the unit tool-axis directions, or None
-    when the file has no axis columns."""
+    when the file has no axis columns; ``rpy`` (N, 3) the tool frame's (roll, pitch, yaw) in rad, or None
+    when the file has no orientation columns."""
 
     poses: FloatArray
     wrenches: FloatArray
@@ -67,6 +68,7 @@ class Measurements:
     sd: FloatArray
     lines: tuple[int, ...]
     axes: FloatArray | None = None
+    rpy: FloatArray | None = None
 
     @property
     def size(self) -> int:
@@ -80,7 +82,8 @@ class Measurements:
     def take(self, rows: npt.ArrayLike) -> Measurements:
         r = np.asarray(rows)
         return Measurements(self.poses[r], self.wrenches[r], self.added_mass[r], self.values[r], self.sd[r],
-                            tuple(np.asarray(self.lines)[r].tolist()), None if self.axes is None else self.axes[r])
+                            tuple(np.asarray(self.lines)[r].tolist()), None if self.axes is None else self.axes[r],
+                            None if self.rpy is None else self.rpy[r])
 
 
 def default_sd(sigma: Sequence[float] = DEFAULT_SIGMA) -> FloatArray:
@@ -178,36 +181,13 @@ def parse_measurements(text: str, sigma: Sequence[float] = DEFAULT_SIGMA, *, req
             if not (m >= 0 and math.isfinite(m)):
                 raise InputError(f"line {line}, column {ADDED_MASS_COLUMN}: an added limb mass must be finite and >= 0 kg, got {m:g}")
             added[i] = m
-    axes = _axes(header, rows)
+    orientation = parse_pose_table(text, ignored=KNOWN_COLUMNS)  # the tool-path reader's orientation columns
     if not (np.any(wrenches != 0) or np.any(added != 0)):
         raise InputError("no load on any row: every wrench is zero (and no limb mass is added), so nothing can be identified")
     if require_values and not np.isfinite(values).any():
         raise InputError("no finite measurement: every cell of dx ... dthz is empty or nan")
-    return Measurements(poses, wrenches, added, values, sd, tuple(line for line, _ in rows), axes)
-
-
-def _axes(header: list[str], rows: list[tuple[int, list[str]]]) -> FloatArray | None:
-    """(N, 3) unit tool-axis directions of the ``ax, ay, az`` columns, or None without them; InputError for one
-    or two of the columns, a cell that is not a finite number or a zero direction (as the tool-path reader)."""
-    have = [c for c in AXIS_COLUMNS if c in header]
-    if not have:
-        return None
-    if len(have) != 3:
-        raise InputError(f"columns {', '.join(have)} without {', '.join(c for c in AXIS_COLUMNS if c not in have)} "
-                         "(give all three or none)")
-    idx = [header.index(c) for c in AXIS_COLUMNS]
-    out = np.zeros((len(rows), 3))
-    for i, (line, row) in enumerate(rows):
-        for k, (j, c) in enumerate(zip(idx, AXIS_COLUMNS)):
-            v = _number(row[j], line, c)
-            if not math.isfinite(v):
-                raise InputError(f"line {line}, column {c}: must be a finite number, got {row[j].strip()!r}")
-            out[i, k] = v
-        n = float(np.linalg.norm(out[i]))
-        if not n > 0:
-            raise InputError(f"line {line}, columns ax, ay, az: a tool axis is a non-zero direction")
-        out[i] /= n
-    return out
+    return Measurements(poses, wrenches, added, values, sd, tuple(line for line, _ in rows), orientation.axes,
+                        orientation.rpy)
 
 
 def read_measurements(path: str | Path, sigma: Sequence[float] = DEFAULT_SIGMA, *, require_values: bool = True) -> Measurements:
@@ -225,21 +205,6 @@ def parse_poses(text: str) -> FloatArray:
     return parse_pose_table(text, ignored=KNOWN_COLUMNS).positions
 
 
-def parse_pose_rows(text: str) -> tuple[FloatArray, FloatArray | None]:
-    """(M, 3) poses and (M, 3) unit tool axes (None without the ``ax, ay, az`` columns)."""
-    header, rows = _table(text, POSE_COLUMNS)
-    return parse_poses(text), _axes(header, rows)
-
-
-def read_pose_rows(path: str | Path) -> tuple[FloatArray, FloatArray | None]:
-    """Read a pose file with optional tool axes (:func:`parse_pose_rows`); errors name the file."""
-    text = _read(path, "pose")
-    try:
-        return parse_pose_rows(text)
-    except InputError as exc:
-        raise InputError(f"{path}: {exc}") from None
-
-
 def read_poses(path: str | Path) -> FloatArray:
     """Read a pose file (:func:`parse_poses`); errors name the file."""
     return read_pose_table(path, ignored=KNOWN_COLUMNS).positions
@@ -254,6 +219,7 @@ def measurements_csv(m: Measurements, *, with_values: bool = True, with_sd: bool
     Written with ``repr`` precision, so that reading it back gives the same numbers."""
     cols = list(REQUIRED_COLUMNS) + (list(SD_COLUMNS) if with_sd else []) + [ADDED_MASS_COLUMN]
     cols += list(AXIS_COLUMNS) if m.axes is not None else []
+    cols += list(RPY_COLUMNS) if m.rpy is not None else []
     buf = io.StringIO()
     wr = csv.writer(buf, lineterminator="\n")
     wr.writerow(cols)
@@ -269,6 +235,8 @@ def measurements_csv(m: Measurements, *, with_values: bool = True, with_sd: bool
         row.append(cell(m.added_mass[i]))
         if m.axes is not None:
             row += [cell(v) for v in m.axes[i]]
+        if m.rpy is not None:
+            row += [cell(v) for v in m.rpy[i]]
         wr.writerow(row)
     return buf.getvalue()
 

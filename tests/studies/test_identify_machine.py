@@ -117,7 +117,8 @@ def test_refusals(h5):
     ("x,y,z,ax,ay,az\n0,0,1,nan,0,1\n", "column ax"),
 ])
 def test_axis_columns_are_checked(text, match):
-    from spr3pin.studies.measurements import parse_pose_rows
+    from spr3pin.studies.measurements import KNOWN_COLUMNS
+    from spr3pin.studies.pose_file import parse_pose_table
 
-    with pytest.raises(InputError, match=match):
-        parse_pose_rows(text)
+    with pytest.raises(InputError, match=match):  # identify --predict's reader: the tool-path reader
+        parse_pose_table(text, ignored=KNOWN_COLUMNS)
