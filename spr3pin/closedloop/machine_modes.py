@@ -62,10 +62,11 @@ def machine_modes(m: Machine, pose: Pose | None = None, n: int | None = None, *,
         for t in terms[b.name]:
             if t.rest is not None:
                 continue
+            Mt = t.matrix[0]  # springs_at's terms are arrays over one configuration: (1, k, k)
             if b.kind == "compliance":
                 Kb, _ = b.split()
-                e = cm.series_energy(Kb, {"t": t.matrix}, d)["t"]
+                e = cm.series_energy(Kb, {"t": Mt}, d)["t"]
             else:
-                e = 0.5 * np.einsum("km,kl,lm->m", d, t.matrix, d)
+                e = 0.5 * np.einsum("km,kl,lm->m", d, Mt, d)
             groups[t.group] = groups.get(t.group, np.zeros_like(half_w2)) + e / half_w2
     return MachineModes(q=q, modes=md, groups={g: v[None] for g, v in groups.items()})
