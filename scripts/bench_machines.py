@@ -4,7 +4,7 @@ the built-in lumped route, single-threaded, measured in one run.
     python scripts/bench_machines.py [--poses 2000] [--per-pose 30] [--repeat 2] [--out docs/benchmark_machines.txt]
 
 For each machine (machines/hybrid5, the 3-SPR's own files written by spr3pin.spr3.machine_files, and
-machines/stewart, or where it is absent the 6-UPS platform of tests/stewart6.py) on a smooth tool path of --poses poses through its workspace (the 3-SPR: a
+machines/stewart) on a smooth tool path of --poses poses through its workspace (the 3-SPR: a
 path through the task workspace), cutting wrench, gravity, every part, compliance and share computed:
 
 * per pose, before: the one-pose statics as they were before the batched path (kept as the tests' reference,
@@ -51,7 +51,6 @@ from spr3pin.studies.workspace import cylinder_quadrature  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-from tests import stewart6  # noqa: E402  (a 6-UPS platform written in the tests)
 from tests.closedloop.reference_machine import reference_deflect  # noqa: E402  (the one-pose statics of before)
 
 
@@ -127,16 +126,11 @@ def main() -> int:
     n_map = len(mp.points) + len(cylinder_quadrature(local_cylinder(ws), mp.order).points()[0])
     lines += ["", (f"map --robot machines/hybrid5 at the defaults (grid 11, order 4: {n_map} poses): {t_map:.1f} s CPU "
               f"({n_map / t_map:.0f} poses/s, one run)")]
-    stewart = ROOT / "machines" / "stewart"
-    with tempfile.TemporaryDirectory() as d:
-        if stewart.is_dir():
-            st, label = description.load(stewart), "machines/stewart"
-        else:  # the 6-UPS platform written in the tests
-            st, label = description.load(stewart6.write(Path(d))), "a 6-UPS platform (tests/stewart6.py), positions only"
-        lines.append("")
-        c = st.workspace.centre if st.workspace is not None else machine.tool_placement(st, np.zeros(st.model.nq)).translation
-        rad, hgt = (st.workspace.radius, st.workspace.height) if st.workspace is not None else (0.08, 0.05)
-        bench(label, st, tool_path(c, rad, hgt, args.poses), None, args.per_pose, args.repeat, lines)
+    st = description.load(ROOT / "machines" / "stewart")
+    lines.append("")
+    c = st.workspace.centre if st.workspace is not None else machine.tool_placement(st, np.zeros(st.model.nq)).translation
+    rad, hgt = (st.workspace.radius, st.workspace.height) if st.workspace is not None else (0.08, 0.05)
+    bench("machines/stewart", st, tool_path(c, rad, hgt, args.poses), None, args.per_pose, args.repeat, lines)
     text = "\n".join(lines) + "\n"
     print(text, end="")
     if args.out is not None:

@@ -11,6 +11,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from .machine_files import spring, write_files
+
 LINKS = [("j1", "0 0 1", "0 0 0.1", "0 0 0"), ("j2", "0 1 0", "0 0 0.2", "0 0 0"), ("j3", "0 1 0", "0 0 0.4", "0 1.0 0"),
          ("j4", "0 0 1", "0 0 0.35", "0 0 0"), ("j5", "0 1 0", "0 0 0.0", "0 0.6 0"), ("j6", "0 0 1", "0 0 0.0", "0 0 0")]
 STIFFNESS = [2e5, 3e5, 1.5e5, 5e4, 5e4, 2e4]  # N m / rad
@@ -39,22 +41,6 @@ def urdf() -> str:
     out.append(f'  <joint name="tool_joint" type="fixed"><parent link="{parent}"/><child link="tool"/><origin xyz="0 0 0.1" rpy="{_tool_origin_rpy()}"/></joint>')
     out.append("</robot>")
     return "\n".join(out) + "\n"
-
-
-def write_files(folder: Path, name: str, urdf_text: str, closures: str, springs: list[str]) -> Path:
-    """NAME.urdf, NAME.closures.yaml and NAME.springs.toml in ``folder`` (returned)."""
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    (folder / f"{name}.urdf").write_text(urdf_text)
-    (folder / f"{name}.closures.yaml").write_text(closures)
-    (folder / f"{name}.springs.toml").write_text("\n".join(['format = "spr3pin-springs/1"', "", *springs]))
-    return folder
-
-
-def spring(name: str, joint: str, k: float, group: str) -> list[str]:
-    """A one-joint stiffness block of a springs file."""
-    return ["[[spring]]", f'name = "{name}"', f'joints = ["{joint}"]', 'kind = "stiffness"', f'group = "{group}"',
-            f"matrix = [[{k}]]", ""]
 
 
 def write(folder: Path) -> Path:

@@ -14,9 +14,10 @@ import pytest
 
 from spr3pin import cli
 
-from .. import sixdof, stewart6
+from .. import sixdof
 
 HYBRID = Path(__file__).resolve().parents[2] / "machines" / "hybrid5"
+STEWART = Path(__file__).resolve().parents[2] / "machines" / "stewart"
 
 
 @pytest.fixture(scope="module")
@@ -113,9 +114,10 @@ def test_refusals_are_one_line(arm_dir, capsys):
         assert cap.out == "" and len(cap.err.splitlines()) == 1 and words in cap.err, cap.err
 
 
-def test_the_issue_20_stewart_command_with_axis(tmp_path, capsys):
-    """``deflect --robot stewart --pose 0.1 0 0.8 --axis 0 0 1`` ("residual 8e+47" before) and compensate."""
-    d = str(stewart6.write(tmp_path / "stewart6"))
+def test_the_issue_20_stewart_command_with_axis(capsys):
+    """``deflect --robot stewart --pose 0.1 0 0.8 --axis 0 0 1`` ("residual 8e+47" before) and compensate, on
+    the shipped 6-UPS platform machines/stewart."""
+    d = str(STEWART)
     pose = ["--pose", "0.1", "0", "0.8"]
     rec = run_json(capsys, "deflect", "--robot", d, *pose, "--axis", "0", "0", "1")
     assert np.abs(np.array(rec["tool_pose"]["axis"]) - [0, 0, 1]).max() < 1e-12

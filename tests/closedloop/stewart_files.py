@@ -8,6 +8,10 @@ rigid body of mass ``MASS`` with its centre of mass ``COM`` and inertia ``INERTI
 platform axes). The platform hangs on leg 1; legs 2-6 close on it (6d closures). The zero joint values
 are the home pose: platform frame at ``HOME`` (axes = world axes), tool frame at ``HOME + TOOL``.
 Legs 1-3 are compliance blocks 1/k_i, legs 4-6 stiffness blocks k_i (both kinds of block).
+
+Kept next to the shipped ``machines/stewart`` because it is the irregular case that one is not: anchors off a
+circle, a full (non-diagonal) platform inertia and an off-axis centre of mass give six distinct
+frequencies (the modal shapes are then defined up to sign), and its blocks are of both kinds.
 """
 
 from __future__ import annotations
@@ -18,6 +22,8 @@ import numpy as np
 
 from spr3pin.closedloop.elements import Description, Inertial, Joint, Link, se3, se3_inv
 from spr3pin.closedloop.writers import closures_text, urdf_text
+
+from ..machine_files import spring, write_files
 
 HOME = np.array([0.0, 0.0, 0.8])
 TOOL = np.array([0.05, -0.02, 0.15])  # tool point in the platform frame
@@ -46,8 +52,6 @@ def _frame_along(u: np.ndarray) -> np.ndarray:
 
 def write(folder: Path, name: str = "stewart", with_workspace: bool = True) -> Path:
     """Write NAME.urdf, NAME.closures.yaml and NAME.springs.toml into ``folder``; returns the folder."""
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
     a, b_local = anchors()
     b = HOME + b_local
     links = {"base": Link("base")}
@@ -83,19 +87,15 @@ def write(folder: Path, name: str = "stewart", with_workspace: bool = True) -> P
     desc = Description(name=name, links=links, joints=joints, closures=closures, actuated=[f"leg{i + 1}_p" for i in range(6)],
                        reference_pose=HOME + TOOL, reference_lengths=np.linalg.norm(b - a, axis=1), gravity=GRAVITY,
                        tool_frame="tool")
-    (folder / f"{name}.urdf").write_text(urdf_text(desc))
-    (folder / f"{name}.closures.yaml").write_text(closures_text(desc))
-    lines = ['format = "spr3pin-springs/1"', ""]
+    lines = []
     if with_workspace:
         c = HOME + TOOL
         lines += ["[workspace]", 'shape = "cylinder"', f"centre = [{float(c[0])!r}, {float(c[1])!r}, {float(c[2])!r}]", "axis = [0.0, 0.0, 1.0]",
                   "radius = 0.04", "height = 0.04", ""]
     for i in range(6):
         kind, value, group = ("compliance", 1.0 / K[i], "legs_a") if i < 3 else ("stiffness", K[i], "legs_b")
-        lines += ["[[spring]]", f'name = "leg{i + 1}"', f'joints = ["leg{i + 1}_p"]', f'kind = "{kind}"', f'group = "{group}"',
-                  f"matrix = [[{float(value)!r}]]", ""]
-    (folder / f"{name}.springs.toml").write_text("\n".join(lines))
-    return folder
+        lines += spring(f"leg{i + 1}", f"leg{i + 1}_p", value, group, kind)
+    return write_files(folder, name, urdf_text(desc), closures_text(desc), lines)
 
 
 def leg_jacobian(p_platform: np.ndarray, R: np.ndarray, tool: np.ndarray) -> np.ndarray:

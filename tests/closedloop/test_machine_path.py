@@ -230,13 +230,11 @@ def test_null_spaces_are_the_svd_kernels():
 
 
 @pytest.mark.parametrize("orientation", ["rpy", "none"])
-def test_stewart_path_equals_the_one_pose_command(tmp_path, orientation):
-    """A 6-UPS platform (tests/stewart6.py) along a path of full poses (position + rpy) and of positions only
+def test_stewart_path_equals_the_one_pose_command(orientation):
+    """The 6-UPS platform machines/stewart along a path of full poses (position + rpy) and of positions only
     (the orientation held at the reference: resolved the same from any start): every record is the one-pose
     command's to 1e-10, and the statics the reference's."""
-    from .. import stewart6
-
-    m = cd.load(stewart6.write(tmp_path / "s"))
+    m = cd.load(Path(__file__).resolve().parents[2] / "machines" / "stewart")
     t = np.linspace(0, 2 * np.pi, 8, endpoint=False)
     pts = np.stack([0.05 * np.cos(t), 0.05 * np.sin(t), 0.85 + 0.02 * np.sin(2 * t)], axis=1)
     rpy = np.stack([0.03 * np.sin(t), 0.02 * np.cos(t), 0.05 * np.sin(t)], axis=1)

@@ -6,6 +6,8 @@ tests/sixdof.py), with clear errors out of the mobility and near singular config
 from __future__ import annotations
 
 import re
+import shutil
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -21,9 +23,15 @@ from spr3pin.errors import InputError, ReachError
 from spr3pin.spr3 import machine_files as spr3_files
 from spr3pin.spr3.params import paper_params
 
-from .. import sixdof, stewart6
+from .. import sixdof
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
 
 HYBRID = Path(__file__).resolve().parents[2] / "machines" / "hybrid5"
+STEWART = Path(__file__).resolve().parents[2] / "machines" / "stewart"
 NUMBER = re.compile(r"[-+]?\d+(?:\.\d*)?(?:e[-+]?\d+)?", re.IGNORECASE)
 
 
@@ -321,8 +329,9 @@ def test_workspace_tool_rpy_is_the_orientation_of_check_and_map(tmp_path):
 
 
 @pytest.fixture(scope="module")
-def platform(tmp_path_factory):
-    return cd.load(stewart6.write(tmp_path_factory.mktemp("stewart6")))
+def platform():
+    """The shipped 6-UPS platform machines/stewart (legs of stiffness geometry.toml's ``leg_axial``)."""
+    return cd.load(STEWART)
 
 
 def test_stewart_position_axis_and_rpy(platform):
@@ -351,14 +360,17 @@ def test_stewart_compliance_is_the_textbook_one_at_a_full_pose(platform):
     d = mm.deflect(m, mm.as_pose([0.04, -0.03, 0.83], rpy=[0.08, 0.05, -0.15]))
     pin.framesForwardKinematics(m.model, m.data, d.q)
     tool = m.data.oMf[m.tool_id].translation
-    b, _ = stewart6.anchors()
+    g = tomllib.loads((STEWART / "geometry.toml").read_text(encoding="utf-8"))
+    deg = np.pi / 180  # base anchors b_i: geometry.toml's header, a_i = 120 k -/+ base_half_angle
+    a = np.array([120 * k + s * g["geometry"]["base_half_angle_deg"] for k in range(3) for s in (-1, 1)]) * deg
+    b = g["geometry"]["base_radius"] * np.stack([np.cos(a), np.sin(a), np.zeros(6)], axis=1)
     rows = []
     for i in range(6):
-        top = m.data.oMf[m.model.getFrameId(f"leg{i + 1}_end")].translation
+        top = m.data.oMf[m.model.getFrameId(f"leg{i + 1}_s3_link")].translation  # the S joint's centre
         u = (top - b[i]) / np.linalg.norm(top - b[i])
         rows.append(np.concatenate([u, np.cross(top - tool, u)]))
     J = np.array(rows)
-    C = np.linalg.inv(J.T @ (stewart6.LEG_K * J))
+    C = np.linalg.inv(J.T @ (g["stiffness"]["leg_axial"] * J))
     assert np.abs(d.compliance - C).max() < 1e-10 * np.abs(C).max()
 
 
@@ -374,10 +386,14 @@ def test_stewart_check_and_map_with_a_workspace_tool_axis(tmp_path):
     from spr3pin.studies.machine_check import check
     from spr3pin.studies.machine_map import machine_map
 
-    d = stewart6.write(tmp_path / "s")
-    f = d / "stewart6.springs.toml"
-    f.write_text(f.read_text().replace("[tool]", '[workspace]\nshape = "cylinder"\ncentre = [0.0, 0.0, 0.85]\n'
-                                       "radius = 0.1\nheight = 0.05\ntool_axis = [0.0, 0.1, 1.0]\n\n[tool]"))
+    d = tmp_path / "s"
+    shutil.copytree(STEWART, d)
+    f = d / "stewart.springs.toml"
+    text = f.read_text()
+    ws = text.index("[workspace]")
+    cut = text.index("height = 0.1\n", ws) + len("height = 0.1\n")
+    f.write_text(text[:ws] + '[workspace]\nshape = "cylinder"\ncentre = [0.0, 0.0, 0.95]\nradius = 0.1\nheight = 0.05\n'
+                 "tool_axis = [0.0, 0.1, 1.0]\n" + text[cut:])
     m = cd.load(d)
     assert check(m, 3)["assembly"] < 1e-10
     mp = machine_map(m, n_rho=2, n_theta=4, order=1)
