@@ -8,7 +8,6 @@ docs/img/viz_stewart.png.
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import sys
 from pathlib import Path
 
@@ -37,10 +36,10 @@ def row(label: str, t: np.ndarray) -> str:
 
 def the_test():
     """tests/machines/test_stewart.py (its textbook statics, written from geometry.toml alone)."""
-    spec = importlib.util.spec_from_file_location("test_stewart", ROOT / "tests" / "machines" / "test_stewart.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    sys.path.insert(0, str(ROOT))
+    from tests.machines import test_stewart
+
+    return test_stewart
 
 
 def main(argv: list[str] | None = None) -> int:

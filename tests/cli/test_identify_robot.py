@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -14,16 +13,11 @@ from spr3pin.closedloop import description as cd
 from spr3pin.studies import identify_machine as im
 from spr3pin.studies.measurements import Measurements, measurements_csv, read_measurements
 
+from ..cli_json import run_json
+
 ROOT = Path(__file__).resolve().parents[2]
 HYBRID = ROOT / "machines" / "hybrid5"
 TRUE = {"spring.head/C_drive": 1.25, "spring.lumped/limb1": 0.85}
-
-
-def run_json(capsys, *argv):
-    code = cli.main([*argv, "--json"])
-    cap = capsys.readouterr()
-    assert code == 0, cap.err
-    return json.loads(cap.out)
 
 
 @pytest.fixture(scope="module")

@@ -4,7 +4,6 @@ file too. On the 6-UPS platform machines/stewart (6 DOF: a full pose is in its m
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -17,23 +16,14 @@ from spr3pin.studies import identify_machine as im
 from spr3pin.studies.measurements import Measurements, measurements_csv, parse_measurements, read_measurements
 from spr3pin.studies.pose_file import read_pose_table
 
+from ..cli_json import nums, run_json
+
 STEWART = Path(__file__).resolve().parents[2] / "machines" / "stewart"
 TRUE = {"spring.leg1/axial": 1.3, "spring.leg4/axial": 0.8}
 #: tool poses (x, y, z, roll, pitch, yaw) in the workspace, each turned off the reference orientation
 POSES = np.array([[0.02, -0.01, 0.95, 0.05, -0.04, 0.1], [-0.03, 0.02, 0.96, -0.06, 0.03, -0.08],
                   [0.0, 0.03, 0.94, 0.02, 0.07, 0.2]])
 LOADS = np.array([[1000.0, 0, 0, 0, 0, 0], [0, 1000.0, 0, 0, 0, 0], [0, 0, 1000.0, 0, 0, 100.0]])
-
-
-def nums(v) -> list[str]:
-    return [repr(float(x)) for x in v]
-
-
-def run_json(capsys, *argv):
-    code = cli.main([*argv, "--json"])
-    cap = capsys.readouterr()
-    assert code == 0, cap.err
-    return json.loads(cap.out)
 
 
 @pytest.fixture(scope="module")

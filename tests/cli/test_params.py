@@ -3,20 +3,16 @@ written back as files that every --robot command reads."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import pytest
 
 from spr3pin import cli
 
+from ..cli_json import run_json
+
 ROOT = Path(__file__).resolve().parents[2]
 HYBRID = ROOT / "machines" / "hybrid5"
-
-
-def run_json(capsys, *argv):
-    assert cli.main([*argv, "--json"]) == 0
-    return json.loads(capsys.readouterr().out)
 
 
 def test_params_robot_lists_names_values_units(capsys):

@@ -4,7 +4,6 @@ and the outputs of a tool path: every JSON record is the one-pose command's, the
 from __future__ import annotations
 
 import csv
-import json
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +13,8 @@ from spr3pin import cli
 from spr3pin.errors import InputError
 from spr3pin.studies.measurements import parse_poses
 from spr3pin.studies.pose_file import parse_pose_table, read_pose_table
+
+from ..cli_json import run_json
 
 ROOT = Path(__file__).resolve().parents[2]
 HYBRID = ROOT / "machines" / "hybrid5"
@@ -26,11 +27,6 @@ def write_path(tmp_path, rows, header="x,y,z", bom=False) -> Path:
     text = header + "\n" + "".join(",".join(repr(float(v)) for v in r) + "\n" for r in rows)
     p.write_bytes((b"\xef\xbb\xbf" if bom else b"") + text.encode())
     return p
-
-
-def run_json(capsys, *argv):
-    assert cli.main([*argv, "--json"]) == 0
-    return json.loads(capsys.readouterr().out)
 
 
 # ------------------------------------------------------------------------------------------ the reader

@@ -5,7 +5,6 @@ their numbers."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +14,7 @@ import pytest
 from spr3pin import cli
 
 from .. import sixdof
+from ..cli_json import nums, run_json
 
 HYBRID = Path(__file__).resolve().parents[2] / "machines" / "hybrid5"
 STEWART = Path(__file__).resolve().parents[2] / "machines" / "stewart"
@@ -23,15 +23,6 @@ STEWART = Path(__file__).resolve().parents[2] / "machines" / "stewart"
 @pytest.fixture(scope="module")
 def arm_dir(tmp_path_factory):
     return sixdof.write(tmp_path_factory.mktemp("arm6"))
-
-
-def nums(v) -> list[str]:
-    return [repr(float(x)) for x in v]
-
-
-def run_json(capsys, *argv):
-    assert cli.main([*argv, "--json"]) == 0
-    return json.loads(capsys.readouterr().out)
 
 
 def reference(arm_dir):

@@ -13,6 +13,8 @@ import pytest
 
 from spr3pin import cli
 
+from ..cli_json import run_json
+
 ROOT = Path(__file__).resolve().parents[2]
 HYBRID = ROOT / "machines" / "hybrid5"
 WRENCH = ["215", "-10", "-25", "1", "21.5", "0"]
@@ -25,11 +27,6 @@ def spr3_dir(tmp_path_factory):
     names = {p.name for p in d.iterdir()}
     assert {"spr3.urdf", "spr3_lumped.urdf", "spr3_lumped.closures.yaml", "spr3_lumped.springs.toml"} <= names
     return d
-
-
-def run_json(capsys, *argv):
-    assert cli.main([*argv, "--json"]) == 0
-    return json.loads(capsys.readouterr().out)
 
 
 def test_deflect_robot_equals_the_pinocchio_route(spr3_dir, capsys):

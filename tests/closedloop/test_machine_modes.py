@@ -3,7 +3,6 @@ legs against its rigid-body model written here, and the 5-axis hybrid robot's ph
 
 from __future__ import annotations
 
-import importlib.util
 import sys
 from pathlib import Path
 
@@ -23,6 +22,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
+from ..scripts import load_script
 from . import stewart_files as sf
 
 HYBRID5 = Path(__file__).resolve().parents[2] / "machines" / "hybrid5"
@@ -98,9 +98,7 @@ def test_shipped_stewart_with_massless_legs_matches_its_geometry_file():
     """machines/stewart with every leg mass at 0 (closedloop.parameters.with_values) against the rigid platform
     of scripts/robot_studies.py, written from geometry.toml alone (the number docs/modes.md prints)."""
     root = Path(__file__).resolve().parents[2]
-    spec = importlib.util.spec_from_file_location("robot_studies", root / "scripts" / "robot_studies.py")
-    rs = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(rs)
+    rs = load_script("robot_studies")
     data = tomllib.loads((root / "machines" / "stewart" / "geometry.toml").read_text(encoding="utf-8"))
     st = load(root / "machines" / "stewart")
     m = with_values(st, {p.name: 0.0 for p in parameters(st) if p.name.startswith("mass.leg")})

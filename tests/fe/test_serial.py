@@ -4,7 +4,6 @@ the tool tip on component springs (machines/hybrid5/component_conf1, the generic
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import numpy as np
@@ -18,15 +17,14 @@ from spr3pin.fe import opensees as fe
 from spr3pin.fe.serial import SerialBody, attach, weight_case
 from spr3pin.spr3.params import paper_params
 
+from ..scripts import load_script
+
 ROOT = Path(__file__).resolve().parents[2]
 needs_fe = pytest.mark.skipif(not fe.fe_available(), reason="openseespy (extra [fe]) or the system BLAS is missing")
 
 
 def script():
-    spec = importlib.util.spec_from_file_location("make_hybrid5", ROOT / "scripts" / "make_hybrid5.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("make_hybrid5")
 
 
 @needs_fe

@@ -4,7 +4,6 @@ to the tool tip plus the head's serial compliance J C_h J^T from the head data (
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import numpy as np
@@ -18,16 +17,15 @@ from spr3pin.closedloop import machine as mm
 from spr3pin.spr3.params import paper_params
 from spr3pin.studies.machine_compensate import compensate
 
+from ..scripts import load_script
+
 ROOT = Path(__file__).resolve().parents[2]
 DIR = ROOT / "machines" / "hybrid5"
 HEAD = tomllib.loads((DIR / "head.toml").read_text())
 
 
 def script():
-    spec = importlib.util.spec_from_file_location("make_hybrid5", ROOT / "scripts" / "make_hybrid5.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("make_hybrid5")
 
 
 @pytest.fixture(scope="module")

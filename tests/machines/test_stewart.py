@@ -40,7 +40,6 @@ its condition number kappa (~1e2 here): the tolerance is 4 delta kappa relative 
 
 from __future__ import annotations
 
-import importlib.util
 import re
 import sys
 from pathlib import Path
@@ -55,6 +54,8 @@ from spr3pin.closedloop import description as cd
 from spr3pin.closedloop import machine as mm
 from spr3pin.errors import InputError
 from spr3pin.studies.machine_compensate import compensate
+
+from ..scripts import load_script
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -72,10 +73,7 @@ HOME = np.array([0.0, 0.0, G["home_height"] + G["tool_offset"]])
 
 
 def script():
-    spec = importlib.util.spec_from_file_location("make_stewart", ROOT / "scripts" / "make_stewart.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("make_stewart")
 
 
 @pytest.fixture(scope="module")

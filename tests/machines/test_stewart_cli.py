@@ -14,15 +14,12 @@ from spr3pin import cli
 from spr3pin.closedloop import description as cd
 from spr3pin.closedloop import machine as mm
 
+from ..cli_json import run_json
+
 ROOT = Path(__file__).resolve().parents[2]
 STEWART = str(ROOT / "machines" / "stewart")
 POSE = ["0.03", "0.02", "0.97"]
 WRENCH = ["200", "-150", "-400", "30", "20", "-10"]
-
-
-def run_json(capsys, *argv):
-    assert cli.main([*argv, "--json"]) == 0
-    return json.loads(capsys.readouterr().out)
 
 
 def test_deflect_is_the_library_at_the_reference_orientation(capsys):
