@@ -60,6 +60,7 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--json", type=Path, help="also write the numbers as JSON")
     a = ap.parse_args()
+    load_start = os.getloadavg()[0]
     p = paper_params()
     w = closedform.CUTTING_WRENCH
     poses = random_workspace_poses(p.workspace, max(a.poses, a.closed_poses), 0)
@@ -100,7 +101,8 @@ def main() -> int:
     loop = res["closed form, per-pose loop"]
     print(f"spr3pin Pinocchio routes, one thread ({platform.processor() or platform.machine()}, "
           f"best of {a.repeat}); URDF model build: lumped {build_s * 1e3:.1f} ms, component (N = {a.segments}) "
-          f"{build_c * 1e3:.1f} ms (once per parameter set)")
+          f"{build_c * 1e3:.1f} ms (once per parameter set); load average {load_start:.1f} at start, "
+          f"{os.getloadavg()[0]:.1f} at end")
     print(f"  {'route':<44s} {'poses/s':>12s} {'x per-pose closed form':>24s}")
     for k, v in res.items():
         print(f"  {k:<44s} {v:>12.1f} {v / loop:>24.3g}")
@@ -114,6 +116,7 @@ def main() -> int:
           f"{'met' if comp >= 1000 else 'NOT met'}")
     if a.json:
         rec = {"poses_per_second": res, "build_seconds": build_s, "component_build_seconds": build_c,
+               "load_average": [load_start, os.getloadavg()[0]],
                "args": vars(a) | {"json": str(a.json)}}
         write_text_atomic(a.json, json.dumps(rec, indent=2) + "\n")
     return 0
