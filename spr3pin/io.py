@@ -1,14 +1,32 @@
 """Output: atomic files (write to a temporary file in the target folder, then rename over the target,
 so that an interrupted run never leaves a half-written result), the checks of an output location made
 before any computation (so that a bad location fails at once, with nothing written), and JSON-ready
-plain data."""
+plain data.
+
+The promises an output keeps, each held here in one place:
+
+* it never replaces an input of the same run: the inputs are declared (:func:`declare_inputs`, by the
+  command line for its file arguments) and every file :func:`read_text_file` reads is one; an output that
+  is the same file (same inode, or the same resolved path) is refused by :func:`check_output_file` before
+  anything is computed, and again by the atomic rename itself;
+* it never replaces a device, a FIFO, a socket or a folder: only a regular file (or a new name) is an
+  output; a symbolic link is followed for the check (a link to /dev/null is refused);
+* its temporary name fits the file system (NAME_MAX);
+* an output folder is written by one run at a time (:func:`lock_output_dir`, an ``fcntl.flock`` on a lock
+  file beside it, held until the process ends);
+* the bytes and SHA-256 of each file written are those of the temporary file this run wrote
+  (:func:`written_digest`), never read back from the target, which another process could have replaced.
+"""
 
 from __future__ import annotations
 
+import contextlib
+import hashlib
 import json
 import os
+import stat
 import tempfile
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -30,15 +48,103 @@ def _probe(folder: Path, what: str) -> None:
     os.unlink(tmp)
 
 
+#: The longest file name the temporary names of :func:`_atomic` leave room for (NAME_MAX 255 less
+#: ``.`` + ``.XXXXXXXX.tmp`` + the suffix kept for writers that choose a format by it).
+MAX_NAME = 255 - 40
+
+#: The files this run reads or was given as inputs: (device, inode) and resolved paths (:func:`declare_inputs`).
+_INPUTS: dict[tuple[int, int] | str, str] = {}
+#: Depth of :func:`declare_inputs` contexts: files read count as inputs only inside a run.
+_RUNS = [0]
+
+
+def _identity(p: Path) -> tuple[tuple[int, int] | None, str]:
+    try:
+        st = os.stat(p)
+        ino: tuple[int, int] | None = (st.st_dev, st.st_ino)
+    except OSError:
+        ino = None
+    try:
+        real = os.path.realpath(p)
+    except (OSError, ValueError):
+        real = os.path.abspath(p)
+    return ino, real
+
+
+def declare_input(path: str | os.PathLike) -> None:
+    """Record ``path`` as an input of this run: no output of the run may replace it."""
+    try:
+        ino, real = _identity(Path(path))
+    except (TypeError, ValueError):
+        return
+    if ino is not None:
+        _INPUTS[ino] = os.fspath(path)
+    _INPUTS[real] = os.fspath(path)
+
+
+@contextlib.contextmanager
+def declare_inputs(paths: Iterable[str | os.PathLike]) -> Iterator[None]:
+    """The inputs of one run (the command line's file arguments), declared for its duration: every output
+    check refuses them, as it refuses every file :func:`read_text_file` reads during the run."""
+    saved = dict(_INPUTS)
+    for p in paths:
+        declare_input(p)
+    _RUNS[0] += 1
+    try:
+        yield
+    finally:
+        _RUNS[0] -= 1
+        _INPUTS.clear()
+        _INPUTS.update(saved)
+
+
+def _input_named(p: Path) -> str | None:
+    """The input this output path would replace (its spelling as given), or None."""
+    ino, real = _identity(p)
+    if ino is not None and ino in _INPUTS:
+        return _INPUTS[ino]
+    return _INPUTS.get(real)
+
+
+def _kind(mode: int) -> str:
+    for test, name in ((stat.S_ISDIR, "a folder"), (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+                       (stat.S_ISFIFO, "a FIFO"), (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return name
+    return "not a regular file"
+
+
+def _refuse_replacing(p: Path, what: str) -> None:
+    """InputError unless ``p`` is a new name or an existing regular file that is not an input of this run."""
+    try:
+        st = os.stat(p)  # follows a symbolic link: a link to /dev/null is a device
+    except FileNotFoundError:
+        st = None
+    except OSError as exc:
+        raise InputError(f"{what}: cannot use {p}: {exc.strerror or exc}") from None
+    if st is not None and not stat.S_ISREG(st.st_mode):
+        raise InputError(f"{what}: {p} is {_kind(st.st_mode)}; an output is written as a regular file only")
+    src = _input_named(p)
+    if src is not None:
+        same = "" if os.fspath(src) == os.fspath(p) else f" ({src})"
+        raise InputError(f"{what}: {p} is an input of this run{same}; an output never replaces an input: choose another name")
+
+
 def check_output_file(path: str | os.PathLike, what: str = "output") -> Path:
-    """An output file's path, checked before anything is computed: not empty, not a folder, in an
-    existing folder that accepts new files. An existing file is replaced (atomically) at the end."""
+    """An output file's path, checked before anything is computed: not empty, a new name or a regular file
+    (never a folder, a device, a FIFO or a socket), not an input of this run, a name that leaves room for the
+    temporary name, in an existing folder that accepts new files. An existing file is replaced (atomically)
+    at the end."""
     text = os.fspath(path)
     if not text.strip():
         raise InputError(f"{what}: the path is empty")
     p = Path(text)
     if p.is_dir():
         raise InputError(f"{what}: {p} is a folder, not a file")
+    if len(p.name.encode("utf-8", "surrogateescape")) > MAX_NAME:
+        raise InputError(f"{what}: the file name is {len(p.name.encode('utf-8', 'surrogateescape'))} bytes long; "
+                         f"the limit is {MAX_NAME} (room for the temporary name)")
+    _refuse_replacing(p, what)
     folder = p.parent
     if not folder.is_dir():
         raise InputError(f"{what}: the folder {folder} does not exist" if not folder.exists()
@@ -47,23 +153,103 @@ def check_output_file(path: str | os.PathLike, what: str = "output") -> Path:
     return p
 
 
-def check_output_dir(path: str | os.PathLike, what: str = "output folder") -> Path:
+def check_output_dir(path: str | os.PathLike, what: str = "output folder", names: Iterable[str] = (),
+                     lock: bool = True) -> Path:
     """An output folder's path, checked before anything is computed: not empty, not a file, either an
-    existing writable folder or a new one whose parent exists (it is created when the results are written)."""
+    existing writable folder or a new one whose parent exists (it is created when the results are written);
+    it holds no input of the run, and none of ``names`` (the files the run writes) is a folder, a device or
+    a FIFO in it. ``lock``: the folder is locked against a second run (:func:`lock_output_dir`)."""
     text = os.fspath(path)
     if not text.strip():
         raise InputError(f"{what}: the path is empty")
     p = Path(text)
+    if len(p.name.encode("utf-8", "surrogateescape")) > MAX_NAME:
+        raise InputError(f"{what}: the folder name is longer than {MAX_NAME} bytes")
     if p.exists():
         if not p.is_dir():
             raise InputError(f"{what}: {p} exists and is not a folder")
+        _refuse_inputs_inside(p, what)
+        for name in names:
+            child = p / name
+            if child.is_dir():
+                raise InputError(f"{what}: {child} is a folder; the run writes a file of that name")
+            _refuse_replacing(child, what)
         _probe(p, what)
+        if lock:
+            lock_output_dir(p, what)
         return p
     parent = p.parent
     if not parent.is_dir():
         raise InputError(f"{what}: the folder {parent} does not exist" if not parent.exists() else f"{what}: {parent} is not a folder")
     _probe(parent, what)
+    if lock:
+        lock_output_dir(p, what)
     return p
+
+
+def _refuse_inputs_inside(folder: Path, what: str) -> None:
+    """An output folder holds no input of the run (the run could write over it): InputError naming it."""
+    real = os.path.realpath(folder)
+    for key, given in _INPUTS.items():
+        if isinstance(key, str) and (os.path.dirname(key) == real or key == real):
+            raise InputError(f"{what}: the folder {folder} holds an input of this run ({given}); "
+                             "write the results into another folder")
+
+
+#: Output folders locked by this process: resolved path -> open lock file (held until the process ends).
+_LOCKS: dict[str, Any] = {}
+
+
+def lock_path(folder: Path) -> Path:
+    """The lock file of an output folder: ``.NAME.lock`` beside it (so that it exists before the folder does)."""
+    folder = Path(os.path.abspath(folder))
+    return folder.with_name(f".{folder.name}.lock")
+
+
+def lock_output_dir(folder: str | os.PathLike, what: str = "output folder") -> None:
+    """Lock ``folder`` against a second run writing into it (``fcntl.flock`` on :func:`lock_path`, released when
+    this process ends): :class:`InputError` naming the other run's pid if it holds the lock."""
+    import fcntl
+
+    real = os.path.realpath(folder)
+    if real in _LOCKS:
+        return
+    lp = lock_path(Path(real))
+    for _ in range(10):
+        try:
+            fh = open(lp, "a+")
+        except OSError as exc:
+            raise InputError(f"{what}: cannot lock {folder} ({lp}: {exc.strerror or exc})") from None
+        try:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            fh.seek(0)
+            pid = fh.read().strip() or "?"
+            fh.close()
+            raise InputError(f"{what}: {folder} is being written by another run (pid {pid}); wait for it to end") from None
+        try:  # the file may have been removed by a run that ended between our open and our lock: try again
+            same = os.fstat(fh.fileno()).st_ino == os.stat(lp).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        fh.close()
+    else:  # pragma: no cover - ten races in a row
+        raise InputError(f"{what}: cannot lock {folder}: its lock file {lp} keeps changing")
+    fh.seek(0)
+    fh.truncate()
+    fh.write(f"{os.getpid()}\n")
+    fh.flush()
+    _LOCKS[real] = fh
+
+
+def unlock_output_dirs() -> None:
+    """Release this process's output-folder locks (their lock files removed)."""
+    for real, fh in list(_LOCKS.items()):
+        with contextlib.suppress(OSError):
+            os.unlink(lock_path(Path(real)))
+        fh.close()
+        del _LOCKS[real]
 
 
 def remove_stale_temporaries(folder: Path, names: Iterable[str]) -> list[Path]:
@@ -85,8 +271,29 @@ def _umask() -> int:
     return mask
 
 
+#: Bytes and SHA-256 of each file this process wrote, from its temporary file (resolved path -> record).
+_DIGESTS: dict[str, dict[str, Any]] = {}
+
+
+def written_digest(path: str | os.PathLike) -> dict[str, Any]:
+    """``{"bytes": n, "sha256": hex}`` of what this process last wrote to ``path`` (:func:`_atomic`), taken
+    from its own temporary file before the rename: never read back from the target."""
+    return dict(_DIGESTS[os.path.realpath(path)])
+
+
+def _digest(p: Path) -> dict[str, Any]:
+    h = hashlib.sha256()
+    n = 0
+    with open(p, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+            n += len(block)
+    return {"bytes": n, "sha256": h.hexdigest()}
+
+
 def _atomic(path: Path, write: Callable[[Path], object]) -> Path:
     path = Path(path)
+    _refuse_replacing(path, "output")  # the last guard: never a device, a FIFO or an input of the run
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=TMP_SUFFIX, dir=path.parent)
     os.close(fd)
@@ -94,10 +301,13 @@ def _atomic(path: Path, write: Callable[[Path], object]) -> Path:
     os.chmod(tmp_path, 0o666 & ~_umask())  # mkstemp makes 0600; give the result the usual permissions
     try:
         write(tmp_path)
+        digest = _digest(tmp_path)
+        _refuse_replacing(path, "output")
         os.replace(tmp_path, path)
     except BaseException:
         tmp_path.unlink(missing_ok=True)
         raise
+    _DIGESTS[os.path.realpath(path)] = digest
     return path
 
 
@@ -134,6 +344,17 @@ def write_with_atomic(path: Path, writer: Callable[[Path], object]) -> Path:
     return _atomic(path, write)
 
 
+#: Written last into an output folder (:func:`write_manifest`): the files of the run that completed.
+MANIFEST = "manifest.json"
+
+
+def write_manifest(folder: Path, written: Iterable[Path], version: str) -> Path:
+    """Write :data:`MANIFEST` into ``folder``: each file's bytes and SHA-256 as this run wrote it
+    (:func:`written_digest`), ``"complete": true``. Written last, so that a folder without it is incomplete."""
+    files = {Path(p).name: written_digest(p) for p in written}
+    return write_json_atomic(Path(folder) / MANIFEST, {"spr3pin_version": version, "complete": True, "files": files})
+
+
 def jsonable(obj: Any) -> Any:
     """``obj`` with numpy arrays and scalars turned into lists, floats, ints and bools (dict keys str)."""
     if isinstance(obj, dict):
@@ -159,10 +380,15 @@ def read_text_file(path: str | Path, what: str, error: type[Exception], max_byte
     """The UTF-8 text of the regular file ``path``, at most ``max_bytes``; anything else raises ``error``
     with one line naming the file (``what``: e.g. "parameter file"). Never reads a device or a FIFO."""
     path = Path(path)
+    if _RUNS[0]:
+        declare_input(path)  # no output of this run may replace a file it read
     try:
         if not path.is_file():
             raise error(f"cannot read {what} {path}: " + ("no such file" if not path.exists() else "not a regular file"))
-        with open(path, "rb") as fh:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))  # a FIFO swapped in after the check: no hang
+        with open(fd, "rb") as fh:
+            if not stat.S_ISREG(os.fstat(fd).st_mode):
+                raise error(f"cannot read {what} {path}: not a regular file")
             raw = fh.read(max_bytes + 1)
     except OSError as exc:
         raise error(f"cannot read {what} {path}: {exc.strerror or exc}") from None
@@ -173,3 +399,4 @@ def read_text_file(path: str | Path, what: str, error: type[Exception], max_byte
         return raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise error(f"{what} {path} is not UTF-8 text (byte {exc.start}: {raw[exc.start:exc.start + 1]!r})") from None
+

@@ -13,13 +13,16 @@ Warnings raised during a run (e.g. numpy's RuntimeWarning) are dropped when the 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import io
 import os
 import re
+import signal
 import sys
+import threading
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from typing import NoReturn, TextIO
 
 from .. import __version__
@@ -33,6 +36,34 @@ _NONFINITE = re.compile(r"(?<![\w.])[-+]?(nan|inf|infinity)(?![\w.])", re.IGNORE
 
 #: Exit status of an internal error (EX_SOFTWARE of sysexits.h).
 EXIT_INTERNAL = 70
+
+#: Exit status after SIGTERM (128 + 15, the shell's convention).
+EXIT_TERMINATED = 128 + signal.SIGTERM
+
+
+class Terminated(BaseException):
+    """Raised in the main thread by the SIGTERM handler of :func:`main`: like Ctrl-C, it unwinds the command,
+    so that every ``finally`` runs (temporary files removed, pool workers ended) before the process exits."""
+
+
+def _on_sigterm(signum: int, frame: object) -> None:
+    raise Terminated()
+
+
+@contextlib.contextmanager
+def _sigterm_unwinds() -> Iterator[None]:
+    """SIGTERM raises :class:`Terminated` for the duration (main thread only; the old handler restored)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.signal(signal.SIGTERM, _on_sigterm)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+#: The options that name input files or folders: no output of the run may replace them (:func:`spr3pin.io.declare_inputs`).
+INPUT_OPTIONS: tuple[str, ...] = ("params", "data", "predict", "robot")
 
 #: Subcommand modules, in the order ``--help`` lists them.
 COMMANDS: tuple[str, ...] = ("paper", "deflect", "map", "check", "urdf", "viz", "fe", "compensate", "sensitivity", "uncertainty", "sweep", "identify", "modes")
@@ -119,20 +150,28 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{name}: error: {_one_line(message)}", file=sys.stderr)
         return status
 
+    from ..io import declare_inputs, unlock_output_dirs
+
+    inputs = [v for k in INPUT_OPTIONS if isinstance(v := getattr(args, k, None), str) and v.strip()]
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
             sys.stdout = held
             try:
-                status = int(args._run(args) or 0)
-                held.release()
+                with _sigterm_unwinds(), declare_inputs(inputs):
+                    status = int(args._run(args) or 0)
+                    held.release()
             finally:
                 sys.stdout = real_stdout
+                unlock_output_dirs()
         except Spr3pinError as exc:
             return fail(str(exc))
         except KeyboardInterrupt:
             print(f"{name}: interrupted", file=sys.stderr)
             return 130
+        except Terminated:
+            print(f"{name}: error: terminated by SIGTERM (nothing half-written is left)", file=sys.stderr)
+            return EXIT_TERMINATED
         except BrokenPipeError:  # e.g. piped into head
             return 0
         except MemoryError:

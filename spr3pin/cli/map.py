@@ -13,10 +13,14 @@ from ..errors import InputError
 from ..io import check_output_dir
 from ..paper.closedform import CUTTING_WRENCH
 from ..paper.reproduce import PAPER_SCALE
+from ..studies.machine_map import FILES as MACHINE_MAP_FILES
 from ..studies.workspace import DEFAULT_CHUNK, parse_grid
 from ..studies.workspace_report import (
     CONVERGENCE_ORDERS,
+    DATA,
+    FIGURES,
     INDEX_ORDER,
+    MANIFEST,
     SYMMETRY_ORDER,
     compute,
     format_tables,
@@ -90,7 +94,7 @@ def run_robot(args: argparse.Namespace) -> int:
         raise InputError("--orders, --symmetry-order and --chunk are options of the built-in 3-SPR's map, not of --robot")
     n_rho, n_theta = parse_grid("11" if args.grid == "31" else args.grid)
     check_size(f"--order {args.order}", 4 * args.order**3, "poses_closed_form")
-    out = check_output_dir(args.out, "--out")
+    out = check_output_dir(args.out, "--out", names=MACHINE_MAP_FILES)
     t0 = time.perf_counter()
     mp = machine_map(m, n_rho, n_theta, args.wrench, order=min(args.order, 4) if args.order == INDEX_ORDER else args.order,
                      progress=sys.stderr.isatty())
@@ -111,7 +115,7 @@ def run(args: argparse.Namespace) -> int:
     # cylinder_quadrature of order n: n radii x 4n angles x n heights
     for opt, n in (("--order", args.order), ("--symmetry-order", args.symmetry_order), *(("--orders", o) for o in orders)):
         check_size(f"{opt} {n}", 4 * n**3, "poses_closed_form")
-    out = check_output_dir(args.out, "--out")
+    out = check_output_dir(args.out, "--out", names=(*DATA, *FIGURES, MANIFEST))
     model = model_from(args)
     params = params_from(args)
     wrench = CUTTING_WRENCH if args.wrench is None else np.array(args.wrench)

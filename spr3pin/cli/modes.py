@@ -112,7 +112,7 @@ def run(args: argparse.Namespace) -> int:
         n_rho, n_theta = parse_grid(args.grid)
         check_size(f"--grid {args.grid}", 3 * n_rho * (4 * (n_rho - 1) if n_theta is None else n_theta), "poses_pinocchio_map")
         check_size(f"--order {args.order}", 4 * args.order**3, "poses_pinocchio_map")
-        out = check_output_dir(args.out, "--out")
+        out = check_output_dir(args.out, "--out", names=modes_map.FILES)
         t0 = time.perf_counter()
         mm = modes_map.compute(params, n_rho, n_theta, args.n, order=args.order, springs=springs, progress=sys.stderr.isatty())
         paths = modes_map.write(mm, out, with_figures=not args.no_figures)

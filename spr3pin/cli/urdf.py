@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from ..errors import InputError
 from ..io import check_output_dir, write_text_atomic
@@ -46,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
 
         texts.update(machine_files.files(params))
         texts.update(springtwin.files(params, args.pose))  # all computed (and checked) before anything is written
-    out = Path(args.out)
+    out = check_output_dir(args.out, "--out", names=tuple(texts))  # every name, before the first file is written
     for name, text in texts.items():
         print(write_text_atomic(out / name, text))
     return 0

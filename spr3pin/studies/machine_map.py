@@ -18,10 +18,11 @@ from typing import Any
 
 import numpy as np
 
+from .. import __version__
 from ..closedloop.description import Machine, Workspace
 from ..closedloop.machine import Pose, assemble, deflect
 from ..errors import InputError, ReachError
-from ..io import jsonable, write_json_atomic, write_with_atomic
+from ..io import MANIFEST, jsonable, remove_stale_temporaries, write_json_atomic, write_manifest, write_with_atomic
 from ..spr3.params import Workspace as CylinderShape
 from .plots import write_csv
 from .workspace import LayerGrid, cylinder_quadrature, layer_grid
@@ -104,9 +105,17 @@ def machine_map(m: Machine, n_rho: int = 11, n_theta: int | None = None, wrench:
                       wrench=np.zeros(6) if wrench is None else np.asarray(wrench, float))
 
 
+#: The files :func:`write` writes (the manifest last).
+FILES = ("maps.npz", "map.csv", "means.json", "map_gravity.png", "map_external.png", MANIFEST)
+
+
 def write(mp: MachineMap, out: Path, with_figures: bool = True) -> list[Path]:
-    """maps.npz, map.csv (one row per grid point), means.json and, with figures, one PNG per load."""
+    """maps.npz, map.csv (one row per grid point), means.json and, with figures, one PNG per load; then
+    manifest.json (:func:`spr3pin.io.write_manifest`), the old one removed first."""
     out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    remove_stale_temporaries(out, FILES)
+    (out / MANIFEST).unlink(missing_ok=True)
     arrays: dict[str, Any] = {"points": mp.points, **{k.replace("/", "_"): v for k, v in mp.twists.items()}}
     paths = [write_with_atomic(out / "maps.npz", lambda f: np.savez(f, **arrays))]
     parts = list(mp.twists)
@@ -126,4 +135,5 @@ def write(mp: MachineMap, out: Path, with_figures: bool = True) -> list[Path]:
             fig = layers_figure(mp.grid, mp.twists[part], f"{mp.machine}: {part} twist at the tool "
                                 "(layers about the workspace centre)", "$t")
             paths.append(write_with_atomic(out / f"map_{part}.png", partial(fig.savefig, format="png", dpi=90)))
+    paths.append(write_manifest(out, paths, __version__))
     return paths

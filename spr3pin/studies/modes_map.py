@@ -139,6 +139,10 @@ def summary(mm: ModeMap) -> dict[str, Any]:
     }
 
 
+#: The files :func:`write` writes.
+FILES = ("modes.npz", "modes.csv", "modes.json", "params.toml", "fig_modes_f1.png")
+
+
 def write(mm: ModeMap, out: Path, *, with_figures: bool = True, dpi: int = 110) -> list[Path]:
     """modes.npz (the maps), modes.csv (one row per pose), modes.json (:func:`summary`), params.toml and
     fig_modes_f1.png into ``out``."""

@@ -5,7 +5,6 @@ numbers (:func:`compute`), and write them as PNG, ``.npz``, CSV and JSON, each f
 from __future__ import annotations
 
 import csv
-import hashlib
 import io
 import sys
 from collections.abc import Callable
@@ -17,7 +16,15 @@ from typing import Any, cast
 import numpy as np
 
 from .. import __version__
-from ..io import jsonable, remove_stale_temporaries, write_json_atomic, write_text_atomic, write_with_atomic
+from ..io import (  # MANIFEST: written last by write, the files of the run that completed
+    MANIFEST,
+    jsonable,
+    remove_stale_temporaries,
+    write_json_atomic,
+    write_manifest,
+    write_text_atomic,
+    write_with_atomic,
+)
 from ..paper.closedform import CUTTING_WRENCH, PAPER_SCALE
 from ..spr3.components import GROUPS
 from ..spr3.params import Params, dumps
@@ -331,8 +338,6 @@ def figure_makers(report: MapReport) -> dict[str, Callable[[], Any]]:
     }
 
 
-#: Written last by :func:`write`: the files of the run that completed, with their sizes and SHA-256.
-MANIFEST = "manifest.json"
 
 
 def figures(report: MapReport) -> dict[str, Any]:
@@ -375,8 +380,7 @@ def write(report: MapReport, out: Path, *, with_figures: bool = True, dpi: int =
         for name in tqdm(makers, desc="figures", unit="figure", file=sys.stderr, disable=not progress, leave=False):
             fig = makers[name]()
             written.append(write_with_atomic(out / name, partial(fig.savefig, dpi=dpi)))
-    files = {p.name: {"bytes": p.stat().st_size, "sha256": hashlib.sha256(p.read_bytes()).hexdigest()} for p in written}
-    written.append(write_json_atomic(out / MANIFEST, {"spr3pin_version": __version__, "complete": True, "files": files}))
+    written.append(write_manifest(out, written, __version__))  # hashes of what this run wrote, not read back
     return written
 
 
