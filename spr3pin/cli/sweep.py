@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -56,7 +57,8 @@ def run(args: argparse.Namespace) -> int:
     params = params_from(args)
     model = get_model(model_from(args))
     axes = tuple(parse_axis(t, params) for t in args.param)
-    res = run_sweep(params, axes, args.wrench, model=model, workers=args.workers, scheduler=args.scheduler, progress=True)
+    res = run_sweep(params, axes, args.wrench, model=model, workers=args.workers, scheduler=args.scheduler,
+                    progress=sys.stderr.isatty())
     names = [a.name for a in axes]
     prefix = Path(args.out)
     rows = [[*(v if isinstance(v, str) else float(v) for v in pt), *row] for pt, row in zip(res.points, res.table)]

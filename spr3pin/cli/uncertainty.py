@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from ..registry import get_model
 from ..studies.uncertainty import READING_RANGES, parse_tolerance, uncertainty
@@ -53,7 +54,8 @@ def run(args: argparse.Namespace) -> int:
     given = {r.name for r in tols}
     ranges = tuple(tols) if args.no_readings else tuple(r for r in READING_RANGES if r.name not in given) + tuple(tols)
     b = uncertainty(params, ranges, pose=None if args.pose is None else checked_pose(args, params), wrench=args.wrench,
-                    method=args.method, n=args.samples, seed=args.seed, model=model, workers=args.workers, progress=True)
+                    method=args.method, n=args.samples, seed=args.seed, model=model, workers=args.workers,
+                    progress=sys.stderr.isatty())
     stats = {"nominal": b.nominal, "lo": b.lo, "hi": b.hi, "mean": b.mean, "std": b.std, "p2.5": b.percentile(2.5), "p97.5": b.percentile(97.5)}
     if args.json:
         print_json({

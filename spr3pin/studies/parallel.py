@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import re
+import signal
 import socket
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -100,9 +101,33 @@ def map_tasks(
                 out.append(fn(x))
                 bar.update(1)
             return out
-        with ProcessPoolExecutor(max_workers=min(n, len(items))) as ex:
+        ex = ProcessPoolExecutor(max_workers=min(n, len(items)), initializer=_worker_signals)
+        try:
             out = []
             for r in ex.map(fn, items, chunksize=max(1, len(items) // (4 * n))):
                 out.append(r)
                 bar.update(1)
-            return out
+        except BaseException:  # an error, Ctrl-C or SIGTERM (spr3pin.cli.main's handler): end the workers now
+            _end_workers(ex)
+            raise
+        ex.shutdown(wait=True)
+        return out
+
+
+def _worker_signals() -> None:
+    """In a pool worker: SIGTERM ends it at once (the default action), SIGINT is left to the parent."""
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _end_workers(ex: ProcessPoolExecutor) -> None:
+    """Terminate the worker processes of ``ex`` and wait for them: none outlives the pool."""
+    procs = list((getattr(ex, "_processes", None) or {}).values())  # the stdlib keeps them by pid
+    for proc in procs:
+        proc.terminate()
+    ex.shutdown(wait=False, cancel_futures=True)
+    for proc in procs:
+        proc.join(timeout=5)
+        if proc.is_alive():  # pragma: no cover - a worker that ignores SIGTERM
+            proc.kill()
+            proc.join(timeout=5)
