@@ -400,3 +400,131 @@ def read_text_file(path: str | Path, what: str, error: type[Exception], max_byte
     except UnicodeDecodeError as exc:
         raise error(f"{what} {path} is not UTF-8 text (byte {exc.start}: {raw[exc.start:exc.start + 1]!r})") from None
 
+
+# ------------------------------------------------------------------------------------- reading formats
+
+class Captured:
+    """What :func:`captured_fd2` caught (``text``, filled when the block ends)."""
+
+    text: str = ""
+
+
+@contextlib.contextmanager
+def captured_fd2(max_bytes: int = 65536) -> Iterator[Captured]:
+    """Capture what C and C++ libraries (urdfdom, assimp) write straight to file descriptor 2 during the block:
+    fd 2 is pointed at a temporary file and restored after; the text (at most ``max_bytes``) is in ``.text``."""
+    import sys
+
+    cap = Captured()
+    try:
+        sys.stderr.flush()
+    except (AttributeError, ValueError, OSError):
+        pass
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield cap
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            cap.text = tmp.read(max_bytes).decode("utf-8", "replace")
+
+
+#: Nesting limit of a TOML or YAML document read as input (tables, arrays, mappings, sequences).
+MAX_DEPTH = 32
+#: TOML integers are 64-bit (TOML 1.0): a larger one is an error, never an overflow later.
+_INT64 = 2**63
+
+
+def _pre(where: str) -> str:
+    """``"WHERE: "``, or nothing for an empty ``where``."""
+    return f"{where}: " if where else ""
+
+
+def _check_tree(obj: Any, where: str, error: type[Exception], depth: int = 0) -> None:
+    if depth > MAX_DEPTH:
+        raise error(f"{_pre(where)}nested more than {MAX_DEPTH} deep")
+    if isinstance(obj, dict):
+        for v in obj.values():
+            _check_tree(v, where, error, depth + 1)
+    elif isinstance(obj, list):
+        for v in obj:
+            _check_tree(v, where, error, depth + 1)
+    elif isinstance(obj, int) and not isinstance(obj, bool) and not -_INT64 <= obj < _INT64:
+        raise error(f"{_pre(where)}the integer {str(obj)[:20]}... ({len(str(abs(obj)))} digits) is beyond 64 bits")
+
+
+def _bracket_depth(text: str) -> int:
+    """An upper bound of the nesting of a TOML text (brackets and braces, strings and comments counted too)."""
+    depth = top = 0
+    for ch in text:
+        if ch in "[{":
+            depth += 1
+            top = max(top, depth)
+        elif ch in "]}":
+            depth = max(0, depth - 1)
+    return top
+
+
+def load_toml(text: str, where: str, error: type[Exception]) -> dict:
+    """The TOML ``text`` (of ``where``, e.g. a file name), bounded: nested at most :data:`MAX_DEPTH` deep, 64-bit
+    integers; any failure ``error`` with one line."""
+    import sys
+
+    if sys.version_info >= (3, 11):
+        import tomllib
+    else:  # pragma: no cover
+        import tomli as tomllib
+    if _bracket_depth(text) > 4 * MAX_DEPTH:  # before the recursive parser (a 5000-deep array overflows its stack)
+        raise error(f"{_pre(where)}nested more than {MAX_DEPTH} deep")
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{_pre(where)}not valid TOML: {' '.join(str(exc).split())}") from None
+    except RecursionError:
+        raise error(f"{_pre(where)}nested more than {MAX_DEPTH} deep") from None
+    _check_tree(doc, where, error)
+    return doc
+
+
+def load_yaml(text: str, where: str, error: type[Exception]) -> Any:
+    """The YAML ``text`` (of ``where``), bounded: the safe loader without anchors or aliases (no alias bomb), no
+    duplicated key (never silently the last value), nested at most :data:`MAX_DEPTH` deep; ``error`` otherwise."""
+    import yaml
+
+    class Loader(yaml.SafeLoader):  # the pure-Python composer, whose nodes can be checked one by one
+        def compose_node(self, parent, index):
+            if self.check_event(yaml.AliasEvent):
+                ev = self.peek_event()
+                raise yaml.YAMLError(f"an alias (*{ev.anchor}) at line {ev.start_mark.line + 1}: anchors and aliases "
+                                     "are not accepted")
+            self._depth = getattr(self, "_depth", 0) + 1
+            try:
+                if self._depth > MAX_DEPTH:
+                    raise yaml.YAMLError(f"nested more than {MAX_DEPTH} deep")
+                return super().compose_node(parent, index)
+            finally:
+                self._depth -= 1
+
+        def construct_mapping(self, node, deep=False):
+            seen: set = set()
+            for key_node, _ in node.value:
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    dup = key in seen
+                except TypeError:
+                    raise yaml.YAMLError(f"a key that is not a scalar at line {key_node.start_mark.line + 1}") from None
+                if dup:
+                    raise yaml.YAMLError(f"the key {str(key)[:40]!r} appears twice (line {key_node.start_mark.line + 1})")
+                seen.add(key)
+            return super().construct_mapping(node, deep=deep)
+
+    Loader.add_constructor("tag:yaml.org,2002:map", Loader.construct_yaml_map)
+    try:
+        return yaml.load(text, Loader=Loader)
+    except yaml.YAMLError as exc:
+        raise error(f"{_pre(where)}not valid YAML: {' '.join(str(exc).split())[:300]}") from None
+    except RecursionError:
+        raise error(f"{_pre(where)}nested more than {MAX_DEPTH} deep") from None

@@ -50,27 +50,25 @@ Every error in these files is an :class:`~spr3pin.errors.InputError` of one line
 
 from __future__ import annotations
 
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
 import pinocchio as pin
-import yaml
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 from ..errors import InputError
-from ..io import read_text_file
+from ..io import load_toml, load_yaml, read_text_file
 from .constraints import frame_anchors
+from .urdfload import build_model
 
 __all__ = ["CLOSURES_SUFFIX", "SPRINGS_SUFFIXES", "BlockSpec", "Machine", "Term", "Workspace", "find_files", "load"]
 
 CLOSURES_SUFFIX = ".closures.yaml"
+#: The largest gravity (m/s^2) a closures file may give: 100 g.
+MAX_GRAVITY = 981.0
+#: The largest magnitude of a number of a springs file (SI units: m/N, N/m, m, ...).
+MAX_SPRING_NUMBER = 1e12
 SPRINGS_SUFFIXES = (".springs.toml", ".springs.yaml", ".springs.yml")
 
 
@@ -162,19 +160,34 @@ class _Where:
 def _read_mapping(path: Path) -> dict:
     w = _Where(path)
     text = read_text_file(path, "file", InputError)
-    try:
-        doc = tomllib.loads(text) if path.suffix == ".toml" else yaml.safe_load(text)
-    except (tomllib.TOMLDecodeError, yaml.YAMLError) as exc:
-        raise w.error("", f"not valid {'TOML' if path.suffix == '.toml' else 'YAML'}: {' '.join(str(exc).split())}") from None
+    doc = load_toml(text, str(path), InputError) if path.suffix == ".toml" else load_yaml(text, str(path), InputError)
     if not isinstance(doc, dict):
         raise w.error("", "expected a mapping of keys at the top level")
     return doc
 
 
+def _no_bool(w: _Where, key: str, value: Any, what: str) -> None:
+    """A boolean where numbers are expected is an error (``matrix = [[true]]`` is not 1 rad/(N m))."""
+    stack = [value]
+    while stack:
+        v = stack.pop()
+        if isinstance(v, bool):
+            raise w.error(key, f"expected {what}, got the boolean {str(v).lower()}")
+        if isinstance(v, (list, tuple)):
+            stack.extend(v)
+
+
+def _bounded(w: _Where, key: str, a: np.ndarray, bound: float = MAX_SPRING_NUMBER) -> np.ndarray:
+    if a.size and np.abs(a).max() > bound:
+        raise w.error(key, f"|value| must be at most {bound:g} (SI units), got {np.abs(a).max():g}")
+    return a
+
+
 def _matrix(w: _Where, key: str, value: Any, shape: tuple[int, int]) -> np.ndarray:
+    _no_bool(w, key, value, f"a {shape[0]} x {shape[1]} matrix of numbers")
     try:
         m = np.array(value, dtype=float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise w.error(key, f"expected a {shape[0]} x {shape[1]} matrix of numbers") from None
     if m.shape == (1,) and shape == (1, 1):
         m = m.reshape(1, 1)
@@ -182,16 +195,18 @@ def _matrix(w: _Where, key: str, value: Any, shape: tuple[int, int]) -> np.ndarr
         raise w.error(key, f"expected a {shape[0]} x {shape[1]} matrix, got shape {m.shape}")
     if not np.all(np.isfinite(m)):
         raise w.error(key, "entries must be finite")
-    return m
+    return _bounded(w, key, m)
 
 
-def _vector(w: _Where, key: str, value: Any, n: int = 3, unit: bool = False) -> np.ndarray:
+def _vector(w: _Where, key: str, value: Any, n: int = 3, unit: bool = False, bound: float = MAX_SPRING_NUMBER) -> np.ndarray:
+    _no_bool(w, key, value, f"{n} numbers")
     try:
         v = np.array(value, dtype=float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise w.error(key, f"expected {n} numbers") from None
     if v.shape != (n,) or not np.all(np.isfinite(v)):
-        raise w.error(key, f"expected {n} finite numbers, got {value!r}")
+        raise w.error(key, f"expected {n} finite numbers, got {str(value)[:80]}")
+    _bounded(w, key, v, bound)
     if unit:
         norm = np.linalg.norm(v)
         if not norm > 0:
@@ -200,9 +215,9 @@ def _vector(w: _Where, key: str, value: Any, n: int = 3, unit: bool = False) -> 
     return v
 
 
-def _number(w: _Where, key: str, value: Any, positive: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
-        raise w.error(key, f"expected a finite number, got {value!r}")
+def _number(w: _Where, key: str, value: Any, positive: bool = False, bound: float = MAX_SPRING_NUMBER) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not abs(value) <= bound:
+        raise w.error(key, f"expected a finite number of magnitude at most {bound:g}, got {str(value)[:40]}")
     if positive and not value > 0:
         raise w.error(key, f"must be > 0, got {value!r}")
     return float(value)
@@ -235,7 +250,7 @@ def find_files(path: str | Path) -> dict[str, Path]:
     path = Path(path)
     if path.suffix == ".urdf":
         if not path.is_file():
-            raise InputError(f"{path}: no such file")
+            raise InputError(f"{path}: " + ("not a regular file" if path.exists() else "no such file"))
         urdf = path
     else:
         if not path.is_dir():
@@ -412,12 +427,11 @@ def _workspace(w: _Where, ws: Any) -> Workspace:
 
 def load(path: str | Path) -> Machine:
     """The :class:`Machine` of the files at ``path`` (a folder or a ``.urdf``; see :func:`find_files`)."""
+    if not isinstance(path, (str, Path)):
+        raise InputError(f"a machine is a folder or a .urdf path (str or Path), got {type(path).__name__}")
     files = find_files(path)
-    wu, wc, ws = (_Where(files[k]) for k in ("urdf", "closures", "springs"))
-    try:
-        model = pin.buildModelFromUrdf(str(files["urdf"]))
-    except (ValueError, RuntimeError) as exc:
-        raise wu.error("", f"not a valid URDF: {' '.join(str(exc).split())}") from None
+    wc, ws = (_Where(files[k]) for k in ("closures", "springs"))
+    model = build_model(files["urdf"])  # checked, bounded and with urdfdom's fd-2 output captured
     spec = _read_mapping(files["closures"])
     _unknown(wc, "", spec, {"closed_loop", "type", "name_mot", "name_virtual", "tool_frame", "gravity",
                             "reference_pose", "reference_lengths"})
@@ -440,7 +454,7 @@ def load(path: str | Path) -> Machine:
     virtual = _names(wc, "name_virtual", spec.get("name_virtual") or [])
     held = np.array([int(model.idx_vs[_joint(wc, "name_virtual", model, j)]) for j in virtual], int)
     if "gravity" in spec:
-        model.gravity = pin.Motion(_vector(wc, "gravity", spec["gravity"]), np.zeros(3))
+        model.gravity = pin.Motion(_vector(wc, "gravity", spec["gravity"], bound=MAX_GRAVITY), np.zeros(3))
     doc = _read_mapping(files["springs"])
     _unknown(ws, "", doc, {"spring", "beam", "loads", "tool", "workspace", "format", "description", "urdf", "pose"})
     tool = doc.get("tool", {})

@@ -76,6 +76,9 @@ def load(params: Params | None = None) -> LoadedRobot:
 
     from . import model as model_mod
 
+    if params is not None and not isinstance(params, Params):
+        raise InputError(f"params must be None (the installed files) or a Params (spr3pin.spr3.params.load(path)), "
+                         f"got {type(params).__name__} {str(params)[:40]!r}")
     if params is None:
         robot = model_mod.load(path("urdf"), path("closures"))
         text = path("urdf").read_text(encoding="utf-8")

@@ -13,13 +13,13 @@ Each failure is an :class:`~spr3pin.errors.InputError` (or ParameterError) namin
 from __future__ import annotations
 
 import math
-import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pinocchio as pin
 
+from ..closedloop.description import MAX_GRAVITY
+from ..closedloop.urdfload import check_urdf, read_urdf
 from ..errors import InputError, ParameterError
 
 #: Tolerance (m, rad, relative) of the comparison of the URDF's kinematics with the parameters'.
@@ -60,40 +60,16 @@ def check_closures(spec: Any, model: pin.Model, path: Path) -> dict:
     for key in ("gravity", "reference_pose", "reference_lengths"):
         v = spec.get(key)
         if not (isinstance(v, list) and len(v) == 3 and all(_is_number(x) for x in v)):
-            raise InputError(f"{where}: {key} must be a list of 3 finite numbers, got {v!r}")
+            raise InputError(f"{where}: {key} must be a list of 3 finite numbers, got {str(v)[:80]}")
+        if max(abs(x) for x in v) > MAX_GRAVITY:
+            raise InputError(f"{where}: {key} must be a list of 3 numbers of magnitude at most {MAX_GRAVITY:g} (SI units)")
     return spec
 
 
 def check_urdf_numbers(path: Path) -> None:
     """Every inertial of the URDF: finite positive mass (or an all-zero inertial: a massless frame link), finite PSD
-    inertia; every origin finite."""
-    try:
-        root = ET.parse(path).getroot()
-    except ET.ParseError as exc:
-        raise InputError(f"URDF {path}: not valid XML ({exc})") from None
-    for link in root.iter("link"):
-        name = link.get("name", "?")
-        for inertial in link.iter("inertial"):
-            mass = inertial.find("mass")
-            m = _number(mass.get("value") if mass is not None else None)
-            inertia = inertial.find("inertia")
-            keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
-            vals = [_number(inertia.get(k)) if inertia is not None else None for k in keys]
-            massless = m == 0 and all(v == 0 for v in vals)  # a frame or virtual link, declared massless
-            if m is None or not (m > 0 or massless):
-                raise InputError(f"URDF {path}: link {name}: the mass must be a finite number > 0 (or 0 with a zero "
-                                 f"inertia: a massless link), got {None if mass is None else mass.get('value')!r}")
-            if any(v is None for v in vals):
-                raise InputError(f"URDF {path}: link {name}: the inertia needs six finite numbers {', '.join(keys)}")
-            ixx, ixy, ixz, iyy, iyz, izz = vals
-            w = np.linalg.eigvalsh(np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]))
-            if w.min() < -1e-12 * max(abs(w).max(), 1e-300):
-                raise InputError(f"URDF {path}: link {name}: the inertia is not positive semi-definite (eigenvalues {w.tolist()})")
-    for el in root.iter("origin"):
-        for attr in ("xyz", "rpy"):
-            text = el.get(attr)
-            if text is not None and (len(text.split()) != 3 or any(_number(t) is None for t in text.split())):
-                raise InputError(f"URDF {path}: an origin has {attr}={text!r}: three finite numbers are needed")
+    inertia; every origin finite (:func:`spr3pin.closedloop.urdfload.check_urdf`, the one check of a URDF)."""
+    check_urdf(read_urdf(path), path, Path(path).parent)
 
 
 def check_kinematics(model: pin.Model, reference: pin.Model, path: Path) -> None:
@@ -123,10 +99,3 @@ def check_kinematics(model: pin.Model, reference: pin.Model, path: Path) -> None
 def _is_number(x: Any) -> bool:
     return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
 
-
-def _number(text: str | None) -> float | None:
-    try:
-        v = float(text)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        return None
-    return v if math.isfinite(v) else None

@@ -51,9 +51,10 @@ from ..closedloop.constraints import closure_jacobian as tree_closure_jacobian
 from ..closedloop.constraints import closure_residual as tree_closure_residual
 from ..closedloop.constraints import frame_jacobian as tree_frame_jacobian
 from ..closedloop.elements import Description
+from ..closedloop.urdfload import build_model
 from ..closedloop.writers import closures_text, urdf_text
 from ..errors import InputError, ParameterError, ReachError
-from ..io import read_text_file
+from ..io import load_yaml, read_text_file
 from . import loadcheck
 from . import robot as robot_mod
 from .kinematics import Kinematics, as_real_array, inverse_kinematics
@@ -155,13 +156,11 @@ def load(urdf_path: str | Path, closures_path: str | Path | None = None, params:
     for p in (urdf_path, closures_path):
         if not p.is_file():
             raise InputError(f"cannot read {p}: no such file")
+    if params is not None and not isinstance(params, Params):
+        raise InputError(f"params must be a Params (spr3pin.spr3.params.load), got {type(params).__name__}")
     params = params or paper_params()
-    try:
-        spec = yaml.safe_load(read_text_file(closures_path, "closure file", InputError))
-        loadcheck.check_urdf_numbers(urdf_path)
-        model = pin.buildModelFromUrdf(str(urdf_path))
-    except (yaml.YAMLError, ValueError, RuntimeError) as exc:
-        raise InputError(f"cannot load {urdf_path} / {closures_path}: {exc}") from None
+    spec = load_yaml(read_text_file(closures_path, "closure file", InputError), f"cannot load closure file {closures_path}", InputError)
+    model = build_model(urdf_path)  # the URDF's numbers and size checked first, urdfdom's fd-2 output captured
     loadcheck.check_closures(spec, model, closures_path)
     loadcheck.check_kinematics(model, pin.buildModelFromXML(urdf_text(robot_mod.build_robot(params))), urdf_path)
     return _from_model(model, spec, params)

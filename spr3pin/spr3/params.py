@@ -32,9 +32,9 @@ from ..errors import ParameterError
 from ..io import read_text_file
 
 if sys.version_info >= (3, 11):
-    import tomllib
+    pass
 else:  # pragma: no cover
-    import tomli as tomllib
+    pass
 
 __all__ = ["MM", "NM", "Compliance", "Geometry", "Inertia", "Mass", "Matrix3", "Params", "QRule", "Readings", "Rho2Sign", "SFrames", "SelfWeight", "Vector3", "Workspace", "dumps", "from_dict", "load", "loads", "paper_params", "save", "to_dict", "validate"]
 
@@ -399,10 +399,9 @@ def dumps(p: Params) -> str:
 
 def loads(text: str, *, partial: bool = False) -> Params:
     """Parameters from TOML text (see :func:`from_dict` for ``partial``)."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"not valid TOML: {exc}") from None
+    from ..io import load_toml
+
+    data = load_toml(text, "", ParameterError)  # bounded: depth, 64-bit integers
     return from_dict(data, partial=partial)
 
 

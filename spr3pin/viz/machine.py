@@ -17,6 +17,7 @@ import pinocchio as pin
 from ..closedloop.description import Machine
 from ..closedloop.machine import Pose, deflect
 from ..closedloop.scene import Cylinder, Scene, SceneModel, build_scene, fmt_vec
+from ..closedloop.urdfload import build_geometry
 
 __all__ = ["machine_scene", "scene_model"]
 
@@ -24,7 +25,7 @@ __all__ = ["machine_scene", "scene_model"]
 def scene_model(m: Machine) -> SceneModel:
     """The machine as a :class:`SceneModel`: URDF visuals, closures, the tool frame; the solver moves the
     joints in no spring block."""
-    visual = pin.buildGeomFromUrdf(m.model, str(m.files["urdf"]), pin.GeometryType.VISUAL)
+    visual = build_geometry(m.model, m.files["urdf"], pin.GeometryType.VISUAL)
     sprung = {i for b in m.blocks for i in b.idx}
     free = np.array([i for i in range(m.nv) if i not in sprung], int)
     return SceneModel(model=m.model, visual_model=visual, tool_frame=m.tool_frame, constraints=tuple(m.constraints),
