@@ -21,9 +21,9 @@ class ReachError(Spr3pinError, ValueError):
     """A platform pose that the mechanism cannot take (no inverse kinematics, or a singular Jacobian)."""
 
 
-class StrokeError(ReachError):
-    """A pose the geometry can take but whose limb lengths leave the actuators' stroke."""
-
-
 class InputError(Spr3pinError, ValueError):
     """Any other malformed input: a pose or wrench of the wrong shape, a non-finite number."""
+
+
+class StrokeError(ReachError, InputError):
+    """A pose the geometry can take but whose limb lengths leave the actuators' stroke (an input error too)."""

@@ -34,6 +34,10 @@ LIMITS = {
     "workers": 256,  # local worker processes
     "chunk": 1_000_000,  # poses per batch
     "seed": 2**63 - 1,  # numpy seeds are non-negative integers
+    "measurement_rows": 20_000,  # identify --data rows (the fit's Jacobian: ~12 kB per row)
+    "predict_poses": 20_000,  # identify --predict poses (one line of stdout each, ~6 kB of memory each)
+    "machine_poses": 20_000,  # poses of a map on a machine from files (map --robot: ~1-10 ms each)
+    "mode_pose_segments": 100_000,  # poses x beam segments of modes --map on the component springs (~2 ms each)
 }
 
 
@@ -73,6 +77,28 @@ def check_size(what: str, n: int, limit: str) -> None:
     """Refuse ``n`` items of ``what`` beyond ``LIMITS[limit]`` (a run that would not fit or not end)."""
     if n > LIMITS[limit]:
         raise InputError(f"{what} makes {n:,} poses or points; the limit is {LIMITS[limit]:,}")
+
+
+def check_pose_segments(what: str, n: int) -> None:
+    """Refuse a modes map on the component springs beyond ``LIMITS["mode_pose_segments"]`` poses x segments."""
+    if n > LIMITS["mode_pose_segments"]:
+        raise InputError(f"{what} makes {n:,} poses x beam segments; the limit is {LIMITS['mode_pose_segments']:,} "
+                         "(reduce --grid or --order)")
+
+
+def check_poses(params: Params, poses: np.ndarray, what: str, limit: str, allow_outside: bool = False) -> np.ndarray:
+    """``poses`` a command read (a file, a grid): at most ``LIMITS[limit]`` of them, and each in the stroke
+    (:func:`spr3pin.spr3.kinematics.check_stroke`) unless ``allow_outside``; errors name ``what`` (e.g. the file)."""
+    from ..errors import StrokeError
+    from ..spr3.kinematics import check_stroke
+
+    check_size(what, len(poses), limit)
+    if not allow_outside:
+        try:
+            check_stroke(params, poses)
+        except StrokeError as exc:
+            raise StrokeError(f"{what}: {exc}") from None
+    return poses
 
 
 def check_output_prefix(prefix: str, suffixes: tuple[str, ...], what: str = "--out") -> list[Path]:

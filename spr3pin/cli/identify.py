@@ -43,6 +43,7 @@ from ._common import (
     add_model_arg,
     add_params_arg,
     bounded_int,
+    check_poses,
     finite_float,
     model_from,
     params_from,
@@ -117,7 +118,10 @@ def run(args: argparse.Namespace) -> int:
     if args.loads is not None or args.measure != list(TWIST_COLUMNS):
         raise InputError("--loads and --measure belong to --design")
     meas = read_measurements(args.data, args.sigma)
+    check_poses(params, meas.poses, f"--data {args.data}", "measurement_rows")
     poses = read_poses(args.predict) if args.predict is not None else None
+    if poses is not None:
+        check_poses(params, poses, f"--predict {args.predict}", "predict_poses")
     f = fit(model, params, prior, meas, jacobian=args.jacobian)
     pred = predict_gravity(model, f, poses, jacobian=args.jacobian) if poses is not None else None
     ident = identifiability(f)

@@ -93,7 +93,9 @@ def run_robot(args: argparse.Namespace) -> int:
             or args.chunk != DEFAULT_CHUNK):
         raise InputError("--orders, --symmetry-order and --chunk are options of the built-in 3-SPR's map, not of --robot")
     n_rho, n_theta = parse_grid("11" if args.grid == "31" else args.grid)
-    check_size(f"--order {args.order}", 4 * args.order**3, "poses_closed_form")
+    grid = args.grid if args.grid != "31" else "11"
+    check_size(f"--grid {grid}", 3 * n_rho * (4 * (n_rho - 1) if n_theta is None else n_theta), "machine_poses")
+    check_size(f"--order {args.order}", 4 * args.order**3, "machine_poses")
     out = check_output_dir(args.out, "--out", names=MACHINE_MAP_FILES)
     t0 = time.perf_counter()
     mp = machine_map(m, n_rho, n_theta, args.wrench, order=min(args.order, 4) if args.order == INDEX_ORDER else args.order,

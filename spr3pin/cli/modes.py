@@ -21,6 +21,7 @@ from ._common import (
     add_params_arg,
     add_pose_arg,
     bounded_int,
+    check_pose_segments,
     check_size,
     checked_pose,
     model_from,
@@ -99,6 +100,16 @@ def _text(rec: dict) -> str:
     return "\n".join(lines)
 
 
+def refuse_map_options_without_map(args: argparse.Namespace) -> None:
+    """The options of ``--map`` (``--out``, ``--grid``, ``--order``, ``--sensitivity``, ``--no-figures``) are an error
+    without it, never silently ignored."""
+    given = [opt for opt, on in (("--out", args.out != "modes"), ("--grid", args.grid != "31"),
+                                 ("--order", args.order != modes_map.MEAN_ORDER), ("--sensitivity", args.sensitivity),
+                                 ("--no-figures", args.no_figures)) if on]
+    if given:
+        raise InputError(f"{', '.join(given)} belong{'s' if len(given) == 1 else ''} to --map")
+
+
 def run(args: argparse.Namespace) -> int:
     springs = SPRINGS_OF[model_from(args)]
     if springs == "lumped" and args.n > 6:
@@ -112,6 +123,12 @@ def run(args: argparse.Namespace) -> int:
         n_rho, n_theta = parse_grid(args.grid)
         check_size(f"--grid {args.grid}", 3 * n_rho * (4 * (n_rho - 1) if n_theta is None else n_theta), "poses_pinocchio_map")
         check_size(f"--order {args.order}", 4 * args.order**3, "poses_pinocchio_map")
+        if args.segments != 20:
+            raise InputError(f"--segments {args.segments}: --map uses 20 beam segments per limb body (pinocchio-component)")
+        if springs != "lumped":  # every pose x segment, once per inertia factor with --sensitivity (1 + 9 maps)
+            n_map = 3 * n_rho * (4 * (n_rho - 1) if n_theta is None else n_theta) + 4 * args.order**3
+            check_pose_segments(f"--map --model {args.model}" + (" --sensitivity" if args.sensitivity else ""),
+                                n_map * 20 * (10 if args.sensitivity else 1))
         out = check_output_dir(args.out, "--out", names=modes_map.FILES)
         t0 = time.perf_counter()
         mm = modes_map.compute(params, n_rho, n_theta, args.n, order=args.order, springs=springs, progress=sys.stderr.isatty())
@@ -131,7 +148,11 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if args.pose is None:
         raise InputError("give --pose X Y Z (or --map)")
+    refuse_map_options_without_map(args)
     rec = record(params, checked_pose(args, params), springs, args.n, args.segments)
+    if len(rec["modes"]) < args.n:
+        raise InputError(f"--n {args.n}: the model has {len(rec['modes'])} modes here"
+                         + (f" with --segments {args.segments}" if springs != "lumped" else "") + f"; give --n {len(rec['modes'])} or less")
     if args.json:
         print_json(rec)
     else:

@@ -7,7 +7,7 @@ import argparse
 from ..errors import InputError
 from ..io import check_output_dir, write_text_atomic
 from ..spr3 import robot as robot_mod
-from ._common import add_params_arg, params_from
+from ._common import add_params_arg, checked_pose, finite_float, params_from
 
 __all__ = ["add_parser", "run"]
 
@@ -27,9 +27,11 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    help="also write the machine with its lumped springs for --robot: spr3_lumped.urdf (with the "
                    "virtual y4 joints), spr3_lumped.closures.yaml and spr3_lumped.springs.toml, and the MJCF springs "
                    "twin spr3_lumped.xml (settles under gravity in MuJoCo)")
-    p.add_argument("--pose", nargs=3, type=float, metavar=("X", "Y", "Z"), default=None,
+    p.add_argument("--pose", nargs=3, type=finite_float, metavar=("X", "Y", "Z"), default=None,
                    help="with --with-springs: the pose of P (m) at which the MJCF springs twin's blocks are evaluated "
                    "and where it starts (default: configuration (1); the springs file holds every pose)")
+    p.add_argument("--allow-outside", action="store_true",
+                   help="with --pose: accept a pose whose limb lengths leave the stroke (the limb-length range over the task workspace)")
     add_params_arg(p)
     return p
 
@@ -44,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
         from ..spr3 import machine_files, springtwin
 
         texts.update(machine_files.files(params))
-        texts.update(springtwin.files(params, args.pose))  # all computed (and checked) before anything is written
+        texts.update(springtwin.files(params, None if args.pose is None else checked_pose(args, params)))  # all computed (and checked) before anything is written
     out = check_output_dir(args.out, "--out", names=tuple(texts))  # every name, before the first file is written
     for name, text in texts.items():
         print(write_text_atomic(out / name, text))

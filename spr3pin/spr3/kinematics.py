@@ -73,12 +73,27 @@ class Kinematics:
         return Kinematics(**{k: (v if k == "b" else v[sl]) for k, v in self.__dict__.items()})
 
 
+def _holds_bool(value: object, limit: int = 100_000) -> bool:
+    """Whether a (nested) list or tuple holds a bool (numpy turns [True, 0.5] into [1.0, 0.5] silently)."""
+    stack, seen = [value], 0
+    while stack and seen < limit:
+        v = stack.pop()
+        seen += 1
+        if isinstance(v, (bool, np.bool_)):
+            return True
+        if isinstance(v, (list, tuple)):
+            stack.extend(v)
+    return False
+
+
 def as_real_array(value: object, name: str) -> np.ndarray:
     """``value`` as a float array; :class:`InputError` naming ``name`` for strings, ragged lists, complex
     numbers or anything else that is not real numbers."""
     try:
         arr = np.asarray(value)
-        if arr.dtype.kind not in "biuf":
+        if arr.dtype.kind == "b" or _holds_bool(value):
+            raise TypeError("booleans are not numbers here")
+        if arr.dtype.kind not in "iuf":
             raise TypeError(f"entries of type {arr.dtype}")
         return arr.astype(float)
     except (TypeError, ValueError) as exc:

@@ -64,16 +64,20 @@ def parse_load(text: str) -> LoadCase:
     """``fx=1000,mz=50`` or ``dm_L=20``: the keys fx fy fz mx my mz (N, N m) and dm_L (kg); others zero."""
     w = dict.fromkeys(WRENCH_COLUMNS, 0.0)
     dm = 0.0
+    seen: set[str] = set()
     for item in text.split(","):
         if "=" not in item:
             raise InputError(f"a load case is KEY=VALUE[,KEY=VALUE...] with keys {', '.join(WRENCH_COLUMNS)}, {ADDED_MASS_COLUMN}; got {text!r}")
         key, val = (s.strip() for s in item.split("=", 1))
+        if key in seen:
+            raise InputError(f"load case {text!r}: {key} is given twice")
+        seen.add(key)
         try:
             v = float(val)
         except ValueError:
             raise InputError(f"load case {text!r}: {key} is not a number: {val!r}") from None
-        if not np.isfinite(v):
-            raise InputError(f"load case {text!r}: {key} must be finite")
+        if not np.isfinite(v) or abs(v) > 1e12:
+            raise InputError(f"load case {text!r}: {key} must be finite, of magnitude at most 1e+12 (SI units)")
         if key in w:
             w[key] = v
         elif key == ADDED_MASS_COLUMN:

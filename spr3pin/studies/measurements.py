@@ -109,6 +109,7 @@ def _header(row: list[str]) -> list[str]:
 
 
 def _table(text: str, required: Sequence[str]) -> tuple[list[str], list[tuple[int, list[str]]]]:
+    text = text.removeprefix("\ufeff")  # the byte-order mark of Excel's "CSV UTF-8"
     reader = csv.reader(io.StringIO(text))
     header: list[str] | None = None
     rows: list[tuple[int, list[str]]] = []

@@ -234,8 +234,10 @@ def test_input_conversion_messages_and_types():
 
     from spr3pin.spr3.params import paper_params
 
-    a = K.as_real_array([1, 2, True], "v")
-    assert a.dtype == np.float64 and a.tolist() == [1.0, 2.0, 1.0]
+    a = K.as_real_array([1, 2, 3.5], "v")
+    assert a.dtype == np.float64 and a.tolist() == [1.0, 2.0, 3.5]
+    with pytest.raises(InputError, match="booleans are not numbers"):  # numpy would make [1, 2, True] [1.0, 2.0, 1.0]
+        K.as_real_array([1, 2, True], "v")
     with pytest.raises(InputError, match=r"^v must be real numbers, got 'abc' \(entries of type <U3\)$"):
         K.as_real_array("abc", "v")
     long = "x" * 100
