@@ -166,3 +166,17 @@ def test_a_csv_with_a_utf8_byte_order_mark_is_read(data, tmp_path):
     np.testing.assert_array_equal(read_poses(poses), [[0.0, -0.2, 1.42]])
     code, out, err = run_main(["identify", "--data", str(bom), "--predict", str(poses), "--out", str(tmp_path / "f.toml")])
     assert code == 0 and "(+0.000, -0.200, +1.420)" in out, err
+
+
+def test_the_readme_states_the_round_2_limits():
+    from spr3pin.cli._common import LIMITS
+    from spr3pin.closedloop import urdfload
+
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    for key in ("measurement_rows", "predict_poses", "machine_poses"):
+        assert f"{LIMITS[key]:,}" in readme, key
+    assert f"at most {urdfload.MAX_LINKS:,} links" in readme and f"(0, {urdfload.MAX_MASS:g}] kg" in readme
+    limits = (Path(__file__).resolve().parents[2] / "docs" / "limits.md").read_text()
+    for key in ("measurement_rows", "predict_poses", "machine_poses", "mode_pose_segments"):
+        assert f"`{key}` | {LIMITS[key]:,}" in limits, key
+    assert f"`closedloop.urdfload.MAX_LINKS` = {urdfload.MAX_LINKS:,}" in limits
