@@ -196,8 +196,8 @@ def _refuse_inputs_inside(folder: Path, what: str) -> None:
                              "write the results into another folder")
 
 
-#: Output folders locked by this process: resolved path -> open lock file (held until the process ends).
-_LOCKS: dict[str, Any] = {}
+#: Output folders locked by this process: resolved path -> (open lock file, its path), held until the run ends.
+_LOCKS: dict[str, tuple[Any, Path]] = {}
 
 
 def lock_path(folder: Path) -> Path:
@@ -208,7 +208,9 @@ def lock_path(folder: Path) -> Path:
 
 def lock_output_dir(folder: str | os.PathLike, what: str = "output folder") -> None:
     """Lock ``folder`` against a second run writing into it (``fcntl.flock`` on :func:`lock_path`, released when
-    this process ends): :class:`InputError` naming the other run's pid if it holds the lock."""
+    this process ends): :class:`InputError` naming the other run's pid if it holds the lock. Where the parent
+    folder accepts no new file (an existing folder in a read-only place), the lock file is ``.spr3pin.lock``
+    inside the folder, for every run alike."""
     import fcntl
 
     real = os.path.realpath(folder)
@@ -219,6 +221,10 @@ def lock_output_dir(folder: str | os.PathLike, what: str = "output folder") -> N
         try:
             fh = open(lp, "a+")
         except OSError as exc:
+            inside = Path(real) / ".spr3pin.lock"
+            if lp.parent != Path(real) and Path(real).is_dir():
+                lp = inside
+                continue
             raise InputError(f"{what}: cannot lock {folder} ({lp}: {exc.strerror or exc})") from None
         try:
             fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -240,14 +246,14 @@ def lock_output_dir(folder: str | os.PathLike, what: str = "output folder") -> N
     fh.truncate()
     fh.write(f"{os.getpid()}\n")
     fh.flush()
-    _LOCKS[real] = fh
+    _LOCKS[real] = (fh, lp)
 
 
 def unlock_output_dirs() -> None:
     """Release this process's output-folder locks (their lock files removed)."""
-    for real, fh in list(_LOCKS.items()):
+    for real, (fh, lp) in list(_LOCKS.items()):
         with contextlib.suppress(OSError):
-            os.unlink(lock_path(Path(real)))
+            os.unlink(lp)
         fh.close()
         del _LOCKS[real]
 

@@ -187,3 +187,15 @@ def test_a_name_too_long_for_the_temporary_file_is_refused_before_computing(tmp_
     assert str(sio.MAX_NAME) in err
     code, _, err = run_main(["identify", "--design", "3", "--out", str(tmp_path / ("a" * sio.MAX_NAME))])
     assert code == 0, err
+
+
+def test_an_existing_folder_in_a_place_without_room_for_the_lock_is_locked_inside(tmp_path, monkeypatch):
+    out = tmp_path / "o"
+    out.mkdir()
+    monkeypatch.setattr(sio, "lock_path", lambda folder: tmp_path / "missing" / ".o.lock")  # cannot be created
+    sio.lock_output_dir(out, "--out")
+    try:
+        assert (out / ".spr3pin.lock").read_text().strip() == str(os.getpid())
+    finally:
+        sio.unlock_output_dirs()
+    assert not (out / ".spr3pin.lock").exists()
