@@ -17,7 +17,7 @@ import pinocchio as pin
 
 from ..errors import InputError
 
-__all__ = ["calc_closures", "closure_jacobian", "closure_residual", "frame_anchors", "frame_displacement", "frame_id", "frame_jacobian", "frame_placement", "null_space", "stacked_jacobian", "stacked_residual"]
+__all__ = ["calc_closures", "closure_jacobian", "closure_residual", "configuration", "frame_anchors", "frame_displacement", "frame_id", "frame_jacobian", "frame_placement", "null_space", "stacked_jacobian", "stacked_residual"]
 
 
 def frame_id(model: pin.Model, frame: int | str) -> int:
@@ -43,11 +43,31 @@ def frame_anchors(model: pin.Model, pairs: Sequence[Sequence[str]], kinds: Seque
     return out
 
 
+def configuration(model: pin.Model, q: Any) -> np.ndarray:
+    """``q`` as the (nq,) float configuration of ``model``; :class:`InputError` of one line otherwise (Pinocchio's
+    own error for a wrong size is a multi-line C++ message). The common case, a float array of the right size,
+    is returned as is."""
+    if isinstance(q, np.ndarray) and q.dtype == np.float64 and q.shape == (model.nq,):
+        return q
+    try:
+        arr = np.asarray(q)
+        if arr.dtype.kind not in "iuf":
+            raise TypeError(f"entries of type {arr.dtype}")
+        arr = arr.astype(float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"a configuration q must be {model.nq} real numbers ({exc})") from None
+    if arr.shape != (model.nq,):
+        raise InputError(f"a configuration q has {model.nq} values (the model's nq), got an array of shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError("a configuration q must be finite")
+    return arr
+
+
 def calc_closures(model: pin.Model, data: pin.Data, q: np.ndarray, constraints: Sequence[Any],
                   datas: Sequence[Any] | None = None) -> list[Any]:
     """Forward kinematics, joint Jacobians and frame placements at q, then each constraint's calc;
     returns the constraint datas (``datas`` reused when given, e.g. a model's cached ones)."""
-    pin.computeJointJacobians(model, data, q)
+    pin.computeJointJacobians(model, data, configuration(model, q))
     pin.updateFramePlacements(model, data)
     cds = [cm.createData() for cm in constraints] if datas is None else list(datas)
     for cm, cd in zip(constraints, cds):
@@ -82,7 +102,7 @@ def closure_jacobian(model: pin.Model, data: pin.Data, q: np.ndarray, constraint
 
 def frame_jacobian(model: pin.Model, data: pin.Data, q: np.ndarray, fid: int) -> np.ndarray:
     """(6, nv) Jacobian of the frame in LOCAL_WORLD_ALIGNED: [v of its origin; omega], world axes."""
-    pin.computeJointJacobians(model, data, q)
+    pin.computeJointJacobians(model, data, configuration(model, q))
     pin.updateFramePlacements(model, data)
     return np.array(pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)).reshape(6, model.nv)
 
@@ -90,7 +110,7 @@ def frame_jacobian(model: pin.Model, data: pin.Data, q: np.ndarray, fid: int) ->
 def frame_placement(model: pin.Model, q: np.ndarray, fid: int, data: pin.Data | None = None) -> pin.SE3:
     """Placement of frame ``fid`` in the world at q (a copy)."""
     data = model.createData() if data is None else data
-    pin.framesForwardKinematics(model, data, q)
+    pin.framesForwardKinematics(model, data, configuration(model, q))
     return pin.SE3(data.oMf[fid])
 
 

@@ -180,3 +180,18 @@ def test_the_readme_states_the_round_2_limits():
     for key in ("measurement_rows", "predict_poses", "machine_poses", "mode_pose_segments"):
         assert f"`{key}` | {LIMITS[key]:,}" in limits, key
     assert f"`closedloop.urdfload.MAX_LINKS` = {urdfload.MAX_LINKS:,}" in limits
+
+
+def test_a_wrong_size_configuration_is_one_input_error_line():
+    from spr3pin.closedloop import constraints as C
+    from spr3pin.closedloop.description import load
+
+    m = load(Path(__file__).resolve().parents[2] / "machines" / "hybrid5")
+    for q in (np.zeros(3), np.zeros(m.model.nq + 1), ["a"] * m.model.nq, [np.nan] * m.model.nq):
+        for call in (lambda: C.frame_placement(m.model, q, m.tool_id), lambda: C.frame_jacobian(m.model, m.data, q, m.tool_id),
+                     lambda: C.closure_residual(m.model, m.data, q, m.constraints)):
+            with pytest.raises(InputError) as exc:
+                call()
+            assert "\n" not in str(exc.value)
+    np.testing.assert_array_equal(C.frame_placement(m.model, np.zeros(m.model.nq), m.tool_id).translation,
+                                  C.frame_placement(m.model, [0] * m.model.nq, m.tool_id).translation)
