@@ -23,7 +23,9 @@ from __future__ import annotations
 import math
 import warnings
 import xml.etree.ElementTree as ET
+from collections.abc import Callable
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 import pinocchio as pin
@@ -33,6 +35,8 @@ from ..io import captured_fd2, read_text_file
 
 __all__ = ["MAX_DEPTH", "MAX_ELEMENTS", "MAX_INERTIA", "MAX_LINKS", "MAX_MASS", "MAX_NUMBER", "MAX_URDF_BYTES",
            "MESH_SUFFIXES", "build_geometry", "build_model", "check_urdf", "read_urdf"]
+
+T = TypeVar("T")
 
 #: Limits of a URDF (docs/limits.md): bytes, elements, nesting depth, links (and joints).
 MAX_URDF_BYTES = 16 * 1024 * 1024
@@ -168,35 +172,30 @@ def build_model(path: str | Path, text: str | None = None) -> pin.Model:
     path = Path(path)
     text = read_urdf(path) if text is None else text
     check_urdf(text, path, path.parent)
-    with captured_fd2() as cap:
-        try:
-            model = pin.buildModelFromXML(text)
-        except (ValueError, RuntimeError) as exc:
-            error: str | None = " ".join(str(exc).split())
-        else:
-            error = None
-    said = _one_line(cap.text)
-    if error is not None:
-        raise InputError(f"{_where(path)}: not a valid URDF: {error}" + (f" (urdfdom: {said})" if said else ""))
-    if said:
-        warnings.warn(f"{_where(path)}: urdfdom: {said}", stacklevel=2)
-    return model
+    return _quietly(lambda: pin.buildModelFromXML(text), path, "not a valid URDF", "urdfdom")
 
 
 def build_geometry(model: pin.Model, path: str | Path, kind: pin.GeometryType) -> pin.GeometryModel:
     """The geometry model (visual or collision) of the URDF ``path``, urdfdom's and the mesh loader's fd-2 output
     captured, any failure one :class:`InputError` line."""
     path = Path(path)
+    return _quietly(lambda: pin.buildGeomFromUrdf(model, str(path), kind, package_dirs=[str(path.parent)]), path,
+                    "cannot load its geometry", "geometry")
+
+
+def _quietly(build: Callable[[], T], path: Path, failed: str, source: str) -> T:
+    """``build()`` with fd 2 captured: its exception (and what it wrote) one InputError line, what it wrote after
+    a success one warning."""
     with captured_fd2() as cap:
         try:
-            geom = pin.buildGeomFromUrdf(model, str(path), kind, package_dirs=[str(path.parent)])
+            result = build()
         except (ValueError, RuntimeError, OSError) as exc:
             error: str | None = " ".join(str(exc).split())
         else:
             error = None
     said = _one_line(cap.text)
     if error is not None:
-        raise InputError(f"{_where(path)}: cannot load its geometry: {error}" + (f" ({said})" if said else ""))
+        raise InputError(f"{_where(path)}: {failed}: {error}" + (f" ({source}: {said})" if said else ""))
     if said:
-        warnings.warn(f"{_where(path)}: geometry: {said}", stacklevel=2)
-    return geom
+        warnings.warn(f"{_where(path)}: {source}: {said}", stacklevel=3)
+    return result
