@@ -36,7 +36,7 @@ LIMITS = {
     "seed": 2**63 - 1,  # numpy seeds are non-negative integers
     "measurement_rows": 20_000,  # identify --data rows (the fit's Jacobian: ~12 kB per row)
     "predict_poses": 20_000,  # identify --predict poses (one line of stdout each, ~6 kB of memory each)
-    "machine_poses": 5_000,  # poses of a map on a machine from files (map --robot: ~10-60 ms each on hybrid5)
+    "machine_poses": 5_000,  # poses of a map on a machine from files (map --robot: ~10-80 ms each, docs/limits.md)
     "mode_pose_segments": 50_000,  # poses x beam segments of modes --map on the component springs (~2-5 ms each)
 }
 

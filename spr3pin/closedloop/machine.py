@@ -27,6 +27,7 @@ import pinocchio as pin
 
 from ..errors import InputError, ReachError
 from . import statics as st
+from .arrays import real_array
 from .assembly import newton
 from .description import BlockSpec, Machine
 
@@ -46,12 +47,12 @@ class Pose:
 
 def as_pose(position: Sequence[float], axis: Sequence[float] | None = None) -> Pose:
     """A checked :class:`Pose` (InputError on a wrong shape or a zero axis)."""
-    p = np.asarray(position, float)
+    p = real_array(position, "a pose")
     if p.shape != (3,) or not np.all(np.isfinite(p)):
         raise InputError(f"a pose is the tool position (x, y, z) in metres; got {list(np.ravel(p))}")
     if axis is None:
         return Pose(p)
-    a = np.asarray(axis, float)
+    a = real_array(axis, "a tool axis")
     n = float(np.linalg.norm(a)) if a.shape == (3,) and np.all(np.isfinite(a)) else 0.0
     if not n > 0:
         raise InputError(f"a tool axis is a non-zero direction (ax, ay, az); got {list(np.ravel(a))}")
@@ -187,8 +188,8 @@ def deflect(m: Machine, pose: Pose | None = None, wrench: Sequence[float] | None
     if q is None:
         if pose is None:
             raise InputError("deflect needs a pose or a configuration")
-        q = assemble(m, pose)
-    w = np.zeros(6) if wrench is None else np.asarray(wrench, float)
+        q = assemble(m, pose if isinstance(pose, Pose) else as_pose(pose))
+    w = np.zeros(6) if wrench is None else real_array(wrench, "a wrench")
     if w.shape != (6,) or not np.all(np.isfinite(w)):
         raise InputError(f"a wrench is [Fx, Fy, Fz, Mx, My, Mz] (finite); got {list(np.ravel(w))}")
     springs, terms = springs_at(m, q)

@@ -195,3 +195,16 @@ def test_a_wrong_size_configuration_is_one_input_error_line():
             assert "\n" not in str(exc.value)
     np.testing.assert_array_equal(C.frame_placement(m.model, np.zeros(m.model.nq), m.tool_id).translation,
                                   C.frame_placement(m.model, [0] * m.model.nq, m.tool_id).translation)
+
+
+def test_the_machine_api_turns_foreign_exceptions_into_input_errors():
+    from spr3pin.closedloop import machine as M
+    from spr3pin.closedloop.description import load
+
+    m = load(Path(__file__).resolve().parents[2] / "machines" / "hybrid5")
+    pose = M.as_pose([0.0, -0.2, 1.42])
+    for call in (lambda: M.as_pose("abc"), lambda: M.as_pose([True, 0.0, 1.4]), lambda: M.as_pose([0, 0, 1], "xyz"),
+                 lambda: M.deflect(m, pose, wrench="x"), lambda: M.deflect(m, "abc"), lambda: M.deflect(m, pose, [[1, 2], [3]])):
+        with pytest.raises(InputError):
+            call()
+    np.testing.assert_array_equal(M.deflect(m, [0.0, -0.2, 1.42]).parts["total"], M.deflect(m, pose).parts["total"])
