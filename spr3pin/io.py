@@ -157,8 +157,7 @@ def check_output_dir(path: str | os.PathLike, what: str = "output folder", names
                      lock: bool = True) -> Path:
     """An output folder's path, checked before anything is computed: not empty, not a file, either an
     existing writable folder or a new one whose parent exists (it is created when the results are written);
-    it holds no input of the run, and none of ``names`` (the files the run writes) is a folder, a device or
-    a FIFO in it. ``lock``: the folder is locked against a second run (:func:`lock_output_dir`)."""
+    none of ``names`` (the files the run writes) is an input of the run, a folder, a device or a FIFO in it. ``lock``: the folder is locked against a second run (:func:`lock_output_dir`)."""
     text = os.fspath(path)
     if not text.strip():
         raise InputError(f"{what}: the path is empty")
@@ -168,7 +167,6 @@ def check_output_dir(path: str | os.PathLike, what: str = "output folder", names
     if p.exists():
         if not p.is_dir():
             raise InputError(f"{what}: {p} exists and is not a folder")
-        _refuse_inputs_inside(p, what)
         for name in names:
             child = p / name
             if child.is_dir():
@@ -185,15 +183,6 @@ def check_output_dir(path: str | os.PathLike, what: str = "output folder", names
     if lock:
         lock_output_dir(p, what)
     return p
-
-
-def _refuse_inputs_inside(folder: Path, what: str) -> None:
-    """An output folder holds no input of the run (the run could write over it): InputError naming it."""
-    real = os.path.realpath(folder)
-    for key, given in _INPUTS.items():
-        if isinstance(key, str) and (os.path.dirname(key) == real or key == real):
-            raise InputError(f"{what}: the folder {folder} holds an input of this run ({given}); "
-                             "write the results into another folder")
 
 
 #: Output folders locked by this process: resolved path -> (open lock file, its path), held until the run ends.

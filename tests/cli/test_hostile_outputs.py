@@ -66,15 +66,16 @@ def _same_path_cases(tmp: Path) -> list[tuple[str, list[str], Path]]:
                                  "--out", str(tmp / "s")], tmp / "s.csv"),
         ("map", ["map", "--grid", "3", "--order", "2", "--no-figures", "--params", str(tmp / "maps" / "params.toml"),
                  "--out", str(tmp / "maps")], tmp / "maps" / "params.toml"),
-        ("urdf", ["urdf", "--params", str(p), "--out", str(tmp)], p),
+        ("urdf", ["urdf", "--params", str(tmp / "spr3.urdf"), "--out", str(tmp)], tmp / "spr3.urdf"),  # a name urdf writes
     ]
 
 
 def test_an_output_never_replaces_an_input_of_the_same_run(tmp_path):
     (tmp_path / "s.csv").write_text(PARAMS)  # a parameter file named like the sweep's output
+    (tmp_path / "spr3.urdf").write_text(PARAMS)  # and one named like urdf's
     for command, argv, watched in _same_path_cases(tmp_path):
         err = _refused_untouched(command, argv, watched)
-        assert "input of this run" in err or "holds an input" in err, err
+        assert "input of this run" in err, err
 
 
 def test_a_different_output_name_still_works(tmp_path):
@@ -83,6 +84,9 @@ def test_a_different_output_name_still_works(tmp_path):
     code, _, err = run_main(["identify", "--design", "3", "--params", str(p), "--out", str(tmp_path / "plan.csv")])
     assert code == 0, err
     assert p.read_text() == PARAMS and (tmp_path / "plan.csv").is_file()
+    code, _, err = run_main(["urdf", "--params", str(p), "--out", str(tmp_path)])  # an input in the output folder
+    assert code == 0, err
+    assert p.read_text() == PARAMS and (tmp_path / "spr3.urdf").is_file()
 
 
 def test_the_library_may_rewrite_a_file_it_read(tmp_path):
