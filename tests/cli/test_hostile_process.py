@@ -68,7 +68,7 @@ def test_a_second_run_into_a_locked_folder_is_refused_naming_the_first(tmp_path)
 
 def test_two_maps_into_one_folder_never_leave_a_mixed_folder_called_complete(tmp_path):
     out = tmp_path / "maps"
-    a = _start([*MAP, "--grid", "41", "--out", str(out)])
+    a = _start([*MAP, "--grid", "61", "--out", str(out)])  # long enough (10-40 s) for b to start while a runs
     assert _wait_for(sio.lock_path(out).exists, a), a.communicate()
     b = _start([*MAP, "--grid", "5", "--wrench", "1", "0", "0", "0", "0", "0", "--out", str(out)])
     (_, err_a), (_, err_b) = a.communicate(timeout=600), b.communicate(timeout=600)
