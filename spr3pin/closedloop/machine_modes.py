@@ -64,8 +64,8 @@ def machine_modes(m: Machine, pose: Pose | None = None, n: int | None = None, *,
                 continue
             if b.kind == "compliance":
                 Kb, _ = b.split()
-                e = cm.series_energy(Kb, {"t": t.matrix}, d)["t"]
+                e = cm.series_energy(Kb, {"t": t.matrix[0]}, d)["t"]
             else:
-                e = 0.5 * np.einsum("km,kl,lm->m", d, t.matrix, d)
+                e = 0.5 * np.einsum("km,kl,lm->m", d, t.matrix[0], d)
             groups[t.group] = groups.get(t.group, np.zeros_like(half_w2)) + e / half_w2
     return MachineModes(q=q, modes=md, groups={g: v[None] for g, v in groups.items()})

@@ -63,7 +63,10 @@ def test_node_twists_are_the_statics_total(machine):
     m, nd = machine
     t = twists(m, nd, WRENCH)
     for k in (0, len(nd.q) - 1):
-        assert np.allclose(t[k], deflect(m, q=nd.q[k], wrench=WRENCH).parts["total"], rtol=1e-12, atol=1e-18)
+        # two summation orders of the same statics (the nodes' batch, the one-pose path): round-off of the
+        # twist's largest component, not of each component on its own (a 1e-8 component beside 8e-4 ones)
+        ref = deflect(m, q=nd.q[k], wrench=WRENCH).parts["total"]
+        assert np.allclose(t[k], ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
 
 
 def test_elasticities_of_zero_components_are_not_defined():
