@@ -28,6 +28,7 @@ import pinocchio as pin
 from ..errors import InputError, ReachError
 from . import machine_springs as ms
 from . import statics as st
+from .arrays import real_array
 from .description import Machine
 from .machine import MachineDeflection, Pose, assemble_pose
 from .statics_batch import batch_statics, group_rows, null_spaces
@@ -386,7 +387,7 @@ def deflect_path(m: Machine, poses: Sequence[Pose] | None = None, wrench: Sequen
     qs = np.atleast_2d(np.asarray(qs, float))
     if qs.ndim != 2 or qs.shape[1] != m.model.nq:
         raise InputError(f"configurations are (N, nq = {m.model.nq}); got {qs.shape}")
-    w = np.zeros(6) if wrench is None else np.asarray(wrench, float)
+    w = np.zeros(6) if wrench is None else real_array(wrench, "a wrench")
     if w.shape != (6,) or not np.all(np.isfinite(w)):
         raise InputError(f"a wrench is [Fx, Fy, Fz, Mx, My, Mz] (finite); got {list(np.ravel(w))}")
     n = len(qs)
