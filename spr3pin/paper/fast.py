@@ -23,7 +23,9 @@ its own error or gives its own numbers. Both paths are chunked the same way by t
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 from functools import lru_cache
 from typing import Any, Literal
 
@@ -36,13 +38,14 @@ from ..spr3.params import Params
 from ..spr3.twists import PARTS, TwistSums, as_wrench
 from . import closedform, completed
 
-__all__ = ["DEFAULT_CHUNK", "FILLS", "KERNELS", "KERNEL_MIN_POSES", "Kernel", "completed_parts", "kernel_available", "pack", "paper_parts", "part_names", "parts", "prepare", "total"]
+__all__ = ["DEFAULT_CHUNK", "FILLS", "KERNELS", "KERNEL_MIN_POSES", "Kernel", "completed_parts", "job", "kernel_available", "pack", "paper_parts", "part_names", "parts", "total"]
 
 #: Poses per call of the numpy reference (the fastest size measured: 4096-8192; ~50 MB working set).
 DEFAULT_CHUNK = 8192
-#: ``kernel="auto"`` loads the compiled kernel for a job of at least this many poses (numba's import and the
-#: cached kernel cost ~0.5 s of CPU once per process, what the numpy reference needs for ~10^5 poses); once
-#: loaded it serves every call.
+#: ``kernel="auto"`` uses the compiled kernel for a call, or a job (:func:`job`), of at least this many poses
+#: (numba's import and the cached kernel cost ~0.5 s of CPU once per process, what the numpy reference needs for
+#: ~10^5 poses). The choice depends on the call alone, never on what ran before in the process, so that the same
+#: call gives the same numbers in a fresh process, after other work, or on a cluster's worker.
 KERNEL_MIN_POSES = 100_000
 Kernel = Literal["auto", "numba", "numpy"]
 KERNELS: tuple[str, ...] = ("auto", "numba", "numpy")
@@ -51,24 +54,27 @@ _REFERENCE: dict[str, Callable[..., closedform.Deflection]] = {"paper": closedfo
 _NAMES: dict[str, tuple[str, ...]] = {"paper": PARTS, "completed": completed.COMPLETED_PARTS}
 
 
-_LOADED: list[Any] = []
-
-
 @lru_cache(maxsize=1)
 def _kernel_module() -> Any:
     try:
         from . import kernel
     except ImportError:  # numba not installed: the numpy reference
         return None
-    _LOADED.append(kernel)
     return kernel
 
 
-def prepare(n_poses: int) -> None:
-    """Load the compiled kernel now if a job of ``n_poses`` is worth it (:data:`KERNEL_MIN_POSES`) and numba is
-    installed, so that the job's chunks use it (``studies.workspace.evaluate`` calls this with the job's size)."""
-    if n_poses >= KERNEL_MIN_POSES and os.environ.get("SPR3PIN_KERNEL", "auto").strip().lower() in ("", "auto", "numba"):
-        _kernel_module()
+_JOB: ContextVar[int] = ContextVar("spr3pin_kernel_job", default=0)
+
+
+@contextmanager
+def job(n_poses: int) -> Iterator[None]:
+    """Within the block, ``kernel="auto"`` calls choose as for one call of ``n_poses`` poses: the chunks of a large
+    job (``studies.workspace.evaluate``) use the kernel that the whole job would, and nothing outlives the block."""
+    token = _JOB.set(int(n_poses))
+    try:
+        yield
+    finally:
+        _JOB.reset(token)
 
 
 def kernel_available() -> bool:
@@ -83,8 +89,8 @@ def _choose(kernel: str, n: int) -> str:
         kernel = os.environ.get("SPR3PIN_KERNEL", "auto").strip().lower() or "auto"
         if kernel not in KERNELS:
             raise InputError(f"SPR3PIN_KERNEL must be one of {', '.join(KERNELS)}, got {kernel!r}")
-    if kernel == "auto":  # the kernel once loaded, or for a large call
-        return "numba" if (_LOADED or (n >= KERNEL_MIN_POSES and kernel_available())) else "numpy"
+    if kernel == "auto":  # the kernel for a large call or job, if installed
+        return "numba" if (max(n, _JOB.get()) >= KERNEL_MIN_POSES and kernel_available()) else "numpy"
     if kernel == "numba" and not kernel_available():
         raise InputError("the compiled kernel needs numba: pip install spr3pin[fast]")
     return kernel
@@ -185,8 +191,8 @@ def parts(params: Params, poses: ArrayLike, wrench: ArrayLike | None = None, *, 
     """part -> (N, 6): the twist parts of the closed form ``model`` ("paper": Eqs. 21-22; "completed": and the
     three named terms) at one pose (3,) or a batch (N, 3) under gravity and ``wrench`` (6,) or (N, 6) at P in {R}.
 
-    ``kernel``: "auto" (the compiled kernel if numba is installed and it is loaded already or the call has at least
-    :data:`KERNEL_MIN_POSES` poses, unless ``SPR3PIN_KERNEL=numpy``), "numba" or "numpy" (the reference, in chunks
+    ``kernel``: "auto" (the compiled kernel if numba is installed and the call, or the :func:`job` it is part of, has
+    at least :data:`KERNEL_MIN_POSES` poses, unless ``SPR3PIN_KERNEL=numpy``), "numba" or "numpy" (the reference, in chunks
     of ``chunk`` poses). Equal to ``deflect(...).parts`` to 1e-12. ``out``: an (N, P, 6) array (P parts in the
     order of :func:`part_names`) to write into; the values are then its views ``out[:, k]``."""
     arr = _array(params, poses, wrench, model, chunk, kernel, out=out)

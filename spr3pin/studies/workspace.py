@@ -33,7 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import InputError
-from ..paper.fast import DEFAULT_CHUNK, FILLS, part_names, prepare
+from ..paper.fast import DEFAULT_CHUNK, FILLS, job, part_names
 from ..registry import get_decomposed, get_parts
 from ..spr3.components import GROUPS
 from ..spr3.kinematics import cylinder_points
@@ -138,19 +138,19 @@ def evaluate(params: Params, poses: np.ndarray, wrench: ArrayLike | None = None,
     parts_of = get_parts(model)
     poses = np.asarray(poses, float).reshape(-1, 3)
     n = len(poses)
-    prepare(n)  # a large job: the compiled kernel for its chunks, if installed
     out: dict[str, np.ndarray] = {}
     w = None if wrench is None else np.asarray(wrench, float)
     per_pose_wrench = w is not None and w.ndim == 2
     fills = FILLS.get(parts_of) if n else None  # a closed form of spr3pin.paper.fast writes its chunks into one block
     block = np.empty((n, len(part_names(fills)), 6)) if fills else None
-    for sl in _chunks(n, chunk, progress, "deflection map"):
-        wk = w[sl] if (per_pose_wrench and w is not None) else w
-        if block is not None:
-            parts_of(params, poses[sl], wk, out=block[sl])
-            continue
-        for k, v in parts_of(params, poses[sl], wk).items():
-            out.setdefault(k, np.empty((n, 6)))[sl] = v
+    with job(n):  # a large job: the compiled kernel for every chunk, if installed
+        for sl in _chunks(n, chunk, progress, "deflection map"):
+            wk = w[sl] if (per_pose_wrench and w is not None) else w
+            if block is not None:
+                parts_of(params, poses[sl], wk, out=block[sl])
+                continue
+            for k, v in parts_of(params, poses[sl], wk).items():
+                out.setdefault(k, np.empty((n, 6)))[sl] = v
     if block is not None and fills is not None:
         out = {k: block[:, j] for j, k in enumerate(part_names(fills))}
     return out
@@ -318,19 +318,19 @@ def symmetry(params: Params, quad: CylinderQuadrature, *, chunk: int = DEFAULT_C
     weighted. The external wrench is left out: a general wrench (the cutting wrench, Fx = 215 N) is not
     mirror symmetric."""
     parts_of = get_parts(model)
-    prepare(2 * quad.size)
     num = {f: np.zeros(6) for f in SYMMETRY_FIELDS}
     den = {f: np.zeros(6) for f in SYMMETRY_FIELDS}
     worst = {f: np.zeros(6) for f in SYMMETRY_FIELDS}
-    for sl in _chunks(quad.size, chunk, progress, "symmetry"):
-        pts, w = quad.points(sl)
-        a, b = parts_of(params, pts), parts_of(params, mirror(pts))
-        for f, keys in SYMMETRY_FIELDS.items():
-            t, tm = (gravity_of(a), gravity_of(b)) if f == "gravity" else (sum(a[k] for k in keys), sum(b[k] for k in keys))
-            bad = 0.5 * (t - MIRROR_SIGNS * tm)
-            num[f] += w @ bad**2
-            den[f] += w @ t**2
-            worst[f] = np.maximum(worst[f], np.abs(bad).max(axis=0))
+    with job(2 * quad.size):
+        for sl in _chunks(quad.size, chunk, progress, "symmetry"):
+            pts, w = quad.points(sl)
+            a, b = parts_of(params, pts), parts_of(params, mirror(pts))
+            for f, keys in SYMMETRY_FIELDS.items():
+                t, tm = (gravity_of(a), gravity_of(b)) if f == "gravity" else (sum(a[k] for k in keys), sum(b[k] for k in keys))
+                bad = 0.5 * (t - MIRROR_SIGNS * tm)
+                num[f] += w @ bad**2
+                den[f] += w @ t**2
+                worst[f] = np.maximum(worst[f], np.abs(bad).max(axis=0))
     out = {}
     for f in SYMMETRY_FIELDS:
         with np.errstate(invalid="ignore", divide="ignore"):

@@ -64,11 +64,7 @@ def test_registry():
     assert decomposed_names() == ("completed", "paper")
     assert get_decomposed("completed") is completed.deflect and get_decomposed("paper") is paper.deflect
     poses = np.array([[0.0, -0.2, 1.42], [0.5, -0.4, 1.33]])
-    # the registry may run the compiled kernel (spr3pin.paper.fast) once it is loaded: the reference's numbers to
-    # round-off (tests/paper/test_fast.py holds it to 1e-12 of each twist's scale), not bit for bit
-    ref = completed.deflect(P, poses, CUTTING_WRENCH).total
-    got = get_model("completed")(P, poses, CUTTING_WRENCH)
-    assert np.allclose(got, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+    assert np.array_equal(get_model("completed")(P, poses, CUTTING_WRENCH), completed.deflect(P, poses, CUTTING_WRENCH).total)
 
 
 @pytest.mark.parametrize("command", sorted(MINIMAL))
