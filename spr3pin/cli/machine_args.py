@@ -11,10 +11,12 @@ import pinocchio as pin
 from ..closedloop.description import Machine, load
 from ..closedloop.machine import MachineDeflection, Pose, as_pose
 from ..errors import InputError
+from ..robots import robot_path
 
 __all__ = ["ROBOT_HELP", "TWIST_UNITS", "add_robot_arg", "deflection_record", "format_record", "joint_values", "pose_from", "refuse_axis_without_robot", "robot_from", "tool_pose"]
 
-ROBOT_HELP = ("a machine from files instead of the built-in 3-SPR: a folder (or its NAME.urdf) with NAME.urdf, "
+ROBOT_HELP = ("a machine from files instead of the built-in 3-SPR: a shipped machine by name (hybrid5, stewart, "
+              "spr3_lumped) or a folder (or its NAME.urdf) with NAME.urdf, "
               "NAME.closures.yaml and NAME.springs.toml (docs/design.md); --pose is then the tool frame's position")
 TWIST_UNITS = "[dx, dy, dz] in m, [dthx, dthy, dthz] in rad, base axes, at the tool frame's origin"
 
@@ -37,7 +39,7 @@ def robot_from(args: argparse.Namespace, conflicts: tuple[str, ...] = ()) -> Mac
     for name in conflicts:
         if getattr(args, name, None) not in (None, False):
             raise InputError(f"--{name.replace('_', '-')} is an option of the built-in 3-SPR, not of --robot")
-    return load(args.robot)
+    return load(robot_path(args.robot))
 
 
 def refuse_axis_without_robot(args: argparse.Namespace) -> None:

@@ -15,23 +15,24 @@ to :mod:`spr3pin.spr3.robot`)::
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal
+from typing import Literal
 
-import numpy as np
-from numpy.typing import NDArray
-
+from ..closedloop.robot import Robot
 from ..closedloop.writers import urdf_text
 from ..errors import InputError
 from . import robot as urdf_mod
+from .model import Spr3Model
 from .params import Params
 
 __all__ = ["FILES", "LoadedRobot", "directory", "load", "path"]
 
 #: The shipped files by kind.
 FILES: dict[str, str] = {"urdf": urdf_mod.URDF_NAME, "closures": urdf_mod.CLOSURES_NAME, "mjcf": urdf_mod.MJCF_NAME}
+
+#: the collision pairs that may touch (see scripts/make_srdf.py)
+SRDF_NAME = "spr3.srdf"
 
 Kind = Literal["urdf", "closures", "mjcf"]
 
@@ -49,29 +50,23 @@ def path(kind: Kind = "urdf") -> Path:
     return directory() / FILES[kind]
 
 
-@dataclass
-class LoadedRobot:
-    """The 3-SPR in Pinocchio, ready for ``pinocchio.visualize.MeshcatVisualizer(model, collision_model,
-    visual_model)``: the tree (gravity set to -g y), its geometry, the two 6D loop closures
-    (``pin.FrameAnchorConstraintModel`` between ``closure<k>_A`` and ``closure<k>_B``) and q0, the
+class LoadedRobot(Robot):
+    """The 3-SPR in Pinocchio (a ``pin.RobotWrapper``), ready for ``pinocchio.visualize.MeshcatVisualizer(model,
+    collision_model, visual_model)``: the tree (gravity set to -g y), its geometry, one persistent ``data``, the two
+    6D loop closures (``pin.FrameAnchorConstraintModel`` between ``closure<k>_A`` and ``closure<k>_B``) and q0, the
     assembled configuration (1) (the neutral configuration). ``robot`` is the :class:`spr3pin.spr3.model.Spr3Model`
     (assembly, forward kinematics, statics)."""
 
-    model: Any  # pin.Model
-    collision_model: Any  # pin.GeometryModel
-    visual_model: Any  # pin.GeometryModel
-    constraint_models: list[Any]
-    q0: NDArray[np.float64]
-    robot: Any  # spr3pin.model.Spr3Model
-
     @property
-    def data(self) -> Any:
-        """A new ``pin.Data`` of the model."""
-        return self.model.createData()
+    def robot(self) -> Spr3Model:
+        """The :class:`spr3pin.spr3.model.Spr3Model` the robot was built from."""
+        assert isinstance(self.source, Spr3Model)
+        return self.source
 
 
 def load(params: Params | None = None) -> LoadedRobot:
-    """The 3-SPR of the installed files (``params=None``) or of ``params`` (generated in memory)."""
+    """The 3-SPR of the installed files (``params=None``; with the collision pairs ``spr3.srdf`` leaves, when it
+    exists) or of ``params`` (generated in memory; every collision pair)."""
     import pinocchio as pin
 
     from . import model as model_mod
@@ -83,6 +78,9 @@ def load(params: Params | None = None) -> LoadedRobot:
         robot = model_mod.build(params)
         text = urdf_text(urdf_mod.build_robot(params))
     model = robot.model
-    geoms = {t: pin.buildGeomFromUrdfString(model, text, t) for t in (pin.GeometryType.COLLISION, pin.GeometryType.VISUAL)}
-    return LoadedRobot(model=model, collision_model=geoms[pin.GeometryType.COLLISION], visual_model=geoms[pin.GeometryType.VISUAL],
-                       constraint_models=list(robot.constraints), q0=pin.neutral(model), robot=robot)
+    geoms = [pin.buildGeomFromUrdfString(model, text, t) for t in (pin.GeometryType.COLLISION, pin.GeometryType.VISUAL)]
+    srdf = directory() / SRDF_NAME
+    if params is None and srdf.is_file():
+        geoms[0].addAllCollisionPairs()
+        pin.removeCollisionPairs(model, geoms[0], str(srdf))
+    return LoadedRobot("spr3", model, geoms[0], geoms[1], list(robot.constraints), pin.neutral(model), robot)

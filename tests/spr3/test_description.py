@@ -35,7 +35,9 @@ def test_bad_kind():
 
 
 def test_package_exports_load_and_description():
-    assert spr3pin.description is D and spr3pin.load is D.load
+    from spr3pin import robots
+
+    assert spr3pin.description is D and spr3pin.load is robots.load
     from spr3pin import load  # noqa: F401  (PEP 562 lazy attribute)
 
     with pytest.raises(AttributeError):
@@ -80,3 +82,5 @@ def test_wheel_ships_the_description_and_the_licence(tmp_path):
         assert f"spr3pin/data/{name}" in names
     assert any(n.endswith(".dist-info/LICENSE") or "/licenses/LICENSE" in n for n in names), names
     assert "spr3pin/py.typed" in names
+    for name in ("hybrid5/hybrid5.urdf", "stewart/stewart.springs.toml", "spr3_lumped/spr3_lumped.closures.yaml"):
+        assert f"spr3pin/data/machines/{name}" in names  # copies of machines/ (the link's files)

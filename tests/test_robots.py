@@ -1,0 +1,130 @@
+"""spr3pin.load(name), load_mujoco(name), machines(): every shipped machine in Pinocchio with its defaults (a
+RobotWrapper with a persistent data, loops closed at q0), the shipped spr3_lumped files are the generators',
+and --robot NAME from any working directory."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import spr3pin
+from spr3pin import robots
+from spr3pin.closedloop.robot import Robot, closure_residual
+from spr3pin.errors import InputError
+from spr3pin.spr3.params import paper_params
+
+ROOT = Path(__file__).resolve().parents[1]
+NAMES = ["hybrid5", "spr3", "spr3_lumped", "stewart"]
+
+
+def test_machines_lists_the_shipped_ones():
+    assert spr3pin.machines() == NAMES
+    for name in ("load", "load_mujoco", "machines", "Robot"):
+        assert name in spr3pin.__all__ and name in dir(spr3pin)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_load_by_name_is_a_robot_wrapper_with_its_loops_closed_at_q0(name):
+    r = spr3pin.load(name)
+    assert isinstance(r, pin.RobotWrapper) and isinstance(r, Robot) and r.name == name
+    assert r.data is r.data  # one persistent data
+    pin.framesForwardKinematics(r.model, r.data, r.q0)
+    tool = "tip" if name == "hybrid5" else "tool"
+    assert np.linalg.norm(r.data.oMf[r.model.getFrameId(tool)].translation) > 0.5  # read from the same data
+    assert len(r.constraint_models) >= 2
+    assert closure_residual(r.model, r.model.createData(), r.constraint_models, r.q0) < 1e-9
+    assert r.collision_model.ngeoms > 0 and r.visual_model.ngeoms == r.collision_model.ngeoms
+    assert np.linalg.norm(r.model.gravity.linear) == pytest.approx(9.81)
+    assert r.q0.shape == (r.model.nq,)
+    assert name in repr(r)
+
+
+def test_tool_positions_are_the_reference_poses():
+    """q0 puts the tool where each closures file says the reference configuration has it."""
+    import yaml
+
+    for name, tool in (("hybrid5", "tip"), ("stewart", "tool")):
+        r = spr3pin.load(name)
+        spec = yaml.safe_load((robots.machine_path(name) / f"{name}.closures.yaml").read_text(encoding="utf-8"))
+        pin.framesForwardKinematics(r.model, r.data, r.q0)
+        np.testing.assert_allclose(r.data.oMf[r.model.getFrameId(tool)].translation, spec["reference_pose"], atol=1e-9)
+
+
+def test_old_keyword_usage_and_wrong_types():
+    p = paper_params().replace(mass__m_P=100.0)
+    a, b = spr3pin.load(params=p), spr3pin.load(p)
+    assert pin.computeTotalMass(a.model) == pytest.approx(pin.computeTotalMass(b.model))
+    assert pin.computeTotalMass(a.model) == pytest.approx(pin.computeTotalMass(spr3pin.load().model) - 44.5, rel=1e-12)
+    with pytest.raises(InputError, match="params must be"):
+        spr3pin.load(params={"mass": 1})
+    with pytest.raises(InputError, match="no machine 'ur5'; the shipped machines are hybrid5, spr3, spr3_lumped, stewart"):
+        spr3pin.load("ur5")
+    with pytest.raises(InputError, match="no machine 3"):
+        spr3pin.load(3)  # type: ignore[arg-type]
+    with pytest.raises(InputError, match="params are the 3-SPR's"):
+        spr3pin.load("hybrid5", params=p)
+
+
+def test_shipped_spr3_lumped_files_are_the_generators():
+    """machines/spr3_lumped/ is what scripts/make_spr3_lumped.py (= `spr3pin urdf --with-springs`) writes."""
+    sys.path.insert(0, str(ROOT / "scripts"))
+    try:
+        import make_spr3_lumped
+    finally:
+        sys.path.remove(str(ROOT / "scripts"))
+    texts = make_spr3_lumped.texts()
+    assert sorted(texts) == sorted(p.name for p in robots.machine_path("spr3_lumped").glob("spr3_lumped.*")
+                                   if p.suffix != ".srdf")
+    for name, text in texts.items():
+        shipped = (robots.machine_path("spr3_lumped") / name).read_text(encoding="utf-8")
+        assert shipped.splitlines()[0] == text.splitlines()[0]
+        nums = [np.array([float(x) for x in __import__("re").findall(r"-?\d+\.?\d*(?:[eE][-+]?\d+)?", t)]) for t in (shipped, text)]
+        assert nums[0].shape == nums[1].shape, name
+        np.testing.assert_allclose(nums[0], nums[1], rtol=1e-12, atol=1e-15, err_msg=name)
+        assert __import__("re").sub(r"-?\d+\.?\d*(?:[eE][-+]?\d+)?", "#", shipped) == \
+            __import__("re").sub(r"-?\d+\.?\d*(?:[eE][-+]?\d+)?", "#", text), name
+
+
+def test_machines_folder_is_the_package_data():
+    assert (ROOT / "spr3pin" / "data" / "machines").resolve() == (ROOT / "machines").resolve()
+    for name in NAMES:
+        assert robots.machine_path(name).is_dir()
+
+
+def test_load_mujoco():
+    mujoco = pytest.importorskip("mujoco")
+    for name in ("spr3", "spr3_lumped"):
+        m = spr3pin.load_mujoco(name)
+        assert isinstance(m, mujoco.MjModel) and m.neq > 0
+    with pytest.raises(InputError, match="no MJCF twin of 'hybrid5'"):
+        spr3pin.load_mujoco("hybrid5")
+
+
+def test_robot_by_name_from_any_directory(tmp_path):
+    env = {"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"}
+    res = subprocess.run([sys.executable, "-m", "spr3pin", "deflect", "--robot", "stewart", "--pose", "0", "0", "0.95", "--json"],
+                         cwd=tmp_path, capture_output=True, text=True, timeout=300, env=env)
+    assert res.returncode == 0, res.stderr
+    assert '"robot": "stewart"' in res.stdout
+    res = subprocess.run([sys.executable, "-m", "spr3pin", "deflect", "--robot", "spr3", "--pose", "0", "0", "1"],
+                         cwd=tmp_path, capture_output=True, text=True, timeout=300, env=env)
+    assert res.returncode == 2 and res.stdout == ""
+    assert res.stderr.startswith("spr3pin deflect: error: --robot spr3: the built-in 3-SPR is the default")
+
+
+def test_mypy_sees_the_typed_loader(tmp_path):
+    """``spr3pin.load`` is typed for a user's type checker (not Any): the lazy names are declared for it."""
+    script = tmp_path / "user.py"
+    script.write_text("import spr3pin\nreveal_type(spr3pin.load)\nreveal_type(spr3pin.machines())\n", encoding="utf-8")
+    mypy = Path(sys.executable).with_name("mypy")
+    if not mypy.exists():
+        pytest.skip("mypy is not installed (the test extra)")
+    res = subprocess.run([str(mypy), "--no-incremental", "--follow-imports=silent", str(script)], cwd=ROOT,
+                         capture_output=True, text=True, timeout=600, env={"MYPYPATH": str(ROOT), "PATH": "/usr/bin:/bin"})
+    assert "-> spr3pin.closedloop.robot.Robot" in res.stdout, res.stdout
+    assert "Revealed type is \"list[str]\"" in res.stdout, res.stdout
