@@ -128,3 +128,50 @@ def test_mypy_sees_the_typed_loader(tmp_path):
                          capture_output=True, text=True, timeout=600, env={"MYPYPATH": str(ROOT), "PATH": "/usr/bin:/bin"})
     assert "-> spr3pin.closedloop.robot.Robot" in res.stdout, res.stdout
     assert "Revealed type is \"list[str]\"" in res.stdout, res.stdout
+
+
+def _make_srdf():
+    sys.path.insert(0, str(ROOT / "scripts"))
+    try:
+        import make_srdf
+    finally:
+        sys.path.remove(str(ROOT / "scripts"))
+    return make_srdf
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_srdf_leaves_no_collision_at_q0(name):
+    """load() applies NAME.srdf: every pair but the adjacent and touching-by-design ones is checked, none in
+    collision at q0 (hpp-fcl/coal of the pin wheel); without it, addAllCollisionPairs has pairs in collision."""
+    from spr3pin.closedloop.collisions import colliding_links
+
+    r = spr3pin.load(name)
+    assert robots.srdf_path(name).read_text(encoding="utf-8") == _make_srdf().text(name)
+    raw = pin.buildGeomFromUrdf(r.model, str(robots.machine_path(name) / f"{name}.urdf"), pin.GeometryType.COLLISION)
+    raw.addAllCollisionPairs()
+    assert colliding_links(r.model, raw, r.q0)  # what the SRDF is for
+    checked = len(r.collision_model.collisionPairs)
+    assert 0.5 * len(raw.collisionPairs) < checked < len(raw.collisionPairs)
+    gdata = pin.GeometryData(r.collision_model)
+    assert not pin.computeCollisions(r.model, r.data, r.collision_model, gdata, r.q0, False)
+    assert sum(res.isCollision() for res in gdata.collisionResults) == 0
+    # the same through Pinocchio's own calls, as a user would
+    geom = pin.buildGeomFromUrdf(r.model, str(robots.machine_path(name) / f"{name}.urdf"), pin.GeometryType.COLLISION)
+    geom.addAllCollisionPairs()
+    pin.removeCollisionPairs(r.model, geom, str(robots.srdf_path(name)))
+    assert len(geom.collisionPairs) == checked
+    assert colliding_links(r.model, geom, r.q0) == []
+
+
+def test_collisions_are_still_seen_off_q0():
+    """The checked pairs are live: some single joint of the 3-SPR moved by 1.5 (rad or m) from q0 (loops left open)
+    brings a checked pair into collision."""
+    from spr3pin.closedloop.collisions import colliding_links
+
+    r = spr3pin.load("spr3")
+    hits = []
+    for j in range(1, r.model.njoints):
+        q = r.q0.copy()
+        q[r.model.joints[j].idx_q] += 1.5
+        hits.append(bool(colliding_links(r.model, r.collision_model, q)))
+    assert any(hits)
