@@ -1,15 +1,15 @@
 """The shipped machines by name, in the shape of ``robot_descriptions``::
 
     import spr3pin
-    spr3pin.machines()                       # ['hybrid5', 'spr3', 'spr3_lumped', 'stewart']
-    r = spr3pin.load("hybrid5")              # a pin.RobotWrapper: model, data, collision/visual models, q0
+    spr3pin.machines()                       # the names: 'spr3', 'spr3_lumped', 'stewart', ...
+    r = spr3pin.load("stewart")              # a pin.RobotWrapper: model, data, collision/visual models, q0
     pin.framesForwardKinematics(r.model, r.data, r.q0)
     m = spr3pin.load_mujoco("spr3")          # mujoco.MjModel of the MJCF twin (the `tools` extra)
 
 ``"spr3"`` is the 3-SPR of the paper's parameters (``spr3pin/data/spr3.*``); ``"spr3_lumped"`` the same tree with
-the lumped route's virtual y_4 joints and its springs file (``spr3pin urdf --with-springs``); ``"hybrid5"`` the
-5-axis hybrid robot; ``"stewart"`` the 6-UPS Gough-Stewart platform. The files of every machine but ``"spr3"``
-are in ``spr3pin/data/machines/NAME/`` (``machines/`` of the repository), so ``--robot NAME`` finds them from
+the lumped route's virtual y_4 joints and its springs file (``spr3pin urdf --with-springs``); the others are
+machines as files only (the 5-axis hybrid robot, the 6-UPS Gough-Stewart platform ``"stewart"``): the package
+knows them by their folders. The files of every machine but ``"spr3"`` are in ``spr3pin/data/machines/NAME/`` (``machines/`` of the repository), so ``--robot NAME`` finds them from
 any working directory. ``q0`` is the reference configuration (zero joint values), assembled: every loop
 closed. Gravity is each machine's (the closures file's ``gravity``; the 3-SPR's is -9.81 m/s² along y).
 """
@@ -28,22 +28,14 @@ if TYPE_CHECKING:
     from .closedloop.robot import Robot
     from .spr3.params import Params
 
-__all__ = ["MACHINES", "data_directory", "load", "load_mujoco", "machine_path", "machines", "robot_path", "srdf_path"]
-
-#: name -> what it is
-MACHINES: dict[str, str] = {
-    "hybrid5": "the 5-axis hybrid robot: the 3-SPR with a two-axis head (files only)",
-    "spr3": "the 3-SPR of Wang et al. (2015) with the paper's parameters",
-    "spr3_lumped": "the 3-SPR with the lumped route's y4 joints and its springs file (for --robot)",
-    "stewart": "a 6-UPS Gough-Stewart platform (files only)",
-}
-#: the machines with an MJCF twin (file name in their folder)
-MJCF: dict[str, str] = {"spr3": "spr3.xml", "spr3_lumped": "spr3_lumped.xml"}
-
+__all__ = ["data_directory", "load", "load_mujoco", "machine_path", "machines", "robot_path", "srdf_path"]
 
 def machines() -> list[str]:
-    """The names :func:`load` accepts, sorted."""
-    return sorted(MACHINES)
+    """The names :func:`load` accepts, sorted: ``"spr3"`` and every folder ``NAME`` of ``spr3pin/data/machines``
+    with its ``NAME.urdf`` (the package knows them only as files)."""
+    folder = data_directory() / "machines"
+    found = [p.name for p in folder.iterdir() if (p / f"{p.name}.urdf").is_file()] if folder.is_dir() else []
+    return sorted({"spr3", *found})
 
 
 def data_directory() -> Path:
@@ -52,7 +44,7 @@ def data_directory() -> Path:
 
 
 def _check(name: object) -> str:
-    if not isinstance(name, str) or name not in MACHINES:
+    if not isinstance(name, str) or name not in machines():
         raise InputError(f"no machine {name!r}; the shipped machines are {', '.join(machines())}")
     return name
 
@@ -101,20 +93,21 @@ def load_mujoco(name: str = "spr3") -> mujoco.MjModel:
     """The MJCF twin of ``name`` as a ``mujoco.MjModel`` (needs the ``tools`` extra): ``"spr3"`` (loops closed by
     welds, position servos on the actuators) or ``"spr3_lumped"`` (the springs twin: settles under gravity)."""
     name = _check(name)
-    if name not in MJCF:
-        raise InputError(f"no MJCF twin of {name!r} (there is one of {', '.join(sorted(MJCF))})")
+    with_mjcf = [n for n in machines() if (machine_path(n) / f"{n}.xml").is_file()]
+    if name not in with_mjcf:
+        raise InputError(f"no MJCF twin of {name!r} (there is one of {', '.join(with_mjcf)})")
     try:
         import mujoco
     except ImportError:
         raise InputError("load_mujoco needs MuJoCo: pip install 'spr3pin[tools]'") from None
-    return mujoco.MjModel.from_xml_path(str(machine_path(name) / MJCF[name]))
+    return mujoco.MjModel.from_xml_path(str(machine_path(name) / f"{name}.xml"))
 
 
 def robot_path(robot: str | Path) -> Path:
     """The files of ``--robot``: ``robot`` itself when it is a path that exists, else the shipped machine of that
-    name (``hybrid5``, ``spr3_lumped``, ``stewart``), else ``robot`` (for the loader to name what is missing)."""
+    name (:func:`machines`, but ``spr3``), else ``robot`` (for the loader to name what is missing)."""
     path = Path(robot)
-    if path.exists() or str(robot) not in MACHINES:
+    if path.exists() or str(robot) not in machines():
         return path
     if str(robot) == "spr3":
         raise InputError("--robot spr3: the built-in 3-SPR is the default (leave --robot out), "

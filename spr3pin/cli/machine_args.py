@@ -15,8 +15,8 @@ from ..robots import robot_path
 
 __all__ = ["ROBOT_HELP", "TWIST_UNITS", "add_robot_arg", "deflection_record", "format_record", "joint_values", "pose_from", "refuse_axis_without_robot", "robot_from", "tool_pose"]
 
-ROBOT_HELP = ("a machine from files instead of the built-in 3-SPR: a shipped machine by name (hybrid5, stewart, "
-              "spr3_lumped) or a folder (or its NAME.urdf) with NAME.urdf, "
+ROBOT_HELP = ("a machine from files instead of the built-in 3-SPR: a shipped machine by name (spr3pin.machines(): "
+              "stewart, spr3_lumped, ...) or a folder (or its NAME.urdf) with NAME.urdf, "
               "NAME.closures.yaml and NAME.springs.toml (docs/design.md); --pose is then the tool frame's position")
 TWIST_UNITS = "[dx, dy, dz] in m, [dthx, dthy, dthz] in rad, base axes, at the tool frame's origin"
 

@@ -73,7 +73,7 @@ from ..errors import InputError
 from ..io import read_text_file
 from .constraints import frame_anchors
 
-__all__ = ["CLOSURES_SUFFIX", "SPRINGS_SUFFIXES", "BlockSpec", "Machine", "Term", "Workspace", "find_files", "load"]
+__all__ = ["CLOSURES_FORMATS", "CLOSURES_SUFFIX", "SPRINGS_SUFFIXES", "BlockSpec", "Machine", "Term", "Workspace", "closures_problem", "find_files", "load"]
 
 CLOSURES_SUFFIX = ".closures.yaml"
 SPRINGS_SUFFIXES = (".springs.toml", ".springs.yaml", ".springs.yml")
@@ -236,6 +236,23 @@ def _unknown(w: _Where, key: str, table: dict, allowed: set[str]) -> None:
     extra = sorted(set(table) - allowed)
     if extra:
         raise w.error(f"{key}.{extra[0]}" if key else extra[0], f"unknown key (expected one of {', '.join(sorted(allowed))})")
+
+
+#: the versions of the closures file this reader knows (a file without ``format`` is format 1)
+CLOSURES_FORMATS = (1,)
+
+
+def closures_problem(spec: dict) -> tuple[str, str] | None:
+    """(key, what is wrong) when the closures file's ``format`` is not one this reader knows or it asks for
+    joint conversions (Gepetto's ``joint_name``/``joint_type``, which spr3pin leaves empty), else None."""
+    fmt = spec.get("format", 1)
+    if isinstance(fmt, bool) or fmt not in CLOSURES_FORMATS:
+        return "format", f"this spr3pin reads closures format {', '.join(map(str, CLOSURES_FORMATS))}, not {fmt!r}"
+    for key in ("joint_name", "joint_type"):
+        if spec.get(key) not in (None, []):
+            return key, ("joint conversions (the Gepetto loader's SPHERICAL, CARDAN, FIXED) are not read by spr3pin: "
+                         "write those joints in the URDF and leave the list empty")
+    return None
 
 
 def find_files(path: str | Path) -> dict[str, Path]:
@@ -432,7 +449,9 @@ def load(path: str | Path) -> Machine:
         raise wu.error("", f"not a valid URDF: {' '.join(str(exc).split())}") from None
     spec = _read_mapping(files["closures"])
     _unknown(wc, "", spec, {"closed_loop", "type", "name_mot", "name_virtual", "tool_frame", "gravity",
-                            "reference_pose", "reference_lengths"})
+                            "reference_pose", "reference_lengths", "format", "joint_name", "joint_type"})
+    if (problem := closures_problem(spec)) is not None:
+        raise wc.error(*problem)
     pairs = spec.get("closed_loop", [])
     if not isinstance(pairs, list) or not all(isinstance(p, list) and len(p) == 2 for p in pairs):
         raise wc.error("closed_loop", "expected a list of frame pairs [[A, B], ...]")

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from ..closedloop.description import closures_problem
 from ..errors import InputError, ParameterError
 
 #: Tolerance (m, rad, relative) of the comparison of the URDF's kinematics with the parameters'.
@@ -36,6 +37,8 @@ def check_closures(spec: Any, model: pin.Model, path: Path) -> dict:
     where = f"closure file {path}"
     if not isinstance(spec, dict):
         raise InputError(f"{where}: must be a mapping of keys (closed_loop, type, name_mot, ...), got {type(spec).__name__}")
+    if (problem := closures_problem(spec)) is not None:
+        raise InputError(f"{where}: {problem[0]}: {problem[1]}")
     for key, what in _LISTS.items():
         if not isinstance(spec.get(key), list):
             raise InputError(f"{where}: {key} must be {what}, got {spec.get(key)!r}")

@@ -70,7 +70,7 @@ def test_a_moved_joint_or_tool_is_refused(files, tmp_path, old, new, what):
     (lambda c: re.sub(r"closed_loop:.*\n", "closed_loop: 3\n", c), "closed_loop must be"),
     (lambda c: re.sub(r"closed_loop:.*\n", "closed_loop: [[closure2_A]]\n", c), "closed_loop must be"),
     (lambda c: re.sub(r"closed_loop:.*\n", "closed_loop: [[closure2_A, nowhere], [closure3_A, closure3_B]]\n", c), "frame 'nowhere'"),
-    (lambda c: re.sub(r"type:.*\n", "type: [6d]\n", c), "type has 1 entries"),
+    (lambda c: re.sub(r"\ntype:.*\n", "\ntype: [6d]\n", c), "type has 1 entries"),
     (lambda c: re.sub(r"name_mot:.*\n", "name_mot: [limb1_p, nope, limb3_p]\n", c), "joint 'nope'"),
     (lambda c: re.sub(r"name_mot:.*\n", "name_mot: limb1_p\n", c), "name_mot must be"),
     (lambda c: re.sub(r"name_virtual:.*\n", "name_virtual: 7\n", c), "name_virtual must be"),
