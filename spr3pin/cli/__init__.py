@@ -84,7 +84,29 @@ class _HeldOutput(io.TextIOBase):
             self.target.flush()
 
 
-def build_parser() -> argparse.ArgumentParser:
+#: The one-line help of each subcommand in ``spr3pin --help``, so that it is listed without importing the
+#: subcommand's module (which imports Pinocchio, SciPy, Matplotlib); tests/cli/test_startup.py holds it equal
+#: to the help each module's ``add_parser`` gives.
+COMMAND_HELP: dict[str, str] = {
+    "paper": "reproduce the paper's Table 7 and configurations (1), (2)",
+    "deflect": "deflection of P at one pose",
+    "map": "deflection maps over the task workspace, global indices, symmetry check",
+    "check": "Pinocchio route vs closed form over random poses",
+    "urdf": "write spr3.urdf, spr3.closures.yaml and the MJCF twin spr3.xml",
+    "viz": "Meshcat scene of the deflected pose (HTML page or live server)",
+    "fe": "FE frame model (OpenSees) against the closed form at one pose",
+    "compensate": "actuator length corrections that cancel the deflection of P",
+    "sensitivity": "which part to stiffen or lighten first: ranked sensitivities of the workspace means",
+    "uncertainty": "deflection bands under the uncertain readings and tolerances",
+    "sweep": "design sweep over one or two parameters",
+    "identify": "fit the compliances to measured deflections of P, or design the measurements",
+    "modes": "natural frequencies and mode shapes (at a pose, or mapped over the workspace)",
+}
+
+
+def build_parser(only: str | None = None, *, lazy: bool = False) -> argparse.ArgumentParser:
+    """The ``spr3pin`` parser with every subcommand's own parser; with ``lazy``, only ``only``'s (its module
+    imported) and the others listed by name and help (nothing imported: ``--help`` and ``--version`` start quickly)."""
     parser = _Parser(
         prog="spr3pin",
         description="Compliance analysis of the 3-SPR parallel mechanism with gravity (Wang et al. 2015).",
@@ -92,14 +114,24 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"spr3pin {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name in COMMANDS:
+        if lazy and name != only:
+            sub.add_parser(name, help=COMMAND_HELP[name], add_help=False)
+            continue
         mod = importlib.import_module(f".{name}", __package__)
         p = mod.add_parser(sub)
         p.set_defaults(_run=mod.run, _parser=p)
     return parser
 
 
+def _command(argv: Sequence[str]) -> str | None:
+    """The subcommand ``argv`` names (its first argument that is not an option), if any."""
+    first = next((a for a in argv if not a.startswith("-")), None)
+    return first if first in COMMANDS else None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(_command(argv), lazy=True)
     try:
         args, extra = parser.parse_known_args(argv)
         if extra:  # reported by the subcommand, so that the line names it: "spr3pin CMD: error: ..."

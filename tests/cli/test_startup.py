@@ -1,0 +1,50 @@
+"""``spr3pin --help`` and ``--version`` import no heavy module (Pinocchio, SciPy, Matplotlib): the subcommands
+are listed from ``COMMAND_HELP``, which must say what each module's ``add_parser`` says; a subcommand's parser
+is built on its own. (The time itself is measured by scripts/bench_startup.py, never asserted here.)"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from spr3pin import cli
+
+ROOT = Path(__file__).resolve().parents[2]
+HEAVY = ("pinocchio", "scipy", "matplotlib", "meshcat", "tqdm", "yaml")
+
+
+def test_command_help_is_what_the_modules_say():
+    parser = cli.build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    assert {a.dest: a.help for a in sub._choices_actions} == cli.COMMAND_HELP
+    assert tuple(cli.COMMAND_HELP) == cli.COMMANDS
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["--version"], []])
+def test_help_and_version_import_nothing_heavy(argv):
+    code = ("import sys\nfrom spr3pin.cli import main\n"
+            f"try:\n    status = main({argv!r})\nexcept SystemExit as e:\n    status = e.code\n"
+            f"print(status, [m for m in {HEAVY!r} if m in sys.modules])")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                         env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"})
+    status, heavy = res.stdout.strip().splitlines()[-1].split(" ", 1)
+    assert heavy == "[]", res.stdout
+    assert status == ("2" if not argv else "0")
+    if argv == ["--help"]:
+        for name, text in cli.COMMAND_HELP.items():
+            assert name in res.stdout and text.split()[0] in res.stdout
+    if argv == ["--version"]:
+        assert res.stdout.startswith("spr3pin ")
+
+
+def test_a_subcommand_and_its_help_still_work(capsys):
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["deflect", "--help"])
+    assert exc.value.code == 0 and "--pose" in capsys.readouterr().out
+    assert cli.main(["nope"]) == 2
+    assert "invalid choice: 'nope'" in capsys.readouterr().err
+    assert cli.main(["paper"]) == 0
