@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 import tempfile
 from collections.abc import Callable, Iterable
 from pathlib import Path
@@ -173,3 +174,12 @@ def read_text_file(path: str | Path, what: str, error: type[Exception], max_byte
         return raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise error(f"{what} {path} is not UTF-8 text (byte {exc.start}: {raw[exc.start:exc.start + 1]!r})") from None
+
+
+def progress(iterable: Iterable[Any] | None = None, *, enabled: bool = True, **kwargs: Any) -> Any:
+    """The one progress bar of the package (tqdm, ``leave=False``) on stderr, drawn only when ``enabled`` and
+    stderr is a terminal: a redirected stderr (a log, a pipe, a test) gets no bar. ``kwargs`` go to tqdm
+    (``desc``, ``unit``, ``total``, ...); usable as an iterable and as a context manager (``bar.update``)."""
+    from tqdm import tqdm
+
+    return tqdm(iterable, file=sys.stderr, disable=not (enabled and sys.stderr.isatty()), leave=False, **kwargs)

@@ -57,6 +57,7 @@ from numpy.typing import ArrayLike
 
 from ..closedloop.statics import principal_springs
 from ..errors import InputError, Spr3pinError
+from ..io import progress as progress_bar
 from ..paper.closedform import Deflection, limb_self_weight_sag, normal_reaction
 from ..spr3.components import (
     Y_HAT,
@@ -686,8 +687,6 @@ def compare_completed(params: Params, poses: ArrayLike, wrench: ArrayLike | None
     """part -> the largest relative difference, max |a - b| / max |b| at each pose, between the completed
     closed form (:func:`spr3pin.completed.deflect`, batched) and the FE frame (one solve per pose) over
     ``poses`` (N, 3), for the load cases of :data:`COMPLETED_PARTS_CHECKED`."""
-    from tqdm import tqdm
-
     from ..paper.completed import deflect as completed_deflect
 
     pts = np.asarray(poses, float).reshape(-1, 3)
@@ -696,7 +695,7 @@ def compare_completed(params: Params, poses: ArrayLike, wrench: ArrayLike | None
     ours = {"external": d.parts["external"], "gravity_platform": d.parts["gravity_platform"],
             "gravity_limbs": d.gravity_limbs, "total": d.total}
     worst = dict.fromkeys(COMPLETED_PARTS_CHECKED, 0.0)
-    for i in tqdm(range(len(pts)), desc="FE frame", unit="pose", disable=not progress, leave=False):
+    for i in progress_bar(range(len(pts)), desc="FE frame", unit="pose", enabled=progress):
         f = fe_deflect(params, pts[i], w[i], options)
         for k in COMPLETED_PARTS_CHECKED:
             ref = _fe_part(f, k)

@@ -30,6 +30,7 @@ from numpy.typing import ArrayLike
 from ..closedloop import modes as cm
 from ..closedloop import statics as cp
 from ..errors import InputError
+from ..io import progress as progress_bar
 from . import model as pm
 from . import robot as robot_mod
 from .components import GROUPS
@@ -101,10 +102,7 @@ def component_modes(params: Params, poses: ArrayLike | None = None, n: int | Non
     if kin is None:
         kin = inverse_kinematics(params, poses)
     it = range(kin.size)
-    if progress:
-        from tqdm import tqdm
-
-        it = tqdm(it, desc="modes (component)", unit="pose", leave=False)
+    it = progress_bar(it, desc="modes (component)", unit="pose", enabled=progress)
     fm = component.fast_model(params, segments)  # loaded once; the beams are set in place per pose
     m, lay = fm.robot, fm.layout
     values = component.spring_values(params, kin, segments)

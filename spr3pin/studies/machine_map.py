@@ -22,6 +22,7 @@ from ..closedloop.description import Machine, Workspace
 from ..closedloop.machine import Pose, assemble, deflect
 from ..errors import InputError, ReachError
 from ..io import jsonable, write_json_atomic, write_with_atomic
+from ..io import progress as progress_bar
 from ..spr3.params import Workspace as CylinderShape
 from .plots import write_csv
 from .workspace import LayerGrid, cylinder_quadrature, layer_grid
@@ -58,10 +59,7 @@ def sweep(m: Machine, points: np.ndarray, wrench: Sequence[float] | None, progre
     ws = workspace_of(m)
     out: dict[str, list[np.ndarray]] = {}
     it = range(len(points))
-    if progress:
-        from tqdm import tqdm
-
-        it = tqdm(it, desc=f"{m.name} map", unit="pose", leave=False)
+    it = progress_bar(it, desc=f"{m.name} map", unit="pose", enabled=progress)
     q = None
     for k in it:
         pose = Pose(points[k], ws.tool_axis, ws.tool_rotation)

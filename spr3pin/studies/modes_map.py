@@ -19,6 +19,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ..io import jsonable, write_json_atomic, write_text_atomic, write_with_atomic
+from ..io import progress as progress_bar
 from ..spr3.components import GROUPS
 from ..spr3.modes import machine_modes
 from ..spr3.params import Params, dumps
@@ -58,10 +59,7 @@ def _frequencies(params: Params, poses: np.ndarray, n: int, springs: str, progre
     freqs: list[np.ndarray] = []
     groups: dict[str, list[np.ndarray]] = {g: [] for g in GROUPS}
     starts = range(0, len(poses), CHUNK)
-    if progress:
-        from tqdm import tqdm
-
-        starts = tqdm(starts, desc=desc, unit="chunk", leave=False)
+    starts = progress_bar(starts, desc=desc, unit="chunk", enabled=progress)
     for s in starts:
         md = machine_modes(params, poses[s:s + CHUNK], n, springs=springs)
         freqs.append(md.frequency)

@@ -14,6 +14,7 @@ from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 from ..errors import InputError
+from ..io import progress as progress_bar
 
 __all__ = ["dask_client", "default_workers", "map_tasks"]
 
@@ -27,9 +28,7 @@ def default_workers() -> int:
 
 
 def _bar(total: int, desc: str, enabled: bool):
-    from tqdm import tqdm
-
-    return tqdm(total=total, desc=desc, disable=not enabled, leave=False)
+    return progress_bar(total=total, desc=desc, enabled=enabled)
 
 
 #: A Dask scheduler address: [PROTOCOL://]HOST:PORT (the protocols of dask.distributed's comms).

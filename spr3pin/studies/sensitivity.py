@@ -40,6 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..io import progress as progress_bar
 from ..paper.closedform import (
     Deflection,
     deflect,
@@ -284,12 +285,10 @@ def fd_mean_derivatives(
     """Central finite differences of the workspace means for any parameters and any deflection model
     (step ``rel_step`` |p|, or ``rel_step`` if p = 0). The node set is kept fixed (so a workspace
     parameter is differentiated at fixed nodes: use it for the others)."""
-    from tqdm import tqdm
-
     if rule is None:
         rule = cylinder_rule(params.workspace)
     out = {}
-    for name in tqdm(names, desc="finite differences", unit="parameter", disable=not progress, leave=False):
+    for name in progress_bar(names, desc="finite differences", unit="parameter", enabled=progress):
         p0 = float(get_value(params, name))
         h = rel_step * abs(p0) if p0 != 0 else rel_step
         up = rule.mean(model(with_value(params, name, p0 + h), rule.points, wrench))

@@ -25,7 +25,6 @@ share one matrix); and the limb-body coupling c_y4z4 (y_4 = s_5 is reversed like
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Iterator
 from dataclasses import dataclass
 
@@ -33,6 +32,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import InputError
+from ..io import progress as progress_bar
 from ..registry import get_decomposed
 from ..spr3.components import GROUPS
 from ..spr3.kinematics import cylinder_points
@@ -115,11 +115,9 @@ def parse_grid(text: str) -> tuple[int, int | None]:
 
 
 def _chunks(n: int, chunk: int, progress: bool, desc: str) -> Iterator[slice]:
-    from tqdm import tqdm
-
     if chunk < 1:
         raise InputError(f"chunk size must be >= 1, got {chunk}")
-    with tqdm(total=n, unit="pose", unit_scale=True, desc=desc, file=sys.stderr, disable=not progress, leave=False) as bar:
+    with progress_bar(total=n, unit="pose", unit_scale=True, desc=desc, enabled=progress) as bar:
         for s in range(0, n, chunk):
             e = min(s + chunk, n)
             yield slice(s, e)

@@ -7,7 +7,6 @@ from __future__ import annotations
 import csv
 import hashlib
 import io
-import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
@@ -18,6 +17,7 @@ import numpy as np
 
 from .. import __version__
 from ..io import jsonable, remove_stale_temporaries, write_json_atomic, write_text_atomic, write_with_atomic
+from ..io import progress as progress_bar
 from ..paper.closedform import CUTTING_WRENCH, PAPER_SCALE
 from ..spr3.components import GROUPS
 from ..spr3.params import Params, dumps
@@ -369,10 +369,8 @@ def write(report: MapReport, out: Path, *, with_figures: bool = True, dpi: int =
     written.append(write_text_atomic(out / "tables.md", format_tables(report)))
     written.append(write_text_atomic(out / "params.toml", dumps(report.params)))
     if with_figures:
-        from tqdm import tqdm
-
         makers = figure_makers(report)
-        for name in tqdm(makers, desc="figures", unit="figure", file=sys.stderr, disable=not progress, leave=False):
+        for name in progress_bar(makers, desc="figures", unit="figure", enabled=progress):
             fig = makers[name]()
             written.append(write_with_atomic(out / name, partial(fig.savefig, dpi=dpi)))
     files = {p.name: {"bytes": p.stat().st_size, "sha256": hashlib.sha256(p.read_bytes()).hexdigest()} for p in written}

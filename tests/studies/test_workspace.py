@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import io
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -259,10 +260,14 @@ def test_parse_grid() -> None:
     assert layer_grid(WS, *parse_grid("31")).shape == (3, 31, 120)
 
 
-def test_report_write_shows_progress_over_the_figures(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """The figure phase (most of ``spr3pin map``'s writing time) has a progress bar on stderr, one step per
-    figure; without ``progress`` it is silent."""
+def test_report_write_shows_progress_over_the_figures(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                                      monkeypatch: pytest.MonkeyPatch) -> None:
+    """The figure phase (most of ``spr3pin map``'s writing time) has a progress bar on stderr when it is a
+    terminal, one step per figure; without ``progress``, or into a redirected stderr, it is silent."""
     rep = compute(P, 3, 8, index_order=2, orders=(1, 2), symmetry_order=1)
+    write(rep, tmp_path / "c", progress=True)  # stderr captured: not a terminal
+    assert capsys.readouterr().err == ""
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
     write(rep, tmp_path / "a", progress=True)
     err = capsys.readouterr().err
     assert "figures" in err and f"{len(FIGURES)}/{len(FIGURES)}" in err

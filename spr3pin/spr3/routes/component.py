@@ -45,6 +45,7 @@ from numpy.typing import ArrayLike
 from ...closedloop import elements
 from ...closedloop import statics as cp
 from ...errors import InputError
+from ...io import progress as progress_bar
 from .. import model as pm
 from .. import robot as robot_mod
 from ..components import GROUPS, check_screw_length, lbody_split, p_joint_axial, s_joint_frames
@@ -267,10 +268,7 @@ def oracle_deflect(params: Params, poses: ArrayLike | None = None, wrench: Array
         kin = inverse_kinematics(params, poses)
     wE = as_wrench(wrench, kin.size)
     it = range(kin.size)
-    if progress:
-        from tqdm import tqdm
-
-        it = tqdm(it, desc="pinocchio (component, per-pose URDF)", unit="pose", leave=False)
+    it = progress_bar(it, desc="pinocchio (component, per-pose URDF)", unit="pose", enabled=progress)
     d = collect(kin, "component", [pose_statics(pose_model(params, kin, k, segments), wE[k]) for k in it])
     return PinDeflection(**{**d.__dict__, "left_out": left_out(params)})
 
@@ -440,10 +438,7 @@ def deflect(params: Params, poses: ArrayLike | None = None, wrench: ArrayLike | 
     sizes = [len(b) for b in lay.idx]
     starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
     chunks = [range(s, min(s + CHUNK, kin.size)) for s in range(0, kin.size, CHUNK)]
-    if progress:
-        from tqdm import tqdm
-
-        chunks = tqdm(chunks, desc="pinocchio (component)", unit="chunk", leave=False)
+    chunks = progress_bar(chunks, desc="pinocchio (component)", unit="chunk", enabled=progress)
     acc: dict[str, list] = {"C": [], "w": [], "parts": [], "blocks": []}
     for rows in chunks:
         sub = kin.take(slice(rows.start, rows.stop))

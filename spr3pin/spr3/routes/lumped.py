@@ -38,6 +38,7 @@ from numpy.typing import ArrayLike
 
 from ...closedloop import elements
 from ...closedloop import statics as cp
+from ...io import progress as progress_bar
 from .. import model as pm
 from .. import robot as robot_mod
 from ..components import GROUPS, joint_compliance
@@ -121,10 +122,7 @@ def linearise(lm: LumpedModel, kin: Kinematics, progress: bool = False) -> Linea
     gp, gl = np.empty((n, nv)), np.empty((n, nv))
     (mp, dp), (ml, dl) = lm.platform, lm.limbs
     it = range(n)
-    if progress:
-        from tqdm import tqdm
-
-        it = tqdm(it, desc="pinocchio (lumped)", unit="pose", leave=False)
+    it = progress_bar(it, desc="pinocchio (lumped)", unit="pose", enabled=progress)
     for k in it:
         qk, Jc[k], Jf[k] = pm.assemble_linearised(m, kin.r[k], Q0[k])
         q[k] = qk

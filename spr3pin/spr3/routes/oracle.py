@@ -46,6 +46,7 @@ from numpy.typing import ArrayLike
 
 from ...closedloop import statics as cp
 from ...errors import InputError
+from ...io import progress as progress_bar
 from ..components import (
     GROUPS,
     check_screw_length,
@@ -247,8 +248,5 @@ def in_code_deflect(params: Params, poses: ArrayLike, wrench: ArrayLike | None =
     n = kin.size
     wE = as_wrench(wrench, n)
     it = range(n)
-    if progress:
-        from tqdm import tqdm
-
-        it = tqdm(it, desc=f"pinocchio ({springs})", unit="pose", leave=False)
+    it = progress_bar(it, desc=f"pinocchio ({springs})", unit="pose", enabled=progress)
     return collect(kin, springs, [deflect_one(params, kin, k, wE[k], springs, segments) for k in it])
