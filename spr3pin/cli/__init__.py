@@ -123,6 +123,18 @@ def build_parser(only: str | None = None, *, lazy: bool = False) -> argparse.Arg
     return parser
 
 
+def for_the_user(w: warnings.WarningMessage) -> bool:
+    """Whether a warning caught during a run is printed as ``spr3pin CMD: warning: ...``: every one but a
+    deprecation notice raised outside spr3pin (e.g. pyzmq's on ``viz``), which is for that package's own users."""
+    if issubclass(w.category, (DeprecationWarning, PendingDeprecationWarning)):
+        return os.path.abspath(w.filename).startswith(_PACKAGE_DIR + os.sep)
+    return True
+
+
+#: spr3pin's folder (the warnings raised in it are the user's)
+_PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
 def _command(argv: Sequence[str]) -> str | None:
     """The subcommand ``argv`` names (its first argument that is not an option), if any."""
     first = next((a for a in argv if not a.startswith("-")), None)
@@ -177,7 +189,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 raise
             return fail(f"internal error ({type(exc).__name__}: {exc}); please report it (SPR3PIN_DEBUG=1 shows the traceback)",
                         EXIT_INTERNAL)
-    for text in dict.fromkeys(_one_line(str(w.message)) for w in caught):  # each distinct warning once, in order
+    for text in dict.fromkeys(_one_line(str(w.message)) for w in caught if for_the_user(w)):  # each distinct one once
         print(f"{name}: warning: {text}", file=sys.stderr)
     return status
 

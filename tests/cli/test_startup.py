@@ -48,3 +48,25 @@ def test_a_subcommand_and_its_help_still_work(capsys):
     assert cli.main(["nope"]) == 2
     assert "invalid choice: 'nope'" in capsys.readouterr().err
     assert cli.main(["paper"]) == 0
+
+
+def test_third_party_deprecations_are_not_reprinted(monkeypatch, capsys):
+    """A DeprecationWarning raised in another package (pyzmq's on viz) is not printed as spr3pin's; a warning
+    raised in spr3pin, or a RuntimeWarning from anywhere, still is."""
+    import warnings
+
+    from spr3pin.cli import paper
+
+    real = paper.run
+
+    def run(args):
+        warnings.warn_explicit("zmq.eventloop.ioloop is deprecated", DeprecationWarning, "/site-packages/zmq/x.py", 1)
+        warnings.warn_explicit("overflow in matmul", RuntimeWarning, "/site-packages/numpy/x.py", 1)
+        warnings.warn_explicit("old key", DeprecationWarning, str(Path(cli.__file__)), 1)
+        return real(args)
+
+    monkeypatch.setattr(paper, "run", run)
+    assert cli.main(["paper"]) == 0
+    err = capsys.readouterr().err
+    assert "zmq" not in err
+    assert "spr3pin paper: warning: overflow in matmul" in err and "spr3pin paper: warning: old key" in err
