@@ -158,6 +158,11 @@ def deflection_record(params, pose, wrench, route: str = "paper", springs: str =
         "twist": tw,
         "units": {"twist": TWIST_UNITS, "compliance": "SI (m/N, m/(N m), rad/N, rad/(N m))"},
     }
+    # what a rigid-limb model of the same springs settles to (e.g. the MuJoCo springs twin spr3_lumped.xml):
+    # $t,GP + $t,GL', without the limbs' self-weight bending $t,GL''
+    rec["gravity_rigid_limbs"] = tw["gravity_platform"] + tw["gravity_limbs_lumped"]
+    rec["units"]["gravity_rigid_limbs"] = ("gravity_platform + gravity_limbs_lumped: the gravity twist of a model whose "
+                                           "limbs are rigid bodies on the lumped springs (the MuJoCo springs twin); " + TWIST_UNITS)
     if notes:
         rec["notes"] = notes
     if route == "pinocchio" and isinstance(d, PinDeflection):
@@ -182,7 +187,7 @@ def _fe_record(params, pose, wrench) -> dict:
     return {
         "route": "fe", "model": "fe", "pose": kin.r[0], "in_workspace": bool(kin.in_workspace[0]),
         "wrench": np.zeros(6) if wrench is None else np.asarray(wrench, float), "limb_lengths": kin.q[0],
-        "compliance": fe_compliance(params, pose), "twist": tw,
+        "condition_number": float(condition_number(kin)[0]), "compliance": fe_compliance(params, pose), "twist": tw,
         "units": {"twist": TWIST_UNITS, "compliance": "SI (m/N, m/(N m), rad/N, rad/(N m))"},
         "notes": {"gravity_limbs": "the FE frame carries the limbs' own weight as one load case on its beams: "
                   "$t,GL whole, not split into $t,GL' and $t,GL'' (spr3pin fe compares it with the closed form)"},
@@ -254,6 +259,11 @@ def run(args: argparse.Namespace) -> int:
     keys[-1:-1] = [k for k in rec["twist"] if k not in TWIST_KEYS and k != "total"]  # terms / FE parts, before total
     for k in keys:
         lines.append(f"  {k:<28s}" + "".join(f"{v:>12.5g}" for v in rec["twist"][k] * PAPER_SCALE))
+    if "gravity_rigid_limbs" in rec:
+        lines.append(f"  {'gravity_rigid_limbs':<28s}" + "".join(f"{v:>12.5g}" for v in rec["gravity_rigid_limbs"] * PAPER_SCALE)
+                     + "  (platform + lumped limbs: a rigid-limb model such as the MuJoCo springs twin)")
+    lines.append("compliance C at P (SI: m/N, m/(N m), rad/N, rad/(N m)), rows dx..dthz, columns Fx..Mz:")
+    lines += ["  " + "".join(f"{v:>12.4e}" for v in row) for row in np.asarray(rec["compliance"], float)]
     for note in rec.get("notes", {}).values():
         lines.append(f"note: {note}")
     for name, words in rec.get("left_out", {}).items():

@@ -249,3 +249,21 @@ def test_paper_table7_has_a_completed_column(capsys):
         assert r["completed_relative_error"] == pytest.approx((ours - r["paper"]) / abs(r["paper"]), rel=1e-12)
     assert cli.main(["paper"]) == 0
     assert "completed" in capsys.readouterr().out.splitlines()[3]
+
+
+def test_deflect_text_prints_c_and_the_rigid_limb_gravity(capsys):
+    """The text output has C (its help promises it) and the JSON the rigid-limb gravity twist (what the MuJoCo
+    springs twin settles to): gravity_platform + gravity_limbs_lumped."""
+    rec = run_json(capsys, "deflect", "--pose", *CONF1, "--json")
+    tw = {k: np.array(v) for k, v in rec["twist"].items()}
+    np.testing.assert_array_equal(rec["gravity_rigid_limbs"], tw["gravity_platform"] + tw["gravity_limbs_lumped"])
+    assert "gravity_rigid_limbs" in rec["units"]
+    assert cli.main(["deflect", "--pose", *CONF1]) == 0
+    out = capsys.readouterr().out
+    rows = out.split("compliance C at P", 1)[1].splitlines()[1:7]
+    np.testing.assert_allclose([[float(x) for x in r.split()] for r in rows], rec["compliance"], rtol=1e-4)
+
+
+def test_deflect_text_of_the_fe_model():
+    pytest.importorskip("openseespy")
+    assert cli.main(["deflect", "--pose", *CONF1, "--model", "fe"]) == 0
