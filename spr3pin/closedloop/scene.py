@@ -266,10 +266,12 @@ def fmt_vec(v: np.ndarray, unit_scale: float, fmt: str = "{:+.4g}") -> str:
 def build_scene(
     robot: SceneModel, q_nominal: np.ndarray, twist: np.ndarray, *, wrench: np.ndarray | None = None,
     scale: float | None = None, cylinders: Sequence[Cylinder] = (), title: str = "", joint_deflection: np.ndarray | None = None,
-    extra_label: Sequence[str] = (),
+    extra_label: Sequence[str] = (), loads: bool = True,
 ) -> Scene:
     """The scene for the platform ``twist`` (6,) at P (or, through the hook, the joint-space
-    ``joint_deflection``) under the external ``wrench`` at P; ``scale`` None: :func:`default_scale`."""
+    ``joint_deflection``) under the external ``wrench`` at P; ``scale`` None: :func:`default_scale`.
+    ``loads=False`` (a mode shape, not a deflection under loads): no load arrows and no load labels; the
+    orange arrow and the label lines are the shape's motion of P."""
     twist = np.asarray(twist, float)
     if twist.shape != (6,) or not np.all(np.isfinite(twist)):
         raise InputError(f"a twist is [dx, dy, dz, dthx, dthy, dthz]; got {twist!r}")
@@ -285,21 +287,22 @@ def build_scene(
     sol = ghost(scale)
     size = robot_size(robot, q_nominal)
     P = tool_placement(robot, q_nominal).translation
-    arrows, kf, km = load_arrows(robot, q_nominal, wrench, size)
+    arrows, kf, km = load_arrows(robot, q_nominal, wrench, size) if loads else ([], 0.0, 0.0)
     arrows.append(Arrow("deflection", P, scale * twist[:3], COLORS["deflection"]))
     got = achieved_twist(robot, q_nominal, sol.q, scale)
     disp = largest_displacement(robot, q_nominal, sol.q)
     label = [
         title or robot.name,
         f"P = {fmt_vec(np.round(P, 6) + 0.0, 1.0, '{:.4g}')} m",
-        f"deflection of P: {fmt_vec(twist[:3], 1e3)} mm, |dP| = {np.linalg.norm(twist[:3]) * 1e3:.4g} mm",
+        f"{'deflection of P' if loads else 'mode shape at P'}: {fmt_vec(twist[:3], 1e3)} mm, |dP| = {np.linalg.norm(twist[:3]) * 1e3:.4g} mm",
         f"rotation: {fmt_vec(twist[3:], 1e6)} \u00b5rad",
         (f"red ghost magnified x{scale:g}: largest shown displacement {disp * 1e3:.3g} mm"
         f" ({100 * disp / size:.2g} % of {size:.2g} m)"),
         (f"ghost rotation (rigid joints through P'): {fmt_vec(got[3:], 1e6)} \u00b5rad" if joint_deflection is None else
          f"the ghost shows {fmt_vec(got[:3], 1e3, '{:+.3g}')} mm, {fmt_vec(got[3:], 1e6)} \u00b5rad (/ S)"),
-        "arrows: blue weights, green force, purple moment (2 heads), orange deflection of P (x S)",
-        f"arrow scales: 1 kN = {kf * 1e3 * 100:.3g} cm" + (f", 10 N m = {km * 10 * 100:.3g} cm" if km else ""),
+        *(("arrows: blue weights, green force, purple moment (2 heads), orange deflection of P (x S)",
+           f"arrow scales: 1 kN = {kf * 1e3 * 100:.3g} cm" + (f", 10 N m = {km * 10 * 100:.3g} cm" if km else "")) if loads
+          else ("orange arrow: the mode shape's motion of P (x S)",)),
         *extra_label,
     ]
     return Scene(

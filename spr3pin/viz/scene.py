@@ -153,7 +153,7 @@ def mode_scene(params: Params | None, pose: ArrayLike, mode: int, *, scale: floa
     scene = build_scene(
         robot, q0, t, scale=scale, cylinders=(workspace_cylinder(params),), joint_deflection=dq,
         title=f"3-SPR mode {mode}: f = {md.frequency[0, k]:.3f} Hz (lumped springs, unit modal mass x S)",
-        extra_label=(f"strain energy: {shares}", f"effective mass x, y, z: {fmt_vec(meff, 1.0, '{:.1f}')} kg"),
+        extra_label=(f"strain energy: {shares}", f"effective mass x, y, z: {fmt_vec(meff, 1.0, '{:.1f}')} kg"), loads=False,
     )
     S = scene.scale
     anim = tuple(joint_deflection_configuration(robot, q0, dq, S * np.sin(2 * np.pi * j / frames)).q for j in range(frames))

@@ -83,3 +83,13 @@ def test_exported_page_plays_the_mode(tmp_path):
         time.sleep(0.3)
         d = headless.screenshot(page)
         assert _diff(c, d) == 0.0  # and nothing else does
+
+
+def test_the_mode_page_has_no_load_labels_or_arrows():
+    """A mode shape is a free vibration: no weights, forces or arrow scales on its page (issue 22)."""
+    s = spr3_viz.mode_scene(paper_params(), CONF1, 2)
+    text = "\n".join(s.label)
+    for words in ("weights", "kN", "force", "deflection of P"):
+        assert words not in text
+    assert "mode shape at P" in text
+    assert [a.name for a in s.arrows] == ["deflection"]
