@@ -28,8 +28,9 @@ def servo_twin(p) -> None:
           f"gravity at configuration (1):")
     print(f"  weld violation after {r.at} mj_step ({r.at * dt:g} s): {r.violation_at[0]:.2e} m, {r.violation_at[1]:.2e} rad")
     print(f"  largest over {r.steps} steps ({r.time:g} s): {r.violation_max[0]:.2e} m, {r.violation_max[1]:.2e} rad")
-    print(f"  P held by the servos (kp = {W.SERVO_KP:g} N/m): moved by ({', '.join(f'{v * 1e3:+.4f}' for v in r.tool_displacement)}) mm, "
-          f"largest joint speed left {r.speed:.1e}")
+    print(f"  P held by the PID servos (kp = {W.SERVO_KP:g} N/m, ki = {W.SERVO_KI:g} N/(m s)): moved after {r.at} steps by "
+          f"({', '.join(f'{v * 1e3:+.3g}' for v in r.tool_displacement_at)}) mm, at the end by "
+          f"({', '.join(f'{v * 1e3:+.3g}' for v in r.tool_displacement)}) mm, largest joint speed left {r.speed:.1e}")
 
 
 def springs_twin(p) -> None:

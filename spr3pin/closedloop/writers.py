@@ -9,14 +9,17 @@ import numpy as np
 from ..errors import InputError
 from .elements import Description, Inertial, Joint, matrix_quat, matrix_rpy, se3_inv
 
-__all__ = ["CLOSURES_FORMAT", "MJCF_TIMESTEP", "SERVO_KP", "SERVO_KV", "WELD_SOLIMP", "WELD_SOLREF", "closures_text", "mjcf_text", "urdf_text"]
+__all__ = ["CLOSURES_FORMAT", "MJCF_TIMESTEP", "SERVO_KI", "SERVO_KP", "SERVO_KV", "WELD_SOLIMP", "WELD_SOLREF", "closures_text", "mjcf_text", "urdf_text"]
 
 #: MJCF twin: time step (s), weld softness (MuJoCo's solref = (time constant, damping ratio) and solimp),
-#: position servos on the actuated joints (N/m, N s/m): see :func:`mjcf_text`.
+#: PID position servos on the actuated joints (MuJoCo's mujoco.pid actuator plugin; N/m, N/(m s), N s/m): see
+#: :func:`mjcf_text`. The integral gain removes the static error kp alone leaves under gravity (F / kp, 0.155 mm
+#: at P for the 3-SPR); its time constant kp / ki = 0.01 s.
 MJCF_TIMESTEP = 2.5e-4
 WELD_SOLREF = (2 * MJCF_TIMESTEP, 0.6)
 WELD_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
 SERVO_KP = 1e8
+SERVO_KI = 1e10
 SERVO_KV = 3e5
 
 
@@ -129,8 +132,10 @@ def mjcf_text(robot: Description, *, actuators: bool = True, qpos: Mapping[str, 
     (dt zeta)^2; MuJoCo's constraint reference is explicit, k dt^2 = 1 / (4 zeta^2 d^2) must stay near
     or below 1, hence zeta >= 0.5. ``scripts/mujoco_twin.py`` measures it on the 3-SPR under gravity.
 
-    ``actuators``: a position servo on each actuated joint (``kp`` :data:`SERVO_KP`, ``kv``
-    :data:`SERVO_KV`; ``ctrl`` = the joint value to hold, 0 = the reference configuration). Joints with a
+    ``actuators``: a PID position servo on each actuated joint (MuJoCo's first-party ``mujoco.pid`` actuator
+    plugin, bundled with the ``mujoco`` wheel: ``kp`` :data:`SERVO_KP`, ``ki`` :data:`SERVO_KI`, ``kd``
+    :data:`SERVO_KV`; one activation, the error's integral; ``ctrl`` = the joint value to hold, 0 = the
+    reference configuration). Joints with a
     ``stiffness``/``damping`` get MuJoCo's joint spring and damper. ``qpos``: {joint: value} of a keyframe
     ``pose`` (other joints 0), e.g. an assembled configuration away from the reference."""
     children: dict[str, list[Joint]] = {}
@@ -142,8 +147,17 @@ def mjcf_text(robot: Description, *, actuators: bool = True, qpos: Mapping[str, 
            f'<mujoco model="{robot.name}">',
            '  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>',
            f'  <option gravity="{_fs(robot.gravity)}" timestep="{_f(MJCF_TIMESTEP)}" integrator="implicitfast"/>',
-           '  <default><geom contype="0" conaffinity="0" group="1"/></default>',
-           "  <asset>"]
+           '  <default><geom contype="0" conaffinity="0" group="1"/></default>']
+    servos = [a for a in robot.actuated if a in {j.name for j in robot.joints}] if actuators else []
+    if servos:
+        out.append('  <extension>')
+        out.append('    <plugin plugin="mujoco.pid">')
+        for a in servos:
+            out.append(f'      <instance name="pid_{a}"><config key="kp" value="{_f(SERVO_KP)}"/><config key="ki" '
+                       f'value="{_f(SERVO_KI)}"/><config key="kd" value="{_f(SERVO_KV)}"/></instance>')
+        out.append('    </plugin>')
+        out.append('  </extension>')
+    out.append("  <asset>")
     for name, rgba in robot.materials.items():
         out.append(f'    <material name="{name}" rgba="{_fs(rgba)}"/>')
     out.append("  </asset>")
@@ -196,12 +210,10 @@ def mjcf_text(robot: Description, *, actuators: bool = True, qpos: Mapping[str, 
         out.append(f'    <weld name="{name}" body1="{b1}" body2="{b2}" relpose="{_fs(rel[:3, 3])} {_fs(matrix_quat(rel[:3, :3]))}" '
                    f'solref="{_fs(WELD_SOLREF)}" solimp="{_fs(WELD_SOLIMP)}"/>')
     out.append("  </equality>")
-    names = {j.name for j in robot.joints}
-    if actuators and any(a in names for a in robot.actuated):
+    if servos:
         out.append("  <actuator>")
-        for a in robot.actuated:
-            if a in names:
-                out.append(f'    <position name="{a}" joint="{a}" kp="{_f(SERVO_KP)}" kv="{_f(SERVO_KV)}"/>')
+        for a in servos:
+            out.append(f'    <plugin name="{a}" joint="{a}" plugin="mujoco.pid" instance="pid_{a}" actdim="1"/>')
         out.append("  </actuator>")
     if qpos is not None:
         unknown = set(qpos) - set(order)

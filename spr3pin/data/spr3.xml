@@ -4,6 +4,13 @@
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
   <option gravity="0 -9.81 0" timestep="0.00025" integrator="implicitfast"/>
   <default><geom contype="0" conaffinity="0" group="1"/></default>
+  <extension>
+    <plugin plugin="mujoco.pid">
+      <instance name="pid_limb1_p"><config key="kp" value="100000000"/><config key="ki" value="10000000000"/><config key="kd" value="300000"/></instance>
+      <instance name="pid_limb2_p"><config key="kp" value="100000000"/><config key="ki" value="10000000000"/><config key="kd" value="300000"/></instance>
+      <instance name="pid_limb3_p"><config key="kp" value="100000000"/><config key="ki" value="10000000000"/><config key="kd" value="300000"/></instance>
+    </plugin>
+  </extension>
   <asset>
     <material name="base" rgba="0.45 0.47 0.5 1"/>
     <material name="fork" rgba="0.85 0.55 0.15 1"/>
@@ -132,8 +139,8 @@
     <weld name="closure3" body1="platform" body2="limb3_tip" relpose="-0.22 0.24 0 1 0 0 0" solref="0.0005 0.6" solimp="0.9999 0.9999 0.001 0.5 2"/>
   </equality>
   <actuator>
-    <position name="limb1_p" joint="limb1_p" kp="100000000" kv="300000"/>
-    <position name="limb2_p" joint="limb2_p" kp="100000000" kv="300000"/>
-    <position name="limb3_p" joint="limb3_p" kp="100000000" kv="300000"/>
+    <plugin name="limb1_p" joint="limb1_p" plugin="mujoco.pid" instance="pid_limb1_p" actdim="1"/>
+    <plugin name="limb2_p" joint="limb2_p" plugin="mujoco.pid" instance="pid_limb2_p" actdim="1"/>
+    <plugin name="limb3_p" joint="limb3_p" plugin="mujoco.pid" instance="pid_limb3_p" actdim="1"/>
   </actuator>
 </mujoco>

@@ -209,7 +209,8 @@ def settle(xml: str, duration: float = 2.0) -> Settled:
 @dataclass(frozen=True)
 class GravityRun:
     """An MJCF twin run under gravity from qpos0: the weld violation (m, rad) after ``at`` steps and the
-    largest over the run, the displacement of P (m) and the largest joint speed at the end."""
+    largest over the run, the displacement of P (m) after ``at`` steps and at the end, and the largest joint
+    speed at the end."""
 
     steps: int
     time: float
@@ -218,10 +219,11 @@ class GravityRun:
     violation_max: tuple[float, float]
     tool_displacement: NDArray[np.float64]
     speed: float
+    tool_displacement_at: NDArray[np.float64]
 
 
 def gravity_run(xml: str, duration: float = 0.5, at: int = 500) -> GravityRun:
-    """Run the MJCF ``xml`` under gravity from qpos0 (``ctrl`` = 0: servos hold configuration (1)) for
+    """Run the MJCF ``xml`` under gravity from qpos0 (``ctrl`` = 0: the PID servos hold configuration (1)) for
     max(``at`` steps, ``duration`` s), tracking the weld violation at every step. Needs MuJoCo."""
     import mujoco
 
@@ -231,13 +233,14 @@ def gravity_run(xml: str, duration: float = 0.5, at: int = 500) -> GravityRun:
     p0 = md.site(urdf.TOOL_FRAME).xpos.copy()
     steps = max(at, round(duration / mm.opt.timestep))
     worst = np.zeros(2)
-    at_v = (0.0, 0.0)
+    at_v, at_p = (0.0, 0.0), np.zeros(3)
     for k in range(steps):
         mujoco.mj_step(mm, md)
         v = weld_violation(mm, md)
         worst = np.maximum(worst, v)
         if k + 1 == at:
             at_v = v
+            at_p = md.site(urdf.TOOL_FRAME).xpos - p0
     return GravityRun(steps=steps, time=steps * mm.opt.timestep, at=at, violation_at=at_v,
                       violation_max=(float(worst[0]), float(worst[1])), tool_displacement=md.site(urdf.TOOL_FRAME).xpos - p0,
-                      speed=float(np.abs(md.qvel).max()))
+                      speed=float(np.abs(md.qvel).max()), tool_displacement_at=at_p)

@@ -44,10 +44,18 @@ def test_mjcf_twin_holds_together_under_gravity(p):
     assert r.speed < 1e-4
 
 
+def test_the_servos_integral_action_holds_the_tool(p):
+    """The PID servos (integral action) hold P within 0.1 mm after 500 steps and at the end (issue 22; the
+    proportional servos alone let it sag 0.155 mm, F / kp): measured 0.045 um."""
+    r = T.gravity_run(W.mjcf_text(U.build_robot(p)), 0.5, 500)
+    assert np.linalg.norm(r.tool_displacement_at) < 1e-4
+    assert np.linalg.norm(r.tool_displacement) < 1e-4
+
+
 def test_committed_mjcf_has_servos_and_stiff_welds():
     mm = mujoco.MjModel.from_xml_path(str(U_DIR / U.MJCF_NAME))
     assert [mm.actuator(k).name for k in range(mm.nu)] == ["limb1_p", "limb2_p", "limb3_p"]
-    np.testing.assert_allclose(mm.actuator_gainprm[:, 0], W.SERVO_KP)
+    assert all(mm.actuator_plugin[k] >= 0 for k in range(mm.nu)) and mm.na == 3  # mujoco.pid, one integral each
     np.testing.assert_allclose(mm.eq_solref, [W.WELD_SOLREF] * 2)
     assert mm.opt.timestep == W.MJCF_TIMESTEP
 
