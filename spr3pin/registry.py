@@ -99,7 +99,7 @@ def register(name: str, model: DeflectionModel, summary: str = "", decomposed: D
 
 
 register("paper", closed_form, "the paper's closed form, Eqs. (9)-(34)", closedform.deflect)
-register("completed", completed_form, "the closed form plus the three terms the FE shows it leaves out (docs/fe.md)",
+register("completed", completed_form, "the closed form plus the three terms the FE shows it leaves out (spr3pin/data/docs/fe.md)",
          completed.deflect)
 register("pinocchio", pinocchio_lumped, "Pinocchio statics on the URDF, the paper's lumped springs (rigid limbs)")
 register("pinocchio-component", pinocchio_component, "Pinocchio statics on the URDF, a spring per component (slow)")

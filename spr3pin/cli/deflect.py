@@ -144,7 +144,7 @@ def deflection_record(params, pose, wrench, route: str = "paper", springs: str =
     terms = [t for t in TERMS if t in d.parts]
     if terms:
         tw.update({t: d.parts[t][0] for t in terms})
-        notes["terms"] = ("the named terms of docs/fe.md that the completed model adds to the limbs' weight "
+        notes["terms"] = ("the named terms of spr3pin/data/docs/fe.md that the completed model adds to the limbs' weight "
                           "response; gravity and total include them: " + ", ".join(terms))
     rec = {
         "route": route,

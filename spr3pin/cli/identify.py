@@ -59,14 +59,14 @@ DEFAULT_MODEL = "completed"
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser(
         "identify", help="fit the compliances to measured deflections of P, or design the measurements",
-        description="Elastostatic identification (docs/identify.md). With --data: weighted non-linear least squares in ln p "
+        description="Elastostatic identification (spr3pin/data/docs/identify.md). With --data: weighted non-linear least squares in ln p "
         "with a Gaussian prior, written as a complete parameter file (--out); the report gives each parameter's prior, fitted "
         "value and posterior one-sigma, chi2/dof, the worst residuals and what the data can and cannot identify. With "
         "--design N: the N poses x load cases of a workspace grid that best pin down the workspace-mean gravity dy and dthx, "
         "written in the input format with empty measurement cells (--out). CSV columns: " + ", ".join(KNOWN_COLUMNS) + ".",
     )
     what = p.add_mutually_exclusive_group(required=True)
-    what.add_argument("--data", metavar="FILE.csv", help="measurements, one per row (columns: see docs/identify.md)")
+    what.add_argument("--data", metavar="FILE.csv", help="measurements, one per row (columns: see spr3pin/data/docs/identify.md)")
     what.add_argument("--design", type=bounded_int(1, 10_000), metavar="N", help="plan N measurements instead of fitting")
     p.add_argument("--out", required=True, metavar="FILE",
                    help="output: the fitted parameter file (TOML) with --data, the plan (CSV) with --design")
@@ -91,7 +91,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    help="with --design: 'variance' (of the workspace-mean gravity dy and dthx; default) or 'd-optimal'")
     p.add_argument("--jacobian", choices=("auto", "analytic", "fd"), default="auto",
                    help="Jacobian of the fit: exact for the closed form ('analytic'), batched central differences ('fd'); default auto")
-    add_model_arg(p, default=DEFAULT_MODEL, default_text=f"{DEFAULT_MODEL} (the paper's closed form plus the three terms of docs/fe.md)")
+    add_model_arg(p, default=DEFAULT_MODEL, default_text=f"{DEFAULT_MODEL} (the paper's closed form plus the three terms of spr3pin/data/docs/fe.md)")
     add_params_arg(p)
     add_json_arg(p)
     return p

@@ -17,7 +17,7 @@ __all__ = ["ROBOT_HELP", "TWIST_UNITS", "add_robot_arg", "deflection_record", "f
 
 ROBOT_HELP = ("a machine from files instead of the built-in 3-SPR: a shipped machine by name (spr3pin.machines(): "
               "stewart, spr3_lumped, ...) or a folder (or its NAME.urdf) with NAME.urdf, "
-              "NAME.closures.yaml and NAME.springs.toml (docs/design.md); --pose is then the tool frame's position")
+              "NAME.closures.yaml and NAME.springs.toml (spr3pin/data/docs/machines.md); --pose is then the tool frame's position")
 TWIST_UNITS = "[dx, dy, dz] in m, [dthx, dthy, dthz] in rad, base axes, at the tool frame's origin"
 
 

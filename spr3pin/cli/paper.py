@@ -56,8 +56,9 @@ def run(args: argparse.Namespace) -> int:
         mark = "  *" if r["dominant"] else ""
         out.append(f"  {r['row']:<9s}{r['component']:<17s}{r['paper']:>12.5g}{r['computed']:>12.5g}{r['relative_error']:>+11.1%}"
                    f"{r['completed']:>13.5g}{r['completed_relative_error']:>+11.1%}{mark}")
-    out.append("  * dominant components; the others are small remainders of cancelling terms (see README).")
-    out.append("  computed: the paper's closed form (Eqs. 9-34); completed: plus the three terms of docs/fe.md "
+    out.append("  * dominant components; the others are small remainders of cancelling terms (the README's section "
+               "\"The paper's Table 7, reproduced\", also the package's description on PyPI).")
+    out.append("  computed: the paper's closed form (Eqs. 9-34); completed: plus the three terms of spr3pin/data/docs/fe.md "
                "(spr3pin deflect --model completed)")
     header = f"  {'':<40s}" + "".join(f"{c.split(' ')[0]:>12s}" for c in COMPONENTS)
     for key, title in (("1", "configuration (1)"), ("2", "configuration (2)")):

@@ -84,3 +84,4 @@ def test_wheel_ships_the_description_and_the_licence(tmp_path):
     assert "spr3pin/py.typed" in names
     for name in ("hybrid5/hybrid5.urdf", "stewart/stewart.springs.toml", "spr3_lumped/spr3_lumped.closures.yaml"):
         assert f"spr3pin/data/machines/{name}" in names  # copies of machines/ (the link's files)
+    assert "spr3pin/data/docs/fe.md" in names and "spr3pin/data/closures.schema.json" in names
