@@ -19,7 +19,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         description="Write the 3-SPR from the parameters: the URDF tree (S joint as three revolute joints in the "
         "frames {R_j,i}, prismatic actuator along s4, limb body, R joint along s5, platform on limb 1), the "
         "loop closures (extended-URDF keys closed_loop, type, name_mot) and an MJCF twin closed by <weld> "
-        "equalities with position servos on the actuators. Zero joint values are configuration (1), "
+        "equalities with PID position servos on the actuators. Zero joint values are configuration (1), "
         "r = (0, -f, H + h/2). --with-springs also writes the machine with its lumped springs (spr3_lumped.urdf, "
         ".closures.yaml, .springs.toml, for --robot) and the MJCF springs twin spr3_lumped.xml.",
     )

@@ -54,7 +54,7 @@ Masses (Table 6)
 
 MJCF twin (:func:`spr3pin.closedloop.writers.mjcf_text`)
     The same bodies, joints and inertias, loops closed by stiff ``<weld>`` equalities (body1 the
-    platform), position servos on the three actuators; ``scripts/mujoco_twin.py`` measures the welds
+    platform), PID position servos (``mujoco.pid``) on the three actuators; ``scripts/mujoco_twin.py`` measures the welds
     under gravity. :mod:`spr3pin.spr3.springtwin` writes the twin with the lumped springs instead of servos.
 
 Inserting extra (virtual, spring) joints

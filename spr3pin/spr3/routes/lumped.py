@@ -26,10 +26,11 @@ full model's g), and the route gives the same numbers with aux_mass = 0 (tested 
 
 from __future__ import annotations
 
+import operator
 import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import lru_cache, reduce
 from typing import Literal, cast
 
 import numpy as np
@@ -160,7 +161,7 @@ def pose_model(params: Params, kin: Kinematics, idx: int = 0, aux_mass: float = 
         name = f"lumped/limb{i + 1}"
         groups[name] = {g: parts[g][i] for g in GROUPS}
         rest_groups[name] = rests[i][1]
-        blocks.append(cp.SpringBlock(lm.spring_idx[2 * i:2 * i + 2], sum(groups[name].values()), "compliance", name,
+        blocks.append(cp.SpringBlock(lm.spring_idx[2 * i:2 * i + 2], reduce(operator.add, groups[name].values()), "compliance", name,
                                      rests[i][0]))
     return PoseSpringModel(model=m.model, q0=q0, constraints=m.constraints, springs=cp.Springs(tuple(blocks)),
                            block_groups=groups, platform_joint=m.model.getJointId(robot_mod.joint_name(1, "r")),
