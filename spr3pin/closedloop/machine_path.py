@@ -17,7 +17,6 @@ Load parts (as in :func:`spr3pin.closedloop.machine.deflect`): ``external`` (J_f
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -26,6 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InputError, ReachError
+from ..io import progress
 from . import machine_springs as ms
 from . import statics as st
 from .arrays import real_array
@@ -135,14 +135,8 @@ class PathDeflection:
 
 
 def _progress(it: Iterable[Any], total: int, desc: str, show: bool | None) -> Iterable[Any]:
-    """tqdm on stderr when ``show`` (None: when stderr is a terminal and the path is long)."""
-    if show is None:
-        show = total >= 200 and sys.stderr.isatty()
-    if not show:
-        return it
-    from tqdm import tqdm
-
-    return tqdm(it, total=total, desc=desc, unit="pose", leave=False)
+    """:func:`spr3pin.io.progress` over the poses when ``show`` (None: when the path is long, 200 poses or more)."""
+    return progress(it, total=total, desc=desc, unit="pose", enabled=total >= 200 if show is None else show)
 
 
 #: A warm-started pose whose joints move more than this from the neighbour's (rad or m) is assembled again from
