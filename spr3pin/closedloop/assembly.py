@@ -21,6 +21,7 @@ __all__ = [
     "cross",
     "gauss_newton",
     "lstsq",
+    "lu_step",
     "min_norm_step",
     "newton",
     "normal_plane",
@@ -105,6 +106,38 @@ def min_norm_step(J: np.ndarray, r: np.ndarray, rcond: float) -> np.ndarray:
         if s[-1] > rcond * s[0]:
             return np.linalg.solve(J, r)
     return np.linalg.lstsq(J, r, rcond=rcond)[0]
+
+
+#: :func:`lu_step` takes the LU solution where LAPACK's estimate of 1 / cond_1 (a lower bound of 1 / cond_2
+#: within a factor n, the estimate itself rarely off by more than 10) is above LU_MARGIN x the cut-off
+LU_MARGIN = 1e4
+
+
+def lu_step(J: np.ndarray, r: np.ndarray, rcond: float) -> np.ndarray:
+    """:func:`min_norm_step` of a square J without its SVD: the LU solution (LAPACK getrf/getrs, the
+    factorisation ``np.linalg.solve`` makes) where the condition estimate of the LU (gecon) shows J far from
+    the cut-off (1 / cond_1 > LU_MARGIN n ``rcond``), else :func:`min_norm_step` itself. The assembly's
+    inner loop: the SVD costs several times the solve."""
+    n = J.shape[0]
+    if n == 0 or J.shape[1] != n:
+        return min_norm_step(J, r, rcond)
+    lu, piv, info = _getrf(J)
+    if info == 0:
+        rc, info_c = _gecon(lu, float(np.abs(J).sum(axis=0).max()), norm="1")
+        if info_c == 0 and rc > LU_MARGIN * n * rcond:
+            x, info_s = _getrs(lu, piv, r)
+            if info_s == 0 and np.all(np.isfinite(x)):
+                return np.asarray(x)
+    return min_norm_step(J, r, rcond)
+
+
+def _lapack() -> tuple[Any, Any, Any]:
+    from scipy.linalg import lapack
+
+    return lapack.dgetrf, lapack.dgetrs, lapack.dgecon
+
+
+_getrf, _getrs, _gecon = _lapack()
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

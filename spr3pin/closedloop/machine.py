@@ -30,6 +30,7 @@ It is :func:`spr3pin.closedloop.machine_path.deflect_path`, the batched statics 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
@@ -38,12 +39,12 @@ import pinocchio as pin
 
 from ..errors import InputError, ReachError
 from . import statics as st
-from .assembly import GaussNewton, cross, gauss_newton
+from .assembly import RCOND, GaussNewton, cross, gauss_newton, lu_step, normal_plane, rotation_task, tilt_task
 from .constraints import calc_closures, stacked_jacobian, stacked_residual
 from .description import Machine
 from .machine_springs import TermArrays, evaluate, world_jacobians
 
-__all__ = ["MAX_ITER", "NEAR_SINGULAR", "SINGULAR", "TOL", "Assembled", "MachineDeflection", "MachineNonlinear", "Pose", "as_pose", "assemble", "assemble_pose", "constraint_datas", "deflect", "free_joints", "nonlinear_deflect", "orientation_mobility", "pose_text", "reference_rotation", "rpy_matrix", "rpy_text", "smallest_turn", "springs_at", "tool_placement", "within_limits"]
+__all__ = ["MAX_ITER", "NEAR_SINGULAR", "SINGULAR", "TOL", "Assembled", "MachineDeflection", "MachineNonlinear", "Pose", "as_pose", "assemble", "assemble_near", "assemble_pose", "constraint_datas", "deflect", "free_joints", "nonlinear_deflect", "orientation_mobility", "pose_text", "reference_rotation", "rpy_matrix", "rpy_text", "smallest_turn", "springs_at", "tool_placement", "within_limits"]
 
 TOL = 1e-12
 MAX_ITER = 30
@@ -232,6 +233,81 @@ def assemble_pose(m: Machine, pose: Pose, q0: np.ndarray | None = None, *, tol: 
             return Assembled(within_limits(m, q, pose), k, n_open, line)
     assert first is not None
     raise ReachError(_failure(m, pose, free, k, first))
+
+
+def assemble_near(m: Machine, pose: Pose, q0: np.ndarray, *, tol: float = TOL, max_iter: int = MAX_ITER) -> Assembled | None:
+    """:func:`assemble_pose` from a start ``q0`` near the solution (a tool path's warm start) where its first
+    damped Gauss-Newton converges with every full step accepted: the same iterates, at a fraction of the cost
+    (constraint datas and the targets set up once, the residual alone at a trial configuration and its
+    Jacobian only where another step is needed, the step by :func:`~spr3pin.closedloop.assembly.lu_step`).
+    None where :func:`assemble_pose` would take another path (a step halved, a secondary orientation task, no
+    convergence, the tool axis reversed): the caller runs it. ReachError (as it) for a joint out of its limits."""
+    free, k, n_open, line, R_primary, R_secondary = _resolve(m, pose)
+    if R_secondary is not None:
+        return None
+    model, data, tid = m.model, m.data, m.tool_id
+    cds = constraint_datas(m)
+    rotation = pose.rotation if pose.rotation is not None else R_primary
+    axis = None
+    if pose.axis is not None and rotation is None:
+        axis = (m.tool_axis, pose.axis / np.linalg.norm(pose.axis))  # (1 - s) a0 + s a* at s = 1
+    plane = None if axis is None else normal_plane(axis[1])
+    position = target = None
+
+    def residual(q: np.ndarray) -> np.ndarray:
+        pin.forwardKinematics(model, data, q)
+        pin.updateFramePlacements(model, data)
+        rs = []
+        for cm, cd in zip(m.constraints, cds):
+            cm.calc(model, data, cd)
+            rs.append(np.asarray(cd.constraint_position_error).ravel())
+        rs.append(data.oMf[tid].translation - position)
+        if axis is not None:
+            a = data.oMf[tid].rotation @ m.tool_axis
+            rs.append(plane @ ((a - axis[1]) + axis[1]))  # tilt_task's numbers
+        elif target is not None:
+            rs.append(np.array(pin.log3(data.oMf[tid].rotation @ target.T)))
+        return np.concatenate(rs)
+
+    def jacobian() -> np.ndarray:  # at the configuration of the last residual
+        pin.computeJointJacobians(model, data)
+        Js = [np.asarray(cm.jacobian(model, data, cd)).reshape(-1, model.nv) for cm, cd in zip(m.constraints, cds)]
+        Js.append(pin.getFrameJacobian(model, data, tid, pin.LOCAL_WORLD_ALIGNED)[:3])
+        if axis is not None:
+            Js.append(tilt_task(model, data, tid, axis, plane)[1])
+        elif target is not None:
+            Js.append(rotation_task(model, data, tid, target)[1])
+        return np.vstack(Js)[:, free]
+
+    q = np.array(q0, float)
+    pin.framesForwardKinematics(model, data, q)
+    M0 = data.oMf[tid]
+    p0 = M0.translation.copy()
+    position = p0 + (pose.position - p0)  # the continuation's target at s = 1
+    if rotation is not None:
+        R0 = M0.rotation.copy()
+        target = np.array(pin.exp3(np.array(pin.log3(rotation @ R0.T)))) @ R0
+    r = residual(q)
+    norm = math.sqrt(float(r @ r))
+    for it in range(max_iter + 1):
+        err = float(np.abs(r).max(initial=0.0))  # nan where r is not finite
+        if not math.isfinite(err):
+            return None
+        if err < tol:
+            break
+        if it == max_iter:
+            return None
+        dv = np.zeros(model.nv)
+        dv[free] = -lu_step(jacobian(), r, RCOND)
+        qn = pin.integrate(model, q, dv)
+        rn = residual(qn)
+        nn = math.sqrt(float(rn @ rn))  # np.linalg.norm's numbers
+        if not nn < norm:
+            return None  # a halved step: gauss_newton's line search
+        q, r, norm = qn, rn, nn
+    if axis is not None and (data.oMf[tid].rotation @ m.tool_axis) @ axis[1] <= 0:
+        return None
+    return Assembled(within_limits(m, q, pose), k, n_open, line)
 
 
 def assemble(m: Machine, pose: Pose, q0: np.ndarray | None = None, *, tol: float = TOL, max_iter: int = MAX_ITER,

@@ -29,7 +29,7 @@ from ..errors import InputError, ReachError
 from . import machine_springs as ms
 from . import statics as st
 from .description import Machine
-from .machine import MachineDeflection, Pose, assemble_pose
+from .machine import MachineDeflection, Pose, assemble_near, assemble_pose
 from .statics_batch import batch_statics, group_rows, null_spaces
 
 __all__ = ["CHUNK", "MAX_JOINT_STEP", "MachineKinematics", "PathDeflection", "assemble_path", "deflect_path", "kinematics"]
@@ -181,7 +181,7 @@ def _assemble(m: Machine, poses: Sequence[Pose], progress: bool | None) -> tuple
                 # start: the previous configuration, moved on by the last step (a secant predictor)
                 start = q if q_before is None else pin.integrate(m.model, q, _wrapped(m, pin.difference(m.model, q_before, q)))
                 try:
-                    a = assemble_pose(m, pose, q0=start)
+                    a = assemble_near(m, pose, start) or assemble_pose(m, pose, q0=start)
                 except ReachError:
                     pass
                 if a is not None and _joint_step(m, q, a.q) > MAX_JOINT_STEP:

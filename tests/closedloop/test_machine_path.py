@@ -4,6 +4,7 @@ the 3-SPR's files and a beam of stiffness blocks; the one-pose deflect is the ba
 
 from __future__ import annotations
 
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
@@ -246,3 +247,56 @@ def test_stewart_path_equals_the_one_pose_command(tmp_path, orientation):
         assert_record_equal(path[i], one_pose_fields(m, pose, CUTTING_WRENCH))
         assert_record_equal(path[i], reference_deflect(m, path.q[i], CUTTING_WRENCH))
         assert path.resolved[i] == mm.deflect(m, pose).resolved
+
+
+@pytest.mark.parametrize("kind", ["hybrid5 axis", "stewart rpy", "stewart position", "spr3 position"])
+def test_warm_assembly_is_the_gauss_newton_of_assemble_pose(hybrid, spr3_machine, tmp_path, kind):
+    """assemble_near (the tool path's warm start) gives assemble_pose's configuration from the same start, to
+    rounding (the same iterates; the step by LU with a condition estimate instead of the SVD's check), on a tool
+    axis (hybrid5), a full orientation and the orientation held at the reference (a 6-UPS platform), a position
+    (the 3-SPR); from a distant start, None (assemble_pose's line search would halve a step) or again its q."""
+    from .. import stewart6
+
+    if kind.startswith("hybrid5"):
+        m, poses = hybrid, hybrid_poses(hybrid, 6)
+    elif kind.startswith("spr3"):
+        m = spr3_machine
+        t = np.linspace(0, 2 * np.pi, 6, endpoint=False)
+        poses = [mm.as_pose(p) for p in np.stack([0.3 * np.cos(t), -0.2 + 0.3 * np.sin(t), 1.35 + 0.05 * np.sin(2 * t)], axis=1)]
+    else:
+        m = cd.load(stewart6.write(tmp_path / "s"))
+        t = np.linspace(0, 2 * np.pi, 6, endpoint=False)
+        pts = np.stack([0.05 * np.cos(t), 0.05 * np.sin(t), 0.85 + 0.02 * np.sin(2 * t)], axis=1)
+        rpy = np.stack([0.03 * np.sin(t), 0.02 * np.cos(t), 0.05 * np.sin(t)], axis=1)
+        poses = [mm.as_pose(p, rpy=r if kind.endswith("rpy") else None) for p, r in zip(pts, rpy)]
+    taken = 0
+    for a, b in pairwise(poses):
+        start = mm.assemble(m, a)
+        near = mm.assemble_near(m, b, start)
+        ref = mm.assemble_pose(m, b, q0=start)
+        if near is not None:
+            taken += 1
+            assert np.abs(near.q - ref.q).max() < 1e-13 and near.resolved == ref.resolved
+    assert taken >= 3
+    far = mm.assemble_near(m, poses[0], pin_neutral_far(m))
+    assert far is None or np.abs(far.q - mm.assemble_pose(m, poses[0], q0=pin_neutral_far(m)).q).max() < 1e-13
+
+
+def pin_neutral_far(m):
+    """A start far from every pose (each joint 0.4 from zero): Newton from there needs the line search or more."""
+    return np.full(m.model.nq, 0.4)
+
+
+def test_lu_step_is_the_min_norm_step():
+    """lu_step = min_norm_step to rounding on a well-conditioned square system; on a singular one it is
+    min_norm_step itself (the SVD's minimum-norm step), never an LU solution."""
+    from spr3pin.closedloop.assembly import RCOND, lu_step, min_norm_step
+
+    rng = np.random.default_rng(5)
+    A, b = rng.standard_normal((12, 12)), rng.standard_normal(12)
+    assert np.abs(lu_step(A, b, RCOND) - min_norm_step(A, b, RCOND)).max() < 1e-12 * np.abs(min_norm_step(A, b, RCOND)).max()
+    S = A.copy()
+    S[:, 3] = S[:, 4] + 1e-14 * S[:, 5]  # numerically singular
+    assert np.array_equal(lu_step(S, b, RCOND), min_norm_step(S, b, RCOND))
+    R = rng.standard_normal((8, 12))  # not square
+    assert np.array_equal(lu_step(R, b[:8], RCOND), min_norm_step(R, b[:8], RCOND))
