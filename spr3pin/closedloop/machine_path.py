@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from ..errors import InputError, ReachError
 from . import machine_springs as ms
@@ -198,7 +199,7 @@ def _assemble(m: Machine, poses: Sequence[Pose], progress: bool | None) -> tuple
 def _loads(m: Machine, kin: MachineKinematics, w: np.ndarray, gravity: float) -> dict[str, tuple[np.ndarray, float, set[str] | None]]:
     """part -> (generalised loads (N, nv), rest scale, the load groups whose rests it carries)."""
     g_all = -gravity * kin.g
-    ext = kin.Jf.transpose(0, 2, 1) @ w
+    ext = kin.Jf.transpose(0, 2, 1) @ w if w.ndim == 1 else np.einsum("nji,nj->ni", kin.Jf, w)
     loads: dict[str, tuple[np.ndarray, float, set[str] | None]] = {"external": (ext, 0.0, set()), "gravity": (g_all, gravity, None)}
     if m.load_groups:
         rest = g_all.copy()
@@ -373,10 +374,11 @@ def _solve_chunk(m: Machine, kin: MachineKinematics, w: np.ndarray, gravity: flo
                                for ix in groups])
 
 
-def deflect_path(m: Machine, poses: Sequence[Pose] | None = None, wrench: Sequence[float] | None = None, *,
+def deflect_path(m: Machine, poses: Sequence[Pose] | None = None, wrench: ArrayLike | None = None, *,
                  qs: np.ndarray | None = None, gravity: float = 1.0, progress: bool | None = False) -> PathDeflection:
     """The statics of the module docstring at the poses (assembled by :func:`assemble_path`) or at the
-    assembled configurations ``qs`` (N, nq), under one wrench w = [F; M] at the tool frame and gravity x
+    assembled configurations ``qs`` (N, nq), under a wrench w = [F; M] at the tool frame (6,) or one per pose
+    (N, 6), and gravity x
     ``gravity``. ``progress``: a progress bar on stderr (None: when stderr is a terminal and the path long)."""
     resolved: tuple[str, ...] = ()
     if qs is None:
@@ -386,14 +388,16 @@ def deflect_path(m: Machine, poses: Sequence[Pose] | None = None, wrench: Sequen
     qs = np.atleast_2d(np.asarray(qs, float))
     if qs.ndim != 2 or qs.shape[1] != m.model.nq:
         raise InputError(f"configurations are (N, nq = {m.model.nq}); got {qs.shape}")
-    w = np.zeros(6) if wrench is None else np.asarray(wrench, float)
-    if w.shape != (6,) or not np.all(np.isfinite(w)):
-        raise InputError(f"a wrench is [Fx, Fy, Fz, Mx, My, Mz] (finite); got {list(np.ravel(w))}")
     n = len(qs)
+    w = np.zeros(6) if wrench is None else np.asarray(wrench, float)
+    if w.shape not in ((6,), (n, 6)) or not np.all(np.isfinite(w)):
+        raise InputError(f"a wrench is [Fx, Fy, Fz, Mx, My, Mz] (finite), one or one per pose; got shape {w.shape}"
+                         + (f": {list(np.ravel(w))}" if w.size <= 12 else ""))
     pieces = []
     for a in _progress(range(0, n, CHUNK), -(-n // CHUNK), f"{m.name}: statics", progress and n > CHUNK):
         kin = kinematics(m, qs[a:a + CHUNK])
-        pieces.append((np.arange(a, min(a + CHUNK, n)), kin.placement, _solve_chunk(m, kin, w, gravity, a, n)))
+        wa = w if w.ndim == 1 else w[a:a + CHUNK]
+        pieces.append((np.arange(a, min(a + CHUNK, n)), kin.placement, _solve_chunk(m, kin, wa, gravity, a, n)))
     res = pieces[0][2] if len(pieces) == 1 else _merge(n, [(ix, r) for ix, _, r in pieces])
     placement = np.concatenate([p for _, p, _ in pieces])
     return PathDeflection(q=qs, placement=placement, compliance=res["compliance"], parts=res["parts"],
