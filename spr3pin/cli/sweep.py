@@ -108,5 +108,5 @@ def run(args: argparse.Namespace) -> int:
     params = params_from(args)
     model = get_model(model_from(args))
     axes = tuple(parse_axis(t, params) for t in args.param)
-    res = run_sweep(params, axes, args.wrench, model=model, workers=args.workers, scheduler=args.scheduler, progress=True)
+    res = run_sweep(params, axes, args.wrench, model=model, workers=args.workers, scheduler=args.scheduler, progress=sys.stderr.isatty())
     return _write_and_print(args, res, PLOTTED, {"model": args.model}, "spr3pin sweep")

@@ -114,6 +114,6 @@ def run(args: argparse.Namespace) -> int:
     given = {r.name for r in tols}
     ranges = tuple(tols) if args.no_readings else tuple(r for r in READING_RANGES if r.name not in given) + tuple(tols)
     b = uncertainty(params, ranges, pose=None if args.pose is None else checked_pose(args, params), wrench=args.wrench,
-                    method=args.method, n=args.samples, seed=args.seed, model=model, workers=args.workers, progress=True)
+                    method=args.method, n=args.samples, seed=args.seed, model=model, workers=args.workers, progress=sys.stderr.isatty())
     _report(b, args, args.model, None)
     return 0

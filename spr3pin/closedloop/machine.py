@@ -39,6 +39,7 @@ import pinocchio as pin
 
 from ..errors import InputError, ReachError
 from . import statics as st
+from .arrays import real_array
 from .assembly import RCOND, GaussNewton, cross, gauss_newton, lu_step, normal_plane, rotation_task, tilt_task
 from .constraints import calc_closures, stacked_jacobian, stacked_residual
 from .description import Machine
@@ -64,7 +65,7 @@ class Pose:
 def rpy_matrix(rpy: Sequence[float]) -> np.ndarray:
     """R = Rz(yaw) Ry(pitch) Rx(roll) of (roll, pitch, yaw) in radians, world axes (``pin.rpy.rpyToMatrix``);
     InputError unless three finite numbers."""
-    r = np.asarray(rpy, float)
+    r = real_array(rpy, "a tool orientation (roll, pitch, yaw)")
     if r.shape != (3,) or not np.all(np.isfinite(r)):
         raise InputError(f"an orientation is (roll, pitch, yaw) in radians, finite; got {[float(v) for v in np.ravel(r)]}")
     return np.array(pin.rpy.rpyToMatrix(r))
@@ -73,7 +74,7 @@ def rpy_matrix(rpy: Sequence[float]) -> np.ndarray:
 def as_pose(position: Sequence[float], axis: Sequence[float] | None = None, rpy: Sequence[float] | None = None) -> Pose:
     """A checked :class:`Pose` (InputError on a wrong shape, a non-finite number, a zero axis, or an axis and
     an orientation given together); ``rpy`` = (roll, pitch, yaw), see :func:`rpy_matrix`."""
-    p = np.asarray(position, float)
+    p = real_array(position, "a pose")
     if p.shape != (3,) or not np.all(np.isfinite(p)):
         raise InputError(f"a pose is the tool position (x, y, z) in metres; got {list(np.ravel(p))}")
     if axis is not None and rpy is not None:
@@ -82,7 +83,7 @@ def as_pose(position: Sequence[float], axis: Sequence[float] | None = None, rpy:
         return Pose(p, rotation=rpy_matrix(rpy))
     if axis is None:
         return Pose(p)
-    a = np.asarray(axis, float)
+    a = real_array(axis, "a tool axis")
     n = float(np.linalg.norm(a)) if a.shape == (3,) and np.all(np.isfinite(a)) else 0.0
     if not n > 0:
         raise InputError(f"a tool axis is a non-zero direction (ax, ay, az); got {list(np.ravel(a))}")
@@ -428,7 +429,7 @@ def deflect(m: Machine, pose: Pose | None = None, wrench: Sequence[float] | None
     if q is None:
         if pose is None:
             raise InputError("deflect needs a pose or a configuration")
-        a = assemble_pose(m, pose)
+        a = assemble_pose(m, pose if isinstance(pose, Pose) else as_pose(pose))
         q, resolved = a.q, a.resolved
     return replace(deflect_path(m, wrench=wrench, qs=np.asarray(q, float)[None], gravity=gravity)[0], resolved=resolved)
 
@@ -451,7 +452,7 @@ def nonlinear_deflect(m: Machine, q: np.ndarray, wrench: Sequence[float] | None 
                       steps: int = 10) -> MachineNonlinear:
     """:func:`spr3pin.closedloop.statics.nonlinear_statics` at the assembled q with the springs evaluated there
     (at rest at q), under gravity x ``gravity_scale`` and the wrench, beside the linear twist of the same loads."""
-    w = np.zeros(6) if wrench is None else np.asarray(wrench, float)
+    w = np.zeros(6) if wrench is None else real_array(wrench, "a wrench")
     springs, _ = springs_at(m, q)
     nl = st.nonlinear_statics(m.model, q, m.constraints, springs, m.tool_id, w, gravity_scale, steps)
     lin = st.prepare(m.model, q, m.constraints, springs, m.tool_id).respond(w, gravity_scale).twist

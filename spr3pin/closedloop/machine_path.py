@@ -29,6 +29,7 @@ from numpy.typing import ArrayLike
 from ..errors import InputError, ReachError
 from . import machine_springs as ms
 from . import statics as st
+from .arrays import real_array
 from .description import Machine
 from .machine import MachineDeflection, Pose, assemble_near, assemble_pose
 from .statics_batch import batch_statics, group_rows, null_spaces
@@ -389,10 +390,10 @@ def deflect_path(m: Machine, poses: Sequence[Pose] | None = None, wrench: ArrayL
     if qs.ndim != 2 or qs.shape[1] != m.model.nq:
         raise InputError(f"configurations are (N, nq = {m.model.nq}); got {qs.shape}")
     n = len(qs)
-    w = np.zeros(6) if wrench is None else np.asarray(wrench, float)
+    w = np.zeros(6) if wrench is None else real_array(wrench, "a wrench")
     if w.shape not in ((6,), (n, 6)) or not np.all(np.isfinite(w)):
-        raise InputError(f"a wrench is [Fx, Fy, Fz, Mx, My, Mz] (finite), one or one per pose; got shape {w.shape}"
-                         + (f": {list(np.ravel(w))}" if w.size <= 12 else ""))
+        got = list(np.ravel(w)) if w.size <= 12 else f"shape {w.shape}"
+        raise InputError(f"a wrench is [Fx, Fy, Fz, Mx, My, Mz] (finite), or one per pose; got {got}")
     pieces = []
     for a in _progress(range(0, n, CHUNK), -(-n // CHUNK), f"{m.name}: statics", progress and n > CHUNK):
         kin = kinematics(m, qs[a:a + CHUNK])
