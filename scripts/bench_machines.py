@@ -17,7 +17,8 @@ path through the task workspace), cutting wrench, gravity, every part, complianc
   statics (deflect_path at the assembled configurations);
 * map --robot machines/hybrid5 at its default grid and order (spr3pin.studies.machine_map.machine_map), wall time;
 * the 3-SPR's built-in lumped route (spr3pin.spr3.routes.dispatch.pinocchio_deflect, springs="lumped") on
-  the same poses: the same machine and springs, written in code.
+  the same poses: the same machine and springs, written in code; side by side with the generic path and with
+  its twin on the generic path that gives the route's fields (spr3pin.spr3.routes.generic), CPU and wall time.
 Each rate is the best of --repeat runs in CPU time of the process (the machine is shared: time spent waiting
 for a core is not counted). BLAS threads are pinned to 1.
 """
@@ -45,7 +46,7 @@ from spr3pin.io import write_text_atomic  # noqa: E402
 from spr3pin.paper.closedform import CUTTING_WRENCH  # noqa: E402
 from spr3pin.spr3 import machine_files  # noqa: E402
 from spr3pin.spr3.params import paper_params  # noqa: E402
-from spr3pin.spr3.routes import dispatch  # noqa: E402
+from spr3pin.spr3.routes import dispatch, generic  # noqa: E402
 from spr3pin.studies.machine_map import local_cylinder, machine_map  # noqa: E402
 from spr3pin.studies.workspace import cylinder_quadrature  # noqa: E402
 
@@ -64,6 +65,16 @@ def best_time(fn: Callable[[], object], repeat: int) -> float:
         fn()
         best = min(best, time.process_time() - t)
     return best
+
+
+def best_times(fn: Callable[[], object], repeat: int) -> tuple[float, float]:
+    """(the least CPU time, the least wall time) of ``repeat`` runs of ``fn`` (s)."""
+    cpu = wall = np.inf
+    for _ in range(repeat):
+        t, w = time.process_time(), time.perf_counter()
+        fn()
+        cpu, wall = min(cpu, time.process_time() - t), min(wall, time.perf_counter() - w)
+    return cpu, wall
 
 
 def tool_path(centre: np.ndarray, radius: float, height: float, n: int) -> np.ndarray:
@@ -117,10 +128,18 @@ def main() -> int:
         machine_files.write(params, Path(d))
         spr3 = description.load(Path(d))
         pts = tool_path(np.array([0.0, -0.2, 1.42]), 0.75, 0.24, args.poses)
-        r = bench("the 3-SPR from its files (spr3pin.spr3.machine_files)", spr3, pts, None, args.per_pose, args.repeat, lines)
-        t_l = best_time(lambda: dispatch.pinocchio_deflect(params, pts, CUTTING_WRENCH, springs="lumped"), args.repeat) / len(pts)
-        lines += [(f"  {'built-in lumped route (pinocchio_deflect), same poses':<62s}{1 / t_l:>8.0f} poses/s   "
-                   f"(the batched path is x{r['path'] * t_l:.2f} its speed)")]
+        bench("the 3-SPR from its files (spr3pin.spr3.machine_files)", spr3, pts, None, args.per_pose, args.repeat, lines)
+        t_l, w_l = best_times(lambda: dispatch.pinocchio_deflect(params, pts, CUTTING_WRENCH, springs="lumped"), args.repeat)
+        t_g, w_g = best_times(lambda: generic.deflect(params, pts, CUTTING_WRENCH), args.repeat)
+        t_p, w_p = best_times(lambda: deflect_path(spr3, [machine.Pose(p) for p in pts], CUTTING_WRENCH), args.repeat)
+        n = len(pts)
+        lines += ["  side by side, CPU and wall time of each (the built-in model against the generic path):",
+                  (f"  {'  built-in lumped route (pinocchio_deflect, springs=lumped)':<62s}{n / t_l:>8.0f} poses/s CPU "
+                   f"{n / w_l:>7.0f} wall"),
+                  (f"  {'  the generic path (deflect_path) on the same poses':<62s}{n / t_p:>8.0f} poses/s CPU "
+                   f"{n / w_p:>7.0f} wall   (x{t_l / t_p:.2f} the route's speed)"),
+                  (f"  {'  its twin with the route fields (spr3.routes.generic)':<62s}{n / t_g:>8.0f} poses/s CPU "
+                   f"{n / w_g:>7.0f} wall   (x{t_l / t_g:.2f}: + the limbs' equivalent wrench, a 2nd statics)")]
     t = time.process_time()
     mp = machine_map(h5)
     t_map = time.process_time() - t

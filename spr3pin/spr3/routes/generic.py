@@ -33,7 +33,7 @@ from numpy.typing import ArrayLike
 
 from ...closedloop import description
 from ...closedloop.machine import Pose
-from ...closedloop.machine_path import deflect_path, kinematics
+from ...closedloop.machine_path import MachineKinematics, deflect_path, kinematics
 from ...closedloop.statics_batch import null_spaces
 from ..kinematics import Kinematics, inverse_kinematics
 from ..params import Params
@@ -59,10 +59,11 @@ def _machine(params: Params, thread: int) -> description.Machine:
         return description.load(Path(d))
 
 
-def equivalent_wrench(m: description.Machine, qs: np.ndarray, tau: np.ndarray) -> np.ndarray:
-    """(N, 6) the wrench at the tool frame that loads the mechanism with rigid springs' neighbours as the
-    generalised loads tau (N, nv) do: w = (J_f G)^-T G^T tau, G = Z (Z_s)^-1 (module docstring)."""
-    kin = kinematics(m, qs)
+def equivalent_wrench(m: description.Machine, qs: np.ndarray, tau: np.ndarray, kin: MachineKinematics | None = None) -> np.ndarray:
+    """(N, 6) the wrench at the tool frame that loads the mechanism, rigid but for the springs' coordinates, as
+    the generalised loads tau (N, nv) do: w = (J_f G)^-T G^T tau, G = Z (Z_s)^-1 (module docstring); ``kin``:
+    the kinematics at qs if computed."""
+    kin = kinematics(m, qs) if kin is None else kin
     idx = np.array(sorted({i for b in m.blocks for i in b.idx}), int)
     w = np.zeros((len(qs), 6))
     for ix, Z in null_spaces(kin.Jc):
@@ -83,8 +84,8 @@ def deflect(params: Params, poses: ArrayLike | None = None, wrench: ArrayLike | 
     m = machine(params)
     path = deflect_path(m, [Pose(np.array(r)) for r in kin.r], wE)
     k_limbs = list(m.load_groups).index("limbs")
-    tau = -kinematics(m, path.q).g_groups[:, k_limbs]
-    w_gl = equivalent_wrench(m, path.q, tau)
+    kin_q = kinematics(m, path.q)
+    w_gl = equivalent_wrench(m, path.q, -kin_q.g_groups[:, k_limbs], kin_q)
     lumped = deflect_path(m, wrench=w_gl, qs=path.q, gravity=0.0)
 
     def mapped(src: dict[str, np.ndarray], lump: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
