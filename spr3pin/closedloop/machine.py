@@ -255,9 +255,10 @@ def assemble_near(m: Machine, pose: Pose, q0: np.ndarray, *, tol: float = TOL, m
     plane = None if axis is None else normal_plane(axis[1])
     position = target = None
 
-    def residual(q: np.ndarray) -> np.ndarray:
-        pin.forwardKinematics(model, data, q)
-        pin.updateFramePlacements(model, data)
+    def residual(q: np.ndarray | None) -> np.ndarray:  # None: at the placements computed last
+        if q is not None:
+            pin.forwardKinematics(model, data, q)
+            pin.updateFramePlacements(model, data)
         rs = []
         for cm, cd in zip(m.constraints, cds):
             cm.calc(model, data, cd)
@@ -288,7 +289,7 @@ def assemble_near(m: Machine, pose: Pose, q0: np.ndarray, *, tol: float = TOL, m
     if rotation is not None:
         R0 = M0.rotation.copy()
         target = np.array(pin.exp3(np.array(pin.log3(rotation @ R0.T)))) @ R0
-    r = residual(q)
+    r = residual(None)  # at q: framesForwardKinematics ran there
     norm = math.sqrt(float(r @ r))
     for it in range(max_iter + 1):
         err = float(np.abs(r).max(initial=0.0))  # nan where r is not finite
