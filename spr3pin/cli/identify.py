@@ -77,7 +77,7 @@ DEFAULT_MODEL = "completed"
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser(
         "identify", help="fit the compliances to measured deflections of P, or design the measurements",
-        description="Elastostatic identification (docs/identify.md). With --data: weighted non-linear least squares in ln p "
+        description="Elastostatic identification (spr3pin/data/docs/identify.md). With --data: weighted non-linear least squares in ln p "
         "with a Gaussian prior, written as a complete parameter file (--out); the report gives each parameter's prior, fitted "
         "value and posterior one-sigma, chi2/dof, the worst residuals and what the data can and cannot identify. With "
         "--design N: the N poses x load cases of a workspace grid that best pin down the workspace-mean gravity dy and dthx, "
@@ -87,7 +87,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "deflect --poses).",
     )
     what = p.add_mutually_exclusive_group(required=True)
-    what.add_argument("--data", metavar="FILE.csv", help="measurements, one per row (columns: see docs/identify.md)")
+    what.add_argument("--data", metavar="FILE.csv", help="measurements, one per row (columns: see spr3pin/data/docs/identify.md)")
     what.add_argument("--design", type=bounded_int(1, 10_000), metavar="N", help="plan N measurements instead of fitting")
     p.add_argument("--out", required=True, metavar="FILE",
                    help="output: the fitted parameter file (TOML) with --data (with --robot: a folder for the fitted machine's files), "
@@ -115,7 +115,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--jacobian", choices=("auto", "analytic", "fd"), default="auto",
                    help="Jacobian of the fit: exact for the closed form ('analytic'), batched central differences ('fd'); default auto")
     add_robot_arg(p, axis=False)
-    add_model_arg(p, default=None, default_text=f"{DEFAULT_MODEL} (the paper's closed form plus the three terms of docs/fe.md)")
+    add_model_arg(p, default=None, default_text=f"{DEFAULT_MODEL} (the paper's closed form plus the three terms of spr3pin/data/docs/fe.md)")
     add_params_arg(p)
     add_json_arg(p)
     return p

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import csv
 import io
-import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
@@ -25,6 +24,7 @@ from ..io import (  # MANIFEST: written last by write, the files of the run that
     write_text_atomic,
     write_with_atomic,
 )
+from ..io import progress as progress_bar
 from ..paper.closedform import CUTTING_WRENCH, PAPER_SCALE
 from ..spr3.components import GROUPS
 from ..spr3.params import Params, dumps
@@ -375,12 +375,10 @@ def write(report: MapReport, out: Path, *, with_figures: bool = True, dpi: int =
     written.append(write_text_atomic(out / "tables.md", format_tables(report)))
     written.append(write_text_atomic(out / "params.toml", dumps(report.params)))
     if with_figures:
-        from tqdm import tqdm
-
         from .workspace_plots import save_png
 
         makers = figure_makers(report)
-        for name in tqdm(makers, desc="figures", unit="figure", file=sys.stderr, disable=not progress, leave=False):
+        for name in progress_bar(makers, desc="figures", unit="figure", enabled=progress):
             fig = makers[name]()
             written.append(write_with_atomic(out / name, partial(save_png, fig, dpi=dpi)))
     written.append(write_manifest(out, written, __version__))  # hashes of what this run wrote, not read back

@@ -64,11 +64,7 @@ def test_registry():
     assert decomposed_names() == ("completed", "paper")
     assert get_decomposed("completed") is completed.deflect and get_decomposed("paper") is paper.deflect
     poses = np.array([[0.0, -0.2, 1.42], [0.5, -0.4, 1.33]])
-    # the registry may run the compiled kernel (spr3pin.paper.fast) once it is loaded: the reference's numbers to
-    # round-off (tests/paper/test_fast.py holds it to 1e-12 of each twist's scale), not bit for bit
-    ref = completed.deflect(P, poses, CUTTING_WRENCH).total
-    got = get_model("completed")(P, poses, CUTTING_WRENCH)
-    assert np.allclose(got, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+    assert np.array_equal(get_model("completed")(P, poses, CUTTING_WRENCH), completed.deflect(P, poses, CUTTING_WRENCH).total)
 
 
 @pytest.mark.parametrize("command", sorted(MINIMAL))
@@ -253,3 +249,21 @@ def test_paper_table7_has_a_completed_column(capsys):
         assert r["completed_relative_error"] == pytest.approx((ours - r["paper"]) / abs(r["paper"]), rel=1e-12)
     assert cli.main(["paper"]) == 0
     assert "completed" in capsys.readouterr().out.splitlines()[3]
+
+
+def test_deflect_text_prints_c_and_the_rigid_limb_gravity(capsys):
+    """The text output has C (its help promises it) and the JSON the rigid-limb gravity twist (what the MuJoCo
+    springs twin settles to): gravity_platform + gravity_limbs_lumped."""
+    rec = run_json(capsys, "deflect", "--pose", *CONF1, "--json")
+    tw = {k: np.array(v) for k, v in rec["twist"].items()}
+    np.testing.assert_array_equal(rec["gravity_rigid_limbs"], tw["gravity_platform"] + tw["gravity_limbs_lumped"])
+    assert "gravity_rigid_limbs" in rec["units"]
+    assert cli.main(["deflect", "--pose", *CONF1]) == 0
+    out = capsys.readouterr().out
+    rows = out.split("compliance C at P", 1)[1].splitlines()[1:7]
+    np.testing.assert_allclose([[float(x) for x in r.split()] for r in rows], rec["compliance"], rtol=1e-4)
+
+
+def test_deflect_text_of_the_fe_model():
+    pytest.importorskip("openseespy")
+    assert cli.main(["deflect", "--pose", *CONF1, "--model", "fe"]) == 0
