@@ -248,13 +248,11 @@ def test_stewart_path_equals_the_one_pose_command(orientation):
 
 
 @pytest.mark.parametrize("kind", ["hybrid5 axis", "stewart rpy", "stewart position", "spr3 position"])
-def test_warm_assembly_is_the_gauss_newton_of_assemble_pose(hybrid, spr3_machine, tmp_path, kind):
+def test_warm_assembly_is_the_gauss_newton_of_assemble_pose(hybrid, spr3_machine, kind):
     """assemble_near (the tool path's warm start) gives assemble_pose's configuration from the same start, to
     rounding (the same iterates; the step by LU with a condition estimate instead of the SVD's check), on a tool
-    axis (hybrid5), a full orientation and the orientation held at the reference (a 6-UPS platform), a position
+    axis (hybrid5), a full orientation and the orientation held at the reference (the 6-UPS platform machines/stewart), a position
     (the 3-SPR); from a distant start, None (assemble_pose's line search would halve a step) or again its q."""
-    from .. import stewart6
-
     if kind.startswith("hybrid5"):
         m, poses = hybrid, hybrid_poses(hybrid, 6)
     elif kind.startswith("spr3"):
@@ -262,7 +260,7 @@ def test_warm_assembly_is_the_gauss_newton_of_assemble_pose(hybrid, spr3_machine
         t = np.linspace(0, 2 * np.pi, 6, endpoint=False)
         poses = [mm.as_pose(p) for p in np.stack([0.3 * np.cos(t), -0.2 + 0.3 * np.sin(t), 1.35 + 0.05 * np.sin(2 * t)], axis=1)]
     else:
-        m = cd.load(stewart6.write(tmp_path / "s"))
+        m = cd.load(Path(__file__).resolve().parents[2] / "machines" / "stewart")
         t = np.linspace(0, 2 * np.pi, 6, endpoint=False)
         pts = np.stack([0.05 * np.cos(t), 0.05 * np.sin(t), 0.85 + 0.02 * np.sin(2 * t)], axis=1)
         rpy = np.stack([0.03 * np.sin(t), 0.02 * np.cos(t), 0.05 * np.sin(t)], axis=1)
