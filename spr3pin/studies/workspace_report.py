@@ -12,7 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 
@@ -360,7 +360,8 @@ def write(report: MapReport, out: Path, *, with_figures: bool = True, dpi: int =
     g = report.grid
     x, y = g.xy
     arrays = {"rho": g.rho, "theta": g.theta, "z": g.z, "x": x, "y": y, **report.maps}
-    written.append(write_with_atomic(out / "maps.npz", lambda p: np.savez_compressed(p, **cast(dict[str, Any], {**arrays, **meta}))))
+    payload: dict[str, Any] = {**arrays, **meta}  # Any: a ** of ndarrays alone would also match allow_pickle: bool
+    written.append(write_with_atomic(out / "maps.npz", lambda p: np.savez_compressed(p, **payload)))
     written.append(write_text_atomic(out / "maps.csv", maps_csv(report)))
     written.append(write_text_atomic(out / "global_indices.csv", indices_csv(report)))
     written.append(write_text_atomic(out / "convergence.csv", convergence_csv(report)))

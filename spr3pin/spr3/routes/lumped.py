@@ -162,8 +162,8 @@ def pose_model(params: Params, kin: Kinematics, idx: int = 0, aux_mass: float = 
         name = f"lumped/limb{i + 1}"
         groups[name] = {g: parts[g][i] for g in GROUPS}
         rest_groups[name] = rests[i][1]
-        blocks.append(cp.SpringBlock(lm.spring_idx[2 * i:2 * i + 2], sum(groups[name].values()), "compliance", name,
-                                     rests[i][0]))
+        total = np.sum([groups[name][g] for g in GROUPS], axis=0)  # Eq. 18: the groups' blocks added, in GROUPS order
+        blocks.append(cp.SpringBlock(lm.spring_idx[2 * i:2 * i + 2], total, "compliance", name, rests[i][0]))
     return PoseSpringModel(model=m.model, q0=q0, constraints=m.constraints, springs=cp.Springs(tuple(blocks)),
                            block_groups=groups, platform_joint=m.model.getJointId(robot_mod.joint_name(1, "r")),
                            lumped_idx=list(lm.spring_idx), frame=robot_mod.TOOL_FRAME, rest_groups=rest_groups)
