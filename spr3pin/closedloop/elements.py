@@ -160,16 +160,30 @@ def rpy_matrix(rpy: Sequence[float]) -> np.ndarray:
     ])
 
 
+#: |angle + pi| below which :func:`matrix_rpy` returns +pi, and |w| below which :func:`matrix_quat` takes the
+#: sign from x, y, z: round-off of an orthonormal matrix's entries is ~1e-16, a real angle or component this
+#: close to the branch is not written differently by the files' 12 digits
+BRANCH_TOL = 1e-12
+
+
+def _angle(a: float) -> float:
+    """An atan2 angle in (-pi, pi]: -pi (a round-off's sign away from +pi) is returned as +pi."""
+    return math.pi if a < -math.pi + BRANCH_TOL else a
+
+
 def matrix_rpy(R: np.ndarray) -> tuple[float, float, float]:
-    """Inverse of :func:`rpy_matrix` (pitch in [-pi/2, pi/2])."""
+    """Inverse of :func:`rpy_matrix` (pitch in [-pi/2, pi/2], roll and yaw in (-pi, pi]: an angle at the
+    +-pi branch is +pi whatever the sign of a round-off, so that the text written is the same on every CPU)."""
     pitch = math.atan2(-R[2, 0], math.hypot(R[0, 0], R[1, 0]))
     if math.cos(pitch) < 1e-9:  # gimbal lock: put everything in yaw
-        return 0.0, pitch, math.atan2(-R[0, 1], R[1, 1])
-    return math.atan2(R[2, 1], R[2, 2]), pitch, math.atan2(R[1, 0], R[0, 0])
+        return 0.0, pitch, _angle(math.atan2(-R[0, 1], R[1, 1]))
+    return _angle(math.atan2(R[2, 1], R[2, 2])), pitch, _angle(math.atan2(R[1, 0], R[0, 0]))
 
 
 def matrix_quat(R: np.ndarray) -> tuple[float, float, float, float]:
-    """Unit quaternion (w, x, y, z) of a rotation matrix, w >= 0 (Shepperd's method)."""
+    """Unit quaternion (w, x, y, z) of a rotation matrix, w >= 0 (Shepperd's method); for a half-turn (|w| a
+    round-off) the first of x, y, z that is not a round-off is >= 0 instead, so that q and -q, the same
+    rotation, are not chosen by the sign of a round-off."""
     t = np.trace(R)
     if t > max(R[0, 0], R[1, 1], R[2, 2]):
         w = 0.5 * math.sqrt(1.0 + t)
@@ -185,7 +199,8 @@ def matrix_quat(R: np.ndarray) -> tuple[float, float, float, float]:
         x, y, z = v
     q = np.array([w, x, y, z])
     q /= np.linalg.norm(q)
-    if q[0] < 0:
+    lead = next((c for c in q if abs(c) > BRANCH_TOL), q[0])
+    if lead < 0:
         q = -q
     return float(q[0]), float(q[1]), float(q[2]), float(q[3])
 
