@@ -1,7 +1,7 @@
 """Print the reproduced Table 7 as the markdown table that README.md quotes.
 
     python scripts/table7.py            # print
-    python scripts/table7.py --check    # exit 1 if README.md's table differs
+    python scripts/table7.py --check    # exit 1 if README.md's table differs (as numbers: spr3pin.numtext)
 """
 
 from __future__ import annotations
@@ -10,6 +10,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from spr3pin.numtext import difference
 from spr3pin.paper.reproduce import reproduce
 from spr3pin.spr3.params import paper_params
 
@@ -37,8 +38,9 @@ def main() -> int:
         return 0
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
     current = readme.split(BEGIN, 1)[1].split(END, 1)[0].strip()
-    if current != table:
-        print("README.md's Table 7 differs from scripts/table7.py output", file=sys.stderr)
+    msg = difference(table, current, name="README.md table7", digits=5)  # as numbers: a rounding boundary may fall either way
+    if msg is not None:
+        print(f"README.md's Table 7 differs from scripts/table7.py output: {msg}", file=sys.stderr)
         return 1
     return 0
 

@@ -20,6 +20,7 @@ import numpy as np
 
 from spr3pin.fe.opensees import DIFFERENCES, compare
 from spr3pin.io import write_json_atomic, write_text_atomic
+from spr3pin.numtext import difference
 from spr3pin.paper.reproduce import PAPER_SCALE, configurations
 from spr3pin.spr3.params import Params, paper_params
 from spr3pin.spr3.routes.dispatch import pinocchio_deflect
@@ -181,8 +182,10 @@ def main() -> int:
 
         write_json_atomic(Path(args.json), jsonable({"table8": res, "checks": chk}))
     if args.check:
-        if _block(Path(args.check).read_text(encoding="utf-8")) != table:
-            print(f"{args.check}: the Table 8 block differs from scripts/table8.py output", file=sys.stderr)
+        # as numbers (spr3pin.numtext), 5 significant digits written: a rounding boundary may fall either way
+        msg = difference(table, _block(Path(args.check).read_text(encoding="utf-8")), name=f"{args.check} table8", digits=5)
+        if msg is not None:
+            print(f"{args.check}: the Table 8 block differs from scripts/table8.py output: {msg}", file=sys.stderr)
             return 1
         return 0
     if args.write:

@@ -29,12 +29,12 @@ from ..errors import ParameterError
 from ..io import write_text_atomic
 from . import robot as robot_mod
 from .components import lbody_compliance, p_joint_axial
-from .kinematics import inverse_kinematics, random_workspace_poses
+from .kinematics import Kinematics, inverse_kinematics, random_workspace_poses
 from .params import Params, paper_params
 from .routes import selfweight
 from .routes.lumped import y4_joints
 
-__all__ = ["REST_POWERS", "STEM", "files", "lumped_robot", "lumped_springs_text", "rest_coefficients", "springs_text", "write"]
+__all__ = ["REST_POWERS", "STEM", "files", "lumped_robot", "lumped_springs_text", "rest_coefficients", "rest_fit_condition", "springs_text", "write"]
 
 #: powers of the limb length in the self-weight rest terms (the cantilever's sag q^-3 c(q) P4(q), Eq. 34)
 REST_POWERS = (-3, -2, -1, 0, 1, 2)
@@ -84,16 +84,32 @@ def springs_text(params: Params | None = None) -> str:
     return "\n".join(lines) + "\n" + lumped_springs_text(params)
 
 
+def _rest_poses(params: Params, n_poses: int) -> Kinematics:
+    return inverse_kinematics(params, random_workspace_poses(params.workspace, n_poses, 0))
+
+
+def _rest_design(kin: Kinematics) -> np.ndarray:
+    """A[k, n] = q_k^REST_POWERS[n] over the limb lengths of the poses."""
+    return kin.q.ravel()[:, None] ** np.array(REST_POWERS)[None, :]
+
+
+def rest_fit_condition(params: Params, n_poses: int = 40) -> float:
+    """cond(A) of :func:`rest_coefficients`'s least-squares fit: with a zero residual its coefficients are
+    determined to about cond(A) times the relative error of the sags they fit (Golub & Van Loan, Matrix
+    Computations, Thm. 5.3.1), i.e. the machine's round-off in their last digits is amplified by cond(A)."""
+    return float(np.linalg.cond(_rest_design(_rest_poses(params, n_poses))))
+
+
 def rest_coefficients(params: Params, n_poses: int = 40) -> dict[str, np.ndarray]:
     """group -> (len(REST_POWERS),) r_n with the lumped route's y4 rest offset of a limb (the limbs' self-weight
     sag, :func:`spr3pin.spr3.routes.selfweight.rest_offset`) = (g . s5) sum_n r_n q^n: the sag is linear in
     the gravity component along y4 and, as a cantilever's with EI = q^3 / (3 c(q)), a Laurent polynomial in
     the limb length q. The r_n are solved from the route's own sag at seeded workspace poses (least squares,
     exact: the fit's residual is checked to round-off; ParameterError if a reading has no such form)."""
-    kin = inverse_kinematics(params, random_workspace_poses(params.workspace, n_poses, 0))
+    kin = _rest_poses(params, n_poses)
     rest = selfweight.rest_offset(params, kin)
     gs5 = np.einsum("j,nij->ni", np.array([0.0, -params.mass.g, 0.0]), kin.s5).ravel()
-    A = kin.q.ravel()[:, None] ** np.array(REST_POWERS)[None, :]
+    A = _rest_design(kin)
     out = {}
     for g, r in rest.items():
         y = r.ravel() / gs5

@@ -4,7 +4,6 @@ to the tool tip plus the head's serial compliance J C_h J^T from the head data (
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import numpy as np
@@ -18,16 +17,15 @@ from spr3pin.closedloop import machine as mm
 from spr3pin.spr3.params import paper_params
 from spr3pin.studies.machine_compensate import compensate
 
+from ..generated import make_hybrid5, same_numbers
+
 ROOT = Path(__file__).resolve().parents[2]
 DIR = ROOT / "machines" / "hybrid5"
 HEAD = tomllib.loads((DIR / "head.toml").read_text())
 
 
 def script():
-    spec = importlib.util.spec_from_file_location("make_hybrid5", ROOT / "scripts" / "make_hybrid5.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return make_hybrid5()
 
 
 @pytest.fixture(scope="module")
@@ -36,11 +34,14 @@ def hybrid():
 
 
 def test_files_are_those_the_script_writes():
+    """Compared as numbers (tests/generated.py): the last digits of the floats depend on the CPU."""
     mod = script()
-    for name, text in mod.files(paper_params(), HEAD).items():
-        assert (DIR / name).read_text(encoding="utf-8") == text, f"{name}: rerun python scripts/make_hybrid5.py"
-    for name, text in mod.component_files(paper_params(), HEAD).items():
-        assert (DIR / "component_conf1" / name).read_text(encoding="utf-8") == text, name
+    for sub, texts in (("", mod.files(paper_params(), HEAD)), ("component_conf1", mod.component_files(paper_params(), HEAD))):
+        assert texts
+        for name, text in texts.items():
+            path = DIR / sub / name
+            msg = same_numbers(text, path.read_text(encoding="utf-8"), path)
+            assert msg is None, msg
 
 
 @pytest.mark.parametrize("pose", [((0.0, -0.2, 1.88), (0.0, 0.0, 1.0)), ((0.45, -0.6, 1.95), (0.1, -0.2, 1.0)),

@@ -18,6 +18,8 @@ from spr3pin.spr3 import description as D
 from spr3pin.spr3 import robot as U
 from spr3pin.spr3.params import paper_params
 
+from ..generated import same_numbers
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -25,7 +27,8 @@ def test_installed_files_are_the_generated_ones():
     texts = U.files(paper_params())
     for kind, name in D.FILES.items():
         assert D.path(kind).name == name
-        assert D.path(kind).read_text(encoding="utf-8") == texts[name]
+        msg = same_numbers(texts[name], D.path(kind).read_text(encoding="utf-8"), D.path(kind))  # as numbers: CPU
+        assert msg is None, msg
     assert (ROOT / "urdf").resolve() == D.directory().resolve()  # the repository's urdf/ is the package data
 
 

@@ -24,6 +24,8 @@ from spr3pin.spr3.components import s_joint_frames
 from spr3pin.spr3.kinematics import inverse_kinematics
 from spr3pin.spr3.params import paper_params
 
+from ..generated import same_numbers
+
 ROOT = Path(__file__).resolve().parents[2]
 URDF_DIR = ROOT / "urdf"
 TOL = 1e-9
@@ -62,7 +64,8 @@ def test_committed_files_equal_generated(texts):
     for name, text in texts.items():
         path = URDF_DIR / name
         assert path.is_file(), f"{path} is missing: run `spr3pin urdf --out urdf`"
-        assert path.read_text(encoding="utf-8") == text, f"{path} differs from the defaults: run `spr3pin urdf --out urdf`"
+        msg = same_numbers(text, path.read_text(encoding="utf-8"), path)  # as numbers: the last digits depend on the CPU
+        assert msg is None, msg
 
 
 def test_generation_is_deterministic(p, texts):
