@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import io
-import time
 
 import numpy as np
 import pytest
@@ -74,12 +73,18 @@ def test_exported_page_plays_the_mode(tmp_path):
         anim = page.evaluate(ANIMATOR_JS)
         assert anim["actions"] >= n and anim["playing"]
         assert anim["duration"] == pytest.approx(1.0)  # one period per second: (frames + 1 keyframes) / fps
-        a = headless.screenshot(page)
-        time.sleep(0.3)
-        b = headless.screenshot(page)
+        # it plays (its clock advances), then the frames are compared at set times, not 0.3 s of wall clock
+        # apart (a loaded machine could take a whole period between two screenshots: the same frame)
+        page.wait_for_function("() => viewer.animator.actions.every(a => a.time > 0.05)", timeout=120_000)
+        at = "(t) => { viewer.animator.pause(); viewer.animator.seek(t); }"
+        page.evaluate(at, 0.0)
+        a = headless.screenshot(page)  # the nominal configuration (frame 0)
+        page.evaluate(at, 0.25)
+        b = headless.screenshot(page)  # the peak (a quarter period)
         assert _diff(a, b) > 1e-3  # the ghost moves
         page.evaluate(headless.SET_VISIBLE_JS, [["meshcat", "deflected"], False])
+        page.evaluate(at, 0.0)
         c = headless.screenshot(page)
-        time.sleep(0.3)
+        page.evaluate(at, 0.25)
         d = headless.screenshot(page)
         assert _diff(c, d) == 0.0  # and nothing else does
