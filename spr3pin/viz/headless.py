@@ -16,8 +16,11 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from playwright.sync_api import BrowserContext
 
-__all__ = ["CHROMIUM", "CHROMIUM_ARGS", "COUNT_MESHES_JS", "SET_VISIBLE_JS", "browser", "missing", "page_png", "screenshot", "settle", "wait_for_meshes"]
+__all__ = ["CHROMIUM", "CHROMIUM_ARGS", "COUNT_MESHES_JS", "SET_VISIBLE_JS", "TIMEOUT_MS", "browser", "missing", "page_png", "screenshot", "settle", "wait_for_meshes"]
 
+#: Every wait on the browser (Playwright's default for navigation, screenshots, wait_for_function) in ms: a guard
+#: against a hang, not a speed requirement, so that a loaded machine (software WebGL on one busy core) gets through.
+TIMEOUT_MS = 120_000
 #: Where Debian's ``apt-get install chromium`` puts the browser.
 CHROMIUM = "/usr/bin/chromium"
 #: Flags that make WebGL work headless as root (without ``--enable-unsafe-swiftshader`` the page is white).
@@ -59,13 +62,14 @@ def browser(width: int = 1200, height: int = 900) -> Iterator[BrowserContext]:
             profile, executable_path=CHROMIUM, headless=True, args=list(CHROMIUM_ARGS),
             viewport={"width": width, "height": height},
         )
+        ctx.set_default_timeout(TIMEOUT_MS)
         try:
             yield ctx
         finally:
             ctx.close()
 
 
-def wait_for_meshes(page, path: list[str], expected: int, timeout_ms: float = 30_000) -> int:
+def wait_for_meshes(page, path: list[str], expected: int, timeout_ms: float = TIMEOUT_MS) -> int:
     """Wait until the meshcat node ``path`` holds at least ``expected`` meshes; return the count."""
     page.wait_for_function(f"(path) => ({COUNT_MESHES_JS})(path) >= {int(expected)}", arg=path, timeout=timeout_ms)
     return int(page.evaluate(COUNT_MESHES_JS, path))

@@ -69,13 +69,13 @@ def test_exported_page_plays_the_mode(tmp_path):
         page.goto(path.as_uri())
         n = headless.wait_for_meshes(page, ["meshcat", "deflected"], 1)
         assert n > 10
-        page.wait_for_function("() => viewer.animator.actions.length > 0", timeout=30_000)
+        page.wait_for_function("() => viewer.animator.actions.length > 0")
         anim = page.evaluate(ANIMATOR_JS)
         assert anim["actions"] >= n and anim["playing"]
         assert anim["duration"] == pytest.approx(1.0)  # one period per second: (frames + 1 keyframes) / fps
         # it plays (its clock advances), then the frames are compared at set times, not 0.3 s of wall clock
         # apart (a loaded machine could take a whole period between two screenshots: the same frame)
-        page.wait_for_function("() => viewer.animator.actions.every(a => a.time > 0.05)", timeout=120_000)
+        page.wait_for_function("() => viewer.animator.actions.every(a => a.time > 0.05)")
         at = "(t) => { viewer.animator.pause(); viewer.animator.seek(t); }"
         page.evaluate(at, 0.0)
         a = headless.screenshot(page)  # the nominal configuration (frame 0)

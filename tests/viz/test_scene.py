@@ -229,21 +229,22 @@ def test_live_server_serves_the_scene_and_leaves_nothing_behind(browser_ctx):
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, text=True)
     server_pid = None
     try:
-        ready, _, _ = select.select([proc.stdout], [], [], 60)
-        assert ready, "no URL printed within 60 s"
+        # the timeouts here guard against a hang, they do not time anything: generous for a loaded machine
+        ready, _, _ = select.select([proc.stdout], [], [], 300)
+        assert ready, "no URL printed within 300 s"
         line = proc.stdout.readline()
         m = re.search(r"pid (\d+)\) at (http://127\.0\.0\.1:\d+/\S*)", line)
         assert m, line
         server_pid, url = int(m.group(1)), m.group(2)
         assert _pid_alive(server_pid)
-        with urllib.request.urlopen(url, timeout=10) as resp:
+        with urllib.request.urlopen(url, timeout=120) as resp:
             assert resp.status == 200 and "meshcat" in resp.read().decode("utf-8", "replace").lower()
         page = browser_ctx.new_page()
         page.goto(url)
         assert headless.wait_for_meshes(page, ["meshcat", "deflected"], 1) >= 1  # the scene came over the websocket
         page.close()
         proc.send_signal(signal.SIGINT)
-        assert proc.wait(timeout=30) == 0
+        assert proc.wait(timeout=120) == 0
         assert "stopped" in proc.stderr.read()
         assert not _pid_alive(server_pid)
     finally:
