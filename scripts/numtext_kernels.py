@@ -15,6 +15,7 @@ import json
 import os
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -42,8 +43,7 @@ def main() -> int:
     if args.child:
         _child(args.child)
         return 0
-    tmp = ROOT / "build"
-    tmp.mkdir(exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix="numtext-"))
     print(f"{'kernel':12s} {'file':56s} {'worst/scale':>12s} {'fit lines':>10s}  accepted")
     for kernel in args.kernels:
         out = tmp / f"numtext_{kernel}.json"
@@ -56,6 +56,7 @@ def main() -> int:
             w, wf = worst(_split(text, False), _split(committed, False)), worst(_split(text, True), _split(committed, True))
             ok = same_numbers(text, committed, ROOT / rel) is None
             print(f"{kernel:12s} {rel:56s} {w:12.2g} {wf:10.2g}  {'yes' if ok else 'NO'}")
+    tmp.rmdir()
     return 0
 
 
