@@ -18,6 +18,7 @@ import sys
 from importlib import metadata
 from pathlib import Path
 
+import tomllib
 from packaging.markers import default_environment
 from packaging.requirements import Requirement
 from packaging.utils import canonicalize_name
@@ -32,6 +33,21 @@ HEADER = """\
 """
 
 
+def _requires(name: str) -> list[str]:
+    """The requirement lines of a distribution; the project's own from this checkout's pyproject.toml (the
+    installed metadata may be older than the checkout), in the metadata's ``; extra == "x"`` form."""
+    if name != "spr3pin":
+        return list(metadata.distribution(name).requires or [])
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]
+    lines = list(project["dependencies"])
+    for extra, reqs in project["optional-dependencies"].items():
+        for r in reqs:
+            req = Requirement(r)
+            marker = f'({req.marker}) and extra == "{extra}"' if req.marker else f'extra == "{extra}"'
+            lines.append(f"{str(req).split(';')[0]}; {marker}")
+    return lines
+
+
 def closure(root: str = "spr3pin", extras: tuple[str, ...] = EXTRAS) -> dict[str, str]:
     """{distribution name: installed version} of ``root``'s requirements with ``extras``, transitively, with the
     markers evaluated for this interpreter (the project itself left out)."""
@@ -44,7 +60,7 @@ def closure(root: str = "spr3pin", extras: tuple[str, ...] = EXTRAS) -> dict[str
         if (canonicalize_name(name), wanted) in visited:
             continue
         visited.add((canonicalize_name(name), wanted))
-        for line in metadata.distribution(name).requires or []:
+        for line in _requires(name):
             req = Requirement(line)
             if req.marker is None or any(req.marker.evaluate({**env, "extra": e}) for e in ("", *wanted)):
                 seen[metadata.distribution(req.name).metadata["Name"]] = metadata.version(req.name)

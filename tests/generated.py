@@ -7,11 +7,12 @@ Per file:
 * ``.urdf``, ``.xml`` (MJCF), ``.yaml``: written to 12 significant digits (spr3pin.closedloop.writers):
   ``digits=12``, a value at a rounding boundary may come out one unit of the 12th digit apart;
 * ``.toml`` (springs files): full precision (``repr``), rtol 1e-12 of the line's scale (spr3pin.numtext);
-  the ``gravity_rest`` lines are a least-squares fit's coefficients (spr3pin.spr3.machine_files.rest_coefficients),
-  determined to cond(A) eps of their line's scale: cond(A) = 4.0e5 for the paper's parameters, so
-  cond(A) eps = 8.8e-11; their rtol is 10 cond(A) eps (the sags fitted carry a few eps of round-off of their
-  own), ~9e-10, against 2.6e-12 measured between the kernels (scripts/numtext_kernels.py); a change of the
-  limbs' mass by a fraction f moves them by f (the sag is proportional to the weight).
+  the ``gravity_rest`` lines are a least-squares fit's coefficients (spr3pin.spr3.routes.selfweight.sag_polynomial),
+  determined to cond(A) eps of their line's scale (selfweight.sag_fit_condition): cond(A) = 9.1e5 for the
+  paper's parameters, so cond(A) eps = 2.0e-10; their rtol is 10 cond(A) eps (the sags fitted carry a few eps
+  of round-off of their own), ~2e-9; scripts/numtext_kernels.py measured 3.6e-14 between the kernels (SkylakeX,
+  Haswell, Sandybridge, Prescott; every other line of every file identical), and a change of the limbs' mass
+  by a fraction f moves them by f (the sag is proportional to the weight).
 """
 
 from __future__ import annotations
@@ -27,22 +28,28 @@ import tomllib
 from spr3pin.numtext import difference
 from spr3pin.spr3 import description as D
 from spr3pin.spr3 import robot as U
-from spr3pin.spr3.machine_files import rest_fit_condition
 from spr3pin.spr3.params import paper_params
+from spr3pin.spr3.routes.selfweight import sag_fit_condition
 
 ROOT = Path(__file__).resolve().parents[1]
 HYBRID5 = ROOT / "machines" / "hybrid5"
 #: the generated files and the command that regenerates each
-FILES = {"spr3pin/data": "spr3pin urdf --out urdf", "machines/hybrid5": "python scripts/make_hybrid5.py"}
+FILES = {"spr3pin/data": "spr3pin urdf --out urdf", "machines/hybrid5": "python scripts/make_hybrid5.py",
+         "machines/stewart": "python scripts/make_stewart.py"}
+STEWART = ROOT / "machines" / "stewart"
 
 
-def make_hybrid5() -> ModuleType:
-    """scripts/make_hybrid5.py as a module."""
-    spec = importlib.util.spec_from_file_location("make_hybrid5", ROOT / "scripts" / "make_hybrid5.py")
+def _script(name: str) -> ModuleType:
+    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
     assert spec is not None and spec.loader is not None
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
+
+
+def make_hybrid5() -> ModuleType:
+    """scripts/make_hybrid5.py as a module."""
+    return _script("make_hybrid5")
 
 
 def generated_texts() -> dict[Path, str]:
@@ -53,13 +60,15 @@ def generated_texts() -> dict[Path, str]:
     mod = make_hybrid5()
     out.update({HYBRID5 / name: text for name, text in mod.files(p, head).items()})
     out.update({HYBRID5 / "component_conf1" / name: text for name, text in mod.component_files(p, head).items()})
+    data = tomllib.loads((STEWART / "geometry.toml").read_text(encoding="utf-8"))
+    out.update({STEWART / name: text for name, text in _script("make_stewart").files(data).items()})
     return out
 
 
 @cache
 def fit_rtol() -> float:
     """rtol of the fitted gravity_rest lines: 10 cond(A) eps (module docstring)."""
-    return 10 * rest_fit_condition(paper_params()) * float(np.finfo(float).eps)
+    return 10 * sag_fit_condition(paper_params()) * float(np.finfo(float).eps)
 
 
 def same_numbers(actual: str, committed: str, path: Path) -> str | None:

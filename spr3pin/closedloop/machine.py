@@ -1,36 +1,49 @@
 """Poses, springs and the linear statics of a :class:`~.description.Machine` read from files. Generic.
 
 Pose. A pose is the position of the tool frame's origin (m, base axes) and, optionally, the world
-direction of the tool axis; :func:`assemble` finds the configuration by Newton on [closures; tool
-position; R a - a*] (:func:`spr3pin.closedloop.assembly.newton`) over every joint but the virtual ones
-(and the ``orientation_joints``, held at their reference value, when no axis is given), approaching the
-target from the reference configuration in halving steps if Newton fails (continuation).
+direction of the tool axis a* or the tool frame's whole orientation R* (:func:`as_pose`, rpy = (roll,
+pitch, yaw), R = Rz Ry Rx). :func:`assemble_pose` finds the configuration by damped, rank-revealing
+Gauss-Newton (:func:`spr3pin.closedloop.assembly.gauss_newton`) on [closures; p - p*; the tilt of R a
+from a* (2 rows); log3(R R*^T)] (those given) over every joint but the virtual ones (and the
+``orientation_joints``, held at their reference value, when no orientation is given), approaching the
+target from the reference configuration in halving steps if it fails (continuation).
+
+Open freedoms. k = :func:`orientation_mobility`, the rotations the tool can still make at a fixed
+position. Those the pose does not give are set so: none open (k = 0 as the 3-SPR, or the orientation
+joints held, or an axis on a 5-axis machine) - nothing to set; k = 3 (a 6-DOF machine) - position only:
+the reference orientation R_ref (zero joint values) as a target, with an axis: R* = (the smallest turn
+taking R_ref a onto a*) R_ref, i.e. no spin about the axis; 0 < k < 3 without orientation joints - R_ref
+(or the turned one) as a secondary task in the null space of the others (as close as the machine
+allows). :class:`Assembled` ``resolved`` says which, in one line. Failure is a one-line ReachError
+naming each task's residual and why (beyond the mobility, near a singular configuration, out of reach).
 
 Springs at a pose. Each block's matrix is the sum of its terms evaluated at the configuration
-(:mod:`.description`): constant, polynomial in a joint value, or a point compliance in a frame's axes
-seen by the block's prismatic joints, A^T R C R^T A.
+(:mod:`.description`, evaluated by :mod:`.machine_springs`): constant, polynomial in a joint value, or a
+point compliance in a frame's axes seen by the block's prismatic joints, A^T R C R^T A.
 
-Statics (:func:`deflect`): :func:`spr3pin.closedloop.statics.prepare` at the assembled q0 with those
+Statics (:func:`deflect`): the linearised statics (:mod:`.statics`) at the assembled q0 with those
 springs, under the external wrench at the tool frame (w = [F; M about its origin], base axes) and
 gravity, split into the load groups of the file; the twist of the tool frame of every load and the
 share of each spring block and each component group (unit-load method: the shares sum to the twist).
+It is :func:`spr3pin.closedloop.machine_path.deflect_path`, the batched statics of a tool path, with one pose.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import cast
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pinocchio as pin
 
 from ..errors import InputError, ReachError
 from . import statics as st
-from .assembly import newton
-from .description import BlockSpec, Machine
+from .assembly import GaussNewton, cross, gauss_newton
+from .constraints import calc_closures, stacked_jacobian, stacked_residual
+from .description import Machine
+from .machine_springs import TermArrays, evaluate, world_jacobians
 
-__all__ = ["MAX_ITER", "TOL", "MachineDeflection", "MachineNonlinear", "Pose", "TermValue", "as_pose", "assemble", "block_terms", "deflect", "free_joints", "nonlinear_deflect", "springs_at", "tool_placement", "within_limits"]
+__all__ = ["MAX_ITER", "NEAR_SINGULAR", "SINGULAR", "TOL", "Assembled", "MachineDeflection", "MachineNonlinear", "Pose", "as_pose", "assemble", "assemble_pose", "constraint_datas", "deflect", "free_joints", "nonlinear_deflect", "orientation_mobility", "pose_text", "reference_rotation", "rpy_matrix", "rpy_text", "smallest_turn", "springs_at", "tool_placement", "within_limits"]
 
 TOL = 1e-12
 MAX_ITER = 30
@@ -38,17 +51,34 @@ MAX_ITER = 30
 
 @dataclass(frozen=True)
 class Pose:
-    """Where the tool is: position of the tool frame's origin (m) and, optionally, the tool axis direction."""
+    """Where the tool is: position of the tool frame's origin (m, world axes) and, optionally, the tool axis
+    direction (world, unit) or the full orientation ``rotation`` (3, 3) of the tool frame in the world.
+    A field left None is a freedom the user did not give (see :func:`assemble` for how it is resolved)."""
 
     position: np.ndarray
     axis: np.ndarray | None = None
+    rotation: np.ndarray | None = None
 
 
-def as_pose(position: Sequence[float], axis: Sequence[float] | None = None) -> Pose:
-    """A checked :class:`Pose` (InputError on a wrong shape or a zero axis)."""
+def rpy_matrix(rpy: Sequence[float]) -> np.ndarray:
+    """R = Rz(yaw) Ry(pitch) Rx(roll) of (roll, pitch, yaw) in radians, world axes (``pin.rpy.rpyToMatrix``);
+    InputError unless three finite numbers."""
+    r = np.asarray(rpy, float)
+    if r.shape != (3,) or not np.all(np.isfinite(r)):
+        raise InputError(f"an orientation is (roll, pitch, yaw) in radians, finite; got {[float(v) for v in np.ravel(r)]}")
+    return np.array(pin.rpy.rpyToMatrix(r))
+
+
+def as_pose(position: Sequence[float], axis: Sequence[float] | None = None, rpy: Sequence[float] | None = None) -> Pose:
+    """A checked :class:`Pose` (InputError on a wrong shape, a non-finite number, a zero axis, or an axis and
+    an orientation given together); ``rpy`` = (roll, pitch, yaw), see :func:`rpy_matrix`."""
     p = np.asarray(position, float)
     if p.shape != (3,) or not np.all(np.isfinite(p)):
         raise InputError(f"a pose is the tool position (x, y, z) in metres; got {list(np.ravel(p))}")
+    if axis is not None and rpy is not None:
+        raise InputError("give the tool axis or the orientation (roll, pitch, yaw), not both: the orientation fixes the axis")
+    if rpy is not None:
+        return Pose(p, rotation=rpy_matrix(rpy))
     if axis is None:
         return Pose(p)
     a = np.asarray(axis, float)
@@ -60,8 +90,11 @@ def as_pose(position: Sequence[float], axis: Sequence[float] | None = None) -> P
 
 def free_joints(m: Machine, with_axis: bool) -> np.ndarray:
     """v indices Newton moves: all but the virtual joints (and the orientation joints without an axis)."""
-    fixed = set(m.held.tolist()) | (set() if with_axis else set(m.orientation.tolist()))
-    return np.array([i for i in range(m.nv) if i not in fixed], int)
+    key = ("free_joints", bool(with_axis))
+    if key not in m.cache:
+        fixed = set(m.held.tolist()) | (set() if with_axis else set(m.orientation.tolist()))
+        m.cache[key] = np.array([i for i in range(m.nv) if i not in fixed], int)
+    return np.array(m.cache[key])
 
 
 def tool_placement(m: Machine, q: np.ndarray) -> pin.SE3:
@@ -69,101 +102,228 @@ def tool_placement(m: Machine, q: np.ndarray) -> pin.SE3:
     return pin.SE3(m.data.oMf[m.tool_id])
 
 
-def assemble(m: Machine, pose: Pose, q0: np.ndarray | None = None, *, tol: float = TOL, max_iter: int = MAX_ITER,
-             max_halvings: int = 5) -> np.ndarray:
-    """The configuration with the tool at ``pose`` and every loop closed (see the module docstring);
-    ReachError when Newton with continuation does not converge."""
+SINGULAR = 1e-8  # a singular value below SINGULAR x the largest counts as lost rank (mobility)
+NEAR_SINGULAR = 1e-2  # a failed assembly is "near a singular configuration" when the Jacobian's conditioning
+# (smallest kept / largest singular value) there is below NEAR_SINGULAR x its value at the reference configuration
+
+
+def _rank(A: np.ndarray) -> int:
+    s = np.linalg.svd(A, compute_uv=False) if A.size else np.zeros(0)
+    return int(np.sum(s > SINGULAR * s[0])) if s.size and s[0] > 0 else 0
+
+
+def _primary(m: Machine, q: np.ndarray, free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(closures and tool position Jacobian, tool angular Jacobian) over ``free`` at q (LOCAL_WORLD_ALIGNED)."""
+    cds = calc_closures(m.model, m.data, q, m.constraints)
+    Jf = pin.getFrameJacobian(m.model, m.data, m.tool_id, pin.LOCAL_WORLD_ALIGNED)
+    return np.vstack([stacked_jacobian(m.model, m.data, m.constraints, cds), Jf[:3]])[:, free], Jf[3:, free]
+
+
+def orientation_mobility(m: Machine, free: np.ndarray) -> int:
+    """How many rotations of the tool the joints ``free`` can make with the loops closed and the tool position
+    fixed, at the reference configuration: rank(J_omega N), N the null space of [closures; tool position]
+    (0 for the 3-SPR: its orientation follows its position; 3 for a 6-DOF machine)."""
+    key = ("orientation_mobility", tuple(free.tolist()))
+    if key not in m.cache:
+        J, Jw = _primary(m, pin.neutral(m.model), free)
+        _, s, Vt = np.linalg.svd(J, full_matrices=True)
+        rank = int(np.sum(s > SINGULAR * s[0])) if s.size and s[0] > 0 else 0
+        m.cache[key] = _rank(Jw @ Vt[rank:].T)
+    return int(m.cache[key])
+
+
+def reference_rotation(m: Machine) -> np.ndarray:
+    """The tool frame's orientation at the reference configuration (zero joint values)."""
+    if "reference_rotation" not in m.cache:
+        m.cache["reference_rotation"] = np.array(tool_placement(m, pin.neutral(m.model)).rotation)
+    return np.array(m.cache["reference_rotation"])
+
+
+def smallest_turn(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The rotation of least angle taking the unit vector a onto the unit vector b (about a x b)."""
+    c = cross(a, b)
+    n = float(np.linalg.norm(c))
+    angle = float(np.arctan2(n, float(a @ b)))
+    if n < 1e-15:
+        if angle < 1.0:
+            return np.eye(3)
+        c, n = cross(a, np.eye(3)[int(np.argmin(np.abs(a)))]), 1.0  # a half turn about a normal to a
+        c /= np.linalg.norm(c)
+    return np.array(pin.exp3(c / n * angle))
+
+
+def rpy_text(R: np.ndarray) -> str:
+    return "(" + ", ".join(f"{v:.6g}" for v in pin.rpy.matrixToRpy(R)) + ") rad"
+
+
+@dataclass(frozen=True)
+class Assembled:
+    """An assembled pose: the configuration q and how the orientation freedoms the pose did not give were
+    resolved: ``mobility`` rotations of the tool possible at a fixed position, ``open`` of them not given,
+    ``resolved`` one line saying how they were set."""
+
+    q: np.ndarray
+    mobility: int
+    open: int
+    resolved: str
+
+
+def _resolve(m: Machine, pose: Pose) -> tuple[np.ndarray, int, int, str, np.ndarray | None, np.ndarray | None]:
+    """(free v indices, mobility, open rotations, the line, a primary orientation target, a secondary one)."""
+    oriented = pose.axis is not None or pose.rotation is not None
+    free = free_joints(m, oriented)
+    k = orientation_mobility(m, free)
+    given = 3 if pose.rotation is not None else 2 if pose.axis is not None else 0
+    held = "" if oriented or not m.orientation.size else (
+        "the orientation joints " + ", ".join(m.model.names[j] for j in range(1, m.model.njoints)
+                                              if m.model.idx_vs[j] in m.orientation.tolist()) + " held at their reference values; ")
+    if pose.rotation is not None:
+        return free, k, 0, "orientation: as given", None, None
+    if k <= given:
+        what = "the tool axis as given, " if given else held
+        return free, k, 0, f"orientation: {what}the rest set by the position (no orientation freedom left)", None, None
+    R_ref = reference_rotation(m)
+    if pose.axis is None:
+        target, how = R_ref, f"held at the reference orientation (roll, pitch, yaw) = {rpy_text(R_ref)}"
+    else:
+        target = smallest_turn(R_ref @ m.tool_axis, pose.axis) @ R_ref
+        how = "the reference orientation turned onto the tool axis by the smallest rotation (no spin about the axis)"
+    n = k - given
+    head = f"orientation: {held}{n} rotation{'s' if n > 1 else ''} not given: "
+    if k == 3:  # full rotational mobility: the target is reachable, a primary task
+        return free, k, n, head + how, target, None
+    return free, k, n, head + "as close as the machine allows to " + how.replace("held at ", ""), None, target
+
+
+def assemble_pose(m: Machine, pose: Pose, q0: np.ndarray | None = None, *, tol: float = TOL, max_iter: int = MAX_ITER,
+                  max_halvings: int = 5) -> Assembled:
+    """The configuration with the tool at ``pose`` and every loop closed, and how the orientation the pose
+    left open was resolved (see the module docstring); ReachError when the damped Gauss-Newton with
+    continuation does not converge (naming the residual, and a singular configuration when the assembly
+    Jacobian lost rank there)."""
     q_start = pin.neutral(m.model) if q0 is None else np.asarray(q0, float)
-    free = free_joints(m, pose.axis is not None)
-    cds = [c.createData() for c in m.constraints]
+    free, k, n_open, line, R_primary, R_secondary = _resolve(m, pose)
+    rotation = pose.rotation if pose.rotation is not None else R_primary
+    cds = constraint_datas(m)
     M0 = tool_placement(m, q_start)
-    p0, a0 = M0.translation.copy(), M0.rotation @ m.tool_axis
-    err = np.inf
+    p0, a0, R0 = M0.translation.copy(), M0.rotation @ m.tool_axis, M0.rotation.copy()
+    turn = None if rotation is None else np.array(pin.log3(rotation @ R0.T))
+    first = None
     for halving in range(max_halvings + 1):
         n = 2**halving
         q, ok = q_start.copy(), True
-        for k in range(1, n + 1):
-            s = k / n
-            target = p0 + s * (pose.position - p0)
+        for j in range(1, n + 1):
+            s = j / n
             axis = None
-            if pose.axis is not None:
+            if pose.axis is not None and rotation is None:
                 a = (1 - s) * a0 + s * pose.axis
                 axis = (m.tool_axis, a / np.linalg.norm(a))
-            q, err, _ = newton(m.model, m.data, q, m.constraints, cds, free, tol, max_iter, m.tool_id, target, axis)
-            if not err < tol:
+            res = gauss_newton(m.model, m.data, q, m.constraints, cds, free, tol, max_iter, m.tool_id,
+                               position=p0 + s * (pose.position - p0), axis=axis,
+                               rotation=None if turn is None else np.array(pin.exp3(s * turn)) @ R0,
+                               secondary=R_secondary)
+            q = res.q
+            if first is None:
+                first = res
+            if not res.err < tol or (axis is not None and (tool_placement(m, q).rotation @ m.tool_axis) @ axis[1] <= 0):
                 ok = False
                 break
         if ok:
-            return within_limits(m, q, pose)
-    where = ", ".join(f"{v:.6g}" for v in pose.position)
-    raise ReachError(f"tool position ({where}) m cannot be assembled: residual {err:.3g} after Newton with up to "
-                     f"{2**max_halvings} continuation steps")
+            return Assembled(within_limits(m, q, pose), k, n_open, line)
+    assert first is not None
+    raise ReachError(_failure(m, pose, free, k, first))
+
+
+def assemble(m: Machine, pose: Pose, q0: np.ndarray | None = None, *, tol: float = TOL, max_iter: int = MAX_ITER,
+             max_halvings: int = 5) -> np.ndarray:
+    """The configuration of :func:`assemble_pose`."""
+    return assemble_pose(m, pose, q0, tol=tol, max_iter=max_iter, max_halvings=max_halvings).q
+
+
+def pose_text(pose: Pose) -> str:
+    out = "tool position (" + ", ".join(f"{v:.6g}" for v in pose.position) + ") m"
+    if pose.rotation is not None:
+        out += ", (roll, pitch, yaw) " + rpy_text(pose.rotation)
+    elif pose.axis is not None:
+        out += ", axis (" + ", ".join(f"{v:.6g}" for v in pose.axis) + ")"
+    return out
+
+
+def _failure(m: Machine, pose: Pose, free: np.ndarray, mobility: int, res: GaussNewton) -> str:
+    """The one line of a pose that cannot be assembled: the residual of each task at the closest
+    configuration of the direct (one-step) attempt; why: an orientation beyond the machine's ``mobility``
+    (rotations at a fixed position), a singular configuration (the Jacobian of the closures and the tool
+    frame has lower rank there than at the reference configuration), or else out of reach."""
+    nc = stacked_residual(calc_closures(m.model, m.data, res.q, m.constraints)).size
+    r = res.residual
+    parts = [f"closures {np.abs(r[:nc]).max(initial=0.0):.3g}", f"position {np.abs(r[nc:nc + 3]).max(initial=0.0):.3g} m"]
+    if r.size > nc + 3:
+        parts.append(f"orientation {np.linalg.norm(r[nc + 3:]):.3g} rad")
+    why = "out of the machine's reach"
+    given = 3 if pose.rotation is not None else 2 if pose.axis is not None else 0
+    if given > mobility:
+        why = (f"at a fixed tool position the machine turns the tool about {mobility} ax{'i' if mobility == 1 else 'e'}s, "
+               f"the pose sets {given}: this orientation is out of its mobility")
+    elif np.all(np.isfinite(res.q)):
+        at, ref = (np.vstack(_primary(m, q, free)) for q in (res.q, pin.neutral(m.model)))
+        k = _rank(ref)
+        s_at, s_ref = (np.linalg.svd(a, compute_uv=False) for a in (at, ref))
+        ratio_at, ratio_ref = s_at[k - 1] / s_at[0], s_ref[k - 1] / s_ref[0]
+        if k and ratio_at < NEAR_SINGULAR * ratio_ref:
+            why = (f"near a singular configuration (the Jacobian of the closures and the tool frame there has singular "
+                   f"values down to {ratio_at:.2g} of the largest, {ratio_ref:.2g} at the reference configuration)")
+    return (f"{pose_text(pose)} cannot be assembled: {why}; closest residual: {', '.join(parts)} "
+            f"(damped Gauss-Newton, {res.status}, then up to 32 continuation steps)")
+
+
+def _limits(m: Machine) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(q indices of the one-angle revolute joints, their mid-ranges, joint ids of the checked joints (one
+    coordinate, not virtual), their q indices, ...) of :func:`within_limits`, computed once per machine."""
+    if "limits" not in m.cache:
+        held = set(m.held.tolist())
+        lo, hi = m.model.lowerPositionLimit, m.model.upperPositionLimit
+        rev = [j for j in range(1, m.model.njoints)
+               if m.model.joints[j].shortname().startswith("JointModelR") and m.model.joints[j].nq == 1]
+        checked = [j for j in range(1, m.model.njoints) if m.model.joints[j].nq == 1 and m.model.idx_vs[j] not in held]
+        rq = np.array([m.model.idx_qs[j] for j in rev], int)
+        m.cache["limits"] = (rq, 0.5 * (lo[rq] + hi[rq]), np.array(checked, int),
+                             np.array([m.model.idx_qs[j] for j in checked], int), np.array([lo, hi]))
+    return m.cache["limits"]
 
 
 def within_limits(m: Machine, q: np.ndarray, pose: Pose) -> np.ndarray:
     """q if every joint but the virtual ones is within its URDF limits (a revolute joint's angle taken modulo
     2 pi into them when it can be), else ReachError naming the joint."""
-    held = set(m.held.tolist())
-    lo, hi = m.model.lowerPositionLimit, m.model.upperPositionLimit
+    rq, mid, checked, cq, (lo, hi) = _limits(m)
     q = np.array(q, float)
-    for j in range(1, m.model.njoints):
-        iq, iv = m.model.idx_qs[j], m.model.idx_vs[j]
-        if m.model.joints[j].shortname().startswith("JointModelR") and m.model.joints[j].nq == 1:
-            mid = 0.5 * (lo[iq] + hi[iq])
-            q[iq] -= 2 * np.pi * np.round((q[iq] - mid) / (2 * np.pi))
-        if m.model.joints[j].nq == 1 and iv not in held and not (lo[iq] - 1e-12 <= q[iq] <= hi[iq] + 1e-12):
-            where = ", ".join(f"{v:.6g}" for v in pose.position)
-            raise ReachError(f"tool position ({where}) m: joint {m.model.names[j]} = {q[iq]:.6g} is outside its "
-                             f"joint limits [{lo[iq]:.6g}, {hi[iq]:.6g}]")
+    q[rq] -= 2 * np.pi * np.round((q[rq] - mid) / (2 * np.pi))
+    bad = ~((lo[cq] - 1e-12 <= q[cq]) & (q[cq] <= hi[cq] + 1e-12))
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        j, iq = int(checked[k]), int(cq[k])
+        raise ReachError(f"{pose_text(pose)}: joint {m.model.names[j]} = {q[iq]:.6g} is outside its "
+                         f"joint limits [{lo[iq]:.6g}, {hi[iq]:.6g}]")
     return q
 
 
-@dataclass(frozen=True)
-class TermValue:
-    """A term of a spring block evaluated at a configuration: its k x k matrix and its gravity rest (k,)."""
-
-    group: str
-    matrix: np.ndarray
-    rest: np.ndarray | None = None
-    load: str = ""
+def constraint_datas(m: Machine) -> list:
+    """The machine's closure constraint datas, created once and reused by every assembly."""
+    if "constraint_datas" not in m.cache:
+        m.cache["constraint_datas"] = [c.createData() for c in m.constraints]
+    return m.cache["constraint_datas"]
 
 
-def block_terms(m: Machine, b: BlockSpec, q: np.ndarray) -> list[TermValue]:
-    """Each term of block ``b`` at q (joint Jacobians and frame placements computed at q)."""
-    k = len(b.idx)
-    out = []
-    for t in b.terms:
-        s = t.offset + q[t.variable] if t.variable >= 0 else 1.0
-        if t.rest:
-            along = m.model.joints[t.along]
-            J = np.array(pin.getJointJacobian(m.model, m.data, t.along, pin.WORLD))[:, along.idx_v]
-            a = J[:3] if along.shortname().startswith("JointModelP") else J[3:]
-            g = float(np.asarray(m.model.gravity.linear) @ a)
-            out.append(TermValue(t.group, np.zeros((k, k)), g * cast(np.ndarray, sum(r * s**n for n, r in zip(t.powers, t.rest))), t.load))
-        elif t.point is not None:
-            A = np.stack([np.array(pin.getJointJacobian(m.model, m.data, j, pin.WORLD))[:3, i]
-                          for j, i in zip(b.jids, b.idx)], axis=1)
-            R = m.data.oMf[t.frame].rotation
-            out.append(TermValue(t.group, A.T @ R @ t.point @ R.T @ A))
-        elif t.variable >= 0:
-            out.append(TermValue(t.group, cast(np.ndarray, sum(c * s**n for n, c in enumerate(t.coefficients)))))
-        else:
-            out.append(TermValue(t.group, t.coefficients[0]))
-    return out
-
-
-def springs_at(m: Machine, q: np.ndarray, loads: set[str] | None = None) -> tuple[st.Springs, dict[str, list[TermValue]]]:
-    """(the springs at q, block -> its terms at q); ``loads``: the load groups whose gravity rest terms are
-    kept (None: all)."""
-    pin.computeJointJacobians(m.model, m.data, q)
-    pin.updateFramePlacements(m.model, m.data)
+def springs_at(m: Machine, q: np.ndarray, loads: set[str] | None = None) -> tuple[st.Springs, dict[str, tuple[TermArrays, ...]]]:
+    """(the springs at q, block -> its terms at q, arrays over one configuration); ``loads``: the load groups
+    whose gravity rest terms are kept (None: all). The terms are :func:`spr3pin.closedloop.machine_springs.evaluate`'s."""
+    J, rot = world_jacobians(m, np.asarray(q, float))
     blocks, terms = [], {}
-    for b in m.blocks:
-        tv = [t for t in block_terms(m, b, q) if t.rest is None or loads is None or t.load in loads]
-        terms[b.name] = tv
-        rests = [t.rest for t in tv if t.rest is not None]
-        blocks.append(st.SpringBlock(b.idx, cast(np.ndarray, sum(t.matrix for t in tv)), b.kind, b.name,
-                                     gravity_rest=cast(np.ndarray, sum(rests)) if rests else None))
+    for b in evaluate(m, np.asarray(q, float)[None], J, rot):
+        tv = b.kept(loads)
+        terms[b.spec.name] = tv
+        r = b.rest(loads)
+        blocks.append(st.SpringBlock(b.spec.idx, b.matrix[0], b.spec.kind, b.spec.name,
+                                     gravity_rest=None if r is None else r[0]))
     return st.Springs(tuple(blocks)), terms
 
 
@@ -179,64 +339,22 @@ class MachineDeflection:
     group_shares: dict[str, dict[str, np.ndarray]]  # component group -> part -> (6,)
     dq: dict[str, np.ndarray]  # part -> (nv,) joint deflections
     spring_forces: dict[str, dict[str, np.ndarray]]  # part -> block -> (k,)
+    resolved: str = ""  # how the orientation freedoms the pose did not give were set (Assembled.resolved)
 
 
 def deflect(m: Machine, pose: Pose | None = None, wrench: Sequence[float] | None = None, *,
             q: np.ndarray | None = None, gravity: float = 1.0) -> MachineDeflection:
-    """The statics of the module docstring at ``pose`` (or at the assembled configuration ``q``)."""
+    """The statics of the module docstring at ``pose`` (or at the assembled configuration ``q``): the batched
+    :func:`spr3pin.closedloop.machine_path.deflect_path` with one pose."""
+    from .machine_path import deflect_path
+
+    resolved = ""
     if q is None:
         if pose is None:
             raise InputError("deflect needs a pose or a configuration")
-        q = assemble(m, pose)
-    w = np.zeros(6) if wrench is None else np.asarray(wrench, float)
-    if w.shape != (6,) or not np.all(np.isfinite(w)):
-        raise InputError(f"a wrench is [Fx, Fy, Fz, Mx, My, Mz] (finite); got {list(np.ravel(w))}")
-    springs, terms = springs_at(m, q)
-    ls = st.prepare(m.model, q, m.constraints, springs, m.tool_id)
-    g_all = ls.gravity_load(gravity)
-    # part -> (generalised load, rest scale, the load groups whose rest deflections it carries)
-    loads: dict[str, tuple[np.ndarray, float, set[str] | None]] = {
-        "external": (ls.wrench_load(w), 0.0, set()), "gravity": (g_all, gravity, None)}
-    if m.load_groups:
-        rest = g_all.copy()
-        for g, joints in m.load_groups.items():
-            tau = -gravity * st.partial_gravity(m.model, q, joints)
-            loads[f"gravity/{g}"] = (tau, gravity, {g})
-            rest -= tau
-        loads["gravity/other"] = (rest, gravity, {""})
-    loads["total"] = (loads["external"][0] + g_all, gravity, None)
-    sols, term_sets = {}, {}
-    for part, (tau, scale, keep) in loads.items():
-        if scale == 0 or keep is None or not any(t.rest is not None for tv in terms.values() for t in tv):
-            sols[part], term_sets[part] = ls.solve(tau, scale), (ls, terms)
-        else:
-            sp, tp = springs_at(m, q, keep)
-            lsp = st.prepare(m.model, q, m.constraints, sp, m.tool_id)
-            sols[part], term_sets[part] = lsp.solve(tau, scale), (lsp, tp)
-    units = ls.unit_solutions()
-    block_shares: dict[str, dict[str, np.ndarray]] = {b.name: {} for b in springs.blocks}
-    group_shares: dict[str, dict[str, np.ndarray]] = {}
-    for part, sol in sols.items():
-        lsp, tp = term_sets[part]
-        shares = lsp.contributions(sol, units)
-        for b in lsp.springs.blocks:
-            block_shares[b.name][part] = shares[b.name]
-            for t in tp[b.name]:
-                if b.kind == "compliance":
-                    dvec = t.matrix @ sol.spring_forces[b.name]
-                    if t.rest is not None:
-                        dvec = dvec + sol.rest_scale * t.rest
-                    s = np.array([u.spring_forces[b.name] @ dvec for u in units])
-                else:
-                    ix = list(b.idx)
-                    s = np.array([u.dq[ix] @ t.matrix @ sol.dq[ix] for u in units])
-                acc = group_shares.setdefault(t.group, {})
-                acc[part] = acc.get(part, np.zeros(6)) + s
-    return MachineDeflection(
-        q=np.asarray(q, float), placement=np.array(tool_placement(m, q).homogeneous), compliance=ls.compliance,
-        parts={k: s.twist for k, s in sols.items()}, block_shares=block_shares, group_shares=group_shares,
-        dq={k: s.dq for k, s in sols.items()}, spring_forces={k: s.spring_forces for k, s in sols.items()},
-    )
+        a = assemble_pose(m, pose)
+        q, resolved = a.q, a.resolved
+    return replace(deflect_path(m, wrench=wrench, qs=np.asarray(q, float)[None], gravity=gravity)[0], resolved=resolved)
 
 
 @dataclass(frozen=True)

@@ -30,6 +30,7 @@ from spr3pin import cli
 NONFINITE = re.compile(r"(?<![\w.])[-+]?(nan|inf|infinity)(?![\w.])", re.IGNORECASE)
 POSE = ["--pose", "0", "-0.2", "1.42"]
 WRENCH = ["--wrench", "215", "-10", "-25", "1", "21.5", "0"]
+HYBRID = str(Path(__file__).resolve().parents[2] / "machines" / "hybrid5")
 BIG_WRENCH = ["--wrench", "1e12", "1e12", "-1e12", "1e12", "1e12", "1e12"]
 M3 = "[[1e-9, 0.0, 0.0], [0.0, 1e-9, 0.0], [0.0, 0.0, 1e-9]]"
 
@@ -48,6 +49,25 @@ BASE: dict[str, list[str]] = {
     "sweep": ["sweep", "--param", "mass.m_P=100:150:2", "--workers", "1", "--out", "{out}/sweep"],
     "identify": ["identify", "--design", "4", "--out", "{out}/plan.csv"],
     "modes": ["modes", *POSE],
+    "params": ["params"],
+}
+HYBRID5 = str(Path(__file__).resolve().parents[2] / "machines" / "hybrid5")
+#: Commands on a machine from files (--robot), with arguments that succeed.
+ROBOT_BASE: dict[str, list[str]] = {
+    "modes": ["modes", "--robot", HYBRID5, "--pose", "0.1", "-0.3", "1.9"],
+    "sensitivity": ["sensitivity", "--robot", HYBRID5, "--grid", "1", "4", "1"],
+    "uncertainty": ["uncertainty", "--robot", HYBRID5, "--grid", "1", "4", "1", "--tol", "gravity=1%"],
+    "sweep": ["sweep", "--robot", HYBRID5, "--param", "gravity=9:10:2", "--out", "{out}/sw"],
+}
+#: Options of the built-in 3-SPR that --robot refuses, per command (with their values).
+ROBOT_REFUSES: dict[str, list[list[str]]] = {
+    "modes": [["--params", "{params}/long_L0.toml"], ["--model", "pinocchio-component"], ["--segments", "4"], ["--allow-outside"],
+              ["--sensitivity"]],
+    "sensitivity": [["--params", "{params}/long_L0.toml"], ["--model", "completed"]],
+    "uncertainty": [["--params", "{params}/long_L0.toml"], ["--model", "completed"], ["--no-readings"], ["--allow-outside"],
+                    ["--workers", "2"]],
+    "sweep": [["--params", "{params}/long_L0.toml"], ["--model", "completed"], ["--workers", "2"],
+              ["--scheduler", "tcp://127.0.0.1:1"]],
 }
 POSE_COMMANDS = ("deflect", "viz", "fe", "compensate", "uncertainty", "modes")
 WRENCH_COMMANDS = ("deflect", "map", "viz", "fe", "compensate", "sensitivity", "uncertainty", "sweep")
@@ -167,6 +187,7 @@ def _cases() -> list[tuple[str, str, list[str]]]:
         "identify-data": ["identify", "--data", "{path}", "--out", "{out}/fitted.toml"],
         "identify-predict": ["identify", "--design", "4", "--predict", "{path}", "--out", "{out}/plan.csv"],
         "robot": ["deflect", "--robot", "{path}", "--pose", "0", "-0.2", "1.42"],
+        "poses": ["deflect", "--robot", HYBRID, "--poses", "{path}"],
     }
     for name, argv in inputs.items():
         for path in ("", "{params}/missing.csv", "{params}", "/dev/zero", "/proc/self/mem", "/dev/null"):
@@ -190,6 +211,9 @@ def _cases() -> list[tuple[str, str, list[str]]]:
                 if target.endswith("adir") and command not in ("viz", "identify"):
                     continue  # a prefix "adir" writes adir.csv next to the folder: valid
                 add("output", command, argv)
+    for target in ("", " ", "{out}/missing/x", "/proc/x", "/proc/self/x", "/sys/x", "{out}/afile/x", "{out}/adir", "{out}/adir/"):
+        add("output", "deflect", ["deflect", "--robot", HYBRID, "--poses", "{params}/path_ok.csv", "--csv", target])
+    add("output", "deflect", ["deflect", "--robot", HYBRID, "--pose", "0", "-0.2226", "1.8786", "--csv", "{out}/x.csv"])
     for command in ("urdf", "map"):
         for target in ("", " ", "{out}/missing/x", "/proc/x", "/sys/x", "{out}/afile", "{out}/afile/x"):
             argv = list(BASE[command])
@@ -222,6 +246,15 @@ def _cases() -> list[tuple[str, str, list[str]]]:
                 add("size", command, _with(command, *extra, drop=("--param",)))
             else:
                 add("size", command, _with(command, *extra, drop=drop))
+    # a tool path beyond the row limit; bad pose files (one line naming the file, line and column)
+    add("size", "deflect", ["deflect", "--robot", HYBRID, "--poses", "{params}/path_too_long.csv", "--csv", "{out}/p.csv"])
+    for name in BAD_POSE_FILES:
+        add("number", "deflect", ["deflect", "--robot", HYBRID, "--poses", "{params}/path_" + name + ".csv", "--csv", "{out}/p.csv"])
+    add("pose", "deflect", ["deflect", "--robot", HYBRID, "--poses", "{params}/path_unreachable.csv", "--csv", "{out}/p.csv"])
+    for extra in (["--nonlinear"], ["--pose", "0", "-0.2226", "1.8786"], ["--axis", "0", "0", "1"]):
+        add("argv", "deflect", ["deflect", "--robot", HYBRID, "--poses", "{params}/path_axes.csv", *extra])
+    add("argv", "deflect", ["deflect", "--poses", "{params}/path_ok.csv"])
+    add("argv", "deflect", ["deflect", "--robot", HYBRID])
     # a second sweep axis beyond the limit together with the first
     add("size", "sweep", _with("sweep", "--param", "mass.m_L=100:200:6000"))
     # non-finite or overflowing numbers
@@ -241,6 +274,15 @@ def _cases() -> list[tuple[str, str, list[str]]]:
         add("number", "sweep", _with("sweep", "--param", spec, drop=("--param",)))
     for tol in ("mass.m_P=1:inf", "mass.m_P=nan%", "mass.m_P=+-inf", "mass.m_P=2:1", "mass.m_P=-5:-1", "nosuch=1:2", "mass.m_P"):
         add("number", "uncertainty", _with("uncertainty", "--tol", tol, drop=()))
+    # the tool orientation of a machine from files: non-finite, with --axis, without --robot, unreachable
+    hybrid = str(Path(__file__).resolve().parents[2] / "machines" / "hybrid5")
+    for command in ("deflect", "viz", "compensate"):
+        robot = _with(command, "--robot", hybrid, "--pose", "0", "-0.2", "1.88", drop=("--pose",))
+        for rpy in (["nan", "0", "0"], ["0", "inf", "0"], ["0", "0", "-inf"], ["1e400", "0", "0"], ["0x1", "0", "0"], ["0", "0"]):
+            add("number", command, [*robot, "--rpy", *rpy])
+        add("argv", command, [*robot, "--rpy", "0", "0", "0", "--axis", "0", "0", "1"])
+        add("argv", command, _with(command, "--rpy", "0", "0", "0"))
+        add("pose", command, [*robot, "--rpy", "0", "0", "0.3"])  # a 5-axis machine cannot turn the tool about it
     # poses the machine cannot take (outside the stroke without --allow-outside, unreachable, singular)
     for command in POSE_COMMANDS:
         for pose in (["5", "5", "5"], ["0", "-0.2", "0.05"], ["0", "-0.2", "-1"], ["0", "0", "0"], ["0.75", "-0.2", "3.0"]):
@@ -258,6 +300,76 @@ def _cases() -> list[tuple[str, str, list[str]]]:
     # Dask scheduler strings
     for addr in ("", "not a url", "foo://x:1", "tcp://", "tcp://host", "tcp://127.0.0.1:0", "tcp://127.0.0.1:99999", "tcp://127.0.0.1:1"):
         add("dask", "sweep", _with("sweep", "--scheduler", addr))
+    # a machine from files (--robot): the built-in 3-SPR's options, sizes, numbers, poses, outputs, the files
+    for command, base in ROBOT_BASE.items():
+        for extra in ROBOT_REFUSES[command]:
+            add("robot-flags", command, [*base, *extra])
+        for path in ("", "{params}/missing", "/dev/zero", "/dev/null"):
+            add("input-files", command, [command, "--robot", path, *base[3:]])
+    mode_map = ["modes", "--robot", HYBRID5, "--map", "--no-figures"]
+    add("robot-flags", "modes", [*mode_map, "--pose", "0.1", "-0.3", "1.9", "--out", "{out}/m"])
+    add("robot-flags", "modes", [*mode_map, "--axis", "0", "0", "1", "--out", "{out}/m"])
+    add("robot-flags", "modes", [*mode_map, "--rpy", "0", "0", "0", "--out", "{out}/m"])
+    add("robot-flags", "modes", [*ROBOT_BASE["modes"], "--axis", "0", "0", "1", "--rpy", "0", "0", "0"])
+    for command in ("sensitivity", "sweep"):
+        add("argv", command, [*ROBOT_BASE[command], "--rpy", "0", "0", "0"])  # no pose: no orientation
+    add("robot-flags", "modes", ["modes", "--robot", HYBRID5])  # no pose
+    for extra in (["--grid", "1001"], ["--grid", "0"], ["--order", "1000"], ["--order", "0"], ["--n", "0"]):
+        add("size", "modes", [*mode_map, *extra, "--out", "{out}/m"])
+    for target in ("", "/proc/x", "{out}/afile", "{out}/missing/x"):
+        add("output", "modes", [*mode_map, "--grid", "2x4", "--order", "1", "--out", target])
+    for pose in (["nan", "0", "1"], ["1e400", "0", "1"], ["0x1", "0", "1"]):
+        add("number", "modes", ["modes", "--robot", HYBRID5, "--pose", *pose])
+    for axis in (["0", "0", "0"], ["nan", "0", "1"], ["inf", "0", "0"]):
+        add("number", "modes", [*ROBOT_BASE["modes"], "--axis", *axis])
+    for pose in (["5", "5", "5"], ["0", "-0.2", "0.05"], ["0", "0", "0"]):
+        add("pose", "modes", ["modes", "--robot", HYBRID5, "--pose", *pose, "--axis", "0", "0", "1"])
+        add("pose", "uncertainty", [*ROBOT_BASE["uncertainty"], "--pose", *pose, "--axis", "0", "0", "1"])
+    # the named parameters: unknown names, values they cannot take, ranges and sweeps without numbers
+    for tol in ("mass.m_P=5%", "spring.nosuch=1:2", "gravity=1:inf", "gravity=nan%", "gravity=2:1", "spring.head/C_drive=-1:1",
+                "mass.platform=-200:1", "gravity", "gravity=a,b"):
+        add("number", "uncertainty", ["uncertainty", "--robot", HYBRID5, "--grid", "1", "4", "1", "--tol", tol])
+    for spec in ("mass.m_P=1:2:2", "spring.head/C_drive=0:1:2", "gravity=-1,1", "gravity=1:inf:2", "gravity=a:b:c", "gravity"):
+        add("number", "sweep", ["sweep", "--robot", HYBRID5, "--param", spec, "--out", "{out}/sw"])
+    for extra in (["--grid", "1000", "1000", "1000"], ["--grid", "0", "1", "1"], ["--top", "0"]):
+        add("size", "sensitivity", ["sensitivity", "--robot", HYBRID5, *extra])
+    add("size", "uncertainty", [*ROBOT_BASE["uncertainty"][:3], "--tol", "gravity=1%", "--grid", "1000", "1000", "1000"])
+    add("size", "uncertainty", [*ROBOT_BASE["uncertainty"], "--method", "montecarlo", "--samples", "0"])
+    add("size", "sweep", ["sweep", "--robot", HYBRID5, "--param", "gravity=1:2:10001", "--out", "{out}/sw"])
+    add("robot-flags", "uncertainty", ["uncertainty", "--robot", HYBRID5])  # no range
+    for target in ("", "/proc/x", "{out}/missing/x", "{out}/afile/x"):
+        add("output", "sweep", ["sweep", "--robot", HYBRID5, "--param", "gravity=9:10:2", "--out", target])
+    for w in (["nan"] + ["0"] * 5, ["1e13"] + ["0"] * 5):
+        for command in ("sensitivity", "uncertainty", "sweep"):
+            add("number", command, [*ROBOT_BASE[command], "--wrench", *w])
+    # the named parameters of a machine from files: bad settings, bad output folders, options without --robot
+    robot = ["params", "--robot", HYBRID5]
+    for setting in ("spring.head/C_drive=nan", "spring.head/C_drive=inf", "spring.head/C_drive=-1", "spring.head/C_drive=0",
+                    "mass.head_spindle=-5", "gravity=1e400", "gravity=abc", "spring.head/C_drive", "=1", "nosuch.x=1",
+                    "spring.head/C_driv=1"):
+        add("number", "params", [*robot, "--set", setting])
+    for target in ("", " ", "{out}/missing/x", "/proc/x", "/sys/x", "{out}/afile", HYBRID5):
+        add("output", "params", [*robot, "--set", "gravity=9.7", "--out", target])
+    add("argv", "params", ["params", "--set", "mass.m_P=1"])
+    add("argv", "params", ["params", "--out", "{out}/m"])
+    add("argv", "params", [*robot, "--params", "{params}/nan.toml"])
+    # identify --robot: input files, output locations (a folder for the fitted machine, a file for a plan), names,
+    # sizes, options of the built-in 3-SPR
+    ident = ["identify", "--robot", HYBRID5]
+    for path in ("", "{params}/missing.csv", "{params}", "/dev/zero", "/proc/self/mem", "/dev/null"):
+        add("input-files", "identify", [*ident, "--data", path, "--out", "{out}/fitted"])
+        add("input-files", "identify", [*ident, "--data", "{params}/missing.csv", "--predict", path, "--out", "{out}/fitted"])
+    for target in ("", " ", "{out}/missing/x", "/proc/x", "/sys/x", "{out}/afile", HYBRID5):
+        add("output", "identify", [*ident, "--data", "{params}/missing.csv", "--out", target])
+    for target in ("", "{out}/missing/x", "/proc/x", "{out}/adir"):
+        add("output", "identify", [*ident, "--design", "2", "--out", target])
+    for extra in (["--fit", "spring.nosuch"], ["--fit", "compliance.c_motor"], ["--prior", "spring.head/C_drive=nan%"],
+                  ["--prior-default", "-5%"], ["--sigma", "nan", "1e-6"], ["--fit", "mass.tip"]):
+        add("number", "identify", [*ident, "--design", "2", "--out", "{out}/plan.csv", *extra])
+    for n in ("0", "100000000", "-1"):
+        add("size", "identify", [*ident, "--design", n, "--out", "{out}/plan.csv"])
+    for extra in (["--model", "paper"], ["--jacobian", "fd"], ["--params", "{params}/nan.toml"], ["--loads", "dm_L=5"]):
+        add("argv", "identify", [*ident, "--design", "2", "--out", "{out}/plan.csv", *extra])
     # argparse-level mistakes on every command
     for command in BASE:
         add("argv", command, [command, "--no-such-option"])
@@ -266,6 +378,26 @@ def _cases() -> list[tuple[str, str, list[str]]]:
     return cases
 
 
+#: Tool path files (deflect --robot --poses) that must be refused (content as bytes).
+BAD_POSE_FILES: dict[str, bytes] = {
+    "empty": b"",
+    "bom_only": b"\xef\xbb\xbf",
+    "binary": bytes(range(256)),
+    "utf16": "x,y,z\n0,-0.2226,1.8786\n".encode("utf-16"),
+    "header_only": b"x,y,z\n",
+    "missing_column": b"x,y\n0,-0.2226\n",
+    "unknown_column": b"x,y,z,w\n0,-0.2226,1.8786,1\n",
+    "partial_rpy": b"x,y,z,roll\n0,-0.2226,1.8786,0\n",
+    "axes_and_rpy": b"x,y,z,roll,pitch,yaw,ax,ay,az\n0,-0.2226,1.8786,0,0,0,0,0,1\n",
+    "bad_cell": b"x,y,z\n0,-0.2226,1.8786\n0,abc,1.8786\n",
+    "empty_cell": b"x,y,z\n0,,1.8786\n",
+    "nan_cell": b"x,y,z\n0,nan,1.8786\n",
+    "inf_cell": b"x,y,z\n0,-0.2226,inf\n",
+    "huge_cell": b"x,y,z\n0,-0.2226,1e400\n",
+    "ragged_row": b"x,y,z\n0,-0.2226\n",
+    "zero_axis": b"x,y,z,ax,ay,az\n0,-0.2226,1.8786,0,0,0\n",
+    "nan_rpy": b"x,y,z,roll,pitch,yaw\n0,-0.2226,1.8786,0,nan,0\n",
+}
 CASES = _cases()
 
 
@@ -281,6 +413,14 @@ def hostile_dir(tmp_path_factory) -> Path:
     zero += ["s_joint = [" + ", ".join(["[[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]"] * 3) + "]", "EA = 1e12"]
     (d / "params" / "zero_compliance.toml").write_text("\n".join(zero) + "\n")
     (d / "params" / "long_L0.toml").write_text("[compliance]\nL0 = 1.2\n")
+    for name, data in BAD_POSE_FILES.items():
+        (d / "params" / f"path_{name}.csv").write_bytes(data)
+    (d / "params" / "path_ok.csv").write_text("x,y,z\n0,-0.2226,1.8786\n")
+    (d / "params" / "path_axes.csv").write_text("x,y,z,ax,ay,az\n0,-0.2226,1.8786,0,0,1\n")
+    (d / "params" / "path_unreachable.csv").write_text("x,y,z\n0,-0.2226,1.8786\n5,5,5\n")
+    from spr3pin.cli._common import LIMITS
+
+    (d / "params" / "path_too_long.csv").write_text("x,y,z\n" + "0,-0.2226,1.8786\n" * (LIMITS["poses_path"] + 1))
     return d
 
 
@@ -296,7 +436,8 @@ def test_bad_input_is_one_line_exit_2(cls, command, argv, hostile_dir, tmp_path)
 
 def test_the_matrix_covers_every_command_and_class():
     assert {m for _, m, _ in CASES} == set(cli.COMMANDS)
-    assert {c for c, _, _ in CASES} == {"params", "params-path", "output", "size", "number", "pose", "silent", "dask", "argv", "input-files"}
+    assert {c for c, _, _ in CASES} == {"params", "params-path", "output", "size", "number", "pose", "silent", "dask", "argv", "input-files",
+                                         "robot-flags"}
     assert len(CASES) >= 500
 
 
