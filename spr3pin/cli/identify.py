@@ -56,6 +56,7 @@ from ._common import (
     add_model_arg,
     add_params_arg,
     bounded_int,
+    check_poses,
     finite_float,
     model_from,
     params_from,
@@ -142,7 +143,10 @@ def run(args: argparse.Namespace) -> int:
     meas = read_measurements(args.data, args.sigma)
     if meas.axes is not None:
         raise InputError(f"{args.data}: the tool-axis columns {', '.join(AXIS_COLUMNS)} need --robot (a machine from files)")
+    check_poses(params, meas.poses, f"--data {args.data}", "measurement_rows")
     poses = read_poses(args.predict) if args.predict is not None else None
+    if poses is not None:
+        check_poses(params, poses, f"--predict {args.predict}", "predict_poses")
     f = fit(model, params, prior, meas, jacobian=args.jacobian)
     pred = predict_gravity(model, f, poses, jacobian=args.jacobian) if poses is not None else None
     out = write_text_atomic(Path(args.out), fitted_params_toml(f, str(args.data), args.model))
