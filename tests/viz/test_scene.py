@@ -47,7 +47,9 @@ def test_compliant_ghost_shows_the_whole_twist(scene1):
     default magnification the geometric non-linearity of the magnified motion is what remains."""
     params = paper_params()
     t = deflect(params, CONF1, CUTTING_WRENCH).total[0]
-    assert np.array_equal(scene1.twist, t)
+    # the same closed form, but by the numpy reference or the compiled kernel (whichever an earlier test loaded):
+    # equal to round-off, 1e-12 of the largest component (the kernel's agreement, pyproject's [fast] extra)
+    assert np.abs(scene1.twist - t).max() <= 1e-12 * np.abs(t).max()
     assert scene1.solve.residuals[0] < 1e-12
     unit = spr3_viz.spr3_scene(params, CONF1, CUTTING_WRENCH, scale=1.0)
     assert np.abs(unit.achieved_twist - t)[:3].max() < 2e-4 * np.abs(t[:3]).max()
