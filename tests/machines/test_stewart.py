@@ -40,7 +40,6 @@ its condition number kappa (~1e2 here): the tolerance is 4 delta kappa relative 
 
 from __future__ import annotations
 
-import re
 import sys
 from pathlib import Path
 
@@ -55,6 +54,7 @@ from spr3pin.closedloop import machine as mm
 from spr3pin.errors import InputError
 from spr3pin.studies.machine_compensate import compensate
 
+from ..generated import same_numbers
 from ..scripts import load_script
 
 if sys.version_info >= (3, 11):
@@ -124,32 +124,14 @@ def close(a: np.ndarray, b: np.ndarray, rtol: float) -> bool:
 # ------------------------------------------------------------------ the generated files
 
 
-NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
-
-
-def same_up_to_numbers(a: str, b: str, rtol: float = 1e-11, atol: float = 1e-12) -> str:
-    """'' if the texts are equal but for their numbers, which agree to rtol (or atol near zero); else where
-    they differ. (A plain numeric comparison of this test's own: the files' numbers are written to 12
-    significant digits, whose last may differ across platforms.)"""
-    if NUMBER.sub("#", a) != NUMBER.sub("#", b):
-        la, lb = a.splitlines(), b.splitlines()
-        n = next((k for k, (x, y) in enumerate(zip(la, lb)) if NUMBER.sub("#", x) != NUMBER.sub("#", y)), min(len(la), len(lb)))
-        return f"line {n + 1} differs beyond its numbers"
-    xa, xb = np.array([float(x) for x in NUMBER.findall(a)]), np.array([float(x) for x in NUMBER.findall(b)])
-    bad = np.abs(xa - xb) > np.maximum(rtol * np.abs(xb), atol)
-    return f"numbers differ: {xa[bad][:3]} vs {xb[bad][:3]}" if bad.any() else ""
-
-
 def test_files_are_those_the_script_writes():
-    for name, text in script().files(DATA).items():
-        assert not same_up_to_numbers((DIR / name).read_text(encoding="utf-8"), text), \
-            f"{name}: {same_up_to_numbers((DIR / name).read_text(encoding='utf-8'), text)}; rerun python scripts/make_stewart.py"
-
-
-def test_the_numeric_comparison_sees_a_changed_number_and_a_changed_word():
-    assert same_up_to_numbers("k = 1e8\nm = [0.5, 2]", "k = 1.00000000000001e8\nm = [0.5, 2]") == ""
-    assert same_up_to_numbers("k = 1e8", "k = 1.0001e8")
-    assert same_up_to_numbers("k = 1e8", "c = 1e8")
+    """Compared as numbers (tests/generated.py, spr3pin.numtext): the files' 12 significant digits may differ
+    in the last across platforms."""
+    texts = script().files(DATA)
+    assert texts
+    for name, text in texts.items():
+        msg = same_numbers(text, (DIR / name).read_text(encoding="utf-8"), DIR / name)
+        assert msg is None, msg
 
 
 def test_closure_frames_coincide_at_zero_joint_values(stewart):

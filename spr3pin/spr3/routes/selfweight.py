@@ -44,7 +44,7 @@ from ..components import lbody_compliance
 from ..kinematics import Kinematics, limb_length_range
 from ..params import Params
 
-__all__ = ["LEFT_OUT", "N_HINGES", "SAG_POWERS", "Cantilever", "SagPolynomial", "cantilever", "chain_sag", "hinges", "lumped_blocks", "rest_offset", "sag",
+__all__ = ["LEFT_OUT", "N_HINGES", "SAG_POWERS", "Cantilever", "SagPolynomial", "cantilever", "chain_sag", "hinges", "lumped_blocks", "rest_offset", "sag", "sag_fit_condition",
            "sag_polynomial"]
 
 #: Two-point Gauss-Legendre nodes on [0, 1] (each with weight 1/2).
@@ -209,6 +209,25 @@ def _chain_per_unit(params: Params, q: np.ndarray) -> dict[str, np.ndarray]:
     return {g: v.ravel()[: len(q)] / -params.mass.g for g, v in out.items()}
 
 
+def _design(a: float, b: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(nodes, A, column scale) of a branch's fit: 2 _FIT_NODES Chebyshev nodes on [a, b] (the even ones fit, the
+    odd ones check), A[k, n] = nodes_k^SAG_POWERS[n]."""
+    nodes = _chebyshev(a, b, 2 * _FIT_NODES)
+    A = nodes[:, None] ** np.array(SAG_POWERS, float)[None, :]
+    return nodes, A, np.abs(A).max(axis=0)
+
+
+def sag_fit_condition(params: Params) -> float:
+    """The largest cond of :func:`sag_polynomial`'s (column-scaled) least-squares systems over its branches: with a
+    zero residual its r_n are determined to about that times the relative round-off of the chains' sags they
+    fit (Golub & Van Loan, Matrix Computations, Thm. 5.3.1): the factor by which a CPU's last digits grow."""
+    conds = []
+    for a, b in sag_polynomial(params).branches:
+        _, A, scale = _design(a, b)
+        conds.append(float(np.linalg.cond(A[0::2] / scale)))
+    return max(conds)
+
+
 @lru_cache(maxsize=64)
 def sag_polynomial(params: Params) -> SagPolynomial:
     """The :class:`SagPolynomial` of ``params``: branches cover [q_min / 2, 2 q_max] (the task workspace's
@@ -224,11 +243,9 @@ def sag_polynomial(params: Params) -> SagPolynomial:
     coef: dict[str, list[np.ndarray]] = {}
     exact = True
     for a, b in branches:
-        nodes = _chebyshev(a, b, 2 * _FIT_NODES)  # the even ones fit, the odd ones check
+        nodes, A, scale = _design(a, b)
         vals = _chain_per_unit(params, nodes)
         for g, v in vals.items():
-            A = nodes[:, None] ** np.array(SAG_POWERS, float)[None, :]
-            scale = np.abs(A).max(axis=0)
             r = np.linalg.lstsq(A[0::2] / scale, v[0::2], rcond=None)[0] / scale
             err = np.abs(A @ r - v).max()
             exact &= bool(err <= _FIT_RTOL * max(np.abs(v).max(), np.finfo(float).tiny))
