@@ -107,6 +107,27 @@ def add_json_arg(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print the result as JSON (SI units)")
 
 
+def add_parallel_args(p: argparse.ArgumentParser, default_workers: int | None = 1) -> None:
+    """``--workers N`` (local processes) and ``--scheduler ADDRESS`` (a Dask cluster): where the run's
+    independent chunks are computed (:mod:`spr3pin.studies.parallel`; the results equal the serial run's)."""
+    dflt = "all cores" if default_workers is None else str(default_workers)
+    p.add_argument("--workers", type=bounded_int(1, "workers"), default=default_workers, metavar="N",
+                   help=f"local worker processes (default: {dflt}; 1 = serial)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run on the Dask cluster at ADDRESS (e.g. tcp://10.0.0.5:8786; see docs/cluster.md)")
+
+
+def executor_from(args: argparse.Namespace):
+    """The :class:`spr3pin.studies.parallel.Executor` of ``--workers`` / ``--scheduler`` (the address
+    checked now, before any computing)."""
+    from ..studies.parallel import Executor, parse_scheduler
+
+    scheduler = getattr(args, "scheduler", None)
+    if scheduler is not None:
+        parse_scheduler(scheduler)
+    return Executor(workers=getattr(args, "workers", 1), scheduler=scheduler)
+
+
 def params_from(args: argparse.Namespace) -> Params:
     path = getattr(args, "params", None)
     if path is None:

@@ -24,9 +24,11 @@ from ..studies.workspace_report import (
 )
 from ._common import (
     add_model_arg,
+    add_parallel_args,
     add_params_arg,
     bounded_int,
     check_size,
+    executor_from,
     finite_float,
     model_from,
     params_from,
@@ -74,6 +76,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                   why="the maps need a batched closed form with the decomposition of Eqs. (21)-(22) and the group "
                   "contributions of Fig. 12 (1e4-1e7 poses)")
     add_robot_arg(p, axis=False, rpy=False)
+    add_parallel_args(p)
     return p
 
 
@@ -83,6 +86,7 @@ def run_robot(args: argparse.Namespace) -> int:
     from ..studies.machine_map import write as write_map
 
     m = robot_from(args, ("params",))
+    ex = executor_from(args)
     if args.model != "paper":
         raise InputError("--model is an option of the built-in 3-SPR, not of --robot")
     if (args.orders != ",".join(map(str, CONVERGENCE_ORDERS)) or args.symmetry_order != SYMMETRY_ORDER
@@ -93,7 +97,7 @@ def run_robot(args: argparse.Namespace) -> int:
     out = check_output_dir(args.out, "--out")
     t0 = time.perf_counter()
     mp = machine_map(m, n_rho, n_theta, args.wrench, order=min(args.order, 4) if args.order == INDEX_ORDER else args.order,
-                     progress=sys.stderr.isatty())
+                     progress=sys.stderr.isatty(), executor=ex)
     paths = write_map(mp, out, with_figures=not args.no_figures)
     print(f"{m.name}: volume means over the workspace (quadrature order {mp.order}), mm and 1e-4 rad")
     for k, v in mp.means.items():
@@ -105,6 +109,9 @@ def run_robot(args: argparse.Namespace) -> int:
 def run(args: argparse.Namespace) -> int:
     if args.robot is not None:
         return run_robot(args)
+    if args.scheduler is not None or args.workers != 1:
+        raise InputError("--workers and --scheduler spread map --robot (a machine from files); the built-in closed forms "
+                         "run in one process")
     n_rho, n_theta = parse_grid(args.grid)
     orders = _orders(args.orders)
     check_size(f"--grid {args.grid}", 3 * n_rho * (4 * (n_rho - 1) if n_theta is None else n_theta), "poses_closed_form")

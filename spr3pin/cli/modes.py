@@ -18,11 +18,13 @@ from ..studies.workspace import parse_grid
 from ._common import (
     add_json_arg,
     add_model_arg,
+    add_parallel_args,
     add_params_arg,
     add_pose_arg,
     bounded_int,
     check_size,
     checked_pose,
+    executor_from,
     model_from,
     params_from,
     print_json,
@@ -63,6 +65,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--sensitivity", action="store_true",
                    help="with --map: also the first frequency's minimum and mean with each inertia factor at 0.7 and 1.3")
     p.add_argument("--no-figures", action="store_true", help="with --map: write the data files only")
+    add_parallel_args(p)
     add_params_arg(p)
     add_json_arg(p)
     return p
@@ -104,21 +107,25 @@ def run(args: argparse.Namespace) -> int:
     if springs == "lumped" and args.n > 6:
         raise InputError(f"the lumped springs give six modes; --n {args.n} needs --model pinocchio-component")
     params = params_from(args)
+    if not args.map and (args.workers != 1 or args.scheduler is not None):
+        raise InputError("--workers and --scheduler spread --map (one pose is one evaluation)")
     if args.map:
         if args.pose is not None:
             raise InputError("--map maps the whole workspace: drop --pose")
         if args.order < 1:
             raise InputError(f"--order must be at least 1, not {args.order}")
         n_rho, n_theta = parse_grid(args.grid)
+        ex = executor_from(args)
         check_size(f"--grid {args.grid}", 3 * n_rho * (4 * (n_rho - 1) if n_theta is None else n_theta), "poses_pinocchio_map")
         check_size(f"--order {args.order}", 4 * args.order**3, "poses_pinocchio_map")
         out = check_output_dir(args.out, "--out")
         t0 = time.perf_counter()
-        mm = modes_map.compute(params, n_rho, n_theta, args.n, order=args.order, springs=springs, progress=sys.stderr.isatty())
+        mm = modes_map.compute(params, n_rho, n_theta, args.n, order=args.order, springs=springs, progress=sys.stderr.isatty(),
+                              executor=ex)
         paths = modes_map.write(mm, out, with_figures=not args.no_figures)
         summary = modes_map.summary(mm)
         if args.sensitivity:
-            summary["inertia_sensitivity"] = modes_map.inertia_sensitivity(params, 0.3, n_rho, args.order, springs)
+            summary["inertia_sensitivity"] = modes_map.inertia_sensitivity(params, 0.3, n_rho, args.order, springs, ex)
         if args.json:
             print_json(summary)
         else:

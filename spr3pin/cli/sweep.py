@@ -8,16 +8,16 @@ from pathlib import Path
 import numpy as np
 
 from ..registry import get_model
-from ..studies.parallel import parse_scheduler
 from ..studies.plots import plot_sweep, write_csv
 from ..studies.sweep import SUMMARY_KEYS, parse_axis, run_sweep
 from ._common import (
     add_json_arg,
     add_model_arg,
+    add_parallel_args,
     add_params_arg,
     add_wrench_arg,
-    bounded_int,
     check_output_prefix,
+    executor_from,
     model_from,
     params_from,
     print_json,
@@ -40,8 +40,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--param", action="append", required=True, metavar="NAME=START:STOP:N",
                    help="swept parameter, NAME=START:STOP:N (SI units, ends included) or NAME=V1,V2,...; give it once or twice")
     p.add_argument("--out", default="sweep", metavar="PREFIX", help="output prefix (default: sweep)")
-    p.add_argument("--workers", type=bounded_int(1, "workers"), default=None, metavar="N", help="local worker processes (default: all cores; 1 = serial)")
-    p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run on the Dask cluster at ADDRESS (e.g. tcp://10.0.0.5:8786)")
+    add_parallel_args(p, default_workers=None)
     add_wrench_arg(p)
     add_model_arg(p)
     add_params_arg(p)
@@ -51,8 +50,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     check_output_prefix(args.out, (".csv", ".png"))
-    if args.scheduler is not None:
-        parse_scheduler(args.scheduler)
+    executor_from(args)  # --scheduler checked before computing
     params = params_from(args)
     model = get_model(model_from(args))
     axes = tuple(parse_axis(t, params) for t in args.param)

@@ -10,11 +10,13 @@ from ._common import (
     LIMITS,
     add_json_arg,
     add_model_arg,
+    add_parallel_args,
     add_params_arg,
     add_pose_arg,
     add_wrench_arg,
     bounded_int,
     checked_pose,
+    executor_from,
     model_from,
     params_from,
     print_json,
@@ -38,7 +40,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--method", choices=("interval", "montecarlo"), default="interval", help="default: interval")
     p.add_argument("--samples", type=bounded_int(1, "samples"), default=200, metavar="N", help=f"Monte Carlo samples (default 200, at most {LIMITS['samples']:,})")
     p.add_argument("--seed", type=bounded_int(0, "seed"), default=0, help="Monte Carlo seed (default 0)")
-    p.add_argument("--workers", type=bounded_int(1, "workers"), default=1, metavar="N", help="local worker processes (default 1)")
+    add_parallel_args(p)
     add_wrench_arg(p)
     add_model_arg(p)
     add_params_arg(p)
@@ -47,13 +49,15 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
+    executor_from(args)  # --scheduler checked before computing
     params = params_from(args)
     model = get_model(model_from(args))
     tols = [parse_tolerance(t, params) for t in args.tol]
     given = {r.name for r in tols}
     ranges = tuple(tols) if args.no_readings else tuple(r for r in READING_RANGES if r.name not in given) + tuple(tols)
     b = uncertainty(params, ranges, pose=None if args.pose is None else checked_pose(args, params), wrench=args.wrench,
-                    method=args.method, n=args.samples, seed=args.seed, model=model, workers=args.workers, progress=True)
+                    method=args.method, n=args.samples, seed=args.seed, model=model, workers=args.workers,
+                    scheduler=args.scheduler, progress=True)
     stats = {"nominal": b.nominal, "lo": b.lo, "hi": b.hi, "mean": b.mean, "std": b.std, "p2.5": b.percentile(2.5), "p97.5": b.percentile(97.5)}
     if args.json:
         print_json({

@@ -6,6 +6,11 @@ in cylinder coordinates about its centre (local z along n, from -h/2 to h/2), ma
 p = c + Q p_local (Q e_z = n). At every node the tool is put at p (with the file's ``tool_axis`` or ``tool_rpy`` if it
 gives one) and the linear statics of :func:`spr3pin.closedloop.machine.deflect` gives the twist of every
 load; the map holds them on the three layers z = -h/2, 0, h/2, the means are the volume means.
+
+The nodes are evaluated in chunks of :data:`CHUNK` (each assembled from the reference configuration, then
+pose after pose), serially or on local processes or a Dask cluster (:class:`spr3pin.studies.parallel.Executor`):
+the same chunks whatever the executor, so the same numbers bitwise. A worker loads the machine from its
+files (the paths must be readable there: a shared file system), once per process.
 """
 
 from __future__ import annotations
@@ -23,10 +28,11 @@ from ..closedloop.machine import Pose, assemble, deflect
 from ..errors import InputError, ReachError
 from ..io import jsonable, write_json_atomic, write_with_atomic
 from ..spr3.params import Workspace as CylinderShape
+from .parallel import SERIAL, Executor, chunk_slices
 from .plots import write_csv
 from .workspace import LayerGrid, cylinder_quadrature, layer_grid
 
-__all__ = ["MachineMap", "axis_rotation", "local_cylinder", "machine_map", "sweep", "to_world", "workspace_of", "write"]
+__all__ = ["CHUNK", "MachineMap", "axis_rotation", "local_cylinder", "machine_map", "sweep", "sweep_chunks", "to_world", "workspace_of", "write"]
 
 
 def local_cylinder(ws: Workspace) -> CylinderShape:
@@ -75,6 +81,44 @@ def sweep(m: Machine, points: np.ndarray, wrench: Sequence[float] | None, progre
     return {k: np.array(v) for k, v in out.items()}
 
 
+#: Poses per task of a map (the unit of work handed to a worker, and of the progress bar).
+CHUNK = 64
+
+#: Machines loaded in this process: (urdf path, the files' sizes and modification times) -> Machine.
+_LOADED: dict[tuple, Machine] = {}
+
+
+def _files_key(m_files: dict[str, Path]) -> tuple:
+    stats = [(str(f), f.stat().st_size, f.stat().st_mtime_ns) for f in (Path(m_files[k]) for k in sorted(m_files))]
+    return tuple(stats)
+
+
+def _loaded(urdf: str, key: tuple) -> Machine:
+    """The machine of the files at ``urdf`` in this process (loaded once while the files do not change)."""
+    if key not in _LOADED:
+        from ..closedloop.description import load
+
+        _LOADED[key] = load(urdf)
+    return _LOADED[key]
+
+
+def _sweep_task(item: tuple[str, tuple, np.ndarray, Sequence[float] | None]) -> dict[str, np.ndarray]:
+    urdf, key, points, wrench = item
+    return sweep(_loaded(urdf, key), points, wrench)
+
+
+def sweep_chunks(m: Machine, points: np.ndarray, wrench: Sequence[float] | None, executor: Executor = SERIAL,
+                 progress: bool = False, desc: str = "") -> dict[str, np.ndarray]:
+    """:func:`sweep` over the chunks of :data:`CHUNK` points, on ``executor``, concatenated in order."""
+    key = _files_key(m.files)
+    _LOADED[key] = m  # this process computes with the machine it was given
+    items = [(str(m.files["urdf"]), key, points[sl], wrench) for sl in chunk_slices(len(points), CHUNK)]
+    parts = executor.map(_sweep_task, items, progress=progress, desc=desc or f"{m.name} map")
+    if not parts:
+        return {}
+    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+
+
 @dataclass(frozen=True)
 class MachineMap:
     """The maps (part -> (layers, n_rho, n_theta, 6)) on a polar grid and the volume means (part -> (6,))."""
@@ -89,16 +133,16 @@ class MachineMap:
 
 
 def machine_map(m: Machine, n_rho: int = 11, n_theta: int | None = None, wrench: Sequence[float] | None = None,
-                order: int = 4, progress: bool = False) -> MachineMap:
+                order: int = 4, progress: bool = False, executor: Executor = SERIAL) -> MachineMap:
     """The maps and volume means of the module docstring (quadrature of order ``order``)."""
     ws = workspace_of(m)
     shape = local_cylinder(ws)
     grid = layer_grid(shape, n_rho, n_theta)
     pts = to_world(ws, grid.poses)
-    tw = sweep(m, pts, wrench, progress)
+    tw = sweep_chunks(m, pts, wrench, executor, progress, f"{m.name} map")
     quad = cylinder_quadrature(shape, order)
     qp, qw = quad.points()
-    qt = sweep(m, to_world(ws, qp), wrench, progress)
+    qt = sweep_chunks(m, to_world(ws, qp), wrench, executor, progress, f"{m.name} means")
     return MachineMap(machine=m.name, grid=grid, points=pts, twists={k: grid.unflatten(v) for k, v in tw.items()},
                       means={k: qw @ v for k, v in qt.items()}, order=order,
                       wrench=np.zeros(6) if wrench is None else np.asarray(wrench, float))

@@ -23,6 +23,7 @@ from ..spr3.components import GROUPS
 from ..spr3.modes import machine_modes
 from ..spr3.params import Params, dumps
 from ..spr3.paramspace import with_value
+from .parallel import SERIAL, Executor, chunk_slices
 from .plots import csv_text
 from .workspace import LayerGrid, cylinder_quadrature, layer_grid
 from .workspace_plots import colour_limits, layer_panel
@@ -53,45 +54,44 @@ class ModeMap:
     order: int
 
 
+def _modes_task(item: tuple[Params, np.ndarray, int, str]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """The frequencies (k, n) and the first mode's energy shares (group -> (k,)) at one chunk of poses."""
+    params, poses, n, springs = item
+    md = machine_modes(params, poses, n, springs=springs)
+    return md.frequency, {g: md.groups[g][:, 0] for g in GROUPS}
+
+
 def _frequencies(params: Params, poses: np.ndarray, n: int, springs: str, progress: bool,
-                 desc: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    freqs: list[np.ndarray] = []
-    groups: dict[str, list[np.ndarray]] = {g: [] for g in GROUPS}
-    starts = range(0, len(poses), CHUNK)
-    if progress:
-        from tqdm import tqdm
-
-        starts = tqdm(starts, desc=desc, unit="chunk", leave=False)
-    for s in starts:
-        md = machine_modes(params, poses[s:s + CHUNK], n, springs=springs)
-        freqs.append(md.frequency)
-        for g in GROUPS:
-            groups[g].append(md.groups[g][:, 0])
-    return np.concatenate(freqs), {g: np.concatenate(v) for g, v in groups.items()}
+                 desc: str, executor: Executor = SERIAL) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """:func:`_modes_task` over the chunks of :data:`CHUNK` poses on ``executor``, concatenated in order."""
+    items = [(params, poses[sl], n, springs) for sl in chunk_slices(len(poses), CHUNK)]
+    res = executor.map(_modes_task, items, progress=progress, desc=desc)
+    return np.concatenate([f for f, _ in res]), {g: np.concatenate([gr[g] for _, gr in res]) for g in GROUPS}
 
 
-def volume_mean(params: Params, n: int = 1, order: int = MEAN_ORDER, springs: str = "lumped") -> np.ndarray:
+def volume_mean(params: Params, n: int = 1, order: int = MEAN_ORDER, springs: str = "lumped",
+                executor: Executor = SERIAL) -> np.ndarray:
     """(n,) volume means of the first n frequencies over the task workspace (Hz)."""
     quad = cylinder_quadrature(params.workspace, order)
     pts, w = quad.points(slice(None))
-    f, _ = _frequencies(params, pts, n, springs, False, "")
+    f, _ = _frequencies(params, pts, n, springs, False, "", executor)
     return w @ f
 
 
 def compute(params: Params, n_rho: int = 31, n_theta: int | None = None, n: int = 6, *, order: int = MEAN_ORDER,
-            springs: str = "lumped", progress: bool = False) -> ModeMap:
+            springs: str = "lumped", progress: bool = False, executor: Executor = SERIAL) -> ModeMap:
     """The :class:`ModeMap` of the first ``n`` modes."""
     grid = layer_grid(params.workspace, n_rho, n_theta)
     poses = grid.poses
-    f, g = _frequencies(params, poses, n, springs, progress, "modes map")
+    f, g = _frequencies(params, poses, n, springs, progress, "modes map", executor)
     k = np.argmin(f, axis=0)
     return ModeMap(params=params, springs=springs, grid=grid, frequency=grid.unflatten(f),
                    groups={name: grid.unflatten(v) for name, v in g.items()}, minimum=f.min(axis=0), argmin=poses[k],
-                   mean=volume_mean(params, f.shape[1], order, springs), order=order)
+                   mean=volume_mean(params, f.shape[1], order, springs, executor), order=order)
 
 
 def inertia_sensitivity(params: Params, delta: float = 0.3, n_rho: int = 31, order: int = MEAN_ORDER,
-                        springs: str = "lumped") -> list[dict[str, Any]]:
+                        springs: str = "lumped", executor: Executor = SERIAL) -> list[dict[str, Any]]:
     """Rows {parameter, factor, min_hz, mean_hz}: the first frequency's minimum over the map poses and its
     volume mean with each inertia factor of :data:`INERTIAS` at 1 - delta, 1 and 1 + delta."""
     poses = layer_grid(params.workspace, n_rho).poses
@@ -99,9 +99,9 @@ def inertia_sensitivity(params: Params, delta: float = 0.3, n_rho: int = 31, ord
     for name in INERTIAS:
         for fac in (1.0 - delta, 1.0, 1.0 + delta):
             p = with_value(params, name, fac)
-            f, _ = _frequencies(p, poses, 1, springs, False, "")
+            f, _ = _frequencies(p, poses, 1, springs, False, "", executor)
             rows.append({"parameter": name, "factor": fac, "min_hz": float(f[:, 0].min()),
-                         "mean_hz": float(volume_mean(p, 1, order, springs)[0])})
+                         "mean_hz": float(volume_mean(p, 1, order, springs, executor)[0])})
     return rows
 
 

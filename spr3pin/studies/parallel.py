@@ -1,21 +1,31 @@
 """Run independent evaluations serially, on all local cores (ProcessPoolExecutor) or on a Dask cluster.
 
 The function and its items must be picklable (module-level functions, frozen dataclasses). Results come
-back in the order of the items whatever the executor, so a parallel run equals the serial one.
+back in the order of the items whatever the executor, so a parallel run equals the serial one bitwise
+when the work is cut into items independently of the executor: :func:`chunk_slices` cuts N poses into
+chunks of a fixed size (never "one chunk per worker"), each item carries whatever it draws at random
+(its own seed), and whatever is reduced over the items is reduced by the caller in item order. On a Dask
+cluster a task whose worker dies is run again elsewhere (the scheduler's own rescheduling, and
+:data:`RETRIES` further tries of a task that raised), so a killed worker changes no result.
 """
 
 from __future__ import annotations
 
 import os
 import re
+import signal
 import socket
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
 from typing import Any
 
 from ..errors import InputError
 
-__all__ = ["dask_client", "default_workers", "map_tasks"]
+__all__ = ["RETRIES", "SERIAL", "Executor", "chunk_slices", "dask_client", "default_workers", "map_tasks"]
+
+#: Further tries of a Dask task that failed (a lost worker is rescheduled by the scheduler in any case).
+RETRIES = 2
 
 
 def default_workers() -> int:
@@ -70,6 +80,30 @@ def dask_client(scheduler: Any):
         raise InputError(f"cannot connect to the Dask scheduler at {scheduler}: {exc}") from None
 
 
+def chunk_slices(n: int, size: int) -> list[slice]:
+    """[0, n) cut into consecutive slices of ``size`` items (the last one shorter): the same cut for any
+    number of workers, so that a parallel run evaluates exactly the arrays of the serial run."""
+    if size < 1:
+        raise InputError(f"chunk size must be >= 1, got {size}")
+    return [slice(s, min(s + size, n)) for s in range(0, n, size)]
+
+
+@dataclass(frozen=True)
+class Executor:
+    """Where :func:`map_tasks` runs: ``workers`` local processes (1 = serial, in this process; None = all
+    cores) or the Dask cluster ``scheduler`` (an address ``tcp://HOST:PORT`` or a ``distributed.Client``)."""
+
+    workers: int | None = 1
+    scheduler: Any = None
+
+    def map(self, fn: Callable[[Any], Any], items: Sequence[Any], *, progress: bool = False, desc: str = "") -> list[Any]:
+        return map_tasks(fn, items, workers=self.workers, scheduler=self.scheduler, progress=progress, desc=desc)
+
+
+#: The serial executor (the default of every study).
+SERIAL = Executor()
+
+
 def map_tasks(
     fn: Callable[[Any], Any], items: Sequence[Any], *, workers: int | None = None, scheduler: Any = None,
     progress: bool = False, desc: str = "",
@@ -82,11 +116,15 @@ def map_tasks(
 
         client, owned = dask_client(scheduler)
         try:
-            futures = client.map(fn, items, pure=False)
-            with _bar(len(items), desc, progress) as bar:
-                for _ in as_completed(futures):
-                    bar.update(1)
-            return client.gather(futures)
+            futures = client.map(fn, items, pure=False, retries=RETRIES)
+            try:
+                with _bar(len(items), desc, progress) as bar:
+                    for _ in as_completed(futures, loop=client.loop):
+                        bar.update(1)
+                return client.gather(futures)
+            except BaseException:  # an error, Ctrl-C or SIGTERM: the cluster stops computing this run
+                client.cancel(futures)
+                raise
         finally:
             if owned:
                 client.close()
@@ -100,9 +138,33 @@ def map_tasks(
                 out.append(fn(x))
                 bar.update(1)
             return out
-        with ProcessPoolExecutor(max_workers=min(n, len(items))) as ex:
+        ex = ProcessPoolExecutor(max_workers=min(n, len(items)), initializer=_worker_signals)
+        try:
             out = []
             for r in ex.map(fn, items, chunksize=max(1, len(items) // (4 * n))):
                 out.append(r)
                 bar.update(1)
-            return out
+        except BaseException:  # an error, Ctrl-C or SIGTERM (spr3pin.cli.main's handler): end the workers now
+            _end_workers(ex)
+            raise
+        ex.shutdown(wait=True)
+        return out
+
+
+def _worker_signals() -> None:
+    """In a pool worker: SIGTERM ends it at once (the default action), SIGINT is left to the parent."""
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _end_workers(ex: ProcessPoolExecutor) -> None:
+    """Terminate the worker processes of ``ex`` and wait for them: none outlives the pool."""
+    procs = list((getattr(ex, "_processes", None) or {}).values())  # the stdlib keeps them by pid
+    for proc in procs:
+        proc.terminate()
+    ex.shutdown(wait=False, cancel_futures=True)
+    for proc in procs:
+        proc.join(timeout=5)
+        if proc.is_alive():  # pragma: no cover - a worker that ignores SIGTERM
+            proc.kill()
+            proc.join(timeout=5)

@@ -1,0 +1,186 @@
+"""The long runs on a real Dask cluster started here: a ``dask scheduler`` process and two ``dask worker``
+processes on 127.0.0.1 (one process, one thread each, random free ports), torn down at the end. Each result
+equals the serial run's bitwise, also when a worker is killed (SIGKILL) while it computes."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+distributed = pytest.importorskip("distributed", reason="dask.distributed is not installed (pip install 'spr3pin[dask]')")
+
+from spr3pin.cli import main  # noqa: E402
+from spr3pin.closedloop.description import load  # noqa: E402
+from spr3pin.studies import machine_map as mmap  # noqa: E402
+from spr3pin.studies.parallel import Executor  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+ENV = {**os.environ, "PYTHONPATH": str(ROOT), "DASK_DISTRIBUTED__WORKER__DAEMON": "False"}
+HYBRID5 = ROOT / "machines" / "hybrid5"
+#: Hang guards (s): generous, the machine may be loaded.
+START_TIMEOUT = 120
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+class Cluster:
+    """The scheduler and worker processes; :meth:`start_worker` adds one (after a test killed one)."""
+
+    def __init__(self) -> None:
+        self.port = _free_port()
+        self.address = f"tcp://127.0.0.1:{self.port}"
+        self.procs: list[subprocess.Popen] = []
+        self.workers: list[subprocess.Popen] = []
+        self.procs.append(self._spawn(["scheduler", "--host", "127.0.0.1", "--port", str(self.port), "--no-dashboard"]))
+        self.client = None
+
+    def _spawn(self, argv: list[str]) -> subprocess.Popen:
+        return subprocess.Popen([sys.executable, "-m", "dask", *argv], env=ENV, cwd=ROOT, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL, start_new_session=True)
+
+    def start_worker(self) -> subprocess.Popen:
+        p = self._spawn(["worker", self.address, "--host", "127.0.0.1", "--nworkers", "1", "--nthreads", "1",
+                         "--no-nanny", "--no-dashboard", "--death-timeout", "60"])
+        self.procs.append(p)
+        self.workers.append(p)
+        return p
+
+    def alive_workers(self) -> list[subprocess.Popen]:
+        return [p for p in self.workers if p.poll() is None]
+
+    def wait_for_workers(self, n: int) -> None:
+        self.client.wait_for_workers(n, timeout=START_TIMEOUT)
+
+    def close(self) -> None:
+        if self.client is not None:
+            try:
+                self.client.shutdown()  # the scheduler and its workers end
+            except Exception:  # noqa: BLE001 - whatever state it is in, the processes are ended below
+                self.client.close()
+        for p in self.procs:
+            _end(p)
+
+
+def _end(p: subprocess.Popen) -> None:
+    """Wait for a process that was told to end; kill it if it does not."""
+    try:
+        p.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        p.wait(timeout=20)
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    c = Cluster()
+    try:
+        t0 = time.monotonic()
+        while True:  # the scheduler's port open
+            try:
+                socket.create_connection(("127.0.0.1", c.port), timeout=1).close()
+                break
+            except OSError:
+                if time.monotonic() - t0 > START_TIMEOUT or c.procs[0].poll() is not None:
+                    pytest.fail("the dask scheduler did not start")
+                time.sleep(0.1)
+        c.start_worker()
+        c.start_worker()
+        c.client = distributed.Client(c.address, timeout=START_TIMEOUT, set_as_default=False)
+        c.wait_for_workers(2)
+        yield c
+    finally:
+        c.close()
+
+
+@pytest.fixture(scope="module")
+def hybrid5():
+    return load(HYBRID5)
+
+
+def _equal(a: dict, b: dict) -> bool:
+    return a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+
+
+def test_machine_map_on_the_cluster_equals_the_serial_map_bitwise(cluster, hybrid5, monkeypatch):
+    monkeypatch.setattr(mmap, "CHUNK", 8)  # 24 grid poses in 3 chunks, the 4 nodes in one
+    serial = mmap.machine_map(hybrid5, 2, order=1)
+    dist = mmap.machine_map(hybrid5, 2, order=1, executor=Executor(scheduler=cluster.address))
+    assert _equal(serial.twists, dist.twists) and _equal(serial.means, dist.means)
+    pool = mmap.machine_map(hybrid5, 2, order=1, executor=Executor(workers=2))
+    assert _equal(serial.twists, pool.twists) and _equal(serial.means, pool.means)
+
+
+def test_cli_map_robot_sweep_and_uncertainty_on_the_cluster_equal_the_serial_runs(cluster, tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(mmap, "CHUNK", 8)
+    runs = {}
+    for name, extra in (("serial", []), ("cluster", ["--scheduler", cluster.address])):
+        out = tmp_path / name
+        out.mkdir()
+        assert main(["map", "--robot", str(HYBRID5), "--grid", "2", "--order", "1", "--no-figures", "--out",
+                     str(out / "map"), *extra]) == 0
+        capsys.readouterr()  # the map's text has its run time
+        assert main(["sweep", "--param", "mass.m_P=100:150:5", "--workers", "1", "--out", str(out / "sweep"), "--json",
+                     *extra]) == 0
+        rows = json.loads(capsys.readouterr().out)["rows"]
+        assert main(["uncertainty", "--method", "montecarlo", "--samples", "6", "--seed", "3", "--json", *extra]) == 0
+        bands = json.loads(capsys.readouterr().out)
+        runs[name] = (dict(np.load(out / "map" / "maps.npz")), ((out / "sweep.csv").read_bytes(), rows), bands)
+    (ma, sa, ua), (mb, sb, ub) = runs["serial"], runs["cluster"]
+    assert _equal(ma, mb)
+    assert sa == sb
+    assert ua == ub
+
+
+def test_modes_map_with_sensitivity_on_the_cluster_equals_the_serial_run(cluster, tmp_path, capsys):
+    outs = []
+    for name, extra in (("serial", []), ("cluster", ["--scheduler", cluster.address])):
+        assert main(["modes", "--map", "--sensitivity", "--grid", "2", "--order", "1", "--no-figures", "--json",
+                     "--out", str(tmp_path / name), *extra]) == 0
+        outs.append((capsys.readouterr().out, dict(np.load(tmp_path / name / "modes.npz"))))
+    assert outs[0][0] == outs[1][0] and _equal(outs[0][1], outs[1][1])
+    assert "inertia_sensitivity" in json.loads(outs[0][0])
+
+
+def test_a_worker_killed_mid_run_is_replaced_and_the_map_equals_the_serial_one(cluster, hybrid5, monkeypatch):
+    monkeypatch.setattr(mmap, "CHUNK", 2)  # 12 + 2 tasks: both workers busy for a while
+    serial = mmap.machine_map(hybrid5, 2, order=1)
+    victim = cluster.alive_workers()[0]
+    seen: dict[str, object] = {}
+
+    address = next(a for a, pid in cluster.client.run(os.getpid).items() if pid == victim.pid)
+
+    def kill_when_busy() -> None:  # as soon as the victim holds a task of the run
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < START_TIMEOUT:
+            if cluster.client.processing().get(address):
+                os.kill(victim.pid, signal.SIGKILL)
+                seen["killed_while_processing"] = True
+                return
+            time.sleep(0.005)
+
+    killer = threading.Thread(target=kill_when_busy, daemon=True)
+    killer.start()
+    try:
+        dist = mmap.machine_map(hybrid5, 2, order=1, executor=Executor(scheduler=cluster.address))
+    finally:
+        killer.join(timeout=START_TIMEOUT)
+    assert seen.get("killed_while_processing"), "the worker was not killed while it had a task"
+    assert victim.wait(timeout=20) == -signal.SIGKILL
+    assert _equal(serial.twists, dist.twists) and _equal(serial.means, dist.means)
+    cluster.start_worker()  # the cluster of two for whatever runs next
+    cluster.wait_for_workers(2)
+
