@@ -15,8 +15,10 @@ import os
 import re
 import signal
 import socket
-from collections.abc import Callable, Sequence
+import threading
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
@@ -140,8 +142,10 @@ def map_tasks(
             return out
         ex = ProcessPoolExecutor(max_workers=min(n, len(items)), initializer=_worker_signals)
         try:
+            with _sigterm_held():  # the workers are forked and the items queued whole (see _sigterm_held)
+                results = ex.map(fn, items, chunksize=max(1, len(items) // (4 * n)))
             out = []
-            for r in ex.map(fn, items, chunksize=max(1, len(items) // (4 * n))):
+            for r in results:
                 out.append(r)
                 bar.update(1)
         except BaseException:  # an error, Ctrl-C or SIGTERM (spr3pin.cli.main's handler): end the workers now
@@ -149,6 +153,28 @@ def map_tasks(
             raise
         ex.shutdown(wait=True)
         return out
+
+
+@contextmanager
+def _sigterm_held() -> Iterator[None]:
+    """SIGTERM noted for the duration, then handled as it would have been: a SIGTERM that arrives while the
+    pool forks its workers would make the handler raise in whatever Python runs then (an at-fork hook of
+    :mod:`logging`, which only prints the exception) and be lost; noted, it is raised after the fork, in the
+    caller's ``try``, which ends the workers. (Blocking the signal would not do: another thread may take it.)"""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    got: list[int] = []
+    old = signal.signal(signal.SIGTERM, lambda signum, frame: got.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
+        if got:
+            if callable(old):
+                old(signal.SIGTERM, None)
+            elif old == signal.SIG_DFL:
+                os.kill(os.getpid(), signal.SIGTERM)
 
 
 def _worker_signals() -> None:

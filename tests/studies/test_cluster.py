@@ -19,6 +19,7 @@ import pytest
 
 distributed = pytest.importorskip("distributed", reason="dask.distributed is not installed (pip install 'spr3pin[dask]')")
 
+import spr3pin.cli as _cli  # noqa: E402
 from spr3pin.cli import main  # noqa: E402
 from spr3pin.closedloop.description import load  # noqa: E402
 from spr3pin.studies import machine_map as mmap  # noqa: E402
@@ -184,3 +185,66 @@ def test_a_worker_killed_mid_run_is_replaced_and_the_map_equals_the_serial_one(c
     cluster.start_worker()  # the cluster of two for whatever runs next
     cluster.wait_for_workers(2)
 
+
+
+# ------------------------------------------------------------------------------------------------ signals
+
+needs_sigterm_handler = pytest.mark.skipif(
+    not hasattr(_cli, "Terminated"), reason="needs the SIGTERM handler of spr3pin.cli.main (branch hostile, issue 25)")
+TERMINATED = "spr3pin map: error: terminated by SIGTERM (nothing half-written is left)"
+MAP_ROBOT = [sys.executable, "-m", "spr3pin", "map", "--robot", str(HYBRID5), "--grid", "5", "--order", "2", "--no-figures"]
+
+
+def _children(pid: int) -> list[int]:
+    try:
+        return [int(c) for c in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()]
+    except OSError:
+        return []
+
+
+def _alive(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] not in ("Z", "X")
+    except OSError:
+        return False
+
+
+def _wait_for(cond, timeout: float = START_TIMEOUT) -> bool:
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        if cond():
+            return True
+        time.sleep(0.01)
+    return False
+
+
+def _terminate(p: subprocess.Popen, out: Path) -> None:
+    """SIGTERM to a running map: exit 143, one line, nothing half-written in ``out``."""
+    p.send_signal(signal.SIGTERM)
+    stdout, stderr = p.communicate(timeout=START_TIMEOUT)
+    assert p.returncode == 143, stderr
+    assert stdout == "" and stderr.splitlines() == [TERMINATED]
+    assert not out.exists() or list(out.iterdir()) == []
+
+
+@needs_sigterm_handler
+def test_sigterm_to_map_robot_on_local_workers_ends_them_and_writes_nothing(tmp_path):
+    out = tmp_path / "m"
+    p = subprocess.Popen([*MAP_ROBOT, "--workers", "2", "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True, env=ENV, cwd=ROOT)
+    assert _wait_for(lambda: len(_children(p.pid)) >= 2 or p.poll() is not None), "no pool workers started"
+    workers = _children(p.pid)
+    assert len(workers) >= 2, p.communicate()
+    _terminate(p, out)
+    assert _wait_for(lambda: not any(_alive(w) for w in workers), timeout=20), [w for w in workers if _alive(w)]
+
+
+@needs_sigterm_handler
+def test_sigterm_to_map_robot_on_the_cluster_cancels_its_tasks(cluster, tmp_path):
+    out = tmp_path / "m"
+    p = subprocess.Popen([*MAP_ROBOT, "--scheduler", cluster.address, "--out", str(out)], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True, env=ENV, cwd=ROOT)
+    assert _wait_for(lambda: any(cluster.client.processing().values()) or p.poll() is not None), "no task reached the cluster"
+    assert p.poll() is None, p.communicate()
+    _terminate(p, out)
+    assert _wait_for(lambda: not any(cluster.client.processing().values()), timeout=30), cluster.client.processing()
