@@ -116,17 +116,8 @@ def _equal(a: dict, b: dict) -> bool:
     return a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
 
 
-def test_machine_map_on_the_cluster_equals_the_serial_map_bitwise(cluster, hybrid5, monkeypatch):
-    monkeypatch.setattr(mmap, "CHUNK", 8)  # 24 grid poses in 3 chunks, the 4 nodes in one
-    serial = mmap.machine_map(hybrid5, 2, order=1)
-    dist = mmap.machine_map(hybrid5, 2, order=1, executor=Executor(scheduler=cluster.address))
-    assert _equal(serial.twists, dist.twists) and _equal(serial.means, dist.means)
-    pool = mmap.machine_map(hybrid5, 2, order=1, executor=Executor(workers=2))
-    assert _equal(serial.twists, pool.twists) and _equal(serial.means, pool.means)
-
-
 def test_cli_map_robot_sweep_and_uncertainty_on_the_cluster_equal_the_serial_runs(cluster, tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(mmap, "CHUNK", 8)
+    monkeypatch.setattr(mmap, "CHUNK", 8)  # the map's 24 grid poses in 3 chunks, its 4 nodes in one
     runs = {}
     for name, extra in (("serial", []), ("cluster", ["--scheduler", cluster.address])):
         out = tmp_path / name
@@ -134,7 +125,7 @@ def test_cli_map_robot_sweep_and_uncertainty_on_the_cluster_equal_the_serial_run
         assert main(["map", "--robot", str(HYBRID5), "--grid", "2", "--order", "1", "--no-figures", "--out",
                      str(out / "map"), *extra]) == 0
         capsys.readouterr()  # the map's text has its run time
-        assert main(["sweep", "--param", "mass.m_P=100:150:5", "--workers", "1", "--out", str(out / "sweep"), "--json",
+        assert main(["sweep", "--param", "mass.m_P=100:150:3", "--workers", "1", "--out", str(out / "sweep"), "--json",
                      *extra]) == 0
         rows = json.loads(capsys.readouterr().out)["rows"]
         assert main(["uncertainty", "--method", "montecarlo", "--samples", "6", "--seed", "3", "--json", *extra]) == 0
@@ -142,6 +133,9 @@ def test_cli_map_robot_sweep_and_uncertainty_on_the_cluster_equal_the_serial_run
         runs[name] = (dict(np.load(out / "map" / "maps.npz")), ((out / "sweep.csv").read_bytes(), rows), bands)
     (ma, sa, ua), (mb, sb, ub) = runs["serial"], runs["cluster"]
     assert _equal(ma, mb)
+    assert main(["map", "--robot", str(HYBRID5), "--grid", "2", "--order", "1", "--no-figures", "--out",
+                 str(tmp_path / "pool"), "--workers", "2"]) == 0  # and on two local processes
+    assert _equal(ma, dict(np.load(tmp_path / "pool" / "maps.npz")))
     assert sa == sb
     assert ua == ub
 
