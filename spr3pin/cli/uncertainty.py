@@ -15,12 +15,14 @@ from ._common import (
     LIMITS,
     add_json_arg,
     add_model_arg,
+    add_parallel_args,
     add_params_arg,
     add_pose_arg,
     add_wrench_arg,
     bounded_int,
     check_size,
     checked_pose,
+    executor_from,
     model_from,
     params_from,
     print_json,
@@ -51,7 +53,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--method", choices=("interval", "montecarlo"), default="interval", help="default: interval")
     p.add_argument("--samples", type=bounded_int(1, "samples"), default=200, metavar="N", help=f"Monte Carlo samples (default 200, at most {LIMITS['samples']:,})")
     p.add_argument("--seed", type=bounded_int(0, "seed"), default=0, help="Monte Carlo seed (default 0)")
-    p.add_argument("--workers", type=bounded_int(1, "workers"), default=1, metavar="N", help="local worker processes (default 1)")
+    add_parallel_args(p)
     add_wrench_arg(p)
     add_model_arg(p)
     add_params_arg(p)
@@ -88,8 +90,8 @@ def run_robot(args: argparse.Namespace) -> int:
     m = robot_from(args, ("params", "allow_outside", "no_readings"))
     if args.model != "paper":
         raise InputError("--model is an option of the built-in 3-SPR, not of --robot")
-    if args.workers != 1:
-        raise InputError("--workers: a machine from files runs in one process (its poses are assembled once for every scenario)")
+    if args.workers != 1 or args.scheduler is not None:
+        raise InputError("--workers/--scheduler: a machine from files runs in one process (its poses are assembled once for every scenario)")
     if not args.tol:
         raise InputError("give at least one --tol NAME=RANGE of the machine's named parameters (spr3pin params --robot lists them)")
     grid = ROBOT_GRID if args.grid is None else tuple(args.grid)
@@ -103,6 +105,7 @@ def run_robot(args: argparse.Namespace) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
+    executor_from(args)  # --scheduler checked before computing
     if args.robot is not None:
         return run_robot(args)
     refuse_axis_without_robot(args)
@@ -114,6 +117,7 @@ def run(args: argparse.Namespace) -> int:
     given = {r.name for r in tols}
     ranges = tuple(tols) if args.no_readings else tuple(r for r in READING_RANGES if r.name not in given) + tuple(tols)
     b = uncertainty(params, ranges, pose=None if args.pose is None else checked_pose(args, params), wrench=args.wrench,
-                    method=args.method, n=args.samples, seed=args.seed, model=model, workers=args.workers, progress=sys.stderr.isatty())
+                    method=args.method, n=args.samples, seed=args.seed, model=model, workers=args.workers,
+                    scheduler=args.scheduler, progress=sys.stderr.isatty())
     _report(b, args, args.model, None)
     return 0

@@ -1,7 +1,12 @@
 """Run independent evaluations serially, on all local cores (ProcessPoolExecutor) or on a Dask cluster.
 
 The function and its items must be picklable (module-level functions, frozen dataclasses). Results come
-back in the order of the items whatever the executor, so a parallel run equals the serial one.
+back in the order of the items whatever the executor, so a parallel run equals the serial one bitwise
+when the work is cut into items independently of the executor: :func:`chunk_slices` cuts N poses into
+chunks of a fixed size (never "one chunk per worker"), each item carries whatever it draws at random
+(its own seed), and whatever is reduced over the items is reduced by the caller in item order. On a Dask
+cluster a task whose worker dies is run again elsewhere (the scheduler's own rescheduling, and
+:data:`RETRIES` further tries of a task that raised), so a killed worker changes no result.
 """
 
 from __future__ import annotations
@@ -10,14 +15,20 @@ import os
 import re
 import signal
 import socket
-from collections.abc import Callable, Sequence
+import threading
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from contextlib import contextmanager
+from dataclasses import dataclass
 from typing import Any
 
 from ..errors import InputError
 from ..io import progress as progress_bar
 
-__all__ = ["dask_client", "default_workers", "map_tasks"]
+__all__ = ["RETRIES", "SERIAL", "Executor", "chunk_slices", "dask_client", "default_workers", "map_tasks"]
+
+#: Further tries of a Dask task that failed (a lost worker is rescheduled by the scheduler in any case).
+RETRIES = 2
 
 
 def default_workers() -> int:
@@ -70,6 +81,30 @@ def dask_client(scheduler: Any):
         raise InputError(f"cannot connect to the Dask scheduler at {scheduler}: {exc}") from None
 
 
+def chunk_slices(n: int, size: int) -> list[slice]:
+    """[0, n) cut into consecutive slices of ``size`` items (the last one shorter): the same cut for any
+    number of workers, so that a parallel run evaluates exactly the arrays of the serial run."""
+    if size < 1:
+        raise InputError(f"chunk size must be >= 1, got {size}")
+    return [slice(s, min(s + size, n)) for s in range(0, n, size)]
+
+
+@dataclass(frozen=True)
+class Executor:
+    """Where :func:`map_tasks` runs: ``workers`` local processes (1 = serial, in this process; None = all
+    cores) or the Dask cluster ``scheduler`` (an address ``tcp://HOST:PORT`` or a ``distributed.Client``)."""
+
+    workers: int | None = 1
+    scheduler: Any = None
+
+    def map(self, fn: Callable[[Any], Any], items: Sequence[Any], *, progress: bool = False, desc: str = "") -> list[Any]:
+        return map_tasks(fn, items, workers=self.workers, scheduler=self.scheduler, progress=progress, desc=desc)
+
+
+#: The serial executor (the default of every study).
+SERIAL = Executor()
+
+
 def map_tasks(
     fn: Callable[[Any], Any], items: Sequence[Any], *, workers: int | None = None, scheduler: Any = None,
     progress: bool = False, desc: str = "",
@@ -82,11 +117,15 @@ def map_tasks(
 
         client, owned = dask_client(scheduler)
         try:
-            futures = client.map(fn, items, pure=False)
-            with _bar(len(items), desc, progress) as bar:
-                for _ in as_completed(futures):
-                    bar.update(1)
-            return client.gather(futures)
+            futures = client.map(fn, items, pure=False, retries=RETRIES)
+            try:
+                with _bar(len(items), desc, progress) as bar:
+                    for _ in as_completed(futures, loop=client.loop):
+                        bar.update(1)
+                return client.gather(futures)
+            except BaseException:  # an error, Ctrl-C or SIGTERM: the cluster stops computing this run
+                client.cancel(futures)
+                raise
         finally:
             if owned:
                 client.close()
@@ -102,8 +141,10 @@ def map_tasks(
             return out
         ex = ProcessPoolExecutor(max_workers=min(n, len(items)), initializer=_worker_signals)
         try:
+            with _sigterm_held():  # the workers are forked and the items queued whole (see _sigterm_held)
+                results = ex.map(fn, items, chunksize=max(1, len(items) // (4 * n)))
             out = []
-            for r in ex.map(fn, items, chunksize=max(1, len(items) // (4 * n))):
+            for r in results:
                 out.append(r)
                 bar.update(1)
         except BaseException:  # an error, Ctrl-C or SIGTERM (spr3pin.cli.main's handler): end the workers now
@@ -111,6 +152,28 @@ def map_tasks(
             raise
         ex.shutdown(wait=True)
         return out
+
+
+@contextmanager
+def _sigterm_held() -> Iterator[None]:
+    """SIGTERM noted for the duration, then handled as it would have been: a SIGTERM that arrives while the
+    pool forks its workers would make the handler raise in whatever Python runs then (an at-fork hook of
+    :mod:`logging`, which only prints the exception) and be lost; noted, it is raised after the fork, in the
+    caller's ``try``, which ends the workers. (Blocking the signal would not do: another thread may take it.)"""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    got: list[int] = []
+    old = signal.signal(signal.SIGTERM, lambda signum, frame: got.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
+        if got:
+            if callable(old):
+                old(signal.SIGTERM, None)
+            elif old == signal.SIG_DFL:
+                os.kill(os.getpid(), signal.SIGTERM)
 
 
 def _worker_signals() -> None:
