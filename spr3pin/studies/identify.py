@@ -53,7 +53,7 @@ from .measurements import TWIST_COLUMNS, Measurements
 from .quadrature import cylinder_grid
 from .sensitivity import GROUP_OF, twist_derivatives
 
-__all__ = ["DEFAULT_PRIOR_REL", "FD_STEP", "NOT_FITTED_BY_DEFAULT", "Fit", "FloatArray", "Prediction", "Prior", "band", "default_fit_names", "exact_form", "fit", "fitted_params_toml", "has_analytic_derivatives", "make_prior", "map_fit", "measurement_jacobian", "parse_prior", "predict_gravity", "predict_measurements", "right_singular", "twist_jacobian", "unused_parameters", "worst_residuals"]
+__all__ = ["DEFAULT_PRIOR_REL", "FD_STEP", "NOT_FITTED_BY_DEFAULT", "Fit", "FloatArray", "Prediction", "Prior", "band", "default_fit_names", "exact_form", "fit", "fitted_params_toml", "has_analytic_derivatives", "loaded_states", "make_prior", "map_fit", "measurement_jacobian", "parse_prior", "predict_gravity", "predict_measurements", "right_singular", "twist_jacobian", "unused_parameters", "worst_residuals"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -160,7 +160,7 @@ def make_prior(params: Params, names: Sequence[str], widths: Mapping[str, float]
 # ------------------------------------------------------------------------------------ forward model
 
 
-def _loaded_states(params: Params, meas: Measurements) -> list[tuple[npt.NDArray[np.intp], Params]]:
+def loaded_states(params: Params, meas: Measurements) -> list[tuple[npt.NDArray[np.intp], Params]]:
     """(rows, parameter set of the loaded state) per distinct added limb mass."""
     out: list[tuple[npt.NDArray[np.intp], Params]] = []
     for dm in np.unique(meas.added_mass):
@@ -173,7 +173,7 @@ def _loaded_states(params: Params, meas: Measurements) -> list[tuple[npt.NDArray
 def predict_measurements(model: DeflectionModel, params: Params, meas: Measurements) -> FloatArray:
     """(N, 6) predicted loaded-minus-unloaded twists h(p) of the rows of ``meas``."""
     out = -np.asarray(model(params, meas.poses, None), dtype=float)
-    for rows, p in _loaded_states(params, meas):
+    for rows, p in loaded_states(params, meas):
         out[rows] += np.asarray(model(p, meas.poses[rows], meas.wrenches[rows]), dtype=float)
     return out
 
@@ -227,7 +227,7 @@ def measurement_jacobian(model: DeflectionModel, params: Params, prior: Prior, t
                          *, method: str = "auto") -> FloatArray:
     """(N, 6, p) d h / d theta of the rows' loaded-minus-unloaded twists."""
     out = -twist_jacobian(model, params, prior, theta, meas.poses, None, method=method)
-    for rows, p in _loaded_states(params, meas):
+    for rows, p in loaded_states(params, meas):
         out[rows] += twist_jacobian(model, p, prior, theta, meas.poses[rows], meas.wrenches[rows], method=method)
     return out
 
