@@ -51,6 +51,17 @@ from ..studies.measurements import (
     read_pose_rows,
     read_poses,
 )
+from ..studies.model_form import (
+    FORM_NAMES,
+    FORM_SET,
+    WHY,
+    form_design,
+    form_fit,
+    form_names_in,
+    form_predict_gravity,
+    form_prior,
+)
+from ..studies.noise import NoiseEstimate, fit_with_noise, uses_default_sd
 from ._common import (
     add_json_arg,
     add_model_arg,
@@ -63,13 +74,15 @@ from ._common import (
 )
 from .machine_args import add_robot_arg, robot_from
 
-__all__ = ["DEFAULT_MODEL", "DEFAULT_SET", "ROBOT_DEFAULT_SET", "add_parser", "run"]
+__all__ = ["DEFAULT_MODEL", "DEFAULT_SET", "GRAVITY_LOADS", "ROBOT_DEFAULT_SET", "add_parser", "run"]
 
 DEFAULT_SET = "compliances"
 #: With --robot: the default fitted set, every spring block's scale.
 ROBOT_DEFAULT_SET = "blocks"
 #: The model fitted by default: the closed form that matches the FE frame in the limbs' load path too.
 DEFAULT_MODEL = "completed"
+#: --design --target gravity's extra candidate load case: 20 kg added to each limb (the limbs' weight path).
+GRAVITY_LOADS = ("dm_L=20",)
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -92,14 +105,17 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--fit", nargs="+", metavar="NAME", default=None,
                    help=f"parameters to fit (section.field, e.g. compliance.c_motor mass.m_L); '{DEFAULT_SET}' stands for "
                    "the default set: every compliance coefficient of Tables 2-5 that the model uses, except the couplings, L0, EA and the lead; "
+                   f"'{FORM_SET}' the model-form scales of the completed model's self-weight paths ({', '.join(FORM_NAMES)}); "
+                   f"default: '{DEFAULT_SET} {FORM_SET}' with the completed model, '{DEFAULT_SET}' with another; "
                    f"with --robot: names of spr3pin params --robot, '{ROBOT_DEFAULT_SET}' (default) every spring block's scale")
     p.add_argument("--prior", action="append", default=[], metavar="NAME=REL",
                    help="prior one-sigma of ln p for one fitted parameter, e.g. compliance.c_motor=10%% (repeatable)")
     p.add_argument("--prior-default", type=str, default=f"{DEFAULT_PRIOR_REL:.0%}", metavar="REL",
                    help=f"prior one-sigma of ln p for the others (default {DEFAULT_PRIOR_REL * 100:.0f}%%)")
-    p.add_argument("--sigma", nargs=2, type=finite_float, default=list(DEFAULT_SIGMA), metavar=("T", "R"),
+    p.add_argument("--sigma", nargs="+", type=_sigma_item, default=list(DEFAULT_SIGMA), metavar="T R | auto",
                    help=f"noise one-sigma of translations (m) and rotations (rad) where the file has no sd_ column "
-                   f"(default {DEFAULT_SIGMA[0]:g} {DEFAULT_SIGMA[1]:g})")
+                   f"(default {DEFAULT_SIGMA[0]:g} {DEFAULT_SIGMA[1]:g}); 'auto' (with --data, a file without sd_ values): "
+                   "estimated from the residuals, reported with its uncertainty")
     p.add_argument("--predict", metavar="POSES.csv",
                    help="with --data: predict the gravity twist at these poses (columns x, y, z) with one-sigma bands")
     p.add_argument("--loads", nargs="+", metavar="LOAD", default=None,
@@ -109,6 +125,9 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    help="with --design: the components the instrument measures (default all six; a tracker: dx dy dz)")
     p.add_argument("--criterion", choices=CRITERIA, default="variance",
                    help="with --design: 'variance' (of the workspace-mean gravity dy and dthx; default) or 'd-optimal'")
+    p.add_argument("--target", choices=("mean", "gravity"), default="mean",
+                   help="with --design: 'mean' (default: the workspace-mean gravity dy and dthx) or 'gravity' (the same "
+                   "targets, with an added-mass row dm_L=20 among the candidates and the band after each proposed row)")
     p.add_argument("--jacobian", choices=("auto", "analytic", "fd"), default="auto",
                    help="Jacobian of the fit: exact for the closed form ('analytic'), batched central differences ('fd'); default auto")
     add_robot_arg(p, axis=False)
@@ -118,12 +137,30 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     return p
 
 
+def _sigma_item(text: str) -> float | str:
+    """argparse type of --sigma: a finite float, or 'auto'."""
+    return "auto" if text.strip().lower() == "auto" else finite_float(text)
+
+
+def _sigma(args: argparse.Namespace) -> tuple[tuple[float, float], bool]:
+    """(sigma, auto) of --sigma: two finite numbers > 0, or the one word 'auto' (start from the default)."""
+    v = list(args.sigma)
+    if v == ["auto"]:
+        return DEFAULT_SIGMA, True
+    if len(v) != 2 or any(isinstance(x, str) for x in v):
+        raise InputError(f"--sigma takes two numbers T R (m, rad) or the word auto; got {' '.join(str(x) for x in v)}")
+    return (float(v[0]), float(v[1])), False
+
+
 def _prior(args: argparse.Namespace, params, model):
     names: list[str] = []
-    for n in args.fit or [DEFAULT_SET]:
-        names += default_fit_names(params, model) if n == DEFAULT_SET else [n]
+    default_set = [DEFAULT_SET, FORM_SET] if args.model == DEFAULT_MODEL else [DEFAULT_SET]
+    for n in args.fit or default_set:
+        names += default_fit_names(params, model) if n == DEFAULT_SET else (list(FORM_NAMES) if n == FORM_SET else [n])
     _, default = parse_prior(f"default={args.prior_default}")
     widths = dict(parse_prior(t) for t in args.prior)
+    if form_names_in(names) or form_names_in(list(widths)):
+        return form_prior(params, names, widths, default)
     return make_prior(params, names, widths, default)
 
 
@@ -134,22 +171,68 @@ def run(args: argparse.Namespace) -> int:
     params = params_from(args)
     args.model = model_from(args, args.model or DEFAULT_MODEL)
     model = get_model(args.model)
+    sigma, auto = _sigma(args)
     prior = _prior(args, params, model)
+    with_form = form_names_in(prior.names)
+    if with_form and args.model != DEFAULT_MODEL:
+        raise InputError(f"the model-form parameters (form.*) scale the completed model's load paths: use --model {DEFAULT_MODEL}")
     if args.design is not None:
-        return _run_design(args, params, model, prior)
-    if args.loads is not None or args.measure != list(TWIST_COLUMNS):
-        raise InputError("--loads and --measure belong to --design")
-    meas = read_measurements(args.data, args.sigma)
+        if auto:
+            raise InputError("--sigma auto estimates the noise from the residuals of a fit: it belongs to --data")
+        return _run_design(args, params, model, prior, sigma)
+    if args.loads is not None or args.measure != list(TWIST_COLUMNS) or args.target != "mean":
+        raise InputError("--loads, --measure and --target belong to --design")
+    meas = read_measurements(args.data, sigma)
     if meas.axes is not None:
         raise InputError(f"{args.data}: the tool-axis columns {', '.join(AXIS_COLUMNS)} need --robot (a machine from files)")
     poses = read_poses(args.predict) if args.predict is not None else None
-    f = fit(model, params, prior, meas, jacobian=args.jacobian)
-    pred = predict_gravity(model, f, poses, jacobian=args.jacobian) if poses is not None else None
+
+    def one(m):
+        if with_form:
+            return form_fit(model, params, prior, m, jacobian=args.jacobian)
+        return fit(model, params, prior, m, jacobian=args.jacobian)
+
+    f, meas, noise = _fit_noise(args, one, meas, sigma, auto)
+    pred = None
+    if poses is not None:
+        pred = (form_predict_gravity(model, f, poses, jacobian=args.jacobian) if with_form
+                else predict_gravity(model, f, poses, jacobian=args.jacobian))
     out = write_text_atomic(Path(args.out), fitted_params_toml(f, str(args.data), args.model))
-    return _report(args, f, meas, pred, str(out), args.model)
+    return _report(args, f, meas, pred, str(out), args.model, noise)
 
 
-def _report(args: argparse.Namespace, f: Fit, meas, pred, out: str, model_name: str) -> int:
+def _fit_noise(args: argparse.Namespace, one, meas, sigma, auto: bool):
+    """The fit, with --sigma auto's estimate of the noise (spr3pin.studies.noise) or with the given sigmas."""
+    if not auto:
+        return one(meas), meas, None
+    if not uses_default_sd(meas, sigma):
+        raise InputError(f"{args.data}: --sigma auto estimates the noise of a file without sd_ values; this one gives them")
+    return fit_with_noise(one, meas)
+
+
+def _noise_lines(noise: NoiseEstimate | None, args: argparse.Namespace) -> list[str]:
+    if noise is None:
+        return [(f"noise: as given (the file's sd_ values, else --sigma {' '.join(f'{float(x):g}' for x in args.sigma)}); "
+                "not estimated: chi2/dof far from 1 says the sigmas are off (--sigma auto estimates them)")]
+    return [(f"noise estimated from the residuals (--sigma auto, {noise.rounds} rounds): translations {noise.sigma[0]:.3g} m "
+            f"+- {noise.rel_sd[0]:.1%}, rotations {noise.sigma[1]:.3g} rad +- {noise.rel_sd[1]:.1%} (chi2 with "
+            f"{noise.dof[0]:.1f} and {noise.dof[1]:.1f} dof); the posterior and the bands are those of these sigmas")]
+
+
+def _form_lines(f: Fit) -> list[str]:
+    names = [n for n in f.prior.names if n.startswith("form.")]
+    if not names:
+        return ["model form: none fitted; the bands take the model's idealisation of the limbs' self-weight paths as exact"]
+    out = [("model-form scales (linear, prior N(1, w^2); the idealisation of the limbs' self-weight paths, "
+           "docs/identify.md): loads at P cancel the machine's weight, so only added-mass rows (dm_L) see them")]
+    for n in names:
+        k = f.prior.names.index(n)
+        out.append(f"  {n:<24s} w {f.prior.sd[k]:.2f}  fitted {f.values[k]:.3f} +- {f.sd[k]:.3f}  ({WHY[n]})")
+    return out
+
+
+def _report(args: argparse.Namespace, f: Fit, meas, pred, out: str, model_name: str, noise: NoiseEstimate | None = None, *,
+            form_applies: bool = True) -> int:
     """The report of a fit (text or JSON), the same for the 3-SPR and a machine from files."""
     prior = f.prior
     ident = identifiability(f)
@@ -170,7 +253,11 @@ def _report(args: argparse.Namespace, f: Fit, meas, pred, out: str, model_name: 
             "predictions": [] if pred is None else [
                 {"pose": r, "gravity": g, "gravity_sd": s, "gravity_prior_sd": s0}
                 for r, g, s, s0 in zip(pred.poses, pred.gravity, pred.sd, pred.prior_sd)],
-            "units": "SI: m, rad; *_sd_rel and posterior_sd: one-sigma of ln p",
+            "noise": ({"estimated": False} if noise is None else
+                      {"estimated": True, "sigma": noise.sigma, "rel_sd": noise.rel_sd, "dof": noise.dof, "rounds": noise.rounds}),
+            "model_form": [{"name": n, "prior_sd": float(f.prior.sd[k]), "why": WHY[n]}
+                           for k, n in enumerate(f.prior.names) if n.startswith("form.")],
+            "units": "SI: m, rad; *_sd_rel and posterior_sd: one-sigma of ln p (form.*: of the scale itself)",
         })
         return 0
     lines = [(f"fit of {prior.size} parameters to {f.n_values} values ({meas.size} rows of {args.data}), model {model_name}: "
@@ -179,6 +266,8 @@ def _report(args: argparse.Namespace, f: Fit, meas, pred, out: str, model_name: 
     for r in rows:
         lines.append(f"  {short(str(r['name'])):<28s}{r['prior']:>12.4g}{r['prior_sd_rel']:>7.1%}{r['fitted']:>12.4g}"
                      f"{r['posterior_sd_rel']:>7.1%}{r['shift_prior_sd']:>+7.2f}s  {r['status']}")
+    lines += _noise_lines(noise, args)
+    lines += _form_lines(f) if form_applies else []
     lines.append("worst residuals (z = (measured - fitted) / sigma):")
     for w in worst:
         lines.append(f"  line {w['line']:>4d} {w['component']:<5s} measured {w['measured']:+.4g}  fitted {w['predicted']:+.4g}  "
@@ -210,23 +299,55 @@ def _parameter_rows(f: Fit, ratio: dict[str, float]) -> list[dict[str, object]]:
     return rows
 
 
-def _run_design(args: argparse.Namespace, params, model, prior) -> int:
+def _run_design(args: argparse.Namespace, params, model, prior, sigma) -> int:
     if args.predict is not None:
         raise InputError("--predict belongs to --data")
     loads = tuple(parse_load(t) for t in args.loads) if args.loads else DEFAULT_LOADS
-    d = design(model, params, prior, candidates(params, loads, sigma=args.sigma), args.design, measured=args.measure,
-               criterion=args.criterion)
+    if args.target == "gravity" and not args.loads:
+        loads = loads + tuple(parse_load(t) for t in GRAVITY_LOADS)
+    cands = candidates(params, loads, sigma=sigma)
+
+    def plan(c):
+        if form_names_in(prior.names):
+            return form_design(model, params, prior, c, args.design, measured=args.measure, criterion=args.criterion)
+        return design(model, params, prior, c, args.design, measured=args.measure, criterion=args.criterion)
+
+    d = plan(cands)
+    at_p = None
+    if args.target == "gravity":
+        rows = np.flatnonzero(cands.added_mass == 0)
+        if rows.size and rows.size < cands.size and args.design <= rows.size:
+            at_p = plan(cands.take(rows))
     out = write_text_atomic(Path(args.out), measurements_csv(d.plan, with_values=False, with_sd=False))
-    return _design_report(args, d, loads, out, args.model, f"spr3pin identify --data {out} --out fitted.toml")
+    return _design_report(args, d, loads, out, args.model, f"spr3pin identify --data {out} --out fitted.toml", at_p)
 
 
-def _design_report(args: argparse.Namespace, d, loads, out: Path, model_name: str, then: str) -> int:
+def _gravity_words(d, at_p) -> list[str]:
+    """--target gravity's words: what loads at P cannot calibrate and what does."""
+    out = [("loads at P do not calibrate the limbs' self-weight path: a row is measured loaded minus unloaded, so the "
+           "machine's weight cancels and what the weight does on its way to the joints (the form.* scales, the limbs' "
+           "sag) keeps its prior; a known mass added to the limbs (dm_L) loads that path and calibrates it")]
+    if at_p is not None:
+        for t, a, b in zip(TARGETS, d.posterior_sd, at_p.posterior_sd):
+            sc, unit = (1e3, "mm") if t.endswith("dy") else (1e4, "1e-4 rad")
+            out.append(f"  {t}: {a * sc:.3g} {unit} with this plan, {b * sc:.3g} {unit} with the best {at_p.plan.size} rows of loads at P only")
+    return out
+
+
+def _design_report(args: argparse.Namespace, d, loads, out: Path, model_name: str, then: str, at_p=None) -> int:
+    gravity = getattr(args, "target", "mean") == "gravity"
     if args.json:
         print_json({"model": model_name, "out": str(out), "criterion": d.criterion, "measured": args.measure,
                     "loads": [c.label for c in loads], "rows": d.plan.size,
                     "targets": {t: {"prior_sd": a, "posterior_sd": b} for t, a, b in zip(TARGETS, d.prior_sd, d.posterior_sd)},
                     "parameters": [{"name": n, "prior_sd_rel": a, "posterior_sd_rel": b}
                                    for n, a, b in zip(d.names, d.prior_parameter_sd, d.posterior_parameter_sd)],
+                    "steps": [] if not gravity else [
+                        {"row": k + 2, "load": loads[i % len(loads)].label, "pose": d.plan.poses[k],
+                         "sd_before": (d.prior_sd if k == 0 else d.steps[k - 1]), "sd_after": d.steps[k]}
+                        for k, i in enumerate(d.chosen)],
+                    "loads_at_p_only": None if at_p is None else dict(zip(TARGETS, at_p.posterior_sd)),
+                    "words": _gravity_words(d, at_p) if gravity else [],
                     "units": "SI: m, rad"})
         return 0
     lines = [(f"design of {d.plan.size} measurements ({d.criterion}; measuring {' '.join(args.measure)}; noise "
@@ -236,6 +357,15 @@ def _design_report(args: argparse.Namespace, d, loads, out: Path, model_name: st
         lines.append(f"  {t}: one-sigma {a * sc:.3g} {unit} before, {b * sc:.3g} {unit} expected after ({b / a:.1%})")
     used = np.bincount([i % len(loads) for i in d.chosen], minlength=len(loads))
     lines.append("  load cases used: " + ", ".join(f"{c.label} x{u}" for c, u in zip(loads, used) if u))
+    if gravity:
+        lines.append("  proposed rows, the targets' one-sigma (dy mm, dthx 1e-4 rad) before -> after each:")
+        before = d.prior_sd
+        for k, i in enumerate(d.chosen):
+            r, after = d.plan.poses[k], d.steps[k]
+            lines.append(f"    row {k + 2:>3d} ({r[0]:+.3f}, {r[1]:+.3f}, {r[2]:+.3f}) m, {loads[i % len(loads)].label:<12s} "
+                         f"dy {before[0] * 1e3:.3g} -> {after[0] * 1e3:.3g}, dthx {before[1] * 1e4:.3g} -> {after[1] * 1e4:.3g}")
+            before = after
+        lines += _gravity_words(d, at_p)
     lines.append(f"wrote {out} (fill in the measured columns, then: {then})")
     print("\n".join(lines))
     return 0
@@ -251,6 +381,7 @@ def _run_robot(args: argparse.Namespace) -> int:
         check_output_file(args.out, "--out")
     else:
         check_output_dir(args.out, "--out")
+    sigma, sigma_auto = _sigma(args)
     m = robot_from(args, conflicts=("params",))
     if args.design is None:
         check_machine_out(m, Path(args.out))
@@ -264,16 +395,20 @@ def _run_robot(args: argparse.Namespace) -> int:
         if args.predict is not None:
             raise InputError("--predict belongs to --data")
         loads = tuple(parse_load(t) for t in args.loads) if args.loads else DEFAULT_LOADS
-        d = machine_design(m, prior, machine_candidates(m, loads, args.sigma), args.design, measured=args.measure,
+        if sigma_auto:
+            raise InputError("--sigma auto estimates the noise from the residuals of a fit: it belongs to --data")
+        if args.target != "mean":
+            raise InputError("--target gravity plans the 3-SPR's self-weight path (the model-form scales); not with --robot")
+        d = machine_design(m, prior, machine_candidates(m, loads, sigma), args.design, measured=args.measure,
                            criterion=args.criterion)
         out = write_text_atomic(Path(args.out), measurements_csv(d.plan, with_values=False, with_sd=False))
         return _design_report(args, d, loads, out, label, f"spr3pin identify --robot {args.robot} --data {out} --out FITTED_DIR")
-    if args.loads is not None or args.measure != list(TWIST_COLUMNS):
-        raise InputError("--loads and --measure belong to --design")
-    meas = read_measurements(args.data, args.sigma)
+    if args.loads is not None or args.measure != list(TWIST_COLUMNS) or args.target != "mean":
+        raise InputError("--loads, --measure and --target belong to --design")
+    meas = read_measurements(args.data, sigma)
     check_rows(meas)
     poses = poses_of(*read_pose_rows(args.predict)) if args.predict is not None else None
-    f = fit_machine(m, prior, meas)
+    f, meas, noise = _fit_noise(args, lambda mm: fit_machine(m, prior, mm), meas, sigma, sigma_auto)
     pred = predict_machine_gravity(m, f, poses) if poses is not None else None
     files = write_machine(f.params, args.out)
-    return _report(args, f, meas, pred, str(Path(files["springs"]).parent), label)
+    return _report(args, f, meas, pred, str(Path(files["springs"]).parent), label, noise, form_applies=False)

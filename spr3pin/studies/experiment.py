@@ -129,6 +129,7 @@ class Design:
     prior_parameter_sd: FloatArray
     posterior_parameter_sd: FloatArray
     names: tuple[str, ...] = ()  # the fitted parameters, in the order of the *_parameter_sd
+    steps: FloatArray | None = None  # (n, 2) the targets' expected one-sigma after each chosen row, in order
 
 
 def design(model: DeflectionModel, params: Params, prior: Prior, cands: Measurements, n: int, *,
@@ -156,6 +157,7 @@ def design_from(H: FloatArray, gradients: FloatArray, prior: Prior, cands: Measu
     gn = np.sum(g * g, axis=1)
     F = np.eye(prior.size)
     chosen: list[int] = []
+    steps: list[FloatArray] = []
     free = np.ones(cands.size, dtype=bool)
     for _ in range(n):
         Fc = F[None] + info
@@ -169,10 +171,11 @@ def design_from(H: FloatArray, gradients: FloatArray, prior: Prior, cands: Measu
         chosen.append(best)
         free[best] = False
         F = F + info[best]
+        steps.append(np.sqrt(np.einsum("ci,ij,cj->c", g, np.linalg.inv(F), g)))
     Finv = np.linalg.inv(F)
     post = np.sqrt(np.einsum("ci,ij,cj->c", g, Finv, g))
     plan = cands.take(chosen)
     plan = Measurements(plan.poses, plan.wrenches, plan.added_mass, plan.values, plan.sd, tuple(range(2, n + 2)), plan.axes)
     return Design(plan=plan, chosen=tuple(chosen), criterion=criterion, prior_sd=np.sqrt(gn), posterior_sd=post,
                   prior_parameter_sd=prior.sd.copy(), posterior_parameter_sd=prior.sd * np.sqrt(np.diag(Finv)),
-                  names=prior.names)
+                  names=prior.names, steps=np.array(steps))

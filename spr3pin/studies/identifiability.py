@@ -80,6 +80,11 @@ class Identifiability:
     effective_parameters: float
 
 
+def _symbol(name: str) -> str:
+    """``ln c_motor`` for a parameter fitted in its log; a model-form scale (``form.*``) is fitted as itself."""
+    return short(name) if name.startswith("form.") else f"ln {short(name)}"
+
+
 def describe(weights: dict[str, float], tied: list[TiedGroup] = (), cover: float = 0.9, max_terms: int = 4) -> str:  # type: ignore[assignment]
     """Words for a unit combination of ln p's: the fewest terms that carry ``cover`` of its squared weight,
     or "the sum ..." of a tied group when those terms all belong to it."""
@@ -98,8 +103,8 @@ def describe(weights: dict[str, float], tied: list[TiedGroup] = (), cover: float
     if len(terms) > max_terms:
         return f"a spread combination of {len(weights)} parameters (largest: " + ", ".join(short(k) for k, _ in terms[:max_terms]) + ")"
     if len(terms) == 1:
-        return f"ln {short(terms[0][0])} alone"
-    body = " ".join(f"{'+' if v >= 0 else '-'} {abs(v):.2f} ln {short(k)}" for k, v in terms).lstrip("+ ")
+        return f"{_symbol(terms[0][0])} alone"
+    body = " ".join(f"{'+' if v >= 0 else '-'} {abs(v):.2f} {_symbol(k)}" for k, v in terms).lstrip("+ ")
     kind = "a product of powers" if all(v > 0 for _, v in terms) else "a ratio"
     return f"{body}: {kind}"
 

@@ -139,3 +139,67 @@ def test_sigma_auto_recovers_the_noise_with_its_stated_uncertainty():
         assert abs(est.sigma[k] / noise[k] - 1) < 3 * est.rel_sd[k]
     assert f.chi2 / f.dof == pytest.approx(1.0, abs=0.02)  # at the estimate chi2/dof is 1 by construction
     np.testing.assert_allclose(m.sd[:, :3], est.sigma[0])
+
+
+# ------------------------------------------------------------------------------------------------ the command
+
+
+def _data(tmp_path, *, with_sd: bool = False, added_mass: bool = True):
+    from spr3pin.studies.measurements import measurements_csv
+
+    rng = np.random.default_rng(0)
+    loads = (*LOADS, LoadCase((0.0,) * 6, 20.0)) if added_mass else LOADS
+    cands = candidates(P0, loads, random_workspace_poses(P0.workspace, 6, seed=1))
+    m = _measure(P0, SCALES, cands, (0.5e-6, 1e-6), rng)
+    if with_sd:
+        m = Measurements(m.poses, m.wrenches, m.added_mass, m.values, 0.5 * m.sd, m.lines)
+    path = tmp_path / ("sd.csv" if with_sd else "m.csv")
+    path.write_text(measurements_csv(m, with_sd=with_sd))
+    return path
+
+
+def test_cli_fits_the_model_form_and_estimates_the_noise(tmp_path, capsys):
+    import json
+
+    from spr3pin.cli import main
+
+    data = _data(tmp_path)
+    assert main(["identify", "--data", str(data), "--out", str(tmp_path / "f.toml"), "--sigma", "auto", "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["noise"]["estimated"] and 0.3e-6 < rep["noise"]["sigma"][0] < 0.8e-6
+    assert rep["noise"]["rel_sd"][0] == pytest.approx(1 / np.sqrt(2 * rep["noise"]["dof"][0]))
+    assert [r["name"] for r in rep["model_form"]] == list(mf.FORM_NAMES)  # the default set has them
+    assert all(r["why"] for r in rep["model_form"])
+    # --sigma T R still overrides: nothing estimated
+    assert main(["identify", "--data", str(data), "--out", str(tmp_path / "g.toml"), "--sigma", "1e-6", "2e-6", "--json",
+                 "--fit", "compliances"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert not rep["noise"]["estimated"] and rep["model_form"] == []
+    for argv, msg in ((["--sigma", "auto", "1"], "two numbers T R"), (["--model", "paper", "--fit", "form"], "--model completed")):
+        assert main(["identify", "--data", str(data), "--out", str(tmp_path / "h.toml"), *argv]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and msg in err, err
+    sd_data = _data(tmp_path, with_sd=True)
+    assert main(["identify", "--data", str(sd_data), "--out", str(tmp_path / "h.toml"), "--sigma", "auto"]) == 2
+    assert "without sd_ values" in capsys.readouterr().err and not (tmp_path / "h.toml").exists()
+
+
+def test_cli_design_for_gravity_proposes_added_mass_rows_with_the_band_after_each(tmp_path, capsys):
+    import json
+
+    from spr3pin.cli import main
+
+    out = tmp_path / "plan.csv"
+    assert main(["identify", "--design", "6", "--target", "gravity", "--out", str(out), "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    steps = rep["steps"]
+    assert len(steps) == 6 and any("dm_L=20" in s["load"] for s in steps)
+    for a, b in zip(steps, steps[1:]):
+        assert b["sd_before"] == a["sd_after"]
+    assert all(s["sd_after"][c] <= s["sd_before"][c] for s in steps for c in range(2))
+    assert steps[-1]["sd_after"] == pytest.approx(list(rep["targets"][t]["posterior_sd"] for t in rep["targets"]))
+    # loads at P alone leave a wider gravity band: the words say so, with both numbers
+    assert all(rep["loads_at_p_only"][t] > rep["targets"][t]["posterior_sd"] for t in rep["targets"])
+    assert "loads at P do not calibrate" in rep["words"][0] and "dm_L" in rep["words"][0]
+    assert main(["identify", "--design", "6", "--target", "gravity", "--sigma", "auto", "--out", str(tmp_path / "p2.csv")]) == 2
+    assert "belongs to --data" in capsys.readouterr().err and not (tmp_path / "p2.csv").exists()
