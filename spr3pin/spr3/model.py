@@ -51,9 +51,10 @@ from ..closedloop.constraints import closure_jacobian as tree_closure_jacobian
 from ..closedloop.constraints import closure_residual as tree_closure_residual
 from ..closedloop.constraints import frame_jacobian as tree_frame_jacobian
 from ..closedloop.elements import Description
+from ..closedloop.urdfload import build_model
 from ..closedloop.writers import closures_text, urdf_text
 from ..errors import InputError, ParameterError, ReachError
-from ..io import read_text_file
+from ..io import load_yaml, read_text_file
 from . import loadcheck
 from . import robot as robot_mod
 from .kinematics import Kinematics, as_real_array, inverse_kinematics
@@ -155,13 +156,11 @@ def load(urdf_path: str | Path, closures_path: str | Path | None = None, params:
     for p in (urdf_path, closures_path):
         if not p.is_file():
             raise InputError(f"cannot read {p}: no such file")
+    if params is not None and not isinstance(params, Params):
+        raise InputError(f"params must be a Params (spr3pin.spr3.params.load), got {type(params).__name__}")
     params = params or paper_params()
-    try:
-        spec = yaml.safe_load(read_text_file(closures_path, "closure file", InputError))
-        loadcheck.check_urdf_numbers(urdf_path)
-        model = pin.buildModelFromUrdf(str(urdf_path))
-    except (yaml.YAMLError, ValueError, RuntimeError) as exc:
-        raise InputError(f"cannot load {urdf_path} / {closures_path}: {exc}") from None
+    spec = load_yaml(read_text_file(closures_path, "closure file", InputError), f"cannot load closure file {closures_path}", InputError)
+    model = build_model(urdf_path)  # the URDF's numbers and size checked first, urdfdom's fd-2 output captured
     loadcheck.check_closures(spec, model, closures_path)
     loadcheck.check_kinematics(model, pin.buildModelFromXML(urdf_text(robot_mod.build_robot(params))), urdf_path)
     return _from_model(model, spec, params)
@@ -246,12 +245,24 @@ def assemble_linearised(m: Spr3Model, pose: ArrayLike, q0: np.ndarray | None = N
     Jacobian (LOCAL_WORLD_ALIGNED) at q, read from the forward kinematics of the last Newton iterate (no
     further pass; ``m.data`` is left at q: joint placements, joint Jacobians)."""
     r = np.asarray(pose, float)
-    q = seed(m, inverse_kinematics(m.params, r)) if q0 is None else np.asarray(q0, float)
-    cds = calc_closures(m.model, m.data, q, m.constraints, m.constraint_data)
-    err = max(np.abs(stacked_residual(cds)).max(initial=0.0),
-              np.abs(m.data.oMf[m.tool_frame].translation - r).max())
-    if not err < tol:  # else q0 is assembled already: the pass above is the one the Jacobians need
-        q = assemble(m, r, q, tol=tol)
+    q = q_seed = seed(m, inverse_kinematics(m.params, r)) if q0 is None else np.asarray(q0, float)
+    for step in range(2):  # the seed, then at most one Newton step here (the URDF's 12 digits need one)
+        cds = calc_closures(m.model, m.data, q, m.constraints, m.constraint_data)
+        res = stacked_residual(cds)
+        tool = m.data.oMf[m.tool_frame].translation - r
+        err = max(np.abs(res).max(initial=0.0), np.abs(tool).max())
+        if err < tol:  # assembled: the pass above is the one the Jacobians need
+            break
+        if step == 1 or not np.isfinite(err):  # not there in one step: :func:`assemble` from the seed (its result, its error)
+            q = assemble(m, r, q_seed, tol=tol)
+            break
+        # the first iteration of :func:`spr3pin.closedloop.assembly.newton`, from the pass above (the same arithmetic)
+        J = np.vstack([stacked_jacobian(m.model, m.data, m.constraints, cds),
+                       pin.getFrameJacobian(m.model, m.data, m.tool_frame, pin.LOCAL_WORLD_ALIGNED)[:3]])
+        free = np.concatenate([m.act, m.passive])
+        dv = np.zeros(m.model.nv)
+        dv[free] = -assembly.lstsq(J[:, free], np.concatenate([res, tool]))
+        q = pin.integrate(m.model, q, dv)
     Jc = stacked_jacobian(m.model, m.data, m.constraints, m.constraint_data)
     return q, Jc, np.array(pin.getFrameJacobian(m.model, m.data, m.tool_frame, pin.LOCAL_WORLD_ALIGNED))
 

@@ -4,13 +4,14 @@ The cylinder (centre c, unit axis n, radius R, height h) is sampled with the 3-S
 quadrature (:func:`spr3pin.studies.workspace.layer_grid`, :func:`~spr3pin.studies.workspace.cylinder_quadrature`)
 in cylinder coordinates about its centre (local z along n, from -h/2 to h/2), mapped to the world by
 p = c + Q p_local (Q e_z = n). At every node the tool is put at p (with the file's ``tool_axis`` or ``tool_rpy`` if it
-gives one) and the linear statics of :func:`spr3pin.closedloop.machine.deflect` gives the twist of every
-load; the map holds them on the three layers z = -h/2, 0, h/2, the means are the volume means.
+gives one) and the linear statics gives the twist of every load (the batched
+:func:`spr3pin.closedloop.machine_path.deflect_path` over the grid, then over the quadrature nodes); the map
+holds them on the three layers z = -h/2, 0, h/2, the means are the volume means.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
@@ -18,10 +19,12 @@ from typing import Any
 
 import numpy as np
 
+from .. import __version__
 from ..closedloop.description import Machine, Workspace
-from ..closedloop.machine import Pose, assemble, deflect
-from ..errors import InputError, ReachError
-from ..io import jsonable, write_json_atomic, write_with_atomic
+from ..closedloop.machine import Pose
+from ..closedloop.machine_path import assemble_path, deflect_path
+from ..errors import InputError
+from ..io import MANIFEST, jsonable, remove_stale_temporaries, write_json_atomic, write_manifest, write_with_atomic
 from ..spr3.params import Workspace as CylinderShape
 from .plots import write_csv
 from .workspace import LayerGrid, cylinder_quadrature, layer_grid
@@ -53,33 +56,18 @@ def workspace_of(m: Machine) -> Workspace:
     return m.workspace
 
 
-def configurations(m: Machine, points: np.ndarray, progress: bool = False, desc: str = "map") -> Iterator[np.ndarray]:
-    """The assembled configuration at each world point with the workspace's tool axis, in order (each pose
-    assembled from the previous one, or from the reference configuration when that fails)."""
+def configurations(m: Machine, points: np.ndarray, progress: bool | None = False, desc: str = "map") -> np.ndarray:
+    """(n, nq) the assembled configurations at the world points with the workspace's tool axis and orientation,
+    in order (:func:`spr3pin.closedloop.machine_path.assemble_path`: each pose from the previous one)."""
     ws = workspace_of(m)
-    it = range(len(points))
-    if progress:
-        from tqdm import tqdm
-
-        it = tqdm(it, desc=f"{m.name} {desc}", unit="pose", leave=False)
-    q = None
-    for k in it:
-        pose = Pose(points[k], ws.tool_axis, ws.tool_rotation)
-        try:
-            q = assemble(m, pose, q0=q)
-        except ReachError:  # continuation from the reference configuration instead
-            q = assemble(m, pose)
-        yield q
+    return assemble_path(m, [Pose(p, ws.tool_axis, ws.tool_rotation) for p in points], progress=progress)
 
 
-def sweep(m: Machine, points: np.ndarray, wrench: Sequence[float] | None, progress: bool = False) -> dict[str, np.ndarray]:
-    """part -> (n, 6) twists at the world points (:func:`configurations`)."""
-    out: dict[str, list[np.ndarray]] = {}
-    for q in configurations(m, points, progress):
-        d = deflect(m, q=q, wrench=wrench)
-        for part, t in d.parts.items():
-            out.setdefault(part, []).append(t)
-    return {k: np.array(v) for k, v in out.items()}
+def sweep(m: Machine, points: np.ndarray, wrench: Sequence[float] | None, progress: bool | None = False) -> dict[str, np.ndarray]:
+    """part -> (n, 6) twists at the world points: the batched statics of a tool path
+    (:func:`spr3pin.closedloop.machine_path.deflect_path`, each pose assembled from the previous one)."""
+    ws = workspace_of(m)
+    return dict(deflect_path(m, [Pose(p, ws.tool_axis, ws.tool_rotation) for p in points], wrench, progress=progress).parts)
 
 
 @dataclass(frozen=True)
@@ -111,9 +99,17 @@ def machine_map(m: Machine, n_rho: int = 11, n_theta: int | None = None, wrench:
                       wrench=np.zeros(6) if wrench is None else np.asarray(wrench, float))
 
 
+#: The files :func:`write` writes (the manifest last).
+FILES = ("maps.npz", "map.csv", "means.json", "map_gravity.png", "map_external.png", MANIFEST)
+
+
 def write(mp: MachineMap, out: Path, with_figures: bool = True) -> list[Path]:
-    """maps.npz, map.csv (one row per grid point), means.json and, with figures, one PNG per load."""
+    """maps.npz, map.csv (one row per grid point), means.json and, with figures, one PNG per load; then
+    manifest.json (:func:`spr3pin.io.write_manifest`), the old one removed first."""
     out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    remove_stale_temporaries(out, FILES)
+    (out / MANIFEST).unlink(missing_ok=True)
     arrays: dict[str, Any] = {"points": mp.points, **{k.replace("/", "_"): v for k, v in mp.twists.items()}}
     paths = [write_with_atomic(out / "maps.npz", lambda f: np.savez(f, **arrays))]
     parts = list(mp.twists)
@@ -133,4 +129,5 @@ def write(mp: MachineMap, out: Path, with_figures: bool = True) -> list[Path]:
             fig = layers_figure(mp.grid, mp.twists[part], f"{mp.machine}: {part} twist at the tool "
                                 "(layers about the workspace centre)", "$t")
             paths.append(write_with_atomic(out / f"map_{part}.png", partial(fig.savefig, format="png", dpi=90)))
+    paths.append(write_manifest(out, paths, __version__))
     return paths

@@ -5,19 +5,26 @@ numbers (:func:`compute`), and write them as PNG, ``.npz``, CSV and JSON, each f
 from __future__ import annotations
 
 import csv
-import hashlib
 import io
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 
 from .. import __version__
-from ..io import jsonable, remove_stale_temporaries, write_json_atomic, write_text_atomic, write_with_atomic
+from ..io import (  # MANIFEST: written last by write, the files of the run that completed
+    MANIFEST,
+    jsonable,
+    remove_stale_temporaries,
+    write_json_atomic,
+    write_manifest,
+    write_text_atomic,
+    write_with_atomic,
+)
 from ..paper.closedform import CUTTING_WRENCH, PAPER_SCALE
 from ..spr3.components import GROUPS
 from ..spr3.params import Params, dumps
@@ -331,8 +338,6 @@ def figure_makers(report: MapReport) -> dict[str, Callable[[], Any]]:
     }
 
 
-#: Written last by :func:`write`: the files of the run that completed, with their sizes and SHA-256.
-MANIFEST = "manifest.json"
 
 
 def figures(report: MapReport) -> dict[str, Any]:
@@ -360,7 +365,8 @@ def write(report: MapReport, out: Path, *, with_figures: bool = True, dpi: int =
     g = report.grid
     x, y = g.xy
     arrays = {"rho": g.rho, "theta": g.theta, "z": g.z, "x": x, "y": y, **report.maps}
-    written.append(write_with_atomic(out / "maps.npz", lambda p: np.savez_compressed(p, **cast(dict[str, Any], {**arrays, **meta}))))
+    payload: dict[str, Any] = {**arrays, **meta}
+    written.append(write_with_atomic(out / "maps.npz", lambda p: np.savez_compressed(p, **payload)))
     written.append(write_text_atomic(out / "maps.csv", maps_csv(report)))
     written.append(write_text_atomic(out / "global_indices.csv", indices_csv(report)))
     written.append(write_text_atomic(out / "convergence.csv", convergence_csv(report)))
@@ -371,12 +377,13 @@ def write(report: MapReport, out: Path, *, with_figures: bool = True, dpi: int =
     if with_figures:
         from tqdm import tqdm
 
+        from .workspace_plots import save_png
+
         makers = figure_makers(report)
         for name in tqdm(makers, desc="figures", unit="figure", file=sys.stderr, disable=not progress, leave=False):
             fig = makers[name]()
-            written.append(write_with_atomic(out / name, partial(fig.savefig, dpi=dpi)))
-    files = {p.name: {"bytes": p.stat().st_size, "sha256": hashlib.sha256(p.read_bytes()).hexdigest()} for p in written}
-    written.append(write_json_atomic(out / MANIFEST, {"spr3pin_version": __version__, "complete": True, "files": files}))
+            written.append(write_with_atomic(out / name, partial(save_png, fig, dpi=dpi)))
+    written.append(write_manifest(out, written, __version__))  # hashes of what this run wrote, not read back
     return written
 
 
