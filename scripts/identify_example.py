@@ -73,6 +73,9 @@ TEN = ("compliance.c_motor", "compliance.c_bearing", "compliance.c_nut", "compli
        "compliance.c_x5a5_rjoint", "compliance.c_y4y4_lbody_max", "compliance.c_z4z4_lbody", "compliance.s_joint.1.xx",
        "compliance.s_joint.3.yy")
 SCALE = (1e3,) * 3 + (1e4,) * 3  # mm, 1e-4 rad
+#: The fitted set of this example: the compliances alone (the model's form taken as exact; the model-form scales,
+#: the command's default with ``completed``, are the subject of scripts/identify_coverage.py).
+FIT = ("--fit", "compliances")
 
 
 def run_cli(argv: list[str]) -> str:
@@ -189,8 +192,8 @@ def compute(draws: int) -> str:
     md: list[str] = []
     # 1. plans
     plan_p, plan_m = OUT / "plan.csv", OUT / "plan_mass.csv"
-    design_p = run_cli(["identify", "--design", "60", "--out", str(plan_p), "--model", MODEL])
-    design_m = run_cli(["identify", "--design", "60", "--out", str(plan_m), "--model", MODEL, "--loads", "fx=1000", "fy=-1000",
+    design_p = run_cli(["identify", "--design", "60", "--out", str(plan_p), "--model", MODEL, *FIT])
+    design_m = run_cli(["identify", "--design", "60", "--out", str(plan_m), "--model", MODEL, *FIT, "--loads", "fx=1000", "fy=-1000",
                         "fz=1000", "mx=100", "my=100", "mz=100", "dm_L=20"])
     # 2. FE measurements
     rng = np.random.default_rng(2026)
@@ -214,9 +217,9 @@ def compute(draws: int) -> str:
     poses = OUT / "poses.csv"
     write_text_atomic(poses, "x,y,z\n0,-0.2,1.42\n0.75,-0.2,1.42\n")
     fitted = OUT / "fitted.toml"
-    report = run_cli(["identify", "--data", str(results["loads at P"][2]), "--out", str(fitted), "--predict", str(poses), "--model", MODEL])
+    report = run_cli(["identify", "--data", str(results["loads at P"][2]), "--out", str(fitted), "--predict", str(poses), "--model", MODEL, *FIT])
     report_m = run_cli(["identify", "--data", str(results["with added limb mass"][2]), "--out", str(OUT / "fitted_mass.toml"),
-                        "--model", MODEL])
+                        "--model", MODEL, *FIT])
     # 3. predictions against the FE truth
     prior = make_prior(p0, default_fit_names(p0, model))  # the fitted model's
     line_x = np.linspace(-p0.workspace.R, p0.workspace.R, 25)
@@ -277,7 +280,7 @@ def compute(draws: int) -> str:
     md.append(f"Regenerate with `python scripts/identify_example.py --write docs/identify.md` (model `{MODEL}`; files in "
               f"`{OUT}/`, figure `{FIG}`).")
     md.append("")
-    md.append("**The design** (`spr3pin identify --design 60 --out plan.csv`), loads at P only, then with a 20 kg mass added "
+    md.append("**The design** (`spr3pin identify --design 60 --fit compliances --out plan.csv`), loads at P only, then with a 20 kg mass added "
               "to each limb as a seventh load case:")
     md.append("")
     md.append("```\n" + design_p.strip() + "\n```\n\n```\n" + design_m.strip() + "\n```")
@@ -288,7 +291,7 @@ def compute(draws: int) -> str:
     md.append(fmt_table([[name, f"{gp[name, 'P']:.1e}", f"{gm[name, 'P']:.1e}", f"{gm[name, 'dm_rel']:.1e} ({gm[name, 'dm']:.2g} σ)"]
                          for name in CLOSED_FORMS], ["model", "loads at P (plan 1)", "loads at P (plan 2)", "added-mass rows"], "lrrr"))
     md.append("")
-    md.append("**The fit** (`spr3pin identify --data measurements.csv --out fitted.toml --predict poses.csv`):")
+    md.append("**The fit** (`spr3pin identify --data measurements.csv --fit compliances --out fitted.toml --predict poses.csv`):")
     md.append("")
     md.append("```\n" + report.strip() + "\n```")
     md.append("")

@@ -394,6 +394,6 @@ def predict_gravity(model: DeflectionModel, f: Fit, poses: npt.ArrayLike, *, jac
 def fitted_params_toml(f: Fit, source: str, model_name: str) -> str:
     """The complete fitted parameter set as TOML, with a comment naming where it came from."""
     head = [f"# Fitted by `spr3pin identify` (model {model_name}) from {source}:",
-            f"# chi2/dof = {f.chi2:.4g}/{f.dof:.4g}; fitted (posterior one-sigma of ln p):"]
+            f"# chi2/dof = {f.chi2:.4g}/{f.dof:.4g}; fitted (posterior one-sigma of ln p; of the scale itself for form.*):"]
     head += [f"#   {n} = {v:.6g} ({s:.3g})" for n, v, s in zip(f.prior.names, f.values, f.sd)]
     return "\n".join(head) + "\n" + dumps(f.params)
