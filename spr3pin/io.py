@@ -25,6 +25,7 @@ import hashlib
 import json
 import os
 import stat
+import sys
 import tempfile
 from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
@@ -523,3 +524,12 @@ def load_yaml(text: str, where: str, error: type[Exception]) -> Any:
         raise error(f"{_pre(where)}not valid YAML: {' '.join(str(exc).split())[:300]}") from None
     except RecursionError:
         raise error(f"{_pre(where)}nested more than {MAX_DEPTH} deep") from None
+
+
+def progress(iterable: Iterable[Any] | None = None, *, enabled: bool = True, **kwargs: Any) -> Any:
+    """The one progress bar of the package (tqdm, ``leave=False``) on stderr, drawn only when ``enabled`` and
+    stderr is a terminal: a redirected stderr (a log, a pipe, a test) gets no bar. ``kwargs`` go to tqdm
+    (``desc``, ``unit``, ``total``, ...); usable as an iterable and as a context manager (``bar.update``)."""
+    from tqdm import tqdm
+
+    return tqdm(iterable, file=sys.stderr, disable=not (enabled and sys.stderr.isatty()), leave=False, **kwargs)

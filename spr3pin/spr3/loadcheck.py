@@ -18,7 +18,7 @@ from typing import Any
 
 import pinocchio as pin
 
-from ..closedloop.description import MAX_GRAVITY
+from ..closedloop.description import MAX_GRAVITY, closures_problem
 from ..closedloop.urdfload import check_urdf, read_urdf
 from ..errors import InputError, ParameterError
 
@@ -36,6 +36,8 @@ def check_closures(spec: Any, model: pin.Model, path: Path) -> dict:
     where = f"closure file {path}"
     if not isinstance(spec, dict):
         raise InputError(f"{where}: must be a mapping of keys (closed_loop, type, name_mot, ...), got {type(spec).__name__}")
+    if (problem := closures_problem(spec)) is not None:
+        raise InputError(f"{where}: {problem[0]}: {problem[1]}")
     for key, what in _LISTS.items():
         if not isinstance(spec.get(key), list):
             raise InputError(f"{where}: {key} must be {what}, got {spec.get(key)!r}")
