@@ -132,6 +132,7 @@ COMMAND_HELP: dict[str, str] = {
     "sweep": "design sweep over one or two parameters",
     "identify": "fit the compliances to measured deflections of P, or design the measurements",
     "modes": "natural frequencies and mode shapes (at a pose, or mapped over the workspace)",
+    "params": "list a machine's named parameters (values, units); set some and write the machine back",
 }
 
 

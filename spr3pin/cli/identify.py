@@ -228,7 +228,7 @@ def _form_lines(f: Fit) -> list[str]:
     if not names:
         return ["model form: none fitted; the bands take the model's idealisation of the limbs' self-weight paths as exact"]
     out = [("model-form scales (linear, prior N(1, w^2); the idealisation of the limbs' self-weight paths, "
-           "docs/identify.md): loads at P cancel the machine's weight, so only added-mass rows (dm_L) see them")]
+           "spr3pin/data/docs/identify.md): loads at P cancel the machine's weight, so only added-mass rows (dm_L) see them")]
     for n in names:
         k = f.prior.names.index(n)
         out.append(f"  {n:<24s} w {f.prior.sd[k]:.2f}  fitted {f.values[k]:.3f} +- {f.sd[k]:.3f}  ({WHY[n]})")
