@@ -36,8 +36,9 @@ ROOT = Path(__file__).resolve().parents[1]
 HYBRID5 = ROOT / "machines" / "hybrid5"
 #: the generated files and the command that regenerates each
 FILES = {"spr3pin/data": "spr3pin urdf --out urdf", "machines/hybrid5": "python scripts/make_hybrid5.py",
-         "machines/stewart": "python scripts/make_stewart.py"}
+         "machines/stewart": "python scripts/make_stewart.py", "machines/spr3_lumped": "python scripts/make_spr3_lumped.py"}
 STEWART = ROOT / "machines" / "stewart"
+SPR3_LUMPED = ROOT / "machines" / "spr3_lumped"
 
 
 def make_hybrid5() -> ModuleType:
@@ -55,6 +56,7 @@ def generated_texts() -> dict[Path, str]:
     out.update({HYBRID5 / "component_conf1" / name: text for name, text in mod.component_files(p, head).items()})
     data = tomllib.loads((STEWART / "geometry.toml").read_text(encoding="utf-8"))
     out.update({STEWART / name: text for name, text in load_script("make_stewart").files(data).items()})
+    out.update({SPR3_LUMPED / name: text for name, text in load_script("make_spr3_lumped").texts().items()})
     return out
 
 

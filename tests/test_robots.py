@@ -18,6 +18,9 @@ from spr3pin.closedloop.robot import Robot, closure_residual
 from spr3pin.errors import InputError
 from spr3pin.spr3.params import paper_params
 
+from .generated import same_numbers
+from .scripts import load_script
+
 ROOT = Path(__file__).resolve().parents[1]
 NAMES = ["hybrid5", "spr3", "spr3_lumped", "stewart"]
 
@@ -71,23 +74,15 @@ def test_old_keyword_usage_and_wrong_types():
 
 
 def test_shipped_spr3_lumped_files_are_the_generators():
-    """machines/spr3_lumped/ is what scripts/make_spr3_lumped.py (= `spr3pin urdf --with-springs`) writes."""
-    sys.path.insert(0, str(ROOT / "scripts"))
-    try:
-        import make_spr3_lumped
-    finally:
-        sys.path.remove(str(ROOT / "scripts"))
-    texts = make_spr3_lumped.texts()
+    """machines/spr3_lumped/ is what scripts/make_spr3_lumped.py (= `spr3pin urdf --with-springs`) writes, compared
+    as numbers (tests/generated.py: the comparison of every generated file)."""
+    texts = load_script("make_spr3_lumped").texts()
     assert sorted(texts) == sorted(p.name for p in robots.machine_path("spr3_lumped").glob("spr3_lumped.*")
                                    if p.suffix != ".srdf")
     for name, text in texts.items():
-        shipped = (robots.machine_path("spr3_lumped") / name).read_text(encoding="utf-8")
-        assert shipped.splitlines()[0] == text.splitlines()[0]
-        nums = [np.array([float(x) for x in __import__("re").findall(r"-?\d+\.?\d*(?:[eE][-+]?\d+)?", t)]) for t in (shipped, text)]
-        assert nums[0].shape == nums[1].shape, name
-        np.testing.assert_allclose(nums[0], nums[1], rtol=1e-12, atol=1e-15, err_msg=name)
-        assert __import__("re").sub(r"-?\d+\.?\d*(?:[eE][-+]?\d+)?", "#", shipped) == \
-            __import__("re").sub(r"-?\d+\.?\d*(?:[eE][-+]?\d+)?", "#", text), name
+        path = robots.machine_path("spr3_lumped") / name
+        msg = same_numbers(text, path.read_text(encoding="utf-8"), path)
+        assert msg is None, msg
 
 
 def test_machines_folder_is_the_package_data():

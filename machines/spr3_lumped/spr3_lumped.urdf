@@ -459,7 +459,7 @@
       <material name="motor"/>
     </visual>
     <visual>
-      <origin xyz="0 0 0" rpy="1.57079632679 1.23869687984 -3.14159265359"/>
+      <origin xyz="0 0 0" rpy="1.57079632679 1.23869687984 3.14159265359"/>
       <geometry><cylinder radius="0.0253505" length="0.0919861"/></geometry>
       <material name="rjoint"/>
     </visual>
@@ -472,7 +472,7 @@
       <geometry><cylinder radius="0.057944" length="0.18702"/></geometry>
     </collision>
     <collision>
-      <origin xyz="0 0 0" rpy="1.57079632679 1.23869687984 -3.14159265359"/>
+      <origin xyz="0 0 0" rpy="1.57079632679 1.23869687984 3.14159265359"/>
       <geometry><cylinder radius="0.0253505" length="0.0919861"/></geometry>
     </collision>
   </link>

@@ -126,7 +126,7 @@
                 <geom type="cylinder" size="0.036215 0.9351" pos="0 0 -0.9351" quat="1 0 0 0" material="limb"/>
                 <geom type="cylinder" size="0.057944 0.09351" pos="0.07243 0 -1.8702" quat="1 0 0 0" material="motor"/>
                 <geom type="cylinder" size="0.0253505 0.04599305" pos="0 0 0" quat="0.410478842781 -0.410478842781 0.575766549592 0.575766549592" material="rjoint"/>
-                <body name="limb3_tip" pos="0 0 0" quat="0 -0.165287706812 0 -0.986245392373">
+                <body name="limb3_tip" pos="0 0 0" quat="0 0.165287706812 0 0.986245392373">
                   <joint name="limb3_r" type="hinge" axis="0 -1 0" range="-3.14159265359 3.14159265359"/>
                   <inertial pos="0 0 0" mass="5.83142623051" fullinertia="0.00785941005476 0.00749510706185 0.00785941005476 0 0 0"/>
                   <geom type="sphere" size="0.02788555" pos="0 0 0" quat="0.998016868716 -0.0629470393191 0 0" material="rjoint"/>

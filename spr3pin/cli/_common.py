@@ -141,7 +141,7 @@ def add_parallel_args(p: argparse.ArgumentParser, default_workers: int | None = 
     p.add_argument("--workers", type=bounded_int(1, "workers"), default=default_workers, metavar="N",
                    help=f"local worker processes (default: {dflt}; 1 = serial)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="run on the Dask cluster at ADDRESS (e.g. tcp://10.0.0.5:8786; see docs/cluster.md)")
+                   help="run on the Dask cluster at ADDRESS (e.g. tcp://10.0.0.5:8786; see spr3pin/data/docs/cluster.md)")
 
 
 def executor_from(args: argparse.Namespace):

@@ -20,7 +20,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "params", help="list a machine's named parameters (values, units); set some and write the machine back",
         description="With --robot: the named parameters of a machine from files (spring.NAME the scale of a spring "
         "block, spring.NAME.GROUP of its terms in one group, beam.NAME.EI/EI2/EA/GJ, mass.LINK in kg, gravity in m/s^2; "
-        "docs/identify.md), the names identify, sensitivity, uncertainty and sweep take. --set NAME=VALUE changes one "
+        "spr3pin/data/docs/identify.md), the names identify, sensitivity, uncertainty and sweep take. --set NAME=VALUE changes one "
         "(repeatable) and --out DIR writes the changed machine as NAME.urdf, NAME.closures.yaml and a complete "
         "NAME.springs.toml, which every --robot command reads. Without --robot: the dotted parameter names of the "
         "built-in 3-SPR (--params FILE) and their values.",

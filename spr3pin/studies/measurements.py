@@ -17,7 +17,7 @@ One measurement per row, a header line required, SI units, columns (case and sur
   column takes the default (``sigma``: one value for translations, one for rotations).
 * ``dm_L`` (optional, kg, >= 0, default 0; the built-in 3-SPR only): a known mass added to **each limb**, distributed like the
   limb's own mass (the model's ``mass.m_L`` becomes ``m_L + dm_L`` in the loaded state). This load goes
-  through the limbs' gravity load path, which a load at P does not excite (docs/identify.md).
+  through the limbs' gravity load path, which a load at P does not excite (spr3pin/data/docs/identify.md).
 
 The loaded state of a row is (wrench, m_L + dm_L), the unloaded one (no wrench, m_L). A load at any other
 point of the platform is a wrench at P (the platform is rigid) and needs no column of its own.

@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike
 from ..closedloop.description import Machine
 from ..closedloop.parameters import with_values as machine_with_values
 from ..errors import InputError
+from ..io import progress as progress_bar
 from ..registry import DeflectionModel, closed_form
 from ..spr3.params import Params
 from ..spr3.paramspace import get_value, with_values
@@ -142,11 +143,7 @@ def machine_sweep(m: Machine, axes: tuple[Axis, ...], wrench: ArrayLike | None =
     sets = [machine_with_values(m, dict(zip(names, pt))) for pt in points]  # every point checked before computing
     w = None if wrench is None else np.asarray(wrench, dtype=float)
     nd = nodes(m, rule_sizes, grid=grid_sizes, progress=progress)
-    it = sets
-    if progress:
-        from tqdm import tqdm
-
-        it = tqdm(sets, desc="sweep", unit="point", leave=False)
+    it = progress_bar(sets, desc="sweep", unit="point", enabled=progress)
     rows = []
     for mm in it:
         tw = twists(mm, nd, w)

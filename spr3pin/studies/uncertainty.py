@@ -43,6 +43,7 @@ from ..closedloop.parameters import unknown_name
 from ..closedloop.parameters import values as machine_values
 from ..closedloop.parameters import with_values as machine_with_values
 from ..errors import InputError
+from ..io import progress as progress_bar
 from ..registry import DeflectionModel, closed_form
 from ..spr3.params import Params
 from ..spr3.paramspace import get_value, with_values
@@ -237,11 +238,7 @@ def machine_uncertainty(
         mean = nd.mean(tw)
         return mean if pose is None else np.concatenate([tw[0], mean])
 
-    it = sets
-    if progress:
-        from tqdm import tqdm
-
-        it = tqdm(sets, desc="scenarios", unit="scenario", leave=False)
+    it = progress_bar(sets, desc="scenarios", unit="scenario", enabled=progress)
     rows = [row(mm) for mm in it]
     keys = tuple(([f"pose_{c}" for c in COMPONENTS] if pose is not None else []) + [f"mean_{c}" for c in COMPONENTS])
     exact = method == "interval" and all(r.name.startswith("mass.") or r.name == "gravity" for r in ranges)
