@@ -1,12 +1,16 @@
 """examples/: every script runs (outputs into a temporary folder, from that folder) and opens with one
-sentence saying what it demonstrates; the notebook executes."""
+sentence saying what it demonstrates; the notebook executes. They run as a wheel user runs them:
+``python -m spr3pin.examples NAME ARGS`` from a folder outside the checkout, with the package imported from the
+files of the wheel (``pip wheel``, unpacked; the checkout where no build backend can be fetched)."""
 
 from __future__ import annotations
 
 import ast
+import json
 import os
 import subprocess
 import sys
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -19,6 +23,75 @@ SCRIPTS = sorted(EXAMPLES.glob("*.py"))
 def _run(script: Path, args: list[str], cwd: Path) -> subprocess.CompletedProcess:
     env = {**os.environ, "PYTHONPATH": str(ROOT), "MPLBACKEND": "Agg"}
     return subprocess.run([sys.executable, str(script), *args], cwd=cwd, capture_output=True, text=True, env=env, timeout=300)
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory) -> Path:
+    """The package's files as the wheel installs them: ``pip wheel`` (isolated build), unpacked."""
+    out = tmp_path_factory.mktemp("wheel")
+    res = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(out), str(ROOT)],
+                         capture_output=True, text=True, timeout=600)
+    if res.returncode != 0 and "No matching distribution found for setuptools" in res.stdout + res.stderr:
+        return ROOT  # no package index for the build backend: the checkout (spr3pin/data/examples links examples/)
+    assert res.returncode == 0, res.stderr[-2000:]
+    (wheel,) = out.glob("spr3pin-*.whl")
+    zipfile.ZipFile(wheel).extractall(out / "site")
+    return out / "site"
+
+
+def _module(site: Path, args: list[str], cwd: Path) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PYTHONPATH": str(site), "MPLBACKEND": "Agg"}
+    return subprocess.run([sys.executable, "-m", "spr3pin.examples", *args], cwd=cwd, capture_output=True, text=True, env=env, timeout=300)
+
+
+def test_the_package_is_the_wheels(site, tmp_path):
+    """The runs below import spr3pin from the unpacked wheel, not from the checkout or the editable install."""
+    env = {**os.environ, "PYTHONPATH": str(site)}
+    res = subprocess.run([sys.executable, "-c", "import spr3pin.examples as e; print(e.__file__); print(e.examples_directory())"],
+                         cwd=tmp_path, capture_output=True, text=True, env=env, timeout=60)
+    assert res.returncode == 0, res.stderr
+    module, folder = res.stdout.splitlines()
+    assert Path(module).is_relative_to(site) and Path(folder).is_relative_to(site)
+    assert not tmp_path.is_relative_to(ROOT)
+
+
+def test_list_names_every_example_with_what_it_demonstrates(site, tmp_path):
+    res = _module(site, [], tmp_path)
+    assert res.returncode == 0 and not res.stderr, res.stderr
+    rows = {ln.split()[0]: ln for ln in res.stdout.splitlines()[: len(SCRIPTS) + 1]}
+    assert set(rows) == {s.stem for s in SCRIPTS} | {"quickstart"}
+    assert all(" Demonstrates " in rows[s.stem] for s in SCRIPTS) and "demonstrates" in rows["quickstart"]
+
+
+def test_print_shows_the_source(site, tmp_path):
+    res = _module(site, ["--print", "compliance_at_pose"], tmp_path)
+    assert res.returncode == 0
+    assert res.stdout == (EXAMPLES / "compliance_at_pose.py").read_text(encoding="utf-8")
+
+
+def test_copy_writes_the_examples_and_the_identification_files(site, tmp_path):
+    res = _module(site, ["--copy", "ex"], tmp_path)
+    assert res.returncode == 0, res.stderr
+    for p in [*SCRIPTS, EXAMPLES / "quickstart.ipynb"]:
+        assert (tmp_path / "ex" / p.name).read_bytes() == p.read_bytes()
+    src = ROOT / "docs" / "identify_example"
+    assert sorted(p.name for p in (tmp_path / "ex" / "identify_example").iterdir()) == sorted(p.name for p in src.iterdir())
+    assert (tmp_path / "ex" / "identify_example" / "measurements.csv").read_bytes() == (src / "measurements.csv").read_bytes()
+
+
+@pytest.mark.parametrize("args", [["no_such_example"], ["--print", "nope"], ["--bogus"], ["--print", "other_tools", "--copy", "x"]])
+def test_bad_input_is_one_line_exit_2(site, tmp_path, args):
+    res = _module(site, args, tmp_path)
+    assert res.returncode == 2 and res.stdout == ""
+    assert res.stderr.startswith("spr3pin examples: error: ") and res.stderr.count("\n") == 1
+    assert not list(tmp_path.iterdir())
+
+
+def test_the_repository_path_runs_too(tmp_path):
+    """``python examples/NAME.py`` (the repository's path) still runs, from another folder."""
+    res = _run(EXAMPLES / "compliance_at_pose.py", ["0.75", "-0.2", "1.42"], tmp_path)
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert "Cartesian compliance C" in res.stdout
 
 
 def test_there_are_five_scripts():
@@ -41,11 +114,11 @@ ARGS = {
 
 
 @pytest.mark.parametrize("script", SCRIPTS, ids=[s.stem for s in SCRIPTS])
-def test_script_runs(tmp_path, script):
+def test_script_runs(site, tmp_path, script):
     if script.stem == "mujoco_sag":
         pytest.importorskip("mujoco", reason="MuJoCo is not installed (the test extra)")
     args, out = ARGS[script.stem]
-    res = _run(script, args, tmp_path)
+    res = _module(site, [script.stem, *args], tmp_path)
     assert res.returncode == 0, res.stderr[-3000:]
     assert res.stdout.strip()
     if out:
@@ -57,20 +130,13 @@ def test_script_runs(tmp_path, script):
         assert "'No inertial data' warnings: 0" in res.stdout
 
 
-def test_notebook_executes(tmp_path):
-    nbformat = pytest.importorskip("nbformat", reason="nbformat is not installed (the test extra)")
-    nbclient = pytest.importorskip("nbclient", reason="nbclient is not installed (the test extra)")
-    pytest.importorskip("ipykernel", reason="ipykernel is not installed (the test extra)")
-    nb = nbformat.read(EXAMPLES / "quickstart.ipynb", as_version=4)
-    old = os.environ.get("PYTHONPATH")
-    os.environ["PYTHONPATH"] = str(ROOT) + (os.pathsep + old if old else "")
-    try:
-        nbclient.NotebookClient(nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}).execute()
-    finally:
-        if old is None:
-            os.environ.pop("PYTHONPATH")
-        else:
-            os.environ["PYTHONPATH"] = old
-    outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])]
-    assert not [o for o in outputs if o.get("output_type") == "error"]
+def test_notebook_executes(site, tmp_path):
+    pytest.importorskip("nbformat", reason="nbformat is not installed (the test and notebook extras)")
+    pytest.importorskip("nbclient", reason="nbclient is not installed (the test and notebook extras)")
+    pytest.importorskip("ipykernel", reason="ipykernel is not installed (the test and notebook extras)")
+    res = _module(site, ["quickstart"], tmp_path)
+    assert res.returncode == 0, res.stderr[-3000:]
+    nb = json.loads((tmp_path / "quickstart.ipynb").read_text(encoding="utf-8"))  # written, executed, here
+    outputs = [o for c in nb["cells"] if c["cell_type"] == "code" for o in c.get("outputs", [])]
+    assert outputs and not [o for o in outputs if o.get("output_type") == "error"]
     assert any(o.get("output_type") == "display_data" and "image/png" in o.get("data", {}) for o in outputs)
