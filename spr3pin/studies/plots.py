@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import csv
+import io
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -14,11 +16,14 @@ __all__ = ["csv_text", "plot_compensation_map", "plot_sweep", "write_csv"]
 
 
 def csv_text(header: Sequence[str], rows: np.ndarray | Sequence[Sequence[Any]]) -> str:
-    """CSV text (comma separated, repr-precision floats)."""
-    lines = [",".join(header)]
+    """CSV text (comma separated, repr-precision floats), through the csv module: a text field holding a comma,
+    a quote or a line break is quoted (RFC 4180), so the file reads back with its columns."""
+    buf = io.StringIO()
+    wr = csv.writer(buf, lineterminator="\n")
+    wr.writerow(header)
     for row in rows:
-        lines.append(",".join(v if isinstance(v, str) else repr(float(v)) for v in row))
-    return "\n".join(lines) + "\n"
+        wr.writerow([v if isinstance(v, str) else repr(float(v)) for v in row])
+    return buf.getvalue()
 
 
 def write_csv(path: Path, header: Sequence[str], rows) -> Path:
