@@ -1,5 +1,7 @@
 """closedloop.writers: names with XML's special characters (``&``, ``<``, ``>``, quotes, ``--``) give well-formed
-URDF and MJCF whose names read back as themselves, through ElementTree, Pinocchio's URDF parser and MuJoCo."""
+URDF and MJCF whose names read back as themselves, through ElementTree, Pinocchio's URDF parser and MuJoCo;
+names YAML would read as another type or as syntax (``yes``, ``1.5``, ``a: b``, ``#x``, ``[y]``) give a closures file
+that yaml.safe_load reads back with those names."""
 
 from __future__ import annotations
 
@@ -8,9 +10,10 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pinocchio as pin
 import pytest
+import yaml
 
 from spr3pin.closedloop.elements import Description, Inertial, Joint, Link, Visual, se3
-from spr3pin.closedloop.writers import mjcf_text, urdf_text
+from spr3pin.closedloop.writers import closures_text, mjcf_text, urdf_text
 
 ROBOT = 'r&<"x">--y'
 LINK = 'arm & <"bar">'
@@ -20,17 +23,18 @@ FRAME_B = "B<b>--"
 MATERIAL = 'steel & "blue"'
 
 
-def odd_robot() -> Description:
-    """base -> LINK (a revolute JOINT) -> the fixed frame FRAME_A; base -> FRAME_B; one closure (FRAME_A, FRAME_B)."""
+def odd_robot(joint: str = JOINT, frame_a: str = FRAME_A, frame_b: str = FRAME_B) -> Description:
+    """base -> LINK (a revolute ``joint``) -> the fixed frame ``frame_a``; base -> ``frame_b``; one closure
+    (frame_a, frame_b)."""
     I3 = np.eye(3)
     box = Visual("box", (0.1, 0.02, 0.02), se3(I3, np.array([0.05, 0.0, 0.0])), MATERIAL)
     links = {"base": Link("base"), LINK: Link(LINK, Inertial(1.0, np.zeros(3), 1e-3 * I3), [box]),
-             FRAME_A: Link(FRAME_A), FRAME_B: Link(FRAME_B)}
-    joints = [Joint(JOINT, "revolute", "base", LINK, np.eye(4), lower=-1.0, upper=1.0),
-              Joint("fa", "fixed", LINK, FRAME_A, se3(I3, np.array([0.1, 0.0, 0.0]))),
-              Joint("fb", "fixed", "base", FRAME_B, se3(I3, np.array([0.1, 0.0, 0.0])))]
-    return Description(ROBOT, links, joints, [(FRAME_A, FRAME_B)], [JOINT], np.zeros(3), np.zeros(1),
-                       np.array([0.0, 0.0, -9.81]), tool_frame=FRAME_A, materials={MATERIAL: (0.1, 0.2, 0.3, 1.0)})
+             frame_a: Link(frame_a), frame_b: Link(frame_b)}
+    joints = [Joint(joint, "revolute", "base", LINK, np.eye(4), lower=-1.0, upper=1.0, virtual=True),
+              Joint("fa", "fixed", LINK, frame_a, se3(I3, np.array([0.1, 0.0, 0.0]))),
+              Joint("fb", "fixed", "base", frame_b, se3(I3, np.array([0.1, 0.0, 0.0])))]
+    return Description(ROBOT, links, joints, [(frame_a, frame_b)], [joint], np.zeros(3), np.zeros(1),
+                       np.array([0.0, 0.0, -9.81]), tool_frame=frame_a, materials={MATERIAL: (0.1, 0.2, 0.3, 1.0)})
 
 
 def test_urdf_names_round_trip() -> None:
@@ -61,3 +65,15 @@ def test_mjcf_names_round_trip() -> None:
     assert mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, 0) == JOINT
     assert mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, 2) == LINK
     assert mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_MATERIAL, 0) == MATERIAL
+
+
+@pytest.mark.parametrize("joint, frame_a, frame_b", [("yes", "a: b", "#x"), ("1.5", "[y]", "{z}"), ("null", "x, y", "'q'"),
+                                                     (JOINT, FRAME_A, FRAME_B)])
+def test_closures_names_round_trip(joint: str, frame_a: str, frame_b: str) -> None:
+    doc = yaml.safe_load(closures_text(odd_robot(joint, frame_a, frame_b)))
+    assert doc["closed_loop"] == [[frame_a, frame_b]]
+    assert doc["name_mot"] == [joint]
+    assert doc["name_virtual"] == [joint]
+    assert doc["tool_frame"] == frame_a
+    assert doc["type"] == ["6d"]
+    assert doc["gravity"] == [0.0, 0.0, -9.81]
