@@ -25,7 +25,7 @@ from scipy.spatial.transform import Rotation
 
 from spr3pin.closedloop.elements import Inertial, Joint, Link, Visual, se3
 from spr3pin.closedloop.writers import closures_text, urdf_text
-from spr3pin.io import write_text_atomic
+from spr3pin.io import toml_string, write_text_atomic
 from spr3pin.spr3 import params as params_mod
 from spr3pin.spr3.machine_files import lumped_robot, lumped_springs_text
 from spr3pin.spr3.kinematics import inverse_kinematics
@@ -99,10 +99,10 @@ def head_springs(head: dict) -> list[str]:
         pre = f"head_{axis.lower()}"
         diag = list(c[f"c_bearing_{axis}"]) + list(c[f"c_tilt_{axis}"])
         lines += ["", "[[spring]]", f'name = "head/{axis}_bearing"',
-                  "joints = [" + ", ".join(f'"{pre}_{s}"' for s, _, _ in bearing) + "]", 'kind = "compliance"',
-                  f'group = "{axis}_bearing"', f"matrix = {_mat(np.diag(diag))}",
-                  "", "[[spring]]", f'name = "head/{axis}_drive"', f'joints = ["{pre}"]', 'kind = "compliance"',
-                  f'group = "{axis}_drive"', f"matrix = [[{float(c[f'c_drive_{axis}'])!r}]]"]
+                  "joints = [" + ", ".join(toml_string(f"{pre}_{s}") for s, _, _ in bearing) + "]", 'kind = "compliance"',
+                  f"group = {toml_string(f'{axis}_bearing')}", f"matrix = {_mat(np.diag(diag))}",
+                  "", "[[spring]]", f"name = {toml_string(f'head/{axis}_drive')}", f"joints = [{toml_string(pre)}]", 'kind = "compliance"',
+                  f"group = {toml_string(f'{axis}_drive')}", f"matrix = [[{float(c[f'c_drive_{axis}'])!r}]]"]
     return lines
 
 
@@ -129,8 +129,8 @@ def springs_text(params, head: dict) -> str:
         "tool_axis = [0.0, 0.0, 1.0]",
         "",
         "[loads.groups]",
-        "platform = [" + ", ".join(f'"{joint_name(i, "r")}"' for i in LIMBS) + "]",
-        "limbs = [" + ", ".join(f'"{joint_name(i, "p")}"' for i in LIMBS) + "]",
+        "platform = [" + ", ".join(toml_string(joint_name(i, "r")) for i in LIMBS) + "]",
+        "limbs = [" + ", ".join(toml_string(joint_name(i, "p")) for i in LIMBS) + "]",
         'head = ["head_c", "head_a"]',
     ]
     lines += head_springs(head)
@@ -148,8 +148,8 @@ def component_springs(params, segments: int = 20) -> tuple[object, list[str]]:
     lines: list[str] = []
     for b in sm.springs.blocks:
         (group,) = sm.block_groups[b.name]
-        lines += ["", "[[spring]]", f'name = "{b.name}"', "joints = [" + ", ".join(f'"{names[i]}"' for i in b.idx) + "]",
-                  'kind = "compliance"', f'group = "{group}"', f"matrix = {_mat(b.matrix)}"]
+        lines += ["", "[[spring]]", f"name = {toml_string(b.name)}", "joints = [" + ", ".join(toml_string(names[i]) for i in b.idx) + "]",
+                  'kind = "compliance"', f"group = {toml_string(group)}", f"matrix = {_mat(b.matrix)}"]
     return component.robot(params, kin, 0, segments), lines
 
 
@@ -168,7 +168,7 @@ def component_files(params, head: dict | None, segments: int = 20) -> dict[str, 
     else:
         robot = copy.deepcopy(base)
         robot.name = name
-        lines += ["[loads.groups]", "platform = [" + ", ".join(f'"{joint_name(i, "r")}"' for i in LIMBS) + "]", *springs]
+        lines += ["[loads.groups]", "platform = [" + ", ".join(toml_string(joint_name(i, "r")) for i in LIMBS) + "]", *springs]
     return {f"{name}.urdf": urdf_text(robot), f"{name}.closures.yaml": closures_text(robot),
             f"{name}.springs.toml": "\n".join(lines) + "\n"}
 

@@ -464,6 +464,25 @@ def _bracket_depth(text: str) -> int:
     return top
 
 
+#: the TOML basic-string escapes with a short form (TOML 1.0, "Strings")
+_TOML_ESCAPES = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f", "\r": "\\r"}
+
+
+def toml_string(text: str) -> str:
+    """``text`` as a TOML basic string (TOML 1.0, "Strings"): quotation mark, backslash and the control characters
+    (U+0000-U+001F, U+007F) escaped, with the short escapes where TOML has them and ``\\uXXXX`` otherwise; any
+    other character as itself (the files are UTF-8). ``tomllib.loads(f"k = {toml_string(s)}")["k"] == s``."""
+    out = []
+    for ch in str(text):
+        if ch in _TOML_ESCAPES:
+            out.append(_TOML_ESCAPES[ch])
+        elif ch < " " or ch == "\x7f":
+            out.append(f"\\u{ord(ch):04X}")
+        else:
+            out.append(ch)
+    return '"' + "".join(out) + '"'
+
+
 def load_toml(text: str, where: str, error: type[Exception]) -> dict:
     """The TOML ``text`` (of ``where``, e.g. a file name), bounded: nested at most :data:`MAX_DEPTH` deep, 64-bit
     integers; any failure ``error`` with one line."""

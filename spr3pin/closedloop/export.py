@@ -7,7 +7,6 @@ the same machine: the same springs, masses and gravity, with every parameter at 
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -15,7 +14,7 @@ import pinocchio as pin
 import yaml
 
 from ..errors import InputError
-from ..io import check_output_dir, read_text_file, write_text_atomic
+from ..io import check_output_dir, read_text_file, toml_string, write_text_atomic
 from .description import CLOSURES_SUFFIX, SPRINGS_SUFFIXES, Machine, Term
 from .parameters import beam_of_block, parameters, source_of, urdf_with_masses
 
@@ -25,7 +24,7 @@ SPRINGS_FORMAT = "spr3pin-springs/1"
 
 
 def _s(text: str) -> str:
-    return json.dumps(text)  # a TOML basic string
+    return toml_string(text)
 
 
 def _num(v: float) -> str:

@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike
 from ..closedloop.elements import Description
 from ..closedloop.writers import closures_text, urdf_text
 from ..errors import ParameterError
-from ..io import write_text_atomic
+from ..io import toml_string, write_text_atomic
 from . import robot as robot_mod
 from .components import lbody_compliance, p_joint_axial
 from .kinematics import inverse_kinematics, limb_length_range
@@ -67,7 +67,7 @@ def springs_text(params: Params | None = None) -> str:
         'format = "spr3pin-springs/1"',
         "",
         "[tool]",
-        f'frame = "{robot_mod.TOOL_FRAME}"',
+        f"frame = {toml_string(robot_mod.TOOL_FRAME)}",
         "axis = [0.0, 0.0, 1.0]",
         "",
         "[workspace]  # Table 1: cylinder of radius R, height h from z = H, axis along z at (0, -f)",
@@ -78,8 +78,8 @@ def springs_text(params: Params | None = None) -> str:
         f"height = {_num(w.h)}",
         "",
         "[loads.groups]  # joints whose child bodies form each load group",
-        "platform = [" + ", ".join(f'"{robot_mod.joint_name(i, "r")}"' for i in robot_mod.LIMBS) + "]",
-        "limbs = [" + ", ".join(f'"{robot_mod.joint_name(i, "p")}"' for i in robot_mod.LIMBS) + "]",
+        "platform = [" + ", ".join(toml_string(robot_mod.joint_name(i, "r")) for i in robot_mod.LIMBS) + "]",
+        "limbs = [" + ", ".join(toml_string(robot_mod.joint_name(i, "p")) for i in robot_mod.LIMBS) + "]",
     ]
     return "\n".join(lines) + "\n" + lumped_springs_text(params)
 
@@ -115,13 +115,13 @@ def lumped_springs_text(params: Params | None = None) -> str:
     lines: list[str] = []
     for i in robot_mod.LIMBS:
         p, y4 = robot_mod.joint_name(i, "p"), f"limb{i}_y4"
-        lines += ["", "[[spring]]", f'name = "lumped/limb{i}"', f'joints = ["{p}", "{y4}"]  # along s4, s5 at B_{i}',
+        lines += ["", "[[spring]]", f"name = {toml_string(f'lumped/limb{i}')}", f"joints = [{toml_string(p)}, {toml_string(y4)}]  # along s4, s5 at B_{i}",
                   'kind = "compliance"']
         for j, fr in enumerate(frames):
             lines += ["", f"  [[spring.term]]  # S joint, revolute {j + 1}: Tables 3-4 in {{R_{j + 1},{i}}}",
-                      '  group = "s_joint"', f'  frame = "limb{i}_{fr}"',
+                      '  group = "s_joint"', f"  frame = {toml_string(f'limb{i}_{fr}')}",
                       f"  point_compliance = {_mat(np.asarray(c.s_joint[j]))}"]
-        s = [f'  variable = "{p}"', f"  offset = {_num(q_ref[i - 1])}  # q = q_ref + joint value"]
+        s = [f"  variable = {toml_string(p)}", f"  offset = {_num(q_ref[i - 1])}  # q = q_ref + joint value"]
         lines += ["", "  [[spring.term]]  # P joint, Eq. (32) and c_y4y4,P", '  group = "p_joint"', *s,
                   f"  coefficients = [{_mat([[p0, 0.0], [0.0, c.c_y4y4_pjoint]])}, {_mat([[p1, 0.0], [0.0, 0.0]])}]"]
         lines += ["", "  [[spring.term]]  # limb body, Table 2 (linear in q)", '  group = "limb_body"', *s,
@@ -131,7 +131,7 @@ def lumped_springs_text(params: Params | None = None) -> str:
                    f"{_mat([[0.0, 0.0], [0.0, c.c_x5a5_rjoint]])}]")]
         for g, r in rests.items():
             lines += ["", f"  [[spring.term]]  # the limb's self-weight sag at B (rho''_tc, Eq. 20; {g}), a rest of y4",
-                      f'  group = "{g}"', '  load = "limbs"', f'  along = "{y4}"  # rest = (g . s5) sum_n r_n q^n', *s,
+                      f"  group = {toml_string(g)}", '  load = "limbs"', f"  along = {toml_string(y4)}  # rest = (g . s5) sum_n r_n q^n", *s,
                       "  powers = [" + ", ".join(str(n) for n in REST_POWERS) + "]",
                       "  gravity_rest = [" + ", ".join(f"[0.0, {_num(v)}]" for v in r) + "]"]
     return "\n".join(lines) + "\n"

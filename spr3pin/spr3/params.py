@@ -29,7 +29,7 @@ from typing import Any, Literal, get_args, get_origin
 import numpy as np
 
 from ..errors import ParameterError
-from ..io import read_text_file
+from ..io import read_text_file, toml_string
 
 if sys.version_info >= (3, 11):
     pass
@@ -376,7 +376,7 @@ def _to_tuple(v: Any) -> Any:
 
 def _toml_value(v: Any) -> str:
     if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        return toml_string(v)
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, (int, float)):
