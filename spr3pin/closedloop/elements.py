@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
+import pinocchio as pin
 
 from ..errors import InputError
 
@@ -150,14 +151,9 @@ def se3_inv(T: np.ndarray) -> np.ndarray:
 
 
 def rpy_matrix(rpy: Sequence[float]) -> np.ndarray:
-    """URDF's fixed-axis roll-pitch-yaw: R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    r, p, y = rpy
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    return np.array([
-        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-        [-sp, cp * sr, cp * cr],
-    ])
+    """URDF's fixed-axis roll-pitch-yaw: R = Rz(yaw) Ry(pitch) Rx(roll) (Pinocchio's ``pin.rpy.rpyToMatrix``)."""
+    r, p, y = (float(v) for v in rpy)
+    return np.array(pin.rpy.rpyToMatrix(r, p, y))
 
 
 #: |angle + pi| below which :func:`matrix_rpy` returns +pi, and |w| below which :func:`matrix_quat` takes the
@@ -173,32 +169,24 @@ def _angle(a: float) -> float:
 
 def matrix_rpy(R: np.ndarray) -> tuple[float, float, float]:
     """Inverse of :func:`rpy_matrix` (pitch in [-pi/2, pi/2], roll and yaw in (-pi, pi]: an angle at the
-    +-pi branch is +pi whatever the sign of a round-off, so that the text written is the same on every CPU)."""
+    +-pi branch is +pi whatever the sign of a round-off, so that the text written is the same on every CPU).
+    Pinocchio's ``pin.rpy.matrixToRpy``, except at gimbal lock (cos(pitch) < 1e-9), where roll and yaw are not
+    unique: there everything is put in yaw (roll 0), the files' convention (Pinocchio may give (pi, pi/2, pi)
+    for the rotation written (0, pi/2, 0))."""
+    R = np.asarray(R, float)
     pitch = math.atan2(-R[2, 0], math.hypot(R[0, 0], R[1, 0]))
     if math.cos(pitch) < 1e-9:  # gimbal lock: put everything in yaw
         return 0.0, pitch, _angle(math.atan2(-R[0, 1], R[1, 1]))
-    return _angle(math.atan2(R[2, 1], R[2, 2])), pitch, _angle(math.atan2(R[1, 0], R[0, 0]))
+    r, p, y = (float(v) for v in pin.rpy.matrixToRpy(R))
+    return _angle(r), p, _angle(y)
 
 
 def matrix_quat(R: np.ndarray) -> tuple[float, float, float, float]:
-    """Unit quaternion (w, x, y, z) of a rotation matrix, w >= 0 (Shepperd's method); for a half-turn (|w| a
-    round-off) the first of x, y, z that is not a round-off is >= 0 instead, so that q and -q, the same
-    rotation, are not chosen by the sign of a round-off."""
-    t = np.trace(R)
-    if t > max(R[0, 0], R[1, 1], R[2, 2]):
-        w = 0.5 * math.sqrt(1.0 + t)
-        x, y, z = (R[2, 1] - R[1, 2]) / (4 * w), (R[0, 2] - R[2, 0]) / (4 * w), (R[1, 0] - R[0, 1]) / (4 * w)
-    else:
-        i = int(np.argmax(np.diag(R)))
-        j, k = (i + 1) % 3, (i + 2) % 3
-        v = np.zeros(3)
-        v[i] = 0.5 * math.sqrt(max(1.0 + R[i, i] - R[j, j] - R[k, k], 0.0))
-        w = (R[k, j] - R[j, k]) / (4 * v[i])
-        v[j] = (R[j, i] + R[i, j]) / (4 * v[i])
-        v[k] = (R[k, i] + R[i, k]) / (4 * v[i])
-        x, y, z = v
-    q = np.array([w, x, y, z])
-    q /= np.linalg.norm(q)
+    """Unit quaternion (w, x, y, z) of a rotation matrix (Pinocchio's ``pin.Quaternion``), w >= 0; for a
+    half-turn (|w| a round-off) the first of x, y, z that is not a round-off is >= 0 instead, so that q and -q,
+    the same rotation, are not chosen by the sign of a round-off."""
+    quat = pin.Quaternion(np.asarray(R, float)).normalized()
+    q = np.array([quat.w, quat.x, quat.y, quat.z])
     lead = next((c for c in q if abs(c) > BRANCH_TOL), q[0])
     if lead < 0:
         q = -q
