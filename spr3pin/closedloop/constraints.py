@@ -121,9 +121,10 @@ def frame_displacement(model: pin.Model, q0: np.ndarray, q: np.ndarray, fid: int
 
 
 def null_space(A: np.ndarray, nv: int, rtol: float = 1e-10) -> np.ndarray:
-    """(nv, nv - rank A) orthonormal basis of ker A by SVD (rank with a relative tolerance)."""
+    """(nv, nv - rank A) orthonormal basis of ker A by SVD (``scipy.linalg.null_space``: the rank counts the
+    singular values above ``rtol`` times the largest)."""
     if A.shape[0] == 0:
         return np.eye(nv)
-    _, s, Vt = np.linalg.svd(A)
-    rank = int((s > rtol * s.max()).sum()) if s.size and s.max() > 0 else 0
-    return Vt[rank:].T.copy()
+    from scipy.linalg import null_space as scipy_null_space
+
+    return np.ascontiguousarray(scipy_null_space(A, rcond=rtol))
