@@ -115,9 +115,7 @@ def run_robot(args: argparse.Namespace) -> int:
 def run(args: argparse.Namespace) -> int:
     if args.robot is not None:
         return run_robot(args)
-    if args.scheduler is not None or args.workers != 1:
-        raise InputError("--workers and --scheduler spread map --robot (a machine from files); the built-in closed forms "
-                         "run in one process")
+    ex = executor_from(args)
     n_rho, n_theta = parse_grid(args.grid)
     orders = _orders(args.orders)
     check_size(f"--grid {args.grid}", 3 * n_rho * (4 * (n_rho - 1) if n_theta is None else n_theta), "poses_closed_form")
@@ -130,7 +128,7 @@ def run(args: argparse.Namespace) -> int:
     wrench = CUTTING_WRENCH if args.wrench is None else np.array(args.wrench)
     t0 = time.perf_counter()
     report = compute(params, n_rho, n_theta, wrench, index_order=args.order, orders=orders, symmetry_order=args.symmetry_order,
-                     chunk=args.chunk, progress=sys.stderr.isatty(), model=model)
+                     chunk=args.chunk, progress=sys.stderr.isatty(), model=model, executor=ex)
     paths = write(report, out, with_figures=not args.no_figures, progress=sys.stderr.isatty())
     print(format_tables(report))
     print(f"wrote {len(paths)} files to {args.out}/ in {time.perf_counter() - t0:.1f} s: " + ", ".join(p.name for p in paths))

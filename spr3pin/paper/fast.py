@@ -38,7 +38,7 @@ from ..spr3.params import Params
 from ..spr3.twists import PARTS, TwistSums, as_wrench
 from . import closedform, completed
 
-__all__ = ["DEFAULT_CHUNK", "FILLS", "KERNELS", "KERNEL_MIN_POSES", "Kernel", "completed_parts", "job", "kernel_available", "pack", "paper_parts", "part_names", "parts", "total"]
+__all__ = ["DEFAULT_CHUNK", "FILLS", "KERNELS", "KERNEL_MIN_POSES", "Kernel", "chosen_kernel", "completed_parts", "job", "kernel_available", "pack", "paper_parts", "part_names", "parts", "total"]
 
 #: Poses per call of the numpy reference (the fastest size measured: 4096-8192; ~50 MB working set).
 DEFAULT_CHUNK = 8192
@@ -75,6 +75,13 @@ def job(n_poses: int) -> Iterator[None]:
         yield
     finally:
         _JOB.reset(token)
+
+
+def chosen_kernel(n_poses: int, kernel: str = "auto") -> str:
+    """"numba" or "numpy": what a ``kernel`` call of ``n_poses`` poses (within the current :func:`job`) runs. A run
+    spread over processes decides once in the parent and sends the choice with each chunk, so that every chunk
+    runs the kernel of the serial run (whatever the worker's environment or chunk size): the same bits."""
+    return _choose(kernel, int(n_poses))
 
 
 def kernel_available() -> bool:

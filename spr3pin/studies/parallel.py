@@ -100,6 +100,20 @@ class Executor:
     def map(self, fn: Callable[[Any], Any], items: Sequence[Any], *, progress: bool = False, desc: str = "") -> list[Any]:
         return map_tasks(fn, items, workers=self.workers, scheduler=self.scheduler, progress=progress, desc=desc)
 
+    @contextmanager
+    def connected(self) -> Iterator[Executor]:
+        """This executor with one ``distributed.Client`` for the whole block if it names a scheduler by its
+        address (a run of several :meth:`map` calls connects once), closed at the end; else itself."""
+        if self.scheduler is None:
+            yield self
+            return
+        client, owned = dask_client(self.scheduler)
+        try:
+            yield Executor(workers=self.workers, scheduler=client)
+        finally:
+            if owned:
+                client.close()
+
 
 #: The serial executor (the default of every study).
 SERIAL = Executor()

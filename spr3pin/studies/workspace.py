@@ -33,12 +33,14 @@ from numpy.typing import ArrayLike
 
 from ..errors import InputError
 from ..io import progress as progress_bar
-from ..paper.fast import DEFAULT_CHUNK, FILLS, job, part_names
+from ..paper.fast import DEFAULT_CHUNK, FILLS, chosen_kernel, job, part_names
+from ..paper.fast import parts as fast_parts
 from ..registry import get_decomposed, get_parts
 from ..spr3.components import GROUPS
 from ..spr3.kinematics import cylinder_points
 from ..spr3.params import Params, Workspace
 from ..spr3.twists import PARTS, gravity_of
+from .parallel import SERIAL, Executor, chunk_slices
 
 __all__ = ["CLAIMED_PARITY", "COMPONENTS", "DEFAULT_CHUNK", "MIRROR_SIGNS", "PAPER_UNITS", "SYMMETRY_FIELDS", "CylinderQuadrature", "GlobalIndices", "LayerGrid", "Symmetry", "convergence", "cylinder_quadrature", "evaluate", "global_indices", "layer_grid", "layers", "mirror", "mirror_symmetric_params", "parse_grid", "symmetry"]
 
@@ -123,8 +125,26 @@ def _chunks(n: int, chunk: int, progress: bool, desc: str) -> Iterator[slice]:
             bar.update(e - s)
 
 
+def _spread(executor: Executor) -> bool:
+    """True if ``executor`` runs elsewhere than in this process (local processes or a Dask cluster)."""
+    return executor.scheduler is not None or executor.workers != 1
+
+
+def _parts(params: Params, pts: np.ndarray, wrench: np.ndarray | None, model: str, kernel: str) -> dict[str, np.ndarray]:
+    """The parts of ``model`` at ``pts``; a closed form of :mod:`spr3pin.paper.fast` with the kernel ``kernel``
+    chosen by the parent (:func:`spr3pin.paper.fast.chosen_kernel`)."""
+    parts_of = get_parts(model)
+    name = FILLS.get(parts_of)
+    return fast_parts(params, pts, wrench, model=name, kernel=kernel) if name else parts_of(params, pts, wrench)
+
+
+def _evaluate_task(item: tuple[Params, np.ndarray, np.ndarray | None, str, str]) -> dict[str, np.ndarray]:
+    params, pts, wrench, model, kernel = item
+    return _parts(params, pts, wrench, model, kernel)
+
+
 def evaluate(params: Params, poses: np.ndarray, wrench: ArrayLike | None = None, *, chunk: int = DEFAULT_CHUNK,
-             progress: bool = False, model: str = "paper") -> dict[str, np.ndarray]:
+             progress: bool = False, model: str = "paper", executor: Executor = SERIAL) -> dict[str, np.ndarray]:
     """The twist parts at each pose, part -> (N, 6), computed in chunks: the four of Eqs. (21)-(22) (and the
     completed model's named terms).
 
@@ -132,6 +152,11 @@ def evaluate(params: Params, poses: np.ndarray, wrench: ArrayLike | None = None,
     ``deflect`` call to round-off. The parts come from the model's registered parts function
     (:func:`spr3pin.registry.get_parts`: for the closed forms :func:`spr3pin.paper.fast.parts`, the compiled
     kernel where numba is installed, equal to the numpy reference to 1e-12).
+
+    ``executor``: where the chunks are evaluated (:class:`spr3pin.studies.parallel.Executor`); the chunks are
+    the same :func:`spr3pin.studies.parallel.chunk_slices` of ``chunk`` poses whatever the executor, and the
+    kernel is chosen once here for the whole job and sent with each chunk, so the result equals the serial
+    one bitwise.
     """
     parts_of = get_parts(model)
     poses = np.asarray(poses, float).reshape(-1, 3)
@@ -139,6 +164,15 @@ def evaluate(params: Params, poses: np.ndarray, wrench: ArrayLike | None = None,
     out: dict[str, np.ndarray] = {}
     w = None if wrench is None else np.asarray(wrench, float)
     per_pose_wrench = w is not None and w.ndim == 2
+    if _spread(executor) and n:
+        with job(n):
+            kernel = chosen_kernel(n)
+        slices = chunk_slices(n, chunk)
+        items = [(params, poses[sl], w[sl] if (per_pose_wrench and w is not None) else w, model, kernel) for sl in slices]
+        for sl, d in zip(slices, executor.map(_evaluate_task, items, progress=progress, desc="deflection map"), strict=True):
+            for k, v in d.items():
+                out.setdefault(k, np.empty((n, 6)))[sl] = v
+        return out
     fills = FILLS.get(parts_of) if n else None  # a closed form of spr3pin.paper.fast writes its chunks into one block
     block = np.empty((n, len(part_names(fills)), 6)) if fills else None
     with job(n):  # a large job: the compiled kernel for every chunk, if installed
@@ -241,29 +275,38 @@ class GlobalIndices:
         return gravity_of(self.contributions[group])
 
 
+def _indices_task(item: tuple[Params, CylinderQuadrature, slice, ArrayLike | None, str]
+                  ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, np.ndarray]]]:
+    """The weighted sums over one chunk of nodes: part -> sum_k w_k $_t(p_k), group -> part -> its share."""
+    params, quad, sl, wrench, model = item
+    pts, w = quad.points(sl)
+    d = get_decomposed(model)(params, pts, wrench)
+    return ({k: w @ v for k, v in d.parts.items()},
+            {g: {k: w @ v for k, v in c.items()} for g, c in d.contributions().items()})
+
+
 def global_indices(params: Params, quad: CylinderQuadrature, wrench: ArrayLike | None = None, *, chunk: int = DEFAULT_CHUNK,
-                   progress: bool = False, model: str = "paper") -> GlobalIndices:
-    """Phi = sum_k w_k $_t(p_k) for every part and every (group, part), streamed over chunks of nodes
-    (memory independent of the number of nodes)."""
-    deflect = get_decomposed(model)
+                   progress: bool = False, model: str = "paper", executor: Executor = SERIAL) -> GlobalIndices:
+    """Phi = sum_k w_k $_t(p_k) for every part and every (group, part), over chunks of nodes (memory
+    independent of the number of nodes) evaluated on ``executor``, the chunk sums added here in chunk order
+    (the same bits whatever the executor)."""
     parts: dict[str, np.ndarray] = {}
     contr: dict[str, dict[str, np.ndarray]] = {g: {} for g in GROUPS}
-    for sl in _chunks(quad.size, chunk, progress, "global indices"):
-        pts, w = quad.points(sl)
-        d = deflect(params, pts, wrench)
-        for k, v in d.parts.items():
-            parts[k] = parts.get(k, 0.0) + w @ v
-        for g, c in d.contributions().items():
+    items = [(params, quad, sl, wrench, model) for sl in chunk_slices(quad.size, chunk)]
+    for p_sum, c_sum in executor.map(_indices_task, items, progress=progress, desc="global indices"):
+        for k, v in p_sum.items():
+            parts[k] = parts.get(k, 0.0) + v
+        for g, c in c_sum.items():
             for k, v in c.items():
-                contr[g][k] = contr[g].get(k, 0.0) + w @ v
+                contr[g][k] = contr[g].get(k, 0.0) + v
     return GlobalIndices(parts=parts, contributions=contr, order=quad.shape, n_points=quad.size)
 
 
 def convergence(params: Params, orders: tuple[int, ...], wrench: ArrayLike | None = None, *, chunk: int = DEFAULT_CHUNK,
-                progress: bool = False, model: str = "paper") -> list[GlobalIndices]:
+                progress: bool = False, model: str = "paper", executor: Executor = SERIAL) -> list[GlobalIndices]:
     """The global indices for the rules ``cylinder_quadrature(ws, n)``, n in ``orders``."""
     return [global_indices(params, cylinder_quadrature(params.workspace, n), wrench, chunk=chunk, progress=progress,
-                           model=model) for n in orders]
+                           model=model, executor=executor) for n in orders]
 
 
 # -------------------------------------------------------------------------------------- symmetry
@@ -309,26 +352,38 @@ SYMMETRY_FIELDS: dict[str, tuple[str, ...]] = {
 }
 
 
+def _symmetry_task(item: tuple[Params, CylinderQuadrature, slice, str, str]
+                   ) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Over one chunk of nodes, per field: (sum w bad^2, sum w t^2, max |bad|)."""
+    params, quad, sl, model, kernel = item
+    pts, w = quad.points(sl)
+    a, b = _parts(params, pts, None, model, kernel), _parts(params, mirror(pts), None, model, kernel)
+    out = {}
+    for f, keys in SYMMETRY_FIELDS.items():
+        t, tm = (gravity_of(a), gravity_of(b)) if f == "gravity" else (sum(a[k] for k in keys), sum(b[k] for k in keys))
+        bad = 0.5 * (t - MIRROR_SIGNS * tm)
+        out[f] = (w @ bad**2, w @ t**2, np.abs(bad).max(axis=0))
+    return out
+
+
 def symmetry(params: Params, quad: CylinderQuadrature, *, chunk: int = DEFAULT_CHUNK,
-             progress: bool = False, model: str = "paper") -> dict[str, Symmetry]:
+             progress: bool = False, model: str = "paper", executor: Executor = SERIAL) -> dict[str, Symmetry]:
     """The mirror parity of each gravity field of :data:`SYMMETRY_FIELDS` (``gravity``: all of $t,G, the
     completed model's terms included), measured at the nodes of ``quad`` and their mirror images, volume
     weighted. The external wrench is left out: a general wrench (the cutting wrench, Fx = 215 N) is not
-    mirror symmetric."""
-    parts_of = get_parts(model)
+    mirror symmetric. The chunks run on ``executor`` with the kernel of the whole job (chosen here); their
+    sums are added in chunk order (the same bits whatever the executor)."""
     num = {f: np.zeros(6) for f in SYMMETRY_FIELDS}
     den = {f: np.zeros(6) for f in SYMMETRY_FIELDS}
     worst = {f: np.zeros(6) for f in SYMMETRY_FIELDS}
     with job(2 * quad.size):
-        for sl in _chunks(quad.size, chunk, progress, "symmetry"):
-            pts, w = quad.points(sl)
-            a, b = parts_of(params, pts), parts_of(params, mirror(pts))
-            for f, keys in SYMMETRY_FIELDS.items():
-                t, tm = (gravity_of(a), gravity_of(b)) if f == "gravity" else (sum(a[k] for k in keys), sum(b[k] for k in keys))
-                bad = 0.5 * (t - MIRROR_SIGNS * tm)
-                num[f] += w @ bad**2
-                den[f] += w @ t**2
-                worst[f] = np.maximum(worst[f], np.abs(bad).max(axis=0))
+        kernel = chosen_kernel(2 * quad.size)
+    items = [(params, quad, sl, model, kernel) for sl in chunk_slices(quad.size, chunk)]
+    for r in executor.map(_symmetry_task, items, progress=progress, desc="symmetry"):
+        for f, (nm, dn, wr) in r.items():
+            num[f] += nm
+            den[f] += dn
+            worst[f] = np.maximum(worst[f], wr)
     out = {}
     for f in SYMMETRY_FIELDS:
         with np.errstate(invalid="ignore", divide="ignore"):

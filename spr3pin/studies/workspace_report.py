@@ -29,6 +29,7 @@ from ..paper.closedform import CUTTING_WRENCH, PAPER_SCALE
 from ..spr3.components import GROUPS
 from ..spr3.params import Params, dumps
 from ..spr3.twists import PARTS, gravity_limbs_of
+from .parallel import SERIAL, Executor
 from .workspace import (
     CLAIMED_PARITY,
     COMPONENTS,
@@ -84,21 +85,28 @@ class MapReport:
 def compute(params: Params, n_rho: int = 31, n_theta: int | None = None, wrench: Any = CUTTING_WRENCH, *,
             index_order: int = INDEX_ORDER, orders: tuple[int, ...] = CONVERGENCE_ORDERS,
             symmetry_order: int = SYMMETRY_ORDER, chunk: int = DEFAULT_CHUNK, progress: bool = False,
-            model: str = "paper") -> MapReport:
+            model: str = "paper", executor: Executor = SERIAL) -> MapReport:
     """All the products of ``spr3pin map`` for one parameter set and external wrench, by the closed form
-    ``model`` (``"paper"`` or ``"completed"``)."""
+    ``model`` (``"paper"`` or ``"completed"``); the chunks of poses and nodes evaluated on ``executor``
+    (the same bits whatever the executor)."""
+    with executor.connected() as ex:
+        return _compute(params, n_rho, n_theta, wrench, index_order, orders, symmetry_order, chunk, progress, model, ex)
+
+
+def _compute(params: Params, n_rho: int, n_theta: int | None, wrench: Any, index_order: int, orders: tuple[int, ...],
+             symmetry_order: int, chunk: int, progress: bool, model: str, ex: Executor) -> MapReport:
     w = np.asarray(wrench, float)
     grid = layer_grid(params.workspace, n_rho, n_theta)
-    parts = evaluate(params, grid.poses, w, chunk=chunk, progress=progress, model=model)
+    parts = evaluate(params, grid.poses, w, chunk=chunk, progress=progress, model=model, executor=ex)
     parts["gravity_limbs"] = gravity_limbs_of(parts)
     parts["gravity"] = parts["gravity_platform"] + parts["gravity_limbs"]
     maps = {k: grid.unflatten(v) for k, v in parts.items()}
     quad = cylinder_quadrature(params.workspace, index_order)
-    idx = global_indices(params, quad, w, chunk=chunk, progress=progress, model=model)
-    conv = convergence(params, tuple(orders), w, chunk=chunk, progress=progress, model=model)
+    idx = global_indices(params, quad, w, chunk=chunk, progress=progress, model=model, executor=ex)
+    conv = convergence(params, tuple(orders), w, chunk=chunk, progress=progress, model=model, executor=ex)
     squad = cylinder_quadrature(params.workspace, symmetry_order)
     sym = {
-        case: symmetry(p, squad, chunk=chunk, progress=progress, model=model)
+        case: symmetry(p, squad, chunk=chunk, progress=progress, model=model, executor=ex)
         for case, p in (("paper data", params), ("mirror-symmetric data", mirror_symmetric_params(params)))
     }
     return MapReport(params=params, wrench=w, grid=grid, maps=maps, indices=idx, convergence=conv, symmetry=sym,

@@ -14,6 +14,8 @@ ROBOT = str(Path(__file__).resolve().parents[2] / "machines" / "hybrid5")
 
 @pytest.mark.parametrize("argv", [
     ["map", "--robot", ROBOT, "--grid", "2", "--order", "1", "--no-figures"],
+    ["map", "--grid", "3", "--order", "1", "--orders", "1", "--symmetry-order", "1", "--no-figures"],
+    ["map", "--model", "completed", "--grid", "3", "--order", "1", "--orders", "1", "--symmetry-order", "1", "--no-figures"],
     ["modes", "--map", "--grid", "2", "--order", "1", "--no-figures"],
     ["uncertainty"],
     ["sweep", "--param", "mass.m_P=100:150:3"],
@@ -29,8 +31,7 @@ def test_a_bad_executor_is_one_line_and_exit_2(argv, bad, tmp_path, capsys, monk
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize("argv", [["map", "--grid", "3", "--workers", "2"], ["map", "--grid", "3", "--scheduler", "tcp://127.0.0.1:8786"],
-                                  ["modes", "--pose", "0", "-0.2", "1.42", "--workers", "2"]])
+@pytest.mark.parametrize("argv", [["modes", "--pose", "0", "-0.2", "1.42", "--workers", "2"]])
 def test_the_options_are_refused_where_nothing_is_spread(argv, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert main([*argv, "--out", str(tmp_path / "out")] if argv[0] == "map" else argv) == 2

@@ -22,6 +22,7 @@ distributed = pytest.importorskip("distributed", reason="dask.distributed is not
 import spr3pin.cli as _cli  # noqa: E402
 from spr3pin.cli import main  # noqa: E402
 from spr3pin.closedloop.description import load  # noqa: E402
+from spr3pin.paper import fast  # noqa: E402
 from spr3pin.studies import machine_map as mmap  # noqa: E402
 from spr3pin.studies.parallel import Executor  # noqa: E402
 
@@ -138,6 +139,25 @@ def test_cli_map_robot_sweep_and_uncertainty_on_the_cluster_equal_the_serial_run
     assert _equal(ma, dict(np.load(tmp_path / "pool" / "maps.npz")))
     assert sa == sb
     assert ua == ub
+
+
+@pytest.mark.parametrize("model", ["paper", "completed"])
+def test_cli_map_of_the_3spr_on_local_workers_and_the_cluster_equals_the_serial_run(model, cluster, tmp_path, capsys, monkeypatch):
+    # The parent's threshold lowered: the serial job of 240 poses runs the compiled kernel (where installed) in
+    # chunks of 64, which a worker (its own threshold, 1e5) would not choose for a 64-pose chunk by itself.
+    monkeypatch.setattr(fast, "KERNEL_MIN_POSES", 100)
+    runs = {}
+    for name, extra in (("serial", []), ("pool", ["--workers", "2"]), ("cluster", ["--scheduler", cluster.address])):
+        out = tmp_path / name
+        assert main(["map", "--model", model, "--grid", "5", "--order", "3", "--orders", "1,2,3", "--symmetry-order", "3",
+                     "--chunk", "64", "--no-figures", "--out", str(out), *extra]) == 0
+        capsys.readouterr()  # the run time
+        runs[name] = {p.name: p.read_bytes() for p in sorted(out.iterdir()) if p.suffix != ".npz"}, dict(np.load(out / "maps.npz"))
+    (fa, ma) = runs["serial"]
+    assert "indices.json" in fa and len(ma) >= 6
+    for name in ("pool", "cluster"):
+        assert runs[name][0] == fa, name
+        assert _equal(runs[name][1], ma), name
 
 
 def test_modes_map_with_sensitivity_on_the_cluster_equals_the_serial_run(cluster, tmp_path, capsys):
