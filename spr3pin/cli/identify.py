@@ -66,9 +66,11 @@ from ..studies.pose_file import read_pose_table
 from ._common import (
     add_json_arg,
     add_model_arg,
+    add_parallel_args,
     add_params_arg,
     bounded_int,
     check_poses,
+    executor_from,
     finite_float,
     model_from,
     params_from,
@@ -137,6 +139,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     add_model_arg(p, default=None, default_text=f"{DEFAULT_MODEL} (the paper's closed form plus the three terms of spr3pin/data/docs/fe.md)")
     add_params_arg(p)
     add_json_arg(p)
+    add_parallel_args(p)
     return p
 
 
@@ -170,7 +173,14 @@ def _prior(args: argparse.Namespace, params, model):
 def run(args: argparse.Namespace) -> int:
     if args.robot is not None:
         return _run_robot(args)
+    ex = executor_from(args)
     check_output_file(args.out, "--out")
+    with ex.connected() as ex:  # one connection to a --scheduler for the whole run
+        return _run(args, ex)
+
+
+def _run(args: argparse.Namespace, ex) -> int:
+    """The built-in 3-SPR's fit or design; the finite-difference Jacobian's model calls on ``ex``."""
     params = params_from(args)
     args.model = model_from(args, args.model or DEFAULT_MODEL)
     model = get_model(args.model)
@@ -182,7 +192,7 @@ def run(args: argparse.Namespace) -> int:
     if args.design is not None:
         if auto:
             raise InputError("--sigma auto estimates the noise from the residuals of a fit: it belongs to --data")
-        return _run_design(args, params, model, prior, sigma)
+        return _run_design(args, params, model, prior, sigma, ex)
     if args.loads is not None or args.measure != list(TWIST_COLUMNS) or args.target != "mean":
         raise InputError("--loads, --measure and --target belong to --design")
     meas = read_measurements(args.data, sigma)
@@ -196,14 +206,14 @@ def run(args: argparse.Namespace) -> int:
 
     def one(m):
         if with_form:
-            return form_fit(model, params, prior, m, jacobian=args.jacobian)
-        return fit(model, params, prior, m, jacobian=args.jacobian)
+            return form_fit(model, params, prior, m, jacobian=args.jacobian, executor=ex)
+        return fit(model, params, prior, m, jacobian=args.jacobian, executor=ex)
 
     f, meas, noise = _fit_noise(args, one, meas, sigma, auto)
     pred = None
     if poses is not None:
-        pred = (form_predict_gravity(model, f, poses, jacobian=args.jacobian) if with_form
-                else predict_gravity(model, f, poses, jacobian=args.jacobian))
+        pred = (form_predict_gravity(model, f, poses, jacobian=args.jacobian, executor=ex) if with_form
+                else predict_gravity(model, f, poses, jacobian=args.jacobian, executor=ex))
     out = write_text_atomic(Path(args.out), fitted_params_toml(f, str(args.data), args.model))
     return _report(args, f, meas, pred, str(out), args.model, noise)
 
@@ -306,7 +316,7 @@ def _parameter_rows(f: Fit, ratio: dict[str, float]) -> list[dict[str, object]]:
     return rows
 
 
-def _run_design(args: argparse.Namespace, params, model, prior, sigma) -> int:
+def _run_design(args: argparse.Namespace, params, model, prior, sigma, ex) -> int:
     if args.predict is not None:
         raise InputError("--predict belongs to --data")
     loads = tuple(parse_load(t) for t in args.loads) if args.loads else DEFAULT_LOADS
@@ -316,8 +326,9 @@ def _run_design(args: argparse.Namespace, params, model, prior, sigma) -> int:
 
     def plan(c):
         if form_names_in(prior.names):
-            return form_design(model, params, prior, c, args.design, measured=args.measure, criterion=args.criterion)
-        return design(model, params, prior, c, args.design, measured=args.measure, criterion=args.criterion)
+            return form_design(model, params, prior, c, args.design, measured=args.measure, criterion=args.criterion,
+                               executor=ex)
+        return design(model, params, prior, c, args.design, measured=args.measure, criterion=args.criterion, executor=ex)
 
     d = plan(cands)
     at_p = None
@@ -384,6 +395,9 @@ def _run_robot(args: argparse.Namespace) -> int:
         raise InputError("--model names a deflection model of the built-in 3-SPR; --robot uses the machine's own statics")
     if args.jacobian != "auto":
         raise InputError("--jacobian is an option of the built-in 3-SPR: a machine's Jacobian is always exact")
+    if args.scheduler is not None or args.workers != 1:
+        raise InputError("--workers and --scheduler spread identify's finite-difference Jacobian (the built-in 3-SPR); "
+                         "identify --robot's Jacobian is exact, in one process")
     if args.design is not None:
         check_output_file(args.out, "--out")
     else:

@@ -35,6 +35,7 @@ from .measurements import (
     Measurements,
     default_sd,
 )
+from .parallel import SERIAL, Executor
 from .quadrature import CylinderRule, cylinder_grid, cylinder_rule
 
 __all__ = ["CRITERIA", "DEFAULT_LOADS", "TARGETS", "Design", "FloatArray", "LoadCase", "candidates", "design", "design_from", "parse_load", "target_gradients"]
@@ -112,10 +113,11 @@ def candidates(params: Params, loads: Sequence[LoadCase], poses: npt.ArrayLike |
     return Measurements(P, W, dm, np.full((n, 6), np.nan), np.tile(default_sd(sigma), (n, 1)), tuple(range(2, n + 2)))
 
 
-def target_gradients(model: DeflectionModel, params: Params, prior: Prior, rule: CylinderRule | None = None) -> FloatArray:
+def target_gradients(model: DeflectionModel, params: Params, prior: Prior, rule: CylinderRule | None = None,
+                     executor: Executor = SERIAL) -> FloatArray:
     """(2, p) d Phi_c / d theta for the targets (:data:`TARGETS`), Phi_c the workspace mean of the gravity twist."""
     rule = rule or cylinder_rule(params.workspace)
-    G = twist_jacobian(model, params, prior, prior.theta0, rule.points, None)
+    G = twist_jacobian(model, params, prior, prior.theta0, rule.points, None, executor=executor)
     mean = rule.mean(G)  # (6, p)
     return mean[list(TARGETS.values())]
 
@@ -137,10 +139,13 @@ class Design:
 
 
 def design(model: DeflectionModel, params: Params, prior: Prior, cands: Measurements, n: int, *,
-           measured: Sequence[str] = TWIST_COLUMNS, criterion: str = "variance", rule: CylinderRule | None = None) -> Design:
-    """Greedy choice of ``n`` candidates (module docstring)."""
-    H = measurement_jacobian(model, params, prior, prior.theta0, cands)  # (C, 6, p)
-    return design_from(H, target_gradients(model, params, prior, rule), prior, cands, n, measured=measured, criterion=criterion)
+           measured: Sequence[str] = TWIST_COLUMNS, criterion: str = "variance", rule: CylinderRule | None = None,
+           executor: Executor = SERIAL) -> Design:
+    """Greedy choice of ``n`` candidates (module docstring); the candidates' finite-difference Jacobian (a
+    model without exact derivatives) on ``executor``."""
+    H = measurement_jacobian(model, params, prior, prior.theta0, cands, executor=executor)  # (C, 6, p)
+    return design_from(H, target_gradients(model, params, prior, rule, executor), prior, cands, n, measured=measured,
+                       criterion=criterion)
 
 
 def design_from(H: FloatArray, gradients: FloatArray, prior: Prior, cands: Measurements, n: int, *,

@@ -50,6 +50,7 @@ from ..registry import (
 from ..spr3.params import Params, dumps
 from ..spr3.paramspace import get_value, scalar_names, with_values
 from .measurements import TWIST_COLUMNS, Measurements
+from .parallel import SERIAL, Executor
 from .quadrature import cylinder_grid
 from .sensitivity import GROUP_OF, twist_derivatives
 
@@ -193,10 +194,18 @@ def has_analytic_derivatives(model: DeflectionModel, names: Sequence[str]) -> bo
     return exact_form(model) is not None and all(n in GROUP_OF for n in names)
 
 
+def _model_task(item: tuple[DeflectionModel, Params, FloatArray, FloatArray | None]) -> FloatArray:
+    """One side of one finite-difference column: the model's total twist at a shifted parameter set."""
+    model, params, poses, wrench = item
+    return np.asarray(model(params, poses, wrench), dtype=float)
+
+
 def twist_jacobian(model: DeflectionModel, params: Params, prior: Prior, theta: FloatArray, poses: FloatArray,
-                   wrench: FloatArray | None, *, method: str = "auto") -> FloatArray:
+                   wrench: FloatArray | None, *, method: str = "auto", executor: Executor = SERIAL) -> FloatArray:
     """(N, 6, p) d t / d theta of the model's total twist at ``params`` (which already hold ``theta``).
-    ``method``: ``"analytic"`` (closed form), ``"fd"`` (batched central differences) or ``"auto"``."""
+    ``method``: ``"analytic"`` (closed form), ``"fd"`` (batched central differences) or ``"auto"``.
+    ``executor``: where the 2p model calls of the differences run (one call per item, in the order of the
+    columns, the differences taken here: the same bits whatever the executor); the exact Jacobian is one call."""
     if method == "auto":
         method = "analytic" if has_analytic_derivatives(model, prior.names) else "fd"
     values = prior.values(theta)
@@ -208,15 +217,14 @@ def twist_jacobian(model: DeflectionModel, params: Params, prior: Prior, theta: 
         return np.stack([der[n] * v for n, v in zip(prior.names, values)], axis=-1)
     if method != "fd":
         raise InputError(f"unknown Jacobian method {method!r}")
-    cols = []
+    items = []
     for k in range(prior.size):
-        side = []
         for s in (1.0, -1.0):
             th = np.array(theta, dtype=float)
             th[k] += s * FD_STEP
-            side.append(np.asarray(model(_with_fitted_shift(params, prior, th, k), poses, wrench), dtype=float))
-        cols.append((side[0] - side[1]) / (2 * FD_STEP))
-    return np.stack(cols, axis=-1)
+            items.append((model, _with_fitted_shift(params, prior, th, k), poses, wrench))
+    side = executor.map(_model_task, items, desc="Jacobian columns")
+    return np.stack([(side[2 * k] - side[2 * k + 1]) / (2 * FD_STEP) for k in range(prior.size)], axis=-1)
 
 
 def _with_fitted_shift(params: Params, prior: Prior, theta: FloatArray, k: int) -> Params:
@@ -224,11 +232,12 @@ def _with_fitted_shift(params: Params, prior: Prior, theta: FloatArray, k: int) 
 
 
 def measurement_jacobian(model: DeflectionModel, params: Params, prior: Prior, theta: FloatArray, meas: Measurements,
-                         *, method: str = "auto") -> FloatArray:
-    """(N, 6, p) d h / d theta of the rows' loaded-minus-unloaded twists."""
-    out = -twist_jacobian(model, params, prior, theta, meas.poses, None, method=method)
+                         *, method: str = "auto", executor: Executor = SERIAL) -> FloatArray:
+    """(N, 6, p) d h / d theta of the rows' loaded-minus-unloaded twists (the columns on ``executor``)."""
+    out = -twist_jacobian(model, params, prior, theta, meas.poses, None, method=method, executor=executor)
     for rows, p in loaded_states(params, meas):
-        out[rows] += twist_jacobian(model, p, prior, theta, meas.poses[rows], meas.wrenches[rows], method=method)
+        out[rows] += twist_jacobian(model, p, prior, theta, meas.poses[rows], meas.wrenches[rows], method=method,
+                                    executor=executor)
     return out
 
 
@@ -295,8 +304,10 @@ def right_singular(A: FloatArray) -> tuple[FloatArray, FloatArray]:
     return np.sqrt(np.maximum(w[order], 0.0)), V[:, order]
 
 
-def fit(model: DeflectionModel, base: Params, prior: Prior, meas: Measurements, *, jacobian: str = "auto") -> Fit:
-    """Maximum a posteriori fit of ``prior.names`` to ``meas`` (module docstring)."""
+def fit(model: DeflectionModel, base: Params, prior: Prior, meas: Measurements, *, jacobian: str = "auto",
+        executor: Executor = SERIAL) -> Fit:
+    """Maximum a posteriori fit of ``prior.names`` to ``meas`` (module docstring); the finite-difference
+    Jacobian's model calls on ``executor``."""
     cache: dict[bytes, Params] = {}
 
     def at(theta: FloatArray) -> Params:
@@ -307,7 +318,7 @@ def fit(model: DeflectionModel, base: Params, prior: Prior, meas: Measurements, 
         return cache[key]
 
     return map_fit(prior, meas, lambda th: predict_measurements(model, at(th), meas),
-                   lambda th: measurement_jacobian(model, at(th), prior, th, meas, method=jacobian), at,
+                   lambda th: measurement_jacobian(model, at(th), prior, th, meas, method=jacobian, executor=executor), at,
                    symbols=(("(lead/2π)²", (base.compliance.lead / (2 * np.pi)) ** 2),))  # c_motor's weight in Eq. (32)
 
 
@@ -383,11 +394,12 @@ def band(jacobian: FloatArray, covariance: FloatArray) -> FloatArray:
     return np.sqrt(np.maximum(np.einsum("...k,kl,...l->...", jacobian, covariance, jacobian), 0.0))
 
 
-def predict_gravity(model: DeflectionModel, f: Fit, poses: npt.ArrayLike, *, jacobian: str = "auto") -> Prediction:
+def predict_gravity(model: DeflectionModel, f: Fit, poses: npt.ArrayLike, *, jacobian: str = "auto",
+                    executor: Executor = SERIAL) -> Prediction:
     """The gravity twist (the machine's own weight, no external wrench) at ``poses`` with bands."""
     r = np.asarray(poses, dtype=float).reshape(-1, 3)
     g = np.asarray(model(f.params, r, None), dtype=float)
-    G = twist_jacobian(model, f.params, f.prior, f.theta, r, None, method=jacobian)
+    G = twist_jacobian(model, f.params, f.prior, f.theta, r, None, method=jacobian, executor=executor)
     return Prediction(poses=r, gravity=g, sd=band(G, f.covariance), prior_sd=band(G, np.diag(f.prior.sd**2)), jacobian=G)
 
 

@@ -62,6 +62,7 @@ from .identify import (
     twist_jacobian,
 )
 from .measurements import TWIST_COLUMNS, Measurements
+from .parallel import SERIAL, Executor
 from .quadrature import CylinderRule, cylinder_rule
 
 __all__ = [
@@ -232,7 +233,7 @@ def _sub_prior(prior: Prior, names: Sequence[str]) -> Prior:
 
 
 def form_jacobian(point: FormPoint, prior: Prior, theta: FloatArray, poses: npt.ArrayLike,
-                  wrench: npt.ArrayLike | None, *, method: str = "auto") -> FloatArray:
+                  wrench: npt.ArrayLike | None, *, method: str = "auto", executor: Executor = SERIAL) -> FloatArray:
     """(N, 6, p) d t(p, s) / d theta (module docstring: exact in the scales, exact plus central differences of the
     correction for the parameters)."""
     r = np.asarray(poses, dtype=float).reshape(-1, 3)
@@ -244,7 +245,7 @@ def form_jacobian(point: FormPoint, prior: Prior, theta: FloatArray, poses: npt.
     if pnames:
         sub = _sub_prior(prior, pnames)
         th = np.log(np.abs(np.array([float(get_value(point.params, n)) for n in pnames])))
-        J = twist_jacobian(model, point.params, sub, th, r, w, method=method)
+        J = twist_jacobian(model, point.params, sub, th, r, w, method=method, executor=executor)
         active = {n: s for n, s in point.scales.items() if s != 1.0}
         for j, n in enumerate(pnames):
             if active:
@@ -262,12 +263,13 @@ def form_jacobian(point: FormPoint, prior: Prior, theta: FloatArray, poses: npt.
 
 
 def form_measurement_jacobian(point: FormPoint, prior: Prior, theta: FloatArray, meas: Measurements, *,
-                              method: str = "auto") -> FloatArray:
+                              method: str = "auto", executor: Executor = SERIAL) -> FloatArray:
     """(N, 6, p) d h / d theta of the rows' loaded-minus-unloaded twists (``method``: the parameters' columns, as
     :func:`spr3pin.studies.identify.twist_jacobian`)."""
-    out = -form_jacobian(point, prior, theta, meas.poses, None, method=method)
+    out = -form_jacobian(point, prior, theta, meas.poses, None, method=method, executor=executor)
     for rows, p in loaded_states(point.params, meas):
-        out[rows] += form_jacobian(FormPoint(p, point.scales), prior, theta, meas.poses[rows], meas.wrenches[rows], method=method)
+        out[rows] += form_jacobian(FormPoint(p, point.scales), prior, theta, meas.poses[rows], meas.wrenches[rows], method=method,
+                                   executor=executor)
     return out
 
 
@@ -276,7 +278,8 @@ def _check_model(model: DeflectionModel) -> None:
         raise InputError("the model-form parameters (form.*) scale the completed model's load paths: use --model completed")
 
 
-def form_fit(model: DeflectionModel, base: Params, prior: Prior, meas: Measurements, *, jacobian: str = "auto") -> Fit:
+def form_fit(model: DeflectionModel, base: Params, prior: Prior, meas: Measurements, *, jacobian: str = "auto",
+             executor: Executor = SERIAL) -> Fit:
     """The maximum a posteriori fit of parameters and model-form scales (:func:`spr3pin.studies.identify.map_fit`).
     :attr:`Fit.params` is the fitted parameter set; the scales are among :attr:`Fit.values`."""
     _check_model(model)
@@ -290,31 +293,33 @@ def form_fit(model: DeflectionModel, base: Params, prior: Prior, meas: Measureme
         return cache[key]
 
     f = map_fit(prior, meas, lambda th: form_measurements(at(th), meas),
-                lambda th: form_measurement_jacobian(at(th), prior, th, meas, method=jacobian), at,
+                lambda th: form_measurement_jacobian(at(th), prior, th, meas, method=jacobian, executor=executor), at,
                 symbols=(("(lead/2π)²", (base.compliance.lead / (2 * np.pi)) ** 2),))
     return Fit(prior=f.prior, theta=f.theta, params=f.params.params, covariance=f.covariance, predicted=f.predicted,
                normalized=f.normalized, scaled_jacobian=f.scaled_jacobian, singular_values=f.singular_values, nfev=f.nfev,
                symbols=f.symbols)
 
 
-def form_predict_gravity(model: DeflectionModel, f: Fit, poses: npt.ArrayLike, *, jacobian: str = "auto") -> Prediction:
+def form_predict_gravity(model: DeflectionModel, f: Fit, poses: npt.ArrayLike, *, jacobian: str = "auto",
+                         executor: Executor = SERIAL) -> Prediction:
     """The gravity twist t(p, s; r, 0) at ``poses`` with the posterior and prior bands of the fit ``f``."""
     _check_model(model)
     r = np.asarray(poses, dtype=float).reshape(-1, 3)
     point = FormPoint(f.params, {n: float(v) for n, v in zip(f.prior.names, f.values) if n.startswith("form.")})
     g = form_twist(point.params, point.scales, r, None)
-    G = form_jacobian(point, f.prior, f.theta, r, None, method=jacobian)
+    G = form_jacobian(point, f.prior, f.theta, r, None, method=jacobian, executor=executor)
     return Prediction(poses=r, gravity=g, sd=band(G, f.covariance), prior_sd=band(G, np.diag(f.prior.sd**2)), jacobian=G)
 
 
 def form_design(model: DeflectionModel, base: Params, prior: Prior, cands: Measurements, n: int, *,
-                measured: Sequence[str] = TWIST_COLUMNS, criterion: str = "variance", rule: CylinderRule | None = None) -> Design:
+                measured: Sequence[str] = TWIST_COLUMNS, criterion: str = "variance", rule: CylinderRule | None = None,
+                executor: Executor = SERIAL) -> Design:
     """The greedy design of :mod:`spr3pin.studies.experiment` with the model-form scales among the parameters,
     linearised at the nominal point: a candidate's information on a scale comes only from the change of the
     limbs' weight between its loaded and unloaded states (an added mass, ``dm_L``)."""
     _check_model(model)
     point = _point(base, prior, prior.theta0)
-    H = form_measurement_jacobian(point, prior, prior.theta0, cands)
+    H = form_measurement_jacobian(point, prior, prior.theta0, cands, executor=executor)
     rule = rule or cylinder_rule(base.workspace)
-    G = rule.mean(form_jacobian(point, prior, prior.theta0, rule.points, None))  # (6, p)
+    G = rule.mean(form_jacobian(point, prior, prior.theta0, rule.points, None, executor=executor))  # (6, p)
     return design_from(H, G[list(TARGETS.values())], prior, cands, n, measured=measured, criterion=criterion)

@@ -9,7 +9,9 @@ import pytest
 
 from spr3pin.cli import main
 
-ROBOT = str(Path(__file__).resolve().parents[2] / "machines" / "hybrid5")
+ROOT = Path(__file__).resolve().parents[2]
+ROBOT = str(ROOT / "machines" / "hybrid5")
+DATA = str(ROOT / "docs" / "identify_example" / "measurements.csv")
 
 
 @pytest.mark.parametrize("argv", [
@@ -18,6 +20,8 @@ ROBOT = str(Path(__file__).resolve().parents[2] / "machines" / "hybrid5")
     ["map", "--model", "completed", "--grid", "3", "--order", "1", "--orders", "1", "--symmetry-order", "1", "--no-figures"],
     ["modes", "--map", "--grid", "2", "--order", "1", "--no-figures"],
     ["uncertainty"],
+    ["identify", "--data", DATA, "--model", "pinocchio"],
+    ["identify", "--design", "3", "--model", "pinocchio"],
     ["sweep", "--param", "mass.m_P=100:150:3"],
 ])
 @pytest.mark.parametrize("bad", [["--scheduler", "not an address"], ["--scheduler", "tcp://127.0.0.1:0"], ["--workers", "0"],
@@ -31,7 +35,10 @@ def test_a_bad_executor_is_one_line_and_exit_2(argv, bad, tmp_path, capsys, monk
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize("argv", [["modes", "--pose", "0", "-0.2", "1.42", "--workers", "2"]])
+@pytest.mark.parametrize("argv", [["modes", "--pose", "0", "-0.2", "1.42", "--workers", "2"],
+                                  ["identify", "--robot", ROBOT, "--design", "3", "--out", "plan.csv", "--workers", "2"],
+                                  ["identify", "--robot", ROBOT, "--design", "3", "--out", "plan.csv", "--scheduler",
+                                   "tcp://127.0.0.1:8786"]])
 def test_the_options_are_refused_where_nothing_is_spread(argv, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert main([*argv, "--out", str(tmp_path / "out")] if argv[0] == "map" else argv) == 2

@@ -160,6 +160,31 @@ def test_cli_map_of_the_3spr_on_local_workers_and_the_cluster_equals_the_serial_
         assert _equal(runs[name][1], ma), name
 
 
+def test_cli_identify_with_a_finite_difference_jacobian_on_local_workers_and_the_cluster_equals_the_serial_run(
+        cluster, tmp_path, capsys):
+    # Central-difference columns, 2 model calls per fitted parameter, spread over the executor: the fit by
+    # --model pinocchio (no exact Jacobian), the design (its 96 poses x 6 load cases) with a fitted length that
+    # the closed form's exact derivatives do not cover.
+    rows = (ROOT / "docs" / "identify_example" / "measurements.csv").read_text().splitlines()[:5]
+    (tmp_path / "rows.csv").write_text("\n".join(rows) + "\n")
+    fit_names = ["--model", "pinocchio", "--fit", "compliance.c_nut", "compliance.c_motor"]
+    design_names = ["--model", "completed", "--fit", "compliance.c_nut", "mass.l_L"]
+    runs = {}
+    for name, extra in (("serial", []), ("pool", ["--workers", "2"]), ("cluster", ["--scheduler", cluster.address])):
+        out = tmp_path / name
+        out.mkdir()
+        assert main(["identify", "--data", str(tmp_path / "rows.csv"), *fit_names, "--json", "--out", str(out / "f.toml"),
+                     *extra]) == 0
+        fit_json = json.loads(capsys.readouterr().out)
+        fit_json.pop("out")
+        assert main(["identify", "--design", "3", *design_names, "--out", str(out / "plan.csv"), *extra]) == 0
+        capsys.readouterr()
+        runs[name] = (fit_json, (out / "f.toml").read_bytes(), (out / "plan.csv").read_bytes())
+    assert runs["serial"][0]["rows"] == 4 and len(runs["serial"][0]["parameters"]) == 2
+    assert runs["pool"] == runs["serial"]
+    assert runs["cluster"] == runs["serial"]
+
+
 def test_modes_map_with_sensitivity_on_the_cluster_equals_the_serial_run(cluster, tmp_path, capsys):
     outs = []
     for name, extra in (("serial", []), ("cluster", ["--scheduler", cluster.address])):
