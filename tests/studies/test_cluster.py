@@ -22,6 +22,7 @@ distributed = pytest.importorskip("distributed", reason="dask.distributed is not
 import spr3pin.cli as _cli  # noqa: E402
 from spr3pin.cli import main  # noqa: E402
 from spr3pin.closedloop.description import load  # noqa: E402
+from spr3pin.paper import fast  # noqa: E402
 from spr3pin.studies import machine_map as mmap  # noqa: E402
 from spr3pin.studies.parallel import Executor  # noqa: E402
 
@@ -138,6 +139,50 @@ def test_cli_map_robot_sweep_and_uncertainty_on_the_cluster_equal_the_serial_run
     assert _equal(ma, dict(np.load(tmp_path / "pool" / "maps.npz")))
     assert sa == sb
     assert ua == ub
+
+
+@pytest.mark.parametrize("model", ["paper", "completed"])
+def test_cli_map_of_the_3spr_on_local_workers_and_the_cluster_equals_the_serial_run(model, cluster, tmp_path, capsys, monkeypatch):
+    # The parent's threshold lowered: the serial job of 240 poses runs the compiled kernel (where installed) in
+    # chunks of 64, which a worker (its own threshold, 1e5) would not choose for a 64-pose chunk by itself.
+    monkeypatch.setattr(fast, "KERNEL_MIN_POSES", 100)
+    runs = {}
+    for name, extra in (("serial", []), ("pool", ["--workers", "2"]), ("cluster", ["--scheduler", cluster.address])):
+        out = tmp_path / name
+        assert main(["map", "--model", model, "--grid", "5", "--order", "3", "--orders", "1,2,3", "--symmetry-order", "3",
+                     "--chunk", "64", "--no-figures", "--out", str(out), *extra]) == 0
+        capsys.readouterr()  # the run time
+        runs[name] = {p.name: p.read_bytes() for p in sorted(out.iterdir()) if p.suffix != ".npz"}, dict(np.load(out / "maps.npz"))
+    (fa, ma) = runs["serial"]
+    assert "indices.json" in fa and len(ma) >= 6
+    for name in ("pool", "cluster"):
+        assert runs[name][0] == fa, name
+        assert _equal(runs[name][1], ma), name
+
+
+def test_cli_identify_with_a_finite_difference_jacobian_on_local_workers_and_the_cluster_equals_the_serial_run(
+        cluster, tmp_path, capsys):
+    # Central-difference columns, 2 model calls per fitted parameter, spread over the executor: the fit by
+    # --model pinocchio (no exact Jacobian), the design (its 96 poses x 6 load cases) with a fitted length that
+    # the closed form's exact derivatives do not cover.
+    rows = (ROOT / "docs" / "identify_example" / "measurements.csv").read_text().splitlines()[:5]
+    (tmp_path / "rows.csv").write_text("\n".join(rows) + "\n")
+    fit_names = ["--model", "pinocchio", "--fit", "compliance.c_nut", "compliance.c_motor"]
+    design_names = ["--model", "completed", "--fit", "compliance.c_nut", "mass.l_L"]
+    runs = {}
+    for name, extra in (("serial", []), ("pool", ["--workers", "2"]), ("cluster", ["--scheduler", cluster.address])):
+        out = tmp_path / name
+        out.mkdir()
+        assert main(["identify", "--data", str(tmp_path / "rows.csv"), *fit_names, "--json", "--out", str(out / "f.toml"),
+                     *extra]) == 0
+        fit_json = json.loads(capsys.readouterr().out)
+        fit_json.pop("out")
+        assert main(["identify", "--design", "3", *design_names, "--out", str(out / "plan.csv"), *extra]) == 0
+        capsys.readouterr()
+        runs[name] = (fit_json, (out / "f.toml").read_bytes(), (out / "plan.csv").read_bytes())
+    assert runs["serial"][0]["rows"] == 4 and len(runs["serial"][0]["parameters"]) == 2
+    assert runs["pool"] == runs["serial"]
+    assert runs["cluster"] == runs["serial"]
 
 
 def test_modes_map_with_sensitivity_on_the_cluster_equals_the_serial_run(cluster, tmp_path, capsys):
