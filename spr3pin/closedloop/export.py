@@ -122,8 +122,9 @@ def closures_yaml(m: Machine) -> str:
 
 def check_machine_out(m: Machine, out_dir: str | Path, name: str | None = None) -> Path:
     """The output folder of :func:`write_machine`, checked before anything is computed: a writable folder (or a
-    new one), not the machine's own, holding no other machine's files."""
-    out = check_output_dir(out_dir, "the machine's output folder")
+    new one), not the machine's own, holding no other machine's files. Not locked here: a library call leaves no
+    lock behind; the commands that write a machine lock their ``--out`` first (``spr3pin.cli``)."""
+    out = check_output_dir(out_dir, "the machine's output folder", lock=False)
     name = name or m.name
     own = {Path(p).resolve().parent for p in m.files.values()}
     if out.exists() and out.resolve() in own:
