@@ -144,6 +144,12 @@ def add_parallel_args(p: argparse.ArgumentParser, default_workers: int | None = 
                    help="run on the Dask cluster at ADDRESS (e.g. tcp://10.0.0.5:8786; see spr3pin/data/docs/cluster.md)")
 
 
+def parallel_given(args: argparse.Namespace) -> bool:
+    """True if the run asks to be spread: ``--scheduler``, or ``--workers`` other than one process (None, the
+    default of some commands, is one process here)."""
+    return getattr(args, "scheduler", None) is not None or getattr(args, "workers", 1) not in (None, 1)
+
+
 def executor_from(args: argparse.Namespace):
     """The :class:`spr3pin.studies.parallel.Executor` of ``--workers`` / ``--scheduler`` (the address
     checked now, before any computing)."""

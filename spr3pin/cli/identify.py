@@ -73,6 +73,7 @@ from ._common import (
     executor_from,
     finite_float,
     model_from,
+    parallel_given,
     params_from,
     print_json,
 )
@@ -395,7 +396,7 @@ def _run_robot(args: argparse.Namespace) -> int:
         raise InputError("--model names a deflection model of the built-in 3-SPR; --robot uses the machine's own statics")
     if args.jacobian != "auto":
         raise InputError("--jacobian is an option of the built-in 3-SPR: a machine's Jacobian is always exact")
-    if args.scheduler is not None or args.workers != 1:
+    if parallel_given(args):
         raise InputError("--workers and --scheduler spread identify's finite-difference Jacobian (the built-in 3-SPR); "
                          "identify --robot's Jacobian is exact, in one process")
     if args.design is not None:

@@ -30,6 +30,7 @@ from ._common import (
     checked_pose,
     executor_from,
     model_from,
+    parallel_given,
     params_from,
     print_json,
 )
@@ -202,7 +203,7 @@ def run(args: argparse.Namespace) -> int:
     if springs == "lumped" and args.n > 6:
         raise InputError(f"the lumped springs give six modes; --n {args.n} needs --model pinocchio-component")
     params = params_from(args)
-    if not args.map and (args.workers != 1 or args.scheduler is not None):
+    if not args.map and parallel_given(args):
         raise InputError("--workers and --scheduler spread --map (one pose is one evaluation)")
     if args.map:
         if args.pose is not None:

@@ -23,6 +23,7 @@ from ._common import (
     check_output_prefix,
     executor_from,
     model_from,
+    parallel_given,
     params_from,
     print_json,
 )
@@ -91,7 +92,7 @@ def run_robot(args: argparse.Namespace) -> int:
     m = robot_from(args, ("params",))
     if args.model != "paper":
         raise InputError("--model is an option of the built-in 3-SPR, not of --robot")
-    if args.scheduler is not None or args.workers not in (None, 1):
+    if parallel_given(args):
         raise InputError("--workers and --scheduler: a machine from files runs in one process (its poses are assembled once for every point)")
     axes = tuple(parse_axis(t, machine_value(m)) for t in args.param)
     res = machine_sweep(m, axes, args.wrench, progress=sys.stderr.isatty())

@@ -24,6 +24,7 @@ from ._common import (
     checked_pose,
     executor_from,
     model_from,
+    parallel_given,
     params_from,
     print_json,
 )
@@ -90,7 +91,7 @@ def run_robot(args: argparse.Namespace) -> int:
     m = robot_from(args, ("params", "allow_outside", "no_readings"))
     if args.model != "paper":
         raise InputError("--model is an option of the built-in 3-SPR, not of --robot")
-    if args.workers != 1 or args.scheduler is not None:
+    if parallel_given(args):
         raise InputError("--workers/--scheduler: a machine from files runs in one process (its poses are assembled once for every scenario)")
     if not args.tol:
         raise InputError("give at least one --tol NAME=RANGE of the machine's named parameters (spr3pin params --robot lists them)")
