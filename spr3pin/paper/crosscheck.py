@@ -6,8 +6,7 @@ import numpy as np
 
 from ..spr3.kinematics import inverse_kinematics
 from ..spr3.params import Params
-from ..spr3.routes.dispatch import pinocchio_deflect
-from ..spr3.routes.result import SpringKind
+from ..spr3.routes.kinds import SpringKind
 from .closedform import CUTTING_WRENCH, deflect
 
 __all__ = ["CHECKED", "LUMPED_TOL", "QUANTITIES", "compare_routes", "left_out", "relative_difference"]
@@ -40,6 +39,8 @@ def left_out(params: Params, springs: str) -> dict[str, str]:
 def compare_routes(params: Params, poses: np.ndarray, springs: SpringKind = "lumped", wrench: np.ndarray = CUTTING_WRENCH,
                    segments: int = 10, progress: bool = False) -> dict[str, float]:
     """quantity -> the largest relative difference (Pinocchio route vs closed form) over the poses."""
+    from ..spr3.routes.dispatch import pinocchio_deflect  # Pinocchio only when compared (the CLI's parser reads CHECKED)
+
     kin = inverse_kinematics(params, poses)
     d = deflect(params, poses, wrench, kin=kin)
     e = pinocchio_deflect(params, poses, wrench, springs=springs, segments=segments, kin=kin, progress=progress)

@@ -22,22 +22,20 @@ in the lumped route a limb's block is the series sum of the groups (Eq. 26), spl
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import cast
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..closedloop import modes as cm
-from ..closedloop import statics as cp
 from ..errors import InputError
 from ..io import progress as progress_bar
-from . import model as pm
-from . import robot as robot_mod
 from .components import GROUPS
 from .kinematics import Kinematics, inverse_kinematics
 from .params import Params
-from .routes import component, lumped
-from .routes.result import check_springs
+from .routes.kinds import check_springs
+
+if TYPE_CHECKING:
+    from ..closedloop import modes as cm
 
 __all__ = ["N_MODES", "MachineModes", "component_modes", "lumped_modes", "machine_modes"]
 
@@ -66,6 +64,10 @@ class MachineModes:
 def lumped_modes(params: Params, poses: ArrayLike | None = None, n: int | None = N_MODES, *, kin: Kinematics | None = None,
                  progress: bool = False) -> MachineModes:
     """The first ``n`` (at most six) modes at N poses with the lumped springs (batched over the poses)."""
+    from ..closedloop import modes as cm  # Pinocchio and SciPy only when computing (the CLI's parser reads N_MODES)
+    from ..closedloop import statics as cp
+    from .routes import lumped
+
     if kin is None:
         kin = inverse_kinematics(params, poses)
     lm = lumped.lumped_model(params)
@@ -99,6 +101,12 @@ def lumped_modes(params: Params, poses: ArrayLike | None = None, n: int | None =
 def component_modes(params: Params, poses: ArrayLike | None = None, n: int | None = N_MODES, *, segments: int = 20,
                     kin: Kinematics | None = None, progress: bool = False) -> MachineModes:
     """The first ``n`` modes at N poses with the component springs (one model per pose)."""
+    from ..closedloop import modes as cm
+    from ..closedloop import statics as cp
+    from . import model as pm
+    from . import robot as robot_mod
+    from .routes import component
+
     if kin is None:
         kin = inverse_kinematics(params, poses)
     it = range(kin.size)

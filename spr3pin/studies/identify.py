@@ -37,7 +37,6 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from scipy.optimize import least_squares
 
 from ..errors import InputError, Spr3pinError
 from ..registry import (
@@ -329,6 +328,8 @@ def map_fit(prior: Prior, meas: Measurements, predict: Callable[[FloatArray], Fl
     (N, 6) the rows' predicted values h, ``jacobian(theta)`` (N, 6, p) d h / d theta, ``at(theta)`` the fitted
     parameter set (a :class:`Params`, a machine, ...) kept in :attr:`Fit.params`; ``symbols`` name coefficients
     for the identifiability report."""
+    from scipy.optimize import least_squares  # SciPy only when fitting (the CLI's parser reads this module's defaults)
+
     mask = meas.measured
     if not mask.any():
         raise InputError("no finite measurement to fit")

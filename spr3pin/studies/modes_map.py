@@ -17,23 +17,23 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from matplotlib.figure import Figure
 
-from ..closedloop.description import Machine
-from ..closedloop.machine_modes import machine_modes as file_modes
 from ..io import jsonable, write_json_atomic, write_text_atomic, write_with_atomic
 from ..spr3.components import GROUPS
 from ..spr3.modes import machine_modes
 from ..spr3.params import Params, dumps
 from ..spr3.paramspace import with_value
-from .machine_map import configurations, local_cylinder, to_world, workspace_of
 from .parallel import SERIAL, Executor, chunk_slices
 from .plots import csv_text
 from .workspace import LayerGrid, cylinder_quadrature, layer_grid
-from .workspace_plots import colour_limits, layer_panel
+
+if TYPE_CHECKING:  # imported where used: the CLI's parser reads MEAN_ORDER without Pinocchio or Matplotlib
+    from matplotlib.figure import Figure
+
+    from ..closedloop.description import Machine
 
 __all__ = ["CHUNK", "INERTIAS", "MEAN_ORDER", "ModeMap", "compute", "compute_machine", "figure", "inertia_sensitivity", "summary", "volume_mean", "write"]
 
@@ -117,6 +117,9 @@ def inertia_sensitivity(params: Params, delta: float = 0.3, n_rho: int = 31, ord
 
 
 def _file_frequencies(m: Machine, points: np.ndarray, n: int, progress: bool, desc: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    from ..closedloop.machine_modes import machine_modes as file_modes
+    from .machine_map import configurations
+
     recs = [file_modes(m, n=n, q=q) for q in configurations(m, points, progress, desc)]
     k = min(r.frequency.shape[1] for r in recs)
     groups = sorted({g for r in recs for g in r.groups})
@@ -127,6 +130,8 @@ def _file_frequencies(m: Machine, points: np.ndarray, n: int, progress: bool, de
 def compute_machine(m: Machine, n_rho: int = 11, n_theta: int | None = None, n: int = 6, *, order: int = 4,
                     progress: bool = False) -> ModeMap:
     """The :class:`ModeMap` of the first ``n`` modes of a machine from files over its workspace cylinder."""
+    from .machine_map import local_cylinder, to_world, workspace_of
+
     ws = workspace_of(m)
     shape = local_cylinder(ws)
     grid = layer_grid(shape, n_rho, n_theta)
@@ -143,6 +148,10 @@ def compute_machine(m: Machine, n_rho: int = 11, n_theta: int | None = None, n: 
 
 def figure(mm: ModeMap, mode: int = 0) -> Figure:
     """The frequency of mode ``mode`` (0-based) on the three layers, one colour scale (Hz)."""
+    from matplotlib.figure import Figure
+
+    from .workspace_plots import colour_limits, layer_panel
+
     g = mm.grid
     vals = mm.frequency[..., mode]
     vmin, vmax, cmap = colour_limits(vals)

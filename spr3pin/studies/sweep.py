@@ -17,20 +17,21 @@ from __future__ import annotations
 import itertools
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..closedloop.description import Machine
-from ..closedloop.parameters import with_values as machine_with_values
 from ..errors import InputError
 from ..io import progress as progress_bar
 from ..registry import DeflectionModel, closed_form
 from ..spr3.params import Params
 from ..spr3.paramspace import get_value, with_values
-from .machine_nodes import nodes, twists
 from .parallel import map_tasks
 from .quadrature import cylinder_grid, cylinder_rule
+
+if TYPE_CHECKING:
+    from ..closedloop.description import Machine
 
 __all__ = ["GRID_SIZES", "MACHINE_GRID_SIZES", "MACHINE_RULE_SIZES", "RULE_SIZES", "SUMMARY_KEYS", "Axis", "SweepResult", "grid_params",
            "machine_sweep", "parse_axis", "run_sweep", "summary_of", "workspace_summary"]
@@ -135,6 +136,9 @@ def machine_sweep(m: Machine, axes: tuple[Axis, ...], wrench: ArrayLike | None =
                   progress: bool = False) -> SweepResult:
     """The summary of :data:`SUMMARY_KEYS` of a machine from files over the grid of ``axes`` (1 or 2 of its
     named parameters; module docstring)."""
+    from ..closedloop.parameters import with_values as machine_with_values  # Pinocchio only for a machine
+    from .machine_nodes import nodes, twists
+
     _check_axes(axes)
     if any(isinstance(v, str) for a in axes for v in a.values):
         raise InputError("a machine's named parameters are numbers")

@@ -33,23 +33,22 @@ from __future__ import annotations
 import itertools
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..closedloop.description import Machine
-from ..closedloop.machine import Pose
-from ..closedloop.parameters import unknown_name
-from ..closedloop.parameters import values as machine_values
-from ..closedloop.parameters import with_values as machine_with_values
 from ..errors import InputError
 from ..io import progress as progress_bar
 from ..registry import DeflectionModel, closed_form
 from ..spr3.params import Params
 from ..spr3.paramspace import get_value, with_values
-from .machine_nodes import nodes, twists
 from .parallel import map_tasks
 from .quadrature import cylinder_rule
+
+if TYPE_CHECKING:
+    from ..closedloop.description import Machine
+    from ..closedloop.machine import Pose
 
 __all__ = ["COMPONENTS", "MAX_VERTICES", "READING_RANGES", "Bands", "Range", "is_exact", "machine_uncertainty", "machine_value", "parse_tolerance",
            "scenarios", "uncertainty"]
@@ -84,6 +83,9 @@ MAX_VERTICES = 4096
 
 def machine_value(m: Machine) -> Callable[[str], float]:
     """name -> current value of a machine's named parameter (InputError naming the closest for another name)."""
+    from ..closedloop.parameters import unknown_name  # Pinocchio only for a machine (the CLI's parser reads READING_RANGES)
+    from ..closedloop.parameters import values as machine_values
+
     vals = machine_values(m)
 
     def get(name: str) -> float:
@@ -221,6 +223,9 @@ def machine_uncertainty(
 ) -> Bands:
     """Bands of the twist at ``pose`` and of the workspace means of a machine from files over the scenarios of
     ``ranges`` (its named parameters; module docstring)."""
+    from ..closedloop.parameters import with_values as machine_with_values
+    from .machine_nodes import nodes, twists
+
     names = [r.name for r in ranges]
     if not ranges:
         raise InputError("give at least one range of a named parameter (NAME=LO:HI, NAME=P% or NAME=+-X)")

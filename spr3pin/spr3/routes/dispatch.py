@@ -20,7 +20,8 @@ from ..kinematics import Kinematics, inverse_kinematics
 from ..params import Params
 from ..twists import as_wrench
 from . import component, lumped
-from .result import PinDeflection, PoseSpringModel, SpringKind, check_springs
+from .kinds import SpringKind, check_springs
+from .result import PinDeflection, PoseSpringModel
 
 __all__ = ["NonlinearDeflection", "nonlinear_deflect", "pinocchio_deflect", "pose_model"]
 

@@ -4,32 +4,17 @@ the paper's parts (Eqs. 21-22) and per spring/group, and the batched result type
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal
 
 import numpy as np
 import pinocchio as pin
 
 from ...closedloop import statics as cp
-from ...errors import InputError
 from ..components import GROUPS
 from ..kinematics import Kinematics
 from ..twists import PARTS, TwistSums
+from .kinds import SPRING_KINDS, SpringKind, check_springs
 
 __all__ = ["SPRING_KINDS", "PinDeflection", "PoseSpringModel", "SpringKind", "check_springs", "collect", "equivalent_wrench", "platform_gravity", "pose_statics"]
-
-SpringKind = Literal["lumped", "component"]
-SPRING_KINDS: tuple[str, ...] = ("lumped", "component")
-
-
-
-def check_springs(kind: str, segments: object = 20) -> int:
-    """The spring kind and the number of beam pieces per limb body, checked (InputError otherwise)."""
-    if kind not in SPRING_KINDS:
-        raise InputError(f"springs are one of {', '.join(SPRING_KINDS)}, not {kind!r}")
-    if isinstance(segments, bool) or not isinstance(segments, (int, np.integer, float)) or int(segments) != segments \
-            or segments < 1:
-        raise InputError(f"the limb beam needs at least one segment, not {segments}")
-    return int(segments)
 
 
 @dataclass
