@@ -11,7 +11,7 @@ from typing import cast
 from ..errors import InputError
 from ..paper.crosscheck import CHECKED, LUMPED_TOL, QUANTITIES, compare_routes, left_out
 from ..spr3.kinematics import random_workspace_poses
-from ..spr3.routes.result import SpringKind
+from ..spr3.routes.kinds import SpringKind
 from ._common import (
     LIMITS,
     add_json_arg,

@@ -6,12 +6,10 @@ import argparse
 from pathlib import Path
 
 import numpy as np
-import pinocchio as pin
 
 from ..errors import InputError
 from ..registry import get_model
 from ..spr3.kinematics import cylinder_points
-from ..studies.compensate import compensate
 from ..studies.plots import plot_compensation_map, write_csv
 from ..studies.quadrature import cylinder_grid
 from ._common import (
@@ -64,6 +62,8 @@ def _record(c, i: int) -> dict:
 
 
 def _run_pose(args, params, model) -> int:
+    from ..studies.compensate import compensate
+
     c = compensate(params, checked_pose(args, params), args.wrench, model=model)
     rec = _record(c, 0)
     rec["model"] = args.model
@@ -86,6 +86,8 @@ def _run_pose(args, params, model) -> int:
 
 
 def _run_map(args, params, model) -> int:
+    from ..studies.compensate import compensate
+
     if args.grid[0] < 2:
         raise InputError("--grid needs NRHO >= 2, NTHETA >= 1, NZ >= 1")
     check_size("--grid " + " ".join(map(str, args.grid)), int(np.prod(args.grid)), "poses_unchunked")
@@ -136,6 +138,8 @@ def run_robot(args: argparse.Namespace) -> int:
     """``compensate --robot PATH --pose ... [--axis ...]``: the machine from files; with --axis (or a machine
     whose tool axis is set by orientation joints) the tool axis is corrected too; on a 6-axis machine
     (six actuators, three orientation freedoms) the whole orientation unless --axis is given."""
+    import pinocchio as pin
+
     from ..closedloop.machine import tool_placement
     from ..studies.machine_compensate import compensate as machine_compensate
 

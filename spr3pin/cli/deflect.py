@@ -13,8 +13,7 @@ from ..paper.completed import TERMS
 from ..paper.reproduce import PAPER_SCALE
 from ..registry import get_decomposed
 from ..spr3.kinematics import condition_number
-from ..spr3.routes.dispatch import nonlinear_deflect, pinocchio_deflect
-from ..spr3.routes.result import SPRING_KINDS, PinDeflection, SpringKind
+from ..spr3.routes.kinds import SPRING_KINDS, SpringKind
 from ._common import (
     LIMITS,
     TWIST_UNITS,
@@ -90,6 +89,8 @@ def nonlinear_record(params, pose, wrench, springs: SpringKind = "lumped", segme
         raise InputError(f"--gravity-scale must be finite, not {gravity_scale}")
     if load_steps < 1:
         raise InputError(f"--load-steps must be at least 1, not {load_steps}")
+    from ..spr3.routes.dispatch import nonlinear_deflect  # Pinocchio only when computing
+
     r = nonlinear_deflect(params, pose, wrench, springs=springs, segments=segments, gravity_scale=gravity_scale,
                           steps=load_steps)
     return {"gravity_scale": r.gravity_scale, "load_steps": r.steps, "iterations": r.iterations,
@@ -121,6 +122,8 @@ def deflection_record(params, pose, wrench, route: str = "paper", springs: str =
     in ``gravity`` and ``total``), and for the FE frame its limbs' part whole (``gravity_limbs``); a
     ``nonlinear`` object with ``nonlinear`` (Pinocchio route only). ``model`` (a registered name) overrides
     ``route``/``springs``."""
+    from ..spr3.routes.result import PinDeflection  # Pinocchio only when computing
+
     if model is None:
         model = "paper" if route == "paper" else "pinocchio-component" if springs == "component" else "pinocchio"
     route, kind = ROUTE_OF.get(model, (model, None))
@@ -131,6 +134,8 @@ def deflection_record(params, pose, wrench, route: str = "paper", springs: str =
     if route == "pinocchio":
         if segments < 1:
             raise InputError(f"--segments must be at least 1, not {segments}")
+        from ..spr3.routes.dispatch import pinocchio_deflect
+
         d: PinDeflection | Deflection = pinocchio_deflect(params, pose, wrench, springs=kind or "lumped", segments=segments)
     elif route == "fe":
         return _fe_record(params, pose, wrench)

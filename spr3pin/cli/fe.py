@@ -6,7 +6,6 @@ import argparse
 
 import numpy as np
 
-from ..fe.opensees import COMPARED_PARTS, DIFFERENCES, FEOptions, compare
 from ..paper.reproduce import PAPER_SCALE
 from ._common import (
     LIMITS,
@@ -50,6 +49,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..fe.opensees import COMPARED_PARTS, DIFFERENCES, FEOptions, compare  # Pinocchio and SciPy only when computing
+
     params = params_from(args)
     options = FEOptions(n_span=args.elements[0], n_overhang=args.elements[1])
     rec = compare(params, checked_pose(args, params), args.wrench, options)

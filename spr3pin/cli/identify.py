@@ -7,7 +7,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ..closedloop.export import check_machine_out, write_machine
 from ..errors import InputError
 from ..io import check_output_dir, check_output_file, write_text_atomic
 from ..registry import get_model
@@ -30,16 +29,6 @@ from ..studies.identify import (
     parse_prior,
     predict_gravity,
     worst_residuals,
-)
-from ..studies.identify_machine import (
-    block_scale_names,
-    check_rows,
-    fit_machine,
-    machine_candidates,
-    machine_design,
-    machine_prior,
-    poses_of,
-    predict_machine_gravity,
 )
 from ..studies.measurements import (
     AXIS_COLUMNS,
@@ -392,6 +381,18 @@ def _design_report(args: argparse.Namespace, d, loads, out: Path, model_name: st
 
 def _run_robot(args: argparse.Namespace) -> int:
     """identify --robot: the fit (or the design) of a machine from files (spr3pin.studies.identify_machine)."""
+    from ..closedloop.export import check_machine_out, write_machine  # Pinocchio only for a machine
+    from ..studies.identify_machine import (
+        block_scale_names,
+        check_rows,
+        fit_machine,
+        machine_candidates,
+        machine_design,
+        machine_prior,
+        poses_of,
+        predict_machine_gravity,
+    )
+
     if args.model is not None:
         raise InputError("--model names a deflection model of the built-in 3-SPR; --robot uses the machine's own statics")
     if args.jacobian != "auto":

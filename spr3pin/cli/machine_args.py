@@ -4,14 +4,16 @@ URDF + closures YAML + springs file, :mod:`spr3pin.closedloop.description`)."""
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pinocchio as pin
 
-from ..closedloop.description import Machine, load
-from ..closedloop.machine import MachineDeflection, Pose, as_pose
 from ..errors import InputError
 from ..robots import robot_path
+
+if TYPE_CHECKING:  # imported where used: a parser (``--help``) loads no Pinocchio
+    from ..closedloop.description import Machine
+    from ..closedloop.machine import MachineDeflection, Pose
 
 __all__ = ["ROBOT_HELP", "TWIST_UNITS", "add_robot_arg", "deflection_record", "format_record", "joint_values", "pose_from", "refuse_axis_without_robot", "robot_from", "tool_pose"]
 
@@ -39,6 +41,8 @@ def robot_from(args: argparse.Namespace, conflicts: tuple[str, ...] = ()) -> Mac
     for name in conflicts:
         if getattr(args, name, None) not in (None, False):
             raise InputError(f"--{name.replace('_', '-')} is an option of the built-in 3-SPR, not of --robot")
+    from ..closedloop.description import load
+
     return load(robot_path(args.robot))
 
 
@@ -50,12 +54,16 @@ def refuse_axis_without_robot(args: argparse.Namespace) -> None:
 
 
 def pose_from(args: argparse.Namespace) -> Pose:
+    from ..closedloop.machine import as_pose
+
     return as_pose(args.pose, getattr(args, "axis", None), getattr(args, "rpy", None))
 
 
 def tool_pose(m: Machine, placement: np.ndarray) -> dict:
     """The assembled tool pose of a (4, 4) placement: position (m), rotation matrix, (roll, pitch, yaw) (rad,
     R = Rz Ry Rx) and the tool axis, world axes."""
+    import pinocchio as pin
+
     R = np.asarray(placement)[:3, :3]
     return {"position": np.asarray(placement)[:3, 3], "rotation": R, "rpy": np.array(pin.rpy.matrixToRpy(R)),
             "axis": R @ m.tool_axis}
@@ -68,6 +76,8 @@ def joint_values(m: Machine, q: np.ndarray) -> dict[str, float]:
 
 def deflection_record(m: Machine, pose: Pose, wrench: np.ndarray | None, d: MachineDeflection) -> dict:
     """The JSON record of ``deflect --robot`` (SI units)."""
+    import pinocchio as pin
+
     M = d.placement
     return {
         "robot": m.name, "files": {k: str(v) for k, v in m.files.items()}, "tool_frame": m.tool_frame,

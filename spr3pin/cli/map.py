@@ -13,7 +13,6 @@ from ..errors import InputError
 from ..io import check_output_dir
 from ..paper.closedform import CUTTING_WRENCH
 from ..paper.reproduce import PAPER_SCALE
-from ..studies.machine_map import FILES as MACHINE_MAP_FILES
 from ..studies.workspace import DEFAULT_CHUNK, parse_grid
 from ..studies.workspace_report import (
     CONVERGENCE_ORDERS,
@@ -86,6 +85,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 def run_robot(args: argparse.Namespace) -> int:
     """``map --robot PATH``: the twists at the tool over the workspace of the machine's springs file."""
+    from ..studies.machine_map import FILES as MACHINE_MAP_FILES
     from ..studies.machine_map import machine_map
     from ..studies.machine_map import write as write_map
 

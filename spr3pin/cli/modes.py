@@ -9,14 +9,11 @@ import time
 
 import numpy as np
 
-from ..closedloop.machine import tool_placement
-from ..closedloop.machine_modes import machine_modes as file_modes
 from ..errors import InputError
 from ..io import check_output_dir
 from ..spr3.components import GROUPS
 from ..spr3.modes import N_MODES, machine_modes
 from ..studies import modes_map
-from ..studies.machine_map import workspace_of
 from ..studies.workspace import parse_grid
 from ._common import (
     add_json_arg,
@@ -123,6 +120,9 @@ def _text(rec: dict) -> str:
 
 def robot_record(m, pose, n: int) -> dict:
     """The JSON record of ``modes --robot`` at one pose (SI units, see ROBOT_UNITS)."""
+    from ..closedloop.machine import tool_placement  # Pinocchio only when computing
+    from ..closedloop.machine_modes import machine_modes as file_modes
+
     mm = file_modes(m, pose, n)
     md = mm.modes
     modes = [{"mode": k + 1, "frequency_hz": float(md.frequency[0, k]), "omega": float(md.omega[0, k]),
@@ -152,6 +152,8 @@ def _print_map_summary(summary: dict) -> None:
 
 def run_robot(args: argparse.Namespace) -> int:
     """``modes --robot PATH``: the modes of a machine from files at a tool pose, or mapped (``--map``)."""
+    from ..studies.machine_map import workspace_of  # Pinocchio only when computing
+
     m = robot_from(args, ("params", "allow_outside", "sensitivity"))
     if args.model != "pinocchio" or args.segments != 20:
         raise InputError("--model and --segments are options of the built-in 3-SPR, not of --robot")

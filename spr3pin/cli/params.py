@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import argparse
 
-from ..closedloop.export import write_machine
-from ..closedloop.parameters import parameters, with_values
 from ..errors import InputError
 from ..io import check_output_dir
 from ..spr3.paramspace import get_value, scalar_names
@@ -47,6 +45,9 @@ def parse_setting(text: str) -> tuple[str, float]:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..closedloop.export import write_machine  # Pinocchio only when run
+    from ..closedloop.parameters import parameters, with_values
+
     if args.robot is None:
         if args.set or args.out is not None:
             raise InputError("--set and --out need --robot (for the built-in 3-SPR, edit the TOML file given to --params)")

@@ -7,15 +7,18 @@ import argparse
 import csv
 import io
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..closedloop.description import Machine
-from ..closedloop.machine import Pose, as_pose
 from ..errors import InputError
 from ..io import check_output_file, write_text_atomic
 from ..studies.pose_file import AXIS_COLUMNS, POSE_COLUMNS, RPY_COLUMNS, PoseTable, read_pose_table
 from ._common import LIMITS
+
+if TYPE_CHECKING:  # imported where used: a parser (``--help``) loads no Pinocchio
+    from ..closedloop.description import Machine
+    from ..closedloop.machine import Pose
 
 __all__ = ["TWIST_COLUMNS", "add_poses_args", "check_csv", "format_table", "path_csv", "poses_from_file"]
 
@@ -42,6 +45,8 @@ def check_csv(args: argparse.Namespace) -> Path | None:
 
 def poses_from_file(args: argparse.Namespace) -> tuple[list[Pose], PoseTable]:
     """The poses of ``--poses`` (orientation from the file's columns, else from --axis/--rpy for every row)."""
+    from ..closedloop.machine import as_pose
+
     table = read_pose_table(args.poses, max_rows=LIMITS["poses_path"])
     axis, rpy = getattr(args, "axis", None), getattr(args, "rpy", None)
     if (table.axes is not None or table.rpy is not None) and (axis is not None or rpy is not None):

@@ -6,7 +6,6 @@ import argparse
 
 from ..errors import InputError
 from ..io import check_output_dir, write_text_atomic
-from ..spr3 import robot as robot_mod
 from ._common import add_params_arg, checked_pose, finite_float, params_from
 
 __all__ = ["add_parser", "run"]
@@ -37,6 +36,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..spr3 import robot as robot_mod  # Pinocchio only when run
+
     check_output_dir(args.out, "--out")
     params = params_from(args)
     if args.pose is not None and not args.with_springs:

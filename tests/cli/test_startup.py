@@ -1,6 +1,7 @@
-"""``spr3pin --help`` and ``--version`` import no heavy module (Pinocchio, SciPy, Matplotlib): the subcommands
-are listed from ``COMMAND_HELP``, which must say what each module's ``add_parser`` says; a subcommand's parser
-is built on its own. (The time itself is measured by scripts/bench_startup.py, never asserted here.)"""
+"""``spr3pin --help``, ``--version`` and every ``spr3pin SUB --help`` import no heavy module (Pinocchio, SciPy,
+Matplotlib, ...): the subcommands are listed from ``COMMAND_HELP``, which must say what each module's
+``add_parser`` says; a subcommand's parser is built on its own, from light modules (the heavy ones are imported
+by the run functions). (The time itself is measured by scripts/bench_startup.py, never asserted here.)"""
 
 from __future__ import annotations
 
@@ -39,6 +40,25 @@ def test_help_and_version_import_nothing_heavy(argv):
             assert name in res.stdout and text.split()[0] in res.stdout
     if argv == ["--version"]:
         assert res.stdout.startswith("spr3pin ")
+
+
+def test_a_subcommands_help_imports_nothing_heavy():
+    """``spr3pin SUB --help`` for every SUB, each in turn in one fresh interpreter: the heavy modules present
+    after each (none may be; the first SUB that brings one in is named)."""
+    code = ("import contextlib, io, sys\nfrom spr3pin.cli import COMMANDS, main\n"
+            "for name in COMMANDS:\n"
+            "    out = io.StringIO()\n"
+            "    with contextlib.redirect_stdout(out):\n"
+            "        try:\n            status = main([name, '--help'])\n"
+            "        except SystemExit as e:\n            status = e.code\n"
+            f"    print(name, status, 'usage: spr3pin ' + name in out.getvalue(), [m for m in {HEAVY!r} if m in sys.modules])\n")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
+                         env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"})
+    assert res.returncode == 0, res.stderr
+    rows = [line.split(" ", 3) for line in res.stdout.strip().splitlines()]
+    assert [r[0] for r in rows] == list(cli.COMMANDS)
+    for name, status, usage, heavy in rows:
+        assert (status, usage, heavy) == ("0", "True", "[]"), f"spr3pin {name} --help: exit {status}, imported {heavy}"
 
 
 def test_a_subcommand_and_its_help_still_work(capsys):
