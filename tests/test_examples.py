@@ -6,8 +6,11 @@ files of the wheel (``pip wheel``, unpacked; the checkout where no build backend
 from __future__ import annotations
 
 import ast
+import base64
+import html
 import json
 import os
+import re
 import subprocess
 import sys
 import zipfile
@@ -130,13 +133,23 @@ def test_script_runs(site, tmp_path, script):
         assert "'No inertial data' warnings: 0" in res.stdout
 
 
-def test_notebook_executes(site, tmp_path):
+def test_notebook_executes_with_an_inline_meshcat_view(site, tmp_path):
+    """The notebook runs headless (nbclient, the ``notebook`` extra) from the wheel; its outputs hold the map's
+    figure and the MeshCat view inlined: a static MeshCat page in an iframe whose scene commands draw the
+    nominal and the deflected assembly (meshcat's msgpack commands, base64 in the page)."""
     pytest.importorskip("nbformat", reason="nbformat is not installed (the test and notebook extras)")
     pytest.importorskip("nbclient", reason="nbclient is not installed (the test and notebook extras)")
     pytest.importorskip("ipykernel", reason="ipykernel is not installed (the test and notebook extras)")
+    pytest.importorskip("meshcat", reason="meshcat is not installed")
     res = _module(site, ["quickstart"], tmp_path)
     assert res.returncode == 0, res.stderr[-3000:]
     nb = json.loads((tmp_path / "quickstart.ipynb").read_text(encoding="utf-8"))  # written, executed, here
     outputs = [o for c in nb["cells"] if c["cell_type"] == "code" for o in c.get("outputs", [])]
     assert outputs and not [o for o in outputs if o.get("output_type") == "error"]
     assert any(o.get("output_type") == "display_data" and "image/png" in o.get("data", {}) for o in outputs)
+    pages = ["".join(o["data"]["text/html"]) for o in outputs if "text/html" in o.get("data", {})]
+    views = [html.unescape(m) for p in pages for m in re.findall(r'<iframe srcdoc="(.*?)"', p, flags=re.DOTALL)]
+    assert len(views) == 1 and "<title>MeshCat</title>" in views[0]
+    commands = [base64.b64decode(b) for b in re.findall(r"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)", views[0])]
+    for root in (b"/meshcat/nominal/", b"/meshcat/deflected/"):
+        assert sum(root in c for c in commands) >= 3, root  # the assembly's bodies (set_object, set_transform)
