@@ -55,7 +55,7 @@ def test_a_non_psd_inertia_and_a_nan_origin_are_refused(files, tmp_path):
 
 @pytest.mark.parametrize("old, new, what", [
     ('xyz="0 -0.57 0"', 'xyz="0 -0.58 0"', "joint limb1_s1 is placed differently"),  # a base joint moved
-    ('<origin xyz="0 0.22 0.477" rpy="0 0 0"/>', '<origin xyz="0 0.22 0.5" rpy="0 0 0"/>', "frame tool_joint is placed differently"),  # the tool moved
+    ('<origin xyz="0 0.22 0.477" rpy="0 0 0" />', '<origin xyz="0 0.22 0.5" rpy="0 0 0" />', "frame tool_joint is placed differently"),  # the tool moved
 ])
 def test_a_moved_joint_or_tool_is_refused(files, tmp_path, old, new, what):
     path = _copy(files, tmp_path, urdf=lambda u: u.replace(old, new, 1))
@@ -92,9 +92,9 @@ def test_massless_frame_links_load(files, tmp_path):
     """The generated URDF declares its frame links (tool, closure frames) with an all-zero inertial, so that
     no tool defaults one; the loader accepts exactly that, and refuses a zero mass with a non-zero inertia."""
     text = (files / "spr3.urdf").read_text()
-    assert re.search(r'<link name="tool">\s*<inertial>\s*<origin[^>]*/>\s*<mass value="0"/>', text)
+    assert re.search(r'<link name="tool">\s*<inertial>\s*<origin[^>]*/>\s*<mass value="0" />', text)
     assert load(files / "spr3.urdf").model.nq == 15
-    bad = _copy(files, tmp_path, urdf=lambda u: re.sub(r'(<link name="tool">\s*<inertial>\s*<origin[^>]*/>\s*<mass value="0"/>\s*<inertia ixx=")0(")',
+    bad = _copy(files, tmp_path, urdf=lambda u: re.sub(r'(<link name="tool">\s*<inertial>\s*<origin[^>]*/>\s*<mass value="0" />\s*<inertia ixx=")0(")',
                                                        r"\g<1>1e-3\g<2>", u, count=1))
     assert bad.read_text() != text
     with pytest.raises(InputError, match="link tool: the mass must be a finite number > 0"):

@@ -350,7 +350,7 @@ def test_cli_params_file_changes_the_robot(tmp_path, texts):
     new = (tmp_path / "o" / robot_mod.URDF_NAME).read_text(encoding="utf-8")
     assert new != texts[robot_mod.URDF_NAME]
     tips = sum(v.mass for n, v in robot_mod.aux_inertials(paper_params()).items() if n.endswith("_tip"))
-    assert f'<mass value="{100.0 - tips:.12g}"/>' in new  # m_P minus the R-joint tips on the platform link
+    assert f'<mass value="{100.0 - tips:.12g}" />' in new  # m_P minus the R-joint tips on the platform link
 
 
 def test_cli_bad_params_is_one_line_exit_2(tmp_path):
