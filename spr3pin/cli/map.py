@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -13,6 +14,7 @@ from ..errors import InputError
 from ..io import check_output_dir
 from ..paper.closedform import CUTTING_WRENCH
 from ..paper.reproduce import PAPER_SCALE
+from ..registry import decomposed_names, split_names
 from ..studies.machine_map import FILES as MACHINE_MAP_FILES
 from ..studies.workspace import DEFAULT_CHUNK, parse_grid
 from ..studies.workspace_report import (
@@ -24,6 +26,7 @@ from ..studies.workspace_report import (
     SYMMETRY_ORDER,
     compute,
     format_tables,
+    left_out_figures,
     write,
 )
 from ._common import (
@@ -39,7 +42,27 @@ from ._common import (
 )
 from .machine_args import add_robot_arg, robot_from
 
-__all__ = ["add_parser", "run", "run_robot"]
+__all__ = ["CLOSED_FORM_DEFAULTS", "ROUTE_DEFAULTS", "MapDefaults", "add_parser", "run", "run_robot"]
+
+@dataclass(frozen=True)
+class MapDefaults:
+    """The map's grid, quadrature orders and chunk when the options are not given."""
+
+    grid: str
+    order: int
+    orders: str
+    symmetry_order: int
+    chunk: int
+
+
+#: For the batched closed forms (--model paper, completed).
+CLOSED_FORM_DEFAULTS = MapDefaults(grid="31", order=INDEX_ORDER, orders=",".join(map(str, CONVERGENCE_ORDERS)),
+                                   symmetry_order=SYMMETRY_ORDER, chunk=DEFAULT_CHUNK)
+#: For the models evaluated pose after pose (--model pinocchio, pinocchio-component, fe): 3,408 poses in all, in
+#: chunks of 64 poses (the tasks spread over --workers or a cluster). The grid and order also of --robot.
+ROUTE_DEFAULTS = MapDefaults(grid="11", order=4, orders="1,2,3,4,6", symmetry_order=4, chunk=64)
+#: The size limit of a map by each kind of model (cli._common.LIMITS).
+_LIMIT = {"fe": "machine_poses"}
 
 
 def _orders(text: str) -> tuple[int, ...]:
@@ -55,30 +78,38 @@ def _orders(text: str) -> tuple[int, ...]:
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser(
         "map", help="deflection maps over the task workspace, global indices, symmetry check",
-        description="Closed-form deflection (--model paper or completed) over the task workspace: the six components of $t,G on the layers z = H, "
+        description="Deflection over the task workspace by --model (the closed forms paper or completed, the Pinocchio "
+        "routes pinocchio or pinocchio-component, the FE frame fe): the six components of $t,G on the layers z = H, "
         "H + h/2, H + h (Fig. 9), $t,G(2..4) split into platform and limb weight (Fig. 10) and the limb part into "
         "$t,GL' and $t,GL'' (Fig. 11) at z = H + h/2, the contribution of each component group to the workspace "
         "means (Fig. 12); the same for the external wrench. Global indices (second Eq. 33) by Gauss-Legendre in "
         "radius and height and the trapezoid rule in angle, with a convergence table; the y-O-z mirror parity. "
-        "Writes PNG figures, maps.npz, CSV tables, indices.json, tables.md and params.toml into --out.",
+        "The FE frame does not split the limbs' part nor give group shares: no Fig. 11, no Fig. 12. "
+        "Writes PNG figures, maps.npz, CSV tables, indices.json, tables.md and params.toml into --out. "
+        "--workers N or --scheduler ADDRESS spread the chunks of poses (the same files, bitwise).",
     )
-    p.add_argument("--grid", default="31", metavar="N|NRxNT",
-                   help="polar map grid per layer: N radii from 0 to R and 4(N-1) angles, or NR radii x NT angles (default 31; "
-                   "11 with --robot)")
+    cf, rt = CLOSED_FORM_DEFAULTS, ROUTE_DEFAULTS
+    p.add_argument("--grid", default=None, metavar="N|NRxNT",
+                   help=f"polar map grid per layer: N radii from 0 to R and 4(N-1) angles, or NR radii x NT angles (default "
+                   f"{cf.grid}; {rt.grid} with --robot and the models of Pinocchio and FE)")
     p.add_argument("--out", default="maps", metavar="DIR", help="output folder (default ./maps)")
     add_params_arg(p)
     p.add_argument("--wrench", nargs=6, type=finite_float, metavar=("FX", "FY", "FZ", "MX", "MY", "MZ"), default=None,
                    help="external wrench at P in the base frame (N, N m); default the paper's cutting wrench 215 -10 -25 1 21.5 0")
-    p.add_argument("--order", type=bounded_int(1), default=INDEX_ORDER, help=f"quadrature order of the global indices (default {INDEX_ORDER}; 4 with --robot)")
-    p.add_argument("--orders", default=",".join(map(str, CONVERGENCE_ORDERS)),
-                   help="orders of the convergence table, comma separated (default %(default)s)")
-    p.add_argument("--symmetry-order", type=bounded_int(1), default=SYMMETRY_ORDER,
-                   help=f"quadrature order of the symmetry check (default {SYMMETRY_ORDER})")
-    p.add_argument("--chunk", type=bounded_int(1, "chunk"), default=DEFAULT_CHUNK, help=f"poses per batch (default {DEFAULT_CHUNK})")
+    p.add_argument("--order", type=bounded_int(1), default=None,
+                   help=f"quadrature order of the global indices (default {cf.order}; {rt.order} with --robot and the "
+                   "models of Pinocchio and FE)")
+    p.add_argument("--orders", default=None,
+                   help=f"orders of the convergence table, comma separated (default {cf.orders}; {rt.orders} with the "
+                   "models of Pinocchio and FE)")
+    p.add_argument("--symmetry-order", type=bounded_int(1), default=None,
+                   help=f"quadrature order of the symmetry check (default {cf.symmetry_order}; {rt.symmetry_order} with "
+                   "the models of Pinocchio and FE)")
+    p.add_argument("--chunk", type=bounded_int(1, "chunk"), default=None,
+                   help=f"poses per batch, the unit of work handed to --workers or a cluster (default {cf.chunk}; "
+                   f"{rt.chunk} with the models of Pinocchio and FE)")
     p.add_argument("--no-figures", action="store_true", help="write the data files only")
-    add_model_arg(p, accepts=("paper", "completed"),
-                  why="the maps need a batched closed form with the decomposition of Eqs. (21)-(22) and the group "
-                  "contributions of Fig. 12 (1e4-1e7 poses)")
+    add_model_arg(p, accepts=split_names(), why="the maps need the model's parts")
     add_robot_arg(p, axis=False, rpy=False)
     add_parallel_args(p)
     return p
@@ -93,17 +124,16 @@ def run_robot(args: argparse.Namespace) -> int:
     ex = executor_from(args)
     if args.model != "paper":
         raise InputError("--model is an option of the built-in 3-SPR, not of --robot")
-    if (args.orders != ",".join(map(str, CONVERGENCE_ORDERS)) or args.symmetry_order != SYMMETRY_ORDER
-            or args.chunk != DEFAULT_CHUNK):
+    if args.orders is not None or args.symmetry_order is not None or args.chunk is not None:
         raise InputError("--orders, --symmetry-order and --chunk are options of the built-in 3-SPR's map, not of --robot")
-    n_rho, n_theta = parse_grid("11" if args.grid == "31" else args.grid)
-    grid = args.grid if args.grid != "31" else "11"
+    grid = ROUTE_DEFAULTS.grid if args.grid is None else args.grid
+    order = ROUTE_DEFAULTS.order if args.order is None else args.order
+    n_rho, n_theta = parse_grid(grid)
     check_size(f"--grid {grid}", 3 * n_rho * (4 * (n_rho - 1) if n_theta is None else n_theta), "machine_poses")
-    check_size(f"--order {args.order}", 4 * args.order**3, "machine_poses")
+    check_size(f"--order {order}", 4 * order**3, "machine_poses")
     out = check_output_dir(args.out, "--out", names=MACHINE_MAP_FILES)
     t0 = time.perf_counter()
-    mp = machine_map(m, n_rho, n_theta, args.wrench, order=min(args.order, 4) if args.order == INDEX_ORDER else args.order,
-                     progress=sys.stderr.isatty(), executor=ex)
+    mp = machine_map(m, n_rho, n_theta, args.wrench, order=order, progress=sys.stderr.isatty(), executor=ex)
     paths = write_map(mp, out, with_figures=not args.no_figures)
     print(f"{m.name}: volume means over the workspace (quadrature order {mp.order}), mm and 1e-4 rad")
     for k, v in mp.means.items():
@@ -116,20 +146,29 @@ def run(args: argparse.Namespace) -> int:
     if args.robot is not None:
         return run_robot(args)
     ex = executor_from(args)
-    n_rho, n_theta = parse_grid(args.grid)
-    orders = _orders(args.orders)
-    check_size(f"--grid {args.grid}", 3 * n_rho * (4 * (n_rho - 1) if n_theta is None else n_theta), "poses_closed_form")
-    # cylinder_quadrature of order n: n radii x 4n angles x n heights
-    for opt, n in (("--order", args.order), ("--symmetry-order", args.symmetry_order), *(("--orders", o) for o in orders)):
-        check_size(f"{opt} {n}", 4 * n**3, "poses_closed_form")
-    out = check_output_dir(args.out, "--out", names=(*DATA, *FIGURES, MANIFEST))
     model = model_from(args)
+    closed = model in decomposed_names()
+    d = CLOSED_FORM_DEFAULTS if closed else ROUTE_DEFAULTS
+    grid: str = d.grid if args.grid is None else args.grid
+    order: int = d.order if args.order is None else args.order
+    symmetry_order: int = d.symmetry_order if args.symmetry_order is None else args.symmetry_order
+    chunk: int = d.chunk if args.chunk is None else args.chunk
+    n_rho, n_theta = parse_grid(grid)
+    orders = _orders(d.orders if args.orders is None else args.orders)
+    limit = "poses_closed_form" if closed else _LIMIT.get(model, "poses_pinocchio_map")
+    check_size(f"--grid {grid}", 3 * n_rho * (4 * (n_rho - 1) if n_theta is None else n_theta), limit)
+    # cylinder_quadrature of order n: n radii x 4n angles x n heights
+    for opt, n in (("--order", order), ("--symmetry-order", symmetry_order), *(("--orders", o) for o in orders)):
+        check_size(f"{opt} {n}", 4 * n**3, limit)
+    out = check_output_dir(args.out, "--out", names=(*DATA, *FIGURES, MANIFEST))
     params = params_from(args)
     wrench = CUTTING_WRENCH if args.wrench is None else np.array(args.wrench)
     t0 = time.perf_counter()
-    report = compute(params, n_rho, n_theta, wrench, index_order=args.order, orders=orders, symmetry_order=args.symmetry_order,
-                     chunk=args.chunk, progress=sys.stderr.isatty(), model=model, executor=ex)
+    report = compute(params, n_rho, n_theta, wrench, index_order=order, orders=orders, symmetry_order=symmetry_order,
+                     chunk=chunk, progress=sys.stderr.isatty(), model=model, executor=ex)
     paths = write(report, out, with_figures=not args.no_figures, progress=sys.stderr.isatty())
     print(format_tables(report))
+    for name, why in ({} if args.no_figures else left_out_figures(report)).items():
+        print(f"not drawn: {name} ({why})")
     print(f"wrote {len(paths)} files to {args.out}/ in {time.perf_counter() - t0:.1f} s: " + ", ".join(p.name for p in paths))
     return 0

@@ -23,7 +23,6 @@ from ._common import (
     check_output_prefix,
     executor_from,
     model_from,
-    parallel_given,
     params_from,
     print_json,
 )
@@ -43,7 +42,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "(e.g. mass.m_P, compliance.c_y4y4_lbody_max, compliance.s_joint.1.xx, readings.self_weight). Runs on all local "
         "cores, or on a Dask cluster with --scheduler. With --robot: over one or two of the machine's named parameters "
         "(spr3pin params --robot), the means over its [workspace] cylinder and the worst cases over a grid of it that "
-        "includes the boundary, at the tool frame, in one process.",
+        "includes the boundary, at the tool frame: the nodes assembled once, each point one task on --workers or --scheduler "
+        "(the same files bitwise).",
     )
     p.add_argument("--param", action="append", required=True, metavar="NAME=START:STOP:N",
                    help="swept parameter, NAME=START:STOP:N (SI units, ends included) or NAME=V1,V2,...; give it once or twice")
@@ -92,10 +92,8 @@ def run_robot(args: argparse.Namespace) -> int:
     m = robot_from(args, ("params",))
     if args.model != "paper":
         raise InputError("--model is an option of the built-in 3-SPR, not of --robot")
-    if parallel_given(args):
-        raise InputError("--workers and --scheduler: a machine from files runs in one process (its poses are assembled once for every point)")
     axes = tuple(parse_axis(t, machine_value(m)) for t in args.param)
-    res = machine_sweep(m, axes, args.wrench, progress=sys.stderr.isatty())
+    res = machine_sweep(m, axes, args.wrench, progress=sys.stderr.isatty(), executor=executor_from(args))
     return _write_and_print(args, res, robot_plotted(res.table), {"robot": m.name}, f"spr3pin sweep --robot {m.name}")
 
 

@@ -24,7 +24,6 @@ from ._common import (
     checked_pose,
     executor_from,
     model_from,
-    parallel_given,
     params_from,
     print_json,
 )
@@ -45,7 +44,9 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         ) + ", and over --tol ranges. --method interval (vertex enumeration: exact for compliances and masses) or montecarlo. "
         "With --robot: over --tol ranges of the machine's named parameters (spr3pin params --robot), the twist at the tool "
         "(--pose, --axis) and the volume means over its [workspace] cylinder; the interval band is exact for link masses "
-        "and gravity, a vertex band otherwise.",
+        "and gravity, a vertex band otherwise. --workers N or --scheduler ADDRESS spread the scenarios (with --robot "
+        "the nodes are assembled once, each scenario one task); the Monte Carlo draws are made once from --seed: the "
+        "same bands bitwise.",
     )
     add_pose_arg(p, required=False)
     p.add_argument("--tol", action="append", default=[], metavar="NAME=RANGE",
@@ -91,8 +92,6 @@ def run_robot(args: argparse.Namespace) -> int:
     m = robot_from(args, ("params", "allow_outside", "no_readings"))
     if args.model != "paper":
         raise InputError("--model is an option of the built-in 3-SPR, not of --robot")
-    if parallel_given(args):
-        raise InputError("--workers/--scheduler: a machine from files runs in one process (its poses are assembled once for every scenario)")
     if not args.tol:
         raise InputError("give at least one --tol NAME=RANGE of the machine's named parameters (spr3pin params --robot lists them)")
     grid = ROBOT_GRID if args.grid is None else tuple(args.grid)
@@ -100,7 +99,7 @@ def run_robot(args: argparse.Namespace) -> int:
     ranges = tuple(parse_tolerance(t, machine_value(m)) for t in args.tol)
     pose = None if args.pose is None else pose_from(args)
     b = machine_uncertainty(m, ranges, pose=pose, wrench=args.wrench, method=args.method, n=args.samples, seed=args.seed,
-                            sizes=grid, progress=sys.stderr.isatty())
+                            sizes=grid, progress=sys.stderr.isatty(), executor=executor_from(args))
     _report(b, args, None, m.name)
     return 0
 

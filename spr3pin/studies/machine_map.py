@@ -37,7 +37,7 @@ from .parallel import SERIAL, Executor, chunk_slices
 from .plots import write_csv
 from .workspace import LayerGrid, cylinder_quadrature, layer_grid
 
-__all__ = ["CHUNK", "MachineMap", "axis_rotation", "configurations", "local_cylinder", "machine_map", "sweep", "sweep_chunks", "to_world", "workspace_of", "write"]
+__all__ = ["CHUNK", "MachineMap", "axis_rotation", "configurations", "files_key", "loaded_machine", "local_cylinder", "machine_map", "sweep", "sweep_chunks", "to_world", "use_here", "workspace_of", "write"]
 
 
 def local_cylinder(ws: Workspace) -> CylinderShape:
@@ -85,31 +85,42 @@ CHUNK = 64
 _LOADED: dict[tuple, Machine] = {}
 
 
-def _files_key(m_files: dict[str, Path]) -> tuple:
-    stats = [(str(f), f.stat().st_size, f.stat().st_mtime_ns) for f in (Path(m_files[k]) for k in sorted(m_files))]
+def files_key(m: Machine) -> tuple:
+    """The identity of a machine's files: their paths, sizes and modification times (a task names the machine
+    by its URDF path and this key, :func:`loaded_machine`)."""
+    stats = [(str(f), f.stat().st_size, f.stat().st_mtime_ns) for f in (Path(m.files[k]) for k in sorted(m.files))]
     return tuple(stats)
 
 
-def _loaded(urdf: str, key: tuple) -> Machine:
-    """The machine of the files at ``urdf`` in this process (loaded once while the files do not change)."""
+def use_here(m: Machine) -> tuple:
+    """Make ``m`` the machine of its files in this process (the caller computes with the machine it was given,
+    not a fresh load); returns its :func:`files_key`."""
+    key = files_key(m)
+    _LOADED[key] = m
+    return key
+
+
+def loaded_machine(urdf: str, key: tuple, settings: dict[str, float]) -> Machine:
+    """The machine of the files at ``urdf`` in this process (loaded once while the files do not change, or the
+    one :func:`use_here` registered) with its named parameters at ``settings``
+    (:func:`spr3pin.closedloop.parameters.with_values`): what a task of a machine from files computes with."""
     if key not in _LOADED:
         from ..closedloop.description import load
 
         _LOADED[key] = load(urdf)
-    return _LOADED[key]
+    m = _LOADED[key]
+    return with_values(m, settings) if settings and m.settings != settings else m
 
 
 def _sweep_task(item: tuple[str, tuple, dict[str, float], np.ndarray, Sequence[float] | None]) -> dict[str, np.ndarray]:
     urdf, key, settings, points, wrench = item
-    m = _loaded(urdf, key)
-    return sweep(with_values(m, settings) if settings and m.settings != settings else m, points, wrench)
+    return sweep(loaded_machine(urdf, key, settings), points, wrench)
 
 
 def sweep_chunks(m: Machine, points: np.ndarray, wrench: Sequence[float] | None, executor: Executor = SERIAL,
                  progress: bool = False, desc: str = "") -> dict[str, np.ndarray]:
     """:func:`sweep` over the chunks of :data:`CHUNK` points, on ``executor``, concatenated in order."""
-    key = _files_key(m.files)
-    _LOADED[key] = m  # this process computes with the machine it was given
+    key = use_here(m)
     items = [(str(m.files["urdf"]), key, dict(m.settings), points[sl], wrench) for sl in chunk_slices(len(points), CHUNK)]
     parts = executor.map(_sweep_task, items, progress=progress, desc=desc or f"{m.name} map")
     if not parts:

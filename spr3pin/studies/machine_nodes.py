@@ -6,7 +6,10 @@ The named parameters (:mod:`spr3pin.closedloop.parameters`: spring scales, beam 
 change the springs and the loads, never the kinematics, so the configurations assembled on the nominal
 machine hold for every parameter set: a study assembles once and solves the linear statics per set
 (:func:`twists`: the springs at q, :func:`spr3pin.closedloop.statics.prepare`, gravity and the wrench with
-every gravity rest, = ``deflect(...).parts["total"]``).
+every gravity rest, = ``deflect(...).parts["total"]``). :func:`twists_over` does that for many parameter sets
+of one machine, one task per set on an :class:`~spr3pin.studies.parallel.Executor` (a worker loads the
+machine from its files once and applies the set's named parameters, as a map's task does: the same bits as
+in this process).
 """
 
 from __future__ import annotations
@@ -19,10 +22,11 @@ import numpy as np
 from ..closedloop import statics as st
 from ..closedloop.description import Machine
 from ..closedloop.machine import Pose, assemble, springs_at
-from .machine_map import configurations, local_cylinder, to_world, workspace_of
+from .machine_map import configurations, loaded_machine, local_cylinder, to_world, use_here, workspace_of
+from .parallel import SERIAL, Executor
 from .quadrature import cylinder_grid, cylinder_rule
 
-__all__ = ["Nodes", "nodes", "twist_at", "twists"]
+__all__ = ["Nodes", "nodes", "twist_at", "twists", "twists_over"]
 
 
 @dataclass(frozen=True)
@@ -82,3 +86,21 @@ def twist_at(m: Machine, q: np.ndarray, wrench: np.ndarray | None = None) -> np.
 def twists(m: Machine, nd: Nodes, wrench: np.ndarray | None = None) -> np.ndarray:
     """(n, 6) :func:`twist_at` at every node."""
     return np.array([twist_at(m, q, wrench) for q in nd.q])
+
+
+def _twists_task(item: tuple[str, tuple, dict[str, float], tuple[np.ndarray, ...], np.ndarray | None]) -> np.ndarray:
+    urdf, key, settings, qs, wrench = item
+    m = loaded_machine(urdf, key, settings)
+    return np.array([twist_at(m, q, wrench) for q in qs])
+
+
+def twists_over(m: Machine, machines: Sequence[Machine], nd: Nodes, wrench: np.ndarray | None = None, *,
+                executor: Executor = SERIAL, progress: bool = False, desc: str = "") -> list[np.ndarray]:
+    """:func:`twists` of each of ``machines`` (``m`` at other named parameter settings, e.g. the points of a
+    sweep) at the nodes ``nd``: one task per machine on ``executor``, in order. Each task carries the files'
+    path and the settings; the worker loads the files (readable at the same path there) and applies the
+    settings (:func:`spr3pin.studies.machine_map.loaded_machine`); ``m`` is registered as this process's own
+    (:func:`~spr3pin.studies.machine_map.use_here`), so that a serial run applies them to ``m``."""
+    key = use_here(m)
+    items = [(str(mm.files["urdf"]), key, dict(mm.settings), nd.q, wrench) for mm in machines]
+    return executor.map(_twists_task, items, progress=progress, desc=desc)

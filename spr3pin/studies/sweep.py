@@ -24,12 +24,11 @@ from numpy.typing import ArrayLike
 from ..closedloop.description import Machine
 from ..closedloop.parameters import with_values as machine_with_values
 from ..errors import InputError
-from ..io import progress as progress_bar
 from ..registry import DeflectionModel, closed_form
 from ..spr3.params import Params
 from ..spr3.paramspace import get_value, with_values
-from .machine_nodes import nodes, twists
-from .parallel import map_tasks
+from .machine_nodes import nodes, twists_over
+from .parallel import SERIAL, Executor, map_tasks
 from .quadrature import cylinder_grid, cylinder_rule
 
 __all__ = ["GRID_SIZES", "MACHINE_GRID_SIZES", "MACHINE_RULE_SIZES", "RULE_SIZES", "SUMMARY_KEYS", "Axis", "SweepResult", "grid_params",
@@ -132,9 +131,10 @@ def _check_axes(axes: tuple[Axis, ...]) -> None:
 
 def machine_sweep(m: Machine, axes: tuple[Axis, ...], wrench: ArrayLike | None = None, *,
                   rule_sizes: tuple[int, int, int] = MACHINE_RULE_SIZES, grid_sizes: tuple[int, int, int] = MACHINE_GRID_SIZES,
-                  progress: bool = False) -> SweepResult:
+                  progress: bool = False, executor: Executor = SERIAL) -> SweepResult:
     """The summary of :data:`SUMMARY_KEYS` of a machine from files over the grid of ``axes`` (1 or 2 of its
-    named parameters; module docstring)."""
+    named parameters; module docstring): the nodes assembled once here, the statics of each point one task on
+    ``executor`` (:func:`spr3pin.studies.machine_nodes.twists_over`: the same bits whatever the executor)."""
     _check_axes(axes)
     if any(isinstance(v, str) for a in axes for v in a.values):
         raise InputError("a machine's named parameters are numbers")
@@ -143,11 +143,9 @@ def machine_sweep(m: Machine, axes: tuple[Axis, ...], wrench: ArrayLike | None =
     sets = [machine_with_values(m, dict(zip(names, pt))) for pt in points]  # every point checked before computing
     w = None if wrench is None else np.asarray(wrench, dtype=float)
     nd = nodes(m, rule_sizes, grid=grid_sizes, progress=progress)
-    it = progress_bar(sets, desc="sweep", unit="point", enabled=progress)
-    rows = []
-    for mm in it:
-        tw = twists(mm, nd, w)
-        rows.append(summary_of(nd.mean(tw), tw))
+    with executor.connected() as ex:
+        tws = twists_over(m, sets, nd, w, executor=ex, progress=progress, desc="sweep")
+    rows = [summary_of(nd.mean(tw), tw) for tw in tws]
     return SweepResult(axes=tuple(axes), points=points, table=np.array(rows))
 
 

@@ -43,12 +43,11 @@ from ..closedloop.parameters import unknown_name
 from ..closedloop.parameters import values as machine_values
 from ..closedloop.parameters import with_values as machine_with_values
 from ..errors import InputError
-from ..io import progress as progress_bar
 from ..registry import DeflectionModel, closed_form
 from ..spr3.params import Params
 from ..spr3.paramspace import get_value, with_values
-from .machine_nodes import nodes, twists
-from .parallel import map_tasks
+from .machine_nodes import nodes, twists, twists_over
+from .parallel import SERIAL, Executor, map_tasks
 from .quadrature import cylinder_rule
 
 __all__ = ["COMPONENTS", "MAX_VERTICES", "READING_RANGES", "Bands", "Range", "is_exact", "machine_uncertainty", "machine_value", "parse_tolerance",
@@ -218,9 +217,12 @@ def uncertainty(
 def machine_uncertainty(
     m: Machine, ranges: tuple[Range, ...], *, pose: Pose | None = None, wrench: ArrayLike | None = None,
     method: str = "interval", n: int = 200, seed: int = 0, sizes: tuple[int, int, int] = (4, 8, 2), progress: bool = False,
+    executor: Executor = SERIAL,
 ) -> Bands:
     """Bands of the twist at ``pose`` and of the workspace means of a machine from files over the scenarios of
-    ``ranges`` (its named parameters; module docstring)."""
+    ``ranges`` (its named parameters; module docstring): the scenarios drawn and the nodes assembled once here,
+    the statics of each scenario one task on ``executor`` (:func:`spr3pin.studies.machine_nodes.twists_over`:
+    the same bits whatever the executor)."""
     names = [r.name for r in ranges]
     if not ranges:
         raise InputError("give at least one range of a named parameter (NAME=LO:HI, NAME=P% or NAME=+-X)")
@@ -233,13 +235,12 @@ def machine_uncertainty(
     w = None if wrench is None else np.asarray(wrench, float)
     nd = nodes(m, sizes, pose=pose, progress=progress)
 
-    def row(mm: Machine) -> np.ndarray:
-        tw = twists(mm, nd, w)
+    def row(tw: np.ndarray) -> np.ndarray:
         mean = nd.mean(tw)
         return mean if pose is None else np.concatenate([tw[0], mean])
 
-    it = progress_bar(sets, desc="scenarios", unit="scenario", enabled=progress)
-    rows = [row(mm) for mm in it]
+    with executor.connected() as ex:
+        rows = [row(tw) for tw in twists_over(m, sets, nd, w, executor=ex, progress=progress, desc="scenarios")]
     keys = tuple(([f"pose_{c}" for c in COMPONENTS] if pose is not None else []) + [f"mean_{c}" for c in COMPONENTS])
     exact = method == "interval" and all(r.name.startswith("mass.") or r.name == "gravity" for r in ranges)
-    return Bands(keys=keys, nominal=row(m), samples=np.array(rows), scenarios=vals, ranges=tuple(ranges), method=method, exact=exact)
+    return Bands(keys=keys, nominal=row(twists(m, nd, w)), samples=np.array(rows), scenarios=vals, ranges=tuple(ranges), method=method, exact=exact)

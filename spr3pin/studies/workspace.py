@@ -4,7 +4,11 @@ Eq. (33)) with their per-component split (Fig. 12), and the y-O-z mirror-symmetr
 Everything is evaluated by a batched closed form with the decomposition of Eqs. (21)-(22), in chunks of poses
 (memory bounded, whatever the number of poses): ``model="paper"`` (default, :func:`spr3pin.paper.closedform.deflect`) or
 ``"completed"`` (:func:`spr3pin.paper.completed.deflect`, whose parts include the three named terms), by their
-registry names (:func:`spr3pin.registry.get_decomposed`). Twists are in SI units (m, rad), at P, in {R}.
+registry names (:func:`spr3pin.registry.get_decomposed`); or by any registered model with parts (the
+Pinocchio routes ``"pinocchio"``, ``"pinocchio-component"`` and the FE frame ``"fe"``), by its split
+(:func:`spr3pin.registry.get_split`): its parts and the component groups' shares that its statics give (the
+FE frame: the limbs' weight as one part, :data:`spr3pin.registry.LIMBS_WHOLE`, and no group shares). Twists
+are in SI units (m, rad), at P, in {R}.
 
 Global indices. The second Eq. (33) is the volume mean Phi(i) = (1/V) int_Wt $_t(i) dV over the cylinder
 Wt = {(rho cos th, -f + rho sin th, z): rho <= R, H <= z <= H + h}, V = pi R^2 h. In cylinder coordinates
@@ -35,14 +39,14 @@ from ..errors import InputError
 from ..io import progress as progress_bar
 from ..paper.fast import DEFAULT_CHUNK, FILLS, chosen_kernel, job, part_names
 from ..paper.fast import parts as fast_parts
-from ..registry import get_decomposed, get_parts
+from ..registry import LIMBS_WHOLE, get_parts, get_split
 from ..spr3.components import GROUPS
 from ..spr3.kinematics import cylinder_points
 from ..spr3.params import Params, Workspace
-from ..spr3.twists import PARTS, gravity_of
+from ..spr3.twists import PARTS, gravity_limbs_of
 from .parallel import SERIAL, Executor, chunk_slices
 
-__all__ = ["CLAIMED_PARITY", "COMPONENTS", "DEFAULT_CHUNK", "MIRROR_SIGNS", "PAPER_UNITS", "SYMMETRY_FIELDS", "CylinderQuadrature", "GlobalIndices", "LayerGrid", "Symmetry", "convergence", "cylinder_quadrature", "evaluate", "global_indices", "layer_grid", "layers", "mirror", "mirror_symmetric_params", "parse_grid", "symmetry"]
+__all__ = ["CLAIMED_PARITY", "COMPONENTS", "DEFAULT_CHUNK", "MIRROR_SIGNS", "PAPER_UNITS", "SYMMETRY_FIELDS", "CylinderQuadrature", "GlobalIndices", "LayerGrid", "Symmetry", "convergence", "cylinder_quadrature", "evaluate", "global_indices", "gravity", "layer_grid", "layers", "limbs", "mirror", "mirror_symmetric_params", "parse_grid", "symmetry"]
 
 #: Twist component names, the paper's $_t(1..6).
 COMPONENTS: tuple[str, ...] = ("dx", "dy", "dz", "dthx", "dthy", "dthz")
@@ -51,6 +55,20 @@ PAPER_UNITS: tuple[str, ...] = ("mm", "mm", "mm", "1e-4 rad", "1e-4 rad", "1e-4 
 MIRROR_SIGNS = np.array([-1.0, 1.0, 1.0, 1.0, -1.0, -1.0])
 #: The paper's claimed parity of $_t,G(i) about the y-O-z plane (Fig. 9 text): +1 symmetric, -1 antisymmetric.
 CLAIMED_PARITY = MIRROR_SIGNS
+
+
+def limbs(parts: dict[str, np.ndarray]) -> np.ndarray:
+    """$t,GL of a model's ``parts``: the limbs' weight part of a model that does not split it
+    (:data:`spr3pin.registry.LIMBS_WHOLE`, the FE frame), else $t,GL' + $t,GL'' and any further term (Eq. 22,
+    :func:`spr3pin.spr3.twists.gravity_limbs_of`)."""
+    if LIMBS_WHOLE in parts and "gravity_limbs_lumped" not in parts:
+        return parts[LIMBS_WHOLE]
+    return gravity_limbs_of(parts)
+
+
+def gravity(parts: dict[str, np.ndarray]) -> np.ndarray:
+    """$t,G = $t,GP + $t,GL (Eq. 22) of a model's ``parts`` (:func:`limbs`)."""
+    return parts["gravity_platform"] + limbs(parts)
 
 
 def layers(ws: Workspace) -> np.ndarray:
@@ -263,8 +281,8 @@ class GlobalIndices:
 
     @property
     def gravity(self) -> np.ndarray:
-        """Phi_t,G: the mean of $t,G = $t,GP + $t,GL' + $t,GL''."""
-        return gravity_of(self.parts)
+        """Phi_t,G: the mean of $t,G = $t,GP + $t,GL' + $t,GL'' (:func:`gravity`)."""
+        return gravity(self.parts)
 
     @property
     def external(self) -> np.ndarray:
@@ -272,7 +290,7 @@ class GlobalIndices:
 
     def group_gravity(self, group: str) -> np.ndarray:
         """The contribution of one component group to Phi_t,G."""
-        return gravity_of(self.contributions[group])
+        return gravity(self.contributions[group])
 
 
 def _indices_task(item: tuple[Params, CylinderQuadrature, slice, ArrayLike | None, str]
@@ -280,26 +298,28 @@ def _indices_task(item: tuple[Params, CylinderQuadrature, slice, ArrayLike | Non
     """The weighted sums over one chunk of nodes: part -> sum_k w_k $_t(p_k), group -> part -> its share."""
     params, quad, sl, wrench, model = item
     pts, w = quad.points(sl)
-    d = get_decomposed(model)(params, pts, wrench)
-    return ({k: w @ v for k, v in d.parts.items()},
-            {g: {k: w @ v for k, v in c.items()} for g, c in d.contributions().items()})
+    parts, shares = get_split(model)(params, pts, wrench)
+    return ({k: w @ v for k, v in parts.items()},
+            {g: {k: w @ v for k, v in c.items()} for g, c in shares.items()})
 
 
 def global_indices(params: Params, quad: CylinderQuadrature, wrench: ArrayLike | None = None, *, chunk: int = DEFAULT_CHUNK,
                    progress: bool = False, model: str = "paper", executor: Executor = SERIAL) -> GlobalIndices:
-    """Phi = sum_k w_k $_t(p_k) for every part and every (group, part), over chunks of nodes (memory
-    independent of the number of nodes) evaluated on ``executor``, the chunk sums added here in chunk order
-    (the same bits whatever the executor)."""
+    """Phi = sum_k w_k $_t(p_k) for every part and every (group, part) the model gives
+    (:func:`spr3pin.registry.get_split`; no group for the FE frame), over chunks of nodes (memory independent
+    of the number of nodes) evaluated on ``executor``, the chunk sums added here in chunk order (the same bits
+    whatever the executor)."""
     parts: dict[str, np.ndarray] = {}
-    contr: dict[str, dict[str, np.ndarray]] = {g: {} for g in GROUPS}
+    contr: dict[str, dict[str, np.ndarray]] = {}
     items = [(params, quad, sl, wrench, model) for sl in chunk_slices(quad.size, chunk)]
     for p_sum, c_sum in executor.map(_indices_task, items, progress=progress, desc="global indices"):
         for k, v in p_sum.items():
             parts[k] = parts.get(k, 0.0) + v
         for g, c in c_sum.items():
             for k, v in c.items():
-                contr[g][k] = contr[g].get(k, 0.0) + v
-    return GlobalIndices(parts=parts, contributions=contr, order=quad.shape, n_points=quad.size)
+                contr.setdefault(g, {})[k] = contr.get(g, {}).get(k, 0.0) + v
+    order = [g for g in GROUPS if g in contr] + [g for g in contr if g not in GROUPS]
+    return GlobalIndices(parts=parts, contributions={g: contr[g] for g in order}, order=quad.shape, n_points=quad.size)
 
 
 def convergence(params: Params, orders: tuple[int, ...], wrench: ArrayLike | None = None, *, chunk: int = DEFAULT_CHUNK,
@@ -354,13 +374,15 @@ SYMMETRY_FIELDS: dict[str, tuple[str, ...]] = {
 
 def _symmetry_task(item: tuple[Params, CylinderQuadrature, slice, str, str]
                    ) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """Over one chunk of nodes, per field: (sum w bad^2, sum w t^2, max |bad|)."""
+    """Over one chunk of nodes, per field the model has: (sum w bad^2, sum w t^2, max |bad|)."""
     params, quad, sl, model, kernel = item
     pts, w = quad.points(sl)
     a, b = _parts(params, pts, None, model, kernel), _parts(params, mirror(pts), None, model, kernel)
     out = {}
     for f, keys in SYMMETRY_FIELDS.items():
-        t, tm = (gravity_of(a), gravity_of(b)) if f == "gravity" else (sum(a[k] for k in keys), sum(b[k] for k in keys))
+        if f != "gravity" and not all(k in a for k in keys):
+            continue  # a part this model does not give (the FE frame's limbs' weight is not split)
+        t, tm = (gravity(a), gravity(b)) if f == "gravity" else (sum(a[k] for k in keys), sum(b[k] for k in keys))
         bad = 0.5 * (t - MIRROR_SIGNS * tm)
         out[f] = (w @ bad**2, w @ t**2, np.abs(bad).max(axis=0))
     return out
@@ -368,24 +390,24 @@ def _symmetry_task(item: tuple[Params, CylinderQuadrature, slice, str, str]
 
 def symmetry(params: Params, quad: CylinderQuadrature, *, chunk: int = DEFAULT_CHUNK,
              progress: bool = False, model: str = "paper", executor: Executor = SERIAL) -> dict[str, Symmetry]:
-    """The mirror parity of each gravity field of :data:`SYMMETRY_FIELDS` (``gravity``: all of $t,G, the
-    completed model's terms included), measured at the nodes of ``quad`` and their mirror images, volume
+    """The mirror parity of each gravity field of :data:`SYMMETRY_FIELDS` that the model gives (``gravity``:
+    all of $t,G, the completed model's terms included), measured at the nodes of ``quad`` and their mirror images, volume
     weighted. The external wrench is left out: a general wrench (the cutting wrench, Fx = 215 N) is not
     mirror symmetric. The chunks run on ``executor`` with the kernel of the whole job (chosen here); their
     sums are added in chunk order (the same bits whatever the executor)."""
-    num = {f: np.zeros(6) for f in SYMMETRY_FIELDS}
-    den = {f: np.zeros(6) for f in SYMMETRY_FIELDS}
-    worst = {f: np.zeros(6) for f in SYMMETRY_FIELDS}
+    num: dict[str, np.ndarray] = {}
+    den: dict[str, np.ndarray] = {}
+    worst: dict[str, np.ndarray] = {}
     with job(2 * quad.size):
         kernel = chosen_kernel(2 * quad.size)
     items = [(params, quad, sl, model, kernel) for sl in chunk_slices(quad.size, chunk)]
     for r in executor.map(_symmetry_task, items, progress=progress, desc="symmetry"):
         for f, (nm, dn, wr) in r.items():
-            num[f] += nm
-            den[f] += dn
-            worst[f] = np.maximum(worst[f], wr)
+            num[f] = num.get(f, np.zeros(6)) + nm
+            den[f] = den.get(f, np.zeros(6)) + dn
+            worst[f] = np.maximum(worst.get(f, np.zeros(6)), wr)
     out = {}
-    for f in SYMMETRY_FIELDS:
+    for f in num:
         with np.errstate(invalid="ignore", divide="ignore"):
             frac = np.sqrt(num[f]) / np.sqrt(den[f])
         out[f] = Symmetry(rms_fraction=frac, max_abs=worst[f], rms=np.sqrt(den[f]))

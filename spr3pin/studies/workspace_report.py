@@ -28,7 +28,7 @@ from ..io import progress as progress_bar
 from ..paper.closedform import CUTTING_WRENCH, PAPER_SCALE
 from ..spr3.components import GROUPS
 from ..spr3.params import Params, dumps
-from ..spr3.twists import PARTS, gravity_limbs_of
+from ..spr3.twists import PARTS
 from .parallel import SERIAL, Executor
 from .workspace import (
     CLAIMED_PARITY,
@@ -43,6 +43,7 @@ from .workspace import (
     evaluate,
     global_indices,
     layer_grid,
+    limbs,
     mirror_symmetric_params,
     symmetry,
 )
@@ -69,7 +70,7 @@ class MapReport:
     indices: GlobalIndices
     convergence: list[GlobalIndices]
     symmetry: dict[str, dict[str, Symmetry]]  # case ("paper data", "mirror-symmetric data") -> field -> Symmetry
-    model: str = "paper"  # the registered closed form that computed it (spr3pin.registry.get_decomposed)
+    model: str = "paper"  # the registered model that computed it (spr3pin.registry.get_split)
 
     @property
     def fields(self) -> tuple[str, ...]:
@@ -78,16 +79,29 @@ class MapReport:
 
     @property
     def parts(self) -> tuple[str, ...]:
-        """The model's twist parts: the paper's four, then any further term (the completed model's)."""
-        return PARTS + tuple(k for k in self.indices.parts if k not in PARTS)
+        """The model's twist parts: the paper's four that it gives, then any further term (the completed
+        model's); the FE frame's limbs' weight, not split, is the sum $t,GL itself."""
+        got = self.indices.parts
+        return tuple(k for k in PARTS if k in got) + tuple(k for k in got if k not in PARTS and k not in SUMS)
+
+    @property
+    def split_limbs(self) -> bool:
+        """True if the model splits the limbs' part into $t,GL' and $t,GL'' (Fig. 11)."""
+        return "gravity_limbs_lumped" in self.indices.parts
+
+    @property
+    def grouped(self) -> bool:
+        """True if the model gives every component group's share (Fig. 12)."""
+        return all(g in self.indices.contributions for g in GROUPS)
 
 
 def compute(params: Params, n_rho: int = 31, n_theta: int | None = None, wrench: Any = CUTTING_WRENCH, *,
             index_order: int = INDEX_ORDER, orders: tuple[int, ...] = CONVERGENCE_ORDERS,
             symmetry_order: int = SYMMETRY_ORDER, chunk: int = DEFAULT_CHUNK, progress: bool = False,
             model: str = "paper", executor: Executor = SERIAL) -> MapReport:
-    """All the products of ``spr3pin map`` for one parameter set and external wrench, by the closed form
-    ``model`` (``"paper"`` or ``"completed"``); the chunks of poses and nodes evaluated on ``executor``
+    """All the products of ``spr3pin map`` for one parameter set and external wrench, by the registered model
+    ``model`` (the closed forms ``"paper"``, ``"completed"``, the Pinocchio routes, the FE frame ``"fe"``:
+    what :func:`spr3pin.registry.get_split` gives); the chunks of poses and nodes evaluated on ``executor``
     (the same bits whatever the executor)."""
     with executor.connected() as ex:
         return _compute(params, n_rho, n_theta, wrench, index_order, orders, symmetry_order, chunk, progress, model, ex)
@@ -98,7 +112,7 @@ def _compute(params: Params, n_rho: int, n_theta: int | None, wrench: Any, index
     w = np.asarray(wrench, float)
     grid = layer_grid(params.workspace, n_rho, n_theta)
     parts = evaluate(params, grid.poses, w, chunk=chunk, progress=progress, model=model, executor=ex)
-    parts["gravity_limbs"] = gravity_limbs_of(parts)
+    parts["gravity_limbs"] = limbs(parts)
     parts["gravity"] = parts["gravity_platform"] + parts["gravity_limbs"]
     maps = {k: grid.unflatten(v) for k, v in parts.items()}
     quad = cylinder_quadrature(params.workspace, index_order)
@@ -152,8 +166,10 @@ def maps_csv(report: MapReport) -> str:
 def indices_rows(report: MapReport) -> list[list[Any]]:
     idx = report.indices
     rows = [["all", k] + list(idx.parts[k]) for k in report.parts]
+    if not report.split_limbs:
+        rows.append(["all", "gravity_limbs"] + list(limbs(idx.parts)))
     rows.append(["all", "gravity"] + list(idx.gravity))
-    for g in GROUPS:
+    for g in idx.contributions:
         rows += [[g, k] + list(idx.contributions[g][k]) for k in report.parts]
         rows.append([g, "gravity"] + list(idx.group_gravity(g)))
     return rows
@@ -213,15 +229,19 @@ def format_tables(report: MapReport) -> str:
         return f"| {label} | " + " | ".join(f"{x:.5g}" for x in v * PAPER_SCALE) + " |"
 
     out.append(row("Phi_t,G (gravity)", idx.gravity))
-    for g in GROUPS:
+    for g in idx.contributions:
         out.append(row(f"  from {g}", idx.group_gravity(g)))
     out.append(row("Phi_t,GP (platform)", idx.parts["gravity_platform"]))
-    out.append(row("Phi_t,GL' (limbs, lumped)", idx.parts["gravity_limbs_lumped"]))
-    out.append(row("Phi_t,GL'' (limbs, distributed)", idx.parts["gravity_limbs_distributed"]))
-    for t in report.parts[len(PARTS):]:
-        out.append(row(f"Phi of {t} (limbs, completed)", idx.parts[t]))
+    if report.split_limbs:
+        out.append(row("Phi_t,GL' (limbs, lumped)", idx.parts["gravity_limbs_lumped"]))
+        out.append(row("Phi_t,GL'' (limbs, distributed)", idx.parts["gravity_limbs_distributed"]))
+    else:
+        out.append(row("Phi_t,GL (limbs, not split by this model)", limbs(idx.parts)))
+    for t in report.parts:
+        if t not in PARTS:
+            out.append(row(f"Phi of {t} (limbs, completed)", idx.parts[t]))
     out.append(row("Phi_t,E (cutting wrench)", idx.external))
-    for g in GROUPS:
+    for g in idx.contributions:
         out.append(row(f"  from {g}", idx.contributions[g]["external"]))
     out += ["", "Convergence of the means with the quadrature order n (n_rho = n_z = n, n_theta = 4n):", ""]
     out.append("| n | nodes | Phi_G(2) (mm) | Phi_G(3) (mm) | Phi_G(4) (1e-4 rad) | Phi_E(1) (mm) | Phi_E(5) (1e-4 rad) | max rel. diff. to last |")
@@ -288,7 +308,7 @@ def summary(report: MapReport) -> dict[str, Any]:
         "grid": {"n_rho": len(report.grid.rho), "n_theta": len(report.grid.theta), "layers_z": report.grid.z},
         "global_indices": {
             "order": idx.order, "nodes": idx.n_points, "parts": idx.parts, "gravity": idx.gravity,
-            "contributions": idx.contributions, "gravity_by_group": {g: idx.group_gravity(g) for g in GROUPS},
+            "contributions": idx.contributions, "gravity_by_group": {g: idx.group_gravity(g) for g in idx.contributions},
         },
         "convergence": [{"order": gi.order, "nodes": gi.n_points, "gravity": gi.gravity, "external": gi.external}
                         for gi in report.convergence],
@@ -308,7 +328,9 @@ DATA = ("maps.npz", "maps.csv", "global_indices.csv", "convergence.csv", "symmet
 
 
 def figure_makers(report: MapReport) -> dict[str, Callable[[], Any]]:
-    """name -> a function that draws that matplotlib Figure (so that a caller can show progress per figure)."""
+    """name -> a function that draws that matplotlib Figure (so that a caller can show progress per figure).
+    A model that does not split the limbs' part (the FE frame) has no Fig. 11; one without every component
+    group's share (the FE frame) no Fig. 12 (:func:`left_out_figures`)."""
     from .workspace_plots import (
         contributions_figure,
         convergence_figure,
@@ -319,15 +341,16 @@ def figure_makers(report: MapReport) -> dict[str, Callable[[], Any]]:
     g, m = report.grid, report.maps
     mid = 1  # z = H + h/2
     by = "" if report.model == "paper" else f" ({report.model} model)"
-    limb_rows = [("lumped", "$t,GL'", m["gravity_limbs_lumped"][mid]), ("distributed", "$t,GL''", m["gravity_limbs_distributed"][mid])]
-    terms = report.parts[len(PARTS):]
+    limb_rows = [("lumped", "$t,GL'", m["gravity_limbs_lumped"][mid]), ("distributed", "$t,GL''", m["gravity_limbs_distributed"][mid])] \
+        if report.split_limbs else []
+    terms = tuple(t for t in report.parts if t not in PARTS)
     if terms:
         limb_rows.append(("named terms", "terms", sum(m[t][mid] for t in terms)))
     wtxt = "[" + ", ".join(f"{v:g}" for v in report.wrench) + "] N, N m"
     conv_orders = [gi.order[0] for gi in report.convergence]
     conv_means = np.array([np.concatenate([gi.gravity[1:4] * PAPER_SCALE[1:4], gi.external[[0, 4]] * PAPER_SCALE[[0, 4]]])
                            for gi in report.convergence])
-    return {
+    makers = {
         "fig9_gravity.png": partial(layers_figure, g, m["gravity"], f"Fig. 9: deflection under gravity $t,G over the task workspace{by}", "$t,G"),
         "fig9_external.png": partial(layers_figure, g, m["external"], f"Deflection under the external wrench {wtxt}: $t,E{by}", "$t,E"),
         "fig10_platform_limbs.png": partial(split_figure,
@@ -344,7 +367,18 @@ def figure_makers(report: MapReport) -> dict[str, Callable[[], Any]]:
             conv_orders, conv_means, ["Φ_G(2)", "Φ_G(3)", "Φ_G(4)", "Φ_E(1)", "Φ_E(5)"],
             "Convergence of the global indices (second Eq. 33)"),
     }
+    return {k: v for k, v in makers.items() if k not in left_out_figures(report)}
 
+
+def left_out_figures(report: MapReport) -> dict[str, str]:
+    """The figures of :data:`FIGURES` that ``report``'s model has no counterpart for: name -> why."""
+    out = {}
+    if not report.split_limbs:
+        out["fig11_limbs_lumped_distributed.png"] = f"model {report.model} does not split the limbs' part into $t,GL' and $t,GL''"
+    if not report.grouped:
+        for name in ("fig12_contributions_gravity.png", "fig12_contributions_external.png"):
+            out[name] = f"model {report.model} gives no share per component group"
+    return out
 
 
 
@@ -393,4 +427,4 @@ def write(report: MapReport, out: Path, *, with_figures: bool = True, dpi: int =
     return written
 
 
-__all__ = ["DATA", "FIGURES", "PAPER_UNITS", "MapReport", "compare_models", "compute", "figure_makers", "figures", "format_tables", "write"]
+__all__ = ["DATA", "FIGURES", "PAPER_UNITS", "MapReport", "compare_models", "compute", "figure_makers", "figures", "format_tables", "left_out_figures", "write"]

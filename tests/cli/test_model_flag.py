@@ -76,8 +76,6 @@ def test_unknown_model_is_one_line_on_every_command(command, capsys, tmp_path, m
 
 
 @pytest.mark.parametrize("argv, accepted", [
-    (MINIMAL["map"] + ["--model", "pinocchio"], "paper, completed"),
-    (MINIMAL["map"] + ["--model", "fe"], "paper, completed"),
     (MINIMAL["check"] + ["--model", "paper"], "pinocchio, pinocchio-component, completed"),
     (MINIMAL["check"] + ["--model", "fe"], "pinocchio, pinocchio-component, completed"),
     (MINIMAL["modes"] + ["--model", "paper"], "pinocchio, pinocchio-component"),
@@ -91,9 +89,10 @@ def test_a_model_a_command_cannot_run_is_refused_naming_the_accepted_ones(argv, 
 
 def test_bad_model_subprocess():
     """The real command line: exit 2, one stderr line, nothing on stdout."""
-    p = subprocess.run([sys.executable, "-m", "spr3pin", "map", "--model", "pinocchio"], check=False, capture_output=True, text=True, timeout=120)
+    p = subprocess.run([sys.executable, "-m", "spr3pin", "modes", "--pose", "0", "-0.2", "1.42", "--model", "paper"], check=False,
+                       capture_output=True, text=True, timeout=120)
     assert p.returncode == 2 and p.stdout == "" and "Traceback" not in p.stderr
-    assert p.stderr.strip().startswith("spr3pin map: error: --model pinocchio:") and len(p.stderr.strip().splitlines()) == 1
+    assert p.stderr.strip().startswith("spr3pin modes: error: --model paper:") and len(p.stderr.strip().splitlines()) == 1
 
 
 # ----------------------------------------------------------------------------------------------- deflect

@@ -73,10 +73,8 @@ def test_sweep_writes_its_files(tmp_path, capsys):
     (["uncertainty", "--robot", STEWART], "give at least one --tol"),
     (["uncertainty", "--robot", STEWART, "--tol", "mass.m_P=5%"], "no parameter 'mass.m_P'"),
     (["uncertainty", "--robot", STEWART, "--tol", "gravity=5%", "--no-readings"], "--no-readings is an option of the built-in 3-SPR"),
-    (["uncertainty", "--robot", STEWART, "--tol", "gravity=5%", "--workers", "2"], "runs in one process"),
     (["uncertainty", "--tol", "mass.m_P=5%", "--grid", "2", "4", "1"], "--grid needs --robot"),
     (["uncertainty", "--tol", "mass.m_P=5%", "--axis", "0", "0", "1"], "--axis needs --robot"),
-    (["sweep", "--robot", STEWART, "--param", "gravity=1:2:2", "--workers", "2", "--out", "{tmp}/s"], "runs in one process"),
     (["sweep", "--robot", STEWART, "--param", "spring.leg1/axial=0:1:2", "--out", "{tmp}/s"], "must be > 0"),
 ])
 def test_bad_input_is_one_line(argv, text, tmp_path, capsys):
