@@ -1,7 +1,10 @@
-"""Time ``map --robot`` of a machine from files serially, on N local processes and on a Dask cluster of N
-workers started here (127.0.0.1, one process of one thread each), and check the three maps are bitwise equal.
+"""Time ``map --robot`` of a machine from files (or, with ``--model NAME``, the built-in 3-SPR's map by that
+registered model: the layer grid, the indices, the convergence table over ``1..order`` and the symmetry check
+of that order, in chunks of 64 poses) serially, on N local processes and on a Dask cluster of N workers started
+here (127.0.0.1, one process of one thread each), and check the three maps are bitwise equal.
 
     PYTHONPATH=. python scripts/bench_cluster.py [--robot machines/hybrid5] [--grid 5] [--order 2] [--workers 2]
+    PYTHONPATH=. python scripts/bench_cluster.py --model pinocchio [--grid 5] [--order 2] [--workers 2]
 
 Prints the machine load with the times: on a shared machine the speed-up is what the free cores give.
 """
@@ -19,8 +22,11 @@ from pathlib import Path
 import numpy as np
 
 from spr3pin.closedloop.description import load
+from spr3pin.paper.closedform import CUTTING_WRENCH
+from spr3pin.spr3.params import paper_params
 from spr3pin.studies.machine_map import machine_map
 from spr3pin.studies.parallel import Executor
+from spr3pin.studies.workspace_report import MapReport, compute
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -39,12 +45,29 @@ def _cluster(n: int) -> tuple[str, list[subprocess.Popen]]:
     return f"tcp://127.0.0.1:{port}", procs
 
 
+def _same(a, b) -> bool:
+    """Bitwise equal maps and means (a machine's map) or maps, indices, convergence and symmetry (the 3-SPR's)."""
+    if not isinstance(a, MapReport):
+        return (all(np.array_equal(a.twists[k], b.twists[k]) for k in a.twists)
+                and all(np.array_equal(a.means[k], b.means[k]) for k in a.means))
+    same = all(np.array_equal(a.maps[k], b.maps[k]) for k in a.maps)
+    for x, y in zip((a.indices, *a.convergence), (b.indices, *b.convergence), strict=True):
+        same &= all(np.array_equal(x.parts[k], y.parts[k]) for k in x.parts)
+        same &= all(np.array_equal(x.contributions[g][k], y.contributions[g][k]) for g in x.contributions for k in x.contributions[g])
+    for c in a.symmetry:
+        for f, s in a.symmetry[c].items():
+            t = b.symmetry[c][f]
+            same &= np.array_equal(s.rms_fraction, t.rms_fraction) and np.array_equal(s.max_abs, t.max_abs)
+    return bool(same)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--robot", default=str(ROOT / "machines" / "hybrid5"))
     ap.add_argument("--grid", type=int, default=5)
     ap.add_argument("--order", type=int, default=2)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--model", default=None, help="a registered model of the built-in 3-SPR instead of --robot")
     a = ap.parse_args()
     m = load(a.robot)
     address, procs = _cluster(a.workers)
@@ -58,9 +81,16 @@ def main() -> None:
         for name, ex in (("serial", Executor()), (f"{a.workers} local processes", Executor(workers=a.workers)),
                          (f"Dask, {a.workers} workers", Executor(scheduler=address))):
             t0 = time.perf_counter()
-            runs[name] = machine_map(m, a.grid, order=a.order, executor=ex)
+            if a.model is None:
+                runs[name] = machine_map(m, a.grid, order=a.order, executor=ex)
+                n = len(runs[name].points) + 4 * a.order**3
+            else:
+                runs[name] = compute(paper_params(), a.grid, None, CUTTING_WRENCH, index_order=a.order,
+                                     orders=tuple(range(1, a.order + 1)), symmetry_order=a.order, chunk=64, model=a.model,
+                                     executor=ex)
+                # the grid, the indices, the convergence table, the symmetry check (two data sets, each node and its mirror)
+                n = runs[name].grid.poses.shape[0] + 4 * a.order**3 + sum(4 * k**3 for k in range(1, a.order + 1)) + 16 * a.order**3
             dt = time.perf_counter() - t0
-            n = len(runs[name].points) + a.order * 4 * a.order * a.order
             print(f"{name:<24s} {dt:7.2f} s  ({n} poses, {n / dt:6.1f} poses/s)")
     finally:
         for p in procs:
@@ -68,8 +98,7 @@ def main() -> None:
         for p in procs:
             p.wait(timeout=30)
     ref = runs["serial"]
-    same = all(all(np.array_equal(ref.twists[k], r.twists[k]) for k in ref.twists)
-               and all(np.array_equal(ref.means[k], r.means[k]) for k in ref.means) for r in runs.values())
+    same = all(_same(ref, r) for r in runs.values())
     print(f"bitwise equal to the serial map: {same}")
     print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}; command: {' '.join(sys.argv)}")
 

@@ -25,7 +25,7 @@ LIMITS = {
     "poses_closed_form": 2_000_000,  # poses of one chunked closed-form pass (map grids, quadratures)
     "poses_unchunked": 100_000,  # poses evaluated at once (compensate --map, sensitivity)
     "poses_pinocchio": 2_000,  # poses on the Pinocchio routes (check)
-    "poses_pinocchio_map": 20_000,  # poses of a map on the Pinocchio model (modes --map: ~1-35 ms each)
+    "poses_pinocchio_map": 20_000,  # poses of a map on the Pinocchio model (modes --map: ~1-35 ms each; map --model pinocchio*)
     "poses_path": 20_000,  # rows of a --poses tool path on a machine from files (batched: ~10 kB of output each)
     "segments": 50,  # beam segments per limb body (component springs; 1.3 GB at one pose with --nonlinear)
     "pose_segments": 200_000,  # poses x segments on the component route (check)
@@ -37,7 +37,7 @@ LIMITS = {
     "seed": 2**63 - 1,  # numpy seeds are non-negative integers
     "measurement_rows": 20_000,  # identify --data rows (the fit's Jacobian: ~12 kB per row)
     "predict_poses": 20_000,  # identify --predict poses (one line of stdout each, ~6 kB of memory each)
-    "machine_poses": 5_000,  # poses of a map on a machine from files (map --robot: ~10-80 ms each, docs/limits.md)
+    "machine_poses": 5_000,  # poses of a map on a machine from files (map --robot: ~10-80 ms each, docs/limits.md; map --model fe)
     "mode_pose_segments": 50_000,  # poses x beam segments of modes --map on the component springs (~2-5 ms each)
 }
 

@@ -22,6 +22,7 @@ distributed = pytest.importorskip("distributed", reason="dask.distributed is not
 import spr3pin.cli as _cli  # noqa: E402
 from spr3pin.cli import main  # noqa: E402
 from spr3pin.closedloop.description import load  # noqa: E402
+from spr3pin.fe.opensees import fe_available  # noqa: E402
 from spr3pin.paper import fast  # noqa: E402
 from spr3pin.studies import machine_map as mmap  # noqa: E402
 from spr3pin.studies.parallel import Executor  # noqa: E402
@@ -158,6 +159,62 @@ def test_cli_map_of_the_3spr_on_local_workers_and_the_cluster_equals_the_serial_
     for name in ("pool", "cluster"):
         assert runs[name][0] == fa, name
         assert _equal(runs[name][1], ma), name
+
+
+def _map_runs(argv: list[str], tmp_path: Path, capsys, cluster) -> dict[str, tuple[dict, dict]]:
+    """``map`` serially, on two local processes and on the cluster: name -> (file -> bytes but maps.npz, its arrays)."""
+    runs = {}
+    for name, extra in (("serial", []), ("pool", ["--workers", "2"]), ("cluster", ["--scheduler", cluster.address])):
+        out = tmp_path / name
+        assert main([*argv, "--no-figures", "--out", str(out), *extra]) == 0
+        capsys.readouterr()  # the run time
+        runs[name] = {p.name: p.read_bytes() for p in sorted(out.iterdir()) if p.suffix != ".npz"}, dict(np.load(out / "maps.npz"))
+    return runs
+
+
+@pytest.mark.parametrize("model", ["pinocchio", "pinocchio-component"])
+def test_cli_map_of_a_pinocchio_model_on_local_workers_and_the_cluster_equals_the_serial_run(model, cluster, tmp_path, capsys):
+    # 72 grid poses, 32 + 4 + 32 nodes of the indices and the convergence table, 2 x 2 x 32 of the symmetry
+    # check: chunks of 16 poses, so that each step has several tasks on both workers.
+    runs = _map_runs(["map", "--model", model, "--grid", "3", "--order", "2", "--orders", "1,2", "--symmetry-order", "2",
+                      "--chunk", "16"], tmp_path, capsys, cluster)
+    (fa, ma) = runs["serial"]
+    assert json.loads(fa["indices.json"])["model"] == model and "gravity_limbs_lumped" in ma
+    for name in ("pool", "cluster"):
+        assert runs[name][0] == fa, name
+        assert _equal(runs[name][1], ma), name
+
+
+@pytest.mark.skipif(not fe_available(), reason="OpenSeesPy is not installed (pip install 'spr3pin[fe]')")
+def test_cli_map_of_the_fe_frame_on_local_workers_and_the_cluster_equals_the_serial_run(cluster, tmp_path, capsys):
+    # 24 grid poses and 4 + 4 + 2 x 4 nodes, one OpenSees solve each, in chunks of 4 poses.
+    runs = _map_runs(["map", "--model", "fe", "--grid", "2", "--order", "1", "--orders", "1", "--symmetry-order", "1",
+                      "--chunk", "4"], tmp_path, capsys, cluster)
+    (fa, ma) = runs["serial"]
+    assert json.loads(fa["indices.json"])["model"] == "fe" and "gravity_limbs" in ma and "gravity_limbs_lumped" not in ma
+    for name in ("pool", "cluster"):
+        assert runs[name][0] == fa, name
+        assert _equal(runs[name][1], ma), name
+
+
+def test_cli_sweep_and_uncertainty_of_a_machine_from_files_on_local_workers_and_the_cluster_equal_the_serial_runs(
+        cluster, tmp_path, capsys):
+    # One task per sweep point (3) and per Monte Carlo scenario (4), the nodes assembled once in the caller.
+    runs = {}
+    for name, extra in (("serial", ["--workers", "1"]), ("pool", ["--workers", "2"]), ("cluster", ["--scheduler", cluster.address])):
+        out = tmp_path / name
+        out.mkdir()
+        assert main(["sweep", "--robot", str(HYBRID5), "--param", "mass.platform=20:60:3", "--out", str(out / "sweep"), "--json",
+                     *extra]) == 0
+        rec = json.loads(capsys.readouterr().out)
+        assert main(["uncertainty", "--robot", str(HYBRID5), "--tol", "spring.lumped/limb1=20%", "--tol", "mass.platform=10%",
+                     "--method", "montecarlo", "--samples", "4", "--seed", "5", "--grid", "2", "4", "1", "--pose", "0", "-0.2",
+                     "1.88", "--json", *extra]) == 0
+        bands = json.loads(capsys.readouterr().out)
+        runs[name] = ((out / "sweep.csv").read_bytes(), rec["rows"], bands)
+    assert len(runs["serial"][1]) == 3 and runs["serial"][2]["scenarios"] == 4
+    assert runs["pool"] == runs["serial"]
+    assert runs["cluster"] == runs["serial"]
 
 
 def test_cli_identify_with_a_finite_difference_jacobian_on_local_workers_and_the_cluster_equals_the_serial_run(
