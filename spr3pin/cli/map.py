@@ -58,7 +58,8 @@ class MapDefaults:
 #: For the batched closed forms (--model paper, completed).
 CLOSED_FORM_DEFAULTS = MapDefaults(grid="31", order=INDEX_ORDER, orders=",".join(map(str, CONVERGENCE_ORDERS)),
                                    symmetry_order=SYMMETRY_ORDER, chunk=DEFAULT_CHUNK)
-#: For the models evaluated pose after pose (--model pinocchio, pinocchio-component, fe): 3,408 poses in all, in
+#: For the models evaluated pose after pose (--model pinocchio, pinocchio-component, fe): 3,864 poses in all (1,320 on
+#: the grid, 256 nodes, 1,264 in the convergence table, 4 x 256 in the symmetry check), in
 #: chunks of 64 poses (the tasks spread over --workers or a cluster). The grid and order also of --robot.
 ROUTE_DEFAULTS = MapDefaults(grid="11", order=4, orders="1,2,3,4,6", symmetry_order=4, chunk=64)
 #: The size limit of a map by each kind of model (cli._common.LIMITS).

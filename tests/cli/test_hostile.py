@@ -65,9 +65,8 @@ ROBOT_REFUSES: dict[str, list[list[str]]] = {
               ["--sensitivity"]],
     "sensitivity": [["--params", "{params}/long_L0.toml"], ["--model", "completed"]],
     "uncertainty": [["--params", "{params}/long_L0.toml"], ["--model", "completed"], ["--no-readings"], ["--allow-outside"],
-                    ["--workers", "2"]],
-    "sweep": [["--params", "{params}/long_L0.toml"], ["--model", "completed"], ["--workers", "2"],
-              ["--scheduler", "tcp://127.0.0.1:1"]],
+                    ["--scheduler", "tcp://127.0.0.1:1"]],  # spread like the 3-SPR's: a scheduler nobody listens at
+    "sweep": [["--params", "{params}/long_L0.toml"], ["--model", "completed"], ["--scheduler", "tcp://127.0.0.1:1"]],
 }
 POSE_COMMANDS = ("deflect", "viz", "fe", "compensate", "uncertainty", "modes")
 WRENCH_COMMANDS = ("deflect", "map", "viz", "fe", "compensate", "sensitivity", "uncertainty", "sweep")
@@ -222,7 +221,9 @@ def _cases() -> list[tuple[str, str, list[str]]]:
     # sizes beyond the limits
     sizes = {
         "map": [["--order", "100000"], ["--order", "80"], ["--symmetry-order", "1000"], ["--orders", "1,2,400"], ["--grid", "1001x4001"],
-                ["--grid", "100000"], ["--chunk", "0"], ["--chunk", "10000000"], ["--order", "0"], ["--order", "-1"], ["--orders", "0"]],
+                ["--grid", "100000"], ["--chunk", "0"], ["--chunk", "10000000"], ["--order", "0"], ["--order", "-1"], ["--orders", "0"],
+                ["--model", "pinocchio", "--order", "20"], ["--model", "pinocchio-component", "--orders", "1,24"],
+                ["--model", "fe", "--grid", "31"]],  # the limits of the models evaluated pose after pose
         "check": [["--poses", "100000000"], ["--poses", "0"], ["--segments", "100000"], ["--segments", "0"], ["--seed", "-1"]],
         "compensate": [["--map", "--grid", "1000", "1000", "1000"], ["--map", "--grid", "1", "24", "5"], ["--map", "--grid", "0", "1", "1"]],
         "sensitivity": [["--grid", "1000", "1000", "1000"], ["--grid", "0", "1", "1"], ["--top", "0"], ["--top", "-3"]],
