@@ -45,6 +45,13 @@ def _cluster(n: int) -> tuple[str, list[subprocess.Popen]]:
     return f"tcp://127.0.0.1:{port}", procs
 
 
+def _warm(model: str) -> None:
+    """One pose by ``model`` in this process: its imports and its per-parameter-set models built before timing."""
+    from spr3pin.registry import get_split
+
+    get_split(model)(paper_params(), np.array([[0.0, -0.2, 1.42]]), CUTTING_WRENCH)
+
+
 def _same(a, b) -> bool:
     """Bitwise equal maps and means (a machine's map) or maps, indices, convergence and symmetry (the 3-SPR's)."""
     if not isinstance(a, MapReport):
@@ -77,6 +84,10 @@ def main() -> None:
         with Client(address, timeout=120, set_as_default=False) as c:
             c.wait_for_workers(a.workers, timeout=120)
             c.run(lambda: __import__("spr3pin.studies.machine_map"))  # imports done before timing
+            if a.model is not None:
+                c.run(_warm, a.model)
+        if a.model is not None:
+            _warm(a.model)  # the serial run's process too (the local processes are new: they pay it in their time)
         runs = {}
         for name, ex in (("serial", Executor()), (f"{a.workers} local processes", Executor(workers=a.workers)),
                          (f"Dask, {a.workers} workers", Executor(scheduler=address))):
@@ -93,10 +104,14 @@ def main() -> None:
             dt = time.perf_counter() - t0
             print(f"{name:<24s} {dt:7.2f} s  ({n} poses, {n / dt:6.1f} poses/s)")
     finally:
-        for p in procs:
+        for p in reversed(procs):  # the workers first, then the scheduler
             p.terminate()
         for p in procs:
-            p.wait(timeout=30)
+            try:
+                p.wait(timeout=30)
+            except subprocess.TimeoutExpired:  # a worker still closing (e.g. reconnecting): ended, not left behind
+                p.kill()
+                p.wait(timeout=30)
     ref = runs["serial"]
     same = all(_same(ref, r) for r in runs.values())
     print(f"bitwise equal to the serial map: {same}")
