@@ -44,6 +44,7 @@ from .machine_args import add_robot_arg, robot_from
 
 __all__ = ["CLOSED_FORM_DEFAULTS", "ROUTE_DEFAULTS", "MapDefaults", "add_parser", "run", "run_robot"]
 
+
 @dataclass(frozen=True)
 class MapDefaults:
     """The map's grid, quadrature orders and chunk when the options are not given."""

@@ -94,8 +94,8 @@ def test_cli_map_model_fe_writes_the_panels_it_has_and_names_the_others(tmp_path
         assert f"not drawn: {name}" in text and not (out / name).exists()
     drawn = {f for f in FIGURES if (out / f).exists()}
     assert drawn == {"fig9_gravity.png", "fig9_external.png", "fig10_platform_limbs.png", "quadrature_convergence.png"}
-    manifest = json.loads((out / "manifest.json").read_text())
-    assert drawn <= set(json.dumps(manifest).split('"'))
+    listed = set(json.loads((out / "manifest.json").read_text())["files"])
+    assert drawn <= listed and not listed & {"fig11_limbs_lumped_distributed.png", "fig12_contributions_gravity.png"}
     rec = json.loads((out / "indices.json").read_text())
     assert rec["model"] == "fe" and rec["global_indices"]["contributions"] == {}
     assert set(rec["global_indices"]["parts"]) == {"external", "gravity_platform", "gravity_limbs"}
