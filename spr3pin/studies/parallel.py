@@ -19,7 +19,7 @@ import threading
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from ..errors import InputError
@@ -92,20 +92,36 @@ def chunk_slices(n: int, size: int) -> list[slice]:
 @dataclass(frozen=True)
 class Executor:
     """Where :func:`map_tasks` runs: ``workers`` local processes (1 = serial, in this process; None = all
-    cores) or the Dask cluster ``scheduler`` (an address ``tcp://HOST:PORT`` or a ``distributed.Client``)."""
+    cores) or the Dask cluster ``scheduler`` (an address ``tcp://HOST:PORT`` or a ``distributed.Client``);
+    ``pool``: the local processes of a :meth:`connected` block."""
 
     workers: int | None = 1
     scheduler: Any = None
+    pool: ProcessPoolExecutor | None = field(default=None, compare=False, repr=False)
 
     def map(self, fn: Callable[[Any], Any], items: Sequence[Any], *, progress: bool = False, desc: str = "") -> list[Any]:
-        return map_tasks(fn, items, workers=self.workers, scheduler=self.scheduler, progress=progress, desc=desc)
+        return map_tasks(fn, items, workers=self.workers, scheduler=self.scheduler, progress=progress, desc=desc,
+                         pool=self.pool)
 
     @contextmanager
     def connected(self) -> Iterator[Executor]:
         """This executor with one ``distributed.Client`` for the whole block if it names a scheduler by its
-        address (a run of several :meth:`map` calls connects once), closed at the end; else itself."""
+        address (a run of several :meth:`map` calls connects once), closed at the end; with local processes,
+        one pool of them for the whole block (its workers keep what they built between the :meth:`map` calls:
+        a route's models, a machine loaded from its files, as a Dask worker does), ended at the end (at once
+        on an error, Ctrl-C or SIGTERM); else itself."""
         if self.scheduler is None:
-            yield self
+            n = default_workers() if self.workers is None else int(self.workers)
+            if n <= 1 or self.pool is not None:
+                yield self
+                return
+            pool = ProcessPoolExecutor(max_workers=n, initializer=_worker_signals)
+            try:
+                yield Executor(workers=self.workers, pool=pool)
+            except BaseException:
+                _end_workers(pool)
+                raise
+            pool.shutdown(wait=True)
             return
         client, owned = dask_client(self.scheduler)
         try:
@@ -121,10 +137,11 @@ SERIAL = Executor()
 
 def map_tasks(
     fn: Callable[[Any], Any], items: Sequence[Any], *, workers: int | None = None, scheduler: Any = None,
-    progress: bool = False, desc: str = "",
+    progress: bool = False, desc: str = "", pool: ProcessPoolExecutor | None = None,
 ) -> list[Any]:
     """``[fn(x) for x in items]``: on the Dask cluster ``scheduler`` (an address or a Client) if given, else
-    on ``workers`` local processes (default: all cores; 1 = serial, in this process)."""
+    on ``workers`` local processes (default: all cores; 1 = serial, in this process): those of ``pool`` if
+    given (left running for the caller's next call), else a pool made and ended here."""
     items = list(items)
     if scheduler is not None:
         from distributed import as_completed
@@ -153,7 +170,7 @@ def map_tasks(
                 out.append(fn(x))
                 bar.update(1)
             return out
-        ex = ProcessPoolExecutor(max_workers=min(n, len(items)), initializer=_worker_signals)
+        ex = pool if pool is not None else ProcessPoolExecutor(max_workers=min(n, len(items)), initializer=_worker_signals)
         try:
             with _sigterm_held():  # the workers are forked and the items queued whole (see _sigterm_held)
                 results = ex.map(fn, items, chunksize=max(1, len(items) // (4 * n)))
@@ -164,7 +181,8 @@ def map_tasks(
         except BaseException:  # an error, Ctrl-C or SIGTERM (spr3pin.cli.main's handler): end the workers now
             _end_workers(ex)
             raise
-        ex.shutdown(wait=True)
+        if pool is None:
+            ex.shutdown(wait=True)
         return out
 
 
