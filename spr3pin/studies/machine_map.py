@@ -148,10 +148,11 @@ def machine_map(m: Machine, n_rho: int = 11, n_theta: int | None = None, wrench:
     shape = local_cylinder(ws)
     grid = layer_grid(shape, n_rho, n_theta)
     pts = to_world(ws, grid.poses)
-    tw = sweep_chunks(m, pts, wrench, executor, progress, f"{m.name} map")
     quad = cylinder_quadrature(shape, order)
     qp, qw = quad.points()
-    qt = sweep_chunks(m, to_world(ws, qp), wrench, executor, progress, f"{m.name} means")
+    with executor.connected() as ex:  # one client or pool for the grid and the nodes
+        tw = sweep_chunks(m, pts, wrench, ex, progress, f"{m.name} map")
+        qt = sweep_chunks(m, to_world(ws, qp), wrench, ex, progress, f"{m.name} means")
     return MachineMap(machine=m.name, grid=grid, points=pts, twists={k: grid.unflatten(v) for k, v in tw.items()},
                       means={k: qw @ v for k, v in qt.items()}, order=order,
                       wrench=np.zeros(6) if wrench is None else np.asarray(wrench, float))
