@@ -1,0 +1,317 @@
+"""The OpenSees frame of any machine from files (``spr3pin fe --robot DIR``), held against the generic statics.
+
+Generic: it reads a :class:`~spr3pin.closedloop.description.Machine` (URDF + closures + springs file) at an
+assembled configuration q and knows no machine. The frame (``spr3pin.fe.opensees.Frame``, solved by
+``solve_frame``: OpenSees, linear, one step):
+
+* **Bodies** (Pinocchio's joints' bodies, fixed links merged): rigid. Each body has one master node at its
+  joint's origin; every point on it (the joint nodes of its child joints, its centre of mass, closure
+  frames, the tool frame) is a slave of that master by an exact ``rigidLink beam`` (a slave is never a
+  master, as OpenSees' ``Transformation`` handler wants). The base (universe) is fixed.
+* **Joints** (1-DOF revolute or prismatic, any axis): a zero-length spring between a node on the parent
+  and the child's master at the joint's origin, in world axes: along (prismatic) or about (revolute) the
+  joint axis the joint's spring (its block's stiffness, or nothing: a free joint), the five other
+  directions rigid. A spring block whose matrix is diagonal gives each joint its own term. A **coupled**
+  block (off-diagonal terms) is one zero-length element over its joints' chain: its joints must follow
+  one another in the tree (each the parent of the next) with massless bodies between them that carry
+  nothing else, and be all prismatic (the relative motion of the chain's ends is then the translation
+  A dq, A the joints' world axes) or all revolute about one point (the rotation A dq); its stiffness in
+  world axes is K3 = (A C A^T)^+ (compliance C; a zero compliance direction and the directions not in A
+  rigid) or A^+T K A^+ (stiffness K; the directions not in A rigid). OpenSees has no coupled
+  translation-rotation zero-length element in openseespy 3.7 (no ``LinearElasticSpring``), so a block
+  that couples translations with rotations, or spans bodies with mass, is refused in one line.
+* **Rigid directions** (a joint's five constrained directions, a zero compliance, the closures) are
+  penalty springs: k_t = ``rigid_factor`` x the stiffest spring (translational; a rotational one divided
+  by L^2, L the machine's size: the largest distance of a joint from their centroid), k_r = k_t L^2. The
+  penalty adds a compliance 1 / rigid_factor of the springs' to each such direction and round-off
+  grows with it (about rigid_factor x 1e-13 on hybrid5): ``scripts/fe_machines.py`` sweeps it (docs/fe.md), hence the default 1e6.
+* **Closures** (6D frame pairs): a rigid zero-length element between the two frames' nodes.
+* **Loads**: the wrench w = [F; M about the tool frame's origin] (world axes) at the tool node; gravity
+  (the closures file's vector, ``model.gravity``) as m g at each body's centre of mass (the URDF's
+  masses); a spring's gravity rest r (``SpringBlock.gravity_rest``, the rest deflection gravity causes)
+  as the pair of nodal loads +-K3 A r on its element's nodes (an initial strain).
+* **Beams** of the springs file (``[[beam]]``) are, in the URDF, chains of segment joints with the
+  stiffness EI/l (EA/l, GJ/l) each: this frame takes them as those springs, the same as the generic
+  statics (a continuous elastic beam-column in their place is not built here).
+
+The twist at the tool is the tool node's displacement [u; rotation vector] (world axes), the generic
+statics' J_f dq in LOCAL_WORLD_ALIGNED: so the FE compliance and gravity twist are comparable entry by
+entry with :func:`spr3pin.closedloop.machine_path.deflect_path` (:func:`compare`). Nothing is shared but
+the files and the assembled q: the FE's equilibrium is OpenSees' assembly of element stiffnesses, the
+generic statics' the null-space solve of the closures' Jacobians.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from ..closedloop.description import Machine
+from ..closedloop.machine import springs_at
+from ..closedloop.machine_path import deflect_path
+from ..errors import InputError
+from .opensees import Frame, LoadCase, Spring, solve_frame
+
+__all__ = ["RIGID_FACTOR", "MachineFE", "MachineFrame", "build", "compare", "fe_deflect", "gaps"]
+
+#: The penalty of a rigid direction over the stiffest spring (module docstring; swept in scripts/fe_machines.py).
+RIGID_FACTOR = 1e6
+#: Relative tolerance: a block's off-diagonal entries below it are zero; joint origins within it x L coincide.
+RTOL = 1e-12
+
+
+@dataclass(frozen=True)
+class MachineFrame:
+    """The FE frame of a machine at q: the frame, its tool node, the nodal gravity loads and what it holds."""
+
+    frame: Frame
+    tool: int
+    gravity: LoadCase
+    k_rigid: tuple[float, float]  # (N/m, N m/rad)
+    length: float  # L (m)
+    elements: dict[str, int]  # what the frame holds: bodies, joints, coupled blocks, closures, masses
+
+
+@dataclass(frozen=True)
+class MachineFE:
+    """The FE's compliance at the tool (6, 6), its twists (external, gravity, total) and the frame's size."""
+
+    compliance: np.ndarray
+    parts: dict[str, np.ndarray]
+    nodes: int
+    elements: dict[str, int]
+    rigid_factor: float
+
+
+def _axes(model: pin.Model, data: pin.Data, q: np.ndarray) -> dict[int, tuple[str, np.ndarray]]:
+    """joint id -> ('P' or 'R', its unit axis in world axes) at q: the joint's own column of its Jacobian
+    (LOCAL_WORLD_ALIGNED, at its origin: [a; 0] prismatic, [0; a] revolute); InputError for another joint."""
+    pin.computeJointJacobians(model, data, q)
+    out = {}
+    for j in range(1, model.njoints):
+        jm = model.joints[j]
+        if jm.nv != 1:
+            raise InputError(f"fe --robot: joint {model.names[j]!r} ({jm.shortname()}) is not a 1-DOF revolute or "
+                             "prismatic joint; the FE frame models those only (a spherical joint is three revolute joints)")
+        s = np.array(pin.getJointJacobian(model, data, j, pin.LOCAL_WORLD_ALIGNED))[:, jm.idx_v]
+        v, w = np.linalg.norm(s[:3]), np.linalg.norm(s[3:])
+        if w > 1e-9 and v <= 1e-9 * w:
+            out[j] = ("R", s[3:] / w)
+        elif v > 1e-9 and w <= 1e-9 * v:
+            out[j] = ("P", s[:3] / v)
+        else:
+            raise InputError(f"fe --robot: joint {model.names[j]!r} ({jm.shortname()}) is neither revolute nor prismatic")
+    return out
+
+
+@dataclass(frozen=True)
+class _Joints:
+    """One zero-length element: joints of one block (or one free joint) from body ``parent`` to ``child``."""
+
+    name: str
+    kind: str  # "P" or "R"
+    parent: int  # joint id of the parent body
+    child: int  # joint id of the child body
+    at: np.ndarray  # (3,) the element's point (world)
+    A: np.ndarray  # (3, k) the joints' world axes
+    matrix: np.ndarray | None  # (k, k) or None: free
+    mkind: str  # "compliance" or "stiffness"
+    rest: np.ndarray | None  # (k,) gravity rest
+
+
+def _complement(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(orthonormal basis of span A (3, r), of its complement (3, 3 - r))."""
+    U, s, _ = np.linalg.svd(A, full_matrices=True)
+    r = int((s > 1e-9 * max(s.max(initial=0.0), 1e-300)).sum())
+    return U[:, :r], U[:, r:]
+
+
+def _flexible(e: _Joints) -> tuple[np.ndarray, np.ndarray]:
+    """(K3 (3, 3): the element's stiffness in world axes, the basis (3, r) of its rigid directions)."""
+    span, comp = _complement(e.A)
+    if e.matrix is None:
+        return np.zeros((3, 3)), comp
+    if e.mkind == "compliance":
+        c, U = np.linalg.eigh(e.A @ e.matrix @ e.A.T)
+        pos = c > RTOL * max(c.max(), 0.0) if c.max() > 0 else np.zeros(3, bool)
+        return (U[:, pos] / c[pos]) @ U[:, pos].T, U[:, ~pos]
+    if span.shape[1] != e.A.shape[1]:
+        raise InputError(f"fe --robot: spring {e.name!r}: its joints' axes are not independent")
+    Ap = np.linalg.pinv(e.A)
+    return Ap.T @ e.matrix @ Ap, comp
+
+
+def _chain(m: Machine, name: str, jids: Sequence[int], axes: dict, data: pin.Data, busy: set[int], length: float) -> tuple[str, int, int, np.ndarray]:
+    """(kind, parent body, child body, point) of a coupled block's chain; InputError if the frame cannot hold it."""
+    model = m.model
+    js = sorted(jids)
+    kinds = {axes[j][0] for j in js}
+    why = ""
+    if any(model.parents[b] != a for a, b in itertools.pairwise(js)):
+        why = "its joints do not follow one another in the tree"
+    elif any(model.inertias[a].mass > 0 or a in busy or sum(1 for c in range(1, model.njoints) if model.parents[c] == a) != 1
+             for a in js[:-1]):
+        why = "a body between its joints has a mass or carries something else"
+    elif len(kinds) != 1:
+        why = "it couples prismatic and revolute joints (translations with rotations)"
+    elif kinds == {"R"} and any(np.linalg.norm(data.oMi[j].translation - data.oMi[js[0]].translation) > 1e-9 * length for j in js):
+        why = "its revolute joints do not share one point"
+    if why:
+        raise InputError(f"fe --robot: spring {name!r} is coupled and {why}: the FE's zero-length elements cannot "
+                         "hold it (openseespy has no coupled 6x6 spring)")
+    return kinds.pop(), int(model.parents[js[0]]), js[-1], np.array(data.oMi[js[0]].translation)
+
+
+def _elements(m: Machine, q: np.ndarray, data: pin.Data, axes: dict, length: float) -> tuple[list[_Joints], set[int]]:
+    """The joint elements at q and the set of bodies merged into a coupled block's element (no node)."""
+    model = m.model
+    busy = {int(model.frames[m.tool_id].parentJoint)}
+    for c in m.constraints:
+        busy |= {int(c.joint1_id), int(c.joint2_id)}
+    jid = {int(model.joints[j].idx_v): j for j in range(1, model.njoints)}
+    springs, _ = springs_at(m, q)
+    out, sprung, merged = [], set(), set()
+    for b in springs.blocks:
+        js = [jid[i] for i in b.idx]
+        M = b.matrix
+        scale = max(float(np.abs(M).max()), np.finfo(float).tiny)
+        off = M - np.diag(np.diag(M))
+        if len(js) == 1 or np.abs(off).max() <= RTOL * scale:
+            for a, j in enumerate(js):
+                out.append(_Joints(f"{b.name}/{model.names[j]}" if len(js) > 1 else b.name, axes[j][0], int(model.parents[j]), j,
+                                   np.array(data.oMi[j].translation), axes[j][1][:, None], M[a:a + 1, a:a + 1], b.kind,
+                                   None if b.gravity_rest is None else b.gravity_rest[a:a + 1]))
+        else:
+            kind, parent, child, at = _chain(m, b.name, js, axes, data, busy, length)
+            A = np.stack([axes[j][1] for j in js], axis=1)  # in the block's order, as M and the rest
+            out.append(_Joints(b.name, kind, parent, child, at, A, M, b.kind, b.gravity_rest))
+            merged |= set(sorted(js)[:-1])
+        sprung |= set(js)
+    for j in range(1, model.njoints):
+        if j not in sprung:
+            out.append(_Joints(model.names[j], axes[j][0], int(model.parents[j]), j, np.array(data.oMi[j].translation),
+                               axes[j][1][:, None], None, "stiffness", None))
+    return out, merged
+
+
+def build(m: Machine, q: np.ndarray, rigid_factor: float = RIGID_FACTOR) -> MachineFrame:
+    """The FE frame of the machine at the assembled configuration q (the module docstring)."""
+    if not (np.isfinite(rigid_factor) and rigid_factor >= 1.0):
+        raise InputError(f"fe --robot: the rigid factor must be a finite number >= 1, got {rigid_factor}")
+    model = m.model
+    q = np.asarray(q, float)
+    data = model.createData()
+    pin.forwardKinematics(model, data, q)
+    pin.updateFramePlacements(model, data)
+    axes = _axes(model, data, q)
+    P = np.array([data.oMi[j].translation for j in range(1, model.njoints)])
+    length = max(float(np.linalg.norm(P - P.mean(axis=0), axis=1).max()), 1e-3)
+    elements, merged = _elements(m, q, data, axes, length)
+    flex = [_flexible(e) for e in elements]
+    k_ref = max([float(np.linalg.eigvalsh(K).max()) / (1.0 if e.kind == "P" else length ** 2) for e, (K, _) in zip(elements, flex)]
+                + [0.0])
+    if k_ref <= 0.0:
+        raise InputError("fe --robot: the springs file gives no spring with a stiffness: nothing holds the machine")
+    kt = rigid_factor * k_ref
+    kr = kt * length ** 2
+    nodes: list[np.ndarray] = []
+    fixed: dict[int, tuple[int, int, int, int, int, int]] = {}
+    rigid: list[tuple[int, int]] = []
+    springs: list[Spring] = []
+    master: dict[int, int] = {}
+
+    def node(xyz: np.ndarray) -> int:
+        nodes.append(np.asarray(xyz, float))
+        return len(nodes) - 1
+
+    for j in range(1, model.njoints):
+        if j not in merged:
+            master[j] = node(data.oMi[j].translation)
+
+    def on_body(j: int, xyz: np.ndarray) -> int:
+        n = node(xyz)
+        if j == 0:
+            fixed[n] = (1, 1, 1, 1, 1, 1)
+        else:
+            rigid.append((master[j], n))
+        return n
+
+    gravity_loads: list[tuple[int, np.ndarray]] = []
+    eye = np.eye(3)
+    for e, (K, R) in zip(elements, flex):
+        pa = on_body(e.parent, e.at)
+        cb = master[e.child] if np.allclose(nodes[master[e.child]], e.at, rtol=0, atol=1e-12 * length) else on_body(e.child, e.at)
+        pen = R @ R.T
+        if e.kind == "P":
+            springs += [Spring(pa, cb, lin=K, name=e.name), Spring(pa, cb, lin=kt * pen, ang=kr * eye, name=e.name + " (rigid)")]
+        else:
+            springs += [Spring(pa, cb, ang=K, name=e.name), Spring(pa, cb, lin=kt * eye, ang=kr * pen, name=e.name + " (rigid)")]
+        if e.rest is not None and np.any(e.rest):
+            f = K @ (e.A @ e.rest)
+            load = np.concatenate([f, np.zeros(3)]) if e.kind == "P" else np.concatenate([np.zeros(3), f])
+            gravity_loads += [(cb, load), (pa, -load)]
+    for k, c in enumerate(m.constraints):
+        if not isinstance(c, pin.FrameAnchorConstraintModel):
+            raise InputError(f"fe --robot: closure {k} is not a 6D frame anchor; the FE frame models 6D closures only")
+        sides = [on_body(int(j), (data.oMi[int(j)] * M).translation)
+                 for j, M in ((c.joint1_id, c.joint1_placement), (c.joint2_id, c.joint2_placement))]
+        springs.append(Spring(sides[0], sides[1], lin=kt * eye, ang=kr * eye, name=f"closure {k}"))
+    g = np.array(model.gravity.linear, float)
+    masses = 0
+    for j in range(1, model.njoints):
+        inertia = model.inertias[j]
+        if inertia.mass > 0.0:
+            gravity_loads.append((on_body(j, data.oMi[j].act(inertia.lever)), np.concatenate([inertia.mass * g, np.zeros(3)])))
+            masses += 1
+    tool = on_body(int(model.frames[m.tool_id].parentJoint), data.oMf[m.tool_id].translation)
+    frame = Frame(nodes=np.array(nodes), fixed=fixed, springs=tuple(springs), beams=(), rigid=tuple(rigid),
+                  labels={"tool": tool})
+    counts = {"bodies": len(master), "joint elements": len(elements),
+              "coupled blocks": sum(e.A.shape[1] > 1 for e in elements), "closures": len(m.constraints), "masses": masses}
+    return MachineFrame(frame=frame, tool=tool, gravity=LoadCase(nodal=tuple(gravity_loads)), k_rigid=(kt, kr),
+                        length=length, elements=counts)
+
+
+def fe_deflect(m: Machine, q: np.ndarray, wrench: Sequence[float] | None = None, *, gravity: float = 1.0,
+               rigid_factor: float = RIGID_FACTOR) -> MachineFE:
+    """The FE's compliance at the tool (six unit wrenches) and its twists under ``wrench`` and gravity x ``gravity``."""
+    mf = build(m, q, rigid_factor)
+    w = np.zeros(6) if wrench is None else np.asarray(wrench, float).reshape(6)
+    cases = {f"e{i}": LoadCase(nodal=((mf.tool, e),)) for i, e in enumerate(np.eye(6))}
+    cases["gravity"] = LoadCase(nodal=tuple((n, gravity * f) for n, f in mf.gravity.nodal))
+    sol = solve_frame(mf.frame, cases)
+    C = np.stack([sol[f"e{i}"].disp[mf.tool] for i in range(6)], axis=1)
+    ext = C @ w
+    grav = sol["gravity"].disp[mf.tool]
+    return MachineFE(compliance=C, parts={"external": ext, "gravity": grav, "total": ext + grav},
+                     nodes=len(mf.frame.nodes), elements=mf.elements, rigid_factor=float(rigid_factor))
+
+
+def _gap(a: np.ndarray, b: np.ndarray) -> float:
+    """max |a - b| / max |b| (0 where b is 0 and a equals it)."""
+    scale = float(np.abs(b).max())
+    d = float(np.abs(a - b).max())
+    return d / scale if scale > 0 else d
+
+
+def gaps(fe: MachineFE, compliance: np.ndarray, parts: dict[str, np.ndarray]) -> dict[str, float]:
+    """FE - generic statics, relative, per physical block (translation and rotation apart: their units differ):
+    the compliance's four 3 x 3 blocks and each twist's translation and rotation, the largest of each."""
+    out = {"compliance": max(_gap(fe.compliance[r, c], compliance[r, c]) for r in (slice(0, 3), slice(3, 6))
+                             for c in (slice(0, 3), slice(3, 6)))}
+    for k in ("external", "gravity", "total"):
+        out[k] = max(_gap(fe.parts[k][s], parts[k][s]) for s in (slice(0, 3), slice(3, 6)))
+    return out
+
+
+def compare(m: Machine, pose, wrench: Sequence[float] | None = None, *, rigid_factor: float = RIGID_FACTOR) -> dict:
+    """The FE against the generic statics (``deflect_path``) at one pose: both records and their gaps (SI)."""
+    d = deflect_path(m, [pose], wrench)[0]
+    fe = fe_deflect(m, d.q, wrench, rigid_factor=rigid_factor)
+    generic = {k: d.parts[k] for k in ("external", "gravity", "total")}
+    return {"q": d.q, "placement": d.placement, "resolved": d.resolved, "fe": fe, "generic_compliance": d.compliance,
+            "generic": generic, "gaps": gaps(fe, d.compliance, generic)}
