@@ -1,4 +1,5 @@
-"""``spr3pin fe``: the FE frame model's deflection of P at one pose, against the closed form."""
+"""``spr3pin fe``: the FE frame model's deflection of P at one pose, against the closed form; with ``--robot``
+the OpenSees frame of a machine from files (``spr3pin.fe.machine``) against its generic statics."""
 
 from __future__ import annotations
 
@@ -6,6 +7,7 @@ import argparse
 
 import numpy as np
 
+from ..errors import InputError
 from ..fe.opensees import COMPARED_PARTS, DIFFERENCES, FEOptions, compare
 from ..paper.reproduce import PAPER_SCALE
 from ._common import (
@@ -17,11 +19,14 @@ from ._common import (
     add_wrench_arg,
     bounded_int,
     checked_pose,
+    finite_float,
     params_from,
     print_json,
 )
+from .machine_args import TWIST_UNITS as ROBOT_TWIST_UNITS
+from .machine_args import add_robot_arg, pose_from, refuse_axis_without_robot, robot_from, tool_pose
 
-__all__ = ["LABELS", "add_parser", "run"]
+__all__ = ["LABELS", "add_parser", "robot_record", "run", "run_robot"]
 
 LABELS = {
     "external": "$t,E  external wrench",
@@ -38,9 +43,15 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         description="Deflection of P at one pose by an FE frame model (rigid base and platform, joints as "
         "zero-length springs with the compliances of Tables 2-5, limb bodies as beams carrying their own "
         "weight; needs the extra spr3pin[fe]), side by side with the closed form, the modelling differences "
-        "named and sized. " + TWIST_UNITS + "; printed in mm and 1e-4 rad, SI in --json.",
+        "named and sized. " + TWIST_UNITS + "; printed in mm and 1e-4 rad, SI in --json. With --robot: the "
+        "OpenSees frame of a machine from files (rigid bodies, its joints and spring blocks as zero-length "
+        "springs, its closures, its masses' weight) against the generic statics of deflect --robot, and their gap.",
     )
     add_pose_arg(p)
+    add_robot_arg(p)
+    p.add_argument("--rigid-factor", type=finite_float, default=None, metavar="F",
+                   help="with --robot: the penalty of a rigid direction over the stiffest spring (default 1e5; the "
+                   "frame is solved at F and F/10 and the penalty's first-order error removed, docs/fe.md)")
     add_wrench_arg(p)
     add_params_arg(p)
     p.add_argument("--elements", nargs=2, type=bounded_int(1, "fe_elements"), metavar=("SPAN", "OVERHANG"), default=(4, 2),
@@ -49,7 +60,55 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     return p
 
 
+def robot_record(m, rec: dict, wrench) -> dict:
+    """The JSON record of ``fe --robot`` (SI units) from :func:`spr3pin.fe.machine.compare`'s."""
+    fe = rec["fe"]
+    return {"robot": m.name, "files": {k: str(v) for k, v in m.files.items()}, "tool_frame": m.tool_frame,
+            "tool_pose": tool_pose(m, rec["placement"]), "orientation": rec["resolved"],
+            "wrench": np.zeros(6) if wrench is None else np.asarray(wrench, float),
+            "fe": {"compliance": fe.compliance, "twist": fe.parts}, "generic": {"compliance": rec["generic_compliance"],
+                                                                          "twist": rec["generic"]},
+            "gap": rec["gaps"], "frame": {"nodes": fe.nodes, **fe.elements, "rigid_factor": fe.rigid_factor},
+            "units": {"twist": ROBOT_TWIST_UNITS, "compliance": "SI (m/N, m/(N m), rad/N, rad/(N m))",
+                      "gap": "max |FE - generic| / max |generic|, translation and rotation apart, the larger"}}
+
+
+def run_robot(args: argparse.Namespace) -> int:
+    """``fe --robot PATH``: the FE frame of the machine from files at the tool pose against its generic statics."""
+    from ..fe.machine import RIGID_FACTOR, compare
+
+    m = robot_from(args, ("params", "allow_outside"))
+    if tuple(args.elements) != (4, 2):
+        raise InputError("--elements is an option of the built-in 3-SPR, not of --robot")
+    rigid = RIGID_FACTOR if args.rigid_factor is None else args.rigid_factor
+    if not rigid >= 10.0:
+        raise InputError(f"--rigid-factor must be at least 10, not {rigid:g}")
+    rec = robot_record(m, compare(m, pose_from(args), args.wrench, rigid_factor=rigid), args.wrench)
+    if args.json:
+        print_json(rec)
+        return 0
+    fr = rec["frame"]
+    pos = ", ".join(f"{v:.4f}" for v in rec["tool_pose"]["position"])
+    out = [f"robot: {rec['robot']} ({rec['files']['urdf']}), tool frame {rec['tool_frame']} at ({pos}) m",
+           *([rec["orientation"]] if rec["orientation"] else []),
+           (f"FE frame (OpenSees) of {fr['nodes']} nodes: {fr['bodies']} rigid bodies, {fr['joint elements']} joint elements "
+            f"({fr['coupled blocks']} coupled blocks), {fr['closures']} closures, {fr['masses']} masses; rigid factor {fr['rigid_factor']:g}"),
+           f"  {'[mm, 1e-4 rad]':<26s}" + "".join(f" {c:>11s}" for c in ("dx", "dy", "dz", "dthx", "dthy", "dthz"))]
+    for k in ("external", "gravity", "total"):
+        out.append(f"  {k:<17s}{'FE':>9s}" + "".join(f" {v:>11.5g}" for v in rec["fe"]["twist"][k] * PAPER_SCALE))
+        out.append(f"  {'':<17s}{'generic':>9s}" + "".join(f" {v:>11.5g}" for v in rec["generic"]["twist"][k] * PAPER_SCALE))
+    out.append("gap FE - generic statics (max |difference| / max |generic|, translation and rotation apart): "
+               + ", ".join(f"{k} {v:.1e}" for k, v in rec["gap"].items()))
+    print("\n".join(out))
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
+    if args.robot is not None:
+        return run_robot(args)
+    refuse_axis_without_robot(args)
+    if args.rigid_factor is not None:
+        raise InputError("--rigid-factor needs --robot")
     params = params_from(args)
     options = FEOptions(n_span=args.elements[0], n_overhang=args.elements[1])
     rec = compare(params, checked_pose(args, params), args.wrench, options)

@@ -23,8 +23,12 @@ assembled configuration q and knows no machine. The frame (``spr3pin.fe.opensees
 * **Rigid directions** (a joint's five constrained directions, a zero compliance, the closures) are
   penalty springs: k_t = ``rigid_factor`` x the stiffest spring (translational; a rotational one divided
   by L^2, L the machine's size: the largest distance of a joint from their centroid), k_r = k_t L^2. The
-  penalty adds a compliance 1 / rigid_factor of the springs' to each such direction and round-off
-  grows with it (about rigid_factor x 1e-13 on hybrid5): ``scripts/fe_machines.py`` sweeps it (docs/fe.md), hence the default 1e6.
+  penalty adds a compliance of about 1 / rigid_factor of the springs' to each such direction (the gap
+  to the generic statics falls as 1 / rigid_factor: 6e-5 at 1e5 on the Stewart platform) and round-off
+  grows with it (about rigid_factor x 1e-13 on hybrid5, whose springs span four decades). So the frame is
+  solved at k and k / 10 and the penalty's first-order error removed (Richardson in 1 / k,
+  :func:`fe_deflect`); what is left is round-off. ``scripts/fe_machines.py`` sweeps the factor
+  (docs/fe.md): the default 1e5 with the extrapolation.
 * **Closures** (6D frame pairs): a rigid zero-length element between the two frames' nodes.
 * **Loads**: the wrench w = [F; M about the tool frame's origin] (world axes) at the tool node; gravity
   (the closures file's vector, ``model.gravity``) as m g at each body's centre of mass (the URDF's
@@ -59,7 +63,7 @@ from .opensees import Frame, LoadCase, Spring, solve_frame
 __all__ = ["RIGID_FACTOR", "MachineFE", "MachineFrame", "build", "compare", "fe_deflect", "gaps"]
 
 #: The penalty of a rigid direction over the stiffest spring (module docstring; swept in scripts/fe_machines.py).
-RIGID_FACTOR = 1e6
+RIGID_FACTOR = 1e5
 #: Relative tolerance: a block's off-diagonal entries below it are zero; joint origins within it x L coincide.
 RTOL = 1e-12
 
@@ -200,8 +204,8 @@ def _elements(m: Machine, q: np.ndarray, data: pin.Data, axes: dict, length: flo
 
 def build(m: Machine, q: np.ndarray, rigid_factor: float = RIGID_FACTOR) -> MachineFrame:
     """The FE frame of the machine at the assembled configuration q (the module docstring)."""
-    if not (np.isfinite(rigid_factor) and rigid_factor >= 1.0):
-        raise InputError(f"fe --robot: the rigid factor must be a finite number >= 1, got {rigid_factor}")
+    if not (np.isfinite(rigid_factor) and rigid_factor >= 10.0):
+        raise InputError(f"fe --robot: the rigid factor must be a finite number >= 10, got {rigid_factor}")
     model = m.model
     q = np.asarray(q, float)
     data = model.createData()
@@ -276,19 +280,31 @@ def build(m: Machine, q: np.ndarray, rigid_factor: float = RIGID_FACTOR) -> Mach
                         length=length, elements=counts)
 
 
-def fe_deflect(m: Machine, q: np.ndarray, wrench: Sequence[float] | None = None, *, gravity: float = 1.0,
-               rigid_factor: float = RIGID_FACTOR) -> MachineFE:
-    """The FE's compliance at the tool (six unit wrenches) and its twists under ``wrench`` and gravity x ``gravity``."""
+def _solve(m: Machine, q: np.ndarray, w: np.ndarray, gravity: float, rigid_factor: float) -> tuple[np.ndarray, np.ndarray, int, dict[str, int]]:
+    """(compliance (6, 6), gravity twist (6,), nodes, element counts) of the frame at one penalty."""
     mf = build(m, q, rigid_factor)
-    w = np.zeros(6) if wrench is None else np.asarray(wrench, float).reshape(6)
     cases = {f"e{i}": LoadCase(nodal=((mf.tool, e),)) for i, e in enumerate(np.eye(6))}
     cases["gravity"] = LoadCase(nodal=tuple((n, gravity * f) for n, f in mf.gravity.nodal))
     sol = solve_frame(mf.frame, cases)
     C = np.stack([sol[f"e{i}"].disp[mf.tool] for i in range(6)], axis=1)
+    return C, sol["gravity"].disp[mf.tool], len(mf.frame.nodes), mf.elements
+
+
+def fe_deflect(m: Machine, q: np.ndarray, wrench: Sequence[float] | None = None, *, gravity: float = 1.0,
+               rigid_factor: float = RIGID_FACTOR, extrapolate: bool = True) -> MachineFE:
+    """The FE's compliance at the tool (six unit wrenches) and its twists under ``wrench`` and gravity x ``gravity``.
+
+    ``extrapolate``: solve at the penalty ``rigid_factor`` and at a tenth of it and remove the penalty's
+    first-order error (Richardson in 1 / k: x = (10 x(k) - x(k / 10)) / 9; x(k) = x* + a / k + O(1 / k^2)),
+    so that the gap to the generic statics is the round-off, not the penalty (docs/fe.md)."""
+    w = np.zeros(6) if wrench is None else np.asarray(wrench, float).reshape(6)
+    C, grav, nodes, counts = _solve(m, q, w, gravity, rigid_factor)
+    if extrapolate:
+        C1, g1, _, _ = _solve(m, q, w, gravity, rigid_factor / 10.0)
+        C, grav = (10.0 * C - C1) / 9.0, (10.0 * grav - g1) / 9.0
     ext = C @ w
-    grav = sol["gravity"].disp[mf.tool]
     return MachineFE(compliance=C, parts={"external": ext, "gravity": grav, "total": ext + grav},
-                     nodes=len(mf.frame.nodes), elements=mf.elements, rigid_factor=float(rigid_factor))
+                     nodes=nodes, elements=counts, rigid_factor=float(rigid_factor))
 
 
 def _gap(a: np.ndarray, b: np.ndarray) -> float:
@@ -308,10 +324,11 @@ def gaps(fe: MachineFE, compliance: np.ndarray, parts: dict[str, np.ndarray]) ->
     return out
 
 
-def compare(m: Machine, pose, wrench: Sequence[float] | None = None, *, rigid_factor: float = RIGID_FACTOR) -> dict:
+def compare(m: Machine, pose, wrench: Sequence[float] | None = None, *, rigid_factor: float = RIGID_FACTOR,
+            extrapolate: bool = True) -> dict:
     """The FE against the generic statics (``deflect_path``) at one pose: both records and their gaps (SI)."""
     d = deflect_path(m, [pose], wrench)[0]
-    fe = fe_deflect(m, d.q, wrench, rigid_factor=rigid_factor)
+    fe = fe_deflect(m, d.q, wrench, rigid_factor=rigid_factor, extrapolate=extrapolate)
     generic = {k: d.parts[k] for k in ("external", "gravity", "total")}
     return {"q": d.q, "placement": d.placement, "resolved": d.resolved, "fe": fe, "generic_compliance": d.compliance,
             "generic": generic, "gaps": gaps(fe, d.compliance, generic)}
