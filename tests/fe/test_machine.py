@@ -1,0 +1,103 @@
+"""spr3pin.fe.machine: the OpenSees frame of a machine from files against the generic statics
+(closedloop.machine_path.deflect_path): two independent engines on the same files and assembled pose."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from spr3pin.closedloop import description as cd
+from spr3pin.closedloop.machine import as_pose
+from spr3pin.errors import InputError
+from spr3pin.fe import machine as fm
+from spr3pin.fe import opensees as fe
+
+ROOT = Path(__file__).resolve().parents[2]
+needs_fe = pytest.mark.skipif(not fe.fe_available(), reason="openseespy (extra [fe]) or the system BLAS is missing")
+WRENCH = [200.0, -150.0, -400.0, 30.0, 20.0, -10.0]
+#: The FE's round-off floor after the penalty's extrapolation (docs/fe.md: measured 2.5e-10 to 6.9e-8 at the
+#: default factor 1e5; hybrid5's springs span four decades and its round-off is the largest).
+TOL = 1e-6
+POSES = {
+    "stewart": [([0.03, 0.02, 0.97], None), ([-0.05, 0.04, 0.93], None)],
+    "hybrid5": [([0.0, -0.2226, 1.8786], [0.0, 0.0, 1.0]), ([0.2, -0.3, 1.85], [0.1, 0.0, 1.0])],
+    "spr3_lumped": [([0.0, -0.2, 1.42], None), ([0.3, -0.4, 1.35], None)],
+}
+
+
+@pytest.fixture(scope="module")
+def machines():
+    return {name: cd.load(ROOT / "machines" / name) for name in POSES}
+
+
+@needs_fe
+@pytest.mark.parametrize("name", sorted(POSES))
+def test_fe_frame_equals_the_generic_statics(machines, name):
+    """Compliance, external and gravity twists (gravity rests included on the 3-SPR's files) to TOL."""
+    m = machines[name]
+    for position, axis in POSES[name]:
+        rec = fm.compare(m, as_pose(position, axis), WRENCH)
+        assert max(rec["gaps"].values()) <= TOL, (position, rec["gaps"])
+        assert np.abs(rec["fe"].parts["gravity"]).max() > 0 and np.abs(rec["fe"].parts["external"]).max() > 0
+
+
+@needs_fe
+def test_the_gap_without_extrapolation_is_the_penalty():
+    """Without the extrapolation the gap falls as 1 / rigid_factor (the penalty of the rigid directions),
+    so what the extrapolation removes is the penalty and not a modelling difference."""
+    m = cd.load(ROOT / "machines" / "stewart")
+    pose = as_pose([0.03, 0.02, 0.97])
+    g = [fm.compare(m, pose, WRENCH, rigid_factor=k, extrapolate=False)["gaps"]["compliance"] for k in (1e3, 1e4, 1e5)]
+    assert 8.0 < g[0] / g[1] < 12.0 and 8.0 < g[1] / g[2] < 12.0, g
+    assert fm.compare(m, pose, WRENCH)["gaps"]["compliance"] < g[2] / 100.0
+
+
+def _stewart_with(tmp_path: Path, extra: str) -> Path:
+    d = tmp_path / "stewart"
+    shutil.copytree(ROOT / "machines" / "stewart", d)
+    springs = d / "stewart.springs.toml"
+    springs.write_text(springs.read_text() + extra)
+    return d
+
+
+COUPLED_S = '\n[[spring]]\nname = "leg1/s"\njoints = ["leg1_s1", "leg1_s2"]\nkind = "compliance"\ngroup = "s"\nmatrix = [[2e-6, 5e-7], [5e-7, 1e-6]]\n'
+
+
+@needs_fe
+def test_a_coupled_block_of_revolute_joints_at_one_point(tmp_path):
+    """A coupled compliance over two revolute joints of one S joint (a massless body between them): one
+    zero-length element with the rotational stiffness (A C A^T)^+, its third direction rigid."""
+    m = cd.load(_stewart_with(tmp_path, COUPLED_S))
+    rec = fm.compare(m, as_pose([0.03, 0.02, 0.97]), WRENCH)
+    assert rec["fe"].elements["coupled blocks"] == 1
+    assert max(rec["gaps"].values()) <= TOL, rec["gaps"]
+
+
+@pytest.mark.parametrize(("joints", "why"), [
+    (["leg1_u2", "leg1_p"], "has a mass"),
+    (["leg1_p", "leg2_p"], "do not follow one another"),
+])
+def test_a_coupled_block_the_frame_cannot_hold_is_one_line(tmp_path, joints, why):
+    extra = (f'\n[[spring]]\nname = "odd"\njoints = {joints!r}\nkind = "compliance"\ngroup = "odd"\n'
+             "matrix = [[2e-6, 5e-7], [5e-7, 1e-6]]\n").replace("'", '"')
+    text = (ROOT / "machines" / "stewart" / "stewart.springs.toml").read_text()
+    for j in (j for j in joints if j.endswith("_p")):  # a leg's axial joint already has a block: drop it
+        head = f'[[spring]]\nname = "{j[:4]}/axial"\njoints = ["{j}"]\nkind = "stiffness"\ngroup = "{j[:4]}"\nmatrix = [[100000000.0]]\n'
+        assert head in text
+        text = text.replace(head, "")
+    d = _stewart_with(tmp_path, "")
+    (d / "stewart.springs.toml").write_text(text + extra)
+    m = cd.load(d)
+    with pytest.raises(InputError, match=why) as err:
+        fm.build(m, np.zeros(m.model.nq))
+    assert "\n" not in str(err.value) and "'odd'" in str(err.value)
+
+
+def test_a_bad_rigid_factor_is_an_input_error():
+    m = cd.load(ROOT / "machines" / "stewart")
+    for k in (1.0, float("nan"), float("inf")):
+        with pytest.raises(InputError, match="rigid factor"):
+            fm.build(m, np.zeros(m.model.nq), k)
