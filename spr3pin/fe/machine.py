@@ -57,8 +57,9 @@ import pinocchio as pin
 from ..closedloop.description import Machine
 from ..closedloop.machine import springs_at
 from ..closedloop.machine_path import deflect_path
+from ..closedloop.statics import Springs
 from ..errors import InputError
-from .opensees import Frame, LoadCase, Spring, solve_frame
+from .opensees import Beam, Frame, LoadCase, Spring, solve_frame
 
 __all__ = ["RIGID_FACTOR", "MachineFE", "MachineFrame", "build", "compare", "fe_deflect", "gaps"]
 
@@ -170,17 +171,89 @@ def _chain(m: Machine, name: str, jids: Sequence[int], axes: dict, data: pin.Dat
     return kinds.pop(), int(model.parents[js[0]]), js[-1], np.array(data.oMi[js[0]].translation)
 
 
-def _elements(m: Machine, q: np.ndarray, data: pin.Data, axes: dict, length: float) -> tuple[list[_Joints], set[int]]:
-    """The joint elements at q and the set of bodies merged into a coupled block's element (no node)."""
+@dataclass(frozen=True)
+class _BeamLayout:
+    """A ``[[beam]]`` of the springs file laid out at q: its nodes' points S, M_1..M_N, E (the clamp, the
+    segment midpoints where its joints are, the free end), its axes and section, and which body hangs where."""
+
+    name: str
+    joints: frozenset[int]
+    parent: int  # the body its first joint hangs on (the clamp)
+    points: np.ndarray  # (N + 2, 3): S, M_1..M_N, E
+    bend: np.ndarray  # (3,) the bending joints' axis: the elements' local z
+    EI: float
+    EI2: float | None  # None: rigid
+    EA: float | None
+    GJ: float | None
+    body_at: dict[int, int]  # body (joint id) -> index into points of its master node (1..N + 1)
+    segment: float  # l = length / N (m)
+
+
+def _beams(m: Machine, data: pin.Data, axes: dict, length: float, stiffness: dict[str, float]) -> list[_BeamLayout]:
+    """The beams of the springs file at q (InputError where the URDF's segment chain is not a straight beam
+    of the file's length). ``stiffness``: block name -> its (1 x 1) stiffness at q (EI / l, ...)."""
+    src = m.source
+    if src is None or not src.beams:
+        return []
+    model = m.model
+    out = []
+    for bm in src.beams:
+        segs = [tuple(int(model.getJointId(p.joints[s])) for p in bm.properties) for s in range(len(bm.properties[0].joints))]
+        n, seg = len(segs), bm.segment
+
+        def bad(what: str, name: str = bm.name) -> InputError:
+            return InputError(f"fe --robot: beam {name!r}: {what}")
+
+        ids = sorted(j for g in segs for j in g)
+        if any(model.parents[b] != a for a, b in itertools.pairwise(ids)) or any(max(a) > min(b) for a, b in itertools.pairwise(segs)):
+            raise bad("its segment joints do not follow one another in the tree, segment by segment")
+        mids = np.array([data.oMi[g[0]].translation for g in segs])
+        if any(np.linalg.norm(data.oMi[j].translation - mids[s]) > 1e-9 * length for s, g in enumerate(segs) for j in g):
+            raise bad("the joints of a segment are not at one point (its midpoint)")
+        by_key = {p.key: [segs[s][k] for s in range(n)] for k, p in enumerate(bm.properties)}
+        if n > 1:
+            x = mids[-1] - mids[0]
+            x = x / np.linalg.norm(x)
+            off = (mids - mids[0]) - np.outer((mids - mids[0]) @ x, x)
+            if np.abs(off).max() > 1e-6 * seg or np.abs(np.diff(mids @ x) - seg).max() > 1e-6 * seg:
+                raise bad(f"its segment midpoints are not on a straight line {seg:g} m apart (length / segments) at this "
+                          "pose (list its joints in name_virtual to hold them)")
+        elif "EA" in by_key or "GJ" in by_key:
+            x = axes[(by_key["EA"] if "EA" in by_key else by_key["GJ"])[0]][1]
+        else:
+            raise bad("a beam of one segment needs its axial or torsion joint to give its direction")
+        want = {"EI": ("R", None), "EI2": ("R", None), "EA": ("P", x), "GJ": ("R", x)}
+        bend = axes[by_key["EI"][0]][1]
+        for key, js in by_key.items():
+            kind, along = want[key]
+            for j in js:
+                a = axes[j]
+                if a[0] != kind or (along is not None and abs(abs(a[1] @ along) - 1.0) > 1e-9) or (
+                        key in ("EI", "EI2") and abs(a[1] @ x) > 1e-9) or (key == "EI2" and abs(a[1] @ bend) > 1e-9):
+                    raise bad(f"joint {model.names[j]!r} ({key}) is not a {'prismatic joint along' if kind == 'P' else 'revolute joint'} "
+                              f"{'the beam axis' if along is not None else 'normal to the beam' + (' and to bending' if key == 'EI2' else '')}")
+        value = {p.key: stiffness[f"{bm.name}/{p.joints[0]}"] * seg for p in bm.properties}
+        points = np.vstack([mids[0] - 0.5 * seg * x, mids, mids[-1] + 0.5 * seg * x])
+        body_at = {j: s + 1 for s, g in enumerate(segs) for j in g}
+        body_at[ids[-1]] = n + 1
+        out.append(_BeamLayout(bm.name, frozenset(ids), int(model.parents[ids[0]]), points, bend, value["EI"],
+                               value.get("EI2"), value.get("EA"), value.get("GJ"), body_at, seg))
+    return out
+
+
+def _elements(m: Machine, springs: Springs, data: pin.Data, axes: dict, length: float, skip: set[int]) -> tuple[list[_Joints], set[int]]:
+    """The joint elements at q (but the joints in ``skip``: the beams') and the set of bodies merged into a
+    coupled block's element (no node)."""
     model = m.model
     busy = {int(model.frames[m.tool_id].parentJoint)}
     for c in m.constraints:
         busy |= {int(c.joint1_id), int(c.joint2_id)}
     jid = {int(model.joints[j].idx_v): j for j in range(1, model.njoints)}
-    springs, _ = springs_at(m, q)
     out, sprung, merged = [], set(), set()
     for b in springs.blocks:
         js = [jid[i] for i in b.idx]
+        if set(js) <= skip:
+            continue
         M = b.matrix
         scale = max(float(np.abs(M).max()), np.finfo(float).tiny)
         off = M - np.diag(np.diag(M))
@@ -196,7 +269,7 @@ def _elements(m: Machine, q: np.ndarray, data: pin.Data, axes: dict, length: flo
             merged |= set(sorted(js)[:-1])
         sprung |= set(js)
     for j in range(1, model.njoints):
-        if j not in sprung:
+        if j not in sprung and j not in skip:
             out.append(_Joints(model.names[j], axes[j][0], int(model.parents[j]), j, np.array(data.oMi[j].translation),
                                axes[j][1][:, None], None, "stiffness", None))
     return out, merged
@@ -214,10 +287,14 @@ def build(m: Machine, q: np.ndarray, rigid_factor: float = RIGID_FACTOR) -> Mach
     axes = _axes(model, data, q)
     P = np.array([data.oMi[j].translation for j in range(1, model.njoints)])
     length = max(float(np.linalg.norm(P - P.mean(axis=0), axis=1).max()), 1e-3)
-    elements, merged = _elements(m, q, data, axes, length)
+    springs, _ = springs_at(m, q)
+    beams = _beams(m, data, axes, length, {b.name: float(b.matrix[0, 0]) for b in springs.blocks if len(b.idx) == 1})
+    in_beams = set().union(*(b.joints for b in beams)) if beams else set()
+    elements, merged = _elements(m, springs, data, axes, length, in_beams)
     flex = [_flexible(e) for e in elements]
     k_ref = max([float(np.linalg.eigvalsh(K).max()) / (1.0 if e.kind == "P" else length ** 2) for e, (K, _) in zip(elements, flex)]
-                + [0.0])
+                + [v / b.segment / (1.0 if key == "EA" else length ** 2) for b in beams
+                   for key, v in (("EI", b.EI), ("EI2", b.EI2), ("EA", b.EA), ("GJ", b.GJ)) if v is not None] + [0.0])
     if k_ref <= 0.0:
         raise InputError("fe --robot: the springs file gives no spring with a stiffness: nothing holds the machine")
     kt = rigid_factor * k_ref
@@ -225,7 +302,7 @@ def build(m: Machine, q: np.ndarray, rigid_factor: float = RIGID_FACTOR) -> Mach
     nodes: list[np.ndarray] = []
     fixed: dict[int, tuple[int, int, int, int, int, int]] = {}
     rigid: list[tuple[int, int]] = []
-    springs: list[Spring] = []
+    springs_fe: list[Spring] = []
     master: dict[int, int] = {}
 
     def node(xyz: np.ndarray) -> int:
@@ -233,7 +310,7 @@ def build(m: Machine, q: np.ndarray, rigid_factor: float = RIGID_FACTOR) -> Mach
         return len(nodes) - 1
 
     for j in range(1, model.njoints):
-        if j not in merged:
+        if j not in merged and j not in in_beams:
             master[j] = node(data.oMi[j].translation)
 
     def on_body(j: int, xyz: np.ndarray) -> int:
@@ -244,6 +321,16 @@ def build(m: Machine, q: np.ndarray, rigid_factor: float = RIGID_FACTOR) -> Mach
             rigid.append((master[j], n))
         return n
 
+    beam_elements: list[Beam] = []
+    for b in sorted(beams, key=lambda b: min(b.joints)):
+        ids = [on_body(b.parent, b.points[0])] + [node(p) for p in b.points[1:]]
+        for j, k in b.body_at.items():
+            master[j] = ids[k]
+        ln = b.segment
+        for k in range(len(ids) - 1):
+            beam_elements.append(Beam(ids[k], ids[k + 1], kt * ln if b.EA is None else b.EA, b.EI,
+                                      kr * ln if b.GJ is None else b.GJ, b.bend, f"{b.name}[{k}]", kr * ln if b.EI2 is None else b.EI2))
+
     gravity_loads: list[tuple[int, np.ndarray]] = []
     eye = np.eye(3)
     for e, (K, R) in zip(elements, flex):
@@ -251,9 +338,9 @@ def build(m: Machine, q: np.ndarray, rigid_factor: float = RIGID_FACTOR) -> Mach
         cb = master[e.child] if np.allclose(nodes[master[e.child]], e.at, rtol=0, atol=1e-12 * length) else on_body(e.child, e.at)
         pen = R @ R.T
         if e.kind == "P":
-            springs += [Spring(pa, cb, lin=K, name=e.name), Spring(pa, cb, lin=kt * pen, ang=kr * eye, name=e.name + " (rigid)")]
+            springs_fe += [Spring(pa, cb, lin=K, name=e.name), Spring(pa, cb, lin=kt * pen, ang=kr * eye, name=e.name + " (rigid)")]
         else:
-            springs += [Spring(pa, cb, ang=K, name=e.name), Spring(pa, cb, lin=kt * eye, ang=kr * pen, name=e.name + " (rigid)")]
+            springs_fe += [Spring(pa, cb, ang=K, name=e.name), Spring(pa, cb, lin=kt * eye, ang=kr * pen, name=e.name + " (rigid)")]
         if e.rest is not None and np.any(e.rest):
             f = K @ (e.A @ e.rest)
             load = np.concatenate([f, np.zeros(3)]) if e.kind == "P" else np.concatenate([np.zeros(3), f])
@@ -263,7 +350,7 @@ def build(m: Machine, q: np.ndarray, rigid_factor: float = RIGID_FACTOR) -> Mach
             raise InputError(f"fe --robot: closure {k} is not a 6D frame anchor; the FE frame models 6D closures only")
         sides = [on_body(int(j), (data.oMi[int(j)] * M).translation)
                  for j, M in ((c.joint1_id, c.joint1_placement), (c.joint2_id, c.joint2_placement))]
-        springs.append(Spring(sides[0], sides[1], lin=kt * eye, ang=kr * eye, name=f"closure {k}"))
+        springs_fe.append(Spring(sides[0], sides[1], lin=kt * eye, ang=kr * eye, name=f"closure {k}"))
     g = np.array(model.gravity.linear, float)
     masses = 0
     for j in range(1, model.njoints):
@@ -272,9 +359,9 @@ def build(m: Machine, q: np.ndarray, rigid_factor: float = RIGID_FACTOR) -> Mach
             gravity_loads.append((on_body(j, data.oMi[j].act(inertia.lever)), np.concatenate([inertia.mass * g, np.zeros(3)])))
             masses += 1
     tool = on_body(int(model.frames[m.tool_id].parentJoint), data.oMf[m.tool_id].translation)
-    frame = Frame(nodes=np.array(nodes), fixed=fixed, springs=tuple(springs), beams=(), rigid=tuple(rigid),
+    frame = Frame(nodes=np.array(nodes), fixed=fixed, springs=tuple(springs_fe), beams=tuple(beam_elements), rigid=tuple(rigid),
                   labels={"tool": tool})
-    counts = {"bodies": len(master), "joint elements": len(elements),
+    counts = {"bodies": len(master), "joint elements": len(elements), "beams": len(beams), "beam elements": len(beam_elements),
               "coupled blocks": sum(e.A.shape[1] > 1 for e in elements), "closures": len(m.constraints), "masses": masses}
     return MachineFrame(frame=frame, tool=tool, gravity=LoadCase(nodal=tuple(gravity_loads)), k_rigid=(kt, kr),
                         length=length, elements=counts)

@@ -133,8 +133,9 @@ class Spring:
 
 @dataclass(frozen=True)
 class Beam:
-    """An Euler-Bernoulli beam element i -> j with axial EA (N), bending EI (N m^2, both axes) and
-    torsion GJ (N m^2); ``vecxz`` a vector in its local x-z plane (not along the beam)."""
+    """An Euler-Bernoulli beam element i -> j with axial EA (N), bending EI (N m^2, both axes, or about its
+    local z only when ``EI2`` gives the bending about its local y) and torsion GJ (N m^2); ``vecxz`` a vector
+    in its local x-z plane (not along the beam)."""
 
     i: int
     j: int
@@ -143,6 +144,7 @@ class Beam:
     GJ: float
     vecxz: np.ndarray
     name: str = ""
+    EI2: float | None = None
 
 
 @dataclass(frozen=True)
@@ -268,8 +270,9 @@ def _build(ops, frame: Frame) -> None:
     for b, beam in enumerate(frame.beams):
         ax = beam_axes(frame, beam)
         ops.geomTransf("Linear", b + 1, *map(float, ax[:, 2]))  # local z as vecxz: reproduces beam_axes
-        # E = 1, G = 1: A = EA, Iz = Iy = EI, J = GJ
-        ops.element("elasticBeamColumn", _beam_tag(frame, b), beam.i + 1, beam.j + 1, float(beam.EA), 1.0, 1.0, float(beam.GJ), float(beam.EI), float(beam.EI), b + 1)
+        # E = 1, G = 1: A = EA, Iz = EI, Iy = EI2 (default EI), J = GJ
+        iy = beam.EI if beam.EI2 is None else beam.EI2  # OpenSees: A E G J Iy Iz
+        ops.element("elasticBeamColumn", _beam_tag(frame, b), beam.i + 1, beam.j + 1, float(beam.EA), 1.0, 1.0, float(beam.GJ), float(iy), float(beam.EI), b + 1)
         tag = max(tag, _beam_tag(frame, b) + 1)
     mat = 1
     for s in frame.springs:

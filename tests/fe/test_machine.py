@@ -101,3 +101,35 @@ def test_a_bad_rigid_factor_is_an_input_error():
     for k in (1.0, float("nan"), float("inf")):
         with pytest.raises(InputError, match="rigid factor"):
             fm.build(m, np.zeros(m.model.nq), k)
+
+
+@needs_fe
+@pytest.mark.parametrize("n", [1, 3, 8])
+def test_a_beam_is_an_elastic_beam_column(tmp_path, n):
+    """A [[beam]] becomes Euler-Bernoulli elements between its clamp, its segment midpoints and its end: the
+    FE gives the beam's P L^3 / (3 EI), F L / EA and L / EI exactly, the generic statics on the file's midpoint
+    springs P L^3 / (3 EI) (1 - 1 / (4 N^2)): their gap is that discretisation and nothing else."""
+    from ..closedloop.test_description import cantilever
+
+    L, EI, EA = 1.2, 3.0e4, 2.0e8
+    m = cantilever(tmp_path, n, L, EI, EA)
+    q = np.zeros(m.model.nq)
+    w = [10.0, 0.0, -100.0, 0.0, 0.0, 0.0]
+    f = fm.fe_deflect(m, q, w)
+    assert f.elements["beams"] == 1 and f.elements["beam elements"] == n + 1 and f.elements["joint elements"] == 0
+    assert np.isclose(f.parts["external"][2], -100 * L**3 / (3 * EI), rtol=1e-9, atol=0)
+    assert np.isclose(f.parts["external"][0], 10 * L / EA, rtol=1e-9, atol=0)
+    assert np.isclose(f.compliance[4, 4], L / EI, rtol=1e-9, atol=0)
+    rec = fm.compare(m, as_pose(list(m.data.oMf[m.tool_id].translation)), w)
+    assert np.isclose(rec["generic"]["external"][2] / rec["fe"].parts["external"][2], 1 - 1 / (4 * n**2), rtol=1e-9)
+
+
+def test_a_beam_bent_at_the_pose_is_one_line(tmp_path):
+    from ..closedloop.test_description import cantilever
+
+    m = cantilever(tmp_path, 3, 1.2, 3.0e4, 2.0e8)
+    q = np.zeros(m.model.nq)
+    q[m.v_index("b2")] = 0.01  # the third midpoint leaves the line of the first two
+    with pytest.raises(InputError, match="not on a straight line") as err:
+        fm.build(m, q)
+    assert "'beam'" in str(err.value) and "\n" not in str(err.value)
