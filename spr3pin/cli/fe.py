@@ -50,8 +50,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     add_pose_arg(p)
     add_robot_arg(p)
     p.add_argument("--rigid-factor", type=finite_float, default=None, metavar="F",
-                   help="with --robot: the penalty of a rigid direction over the stiffest spring (default 1e5; the "
-                   "frame is solved at F and F/10 and the penalty's first-order error removed, docs/fe.md)")
+                   help="with --robot: the penalty of a rigid direction over the stiffest spring (default 1e4, at least "
+                   "1000; the frame is solved at F, F/10 and F/100 and the penalty's error removed to second order, docs/fe.md)")
     add_wrench_arg(p)
     add_params_arg(p)
     p.add_argument("--elements", nargs=2, type=bounded_int(1, "fe_elements"), metavar=("SPAN", "OVERHANG"), default=(4, 2),
@@ -68,21 +68,21 @@ def robot_record(m, rec: dict, wrench) -> dict:
             "wrench": np.zeros(6) if wrench is None else np.asarray(wrench, float),
             "fe": {"compliance": fe.compliance, "twist": fe.parts}, "generic": {"compliance": rec["generic_compliance"],
                                                                           "twist": rec["generic"]},
-            "gap": rec["gaps"], "frame": {"nodes": fe.nodes, **fe.elements, "rigid_factor": fe.rigid_factor},
+            "gap": rec["gaps"], "frame": {"nodes": fe.nodes, **fe.elements, "rigid_factor": fe.rigid_factor, "levels": fe.levels},
             "units": {"twist": ROBOT_TWIST_UNITS, "compliance": "SI (m/N, m/(N m), rad/N, rad/(N m))",
                       "gap": "max |FE - generic| / max |generic|, translation and rotation apart, the larger"}}
 
 
 def run_robot(args: argparse.Namespace) -> int:
     """``fe --robot PATH``: the FE frame of the machine from files at the tool pose against its generic statics."""
-    from ..fe.machine import RIGID_FACTOR, compare
+    from ..fe.machine import LEVELS, RIGID_FACTOR, compare
 
     m = robot_from(args, ("params", "allow_outside"))
     if tuple(args.elements) != (4, 2):
         raise InputError("--elements is an option of the built-in 3-SPR, not of --robot")
     rigid = RIGID_FACTOR if args.rigid_factor is None else args.rigid_factor
-    if not rigid >= 10.0:
-        raise InputError(f"--rigid-factor must be at least 10, not {rigid:g}")
+    if not rigid >= 10.0**LEVELS:
+        raise InputError(f"--rigid-factor must be at least {10.0**LEVELS:g}, not {rigid:g}")
     rec = robot_record(m, compare(m, pose_from(args), args.wrench, rigid_factor=rigid), args.wrench)
     if args.json:
         print_json(rec)
@@ -92,7 +92,7 @@ def run_robot(args: argparse.Namespace) -> int:
     out = [f"robot: {rec['robot']} ({rec['files']['urdf']}), tool frame {rec['tool_frame']} at ({pos}) m",
            *([rec["orientation"]] if rec["orientation"] else []),
            (f"FE frame (OpenSees) of {fr['nodes']} nodes: {fr['bodies']} rigid bodies, {fr['joint elements']} joint elements "
-            f"({fr['coupled blocks']} coupled blocks), {fr['closures']} closures, {fr['masses']} masses; rigid factor {fr['rigid_factor']:g}"),
+            f"({fr['coupled blocks']} coupled blocks), {fr['closures']} closures, {fr['masses']} masses; rigid factor {fr['rigid_factor']:g}, {fr['levels']} levels"),
            f"  {'[mm, 1e-4 rad]':<26s}" + "".join(f" {c:>11s}" for c in ("dx", "dy", "dz", "dthx", "dthy", "dthz"))]
     for k in ("external", "gravity", "total"):
         out.append(f"  {k:<17s}{'FE':>9s}" + "".join(f" {v:>11.5g}" for v in rec["fe"]["twist"][k] * PAPER_SCALE))

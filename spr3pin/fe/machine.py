@@ -24,25 +24,34 @@ assembled configuration q and knows no machine. The frame (``spr3pin.fe.opensees
   penalty springs: k_t = ``rigid_factor`` x the stiffest spring (translational; a rotational one divided
   by L^2, L the machine's size: the largest distance of a joint from their centroid), k_r = k_t L^2. The
   penalty adds a compliance of about 1 / rigid_factor of the springs' to each such direction (the gap
-  to the generic statics falls as 1 / rigid_factor: 6e-5 at 1e5 on the Stewart platform) and round-off
-  grows with it (about rigid_factor x 1e-13 on hybrid5, whose springs span four decades). So the frame is
-  solved at k and k / 10 and the penalty's first-order error removed (Richardson in 1 / k,
-  :func:`fe_deflect`); what is left is round-off. ``scripts/fe_machines.py`` sweeps the factor
-  (docs/fe.md): the default 1e5 with the extrapolation.
+  to the generic statics falls as 1 / rigid_factor: 6.4e-3 at 1e3 on the Stewart platform) and round-off
+  grows with it (about rigid_factor x 1e-12 on hybrid5, whose springs span four decades). So the frame is
+  solved at k, k / 10 and k / 100 and the penalty's error removed to second order in 1 / k (Richardson,
+  :func:`fe_deflect`): what is left is round-off and the third order. The sweep of
+  ``scripts/fe_machines.py`` (docs/fe.md) shows a second order on a coupled revolute block, none on the
+  shipped machines; hence k = 1e4 with three levels: gaps of 4e-11 to 8e-9.
 * **Closures** (6D frame pairs): a rigid zero-length element between the two frames' nodes.
 * **Loads**: the wrench w = [F; M about the tool frame's origin] (world axes) at the tool node; gravity
   (the closures file's vector, ``model.gravity``) as m g at each body's centre of mass (the URDF's
   masses); a spring's gravity rest r (``SpringBlock.gravity_rest``, the rest deflection gravity causes)
   as the pair of nodal loads +-K3 A r on its element's nodes (an initial strain).
-* **Beams** of the springs file (``[[beam]]``) are, in the URDF, chains of segment joints with the
-  stiffness EI/l (EA/l, GJ/l) each: this frame takes them as those springs, the same as the generic
-  statics (a continuous elastic beam-column in their place is not built here).
+* **Beams** of the springs file (``[[beam]]``: in the URDF a chain of segment joints at the segment
+  midpoints, each a spring EI/l, EA/l, GJ/l) are what the FE adds: the chain becomes Euler-Bernoulli
+  ``elasticBeamColumn`` elements from its clamp S = M_1 - (l/2) x through the midpoints M_1..M_N to its end
+  E = M_N + (l/2) x (x the beam's axis at q, which must be straight), bending EI about the bending joints'
+  axis (the elements' local z), EI2 about the third axis, EA and GJ from the file, a property the file
+  does not give rigid (the penalty x l). The URDF's rigid pieces hang on the beam: a body that starts at
+  M_s (a segment's joints) on the node M_s, the body after the last segment on E. So under a tip load the
+  FE gives the beam's P L^3 / (3 EI), the generic statics the midpoint springs' (1 - 1 / (4 N^2)) of it:
+  that is the gap on a machine with beams. Where the files hold no beam, the frame holds exactly the
+  generic statics' model and the gap is the two engines' round-off: an independent check (docs/fe.md).
 
 The twist at the tool is the tool node's displacement [u; rotation vector] (world axes), the generic
 statics' J_f dq in LOCAL_WORLD_ALIGNED: so the FE compliance and gravity twist are comparable entry by
-entry with :func:`spr3pin.closedloop.machine_path.deflect_path` (:func:`compare`). Nothing is shared but
-the files and the assembled q: the FE's equilibrium is OpenSees' assembly of element stiffnesses, the
-generic statics' the null-space solve of the closures' Jacobians.
+entry with :func:`spr3pin.closedloop.machine_path.deflect_path` (:func:`compare`). Shared are the files,
+the assembled q and the spring blocks evaluated at q (``closedloop.machine.springs_at``); the equilibrium is
+not: the FE's is OpenSees' assembly of element stiffnesses over nodes, the generic statics' the null-space
+solve in joint coordinates with the closures' Jacobians and Pinocchio's generalised gravity.
 """
 
 from __future__ import annotations
@@ -61,10 +70,12 @@ from ..closedloop.statics import Springs
 from ..errors import InputError
 from .opensees import Beam, Frame, LoadCase, Spring, solve_frame
 
-__all__ = ["RIGID_FACTOR", "MachineFE", "MachineFrame", "build", "compare", "fe_deflect", "gaps"]
+__all__ = ["LEVELS", "RIGID_FACTOR", "MachineFE", "MachineFrame", "build", "compare", "fe_deflect", "gaps"]
 
 #: The penalty of a rigid direction over the stiffest spring (module docstring; swept in scripts/fe_machines.py).
-RIGID_FACTOR = 1e5
+RIGID_FACTOR = 1e4
+#: The penalties solved for the extrapolation (:func:`fe_deflect`): k, k / 10, k / 100.
+LEVELS = 3
 #: Relative tolerance: a block's off-diagonal entries below it are zero; joint origins within it x L coincide.
 RTOL = 1e-12
 
@@ -90,6 +101,7 @@ class MachineFE:
     nodes: int
     elements: dict[str, int]
     rigid_factor: float
+    levels: int
 
 
 def _axes(model: pin.Model, data: pin.Data, q: np.ndarray) -> dict[int, tuple[str, np.ndarray]]:
@@ -277,8 +289,8 @@ def _elements(m: Machine, springs: Springs, data: pin.Data, axes: dict, length: 
 
 def build(m: Machine, q: np.ndarray, rigid_factor: float = RIGID_FACTOR) -> MachineFrame:
     """The FE frame of the machine at the assembled configuration q (the module docstring)."""
-    if not (np.isfinite(rigid_factor) and rigid_factor >= 10.0):
-        raise InputError(f"fe --robot: the rigid factor must be a finite number >= 10, got {rigid_factor}")
+    if not (np.isfinite(rigid_factor) and rigid_factor >= 1.0):
+        raise InputError(f"fe --robot: the rigid factor must be a finite number >= 1, got {rigid_factor}")
     model = m.model
     q = np.asarray(q, float)
     data = model.createData()
@@ -378,20 +390,31 @@ def _solve(m: Machine, q: np.ndarray, w: np.ndarray, gravity: float, rigid_facto
 
 
 def fe_deflect(m: Machine, q: np.ndarray, wrench: Sequence[float] | None = None, *, gravity: float = 1.0,
-               rigid_factor: float = RIGID_FACTOR, extrapolate: bool = True) -> MachineFE:
+               rigid_factor: float = RIGID_FACTOR, levels: int = LEVELS) -> MachineFE:
     """The FE's compliance at the tool (six unit wrenches) and its twists under ``wrench`` and gravity x ``gravity``.
 
-    ``extrapolate``: solve at the penalty ``rigid_factor`` and at a tenth of it and remove the penalty's
-    first-order error (Richardson in 1 / k: x = (10 x(k) - x(k / 10)) / 9; x(k) = x* + a / k + O(1 / k^2)),
-    so that the gap to the generic statics is the round-off, not the penalty (docs/fe.md)."""
+    ``levels``: solve at the penalties k = ``rigid_factor``, k / 10, ... (``levels`` of them) and remove the
+    penalty's error up to order levels - 1 in h = 1 / k (Richardson: x(h) = x* + a h + b h^2 + ..., the
+    table R_m(h) = (10^m R_(m-1)(h) - R_(m-1)(10 h)) / (10^m - 1)); 1 = the frame at k as it is."""
+    if not (isinstance(levels, int) and 1 <= levels <= 4):
+        raise InputError(f"fe --robot: levels is 1 to 4, got {levels!r}")
+    if not (np.isfinite(rigid_factor) and rigid_factor / 10.0 ** (levels - 1) >= 10.0):
+        raise InputError(f"fe --robot: the rigid factor must be a finite number >= {10.0 ** levels:g} for {levels} "
+                         f"penalty levels, got {rigid_factor}")
     w = np.zeros(6) if wrench is None else np.asarray(wrench, float).reshape(6)
-    C, grav, nodes, counts = _solve(m, q, w, gravity, rigid_factor)
-    if extrapolate:
-        C1, g1, _, _ = _solve(m, q, w, gravity, rigid_factor / 10.0)
-        C, grav = (10.0 * C - C1) / 9.0, (10.0 * grav - g1) / 9.0
+    table = []
+    for i in range(levels):
+        C, grav, n, c = _solve(m, q, w, gravity, rigid_factor / 10.0**i)
+        if i == 0:
+            nodes, counts = n, c
+        table.append(np.column_stack([C, grav]))
+    for order in range(1, levels):
+        f = 10.0**order
+        table = [(f * a - b) / (f - 1.0) for a, b in itertools.pairwise(table)]
+    C, grav = table[0][:, :6], table[0][:, 6]
     ext = C @ w
     return MachineFE(compliance=C, parts={"external": ext, "gravity": grav, "total": ext + grav},
-                     nodes=nodes, elements=counts, rigid_factor=float(rigid_factor))
+                     nodes=nodes, elements=counts, rigid_factor=float(rigid_factor), levels=levels)
 
 
 def _gap(a: np.ndarray, b: np.ndarray) -> float:
@@ -411,11 +434,15 @@ def gaps(fe: MachineFE, compliance: np.ndarray, parts: dict[str, np.ndarray]) ->
     return out
 
 
-def compare(m: Machine, pose, wrench: Sequence[float] | None = None, *, rigid_factor: float = RIGID_FACTOR,
-            extrapolate: bool = True) -> dict:
-    """The FE against the generic statics (``deflect_path``) at one pose: both records and their gaps (SI)."""
-    d = deflect_path(m, [pose], wrench)[0]
-    fe = fe_deflect(m, d.q, wrench, rigid_factor=rigid_factor, extrapolate=extrapolate)
+def compare(m: Machine, pose=None, wrench: Sequence[float] | None = None, *, q: np.ndarray | None = None,
+            rigid_factor: float = RIGID_FACTOR, levels: int = LEVELS) -> dict:
+    """The FE against the generic statics (``deflect_path``) at one pose (or at the assembled configuration
+    ``q``): both records and their gaps (SI)."""
+    if q is None:
+        d = deflect_path(m, [pose], wrench)[0]
+    else:
+        d = deflect_path(m, wrench=wrench, qs=np.asarray(q, float)[None])[0]
+    fe = fe_deflect(m, d.q, wrench, rigid_factor=rigid_factor, levels=levels)
     generic = {k: d.parts[k] for k in ("external", "gravity", "total")}
     return {"q": d.q, "placement": d.placement, "resolved": d.resolved, "fe": fe, "generic_compliance": d.compliance,
             "generic": generic, "gaps": gaps(fe, d.compliance, generic)}

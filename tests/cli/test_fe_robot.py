@@ -25,9 +25,9 @@ def test_fe_robot_json_holds_both_engines_and_equals_deflect(capsys):
         np.testing.assert_array_equal(rec["generic"]["twist"][k], d["twist"][k])
         fe, gen = np.array(rec["fe"]["twist"][k]), np.array(d["twist"][k])
         for s in (slice(0, 3), slice(3, 6)):
-            assert np.abs(fe[s] - gen[s]).max() <= 1e-6 * np.abs(gen[s]).max(), k
+            assert np.abs(fe[s] - gen[s]).max() <= 1e-8 * np.abs(gen[s]).max(), k
     np.testing.assert_array_equal(rec["generic"]["compliance"], d["compliance"])
-    assert set(rec["gap"]) == {"compliance", "external", "gravity", "total"} and max(rec["gap"].values()) <= 1e-6
+    assert set(rec["gap"]) == {"compliance", "external", "gravity", "total"} and max(rec["gap"].values()) <= 1e-8
 
 
 @needs_fe
@@ -47,7 +47,7 @@ def test_fe_robot_text(capsys):
     (["--robot", "nope", "--pose", "0", "0", "1"], "nope"),
     ([*STEWART, "--params", "x.toml"], "--params is an option of the built-in 3-SPR"),
     ([*STEWART, "--elements", "3", "3"], "--elements is an option of the built-in 3-SPR"),
-    ([*STEWART, "--rigid-factor", "1"], "--rigid-factor must be at least 10"),
+    ([*STEWART, "--rigid-factor", "100"], "--rigid-factor must be at least 1000"),
     ([*STEWART, "--rigid-factor", "nan"], "rigid-factor"),
     (["--pose", "0", "-0.2", "1.42", "--rigid-factor", "1e5"], "--rigid-factor needs --robot"),
     (["--pose", "0", "-0.2", "1.42", "--axis", "0", "0", "1"], "--axis needs --robot"),

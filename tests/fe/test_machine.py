@@ -18,9 +18,10 @@ from spr3pin.fe import opensees as fe
 ROOT = Path(__file__).resolve().parents[2]
 needs_fe = pytest.mark.skipif(not fe.fe_available(), reason="openseespy (extra [fe]) or the system BLAS is missing")
 WRENCH = [200.0, -150.0, -400.0, 30.0, 20.0, -10.0]
-#: The FE's round-off floor after the penalty's extrapolation (docs/fe.md: measured 2.5e-10 to 6.9e-8 at the
-#: default factor 1e5; hybrid5's springs span four decades and its round-off is the largest).
-TOL = 1e-6
+#: The FE's round-off floor after the penalty's extrapolation (docs/fe.md: measured 4e-11 to 8.4e-9 at the
+#: default factor 1e4 with three levels, round-off growing as the factor; hybrid5's springs span four decades
+#: and its round-off is the largest).
+TOL = 3e-8
 POSES = {
     "stewart": [([0.03, 0.02, 0.97], None), ([-0.05, 0.04, 0.93], None)],
     "hybrid5": [([0.0, -0.2226, 1.8786], [0.0, 0.0, 1.0]), ([0.2, -0.3, 1.85], [0.1, 0.0, 1.0])],
@@ -46,13 +47,13 @@ def test_fe_frame_equals_the_generic_statics(machines, name):
 
 @needs_fe
 def test_the_gap_without_extrapolation_is_the_penalty():
-    """Without the extrapolation the gap falls as 1 / rigid_factor (the penalty of the rigid directions),
-    so what the extrapolation removes is the penalty and not a modelling difference."""
+    """With one penalty level the gap falls as 1 / rigid_factor (the penalty of the rigid directions), so what
+    the extrapolation removes is the penalty and not a modelling difference."""
     m = cd.load(ROOT / "machines" / "stewart")
     pose = as_pose([0.03, 0.02, 0.97])
-    g = [fm.compare(m, pose, WRENCH, rigid_factor=k, extrapolate=False)["gaps"]["compliance"] for k in (1e3, 1e4, 1e5)]
+    g = [fm.compare(m, pose, WRENCH, rigid_factor=k, levels=1)["gaps"]["compliance"] for k in (1e3, 1e4, 1e5)]
     assert 8.0 < g[0] / g[1] < 12.0 and 8.0 < g[1] / g[2] < 12.0, g
-    assert fm.compare(m, pose, WRENCH)["gaps"]["compliance"] < g[2] / 100.0
+    assert fm.compare(m, pose, WRENCH, rigid_factor=1e4)["gaps"]["compliance"] < g[1] / 1e4
 
 
 def _stewart_with(tmp_path: Path, extra: str) -> Path:
@@ -98,9 +99,13 @@ def test_a_coupled_block_the_frame_cannot_hold_is_one_line(tmp_path, joints, why
 
 def test_a_bad_rigid_factor_is_an_input_error():
     m = cd.load(ROOT / "machines" / "stewart")
-    for k in (1.0, float("nan"), float("inf")):
+    for k in (0.5, float("nan"), float("inf")):
         with pytest.raises(InputError, match="rigid factor"):
             fm.build(m, np.zeros(m.model.nq), k)
+    with pytest.raises(InputError, match="rigid factor"):  # k / 100 would fall below 10
+        fm.fe_deflect(m, np.zeros(m.model.nq), rigid_factor=500.0)
+    with pytest.raises(InputError, match="levels"):
+        fm.fe_deflect(m, np.zeros(m.model.nq), levels=0)
 
 
 @needs_fe
@@ -120,7 +125,7 @@ def test_a_beam_is_an_elastic_beam_column(tmp_path, n):
     assert np.isclose(f.parts["external"][2], -100 * L**3 / (3 * EI), rtol=1e-9, atol=0)
     assert np.isclose(f.parts["external"][0], 10 * L / EA, rtol=1e-9, atol=0)
     assert np.isclose(f.compliance[4, 4], L / EI, rtol=1e-9, atol=0)
-    rec = fm.compare(m, as_pose(list(m.data.oMf[m.tool_id].translation)), w)
+    rec = fm.compare(m, wrench=w, q=q)
     assert np.isclose(rec["generic"]["external"][2] / rec["fe"].parts["external"][2], 1 - 1 / (4 * n**2), rtol=1e-9)
 
 
