@@ -14,6 +14,7 @@ import re
 import shutil
 import sys
 import tempfile
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -33,7 +34,7 @@ POSES = {
     "hybrid5": [([0.0, -0.2226, 1.8786], [0.0, 0.0, 1.0]), ([0.2, -0.3, 1.85], [0.1, 0.0, 1.0])],
     "spr3_lumped": [([0.0, -0.2, 1.42], None), ([0.3, -0.4, 1.35], None)],
 }
-FACTORS = (1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8)
+FACTORS = (1e2, 1e3, 1e4, 1e5, 1e6)  # above 1e6 the gaps are round-off above ROUNDOFF: not reproducible
 #: a gap below this is the engines' round-off: --check compares it as this bound (it depends on the CPU)
 ROUNDOFF = 1e-6
 #: a coupled compliance over two revolute joints of the Stewart platform's first S joint (as tests/fe/test_machine.py)
@@ -108,9 +109,12 @@ def markdown() -> str:
         rows = [*((name, machines[name], as_pose(*poses[0])) for name, poses in POSES.items()),
                 ("stewart + coupled S", cd.load(d), as_pose(*POSES["stewart"][0]))]
         for name, m, pose in rows:
+            # the frame at each factor once (one level); the levels from the factors a decade and two below
+            recs = [fm.compare(m, pose, WRENCH, rigid_factor=k, levels=1) for k in FACTORS]
+            generic = recs[0]["generic_compliance"]
             for levels in (1, 2, 3):
-                gaps = [_g(fm.compare(m, pose, WRENCH, rigid_factor=k, levels=levels)["gaps"]["compliance"])
-                        if k >= 10.0**levels else "—" for k in FACTORS]
+                gaps = [_g(fm.gaps(replace(r["fe"], compliance=fm.richardson([recs[i - j]["fe"].compliance for j in range(levels)])),
+                                   generic, r["generic"])["compliance"]) if i >= levels - 1 else "—" for i, r in enumerate(recs)]
                 L.append(f"| {name} | {levels} | " + " | ".join(gaps) + " |")
     L += ["", ("A cantilever beam (`[[beam]]`, L = 1.2 m, EI = 3e4 N m², EA = 2e8 N, 12 kg at the segment midpoints, "
                "gravity −z): the FE's beam-columns against the file's N midpoint springs; tip load Fz = −100 N."), "",

@@ -25,11 +25,11 @@ assembled configuration q and knows no machine. The frame (``spr3pin.fe.opensees
   by L^2, L the machine's size: the largest distance of a joint from their centroid), k_r = k_t L^2. The
   penalty adds a compliance of about 1 / rigid_factor of the springs' to each such direction (the gap
   to the generic statics falls as 1 / rigid_factor: 6.4e-3 at 1e3 on the Stewart platform) and round-off
-  grows with it (about rigid_factor x 1e-12 on hybrid5, whose springs span four decades). So the frame is
+  grows with it (about rigid_factor x 5e-13 on hybrid5, whose springs span four decades). So the frame is
   solved at k, k / 10 and k / 100 and the penalty's error removed to second order in 1 / k (Richardson,
   :func:`fe_deflect`): what is left is round-off and the third order. The sweep of
   ``scripts/fe_machines.py`` (docs/fe.md) shows a second order on a coupled revolute block, none on the
-  shipped machines; hence k = 1e4 with three levels: gaps of 4e-11 to 8e-9.
+  shipped machines; hence k = 1e4 with three levels: gaps of 4e-11 to 8.4e-9.
 * **Closures** (6D frame pairs): a rigid zero-length element between the two frames' nodes.
 * **Loads**: the wrench w = [F; M about the tool frame's origin] (world axes) at the tool node; gravity
   (the closures file's vector, ``model.gravity``) as m g at each body's centre of mass (the URDF's
@@ -70,7 +70,7 @@ from ..closedloop.statics import Springs
 from ..errors import InputError
 from .opensees import Beam, Frame, LoadCase, Spring, solve_frame
 
-__all__ = ["LEVELS", "RIGID_FACTOR", "MachineFE", "MachineFrame", "build", "compare", "fe_deflect", "gaps"]
+__all__ = ["LEVELS", "RIGID_FACTOR", "MachineFE", "MachineFrame", "build", "compare", "fe_deflect", "gaps", "richardson"]
 
 #: The penalty of a rigid direction over the stiffest spring (module docstring; swept in scripts/fe_machines.py).
 RIGID_FACTOR = 1e4
@@ -389,6 +389,16 @@ def _solve(m: Machine, q: np.ndarray, w: np.ndarray, gravity: float, rigid_facto
     return C, sol["gravity"].disp[mf.tool], len(mf.frame.nodes), mf.elements
 
 
+def richardson(table: Sequence[np.ndarray]) -> np.ndarray:
+    """x* from x(h), x(10 h), x(100 h), ... (h = 1 / k, the penalty's compliance): the penalty's error removed
+    to order len(table) - 1, R_m(h) = (10^m R_(m-1)(h) - R_(m-1)(10 h)) / (10^m - 1)."""
+    rows = [np.asarray(t, float) for t in table]
+    for order in range(1, len(rows)):
+        f = 10.0**order
+        rows = [(f * a - b) / (f - 1.0) for a, b in itertools.pairwise(rows)]
+    return rows[0]
+
+
 def fe_deflect(m: Machine, q: np.ndarray, wrench: Sequence[float] | None = None, *, gravity: float = 1.0,
                rigid_factor: float = RIGID_FACTOR, levels: int = LEVELS) -> MachineFE:
     """The FE's compliance at the tool (six unit wrenches) and its twists under ``wrench`` and gravity x ``gravity``.
@@ -408,10 +418,8 @@ def fe_deflect(m: Machine, q: np.ndarray, wrench: Sequence[float] | None = None,
         if i == 0:
             nodes, counts = n, c
         table.append(np.column_stack([C, grav]))
-    for order in range(1, levels):
-        f = 10.0**order
-        table = [(f * a - b) / (f - 1.0) for a, b in itertools.pairwise(table)]
-    C, grav = table[0][:, :6], table[0][:, 6]
+    x = richardson(table)
+    C, grav = x[:, :6], x[:, 6]
     ext = C @ w
     return MachineFE(compliance=C, parts={"external": ext, "gravity": grav, "total": ext + grav},
                      nodes=nodes, elements=counts, rigid_factor=float(rigid_factor), levels=levels)

@@ -138,3 +138,14 @@ def test_a_beam_bent_at_the_pose_is_one_line(tmp_path):
     with pytest.raises(InputError, match="not on a straight line") as err:
         fm.build(m, q)
     assert "'beam'" in str(err.value) and "\n" not in str(err.value)
+
+
+@needs_fe
+def test_docs_fe_machines_block_is_what_the_script_prints():
+    """docs/fe.md's fe_machines block is scripts/fe_machines.py's output (gaps below 1e-6 as that bound)."""
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, str(ROOT / "scripts" / "fe_machines.py"), "--check", str(ROOT / "docs" / "fe.md")],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
