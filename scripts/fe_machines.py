@@ -80,7 +80,7 @@ def _g(x: float) -> str:
 
 def markdown() -> str:
     L = [("Made by `python scripts/fe_machines.py --write docs/fe.md`. Gap = max |FE − generic| / max |generic|, "
-          "translation and rotation apart, the larger; the wrench (200, −150, −400) N, (30, 20, −10) N m at the tool "
+          "of the twists [u; L θ] and of D C D, D = diag(1, 1, 1, L, L, L), L the machine's size (`fe.machine.gaps`); the wrench (200, −150, −400) N, (30, 20, −10) N m at the tool "
           f"frame; the default rigid factor {fm.RIGID_FACTOR:g} with {fm.LEVELS} penalty levels."),
          "",
          "| machine | tool position (m) | tool axis | FE frame | gravity twist dz (mm), dthx (1e-4 rad): FE | generic | gap C | gap external | gap gravity |",

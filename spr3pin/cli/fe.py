@@ -68,9 +68,11 @@ def robot_record(m, rec: dict, wrench) -> dict:
             "wrench": np.zeros(6) if wrench is None else np.asarray(wrench, float),
             "fe": {"compliance": fe.compliance, "twist": fe.parts}, "generic": {"compliance": rec["generic_compliance"],
                                                                           "twist": rec["generic"]},
-            "gap": rec["gaps"], "frame": {"nodes": fe.nodes, **fe.elements, "rigid_factor": fe.rigid_factor, "levels": fe.levels},
+            "gap": rec["gaps"], "frame": {"nodes": fe.nodes, **fe.elements, "rigid_factor": fe.rigid_factor, "levels": fe.levels,
+                                           "length": fe.length},
             "units": {"twist": ROBOT_TWIST_UNITS, "compliance": "SI (m/N, m/(N m), rad/N, rad/(N m))",
-                      "gap": "max |FE - generic| / max |generic|, translation and rotation apart, the larger"}}
+                      "gap": "max |FE - generic| / max |generic| of the twists [u; L theta] and of D C D, D = diag(1, 1, 1, L, L, L), "
+                             "L = frame.length (m), the machine's size"}}
 
 
 def run_robot(args: argparse.Namespace) -> int:
@@ -97,7 +99,7 @@ def run_robot(args: argparse.Namespace) -> int:
     for k in ("external", "gravity", "total"):
         out.append(f"  {k:<17s}{'FE':>9s}" + "".join(f" {v:>11.5g}" for v in rec["fe"]["twist"][k] * PAPER_SCALE))
         out.append(f"  {'':<17s}{'generic':>9s}" + "".join(f" {v:>11.5g}" for v in rec["generic"]["twist"][k] * PAPER_SCALE))
-    out.append("gap FE - generic statics (max |difference| / max |generic|, translation and rotation apart): "
+    out.append(f"gap FE - generic statics (max |difference| / max |generic|, rotations x L = {fr['length']:.4g} m): "
                + ", ".join(f"{k} {v:.1e}" for k, v in rec["gap"].items()))
     print("\n".join(out))
     return 0

@@ -24,12 +24,12 @@ assembled configuration q and knows no machine. The frame (``spr3pin.fe.opensees
   penalty springs: k_t = ``rigid_factor`` x the stiffest spring (translational; a rotational one divided
   by L^2, L the machine's size: the largest distance of a joint from their centroid), k_r = k_t L^2. The
   penalty adds a compliance of about 1 / rigid_factor of the springs' to each such direction (the gap
-  to the generic statics falls as 1 / rigid_factor: 6.4e-3 at 1e3 on the Stewart platform) and round-off
-  grows with it (about rigid_factor x 5e-13 on hybrid5, whose springs span four decades). So the frame is
+  to the generic statics falls as 1 / rigid_factor: 5.8e-3 at 1e3 on the Stewart platform) and round-off
+  grows with it (about rigid_factor x 2e-13 on hybrid5, whose springs span four decades). So the frame is
   solved at k, k / 10 and k / 100 and the penalty's error removed to second order in 1 / k (Richardson,
   :func:`fe_deflect`): what is left is round-off and the third order. The sweep of
   ``scripts/fe_machines.py`` (docs/fe.md) shows a second order on a coupled revolute block, none on the
-  shipped machines; hence k = 1e4 with three levels: gaps of 4e-11 to 8.4e-9.
+  shipped machines; hence k = 1e4 with three levels: gaps of 2e-11 to 8.4e-9.
 * **Closures** (6D frame pairs): a rigid zero-length element between the two frames' nodes.
 * **Loads**: the wrench w = [F; M about the tool frame's origin] (world axes) at the tool node; gravity
   (the closures file's vector, ``model.gravity``) as m g at each body's centre of mass (the URDF's
@@ -102,6 +102,7 @@ class MachineFE:
     elements: dict[str, int]
     rigid_factor: float
     levels: int
+    length: float  # L (m), the machine's size: the unit of rotations in :func:`gaps`
 
 
 def _axes(model: pin.Model, data: pin.Data, q: np.ndarray) -> dict[int, tuple[str, np.ndarray]]:
@@ -379,14 +380,14 @@ def build(m: Machine, q: np.ndarray, rigid_factor: float = RIGID_FACTOR) -> Mach
                         length=length, elements=counts)
 
 
-def _solve(m: Machine, q: np.ndarray, w: np.ndarray, gravity: float, rigid_factor: float) -> tuple[np.ndarray, np.ndarray, int, dict[str, int]]:
-    """(compliance (6, 6), gravity twist (6,), nodes, element counts) of the frame at one penalty."""
+def _solve(m: Machine, q: np.ndarray, w: np.ndarray, gravity: float, rigid_factor: float) -> tuple[np.ndarray, np.ndarray, MachineFrame]:
+    """(compliance (6, 6), gravity twist (6,), the frame) at one penalty."""
     mf = build(m, q, rigid_factor)
     cases = {f"e{i}": LoadCase(nodal=((mf.tool, e),)) for i, e in enumerate(np.eye(6))}
     cases["gravity"] = LoadCase(nodal=tuple((n, gravity * f) for n, f in mf.gravity.nodal))
     sol = solve_frame(mf.frame, cases)
     C = np.stack([sol[f"e{i}"].disp[mf.tool] for i in range(6)], axis=1)
-    return C, sol["gravity"].disp[mf.tool], len(mf.frame.nodes), mf.elements
+    return C, sol["gravity"].disp[mf.tool], mf
 
 
 def richardson(table: Sequence[np.ndarray]) -> np.ndarray:
@@ -414,15 +415,16 @@ def fe_deflect(m: Machine, q: np.ndarray, wrench: Sequence[float] | None = None,
     w = np.zeros(6) if wrench is None else np.asarray(wrench, float).reshape(6)
     table = []
     for i in range(levels):
-        C, grav, n, c = _solve(m, q, w, gravity, rigid_factor / 10.0**i)
+        C, grav, mf = _solve(m, q, w, gravity, rigid_factor / 10.0**i)
         if i == 0:
-            nodes, counts = n, c
+            first = mf
         table.append(np.column_stack([C, grav]))
     x = richardson(table)
     C, grav = x[:, :6], x[:, 6]
     ext = C @ w
     return MachineFE(compliance=C, parts={"external": ext, "gravity": grav, "total": ext + grav},
-                     nodes=nodes, elements=counts, rigid_factor=float(rigid_factor), levels=levels)
+                     nodes=len(first.frame.nodes), elements=first.elements, rigid_factor=float(rigid_factor), levels=levels,
+                     length=first.length)
 
 
 def _gap(a: np.ndarray, b: np.ndarray) -> float:
@@ -433,12 +435,14 @@ def _gap(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def gaps(fe: MachineFE, compliance: np.ndarray, parts: dict[str, np.ndarray]) -> dict[str, float]:
-    """FE - generic statics, relative, per physical block (translation and rotation apart: their units differ):
-    the compliance's four 3 x 3 blocks and each twist's translation and rotation, the largest of each."""
-    out = {"compliance": max(_gap(fe.compliance[r, c], compliance[r, c]) for r in (slice(0, 3), slice(3, 6))
-                             for c in (slice(0, 3), slice(3, 6)))}
+    """FE - generic statics, relative, in one unit: a twist as [u; L theta] (m), a compliance as D C D with
+    D = diag(1, 1, 1, L, L, L) (the compliance of those twists under [F; M / L]), L the machine's size
+    (:class:`MachineFrame`): max |FE - generic| / max |generic| of each, so that a component the load leaves
+    near zero (a rotation at a symmetric pose) is not divided by itself."""
+    D = np.array([1.0, 1.0, 1.0, fe.length, fe.length, fe.length])
+    out = {"compliance": _gap(D[:, None] * fe.compliance * D, D[:, None] * compliance * D)}
     for k in ("external", "gravity", "total"):
-        out[k] = max(_gap(fe.parts[k][s], parts[k][s]) for s in (slice(0, 3), slice(3, 6)))
+        out[k] = _gap(D * fe.parts[k], D * parts[k])
     return out
 
 

@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from spr3pin.closedloop import description as cd
 from spr3pin.closedloop.machine import as_pose
@@ -18,7 +20,7 @@ from spr3pin.fe import opensees as fe
 ROOT = Path(__file__).resolve().parents[2]
 needs_fe = pytest.mark.skipif(not fe.fe_available(), reason="openseespy (extra [fe]) or the system BLAS is missing")
 WRENCH = [200.0, -150.0, -400.0, 30.0, 20.0, -10.0]
-#: The FE's round-off floor after the penalty's extrapolation (docs/fe.md: measured 4e-11 to 8.4e-9 at the
+#: The FE's round-off floor after the penalty's extrapolation (docs/fe.md: measured 2e-11 to 8.4e-9 at the
 #: default factor 1e4 with three levels, round-off growing as the factor; hybrid5's springs span four decades
 #: and its round-off is the largest).
 TOL = 3e-8
@@ -149,3 +151,17 @@ def test_docs_fe_machines_block_is_what_the_script_prints():
     r = subprocess.run([sys.executable, str(ROOT / "scripts" / "fe_machines.py"), "--check", str(ROOT / "docs" / "fe.md")],
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
+
+
+@needs_fe
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(r=st.floats(0.0, 1.0), phi=st.floats(-np.pi, np.pi), h=st.floats(-0.5, 0.5),
+       w=st.lists(st.floats(-500.0, 500.0), min_size=6, max_size=6))
+def test_fe_equals_the_generic_statics_over_the_stewart_workspace(machines, r, phi, h, w):
+    """Any pose of the Stewart platform's workspace cylinder and any wrench: the two engines agree to TOL."""
+    m = machines["stewart"]
+    ws = m.workspace
+    p = ws.centre + np.array([ws.radius * np.sqrt(r) * np.cos(phi), ws.radius * np.sqrt(r) * np.sin(phi), h * ws.height])
+    rec = fm.compare(m, as_pose(list(p)), w)
+    assert rec["gaps"]["compliance"] <= TOL and rec["gaps"]["gravity"] <= TOL
+    assert rec["gaps"]["total"] <= TOL or np.abs(rec["generic"]["total"]).max() == 0.0
