@@ -113,7 +113,7 @@ def _axes(model: pin.Model, data: pin.Data, q: np.ndarray) -> dict[int, tuple[st
     for j in range(1, model.njoints):
         jm = model.joints[j]
         if jm.nv != 1:
-            raise InputError(f"fe --robot: joint {model.names[j]!r} ({jm.shortname()}) is not a 1-DOF revolute or "
+            raise InputError(f"FE frame: joint {model.names[j]!r} ({jm.shortname()}) is not a 1-DOF revolute or "
                              "prismatic joint; the FE frame models those only (a spherical joint is three revolute joints)")
         s = np.array(pin.getJointJacobian(model, data, j, pin.LOCAL_WORLD_ALIGNED))[:, jm.idx_v]
         v, w = np.linalg.norm(s[:3]), np.linalg.norm(s[3:])
@@ -122,7 +122,7 @@ def _axes(model: pin.Model, data: pin.Data, q: np.ndarray) -> dict[int, tuple[st
         elif v > 1e-9 and w <= 1e-9 * v:
             out[j] = ("P", s[:3] / v)
         else:
-            raise InputError(f"fe --robot: joint {model.names[j]!r} ({jm.shortname()}) is neither revolute nor prismatic")
+            raise InputError(f"FE frame: joint {model.names[j]!r} ({jm.shortname()}) is neither revolute nor prismatic")
     return out
 
 
@@ -158,7 +158,7 @@ def _flexible(e: _Joints) -> tuple[np.ndarray, np.ndarray]:
         pos = c > RTOL * max(c.max(), 0.0) if c.max() > 0 else np.zeros(3, bool)
         return (U[:, pos] / c[pos]) @ U[:, pos].T, U[:, ~pos]
     if span.shape[1] != e.A.shape[1]:
-        raise InputError(f"fe --robot: spring {e.name!r}: its joints' axes are not independent")
+        raise InputError(f"FE frame: spring {e.name!r}: its joints' axes are not independent")
     Ap = np.linalg.pinv(e.A)
     return Ap.T @ e.matrix @ Ap, comp
 
@@ -179,7 +179,7 @@ def _chain(m: Machine, name: str, jids: Sequence[int], axes: dict, data: pin.Dat
     elif kinds == {"R"} and any(np.linalg.norm(data.oMi[j].translation - data.oMi[js[0]].translation) > 1e-9 * length for j in js):
         why = "its revolute joints do not share one point"
     if why:
-        raise InputError(f"fe --robot: spring {name!r} is coupled and {why}: the FE's zero-length elements cannot "
+        raise InputError(f"FE frame: spring {name!r} is coupled and {why}: the FE's zero-length elements cannot "
                          "hold it (openseespy has no coupled 6x6 spring)")
     return kinds.pop(), int(model.parents[js[0]]), js[-1], np.array(data.oMi[js[0]].translation)
 
@@ -215,7 +215,7 @@ def _beams(m: Machine, data: pin.Data, axes: dict, length: float, stiffness: dic
         n, seg = len(segs), bm.segment
 
         def bad(what: str, name: str = bm.name) -> InputError:
-            return InputError(f"fe --robot: beam {name!r}: {what}")
+            return InputError(f"FE frame: beam {name!r}: {what}")
 
         ids = sorted(j for g in segs for j in g)
         if any(model.parents[b] != a for a, b in itertools.pairwise(ids)) or any(max(a) > min(b) for a, b in itertools.pairwise(segs)):
@@ -291,7 +291,7 @@ def _elements(m: Machine, springs: Springs, data: pin.Data, axes: dict, length: 
 def build(m: Machine, q: np.ndarray, rigid_factor: float = RIGID_FACTOR) -> MachineFrame:
     """The FE frame of the machine at the assembled configuration q (the module docstring)."""
     if not (np.isfinite(rigid_factor) and rigid_factor >= 1.0):
-        raise InputError(f"fe --robot: the rigid factor must be a finite number >= 1, got {rigid_factor}")
+        raise InputError(f"FE frame: the rigid factor must be a finite number >= 1, got {rigid_factor}")
     model = m.model
     q = np.asarray(q, float)
     data = model.createData()
@@ -309,7 +309,7 @@ def build(m: Machine, q: np.ndarray, rigid_factor: float = RIGID_FACTOR) -> Mach
                 + [v / b.segment / (1.0 if key == "EA" else length ** 2) for b in beams
                    for key, v in (("EI", b.EI), ("EI2", b.EI2), ("EA", b.EA), ("GJ", b.GJ)) if v is not None] + [0.0])
     if k_ref <= 0.0:
-        raise InputError("fe --robot: the springs file gives no spring with a stiffness: nothing holds the machine")
+        raise InputError("FE frame: the springs file gives no spring with a stiffness: nothing holds the machine")
     kt = rigid_factor * k_ref
     kr = kt * length ** 2
     nodes: list[np.ndarray] = []
@@ -360,7 +360,7 @@ def build(m: Machine, q: np.ndarray, rigid_factor: float = RIGID_FACTOR) -> Mach
             gravity_loads += [(cb, load), (pa, -load)]
     for k, c in enumerate(m.constraints):
         if not isinstance(c, pin.FrameAnchorConstraintModel):
-            raise InputError(f"fe --robot: closure {k} is not a 6D frame anchor; the FE frame models 6D closures only")
+            raise InputError(f"FE frame: closure {k} is not a 6D frame anchor; the FE frame models 6D closures only")
         sides = [on_body(int(j), (data.oMi[int(j)] * M).translation)
                  for j, M in ((c.joint1_id, c.joint1_placement), (c.joint2_id, c.joint2_placement))]
         springs_fe.append(Spring(sides[0], sides[1], lin=kt * eye, ang=kr * eye, name=f"closure {k}"))
@@ -408,9 +408,9 @@ def fe_deflect(m: Machine, q: np.ndarray, wrench: Sequence[float] | None = None,
     penalty's error up to order levels - 1 in h = 1 / k (Richardson: x(h) = x* + a h + b h^2 + ..., the
     table R_m(h) = (10^m R_(m-1)(h) - R_(m-1)(10 h)) / (10^m - 1)); 1 = the frame at k as it is."""
     if not (isinstance(levels, int) and 1 <= levels <= 4):
-        raise InputError(f"fe --robot: levels is 1 to 4, got {levels!r}")
+        raise InputError(f"FE frame: levels is 1 to 4, got {levels!r}")
     if not (np.isfinite(rigid_factor) and rigid_factor / 10.0 ** (levels - 1) >= 10.0):
-        raise InputError(f"fe --robot: the rigid factor must be a finite number >= {10.0 ** levels:g} for {levels} "
+        raise InputError(f"FE frame: the rigid factor must be a finite number >= {10.0 ** levels:g} for {levels} "
                          f"penalty levels, got {rigid_factor}")
     w = np.zeros(6) if wrench is None else np.asarray(wrench, float).reshape(6)
     table = []

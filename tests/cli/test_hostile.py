@@ -58,6 +58,7 @@ ROBOT_BASE: dict[str, list[str]] = {
     "sensitivity": ["sensitivity", "--robot", HYBRID5, "--grid", "1", "4", "1"],
     "uncertainty": ["uncertainty", "--robot", HYBRID5, "--grid", "1", "4", "1", "--tol", "gravity=1%"],
     "sweep": ["sweep", "--robot", HYBRID5, "--param", "gravity=9:10:2", "--out", "{out}/sw"],
+    "fe": ["fe", "--robot", HYBRID5, "--pose", "0", "-0.2226", "1.8786", "--axis", "0", "0", "1"],
 }
 #: Options of the built-in 3-SPR that --robot refuses, per command (with their values).
 ROBOT_REFUSES: dict[str, list[list[str]]] = {
@@ -68,6 +69,7 @@ ROBOT_REFUSES: dict[str, list[list[str]]] = {
                     ["--workers", "2"]],
     "sweep": [["--params", "{params}/long_L0.toml"], ["--model", "completed"], ["--workers", "2"],
               ["--scheduler", "tcp://127.0.0.1:1"]],
+    "fe": [["--params", "{params}/long_L0.toml"], ["--elements", "3", "3"], ["--allow-outside"]],
 }
 POSE_COMMANDS = ("deflect", "viz", "fe", "compensate", "uncertainty", "modes")
 WRENCH_COMMANDS = ("deflect", "map", "viz", "fe", "compensate", "sensitivity", "uncertainty", "sweep")
@@ -276,7 +278,7 @@ def _cases() -> list[tuple[str, str, list[str]]]:
         add("number", "uncertainty", _with("uncertainty", "--tol", tol, drop=()))
     # the tool orientation of a machine from files: non-finite, with --axis, without --robot, unreachable
     hybrid = str(Path(__file__).resolve().parents[2] / "machines" / "hybrid5")
-    for command in ("deflect", "viz", "compensate"):
+    for command in ("deflect", "viz", "compensate", "fe"):
         robot = _with(command, "--robot", hybrid, "--pose", "0", "-0.2", "1.88", drop=("--pose",))
         for rpy in (["nan", "0", "0"], ["0", "inf", "0"], ["0", "0", "-inf"], ["1e400", "0", "0"], ["0x1", "0", "0"], ["0", "0"]):
             add("number", command, [*robot, "--rpy", *rpy])
