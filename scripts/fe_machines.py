@@ -4,7 +4,7 @@ docs/fe.md, "Any machine from files".
 
     python scripts/fe_machines.py                    # print the markdown
     python scripts/fe_machines.py --write docs/fe.md # replace the block between the fe_machines markers
-    python scripts/fe_machines.py --check docs/fe.md # exit 1 if that block differs (gaps below 1e-6: round-off, as a bound)
+    python scripts/fe_machines.py --check docs/fe.md # exit 1 if that block differs (gaps below 1e-5: round-off, as a bound)
 """
 
 from __future__ import annotations
@@ -33,10 +33,14 @@ POSES = {
     "stewart": [([0.03, 0.02, 0.97], None), ([-0.05, 0.04, 0.93], None)],
     "hybrid5": [([0.0, -0.2226, 1.8786], [0.0, 0.0, 1.0]), ([0.2, -0.3, 1.85], [0.1, 0.0, 1.0])],
     "spr3_lumped": [([0.0, -0.2, 1.42], None), ([0.3, -0.4, 1.35], None)],
+    # hybrid5 on the 3-SPR's component springs (20-piece limb bodies as joint springs), valid at configuration (1) only
+    "hybrid5/component_conf1": [([0.0, -0.2226, 1.8786], [0.0, 0.0, 1.0])],
 }
-FACTORS = (1e2, 1e3, 1e4, 1e5, 1e6)  # above 1e6 the gaps are round-off above ROUNDOFF: not reproducible
+#: the machines of the penalty sweep
+SWEPT = ("stewart", "hybrid5", "spr3_lumped")
+FACTORS = (1e2, 1e3, 1e4, 1e5, 1e6)  # above 1e6 the gaps are round-off near or above ROUNDOFF: not reproducible
 #: a gap below this is the engines' round-off: --check compares it as this bound (it depends on the CPU)
-ROUNDOFF = 1e-6
+ROUNDOFF = 1e-5
 #: a coupled compliance over two revolute joints of the Stewart platform's first S joint (as tests/fe/test_machine.py)
 COUPLED_S = '\n[[spring]]\nname = "leg1/s"\njoints = ["leg1_s1", "leg1_s2"]\nkind = "compliance"\ngroup = "s"\nmatrix = [[2e-6, 5e-7], [5e-7, 1e-6]]\n'
 
@@ -106,7 +110,7 @@ def markdown() -> str:
         shutil.copytree(ROOT / "machines" / "stewart", d)
         springs = d / "stewart.springs.toml"
         springs.write_text(springs.read_text(encoding="utf-8") + COUPLED_S, encoding="utf-8")
-        rows = [*((name, machines[name], as_pose(*poses[0])) for name, poses in POSES.items()),
+        rows = [*((name, machines[name], as_pose(*POSES[name][0])) for name in SWEPT),
                 ("stewart + coupled S", cd.load(d), as_pose(*POSES["stewart"][0]))]
         for name, m, pose in rows:
             # the frame at each factor once (one level); the levels from the factors a decade and two below

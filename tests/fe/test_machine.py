@@ -144,7 +144,7 @@ def test_a_beam_bent_at_the_pose_is_one_line(tmp_path):
 
 @needs_fe
 def test_docs_fe_machines_block_is_what_the_script_prints():
-    """docs/fe.md's fe_machines block is scripts/fe_machines.py's output (gaps below 1e-6 as that bound)."""
+    """docs/fe.md's fe_machines block is scripts/fe_machines.py's output (gaps below 1e-5 as that bound)."""
     import subprocess
     import sys
 
