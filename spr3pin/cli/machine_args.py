@@ -98,7 +98,7 @@ def format_record(rec: dict, scale: np.ndarray) -> str:
              + ", ".join(f"{v:+.4f}" for v in rec["tool_axis_world"]) + "), (roll, pitch, yaw) ("
              + ", ".join(f"{v:+.6f}" for v in rec["tool_pose"]["rpy"]) + ") rad",
              *([rec["orientation"]] if rec.get("orientation") else []),
-             "actuated: " + ", ".join(f"{k} {v:+.6g}" for k, v in rec["actuated"].items()),
+             "actuated: " + (", ".join(f"{k} {v:+.6g}" for k, v in rec["actuated"].items()) or "none"),
              f"  {'twist [mm, 1e-4 rad]':<28s}" + "".join(f"{c:>12s}" for c in ("dx", "dy", "dz", "dthx", "dthy", "dthz"))]
     for k, v in rec["twist"].items():
         lines.append(f"  {k:<28s}" + "".join(f"{x:>12.5g}" for x in v * scale))

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .constraints import calc_closures, stacked_jacobian, stacked_residual
+from .constraints import calc_closures, stacked_jacobian, stacked_residual, world_jacobian
 
 __all__ = [
     "ILL_CONDITIONED",
@@ -66,9 +66,9 @@ def newton(model: pin.Model, data: pin.Data, q: np.ndarray, constraints: Sequenc
         cds = calc_closures(model, data, q, constraints, datas)
         r = stacked_residual(cds)
         J = stacked_jacobian(model, data, constraints, cds)
-        if target is not None:
+        if target is not None and frame is not None:
             p = data.oMf[frame].translation
-            Jt = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)[:3]
+            Jt = world_jacobian(model, data, frame)[:3]
             r = np.concatenate([r, p - target])
             J = np.vstack([J, Jt])
         if axis is not None and frame is not None:
@@ -92,7 +92,7 @@ def axis_task(model: pin.Model, data: pin.Data, frame: int, axis: tuple[np.ndarr
     """(R a - a*, its Jacobian -[R a]x J_omega) of a frame's axis a (frame axes) and a target direction a*
     (world), after the frame placements and joint Jacobians are computed (d(R a) = omega x R a)."""
     a = data.oMf[frame].rotation @ np.asarray(axis[0], float)
-    Jw = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)[3:]
+    Jw = world_jacobian(model, data, frame)[3:]
     return a - np.asarray(axis[1], float), -pin.skew(a) @ Jw
 
 
@@ -176,7 +176,7 @@ def rotation_task(model: pin.Model, data: pin.Data, frame: int, rotation: np.nda
     d log3(X) = Jlog3(X) X^T omega; J_omega LOCAL_WORLD_ALIGNED), after the frame placements and joint
     Jacobians are computed. At the target it is J_omega; the residual of ``solve_prioritized`` is its negative."""
     X = data.oMf[frame].rotation @ np.asarray(rotation, float).T
-    Jw = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)[3:]
+    Jw = world_jacobian(model, data, frame)[3:]
     return np.array(pin.log3(X)), np.array(pin.Jlog3(X)) @ X.T @ Jw
 
 
@@ -219,7 +219,7 @@ def gauss_newton(model: pin.Model, data: pin.Data, q: np.ndarray, constraints: S
         if frame is not None:
             if position is not None:
                 rs.append(data.oMf[frame].translation - position)
-                Js.append(pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)[:3])
+                Js.append(world_jacobian(model, data, frame)[:3])
             for task in ((tilt_task(model, data, frame, axis, plane) if axis is not None else None),
                          (rotation_task(model, data, frame, rotation) if rotation is not None else None)):
                 if task is not None:
@@ -310,7 +310,7 @@ def solve_prioritized(model: pin.Model, constraints: Sequence[Any], q0: np.ndarr
     def tasks(q: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
         calc_closures(model, data, q, constraints, cds)
         out = [(stacked_jacobian(model, data, constraints, cds), -stacked_residual(cds))]
-        Jf = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+        Jf = world_jacobian(model, data, fid)
         M = data.oMf[fid]
         if position is not None:
             out.append((Jf[:3], np.asarray(position) - M.translation))

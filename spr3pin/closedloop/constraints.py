@@ -100,11 +100,17 @@ def closure_jacobian(model: pin.Model, data: pin.Data, q: np.ndarray, constraint
     return stacked_jacobian(model, data, constraints, cds)
 
 
+def world_jacobian(model: pin.Model, data: pin.Data, fid: int) -> np.ndarray:
+    """(6, nv) Jacobian of frame ``fid`` in LOCAL_WORLD_ALIGNED from the joint Jacobians already in ``data``
+    (after ``computeJointJacobians``): always two-dimensional (Pinocchio returns shape (6,) when nv = 1)."""
+    return np.array(pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)).reshape(6, model.nv)
+
+
 def frame_jacobian(model: pin.Model, data: pin.Data, q: np.ndarray, fid: int) -> np.ndarray:
     """(6, nv) Jacobian of the frame in LOCAL_WORLD_ALIGNED: [v of its origin; omega], world axes."""
     pin.computeJointJacobians(model, data, configuration(model, q))
     pin.updateFramePlacements(model, data)
-    return np.array(pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)).reshape(6, model.nv)
+    return world_jacobian(model, data, fid)
 
 
 def frame_placement(model: pin.Model, q: np.ndarray, fid: int, data: pin.Data | None = None) -> pin.SE3:

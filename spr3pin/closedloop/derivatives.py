@@ -33,6 +33,7 @@ import pinocchio as pin
 
 from ..errors import InputError
 from . import statics as st
+from .constraints import world_jacobian
 from .description import Machine
 from .machine import springs_at
 from .parameters import beam_of_block, parameters, source_of, unknown_name
@@ -116,7 +117,7 @@ def derivatives(m: Machine, q: np.ndarray, names: Sequence[str]) -> PoseDerivati
             fid = m.model.getFrameId(link)
             pin.computeJointJacobians(m.model, m.data, q)
             pin.updateFramePlacements(m.model, m.data)
-            J = np.array(pin.getFrameJacobian(m.model, m.data, fid, pin.LOCAL_WORLD_ALIGNED))
+            J = world_jacobian(m.model, m.data, fid)
             c = m.data.oMf[fid].rotation @ centres[link]
             Jc = J[:3] - pin.skew(c) @ J[3:]  # v_c = v_o + w x c
             tau = Jc.T @ np.asarray(m.model.gravity.linear)

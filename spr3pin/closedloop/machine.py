@@ -41,7 +41,7 @@ from ..errors import InputError, ReachError
 from . import statics as st
 from .arrays import real_array
 from .assembly import RCOND, GaussNewton, cross, gauss_newton, lu_step, normal_plane, rotation_task, tilt_task
-from .constraints import calc_closures, stacked_jacobian, stacked_residual
+from .constraints import calc_closures, stacked_jacobian, stacked_residual, world_jacobian
 from .description import Machine
 from .machine_springs import TermArrays, evaluate, world_jacobians
 
@@ -117,7 +117,7 @@ def _rank(A: np.ndarray) -> int:
 def _primary(m: Machine, q: np.ndarray, free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(closures and tool position Jacobian, tool angular Jacobian) over ``free`` at q (LOCAL_WORLD_ALIGNED)."""
     cds = calc_closures(m.model, m.data, q, m.constraints)
-    Jf = pin.getFrameJacobian(m.model, m.data, m.tool_id, pin.LOCAL_WORLD_ALIGNED)
+    Jf = world_jacobian(m.model, m.data, m.tool_id)
     return np.vstack([stacked_jacobian(m.model, m.data, m.constraints, cds), Jf[:3]])[:, free], Jf[3:, free]
 
 
@@ -274,7 +274,7 @@ def assemble_near(m: Machine, pose: Pose, q0: np.ndarray, *, tol: float = TOL, m
     def jacobian() -> np.ndarray:  # at the configuration of the last residual
         pin.computeJointJacobians(model, data)
         Js = [np.asarray(cm.jacobian(model, data, cd)).reshape(-1, model.nv) for cm, cd in zip(m.constraints, cds)]
-        Js.append(pin.getFrameJacobian(model, data, tid, pin.LOCAL_WORLD_ALIGNED)[:3])
+        Js.append(world_jacobian(model, data, tid)[:3])
         if axis is not None:
             Js.append(tilt_task(model, data, tid, axis, plane)[1])
         elif target is not None:
@@ -344,12 +344,13 @@ def _failure(m: Machine, pose: Pose, free: np.ndarray, mobility: int, res: Gauss
                f"the pose sets {given}: this orientation is out of its mobility")
     elif np.all(np.isfinite(res.q)):
         at, ref = (np.vstack(_primary(m, q, free)) for q in (res.q, pin.neutral(m.model)))
-        k = _rank(ref)
-        s_at, s_ref = (np.linalg.svd(a, compute_uv=False) for a in (at, ref))
-        ratio_at, ratio_ref = s_at[k - 1] / s_at[0], s_ref[k - 1] / s_ref[0]
-        if k and ratio_at < NEAR_SINGULAR * ratio_ref:
-            why = (f"near a singular configuration (the Jacobian of the closures and the tool frame there has singular "
-                   f"values down to {ratio_at:.2g} of the largest, {ratio_ref:.2g} at the reference configuration)")
+        k = _rank(ref)  # 0 where the machine has no free joint: then nothing is singular, the pose is out of reach
+        if k:
+            s_at, s_ref = (np.linalg.svd(a, compute_uv=False) for a in (at, ref))
+            ratio_at, ratio_ref = s_at[k - 1] / s_at[0], s_ref[k - 1] / s_ref[0]
+            if ratio_at < NEAR_SINGULAR * ratio_ref:
+                why = (f"near a singular configuration (the Jacobian of the closures and the tool frame there has singular "
+                       f"values down to {ratio_at:.2g} of the largest, {ratio_ref:.2g} at the reference configuration)")
     return (f"{pose_text(pose)} cannot be assembled: {why}; closest residual: {', '.join(parts)} "
             f"(damped Gauss-Newton, {res.status}, then up to 32 continuation steps)")
 

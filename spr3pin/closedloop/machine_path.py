@@ -30,6 +30,7 @@ from ..io import progress
 from . import machine_springs as ms
 from . import statics as st
 from .arrays import real_array
+from .constraints import world_jacobian
 from .description import Machine
 from .machine import MachineDeflection, Pose, assemble_near, assemble_pose
 from .statics_batch import batch_statics, group_rows, null_spaces
@@ -89,14 +90,14 @@ def kinematics(m: Machine, qs: np.ndarray) -> MachineKinematics:
     for i, q in enumerate(qs):
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
-        J[i] = data.J
+        J[i] = np.asarray(data.J).reshape(6, nv)  # (6,) when nv = 1
         row = 0
         for cm, cd in zip(m.constraints, c.cdatas):
             cm.calc(model, data, cd)
             Jm = cm.jacobian(model, data, cd)
             Jc[i, row:row + Jm.shape[0]] = Jm
             row += Jm.shape[0]
-        Jf[i] = pin.getFrameJacobian(model, data, m.tool_id, pin.LOCAL_WORLD_ALIGNED)
+        Jf[i] = world_jacobian(model, data, m.tool_id)
         placement[i] = data.oMf[m.tool_id].homogeneous
         for f in c.frames:
             rot[f][i] = data.oMf[f].rotation

@@ -160,4 +160,4 @@ def world_jacobians(m: Machine, q: np.ndarray) -> tuple[np.ndarray, dict[int, np
     """(J (1, 6, nv), rotations) at one configuration, for :func:`evaluate` with N = 1."""
     pin.computeJointJacobians(m.model, m.data, q)
     pin.updateFramePlacements(m.model, m.data)
-    return np.array(m.data.J)[None], {f: np.array(m.data.oMf[f].rotation)[None] for f in frames_used(m)}
+    return np.array(m.data.J).reshape(6, m.model.nv)[None], {f: np.array(m.data.oMf[f].rotation)[None] for f in frames_used(m)}
