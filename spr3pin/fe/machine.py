@@ -115,7 +115,7 @@ def _axes(model: pin.Model, data: pin.Data, q: np.ndarray) -> dict[int, tuple[st
         if jm.nv != 1:
             raise InputError(f"FE frame: joint {model.names[j]!r} ({jm.shortname()}) is not a 1-DOF revolute or "
                              "prismatic joint; the FE frame models those only (a spherical joint is three revolute joints)")
-        s = np.array(pin.getJointJacobian(model, data, j, pin.LOCAL_WORLD_ALIGNED))[:, jm.idx_v]
+        s = np.array(pin.getJointJacobian(model, data, j, pin.LOCAL_WORLD_ALIGNED)).reshape(6, model.nv)[:, jm.idx_v]
         v, w = np.linalg.norm(s[:3]), np.linalg.norm(s[3:])
         if w > 1e-9 and v <= 1e-9 * w:
             out[j] = ("R", s[3:] / w)

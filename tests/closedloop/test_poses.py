@@ -24,6 +24,7 @@ from spr3pin.spr3 import machine_files as spr3_files
 from spr3pin.spr3.params import paper_params
 
 from .. import sixdof
+from . import one_joint
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -403,19 +404,21 @@ def test_stewart_check_and_map_with_a_workspace_tool_axis(tmp_path):
 def test_unreachable_pose_of_a_machine_with_no_free_joint(tmp_path):
     """A machine whose every joint is virtual (held by the kinematics) has one pose; any other is out of reach,
     said in one line (no IndexError from the singularity test, which has no free joint to look at)."""
-    (tmp_path / "post.urdf").write_text(
-        '<robot name="post"><link name="base"/><link name="a"/><link name="tip"/>'
-        '<joint name="j" type="revolute"><parent link="base"/><child link="a"/><origin xyz="0 0 0.5"/><axis xyz="0 1 0"/>'
-        '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
-        '<joint name="t" type="fixed"><parent link="a"/><child link="tip"/><origin xyz="0.3 0 0"/></joint></robot>')
-    (tmp_path / "post.closures.yaml").write_text(
-        "closed_loop: []\ntype: []\nname_mot: []\nname_virtual: [j]\ntool_frame: tip\ngravity: [0, 0, -9.81]\n")
-    (tmp_path / "post.springs.toml").write_text('[[spring]]\nname = "j"\njoints = ["j"]\nkind = "stiffness"\nmatrix = [[1e5]]\n')
-    m = cd.load(tmp_path)
+    m = cd.load(one_joint.write(tmp_path, held=True))
     with pytest.raises(ReachError, match=r"cannot be assembled: out of the machine's reach; closest residual") as exc:
         mm.assemble_pose(m, mm.Pose(np.array([0.0, 0.0, 2.0])))
     assert "\n" not in str(exc.value)
     # the one pose it has: a Jacobian of one column stays two-dimensional through the statics
-    d = mm.deflect(m, q=mm.assemble_pose(m, mm.Pose(np.array([0.3, 0.0, 0.5]))).q, wrench=[0.0, 0.0, -10.0, 0.0, 0.0, 0.0])
+    d = mm.deflect(m, q=mm.assemble_pose(m, mm.Pose(np.array([one_joint.L, 0.0, one_joint.HEIGHT]))).q,
+                   wrench=[0.0, 0.0, -10.0, 0.0, 0.0, 0.0])
     assert d.compliance.shape == (6, 6) and d.dq["total"].shape == (1,)
     assert all(np.all(np.isfinite(v)) for v in (d.compliance, *d.parts.values()))
+
+
+def test_one_joint_machine_sags_as_its_closed_form(tmp_path):
+    """nv = 1 through assembly and statics: dtheta_y = M g L / K, dz = -L dtheta_y (tests/closedloop/one_joint.py)."""
+    m = cd.load(one_joint.write(tmp_path))
+    a = mm.assemble_pose(m, mm.Pose(np.array([one_joint.L, 0.0, one_joint.HEIGHT])))
+    g = mm.deflect(m, q=a.q).parts["gravity"]
+    th = one_joint.M * 9.81 * one_joint.L / one_joint.K
+    np.testing.assert_allclose(g, [0.0, 0.0, -one_joint.L * th, 0.0, th, 0.0], atol=1e-12 * th, rtol=1e-9)

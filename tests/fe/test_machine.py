@@ -165,3 +165,15 @@ def test_fe_equals_the_generic_statics_over_the_stewart_workspace(machines, r, p
     rec = fm.compare(m, as_pose(list(p)), w)
     assert rec["gaps"]["compliance"] <= TOL and rec["gaps"]["gravity"] <= TOL
     assert rec["gaps"]["total"] <= TOL or np.abs(rec["generic"]["total"]).max() == 0.0
+
+
+def test_one_joint_machine_against_its_closed_form(tmp_path):
+    """The smallest machine (nv = 1: Pinocchio's Jacobians come as (6,) arrays) in the FE frame: its gravity
+    sag dtheta_y = M g L / K, dz = -L dtheta_y (tests/closedloop/one_joint.py), and the compliance about y, 1/K."""
+    from tests.closedloop import one_joint
+
+    m = cd.load(one_joint.write(tmp_path))
+    r = fm.fe_deflect(m, np.zeros(1))
+    th = one_joint.M * 9.81 * one_joint.L / one_joint.K
+    np.testing.assert_allclose(r.parts["gravity"], [0.0, 0.0, -one_joint.L * th, 0.0, th, 0.0], atol=1e-9 * th, rtol=1e-7)
+    assert r.compliance[4, 4] == pytest.approx(1.0 / one_joint.K, rel=1e-7)
