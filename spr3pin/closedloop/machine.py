@@ -31,7 +31,7 @@ It is :func:`spr3pin.closedloop.machine_path.deflect_path`, the batched statics 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -45,7 +45,7 @@ from .constraints import calc_closures, stacked_jacobian, stacked_residual
 from .description import Machine
 from .machine_springs import TermArrays, evaluate, world_jacobians
 
-__all__ = ["MAX_ITER", "NEAR_SINGULAR", "SINGULAR", "TOL", "Assembled", "MachineDeflection", "MachineNonlinear", "Pose", "as_pose", "assemble", "assemble_near", "assemble_pose", "constraint_datas", "deflect", "free_joints", "nonlinear_deflect", "orientation_mobility", "pose_text", "reference_rotation", "rpy_matrix", "rpy_text", "smallest_turn", "springs_at", "tool_placement", "within_limits"]
+__all__ = ["MAX_ITER", "NEAR_SINGULAR", "SINGULAR", "TOL", "Assembled", "MachineDeflection", "MachineNonlinear", "Pose", "as_pose", "assemble", "assemble_near", "assemble_near_batch", "assemble_pose", "constraint_datas", "deflect", "free_joints", "limits_batch", "nonlinear_deflect", "orientation_mobility", "pose_text", "reference_rotation", "rpy_matrix", "rpy_text", "smallest_turn", "springs_at", "tool_placement", "within_limits"]
 
 TOL = 1e-12
 MAX_ITER = 30
@@ -236,60 +236,91 @@ def assemble_pose(m: Machine, pose: Pose, q0: np.ndarray | None = None, *, tol: 
     raise ReachError(_failure(m, pose, free, k, first))
 
 
-def assemble_near(m: Machine, pose: Pose, q0: np.ndarray, *, tol: float = TOL, max_iter: int = MAX_ITER) -> Assembled | None:
-    """:func:`assemble_pose` from a start ``q0`` near the solution (a tool path's warm start) where its first
-    damped Gauss-Newton converges with every full step accepted: the same iterates, at a fraction of the cost
-    (constraint datas and the targets set up once, the residual alone at a trial configuration and its
-    Jacobian only where another step is needed, the step by :func:`~spr3pin.closedloop.assembly.lu_step`).
-    None where :func:`assemble_pose` would take another path (a step halved, a secondary orientation task, no
-    convergence, the tool axis reversed): the caller runs it. ReachError (as it) for a joint out of its limits."""
-    free, k, n_open, line, R_primary, R_secondary = _resolve(m, pose)
-    if R_secondary is not None:
-        return None
-    model, data, tid = m.model, m.data, m.tool_id
-    cds = constraint_datas(m)
-    rotation = pose.rotation if pose.rotation is not None else R_primary
-    axis = None
-    if pose.axis is not None and rotation is None:
-        axis = (m.tool_axis, pose.axis / np.linalg.norm(pose.axis))  # (1 - s) a0 + s a* at s = 1
-    plane = None if axis is None else normal_plane(axis[1])
-    position = target = None
+class _Near:
+    """The Gauss-Newton of :func:`assemble_near` at one pose: the targets set up at the start, the residual at a
+    trial configuration (placements and joint Jacobians computed, so that the Jacobian and, at the last
+    iterate, the caller read them), the Jacobian of the last residual. ``ok`` False where :func:`assemble_pose`
+    would take another path from the start (a secondary orientation task)."""
 
-    def residual(q: np.ndarray | None) -> np.ndarray:  # None: at the placements computed last
-        if q is not None:
-            pin.forwardKinematics(model, data, q)
-            pin.updateFramePlacements(model, data)
+    def __init__(self, m: Machine, pose: Pose, resolved: tuple | None = None) -> None:
+        free, k, n_open, line, R_primary, R_secondary = _resolve(m, pose) if resolved is None else resolved
+        self.m, self.pose, self.free, self.k, self.n_open, self.line = m, pose, free, k, n_open, line
+        self.ok = R_secondary is None
+        self.cds = constraint_datas(m)
+        self.rotation = pose.rotation if pose.rotation is not None else R_primary
+        self.axis = None
+        if pose.axis is not None and self.rotation is None:
+            self.axis = (m.tool_axis, pose.axis / np.linalg.norm(pose.axis))  # (1 - s) a0 + s a* at s = 1
+        self.plane = None if self.axis is None else normal_plane(self.axis[1])
+        self.position: np.ndarray | None = None
+        self.target: np.ndarray | None = None
+
+    def start(self, q0: np.ndarray) -> np.ndarray:
+        """The residual at the start q0, the targets set there (the continuation's at s = 1)."""
+        m = self.m
+        model, data, tid = m.model, m.data, m.tool_id
+        pin.computeJointJacobians(model, data, q0)
+        M0 = pin.updateFramePlacement(model, data, tid)
+        p0 = M0.translation.copy()
+        self.position = p0 + (self.pose.position - p0)
+        if self.rotation is not None:
+            R0 = M0.rotation.copy()
+            self.target = np.array(pin.exp3(np.array(pin.log3(self.rotation @ R0.T)))) @ R0
+        return self.residual(None)
+
+    def residual(self, q: np.ndarray | None) -> np.ndarray:
+        """[closures; p - p*; the tilt or rotation task] at q (None: at the placements computed last)."""
+        m = self.m
+        model, data, tid = m.model, m.data, m.tool_id
+        if q is not None:  # the joint placements and Jacobians, the tool frame's placement
+            pin.computeJointJacobians(model, data, q)
+            pin.updateFramePlacement(model, data, tid)
         rs = []
-        for cm, cd in zip(m.constraints, cds):
+        for cm, cd in zip(m.constraints, self.cds):
             cm.calc(model, data, cd)
             rs.append(np.asarray(cd.constraint_position_error).ravel())
-        rs.append(data.oMf[tid].translation - position)
-        if axis is not None:
+        rs.append(data.oMf[tid].translation - self.position)
+        if self.axis is not None:
             a = data.oMf[tid].rotation @ m.tool_axis
-            rs.append(plane @ ((a - axis[1]) + axis[1]))  # tilt_task's numbers
-        elif target is not None:
-            rs.append(np.array(pin.log3(data.oMf[tid].rotation @ target.T)))
+            rs.append(self.plane @ ((a - self.axis[1]) + self.axis[1]))  # tilt_task's numbers
+        elif self.target is not None:
+            rs.append(np.array(pin.log3(data.oMf[tid].rotation @ self.target.T)))
         return np.concatenate(rs)
 
-    def jacobian() -> np.ndarray:  # at the configuration of the last residual
-        pin.computeJointJacobians(model, data)
-        Js = [np.asarray(cm.jacobian(model, data, cd)).reshape(-1, model.nv) for cm, cd in zip(m.constraints, cds)]
+    def jacobian(self) -> np.ndarray:
+        """The residual's Jacobian in the free joints, at the configuration of the last residual."""
+        m = self.m
+        model, data, tid = m.model, m.data, m.tool_id
+        Js = [np.asarray(cm.jacobian(model, data, cd)).reshape(-1, model.nv) for cm, cd in zip(m.constraints, self.cds)]
         Js.append(pin.getFrameJacobian(model, data, tid, pin.LOCAL_WORLD_ALIGNED)[:3])
-        if axis is not None:
-            Js.append(tilt_task(model, data, tid, axis, plane)[1])
-        elif target is not None:
-            Js.append(rotation_task(model, data, tid, target)[1])
-        return np.vstack(Js)[:, free]
+        if self.axis is not None:
+            Js.append(tilt_task(model, data, tid, self.axis, self.plane)[1])
+        elif self.target is not None:
+            Js.append(rotation_task(model, data, tid, self.target)[1])
+        return np.vstack(Js)[:, self.free]
 
+    def step(self, q: np.ndarray, dv_free: np.ndarray) -> np.ndarray:
+        dv = np.zeros(self.m.model.nv)
+        dv[self.free] = dv_free
+        return pin.integrate(self.m.model, q, dv)
+
+    def axis_kept(self) -> bool:
+        """At the converged configuration (``m.data`` there): the tool axis not reversed."""
+        m = self.m
+        return self.axis is None or (m.data.oMf[m.tool_id].rotation @ m.tool_axis) @ self.axis[1] > 0
+
+    def assembled(self, q: np.ndarray) -> Assembled | None:
+        """The result at the converged q (``m.data`` there): None where the tool axis is reversed."""
+        if not self.axis_kept():
+            return None
+        return Assembled(within_limits(self.m, q, self.pose), self.k, self.n_open, self.line)
+
+
+def _iterate(task: _Near, q0: np.ndarray, tol: float, max_iter: int) -> np.ndarray | None:
+    """The Gauss-Newton of :func:`assemble_near` from q0: the converged q (``m.data`` there), or None where a
+    step would be halved, the residual is not finite, it does not converge or the tool axis is reversed."""
     q = np.array(q0, float)
-    pin.framesForwardKinematics(model, data, q)
-    M0 = data.oMf[tid]
-    p0 = M0.translation.copy()
-    position = p0 + (pose.position - p0)  # the continuation's target at s = 1
-    if rotation is not None:
-        R0 = M0.rotation.copy()
-        target = np.array(pin.exp3(np.array(pin.log3(rotation @ R0.T)))) @ R0
-    r = residual(None)  # at q: framesForwardKinematics ran there
+    r = task.start(q)
     norm = math.sqrt(float(r @ r))
     for it in range(max_iter + 1):
         err = float(np.abs(r).max(initial=0.0))  # nan where r is not finite
@@ -299,17 +330,78 @@ def assemble_near(m: Machine, pose: Pose, q0: np.ndarray, *, tol: float = TOL, m
             break
         if it == max_iter:
             return None
-        dv = np.zeros(model.nv)
-        dv[free] = -lu_step(jacobian(), r, RCOND)
-        qn = pin.integrate(model, q, dv)
-        rn = residual(qn)
+        qn = task.step(q, -lu_step(task.jacobian(), r, RCOND))
+        rn = task.residual(qn)
         nn = math.sqrt(float(rn @ rn))  # np.linalg.norm's numbers
         if not nn < norm:
             return None  # a halved step: gauss_newton's line search
         q, r, norm = qn, rn, nn
-    if axis is not None and (data.oMf[tid].rotation @ m.tool_axis) @ axis[1] <= 0:
+    return q if task.axis_kept() else None
+
+
+def assemble_near(m: Machine, pose: Pose, q0: np.ndarray, *, tol: float = TOL, max_iter: int = MAX_ITER) -> Assembled | None:
+    """:func:`assemble_pose` from a start ``q0`` near the solution (a tool path's warm start) where its first
+    damped Gauss-Newton converges with every full step accepted: the same iterates, at a fraction of the cost
+    (constraint datas and the targets set up once, the residual alone at a trial configuration and its
+    Jacobian only where another step is needed, the step by :func:`~spr3pin.closedloop.assembly.lu_step`).
+    None where :func:`assemble_pose` would take another path (a step halved, a secondary orientation task, no
+    convergence, the tool axis reversed): the caller runs it. ReachError (as it) for a joint out of its limits.
+    On success ``m.data`` and :func:`constraint_datas` are left at the returned q (before the joint limits' 2 pi
+    turns of revolute angles): joint placements and Jacobians, the tool frame's placement, closures calculated."""
+    task = _Near(m, pose)
+    if not task.ok:
         return None
-    return Assembled(within_limits(m, q, pose), k, n_open, line)
+    q = _iterate(task, q0, tol, max_iter)
+    return None if q is None else task.assembled(q)
+
+
+def assemble_near_batch(m: Machine, poses: Sequence[Pose], starts: np.ndarray, at: Callable[[int, np.ndarray], None] | None = None,
+                        *, tol: float = TOL, max_iter: int = MAX_ITER) -> list[Assembled | None]:
+    """:func:`assemble_near` of every pose from its start (N, nq), each start corrected by the previous pose's
+    correction (its configuration minus its start: where the starts are off by a smooth error, as a closed
+    form on a URDF's rounded numbers, the pose is then assembled at its first residual, without a Newton step),
+    or from the start itself where that fails; the joint limits checked for all at once. ``at(i, q)`` is called
+    where pose i converged, with ``m.data`` and :func:`constraint_datas` at q (as :func:`assemble_near` leaves
+    them). None for a pose where :func:`assemble_near` from either start gives None or a ReachError (the
+    joint limits): the caller assembles it otherwise."""
+    out: list[Assembled | None] = [None] * len(poses)
+    plain = None  # the resolution of a pose without orientation: the same for all of them
+    done: dict[int, tuple[_Near, np.ndarray]] = {}
+    corr = None
+    for i, pose in enumerate(poses):
+        if pose.axis is None and pose.rotation is None:
+            plain = _resolve(m, pose) if plain is None else plain
+            task = _Near(m, pose, plain)
+        else:
+            task = _Near(m, pose)
+        if not task.ok:
+            continue
+        q = None if corr is None else _iterate(task, starts[i] + corr, tol, max_iter)
+        if q is None:
+            q = _iterate(task, starts[i], tol, max_iter)
+        if q is None:
+            continue
+        done[i] = (task, q)
+        corr = q - starts[i]
+        if at is not None:
+            at(i, q)
+    if done:  # the joint limits of all of them at once (within_limits)
+        ids = sorted(done)
+        Q, ok = limits_batch(m, np.array([done[i][1] for i in ids]))
+        for i, qi, good in zip(ids, Q, ok):
+            task = done[i][0]
+            out[i] = Assembled(qi, task.k, task.n_open, task.line) if good else None
+    return out
+
+
+def limits_batch(m: Machine, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(Q with the revolute angles turned into their limits, (N,) every joint within them) of
+    :func:`within_limits` for N configurations (N, nq)."""
+    rq, mid, _, cq, (lo, hi) = _limits(m)
+    Q = np.array(Q, float)
+    Q[:, rq] -= 2 * np.pi * np.round((Q[:, rq] - mid) / (2 * np.pi))
+    ok = ((lo[cq] - 1e-12 <= Q[:, cq]) & (Q[:, cq] <= hi[cq] + 1e-12)).all(axis=1)
+    return Q, ok
 
 
 def assemble(m: Machine, pose: Pose, q0: np.ndarray | None = None, *, tol: float = TOL, max_iter: int = MAX_ITER,

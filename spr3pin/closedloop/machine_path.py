@@ -17,7 +17,7 @@ Load parts (as in :func:`spr3pin.closedloop.machine.deflect`): ``external`` (J_f
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -31,12 +31,12 @@ from . import machine_springs as ms
 from . import statics as st
 from .arrays import real_array
 from .description import Machine
-from .machine import MachineDeflection, Pose, assemble_near, assemble_pose
+from .machine import Assembled, MachineDeflection, Pose, assemble_near, assemble_near_batch, assemble_pose, constraint_datas
 from .statics_batch import batch_statics, group_rows, null_spaces
 
-__all__ = ["CHUNK", "MAX_JOINT_STEP", "MachineKinematics", "PathDeflection", "assemble_path", "deflect_path", "kinematics"]
+__all__ = ["CHUNK", "MAX_JOINT_STEP", "LoadParts", "MachineKinematics", "PathDeflection", "assemble_path", "deflect_path", "kinematics"]
 
-CHUNK = 256  # poses per batched statics (bounds the memory: ~50 kB per pose on a 30-joint machine)
+CHUNK = 512  # poses per batched statics (bounds the memory: ~50 kB per pose on a 30-joint machine; fewer chunks, less overhead per pose)
 
 
 @dataclass
@@ -48,13 +48,15 @@ class _Cache:
     groups: tuple[tuple[pin.Model, pin.Data], ...]
     cdatas: list[Any]
     revolute: np.ndarray  # v indices of the one-angle revolute joints
+    chains: _Chains | None  # the frames' chains for frame_rotations (None: per pose by Pinocchio)
 
 
 def _cache(m: Machine) -> _Cache:
     c = m.cache.get("path")
     if c is None:
         groups = tuple((pm, pm.createData()) for pm in (st.partial_model(m.model, j) for j in m.load_groups.values()))
-        c = _Cache(varying=ms.check_blocks(m), frames=ms.frames_used(m), groups=groups,
+        frames = ms.frames_used(m)
+        c = _Cache(varying=ms.check_blocks(m), frames=frames, groups=groups, chains=_chains(m.model, frames),
                    cdatas=[cm.createData() for cm in m.constraints],
                    revolute=np.array([m.model.idx_vs[j] for j in range(1, m.model.njoints)
                                       if m.model.joints[j].shortname().startswith("JointModelR") and m.model.joints[j].nq == 1], int))
@@ -76,34 +78,132 @@ class MachineKinematics:
     g_groups: np.ndarray  # (N, groups, nv) of each load group's bodies
 
 
+def frame_rotations(m: Machine, qs: np.ndarray) -> dict[int, np.ndarray]:
+    """frame -> (N, 3, 3) the world rotations of the frames the springs name at the configurations qs (N, nq),
+    batched over the poses where every joint of their chains has one coordinate (revolute about an axis, or
+    prismatic): R_i = R_parent R_placement,i exp([a_i] q_i) (Rodrigues), R_f = R_joint R_placement,f, Pinocchio's
+    forward kinematics written over arrays (equal to it to round-off). Else per pose by Pinocchio."""
+    c = _cache(m)
+    n = len(qs)
+    if c.chains is None:
+        model, data = m.model, m.data
+        out = {f: np.zeros((n, 3, 3)) for f in c.frames}
+        for i, q in enumerate(qs):
+            pin.forwardKinematics(model, data, q)
+            for f, r in out.items():
+                r[i] = pin.updateFramePlacement(model, data, f).rotation
+        return out
+    joints: dict[int, np.ndarray] = {0: np.broadcast_to(np.eye(3), (n, 3, 3))}
+    for j, parent, R0, axis, iq in c.chains.joints:
+        Rp = joints[parent] @ R0
+        if axis is None:
+            joints[j] = Rp
+            continue
+        th = qs[:, iq]
+        cs, sn = np.cos(th), np.sin(th)
+        k = int(np.flatnonzero(axis)[0]) if np.count_nonzero(axis) == 1 and axis.max() == 1.0 else -1
+        if k >= 0:  # about a base axis: the rotation's entries (Pinocchio's JointModelR{X,Y,Z})
+            a, b = (k + 1) % 3, (k + 2) % 3
+            E = np.zeros((n, 3, 3))
+            E[:, k, k] = 1.0
+            E[:, a, a] = E[:, b, b] = cs
+            E[:, a, b], E[:, b, a] = -sn, sn
+        else:
+            K = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+            E = np.eye(3) + sn[:, None, None] * K + (1.0 - cs)[:, None, None] * (K @ K)
+        joints[j] = Rp @ E
+    return {f: joints[j] @ Rf for f, (j, Rf) in c.chains.frames.items()}
+
+
+@dataclass(frozen=True)
+class _Chains:
+    """The joints from the root to the frames the springs name: (joint, parent, placement rotation, revolute
+    axis or None for a prismatic joint, q index), parents first; frame -> (joint, placement rotation)."""
+
+    joints: tuple[tuple[int, int, np.ndarray, np.ndarray | None, int], ...]
+    frames: dict[int, tuple[int, np.ndarray]]
+
+
+_AXES = {"JointModelRX": (1.0, 0.0, 0.0), "JointModelRY": (0.0, 1.0, 0.0), "JointModelRZ": (0.0, 0.0, 1.0)}
+
+
+def _chains(model: pin.Model, frames: Sequence[int]) -> _Chains | None:
+    """:class:`_Chains` of the frames, None where a joint of their chains is not of one coordinate."""
+    need: set[int] = set()
+    for f in frames:
+        j = model.frames[f].parentJoint
+        while j > 0:
+            need.add(j)
+            j = model.parents[j]
+    rows = []
+    for j in sorted(need):  # Pinocchio numbers a parent before its children
+        jm, name = model.joints[j], model.joints[j].shortname()
+        if jm.nq != 1 or jm.nv != 1:
+            return None
+        if name in _AXES:
+            axis = np.array(_AXES[name])
+        elif name == "JointModelRevoluteUnaligned":
+            axis = np.array(jm.extract().axis, float)
+        elif name.startswith("JointModelP"):
+            axis = None
+        else:
+            return None
+        rows.append((j, int(model.parents[j]), np.array(model.jointPlacements[j].rotation), axis, int(jm.idx_q)))
+    return _Chains(tuple(rows), {f: (int(model.frames[f].parentJoint), np.array(model.frames[f].placement.rotation)) for f in frames})
+
+
 def kinematics(m: Machine, qs: np.ndarray) -> MachineKinematics:
     """:class:`MachineKinematics` at the configurations qs (N, nq)."""
-    c = _cache(m)
-    model, data = m.model, m.data
-    n, nv = len(qs), model.nv
-    nc = sum(int(cm.residualSize()) for cm in m.constraints)
-    J, Jc, Jf = np.zeros((n, 6, nv)), np.zeros((n, nc, nv)), np.zeros((n, 6, nv))
-    placement, g = np.zeros((n, 4, 4)), np.zeros((n, nv))
-    rot = {f: np.zeros((n, 3, 3)) for f in c.frames}
-    gg = np.zeros((n, len(c.groups), nv))
+    arrays = _KinArrays(m, len(qs))
     for i, q in enumerate(qs):
-        pin.computeJointJacobians(model, data, q)
-        pin.updateFramePlacements(model, data)
-        J[i] = data.J
+        arrays.fill(i, q)
+    return arrays.done(np.array(qs, float))
+
+
+class _KinArrays:
+    """The arrays of a :class:`MachineKinematics` of n configurations, filled pose by pose (:meth:`fill`)."""
+
+    def __init__(self, m: Machine, n: int) -> None:
+        self.m, self.c, self.cds = m, _cache(m), constraint_datas(m)
+        nv = m.model.nv
+        nc = sum(int(cm.residualSize()) for cm in m.constraints)
+        self.J, self.Jc, self.Jf = np.zeros((n, 6, nv)), np.zeros((n, nc, nv)), np.zeros((n, 6, nv))
+        self.placement, self.g = np.zeros((n, 4, 4)), np.zeros((n, nv))
+        self.rot = {f: np.zeros((n, 3, 3)) for f in self.c.frames}
+        self.gg = np.zeros((n, len(self.c.groups), nv))
+
+    def fill(self, i: int, q: np.ndarray, at_q: bool = False) -> None:
+        """Pose i at the configuration q; ``at_q``: ``m.data`` and the constraint datas already hold q's joint
+        and frame placements, joint Jacobians and calculated closures (:func:`~.machine.assemble_near` leaves
+        them so), which are then read, not computed again."""
+        m, c = self.m, self.c
+        model, data = m.model, m.data
+        if not at_q:
+            pin.computeJointJacobians(model, data, q)
+        self.J[i] = data.J
         row = 0
-        for cm, cd in zip(m.constraints, c.cdatas):
-            cm.calc(model, data, cd)
+        Jc = self.Jc[i]
+        for cm, cd in zip(m.constraints, self.cds):
+            if not at_q:
+                cm.calc(model, data, cd)
             Jm = cm.jacobian(model, data, cd)
-            Jc[i, row:row + Jm.shape[0]] = Jm
+            Jc[row:row + Jm.shape[0]] = Jm
             row += Jm.shape[0]
-        Jf[i] = pin.getFrameJacobian(model, data, m.tool_id, pin.LOCAL_WORLD_ALIGNED)
-        placement[i] = data.oMf[m.tool_id].homogeneous
-        for f in c.frames:
-            rot[f][i] = data.oMf[f].rotation
-        g[i] = pin.computeGeneralizedGravity(model, data, q)
+        self.Jf[i] = pin.getFrameJacobian(model, data, m.tool_id, pin.LOCAL_WORLD_ALIGNED)  # sets oMf[tool]
+        self.placement[i] = data.oMf[m.tool_id].homogeneous
+        if c.chains is None:
+            for f, r in self.rot.items():
+                r[i] = pin.updateFramePlacement(model, data, f).rotation
+        self.g[i] = pin.computeGeneralizedGravity(model, data, q)
+        gg = self.gg[i]
         for k, (pm, pd) in enumerate(c.groups):
-            gg[i, k] = pin.computeGeneralizedGravity(pm, pd, q)
-    return MachineKinematics(q=np.array(qs, float), J=J, Jc=Jc, Jf=Jf, placement=placement, rotations=rot, g=g, g_groups=gg)
+            gg[k] = pin.computeGeneralizedGravity(pm, pd, q)
+
+    def done(self, qs: np.ndarray) -> MachineKinematics:
+        if self.c.chains is not None and self.rot:
+            self.rot = frame_rotations(self.m, qs)
+        return MachineKinematics(q=qs, J=self.J, Jc=self.Jc, Jf=self.Jf, placement=self.placement, rotations=self.rot,
+                                 g=self.g, g_groups=self.gg)
 
 
 @dataclass(frozen=True)
@@ -120,6 +220,7 @@ class PathDeflection:
     dq: dict[str, np.ndarray]  # part -> (N, nv)
     spring_forces: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # part -> block -> (N, k)
     resolved: tuple[str, ...] = ()  # per pose: how the orientation freedoms it did not give were set ("" at a given q)
+    wrenches: dict[str, np.ndarray] = field(default_factory=dict)  # the reduced parts' wrenches at the tool (N, 6)
 
     def __len__(self) -> int:
         return len(self.q)
@@ -135,7 +236,7 @@ class PathDeflection:
             resolved=self.resolved[i] if self.resolved else "")
 
 
-def _progress(it: Iterable[Any], total: int, desc: str, show: bool | None) -> Iterable[Any]:
+def _progress(it: Iterable[Any] | None, total: int, desc: str, show: bool | None) -> Any:
     """:func:`spr3pin.io.progress` over the poses when ``show`` (None: when the path is long, 200 poses or more)."""
     return progress(it, total=total, desc=desc, unit="pose", enabled=total >= 200 if show is None else show)
 
@@ -143,6 +244,19 @@ def _progress(it: Iterable[Any], total: int, desc: str, show: bool | None) -> It
 #: A warm-started pose whose joints move more than this from the neighbour's (rad or m) is assembled again from
 #: the reference configuration, as a single pose is: Newton from a distant neighbour may land on another branch.
 MAX_JOINT_STEP = 0.5
+
+
+def _joint_steps(m: Machine, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+    """(N,) :func:`_joint_step` of N pairs of configurations (without Pinocchio where every joint has one
+    coordinate: the difference is q1 - q0)."""
+    if len(q0) == 0:
+        return np.zeros(0)
+    if m.model.nq == m.model.nv and all(m.model.joints[j].nq == 1 for j in range(1, m.model.njoints)):
+        d = q1 - q0
+        rev = _cache(m).revolute
+        d[:, rev] = (d[:, rev] + np.pi) % (2 * np.pi) - np.pi
+        return np.abs(d).max(axis=1)
+    return np.array([_joint_step(m, a, b) for a, b in zip(q0, q1)])
 
 
 def _joint_step(m: Machine, q0: np.ndarray, q1: np.ndarray) -> float:
@@ -158,35 +272,93 @@ def _wrapped(m: Machine, dv: np.ndarray) -> np.ndarray:
     return d
 
 
-def assemble_path(m: Machine, poses: Sequence[Pose], *, progress: bool | None = False) -> np.ndarray:
-    """(N, nq) the configurations of the poses, each assembled by Newton from the previous pose's; from the
-    reference configuration (:func:`spr3pin.closedloop.machine.assemble_pose`, as a single pose) if that fails
-    or moves a joint by more than :data:`MAX_JOINT_STEP`. ReachError naming the pose."""
-    return _assemble(m, poses, progress)[0]
+def assemble_path(m: Machine, poses: Sequence[Pose], *, starts: ArrayLike | None = None,
+                  progress: bool | None = False) -> np.ndarray:
+    """(N, nq) the configurations of the poses, each assembled by Newton from ``starts[k]`` if given (N, nq: e.g.
+    a machine's closed-form inverse kinematics, the caller's; the joints the assembly holds are taken at their
+    reference values), else from the previous pose's configuration;
+    from the reference configuration (:func:`spr3pin.closedloop.machine.assemble_pose`, as a single pose) if
+    that fails or moves a joint by more than :data:`MAX_JOINT_STEP` from where it started. ReachError naming
+    the pose."""
+    return _assemble(m, poses, _starts(m, starts, poses), progress)[0]
 
 
-def _assemble(m: Machine, poses: Sequence[Pose], progress: bool | None) -> tuple[np.ndarray, tuple[str, ...]]:
-    """(configurations, how each pose's open orientation freedoms were set) of :func:`assemble_path`."""
+def _starts(m: Machine, starts: ArrayLike | None, poses: Sequence[Pose]) -> np.ndarray | None:
+    """The starts checked, with the joints the assembly holds at their reference values as it holds them (the
+    virtual joints; the orientation joints of a pose without orientation): a start sets only the others."""
+    if starts is None:
+        return None
+    n = len(poses)
+    s = real_array(starts, "the assembly's starts")
+    if s.shape != (n, m.model.nq) or not np.all(np.isfinite(s)):
+        raise InputError(f"the assembly's starts are (N = {n}, nq = {m.model.nq}) finite configurations; got shape {s.shape}")
+    s = np.array(s, float)
+    ref = pin.neutral(m.model)
+    q_of = {int(m.model.idx_vs[j]): j for j in range(1, m.model.njoints)}
+
+    def q_indices(vs: np.ndarray) -> np.ndarray:
+        return np.array([i for v in vs.tolist() for i in range(m.model.idx_qs[q_of[v]], m.model.idx_qs[q_of[v]] + m.model.nqs[q_of[v]])], int)
+
+    held = q_indices(m.held)
+    s[:, held] = ref[held]
+    if m.orientation.size:
+        loose = np.array([p.axis is None and p.rotation is None for p in poses])
+        ori = q_indices(m.orientation)
+        s[np.ix_(loose, ori)] = ref[ori]
+    return s
+
+
+class _Walk:
+    """The state of the assembly along a path: the previous pose's configuration, and the one before if that
+    was a warm start (the secant predictor)."""
+
+    def __init__(self) -> None:
+        self.q: np.ndarray | None = None
+        self.q_before: np.ndarray | None = None
+
+
+def _assemble(m: Machine, poses: Sequence[Pose], starts: np.ndarray | None, progress: bool | None,
+              walk: _Walk | None = None, kin: _KinArrays | None = None, offset: int = 0) -> tuple[np.ndarray, tuple[str, ...]]:
+    """(configurations, how each pose's open orientation freedoms were set) of :func:`assemble_path`; ``walk``
+    the state carried from the poses before (a chunk of a longer path, poses offset + 1, ...), ``kin``: the
+    kinematics filled at each assembled pose (read from the assembly's last iterate where it can be)."""
     out = np.zeros((len(poses), m.model.nq))
     resolved = []
-    q = q_before = None  # the previous pose's configuration, and the one before if q was a warm start
+    w = _Walk() if walk is None else walk
+    seeded: list[Assembled | None] = [None] * len(poses)
+    if starts is not None:  # every pose from its start at once, its kinematics read where it converged
+        seeded = assemble_near_batch(m, poses, starts, None if kin is None else (lambda i, q: kin.fill(i, q, True)))
+        far = _joint_steps(m, starts, np.array([starts[i] if a is None else a.q for i, a in enumerate(seeded)]))
+        seeded = [None if f else a for a, f in zip(seeded, far > MAX_JOINT_STEP)]
     for k, pose in enumerate(_progress(poses, len(poses), f"{m.name}: assembly", progress)):
+        at_q = warm = False
         try:
-            a = None
-            if q is not None:
+            a = seeded[k]
+            if a is not None:
+                w.q, w.q_before = a.q, None
+                out[k] = a.q
+                resolved.append(a.resolved)
+                continue
+            if w.q is not None:
+                q, qb = w.q, w.q_before
                 # start: the previous configuration, moved on by the last step (a secant predictor)
-                start = q if q_before is None else pin.integrate(m.model, q, _wrapped(m, pin.difference(m.model, q_before, q)))
+                start = q if qb is None else pin.integrate(m.model, q, _wrapped(m, pin.difference(m.model, qb, q)))
                 try:
-                    a = assemble_near(m, pose, start) or assemble_pose(m, pose, q0=start)
+                    a = assemble_near(m, pose, start)
+                    at_q = a is not None
+                    a = a or assemble_pose(m, pose, q0=start)
                 except ReachError:
                     pass
                 if a is not None and _joint_step(m, q, a.q) > MAX_JOINT_STEP:
-                    a = None
-            q_before = q if a is not None else None
+                    a, at_q = None, False
+                warm = a is not None
+            w.q_before = w.q if warm else None
             a = assemble_pose(m, pose) if a is None else a
         except ReachError as exc:
-            raise ReachError(f"pose {k + 1}: {exc}" if len(poses) > 1 else str(exc)) from None
-        q = out[k] = a.q
+            raise ReachError(f"pose {offset + k + 1}: {exc}" if offset + len(poses) > 1 else str(exc)) from None
+        w.q = out[k] = a.q
+        if kin is not None:
+            kin.fill(k, a.q, at_q)
         resolved.append(a.resolved)
     return out, tuple(resolved)
 
@@ -194,7 +366,7 @@ def _assemble(m: Machine, poses: Sequence[Pose], progress: bool | None) -> tuple
 def _loads(m: Machine, kin: MachineKinematics, w: np.ndarray, gravity: float) -> dict[str, tuple[np.ndarray, float, set[str] | None]]:
     """part -> (generalised loads (N, nv), rest scale, the load groups whose rests it carries)."""
     g_all = -gravity * kin.g
-    ext = kin.Jf.transpose(0, 2, 1) @ w if w.ndim == 1 else np.einsum("nji,nj->ni", kin.Jf, w)
+    ext = _external(kin, w)
     loads: dict[str, tuple[np.ndarray, float, set[str] | None]] = {"external": (ext, 0.0, set()), "gravity": (g_all, gravity, None)}
     if m.load_groups:
         rest = g_all.copy()
@@ -205,6 +377,11 @@ def _loads(m: Machine, kin: MachineKinematics, w: np.ndarray, gravity: float) ->
         loads["gravity/other"] = (rest, gravity, {""})
     loads["total"] = (ext + g_all, gravity, None)
     return loads
+
+
+def _external(kin: MachineKinematics, w: np.ndarray) -> np.ndarray:
+    """(N, nv) J_f^T w of a wrench (6,) or one per pose (N, 6)."""
+    return kin.Jf.transpose(0, 2, 1) @ w if w.ndim == 1 else np.einsum("nji,nj->ni", kin.Jf, w)
 
 
 def _split(b: ms.BlockArrays, rtol: float = 1e-12) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -219,10 +396,15 @@ def _split(b: ms.BlockArrays, rtol: float = 1e-12) -> tuple[np.ndarray, np.ndarr
     return (~pos).sum(axis=1), c, U
 
 
-def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays], loads: dict, labels: list[str]) -> dict[str, Any]:
-    """The statics of configurations with equal shapes (rigid rows per block, rank of Jc): arrays over them."""
+def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays], loads: dict, labels: Sequence[str],
+             splits: list[tuple[np.ndarray, np.ndarray, np.ndarray]] | None = None,
+             reduce: dict[str, np.ndarray] | None = None) -> dict[str, Any]:
+    """The statics of configurations with equal shapes (rigid rows per block, rank of Jc): arrays over them
+    (``splits``: :func:`_split` of the blocks if computed; ``reduce``: the reduced parts of :func:`deflect_path`,
+    generalised loads (N, nv))."""
+    reduce = reduce or {}
     n, nv = kin.q.shape[0], m.model.nv
-    splits = [_split(b) for b in blocks]
+    splits = [_split(b) for b in blocks] if splits is None else splits
     Kb_all, Rb_all = [], []
     K = np.zeros((n, nv, nv))
     rows = [kin.Jc]
@@ -246,11 +428,22 @@ def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays
     spaces = null_spaces(Jc)
     if len(spaces) > 1:  # kernels of different dimensions (or bases): each group on its own
         return _merge(n, [(ix, _statics(m, _take(kin, ix), [_take_block(b, ix) for b in blocks],
-                                        {p: (t[ix], s, k) for p, (t, s, k) in loads.items()}, [labels[i] for i in ix]))
+                                        {p: (t[ix], s, k) for p, (t, s, k) in loads.items()}, [labels[i] for i in ix],
+                                        reduce={p: t[ix] for p, t in reduce.items()}))
                           for ix, _ in spaces])
     Z = spaces[0][1] if spaces else np.zeros((0, nv, 0))
     bs = batch_statics(K, Jc, kin.Jf, Z, labels=labels if len(labels) > 1 else None)
     C, dq_u = bs.compliance_and_units()
+    wrenches = {}
+    if reduce:
+        loads = dict(loads)
+        A = np.swapaxes(kin.Jf @ Z, 1, 2)
+        if A.shape[1:] != (6, 6):
+            raise InputError(f"a load reduced to the tool needs a mobility of 6 with the springs' coordinates free; "
+                             f"this machine has {A.shape[1]}")
+        for p, tau in reduce.items():  # w = (J_f Z)^-T Z^T tau: the same work as tau on every motion Z
+            wrenches[p] = np.linalg.solve(A, (np.swapaxes(Z, 1, 2) @ tau[:, :, None]))[:, :, 0]
+            loads[p] = (_external(kin, wrenches[p]), 0.0, set())
     parts = list(loads)
     rests: dict[str, list[np.ndarray | None]] = {}
     T = np.zeros((n, nv, len(parts)))
@@ -269,7 +462,8 @@ def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays
     if rigid:
         Tu = np.swapaxes(kin.Jf, 1, 2)
         lam = bs.multipliers(np.concatenate([T, Tu], axis=2), np.concatenate([D, dq_u], axis=2))
-    out: dict[str, Any] = {"compliance": C, "parts": {}, "dq": {}, "spring_forces": {}, "block_shares": {}, "group_shares": {}}
+    out: dict[str, Any] = {"compliance": C, "parts": {}, "dq": {}, "spring_forces": {}, "block_shares": {}, "group_shares": {},
+                           "wrenches": wrenches}
     # spring forces f = K_b (dq_b - s r_b) + R_b^T lam_b of every part (columns) and of the unit wrenches
     row = kin.Jc.shape[1]
     F, Fu = [], []
@@ -289,33 +483,43 @@ def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays
             row += nr
         F.append(f)
         Fu.append(fu)
+    TW = kin.Jf @ D
     for j, p in enumerate(parts):
-        s, keep = loads[p][1], loads[p][2]
-        out["parts"][p] = (kin.Jf @ D[:, :, j:j + 1])[:, :, 0]
+        out["parts"][p] = TW[:, :, j]
         out["dq"][p] = D[:, :, j]
         out["spring_forces"][p] = {b.spec.name: F[bi][:, :, j] for bi, b in enumerate(blocks)}
-        for bi, b in enumerate(blocks):
-            cols = list(b.spec.idx)
-            f, fu = F[bi][:, :, j], Fu[bi]
-            x = rests[p][bi]
-            if b.spec.kind == "compliance":
-                vec = (b.matrix @ f[:, :, None])[:, :, 0]
-                if s and x is not None:
-                    vec = vec + s * x
-                share = np.einsum("nki,nk->ni", fu, vec)
+    # the shares of every part at once (unit-load method): (P, N, 6) per block and per term
+    for bi, b in enumerate(blocks):
+        cols = list(b.spec.idx)
+        if b.spec.kind == "compliance":
+            fu = Fu[bi]
+            V = b.matrix @ F[bi]
+            for j, p in enumerate(parts):
+                x = rests[p][bi]
+                if loads[p][1] and x is not None:
+                    V[:, :, j] += loads[p][1] * x
+            share = np.moveaxis(np.swapaxes(fu, 1, 2) @ V, 2, 0)
+        else:
+            du = dq_u[:, cols, :]
+            share = np.moveaxis(np.swapaxes(du, 1, 2) @ (b.matrix @ D[:, cols, :]), 2, 0)
+        for j, p in enumerate(parts):
+            out["block_shares"].setdefault(b.spec.name, {})[p] = share[j]
+        for t in b.terms:
+            kept = [j for j, p in enumerate(parts) if t.rest is None or not loads[p][1] or loads[p][2] is None or t.load in loads[p][2]]
+            if not kept:
+                continue
+            if t.rest is not None:  # a rest term (a zero matrix): s r_t where the part carries it, else zero
+                base = (np.swapaxes(fu, 1, 2) @ t.rest[:, :, None])[:, :, 0] if b.spec.kind == "compliance" else None
+                gs = [loads[parts[j]][1] * base if base is not None and loads[parts[j]][1] else np.zeros((n, 6)) for j in kept]
+            elif b.spec.kind == "compliance":
+                G = np.moveaxis(np.swapaxes(fu, 1, 2) @ (t.matrix @ F[bi]), 2, 0)
+                gs = [G[j] for j in kept]
             else:
-                share = np.einsum("nki,nk->ni", dq_u[:, cols, :], (b.matrix @ D[:, cols, j:j + 1])[:, :, 0])
-            out["block_shares"].setdefault(b.spec.name, {})[p] = share
-            for t in b.kept(keep if s else None):  # a part without rest (external) lists every term
-                if b.spec.kind == "compliance":
-                    dvec = (t.matrix @ f[:, :, None])[:, :, 0]
-                    if t.rest is not None:
-                        dvec = dvec + s * t.rest
-                    gs = np.einsum("nki,nk->ni", fu, dvec)
-                else:
-                    gs = np.einsum("nki,nk->ni", dq_u[:, cols, :], (t.matrix @ D[:, cols, j:j + 1])[:, :, 0])
-                acc = out["group_shares"].setdefault(t.group, {})
-                acc[p] = acc.get(p, np.zeros((n, 6))) + gs
+                G = np.moveaxis(np.swapaxes(du, 1, 2) @ (t.matrix @ D[:, cols, :]), 2, 0)
+                gs = [G[j] for j in kept]
+            acc = out["group_shares"].setdefault(t.group, {})
+            for j, g in zip(kept, gs):
+                acc[parts[j]] = acc[parts[j]] + g if parts[j] in acc else g
     return out
 
 
@@ -355,46 +559,93 @@ def _merge(n: int, pieces: list[tuple[np.ndarray, dict[str, Any]]]) -> dict[str,
     return walk([p for _, p in pieces])
 
 
-def _solve_chunk(m: Machine, kin: MachineKinematics, w: np.ndarray, gravity: float, offset: int, total: int) -> dict[str, Any]:
+class _Labels(Sequence[str]):
+    """The names "pose k" of n poses from offset + 1 (made where a message needs one)."""
+
+    def __init__(self, offset: int, n: int) -> None:
+        self.offset, self.n = offset, n
+
+    def __len__(self) -> int:
+        return self.n
+
+    def __getitem__(self, i: Any) -> Any:
+        if isinstance(i, slice):
+            return [self[k] for k in range(*i.indices(self.n))]
+        k = int(i) + self.n if int(i) < 0 else int(i)
+        if not 0 <= k < self.n:
+            raise IndexError(i)
+        return f"pose {self.offset + k + 1}"
+
+
+def _solve_chunk(m: Machine, kin: MachineKinematics, w: np.ndarray, gravity: float, offset: int, total: int,
+                 reduce: dict[str, np.ndarray] | None = None) -> dict[str, Any]:
     blocks = ms.evaluate(m, kin.q, kin.J, kin.rotations)
-    labels = [f"pose {offset + i + 1}" for i in range(len(kin.q))] if total > 1 else []
+    labels = _Labels(offset, len(kin.q)) if total > 1 else _Labels(0, 0)
     ms.check_batch(blocks, _cache(m).varying, labels or None)
     loads = _loads(m, kin, w, gravity)
-    splits = np.stack([_split(b)[0] for b in blocks], axis=1) if blocks else np.zeros((len(kin.q), 0), int)
+    reduce = reduce or {}
+    sp = [_split(b) for b in blocks]
+    splits = np.stack([c for c, _, _ in sp], axis=1) if blocks else np.zeros((len(kin.q), 0), int)
     groups = group_rows(splits)
     if len(groups) == 1:
-        return _statics(m, kin, blocks, loads, labels)
+        return _statics(m, kin, blocks, loads, labels, sp, reduce)
     return _merge(len(kin.q), [(ix, _statics(m, _take(kin, ix), [_take_block(b, ix) for b in blocks],
-                                             {p: (t[ix], s, k) for p, (t, s, k) in loads.items()}, [labels[i] for i in ix]))
+                                             {p: (t[ix], s, k) for p, (t, s, k) in loads.items()}, [labels[i] for i in ix],
+                                             reduce={p: t[ix] for p, t in reduce.items()}))
                                for ix in groups])
 
 
+#: Named load parts computed from the kinematics of the poses: kinematics -> part -> generalised loads (N, nv).
+LoadParts = Callable[[MachineKinematics], dict[str, np.ndarray]]
+
+
 def deflect_path(m: Machine, poses: Sequence[Pose] | None = None, wrench: ArrayLike | None = None, *,
-                 qs: np.ndarray | None = None, gravity: float = 1.0, progress: bool | None = False) -> PathDeflection:
-    """The statics of the module docstring at the poses (assembled by :func:`assemble_path`) or at the
-    assembled configurations ``qs`` (N, nq), under a wrench w = [F; M] at the tool frame (6,) or one per pose
-    (N, 6), and gravity x
-    ``gravity``. ``progress``: a progress bar on stderr (None: when stderr is a terminal and the path long)."""
-    resolved: tuple[str, ...] = ()
-    if qs is None:
-        if poses is None:
-            raise InputError("deflect needs a pose or a configuration")
-        qs, resolved = _assemble(m, poses, progress)
-    qs = np.atleast_2d(np.asarray(qs, float))
-    if qs.ndim != 2 or qs.shape[1] != m.model.nq:
-        raise InputError(f"configurations are (N, nq = {m.model.nq}); got {qs.shape}")
-    n = len(qs)
+                 qs: np.ndarray | None = None, gravity: float = 1.0, starts: ArrayLike | None = None,
+                 reduced: LoadParts | None = None, progress: bool | None = False) -> PathDeflection:
+    """The statics of the module docstring at the poses (assembled by :func:`assemble_path`, from ``starts``
+    if given) or at the assembled configurations ``qs`` (N, nq), under a wrench w = [F; M] at the tool frame
+    (6,) or one per pose (N, 6), and gravity x ``gravity``. ``reduced``: more load parts, generalised loads tau
+    (N, nv) computed from the kinematics of each chunk of poses, each reduced to the tool: the wrench that does
+    the same work on every motion the closures and the rigid spring rows allow (Z spanning them, a mobility
+    of 6), w = (J_f Z)^-T Z^T tau, applied at the tool frame without rest (a part like ``external``; w is in the
+    result's ``wrenches``). ``progress``: a progress bar on stderr (None: when stderr is a terminal and the path
+    long)."""
+    if qs is None and poses is None:
+        raise InputError("deflect needs a pose or a configuration")
+    if qs is not None:
+        qs = np.atleast_2d(np.asarray(qs, float))
+        if qs.ndim != 2 or qs.shape[1] != m.model.nq:
+            raise InputError(f"configurations are (N, nq = {m.model.nq}); got {qs.shape}")
+    n = len(qs) if qs is not None else len(poses or ())
     w = np.zeros(6) if wrench is None else real_array(wrench, "a wrench")
     if w.shape not in ((6,), (n, 6)) or not np.all(np.isfinite(w)):
         got = list(np.ravel(w)) if w.size <= 12 else f"shape {w.shape}"
         raise InputError(f"a wrench is [Fx, Fy, Fz, Mx, My, Mz] (finite), or one per pose; got {got}")
+    st0 = None if qs is not None or poses is None else _starts(m, starts, poses)
+    walk = _Walk()
+    resolved: list[str] = []
+    qparts: list[np.ndarray] = []
     pieces = []
-    for a in _progress(range(0, n, CHUNK), -(-n // CHUNK), f"{m.name}: statics", progress and n > CHUNK):
-        kin = kinematics(m, qs[a:a + CHUNK])
-        wa = w if w.ndim == 1 else w[a:a + CHUNK]
-        pieces.append((np.arange(a, min(a + CHUNK, n)), kin.placement, _solve_chunk(m, kin, wa, gravity, a, n)))
+    bar = _progress(None, n, f"{m.name}: deflection", n >= 200 if progress is None else progress)
+    for a in range(0, n, CHUNK):
+        b = min(a + CHUNK, n)
+        if qs is not None:
+            kin = kinematics(m, qs[a:b])
+        else:
+            assert poses is not None
+            arrays = _KinArrays(m, b - a)
+            qa, ra = _assemble(m, poses[a:b], None if st0 is None else st0[a:b], False, walk, arrays, a)
+            kin = arrays.done(qa)
+            qparts.append(qa)
+            resolved.extend(ra)
+        wa = w if w.ndim == 1 else w[a:b]
+        red = reduced(kin) if reduced is not None else None
+        pieces.append((np.arange(a, b), kin.placement, _solve_chunk(m, kin, wa, gravity, a, n, red)))
+        bar.update(b - a)
+    bar.close()
     res = pieces[0][2] if len(pieces) == 1 else _merge(n, [(ix, r) for ix, _, r in pieces])
     placement = np.concatenate([p for _, p, _ in pieces])
-    return PathDeflection(q=qs, placement=placement, compliance=res["compliance"], parts=res["parts"],
+    q_all = qs if qs is not None else (np.concatenate(qparts) if qparts else np.zeros((0, m.model.nq)))
+    return PathDeflection(q=q_all, placement=placement, compliance=res["compliance"], parts=res["parts"],
                           block_shares=res["block_shares"], group_shares=res["group_shares"], dq=res["dq"],
-                          spring_forces=res["spring_forces"], resolved=resolved)
+                          spring_forces=res["spring_forces"], resolved=tuple(resolved), wrenches=res["wrenches"])

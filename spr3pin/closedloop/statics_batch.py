@@ -41,7 +41,9 @@ def null_spaces(Jc: np.ndarray, rtol: float = 1e-10) -> list[tuple[np.ndarray, n
     pivoted QR of the first configuration), ker Jc = span [-Jd^-1 Ji; I], orthonormalised by QR: the kernel
     the SVD gives (the same subspace, so the same statics), at a fraction of the cost of the SVD of Jc. The
     block is taken where its smallest singular value is above 1e-6 ||Jc||_F (then rank Jc = nc under the SVD's
-    criterion too); the other configurations get the SVD of :func:`null_space_ranks`."""
+    criterion too: shown by 1 / ||Jd^-1||_F, a lower bound of it, from the inverse that gives Jd^-1 Ji, and by
+    the singular values only where the bound does not decide); the other configurations get the SVD of
+    :func:`null_space_ranks`."""
     n, nc, nv = Jc.shape
     out: list[tuple[np.ndarray, np.ndarray]] = []
     rest = np.arange(n)
@@ -51,12 +53,29 @@ def null_spaces(Jc: np.ndarray, rtol: float = 1e-10) -> list[tuple[np.ndarray, n
         perm = qr(Jc[0], pivoting=True, mode="r")[1]
         d, i = np.sort(perm[:nc]), np.sort(perm[nc:])
         Jd = Jc[:, :, d]
-        s = np.linalg.svd(Jd, compute_uv=False)
-        good = s[:, -1] > 1e-6 * np.sqrt((Jc**2).sum(axis=(1, 2)))
+        cut = 1e-6 * np.sqrt((Jc**2).sum(axis=(1, 2)))
+        # [Jd^-1 Ji, Jd^-1] from one LU; 1 / ||Jd^-1||_F <= the smallest singular value, so where it is above
+        # the cut-off the SVD's test passes too; the others take that test
+        try:
+            with np.errstate(all="ignore"):
+                inv = np.linalg.inv(Jd)
+                X = inv @ Jc[:, :, i]
+            fin = np.isfinite(X).all(axis=(1, 2)) & np.isfinite(inv).all(axis=(1, 2))
+            inv_norm = np.sqrt((np.where(fin[:, None, None], inv, 0.0) ** 2).sum(axis=(1, 2)))
+            good = fin & (inv_norm * cut < 1.0)
+        except np.linalg.LinAlgError:
+            X, good = None, np.zeros(n, bool)
+        if not good.all():  # the SVD's test where the bound does not decide
+            u = np.flatnonzero(~good)
+            s = np.linalg.svd(Jd[u], compute_uv=False)
+            good[u] = s[:, -1] > cut[u]
         if good.any():
             g = np.flatnonzero(good)
             Z0 = np.zeros((g.size, nv, nv - nc))
-            Z0[:, d] = -np.linalg.solve(Jd[g], Jc[g][:, :, i])
+            if X is not None and np.isfinite(X[g]).all():
+                Z0[:, d] = -X[g]
+            else:
+                Z0[:, d] = -np.linalg.solve(Jd[g], Jc[g][:, :, i])
             Z0[:, i, np.arange(nv - nc)] = 1.0
             out.append((g, np.linalg.qr(Z0)[0]))
             rest = np.flatnonzero(~good)
@@ -116,13 +135,27 @@ class BatchStatics:
         return 0.5 * (C + np.swapaxes(C, 1, 2)), self.Z @ Y
 
 
+def _clearly_regular(Kr: np.ndarray, rtol: float) -> bool:
+    """Every symmetric Kr (n, k, k) with its smallest eigenvalue above rtol x its largest, shown without the
+    eigenvalues: Kr - rtol tr(Kr) I positive definite (a Cholesky factorisation of it exists; tr(Kr) >= the
+    largest eigenvalue where Kr is semi-definite, which the factorisation also shows). False: undecided."""
+    tr = np.trace(Kr, axis1=1, axis2=2)
+    if not np.all(tr > 0):
+        return False
+    try:
+        np.linalg.cholesky(Kr - (rtol * tr)[:, None, None] * np.eye(Kr.shape[1]))
+    except np.linalg.LinAlgError:
+        return False
+    return True
+
+
 def batch_statics(K: np.ndarray, Jc: np.ndarray, Jf: np.ndarray, Z: np.ndarray, rtol: float = 1e-10,
                   labels: Sequence[str] | None = None) -> BatchStatics:
     """:class:`BatchStatics` with Z^T K Z checked as :func:`spr3pin.closedloop.statics.prepare` does
     (MechanismError if singular; ``labels``: a name for each configuration, e.g. "pose 3", for the message)."""
     Kr = np.swapaxes(Z, 1, 2) @ K @ Z
     Kr = 0.5 * (Kr + np.swapaxes(Kr, 1, 2))
-    if Kr.shape[1]:
+    if Kr.shape[1] and not _clearly_regular(Kr, rtol):
         ev = np.linalg.eigvalsh(Kr)
         top = np.maximum(ev.max(axis=1), 0.0)
         bad = (ev.min(axis=1) <= rtol * top) | (ev.max(axis=1) <= 0)

@@ -296,3 +296,125 @@ def test_lu_step_is_the_min_norm_step():
     assert np.array_equal(lu_step(S, b, RCOND), min_norm_step(S, b, RCOND))
     R = rng.standard_normal((8, 12))  # not square
     assert np.array_equal(lu_step(R, b[:8], RCOND), min_norm_step(R, b[:8], RCOND))
+
+
+def machine_and_poses(kind, hybrid, spr3_machine):
+    """(machine, poses) of the kinds of test_warm_assembly_is_the_gauss_newton_of_assemble_pose."""
+    if kind.startswith("hybrid5"):
+        return hybrid, hybrid_poses(hybrid, 6)
+    t = np.linspace(0, 2 * np.pi, 6, endpoint=False)
+    if kind.startswith("spr3"):
+        pts = np.stack([0.3 * np.cos(t), -0.2 + 0.3 * np.sin(t), 1.35 + 0.05 * np.sin(2 * t)], axis=1)
+        return spr3_machine, [mm.as_pose(p) for p in pts]
+    m = cd.load(Path(__file__).resolve().parents[2] / "machines" / "stewart")
+    pts = np.stack([0.05 * np.cos(t), 0.05 * np.sin(t), 0.85 + 0.02 * np.sin(2 * t)], axis=1)
+    rpy = np.stack([0.03 * np.sin(t), 0.02 * np.cos(t), 0.05 * np.sin(t)], axis=1)
+    return m, [mm.as_pose(p, rpy=r if kind.endswith("rpy") else None) for p, r in zip(pts, rpy)]
+
+
+@pytest.mark.parametrize("kind", ["hybrid5 axis", "stewart rpy", "stewart position", "spr3 position"])
+def test_batched_assembly_is_assemble_near(hybrid, spr3_machine, kind):
+    """assemble_near_batch gives, for each pose, assemble_near's configuration and resolution from the start
+    moved by the previous pose's correction (its configuration minus its start), else from the start itself
+    (the same solution: to 1e-10, the Newton's tolerance 1e-12 on the residual), and None where both give None;
+    the kinematics it hands over at the converged q are those computed there. Starts: the neighbours'
+    configurations, and a start far from its pose (0.4 on every joint)."""
+    from spr3pin.closedloop.machine_path import kinematics
+
+    m, poses = machine_and_poses(kind, hybrid, spr3_machine)
+    starts = np.array([mm.assemble(m, a) for a in poses[:-1]] + [pin_neutral_far(m)])
+    poses = poses[1:] + [poses[0]]
+    seen = {}
+    batch = mm.assemble_near_batch(m, poses, starts, lambda i, q: seen.setdefault(i, np.array(m.data.J)))
+    taken, corr = 0, None
+    for i, (pose, start, got) in enumerate(zip(poses, starts, batch)):
+        ref = None if corr is None else mm.assemble_near(m, pose, start + corr)
+        ref = mm.assemble_near(m, pose, start) if ref is None else ref
+        assert (got is None) == (ref is None), i
+        if got is not None:
+            taken += 1
+            assert np.abs(got.q - ref.q).max() < 1e-10 and got.resolved == ref.resolved
+            assert np.abs(seen[i] - kinematics(m, got.q[None]).J[0]).max() < 1e-12
+            corr = ref.q - start
+    assert taken >= 3
+    alone = mm.assemble_near_batch(m, poses[-1:], starts[-1:])  # the far start without a predecessor: as assemble_near
+    assert (alone[0] is None) == (mm.assemble_near(m, poses[-1], starts[-1]) is None)
+
+
+@pytest.mark.parametrize("kind", ["hybrid5 axis", "stewart rpy", "spr3 position"])
+def test_a_path_from_given_starts_is_the_path(hybrid, spr3_machine, kind):
+    """deflect_path(starts=...) (each pose's Newton from a given start, e.g. a closed-form inverse kinematics)
+    gives the warm-started path's records to 1e-10, from starts near the poses (their configurations moved by
+    1e-4) and from starts that fail (far from them: each pose then assembled as without); a start of the wrong
+    shape is an InputError."""
+    m, poses = machine_and_poses(kind, hybrid, spr3_machine)
+    ref = deflect_path(m, poses, CUTTING_WRENCH)
+    near = ref.q + 1e-4 * np.cos(np.arange(m.model.nq))
+    for starts in (near, np.tile(pin_neutral_far(m), (len(poses), 1))):
+        path = deflect_path(m, poses, CUTTING_WRENCH, starts=starts)
+        for i in range(len(poses)):
+            assert_record_equal(path[i], {f: getattr(ref[i], f) for f in ("q", "placement", "compliance", "parts", "block_shares",
+                                                                        "group_shares", "dq", "spring_forces")})
+            assert path.resolved[i] == ref.resolved[i]
+        assert np.array_equal(assemble_path(m, poses, starts=starts), path.q)
+    with pytest.raises(InputError, match="starts"):
+        deflect_path(m, poses, starts=near[:-1])
+
+
+def test_reduced_load_is_the_wrench_of_the_same_work(spr3_machine):
+    """A reduced part (the limbs' weight of the 3-SPR's files reduced to the tool): its wrench w does the work of
+    tau on every motion the closures allow (Z^T (J_f^T w - tau) = 0, Z from the SVD), and its part, shares and
+    dq are those of the statics under that wrench as an external load (deflect_path(wrench=w))."""
+    from spr3pin.closedloop.machine_path import kinematics
+    from spr3pin.closedloop.statics_batch import null_space_ranks
+
+    m = spr3_machine
+    t = np.linspace(0, 2 * np.pi, 5, endpoint=False)
+    poses = [mm.as_pose(p) for p in np.stack([0.3 * np.cos(t), -0.2 + 0.3 * np.sin(t), 1.35 + 0.05 * np.sin(2 * t)], axis=1)]
+    k = list(m.load_groups).index("limbs")
+    path = deflect_path(m, poses, CUTTING_WRENCH, reduced=lambda kin: {"limbs reduced": -kin.g_groups[:, k]})
+    w = path.wrenches["limbs reduced"]
+    kin = kinematics(m, path.q)
+    ranks, Vt = null_space_ranks(kin.Jc)
+    for i in range(len(poses)):
+        Z = Vt[i, ranks[i]:].T
+        work = Z.T @ (kin.Jf[i].T @ w[i] + kin.g_groups[i, k])
+        assert np.abs(work).max() < 1e-12 * np.abs(Z.T @ kin.g_groups[i, k]).max()
+    ext = deflect_path(m, wrench=w, qs=path.q, gravity=0.0)
+    scale = np.abs(ext.parts["external"]).max()
+    assert np.abs(path.parts["limbs reduced"] - ext.parts["external"]).max() < TOL * scale
+    for b in ext.block_shares:
+        assert np.abs(path.block_shares[b]["limbs reduced"] - ext.block_shares[b]["external"]).max() < TOL * scale
+    for g in ext.group_shares:
+        assert np.abs(path.group_shares[g]["limbs reduced"] - ext.group_shares[g]["external"]).max() < TOL * scale
+    assert np.abs(path.dq["limbs reduced"] - ext.dq["external"]).max() < TOL * np.abs(ext.dq["external"]).max()
+
+
+@pytest.mark.parametrize("which", ["hybrid5", "spr3"])
+def test_frame_rotations_are_pinocchios(hybrid, spr3_machine, which):
+    """frame_rotations (the springs' frames by batched forward kinematics over the poses) = Pinocchio's oMf at
+    each configuration, to 1e-14; and the joint-limit check of a batch (limits_batch) = within_limits."""
+    import pinocchio as pin
+
+    from spr3pin.closedloop.machine_path import frame_rotations
+
+    m = hybrid if which == "hybrid5" else spr3_machine
+    rng = np.random.default_rng(3)
+    pin.seed(3)
+    qs = np.array([pin.randomConfiguration(m.model, -np.ones(m.model.nq), np.ones(m.model.nq)) for _ in range(7)])
+    rot = frame_rotations(m, qs)
+    assert rot
+    for i, q in enumerate(qs):
+        pin.framesForwardKinematics(m.model, m.data, q)
+        for f, R in rot.items():
+            assert np.abs(R[i] - m.data.oMf[f].rotation).max() < 1e-14
+    wide = qs + rng.uniform(-8, 8, qs.shape)
+    Q, ok = mm.limits_batch(m, wide)
+    for q, qb, good in zip(np.concatenate([wide, qs]), np.concatenate([Q, mm.limits_batch(m, qs)[0]]),
+                           np.concatenate([ok, mm.limits_batch(m, qs)[1]])):
+        try:
+            q_ref = mm.within_limits(m, q, mm.as_pose(np.zeros(3)))
+        except mm.ReachError:
+            q_ref = None
+        assert good == (q_ref is not None)
+        assert q_ref is None or np.array_equal(q_ref, qb)
