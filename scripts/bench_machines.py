@@ -16,11 +16,11 @@ path through the task workspace), cutting wrench, gravity, every part, complianc
   neighbouring pose, statics over all poses as arrays), also split into its assembly (assemble_path) and its
   statics (deflect_path at the assembled configurations);
 * map --robot machines/hybrid5 at its default grid and order (spr3pin.studies.machine_map.machine_map), wall time;
-* the 3-SPR's built-in lumped route (spr3pin.spr3.routes.lumped.deflect) on
-  the same poses: the same machine and springs, written in code; side by side with the generic path and with
-  its twin on the generic path that gives the route's fields (spr3pin.spr3.routes.generic: the assembly
-  started from the closed-form inverse kinematics, the limbs' equivalent wrench a reduced part of the same
-  statics), CPU and wall time, each run in turn in rounds (max(--repeat, 5)), the best of each.
+* the 3-SPR's built-in lumped model as the registry serves it (get_model("pinocchio"): the generic path on
+  the 3-SPR's files, the assembly started from the closed-form inverse kinematics, the limbs' equivalent
+  wrench a reduced part of the same statics; spr3pin.spr3.routes.generic), the same with every field of the
+  result, and the generic path started from the neighbour instead, on the same poses, CPU and wall time,
+  each run in turn in rounds (max(--repeat, 5)), the best of each.
 Each rate is the best of --repeat runs in CPU time of the process (the machine is shared: time spent waiting
 for a core is not counted). BLAS threads are pinned to 1.
 """
@@ -46,9 +46,10 @@ from spr3pin.closedloop import description, machine  # noqa: E402
 from spr3pin.closedloop.machine_path import assemble_path, deflect_path  # noqa: E402
 from spr3pin.io import write_text_atomic  # noqa: E402
 from spr3pin.paper.closedform import CUTTING_WRENCH  # noqa: E402
+from spr3pin.registry import get_model  # noqa: E402
 from spr3pin.spr3 import machine_files  # noqa: E402
 from spr3pin.spr3.params import paper_params  # noqa: E402
-from spr3pin.spr3.routes import generic, lumped  # noqa: E402
+from spr3pin.spr3.routes import generic  # noqa: E402
 from spr3pin.studies.machine_map import local_cylinder, machine_map  # noqa: E402
 from spr3pin.studies.workspace import cylinder_quadrature  # noqa: E402
 
@@ -132,17 +133,18 @@ def main() -> int:
         spr3 = description.load(Path(d))
         pts = tool_path(np.array([0.0, -0.2, 1.42]), 0.75, 0.24, args.poses)
         bench("the 3-SPR from its files (spr3pin.spr3.machine_files)", spr3, pts, None, args.per_pose, args.repeat, lines)
+        pin_model = get_model("pinocchio")
         (t_l, w_l), (t_g, w_g), (t_p, w_p) = interleaved(
-            [lambda: lumped.deflect(params, pts, CUTTING_WRENCH), lambda: generic.deflect(params, pts, CUTTING_WRENCH),
+            [lambda: pin_model(params, pts, CUTTING_WRENCH), lambda: generic.deflect(params, pts, CUTTING_WRENCH),
              lambda: deflect_path(spr3, [machine.Pose(p) for p in pts], CUTTING_WRENCH)], max(args.repeat, 5))
         n = len(pts)
-        lines += ["  side by side, CPU and wall time of each (the built-in model against the generic path):",
-                  (f"  {'  built-in lumped route (spr3.routes.lumped.deflect)':<62s}{n / t_l:>8.0f} poses/s CPU "
+        lines += ["  side by side, CPU and wall time of each (the built-in model: the generic path started from the closed form):",
+                  (f"  {'  the pinocchio model (registry, total twist)':<62s}{n / t_l:>8.0f} poses/s CPU "
                    f"{n / w_l:>7.0f} wall"),
-                  (f"  {'  the generic path (deflect_path) on the same poses':<62s}{n / t_p:>8.0f} poses/s CPU "
-                   f"{n / w_p:>7.0f} wall   (x{t_l / t_p:.2f} the route's speed)"),
-                  (f"  {'  its twin with the route fields (spr3.routes.generic)':<62s}{n / t_g:>8.0f} poses/s CPU "
-                   f"{n / w_g:>7.0f} wall   (x{t_l / t_g:.2f}: closed-form starts, the limbs' weight reduced to P)")]
+                  (f"  {'  the same with every field (spr3.routes.generic.deflect)':<62s}{n / t_g:>8.0f} poses/s CPU "
+                   f"{n / w_g:>7.0f} wall   (x{t_l / t_g:.2f} the registry's speed)"),
+                  (f"  {'  the generic path from the neighbour (deflect_path)':<62s}{n / t_p:>8.0f} poses/s CPU "
+                   f"{n / w_p:>7.0f} wall   (x{t_l / t_p:.2f}: Newton from the neighbour, no closed-form start)")]
     t = time.process_time()
     mp = machine_map(h5)
     t_map = time.process_time() - t

@@ -5,9 +5,10 @@
 
 Routes (random workspace poses, cutting wrench, gravity; every route returns all parts, C and the group
 shares):
-* pinocchio lumped (URDF): spr3pin.spr3.routes.dispatch.pinocchio_deflect(springs="lumped") -> spr3pin.spr3.routes.lumped, the URDF
-  model built once (its one-off build time is printed separately, the rate is with the model built), the
-  limbs' self-weight sag from the Pinocchio cantilevers included;
+* pinocchio lumped (URDF): spr3pin.spr3.routes.dispatch.pinocchio_deflect(springs="lumped") -> spr3pin.spr3.routes.generic,
+  the generic machine path on the 3-SPR's machine files, written and loaded once per parameter set (its
+  one-off build time is printed separately, the rate is with the machine loaded), the limbs' self-weight sag
+  as the files' gravity rests;
 * pinocchio lumped (in code): spr3pin.spr3.routes.oracle.in_code_deflect(springs="lumped"), a model per pose;
 * pinocchio component: pinocchio_deflect(springs="component", segments=N) (spr3pin.spr3.routes.component: the
   URDF model loaded once, the beam set in place per pose, the statics batched), side by side with the lumped
@@ -36,7 +37,7 @@ from spr3pin.io import write_text_atomic
 from spr3pin.paper import closedform
 from spr3pin.spr3.kinematics import inverse_kinematics, random_workspace_poses
 from spr3pin.spr3.params import paper_params
-from spr3pin.spr3.routes import component, dispatch, lumped, oracle
+from spr3pin.spr3.routes import component, dispatch, generic, oracle
 
 
 def rate(fn, n: int, repeat: int) -> float:
@@ -67,9 +68,9 @@ def main() -> int:
     pl = poses[: a.poses]
     kin = inverse_kinematics(p, pl)
 
-    lumped.clear_cache()
+    generic.clear_cache()
     t = time.perf_counter()
-    lumped.lumped_model(p)
+    generic.machine(p)
     build_s = time.perf_counter() - t
     dispatch.pinocchio_deflect(p, pl[:5], w)  # warm-up (imports, first calls)
     component.clear_cache()

@@ -3,7 +3,8 @@
 (``get_model("paper")``, ``get_model("completed")``: spr3pin.paper.fast, the compiled kernel where numba is
 installed) and through spr3pin.studies.workspace.evaluate (chunks), of the numpy reference in chunks
 (spr3pin.paper.fast with kernel="numpy") and in one unchunked call, of a plain per-pose Python loop, and of the
-Pinocchio lumped route (spr3pin.spr3.routes.dispatch.pinocchio_deflect), with their ratios, all measured in
+Pinocchio lumped route as the registry serves it (get_model("pinocchio"): the generic machine path on the
+3-SPR's files, spr3pin.spr3.routes.generic), with their ratios, all measured in
 this run and timed alternately (best of --repeat) so that they see the same load; each rate per second of wall
 time and per second of this process's CPU time (the machine may be shared: the CPU rate is the one the load
 disturbs least). Then the start-up of the kernel, the paper-resolution map and its figures, the streamed global
@@ -69,11 +70,11 @@ def random_poses(params, n: int, seed: int = 0) -> np.ndarray:
 
 
 def pinocchio_route():
-    """The lumped Pinocchio route: ``spr3pin.spr3.routes.dispatch.pinocchio_deflect(params, poses, wrench,
-    springs="lumped")``."""
-    from spr3pin.spr3.routes.dispatch import pinocchio_deflect
+    """The lumped Pinocchio route as the registry serves it: ``spr3pin.registry.get_model("pinocchio")(params,
+    poses, wrench)`` (the generic machine path on the 3-SPR's machine files, spr3pin.spr3.routes.generic)."""
+    from spr3pin.registry import get_model
 
-    return pinocchio_deflect, "spr3pin.spr3.routes.dispatch.pinocchio_deflect"
+    return get_model("pinocchio"), 'spr3pin.registry.get_model("pinocchio")'
 
 
 def main() -> int:

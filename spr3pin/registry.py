@@ -51,7 +51,8 @@ def completed_form(params: Params, poses: np.ndarray, wrench: np.ndarray | None 
 
 
 def pinocchio_lumped(params: Params, poses: np.ndarray, wrench: np.ndarray | None = None) -> np.ndarray:
-    """(N, 6) total twist of the Pinocchio route, lumped springs on the URDF model (:mod:`spr3pin.spr3.routes.lumped`)."""
+    """(N, 6) total twist of the Pinocchio route, lumped springs: the generic machine path on the 3-SPR's machine
+    files (:mod:`spr3pin.spr3.routes.generic`)."""
     from .spr3.routes.dispatch import pinocchio_deflect
 
     return pinocchio_deflect(params, poses, wrench, springs="lumped").total

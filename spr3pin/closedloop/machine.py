@@ -360,7 +360,8 @@ def assemble_near_batch(m: Machine, poses: Sequence[Pose], starts: np.ndarray, a
     """:func:`assemble_near` of every pose from its start (N, nq), each start corrected by the previous pose's
     correction (its configuration minus its start: where the starts are off by a smooth error, as a closed
     form on a URDF's rounded numbers, the pose is then assembled at its first residual, without a Newton step),
-    or from the start itself where that fails; the joint limits checked for all at once. ``at(i, q)`` is called
+    or from the start itself where that fails; the poses visited in the order of :func:`_visit_order` (the
+    given one on a path, a space-filling curve through scattered ones, so that the previous pose is near); the joint limits checked for all at once. ``at(i, q)`` is called
     where pose i converged, with ``m.data`` and :func:`constraint_datas` at q (as :func:`assemble_near` leaves
     them). None for a pose where :func:`assemble_near` from either start gives None or a ReachError (the
     joint limits): the caller assembles it otherwise."""
@@ -368,7 +369,8 @@ def assemble_near_batch(m: Machine, poses: Sequence[Pose], starts: np.ndarray, a
     plain = None  # the resolution of a pose without orientation: the same for all of them
     done: dict[int, tuple[_Near, np.ndarray]] = {}
     corr = None
-    for i, pose in enumerate(poses):
+    for i in _visit_order(np.array([p.position for p in poses])):
+        pose = poses[i]
         if pose.axis is None and pose.rotation is None:
             plain = _resolve(m, pose) if plain is None else plain
             task = _Near(m, pose, plain)
@@ -392,6 +394,24 @@ def assemble_near_batch(m: Machine, poses: Sequence[Pose], starts: np.ndarray, a
             task = done[i][0]
             out[i] = Assembled(qi, task.k, task.n_open, task.line) if good else None
     return out
+
+
+def _visit_order(P: np.ndarray) -> Sequence[int]:
+    """An order of the positions P (n, 3) in which each is near the one before: the given order where its path
+    is the shorter, else the Z-order (Morton) curve through a 1024^3 grid of their bounding box (scattered
+    poses)."""
+    n = len(P)
+    if n < 3:
+        return range(n)
+    lo, hi = P.min(axis=0), P.max(axis=0)
+    cells = np.minimum(((P - lo) / np.where(hi > lo, hi - lo, 1.0) * 1024).astype(np.int64), 1023)
+    code = np.zeros(n, np.int64)
+    for b in range(10):
+        for k in range(3):
+            code |= ((cells[:, k] >> b) & 1) << (3 * b + k)
+    z = np.argsort(code, kind="stable")
+    given = float(np.linalg.norm(np.diff(P, axis=0), axis=1).sum())
+    return range(n) if given <= float(np.linalg.norm(np.diff(P[z], axis=0), axis=1).sum()) else z.tolist()
 
 
 def limits_batch(m: Machine, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -19,7 +19,7 @@ from ...errors import InputError
 from ..kinematics import Kinematics, inverse_kinematics
 from ..params import Params
 from ..twists import as_wrench
-from . import component, lumped
+from . import component, generic, lumped
 from .result import PinDeflection, PoseSpringModel, SpringKind, check_springs
 
 __all__ = ["NonlinearDeflection", "nonlinear_deflect", "pinocchio_deflect", "pose_model"]
@@ -30,7 +30,7 @@ def pinocchio_deflect(params: Params, poses: ArrayLike, wrench: ArrayLike | None
     """The Pinocchio route (batched entry point): deflection of P at one pose (3,) or N poses (N, 3) under
     gravity and an external wrench at P in {R} (6,) or (N, 6), with the ``springs`` specification.
 
-    ``"lumped"``: the URDF model built once (:mod:`spr3pin.spr3.routes.lumped`, fast); ``"component"``: the URDF
+    ``"lumped"``: the generic machine path on the 3-SPR's files (:mod:`spr3pin.spr3.routes.generic`, fast); ``"component"``: the URDF
     model with the component springs' virtual joints loaded once, the limb-body beam pieces (they depend on the
     limb length) set in place per pose (:mod:`spr3pin.spr3.routes.component`, fast). :func:`in_code_deflect` is
     the independent route on models built in code.
@@ -40,7 +40,7 @@ def pinocchio_deflect(params: Params, poses: ArrayLike, wrench: ArrayLike | None
     """
     segments = check_springs(springs, segments)
     if springs == "lumped":
-        return lumped.deflect(params, poses, wrench, kin=kin, progress=progress)
+        return generic.deflect(params, poses, wrench, kin=kin, progress=progress)
     return component.deflect(params, poses, wrench, segments=segments, kin=kin, progress=progress)
 
 

@@ -1,4 +1,4 @@
-"""The lumped Pinocchio route of the 3-SPR on the generic machine path: the tested twin of :mod:`.lumped`.
+"""The lumped Pinocchio route of the 3-SPR (the ``pinocchio`` model) on the generic machine path.
 
 The machine is the 3-SPR's own files (:mod:`spr3pin.spr3.machine_files`: the URDF with the y_4 joints, its
 closures, the lumped springs as terms of one 2x2 compliance block per limb), loaded once per parameter set,
@@ -17,7 +17,11 @@ with the route's part names (Eqs. 21-22), mapped from the generic load parts:
   route leaves it out (round-off).
 
 Shares per spring block (``lumped/limb<i>``) and per component group are the path's unit-load shares of the
-same parts (tests/spr3/routes/test_generic.py: every field equal to the route's to 1e-10).
+same parts. Its checks: every field equal to the in-code route's (:mod:`.oracle`, the same springs on models
+built in code, per pose) to 1e-10 (tests/spr3/routes/test_generic.py), the closed form to 1e-8
+(tests/spr3/routes/test_lumped.py). The route that was built beside it on the 3-SPR's own URDF model
+(coordinate statics in the six spring coordinates) is retired; :mod:`.lumped` keeps that model for the modes,
+the per-pose model (:func:`.lumped.pose_model`) and the non-linear statics.
 """
 
 from __future__ import annotations
@@ -41,13 +45,18 @@ from ..twists import PARTS, as_wrench
 from . import selfweight
 from .result import PinDeflection
 
-__all__ = ["LUMPED", "deflect", "machine", "seeds"]
+__all__ = ["LUMPED", "clear_cache", "deflect", "machine", "seeds"]
 
 
 def machine(params: Params) -> description.Machine:
     """The 3-SPR's lumped machine files of ``params`` loaded (cached per parameter set and thread: a Machine's
     ``pin.Data`` are work space)."""
     return _machine(params, threading.get_ident())
+
+
+def clear_cache() -> None:
+    """Forget the loaded machines (e.g. to time a fresh load)."""
+    _machine.cache_clear()
 
 
 @lru_cache(maxsize=8)
@@ -73,7 +82,7 @@ LUMPED = "gravity/limbs/lumped"
 
 
 def deflect(params: Params, poses: ArrayLike | None = None, wrench: ArrayLike | None = None, *,
-            kin: Kinematics | None = None) -> PinDeflection:
+            kin: Kinematics | None = None, progress: bool = False) -> PinDeflection:
     """The lumped route's :class:`~.result.PinDeflection` at N poses computed on the generic machine path
     (module docstring): one statics, the assembly started from the closed-form inverse kinematics, the limbs'
     weight reduced to the tool one of its parts."""
@@ -87,7 +96,8 @@ def deflect(params: Params, poses: ArrayLike | None = None, wrench: ArrayLike | 
     def lumped(k: MachineKinematics) -> dict[str, np.ndarray]:
         return {LUMPED: -k.g_groups[:, k_limbs]}
 
-    path = deflect_path(m, [Pose(np.array(r)) for r in kin.r], wE, starts=seeds(m, params, kin), reduced=lumped)
+    path = deflect_path(m, [Pose(np.array(r)) for r in kin.r], wE, starts=seeds(m, params, kin), reduced=lumped,
+                        progress=progress)
 
     def mapped(src: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         return {"external": src["external"], "gravity_platform": src["gravity/platform"],

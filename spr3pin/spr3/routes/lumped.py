@@ -1,4 +1,8 @@
-"""The Pinocchio route with the paper's lumped springs, on the URDF model built once (fast, batched).
+"""The 3-SPR's URDF model with the paper's lumped springs, built once: the model of the lumped modes
+(:mod:`spr3pin.spr3.modes`), of one pose's statics and of the non-linear statics (:func:`pose_model`). The
+batched lumped statics (the ``pinocchio`` model) is the generic machine path on the 3-SPR's machine files,
+:mod:`.generic`; the same model in files (:mod:`spr3pin.spr3.machine_files`) takes its y_4 joints from
+:func:`y4_joints`.
 
 Model. The URDF tree of :mod:`spr3pin.spr3.robot` with one virtual prismatic joint ``limb<i>_y4`` per limb,
 along y_4 (= s_5) with its origin at B_i, inserted before the actuated joint ``limb<i>_p`` (location
@@ -21,20 +25,18 @@ and the tips of limbs 2, 3 (aux_mass at A_2, A_3): welded by the closures, they 
 of mass m_P at G0 (Table 6), exactly. *limbs*: the bodies of the ``limb<i>_p`` joints, m_L at G_i.
 The S-joint links (aux_mass at B_i on s1, s2, s3) are in neither: B_i is fixed and these links only
 rotate about it, so their generalised gravity is zero (to round-off: checked in the tests, with the
-full model's g), and the route gives the same numbers with aux_mass = 0 (tested to 1e-12).
+full model's g; on the generic path their part ``gravity/other`` is round-off, tests/spr3/routes/test_lumped.py).
 """
 
 from __future__ import annotations
 
 import threading
-from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Literal, cast
+from typing import Literal
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import ArrayLike
 
 from ...closedloop import elements
 from ...closedloop import statics as cp
@@ -44,10 +46,9 @@ from .. import robot as robot_mod
 from ..components import GROUPS, joint_compliance
 from ..kinematics import Kinematics, inverse_kinematics
 from ..params import Params
-from ..twists import PARTS, as_wrench
 from . import selfweight
 
-__all__ = ["Linearisation", "LumpedModel", "clear_cache", "deflect", "linearise", "lumped_model", "pose_model", "seeds", "spring_blocks", "y4_joints"]
+__all__ = ["Linearisation", "LumpedModel", "clear_cache", "linearise", "lumped_model", "pose_model", "seeds", "spring_blocks", "y4_joints"]
 
 
 def y4_joints(params: Params) -> list[tuple[str, Literal["before", "after"], list[elements.ExtraJoint]]]:
@@ -165,57 +166,3 @@ def pose_model(params: Params, kin: Kinematics, idx: int = 0, aux_mass: float = 
     return PoseSpringModel(model=m.model, q0=q0, constraints=m.constraints, springs=cp.Springs(tuple(blocks)),
                            block_groups=groups, platform_joint=m.model.getJointId(robot_mod.joint_name(1, "r")),
                            lumped_idx=list(lm.spring_idx), frame=robot_mod.TOOL_FRAME, rest_groups=rest_groups)
-
-
-def deflect(params: Params, poses: ArrayLike | None = None, wrench: ArrayLike | None = None, *, kin: Kinematics | None = None,
-            progress: bool = False, aux_mass: float = elements.AUX_MASS):
-    """The lumped Pinocchio route at N poses: a :class:`spr3pin.spr3.routes.result.PinDeflection` (see
-    :func:`spr3pin.spr3.routes.dispatch.pinocchio_deflect`). $t,GL' is the response to the limbs' weight as the
-    equivalent wrench at P; $t,GL'' is what the limbs' weight does beyond it: the rest offset of the y4
-    springs by the self-weight sag of each limb (:func:`spr3pin.spr3.routes.selfweight.rest_offset`,
-    Pinocchio's gravity on a cantilever chain of the limb; rho''_tc of Eq. 20) seen through J_p, plus the
-    round-off of the rigid limbs' response beyond the equivalent wrench."""
-    from .result import PinDeflection
-
-    if kin is None:
-        kin = inverse_kinematics(params, poses)
-    n = kin.size
-    wE = as_wrench(wrench, n)
-    lm = lumped_model(params, aux_mass)
-    lin = linearise(lm, kin, progress)
-    blocks = spring_blocks(params, kin)
-    Cl = cast(np.ndarray, sum(blocks.values()))  # (N, 3, 2, 2)
-    C = np.zeros((n, 6, 6))
-    for i in range(3):
-        C[:, 2 * i:2 * i + 2, 2 * i:2 * i + 2] = Cl[:, i]
-    st = cp.coordinate_statics(lin.Jc, lin.Jf, lm.spring_idx, C)
-    tau_gl = -lin.g_limbs
-    w_gl = st.equivalent_wrench(tau_gl)
-    f = {"external": st.wrench_forces(wE), "gravity_platform": st.forces(-lin.g_platform),
-         "gravity_limbs_lumped": st.wrench_forces(w_gl)}
-    f_gl = st.forces(tau_gl)
-    parts = {k: st.twist(v) for k, v in f.items()}
-    # the limbs' self-weight: the y4 springs' rest offset rho''_tc from the Pinocchio cantilevers
-    rest = selfweight.rest_offset(params, kin)  # group -> (N, 3)
-
-    def offset_twist(u: np.ndarray, limbs: Sequence[int] = (0, 1, 2)) -> np.ndarray:  # J_p[:, y4 columns] u
-        cols = [2 * i + 1 for i in limbs]
-        return np.einsum("nik,nk->ni", st.Jp[:, :, cols], u[:, list(limbs)])
-
-    parts["gravity_limbs_distributed"] = st.twist(f_gl) - parts["gravity_limbs_lumped"] + offset_twist(cast(np.ndarray, sum(rest.values())))
-
-    def shares(Cb: np.ndarray, i: int, u: np.ndarray | None) -> dict[str, np.ndarray]:
-        cols = (2 * i, 2 * i + 1)
-        out = {k: st.share(v, cols, Cb) for k, v in f.items()}
-        out["gravity_limbs_distributed"] = st.share(f_gl, cols, Cb) - out["gravity_limbs_lumped"]
-        if u is not None:
-            out["gravity_limbs_distributed"] = out["gravity_limbs_distributed"] + offset_twist(u, (i,))
-        return out
-
-    spring_parts = {f"lumped/limb{i + 1}": shares(Cl[:, i], i, cast(np.ndarray, sum(rest.values()))) for i in range(3)}
-    group_parts = {}
-    for g in GROUPS:
-        per = [shares(blocks[g][:, i], i, rest.get(g)) for i in range(3)]
-        group_parts[g] = {p: per[0][p] + per[1][p] + per[2][p] for p in PARTS}
-    return PinDeflection(kin=kin, springs="lumped", compliance=st.compliance, parts=parts, wrench_limbs=w_gl,
-                         group_parts=group_parts, spring_parts=spring_parts, left_out=dict(selfweight.LEFT_OUT))

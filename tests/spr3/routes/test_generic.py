@@ -1,8 +1,9 @@
-"""The lumped route on the generic machine path (spr3pin.spr3.routes.generic, issue 21 item 6) against the
-built-in lumped route (spr3pin.spr3.routes.lumped, the ``pinocchio`` model): every field of the result the
+"""The lumped route, the ``pinocchio`` model, on the generic machine path (spr3pin.spr3.routes.generic, issue 21
+item 6) against the in-code route (spr3pin.spr3.routes.oracle: the same springs on models built in code, one
+per pose; it was the test oracle of the URDF route the generic path replaced): every field of the result the
 registry and the CLI report (compliance, the four parts and the total, the limbs' equivalent wrench, the
-shares per spring block and per component group of every part) to 1e-10, on a tool path (warm-started
-assembly), on scattered poses (each assembled again from the reference) and on the other readings of the
+shares per spring block and per component group of every part) to 1e-10, on a tool path (each pose from the
+closed form, corrected by its neighbour's correction), on scattered poses and on the other readings of the
 paper that change the springs files (the S joint's frames, the sign of rho'')."""
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import pytest
 from spr3pin.paper.closedform import CUTTING_WRENCH
 from spr3pin.registry import get_model
 from spr3pin.spr3.params import paper_params
-from spr3pin.spr3.routes import generic, lumped
+from spr3pin.spr3.routes import generic, oracle, selfweight
 from spr3pin.spr3.twists import PARTS
 
 from .test_dispatch import random_poses
@@ -50,7 +51,7 @@ def assert_same(g, ref) -> None:
             close(g.spring_parts[b][p], ref.spring_parts[b][p], scale, f"block {b} {p}")
     for f in ("total", "gravity", "gravity_limbs"):
         close(getattr(g, f), getattr(ref, f), np.abs(getattr(ref, f)).max(), f)
-    assert g.left_out == ref.left_out
+    assert g.left_out == dict(selfweight.LEFT_OUT)  # what the route says it leaves out (the oracle says nothing)
 
 
 @pytest.mark.parametrize("where", ["tool path", "scattered"])
@@ -59,7 +60,7 @@ def test_generic_path_is_the_lumped_route(where):
     poses = tool_path(24) if where == "tool path" else np.vstack([[0.0, -0.2, 1.42], random_poses(8, seed=3)])
     w = np.random.default_rng(5).normal(size=(len(poses), 6)) * np.array([200, 200, 200, 20, 20, 20])
     for wrench in (CUTTING_WRENCH, w):
-        assert_same(generic.deflect(p, poses, wrench), lumped.deflect(p, poses, wrench))
+        assert_same(generic.deflect(p, poses, wrench), oracle.in_code_deflect(p, poses, wrench, springs="lumped"))
 
 
 @pytest.mark.parametrize("readings", [{"s_joint_frames": "r4"}, {"rho2_sign": "printed"}])
@@ -67,7 +68,7 @@ def test_generic_path_is_the_lumped_route_on_other_readings(readings):
     p = paper_params()
     p = dataclasses.replace(p, readings=dataclasses.replace(p.readings, **readings))
     poses = tool_path(6)
-    assert_same(generic.deflect(p, poses, CUTTING_WRENCH), lumped.deflect(p, poses, CUTTING_WRENCH))
+    assert_same(generic.deflect(p, poses, CUTTING_WRENCH), oracle.in_code_deflect(p, poses, CUTTING_WRENCH, springs="lumped"))
 
 
 def test_registry_pinocchio_total_is_the_generic_path():

@@ -1,4 +1,6 @@
-"""The lumped Pinocchio route on the URDF model (spr3pin.spr3.routes.lumped) against the closed form and the in-code route."""
+"""The lumped Pinocchio route (the ``pinocchio`` model: the generic machine path on the 3-SPR's files,
+spr3pin.spr3.routes.generic) against the closed form and the in-code route; the URDF model with the y_4 joints
+(spr3pin.spr3.routes.lumped, the modes' and the per-pose model)."""
 
 from __future__ import annotations
 
@@ -11,7 +13,9 @@ from spr3pin.paper import closedform
 from spr3pin.spr3 import components, twists
 from spr3pin.spr3.kinematics import inverse_kinematics, jacobian
 from spr3pin.spr3.params import paper_params
-from spr3pin.spr3.routes import dispatch, lumped, oracle
+from spr3pin.closedloop.machine import Pose
+from spr3pin.closedloop.machine_path import deflect_path
+from spr3pin.spr3.routes import dispatch, generic, lumped, oracle
 
 from .test_dispatch import random_poses, rel
 
@@ -34,7 +38,7 @@ def test_closed_form_over_200_poses_with_the_cutting_wrench() -> None:
     poses = random_poses(200, seed=11)
     kin = inverse_kinematics(p, poses)
     d = closedform.deflect(p, poses, closedform.CUTTING_WRENCH, kin=kin)
-    e = lumped.deflect(p, poses, closedform.CUTTING_WRENCH, kin=kin)
+    e = generic.deflect(p, poses, closedform.CUTTING_WRENCH, kin=kin)
     assert rel(e.compliance, d.compliance) < 1e-8
     for part in twists.PARTS:
         assert rel(e.parts[part], d.parts[part]) < 1e-8, part
@@ -48,7 +52,7 @@ def test_closed_form_over_200_poses_with_the_cutting_wrench() -> None:
 def test_agrees_with_the_in_code_route(batch) -> None:
     """The independent oracle: per-pose models built in code (oracle.in_code_deflect), every output."""
     p, poses, kin, w = batch
-    e = lumped.deflect(p, poses, w, kin=kin)
+    e = generic.deflect(p, poses, w, kin=kin)
     o = oracle.in_code_deflect(p, poses, w, springs="lumped", kin=kin)
     assert rel(e.compliance, o.compliance) < 1e-10
     assert rel(e.wrench_limbs, o.wrench_limbs) < 1e-10
@@ -67,7 +71,7 @@ def test_agrees_with_the_in_code_route(batch) -> None:
 
 def test_group_shares_sum_to_the_parts(batch) -> None:
     p, poses, kin, w = batch
-    e = lumped.deflect(p, poses, w, kin=kin)
+    e = generic.deflect(p, poses, w, kin=kin)
     for part in PARTS3:
         tot = sum(e.group_parts[g][part] for g in components.GROUPS)
         np.testing.assert_allclose(tot, e.parts[part], rtol=0, atol=1e-12 * np.abs(e.parts[part]).max())
@@ -77,7 +81,8 @@ def test_group_shares_sum_to_the_parts(batch) -> None:
 
 def test_auxiliary_masses_do_no_work(batch) -> None:
     """The S-joint links' 1e-3 kg at B_i load no joint: full g = platform group + limb group to round-off;
-    and the route with aux_mass = 0 gives the same numbers to 1e-10."""
+    and on the route (the generic path on the files) their weight's part, ``gravity/other``, is round-off
+    (1e-10 of the gravity twist: the route leaves it out)."""
     p, poses, kin, w = batch
     lm = lumped.lumped_model(p)
     lin = lumped.linearise(lm, kin)
@@ -86,11 +91,9 @@ def test_auxiliary_masses_do_no_work(batch) -> None:
     for k in range(kin.size):
         g = np.array(pin.computeGeneralizedGravity(model, data, lin.q[k]))
         assert np.abs(g - lin.g_platform[k] - lin.g_limbs[k]).max() < 1e-13 * np.abs(g).max()
-    e = lumped.deflect(p, poses, w, kin=kin)
-    e0 = lumped.deflect(p, poses, w, kin=kin, aux_mass=0.0)
-    assert rel(e0.compliance, e.compliance) < 1e-10
-    for part in PARTS3:
-        assert rel(e0.parts[part], e.parts[part]) < 1e-10, part
+    mach = generic.machine(p)
+    path = deflect_path(mach, [Pose(r) for r in kin.r], w, starts=generic.seeds(mach, p, kin))
+    assert np.abs(path.parts["gravity/other"]).max() < 1e-10 * np.abs(path.parts["gravity"]).max()
     # the platform group weighs m_P, the limb group 3 m_L (Table 6)
     m = p.mass
     assert sum(lm.platform[0].inertias[j].mass for j in range(1, model.njoints)) == pytest.approx(m.m_P, rel=1e-12)
@@ -121,10 +124,10 @@ def test_virtual_joints_along_y4_at_B(batch) -> None:
 
 def test_route_is_the_entry_point_and_builds_once() -> None:
     p = paper_params()
-    lumped._build.cache_clear()
+    generic._machine.cache_clear()
     dispatch.pinocchio_deflect(p, [0.0, -0.2, 1.42])
     dispatch.pinocchio_deflect(p, [[0.1, -0.2, 1.42], [0.0, -0.1, 1.4]])
-    info = lumped._build.cache_info()
+    info = generic._machine.cache_info()
     assert info.misses == 1 and info.hits == 1
 
 
@@ -134,23 +137,24 @@ def test_threads_get_their_own_model() -> None:
 
     p = paper_params()
     batches = [random_poses(50, seed=s) for s in range(4)]
-    serial = [lumped.deflect(p, b, closedform.CUTTING_WRENCH).total for b in batches]
+    serial = [generic.deflect(p, b, closedform.CUTTING_WRENCH).total for b in batches]
     with ThreadPoolExecutor(4) as ex:
-        par = list(ex.map(lambda b: lumped.deflect(p, b, closedform.CUTTING_WRENCH).total, batches))
+        par = list(ex.map(lambda b: generic.deflect(p, b, closedform.CUTTING_WRENCH).total, batches))
     for a, b in zip(serial, par):
         np.testing.assert_array_equal(a, b)
+    assert generic.machine(p) is not ThreadPoolExecutor(1).submit(generic.machine, p).result()
     assert lumped.lumped_model(p) is not ThreadPoolExecutor(1).submit(lumped.lumped_model, p).result()
 
 
 
 def test_pose_model_is_the_batched_route() -> None:
     """lumped.pose_model (the URDF model of one pose as compliance.Springs) under the per-pose solver
-    compliance.prepare gives the batched route's compliance and total twist."""
+    compliance.prepare gives the batched route's (the generic path's) compliance and total twist."""
 
     p = paper_params()
     poses = np.array([[0.0, -0.2, 1.42], [0.5, -0.1, 1.35]])
     kin = inverse_kinematics(p, poses)
-    d = lumped.deflect(p, poses, closedform.CUTTING_WRENCH, kin=kin)
+    d = generic.deflect(p, poses, closedform.CUTTING_WRENCH, kin=kin)
     for k in range(2):
         sm = lumped.pose_model(p, kin, k)
         ls = cp.prepare(sm.model, sm.q0, sm.constraints, sm.springs, sm.frame)
