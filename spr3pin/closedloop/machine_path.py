@@ -2,17 +2,20 @@
 
 :func:`deflect_path` is the one implementation of the statics of :mod:`.machine` (``machine.deflect`` is it
 with N = 1). Per pose, only what Pinocchio must compute: the assembly (warm-started from the neighbouring
-pose's configuration, :func:`assemble_path`), then at the assembled q the world joint Jacobians, the closure
-and tool-frame Jacobians, the tool placement, the frames the springs name and the generalised gravity of
-the machine and of each load group (:func:`kinematics`). Everything else is batched numpy over the poses:
-the springs (:mod:`.machine_springs`, the file's matrices checked once per machine), their split into
+pose's configuration, or from a caller's starts, :func:`assemble_path`), then at the assembled q (read from
+the assembly's last iterate where it can be) the world joint Jacobians, the closure and tool-frame Jacobians,
+the tool placement and the generalised gravity of the machine and of each load group (:func:`kinematics`).
+Everything else is batched numpy over the poses, in chunks of :data:`CHUNK`: the rotations of the frames the
+springs name (:func:`frame_rotations`), the springs (:mod:`.machine_springs`, the file's matrices checked
+once per machine), their split into
 stiffness and rigid rows, the null-space statics (:mod:`.statics_batch`) of every load part and of the six
 unit wrenches, and the shares of the blocks and component groups (unit-load method, see
 :meth:`spr3pin.closedloop.statics.LinearStatics.contributions`).
 
 Load parts (as in :func:`spr3pin.closedloop.machine.deflect`): ``external`` (J_f^T w, no rest), ``gravity``
 (-s g(q), every gravity rest), ``gravity/<group>`` (-s g_group(q), the rests of that group), ``gravity/other``
-(the rest of the weight, the rests of no group) and ``total``; s the gravity factor.
+(the rest of the weight, the rests of no group) and ``total``; s the gravity factor; and the caller's
+``reduced`` parts (generalised loads reduced to a wrench at the tool, :func:`deflect_path`).
 """
 
 from __future__ import annotations
