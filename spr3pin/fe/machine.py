@@ -25,7 +25,7 @@ assembled configuration q and knows no machine. The frame (``spr3pin.fe.opensees
   by L^2, L the machine's size: the largest distance of a joint from their centroid), k_r = k_t L^2. The
   penalty adds a compliance of about 1 / rigid_factor of the springs' to each such direction (the gap
   to the generic statics falls as 1 / rigid_factor: 5.8e-3 at 1e3 on the Stewart platform) and round-off
-  grows with it (about rigid_factor x 2e-13 on hybrid5, whose springs span four decades). So the frame is
+  grows with it (about rigid_factor x 2e-13 on the 5-axis hybrid machine, whose springs span four decades). So the frame is
   solved at k, k / 10 and k / 100 and the penalty's error removed to second order in 1 / k (Richardson,
   :func:`fe_deflect`): what is left is round-off and the third order. The sweep of
   ``scripts/fe_machines.py`` (docs/fe.md) shows a second order on a coupled revolute block, none on the
