@@ -38,7 +38,11 @@ def reports():
 def test_the_maps_of_a_pinocchio_route_are_its_total_twist_split_into_the_four_parts(model, reports):
     r = reports[model]
     assert r.parts == PARTS and r.split_limbs and r.grouped and left_out_figures(r) == {}
-    total = registry.get_model(model)(P, r.grid.poses, CUTTING_WRENCH)
+    # the map's chunks of SMALL["chunk"] poses: the generic path's assembly starts each pose from its neighbour in
+    # the call, so a pose's twist depends on its chunk within the assembly's tolerance (1e-12 residual)
+    n = SMALL["chunk"]
+    poses = r.grid.poses
+    total = np.vstack([registry.get_model(model)(P, poses[i:i + n], CUTTING_WRENCH) for i in range(0, len(poses), n)])
     mapped = (r.maps["external"] + r.maps["gravity"]).reshape(-1, 6)
     np.testing.assert_allclose(mapped, total, rtol=0, atol=1e-15 * np.abs(total).max())
     np.testing.assert_allclose(r.maps["gravity_limbs"], r.maps["gravity_limbs_lumped"] + r.maps["gravity_limbs_distributed"],
