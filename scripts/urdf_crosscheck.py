@@ -57,7 +57,7 @@ def main() -> None:
         cd = cm.createData()
         cm.calc(model, data, cd)
         res = max(res, np.abs(np.asarray(cd.constraint_position_error)).max())
-    T = data.oMf[model.getFrameId(robot_mod.TOOL_FRAME)]
+    T = data.oMf[model.getFrameId(robot_mod.PAPER_FRAME)].actInv(data.oMf[model.getFrameId(robot_mod.TOOL_FRAME)])  # in {R}
     print(f"configuration (1), MJCF twin in Pinocchio: |P - P_cf| = {np.abs(T.translation - ref.r[0]).max():.2e} m, closure residual {res:.2e}")
     try:
         import mujoco
@@ -66,8 +66,10 @@ def main() -> None:
         md = mujoco.MjData(mm)
         mujoco.mj_forward(mm, md)
         rows = md.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY
+        paper = md.body(robot_mod.PAPER_FRAME)  # the tool in {R}: relative to the body paper_R of the z-up world
+        tool = paper.xmat.reshape(3, 3).T @ (md.site(robot_mod.TOOL_FRAME).xpos - paper.xpos)
         print(f"configuration (1), MJCF twin in MuJoCo {mujoco.__version__}: |P - P_cf| = "
-              f"{np.abs(md.site(robot_mod.TOOL_FRAME).xpos - ref.r[0]).max():.2e} m, weld residual {np.abs(md.efc_pos[rows]).max():.2e}")
+              f"{np.abs(tool - ref.r[0]).max():.2e} m, weld residual {np.abs(md.efc_pos[rows]).max():.2e}")
     except ImportError:
         print("MuJoCo not installed: skipped")
 

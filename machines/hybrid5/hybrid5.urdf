@@ -13,6 +13,20 @@
   <material name="spindle"><color rgba="0.8 0.8 0.85 1"/></material>
   <material name="head"><color rgba="0.55 0.35 0.65 1"/></material>
   <material name="tool"><color rgba="0.9 0.8 0.2 1"/></material>
+  <link name="world">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
+  </link>
+  <link name="paper_R">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
+  </link>
   <link name="base">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -666,6 +680,16 @@
       <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
     </inertial>
   </link>
+  <joint name="world_to_paper_R" type="fixed">
+    <parent link="world"/>
+    <child link="paper_R"/>
+    <origin xyz="0 0 0" rpy="1.5707963267948966 0 1.5707963267948966"/>
+  </joint>
+  <joint name="paper_R_to_base" type="fixed">
+    <parent link="paper_R"/>
+    <child link="base"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+  </joint>
   <joint name="limb1_s1" type="revolute">
     <parent link="base"/>
     <child link="limb1_fork"/>

@@ -16,4 +16,5 @@ tool_frame: tool
 # zero joint values = this position of the tool frame in the base frame (the reference configuration), m
 reference_pose: [0, 0, 0.95]
 reference_lengths: [0.903744646852, 0.903744646852, 0.903744646852, 0.903744646852, 0.903744646852, 0.903744646852]
+# m/s^2, in the URDF's world axes
 gravity: [0, 0, -9.81]

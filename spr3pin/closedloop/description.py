@@ -45,6 +45,12 @@ Files of a machine (``NAME.urdf`` given, or the one ``NAME.urdf`` of a folder th
   tool frame, default [0, 0, 1]), ``orientation_joints`` (joints that set the tool axis: held at their
   reference value unless a pose gives the axis).
 
+  ``[report]`` (optional): ``frame``, a frame of the URDF fixed in its world, e.g. the 3-SPR's ``paper_R`` (the
+  paper's {R} in a z-up world): the frame the machine's numbers are in, both ways: poses, tool axes and the
+  workspace are read, and deflections, twists, compliance and gravity torques reported, in its axes about its
+  origin (the model is the URDF's tree re-expressed in it, :func:`spr3pin.closedloop.frames.express_in`); the
+  closures' ``gravity`` stays in the world's axes. Default (and files without it): the URDF's world.
+
   ``[workspace]`` (optional): ``shape = "cylinder"``, ``centre`` (m, the cylinder's centre), ``axis``,
   ``radius``, ``height`` (m) and optionally ``tool_axis`` (the world direction of the tool axis over the
   workspace) or ``tool_rpy`` (the tool frame's orientation over it: roll, pitch, yaw in rad, world axes,
@@ -65,6 +71,7 @@ import pinocchio as pin
 from ..errors import InputError
 from ..io import load_toml, load_yaml, read_text_file
 from .constraints import frame_anchors
+from .frames import WORLD, express_in, fixed_placement
 from .urdfload import build_model, read_urdf
 
 __all__ = ["BEAM_PROPERTIES", "CLOSURES_FORMATS", "CLOSURES_SUFFIX", "SPRINGS_SUFFIXES", "BeamProperty", "BeamSpec", "BlockSpec", "Machine", "Source", "Term", "Workspace", "closures_problem", "find_files", "load"]
@@ -180,6 +187,10 @@ class Machine:
     data: pin.Data = field(default=None, repr=False)
     source: Source | None = field(default=None, repr=False)  # the files' values (None: built in code)
     settings: dict[str, float] = field(default_factory=dict)  # parameters set away from the files (.parameters)
+    # the frame of the machine's numbers (``[report] frame``: poses, axes, workspace, gravity and results; the model is
+    # the URDF's tree re-expressed in it) and its placement in the URDF's world
+    frame: str = WORLD
+    world: pin.SE3 = field(default_factory=pin.SE3.Identity, repr=False)
     # values computed once per machine by closedloop (orientation mobility, joint limits, the batched statics' data);
     # not copied by replace()
     cache: dict[Any, Any] = field(default_factory=dict, init=False, repr=False, compare=False)
@@ -528,7 +539,6 @@ def load(path: str | Path) -> Machine:
     for n, t in enumerate(kinds):
         if str(t).lower() != "6d":
             raise wc.error(f"type[{n}]", f"only 6d closures are supported, got {t!r}")
-    constraints = frame_anchors(model, pairs, kinds)
     actuated = _names(wc, "name_mot", spec.get("name_mot", []))
     act = np.array([int(model.idx_vs[_joint(wc, "name_mot", model, j)]) for j in actuated], int)
     virtual = _names(wc, "name_virtual", spec.get("name_virtual") or [])
@@ -536,7 +546,11 @@ def load(path: str | Path) -> Machine:
     if "gravity" in spec:
         model.gravity = pin.Motion(_vector(wc, "gravity", spec["gravity"], bound=MAX_GRAVITY), np.zeros(3))
     doc = _read_mapping(files["springs"])
-    _unknown(ws, "", doc, {"spring", "beam", "loads", "tool", "workspace", "format", "description", "urdf", "pose"})
+    _unknown(ws, "", doc, {"spring", "beam", "loads", "tool", "workspace", "format", "description", "urdf", "pose", "report"})
+    frame, world = _report_frame(ws, doc, model, files["urdf"].name)
+    if frame != WORLD:  # the machine's numbers in that frame: the model re-expressed in it (gravity included)
+        model, world = express_in(model, frame)
+    constraints = frame_anchors(model, pairs, kinds)
     tool = doc.get("tool", {})
     if not isinstance(tool, dict):
         raise ws.error("tool", "expected a table")
@@ -568,4 +582,25 @@ def load(path: str | Path) -> Machine:
         tool_axis=tool_axis, orientation=orientation, blocks=tuple(blocks), load_groups=groups,
         workspace=_workspace(ws, doc["workspace"]) if "workspace" in doc else None,
         source=Source(tuple(blocks), tuple(beams), urdf_text, np.array(model.gravity.linear, float)),
+        frame=frame, world=world,
     )
+
+
+def _report_frame(w: _Where, doc: dict, model: pin.Model, urdf: str) -> tuple[str, pin.SE3]:
+    """(``[report] frame``, its placement in the URDF's world): :data:`~.frames.WORLD` and the identity without it."""
+    report = doc.get("report", {})
+    if not isinstance(report, dict):
+        raise w.error("report", "expected a table")
+    _unknown(w, "report", report, {"frame"})
+    frame = report.get("frame", WORLD)
+    if not isinstance(frame, str) or not frame:
+        raise w.error("report.frame", f"expected the name of a frame of {urdf}, got {frame!r}")
+    if frame == WORLD:
+        return frame, pin.SE3.Identity()
+    if not model.existFrame(frame):
+        raise w.error("report.frame", f"no frame {frame!r} in {urdf}")
+    try:
+        return frame, fixed_placement(model, frame)
+    except InputError as e:
+        raise w.error("report.frame", str(e)) from None
+

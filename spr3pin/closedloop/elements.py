@@ -97,6 +97,11 @@ class Description:
     gravity: np.ndarray
     tool_frame: str = "tool"
     materials: dict[str, tuple[float, float, float, float]] = field(default_factory=dict)  # name -> rgba
+    #: the frame of the description's numbers (the base link's axes: placements, reference pose, gravity) as a
+    #: named frame of the files' z-up world: (name, 4x4 placement in the world); the files then hold a link
+    #: ``world`` -> fixed joint ``world_to_<name>`` -> link ``<name>`` -> fixed joint ``<name>_to_base`` -> ``base``
+    #: and the gravity in world axes (:mod:`spr3pin.closedloop.writers`). None: the base link is the world.
+    world_frame: tuple[str, np.ndarray] | None = None
 
     def joint(self, name: str) -> Joint:
         for j in self.joints:
@@ -104,8 +109,14 @@ class Description:
                 return j
         raise InputError(f"no joint named {name!r} in the robot")
 
+    def world_gravity(self) -> np.ndarray:
+        """The gravity in the files' world axes: R g (R the rotation of :attr:`world_frame`), else ``gravity``."""
+        g = np.asarray(self.gravity, float)
+        return g if self.world_frame is None else np.asarray(self.world_frame[1], float)[:3, :3] @ g
+
     def world_frames(self) -> dict[str, np.ndarray]:
-        """4x4 placement in {R} of every link frame at zero joint values (the reference pose)."""
+        """4x4 placement in the base link's frame ({R} of the 3-SPR) of every link frame at zero joint values (the
+        reference pose)."""
         out = {"base": np.eye(4)}
         pending = list(self.joints)
         while pending:

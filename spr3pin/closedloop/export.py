@@ -16,6 +16,7 @@ import yaml
 from ..errors import InputError
 from ..io import check_output_dir, read_text_file, toml_string, write_text_atomic
 from .description import CLOSURES_SUFFIX, SPRINGS_SUFFIXES, Machine, Term
+from .frames import WORLD
 from .parameters import beam_of_block, parameters, source_of, urdf_with_masses
 
 __all__ = ["SPRINGS_FORMAT", "check_machine_out", "closures_yaml", "springs_toml", "write_machine"]
@@ -84,7 +85,10 @@ def springs_toml(m: Machine) -> str:
     lines = [f"# Springs of {m.name}.urdf, written by spr3pin from {m.files.get('springs', '(code)')}"
              + (" with:" if changed else " (no parameter changed).")]
     lines += [f"#   {p.name} = {p.value!r} {p.unit} (file: {p.file_value!r})" for p in changed]
-    lines += [f"format = {_s(SPRINGS_FORMAT)}", "", "[tool]", f"frame = {_s(m.tool_frame)}", f"axis = {_arr(m.tool_axis)}",
+    lines += [f"format = {_s(SPRINGS_FORMAT)}"]
+    if m.frame != WORLD:
+        lines += ["", "[report]", f"frame = {_s(m.frame)}"]
+    lines += ["", "[tool]", f"frame = {_s(m.tool_frame)}", f"axis = {_arr(m.tool_axis)}",
               f"orientation_joints = {_names([_v_joint(m, int(i)) for i in m.orientation])}"]
     if m.workspace is not None:
         ws = m.workspace
@@ -116,7 +120,7 @@ def closures_yaml(m: Machine) -> str:
     """The machine's closures file with its current gravity."""
     path = m.files["closures"]
     doc = yaml.safe_load(read_text_file(path, "file", InputError))
-    doc["gravity"] = [float(v) for v in np.asarray(m.model.gravity.linear)]
+    doc["gravity"] = [float(v) for v in m.world.rotation @ np.asarray(m.model.gravity.linear)]  # in the world's axes
     return f"# Loop closures of {m.name}.urdf, written by spr3pin from {path}.\n" + yaml.safe_dump(doc, sort_keys=False, default_flow_style=None)
 
 

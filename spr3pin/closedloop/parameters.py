@@ -38,6 +38,7 @@ import pinocchio as pin
 
 from ..errors import InputError
 from .description import BEAM_PROPERTIES, BlockSpec, Machine, Source, Term
+from .frames import WORLD, express_in
 
 __all__ = ["INERTIA_KEYS", "Parameter", "beam_of_block", "link_masses", "parameter_names", "parameters", "source_of", "spring_groups", "unknown_name", "urdf_with_masses", "values", "with_values"]
 
@@ -215,7 +216,12 @@ def _model(m: Machine, src: Source, settings: Mapping[str, float]) -> pin.Model:
         raise InputError("gravity: the files give no gravity direction (closures' gravity is zero), so |g| cannot be set")
     if masses == old and np.array_equal(gvec, np.asarray(m.model.gravity.linear)):
         return m.model
-    model = pin.buildModelFromXML(urdf_with_masses(src.urdf, masses)) if masses != old else m.model.copy()
+    if masses != old:  # the URDF's tree in its world, then in the machine's frame (closedloop.frames)
+        model = pin.buildModelFromXML(urdf_with_masses(src.urdf, masses))
+        if m.frame != WORLD:
+            model = express_in(model, m.frame)[0]
+    else:
+        model = m.model.copy()
     model.gravity = pin.Motion(np.asarray(gvec, float), np.zeros(3))
     return model
 

@@ -19,6 +19,9 @@ from importlib import resources
 from pathlib import Path
 from typing import Literal
 
+import numpy as np
+
+from ..closedloop.constraints import frame_anchors
 from ..closedloop.robot import Robot
 from ..closedloop.writers import urdf_text
 from ..errors import InputError
@@ -52,10 +55,12 @@ def path(kind: Kind = "urdf") -> Path:
 
 class LoadedRobot(Robot):
     """The 3-SPR in Pinocchio (a ``pin.RobotWrapper``), ready for ``pinocchio.visualize.MeshcatVisualizer(model,
-    collision_model, visual_model)``: the tree (gravity set to -g y), its geometry, one persistent ``data``, the two
+    collision_model, visual_model)``: the tree in the URDF's z-up world (gravity -g z, Pinocchio's default; the
+    paper's {R} is its frame ``paper_R``), its geometry, one persistent ``data``, the two
     6D loop closures (``pin.FrameAnchorConstraintModel`` between ``closure<k>_A`` and ``closure<k>_B``) and q0, the
     assembled configuration (1) (the neutral configuration). ``robot`` is the :class:`spr3pin.spr3.model.Spr3Model`
-    (assembly, forward kinematics, statics)."""
+    (assembly, forward kinematics, statics), which computes in {R}: the same joint values, positions and twists in
+    the paper's axes."""
 
     @property
     def robot(self) -> Spr3Model:
@@ -80,10 +85,13 @@ def load(params: Params | None = None) -> LoadedRobot:
     else:
         robot = model_mod.build(params)
         text = urdf_text(urdf_mod.build_robot(params))
-    model = robot.model
+    # the URDF's own z-up world (what Pinocchio, pybullet and MuJoCo users expect); ``robot`` computes in {R}
+    model = pin.buildModelFromXML(text)
+    model.gravity = pin.Motion(robot.world_gravity, np.zeros(3))
     geoms = [pin.buildGeomFromUrdfString(model, text, t) for t in (pin.GeometryType.COLLISION, pin.GeometryType.VISUAL)]
     srdf = directory() / SRDF_NAME
     if params is None and srdf.is_file():
         geoms[0].addAllCollisionPairs()
         pin.removeCollisionPairs(model, geoms[0], str(srdf))
-    return LoadedRobot("spr3", model, geoms[0], geoms[1], list(robot.constraints), pin.neutral(model), robot)
+    constraints = frame_anchors(model, robot.closures, ["6d"] * len(robot.closures))
+    return LoadedRobot("spr3", model, geoms[0], geoms[1], constraints, pin.neutral(model), robot)

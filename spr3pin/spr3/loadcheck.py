@@ -13,6 +13,7 @@ Each failure is an :class:`~spr3pin.errors.InputError` (or ParameterError) namin
 from __future__ import annotations
 
 import math
+from collections.abc import Collection
 from pathlib import Path
 from typing import Any
 
@@ -74,9 +75,10 @@ def check_urdf_numbers(path: Path) -> None:
     check_urdf(read_urdf(path), path, Path(path).parent)
 
 
-def check_kinematics(model: pin.Model, reference: pin.Model, path: Path) -> None:
+def check_kinematics(model: pin.Model, reference: pin.Model, path: Path, ignore: Collection[str] = ()) -> None:
     """The joints (names, types, placements, axes) and frames of ``model`` equal those of ``reference``
-    (the model generated from the parameters); else :class:`ParameterError` naming the first difference."""
+    (the model generated from the parameters), but the frames named in ``ignore``; else :class:`ParameterError`
+    naming the first difference."""
     names = list(model.names)
     if names != list(reference.names):
         raise ParameterError(f"URDF {path}{_OTHER}: its joints {names[1:]} are not those the parameters give {list(reference.names)[1:]}")
@@ -89,6 +91,8 @@ def check_kinematics(model: pin.Model, reference: pin.Model, path: Path) -> None
                                  f"(translation {model.jointPlacements[k].translation.tolist()} m, the parameters give "
                                  f"{reference.jointPlacements[k].translation.tolist()} m)")
     for f in reference.frames:
+        if f.name in ignore:
+            continue
         if not model.existFrame(f.name):
             raise ParameterError(f"URDF {path}{_OTHER}: the frame {f.name} of the parameters' model is missing")
         g = model.frames[model.getFrameId(f.name)]

@@ -22,8 +22,10 @@ value by the kinematics, ``name_virtual``) and ``passive`` (the rest: S and R jo
 are into the velocity vector v (nv); for the URDF's revolute and prismatic joints, nq = nv and q indices
 are the same.
 
-Conventions: the base frame {R} of the paper (y up, gravity -y: ``model.gravity`` is set from the
-closure file / parameters); Pinocchio's ``LOCAL_WORLD_ALIGNED`` frame Jacobians, i.e. twists
+Conventions: the base frame {R} of the paper (y up, gravity -y): the files' world is z-up (REP-103) with {R}
+the frame ``paper_R``, and the model is that tree re-expressed in ``paper_R``
+(:func:`spr3pin.closedloop.frames.express_in`; ``Spr3Model.world`` its placement in the world, the closure file's
+gravity turned into {R}); Pinocchio's ``LOCAL_WORLD_ALIGNED`` frame Jacobians, i.e. twists
 [v of the frame origin; omega] in {R} axes, as the closed form's $t at P.
 """
 
@@ -51,6 +53,7 @@ from ..closedloop.constraints import closure_jacobian as tree_closure_jacobian
 from ..closedloop.constraints import closure_residual as tree_closure_residual
 from ..closedloop.constraints import frame_jacobian as tree_frame_jacobian
 from ..closedloop.elements import Description
+from ..closedloop.frames import express_in
 from ..closedloop.urdfload import build_model
 from ..closedloop.writers import closures_text, urdf_text
 from ..errors import InputError, ParameterError, ReachError
@@ -88,6 +91,9 @@ class Spr3Model:
     reference_pose: np.ndarray
     reference_lengths: np.ndarray
     b_frames: list[int] = field(default_factory=list)  # frame ids of the forks (origin B_i)
+    # the placement of {R} in the files' world (``paper_R``; the identity for files from before it, whose world is {R})
+    world: pin.SE3 = field(default_factory=pin.SE3.Identity)
+    world_gravity: np.ndarray = field(default_factory=lambda: np.zeros(3))  # the closure file's, in the world's axes
 
     @property
     def nv(self) -> int:
@@ -104,7 +110,12 @@ class Spr3Model:
 
 
 def _from_model(model: pin.Model, spec: dict, params: Params) -> Spr3Model:
+    """The model in {R}: the URDF's z-up world re-expressed in its frame ``paper_R`` (files without it: their
+    world is {R}, as before); the closures' gravity is in the world's axes."""
     model.gravity = pin.Motion(np.asarray(spec["gravity"], float), np.zeros(3))
+    world = pin.SE3.Identity()
+    if model.existFrame(robot_mod.PAPER_FRAME):
+        model, world = express_in(model, robot_mod.PAPER_FRAME)
     for k, j in enumerate(model.joints[1:], start=1):
         if j.nq != j.nv:
             raise InputError(f"joint {model.names[k]} has nq != nv; the model expects 1-dof joints")
@@ -118,7 +129,8 @@ def _from_model(model: pin.Model, spec: dict, params: Params) -> Spr3Model:
         act=np.zeros(0, int), passive=np.zeros(0, int), held=np.zeros(0, int),
         tool_frame=model.getFrameId(spec.get("tool_frame", robot_mod.TOOL_FRAME)),
         reference_pose=np.asarray(spec["reference_pose"], float),
-        reference_lengths=np.asarray(spec["reference_lengths"], float),
+        reference_lengths=np.asarray(spec["reference_lengths"], float), world=world,
+        world_gravity=np.asarray(spec["gravity"], float),
     )
     m.act = np.array([m.idx_v(n) for n in actuated], int)
     vir = np.array([m.idx_v(n) for n in virtual], int)
@@ -162,7 +174,11 @@ def load(urdf_path: str | Path, closures_path: str | Path | None = None, params:
     spec = load_yaml(read_text_file(closures_path, "closure file", InputError), f"cannot load closure file {closures_path}", InputError)
     model = build_model(urdf_path)  # the URDF's numbers and size checked first, urdfdom's fd-2 output captured
     loadcheck.check_closures(spec, model, closures_path)
-    loadcheck.check_kinematics(model, pin.buildModelFromXML(urdf_text(robot_mod.build_robot(params))), urdf_path)
+    reference, ignore = pin.buildModelFromXML(urdf_text(robot_mod.build_robot(params))), set()
+    if not model.existFrame(robot_mod.PAPER_FRAME):  # a file from before the z-up world: its world is {R}
+        reference = express_in(reference, robot_mod.PAPER_FRAME)[0]
+        ignore = {"universe", "world", robot_mod.PAPER_FRAME, f"world_to_{robot_mod.PAPER_FRAME}", f"{robot_mod.PAPER_FRAME}_to_base"}
+    loadcheck.check_kinematics(model, reference, urdf_path, ignore)
     return _from_model(model, spec, params)
 
 

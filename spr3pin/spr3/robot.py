@@ -15,7 +15,8 @@ Reference configuration
     closure file, ``reference_lengths``).
 
 Tree (per limb i = 1, 2, 3; every frame at the reference pose is the closed form's, Eqs. 2-8)
-    ``base`` (the base frame {R}, y up, gravity along -y)
+    ``world`` (z up, gravity -z: REP-103) -> fixed ``world_to_paper_R`` -> ``paper_R`` (the paper's {R}, y up:
+    :data:`PAPER_FRAME`, :data:`PAPER_IN_WORLD`) -> fixed ``paper_R_to_base`` -> ``base`` (the base frame {R})
     -> ``limb<i>_s1`` revolute about s1 (fixed in the base) -> ``limb<i>_fork`` (frame {R1,i} at B_i)
     -> ``limb<i>_s2`` revolute about s2 -> ``limb<i>_block`` (frame {R2,i} at B_i)
     -> ``limb<i>_s3`` revolute about s3 = s4 -> ``limb<i>_carriage`` (frame {R3,i} = {R4,i} at B_i)
@@ -121,7 +122,7 @@ from .components import s_joint_frames
 from .kinematics import Kinematics, inverse_kinematics, platform_points
 from .params import Params, paper_params
 
-__all__ = ["CLOSURES_NAME", "LIMBS", "LIMB_JOINTS", "MATERIALS", "MJCF_NAME", "REVOLUTE_RANGE", "STEEL_DENSITY", "TOOL_FRAME", "URDF_NAME", "aux_inertials", "build_robot", "closure_frames", "files", "joint_name", "joint_values", "link_frames", "reference_pose", "write"]
+__all__ = ["CLOSURES_NAME", "LIMBS", "LIMB_JOINTS", "MATERIALS", "MJCF_NAME", "PAPER_FRAME", "PAPER_IN_WORLD", "REVOLUTE_RANGE", "STEEL_DENSITY", "TOOL_FRAME", "URDF_NAME", "aux_inertials", "build_robot", "closure_frames", "files", "joint_name", "joint_values", "link_frames", "reference_pose", "write"]
 
 URDF_NAME = "spr3.urdf"
 CLOSURES_NAME = "spr3.closures.yaml"
@@ -131,6 +132,12 @@ LIMBS = (1, 2, 3)
 #: The five joints of a limb, base to platform.
 LIMB_JOINTS = ("s1", "s2", "s3", "p", "r")
 TOOL_FRAME = "tool"
+#: the paper's base frame {R} (y up) as a named frame of the files' z-up world (REP-103: gravity -z): the
+#: cyclic relabelling world (x, y, z) = {R} (z, x, y) (a rotation of 120 deg about (1, 1, 1), rpy (pi/2, 0, pi/2)):
+#: {R}'s y (up) is the world's z, the tool's direction z_R (from the base towards the workspace) the world's x
+#: (REP-103's "forward"), and every coordinate keeps its sign; the origin is O of {R}
+PAPER_FRAME = "paper_R"
+PAPER_IN_WORLD = np.array([[0.0, 0.0, 1.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
 REVOLUTE_RANGE = math.pi  # joint limits of the passive revolute joints about the reference (rad)
 STEEL_DENSITY = 7850.0  # kg/m^3, the auxiliary parts of :func:`aux_inertials`
 
@@ -462,6 +469,7 @@ def build_robot(
         gravity=np.array([0.0, -m.g, 0.0]),
         tool_frame=TOOL_FRAME,
         materials=dict(MATERIALS),
+        world_frame=(PAPER_FRAME, PAPER_IN_WORLD.copy()),
     )
     for at, side, specs in extra:
         robot = insert_joints(robot, at, side, specs, aux_mass=AUX_MASS if aux_mass is None else aux_mass, aux_inertia=aux_inertia)

@@ -184,6 +184,15 @@ def weld_violation(mj_model: object, mj_data: object, robot: elements.Descriptio
     return dp, da
 
 
+def paper_axes(mj_model: object, mj_data: object) -> NDArray[np.float64]:
+    """(3, 3) the axes of {R} in MuJoCo's (z-up) world: the static body ``paper_R`` (the identity for a twin written
+    before it, whose world is {R}); a world vector v is R^T v in {R}."""
+    import mujoco
+
+    bid = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_BODY, urdf.PAPER_FRAME)
+    return np.eye(3) if bid < 0 else np.array(mj_data.xmat[bid]).reshape(3, 3)  # type: ignore[attr-defined]
+
+
 def settle(xml: str, duration: float = 2.0) -> Settled:
     """Run the MJCF springs twin ``xml`` from its keyframe ``pose`` under gravity for ``duration`` s and
     return the tool frame's twist from the keyframe's (rigid) assembly. Needs MuJoCo."""
@@ -202,14 +211,15 @@ def settle(xml: str, duration: float = 2.0) -> Settled:
     quat, rot = np.zeros(4), np.zeros(3)
     mujoco.mju_mat2Quat(quat, R.ravel())
     mujoco.mju_quat2Vel(rot, quat, 1.0)
-    return Settled(twist=np.concatenate([site.xpos - p0, rot]), time=steps * mm.opt.timestep,
+    Rw = paper_axes(mm, md)  # the twist in {R}
+    return Settled(twist=np.concatenate([Rw.T @ (site.xpos - p0), Rw.T @ rot]), time=steps * mm.opt.timestep,
                    speed=float(np.abs(md.qvel).max()), weld_violation=weld_violation(mm, md))
 
 
 @dataclass(frozen=True)
 class GravityRun:
     """An MJCF twin run under gravity from qpos0: the weld violation (m, rad) after ``at`` steps and the
-    largest over the run, the displacement of P (m) after ``at`` steps and at the end, and the largest joint
+    largest over the run, the displacement of P (m, {R}) after ``at`` steps and at the end, and the largest joint
     speed at the end."""
 
     steps: int
@@ -241,6 +251,7 @@ def gravity_run(xml: str, duration: float = 0.5, at: int = 500) -> GravityRun:
         if k + 1 == at:
             at_v = v
             at_p = md.site(urdf.TOOL_FRAME).xpos - p0
+    Rw = paper_axes(mm, md)  # displacements in {R}
     return GravityRun(steps=steps, time=steps * mm.opt.timestep, at=at, violation_at=at_v,
-                      violation_max=(float(worst[0]), float(worst[1])), tool_displacement=md.site(urdf.TOOL_FRAME).xpos - p0,
-                      speed=float(np.abs(md.qvel).max()), tool_displacement_at=at_p)
+                      violation_max=(float(worst[0]), float(worst[1])), tool_displacement=Rw.T @ (md.site(urdf.TOOL_FRAME).xpos - p0),
+                      speed=float(np.abs(md.qvel).max()), tool_displacement_at=Rw.T @ at_p)

@@ -51,10 +51,14 @@ def test_load_is_ready_for_meshcat():
     r = spr3pin.load()
     assert r.model.nq == 15 and len(r.constraint_models) == 2
     assert r.visual_model.ngeoms == r.collision_model.ngeoms == 41
-    np.testing.assert_allclose(r.model.gravity.linear, [0.0, -9.81, 0.0])
+    np.testing.assert_allclose(r.model.gravity.linear, [0.0, 0.0, -9.81])  # z up (REP-103), Pinocchio's default
+    np.testing.assert_allclose(r.robot.model.gravity.linear, [0.0, -9.81, 0.0], atol=1e-14)  # {R}: y up (R^T g, R from the URDF's rpy to the double)
     data = r.data
     pin.framesForwardKinematics(r.model, data, r.q0)
-    np.testing.assert_allclose(data.oMf[r.model.getFrameId(U.TOOL_FRAME)].translation, [0.0, -0.2, 1.42], atol=1e-9)
+    tool = data.oMf[r.model.getFrameId(U.TOOL_FRAME)]
+    np.testing.assert_allclose(tool.translation, [1.42, 0.0, -0.2], atol=1e-9)  # world (x, y, z) = {R} (z, x, y)
+    paper = data.oMf[r.model.getFrameId(U.PAPER_FRAME)]
+    np.testing.assert_allclose(paper.actInv(tool).translation, [0.0, -0.2, 1.42], atol=1e-9)  # in the paper's {R}
     for cm in r.constraint_models:  # the loops are closed at q0
         cd = cm.createData()
         pin.computeJointJacobians(r.model, data, r.q0)

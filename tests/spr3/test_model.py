@@ -56,7 +56,7 @@ def test_load_equals_build(p, m):
     assert b.virtual == [] and len(m.passive) == 12 and len(m.constraints) == 2
     q = pin.neutral(m.model)
     np.testing.assert_allclose(M.closure_residual(b, q), M.closure_residual(m, q), atol=1e-12)
-    np.testing.assert_allclose(m.model.gravity.linear, [0.0, -p.mass.g, 0.0])
+    np.testing.assert_allclose(m.model.gravity.linear, [0.0, -p.mass.g, 0.0], atol=1e-14)  # in {R} (the URDF's rpy to the double)
 
 
 def test_load_rejects_other_parameters_and_missing_files(p, tmp_path):

@@ -95,7 +95,8 @@ def test_check_urdf_passes():
     res = subprocess.run([str(exe), str(URDF_DIR / robot_mod.URDF_NAME)], capture_output=True, text=True, env=env, timeout=60)
     assert res.returncode == 0, res.stdout + res.stderr
     assert "Successfully Parsed XML" in res.stdout
-    assert "root Link: base has 3 child(ren)" in res.stdout
+    assert "root Link: world has 1 child(ren)" in res.stdout  # world -> paper_R -> base (z up)
+    assert "child(1):  base" in res.stdout
 
 
 _PYBULLET = """
@@ -159,10 +160,16 @@ def test_yourdfpy_loads_validates_and_closes_at_configuration_1(ref):
 # --------------------------------------------------------------------------------------- Pinocchio
 
 
+def _in_paper(model: pin.Model, data: pin.Data, M: pin.SE3) -> pin.SE3:
+    """A placement in the model's (z-up) world as one in the paper's {R}: relative to the frame ``paper_R`` (data's
+    frame placements up to date)."""
+    return data.oMf[model.getFrameId(robot_mod.PAPER_FRAME)].actInv(M)
+
+
 def _pin_frames_error(model: pin.Model, q: np.ndarray, ref) -> tuple[float, float]:
     data = model.createData()
     pin.framesForwardKinematics(model, data, q)
-    T = data.oMf[model.getFrameId(robot_mod.TOOL_FRAME)]
+    T = _in_paper(model, data, data.oMf[model.getFrameId(robot_mod.TOOL_FRAME)])
     err_pose = _placement_error(T.rotation, T.translation, ref.R[0], ref.r[0])
     res = 0.0
     for i in (2, 3):
@@ -182,12 +189,12 @@ def test_s_joint_frames_at_reference_are_the_papers(p, ref):
     """The joint frames of S1, S2, S3 (and the axes x, y, z in them) are {R1}, {R2}, {R3} = {R4}."""
     model = pin.buildModelFromUrdf(str(URDF_DIR / robot_mod.URDF_NAME))
     data = model.createData()
-    pin.forwardKinematics(model, data, pin.neutral(model))
+    pin.framesForwardKinematics(model, data, pin.neutral(model))
     F = s_joint_frames(p, ref)[0]
     for k, i in enumerate(robot_mod.LIMBS):
         for j, name in enumerate(("s1", "s2", "s3")):
             jid = model.getJointId(robot_mod.joint_name(i, name))
-            M = data.oMi[jid]
+            M = _in_paper(model, data, data.oMi[jid])
             np.testing.assert_allclose(M.rotation, F[k, j], atol=TOL)
             np.testing.assert_allclose(M.translation, ref.b[k], atol=TOL)
             # the joint's own column of its world-aligned Jacobian is its axis in {R}
@@ -204,17 +211,18 @@ def test_masses_and_centres_of_mass(p, ref):
     model = pin.buildModelFromUrdf(str(URDF_DIR / robot_mod.URDF_NAME))
     data = model.createData()
     q = pin.neutral(model)
-    pin.forwardKinematics(model, data, q)
+    pin.framesForwardKinematics(model, data, q)
+    oMi = [_in_paper(model, data, M) for M in data.oMi]  # the joints in {R}
     G = ref.A[0] - m.l_L * ref.s4[0] + m.t * ref.n[0]
     for k, i in enumerate(robot_mod.LIMBS):
         jid = model.getJointId(robot_mod.joint_name(i, "p"))
         I = model.inertias[jid]
         assert I.mass == pytest.approx(m.m_L, rel=1e-12)
-        np.testing.assert_allclose(data.oMi[jid].act(I.lever), G[k], atol=1e-10)
+        np.testing.assert_allclose(oMi[jid].act(I.lever), G[k], atol=1e-10)
     # the platform (on limb 1's R joint) and the two tips together: m_P at G0
     parts = [model.getJointId(robot_mod.joint_name(i, "r")) for i in robot_mod.LIMBS]
     mass = sum(model.inertias[j].mass for j in parts)
-    com = sum(model.inertias[j].mass * data.oMi[j].act(model.inertias[j].lever) for j in parts) / mass
+    com = sum(model.inertias[j].mass * oMi[j].act(model.inertias[j].lever) for j in parts) / mass
     G0 = ref.r[0] + ref.R[0] @ (np.asarray(m.r_G0) - np.array([0.0, -p.geometry.d, p.geometry.e]))
     assert mass == pytest.approx(m.m_P, rel=1e-12)
     np.testing.assert_allclose(com, G0, atol=1e-10)
@@ -224,7 +232,7 @@ def test_masses_and_centres_of_mass(p, ref):
     for k, i in enumerate(robot_mod.LIMBS):
         for part in ("fork", "block", "carriage"):
             jid = model.frames[model.getFrameId(f"limb{i}_{part}")].parentJoint
-            np.testing.assert_allclose(data.oMi[jid].act(model.inertias[jid].lever), ref.b[k], atol=1e-12)
+            np.testing.assert_allclose(oMi[jid].act(model.inertias[jid].lever), ref.b[k], atol=1e-12)
     # a steel cube of edge 0.9 t: 7850 (0.9 t)^3 kg
     assert aux["limb1_fork"].mass == pytest.approx(robot_mod.STEEL_DENSITY * (0.9 * m.t) ** 3, rel=1e-12)
     # the tips: a steel cylinder of radius 0.7 t and length 1.27 t along s5 (its axial inertia m r^2 / 2)
@@ -268,12 +276,14 @@ def test_mjcf_twin_in_mujoco(p, ref):
     md = mujoco.MjData(mm)
     mujoco.mj_forward(mm, md)
     assert mm.nq == 15 and mm.neq == 2
-    site = md.site(robot_mod.TOOL_FRAME)
-    assert _placement_error(site.xmat.reshape(3, 3), site.xpos, ref.R[0], ref.r[0]) < TOL
+    site, paper = md.site(robot_mod.TOOL_FRAME), md.body(robot_mod.PAPER_FRAME)  # the tool in {R}: relative to paper_R
+    Rp = paper.xmat.reshape(3, 3)
+    assert _placement_error(Rp.T @ site.xmat.reshape(3, 3), Rp.T @ (site.xpos - paper.xpos), ref.R[0], ref.r[0]) < TOL
     eq_rows = md.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY
     assert eq_rows.sum() == 12
     assert np.abs(md.efc_pos[eq_rows]).max() < TOL
-    np.testing.assert_allclose(mm.opt.gravity, [0.0, -p.mass.g, 0.0])
+    np.testing.assert_allclose(mm.opt.gravity, [0.0, 0.0, -p.mass.g])  # MuJoCo's default: the MJCF sets none
+    assert "gravity" not in (URDF_DIR / robot_mod.MJCF_NAME).read_text(encoding="utf-8")
     m = p.mass
     s_parts = sum(v.mass for n, v in robot_mod.aux_inertials(p).items() if not n.endswith("_tip"))
     assert mm.body_mass.sum() == pytest.approx(m.m_P + 3 * m.m_L + s_parts + elements.AUX_MASS, rel=1e-12)  # + the base's

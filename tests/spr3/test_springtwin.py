@@ -115,7 +115,8 @@ def test_twin_springs_are_the_lumped_blocks(p, confs, conf):
     md = mujoco.MjData(mm)
     mujoco.mj_resetDataKeyframe(mm, md, 0)
     mujoco.mj_forward(mm, md)
-    np.testing.assert_allclose(md.site(U.TOOL_FRAME).xpos, pose, atol=1e-9)
+    paper = md.body(U.PAPER_FRAME)  # the tool in {R}: relative to the body paper_R of the z-up world
+    np.testing.assert_allclose(T.paper_axes(mm, md).T @ (md.site(U.TOOL_FRAME).xpos - paper.xpos), pose, atol=1e-9)
     assert max(T.weld_violation(mm, md)) < 1e-9
 
 

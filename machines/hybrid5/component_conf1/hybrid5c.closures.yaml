@@ -16,4 +16,5 @@ tool_frame: tip
 # zero joint values = this position of the tool frame in the base frame (the reference configuration), m
 reference_pose: [0, -0.25779643051, 1.87635465662]
 reference_lengths: [0.943197671578, 1.01218151709, 1.01218151709]
-gravity: [0, -9.81, 0]
+# m/s^2, in the URDF's world axes
+gravity: [0, 0, -9.81]
