@@ -27,8 +27,8 @@ from spr3pin.closedloop.elements import Inertial, Joint, Link, Visual, se3
 from spr3pin.closedloop.writers import closures_text, urdf_text
 from spr3pin.io import toml_string, write_text_atomic
 from spr3pin.spr3 import params as params_mod
-from spr3pin.spr3.machine_files import REPORT, lumped_robot, lumped_springs_text
 from spr3pin.spr3.kinematics import inverse_kinematics
+from spr3pin.spr3.machine_files import REPORT, lumped_robot, lumped_springs_text
 from spr3pin.spr3.robot import LIMBS, TOOL_FRAME, joint_name, reference_pose
 from spr3pin.spr3.routes import component
 from spr3pin.spr3.routes.dispatch import pinocchio_deflect

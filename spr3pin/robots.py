@@ -11,7 +11,9 @@ the lumped route's virtual y_4 joints and its springs file (``spr3pin urdf --wit
 machines as files only (the 5-axis hybrid robot, the 6-UPS Gough-Stewart platform ``"stewart"``): the package
 knows them by their folders. The files of every machine but ``"spr3"`` are in ``spr3pin/data/machines/NAME/`` (``machines/`` of the repository), so ``--robot NAME`` finds them from
 any working directory. ``q0`` is the reference configuration (zero joint values), assembled: every loop
-closed. Gravity is each machine's (the closures file's ``gravity``; the 3-SPR's is -9.81 m/s² along y).
+closed. The models are in each URDF's world, z up with gravity -9.81 m/s² along z (REP-103; the closures file's
+``gravity``, Pinocchio's default); the 3-SPR's files name the paper's {R} (y up) ``paper_R``, the frame in which
+``source`` (the package's model) computes and reports.
 """
 
 from __future__ import annotations
@@ -84,8 +86,9 @@ def load(name: str | None = None, *, params: Params | None = None) -> Robot:
     from .closedloop.robot import from_urdf
 
     m = files.load(machine_path(name))
+    model, constraints = files.world_model(m)  # the URDF's z-up world; ``source`` (the Machine) computes in its frame
     srdf = srdf_path(name)
-    return from_urdf(name, m.model, m.files["urdf"], m.constraints, pin.neutral(m.model), m,
+    return from_urdf(name, model, m.files["urdf"], constraints, pin.neutral(model), m,
                      srdf=srdf if srdf.is_file() else None)
 
 

@@ -48,14 +48,16 @@ def test_load_by_name_is_a_robot_wrapper_with_its_loops_closed_at_q0(name):
 
 
 def test_tool_positions_are_the_reference_poses():
-    """q0 puts the tool where each closures file says the reference configuration has it."""
+    """q0 puts the tool where each closures file says the reference configuration has it (in the base link's frame:
+    the paper's {R} for hybrid5, the world for the Stewart platform)."""
     import yaml
 
     for name, tool in (("hybrid5", "tip"), ("stewart", "tool")):
         r = spr3pin.load(name)
         spec = yaml.safe_load((robots.machine_path(name) / f"{name}.closures.yaml").read_text(encoding="utf-8"))
         pin.framesForwardKinematics(r.model, r.data, r.q0)
-        np.testing.assert_allclose(r.data.oMf[r.model.getFrameId(tool)].translation, spec["reference_pose"], atol=1e-9)
+        base = r.data.oMf[r.model.getFrameId("base")]
+        np.testing.assert_allclose(base.actInv(r.data.oMf[r.model.getFrameId(tool)]).translation, spec["reference_pose"], atol=1e-9)
 
 
 def test_old_keyword_usage_and_wrong_types():

@@ -109,7 +109,7 @@ def check_output_prefix(prefix: str, suffixes: tuple[str, ...], what: str = "--o
     p = Path(prefix)
     return [check_output_file(p.with_name(p.name + s), what) for s in suffixes]
 
-TWIST_UNITS = "[dx, dy, dz] in m, [dthx, dthy, dthz] in rad, in the base frame {R}, at P"
+TWIST_UNITS = "[dx, dy, dz] in m, [dthx, dthy, dthz] in rad, in the base frame {R} (the URDF's frame paper_R), at P"
 WRENCH_UNITS = "[Fx, Fy, Fz] in N, [Mx, My, Mz] in N m, at P, in the base frame {R}"
 
 

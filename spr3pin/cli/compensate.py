@@ -145,7 +145,7 @@ def run_robot(args: argparse.Namespace) -> int:
     if args.pose is None:
         raise InputError("give --pose X Y Z (the tool position) with --robot")
     c = machine_compensate(m, pose_from(args), args.wrench)
-    rec = {"robot": m.name, "target": c.target.position, "axis": c.target.axis, "tool_axis": c.tool_axis,
+    rec = {"robot": m.name, "axes": m.frame, "target": c.target.position, "axis": c.target.axis, "tool_axis": c.tool_axis,
            "rpy": None if c.target.rotation is None else pin.rpy.matrixToRpy(c.target.rotation),
            "corrected_axes": c.corrected_axes, "dq": c.dq(m),
            "twist_uncompensated": c.twist_uncompensated, "twist_command": c.twist_command,

@@ -13,6 +13,7 @@ from ..paper.completed import TERMS
 from ..paper.reproduce import PAPER_SCALE
 from ..registry import get_decomposed
 from ..spr3.kinematics import condition_number
+from ..spr3.robot import PAPER_FRAME as PAPER_AXES  # the built-in 3-SPR's numbers: the paper's {R}
 from ..spr3.routes.dispatch import nonlinear_deflect, pinocchio_deflect
 from ..spr3.routes.result import SPRING_KINDS, PinDeflection, SpringKind
 from ._common import (
@@ -152,6 +153,7 @@ def deflection_record(params, pose, wrench, route: str = "paper", springs: str =
     rec = {
         "route": route,
         "model": model,
+        "axes": PAPER_AXES,
         "pose": d.kin.r[0],
         "in_workspace": bool(d.kin.in_workspace[0]),
         "wrench": np.zeros(6) if wrench is None else np.asarray(wrench, float),
@@ -188,7 +190,7 @@ def _fe_record(params, pose, wrench) -> dict:
     tw = {"external": f.parts["external"], "gravity": f.gravity, "gravity_platform": f.parts["gravity_platform"],
           "gravity_limbs": f.gravity_limbs, "total": f.total}
     return {
-        "route": "fe", "model": "fe", "pose": kin.r[0], "in_workspace": bool(kin.in_workspace[0]),
+        "route": "fe", "model": "fe", "axes": PAPER_AXES, "pose": kin.r[0], "in_workspace": bool(kin.in_workspace[0]),
         "wrench": np.zeros(6) if wrench is None else np.asarray(wrench, float), "limb_lengths": kin.q[0],
         "condition_number": float(condition_number(kin)[0]), "compliance": fe_compliance(params, pose), "twist": tw,
         "units": {"twist": TWIST_UNITS, "compliance": "SI (m/N, m/(N m), rad/N, rad/(N m))"},
@@ -283,7 +285,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     pose = ", ".join(f"{v:.4f}" for v in rec["pose"])
     route = rec["model"] + (f" ({rec['springs']} springs)" if "springs" in rec else "")
-    lines = [f"model: {route}", f"pose r = ({pose}) m" + ("" if rec["in_workspace"] else "  [outside the task workspace]")]
+    lines = [f"model: {route}; axes {rec['axes']} (the paper's {{R}})", f"pose r = ({pose}) m" + ("" if rec["in_workspace"] else "  [outside the task workspace]")]
     lines.append("limb lengths q = (" + ", ".join(f"{v:.4f}" for v in rec["limb_lengths"]) + f") m; cond(J) = {rec['condition_number']:.3g}")
     lines.append(f"  {'twist [mm, 1e-4 rad]':<28s}" + "".join(f"{c:>12s}" for c in ("dx", "dy", "dz", "dthx", "dthy", "dthz")))
     keys = [k for k in TWIST_KEYS if k in rec["twist"]]

@@ -17,19 +17,21 @@ __all__ = ["ROBOT_HELP", "TWIST_UNITS", "add_robot_arg", "deflection_record", "f
 
 ROBOT_HELP = ("a machine from files instead of the built-in 3-SPR: a shipped machine by name (spr3pin.machines(): "
               "stewart, spr3_lumped, ...) or a folder (or its NAME.urdf) with NAME.urdf, "
-              "NAME.closures.yaml and NAME.springs.toml (spr3pin/data/docs/machines.md); --pose is then the tool frame's position")
-TWIST_UNITS = "[dx, dy, dz] in m, [dthx, dthy, dthz] in rad, base axes, at the tool frame's origin"
+              "NAME.closures.yaml and NAME.springs.toml (spr3pin/data/docs/machines.md); --pose is then the tool frame's position, in the machine's axes (its springs file's [report] frame, e.g. "
+              "paper_R, else the URDF's world)")
+TWIST_UNITS = ("[dx, dy, dz] in m, [dthx, dthy, dthz] in rad, in the axes of the frame 'axes' (the springs file's "
+               "[report] frame, else the URDF's world), at the tool frame's origin")
 
 
 def add_robot_arg(p: argparse.ArgumentParser, axis: bool = True, rpy: bool = True) -> None:
     p.add_argument("--robot", metavar="PATH", default=None, help=ROBOT_HELP)
     if axis:
         p.add_argument("--axis", nargs=3, type=float, metavar=("AX", "AY", "AZ"), default=None,
-                       help="with --robot: the world direction of the tool axis (frees the file's orientation joints; "
+                       help="with --robot: the direction of the tool axis in the machine's axes (frees the file's orientation joints; "
                        "default: they stay at their reference values)")
     if rpy:
         p.add_argument("--rpy", nargs=3, type=float, metavar=("ROLL", "PITCH", "YAW"), default=None,
-                       help="with --robot: the tool frame's orientation, rad, world axes, R = Rz(yaw) Ry(pitch) Rx(roll) "
+                       help="with --robot: the tool frame's orientation, rad, in the machine's axes, R = Rz(yaw) Ry(pitch) Rx(roll) "
                        "(not with --axis; without either, the orientation the machine leaves free is held at the "
                        "reference configuration's, and the output says how it was set)")
 
@@ -70,7 +72,7 @@ def deflection_record(m: Machine, pose: Pose, wrench: np.ndarray | None, d: Mach
     """The JSON record of ``deflect --robot`` (SI units)."""
     M = d.placement
     return {
-        "robot": m.name, "files": {k: str(v) for k, v in m.files.items()}, "tool_frame": m.tool_frame,
+        "robot": m.name, "files": {k: str(v) for k, v in m.files.items()}, "tool_frame": m.tool_frame, "axes": m.frame,
         "pose": pose.position, "axis": None if pose.axis is None else pose.axis,
         "rpy": None if pose.rotation is None else np.array(pin.rpy.matrixToRpy(pose.rotation)),
         "tool_axis_world": M[:3, :3] @ m.tool_axis, "tool_pose": tool_pose(m, M), "orientation": d.resolved,
@@ -83,7 +85,7 @@ def deflection_record(m: Machine, pose: Pose, wrench: np.ndarray | None, d: Mach
 
 def format_record(rec: dict, scale: np.ndarray) -> str:
     """Text of a :func:`deflection_record` (twists in mm and 1e-4 rad)."""
-    lines = [f"robot: {rec['robot']} ({rec['files']['urdf']}), tool frame {rec['tool_frame']}",
+    lines = [f"robot: {rec['robot']} ({rec['files']['urdf']}), tool frame {rec['tool_frame']}, axes {rec['axes']}",
              "tool position (" + ", ".join(f"{v:.4f}" for v in rec["pose"]) + ") m, tool axis ("
              + ", ".join(f"{v:+.4f}" for v in rec["tool_axis_world"]) + "), (roll, pitch, yaw) ("
              + ", ".join(f"{v:+.6f}" for v in rec["tool_pose"]["rpy"]) + ") rad",

@@ -130,7 +130,7 @@ def robot_record(m, pose, n: int) -> dict:
               "energy_share": {g: float(v[0, k]) for g, v in mm.groups.items()},
               "spring_energy_share": {b: float(e[0, k]) for b, e in md.energy.items()}}
              for k in range(md.omega2.shape[1])]
-    return {"robot": m.name, "files": {k: str(v) for k, v in m.files.items()}, "tool_frame": m.tool_frame,
+    return {"robot": m.name, "files": {k: str(v) for k, v in m.files.items()}, "tool_frame": m.tool_frame, "axes": m.frame,
             "pose": pose.position, "axis": pose.axis, "tool": tool_pose(m, np.array(tool_placement(m, mm.q).homogeneous)),
             "actuated": joint_values(m, mm.q),
             "massless_directions": md.massless[0], "units": ROBOT_UNITS, "modes": modes}

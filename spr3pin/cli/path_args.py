@@ -82,7 +82,7 @@ def write_csv(path: Path, m: Machine, table: PoseTable, records: list[dict]) -> 
 
 def format_table(m: Machine, records: list[dict], scale: np.ndarray, part: str = "total") -> str:
     """Text: one line per pose, the tool position and the twist ``part`` (mm and 1e-4 rad)."""
-    lines = [f"robot: {m.name} ({m.files['urdf']}), tool frame {m.tool_frame}, {len(records)} poses; {part} twist",
+    lines = [f"robot: {m.name} ({m.files['urdf']}), tool frame {m.tool_frame}, axes {m.frame}, {len(records)} poses; {part} twist",
              f"{'pose':>6s}" + "".join(f"{c:>10s}" for c in ("x [m]", "y [m]", "z [m]"))
              + "".join(f"{c:>12s}" for c in ("dx [mm]", "dy [mm]", "dz [mm]", "dthx", "dthy", "dthz")) + "  [1e-4 rad]"]
     for i, rec in enumerate(records):

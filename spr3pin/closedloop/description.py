@@ -71,10 +71,10 @@ import pinocchio as pin
 from ..errors import InputError
 from ..io import load_toml, load_yaml, read_text_file
 from .constraints import frame_anchors
-from .frames import WORLD, express_in, fixed_placement
+from .frames import WORLD, express_in, fixed_placement, placed
 from .urdfload import build_model, read_urdf
 
-__all__ = ["BEAM_PROPERTIES", "CLOSURES_FORMATS", "CLOSURES_SUFFIX", "SPRINGS_SUFFIXES", "BeamProperty", "BeamSpec", "BlockSpec", "Machine", "Source", "Term", "Workspace", "closures_problem", "find_files", "load"]
+__all__ = ["BEAM_PROPERTIES", "CLOSURES_FORMATS", "CLOSURES_SUFFIX", "SPRINGS_SUFFIXES", "BeamProperty", "BeamSpec", "BlockSpec", "Machine", "Source", "Term", "Workspace", "closures_problem", "find_files", "load", "world_model"]
 
 CLOSURES_SUFFIX = ".closures.yaml"
 #: The largest gravity (m/s^2) a closures file may give: 100 g.
@@ -191,6 +191,7 @@ class Machine:
     # the URDF's tree re-expressed in it) and its placement in the URDF's world
     frame: str = WORLD
     world: pin.SE3 = field(default_factory=pin.SE3.Identity, repr=False)
+    closures: tuple[tuple[str, str], ...] = ()  # the closures file's frame pairs (6D)
     # values computed once per machine by closedloop (orientation mobility, joint limits, the batched statics' data);
     # not copied by replace()
     cache: dict[Any, Any] = field(default_factory=dict, init=False, repr=False, compare=False)
@@ -582,8 +583,17 @@ def load(path: str | Path) -> Machine:
         tool_axis=tool_axis, orientation=orientation, blocks=tuple(blocks), load_groups=groups,
         workspace=_workspace(ws, doc["workspace"]) if "workspace" in doc else None,
         source=Source(tuple(blocks), tuple(beams), urdf_text, np.array(model.gravity.linear, float)),
-        frame=frame, world=world,
+        frame=frame, world=world, closures=tuple((str(a), str(b)) for a, b in pairs),
     )
+
+
+def world_model(m: Machine) -> tuple[pin.Model, list]:
+    """(the machine's model in the URDF's own world, its closure constraints): the model as a Pinocchio, pybullet or
+    MuJoCo user has it (gravity in the world's axes, e.g. -g z); ``m.model`` when the machine's frame is the world."""
+    if m.frame == WORLD:
+        return m.model, list(m.constraints)
+    model = placed(m.model, m.world)
+    return model, frame_anchors(model, m.closures, ["6d"] * len(m.closures))
 
 
 def _report_frame(w: _Where, doc: dict, model: pin.Model, urdf: str) -> tuple[str, pin.SE3]:

@@ -17,7 +17,7 @@ import pinocchio as pin
 
 from ..errors import InputError
 
-__all__ = ["WORLD", "express_in", "fixed_placement"]
+__all__ = ["WORLD", "express_in", "fixed_placement", "placed"]
 
 #: the name outputs give the URDF's own world axes
 WORLD = "world"
@@ -37,19 +37,25 @@ def fixed_placement(model: pin.Model, frame: str) -> pin.SE3:
 def express_in(model: pin.Model, frame: str) -> tuple[pin.Model, pin.SE3]:
     """(a copy of ``model`` whose world is ``frame``, M = the frame's placement in ``model``'s world). The copy's
     gravity is R^T g (R = M's rotation); :data:`WORLD` (or the frame at the identity) returns a copy unchanged."""
-    out = pin.Model(model)
     if frame == WORLD:
-        return out, pin.SE3.Identity()
+        return pin.Model(model), pin.SE3.Identity()
     M = fixed_placement(model, frame)
-    Minv = M.inverse()
+    return placed(model, M.inverse()), M
+
+
+def placed(model: pin.Model, T: pin.SE3) -> pin.Model:
+    """A copy of ``model`` with everything attached to the universe placed by T X (joints, frames, the universe's
+    inertia) and the gravity turned by T's rotation: the model in a world whose placement in the old one is
+    T^-1. ``placed(express_in(model, f)[0], M)`` is ``model`` again (M = the frame's placement)."""
+    out = pin.Model(model)
     for j in range(1, out.njoints):
         if out.parents[j] == 0:
-            out.jointPlacements[j] = Minv * out.jointPlacements[j]
+            out.jointPlacements[j] = T * out.jointPlacements[j]
     for k in range(out.nframes):
         f = out.frames[k]
         if f.parentJoint == 0:
-            f.placement = Minv * f.placement
+            f.placement = T * f.placement
             out.frames[k] = f
-    out.inertias[0] = Minv.act(out.inertias[0])
-    out.gravity = pin.Motion(M.rotation.T @ np.asarray(model.gravity.linear, float), np.zeros(3))
-    return out, M
+    out.inertias[0] = T.act(out.inertias[0])
+    out.gravity = pin.Motion(T.rotation @ np.asarray(model.gravity.linear, float), np.zeros(3))
+    return out

@@ -96,7 +96,7 @@ CASES = [
      ["spring[0].term[3].coefficients[0]", "2 x 2 matrix"]),
     ("spr3_lumped.closures.yaml", "closure2_A", "closure9_A", ["closed_loop[0]", "closure9_A"]),
     ("spr3_lumped.closures.yaml", "name_mot: [limb1_p", "name_mot: [limb9_p", ["name_mot", "limb9_p"]),
-    ("spr3_lumped.closures.yaml", "gravity: [0, -9.81, 0]", "gravity: [0, -9.81]", ["gravity", "3 finite numbers"]),
+    ("spr3_lumped.closures.yaml", "gravity: [0, 0, -9.81]", "gravity: [0, -9.81]", ["gravity", "3 finite numbers"]),
     ("spr3_lumped.urdf", "</robot>", "", ["spr3_lumped.urdf", "not a valid URDF"]),
 ]
 
