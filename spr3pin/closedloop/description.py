@@ -6,7 +6,7 @@ Files of a machine (``NAME.urdf`` given, or the one ``NAME.urdf`` of a folder th
 * ``NAME.urdf``: the kinematic tree (spring and virtual joints included, as ordinary URDF joints);
 * ``NAME.closures.yaml``: the loop closures in the extended-URDF keys ``closed_loop`` (frame pairs),
   ``type`` (``6d``), ``name_mot`` (actuated joints), plus ``name_virtual`` (joints the kinematics holds,
-  e.g. spring joints), ``tool_frame`` and ``gravity`` (m/s^2, base axes);
+  e.g. spring joints), ``tool_frame`` and ``gravity`` (m/s^2, the URDF's world axes);
 * ``NAME.springs.toml`` (or ``.springs.yaml``): the springs, in SI units, in the joint frames:
 
   ``[[spring]]`` a block over ``joints = [...]`` (the block's coordinates are those joints' values, in

@@ -1,7 +1,7 @@
 """Poses, springs and the linear statics of a :class:`~.description.Machine` read from files. Generic.
 
-Pose. A pose is the position of the tool frame's origin (m, base axes) and, optionally, the world
-direction of the tool axis a* or the tool frame's whole orientation R* (:func:`as_pose`, rpy = (roll,
+Pose. A pose is the position of the tool frame's origin (m, the machine's axes: its ``[report] frame``, else
+the URDF's world; :mod:`.frames`) and, optionally, the direction of the tool axis a* or the tool frame's whole orientation R* (:func:`as_pose`, rpy = (roll,
 pitch, yaw), R = Rz Ry Rx). :func:`assemble_pose` finds the configuration by damped, rank-revealing
 Gauss-Newton (:func:`spr3pin.closedloop.assembly.gauss_newton`) on [closures; p - p*; the tilt of R a
 from a* (2 rows); log3(R R*^T)] (those given) over every joint but the virtual ones (and the
@@ -22,7 +22,7 @@ Springs at a pose. Each block's matrix is the sum of its terms evaluated at the 
 point compliance in a frame's axes seen by the block's prismatic joints, A^T R C R^T A.
 
 Statics (:func:`deflect`): the linearised statics (:mod:`.statics`) at the assembled q0 with those
-springs, under the external wrench at the tool frame (w = [F; M about its origin], base axes) and
+springs, under the external wrench at the tool frame (w = [F; M about its origin], the machine's axes) and
 gravity, split into the load groups of the file; the twist of the tool frame of every load and the
 share of each spring block and each component group (unit-load method: the shares sum to the twist).
 It is :func:`spr3pin.closedloop.machine_path.deflect_path`, the batched statics of a tool path, with one pose.
