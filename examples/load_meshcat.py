@@ -26,7 +26,9 @@ def main() -> None:
     data = robot.model.createData()
     pin.framesForwardKinematics(robot.model, data, robot.q0)
     print(f"nq = {robot.model.nq}, {robot.visual_model.ngeoms} visual geometries, {len(robot.constraint_models)} loop closures")
-    print("tool frame P at q0 (configuration (1)):", data.oMf[robot.model.getFrameId("tool")].translation)
+    tool, paper = (data.oMf[robot.model.getFrameId(f)] for f in ("tool", "paper_R"))  # the world is z up
+    print("tool frame P at q0 (configuration (1)), world:", tool.translation, "in the paper's {R} (paper_R):",
+          paper.actInv(tool).translation)
 
     with MeshcatServer() as server:  # a local meshcat server, stopped on exit
         viz = MeshcatVisualizer(robot.model, robot.collision_model, robot.visual_model)
