@@ -241,3 +241,30 @@ def test_files_from_before_the_z_up_world_still_read(tmp_path):
     e_old, e_new = M.static_equilibrium(m_old, q), M.static_equilibrium(m_new, q)
     np.testing.assert_allclose(e_old.actuator_forces, e_new.actuator_forces, rtol=1e-12)
     np.testing.assert_allclose(M.platform_jacobian(m_old, q), M.platform_jacobian(m_new, q), atol=1e-12)
+
+
+# ---------------------------------------------------------------------------------------------- outputs
+
+
+@pytest.mark.parametrize("argv, axes", [(["deflect", "--pose", "0", "-0.2", "1.42"], "paper_R"),
+                                        (["deflect", "--robot", "spr3_lumped", "--pose", "0", "-0.2", "1.42"], "paper_R"),
+                                        (["deflect", "--robot", "stewart", "--pose", "0", "0", "0.95"], "world")])
+def test_outputs_say_their_axes(capsys, argv, axes):
+    from spr3pin import cli
+
+    from .cli_json import run_json
+
+    assert run_json(capsys, *argv)["axes"] == axes
+    assert cli.main(argv) == 0
+    assert f"axes {axes}" in capsys.readouterr().out.splitlines()[0]
+
+
+def test_the_3spr_from_its_files_reports_the_built_in_numbers_in_paper_R(capsys):
+    """The built-in 3-SPR and its files (spr3_lumped, [report] frame = paper_R) give the same compliance at P in
+    {R}: the frame of the files' numbers is the paper's."""
+    from .cli_json import run_json
+
+    built_in = run_json(capsys, "deflect", "--pose", "0.05", "-0.25", "1.45", "--model", "pinocchio")
+    files_ = run_json(capsys, "deflect", "--robot", "spr3_lumped", "--pose", "0.05", "-0.25", "1.45")
+    C = np.array(built_in["compliance"])
+    np.testing.assert_allclose(np.array(files_["compliance"]), C, rtol=0, atol=1e-10 * np.abs(C).max())

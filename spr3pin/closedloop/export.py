@@ -120,7 +120,8 @@ def closures_yaml(m: Machine) -> str:
     """The machine's closures file with its current gravity."""
     path = m.files["closures"]
     doc = yaml.safe_load(read_text_file(path, "file", InputError))
-    doc["gravity"] = [float(v) for v in m.world.rotation @ np.asarray(m.model.gravity.linear)]  # in the world's axes
+    g = m.world.rotation @ np.asarray(m.model.gravity.linear)  # in the world's axes; the turn's round-off -> 0 (as the writers)
+    doc["gravity"] = [0.0 if abs(v) < 1e-13 else float(v) for v in g]
     return f"# Loop closures of {m.name}.urdf, written by spr3pin from {path}.\n" + yaml.safe_dump(doc, sort_keys=False, default_flow_style=None)
 
 
