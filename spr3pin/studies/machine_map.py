@@ -128,6 +128,7 @@ class MachineMap:
     means: dict[str, np.ndarray]
     order: int
     wrench: np.ndarray
+    axes: str = "world"  # the frame of points and twists: the machine's [report] frame (closedloop.frames)
 
 
 def machine_map(m: Machine, n_rho: int = 11, n_theta: int | None = None, wrench: Sequence[float] | None = None,
@@ -141,7 +142,7 @@ def machine_map(m: Machine, n_rho: int = 11, n_theta: int | None = None, wrench:
     quad = cylinder_quadrature(shape, order)
     qp, qw = quad.points()
     qt = sweep_chunks(m, to_world(ws, qp), wrench, executor, progress, f"{m.name} means")
-    return MachineMap(machine=m.name, grid=grid, points=pts, twists={k: grid.unflatten(v) for k, v in tw.items()},
+    return MachineMap(machine=m.name, axes=m.frame, grid=grid, points=pts, twists={k: grid.unflatten(v) for k, v in tw.items()},
                       means={k: qw @ v for k, v in qt.items()}, order=order,
                       wrench=np.zeros(6) if wrench is None else np.asarray(wrench, float))
 
@@ -163,9 +164,9 @@ def write(mp: MachineMap, out: Path, with_figures: bool = True) -> list[Path]:
     header = ["x", "y", "z"] + [f"{p}_{c}" for p in parts for c in ("dx", "dy", "dz", "dthx", "dthy", "dthz")]
     rows = np.hstack([mp.points] + [mp.twists[p].reshape(-1, 6) for p in parts])
     paths.append(write_csv(out / "map.csv", header, rows))
-    summary = {"machine": mp.machine, "quadrature_order": mp.order, "wrench": mp.wrench, "volume_means": mp.means,
+    summary = {"machine": mp.machine, "axes": mp.axes, "quadrature_order": mp.order, "wrench": mp.wrench, "volume_means": mp.means,
                "max_abs_on_grid": {k: np.abs(v).reshape(-1, 6).max(axis=0) for k, v in mp.twists.items()},
-               "units": "m and rad, base axes, at the tool frame"}
+               "units": "m and rad, in the axes of the frame 'axes', at the tool frame"}
     paths.append(write_json_atomic(out / "means.json", jsonable(summary)))
     if with_figures:
         from .workspace_plots import layers_figure

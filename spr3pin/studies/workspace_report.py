@@ -28,6 +28,7 @@ from ..io import progress as progress_bar
 from ..paper.closedform import CUTTING_WRENCH, PAPER_SCALE
 from ..spr3.components import GROUPS
 from ..spr3.params import Params, dumps
+from ..spr3.robot import PAPER_FRAME
 from ..spr3.twists import PARTS, gravity_limbs_of
 from .parallel import SERIAL, Executor
 from .workspace import (
@@ -284,7 +285,8 @@ def summary(report: MapReport) -> dict[str, Any]:
         "spr3pin_version": __version__,
         "model": report.model,
         "wrench": report.wrench,
-        "units": "SI: m, rad (twists at P, in {R})",
+        "axes": PAPER_FRAME,
+        "units": "SI: m, rad (twists at P, in {R}: the URDF frame paper_R)",
         "grid": {"n_rho": len(report.grid.rho), "n_theta": len(report.grid.theta), "layers_z": report.grid.z},
         "global_indices": {
             "order": idx.order, "nodes": idx.n_points, "parts": idx.parts, "gravity": idx.gravity,
