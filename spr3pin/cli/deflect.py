@@ -13,9 +13,7 @@ from ..paper.completed import TERMS
 from ..paper.reproduce import PAPER_SCALE
 from ..registry import get_decomposed
 from ..spr3.kinematics import condition_number
-from ..spr3.robot import PAPER_FRAME as PAPER_AXES  # the built-in 3-SPR's numbers: the paper's {R}
-from ..spr3.routes.dispatch import nonlinear_deflect, pinocchio_deflect
-from ..spr3.routes.result import SPRING_KINDS, PinDeflection, SpringKind
+from ..spr3.routes.kinds import SPRING_KINDS, SpringKind
 from ._common import (
     LIMITS,
     TWIST_UNITS,
@@ -91,6 +89,8 @@ def nonlinear_record(params, pose, wrench, springs: SpringKind = "lumped", segme
         raise InputError(f"--gravity-scale must be finite, not {gravity_scale}")
     if load_steps < 1:
         raise InputError(f"--load-steps must be at least 1, not {load_steps}")
+    from ..spr3.routes.dispatch import nonlinear_deflect  # Pinocchio only when computing
+
     r = nonlinear_deflect(params, pose, wrench, springs=springs, segments=segments, gravity_scale=gravity_scale,
                           steps=load_steps)
     return {"gravity_scale": r.gravity_scale, "load_steps": r.steps, "iterations": r.iterations,
@@ -122,6 +122,9 @@ def deflection_record(params, pose, wrench, route: str = "paper", springs: str =
     in ``gravity`` and ``total``), and for the FE frame its limbs' part whole (``gravity_limbs``); a
     ``nonlinear`` object with ``nonlinear`` (Pinocchio route only). ``model`` (a registered name) overrides
     ``route``/``springs``."""
+    from ..spr3.robot import PAPER_FRAME  # the built-in 3-SPR's numbers: the paper's {R} (the URDF frame paper_R)
+    from ..spr3.routes.result import PinDeflection  # Pinocchio only when computing
+
     if model is None:
         model = "paper" if route == "paper" else "pinocchio-component" if springs == "component" else "pinocchio"
     route, kind = ROUTE_OF.get(model, (model, None))
@@ -132,6 +135,8 @@ def deflection_record(params, pose, wrench, route: str = "paper", springs: str =
     if route == "pinocchio":
         if segments < 1:
             raise InputError(f"--segments must be at least 1, not {segments}")
+        from ..spr3.routes.dispatch import pinocchio_deflect
+
         d: PinDeflection | Deflection = pinocchio_deflect(params, pose, wrench, springs=kind or "lumped", segments=segments)
     elif route == "fe":
         return _fe_record(params, pose, wrench)
@@ -153,7 +158,7 @@ def deflection_record(params, pose, wrench, route: str = "paper", springs: str =
     rec = {
         "route": route,
         "model": model,
-        "axes": PAPER_AXES,
+        "axes": PAPER_FRAME,
         "pose": d.kin.r[0],
         "in_workspace": bool(d.kin.in_workspace[0]),
         "wrench": np.zeros(6) if wrench is None else np.asarray(wrench, float),
@@ -184,13 +189,14 @@ def deflection_record(params, pose, wrench, route: str = "paper", springs: str =
 def _fe_record(params, pose, wrench) -> dict:
     """The record of the FE frame (``spr3pin.fe``): its compliance by six unit-wrench solves, its twist parts."""
     from ..fe.opensees import fe_compliance, fe_deflect
+    from ..spr3.robot import PAPER_FRAME
 
     f = fe_deflect(params, pose, wrench)
     kin = f.model.kin
     tw = {"external": f.parts["external"], "gravity": f.gravity, "gravity_platform": f.parts["gravity_platform"],
           "gravity_limbs": f.gravity_limbs, "total": f.total}
     return {
-        "route": "fe", "model": "fe", "axes": PAPER_AXES, "pose": kin.r[0], "in_workspace": bool(kin.in_workspace[0]),
+        "route": "fe", "model": "fe", "axes": PAPER_FRAME, "pose": kin.r[0], "in_workspace": bool(kin.in_workspace[0]),
         "wrench": np.zeros(6) if wrench is None else np.asarray(wrench, float), "limb_lengths": kin.q[0],
         "condition_number": float(condition_number(kin)[0]), "compliance": fe_compliance(params, pose), "twist": tw,
         "units": {"twist": TWIST_UNITS, "compliance": "SI (m/N, m/(N m), rad/N, rad/(N m))"},
