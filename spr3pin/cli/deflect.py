@@ -122,6 +122,7 @@ def deflection_record(params, pose, wrench, route: str = "paper", springs: str =
     in ``gravity`` and ``total``), and for the FE frame its limbs' part whole (``gravity_limbs``); a
     ``nonlinear`` object with ``nonlinear`` (Pinocchio route only). ``model`` (a registered name) overrides
     ``route``/``springs``."""
+    from ..spr3.robot import PAPER_FRAME  # the built-in 3-SPR's numbers: the paper's {R} (the URDF frame paper_R)
     from ..spr3.routes.result import PinDeflection  # Pinocchio only when computing
 
     if model is None:
@@ -157,6 +158,7 @@ def deflection_record(params, pose, wrench, route: str = "paper", springs: str =
     rec = {
         "route": route,
         "model": model,
+        "axes": PAPER_FRAME,
         "pose": d.kin.r[0],
         "in_workspace": bool(d.kin.in_workspace[0]),
         "wrench": np.zeros(6) if wrench is None else np.asarray(wrench, float),
@@ -187,13 +189,14 @@ def deflection_record(params, pose, wrench, route: str = "paper", springs: str =
 def _fe_record(params, pose, wrench) -> dict:
     """The record of the FE frame (``spr3pin.fe``): its compliance by six unit-wrench solves, its twist parts."""
     from ..fe.opensees import fe_compliance, fe_deflect
+    from ..spr3.robot import PAPER_FRAME
 
     f = fe_deflect(params, pose, wrench)
     kin = f.model.kin
     tw = {"external": f.parts["external"], "gravity": f.gravity, "gravity_platform": f.parts["gravity_platform"],
           "gravity_limbs": f.gravity_limbs, "total": f.total}
     return {
-        "route": "fe", "model": "fe", "pose": kin.r[0], "in_workspace": bool(kin.in_workspace[0]),
+        "route": "fe", "model": "fe", "axes": PAPER_FRAME, "pose": kin.r[0], "in_workspace": bool(kin.in_workspace[0]),
         "wrench": np.zeros(6) if wrench is None else np.asarray(wrench, float), "limb_lengths": kin.q[0],
         "condition_number": float(condition_number(kin)[0]), "compliance": fe_compliance(params, pose), "twist": tw,
         "units": {"twist": TWIST_UNITS, "compliance": "SI (m/N, m/(N m), rad/N, rad/(N m))"},
@@ -288,7 +291,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     pose = ", ".join(f"{v:.4f}" for v in rec["pose"])
     route = rec["model"] + (f" ({rec['springs']} springs)" if "springs" in rec else "")
-    lines = [f"model: {route}", f"pose r = ({pose}) m" + ("" if rec["in_workspace"] else "  [outside the task workspace]")]
+    lines = [f"model: {route}; axes {rec['axes']} (the paper's {{R}})", f"pose r = ({pose}) m" + ("" if rec["in_workspace"] else "  [outside the task workspace]")]
     lines.append("limb lengths q = (" + ", ".join(f"{v:.4f}" for v in rec["limb_lengths"]) + f") m; cond(J) = {rec['condition_number']:.3g}")
     lines.append(f"  {'twist [mm, 1e-4 rad]':<28s}" + "".join(f"{c:>12s}" for c in ("dx", "dy", "dz", "dthx", "dthy", "dthz")))
     keys = [k for k in TWIST_KEYS if k in rec["twist"]]

@@ -12,9 +12,9 @@ import numpy as np
 import yaml
 
 from ..errors import InputError
-from .elements import Description, Inertial, Joint, matrix_quat, matrix_rpy, se3_inv
+from .elements import Description, Inertial, Joint, Link, matrix_quat, matrix_rpy, se3_inv
 
-__all__ = ["CLOSURES_FORMAT", "MJCF_TIMESTEP", "SERVO_KI", "SERVO_KP", "SERVO_KV", "WELD_SOLIMP", "WELD_SOLREF", "closures_text", "mjcf_text", "urdf_text"]
+__all__ = ["CLOSURES_FORMAT", "MJCF_ROOT", "MJCF_TIMESTEP", "MUJOCO_GRAVITY", "SERVO_KI", "SERVO_KP", "SERVO_KV", "WELD_SOLIMP", "WELD_SOLREF", "closures_text", "mjcf_text", "urdf_text"]
 
 #: MJCF twin: time step (s), weld softness (MuJoCo's solref = (time constant, damping ratio) and solimp),
 #: PID position servos on the actuated joints (MuJoCo's mujoco.pid actuator plugin; N/m, N/(m s), N s/m): see
@@ -26,6 +26,10 @@ WELD_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
 SERVO_KP = 1e8
 SERVO_KI = 1e10
 SERVO_KV = 3e5
+#: MuJoCo's default gravity (m/s^2): an MJCF twin whose world gravity is this one writes no ``gravity`` option
+MUJOCO_GRAVITY = (0.0, 0.0, -9.81)
+#: the MJCF twin's top-level body (at the world's origin) when the description has a ``world_frame``
+MJCF_ROOT = "root"
 
 
 def _f(v: float) -> str:
@@ -46,6 +50,23 @@ def _c(text: str) -> str:
 
 def _fs(vs: Iterable[float]) -> str:
     return " ".join(_f(v) for v in vs)
+
+
+def _exact(vs: Iterable[float]) -> str:
+    """Numbers to the double (``repr``), round-off -> 0: the world joint's rpy, where a right angle of 12 digits
+    (1.57079632679) would tilt the machine's frame, and the gravity in it, by 5e-12 rad."""
+    return " ".join("0" if abs(float(v)) < 1e-13 else repr(float(v)) for v in vs)
+
+
+def _world_parts(robot: Description) -> tuple[list[Link], list[Joint]]:
+    """The links and fixed joints that place the base link's frame in the z-up world (``world_frame``): none when
+    the base link is the world."""
+    if robot.world_frame is None:
+        return [], []
+    name, M = robot.world_frame
+    return ([Link("world"), Link(name)],
+            [Joint(f"world_to_{name}", "fixed", "world", name, np.asarray(M, float)),
+             Joint(f"{name}_to_base", "fixed", name, "base", np.eye(4))])
 
 
 def _inertia6(inertia: np.ndarray) -> tuple[float, ...]:
@@ -73,7 +94,8 @@ def urdf_text(robot: Description) -> str:
     root = ET.Element("robot", name=str(robot.name))
     for name, rgba in robot.materials.items():
         ET.SubElement(ET.SubElement(root, "material", name=str(name)), "color", rgba=_fs(rgba))
-    for link in robot.links.values():
+    world_links, world_joints = _world_parts(robot)
+    for link in [*world_links, *robot.links.values()]:
         el = ET.SubElement(root, "link", name=str(link.name))
         # every link gets an <inertial> (mass 0 for frames and massless links), so that no tool defaults one
         it = link.inertial if link.inertial is not None and link.inertial.mass > 0 else Inertial.point(0.0, inertia=0.0)
@@ -95,11 +117,14 @@ def urdf_text(robot: Description) -> str:
                     ET.SubElement(geometry, "sphere", radius=_f(v.size[0]))
                 if tag == "visual":
                     ET.SubElement(part, "material", name=str(v.material))
-    for j in robot.joints:
+    for j in [*world_joints, *robot.joints]:
         el = ET.SubElement(root, "joint", name=str(j.name), type=j.kind)
         ET.SubElement(el, "parent", link=str(j.parent))
         ET.SubElement(el, "child", link=str(j.child))
-        _origin(el, j.origin)
+        if any(j is w for w in world_joints):  # the world joint's rotation to the double
+            ET.SubElement(el, "origin", xyz=_fs(j.origin[:3, 3]), rpy=_exact(matrix_rpy(j.origin[:3, :3])))
+        else:
+            _origin(el, j.origin)
         if j.kind != "fixed":
             ET.SubElement(el, "axis", xyz=_fs(j.axis))
             effort, vel = (2.0e4, 0.5) if j.name in robot.actuated else (1.0e4, 10.0)
@@ -153,7 +178,8 @@ def closures_text(robot: Description) -> str:
         "# zero joint values = this position of the tool frame in the base frame (the reference configuration), m",
         "reference_pose: " + nums(robot.reference_pose),
         "reference_lengths: " + nums(robot.reference_lengths),
-        "gravity: " + nums(robot.gravity),
+        "# m/s^2, in the URDF's world axes",
+        "gravity: " + nums(robot.world_gravity()),
     ]
     return "\n".join(lines) + "\n"
 
@@ -180,7 +206,9 @@ def mjcf_text(robot: Description, *, actuators: bool = True, qpos: Mapping[str, 
     Wall = robot.world_frames()
     root = ET.Element("mujoco", model=str(robot.name))
     ET.SubElement(root, "compiler", angle="radian", inertiafromgeom="false", autolimits="true")
-    ET.SubElement(root, "option", gravity=_fs(robot.gravity), timestep=_f(MJCF_TIMESTEP), integrator="implicitfast")
+    g = robot.world_gravity()
+    gravity = {} if np.array_equal(g, MUJOCO_GRAVITY) else {"gravity": _fs(g)}  # MuJoCo's default: not written
+    ET.SubElement(root, "option", {**gravity, "timestep": _f(MJCF_TIMESTEP), "integrator": "implicitfast"})
     ET.SubElement(ET.SubElement(root, "default"), "geom", contype="0", conaffinity="0", group="1")
     servos = [a for a in robot.actuated if a in {j.name for j in robot.joints}] if actuators else []
     if servos:
@@ -228,7 +256,17 @@ def mjcf_text(robot: Description, *, actuators: bool = True, qpos: Mapping[str, 
             else:
                 body(el, cj.child, cj, cj.origin)
 
-    body(worldbody, "base", None, np.eye(4))
+    if robot.world_frame is None:
+        body(worldbody, "base", None, np.eye(4))
+    else:  # the frame of the description's numbers: a static body in the world, the base in it; inside a root body
+        # at the identity, since Pinocchio's MJCF parser (4.1) drops the pose of a top-level body
+        name, M = robot.world_frame
+        massless = {"pos": "0 0 0", "mass": "0", "diaginertia": "0 0 0"}  # frames (Pinocchio's parser needs one)
+        top = ET.SubElement(worldbody, "body", name=MJCF_ROOT, pos="0 0 0", quat="1 0 0 0")
+        ET.SubElement(top, "inertial", massless)
+        frame = ET.SubElement(top, "body", {"name": str(name), **pose_attr(np.asarray(M, float))})
+        ET.SubElement(frame, "inertial", massless)
+        body(frame, "base", None, np.eye(4))
     equality = ET.SubElement(root, "equality")
     site_parent = {j.child: j.parent for j in robot.joints if j.kind == "fixed"}
     for a, b in robot.closures:

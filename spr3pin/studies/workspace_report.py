@@ -299,12 +299,15 @@ def compare_models(reports: dict[str, MapReport]) -> str:
 
 
 def summary(report: MapReport) -> dict[str, Any]:
+    from ..spr3.robot import PAPER_FRAME  # the paper's {R} (imports Pinocchio: only when a map is written)
+
     idx = report.indices
     return {
         "spr3pin_version": __version__,
         "model": report.model,
         "wrench": report.wrench,
-        "units": "SI: m, rad (twists at P, in {R})",
+        "axes": PAPER_FRAME,
+        "units": "SI: m, rad (twists at P, in {R}: the URDF frame paper_R)",
         "grid": {"n_rho": len(report.grid.rho), "n_theta": len(report.grid.theta), "layers_z": report.grid.z},
         "global_indices": {
             "order": idx.order, "nodes": idx.n_points, "parts": idx.parts, "gravity": idx.gravity,
