@@ -11,20 +11,27 @@ from matplotlib.patches import Circle
 
 from ..paper.closedform import PAPER_SCALE
 from ..spr3.components import GROUPS
+from .figure_layout import axes_at, suptitle_at_top
 from .workspace import COMPONENTS, PAPER_UNITS, GlobalIndices, LayerGrid
 
-__all__ = ["COMPONENT_NAMES", "GROUP_COLOURS", "GROUP_LABELS", "colour_limits", "component_title", "contributions_figure", "convergence_figure", "layer_panel", "layers_figure", "save_png", "split_figure"]
+__all__ = ["COMPONENT_NAMES", "GROUP_COLOURS", "GROUP_LABELS", "PNG_COMPRESS_LEVEL", "colour_limits", "component_title", "contributions_figure", "convergence_figure", "layer_panel", "layers_figure", "save_png", "split_figure"]
 
 COMPONENT_NAMES = ("δx", "δy", "δz", "δθx", "δθy", "δθz")
 
 
-def save_png(fig: Figure, path: str | os.PathLike[str], dpi: float) -> None:
-    """Write ``fig`` as a PNG at ``dpi``: the pixels of ``fig.savefig(path, dpi=dpi)`` in one draw.
+#: zlib level of the PNG files: 1 writes the maps' smooth colour fields ~3x faster than Pillow's default 6, the
+#: files ~20 % larger, the same pixels (PNG is lossless).
+PNG_COMPRESS_LEVEL = 1
 
-    ``savefig`` on a figure with a layout engine draws it twice: once with rendering disabled, to run the
-    (constrained) layout, then for real; here the one draw on an Agg canvas runs the layout inside it (matplotlib's
-    Figure.draw does), then the buffer is written as ``savefig`` writes it (``matplotlib.image.imsave``, the same
-    metadata). ~25 % less time for the maps' figures, the same pixels (tests/studies/test_workspace_plots.py).
+
+def save_png(fig: Figure, path: str | os.PathLike[str], dpi: float, compress_level: int = PNG_COMPRESS_LEVEL) -> None:
+    """Write ``fig`` as a PNG at ``dpi``: the pixels of ``fig.savefig(path, dpi=dpi)``, drawn once.
+
+    ``savefig`` on a figure with a layout engine draws it twice (once with rendering disabled, to run the
+    layout, then for real); here one draw on an Agg canvas (which runs a layout engine, if any, inside it, as
+    matplotlib's Figure.draw does), then the buffer is written as ``savefig`` writes it
+    (``matplotlib.image.imsave``, the same metadata) at zlib level ``compress_level``
+    (tests/studies/test_workspace_plots.py: the same pixels as ``savefig``).
     """
     import matplotlib.image as mimage
     from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -32,7 +39,8 @@ def save_png(fig: Figure, path: str | os.PathLike[str], dpi: float) -> None:
     canvas = FigureCanvasAgg(fig)
     fig.set_dpi(dpi)
     canvas.draw()
-    mimage.imsave(path, canvas.buffer_rgba(), format="png", origin="upper", dpi=dpi)
+    mimage.imsave(path, canvas.buffer_rgba(), format="png", origin="upper", dpi=dpi,
+                  pil_kwargs={"compress_level": compress_level})
 
 
 def _esc(text: str) -> str:
@@ -84,62 +92,81 @@ def colour_limits(values: np.ndarray) -> tuple[float, float, str]:
 
 def layers_figure(grid: LayerGrid, twist: np.ndarray, title: str, symbol: str) -> Figure:
     """Fig. 9: rows = the layers, columns = the six components of ``twist`` (n_layers, n_rho, n_theta, 6) in SI;
-    one colour scale per component (shared by the layers), in mm or 1e-4 rad."""
+    one colour scale per component (shared by the layers), in mm or 1e-4 rad, its bar under the column.
+
+    Fixed layout (:mod:`.figure_layout`), in inches: square panels, 0.85 in on the left for the layers' labels,
+    0.55 in between columns for the tick labels, the colour bars in the bottom 1.2 in."""
     nl = len(grid.z)
-    fig = Figure(figsize=(19, 3.2 * nl + 1.6), layout="constrained")
-    axes = fig.subplots(nl, 6, squeeze=False)
+    W, H = 19.0, 3.2 * nl + 1.6
+    fig = Figure(figsize=(W, H))
+    left, right, gap, top, bottom, min_row_gap = 0.85, 0.12, 0.55, 0.7, 1.2, 0.5
+    s = min((W - left - right - 5 * gap) / 6, (H - top - bottom - (nl - 1) * min_row_gap) / nl)
+    row_gap = (H - top - bottom - nl * s) / (nl - 1) if nl > 1 else 0.0
+    x0 = left + (W - left - right - 6 * s - 5 * gap) / 2
     for c in range(6):
         vals = twist[..., c] * PAPER_SCALE[c]
         vmin, vmax, cmap = colour_limits(vals)
+        xc = x0 + c * (s + gap)
         for layer in range(nl):
-            ax = axes[layer, c]
+            ax = axes_at(fig, xc, H - top - s - layer * (s + row_gap), s, s)
             mesh = layer_panel(ax, grid, vals[layer], vmin, vmax, cmap)
             if layer == 0:
-                ax.set_title(_esc(f"{component_title(symbol, c)} ({PAPER_UNITS[c]})"), fontsize=10)
+                ax.set_title(_esc(f"{component_title(symbol, c)} ({PAPER_UNITS[c]})"), fontsize=10, y=1.0)
             if c == 0:
                 ax.set_ylabel(f"z = {grid.z[layer] * 1e3:.0f} mm\ny (mm)", fontsize=9)
             if layer == nl - 1:
                 ax.set_xlabel("x (mm)", fontsize=9)
-        cb = fig.colorbar(mesh, ax=axes[:, c], location="bottom", shrink=0.9, aspect=25)
+        cax = axes_at(fig, xc + 0.05 * s, 0.5, 0.9 * s, 0.9 * s / 25)
+        cb = fig.colorbar(mesh, cax=cax, orientation="horizontal")
         cb.set_label(f"{COMPONENTS[c]} ({PAPER_UNITS[c]})", fontsize=9)
         cb.ax.tick_params(labelsize=7)
-    fig.suptitle(_esc(title), fontsize=12)
+    suptitle_at_top(fig, _esc(title), 12)
     return fig
 
 
 def split_figure(grid: LayerGrid, rows: list[tuple[str, str, np.ndarray]], components: tuple[int, ...], title: str) -> Figure:
     """Figs. 10-11: rows = (label, symbol, twist field (n_rho, n_theta, 6)) on one layer, columns = ``components``
-    (0-based); one colour bar per panel."""
+    (0-based); one colour bar per panel, on its right.
+
+    Fixed layout (:mod:`.figure_layout`): cells of 4.6 x 4.0 in, each 0.75 in for the y labels, a square panel,
+    its colour bar and 0.75 in for the bar's tick labels and unit."""
     nr, nc = len(rows), len(components)
-    fig = Figure(figsize=(4.6 * nc + 0.6, 4.0 * nr + 0.8), layout="constrained")
-    axes = fig.subplots(nr, nc, squeeze=False)
+    W, H = 4.6 * nc + 0.6, 4.0 * nr + 0.8
+    fig = Figure(figsize=(W, H))
+    cell_w, cell_h, margin, top, ylab, pad, cbar_r, title_h = 4.6, 4.0, 0.3, 0.55, 0.75, 0.12, 0.75, 0.35
+    s = (cell_w - ylab - pad - cbar_r) / (1 + 0.85 / 20)
     for r, (label, symbol, tw) in enumerate(rows):
         for j, c in enumerate(components):
             vals = tw[..., c] * PAPER_SCALE[c]
             vmin, vmax, cmap = colour_limits(vals)
-            ax = axes[r, j]
+            x, y = margin + j * cell_w + ylab, H - top - r * cell_h - title_h - s
+            ax = axes_at(fig, x, y, s, s)
             mesh = layer_panel(ax, grid, vals, vmin, vmax, cmap)
-            ax.set_title(_esc(f"{label}: {component_title(symbol, c)}"), fontsize=10)
+            ax.set_title(_esc(f"{label}: {component_title(symbol, c)}"), fontsize=10, y=1.0)
             ax.set_xlabel("x (mm)", fontsize=9)
             ax.set_ylabel("y (mm)", fontsize=9)
-            cb = fig.colorbar(mesh, ax=ax, shrink=0.85)
+            cax = axes_at(fig, x + s + pad, y + 0.075 * s, 0.85 * s / 20, 0.85 * s)
+            cb = fig.colorbar(mesh, cax=cax)
             cb.set_label(PAPER_UNITS[c], fontsize=9)
             cb.ax.tick_params(labelsize=7)
-    fig.suptitle(_esc(title), fontsize=12)
+            cb.ax.yaxis.get_offset_text().set_horizontalalignment("left")  # a power of ten over the tick labels, not the panel
+    suptitle_at_top(fig, _esc(title), 12)
     return fig
 
 
 def contributions_figure(indices: GlobalIndices, kind: str, components: tuple[int, ...], title: str) -> Figure:
     """Fig. 12: the contribution of each component group to the workspace mean of $t,G (``kind`` =
     "gravity") or $t,E ("external"), one panel per component (0-based), in paper units; the bars of a
-    panel sum to the mean, drawn as a dashed line."""
+    panel sum to the mean, drawn as a dashed line. Fixed layout (:mod:`.figure_layout`): cells of 4.4 x 3.9 in,
+    three to a row."""
     nc = len(components)
     ncols = min(nc, 3)
     nrows = -(-nc // ncols)
-    fig = Figure(figsize=(4.4 * ncols + 0.4, 3.9 * nrows + 0.6), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(nrows, ncols, squeeze=False)).ravel()
-    for ax in axes[nc:]:
-        ax.set_visible(False)
+    W, H = 4.4 * ncols + 0.4, 3.9 * nrows + 0.6
+    fig = Figure(figsize=(W, H))
+    cell_w, cell_h, margin, top, ylab, right, title_h, xlab = 4.4, 3.9, 0.2, 0.5, 0.8, 0.2, 0.4, 0.5
+    axes = [axes_at(fig, margin + (k % ncols) * cell_w + ylab, H - top - (k // ncols + 1) * cell_h + xlab,
+                    cell_w - ylab - right, cell_h - title_h - xlab) for k in range(nc)]
     for ax, c in zip(axes, components):
         if kind == "gravity":
             vals = np.array([indices.group_gravity(g)[c] for g in GROUPS])
@@ -166,14 +193,15 @@ def contributions_figure(indices: GlobalIndices, kind: str, components: tuple[in
         ax.set_title(_esc(f"workspace mean of {component_title(symbol, c)}"), fontsize=10)
         ax.legend(fontsize=8, loc="best")
         ax.tick_params(labelsize=8)
-    fig.suptitle(_esc(title), fontsize=12)
+    suptitle_at_top(fig, _esc(title), 12)
     return fig
 
 
 def convergence_figure(orders: list[int], means: np.ndarray, labels: list[str], title: str) -> Figure:
-    """|Phi(n) - Phi(n_max)| / |Phi(n_max)| against the order n (log scale), one line per quantity."""
-    fig = Figure(figsize=(6.4, 4.4), layout="constrained")
-    ax = fig.subplots()
+    """|Phi(n) - Phi(n_max)| / |Phi(n_max)| against the order n (log scale), one line per quantity (fixed
+    layout: 0.9 in on the left for the labels, 0.55 in below)."""
+    fig = Figure(figsize=(6.4, 4.4))
+    ax = axes_at(fig, 0.9, 0.55, 6.4 - 0.9 - 0.15, 4.4 - 0.55 - 0.35)
     ref = means[-1]
     for k, lab in enumerate(labels):
         err = np.abs(means[:-1, k] - ref[k]) / abs(ref[k])

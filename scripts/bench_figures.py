@@ -1,0 +1,167 @@
+#!/usr/bin/env python
+"""Time of `spr3pin map`'s figures, this checkout against a base revision (default ``main``), in one run.
+
+    python scripts/bench_figures.py [--base main] [--rounds 3] [--inner 2] [--save docs/figures_benchmark.txt]
+
+The base's package is extracted with ``git archive`` into a temporary folder; each round runs one fresh
+interpreter per version, alternately (base, then this checkout), each pinned to one CPU like
+scripts/benchmark.py. An interpreter computes the paper map's report at the default grid and orders
+(``workspace_report.compute``, not timed), imports matplotlib (timed apart: "import"), writes the data files
+alone (``write(..., with_figures=False)``) and then everything (``write``) ``--inner`` times; the figure time is
+the difference, as in scripts/benchmark.py. The phases of the best write come from timers put around
+matplotlib's own calls: "build" the figure makers of ``workspace_report.figure_makers`` (panels, meshes,
+contours, colour bars), "draw" ``FigureCanvasAgg.draw``, of which "layout" the layout engine
+(``LayoutEngine.execute``), and "encode" the PNG writer (``matplotlib.image.imsave``). Best of all rounds, wall
+and CPU time of the interpreter; the load average before and after, since the machine may be shared (the CPU
+times are what the load disturbs least).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+PHASES = ("import", "build", "draw", "layout", "encode", "figures")
+
+
+def child(inner: int) -> None:
+    """One interpreter's measurement, printed as one JSON line."""
+    for v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ[v] = "1"
+    try:
+        os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
+    except (AttributeError, OSError):  # pragma: no cover - not Linux
+        pass
+    from spr3pin.spr3.params import paper_params
+    from spr3pin.studies import workspace_report
+
+    report = workspace_report.compute(paper_params())
+    acc = {k: [0.0, 0.0] for k in PHASES}
+
+    def clock():
+        return time.perf_counter(), time.process_time()
+
+    def add(key: str, t0: tuple[float, float]) -> None:
+        t1 = clock()
+        acc[key][0] += t1[0] - t0[0]
+        acc[key][1] += t1[1] - t0[1]
+
+    t0 = clock()
+    import matplotlib.image as mimage
+    import matplotlib.layout_engine as mlayout
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure  # noqa: F401
+
+    add("import", t0)
+
+    def timed(key, fun):
+        def wrapper(*a, **k):
+            t = clock()
+            try:
+                return fun(*a, **k)
+            finally:
+                add(key, t)
+        return wrapper
+
+    FigureCanvasAgg.draw = timed("draw", FigureCanvasAgg.draw)
+    for cls in (mlayout.ConstrainedLayoutEngine, mlayout.TightLayoutEngine):
+        cls.execute = timed("layout", cls.execute)
+    mimage.imsave = timed("encode", mimage.imsave)
+    makers = workspace_report.figure_makers
+    workspace_report.figure_makers = lambda rep: {n: timed("build", f) for n, f in makers(rep).items()}
+
+    with tempfile.TemporaryDirectory() as tmp:
+        t = clock()
+        workspace_report.write(report, Path(tmp) / "data", with_figures=False)
+        data = [a - b for a, b in zip(clock(), t)]
+        best: dict[str, list[float]] | None = None
+        for _ in range(inner):
+            for k in PHASES[1:]:
+                acc[k] = [0.0, 0.0]
+            t = clock()
+            workspace_report.write(report, Path(tmp) / "all")
+            acc["figures"] = [a - b - d for a, b, d in zip(clock(), t, data)]
+            if best is None or acc["figures"][0] < best["figures"][0]:
+                best = {k: list(v) for k, v in acc.items()}
+        sizes = {p.name: p.stat().st_size for p in (Path(tmp) / "all").glob("*.png")}
+    import spr3pin
+
+    print(json.dumps({"phases": best, "png_bytes": sizes, "package": str(Path(spr3pin.__file__).parent)}))
+
+
+def run_child(tree: Path, inner: int) -> dict:
+    env = {**os.environ, "PYTHONPATH": str(tree)}
+    out = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--child", "--inner", str(inner)], env=env,
+                         capture_output=True, text=True, check=True, cwd=tempfile.gettempdir())
+    res = json.loads(out.stdout.strip().splitlines()[-1])
+    if Path(res["package"]) != tree / "spr3pin":
+        raise SystemExit(f"the interpreter for {tree} imported spr3pin from {res['package']}")
+    return res
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--base", default="main", help="git revision to compare with (default main)")
+    ap.add_argument("--rounds", type=int, default=3, help="interpreters per version, run alternately (default 3)")
+    ap.add_argument("--inner", type=int, default=2, help="writes per interpreter (default 2)")
+    ap.add_argument("--save", type=Path, default=None, help="also write the report to this file")
+    ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.child:
+        child(args.inner)
+        return 0
+    head = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                          check=True).stdout.strip()
+    base = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", args.base], capture_output=True, text=True,
+                          check=True).stdout.strip()
+    dirty = subprocess.run(["git", "-C", str(ROOT), "status", "--porcelain", "spr3pin"], capture_output=True, text=True,
+                           check=True).stdout.strip()
+    load0 = os.getloadavg()
+    results: dict[str, list[dict]] = {"base": [], "this": []}
+    with tempfile.TemporaryDirectory() as tmp:
+        arch = subprocess.run(["git", "-C", str(ROOT), "archive", args.base, "spr3pin"], capture_output=True, check=True)
+        subprocess.run(["tar", "-x", "-C", tmp], input=arch.stdout, check=True)
+        for _ in range(args.rounds):
+            results["base"].append(run_child(Path(tmp), args.inner))
+            results["this"].append(run_child(ROOT, args.inner))
+    load1 = os.getloadavg()
+
+    def best(which: str) -> dict:
+        return min(results[which], key=lambda r: r["phases"]["figures"][0])
+
+    b, n = best("base"), best("this")
+    lines = [f"$ python scripts/bench_figures.py --base {args.base} --rounds {args.rounds} --inner {args.inner}",
+             f"base {args.base} = {base}; this checkout {head}{' with uncommitted changes' if dirty else ''}; "
+             f"Python {platform.python_version()}, {os.cpu_count()} CPUs, each interpreter pinned to one; "
+             f"load average {load0[0]:.2f} before, {load1[0]:.2f} after",
+             "", "spr3pin map's 7 figures (paper model, default grid), best of "
+             f"{args.rounds} x {args.inner} writes, s:", "",
+             f"{'phase':<10s}{'base wall':>11s}{'base CPU':>10s}{'this wall':>11s}{'this CPU':>10s}{'ratio CPU':>11s}"]
+    for k in PHASES:
+        bw, bc = b["phases"][k]
+        nw, nc = n["phases"][k]
+        lines.append(f"{k:<10s}{bw:11.2f}{bc:10.2f}{nw:11.2f}{nc:10.2f}{bc / nc if nc > 0.005 else float('nan'):11.2f}")
+    tb, tn = b["phases"]["figures"], n["phases"]["figures"]
+    lines += ["", f"figures (the write with figures minus the data files, matplotlib's import not included): "
+              f"{tb[0]:.2f} s -> {tn[0]:.2f} s wall ({tb[0] / tn[0]:.2f}x), {tb[1]:.2f} s -> {tn[1]:.2f} s CPU "
+              f"({tb[1] / tn[1]:.2f}x); with the import {tb[0] + b['phases']['import'][0]:.2f} s -> "
+              f"{tn[0] + n['phases']['import'][0]:.2f} s wall",
+              "PNG sizes (kB), base -> this: " + ", ".join(f"{k} {b['png_bytes'][k] / 1e3:.0f} -> {v / 1e3:.0f}"
+                                                           for k, v in sorted(n["png_bytes"].items()))]
+    text = "\n".join(lines) + "\n"
+    print(text, end="")
+    if args.save:
+        args.save.write_text(text, encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
