@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Time of `spr3pin map`'s figures, this checkout against a base revision (default ``main``), in one run.
 
-    python scripts/bench_figures.py [--base main] [--rounds 3] [--inner 2] [--save docs/figures_benchmark.txt]
+    python scripts/bench_figures.py [--base main] [--rounds 4] [--inner 1] [--workers 2] [--save docs/figures_benchmark.txt]
 
 The base's package is extracted with ``git archive`` into a temporary folder; each round runs one fresh
 interpreter per version, alternately (base, then this checkout), each pinned to one CPU like
@@ -13,7 +13,8 @@ matplotlib's own calls: "build" the figure makers of ``workspace_report.figure_m
 contours, colour bars), "draw" ``FigureCanvasAgg.draw``, of which "layout" the layout engine
 (``LayoutEngine.execute``), and "encode" the PNG writer (``matplotlib.image.imsave``). Best of all rounds, wall
 and CPU time of the interpreter; the load average before and after, since the machine may be shared (the CPU
-times are what the load disturbs least).
+times are what the load disturbs least). With ``--workers N`` (default 2), each round also times this checkout's
+figures drawn on N worker processes (``write(..., executor=...)``, as ``spr3pin map --workers N`` does), wall time.
 """
 
 from __future__ import annotations
@@ -32,12 +33,14 @@ ROOT = Path(__file__).resolve().parents[1]
 PHASES = ("import", "build", "draw", "layout", "encode", "figures")
 
 
-def child(inner: int) -> None:
-    """One interpreter's measurement, printed as one JSON line."""
+def child(inner: int, workers: int) -> None:
+    """One interpreter's measurement, printed as one JSON line; ``workers`` > 1: the figures drawn by
+    ``write(..., executor=Executor(workers=workers))`` on that many processes, the interpreter not pinned."""
     for v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ[v] = "1"
     try:
-        os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
+        if workers == 1:
+            os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
     except (AttributeError, OSError):  # pragma: no cover - not Linux
         pass
     from spr3pin.spr3.params import paper_params
@@ -76,7 +79,7 @@ def child(inner: int) -> None:
         cls.execute = timed("layout", cls.execute)
     mimage.imsave = timed("encode", mimage.imsave)
     makers = workspace_report.figure_makers
-    workspace_report.figure_makers = lambda rep: {n: timed("build", f) for n, f in makers(rep).items()}
+    workspace_report.figure_makers = lambda *a, **k: {n: timed("build", f) for n, f in makers(*a, **k).items()}
 
     with tempfile.TemporaryDirectory() as tmp:
         t = clock()
@@ -87,7 +90,12 @@ def child(inner: int) -> None:
             for k in PHASES[1:]:
                 acc[k] = [0.0, 0.0]
             t = clock()
-            workspace_report.write(report, Path(tmp) / "all")
+            if workers == 1:
+                workspace_report.write(report, Path(tmp) / "all")
+            else:
+                from spr3pin.studies.parallel import Executor
+
+                workspace_report.write(report, Path(tmp) / "all", executor=Executor(workers=workers))
             acc["figures"] = [a - b - d for a, b, d in zip(clock(), t, data)]
             if best is None or acc["figures"][0] < best["figures"][0]:
                 best = {k: list(v) for k, v in acc.items()}
@@ -97,10 +105,13 @@ def child(inner: int) -> None:
     print(json.dumps({"phases": best, "png_bytes": sizes, "package": str(Path(spr3pin.__file__).parent)}))
 
 
-def run_child(tree: Path, inner: int) -> dict:
+def run_child(tree: Path, inner: int, workers: int = 1) -> dict:
     env = {**os.environ, "PYTHONPATH": str(tree)}
-    out = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--child", "--inner", str(inner)], env=env,
-                         capture_output=True, text=True, check=True, cwd=tempfile.gettempdir())
+    out = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--child", "--inner", str(inner),
+                          "--workers", str(workers)], env=env,
+                         capture_output=True, text=True, cwd=tempfile.gettempdir())
+    if out.returncode:
+        raise SystemExit(f"the interpreter for {tree} failed:\n{out.stderr}")
     res = json.loads(out.stdout.strip().splitlines()[-1])
     if Path(res["package"]) != tree / "spr3pin":
         raise SystemExit(f"the interpreter for {tree} imported spr3pin from {res['package']}")
@@ -110,13 +121,15 @@ def run_child(tree: Path, inner: int) -> dict:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--base", default="main", help="git revision to compare with (default main)")
-    ap.add_argument("--rounds", type=int, default=3, help="interpreters per version, run alternately (default 3)")
-    ap.add_argument("--inner", type=int, default=2, help="writes per interpreter (default 2)")
+    ap.add_argument("--rounds", type=int, default=4, help="interpreters per version, run alternately (default 3)")
+    ap.add_argument("--inner", type=int, default=1, help="writes per interpreter (default 1: the first, as in spr3pin map)")
     ap.add_argument("--save", type=Path, default=None, help="also write the report to this file")
+    ap.add_argument("--workers", type=int, default=2,
+                    help="also time this checkout's figures drawn on N worker processes (write's executor; 1: not)")
     ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
-        child(args.inner)
+        child(args.inner, args.workers)
         return 0
     head = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
                           check=True).stdout.strip()
@@ -125,20 +138,27 @@ def main(argv: list[str] | None = None) -> int:
     dirty = subprocess.run(["git", "-C", str(ROOT), "status", "--porcelain", "spr3pin"], capture_output=True, text=True,
                            check=True).stdout.strip()
     load0 = os.getloadavg()
-    results: dict[str, list[dict]] = {"base": [], "this": []}
+    results: dict[str, list[dict]] = {"base": [], "this": [], "spread": []}
     with tempfile.TemporaryDirectory() as tmp:
         arch = subprocess.run(["git", "-C", str(ROOT), "archive", args.base, "spr3pin"], capture_output=True, check=True)
         subprocess.run(["tar", "-x", "-C", tmp], input=arch.stdout, check=True)
         for _ in range(args.rounds):
             results["base"].append(run_child(Path(tmp), args.inner))
             results["this"].append(run_child(ROOT, args.inner))
+            if args.workers > 1:
+                results["spread"].append(run_child(ROOT, args.inner, args.workers))
     load1 = os.getloadavg()
 
     def best(which: str) -> dict:
         return min(results[which], key=lambda r: r["phases"]["figures"][0])
 
     b, n = best("base"), best("this")
-    lines = [f"$ python scripts/bench_figures.py --base {args.base} --rounds {args.rounds} --inner {args.inner}",
+
+    def median(which: str, col: int) -> float:
+        vals = sorted(r["phases"]["figures"][col] for r in results[which])
+        return vals[len(vals) // 2] if len(vals) % 2 else 0.5 * (vals[len(vals) // 2 - 1] + vals[len(vals) // 2])
+
+    lines = [f"$ python scripts/bench_figures.py --base {args.base} --rounds {args.rounds} --inner {args.inner} --workers {args.workers}",
              f"base {args.base} = {base}; this checkout {head}{' with uncommitted changes' if dirty else ''}; "
              f"Python {platform.python_version()}, {os.cpu_count()} CPUs, each interpreter pinned to one; "
              f"load average {load0[0]:.2f} before, {load1[0]:.2f} after",
@@ -154,6 +174,11 @@ def main(argv: list[str] | None = None) -> int:
               f"{tb[0]:.2f} s -> {tn[0]:.2f} s wall ({tb[0] / tn[0]:.2f}x), {tb[1]:.2f} s -> {tn[1]:.2f} s CPU "
               f"({tb[1] / tn[1]:.2f}x); with the import {tb[0] + b['phases']['import'][0]:.2f} s -> "
               f"{tn[0] + n['phases']['import'][0]:.2f} s wall",
+              f"medians over the rounds: {median('base', 0):.2f} s -> {median('this', 0):.2f} s wall, "
+              f"{median('base', 1):.2f} s -> {median('this', 1):.2f} s CPU ({median('base', 1) / median('this', 1):.2f}x)",
+              *([f"this checkout with the figures on {args.workers} worker processes (not pinned; the workers' CPU "
+                 f"not counted): best {best('spread')['phases']['figures'][0]:.2f} s wall, median {median('spread', 0):.2f} s"]
+                if results["spread"] else []),
               "PNG sizes (kB), base -> this: " + ", ".join(f"{k} {b['png_bytes'][k] / 1e3:.0f} -> {v / 1e3:.0f}"
                                                            for k, v in sorted(n["png_bytes"].items()))]
     text = "\n".join(lines) + "\n"

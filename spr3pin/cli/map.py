@@ -129,7 +129,7 @@ def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     report = compute(params, n_rho, n_theta, wrench, index_order=args.order, orders=orders, symmetry_order=args.symmetry_order,
                      chunk=args.chunk, progress=sys.stderr.isatty(), model=model, executor=ex)
-    paths = write(report, out, with_figures=not args.no_figures, progress=sys.stderr.isatty())
+    paths = write(report, out, with_figures=not args.no_figures, progress=sys.stderr.isatty(), executor=ex)
     print(format_tables(report))
     print(f"wrote {len(paths)} files to {args.out}/ in {time.perf_counter() - t0:.1f} s: " + ", ".join(p.name for p in paths))
     return 0

@@ -1,7 +1,7 @@
 """Fixed figure layouts: every panel and colour bar placed at a position given in inches, with no layout engine.
 
 matplotlib's constrained layout measures every tick label, axis label and title of every panel (twice) before
-the figure is drawn, which was ~45 % of the time of ``spr3pin map``'s figures. The maps' figures have a known
+the figure is drawn, the largest phase of ``spr3pin map``'s figures (scripts/bench_figures.py). The maps' figures have a known
 structure (square panels of a disc, tick labels of a few characters in fixed font sizes), so their margins are
 fixed here once, in inches; tests/studies/test_workspace_plots.py checks on drawn figures that no text leaves
 the canvas and that no panel's labels run into another panel or colour bar, which is what the layout engine

@@ -4,8 +4,14 @@ state). Plots are in the paper's units: positions in mm, deflections in mm and 1
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from functools import partial
+from typing import BinaryIO
 
 import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.colorbar import Colorbar
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
@@ -14,17 +20,17 @@ from ..spr3.components import GROUPS
 from .figure_layout import axes_at, suptitle_at_top
 from .workspace import COMPONENTS, PAPER_UNITS, GlobalIndices, LayerGrid
 
-__all__ = ["COMPONENT_NAMES", "GROUP_COLOURS", "GROUP_LABELS", "PNG_COMPRESS_LEVEL", "colour_limits", "component_title", "contributions_figure", "convergence_figure", "layer_panel", "layers_figure", "save_png", "split_figure"]
+__all__ = ["COMPONENT_NAMES", "GROUP_COLOURS", "GROUP_LABELS", "PNG_COMPRESS_LEVEL", "FrameCache", "MapFrame", "colour_limits", "component_title", "contributions_figure", "convergence_figure", "layer_panel", "layers_figure", "save_png", "split_figure"]
 
 COMPONENT_NAMES = ("δx", "δy", "δz", "δθx", "δθy", "δθz")
 
 
-#: zlib level of the PNG files: 1 writes the maps' smooth colour fields ~3x faster than Pillow's default 6, the
-#: files ~20 % larger, the same pixels (PNG is lossless).
+#: zlib level of the PNG files: 1 writes the maps' smooth colour fields faster than Pillow's default 6 (the
+#: "encode" phase of scripts/bench_figures.py), the files somewhat larger, the same pixels (PNG is lossless).
 PNG_COMPRESS_LEVEL = 1
 
 
-def save_png(fig: Figure, path: str | os.PathLike[str], dpi: float, compress_level: int = PNG_COMPRESS_LEVEL) -> None:
+def save_png(fig: Figure, path: str | os.PathLike[str] | BinaryIO, dpi: float, compress_level: int = PNG_COMPRESS_LEVEL) -> None:
     """Write ``fig`` as a PNG at ``dpi``: the pixels of ``fig.savefig(path, dpi=dpi)``, drawn once.
 
     ``savefig`` on a figure with a layout engine draws it twice (once with rendering disabled, to run the
@@ -62,10 +68,28 @@ def _closed(grid: LayerGrid, values: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return close(x) * 1e3, close(y) * 1e3, close(values)
 
 
+def _triangles(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    """(n, 3) vertex indices (C order of X, Y (n_r, n_c)) of two triangles per cell of the mesh, split along
+    the diagonal (i, j)-(i + 1, j + 1); the triangles of zero area (at rho = 0) left out."""
+    n_r, n_c = X.shape
+    i, j = np.meshgrid(np.arange(n_r - 1), np.arange(n_c - 1), indexing="ij")
+    a = (i * n_c + j).ravel()
+    tri = np.concatenate([np.stack([a, a + n_c, a + n_c + 1], axis=1), np.stack([a, a + n_c + 1, a + 1], axis=1)])
+    x, y = X.ravel()[tri], Y.ravel()[tri]
+    area = (x[:, 1] - x[:, 0]) * (y[:, 2] - y[:, 0]) - (x[:, 2] - x[:, 0]) * (y[:, 1] - y[:, 0])
+    return tri[area != 0]
+
+
 def layer_panel(ax, grid: LayerGrid, values: np.ndarray, vmin: float, vmax: float, cmap: str):
-    """One colour map of ``values`` (n_rho, n_theta), in paper units, on the polar layer grid; returns the mesh."""
+    """One colour map of ``values`` (n_rho, n_theta), in paper units, on the polar layer grid; returns the mesh.
+
+    Colours interpolated linearly (Gouraud) over two triangles per grid cell (``tripcolor``): half the
+    triangles of ``pcolormesh(shading="gouraud")``, which splits each cell into four about its centre."""
+    from matplotlib.tri import Triangulation
+
     X, Y, V = _closed(grid, values)
-    mesh = ax.pcolormesh(X, Y, V, shading="gouraud", cmap=cmap, vmin=vmin, vmax=vmax, rasterized=True)
+    tri = Triangulation(X.ravel(), Y.ravel(), _triangles(X, Y))
+    mesh = ax.tripcolor(tri, V.ravel(), shading="gouraud", cmap=cmap, vmin=vmin, vmax=vmax, rasterized=True)
     if np.ptp(V) > 0:
         ax.contour(X, Y, V, levels=7, colors="k", linewidths=0.4, alpha=0.6)
     radius, centre = grid.ws.R * 1e3, -grid.ws.f * 1e3
@@ -76,6 +100,17 @@ def layer_panel(ax, grid: LayerGrid, values: np.ndarray, vmin: float, vmax: floa
     ax.set_ylim(centre - radius * 1.04, centre + radius * 1.04)
     ax.tick_params(labelsize=7)
     return mesh
+
+
+def _empty_labels_placed(fig: Figure) -> Figure:
+    """Every axis of ``fig`` without a label gets its (empty) label's place given: matplotlib then skips
+    measuring that axis's tick labels a second time, at every draw, to move the label clear of them. The same
+    pixels (there is nothing to draw); an axis that has a label keeps its automatic place."""
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            if not axis.label.get_text():
+                axis.set_label_coords(0.5, 0.5)
+    return fig
 
 
 def colour_limits(values: np.ndarray) -> tuple[float, float, str]:
@@ -90,25 +125,74 @@ def colour_limits(values: np.ndarray) -> tuple[float, float, str]:
     return lo, hi, "viridis"
 
 
-def layers_figure(grid: LayerGrid, twist: np.ndarray, title: str, symbol: str) -> Figure:
-    """Fig. 9: rows = the layers, columns = the six components of ``twist`` (n_layers, n_rho, n_theta, 6) in SI;
-    one colour scale per component (shared by the layers), in mm or 1e-4 rad, its bar under the column.
+@dataclass
+class MapFrame:
+    """A figure of map panels and colour bars, placed once. :meth:`clear` takes the panels' data away (meshes,
+    contours, outlines) so that the frame is filled again; the axes with their ticks and the colour bars stay,
+    which is most of the cost of a figure of many panels."""
 
-    Fixed layout (:mod:`.figure_layout`), in inches: square panels, 0.85 in on the left for the layers' labels,
-    0.55 in between columns for the tick labels, the colour bars in the bottom 1.2 in."""
-    nl = len(grid.z)
+    fig: Figure
+    panels: list[Axes]
+    bars: list[Axes]
+    colorbars: list[Colorbar] = field(default_factory=list)
+
+    def clear(self) -> None:
+        for ax in self.panels:
+            for artist in [*ax.collections, *ax.patches, *ax.lines]:
+                artist.remove()
+
+    def colorbar(self, k: int, mesh, **kw) -> Colorbar:
+        """The ``k``-th colour bar, made for ``mesh`` or, in a frame filled before, made to follow it."""
+        if k < len(self.colorbars):
+            self.colorbars[k].update_normal(mesh)
+        else:
+            self.colorbars.append(self.fig.colorbar(mesh, cax=self.bars[k], **kw))
+        return self.colorbars[k]
+
+
+class FrameCache:
+    """The last frame of each layout (:class:`MapFrame`): :func:`layers_figure` and :func:`split_figure` given
+    one refill the frame of the same layout rather than build a new figure, so a figure drawn with a cache is
+    valid until the next figure of its layout is made with it (``spr3pin map`` saves each before the next).
+    A refilled figure has the pixels of a new one (tests/studies/test_workspace_plots.py)."""
+
+    def __init__(self) -> None:
+        self._frames: dict[tuple[str, int, int], MapFrame] = {}
+
+    def get(self, key: tuple[str, int, int], build: Callable[[], MapFrame]) -> MapFrame:
+        if key in self._frames:
+            self._frames[key].clear()
+        else:
+            self._frames[key] = build()
+        return self._frames[key]
+
+
+def _layers_frame(nl: int) -> MapFrame:
+    """Fixed layout of Fig. 9 (:mod:`.figure_layout`), in inches: square panels, 0.85 in on the left for the
+    layers' labels, 0.55 in between columns for the tick labels, the colour bars in the bottom 1.2 in; panels
+    column by column (component c, layer l at c * nl + l)."""
     W, H = 19.0, 3.2 * nl + 1.6
     fig = Figure(figsize=(W, H))
     left, right, gap, top, bottom, min_row_gap = 0.85, 0.12, 0.55, 0.7, 1.2, 0.5
     s = min((W - left - right - 5 * gap) / 6, (H - top - bottom - (nl - 1) * min_row_gap) / nl)
     row_gap = (H - top - bottom - nl * s) / (nl - 1) if nl > 1 else 0.0
     x0 = left + (W - left - right - 6 * s - 5 * gap) / 2
+    xs = [x0 + c * (s + gap) for c in range(6)]
+    panels = [axes_at(fig, xc, H - top - s - layer * (s + row_gap), s, s) for xc in xs for layer in range(nl)]
+    return MapFrame(fig, panels, [axes_at(fig, xc + 0.05 * s, 0.5, 0.9 * s, 0.9 * s / 25) for xc in xs])
+
+
+def layers_figure(grid: LayerGrid, twist: np.ndarray, title: str, symbol: str, frames: FrameCache | None = None) -> Figure:
+    """Fig. 9: rows = the layers, columns = the six components of ``twist`` (n_layers, n_rho, n_theta, 6) in SI;
+    one colour scale per component (shared by the layers), in mm or 1e-4 rad, its bar under the column
+    (layout: :func:`_layers_frame`). With ``frames``, the last such figure of as many layers is refilled."""
+    nl = len(grid.z)
+    frame = (frames or FrameCache()).get(("layers", nl, 6), partial(_layers_frame, nl))
     for c in range(6):
         vals = twist[..., c] * PAPER_SCALE[c]
         vmin, vmax, cmap = colour_limits(vals)
-        xc = x0 + c * (s + gap)
         for layer in range(nl):
-            ax = axes_at(fig, xc, H - top - s - layer * (s + row_gap), s, s)
+            ax = frame.panels[c * nl + layer]
             mesh = layer_panel(ax, grid, vals[layer], vmin, vmax, cmap)
             if layer == 0:
                 ax.set_title(_esc(f"{component_title(symbol, c)} ({PAPER_UNITS[c]})"), fontsize=10, y=1.0)
@@ -116,42 +200,47 @@ def layers_figure(grid: LayerGrid, twist: np.ndarray, title: str, symbol: str) -
                 ax.set_ylabel(f"z = {grid.z[layer] * 1e3:.0f} mm\ny (mm)", fontsize=9)
             if layer == nl - 1:
                 ax.set_xlabel("x (mm)", fontsize=9)
-        cax = axes_at(fig, xc + 0.05 * s, 0.5, 0.9 * s, 0.9 * s / 25)
-        cb = fig.colorbar(mesh, cax=cax, orientation="horizontal")
+        cb = frame.colorbar(c, mesh, orientation="horizontal")
         cb.set_label(f"{COMPONENTS[c]} ({PAPER_UNITS[c]})", fontsize=9)
         cb.ax.tick_params(labelsize=7)
-    suptitle_at_top(fig, _esc(title), 12)
-    return fig
+    suptitle_at_top(frame.fig, _esc(title), 12)
+    return _empty_labels_placed(frame.fig)
 
 
-def split_figure(grid: LayerGrid, rows: list[tuple[str, str, np.ndarray]], components: tuple[int, ...], title: str) -> Figure:
-    """Figs. 10-11: rows = (label, symbol, twist field (n_rho, n_theta, 6)) on one layer, columns = ``components``
-    (0-based); one colour bar per panel, on its right.
-
-    Fixed layout (:mod:`.figure_layout`): cells of 4.6 x 4.0 in, each 0.75 in for the y labels, a square panel,
-    its colour bar and 0.75 in for the bar's tick labels and unit."""
-    nr, nc = len(rows), len(components)
+def _split_frame(nr: int, nc: int) -> MapFrame:
+    """Fixed layout of Figs. 10-11 (:mod:`.figure_layout`): cells of 4.6 x 4.0 in, each 0.75 in for the y labels,
+    a square panel, its colour bar and 0.75 in for the bar's tick labels and unit; panels row by row."""
     W, H = 4.6 * nc + 0.6, 4.0 * nr + 0.8
     fig = Figure(figsize=(W, H))
     cell_w, cell_h, margin, top, ylab, pad, cbar_r, title_h = 4.6, 4.0, 0.3, 0.55, 0.75, 0.12, 0.75, 0.35
     s = (cell_w - ylab - pad - cbar_r) / (1 + 0.85 / 20)
+    corners = [(margin + j * cell_w + ylab, H - top - r * cell_h - title_h - s) for r in range(nr) for j in range(nc)]
+    return MapFrame(fig, [axes_at(fig, x, y, s, s) for x, y in corners],
+                    [axes_at(fig, x + s + pad, y + 0.075 * s, 0.85 * s / 20, 0.85 * s) for x, y in corners])
+
+
+def split_figure(grid: LayerGrid, rows: list[tuple[str, str, np.ndarray]], components: tuple[int, ...], title: str,
+                 frames: FrameCache | None = None) -> Figure:
+    """Figs. 10-11: rows = (label, symbol, twist field (n_rho, n_theta, 6)) on one layer, columns = ``components``
+    (0-based); one colour bar per panel, on its right (layout: :func:`_split_frame`). With ``frames``, the last
+    such figure of as many rows and columns is refilled."""
+    nr, nc = len(rows), len(components)
+    frame = (frames or FrameCache()).get(("split", nr, nc), partial(_split_frame, nr, nc))
     for r, (label, symbol, tw) in enumerate(rows):
         for j, c in enumerate(components):
             vals = tw[..., c] * PAPER_SCALE[c]
             vmin, vmax, cmap = colour_limits(vals)
-            x, y = margin + j * cell_w + ylab, H - top - r * cell_h - title_h - s
-            ax = axes_at(fig, x, y, s, s)
+            ax = frame.panels[r * nc + j]
             mesh = layer_panel(ax, grid, vals, vmin, vmax, cmap)
             ax.set_title(_esc(f"{label}: {component_title(symbol, c)}"), fontsize=10, y=1.0)
             ax.set_xlabel("x (mm)", fontsize=9)
             ax.set_ylabel("y (mm)", fontsize=9)
-            cax = axes_at(fig, x + s + pad, y + 0.075 * s, 0.85 * s / 20, 0.85 * s)
-            cb = fig.colorbar(mesh, cax=cax)
+            cb = frame.colorbar(r * nc + j, mesh)
             cb.set_label(PAPER_UNITS[c], fontsize=9)
             cb.ax.tick_params(labelsize=7)
             cb.ax.yaxis.get_offset_text().set_horizontalalignment("left")  # a power of ten over the tick labels, not the panel
-    suptitle_at_top(fig, _esc(title), 12)
-    return fig
+    suptitle_at_top(frame.fig, _esc(title), 12)
+    return _empty_labels_placed(frame.fig)
 
 
 def contributions_figure(indices: GlobalIndices, kind: str, components: tuple[int, ...], title: str) -> Figure:
@@ -190,11 +279,11 @@ def contributions_figure(indices: GlobalIndices, kind: str, components: tuple[in
         ax.set_xticks(xs, [GROUP_LABELS[g] for g in GROUPS], fontsize=8)
         ax.set_ylabel(f"mean {COMPONENTS[c]} ({PAPER_UNITS[c]})", fontsize=9)
         symbol = "$t,G" if kind == "gravity" else "$t,E"
-        ax.set_title(_esc(f"workspace mean of {component_title(symbol, c)}"), fontsize=10)
+        ax.set_title(_esc(f"workspace mean of {component_title(symbol, c)}"), fontsize=10, y=1.0)
         ax.legend(fontsize=8, loc="best")
         ax.tick_params(labelsize=8)
     suptitle_at_top(fig, _esc(title), 12)
-    return fig
+    return _empty_labels_placed(fig)
 
 
 def convergence_figure(orders: list[int], means: np.ndarray, labels: list[str], title: str) -> Figure:
@@ -210,5 +299,5 @@ def convergence_figure(orders: list[int], means: np.ndarray, labels: list[str], 
     ax.set_ylabel(f"relative difference to n = {orders[-1]}")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
-    ax.set_title(_esc(title), fontsize=11)
-    return fig
+    ax.set_title(_esc(title), fontsize=11, y=1.0)
+    return _empty_labels_placed(fig)

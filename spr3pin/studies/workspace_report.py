@@ -19,6 +19,7 @@ from ..io import (  # MANIFEST: written last by write, the files of the run that
     MANIFEST,
     jsonable,
     remove_stale_temporaries,
+    write_bytes_atomic,
     write_json_atomic,
     write_manifest,
     write_text_atomic,
@@ -307,14 +308,21 @@ DATA = ("maps.npz", "maps.csv", "global_indices.csv", "convergence.csv", "symmet
         "tables.md", "params.toml")
 
 
-def figure_makers(report: MapReport) -> dict[str, Callable[[], Any]]:
-    """name -> a function that draws that matplotlib Figure (so that a caller can show progress per figure)."""
+def figure_makers(report: MapReport, reuse: bool = False) -> dict[str, Callable[[], Any]]:
+    """name -> a function that draws that matplotlib Figure (so that a caller can show progress per figure).
+
+    ``reuse``: the figures of one layout share one Figure (``workspace_plots.FrameCache``: Fig. 9's two, and
+    Figs. 10 and 11 with the paper model), each valid until the next one of its layout is made -- for a caller
+    that saves each figure before it makes the next (:func:`write`)."""
     from .workspace_plots import (
+        FrameCache,
         contributions_figure,
         convergence_figure,
         layers_figure,
         split_figure,
     )
+
+    frames = FrameCache() if reuse else None
 
     g, m = report.grid, report.maps
     mid = 1  # z = H + h/2
@@ -328,14 +336,18 @@ def figure_makers(report: MapReport) -> dict[str, Callable[[], Any]]:
     conv_means = np.array([np.concatenate([gi.gravity[1:4] * PAPER_SCALE[1:4], gi.external[[0, 4]] * PAPER_SCALE[[0, 4]]])
                            for gi in report.convergence])
     return {
-        "fig9_gravity.png": partial(layers_figure, g, m["gravity"], f"Fig. 9: deflection under gravity $t,G over the task workspace{by}", "$t,G"),
-        "fig9_external.png": partial(layers_figure, g, m["external"], f"Deflection under the external wrench {wtxt}: $t,E{by}", "$t,E"),
+        "fig9_gravity.png": partial(layers_figure, g, m["gravity"], f"Fig. 9: deflection under gravity $t,G over the task workspace{by}", "$t,G",
+                                    frames=frames),
+        "fig9_external.png": partial(layers_figure, g, m["external"], f"Deflection under the external wrench {wtxt}: $t,E{by}", "$t,E",
+                                     frames=frames),
         "fig10_platform_limbs.png": partial(split_figure,
             g, [("platform", "$t,GP", m["gravity_platform"][mid]), ("limbs", "$t,GL", m["gravity_limbs"][mid])], (1, 2, 3),
-            f"Fig. 10: $t,G(2..4) from the platform's and the limbs' weight at z = H + h/2 = {g.z[mid] * 1e3:.0f} mm{by}"),
+            f"Fig. 10: $t,G(2..4) from the platform's and the limbs' weight at z = H + h/2 = {g.z[mid] * 1e3:.0f} mm{by}",
+            frames=frames),
         "fig11_limbs_lumped_distributed.png": partial(split_figure,
             g, limb_rows, (1, 2, 3),
-            f"Fig. 11: limb part split into $t,GL' and $t,GL''{' and the named terms' if terms else ''} at z = {g.z[mid] * 1e3:.0f} mm{by}"),
+            f"Fig. 11: limb part split into $t,GL' and $t,GL''{' and the named terms' if terms else ''} at z = {g.z[mid] * 1e3:.0f} mm{by}",
+            frames=frames),
         "fig12_contributions_gravity.png": partial(contributions_figure,
             report.indices, "gravity", (1, 2, 3), f"Fig. 12: contributions of the component groups to the workspace means of $t,G{by}"),
         "fig12_contributions_external.png": partial(contributions_figure,
@@ -348,19 +360,41 @@ def figure_makers(report: MapReport) -> dict[str, Callable[[], Any]]:
 
 
 
+#: The figures that share one frame with ``figure_makers(reuse=True)``, made in this order (one task each when
+#: :func:`write` is given an executor).
+FIGURE_GROUPS: tuple[tuple[str, ...], ...] = (FIGURES[:2], FIGURES[2:4], FIGURES[4:])
+
+
+def render_figures(task: tuple[MapReport, tuple[str, ...], int]) -> list[bytes]:
+    """The PNG files (bytes) of the figures ``names`` of ``report`` at ``dpi``, ``task`` = (report, names, dpi):
+    the bytes :func:`write` writes serially (the same code; a task of an executor)."""
+    from .workspace_plots import save_png
+
+    report, names, dpi = task
+    makers = figure_makers(report, reuse=True)
+    out = []
+    for name in names:
+        buf = io.BytesIO()
+        save_png(makers[name](), buf, dpi=dpi)
+        out.append(buf.getvalue())
+    return out
+
+
 def figures(report: MapReport) -> dict[str, Any]:
     """name -> matplotlib Figure."""
     return {name: make() for name, make in figure_makers(report).items()}
 
 
-def write(report: MapReport, out: Path, *, with_figures: bool = True, dpi: int = 110, progress: bool = False) -> list[Path]:
+def write(report: MapReport, out: Path, *, with_figures: bool = True, dpi: int = 110, progress: bool = False,
+          executor: Executor = SERIAL) -> list[Path]:
     """Write every product into ``out`` (created), each file atomically; returns the paths.
 
     An interrupted run is visible and never mistaken for a complete one: the temporary files a killed run
     left are removed first, the old :data:`MANIFEST` is removed before the first file is replaced, and the
     new one (listing this run's files) is written last. A folder whose manifest is missing, or does not list
     a file, holds an incomplete or older run. ``progress``: a progress bar over the figures (drawing and saving
-    them is most of the time), on stderr."""
+    them is most of the time), on stderr. ``executor``: other than serial, the figures are drawn on it, one task
+    per :data:`FIGURE_GROUPS` group (:func:`render_figures`: the same bytes), and written here."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     remove_stale_temporaries(out, (*DATA, *FIGURES, MANIFEST))
@@ -382,10 +416,15 @@ def write(report: MapReport, out: Path, *, with_figures: bool = True, dpi: int =
     written.append(write_json_atomic(out / "indices.json", jsonable(summary(report))))
     written.append(write_text_atomic(out / "tables.md", format_tables(report)))
     written.append(write_text_atomic(out / "params.toml", dumps(report.params)))
-    if with_figures:
+    if with_figures and (executor.workers != 1 or executor.scheduler is not None):
+        pngs = executor.map(render_figures, [(report, names, dpi) for names in FIGURE_GROUPS], progress=progress,
+                            desc="figures")
+        for names, blobs in zip(FIGURE_GROUPS, pngs):
+            written += [write_bytes_atomic(out / name, blob) for name, blob in zip(names, blobs)]
+    elif with_figures:
         from .workspace_plots import save_png
 
-        makers = figure_makers(report)
+        makers = figure_makers(report, reuse=True)
         for name in progress_bar(makers, desc="figures", unit="figure", enabled=progress):
             fig = makers[name]()
             written.append(write_with_atomic(out / name, partial(save_png, fig, dpi=dpi)))
@@ -393,4 +432,4 @@ def write(report: MapReport, out: Path, *, with_figures: bool = True, dpi: int =
     return written
 
 
-__all__ = ["DATA", "FIGURES", "PAPER_UNITS", "MapReport", "compare_models", "compute", "figure_makers", "figures", "format_tables", "write"]
+__all__ = ["DATA", "FIGURES", "FIGURE_GROUPS", "PAPER_UNITS", "MapReport", "compare_models", "compute", "figure_makers", "figures", "format_tables", "render_figures", "write"]

@@ -3,6 +3,7 @@ matplotlib's savefig (two draws: the constrained layout's, then the real one) gi
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import matplotlib.image as mimage
@@ -11,7 +12,7 @@ import pytest
 
 from spr3pin.spr3.params import paper_params
 from spr3pin.studies.workspace import layer_grid
-from spr3pin.studies.workspace_plots import convergence_figure, layers_figure, save_png, split_figure
+from spr3pin.studies.workspace_plots import FrameCache, convergence_figure, layers_figure, save_png, split_figure
 
 
 @pytest.mark.parametrize("kind", ["layers", "split", "convergence"])
@@ -31,6 +32,64 @@ def test_save_png_is_savefig(tmp_path: Path, kind: str) -> None:
     a, b = mimage.imread(tmp_path / "a.png"), mimage.imread(tmp_path / "b.png")
     assert a.shape == b.shape
     np.testing.assert_array_equal(a, b)
+
+
+def _pixels(fig, path: Path) -> np.ndarray:
+    save_png(fig, path, dpi=50)
+    return mimage.imread(path)
+
+
+def test_a_refilled_frame_draws_the_pixels_of_a_new_figure(tmp_path: Path) -> None:
+    """``spr3pin map`` refills one figure per layout (FrameCache): the second figure drawn into a frame is the
+    first's panels and colour bars with new data, titles, colour maps and scales -- and has the pixels of the
+    same figure made new. The fields differ in sign (viridis vs the diverging map) and in magnitude (a power
+    of ten by the colour bars in one only)."""
+    grid = layer_grid(paper_params().workspace, 5)
+    rng = np.random.default_rng(11)
+    first = np.abs(rng.normal(size=grid.shape + (6,))) * 1e-3
+    second = rng.normal(size=grid.shape + (6,)) * 1e-9
+    frames = FrameCache()
+    layers_figure(grid, first, "first $t,G", "$t,G", frames=frames)
+    split_figure(grid, [("a", "$t,GP", first[0]), ("b", "$t,GL", first[1])], (1, 2, 3), "first", frames=frames)
+    old = _pixels(layers_figure(grid, first, "first $t,G", "$t,G", frames=frames), tmp_path / "old.png")
+    refilled = layers_figure(grid, second, "second $t,E", "$t,E", frames=frames)
+    np.testing.assert_array_equal(_pixels(refilled, tmp_path / "a.png"),
+                                  _pixels(layers_figure(grid, second, "second $t,E", "$t,E"), tmp_path / "b.png"))
+    assert not np.array_equal(old, _pixels(refilled, tmp_path / "a.png"))  # the frame was refilled, not kept
+    rows = [("c", "$t,GL'", second[1]), ("d", "$t,GL''", second[2])]
+    np.testing.assert_array_equal(_pixels(split_figure(grid, rows, (1, 2, 3), "second", frames=frames), tmp_path / "c.png"),
+                                  _pixels(split_figure(grid, rows, (1, 2, 3), "second"), tmp_path / "d.png"))
+
+
+def test_the_maps_written_with_shared_frames_are_the_figures_made_new(tmp_path: Path) -> None:
+    """``workspace_report.write`` (frames shared: Fig. 9's two, Figs. 10 and 11) writes every figure with the
+    pixels of ``figure_makers`` without sharing."""
+    from spr3pin.studies.workspace_report import figure_makers, write
+
+    report = _report("paper")
+    write(report, tmp_path / "out", dpi=50)
+    for name, make in figure_makers(report).items():
+        np.testing.assert_array_equal(mimage.imread(tmp_path / "out" / name), _pixels(make(), tmp_path / name), name)
+
+
+def test_figures_drawn_on_two_workers_are_the_serial_files(tmp_path: Path) -> None:
+    """``spr3pin map --workers 2`` draws the figure groups in worker processes: the same PNG bytes, the same
+    manifest entries."""
+    import json
+
+    from spr3pin.studies.parallel import Executor
+    from spr3pin.studies.workspace_report import FIGURE_GROUPS, FIGURES, write
+
+    assert sorted(n for g in FIGURE_GROUPS for n in g) == sorted(FIGURES)
+    report = _report("paper")
+    serial = write(report, tmp_path / "serial", dpi=50)
+    spread = write(report, tmp_path / "two", dpi=50, executor=Executor(workers=2))
+    assert [p.name for p in serial] == [p.name for p in spread]
+    for name in FIGURES:
+        assert (tmp_path / "two" / name).read_bytes() == (tmp_path / "serial" / name).read_bytes(), name
+    manifest = [json.loads((tmp_path / d / "manifest.json").read_text())["files"] for d in ("serial", "two")]
+    assert manifest[0].keys() == manifest[1].keys()
+    assert all(manifest[0][name] == manifest[1][name] for name in FIGURES)
 
 
 # ------------------------------------------------------------------ the fixed layout keeps every text readable
@@ -60,11 +119,17 @@ def layout_faults(fig, dpi: float = 60) -> list[str]:
     return faults
 
 
-@pytest.fixture(scope="module", params=["paper", "completed"])
-def small_report(request):
+@functools.cache
+def _report(model: str):
+    """A small ``spr3pin map`` report (7 radii, low orders) of the paper data by ``model``."""
     from spr3pin.studies.workspace_report import compute
 
-    return compute(paper_params(), 7, index_order=3, orders=(1, 2, 3), symmetry_order=2, model=request.param)
+    return compute(paper_params(), 7, index_order=3, orders=(1, 2, 3), symmetry_order=2, model=model)
+
+
+@pytest.fixture(params=["paper", "completed"])
+def small_report(request):
+    return _report(request.param)
 
 
 def test_the_maps_figures_keep_their_labels_apart(small_report) -> None:
