@@ -25,7 +25,7 @@ assembled configuration q and knows no machine. The frame (``spr3pin.fe.opensees
   by L^2, L the machine's size: the largest distance of a joint from their centroid), k_r = k_t L^2. The
   penalty adds a compliance of about 1 / rigid_factor of the springs' to each such direction (the gap
   to the generic statics falls as 1 / rigid_factor: 5.8e-3 at 1e3 on the Stewart platform) and round-off
-  grows with it (about rigid_factor x 2e-13 on hybrid5, whose springs span four decades). So the frame is
+  grows with it (about rigid_factor x 2e-13 on the 5-axis hybrid machine, whose springs span four decades). So the frame is
   solved at k, k / 10 and k / 100 and the penalty's error removed to second order in 1 / k (Richardson,
   :func:`fe_deflect`): what is left is round-off and the third order. The sweep of
   ``scripts/fe_machines.py`` (docs/fe.md) shows a second order on a coupled revolute block, none on the
@@ -115,7 +115,7 @@ def _axes(model: pin.Model, data: pin.Data, q: np.ndarray) -> dict[int, tuple[st
         if jm.nv != 1:
             raise InputError(f"FE frame: joint {model.names[j]!r} ({jm.shortname()}) is not a 1-DOF revolute or "
                              "prismatic joint; the FE frame models those only (a spherical joint is three revolute joints)")
-        s = np.array(pin.getJointJacobian(model, data, j, pin.LOCAL_WORLD_ALIGNED))[:, jm.idx_v]
+        s = np.array(pin.getJointJacobian(model, data, j, pin.LOCAL_WORLD_ALIGNED)).reshape(6, model.nv)[:, jm.idx_v]
         v, w = np.linalg.norm(s[:3]), np.linalg.norm(s[3:])
         if w > 1e-9 and v <= 1e-9 * w:
             out[j] = ("R", s[3:] / w)
