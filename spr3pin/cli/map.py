@@ -168,7 +168,7 @@ def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     report = compute(params, n_rho, n_theta, wrench, index_order=order, orders=orders, symmetry_order=symmetry_order,
                      chunk=chunk, progress=sys.stderr.isatty(), model=model, executor=ex)
-    paths = write(report, out, with_figures=not args.no_figures, progress=sys.stderr.isatty())
+    paths = write(report, out, with_figures=not args.no_figures, progress=sys.stderr.isatty(), executor=ex)
     print(format_tables(report))
     for name, why in ({} if args.no_figures else left_out_figures(report)).items():
         print(f"not drawn: {name} ({why})")
