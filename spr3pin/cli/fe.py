@@ -62,7 +62,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 def robot_record(m, rec: dict, wrench) -> dict:
     """The JSON record of ``fe --robot`` (SI units) from :func:`spr3pin.fe.machine.compare`'s."""
     fe = rec["fe"]
-    return {"robot": m.name, "files": {k: str(v) for k, v in m.files.items()}, "tool_frame": m.tool_frame,
+    return {"robot": m.name, "files": {k: str(v) for k, v in m.files.items()}, "tool_frame": m.tool_frame, "axes": m.frame,
             "tool_pose": tool_pose(m, rec["placement"]), "orientation": rec["resolved"],
             "wrench": np.zeros(6) if wrench is None else np.asarray(wrench, float),
             "fe": {"compliance": fe.compliance, "twist": fe.parts}, "generic": {"compliance": rec["generic_compliance"],
@@ -90,7 +90,7 @@ def run_robot(args: argparse.Namespace) -> int:
         return 0
     fr = rec["frame"]
     pos = ", ".join(f"{v:.4f}" for v in rec["tool_pose"]["position"])
-    out = [f"robot: {rec['robot']} ({rec['files']['urdf']}), tool frame {rec['tool_frame']} at ({pos}) m",
+    out = [f"robot: {rec['robot']} ({rec['files']['urdf']}), tool frame {rec['tool_frame']} at ({pos}) m, axes {rec['axes']}",
            *([rec["orientation"]] if rec["orientation"] else []),
            (f"FE frame (OpenSees) of {fr['nodes']} nodes: {fr['bodies']} rigid bodies, {fr['joint elements']} joint elements "
             f"({fr['coupled blocks']} coupled blocks), {fr['closures']} closures, {fr['masses']} masses; rigid factor {fr['rigid_factor']:g}, {fr['levels']} levels"),
@@ -114,12 +114,14 @@ def run(args: argparse.Namespace) -> int:
 
     params = params_from(args)
     options = FEOptions(n_span=args.elements[0], n_overhang=args.elements[1])
-    rec = compare(params, checked_pose(args, params), args.wrench, options)
+    from ..spr3.robot import PAPER_FRAME  # the built-in 3-SPR's numbers: the paper's {R} (the URDF frame paper_R)
+
+    rec = {"axes": PAPER_FRAME, **compare(params, checked_pose(args, params), args.wrench, options)}
     if args.json:
         print_json(rec)
         return 0
     pose = ", ".join(f"{v:.4f}" for v in rec["pose"])
-    out = [f"pose r = ({pose}) m" + ("" if rec["in_workspace"] else "  [outside the task workspace]"),
+    out = [f"pose r = ({pose}) m, axes {rec['axes']} (the paper's {{R}})" + ("" if rec["in_workspace"] else "  [outside the task workspace]"),
            "limb lengths q = (" + ", ".join(f"{v:.4f}" for v in rec["limb_lengths"]) + f") m; FE frame of {rec['nodes']} nodes",
            f"  {'[mm, 1e-4 rad]':<34s}" + "".join(f" {c:>11s}" for c in ("dx", "dy", "dz", "dthx", "dthy", "dthz"))]
     for k in COMPARED_PARTS:
