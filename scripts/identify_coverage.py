@@ -39,18 +39,47 @@ from spr3pin.registry import get_model
 from spr3pin.spr3.kinematics import random_workspace_poses
 from spr3pin.spr3.params import Params, paper_params
 from spr3pin.spr3.paramspace import get_value, with_values
-from spr3pin.studies.experiment import LoadCase
-from spr3pin.studies.identify import default_fit_names, fit, make_prior, predict_gravity
+from spr3pin.studies.experiment import LoadCase, candidates
+from spr3pin.studies.gravity_bound import Bound, band_breakdown, gravity_bound, removed_variance
+from spr3pin.studies.identify import Fit, default_fit_names, fit, make_prior, predict_gravity, right_singular
 from spr3pin.studies.measurements import DEFAULT_SIGMA, Measurements
-from spr3pin.studies.model_form import FORM_NAMES, WHY, form_fit, form_predict_gravity, form_prior, path_twists
+from spr3pin.studies.model_form import (
+    FORM_NAMES,
+    WHY,
+    form_fit,
+    form_jacobian,
+    form_predict_gravity,
+    form_prior,
+    form_twist,
+    path_twists,
+    point_at,
+)
 from spr3pin.studies.noise import fit_with_noise
 
 BEGIN, END = "<!-- identify-coverage:begin -->", "<!-- identify-coverage:end -->"
 NOISE = (0.5e-6, 1e-6)
 LOADS = (LoadCase((1000.0, 0, 0, 0, 0, 0)), LoadCase((0, 1000.0, 0, 0, 0, 0)), LoadCase((0, 0, 1000.0, 0, 0, 0)),
          LoadCase((0, 0, 0, 100.0, 0, 0)))
-DM = 20.0
 N_POSES, N_TRUTH = 24, 12
+#: Issue 23's added mass per limb (kg), one row per pose.
+ISSUE_DM = 20.0
+#: The bound table's added masses per limb (kg): issue 23's, two between, and the limb's own mass m_L (Table 6: the
+#: row then carries the limbs' whole self-weight load once more).
+BOUND_MASSES = (ISSUE_DM, 50.0, 100.0, paper_params().mass.m_L)
+#: The bound table's designs: added mass per limb (kg) x added-mass rows per pose x poses.
+BOUND_DESIGNS = tuple((dm, k, n) for n in (N_POSES, 2 * N_POSES) for dm in BOUND_MASSES for k in (1, 2))
+#: The target (issue 23, item 4) and the margin a bound needs: the largest |z| of 12 machines x 12 strongly correlated
+#: truth poses (a few dozen independent values) is about 2.5.
+TARGET_DTHX, MARGIN = 0.01, 2.5
+
+
+def reaching_mass(bounds: dict[float, float]) -> float:
+    """The smallest added mass of ``bounds`` (mass -> worst-pose dthx bound, relative, one row per pose at
+    :data:`N_POSES` poses) whose bound times :data:`MARGIN` is within :data:`TARGET_DTHX`."""
+    ok = [dm for dm in sorted(bounds) if MARGIN * bounds[dm] <= TARGET_DTHX]
+    if not ok:
+        raise RuntimeError("no added mass of BOUND_MASSES reaches the target")
+    return ok[0]
 
 
 @dataclass(frozen=True)
@@ -84,17 +113,43 @@ def truth_params(p0: Params, seed: int, machine: Machine) -> Params:
     raise RuntimeError("no valid draw")
 
 
-def measure(truth: Params, machine: Machine, poses: np.ndarray, with_mass: bool, rng: np.random.Generator) -> Measurements:
-    rows_r, rows_w, rows_m, vals = [], [], [], []
+@dataclass(frozen=True)
+class Responses:
+    """The FE machine's noise-free loaded-minus-unloaded twists at the measured poses: ``loads`` (N, 4, 6) under
+    :data:`LOADS`, ``mass`` added mass -> (N, 6); and the gravity twist ``truth`` (M, 6) at the truth poses."""
+
+    loads: np.ndarray
+    mass: dict[float, np.ndarray]
+    truth: np.ndarray
+
+
+def responses(truth: Params, machine: Machine, poses: np.ndarray, tposes: np.ndarray, masses: tuple[float, ...]) -> Responses:
+    loads: list[list[np.ndarray]] = []
+    mass: dict[float, list[np.ndarray]] = {dm: [] for dm in masses if dm > 0}
     for r in poses:
         g0 = fe.fe_deflect(truth, r, options=machine.options).total
-        cases = [(c.wrench, 0.0) for c in LOADS] + ([((0.0,) * 6, DM)] if with_mass else [])
-        for w, dm in cases:
-            p = truth if dm == 0 else with_values(truth, ["mass.m_L"], [truth.mass.m_L + dm])
-            vals.append(fe.fe_deflect(p, r, np.array(w), options=machine.options).total - g0)
+        loads.append([fe.fe_deflect(truth, r, np.array(c.wrench), options=machine.options).total - g0 for c in LOADS])
+        for dm in mass:
+            p = with_values(truth, ["mass.m_L"], [truth.mass.m_L + dm])
+            mass[dm].append(fe.fe_deflect(p, r, options=machine.options).total - g0)
+    gt = np.array([fe.fe_deflect(truth, r, options=machine.options).gravity for r in tposes])
+    return Responses(np.array(loads), {dm: np.array(v) for dm, v in mass.items()}, gt)
+
+
+def measure(res: Responses, poses: np.ndarray, dm: float, rng: np.random.Generator) -> Measurements:
+    """The rows of one data case (4 loads at P per pose, and one row of ``dm`` per limb if dm > 0) with noise."""
+    rows_r, rows_w, rows_m, vals = [], [], [], []
+    for i, r in enumerate(poses):
+        for c, v in zip(LOADS, res.loads[i]):
             rows_r.append(r)
-            rows_w.append(w)
+            rows_w.append(c.wrench)
+            rows_m.append(0.0)
+            vals.append(v)
+        if dm > 0:
+            rows_r.append(r)
+            rows_w.append((0.0,) * 6)
             rows_m.append(dm)
+            vals.append(res.mass[dm][i])
     v = np.array(vals)
     sd = np.tile(np.array([NOISE[0]] * 3 + [NOISE[1]] * 3), (len(v), 1))
     v = v + sd * rng.standard_normal(v.shape)
@@ -103,24 +158,131 @@ def measure(truth: Params, machine: Machine, poses: np.ndarray, with_mass: bool,
                         np.tile(np.array([DEFAULT_SIGMA[0]] * 3 + [DEFAULT_SIGMA[1]] * 3), (n, 1)), tuple(range(2, n + 2)))
 
 
-def equivalent_scales(p0: Params, poses: np.ndarray) -> dict[str, dict[str, float]]:
-    """Per FE idealisation, the model-form scales that make the completed model match its gravity twist at ``poses``
-    (least squares over dy and dthx relative to the twist; the basis of the stated prior widths)."""
-    out = {}
-    tot, paths = path_twists(p0, poses)
-    scale = np.abs(tot[:, [1, 3]]).ravel()
-    A = np.stack([paths[n][:, [1, 3]].ravel() / scale for n in FORM_NAMES if n != "form.beam_split"], axis=1)
+def scale_fit(params: Params, poses: np.ndarray, gravity: np.ndarray) -> tuple[dict[str, float], np.ndarray]:
+    """The model-form scales that make the completed model at ``params`` match ``gravity`` (M, 6) at ``poses``
+    (least squares over dy, dthx relative to the twist; ``form.beam_split`` left out, below 1e-5 of the twist),
+    and the completed model's gravity twist (M, 6) with them."""
     names = [n for n in FORM_NAMES if n != "form.beam_split"]
+    tot, paths = path_twists(params, poses)
+    scale = np.abs(tot[:, [1, 3]]).ravel()
+    A = np.stack([paths[n][:, [1, 3]].ravel() / scale for n in names], axis=1)
+    x = np.linalg.lstsq(A, ((gravity - tot)[:, [1, 3]]).ravel() / scale, rcond=None)[0]
+    scales = {n: 1.0 + float(v) for n, v in zip(names, x)}
+    return scales, tot + sum(((s - 1.0) * paths[n] for n, s in scales.items()), np.zeros_like(tot))
+
+
+def equivalent_scales(p0: Params, poses: np.ndarray) -> dict[str, tuple[dict[str, float], float]]:
+    """Per FE idealisation, the model-form scales that make the completed model match its gravity twist at ``poses``
+    (the basis of the stated prior widths), and the largest dthx gap left with them (relative)."""
+    out = {}
     for m in MACHINES[1:]:
         p = with_values(p0, ["readings.self_weight"], [m.self_weight])
         g = np.array([fe.fe_deflect(p, r, options=m.options).gravity for r in poses])
-        b = ((g - tot)[:, [1, 3]]).ravel() / scale
-        x = np.linalg.lstsq(A, b, rcond=None)[0]
-        out[m.label] = {n: 1.0 + float(v) for n, v in zip(names, x)}
+        scales, fitted = scale_fit(p0, poses, g)
+        out[m.label] = (scales, float(np.max(np.abs((fitted - g)[:, 3] / g[:, 3]))))
     return out
 
 
-def run(seeds: int) -> tuple[dict, dict[str, dict[str, float]], dict[str, float]]:
+@dataclass
+class Worst:
+    """The new fit with the largest dthx error in the 20 kg case, for the breakdown of its error."""
+
+    err: float = -1.0
+    label: str = ""
+    lines: tuple[str, ...] = ()
+
+
+#: The bins of singular values of the fit's prior-scaled Jacobian for :func:`breakdown` (a direction with sv
+#: is pinned to 1 / sqrt(1 + sv^2) prior sigmas).
+SV_BINS = ((10.0, np.inf), (1.0, 10.0), (0.1, 1.0), (0.0, 0.1))
+
+
+def breakdown(f: Fit, truth: Params, tposes: np.ndarray, gt: np.ndarray) -> tuple[float, tuple[str, ...]]:
+    """The dthx error at the worst truth pose split along the fit's directions in parameter space. With theta* the
+    true compliances and the scales equivalent to the machine's idealisation at them (:func:`scale_fit`),
+    u = (theta - theta*) / s in prior sigmas and v_k the right singular vectors of the prior-scaled Jacobian (singular
+    value sv_k), linearised at the midpoint of theta and theta* (exact to second order):
+
+        err = sum_k (G s . v_k) (v_k . u) + (model at theta* - FE truth) + remainder."""
+    j = 3
+    star_scales, model_star = scale_fit(truth, tposes, gt)
+    star = np.array([star_scales.get(n, 1.0) if n.startswith("form.") else np.log(abs(float(get_value(truth, n))))
+                     for n in f.prior.names])
+    p0 = paper_params()
+    g_hat = form_twist(f.params, {n: float(v) for n, v in zip(f.prior.names, f.values) if n.startswith("form.")}, tposes)
+    rel = (g_hat[:, j] - gt[:, j]) / gt[:, j]
+    i = int(np.argmax(np.abs(rel)))
+    mid = 0.5 * (f.theta + star)
+    G = form_jacobian(point_at(p0, f.prior, mid), f.prior, mid, tposes[i:i + 1], None)[0, j]
+    sv, V = right_singular(f.scaled_jacobian)
+    u = (f.theta - star) / f.prior.sd
+    part = (G * f.prior.sd) @ V * (V.T @ u) / gt[i, j]
+    form_gap = (model_star[i, j] - gt[i, j]) / gt[i, j]
+    lines = []
+    for lo, hi in SV_BINS:
+        k = np.flatnonzero((sv >= lo) & (sv < hi))
+        if len(k) == 0:
+            continue
+        top = k[np.argmax(np.abs(part[k]))]
+        lead = np.argsort(-np.abs(V[:, top]))[:3]
+        desc = " ".join(f"{V[m, top]:+.2f} {f.prior.names[m].split('.', 1)[1]}" for m in lead)
+        lines.append(f"| sv in [{lo:g}, {hi:g}): {len(k)} directions | {100 * part[k].sum():+.2f} % | "
+                     f"sv {sv[top]:.3g}: {desc} ({100 * part[top]:+.2f} %) |")
+    lines += [f"| model form left at theta* (completed model at theta* minus FE truth) | {100 * form_gap:+.3f} % | |",
+              f"| linearisation remainder | {100 * (rel[i] - part.sum() - form_gap):+.3f} % | |",
+              (f"| **total error** (pose {i + 1}; its 2-sigma band {200 * f_band(f, tposes[i:i + 1])[0] / abs(gt[i, j]):.2f} %) "
+               f"| **{100 * rel[i]:+.2f} %** | |")]
+    return float(abs(rel[i])), tuple(lines)
+
+
+def f_band(f: Fit, poses: np.ndarray) -> np.ndarray:
+    """The fit's posterior one-sigma of the gravity dthx at ``poses``."""
+    return form_predict_gravity(get_model("completed"), f, poses).sd[:, 3]
+
+
+def bound_table(p0: Params) -> tuple[list[str], float]:
+    """The bound (:mod:`spr3pin.studies.gravity_bound`) of dy and dthx at the truth poses of seed 0 for the designs
+    :data:`BOUND_DESIGNS`, at the nominal parameters with the default prior; and, for 20 kg, what the band rests on."""
+    model = get_model("completed")
+    prior = form_prior(p0, default_fit_names(p0, model) + list(FORM_NAMES))
+    tposes = random_workspace_poses(p0.workspace, N_TRUTH, seed=2)
+    out = [("| rows per pose | poses | rows | dy bound: worst pose, median | dthx bound: worst pose, median | "
+            f"dthx worst x {MARGIN:g} within {100 * TARGET_DTHX:g} % |"), "|---|---|---|---|---|---|"]
+
+    def plan(n: int, dm: float, k: int) -> Measurements:
+        cases = (*LOADS, *(LoadCase((0.0,) * 6, dm) for _ in range(k)))  # k > 1: the same row repeated
+        return candidates(p0, cases, random_workspace_poses(p0.workspace, n, seed=1), sigma=NOISE)
+
+    rows: list[tuple[str, int, int, Bound]] = [("4 loads at P", N_POSES, 4 * N_POSES,
+                                                  gravity_bound(p0, prior, plan(N_POSES, 0.0, 0), tposes))]
+    rows += [(f"4 loads at P + {k} x {dm:g} kg per limb", n, (4 + k) * n, gravity_bound(p0, prior, plan(n, dm, k), tposes))
+             for dm, k, n in BOUND_DESIGNS]
+    reach = reaching_mass({dm: float(b.relative[:, 3].max()) for (dm, k, n), (_, _, _, b) in zip(BOUND_DESIGNS, rows[1:])
+                           if k == 1 and n == N_POSES})
+    for label, n, n_rows, b in rows:
+        r = 100 * b.relative
+        ok = "yes" if MARGIN * r[:, 3].max() <= 100 * TARGET_DTHX else "no"
+        out.append(f"| {label} | {n} | {n_rows} | {r[:, 1].max():.2f} %, {np.median(r[:, 1]):.2f} % | "
+                   f"{r[:, 3].max():.2f} %, {np.median(r[:, 3]):.2f} % | {ok} |")
+    b = gravity_bound(p0, prior, plan(N_POSES, ISSUE_DM, 1), tposes)
+    i = int(np.argmax(b.relative[:, 3]))
+    g, v = b.jacobian[i, 3], b.gravity[i, 3]
+    tot = float(np.sqrt(g @ b.covariance @ g) / abs(v))
+    form = [k for k, n in enumerate(prior.names) if n.startswith("form.")]
+    comp = [k for k, n in enumerate(prior.names) if not n.startswith("form.")]
+    grp = [(name, float(np.sqrt(removed_variance(b.covariance, g, idx)) / abs(v)))
+           for name, idx in ((f"the {len(form)} model-form scales", form), (f"the {len(comp)} compliances", comp))]
+    out += ["", (f"What the {ISSUE_DM:g} kg bound of dthx at its worst truth pose ({100 * tot:.2f} %) rests on: the part of "
+                 "the band that knowing a parameter (or a group) exactly would remove, and its posterior over prior width:"), "",
+            "| parameter | band removed | posterior / prior |", "|---|---|---|"]
+    out += [f"| {name} (group) | {100 * r:.2f} % | |" for name, r in grp]
+    out += [f"| `{s.name}` | {100 * s.removed:.2f} % | {s.posterior_over_prior:.2f} |"
+            for s in band_breakdown(b.covariance, g, v, prior)[:6]]
+    return out, reach
+
+
+def run(seeds: int, cases: tuple[tuple[str, float], ...], machines: tuple[Machine, ...] = MACHINES,
+        ) -> tuple[dict, dict[str, float], Worst]:
     p0 = paper_params()
     model = get_model("completed")
     names = default_fit_names(p0, model)
@@ -128,19 +290,21 @@ def run(seeds: int) -> tuple[dict, dict[str, dict[str, float]], dict[str, float]
     new_prior = form_prior(p0, names + list(FORM_NAMES))
     res: dict = {}
     noise: list[tuple[float, float]] = []
-    for case in ("loads only", "with added mass"):
+    worst = Worst()
+    for case, _ in cases:
         for fitname in ("old", "new"):
             res[(case, fitname)] = {"dy": [], "dthx": [], "in_dy": [], "in_dthx": []}
     for seed in range(seeds):
-        for k, mach in enumerate(MACHINES):
+        for k, mach in enumerate(machines):
             s = 1000 * seed + k
             rng = np.random.default_rng(s)
             truth = truth_params(p0, s, mach)
             poses = random_workspace_poses(p0.workspace, N_POSES, seed=s + 1)
             tposes = random_workspace_poses(p0.workspace, N_TRUTH, seed=s + 2)
-            gt = np.array([fe.fe_deflect(truth, r, options=mach.options).gravity for r in tposes])
-            for case, with_mass in (("loads only", False), ("with added mass", True)):
-                meas = measure(truth, mach, poses, with_mass, rng)
+            fe_res = responses(truth, mach, poses, tposes, tuple(dm for _, dm in cases))
+            gt = fe_res.truth
+            for case, dm in cases:
+                meas = measure(fe_res, poses, dm, rng)
                 f_old = fit(model, p0, old_prior, meas)
                 pr_old = predict_gravity(model, f_old, tposes)
                 f_new, _, est = fit_with_noise(lambda m: form_fit(model, p0, new_prior, m), meas)
@@ -152,21 +316,30 @@ def run(seeds: int) -> tuple[dict, dict[str, dict[str, float]], dict[str, float]
                         err = pr.gravity[:, j] - gt[:, j]
                         r[c].append(float(np.max(np.abs(err / gt[:, j]))) * 100)
                         r[f"in_{c}"].append(int(np.sum(np.abs(err) <= 2 * pr.sd[:, j])))
+                if dm == ISSUE_DM:
+                    e, lines = breakdown(f_new, truth, tposes, gt)
+                    if e > worst.err:
+                        worst = Worst(e, f"seed {seed}, {mach.label}", lines)
             print(f"seed {seed} machine {mach.label}: done", file=sys.stderr)
     nz = np.array(noise)
-    return res, equivalent_scales(p0, random_workspace_poses(p0.workspace, 8, seed=3)), {
+    return res, {
         "sigma_T_mean": float(nz[:, 0].mean()), "sigma_T_min": float(nz[:, 0].min()), "sigma_T_max": float(nz[:, 0].max()),
-        "sigma_R_mean": float(nz[:, 1].mean()), "sigma_R_min": float(nz[:, 1].min()), "sigma_R_max": float(nz[:, 1].max())}
+        "sigma_R_mean": float(nz[:, 1].mean()), "sigma_R_min": float(nz[:, 1].min()), "sigma_R_max": float(nz[:, 1].max())}, worst
 
 
-def block(seeds: int) -> str:
-    res, eq, nz = run(seeds)
+def block(seeds: int, n_machines: int = len(MACHINES)) -> str:
     p0 = paper_params()
+    bound, reach = bound_table(p0)
+    cases = (("loads only", 0.0), (f"with {ISSUE_DM:g} kg per limb", ISSUE_DM), (f"with {reach:g} kg per limb", reach))
+    machines = MACHINES[:n_machines]
+    res, nz, worst = run(seeds, cases, machines)
+    eq = equivalent_scales(p0, random_workspace_poses(p0.workspace, 8, seed=3))
     prior = form_prior(p0, list(FORM_NAMES))
-    n_m = seeds * len(MACHINES)
-    out = [BEGIN, "", (f"*Generated by `python scripts/identify_coverage.py` ({n_m} machines: {seeds} seeds x {len(MACHINES)} "
-           f"FE idealisations; compliances x U(0.8, 1.4); {N_POSES} poses x {len(LOADS)} loads at P, noise "
-           f"{NOISE[0] * 1e6:g} um / {NOISE[1] * 1e6:g} urad; truth: the FE gravity twist at {N_TRUTH} other poses).*"), "",
+    n_m = seeds * len(machines)
+    out = [BEGIN, "", (f"*Generated by `python scripts/identify_coverage.py --seeds {seeds}` ({n_m} machines: {seeds} seeds x {len(machines)} "
+           f"FE idealisations; compliances x U(0.8, 1.4); {N_POSES} poses x {len(LOADS)} loads at P, with or without one "
+           f"added-mass row per pose, noise {NOISE[0] * 1e6:g} um / {NOISE[1] * 1e6:g} urad; truth: the FE gravity twist at "
+           f"{N_TRUTH} other poses).*"), "",
            ("| data | fit | worst \\|err\\| dy | worst \\|err\\| dthx | dy truths in 2 sigma (worst machine, total) "
            "| dthx truths in 2 sigma (worst machine, total) |"), "|---|---|---|---|---|---|"]
     for (case, fitname), r in res.items():
@@ -177,11 +350,23 @@ def block(seeds: int) -> str:
     out += ["", (f"Noise estimated by `--sigma auto` (true {NOISE[0] * 1e6:g} um, {NOISE[1] * 1e6:g} urad): translations "
             f"{nz['sigma_T_mean'] * 1e6:.3f} um (range {nz['sigma_T_min'] * 1e6:.3f}-{nz['sigma_T_max'] * 1e6:.3f}), rotations "
             f"{nz['sigma_R_mean'] * 1e6:.3f} urad ({nz['sigma_R_min'] * 1e6:.3f}-{nz['sigma_R_max'] * 1e6:.3f})."), "",
+            (f"**The worst dthx error with {ISSUE_DM:g} kg per limb** ({worst.label}) split along the fit's directions in "
+             "parameter space, binned by how well the data pin them (the singular values sv of the prior-scaled Jacobian; "
+             "a direction is pinned to 1/sqrt(1 + sv^2) prior sigmas), linearised at the midpoint between the estimate and "
+             "theta* (the true compliances and the scales equivalent to the machine's idealisation), with the direction of "
+             "each bin that carries most of the error and its three largest terms (in ln p, or s for a scale):"), "",
+            "| part | dthx error | largest direction |", "|---|---|---|", *worst.lines, "",
+            ("**The bound** (`spr3pin.studies.gravity_bound`: the expected posterior one-sigma of the gravity twist at the 12 "
+             "truth poses of seed 0, relative, with the model as truth, before any data): what each experiment can reach. "
+             f"A worst-pose bound within {100 * TARGET_DTHX:g} % / {MARGIN:g} is needed for the worst error of a dozen machines "
+             f"to be within {100 * TARGET_DTHX:g} %."), "", *bound, "",
             ("Model-form scales (linear, prior N(1, w^2)) and the scale each FE idealisation is equivalent to (least squares of "
-            "the completed model's gravity dy, dthx at 8 poses; `form.beam_split` is below 1e-5 of the twist and left out):"), "",
+            "the completed model's gravity dy, dthx at 8 poses; `form.beam_split` is below 1e-5 of the twist and left out), "
+            "and the largest dthx gap the equivalent scales leave:"), "",
             "| scale | prior w | why | " + " | ".join(eq) + " |", "|---|---|---|" + "---|" * len(eq)]
     for n, w in zip(prior.names, prior.sd):
-        out.append(f"| `{n}` | {w:.2f} | {WHY[n]} | " + " | ".join(f"{e[n]:.2f}" if n in e else "-" for e in eq.values()) + " |")
+        out.append(f"| `{n}` | {w:.2f} | {WHY[n]} | " + " | ".join(f"{e[0][n]:.2f}" if n in e[0] else "-" for e in eq.values()) + " |")
+    out.append("| dthx gap left | | | " + " | ".join(f"{100 * e[1]:.3f} %" for e in eq.values()) + " |")
     out += ["", END]
     return "\n".join(out)
 
@@ -190,8 +375,13 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--write", type=Path, help="replace the block between the markers in this file")
     ap.add_argument("--seeds", type=int, default=2)
+    ap.add_argument("--machines", type=int, default=len(MACHINES), help="only the first K idealisations (a quick look)")
+    ap.add_argument("--bound", action="store_true", help="print only the bound table (no FE machine, seconds)")
     a = ap.parse_args(argv)
-    text = block(a.seeds)
+    if a.bound:
+        print("\n".join(bound_table(paper_params())[0]))
+        return 0
+    text = block(a.seeds, a.machines)
     if a.write is None:
         print(text)
         return 0

@@ -11,10 +11,12 @@ from ..closedloop.export import check_machine_out, write_machine
 from ..errors import InputError
 from ..io import check_output_dir, check_output_file, write_text_atomic
 from ..registry import get_model
+from ..spr3.params import Params
 from ..studies.experiment import (
     CRITERIA,
     DEFAULT_LOADS,
     TARGETS,
+    LoadCase,
     candidates,
     design,
     parse_load,
@@ -79,15 +81,24 @@ from ._common import (
 )
 from .machine_args import add_robot_arg, robot_from
 
-__all__ = ["DEFAULT_MODEL", "DEFAULT_SET", "GRAVITY_LOADS", "ROBOT_DEFAULT_SET", "add_parser", "run"]
+__all__ = ["DEFAULT_MODEL", "DEFAULT_SET", "GRAVITY_LOADS", "ROBOT_DEFAULT_SET", "add_parser", "gravity_loads", "run"]
 
 DEFAULT_SET = "compliances"
 #: With --robot: the default fitted set, every spring block's scale.
 ROBOT_DEFAULT_SET = "blocks"
 #: The model fitted by default: the closed form that matches the FE frame in the limbs' load path too.
 DEFAULT_MODEL = "completed"
-#: --design --target gravity's extra candidate load case: 20 kg added to each limb (the limbs' weight path).
+#: --design --target gravity's extra candidate load cases: 20 kg added to each limb, and the limb's own mass m_L once
+#: more (added by :func:`gravity_loads`): an added-mass row carries the limbs' weight path scaled by dm / m_L, so
+#: its information grows as dm^2 (docs/identify.md, "What 20 kg per limb can and cannot calibrate").
 GRAVITY_LOADS = ("dm_L=20",)
+
+
+def gravity_loads(params: Params) -> tuple[LoadCase, ...]:
+    """--target gravity's added-mass candidates: :data:`GRAVITY_LOADS` and dm_L = m_L (the limbs' own mass)."""
+    cases = [parse_load(t) for t in GRAVITY_LOADS]
+    own = LoadCase((0.0,) * 6, float(params.mass.m_L))
+    return tuple(cases + ([own] if all(c.added_mass != own.added_mass for c in cases) else []))
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -133,7 +144,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    help="with --design: 'variance' (of the workspace-mean gravity dy and dthx; default) or 'd-optimal'")
     p.add_argument("--target", choices=("mean", "gravity"), default="mean",
                    help="with --design: 'mean' (default: the workspace-mean gravity dy and dthx) or 'gravity' (the same "
-                   "targets, with an added-mass row dm_L=20 among the candidates and the band after each proposed row)")
+                   "targets, with added-mass rows dm_L=20 and dm_L=m_L among the candidates and the band after each proposed row)")
     p.add_argument("--jacobian", choices=("auto", "analytic", "fd"), default="auto",
                    help="Jacobian of the fit: exact for the closed form ('analytic'), batched central differences ('fd'); default auto")
     add_robot_arg(p, axis=False)
@@ -322,7 +333,7 @@ def _run_design(args: argparse.Namespace, params, model, prior, sigma, ex) -> in
         raise InputError("--predict belongs to --data")
     loads = tuple(parse_load(t) for t in args.loads) if args.loads else DEFAULT_LOADS
     if args.target == "gravity" and not args.loads:
-        loads = loads + tuple(parse_load(t) for t in GRAVITY_LOADS)
+        loads = loads + gravity_loads(params)
     cands = candidates(params, loads, sigma=sigma)
 
     def plan(c):
@@ -345,7 +356,8 @@ def _gravity_words(d, at_p) -> list[str]:
     """--target gravity's words: what loads at P cannot calibrate and what does."""
     out = [("loads at P do not calibrate the limbs' self-weight path: a row is measured loaded minus unloaded, so the "
            "machine's weight cancels and what the weight does on its way to the joints (the form.* scales, the limbs' "
-           "sag) keeps its prior; a known mass added to the limbs (dm_L) loads that path and calibrates it")]
+           "sag) keeps its prior; a known mass added to the limbs (dm_L) loads that path and calibrates it, the more the "
+           "heavier it is (a row carries the path scaled by dm_L / m_L: its information grows as dm_L^2)")]
     if at_p is not None:
         for t, a, b in zip(TARGETS, d.posterior_sd, at_p.posterior_sd):
             sc, unit = (1e3, "mm") if t.endswith("dy") else (1e4, "1e-4 rad")

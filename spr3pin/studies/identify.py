@@ -54,7 +54,7 @@ from .parallel import SERIAL, Executor
 from .quadrature import cylinder_grid
 from .sensitivity import GROUP_OF, twist_derivatives
 
-__all__ = ["DEFAULT_PRIOR_REL", "FD_STEP", "NOT_FITTED_BY_DEFAULT", "Fit", "FloatArray", "Prediction", "Prior", "band", "default_fit_names", "exact_form", "fit", "fitted_params_toml", "has_analytic_derivatives", "loaded_states", "make_prior", "map_fit", "measurement_jacobian", "parse_prior", "predict_gravity", "predict_measurements", "right_singular", "twist_jacobian", "unused_parameters", "worst_residuals"]
+__all__ = ["DEFAULT_PRIOR_REL", "FD_STEP", "NOT_FITTED_BY_DEFAULT", "Fit", "FloatArray", "Prediction", "Prior", "band", "default_fit_names", "exact_form", "fit", "fitted_params_toml", "has_analytic_derivatives", "loaded_states", "make_prior", "map_fit", "measurement_jacobian", "parse_prior", "posterior_covariance", "predict_gravity", "predict_measurements", "right_singular", "twist_jacobian", "unused_parameters", "worst_residuals"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -304,6 +304,17 @@ def right_singular(A: FloatArray) -> tuple[FloatArray, FloatArray]:
     return np.sqrt(np.maximum(w[order], 0.0)), V[:, order]
 
 
+def posterior_covariance(A: FloatArray, prior_sd: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """(A_s, Sigma_theta, sv) of the Gauss-Newton posterior with the prior (module docstring): ``A`` (n, p) the
+    Jacobian of the weighted residuals, A_s = A diag(s), sv its singular values and
+    Sigma_theta = (A^T A + diag(1/s^2))^-1."""
+    As = A * prior_sd
+    sv, V = right_singular(As)
+    # Sigma = diag(s) (As^T As + I)^-1 diag(s) = diag(s) V diag(1 / (1 + sv^2)) V^T diag(s).
+    cov = (prior_sd[:, None] * V) @ np.diag(1 / (1 + sv**2)) @ (V.T * prior_sd[None, :])
+    return As, cov, sv
+
+
 def fit(model: DeflectionModel, base: Params, prior: Prior, meas: Measurements, *, jacobian: str = "auto",
         executor: Executor = SERIAL) -> Fit:
     """Maximum a posteriori fit of ``prior.names`` to ``meas`` (module docstring); the finite-difference
@@ -349,11 +360,7 @@ def map_fit(prior: Prior, meas: Measurements, predict: Callable[[FloatArray], Fl
         raise InputError(f"the fit left the valid parameter region ({exc}); fit fewer parameters or narrow the priors") from None
     theta = np.asarray(res.x, dtype=float)
     H = jacobian(theta)
-    A = (H / meas.sd[..., None])[mask]
-    As = A * prior.sd
-    sv, V = right_singular(As)
-    # Sigma = diag(s) (As^T As + I)^-1 diag(s) = diag(s) V diag(1 / (1 + sv^2)) V^T diag(s).
-    cov = (prior.sd[:, None] * V) @ np.diag(1 / (1 + sv**2)) @ (V.T * prior.sd[None, :])
+    As, cov, sv = posterior_covariance((H / meas.sd[..., None])[mask], prior.sd)
     predicted = predict(theta)
     normalized = np.where(mask, (meas.values - predicted) / meas.sd, np.nan)
     return Fit(prior=prior, theta=theta, params=at(theta), covariance=cov, predicted=predicted, normalized=normalized,

@@ -83,6 +83,7 @@ __all__ = [
     "form_prior",
     "form_twist",
     "form_widths",
+    "point_at",
     "reading_gap",
     "split_names",
 ]
@@ -219,7 +220,8 @@ def form_prior(params: Params, names: Sequence[str], widths: Mapping[str, float]
     return FormPrior(tuple(names), np.array([nominal[n] for n in names]), np.array([sd[n] for n in names], dtype=float))
 
 
-def _point(base: Params, prior: Prior, theta: npt.ArrayLike) -> FormPoint:
+def point_at(base: Params, prior: Prior, theta: npt.ArrayLike) -> FormPoint:
+    """The parameter set and model-form scales at ``theta`` of ``prior`` (the scales linear, the rest in ln |p|)."""
     values = prior.values(theta)
     p_names = [n for n in prior.names if not n.startswith("form.")]
     p_vals = [float(v) for n, v in zip(prior.names, values) if not n.startswith("form.")]
@@ -289,7 +291,7 @@ def form_fit(model: DeflectionModel, base: Params, prior: Prior, meas: Measureme
         key = np.asarray(theta, dtype=float).tobytes()
         if key not in cache:
             cache.clear()
-            cache[key] = _point(base, prior, theta)
+            cache[key] = point_at(base, prior, theta)
         return cache[key]
 
     f = map_fit(prior, meas, lambda th: form_measurements(at(th), meas),
@@ -318,7 +320,7 @@ def form_design(model: DeflectionModel, base: Params, prior: Prior, cands: Measu
     linearised at the nominal point: a candidate's information on a scale comes only from the change of the
     limbs' weight between its loaded and unloaded states (an added mass, ``dm_L``)."""
     _check_model(model)
-    point = _point(base, prior, prior.theta0)
+    point = point_at(base, prior, prior.theta0)
     H = form_measurement_jacobian(point, prior, prior.theta0, cands, executor=executor)
     rule = rule or cylinder_rule(base.workspace)
     G = rule.mean(form_jacobian(point, prior, prior.theta0, rule.points, None, executor=executor))  # (6, p)

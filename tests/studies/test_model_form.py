@@ -188,12 +188,14 @@ def test_cli_design_for_gravity_proposes_added_mass_rows_with_the_band_after_eac
     import json
 
     from spr3pin.cli import main
+    from spr3pin.cli.identify import gravity_loads
 
     out = tmp_path / "plan.csv"
     assert main(["identify", "--design", "6", "--target", "gravity", "--out", str(out), "--json"]) == 0
     rep = json.loads(capsys.readouterr().out)
     steps = rep["steps"]
-    assert len(steps) == 6 and any("dm_L=20" in s["load"] for s in steps)
+    own = gravity_loads(P0)[-1].label  # the limbs' own mass: the heaviest candidate, the most informative
+    assert own == f"dm_L={P0.mass.m_L:g}" and len(steps) == 6 and any(s["load"] == own for s in steps)
     for a, b in zip(steps, steps[1:]):
         assert b["sd_before"] == a["sd_after"]
     assert all(s["sd_after"][c] <= s["sd_before"][c] for s in steps for c in range(2))
