@@ -6,16 +6,22 @@ drawn in [0.8, 1.4] (every default-fitted compliance) and one of the FE idealisa
 paths (:data:`MACHINES`): the project's own (the completed model is this FE to round-off), the tube's axial
 compliance at B, its bending at B (a rigid limb), no coupling spring at B, the point self-weight, and a mix.
 Measured: 24 poses x 4 loads at P (fx, fy, fz 1 kN, mx 100 N m), loaded minus unloaded, noise 0.5 um / 1 urad;
-with added mass: the same plus one row per pose with 20 kg added to each limb (dm_L). Truth: the FE gravity twist
-at 12 other poses.
+with added mass: the same plus rows with a known mass added to each limb (dm_L): issue 23's one row of 20 kg per
+pose, and the design that the bound (:mod:`spr3pin.studies.gravity_bound`, before any machine is measured) says
+can reach 1 % on dthx (:func:`reaching_design`). Truth: the FE gravity twist at 12 other poses.
 
 Fits, all with the completed model: **old** (the default compliances, the default sigma 1 um / 2 urad: what
 ``identify`` did before) and **new** (the compliances and the model-form scales ``form.*`` with their priors,
-``--sigma auto``). Reported per case: worst |error| % of dy and dthx over the 12 truths and machines, and how many
-truths lie inside the 2-sigma band (per machine, the worst machine and the total).
+``--sigma auto``); for the last case also the new fit on each machine's **twin** (the completed model at the true
+compliances and the scales equivalent to the machine, with the same noise), which separates the model form from
+the estimator. Reported per case: worst |error| % of dy and dthx over the 12 truths and machines, and how many
+truths lie inside the 2-sigma band (per machine, the worst machine and the total); the worst dthx error of the
+20 kg case split along the fit's directions (:func:`breakdown`); the bound table (:func:`bound_table`); the scales
+equivalent to each FE idealisation and the gap they leave.
 
     python scripts/identify_coverage.py                          # print the markdown block
     python scripts/identify_coverage.py --write docs/identify.md # replace the block between the markers
+    python scripts/identify_coverage.py --bound                  # the bound table alone (seconds, no FE)
 """
 
 from __future__ import annotations
@@ -46,8 +52,10 @@ from spr3pin.studies.measurements import DEFAULT_SIGMA, Measurements
 from spr3pin.studies.model_form import (
     FORM_NAMES,
     WHY,
+    FormPoint,
     form_fit,
     form_jacobian,
+    form_measurements,
     form_predict_gravity,
     form_prior,
     form_twist,
@@ -66,19 +74,21 @@ ISSUE_DM = 20.0
 #: The bound table's added masses per limb (kg): issue 23's, two between, and the limb's own mass m_L (Table 6: the
 #: row then carries the limbs' whole self-weight load once more).
 BOUND_MASSES = (ISSUE_DM, 50.0, 100.0, paper_params().mass.m_L)
-#: The bound table's designs: added mass per limb (kg) x added-mass rows per pose x poses.
-BOUND_DESIGNS = tuple((dm, k, n) for n in (N_POSES, 2 * N_POSES) for dm in BOUND_MASSES for k in (1, 2))
+#: The bound table's designs at the :data:`N_POSES` poses: added mass per limb (kg) x added-mass rows per pose (k > 1:
+#: the same row measured k times, independent noise).
+BOUND_DESIGNS = tuple((dm, k) for dm in BOUND_MASSES for k in (1, 2, 4))
 #: The target (issue 23, item 4) and the margin a bound needs: the largest |z| of 12 machines x 12 strongly correlated
 #: truth poses (a few dozen independent values) is about 2.5.
 TARGET_DTHX, MARGIN = 0.01, 2.5
 
 
-def reaching_mass(bounds: dict[float, float]) -> float:
-    """The smallest added mass of ``bounds`` (mass -> worst-pose dthx bound, relative, one row per pose at
-    :data:`N_POSES` poses) whose bound times :data:`MARGIN` is within :data:`TARGET_DTHX`."""
-    ok = [dm for dm in sorted(bounds) if MARGIN * bounds[dm] <= TARGET_DTHX]
+def reaching_design(bounds: dict[tuple[float, int], float]) -> tuple[float, int]:
+    """The design (mass, rows per pose) of ``bounds`` (design -> dthx bound at the worst truth pose of every machine,
+    relative) with the least added mass per pose (dm k; then the fewest rows) whose bound times :data:`MARGIN` is
+    within :data:`TARGET_DTHX`."""
+    ok = sorted((d for d in bounds if MARGIN * bounds[d] <= TARGET_DTHX), key=lambda d: (d[0] * d[1], d[1]))
     if not ok:
-        raise RuntimeError("no added mass of BOUND_MASSES reaches the target")
+        raise RuntimeError("no design of BOUND_DESIGNS reaches the target")
     return ok[0]
 
 
@@ -136,8 +146,8 @@ def responses(truth: Params, machine: Machine, poses: np.ndarray, tposes: np.nda
     return Responses(np.array(loads), {dm: np.array(v) for dm, v in mass.items()}, gt)
 
 
-def measure(res: Responses, poses: np.ndarray, dm: float, rng: np.random.Generator) -> Measurements:
-    """The rows of one data case (4 loads at P per pose, and one row of ``dm`` per limb if dm > 0) with noise."""
+def measure(res: Responses, poses: np.ndarray, dm: float, k: int, rng: np.random.Generator) -> Measurements:
+    """The rows of one data case (4 loads at P per pose, and ``k`` rows of ``dm`` per limb) with noise."""
     rows_r, rows_w, rows_m, vals = [], [], [], []
     for i, r in enumerate(poses):
         for c, v in zip(LOADS, res.loads[i]):
@@ -145,7 +155,7 @@ def measure(res: Responses, poses: np.ndarray, dm: float, rng: np.random.Generat
             rows_w.append(c.wrench)
             rows_m.append(0.0)
             vals.append(v)
-        if dm > 0:
+        for _ in range(k if dm > 0 else 0):
             rows_r.append(r)
             rows_w.append((0.0,) * 6)
             rows_m.append(dm)
@@ -240,31 +250,38 @@ def f_band(f: Fit, poses: np.ndarray) -> np.ndarray:
     return form_predict_gravity(get_model("completed"), f, poses).sd[:, 3]
 
 
-def bound_table(p0: Params) -> tuple[list[str], float]:
-    """The bound (:mod:`spr3pin.studies.gravity_bound`) of dy and dthx at the truth poses of seed 0 for the designs
-    :data:`BOUND_DESIGNS`, at the nominal parameters with the default prior; and, for 20 kg, what the band rests on."""
+def bound_table(p0: Params, seeds: int, machines: tuple[Machine, ...]) -> tuple[list[str], tuple[float, int]]:
+    """The bound (:mod:`spr3pin.studies.gravity_bound`) of dy and dthx for the designs :data:`BOUND_DESIGNS`, at each
+    machine's measured and truth poses, at the nominal parameters with the default prior: the worst truth pose of all
+    machines and the median of the machines' worst; the design that reaches the target (:func:`reaching_design`); and,
+    for issue 23's 20 kg, what the band at its worst pose rests on."""
     model = get_model("completed")
     prior = form_prior(p0, default_fit_names(p0, model) + list(FORM_NAMES))
-    tposes = random_workspace_poses(p0.workspace, N_TRUTH, seed=2)
-    out = [("| rows per pose | poses | rows | dy bound: worst pose, median | dthx bound: worst pose, median | "
-            f"dthx worst x {MARGIN:g} within {100 * TARGET_DTHX:g} % |"), "|---|---|---|---|---|---|"]
+    sites = [(random_workspace_poses(p0.workspace, N_POSES, seed=1000 * sd + k + 1),
+              random_workspace_poses(p0.workspace, N_TRUTH, seed=1000 * sd + k + 2))
+             for sd in range(seeds) for k in range(len(machines))]
+    out = [("| added-mass rows per pose | rows | dy bound: worst pose, median machine | dthx bound: worst pose, median machine | "
+            f"dthx worst x {MARGIN:g} within {100 * TARGET_DTHX:g} % |"), "|---|---|---|---|---|"]
 
-    def plan(n: int, dm: float, k: int) -> Measurements:
-        cases = (*LOADS, *(LoadCase((0.0,) * 6, dm) for _ in range(k)))  # k > 1: the same row repeated
-        return candidates(p0, cases, random_workspace_poses(p0.workspace, n, seed=1), sigma=NOISE)
+    def bounds(dm: float, k: int) -> list[Bound]:
+        cases = (*LOADS, *(LoadCase((0.0,) * 6, dm) for _ in range(k)))
+        return [gravity_bound(p0, prior, candidates(p0, cases, pm, sigma=NOISE), pt) for pm, pt in sites]
 
-    rows: list[tuple[str, int, int, Bound]] = [("4 loads at P", N_POSES, 4 * N_POSES,
-                                                  gravity_bound(p0, prior, plan(N_POSES, 0.0, 0), tposes))]
-    rows += [(f"4 loads at P + {k} x {dm:g} kg per limb", n, (4 + k) * n, gravity_bound(p0, prior, plan(n, dm, k), tposes))
-             for dm, k, n in BOUND_DESIGNS]
-    reach = reaching_mass({dm: float(b.relative[:, 3].max()) for (dm, k, n), (_, _, _, b) in zip(BOUND_DESIGNS, rows[1:])
-                           if k == 1 and n == N_POSES})
-    for label, n, n_rows, b in rows:
-        r = 100 * b.relative
-        ok = "yes" if MARGIN * r[:, 3].max() <= 100 * TARGET_DTHX else "no"
-        out.append(f"| {label} | {n} | {n_rows} | {r[:, 1].max():.2f} %, {np.median(r[:, 1]):.2f} % | "
-                   f"{r[:, 3].max():.2f} %, {np.median(r[:, 3]):.2f} % | {ok} |")
-    b = gravity_bound(p0, prior, plan(N_POSES, ISSUE_DM, 1), tposes)
+    worst: dict[tuple[float, int], np.ndarray] = {}
+    issue: list[Bound] = []
+    for dm, k in [(0.0, 0), *BOUND_DESIGNS]:
+        bs = bounds(dm, k)
+        worst[(dm, k)] = np.array([b.relative[:, [1, 3]].max(axis=0) for b in bs])  # (machines, 2)
+        if (dm, k) == (ISSUE_DM, 1):
+            issue = bs
+    reach = reaching_design({d: float(w[:, 1].max()) for d, w in worst.items() if d[1] > 0})
+    for (dm, k), w in worst.items():
+        label = "none (4 loads at P)" if k == 0 else f"{k} x {dm:g} kg per limb"
+        ok = "yes" if MARGIN * w[:, 1].max() <= TARGET_DTHX else "no"
+        out.append(f"| {label} | {(4 + k) * N_POSES} | {100 * w[:, 0].max():.2f} %, {100 * np.median(w[:, 0]):.2f} % | "
+                   f"{100 * w[:, 1].max():.2f} %, {100 * np.median(w[:, 1]):.2f} % | {ok} |")
+    m = int(np.argmax(worst[(ISSUE_DM, 1)][:, 1]))
+    b = issue[m]
     i = int(np.argmax(b.relative[:, 3]))
     g, v = b.jacobian[i, 3], b.gravity[i, 3]
     tot = float(np.sqrt(g @ b.covariance @ g) / abs(v))
@@ -272,8 +289,9 @@ def bound_table(p0: Params) -> tuple[list[str], float]:
     comp = [k for k, n in enumerate(prior.names) if not n.startswith("form.")]
     grp = [(name, float(np.sqrt(removed_variance(b.covariance, g, idx)) / abs(v)))
            for name, idx in ((f"the {len(form)} model-form scales", form), (f"the {len(comp)} compliances", comp))]
-    out += ["", (f"What the {ISSUE_DM:g} kg bound of dthx at its worst truth pose ({100 * tot:.2f} %) rests on: the part of "
-                 "the band that knowing a parameter (or a group) exactly would remove, and its posterior over prior width:"), "",
+    out += ["", (f"What the {ISSUE_DM:g} kg bound of dthx at its worst truth pose ({100 * tot:.2f} %, seed {m // len(machines)}, "
+                 f"{machines[m % len(machines)].label}) rests on: the part of the band that knowing a parameter (or a group) "
+                 "exactly would remove, and its posterior over prior width:"), "",
             "| parameter | band removed | posterior / prior |", "|---|---|---|"]
     out += [f"| {name} (group) | {100 * r:.2f} % | |" for name, r in grp]
     out += [f"| `{s.name}` | {100 * s.removed:.2f} % | {s.posterior_over_prior:.2f} |"
@@ -281,8 +299,11 @@ def bound_table(p0: Params) -> tuple[list[str], float]:
     return out, reach
 
 
-def run(seeds: int, cases: tuple[tuple[str, float], ...], machines: tuple[Machine, ...] = MACHINES,
+def run(seeds: int, cases: tuple[tuple[str, float, int], ...], machines: tuple[Machine, ...] = MACHINES,
         ) -> tuple[dict, dict[str, float], Worst]:
+    """The fits of every machine and case; for the last case also the new fit on the machine's **twin**: the
+    completed model at the true compliances and the scales equivalent to the machine (:func:`scale_fit`), with the
+    same noise (what the estimator does when the model form is exact)."""
     p0 = paper_params()
     model = get_model("completed")
     names = default_fit_names(p0, model)
@@ -291,8 +312,8 @@ def run(seeds: int, cases: tuple[tuple[str, float], ...], machines: tuple[Machin
     res: dict = {}
     noise: list[tuple[float, float]] = []
     worst = Worst()
-    for case, _ in cases:
-        for fitname in ("old", "new"):
+    for case, _, _ in cases:
+        for fitname in ("old", "new") + (("twin",) if case == cases[-1][0] else ()):
             res[(case, fitname)] = {"dy": [], "dthx": [], "in_dy": [], "in_dthx": []}
     for seed in range(seeds):
         for k, mach in enumerate(machines):
@@ -301,20 +322,29 @@ def run(seeds: int, cases: tuple[tuple[str, float], ...], machines: tuple[Machin
             truth = truth_params(p0, s, mach)
             poses = random_workspace_poses(p0.workspace, N_POSES, seed=s + 1)
             tposes = random_workspace_poses(p0.workspace, N_TRUTH, seed=s + 2)
-            fe_res = responses(truth, mach, poses, tposes, tuple(dm for _, dm in cases))
+            fe_res = responses(truth, mach, poses, tposes, tuple(dm for _, dm, _ in cases))
             gt = fe_res.truth
-            for case, dm in cases:
-                meas = measure(fe_res, poses, dm, rng)
+            for case, dm, nk in cases:
+                meas = measure(fe_res, poses, dm, nk, rng)
                 f_old = fit(model, p0, old_prior, meas)
                 pr_old = predict_gravity(model, f_old, tposes)
                 f_new, _, est = fit_with_noise(lambda m: form_fit(model, p0, new_prior, m), meas)
                 noise.append(est.sigma)
                 pr_new = form_predict_gravity(model, f_new, tposes)
-                for fitname, pr in (("old", pr_old), ("new", pr_new)):
+                preds = [("old", pr_old, gt), ("new", pr_new, gt)]
+                if case == cases[-1][0]:
+                    sc, _ = scale_fit(truth, tposes, gt)
+                    clean = np.concatenate([np.concatenate([fe_res.loads[i], np.tile(fe_res.mass[dm][i], (nk, 1))])
+                                            for i in range(len(poses))])
+                    twin_vals = form_measurements(FormPoint(truth, sc), meas) + (meas.values - clean)
+                    twin = Measurements(meas.poses, meas.wrenches, meas.added_mass, twin_vals, meas.sd, meas.lines)
+                    f_twin, _, _ = fit_with_noise(lambda m: form_fit(model, p0, new_prior, m), twin)
+                    preds.append(("twin", form_predict_gravity(model, f_twin, tposes), form_twist(truth, sc, tposes)))
+                for fitname, pr, gref in preds:
                     r = res[(case, fitname)]
                     for c, j in (("dy", 1), ("dthx", 3)):
-                        err = pr.gravity[:, j] - gt[:, j]
-                        r[c].append(float(np.max(np.abs(err / gt[:, j]))) * 100)
+                        err = pr.gravity[:, j] - gref[:, j]
+                        r[c].append(float(np.max(np.abs(err / gref[:, j]))) * 100)
                         r[f"in_{c}"].append(int(np.sum(np.abs(err) <= 2 * pr.sd[:, j])))
                 if dm == ISSUE_DM:
                     e, lines = breakdown(f_new, truth, tposes, gt)
@@ -329,21 +359,22 @@ def run(seeds: int, cases: tuple[tuple[str, float], ...], machines: tuple[Machin
 
 def block(seeds: int, n_machines: int = len(MACHINES)) -> str:
     p0 = paper_params()
-    bound, reach = bound_table(p0)
-    cases = (("loads only", 0.0), (f"with {ISSUE_DM:g} kg per limb", ISSUE_DM), (f"with {reach:g} kg per limb", reach))
     machines = MACHINES[:n_machines]
+    bound, (dm, k) = bound_table(p0, seeds, machines)
+    cases = (("loads only", 0.0, 0), (f"with 1 x {ISSUE_DM:g} kg per limb", ISSUE_DM, 1), (f"with {k} x {dm:g} kg per limb", dm, k))
     res, nz, worst = run(seeds, cases, machines)
     eq = equivalent_scales(p0, random_workspace_poses(p0.workspace, 8, seed=3))
     prior = form_prior(p0, list(FORM_NAMES))
     n_m = seeds * len(machines)
     out = [BEGIN, "", (f"*Generated by `python scripts/identify_coverage.py --seeds {seeds}` ({n_m} machines: {seeds} seeds x {len(machines)} "
-           f"FE idealisations; compliances x U(0.8, 1.4); {N_POSES} poses x {len(LOADS)} loads at P, with or without one "
-           f"added-mass row per pose, noise {NOISE[0] * 1e6:g} um / {NOISE[1] * 1e6:g} urad; truth: the FE gravity twist at "
+           f"FE idealisations; compliances x U(0.8, 1.4); {N_POSES} poses x {len(LOADS)} loads at P, alone or with k "
+           f"rows per pose of a known mass added to each limb, noise {NOISE[0] * 1e6:g} um / {NOISE[1] * 1e6:g} urad; truth: the FE gravity twist at "
            f"{N_TRUTH} other poses).*"), "",
            ("| data | fit | worst \\|err\\| dy | worst \\|err\\| dthx | dy truths in 2 sigma (worst machine, total) "
            "| dthx truths in 2 sigma (worst machine, total) |"), "|---|---|---|---|---|---|"]
     for (case, fitname), r in res.items():
-        label = "old: compliances, default sigma" if fitname == "old" else "new: compliances + form.*, sigma auto"
+        label = {"old": "old: compliances, default sigma", "new": "new: compliances + form.*, sigma auto",
+                 "twin": "new, on the machine's twin (the model at the truth and equivalent scales, same noise)"}[fitname]
         out.append(f"| {case} | {label} | {max(r['dy']):.2f} % | {max(r['dthx']):.2f} % | "
                    f"{min(r['in_dy'])} of {N_TRUTH}, {sum(r['in_dy'])} of {N_TRUTH * n_m} | "
                    f"{min(r['in_dthx'])} of {N_TRUTH}, {sum(r['in_dthx'])} of {N_TRUTH * n_m} |")
@@ -357,7 +388,8 @@ def block(seeds: int, n_machines: int = len(MACHINES)) -> str:
              "each bin that carries most of the error and its three largest terms (in ln p, or s for a scale):"), "",
             "| part | dthx error | largest direction |", "|---|---|---|", *worst.lines, "",
             ("**The bound** (`spr3pin.studies.gravity_bound`: the expected posterior one-sigma of the gravity twist at the 12 "
-             "truth poses of seed 0, relative, with the model as truth, before any data): what each experiment can reach. "
+             "truth poses of every machine, relative, with the model as truth, before any data): what each experiment "
+             "at the machines' 24 poses x 4 loads at P can reach. "
              f"A worst-pose bound within {100 * TARGET_DTHX:g} % / {MARGIN:g} is needed for the worst error of a dozen machines "
              f"to be within {100 * TARGET_DTHX:g} %."), "", *bound, "",
             ("Model-form scales (linear, prior N(1, w^2)) and the scale each FE idealisation is equivalent to (least squares of "
@@ -379,7 +411,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--bound", action="store_true", help="print only the bound table (no FE machine, seconds)")
     a = ap.parse_args(argv)
     if a.bound:
-        print("\n".join(bound_table(paper_params())[0]))
+        print("\n".join(bound_table(paper_params(), a.seeds, MACHINES[:a.machines])[0]))
         return 0
     text = block(a.seeds, a.machines)
     if a.write is None:

@@ -4,6 +4,7 @@ computes (scripts/ is not a package)."""
 from __future__ import annotations
 
 import importlib.util
+import sys
 from pathlib import Path
 from types import ModuleType
 
@@ -15,5 +16,6 @@ def load_script(name: str) -> ModuleType:
     spec = importlib.util.spec_from_file_location(name, SCRIPTS / f"{name}.py")
     assert spec is not None and spec.loader is not None, name
     mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod  # dataclasses of the script look their module up there
     spec.loader.exec_module(mod)
     return mod

@@ -4,6 +4,7 @@ issue 23's 20 kg rows against rows of the limbs' own mass."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -105,3 +106,15 @@ def test_rows_of_the_limbs_own_mass_calibrate_a_machine_of_another_idealisation_
         err = pr.gravity[:, j] - g[:, j]
         assert np.max(np.abs(err / g[:, j])) < 0.01
         assert np.sum(np.abs(err) <= 2 * pr.sd[:, j]) >= 10
+
+
+def test_the_coverage_script_takes_the_lightest_design_that_the_bound_admits():
+    from ..scripts import load_script
+
+    cov = load_script("identify_coverage")
+    b = {(20.0, 1): 0.02, (100.0, 1): 0.0039, (174.0, 1): 0.0030, (50.0, 4): 0.0038, (20.0, 4): 0.0045}
+    assert cov.reaching_design(b) == (100.0, 1)  # 100 kg x 1 per pose is lighter than 50 kg x 4
+    b[(100.0, 1)] = 0.0041
+    assert cov.reaching_design(b) == (174.0, 1)
+    with pytest.raises(RuntimeError):
+        cov.reaching_design({(20.0, 1): 0.02})
