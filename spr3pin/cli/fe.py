@@ -50,7 +50,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     add_robot_arg(p)
     p.add_argument("--rigid-factor", type=finite_float, default=None, metavar="F",
                    help="with --robot: the penalty of a rigid direction over the stiffest spring (default 1e4, at least "
-                   "1000; the frame is solved at F, F/10 and F/100 and the penalty's error removed to second order, docs/fe.md)")
+                   "1000; the frame is solved at F, F/10 and F/100 and the penalty's error removed to second order, spr3pin/data/docs/fe.md)")
     add_wrench_arg(p)
     add_params_arg(p)
     p.add_argument("--elements", nargs=2, type=bounded_int(1, "fe_elements"), metavar=("SPAN", "OVERHANG"), default=(4, 2),
