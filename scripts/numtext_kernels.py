@@ -21,7 +21,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from spr3pin.numtext import KEY, worst  # noqa: E402
+from spr3pin.numtext import KEY, entries, worst  # noqa: E402
 from tests.generated import generated_texts, same_numbers  # noqa: E402
 
 KERNELS = ("SkylakeX", "Haswell", "Sandybridge", "Prescott")
@@ -31,8 +31,9 @@ def _child(out: str) -> None:
     Path(out).write_text(json.dumps({str(p.relative_to(ROOT)): t for p, t in generated_texts().items()}), encoding="utf-8")
 
 
-def _split(text: str, fitted: bool) -> str:
-    return "\n".join(ln for ln in text.splitlines() if bool((m := KEY.match(ln)) and m.group(1) == "gravity_rest") == fitted)
+def _split(text: str, fitted: bool, toml: bool) -> str:
+    """The lines (``toml``: the TOML entries, one line each) of ``text`` that are (``fitted``) or are not gravity_rest."""
+    return "\n".join(ln for _, ln in entries(text, toml) if bool((m := KEY.match(ln)) and m.group(1) == "gravity_rest") == fitted)
 
 
 def main() -> int:
@@ -53,7 +54,8 @@ def main() -> int:
         out.unlink()
         for rel, text in texts.items():
             committed = (ROOT / rel).read_text(encoding="utf-8")
-            w, wf = worst(_split(text, False), _split(committed, False)), worst(_split(text, True), _split(committed, True))
+            toml = rel.endswith(".toml")
+            w, wf = (worst(_split(text, f, toml), _split(committed, f, toml)) for f in (False, True))
             ok = same_numbers(text, committed, ROOT / rel) is None
             print(f"{kernel:12s} {rel:56s} {w:12.2g} {wf:10.2g}  {'yes' if ok else 'NO'}")
     tmp.rmdir()

@@ -23,11 +23,12 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import json
+import math
 import os
 import stat
 import sys
 import tempfile
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -464,23 +465,28 @@ def _bracket_depth(text: str) -> int:
     return top
 
 
-#: the TOML basic-string escapes with a short form (TOML 1.0, "Strings")
-_TOML_ESCAPES = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f", "\r": "\\r"}
+def _non_finite(value: object, where: str) -> str | None:
+    """The dotted key of the first non-finite float in ``value`` (nested dicts and lists), else None."""
+    if isinstance(value, float):
+        return None if math.isfinite(value) else where
+    if isinstance(value, dict):
+        return next((w for k, v in value.items() if (w := _non_finite(v, f"{where}.{k}" if where else str(k)))), None)
+    if isinstance(value, (list, tuple)):
+        return next((w for i, v in enumerate(value) if (w := _non_finite(v, f"{where}[{i}]"))), None)
+    return None
 
 
-def toml_string(text: str) -> str:
-    """``text`` as a TOML basic string (TOML 1.0, "Strings"): quotation mark, backslash and the control characters
-    (U+0000-U+001F, U+007F) escaped, with the short escapes where TOML has them and ``\\uXXXX`` otherwise; any
-    other character as itself (the files are UTF-8). ``tomllib.loads(f"k = {toml_string(s)}")["k"] == s``."""
-    out = []
-    for ch in str(text):
-        if ch in _TOML_ESCAPES:
-            out.append(_TOML_ESCAPES[ch])
-        elif ch < " " or ch == "\x7f":
-            out.append(f"\\u{ord(ch):04X}")
-        else:
-            out.append(ch)
-    return '"' + "".join(out) + '"'
+def toml_text(doc: dict, header: Sequence[str] = (), error: type[Exception] = InputError) -> str:
+    """``doc`` (plain dicts, lists, str, int, float, bool) as TOML text through ``tomli_w.dumps``, after the
+    ``header`` lines as ``#`` comments and a blank line. TOML 1.0 has nan and inf, but no file of the package holds one: a
+    non-finite float is ``error`` naming its key (one line). ``tomllib.loads(toml_text(d)) == d``."""
+    import tomli_w
+
+    bad = _non_finite(doc, "")
+    if bad is not None:
+        raise error(f"cannot write a non-finite number to TOML ({bad})")
+    head = "".join(f"# {line}\n" if line else "#\n" for line in header)
+    return head + ("\n" if head else "") + tomli_w.dumps(doc)
 
 
 def load_toml(text: str, where: str, error: type[Exception]) -> dict:

@@ -27,6 +27,9 @@ significant digits may differ by one unit of the last one on two machines (a val
 hence u = 10**(floor(log10 max(|a|, |b|)) - digits + 1). A line whose numbers are ill-determined by
 construction (a least-squares fit's coefficients: condition number times eps) gets its own rtol by its key
 (``rtols={"gravity_rest": ...}``, the TOML key before ``=``), argued where it is used.
+
+TOML texts (``toml=True``): tomli-w writes an array one element per line; a line is then one TOML entry,
+its physical lines joined (:func:`entries`), so that the line's scale and the key's rtol are the entry's.
 """
 
 from __future__ import annotations
@@ -51,6 +54,50 @@ def split(line: str) -> tuple[list[str], list[float]]:
     return pieces, numbers
 
 
+def entries(text: str, toml: bool = False) -> list[tuple[int, str]]:
+    """(first line number, text) of each line of ``text``; with ``toml``, of each TOML entry: a line that
+    opens a bracket (outside strings and comments) is joined, with single spaces, to the lines up to the one
+    that closes it."""
+    out: list[tuple[int, str]] = []
+    parts: list[str] = []
+    depth = start = 0
+    for n, line in enumerate(text.splitlines(), 1):
+        if not parts:
+            start = n
+        parts.append(line.strip() if parts else line)
+        if toml:
+            depth = _depth_after(line, depth)
+        if depth <= 0:
+            out.append((start, " ".join(parts)))
+            depth, parts = 0, []
+    if parts:
+        out.append((start, " ".join(parts)))
+    return out
+
+
+def _depth_after(line: str, depth: int) -> int:
+    """The bracket depth after a TOML line (basic and literal strings and a comment skipped)."""
+    quote = ""
+    i = 0
+    while i < len(line):
+        ch = line[i]
+        if quote:
+            if ch == "\\" and quote == '"':
+                i += 1
+            elif ch == quote:
+                quote = ""
+        elif ch in "\"'":
+            quote = ch
+        elif ch == "#":
+            break
+        elif ch in "[{":
+            depth += 1
+        elif ch in "]}":
+            depth -= 1
+        i += 1
+    return depth
+
+
 def _show(line: str, width: int = 160) -> str:
     return line if len(line) <= width else line[:width] + " ..."
 
@@ -62,13 +109,14 @@ def _unit(x: float, y: float, digits: int | None) -> float:
 
 
 def difference(actual: str, expected: str, rtol: float = RTOL, name: str = "text", *, digits: int | None = None,
-               rtols: Mapping[str, float] | None = None) -> str | None:
+               rtols: Mapping[str, float] | None = None, toml: bool = False) -> str | None:
     """None if ``actual`` and ``expected`` have the same skeleton and numbers equal to the module's tolerance
     (``rtol`` of their line's scale, plus a unit of the last digit if written to ``digits``; ``rtols``: the rtol
-    of the lines with that TOML key); else a message on the first difference: the line number, what differs,
-    both lines."""
-    a_lines, e_lines = actual.splitlines(), expected.splitlines()
-    for n, (a, e) in enumerate(zip(a_lines, e_lines), 1):
+    of the lines with that TOML key; ``toml``: a line is a TOML entry, :func:`entries`); else a message on the
+    first difference: the (first) line number, what differs, both lines."""
+    a_ent, e_ent = entries(actual, toml), entries(expected, toml)
+    a_lines, e_lines = [t for _, t in a_ent], [t for _, t in e_ent]
+    for (n, a), (_, e) in zip(a_ent, e_ent):
         if a == e:
             continue
         (ap, an), (ep, en) = split(a), split(e)
@@ -87,17 +135,17 @@ def difference(actual: str, expected: str, rtol: float = RTOL, name: str = "text
                 return (f"{where}: number {k + 1} is {x!r}, expected {y!r}: |difference| = {abs(x - y):.3g} > {tol:.3g} "
                         f"(= {r:g} x the line's scale {scale:.6g}" + (f" + a unit of digit {digits})" if digits else ")") + both)
     if len(a_lines) != len(e_lines):
-        n = min(len(a_lines), len(e_lines)) + 1
-        extra = a_lines[n - 1] if len(a_lines) > len(e_lines) else e_lines[n - 1]
+        k = min(len(a_lines), len(e_lines))
+        n, extra = a_ent[k] if len(a_lines) > len(e_lines) else e_ent[k]
         kind = "an extra line" if len(a_lines) > len(e_lines) else "a missing line"
         return f"{name}:{n}: {kind} ({len(a_lines)} lines, {len(e_lines)} expected): {_show(extra)}"
     return None
 
 
-def worst(actual: str, expected: str) -> float:
+def worst(actual: str, expected: str, toml: bool = False) -> float:
     """The largest |a - b| / (line's scale) over the numbers of two texts (0 if none differ; inf if the texts
-    differ beyond their numbers): what :func:`difference`'s rtol is measured against."""
-    a_lines, e_lines = actual.splitlines(), expected.splitlines()
+    differ beyond their numbers): what :func:`difference`'s rtol is measured against (``toml``: as there)."""
+    a_lines, e_lines = [t for _, t in entries(actual, toml)], [t for _, t in entries(expected, toml)]
     if len(a_lines) != len(e_lines):
         return float("inf")
     out = 0.0
@@ -112,9 +160,9 @@ def worst(actual: str, expected: str) -> float:
 
 
 def assert_same_numbers(actual: str, expected: str, rtol: float = RTOL, name: str = "text", hint: str = "", *,
-                        digits: int | None = None, rtols: Mapping[str, float] | None = None) -> None:
+                        digits: int | None = None, rtols: Mapping[str, float] | None = None, toml: bool = False) -> None:
     """Raise AssertionError with :func:`difference`'s message (and ``hint``, e.g. the command that regenerates
     the file) unless the two texts are the same up to their numbers' last digits."""
-    msg = difference(actual, expected, rtol, name, digits=digits, rtols=rtols)
+    msg = difference(actual, expected, rtol, name, digits=digits, rtols=rtols, toml=toml)
     if msg is not None:
         raise AssertionError(msg + (f"\n{hint}" if hint else ""))

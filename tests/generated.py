@@ -6,7 +6,8 @@ Per file:
 
 * ``.urdf``, ``.xml`` (MJCF), ``.yaml``: written to 12 significant digits (spr3pin.closedloop.writers):
   ``digits=12``, a value at a rounding boundary may come out one unit of the 12th digit apart;
-* ``.toml`` (springs files): full precision (``repr``), rtol 1e-12 of the line's scale (spr3pin.numtext);
+* ``.toml`` (springs files, written by tomli-w, an array one element per line): full precision (``repr``), rtol
+  1e-12 of the entry's scale (a line is one TOML entry, its array's lines joined: spr3pin.numtext.entries);
   the ``gravity_rest`` lines are a least-squares fit's coefficients (spr3pin.spr3.routes.selfweight.sag_polynomial),
   determined to cond(A) eps of their line's scale (selfweight.sag_fit_condition): cond(A) = 9.1e5 for the
   paper's parameters, so cond(A) eps = 2.0e-10; their rtol is 10 cond(A) eps (the sags fitted carry a few eps
@@ -74,7 +75,7 @@ def same_numbers(actual: str, committed: str, path: Path) -> str | None:
         name = str(path.relative_to(ROOT))
     except ValueError:
         name = str(path)
-    msg = difference(actual, committed, name=name, digits=digits, rtols={"gravity_rest": fit_rtol()})
+    msg = difference(actual, committed, name=name, digits=digits, rtols={"gravity_rest": fit_rtol()}, toml=path.suffix == ".toml")
     if msg is None:
         return None
     rerun = next((c for d, c in FILES.items() if name.startswith(d)), "its generator")

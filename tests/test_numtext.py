@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from spr3pin.numtext import assert_same_numbers, difference, split, worst
+from spr3pin.numtext import assert_same_numbers, difference, entries, split, worst
 
 TOML = """format = "spr3pin-springs/1"
 [[spring]]
@@ -102,3 +102,20 @@ def test_any_relative_change_beyond_rtol_of_the_largest_is_found(values, change)
     scale = max(abs(v) for v in values)
     noisy = [v + 1e-13 * scale for v in values]
     assert difference("v = [" + ", ".join(repr(v) for v in noisy) + "]\n", line) is None
+
+
+def test_toml_entries_join_an_array_written_one_element_per_line():
+    text = 'a = [\n    1.0,\n    "x]#",  # ] in a comment\n    [\n        2.0,\n    ],\n]\n[[s]]\nb = 3.0\n'
+    assert entries(text, toml=True) == [(1, 'a = [ 1.0, "x]#",  # ] in a comment [ 2.0, ], ]'), (8, "[[s]]"), (9, "b = 3.0")]
+    assert len(entries(text)) == 9  # without toml: the physical lines
+
+
+def test_toml_entry_scale_and_key_rtol_are_the_entries():
+    """A remainder beside a large number of the same array is compared at the array's scale, and the key's
+    rtol applies to its continuation lines: as if the array were on one line."""
+    a, e = "m = [\n    1.0,\n    1e-18,\n]\n", "m = [\n    1.0,\n    2e-18,\n]\n"
+    assert difference(a, e, toml=True) is None
+    assert difference(a, e) is not None  # line by line 1e-18 against 2e-18 differs
+    f, g = "g = [\n    1.0,\n    2.0,\n]\n", "g = [\n    1.0,\n    2.000001,\n]\n"
+    assert difference(f, g, toml=True) is not None and difference(f, g, toml=True, rtols={"g": 1e-5}) is None
+    assert (difference(f, g, name="t", toml=True) or "").startswith("t:1: number 2")  # the entry's first line

@@ -14,7 +14,7 @@ import pinocchio as pin
 import yaml
 
 from ..errors import InputError
-from ..io import check_output_dir, read_text_file, toml_string, write_text_atomic
+from ..io import check_output_dir, read_text_file, toml_text, write_text_atomic
 from .description import CLOSURES_SUFFIX, SPRINGS_SUFFIXES, Machine, Term
 from .frames import WORLD
 from .parameters import beam_of_block, parameters, source_of, urdf_with_masses
@@ -24,23 +24,9 @@ __all__ = ["SPRINGS_FORMAT", "check_machine_out", "closures_yaml", "springs_toml
 SPRINGS_FORMAT = "spr3pin-springs/1"
 
 
-def _s(text: str) -> str:
-    return toml_string(text)
-
-
-def _num(v: float) -> str:
-    return repr(float(v))
-
-
-def _arr(a: np.ndarray) -> str:
-    a = np.asarray(a, float)
-    if a.ndim == 1:
-        return "[" + ", ".join(_num(x) for x in a) + "]"
-    return "[" + ", ".join(_arr(r) for r in a) + "]"
-
-
-def _names(xs: list[str] | tuple[str, ...]) -> str:
-    return "[" + ", ".join(_s(x) for x in xs) + "]"
+def _arr(a: np.ndarray) -> list:
+    """A float array as nested lists of floats (what tomli-w writes)."""
+    return np.asarray(a, float).tolist()
 
 
 def _q_joint(m: Machine, iq: int) -> str:
@@ -58,62 +44,64 @@ def _v_joint(m: Machine, iv: int) -> str:
     raise InputError(f"no joint at velocity index {iv}")  # pragma: no cover
 
 
-def _term(m: Machine, t: Term) -> list[str]:
-    out = ["", "  [[spring.term]]", f"  group = {_s(t.group)}"]
+def _term(m: Machine, t: Term) -> dict:
+    out: dict = {"group": t.group}
     if t.rest:
         if t.load:
-            out.append(f"  load = {_s(t.load)}")
-        out.append(f"  along = {_s(str(m.model.names[t.along]))}")
+            out["load"] = t.load
+        out["along"] = str(m.model.names[t.along])
         if t.variable >= 0:
-            out += [f"  variable = {_s(_q_joint(m, t.variable))}", f"  offset = {_num(t.offset)}"]
-        out += [f"  powers = [{', '.join(str(int(n)) for n in t.powers)}]",
-                f"  gravity_rest = [{', '.join(_arr(r) for r in t.rest)}]"]
+            out.update(variable=_q_joint(m, t.variable), offset=float(t.offset))
+        out.update(powers=[int(n) for n in t.powers], gravity_rest=[_arr(r) for r in t.rest])
     elif t.point is not None:
-        out += [f"  frame = {_s(str(m.model.frames[t.frame].name))}", f"  point_compliance = {_arr(t.point)}"]
+        out.update(frame=str(m.model.frames[t.frame].name), point_compliance=_arr(t.point))
     elif t.variable >= 0:
-        out += [f"  variable = {_s(_q_joint(m, t.variable))}", f"  offset = {_num(t.offset)}",
-                f"  coefficients = [{', '.join(_arr(c) for c in t.coefficients)}]"]
+        out.update(variable=_q_joint(m, t.variable), offset=float(t.offset), coefficients=[_arr(c) for c in t.coefficients])
     else:
-        out.append(f"  matrix = {_arr(t.coefficients[0])}")
+        out["matrix"] = _arr(t.coefficients[0])
     return out
 
 
 def springs_toml(m: Machine) -> str:
-    """The complete springs file of ``m`` at its current parameter values."""
+    """The complete springs file of ``m`` at its current parameter values (TOML through tomli-w; the
+    parameters changed listed in its header); InputError (one line) if a value is not finite."""
     src = source_of(m)
     changed = [p for p in parameters(m) if p.value != p.file_value]
-    lines = [f"# Springs of {m.name}.urdf, written by spr3pin from {m.files.get('springs', '(code)')}"
-             + (" with:" if changed else " (no parameter changed).")]
-    lines += [f"#   {p.name} = {p.value!r} {p.unit} (file: {p.file_value!r})" for p in changed]
-    lines += [f"format = {_s(SPRINGS_FORMAT)}"]
+    header = [f"Springs of {m.name}.urdf, written by spr3pin from {m.files.get('springs', '(code)')}"
+              + (" with:" if changed else " (no parameter changed).")]
+    header += [f"  {p.name} = {p.value!r} {p.unit} (file: {p.file_value!r})" for p in changed]
+    doc: dict = {"format": SPRINGS_FORMAT}
     if m.frame != WORLD:
-        lines += ["", "[report]", f"frame = {_s(m.frame)}"]
-    lines += ["", "[tool]", f"frame = {_s(m.tool_frame)}", f"axis = {_arr(m.tool_axis)}",
-              f"orientation_joints = {_names([_v_joint(m, int(i)) for i in m.orientation])}"]
+        doc["report"] = {"frame": m.frame}
+    doc["tool"] = {"frame": m.tool_frame, "axis": _arr(m.tool_axis),
+                   "orientation_joints": [_v_joint(m, int(i)) for i in m.orientation]}
     if m.workspace is not None:
         ws = m.workspace
-        lines += ["", "[workspace]", 'shape = "cylinder"', f"centre = {_arr(ws.centre)}", f"axis = {_arr(ws.axis)}",
-                  f"radius = {_num(ws.radius)}", f"height = {_num(ws.height)}"]
+        w: dict = {"shape": "cylinder", "centre": _arr(ws.centre), "axis": _arr(ws.axis), "radius": float(ws.radius),
+                   "height": float(ws.height)}
         if ws.tool_axis is not None:
-            lines.append(f"tool_axis = {_arr(ws.tool_axis)}")
+            w["tool_axis"] = _arr(ws.tool_axis)
         if ws.tool_rotation is not None:
-            lines.append(f"tool_rpy = {_arr(pin.rpy.matrixToRpy(np.asarray(ws.tool_rotation, float)))}")
+            w["tool_rpy"] = _arr(pin.rpy.matrixToRpy(np.asarray(ws.tool_rotation, float)))
+        doc["workspace"] = w
     if m.load_groups:
-        lines += ["", "[loads.groups]"]
-        lines += [f"{_s(g)} = {_names([str(m.model.names[j]) for j in js])}" for g, js in m.load_groups.items()]
+        doc["loads"] = {"groups": {g: [str(m.model.names[j]) for j in js] for g, js in m.load_groups.items()}}
     beams = beam_of_block(src)
-    for b in m.blocks:
-        if b.name in beams:
-            continue
-        lines += ["", "[[spring]]", f"name = {_s(b.name)}", f"joints = {_names(b.joints)}", f"kind = {_s(b.kind)}"]
-        for t in b.terms:
-            lines += _term(m, t)
+    springs = [{"name": b.name, "joints": list(b.joints), "kind": b.kind} | ({"term": [_term(m, t) for t in b.terms]} if b.terms else {})
+               for b in m.blocks if b.name not in beams]
+    if springs:
+        doc["spring"] = springs
     current = {p.name: p.value for p in parameters(m)}
+    beam_tables = []
     for bm in src.beams:
-        lines += ["", "[[beam]]", f"name = {_s(bm.name)}", f"group = {_s(bm.group)}", f"length = {_num(bm.length)}"]
+        t: dict = {"name": bm.name, "group": bm.group, "length": float(bm.length)}
         for p in bm.properties:
-            lines += [f"{p.joints_key} = {_names(p.joints)}", f"{p.key} = {_num(current[f'beam.{bm.name}.{p.key}'])}"]
-    return "\n".join(lines) + "\n"
+            t[p.joints_key] = list(p.joints)
+            t[p.key] = float(current[f"beam.{bm.name}.{p.key}"])
+        beam_tables.append(t)
+    if beam_tables:
+        doc["beam"] = beam_tables
+    return toml_text(doc, header)
 
 
 def closures_yaml(m: Machine) -> str:
