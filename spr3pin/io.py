@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import tomli_w
 
 from .errors import InputError
 
@@ -480,8 +481,6 @@ def toml_text(doc: dict, header: Sequence[str] = (), error: type[Exception] = In
     """``doc`` (plain dicts, lists, str, int, float, bool) as TOML text through ``tomli_w.dumps``, after the
     ``header`` lines as ``#`` comments and a blank line. TOML 1.0 has nan and inf, but no file of the package holds one: a
     non-finite float is ``error`` naming its key (one line). ``tomllib.loads(toml_text(d)) == d``."""
-    import tomli_w
-
     bad = _non_finite(doc, "")
     if bad is not None:
         raise error(f"cannot write a non-finite number to TOML ({bad})")

@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PKG = ROOT / "spr3pin"
 PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
 #: import name -> distribution name, where they differ
-DIST = {"pinocchio": "pin", "yaml": "pyyaml", "tomli": "tomli", "openseespy": "openseespy", "distributed": "dask",
+DIST = {"pinocchio": "pin", "yaml": "pyyaml", "tomli": "tomli", "tomli_w": "tomli-w", "openseespy": "openseespy", "distributed": "dask",
         "playwright": "playwright", "zmq": "meshcat"}  # zmq (pyzmq) comes with meshcat, whose server it talks to
 
 

@@ -25,6 +25,10 @@ POSE = ["--pose", "0", "-0.2", "1.42"]
 URDF, CLOSURES, SPRINGS = "hybrid5.urdf", "hybrid5.closures.yaml", "hybrid5.springs.toml"
 
 
+#: the C drive's 1x1 matrix of the hybrid5 springs file (tomli-w writes an array one element a line)
+C_DRIVE = r"matrix = \[\s*\[\s*2e-06,\s*\],\s*\]"
+
+
 def _first(pattern: str, repl: str):
     return lambda text: re.sub(pattern, repl, text, count=1)
 
@@ -68,9 +72,9 @@ MUTATIONS = {
     "non-mesh mesh": (URDF, _first(r'<box size="[^"]*" ?/>', f'<mesh filename="{CLOSURES}"/>'), "mesh"),
     "5000 links": (URDF, _many_links(5000), "links"),
     "deep XML": (URDF, lambda t: t.replace("</robot>", "<a>" * 100 + "</a>" * 100 + "</robot>"), "deep"),
-    "boolean matrix": (SPRINGS, _first(r"matrix = \[\[2e-06\]\]", "matrix = [[true]]"), "boolean"),
-    "400-digit integer": (SPRINGS, _first(r"matrix = \[\[2e-06\]\]", "matrix = [[1" + "0" * 400 + "]]"), "64 bits"),
-    "huge compliance": (SPRINGS, _first(r"matrix = \[\[2e-06\]\]", "matrix = [[1e300]]"), "at most"),
+    "boolean matrix": (SPRINGS, _first(C_DRIVE, "matrix = [[true]]"), "boolean"),
+    "400-digit integer": (SPRINGS, _first(C_DRIVE, "matrix = [[1" + "0" * 400 + "]]"), "64 bits"),
+    "huge compliance": (SPRINGS, _first(C_DRIVE, "matrix = [[1e300]]"), "at most"),
     "5000-deep array": (SPRINGS, lambda t: t + "\nformat = " + "[" * 5000 + "]" * 5000 + "\n", "deep"),
     "huge gravity": (CLOSURES, _first(r"gravity: \[[^]]*\]", "gravity: [0, -1e300, 0]"), "gravity"),
     "boolean gravity": (CLOSURES, _first(r"gravity: \[[^]]*\]", "gravity: [0, true, 0]"), "boolean"),

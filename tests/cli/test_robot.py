@@ -86,13 +86,13 @@ def broken(src: Path, dst: Path, name: str, old: str, new: str) -> Path:
 
 CASES = [
     # (file, old text, new text, words the message must contain)
-    ("spr3_lumped.springs.toml", 'joints = ["limb1_p", "limb1_y4"]', 'joints = ["limb1_p", "nope"]', ["spring[0].joints", "nope"]),
+    ("spr3_lumped.springs.toml", '    "limb1_y4",\n', '    "nope",\n', ["spring[0].joints", "nope"]),  # tomli-w: one element a line
     ("spr3_lumped.springs.toml", 'radius = ', 'radius = -', ["workspace.radius", "> 0"]),
     ("spr3_lumped.springs.toml", 'frame = "limb1_fork"', 'frame = "nowhere"', ["spring[0].term[0].frame", "nowhere"]),
     ("spr3_lumped.springs.toml", 'kind = "compliance"', 'kind = "elastic"', ["spring[0].kind", "elastic"]),
     ("spr3_lumped.springs.toml", 'group = "p_joint"', 'grupo = "p_joint"', ["spring[0].term[3].grupo", "unknown key"]),
-    ("spr3_lumped.springs.toml", "[loads.groups]", "[loads.groups", ["not valid TOML"]),
-    ("spr3_lumped.springs.toml", "coefficients = [[[", "coefficients = [[[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]], [[",
+    ("spr3_lumped.springs.toml", "\n[loads.groups]", "\n[loads.groups", ["not valid TOML"]),  # the table, not the header line
+    ("spr3_lumped.springs.toml", "coefficients = [\n    [\n", "coefficients = [\n    [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]],\n    [\n",
      ["spring[0].term[3].coefficients[0]", "2 x 2 matrix"]),
     ("spr3_lumped.closures.yaml", "closure2_A", "closure9_A", ["closed_loop[0]", "closure9_A"]),
     ("spr3_lumped.closures.yaml", "name_mot: [limb1_p", "name_mot: [limb9_p", ["name_mot", "limb9_p"]),

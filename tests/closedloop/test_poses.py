@@ -8,6 +8,7 @@ from __future__ import annotations
 import re
 import shutil
 import sys
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +21,7 @@ from spr3pin.closedloop import assembly
 from spr3pin.closedloop import description as cd
 from spr3pin.closedloop import machine as mm
 from spr3pin.errors import InputError, ReachError
+from spr3pin.io import toml_text
 from spr3pin.spr3 import machine_files as spr3_files
 from spr3pin.spr3.params import paper_params
 
@@ -390,11 +392,9 @@ def test_stewart_check_and_map_with_a_workspace_tool_axis(tmp_path):
     d = tmp_path / "s"
     shutil.copytree(STEWART, d)
     f = d / "stewart.springs.toml"
-    text = f.read_text()
-    ws = text.index("[workspace]")
-    cut = text.index("height = 0.1\n", ws) + len("height = 0.1\n")
-    f.write_text(text[:ws] + '[workspace]\nshape = "cylinder"\ncentre = [0.0, 0.0, 0.95]\nradius = 0.1\nheight = 0.05\n'
-                 "tool_axis = [0.0, 0.1, 1.0]\n" + text[cut:])
+    doc = tomllib.loads(f.read_text())
+    doc["workspace"] = {"shape": "cylinder", "centre": [0.0, 0.0, 0.95], "radius": 0.1, "height": 0.05, "tool_axis": [0.0, 0.1, 1.0]}
+    f.write_text(toml_text(doc))
     m = cd.load(d)
     assert check(m, 3)["assembly"] < 1e-10
     mp = machine_map(m, n_rho=2, n_theta=4, order=1)

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import shutil
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +17,7 @@ from spr3pin.closedloop.machine import as_pose
 from spr3pin.errors import InputError
 from spr3pin.fe import machine as fm
 from spr3pin.fe import opensees as fe
+from spr3pin.io import toml_text
 
 ROOT = Path(__file__).resolve().parents[2]
 needs_fe = pytest.mark.skipif(not fe.fe_available(), reason="openseespy (extra [fe]) or the system BLAS is missing")
@@ -84,15 +86,14 @@ def test_a_coupled_block_of_revolute_joints_at_one_point(tmp_path):
     (["leg1_p", "leg2_p"], "do not follow one another"),
 ])
 def test_a_coupled_block_the_frame_cannot_hold_is_one_line(tmp_path, joints, why):
-    extra = (f'\n[[spring]]\nname = "odd"\njoints = {joints!r}\nkind = "compliance"\ngroup = "odd"\n'
-             "matrix = [[2e-6, 5e-7], [5e-7, 1e-6]]\n").replace("'", '"')
-    text = (ROOT / "machines" / "stewart" / "stewart.springs.toml").read_text()
-    for j in (j for j in joints if j.endswith("_p")):  # a leg's axial joint already has a block: drop it
-        head = f'[[spring]]\nname = "{j[:4]}/axial"\njoints = ["{j}"]\nkind = "stiffness"\ngroup = "{j[:4]}"\nmatrix = [[100000000.0]]\n'
-        assert head in text
-        text = text.replace(head, "")
+    doc = tomllib.loads((ROOT / "machines" / "stewart" / "stewart.springs.toml").read_text())
+    drop = [j for j in joints if j.endswith("_p")]  # a leg's axial joint already has a block: drop it
+    assert all(any(s["joints"] == [j] for s in doc["spring"]) for j in drop)
+    doc["spring"] = [s for s in doc["spring"] if s["joints"] not in ([j] for j in drop)]
+    doc["spring"].append({"name": "odd", "joints": list(joints), "kind": "compliance", "group": "odd",
+                          "matrix": [[2e-6, 5e-7], [5e-7, 1e-6]]})
     d = _stewart_with(tmp_path, "")
-    (d / "stewart.springs.toml").write_text(text + extra)
+    (d / "stewart.springs.toml").write_text(toml_text(doc))
     m = cd.load(d)
     with pytest.raises(InputError, match=why) as err:
         fm.build(m, np.zeros(m.model.nq))
