@@ -22,7 +22,7 @@ import numpy as np
 from spr3pin.closedloop import description as cd
 from spr3pin.closedloop.machine import as_pose
 from spr3pin.fe import machine as fm
-from spr3pin.io import write_text_atomic
+from spr3pin.io import toml_text, write_text_atomic
 from spr3pin.numtext import difference
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -72,9 +72,9 @@ def cantilever(folder: Path, n: int, length: float, EI: float, EA: float, mass: 
     names = ", ".join(f'"b{k}", "x{k}"' for k in range(1, n + 1))
     (folder / "beam.closures.yaml").write_text(f"closed_loop: []\ntype: []\nname_mot: []\nname_virtual: [{names}]\n"
                                                "tool_frame: tip\ngravity: [0, 0, -9.81]\n")
-    js = lambda p: "[" + ", ".join(f'"{p}{k}"' for k in range(1, n + 1)) + "]"  # noqa: E731
-    (folder / "beam.springs.toml").write_text(
-        f'[[beam]]\nname = "beam"\nlength = {length}\nbending = {js("b")}\nEI = {EI}\naxial = {js("x")}\nEA = {EA}\n')
+    beam = {"name": "beam", "length": float(length), "bending": [f"b{k}" for k in range(1, n + 1)], "EI": float(EI),
+            "axial": [f"x{k}" for k in range(1, n + 1)], "EA": float(EA)}
+    (folder / "beam.springs.toml").write_text(toml_text({"beam": [beam]}))
     return cd.load(folder)
 
 
