@@ -466,12 +466,18 @@ def _bracket_depth(text: str) -> int:
     return top
 
 
+def _key_part(key: object) -> str:
+    """A key of a dotted path as TOML shows it: bare, or quoted with every non-ASCII character escaped (one line)."""
+    text = str(key)
+    return text if text and all(c.isascii() and (c.isalnum() or c in "_-") for c in text) else json.dumps(text)
+
+
 def _non_finite(value: object, where: str) -> str | None:
     """The dotted key of the first non-finite float in ``value`` (nested dicts and lists), else None."""
     if isinstance(value, float):
         return None if math.isfinite(value) else where
     if isinstance(value, dict):
-        return next((w for k, v in value.items() if (w := _non_finite(v, f"{where}.{k}" if where else str(k)))), None)
+        return next((w for k, v in value.items() if (w := _non_finite(v, f"{where}.{_key_part(k)}" if where else _key_part(k)))), None)
     if isinstance(value, (list, tuple)):
         return next((w for i, v in enumerate(value) if (w := _non_finite(v, f"{where}[{i}]"))), None)
     return None

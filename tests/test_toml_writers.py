@@ -105,6 +105,13 @@ def test_a_non_finite_number_is_refused_with_one_line(bad, where):
         toml_text(bad)
 
 
+@given(key=st.text(alphabet=st.characters(codec="utf-8"), max_size=8))
+def test_the_refusal_is_one_line_whatever_the_key(key):
+    with pytest.raises(InputError) as e:
+        toml_text({"loads": {key: [float("nan")]}})
+    assert len(str(e.value).splitlines()) == 1 and str(e.value).startswith("cannot write a non-finite number to TOML (loads.")
+
+
 @settings(max_examples=25, deadline=None)
 @given(text=st.text(alphabet=st.characters(codec="utf-8", blacklist_characters="\x00"), min_size=1, max_size=10))
 def test_parameter_strings_round_trip(text):
