@@ -11,7 +11,8 @@ alone (``write(..., with_figures=False)``) and then everything (``write``) ``--i
 the difference, as in scripts/benchmark.py. The phases of the best write come from timers put around
 matplotlib's own calls: "build" the figure makers of ``workspace_report.figure_makers`` (panels, meshes,
 contours, colour bars), "draw" ``FigureCanvasAgg.draw``, of which "layout" the layout engine
-(``LayoutEngine.execute``), and "encode" the PNG writer (``matplotlib.image.imsave``). Best of all rounds, wall
+(``LayoutEngine.execute``), and "encode" the PNG writer (Pillow's ``Image.save``, which
+``matplotlib.image.imsave`` and ``workspace_plots.save_png`` call). Best of all rounds, wall
 and CPU time of the interpreter; the load average before and after, since the machine may be shared (the CPU
 times are what the load disturbs least). With ``--workers N`` (default 2), each round also times this checkout's
 figures drawn on N worker processes (``write(..., executor=...)``, as ``spr3pin map --workers N`` does), wall time.
@@ -58,8 +59,9 @@ def child(inner: int, workers: int) -> None:
         acc[key][1] += t1[1] - t0[1]
 
     t0 = clock()
-    import matplotlib.image as mimage
+    import matplotlib.image  # noqa: F401  (Pillow's PNG writer imported with it, as by save_png)
     import matplotlib.layout_engine as mlayout
+    import PIL.Image
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure  # noqa: F401
 
@@ -77,7 +79,7 @@ def child(inner: int, workers: int) -> None:
     FigureCanvasAgg.draw = timed("draw", FigureCanvasAgg.draw)
     for cls in (mlayout.ConstrainedLayoutEngine, mlayout.TightLayoutEngine):
         cls.execute = timed("layout", cls.execute)
-    mimage.imsave = timed("encode", mimage.imsave)
+    PIL.Image.Image.save = timed("encode", PIL.Image.Image.save)
     makers = workspace_report.figure_makers
     workspace_report.figure_makers = lambda *a, **k: {n: timed("build", f) for n, f in makers(*a, **k).items()}
 

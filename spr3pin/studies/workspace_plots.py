@@ -14,13 +14,14 @@ from matplotlib.axes import Axes
 from matplotlib.colorbar import Colorbar
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
+from matplotlib.ticker import FuncFormatter
 
 from ..paper.closedform import PAPER_SCALE
 from ..spr3.components import GROUPS
 from .figure_layout import axes_at, suptitle_at_top
 from .workspace import COMPONENTS, PAPER_UNITS, GlobalIndices, LayerGrid
 
-__all__ = ["COMPONENT_NAMES", "GROUP_COLOURS", "GROUP_LABELS", "PNG_COMPRESS_LEVEL", "FrameCache", "MapFrame", "colour_limits", "component_title", "contributions_figure", "convergence_figure", "layer_panel", "layers_figure", "save_png", "split_figure"]
+__all__ = ["COMPONENT_NAMES", "GROUP_COLOURS", "GROUP_LABELS", "PNG_COMPRESS_LEVEL", "TICK_LABELSIZE", "FrameCache", "MapFrame", "colour_limits", "component_title", "contributions_figure", "convergence_figure", "layer_panel", "layers_figure", "power_of_ten_label", "save_png", "split_figure"]
 
 COMPONENT_NAMES = ("δx", "δy", "δz", "δθx", "δθy", "δθz")
 
@@ -36,17 +37,24 @@ def save_png(fig: Figure, path: str | os.PathLike[str] | BinaryIO, dpi: float, c
     ``savefig`` on a figure with a layout engine draws it twice (once with rendering disabled, to run the
     layout, then for real); here one draw on an Agg canvas (which runs a layout engine, if any, inside it, as
     matplotlib's Figure.draw does), then the buffer is written as ``savefig`` writes it
-    (``matplotlib.image.imsave``, the same metadata) at zlib level ``compress_level``
+    (``matplotlib.image.imsave``: Pillow, the same metadata) at zlib level ``compress_level``, in RGB when
+    every pixel is opaque (the maps' figures: a quarter less to compress, the same colours), else in RGBA
     (tests/studies/test_workspace_plots.py: the same pixels as ``savefig``).
     """
-    import matplotlib.image as mimage
+    import matplotlib
     from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from PIL import Image, PngImagePlugin
 
     canvas = FigureCanvasAgg(fig)
     fig.set_dpi(dpi)
     canvas.draw()
-    mimage.imsave(path, canvas.buffer_rgba(), format="png", origin="upper", dpi=dpi,
-                  pil_kwargs={"compress_level": compress_level})
+    rgba = np.asarray(canvas.buffer_rgba())
+    image = Image.frombuffer("RGBA", (rgba.shape[1], rgba.shape[0]), rgba, "raw", "RGBA", 0, 1)
+    if bool((rgba[..., 3] == 255).all()):
+        image = image.convert("RGB")
+    info = PngImagePlugin.PngInfo()  # what matplotlib.image.imsave writes
+    info.add_text("Software", f"Matplotlib version{matplotlib.__version__}, https://matplotlib.org/")
+    image.save(path, format="png", pnginfo=info, dpi=(dpi, dpi), compress_level=compress_level)
 
 
 def _esc(text: str) -> str:
@@ -68,6 +76,10 @@ def _closed(grid: LayerGrid, values: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return close(x) * 1e3, close(y) * 1e3, close(values)
 
 
+#: Font size of the maps' tick labels (panels and colour bars).
+TICK_LABELSIZE = 7.0
+
+
 def _triangles(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
     """(n, 3) vertex indices (C order of X, Y (n_r, n_c)) of two triangles per cell of the mesh, split along
     the diagonal (i, j)-(i + 1, j + 1); the triangles of zero area (at rho = 0) left out."""
@@ -80,8 +92,11 @@ def _triangles(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
     return tri[area != 0]
 
 
-def layer_panel(ax, grid: LayerGrid, values: np.ndarray, vmin: float, vmax: float, cmap: str):
+def layer_panel(ax, grid: LayerGrid, values: np.ndarray, vmin: float, vmax: float, cmap: str,
+                tick_labelsize: float | None = TICK_LABELSIZE):
     """One colour map of ``values`` (n_rho, n_theta), in paper units, on the polar layer grid; returns the mesh.
+    ``tick_labelsize``: the tick labels' font size, None to leave it (a :class:`MapFrame`'s panels have it
+    from their build: setting it again walks every tick of both axes).
 
     Colours interpolated linearly (Gouraud) over two triangles per grid cell (``tripcolor``): half the
     triangles of ``pcolormesh(shading="gouraud")``, which splits each cell into four about its centre."""
@@ -98,7 +113,8 @@ def layer_panel(ax, grid: LayerGrid, values: np.ndarray, vmin: float, vmax: floa
     ax.set_aspect("equal")
     ax.set_xlim(-radius * 1.04, radius * 1.04)
     ax.set_ylim(centre - radius * 1.04, centre + radius * 1.04)
-    ax.tick_params(labelsize=7)
+    if tick_labelsize is not None:
+        ax.tick_params(labelsize=tick_labelsize)
     return mesh
 
 
@@ -129,7 +145,8 @@ def colour_limits(values: np.ndarray) -> tuple[float, float, str]:
 class MapFrame:
     """A figure of map panels and colour bars, placed once. :meth:`clear` takes the panels' data away (meshes,
     contours, outlines) so that the frame is filled again; the axes with their ticks and the colour bars stay,
-    which is most of the cost of a figure of many panels."""
+    which is most of the cost of a figure of many panels. The panels' and the bars' tick labels are given
+    their size (:data:`TICK_LABELSIZE`) once, when the frame is built and when a bar is made."""
 
     fig: Figure
     panels: list[Axes]
@@ -147,6 +164,7 @@ class MapFrame:
             self.colorbars[k].update_normal(mesh)
         else:
             self.colorbars.append(self.fig.colorbar(mesh, cax=self.bars[k], **kw))
+            self.colorbars[k].ax.tick_params(labelsize=TICK_LABELSIZE)
         return self.colorbars[k]
 
 
@@ -179,6 +197,8 @@ def _layers_frame(nl: int) -> MapFrame:
     x0 = left + (W - left - right - 6 * s - 5 * gap) / 2
     xs = [x0 + c * (s + gap) for c in range(6)]
     panels = [axes_at(fig, xc, H - top - s - layer * (s + row_gap), s, s) for xc in xs for layer in range(nl)]
+    for ax in panels:
+        ax.tick_params(labelsize=TICK_LABELSIZE)
     return MapFrame(fig, panels, [axes_at(fig, xc + 0.05 * s, 0.5, 0.9 * s, 0.9 * s / 25) for xc in xs])
 
 
@@ -193,7 +213,7 @@ def layers_figure(grid: LayerGrid, twist: np.ndarray, title: str, symbol: str, f
         vmin, vmax, cmap = colour_limits(vals)
         for layer in range(nl):
             ax = frame.panels[c * nl + layer]
-            mesh = layer_panel(ax, grid, vals[layer], vmin, vmax, cmap)
+            mesh = layer_panel(ax, grid, vals[layer], vmin, vmax, cmap, tick_labelsize=None)
             if layer == 0:
                 ax.set_title(_esc(f"{component_title(symbol, c)} ({PAPER_UNITS[c]})"), fontsize=10, y=1.0)
             if c == 0:
@@ -202,7 +222,6 @@ def layers_figure(grid: LayerGrid, twist: np.ndarray, title: str, symbol: str, f
                 ax.set_xlabel("x (mm)", fontsize=9)
         cb = frame.colorbar(c, mesh, orientation="horizontal")
         cb.set_label(f"{COMPONENTS[c]} ({PAPER_UNITS[c]})", fontsize=9)
-        cb.ax.tick_params(labelsize=7)
     suptitle_at_top(frame.fig, _esc(title), 12)
     return _empty_labels_placed(frame.fig)
 
@@ -215,7 +234,10 @@ def _split_frame(nr: int, nc: int) -> MapFrame:
     cell_w, cell_h, margin, top, ylab, pad, cbar_r, title_h = 4.6, 4.0, 0.3, 0.55, 0.75, 0.12, 0.75, 0.35
     s = (cell_w - ylab - pad - cbar_r) / (1 + 0.85 / 20)
     corners = [(margin + j * cell_w + ylab, H - top - r * cell_h - title_h - s) for r in range(nr) for j in range(nc)]
-    return MapFrame(fig, [axes_at(fig, x, y, s, s) for x, y in corners],
+    panels = [axes_at(fig, x, y, s, s) for x, y in corners]
+    for ax in panels:
+        ax.tick_params(labelsize=TICK_LABELSIZE)
+    return MapFrame(fig, panels,
                     [axes_at(fig, x + s + pad, y + 0.075 * s, 0.85 * s / 20, 0.85 * s) for x, y in corners])
 
 
@@ -231,13 +253,12 @@ def split_figure(grid: LayerGrid, rows: list[tuple[str, str, np.ndarray]], compo
             vals = tw[..., c] * PAPER_SCALE[c]
             vmin, vmax, cmap = colour_limits(vals)
             ax = frame.panels[r * nc + j]
-            mesh = layer_panel(ax, grid, vals, vmin, vmax, cmap)
+            mesh = layer_panel(ax, grid, vals, vmin, vmax, cmap, tick_labelsize=None)
             ax.set_title(_esc(f"{label}: {component_title(symbol, c)}"), fontsize=10, y=1.0)
             ax.set_xlabel("x (mm)", fontsize=9)
             ax.set_ylabel("y (mm)", fontsize=9)
             cb = frame.colorbar(r * nc + j, mesh)
             cb.set_label(PAPER_UNITS[c], fontsize=9)
-            cb.ax.tick_params(labelsize=7)
             cb.ax.yaxis.get_offset_text().set_horizontalalignment("left")  # a power of ten over the tick labels, not the panel
     suptitle_at_top(frame.fig, _esc(title), 12)
     return _empty_labels_placed(frame.fig)
@@ -286,6 +307,22 @@ def contributions_figure(indices: GlobalIndices, kind: str, components: tuple[in
     return _empty_labels_placed(fig)
 
 
+_SUPERSCRIPTS = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+
+
+def power_of_ten_label(value: float, _pos: object = None) -> str:
+    """A log axis's tick label in plain text, e.g. ``10⁻⁴`` for 1e-4: the label matplotlib's default
+    (``LogFormatterSciNotation``) writes as mathtext ``$\\mathdefault{10^{-4}}$`` -- the same number, without
+    the mathtext parser (most of the time of a figure of one panel). A value that is not a power of ten
+    is not labelled (the major ticks of a log axis are powers of ten; the minor ones keep the default
+    formatter, which labels them only when the axis spans about one decade or less)."""
+    if not np.isfinite(value) or value <= 0:
+        return ""
+    exponent = np.log10(value)
+    k = round(exponent)
+    return f"10{str(k).translate(_SUPERSCRIPTS)}" if abs(exponent - k) < 1e-10 else ""
+
+
 def convergence_figure(orders: list[int], means: np.ndarray, labels: list[str], title: str) -> Figure:
     """|Phi(n) - Phi(n_max)| / |Phi(n_max)| against the order n (log scale), one line per quantity (fixed
     layout: 0.9 in on the left for the labels, 0.55 in below)."""
@@ -295,6 +332,7 @@ def convergence_figure(orders: list[int], means: np.ndarray, labels: list[str], 
     for k, lab in enumerate(labels):
         err = np.abs(means[:-1, k] - ref[k]) / abs(ref[k])
         ax.semilogy(orders[:-1], np.maximum(err, 1e-17), "o-", label=lab)
+    ax.yaxis.set_major_formatter(FuncFormatter(power_of_ten_label))
     ax.set_xlabel("quadrature order n (n_ρ = n_z = n, n_θ = 4n)")
     ax.set_ylabel(f"relative difference to n = {orders[-1]}")
     ax.grid(True, which="both", alpha=0.3)

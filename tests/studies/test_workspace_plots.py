@@ -12,7 +12,7 @@ import pytest
 
 from spr3pin.spr3.params import paper_params
 from spr3pin.studies.workspace import layer_grid
-from spr3pin.studies.workspace_plots import FrameCache, convergence_figure, layers_figure, save_png, split_figure
+from spr3pin.studies.workspace_plots import FrameCache, convergence_figure, layers_figure, power_of_ten_label, save_png, split_figure
 
 
 @pytest.mark.parametrize("kind", ["layers", "split", "convergence"])
@@ -30,8 +30,22 @@ def test_save_png_is_savefig(tmp_path: Path, kind: str) -> None:
     make().savefig(tmp_path / "a.png", dpi=60)
     save_png(make(), tmp_path / "b.png", dpi=60)
     a, b = mimage.imread(tmp_path / "a.png"), mimage.imread(tmp_path / "b.png")
-    assert a.shape == b.shape
-    np.testing.assert_array_equal(a, b)
+    assert a.shape == (*b.shape[:2], 4) and b.shape[2] == 3  # save_png leaves out the alpha channel of an opaque figure
+    np.testing.assert_array_equal(a[..., 3], 1.0)
+    np.testing.assert_array_equal(a[..., :3], b)
+
+
+def test_save_png_keeps_the_alpha_of_a_transparent_figure(tmp_path: Path) -> None:
+    fig = convergence_figure([4, 6, 8], np.array([[1.0, 2.0], [1.1, 2.01], [1.0001, 2.0]]), ["a", "b"], "conv")
+    fig.patch.set_alpha(0.0)
+    fig.savefig(tmp_path / "a.png", dpi=40)
+    save_png(fig, tmp_path / "b.png", dpi=40)
+    np.testing.assert_array_equal(mimage.imread(tmp_path / "a.png"), mimage.imread(tmp_path / "b.png"))
+
+
+def test_power_of_ten_labels_are_the_decades() -> None:
+    assert [power_of_ten_label(v) for v in (1e-17, 1e-4, 1.0, 10.0, 1e12)] == ["10⁻¹⁷", "10⁻⁴", "10⁰", "10¹", "10¹²"]
+    assert [power_of_ten_label(v) for v in (2e-4, 0.0, -1.0, np.inf)] == ["", "", "", ""]
 
 
 def _pixels(fig, path: Path) -> np.ndarray:
