@@ -14,14 +14,14 @@ from matplotlib.axes import Axes
 from matplotlib.colorbar import Colorbar
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
-from matplotlib.ticker import FuncFormatter
+from matplotlib.ticker import AutoLocator, FuncFormatter
 
 from ..paper.closedform import PAPER_SCALE
 from ..spr3.components import GROUPS
 from .figure_layout import axes_at, suptitle_at_top
 from .workspace import COMPONENTS, PAPER_UNITS, GlobalIndices, LayerGrid
 
-__all__ = ["COMPONENT_NAMES", "GROUP_COLOURS", "GROUP_LABELS", "PNG_COMPRESS_LEVEL", "TICK_LABELSIZE", "FrameCache", "MapFrame", "colour_limits", "component_title", "contributions_figure", "convergence_figure", "layer_panel", "layers_figure", "power_of_ten_label", "save_png", "split_figure"]
+__all__ = ["COMPONENT_NAMES", "GROUP_COLOURS", "GROUP_LABELS", "PNG_COMPRESS_LEVEL", "TICK_LABELSIZE", "FrameCache", "InViewLocator", "MapFrame", "colour_limits", "component_title", "contributions_figure", "convergence_figure", "layer_panel", "layers_figure", "power_of_ten_label", "save_png", "split_figure"]
 
 COMPONENT_NAMES = ("δx", "δy", "δz", "δθx", "δθy", "δθz")
 
@@ -76,6 +76,19 @@ def _closed(grid: LayerGrid, values: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return close(x) * 1e3, close(y) * 1e3, close(values)
 
 
+class InViewLocator(AutoLocator):
+    """matplotlib's default locator of a linear axis (``AutoLocator``) that returns only the ticks in the view
+    interval (to within 1e-10 of its width, as ``Axis`` keeps them to draw): the same ticks drawn, but no tick
+    artists made, labelled and laid out for the one or two beyond each end that the default returns and the
+    axis never draws (a fifth of the maps' panels' ticks)."""
+
+    def __call__(self):
+        lo, hi = sorted(self.axis.get_view_interval())
+        tol = 1e-10 * (hi - lo)
+        locs = super().__call__()
+        return locs[(locs >= lo - tol) & (locs <= hi + tol)]
+
+
 #: Font size of the maps' tick labels (panels and colour bars).
 TICK_LABELSIZE = 7.0
 
@@ -113,6 +126,9 @@ def layer_panel(ax, grid: LayerGrid, values: np.ndarray, vmin: float, vmax: floa
     ax.set_aspect("equal")
     ax.set_xlim(-radius * 1.04, radius * 1.04)
     ax.set_ylim(centre - radius * 1.04, centre + radius * 1.04)
+    for axis in (ax.xaxis, ax.yaxis):
+        if not isinstance(axis.get_major_locator(), InViewLocator):
+            axis.set_major_locator(InViewLocator())
     if tick_labelsize is not None:
         ax.tick_params(labelsize=tick_labelsize)
     return mesh

@@ -177,3 +177,24 @@ def test_layout_faults_finds_a_clipped_and_an_overlapping_label() -> None:
     fig.add_axes((0.3, 0.3, 0.5, 0.5))
     faults = layout_faults(fig)
     assert any("leaves the canvas" in f for f in faults) and any("runs into" in f for f in faults)
+
+
+def test_the_in_view_locator_gives_the_default_ticks_the_axis_draws() -> None:
+    """The panels' locator returns the ticks of matplotlib's default that lie in the view, which are the ticks
+    an axis with the default locator draws."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from spr3pin.studies.workspace_plots import InViewLocator
+
+    for lo, hi in [(-780.0, 780.0), (-980.0, 580.0), (0.013, 0.0171), (-1.125, 1.125)]:
+        fig = Figure(figsize=(3, 3))
+        default, ours = fig.add_subplot(121), fig.add_subplot(122)
+        for ax in (default, ours):
+            ax.set_xlim(lo, hi)
+        ours.xaxis.set_major_locator(InViewLocator())
+        FigureCanvasAgg(fig).draw()
+        drawn = [t.get_loc() for t in default.xaxis._update_ticks()]
+        assert len(drawn) < len(default.xaxis.get_majorticklocs())  # the default returns ticks beyond the view
+        np.testing.assert_array_equal(ours.xaxis.get_majorticklocs(), drawn)
+        assert [t.get_text() for t in ours.get_xticklabels()] == [t.label1.get_text() for t in default.xaxis._update_ticks()]
