@@ -6,7 +6,9 @@ indentation); the closures file through ``yaml.safe_dump`` (:func:`_yaml_flow`).
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
+from contextlib import contextmanager
+from contextvars import ContextVar
 
 import numpy as np
 import yaml
@@ -32,12 +34,27 @@ MUJOCO_GRAVITY = (0.0, 0.0, -9.81)
 MJCF_ROOT = "root"
 
 
+#: numbers to the double (``repr``) instead of 12 digits: set by :func:`_numbers` for a writer's ``exact=True``
+_EXACT: ContextVar[bool] = ContextVar("exact", default=False)
+
+
+@contextmanager
+def _numbers(exact: bool) -> Iterator[None]:
+    """The numbers written inside to the double (``exact``) or to 12 digits."""
+    token = _EXACT.set(exact)
+    try:
+        yield
+    finally:
+        _EXACT.reset(token)
+
+
 def _f(v: float) -> str:
-    """A number in the files: 12 significant digits (platform-independent text), -0 and round-off -> 0."""
+    """A number in the files: 12 significant digits (platform-independent text; ``repr``, the double, in an
+    ``exact`` writer's call), -0 and round-off -> 0."""
     v = float(v)
     if abs(v) < 1e-13:
         return "0"
-    return f"{v:.12g}"
+    return repr(v) if _EXACT.get() else f"{v:.12g}"
 
 
 def _c(text: str) -> str:
@@ -88,9 +105,16 @@ def _origin(parent: ET.Element, T: np.ndarray) -> ET.Element:
     return ET.SubElement(parent, "origin", xyz=_fs(T[:3, 3]), rpy=_fs(matrix_rpy(T[:3, :3])))
 
 
-def urdf_text(robot: Description) -> str:
+def urdf_text(robot: Description, *, exact: bool = False) -> str:
     """The URDF of the tree: per link an ``<inertial>`` (mass 0 for frames and massless links, so that
-    pybullet and others default none), the visual primitives and the same primitives as ``<collision>``."""
+    pybullet and others default none), the visual primitives and the same primitives as ``<collision>``.
+    ``exact``: every number to the double (``repr``), not to 12 digits: a model whose closures a closed form
+    computed from the same numbers satisfies to round-off (not to the 12th digit), for a file not committed."""
+    with _numbers(exact):
+        return _urdf_text(robot)
+
+
+def _urdf_text(robot: Description) -> str:
     root = ET.Element("robot", name=str(robot.name))
     for name, rgba in robot.materials.items():
         ET.SubElement(ET.SubElement(root, "material", name=str(name)), "color", rgba=_fs(rgba))
@@ -149,8 +173,14 @@ def _one_line(text: str) -> str:
 CLOSURES_FORMAT = 1
 
 
-def closures_text(robot: Description) -> str:
-    """The loop-closure declaration (YAML, extended-URDF keys plus the reference data)."""
+def closures_text(robot: Description, *, exact: bool = False) -> str:
+    """The loop-closure declaration (YAML, extended-URDF keys plus the reference data); ``exact`` as
+    :func:`urdf_text`'s."""
+    with _numbers(exact):
+        return _closures_text(robot)
+
+
+def _closures_text(robot: Description) -> str:
     virtual = [j.name for j in robot.joints if j.virtual]
 
     def lst(xs: Iterable[str] | Iterable[tuple[str, str]]) -> str:

@@ -142,16 +142,17 @@ def lumped_robot(params: Params | None = None) -> Description:
     return robot_mod.build_robot(params, extra=y4_joints(params))
 
 
-def files(params: Params | None = None) -> dict[str, str]:
+def files(params: Params | None = None, *, exact: bool = False) -> dict[str, str]:
     """{file name: text}: ``spr3_lumped.urdf`` (the tree with the y_4 joints), ``spr3_lumped.closures.yaml``,
-    ``spr3_lumped.springs.toml``."""
+    ``spr3_lumped.springs.toml``; ``exact``: the URDF's and the closures' numbers to the double
+    (:func:`spr3pin.closedloop.writers.urdf_text`), for files loaded, not committed."""
     params = params or paper_params()
     robot = lumped_robot(params)
-    return {f"{STEM}.urdf": urdf_text(robot), f"{STEM}.closures.yaml": closures_text(robot),
+    return {f"{STEM}.urdf": urdf_text(robot, exact=exact), f"{STEM}.closures.yaml": closures_text(robot, exact=exact),
             f"{STEM}.springs.toml": springs_text(params)}
 
 
-def write(params: Params | None, out_dir: str | Path) -> dict[str, Path]:
-    """Write the three files of :func:`files` into ``out_dir`` (atomically)."""
+def write(params: Params | None, out_dir: str | Path, *, exact: bool = False) -> dict[str, Path]:
+    """Write the three files of :func:`files` (``exact`` as its) into ``out_dir`` (atomically)."""
     out_dir = Path(out_dir)
-    return {name: write_text_atomic(out_dir / name, text) for name, text in files(params).items()}
+    return {name: write_text_atomic(out_dir / name, text) for name, text in files(params, exact=exact).items()}

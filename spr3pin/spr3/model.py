@@ -146,18 +146,19 @@ def _from_model(model: pin.Model, spec: dict, params: Params) -> Spr3Model:
     return m
 
 
-def build(params: Params | None = None, **kw) -> Spr3Model:
+def build(params: Params | None = None, *, exact: bool = False, **kw) -> Spr3Model:
     """The model generated in memory from the parameters (keywords of :func:`spr3pin.spr3.robot.build_robot`:
-    ``aux_mass``, ``aux_inertia``, ``extra``)."""
+    ``aux_mass``, ``aux_inertia``, ``extra``; ``exact`` as :func:`from_robot`'s)."""
     params = params or paper_params()
-    return from_robot(robot_mod.build_robot(params, **kw), params)
+    return from_robot(robot_mod.build_robot(params, **kw), params, exact=exact)
 
 
-def from_robot(robot: Description, params: Params) -> Spr3Model:
+def from_robot(robot: Description, params: Params, *, exact: bool = False) -> Spr3Model:
     """The model of a :class:`spr3pin.closedloop.elements.Description` (e.g. one whose inertials the caller edited), through its
-    URDF text and closure declaration; ``params`` are those it was generated with."""
-    model = pin.buildModelFromXML(urdf_text(robot))
-    return _from_model(model, yaml.load(closures_text(robot), Loader=_SAFE_LOADER), params)
+    URDF text and closure declaration; ``params`` are those it was generated with. ``exact``: that text's
+    numbers to the double (:func:`spr3pin.closedloop.writers.urdf_text`), not the 12 digits of the files."""
+    model = pin.buildModelFromXML(urdf_text(robot, exact=exact))
+    return _from_model(model, yaml.load(closures_text(robot, exact=exact), Loader=_SAFE_LOADER), params)
 
 
 def load(urdf_path: str | Path, closures_path: str | Path | None = None, params: Params | None = None) -> Spr3Model:

@@ -64,7 +64,7 @@ def _machine(params: Params, thread: int) -> description.Machine:
     from .. import machine_files
 
     with tempfile.TemporaryDirectory() as d:
-        machine_files.write(params, Path(d))
+        machine_files.write(params, Path(d), exact=True)
         return description.load(Path(d))
 
 

@@ -85,7 +85,7 @@ def clear_cache() -> None:
 
 @lru_cache(maxsize=8)
 def _build(params: Params, aux_mass: float, thread: int) -> LumpedModel:
-    robot = pm.build(params, aux_mass=aux_mass, extra=y4_joints(params))
+    robot = pm.build(params, aux_mass=aux_mass, extra=y4_joints(params), exact=True)  # as generic's files
     model = robot.model
 
     def group(joint: str) -> tuple[pin.Model, pin.Data]:
