@@ -278,14 +278,15 @@ class _Near:
         rs = []
         for cm, cd in zip(m.constraints, self.cds):
             cm.calc(model, data, cd)
-            rs.append(np.asarray(cd.constraint_position_error).ravel())
-        rs.append(data.oMf[tid].translation - self.position)
+            rs.append(cd.constraint_position_error)
+        M = data.oMf[tid]
+        rs.append(M.translation - self.position)
         if self.axis is not None:
-            a = data.oMf[tid].rotation @ m.tool_axis
+            a = M.rotation @ m.tool_axis
             rs.append(self.plane @ ((a - self.axis[1]) + self.axis[1]))  # tilt_task's numbers
         elif self.target is not None:
-            rs.append(np.array(pin.log3(data.oMf[tid].rotation @ self.target.T)))
-        return np.concatenate(rs)
+            rs.append(pin.log3(M.rotation @ self.target.T))
+        return np.concatenate(rs, axis=None)
 
     def jacobian(self) -> np.ndarray:
         """The residual's Jacobian in the free joints, at the configuration of the last residual."""
@@ -321,7 +322,7 @@ def _iterate(task: _Near, q0: np.ndarray, tol: float, max_iter: int) -> np.ndarr
     step would be halved, the residual is not finite, it does not converge or the tool axis is reversed."""
     q = np.array(q0, float)
     r = task.start(q)
-    norm = math.sqrt(float(r @ r))
+    norm = -1.0  # ||r||, computed where a step is taken (a start that converges takes none)
     for it in range(max_iter + 1):
         err = float(np.abs(r).max(initial=0.0))  # nan where r is not finite
         if not math.isfinite(err):
@@ -330,6 +331,8 @@ def _iterate(task: _Near, q0: np.ndarray, tol: float, max_iter: int) -> np.ndarr
             break
         if it == max_iter:
             return None
+        if norm < 0.0:
+            norm = math.sqrt(float(r @ r))
         qn = task.step(q, -lu_step(task.jacobian(), r, RCOND))
         rn = task.residual(qn)
         nn = math.sqrt(float(rn @ rn))  # np.linalg.norm's numbers

@@ -33,7 +33,6 @@ from ..io import progress
 from . import machine_springs as ms
 from . import statics as st
 from .arrays import real_array
-from .constraints import world_jacobian
 from .description import Machine
 from .machine import Assembled, MachineDeflection, Pose, assemble_near, assemble_near_batch, assemble_pose, constraint_datas
 from .statics_batch import batch_statics, group_rows, null_spaces
@@ -184,7 +183,8 @@ class _KinArrays:
         model, data = m.model, m.data
         if not at_q:
             pin.computeJointJacobians(model, data, q)
-        self.J[i] = np.asarray(data.J).reshape(6, model.nv)  # (6,) when nv = 1
+        nv = model.nv
+        self.J[i] = data.J.reshape(6, nv)  # (6,) when nv = 1
         row = 0
         Jc = self.Jc[i]
         for cm, cd in zip(m.constraints, self.cds):
@@ -193,7 +193,8 @@ class _KinArrays:
             Jm = cm.jacobian(model, data, cd)
             Jc[row:row + Jm.shape[0]] = Jm
             row += Jm.shape[0]
-        self.Jf[i] = world_jacobian(model, data, m.tool_id)  # sets oMf[tool]
+        # constraints.world_jacobian's numbers, without its copy; sets oMf[tool]
+        self.Jf[i] = pin.getFrameJacobian(model, data, m.tool_id, pin.LOCAL_WORLD_ALIGNED).reshape(6, nv)
         self.placement[i] = data.oMf[m.tool_id].homogeneous
         if c.chains is None:
             for f, r in self.rot.items():
