@@ -3,10 +3,11 @@
 :func:`deflect_path` is the one implementation of the statics of :mod:`.machine` (``machine.deflect`` is it
 with N = 1). Per pose, only what Pinocchio must compute: the assembly (warm-started from the neighbouring
 pose's configuration, or from a caller's starts, :func:`assemble_path`), then at the assembled q (read from
-the assembly's last iterate where it can be) the world joint Jacobians, the closure and tool-frame Jacobians,
-the tool placement and the generalised gravity of the machine and of each load group (:func:`kinematics`).
-Everything else is batched numpy over the poses, in chunks of :data:`CHUNK`: the rotations of the frames the
-springs name (:func:`frame_rotations`), the springs (:mod:`.machine_springs`, the file's matrices checked
+the assembly's last iterate where it can be) the world joint Jacobians, the closure and tool-frame Jacobians
+and the tool placement (:func:`kinematics`). Everything else is batched numpy over the poses, in chunks of
+:data:`CHUNK`: the generalised gravity of the machine and of each load group from those Jacobians
+(:mod:`.gravity_batch`; per pose by Pinocchio where a joint has more than one coordinate), the rotations of the
+frames the springs name (:func:`frame_rotations`), the springs (:mod:`.machine_springs`, the file's matrices checked
 once per machine), their split into
 stiffness and rigid rows, the null-space statics (:mod:`.statics_batch`) of every load part and of the six
 unit wrenches, and the shares of the blocks and component groups (unit-load method, see
@@ -30,6 +31,7 @@ from numpy.typing import ArrayLike
 
 from ..errors import InputError, ReachError
 from ..io import progress
+from . import gravity_batch
 from . import machine_springs as ms
 from . import statics as st
 from .arrays import real_array
@@ -52,6 +54,7 @@ class _Cache:
     cdatas: list[Any]
     revolute: np.ndarray  # v indices of the one-angle revolute joints
     chains: _Chains | None  # the frames' chains for frame_rotations (None: per pose by Pinocchio)
+    tree: gravity_batch.Tree | None  # the batched generalised gravities (None: per pose by Pinocchio)
 
 
 def _cache(m: Machine) -> _Cache:
@@ -60,6 +63,7 @@ def _cache(m: Machine) -> _Cache:
         groups = tuple((pm, pm.createData()) for pm in (st.partial_model(m.model, j) for j in m.load_groups.values()))
         frames = ms.frames_used(m)
         c = _Cache(varying=ms.check_blocks(m), frames=frames, groups=groups, chains=_chains(m.model, frames),
+                   tree=gravity_batch.tree(m.model, list(m.load_groups.values())),
                    cdatas=[cm.createData() for cm in m.constraints],
                    revolute=np.array([m.model.idx_vs[j] for j in range(1, m.model.njoints)
                                       if m.model.joints[j].shortname().startswith("JointModelR") and m.model.joints[j].nq == 1], int))
@@ -199,6 +203,8 @@ class _KinArrays:
         if c.chains is None:
             for f, r in self.rot.items():
                 r[i] = pin.updateFramePlacement(model, data, f).rotation
+        if c.tree is not None:  # batched in done()
+            return
         self.g[i] = pin.computeGeneralizedGravity(model, data, q)
         gg = self.gg[i]
         for k, (pm, pd) in enumerate(c.groups):
@@ -207,6 +213,9 @@ class _KinArrays:
     def done(self, qs: np.ndarray) -> MachineKinematics:
         if self.c.chains is not None and self.rot:
             self.rot = frame_rotations(self.m, qs)
+        if self.c.tree is not None and len(qs):
+            G = gravity_batch.gravities(self.c.tree, qs, self.J)
+            self.g, self.gg = G[:, 0], G[:, 1:]
         return MachineKinematics(q=qs, J=self.J, Jc=self.Jc, Jf=self.Jf, placement=self.placement, rotations=self.rot,
                                  g=self.g, g_groups=self.gg)
 

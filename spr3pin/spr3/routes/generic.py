@@ -1,8 +1,9 @@
 """The lumped Pinocchio route of the 3-SPR (the ``pinocchio`` model) on the generic machine path.
 
 The machine is the 3-SPR's own files (:mod:`spr3pin.spr3.machine_files`: the URDF with the y_4 joints, its
-closures, the lumped springs as terms of one 2x2 compliance block per limb), loaded once per parameter set,
-and its statics :func:`spr3pin.closedloop.machine_path.deflect_path` along the poses, each pose's assembly
+closures, the lumped springs as terms of one 2x2 compliance block per limb), written with every number to the
+double (``exact``, not the committed files' 12 digits: the closed-form start then satisfies the closures to
+round-off and no pose takes a Newton step) and loaded once per parameter set, and its statics :func:`spr3pin.closedloop.machine_path.deflect_path` along the poses, each pose's assembly
 started from the closed-form inverse kinematics (:func:`seeds`, the tree's joint values by name; the
 generic layer takes them as ``starts`` and knows no machine). The result is a :class:`~.result.PinDeflection`
 with the route's part names (Eqs. 21-22), mapped from the generic load parts:

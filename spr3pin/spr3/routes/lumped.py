@@ -15,7 +15,8 @@ spring joints are independent coordinates of the closed loop, so the statics is
 :func:`spr3pin.closedloop.statics.coordinate_statics` (G = velocity map, J_p = J_f G = J^-1 of the paper).
 
 Per pose: :func:`spr3pin.spr3.model.assemble` from the closed-form seed (:func:`spr3pin.spr3.robot.joint_values`,
-virtual joints at 0; one Newton step: the URDF's numbers have 12 digits), then the closure Jacobian
+virtual joints at 0; the model is built from a URDF text with every number to the double, ``exact``, as
+:mod:`.generic`'s files, so the seed satisfies the closures to round-off), then the closure Jacobian
 (12 x 18), the tool Jacobian (6 x 18, LOCAL_WORLD_ALIGNED at P) and the generalised gravity of the
 platform bodies and of the limb bodies. All the linear algebra is batched over the poses in numpy.
 

@@ -1,0 +1,125 @@
+"""Generalised gravity of a tree and of groups of its bodies at N configurations at once, from the world joint
+Jacobians Pinocchio already computed. Generic.
+
+The weight of body j (mass m_j, centre of mass c_j in the world) does the work m_j g . v(c_j) on a motion, and
+v(c_j) = v_k + omega_k x c_j per unit velocity of a joint column k supporting j (Pinocchio's WORLD joint
+Jacobian J = [v; omega], v the velocity of the point at the world's origin). So the generalised gravity
+(``pin.computeGeneralizedGravity``, g = -sum_j J_cj^T m_j g) is, column by column,
+
+    g_k = -M_k (g . v_k) - omega_k . (H_k x g),   M_k = sum_{j in S_k} m_j,   H_k = sum_{j in S_k} m_j c_j,
+
+S_k the bodies of the subtree of column k's joint; a group of bodies (the others massless, as
+:func:`spr3pin.closedloop.statics.partial_model`) keeps only its own m_j in M_k and H_k. The centres of mass
+come from the forward kinematics written over arrays (R_j = R_parent R_placement exp([a] q_j), p_j = p_parent
++ R_parent t_placement (+ R_parent R_placement a q_j for a prismatic joint), c_j = p_j + R_j lever_j), where
+every joint has one coordinate (revolute about an axis, or prismatic); else :func:`tree` is None and the caller
+asks Pinocchio per pose. Equal to Pinocchio's to round-off (tests/closedloop/test_gravity_batch.py: 1e-12 of
+the largest entry).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+__all__ = ["Tree", "gravities", "tree"]
+
+_AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
+
+
+@dataclass(frozen=True)
+class Tree:
+    """The joints of a model, parents first: (parent, prismatic, q index, P) with P (3, 13) the constant
+    factors of the child's frame in the parent's: for a revolute joint [R0, R0 K, R0 K^2, t0, R0 l, R0 K l,
+    R0 K^2 l] (R = R0 (I + sin q K + (1 - cos q) K^2), Rodrigues, K = [a]x; t0, R0 the placement, l the lever),
+    for a prismatic one [R0, t0, R0 a, R0 l] (zero-padded); W (1 + groups, nv, njoints - 1): the masses of the
+    bodies of each column's subtree (the whole tree first, then each group's bodies); gravity (3,)."""
+
+    joints: tuple[tuple[int, bool, int, np.ndarray], ...]
+    W: np.ndarray
+    gravity: np.ndarray
+
+
+def _axis(jm: object) -> tuple[np.ndarray, bool] | None:
+    name = jm.shortname()  # type: ignore[attr-defined]
+    for head, prismatic in (("JointModelR", False), ("JointModelP", True)):
+        if name in (head + "X", head + "Y", head + "Z"):
+            return np.array(_AXES[name[-1]]), prismatic
+    if name == "JointModelRevoluteUnaligned":
+        return np.array(jm.extract().axis, float), False  # type: ignore[attr-defined]
+    if name == "JointModelPrismaticUnaligned":
+        return np.array(jm.extract().axis, float), True  # type: ignore[attr-defined]
+    return None
+
+
+def tree(model: pin.Model, groups: Sequence[Sequence[int]]) -> Tree | None:
+    """The :class:`Tree` of ``model`` with the load groups (joint ids whose bodies make the group); None where a
+    joint is not of one coordinate (revolute about an axis, or prismatic)."""
+    nj, nv = model.njoints, model.nv
+    rows = []
+    for j in range(1, nj):
+        jm = model.joints[j]
+        ax = _axis(jm) if jm.nq == 1 and jm.nv == 1 else None
+        if ax is None:
+            return None
+        a, prismatic = ax
+        M0 = model.jointPlacements[j]
+        R0, t0 = np.array(M0.rotation), np.array(M0.translation)
+        lever = np.array(model.inertias[j].lever, float).reshape(3)
+        P = np.zeros((3, 13))
+        if prismatic:
+            P[:, :3], P[:, 3], P[:, 4], P[:, 5] = R0, t0, R0 @ a, R0 @ lever
+        else:
+            K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+            K2 = K @ K
+            P[:, :3], P[:, 3:6], P[:, 6:9], P[:, 9] = R0, R0 @ K, R0 @ K2, t0
+            P[:, 10], P[:, 11], P[:, 12] = R0 @ lever, R0 @ K @ lever, R0 @ K2 @ lever
+        rows.append((int(model.parents[j]), prismatic, int(jm.idx_q), P))
+    masses = np.array([model.inertias[j].mass for j in range(1, nj)])
+    sub = np.zeros((nj, nj - 1), bool)  # sub[k, j - 1]: body j is in the subtree of joint k
+    for j in range(nj - 1, 0, -1):
+        sub[j, j - 1] = True
+        p = int(model.parents[j])
+        if p > 0:
+            sub[p] |= sub[j]
+    col = np.zeros((nv, nj - 1), bool)
+    for k in range(1, nj):
+        col[model.idx_vs[k]] = sub[k]
+    sets: list[Sequence[int] | None] = [None, *groups]
+    W = np.zeros((len(sets), nv, nj - 1))
+    for s, g in enumerate(sets):
+        keep = np.ones(nj - 1, bool) if g is None else np.isin(np.arange(1, nj), np.asarray(g, int))
+        W[s] = col * (masses * keep)[None, :]
+    return Tree(tuple(rows), W, np.array(model.gravity.linear, float))
+
+
+def gravities(t: Tree, qs: np.ndarray, J: np.ndarray) -> np.ndarray:
+    """(N, 1 + groups, nv) the generalised gravity of the whole tree and of each group (module docstring) at
+    the configurations qs (N, nq), J (N, 6, nv) their WORLD joint Jacobians."""
+    n = len(qs)
+    R: list[np.ndarray] = [np.broadcast_to(np.eye(3), (n, 3, 3))]
+    p: list[np.ndarray] = [np.zeros((n, 3))]
+    C = np.zeros((n, len(t.joints), 3))
+    for j, (parent, prismatic, iq, P) in enumerate(t.joints):
+        X = R[parent] @ P  # (N, 3, 13)
+        x = qs[:, iq, None]
+        if prismatic:
+            Rj = X[:, :, :3]
+            pj = p[parent] + X[:, :, 3] + X[:, :, 4] * x
+            C[:, j] = pj + X[:, :, 5]
+        else:
+            sn, cs = np.sin(x), 1.0 - np.cos(x)
+            Rj = X[:, :, :3] + sn[:, :, None] * X[:, :, 3:6] + cs[:, :, None] * X[:, :, 6:9]
+            pj = p[parent] + X[:, :, 9]
+            C[:, j] = pj + X[:, :, 10] + sn * X[:, :, 11] + cs * X[:, :, 12]
+        R.append(Rj)
+        p.append(pj)
+    vg = t.gravity @ J[:, :3, :]  # (N, nv) g . v_k
+    # omega_k . (H_k x g) = (g x omega_k) . H_k, H = W C (N, sets, nv, 3)
+    gw = np.cross(t.gravity, np.swapaxes(J[:, 3:, :], 1, 2))  # (N, nv, 3)
+    nset, nv, nb = t.W.shape
+    H = np.tensordot(C, t.W.reshape(nset * nv, nb), axes=([1], [1])).reshape(n, 3, nset, nv)
+    return -(t.W.sum(axis=2)[None] * vg[:, None, :]) - np.einsum("nxsk,nkx->nsk", H, gw)
