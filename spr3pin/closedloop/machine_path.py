@@ -41,7 +41,7 @@ from .statics_batch import batch_statics, group_rows, null_spaces
 
 __all__ = ["CHUNK", "MAX_JOINT_STEP", "LoadParts", "MachineKinematics", "PathDeflection", "assemble_path", "deflect_path", "kinematics"]
 
-CHUNK = 512  # poses per batched statics (bounds the memory: ~50 kB per pose on a 30-joint machine; fewer chunks, less overhead per pose)
+CHUNK = 1024  # poses per batched statics (bounds the memory: ~50 kB per pose on a 30-joint machine, ~50 MB a chunk; fewer chunks, less overhead per pose)
 
 
 @dataclass
