@@ -324,8 +324,9 @@ def _iterate(task: _Near, q0: np.ndarray, tol: float, max_iter: int) -> np.ndarr
     r = task.start(q)
     norm = -1.0  # ||r||, computed where a step is taken (a start that converges takes none)
     for it in range(max_iter + 1):
-        err = float(np.abs(r).max(initial=0.0))  # nan where r is not finite
-        if not math.isfinite(err):
+        rl = r.tolist()  # a short vector: the max of its |entries| in Python, faster than numpy's reduction
+        err = max(map(abs, rl), default=0.0)
+        if not math.isfinite(err) or any(map(math.isnan, rl)):
             return None
         if err < tol:
             break
