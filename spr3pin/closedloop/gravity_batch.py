@@ -100,14 +100,15 @@ def gravities(t: Tree, qs: np.ndarray, J: np.ndarray) -> np.ndarray:
     """(N, 1 + groups, nv) the generalised gravity of the whole tree and of each group (module docstring) at
     the configurations qs (N, nq), J (N, 6, nv) their WORLD joint Jacobians."""
     n = len(qs)
-    R: list[np.ndarray] = [np.broadcast_to(np.eye(3), (n, 3, 3))]
+    R: list[np.ndarray] = [np.eye(3)]
     p: list[np.ndarray] = [np.zeros((n, 3))]
     C = np.zeros((n, len(t.joints), 3))
     for j, (parent, prismatic, iq, P) in enumerate(t.joints):
-        X = R[parent] @ P  # (N, 3, 13)
+        # (N, 3, 13): R_parent [the factors], one matrix product over the stacked rows
+        X = np.broadcast_to(P, (n, 3, 13)) if parent == 0 else (R[parent].reshape(3 * n, 3) @ P).reshape(n, 3, 13)
         x = qs[:, iq, None]
         if prismatic:
-            Rj = X[:, :, :3]
+            Rj = np.ascontiguousarray(X[:, :, :3])
             pj = p[parent] + X[:, :, 3] + X[:, :, 4] * x
             C[:, j] = pj + X[:, :, 5]
         else:

@@ -266,20 +266,22 @@ class _Near:
         if self.rotation is not None:
             R0 = M0.rotation.copy()
             self.target = np.array(pin.exp3(np.array(pin.log3(self.rotation @ R0.T)))) @ R0
-        return self.residual(None)
+        return self.residual(None, M0)
 
-    def residual(self, q: np.ndarray | None) -> np.ndarray:
-        """[closures; p - p*; the tilt or rotation task] at q (None: at the placements computed last)."""
+    def residual(self, q: np.ndarray | None, M: pin.SE3 | None = None) -> np.ndarray:
+        """[closures; p - p*; the tilt or rotation task] at q (None: at the placements computed last; ``M`` the
+        tool frame's placement there if the caller has it)."""
         m = self.m
         model, data, tid = m.model, m.data, m.tool_id
         if q is not None:  # the joint placements and Jacobians, the tool frame's placement
             pin.computeJointJacobians(model, data, q)
-            pin.updateFramePlacement(model, data, tid)
+            M = pin.updateFramePlacement(model, data, tid)
+        elif M is None:
+            M = data.oMf[tid]
         rs = []
         for cm, cd in zip(m.constraints, self.cds):
             cm.calc(model, data, cd)
             rs.append(cd.constraint_position_error)
-        M = data.oMf[tid]
         rs.append(M.translation - self.position)
         if self.axis is not None:
             a = M.rotation @ m.tool_axis
