@@ -266,26 +266,29 @@ class _Near:
         if self.rotation is not None:
             R0 = M0.rotation.copy()
             self.target = np.array(pin.exp3(np.array(pin.log3(self.rotation @ R0.T)))) @ R0
-        return self.residual(None)
+        return self.residual(None, M0)
 
-    def residual(self, q: np.ndarray | None) -> np.ndarray:
-        """[closures; p - p*; the tilt or rotation task] at q (None: at the placements computed last)."""
+    def residual(self, q: np.ndarray | None, M: pin.SE3 | None = None) -> np.ndarray:
+        """[closures; p - p*; the tilt or rotation task] at q (None: at the placements computed last; ``M`` the
+        tool frame's placement there if the caller has it)."""
         m = self.m
         model, data, tid = m.model, m.data, m.tool_id
         if q is not None:  # the joint placements and Jacobians, the tool frame's placement
             pin.computeJointJacobians(model, data, q)
-            pin.updateFramePlacement(model, data, tid)
+            M = pin.updateFramePlacement(model, data, tid)
+        elif M is None:
+            M = data.oMf[tid]
         rs = []
         for cm, cd in zip(m.constraints, self.cds):
             cm.calc(model, data, cd)
-            rs.append(np.asarray(cd.constraint_position_error).ravel())
-        rs.append(data.oMf[tid].translation - self.position)
+            rs.append(cd.constraint_position_error)
+        rs.append(M.translation - self.position)
         if self.axis is not None:
-            a = data.oMf[tid].rotation @ m.tool_axis
+            a = M.rotation @ m.tool_axis
             rs.append(self.plane @ ((a - self.axis[1]) + self.axis[1]))  # tilt_task's numbers
         elif self.target is not None:
-            rs.append(np.array(pin.log3(data.oMf[tid].rotation @ self.target.T)))
-        return np.concatenate(rs)
+            rs.append(pin.log3(M.rotation @ self.target.T))
+        return np.concatenate(rs, axis=None)
 
     def jacobian(self) -> np.ndarray:
         """The residual's Jacobian in the free joints, at the configuration of the last residual."""
@@ -321,15 +324,18 @@ def _iterate(task: _Near, q0: np.ndarray, tol: float, max_iter: int) -> np.ndarr
     step would be halved, the residual is not finite, it does not converge or the tool axis is reversed."""
     q = np.array(q0, float)
     r = task.start(q)
-    norm = math.sqrt(float(r @ r))
+    norm = -1.0  # ||r||, computed where a step is taken (a start that converges takes none)
     for it in range(max_iter + 1):
-        err = float(np.abs(r).max(initial=0.0))  # nan where r is not finite
-        if not math.isfinite(err):
+        rl = r.tolist()  # a short vector: the max of its |entries| in Python, faster than numpy's reduction
+        err = max(map(abs, rl), default=0.0)
+        if not math.isfinite(err) or any(map(math.isnan, rl)):
             return None
         if err < tol:
             break
         if it == max_iter:
             return None
+        if norm < 0.0:
+            norm = math.sqrt(float(r @ r))
         qn = task.step(q, -lu_step(task.jacobian(), r, RCOND))
         rn = task.residual(qn)
         nn = math.sqrt(float(rn @ rn))  # np.linalg.norm's numbers

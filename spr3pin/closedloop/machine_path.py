@@ -3,10 +3,11 @@
 :func:`deflect_path` is the one implementation of the statics of :mod:`.machine` (``machine.deflect`` is it
 with N = 1). Per pose, only what Pinocchio must compute: the assembly (warm-started from the neighbouring
 pose's configuration, or from a caller's starts, :func:`assemble_path`), then at the assembled q (read from
-the assembly's last iterate where it can be) the world joint Jacobians, the closure and tool-frame Jacobians,
-the tool placement and the generalised gravity of the machine and of each load group (:func:`kinematics`).
-Everything else is batched numpy over the poses, in chunks of :data:`CHUNK`: the rotations of the frames the
-springs name (:func:`frame_rotations`), the springs (:mod:`.machine_springs`, the file's matrices checked
+the assembly's last iterate where it can be) the world joint Jacobians, the closure and tool-frame Jacobians
+and the tool placement (:func:`kinematics`). Everything else is batched numpy over the poses, in chunks of
+:data:`CHUNK`: the generalised gravity of the machine and of each load group from those Jacobians
+(:mod:`.gravity_batch`; per pose by Pinocchio where a joint has more than one coordinate), the rotations of the
+frames the springs name (:func:`frame_rotations`), the springs (:mod:`.machine_springs`, the file's matrices checked
 once per machine), their split into
 stiffness and rigid rows, the null-space statics (:mod:`.statics_batch`) of every load part and of the six
 unit wrenches, and the shares of the blocks and component groups (unit-load method, see
@@ -30,17 +31,17 @@ from numpy.typing import ArrayLike
 
 from ..errors import InputError, ReachError
 from ..io import progress
+from . import gravity_batch
 from . import machine_springs as ms
 from . import statics as st
 from .arrays import real_array
-from .constraints import world_jacobian
 from .description import Machine
 from .machine import Assembled, MachineDeflection, Pose, assemble_near, assemble_near_batch, assemble_pose, constraint_datas
 from .statics_batch import batch_statics, group_rows, null_spaces
 
 __all__ = ["CHUNK", "MAX_JOINT_STEP", "LoadParts", "MachineKinematics", "PathDeflection", "assemble_path", "deflect_path", "kinematics"]
 
-CHUNK = 512  # poses per batched statics (bounds the memory: ~50 kB per pose on a 30-joint machine; fewer chunks, less overhead per pose)
+CHUNK = 1024  # poses per batched statics (bounds the memory: ~50 kB per pose on a 30-joint machine, ~50 MB a chunk; fewer chunks, less overhead per pose)
 
 
 @dataclass
@@ -53,6 +54,7 @@ class _Cache:
     cdatas: list[Any]
     revolute: np.ndarray  # v indices of the one-angle revolute joints
     chains: _Chains | None  # the frames' chains for frame_rotations (None: per pose by Pinocchio)
+    tree: gravity_batch.Tree | None  # the batched generalised gravities (None: per pose by Pinocchio)
 
 
 def _cache(m: Machine) -> _Cache:
@@ -61,6 +63,7 @@ def _cache(m: Machine) -> _Cache:
         groups = tuple((pm, pm.createData()) for pm in (st.partial_model(m.model, j) for j in m.load_groups.values()))
         frames = ms.frames_used(m)
         c = _Cache(varying=ms.check_blocks(m), frames=frames, groups=groups, chains=_chains(m.model, frames),
+                   tree=gravity_batch.tree(m.model, list(m.load_groups.values())),
                    cdatas=[cm.createData() for cm in m.constraints],
                    revolute=np.array([m.model.idx_vs[j] for j in range(1, m.model.njoints)
                                       if m.model.joints[j].shortname().startswith("JointModelR") and m.model.joints[j].nq == 1], int))
@@ -184,7 +187,8 @@ class _KinArrays:
         model, data = m.model, m.data
         if not at_q:
             pin.computeJointJacobians(model, data, q)
-        self.J[i] = np.asarray(data.J).reshape(6, model.nv)  # (6,) when nv = 1
+        nv = model.nv
+        self.J[i] = data.J.reshape(6, nv)  # (6,) when nv = 1
         row = 0
         Jc = self.Jc[i]
         for cm, cd in zip(m.constraints, self.cds):
@@ -193,11 +197,14 @@ class _KinArrays:
             Jm = cm.jacobian(model, data, cd)
             Jc[row:row + Jm.shape[0]] = Jm
             row += Jm.shape[0]
-        self.Jf[i] = world_jacobian(model, data, m.tool_id)  # sets oMf[tool]
+        # constraints.world_jacobian's numbers, without its copy; sets oMf[tool]
+        self.Jf[i] = pin.getFrameJacobian(model, data, m.tool_id, pin.LOCAL_WORLD_ALIGNED).reshape(6, nv)
         self.placement[i] = data.oMf[m.tool_id].homogeneous
         if c.chains is None:
             for f, r in self.rot.items():
                 r[i] = pin.updateFramePlacement(model, data, f).rotation
+        if c.tree is not None:  # batched in done()
+            return
         self.g[i] = pin.computeGeneralizedGravity(model, data, q)
         gg = self.gg[i]
         for k, (pm, pd) in enumerate(c.groups):
@@ -206,6 +213,9 @@ class _KinArrays:
     def done(self, qs: np.ndarray) -> MachineKinematics:
         if self.c.chains is not None and self.rot:
             self.rot = frame_rotations(self.m, qs)
+        if self.c.tree is not None and len(qs):
+            G = gravity_batch.gravities(self.c.tree, qs, self.J)
+            self.g, self.gg = G[:, 0], G[:, 1:]
         return MachineKinematics(q=qs, J=self.J, Jc=self.Jc, Jf=self.Jf, placement=self.placement, rotations=self.rot,
                                  g=self.g, g_groups=self.gg)
 
