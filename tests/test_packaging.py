@@ -20,7 +20,7 @@ PKG = ROOT / "spr3pin"
 PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
 #: import name -> distribution name, where they differ
 DIST = {"pinocchio": "pin", "yaml": "pyyaml", "tomli": "tomli", "tomli_w": "tomli-w", "openseespy": "openseespy", "distributed": "dask",
-        "playwright": "playwright", "zmq": "meshcat"}  # zmq (pyzmq) comes with meshcat, whose server it talks to
+        "playwright": "playwright", "zmq": "meshcat", "PIL": "pillow"}  # zmq (pyzmq) comes with meshcat, whose server it talks to
 
 
 def _dist(req: str) -> str:
