@@ -47,7 +47,9 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "its named parameters (spr3pin params --robot: spring scales, beam EI/EA/GJ, link masses, gravity), through the "
         "linear structure of its statics (unit-load shares), ranked, and summed per kind of parameter.",
     )
-    p.add_argument("--rank-by", choices=[COMPONENT_NAMES[i] for i in EQ33], default="dy", help="mean component to rank by (default dy)")
+    p.add_argument("--rank-by", choices=list(COMPONENT_NAMES), default=None,
+                   help="mean component to rank by: dy, dz or dthx for the built-in 3-SPR (default dy, Eq. 33); any of "
+                   "dx dy dz dthx dthy dthz with --robot (default: the translation along gravity in the machine's axes)")
     p.add_argument("--top", type=bounded_int(1), default=None, metavar="N", help="print only the N first rows, N >= 1 (default: all)")
     p.add_argument("--grid", nargs=3, type=bounded_int(1), default=_GRID, metavar=("NRHO", "NTHETA", "NZ"),
                    help="quadrature nodes (Gauss-Legendre x trapezoid x Gauss-Legendre); default 8 16 4, converged to ~1e-8 "
@@ -78,8 +80,11 @@ def run_robot(args: argparse.Namespace) -> int:
     grid = ROBOT_GRID if tuple(args.grid) == _GRID else tuple(args.grid)
     check_size("--grid " + " ".join(map(str, grid)), int(np.prod(grid)), "poses_pinocchio")
     s = machine_sensitivity(m, None, args.wrench, grid, progress=sys.stderr.isatty())
+    if args.rank_by is None:
+        args.rank_by = COMPONENT_NAMES[along_gravity(np.asarray(m.model.gravity.linear))]
     comp = COMPONENT_NAMES.index(args.rank_by)
     order = s.ranked(comp)[: args.top] if args.top else s.ranked(comp)
+    by = "elasticity" if s.has_elasticity(comp) else "derivative per 1 % of p"
     el = s.elasticity
     if args.json:
         print_json({
@@ -96,7 +101,9 @@ def run_robot(args: argparse.Namespace) -> int:
     w = max([30] + [len(k) + 1 for k in order])
     out = [f"{m.name}: derivatives exact (unit-load shares of the statics), {len(s.derivative)} named parameters",
            f"workspace means ({s.sizes} nodes): {means}",
-           f"ranked by |elasticity| of mean {args.rank_by}; elasticity = d ln|mean| / d ln p, derivative of mean {args.rank_by} per 1 % of p",
+           f"ranked by |{by}| of mean {args.rank_by}"
+           + ("" if by == "elasticity" else f" (mean {args.rank_by} is zero to round-off: it has no elasticity)")
+           + f"; elasticity = d ln|mean| / d ln p, derivative of mean {args.rank_by} per 1 % of p",
            f"  {'rank':>4s} {'parameter':<{w}s} {'value':>11s} {'unit':<6s} {'d mean/1%':>12s}"
            + "".join(f"{'e(' + c + ')':>10s}" for c in COMPONENT_NAMES)]
     for r, k in enumerate(order, 1):
@@ -111,9 +118,19 @@ def run_robot(args: argparse.Namespace) -> int:
     return 0
 
 
+def along_gravity(g: np.ndarray) -> int:
+    """The index (0, 1, 2: dx, dy, dz) of the translation most nearly along gravity ``g`` (3,), the machine's axes."""
+    return int(np.argmax(np.abs(g)))
+
+
 def run(args: argparse.Namespace) -> int:
     if args.robot is not None:
         return run_robot(args)
+    if args.rank_by is None:
+        args.rank_by = "dy"
+    if COMPONENT_NAMES.index(args.rank_by) not in EQ33:
+        raise InputError(f"--rank-by {args.rank_by}: the built-in 3-SPR ranks the means of Eq. (33), "
+                         + ", ".join(COMPONENT_NAMES[i] for i in EQ33) + " (any component with --robot)")
     check_size("--grid " + " ".join(map(str, args.grid)), int(np.prod(args.grid)), "poses_unchunked")
     model = model_from(args)
     params = params_from(args)

@@ -73,10 +73,23 @@ class MachineSensitivity:
             out[kind] = out.get(kind, np.zeros(6)) + e
         return {k: out[k] for k in KINDS if k in out}
 
+    def has_elasticity(self, component: int) -> bool:
+        """Whether the mean ``component`` has elasticities (it is not zero to round-off)."""
+        return any(np.isfinite(v[component]) for v in self.elasticity.values())
+
     def ranked(self, component: int) -> list[str]:
-        """Names by decreasing |elasticity| of the mean ``component``."""
-        el = self.elasticity
-        return sorted(el, key=lambda k: -abs(np.nan_to_num(el[k][component])))
+        """Names by decreasing |elasticity| of the mean ``component``; where that mean is zero to round-off (no
+        elasticity: e.g. dy of a machine symmetric about it), by decreasing |p d mean / d p| instead. Values
+        equal to 9 digits (symmetric parts) keep the parameters' order, whatever the round-off."""
+        if self.has_elasticity(component):
+            el = self.elasticity
+            return sorted(el, key=lambda k: -_digits(abs(np.nan_to_num(el[k][component]))))
+        return sorted(self.derivative, key=lambda k: -_digits(abs(self.value[k] * self.derivative[k][component])))
+
+
+def _digits(x: float) -> float:
+    """x to 9 significant digits (the ranking's tie rule)."""
+    return float(f"{x:.9g}")
 
 
 def machine_sensitivity(m: Machine, names: Sequence[str] | None = None, wrench: Sequence[float] | None = None,

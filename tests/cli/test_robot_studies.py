@@ -37,6 +37,25 @@ def test_sensitivity_json_matches_the_library(capsys):
     assert rec["kind_elasticity"]["spring"]["dz"] == pytest.approx(-1.0, rel=1e-9)  # legs: stiffness blocks, degree -1
 
 
+def test_sensitivity_ranks_by_the_sag_along_gravity_by_default(capsys):
+    """Without --rank-by a machine is ranked by its translation along gravity in its axes: dz for the Stewart
+    platform (z-up world), dy for hybrid5 (the paper's {R}, y up); a mean that is zero to round-off (the
+    symmetric platform's dy) ranks by |p d mean / d p| and says so."""
+    rec = _json(capsys, "sensitivity", "--robot", STEWART, "--grid", "2", "6", "1", "--json")
+    assert rec["rank_by"] == "dz"
+    s = machine_sensitivity(load(STEWART), sizes=(2, 6, 1))  # six angles: the legs' symmetry kept by the rule
+    assert [r["parameter"] for r in rec["rows"]] == s.ranked(2)
+    assert rec["rows"][0]["parameter"] == "gravity"  # elasticity 1: the whole sag scales with g
+    legs = [r["parameter"] for r in rec["rows"] if r["parameter"].startswith("spring.")]
+    assert legs == sorted(legs)  # the six equal legs tie: kept in the parameters' order, whatever the round-off
+    assert _json(capsys, "sensitivity", "--robot", HYBRID5, "--grid", "1", "4", "1", "--top", "1", "--json")["rank_by"] == "dy"
+    assert cli.main(["sensitivity", "--robot", STEWART, "--grid", "2", "6", "1", "--rank-by", "dy"]) == 0
+    out = capsys.readouterr().out
+    assert "ranked by |derivative per 1 % of p| of mean dy (mean dy is zero to round-off" in out
+    d = [float(f"{abs(s.value[k] * s.derivative[k][1]):.9g}") for k in s.ranked(1)]  # ties to 9 digits
+    assert d == sorted(d, reverse=True) and d[0] > 0
+
+
 def test_sensitivity_text(capsys):
     assert cli.main(["sensitivity", "--robot", HYBRID5, "--grid", "1", "4", "1", "--top", "3"]) == 0
     out = capsys.readouterr().out

@@ -162,9 +162,11 @@ def test_cli_sensitivity_table(capsys):
     assert "compliance.c_motor" in out and "per group" in out
 
 
-@pytest.mark.parametrize("argv", [["sensitivity", "--grid", "0", "1", "1"], ["sensitivity", "--rank-by", "dq"], ["sensitivity", "--params", "/nonexistent.toml"]])
+@pytest.mark.parametrize("argv", [["sensitivity", "--grid", "0", "1", "1"], ["sensitivity", "--rank-by", "dq"], ["sensitivity", "--params", "/nonexistent.toml"],
+                                  ["sensitivity", "--rank-by", "dthz"]])
 def test_cli_bad_input_exit_2(argv, capsys):
     with pytest.raises(SystemExit) as e:
         raise SystemExit(main(argv))
     assert e.value.code == 2
-    assert "Traceback" not in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1
