@@ -88,18 +88,18 @@ def run_robot(args: argparse.Namespace) -> int:
     el = s.elasticity
     if args.json:
         print_json({
-            "robot": m.name, "method": "exact", "mean": dict(zip(COMPONENT_NAMES, s.mean)), "rank_by": args.rank_by,
+            "robot": m.name, "axes": m.frame, "method": "exact", "mean": dict(zip(COMPONENT_NAMES, s.mean)), "rank_by": args.rank_by,
             "quadrature": s.sizes,
             "rows": [{"parameter": k, "kind": k.split(".", 1)[0], "value": s.value[k], "unit": s.unit[k],
                       "derivative": dict(zip(COMPONENT_NAMES, s.derivative[k])),
                       "elasticity": _defined(el[k])} for k in order],
             "kind_elasticity": {g: _defined(v) for g, v in s.kind_elasticity().items()},
-            "units": "SI; mean in m and rad (base axes, tool frame); derivative in (m or rad) per unit of the parameter",
+            "units": "SI; mean in m and rad (the tool frame's twist, in the axes 'axes'); derivative in (m or rad) per unit of the parameter",
         })
         return 0
     means = ", ".join(f"{c} {v * SCALE[i]:+.5g} {UNIT[i]}" for i, (c, v) in enumerate(zip(COMPONENT_NAMES, s.mean)))
     w = max([30] + [len(k) + 1 for k in order])
-    out = [f"{m.name}: derivatives exact (unit-load shares of the statics), {len(s.derivative)} named parameters",
+    out = [f"{m.name}: derivatives exact (unit-load shares of the statics), {len(s.derivative)} named parameters, axes {m.frame}",
            f"workspace means ({s.sizes} nodes): {means}",
            f"ranked by |{by}| of mean {args.rank_by}"
            + ("" if by == "elasticity" else f" (mean {args.rank_by} is zero to round-off: it has no elasticity)")

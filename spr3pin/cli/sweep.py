@@ -57,13 +57,29 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     return p
 
 
-def robot_plotted(table: np.ndarray) -> dict[str, tuple[str, float]]:
+def robot_plotted(table: np.ndarray, length: float) -> dict[str, tuple[str, float]]:
     """The plotted columns of a machine: the mean translation and rotation components of the largest |mean|
-    (over the sweep; which ones depends on the machine), and the worst |dp| and |dtheta|."""
-    means = np.abs(table[:, :6]).max(axis=0)
-    t, r = int(np.argmax(means[:3])), 3 + int(np.argmax(means[3:]))
-    return {SUMMARY_KEYS[t]: (f"{SUMMARY_KEYS[t].replace('_', ' ')} (mm)", 1e3), SUMMARY_KEYS[r]: (f"{SUMMARY_KEYS[r].replace('_', ' ')} (1e-4 rad)", 1e4),
-            "max_dp": ("worst |dp| (mm)", 1e3), "max_rot": ("worst |dtheta| (1e-4 rad)", 1e4)}
+    (over the sweep; which ones depends on the machine), each only if it is above round-off at every point
+    (:func:`spr3pin.studies.machine_sensitivity.significant`, rotations times ``length``, the workspace radius:
+    a symmetric platform's mean rotations are zero), and the worst |dp| and |dtheta|."""
+    from ..studies.machine_sensitivity import significant
+
+    means = np.abs(table[:, :6])
+    ok = np.all([significant(row, length) for row in means], axis=0)
+    peak = np.where(ok, means.max(axis=0), -1.0)
+    out = {}
+    for unit, scale, comps in (("mm", 1e3, range(3)), ("1e-4 rad", 1e4, range(3, 6))):
+        best = max(comps, key=lambda i: peak[i])
+        if peak[best] >= 0.0:
+            out[SUMMARY_KEYS[best]] = (f"{SUMMARY_KEYS[best].replace('_', ' ')} ({unit})", scale)
+    return {**out, "max_dp": ("worst |dp| (mm)", 1e3), "max_rot": ("worst |dtheta| (1e-4 rad)", 1e4)}
+
+
+def _left_out(plotted: dict[str, tuple[str, float]]) -> str | None:
+    """The line saying which kind of mean is not plotted (zero to round-off), or None."""
+    kinds = [w for w, keys in (("translations", SUMMARY_KEYS[:3]), ("rotations", SUMMARY_KEYS[3:6]))
+             if not any(k in plotted for k in keys)]
+    return f"mean {' and '.join(kinds)}: zero to round-off at every point (not plotted; in the CSV)" if kinds else None
 
 
 def _write_and_print(args: argparse.Namespace, res: SweepResult, plotted: dict[str, tuple[str, float]], head: dict, title: str) -> int:
@@ -83,18 +99,25 @@ def _write_and_print(args: argparse.Namespace, res: SweepResult, plotted: dict[s
     for pt, row in zip(res.points, res.table):
         vals = "".join(f"{v:>{w}s}" if isinstance(v, str) else f"{v:>{w}.5g}" for v, w in zip(pt, wn))
         print(vals + "".join(f"{row[SUMMARY_KEYS.index(k)] * s:>{w}.5g}" for (k, (_, s)), w in zip(plotted.items(), wl)))
+    note = _left_out(plotted)
+    if note:
+        print(note)
     print(f"wrote {csv} and {png}")
     return 0
 
 
 def run_robot(args: argparse.Namespace) -> int:
     """``sweep --robot PATH``: the summary over one or two of the machine's named parameters."""
+    from ..studies.machine_map import workspace_of
+
     m = robot_from(args, ("params",))
     if args.model != "paper":
         raise InputError("--model is an option of the built-in 3-SPR, not of --robot")
+    workspace_of(m)  # its radius sets the round-off test of the plotted means: checked before computing
     axes = tuple(parse_axis(t, machine_value(m)) for t in args.param)
     res = machine_sweep(m, axes, args.wrench, progress=sys.stderr.isatty(), executor=executor_from(args))
-    return _write_and_print(args, res, robot_plotted(res.table), {"robot": m.name}, f"spr3pin sweep --robot {m.name}")
+    return _write_and_print(args, res, robot_plotted(res.table, workspace_of(m).radius), {"robot": m.name, "axes": m.frame},
+                            f"spr3pin sweep --robot {m.name}")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -66,10 +66,14 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     return p
 
 
-def _report(b: Bands, args: argparse.Namespace, model: str | None, robot: str | None) -> None:
+def _report(b: Bands, args: argparse.Namespace, model: str | None, robot: str | None, axes: str | None = None,
+            length: float = 1.0) -> None:
+    """The bands as JSON or a table; with ``robot``, in the machine's ``axes``, a pose's or mean's twist
+    components that are zero to round-off at the nominal (:func:`spr3pin.studies.machine_sensitivity.significant`,
+    rotations times ``length``) printed ``~0`` (the JSON keeps the computed values)."""
     stats = {"nominal": b.nominal, "lo": b.lo, "hi": b.hi, "mean": b.mean, "std": b.std, "p2.5": b.percentile(2.5), "p97.5": b.percentile(97.5)}
     if args.json:
-        head = {"model": model} if robot is None else {"robot": robot}
+        head = {"model": model} if robot is None else {"robot": robot, "axes": axes}
         print_json({
             **head, "method": b.method, "exact": b.exact, "scenarios": len(b.scenarios),
             "ranges": [{"name": r.name, "lo": r.lo, "hi": r.hi, "options": r.options} for r in b.ranges],
@@ -78,13 +82,30 @@ def _report(b: Bands, args: argparse.Namespace, model: str | None, robot: str | 
         })
         return
     kind = "exact interval" if b.exact else ("vertex band (not a guaranteed bound)" if b.method == "interval" else f"Monte Carlo, seed {args.seed}")
-    out = ([] if robot is None else [f"robot {robot}: twist at the tool frame, base axes"]) + [f"{len(b.scenarios)} scenarios ({kind}) over: " + "; ".join(
+    out = ([] if robot is None else [f"robot {robot}: twist at the tool frame, axes {axes}"]) + [f"{len(b.scenarios)} scenarios ({kind}) over: " + "; ".join(
         f"{r.name} [{r.lo:g}, {r.hi:g}]" if r.options is None else f"{r.name} {{{', '.join(r.options)}}}" for r in b.ranges)]
     out.append(f"  {'output [mm, 1e-4 rad]':<22s}" + "".join(f"{s:>11s}" for s in stats))
+    zero = _round_off(b, length) if robot is not None else set()
     for i, k in enumerate(b.keys):
         sc = 1e3 if k[-2:] in ("dx", "dy", "dz") else 1e4
-        out.append(f"  {k:<22s}" + "".join(f"{v[i] * sc:>11.4g}" for v in stats.values()))
+        out.append(f"  {k:<22s}" + ("".join(f"{'~0':>11s}" for _ in stats) if k in zero else "".join(f"{v[i] * sc:>11.4g}" for v in stats.values())))
+    if zero:
+        out.append("  (~0: zero to round-off at the nominal, below 1e-6 of the largest component; the JSON has the computed values)")
     print("\n".join(out))
+
+
+def _round_off(b: Bands, length: float) -> set[str]:
+    """The keys ``<prefix>_<component>`` whose nominal is round-off within its (6,) twist (same prefix)."""
+    from ..studies.machine_sensitivity import significant
+
+    comps = ("dx", "dy", "dz", "dthx", "dthy", "dthz")
+    out: set[str] = set()
+    for prefix in {k.rsplit("_", 1)[0] for k in b.keys}:
+        keys = [f"{prefix}_{c}" for c in comps]
+        if all(k in b.keys for k in keys):
+            ok = significant(np.array([b.nominal[b.keys.index(k)] for k in keys]), length)
+            out |= {k for k, good in zip(keys, ok) if not good}
+    return out
 
 
 def run_robot(args: argparse.Namespace) -> int:
@@ -100,7 +121,7 @@ def run_robot(args: argparse.Namespace) -> int:
     pose = None if args.pose is None else pose_from(args)
     b = machine_uncertainty(m, ranges, pose=pose, wrench=args.wrench, method=args.method, n=args.samples, seed=args.seed,
                             sizes=grid, progress=sys.stderr.isatty(), executor=executor_from(args))
-    _report(b, args, None, m.name)
+    _report(b, args, None, m.name, m.frame, 1.0 if m.workspace is None else m.workspace.radius)
     return 0
 
 

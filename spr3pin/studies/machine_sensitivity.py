@@ -26,12 +26,19 @@ from ..closedloop.parameters import parameters, unknown_name
 from .machine_map import workspace_of
 from .machine_nodes import Nodes, nodes
 
-__all__ = ["KINDS", "ZERO", "MachineSensitivity", "machine_sensitivity"]
+__all__ = ["KINDS", "ZERO", "MachineSensitivity", "machine_sensitivity", "significant"]
 
 #: The kinds of named parameter, in report order.
 KINDS = ("spring", "beam", "mass", "gravity")
 #: A mean component below this times the largest of its kind is round-off (no elasticity).
 ZERO = 1e-6
+
+
+def significant(mean: np.ndarray, length: float) -> np.ndarray:
+    """(6,) which components of a twist-like (6,) ``mean`` are above round-off: |Phi_i| > :data:`ZERO` x the
+    largest, rotations times ``length`` (m, e.g. the workspace radius) to compare with translations."""
+    a = np.abs(np.asarray(mean, float)) * np.repeat([1.0, float(length)], 3)
+    return a > ZERO * a.max()
 
 
 @dataclass(frozen=True)
@@ -52,8 +59,7 @@ class MachineSensitivity:
     def significant(self) -> np.ndarray:
         """(6,) the mean components above round-off: |Phi_i| > ``ZERO`` x the largest (rotations times ``length``,
         the workspace radius); an elasticity of a zero component (e.g. by symmetry) is not defined (NaN)."""
-        a = np.abs(self.mean) * np.repeat([1.0, self.length], 3)
-        return a > ZERO * a.max()
+        return significant(self.mean, self.length)
 
     @property
     def elasticity(self) -> dict[str, np.ndarray]:

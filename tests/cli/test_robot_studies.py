@@ -29,7 +29,7 @@ def _json(capsys, *argv: str) -> dict:
 def test_sensitivity_json_matches_the_library(capsys):
     rec = _json(capsys, "sensitivity", "--robot", STEWART, "--grid", "2", "4", "1", "--rank-by", "dz", "--top", "4", "--json")
     s = machine_sensitivity(load(STEWART), sizes=(2, 4, 1))
-    assert rec["robot"] == "stewart" and rec["method"] == "exact" and len(rec["rows"]) == 4
+    assert rec["robot"] == "stewart" and rec["method"] == "exact" and len(rec["rows"]) == 4 and rec["axes"] == "world"
     assert rec["rows"][0]["parameter"] == s.ranked(2)[0]
     for row in rec["rows"]:
         assert np.allclose(list(row["derivative"].values()), s.derivative[row["parameter"]], rtol=1e-12)
@@ -63,6 +63,26 @@ def test_sensitivity_text(capsys):
     assert len([ln for ln in out.splitlines() if ln.strip()[:2] in ("1 ", "2 ", "3 ")]) == 3
 
 
+def test_uncertainty_text_marks_round_off_and_names_its_axes(capsys):
+    """The symmetric platform's sideways and rotational response to its weight is round-off: printed ~0 with a
+    footnote, its sag dz printed; the axes named (world for the Stewart platform, paper_R for hybrid5)."""
+    assert cli.main(["uncertainty", "--robot", STEWART, "--tol", "gravity=5%", "--pose", "0", "0", "1", "--grid", "2", "6", "1"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == "robot stewart: twist at the tool frame, axes world"
+    rows = {ln.split()[0]: ln.split()[1:] for ln in lines if ln.strip().startswith(("pose_", "mean_"))}
+    for k, v in rows.items():
+        if k.endswith("_dz"):
+            assert float(v[0]) < 0.0  # the sag, mm
+        else:
+            assert v == ["~0"] * 7, k
+    assert lines[-1].startswith("  (~0: zero to round-off at the nominal")
+    rec = _json(capsys, "uncertainty", "--robot", STEWART, "--tol", "gravity=5%", "--pose", "0", "0", "1", "--grid", "2", "6", "1", "--json")
+    assert rec["axes"] == "world" and abs(rec["outputs"]["pose_dx"]["nominal"]) < 1e-12  # the computed value, kept
+    rec = _json(capsys, "uncertainty", "--robot", HYBRID5, "--tol", "gravity=5%", "--pose", "0", "-0.2", "1.88",
+                "--axis", "0", "0", "1", "--grid", "1", "4", "1", "--json")
+    assert rec["axes"] == "paper_R"
+
+
 def test_uncertainty_json_matches_the_library(capsys):
     rec = _json(capsys, "uncertainty", "--robot", HYBRID5, "--tol", "mass.platform=10%", "--pose", "0", "-0.2", "1.88",
                 "--axis", "0", "0", "1", "--grid", "2", "4", "1", "--json")
@@ -84,6 +104,23 @@ def test_sweep_writes_its_files(tmp_path, capsys):
     assert (tmp_path / "sw.csv").stat().st_size > 0 and (tmp_path / "sw.png").stat().st_size > 0
     res = machine_sweep(load(STEWART), (Axis("spring.leg1/axial", (0.5, 1.25, 2.0)),))
     assert np.allclose(np.array(rec["rows"])[:, 1:], res.table, rtol=1e-12, atol=1e-18)
+
+
+def test_sweep_plots_no_round_off_mean(tmp_path, capsys):
+    """The symmetric platform's mean rotations are zero to round-off under its weight: not plotted (said on
+    stdout); its sag dz is; hybrid5 plots both of its leading means (dy, dthx)."""
+    res = machine_sweep(load(STEWART), (Axis("mass.platform", (20.0, 80.0)),))
+    rot = np.abs(res.table[:, 3:6]).max() * load(STEWART).workspace.radius
+    assert rot < 1e-9 * np.abs(res.table[:, :3]).max()  # the premise: rotations are round-off here
+    assert cli.main(["sweep", "--robot", STEWART, "--param", "mass.platform=20,80", "--out", str(tmp_path / "s"), "--workers", "1"]) == 0
+    out = capsys.readouterr().out
+    assert out.splitlines()[0].split()[1:4] == ["mean", "dz", "(mm)"] and "dth" not in out.splitlines()[0].replace("dtheta", "")
+    assert "mean rotations: zero to round-off at every point (not plotted; in the CSV)" in out
+    header = (tmp_path / "s.csv").read_text().splitlines()[0]
+    assert "mean_dthx" in header  # the CSV keeps every column
+    assert cli.main(["sweep", "--robot", HYBRID5, "--param", "mass.platform=200,300", "--out", str(tmp_path / "h"), "--workers", "1"]) == 0
+    first = capsys.readouterr().out.splitlines()[0]
+    assert "mean dy (mm)" in first and "mean dthx (1e-4 rad)" in first
 
 
 @pytest.mark.parametrize("argv, text", [
