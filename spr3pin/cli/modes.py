@@ -122,6 +122,7 @@ def robot_record(m, pose, n: int) -> dict:
     """The JSON record of ``modes --robot`` at one pose (SI units, see ROBOT_UNITS)."""
     from ..closedloop.machine import tool_placement  # Pinocchio only when computing
     from ..closedloop.machine_modes import machine_modes as file_modes
+    from ..closedloop.modes import clusters
 
     mm = file_modes(m, pose, n)
     md = mm.modes
@@ -133,7 +134,8 @@ def robot_record(m, pose, n: int) -> dict:
     return {"robot": m.name, "files": {k: str(v) for k, v in m.files.items()}, "tool_frame": m.tool_frame, "axes": m.frame,
             "pose": pose.position, "axis": pose.axis, "tool": tool_pose(m, np.array(tool_placement(m, mm.q).homogeneous)),
             "actuated": joint_values(m, mm.q),
-            "massless_directions": md.massless[0], "units": ROBOT_UNITS, "modes": modes}
+            "massless_directions": md.massless[0], "units": ROBOT_UNITS, "modes": modes,
+            "repeated": [list(range(a + 1, b + 1)) for a, b in clusters(md.omega2[0])]}
 
 
 def _robot_text(rec: dict) -> str:
@@ -141,7 +143,12 @@ def _robot_text(rec: dict) -> str:
              f", tool axis ({', '.join(f'{v:+.4f}' for v in rec['tool']['axis'])}), rpy ({', '.join(f'{v:+.4f}' for v in rec['tool']['rpy'])}) rad"
              f", tool frame {rec['tool_frame']}; {rec['massless_directions']} massless direction(s) condensed")
     groups = list(rec["modes"][0]["energy_share"]) if rec["modes"] else []
-    return _table(head, rec["modes"], groups, "the tool frame", max([9] + [len(g) + 1 for g in groups]))
+    text = _table(head, rec["modes"], groups, "the tool frame", max([9] + [len(g) + 1 for g in groups]))
+    if rec["repeated"]:
+        text += ("\nrepeated frequencies: modes " + ", ".join("=".join(map(str, c)) for c in rec["repeated"])
+                 + " (a symmetry); each set's shapes are oriented by its effective mass along x, then y, then z, then the"
+                 " tool frame's twist (spr3pin.closedloop.modes.orient_clusters), so its split of mass and energy is fixed")
+    return text
 
 
 def _print_map_summary(summary: dict) -> None:

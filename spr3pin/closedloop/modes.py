@@ -27,6 +27,14 @@ mode k along the world axis d is Gamma_kd = phi_k^T Z^T m J_com^T d and its effe
 (kg). Strain energy share of a spring block b in mode k: 1/2 dq_b^T K_b dq_b / (1/2 w_k^2); the
 shares of all blocks sum to 1. A block that is a series of parts with compliances C_p (C = sum_p C_p)
 splits its share as 1/2 f^T C_p f, f = K_b dq_b the spring force (:func:`series_energy`).
+
+Repeated frequencies (a symmetric machine: the Stewart platform's two tilts) leave the shapes of a cluster
+defined only up to a rotation within it, which the eigensolver picks by round-off (another CPU or LAPACK,
+another split of the effective masses and energies between the pair). :func:`orient_clusters` fixes it:
+within each cluster (w^2 equal to :data:`REPEAT_RTOL`), by Gram-Schmidt over linear functionals of the
+shapes in a fixed order — the participations Gamma along x, y, z, then the frame's modal twist — the first
+mode takes all of the first functional that the cluster sees, the next all of the next one in the rest, and
+so on; each sign makes its functional positive. Distinct modes are untouched.
 """
 
 from __future__ import annotations
@@ -43,12 +51,66 @@ import scipy.linalg
 from ..errors import InputError
 from .statics import CoordinateStatics, LinearStatics, MechanismError, Springs, prepare
 
-__all__ = ["MASS_RTOL", "Array", "Modes", "ReducedModes", "acceleration_loads", "block_energy", "constrained_modes", "coordinate_modes", "mass_matrix", "modes", "reduced_modes", "rigid_bodies", "series_energy"]
+__all__ = ["MASS_RTOL", "REPEAT_RTOL", "Array", "Modes", "ReducedModes", "acceleration_loads", "block_energy", "clusters", "constrained_modes", "coordinate_modes", "mass_matrix", "modes", "orient_clusters", "reduced_modes", "rigid_bodies", "series_energy"]
 
 Array = npt.NDArray[np.float64]
 #: lambda = 1 / w^2 below this times the largest is a massless direction (round-off of lambda = 0: about
 #: 1e-16 on the 3-SPR's component model, whose smallest true lambda is 6e-12 times the largest).
 MASS_RTOL = 1e-14
+#: Relative gap of w^2 below which neighbouring modes are one repeated frequency (a symmetric machine's pair is
+#: equal to ~1e-13; the closest distinct modes of the shipped machines differ by more than 1e-4).
+REPEAT_RTOL = 1e-8
+#: A functional whose largest value over the modes is below this times the largest of its group is zero
+#: (round-off) on a cluster and orients nothing.
+_ORIENT_ZERO = 1e-8
+
+
+def clusters(omega2: Array, rtol: float = REPEAT_RTOL) -> list[tuple[int, int]]:
+    """The runs [start, stop) of ascending ``omega2`` (m,) whose neighbours differ by less than ``rtol``
+    relative: the repeated frequencies (runs of one mode are left out)."""
+    w2 = np.asarray(omega2, float)
+    out, start = [], 0
+    for k in range(1, w2.size + 1):
+        if k == w2.size or abs(w2[k] - w2[k - 1]) > rtol * max(abs(w2[k]), abs(w2[k - 1])):
+            if k - start > 1:
+                out.append((start, k))
+            start = k
+    return out
+
+
+def orient_clusters(omega2: Array, shapes: Array, functionals: Sequence[Array], rtol: float = REPEAT_RTOL) -> Array:
+    """``shapes`` (nz, m) with each cluster of repeated ``omega2`` (:func:`clusters`) rotated to the canonical
+    basis of the module doc: ``functionals`` a sequence of groups (p_g, nz) of linear functionals of the
+    shapes, in priority order (rows of one group share a unit). Orthogonal within each cluster, so the
+    shapes stay mass-normalised and the cluster's span, its modal expansion and its summed energies
+    and effective masses are unchanged."""
+    X = np.array(shapes, float)
+    rows = []
+    for F in functionals:
+        V = np.asarray(F, float) @ X
+        scale = float(np.abs(V).max()) if V.size else 0.0
+        rows += [(r, scale) for r in np.asarray(F, float)]
+    for a, b in clusters(omega2, rtol):
+        Xc = X[:, a:b]
+        c = b - a
+        Q = np.zeros((c, 0))
+        for r, scale in rows:
+            if Q.shape[1] == c:
+                break
+            v = r @ Xc
+            v = v - Q @ (Q.T @ v)
+            norm = float(np.linalg.norm(v))
+            if scale > 0.0 and norm > _ORIENT_ZERO * scale:
+                Q = np.column_stack([Q, v / norm])  # r . (Xc q) = norm > 0: the functional's sign positive
+        if Q.shape[1] < c:  # no functional sees the rest: complete in a fixed order (the cluster's own axes)
+            for e in np.eye(c):
+                v = e - Q @ (Q.T @ e)
+                if np.linalg.norm(v) > 1e-6:
+                    Q = np.column_stack([Q, v / np.linalg.norm(v)])
+                if Q.shape[1] == c:
+                    break
+        X[:, a:b] = Xc @ Q
+    return X
 
 
 def mass_matrix(model: pin.Model, data: pin.Data, q: Array) -> Array:
@@ -190,8 +252,9 @@ def modes(ls: LinearStatics, n: int | None = None, rtol: float = MASS_RTOL) -> M
     Z = ls.Z
     rm = reduced_modes(Z.T @ ls.K @ Z, Z.T @ M @ Z, rtol)
     k = _keep(n, rm.omega2.size)
-    dq = Z @ rm.shapes[:, :k]
     loads = acceleration_loads(model, data, ls.q0)
+    X = orient_clusters(rm.omega2, rm.shapes, (loads.T @ Z, ls.Jf @ Z))
+    dq = Z @ X[:, :k]
     splits = tuple(b.split() for b in ls.springs.blocks)
     energy = block_energy(ls.springs, splits, dq)
     energy = {name: e / (0.5 * rm.omega2[:k]) for name, e in energy.items()}
@@ -222,7 +285,7 @@ def coordinate_modes(st: CoordinateStatics, M: Array, loads: Array, blocks: Mapp
         rm = reduced_modes(Kr[p], Mr[p], rtol)
         if rm.massless:
             raise MechanismError(f"configuration {p}: {rm.massless} spring coordinate direction(s) move no mass")
-        w2[p], X[p] = rm.omega2[:k], rm.shapes[:, :k]
+        w2[p], X[p] = rm.omega2[:k], orient_clusters(rm.omega2, rm.shapes, (loads[p].T @ G[p], st.Jp[p]))[:, :k]
     f = Kr @ X  # (N, kk, k) modal spring forces
     energy = {}
     for name, cols in blocks.items():

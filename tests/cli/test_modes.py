@@ -152,3 +152,26 @@ def test_robot_full_orientation(capsys):
     m = load(stewart)
     mm = file_modes(m, as_pose([0.01, 0, 0.95], rpy=[0.02, -0.01, 0.05]))
     assert [md["frequency_hz"] for md in rec["modes"]] == pytest.approx(list(mm.frequency[0, :6]), rel=1e-12)
+
+
+def test_robot_repeated_frequencies_are_oriented(capsys):
+    """The shipped Stewart platform at its home pose has two pairs of equal frequencies (its 3-fold symmetry).
+    Each pair is oriented (spr3pin.closedloop.modes.orient_clusters): the first mode takes all the pair's
+    effective mass along x, the second along y; then each mode is mirror symmetric about the x-z plane, as
+    the machine is (legs 1-2, 3-6 and 4-5 are mirror images): their strain energy shares are equal. The
+    text names the pairs."""
+    stewart = str(Path(__file__).resolve().parents[2] / "machines" / "stewart")
+    assert cli.main(["modes", "--robot", stewart, "--pose", "0", "0", "1", "--json"]) == 0
+    rec = json.loads(capsys.readouterr().out)
+    assert rec["repeated"] == [[1, 2], [4, 5]]
+    total = sum(md["effective_mass"][0] for md in rec["modes"])
+    for a, b in rec["repeated"]:
+        ma, mb = rec["modes"][a - 1]["effective_mass"], rec["modes"][b - 1]["effective_mass"]
+        assert abs(ma[1]) < 1e-9 * total and abs(mb[0]) < 1e-9 * total
+        assert ma[0] == pytest.approx(mb[1], rel=1e-9)  # the pair shares the x and y masses equally (3-fold)
+        for k in (a, b):
+            e = rec["modes"][k - 1]["energy_share"]
+            for i, j in ((1, 2), (3, 6), (4, 5)):
+                assert e[f"leg{i}"] == pytest.approx(e[f"leg{j}"], abs=1e-9), (k, i, j)
+    assert cli.main(["modes", "--robot", stewart, "--pose", "0", "0", "1"]) == 0
+    assert "repeated frequencies: modes 1=2, 4=5 (a symmetry)" in capsys.readouterr().out

@@ -111,3 +111,62 @@ def test_zero_stiffness_is_a_mechanism():
         cm.constrained_modes(model, pin.neutral(model), [], free, "tip")
     with pytest.raises(MechanismError):
         cm.reduced_modes(np.eye(2), np.zeros((2, 2)))
+
+
+# ---------------------------------------------------------------- repeated frequencies: a canonical basis
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+def test_clusters_finds_runs_of_equal_frequencies():
+    w2 = np.array([1.0, 1.0 + 1e-12, 2.0, 3.0, 3.0 * (1 + 1e-10), 3.0 * (1 - 1e-11), 4.0])
+    assert cm.clusters(w2) == [(0, 2), (3, 6)]
+    assert cm.clusters(np.array([1.0, 1.0 + 1e-6, 2.0])) == []  # 1e-6 apart: distinct modes
+    assert cm.clusters(np.array([5.0])) == [] and cm.clusters(np.zeros(0)) == []
+
+
+def _pencil_with_a_pair(seed: int):
+    """A 5-coordinate pencil (K, M) whose w^2 = (1, 4, 4, 9, 16): K = M^(1/2) Q diag Q^T M^(1/2) for a
+    random SPD M and orthogonal Q; the functionals F (2, 5) and T (3, 5) random."""
+    rng = np.random.default_rng(seed)
+    A = rng.normal(size=(5, 5))
+    M = A @ A.T + 5 * np.eye(5)
+    w, V = np.linalg.eigh(M)
+    Mh = V @ np.diag(np.sqrt(w)) @ V.T
+    Q = np.linalg.qr(rng.normal(size=(5, 5)))[0]
+    K = Mh @ Q @ np.diag([1.0, 4.0, 4.0, 9.0, 16.0]) @ Q.T @ Mh
+    return K, M, rng.normal(size=(2, 5)), rng.normal(size=(3, 5))
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), angle=st.floats(0.0, 2 * np.pi))
+def test_orientation_of_a_pair_does_not_depend_on_the_solver_basis(seed, angle):
+    """Any rotation of the pair's shapes within their span (what another eigensolver may return) gives the
+    same oriented shapes; they stay mass-normalised, the first functional is positive on the first mode of
+    the pair and zero on the second, and the distinct modes are untouched."""
+    K, M, F, T = _pencil_with_a_pair(seed)
+    rm = cm.reduced_modes(K, M)
+    assert cm.clusters(rm.omega2) == [(1, 3)]
+    X = cm.orient_clusters(rm.omega2, rm.shapes, (F, T))
+    c, s = np.cos(angle), np.sin(angle)
+    Y = rm.shapes.copy()
+    Y[:, 1:3] = Y[:, 1:3] @ np.array([[c, -s], [s, c]]) @ np.diag([1.0, -1.0])  # a rotation and a reflection
+    X2 = cm.orient_clusters(rm.omega2, Y, (F, T))
+    assert np.abs(X2 - X).max() < 1e-9 * np.abs(X).max()
+    assert np.allclose(X.T @ M @ X, np.eye(5), atol=1e-9)
+    assert np.allclose(X.T @ K @ X, np.diag(rm.omega2), atol=1e-8 * rm.omega2.max())
+    v = F[0] @ X
+    assert v[1] > 0 and abs(v[2]) < 1e-9 * abs(v[1])
+    assert np.array_equal(X[:, [0, 3, 4]], rm.shapes[:, [0, 3, 4]])
+
+
+def test_orientation_falls_to_the_next_functional_where_the_first_sees_nothing():
+    """A functional that is zero on the pair (round-off) orients nothing: the next one does."""
+    K, M, F, T = _pencil_with_a_pair(7)
+    rm = cm.reduced_modes(K, M)
+    P = rm.shapes[:, 1:3]
+    F0 = F[0] - (F[0] @ P) @ np.linalg.pinv(P)  # zero on the pair's span
+    X = cm.orient_clusters(rm.omega2, rm.shapes, (F0[None], T))
+    t = T[0] @ X
+    assert abs(F0 @ X[:, 1]) < 1e-9 and t[1] > 0 and abs(t[2]) < 1e-9 * abs(t[1])
