@@ -98,7 +98,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "value and posterior one-sigma, chi2/dof, the worst residuals and what the data can and cannot identify. With "
         "--design N: the N poses x load cases of a workspace grid that best pin down the workspace-mean gravity dy and dthx, "
         "written in the input format with empty measurement cells (--out). With --robot DIR: the same for a machine from files "
-        "(default fitted set: every spring block's scale; exact Jacobian; --out a folder with the fitted machine's files, which "
+        "(default fitted set: every spring block's scale; exact Jacobian; the design's targets the workspace-mean gravity sag "
+        "along gravity in the machine's axes and its largest mean rotation unless that is zero to round-off; --out a folder with the fitted machine's files, which "
         "every --robot command reads). CSV columns: " + ", ".join(KNOWN_COLUMNS) + " (roll, pitch, yaw: the tool orientation, or ax, ay, az: the tool axis; --robot only, the columns of "
         "deflect --poses).",
     )
@@ -359,7 +360,7 @@ def _design_report(args: argparse.Namespace, d, loads, out: Path, model_name: st
     if args.json:
         print_json({"model": model_name, "out": str(out), "criterion": d.criterion, "measured": args.measure,
                     "loads": [c.label for c in loads], "rows": d.plan.size,
-                    "targets": {t: {"prior_sd": a, "posterior_sd": b} for t, a, b in zip(TARGETS, d.prior_sd, d.posterior_sd)},
+                    "targets": {t: {"prior_sd": a, "posterior_sd": b} for t, a, b in zip(d.targets, d.prior_sd, d.posterior_sd)},
                     "parameters": [{"name": n, "prior_sd_rel": a, "posterior_sd_rel": b}
                                    for n, a, b in zip(d.names, d.prior_parameter_sd, d.posterior_parameter_sd)],
                     "steps": [] if not gravity else [
@@ -372,8 +373,8 @@ def _design_report(args: argparse.Namespace, d, loads, out: Path, model_name: st
         return 0
     lines = [(f"design of {d.plan.size} measurements ({d.criterion}; measuring {' '.join(args.measure)}; noise "
               f"{args.sigma[0]:g} m, {args.sigma[1]:g} rad) from {len(loads)} load cases x the workspace grid, model {model_name}:")]
-    for t, a, b in zip(TARGETS, d.prior_sd, d.posterior_sd):
-        sc, unit = (1e3, "mm") if t.endswith("dy") else (1e4, "1e-4 rad")
+    for t, a, b in zip(d.targets, d.prior_sd, d.posterior_sd):
+        sc, unit = (1e3, "mm") if t[-2:] in ("dx", "dy", "dz") else (1e4, "1e-4 rad")
         lines.append(f"  {t}: one-sigma {a * sc:.3g} {unit} before, {b * sc:.3g} {unit} expected after ({b / a:.1%})")
     used = np.bincount([i % len(loads) for i in d.chosen], minlength=len(loads))
     lines.append("  load cases used: " + ", ".join(f"{c.label} x{u}" for c, u in zip(loads, used) if u))

@@ -135,7 +135,8 @@ class Design:
     prior_parameter_sd: FloatArray
     posterior_parameter_sd: FloatArray
     names: tuple[str, ...] = ()  # the fitted parameters, in the order of the *_parameter_sd
-    steps: FloatArray | None = None  # (n, 2) the targets' expected one-sigma after each chosen row, in order
+    steps: FloatArray | None = None  # (n, t) the targets' expected one-sigma after each chosen row, in order
+    targets: tuple[str, ...] = tuple(TARGETS)  # the targets' names, in the order of prior_sd/posterior_sd
 
 
 def design(model: DeflectionModel, params: Params, prior: Prior, cands: Measurements, n: int, *,
@@ -149,9 +150,12 @@ def design(model: DeflectionModel, params: Params, prior: Prior, cands: Measurem
 
 
 def design_from(H: FloatArray, gradients: FloatArray, prior: Prior, cands: Measurements, n: int, *,
-                measured: Sequence[str] = TWIST_COLUMNS, criterion: str = "variance") -> Design:
+                measured: Sequence[str] = TWIST_COLUMNS, criterion: str = "variance",
+                targets: Sequence[str] = tuple(TARGETS)) -> Design:
     """The greedy choice of the module docstring from the candidates' Jacobian ``H`` (C, 6, p) = d h / d theta and
-    the targets' ``gradients`` (2, p) = d Phi_c / d theta, for any forward model."""
+    the targets' ``gradients`` (t, p) = d Phi_c / d theta (named ``targets``), for any forward model."""
+    if len(targets) != len(gradients):
+        raise InputError(f"{len(gradients)} target gradients for {len(targets)} target names")
     if criterion not in CRITERIA:
         raise InputError(f"unknown design criterion {criterion!r} (known: {', '.join(CRITERIA)})")
     if not 1 <= n <= cands.size:
@@ -162,7 +166,7 @@ def design_from(H: FloatArray, gradients: FloatArray, prior: Prior, cands: Measu
     cols = [TWIST_COLUMNS.index(c) for c in measured]
     A = (H / cands.sd[..., None])[:, cols] * prior.sd  # (C, k, p) scaled
     info = np.einsum("cki,ckj->cij", A, A)
-    g = gradients * prior.sd  # (2, p) scaled
+    g = gradients * prior.sd  # (t, p) scaled
     gn = np.sum(g * g, axis=1)
     F = np.eye(prior.size)
     chosen: list[int] = []
@@ -187,4 +191,4 @@ def design_from(H: FloatArray, gradients: FloatArray, prior: Prior, cands: Measu
     plan = Measurements(plan.poses, plan.wrenches, plan.added_mass, plan.values, plan.sd, tuple(range(2, n + 2)), plan.axes, plan.rpy)
     return Design(plan=plan, chosen=tuple(chosen), criterion=criterion, prior_sd=np.sqrt(gn), posterior_sd=post,
                   prior_parameter_sd=prior.sd.copy(), posterior_parameter_sd=prior.sd * np.sqrt(np.diag(Finv)),
-                  names=prior.names, steps=np.array(steps))
+                  names=prior.names, steps=np.array(steps), targets=tuple(targets))

@@ -35,7 +35,7 @@ from .measurements import DEFAULT_SIGMA, TWIST_COLUMNS, Measurements, default_sd
 from .quadrature import cylinder_grid, cylinder_rule
 
 __all__ = ["DESIGN_GRID", "DESIGN_RULE", "MachineModel", "block_scale_names", "check_rows", "fit_machine", "machine_candidates",
-           "machine_design", "machine_prior", "poses_of", "predict_machine_gravity", "workspace_axis"]
+           "machine_design", "machine_prior", "machine_targets", "poses_of", "predict_machine_gravity", "workspace_axis"]
 
 #: The design's candidate grid (n_rho, n_theta, n_z) over the workspace and the targets' quadrature rule.
 DESIGN_GRID = (3, 8, 2)
@@ -188,19 +188,32 @@ def machine_candidates(m: Machine, loads: Sequence[LoadCase] = DEFAULT_LOADS, si
                         np.full((n, 6), np.nan), np.tile(default_sd(sigma), (n, 1)), tuple(range(2, n + 2)), axes)
 
 
-def _target_gradients(m: Machine, prior: Prior, rule: tuple[int, int, int]) -> FloatArray:
-    """(2, p) d Phi_c / d theta, Phi_c the workspace means of the gravity dy and dthx (the quadrature of
-    :func:`spr3pin.studies.quadrature.cylinder_rule` on the machine's cylinder)."""
-    from .experiment import TARGETS
+def machine_targets(m: Machine, mean: FloatArray, length: float) -> list[int]:
+    """The design targets of a machine, indices into the twist (dx dy dz dthx dthy dthz): the workspace-mean
+    gravity translation along gravity in the machine's axes (dy for the paper's {R}, dz for a z-up world),
+    and the largest mean gravity rotation if it is above round-off
+    (:func:`spr3pin.studies.machine_sensitivity.significant` of ``mean`` (6,), rotations times ``length``):
+    a symmetric platform's mean rotation is zero, and its band would say nothing."""
+    from .machine_sensitivity import significant
 
+    t = int(np.argmax(np.abs(np.asarray(m.model.gravity.linear))))
+    r = 3 + int(np.argmax(np.abs(mean[3:])))
+    return [t, r] if significant(mean, length)[r] else [t]
+
+
+def _target_gradients(m: Machine, prior: Prior, rule: tuple[int, int, int]) -> tuple[list[str], FloatArray]:
+    """The targets' names and (t, p) d Phi_c / d theta, Phi_c the workspace means of the gravity twist's
+    components of :func:`machine_targets` (the quadrature of :func:`spr3pin.studies.quadrature.cylinder_rule`
+    on the machine's cylinder)."""
     ws = workspace_of(m)
     q = cylinder_rule(local_cylinder(ws), *rule)
     axis = workspace_axis(m)
     poses = poses_of(to_world(ws, q.points), None if axis is None else np.tile(axis, (len(q.points), 1)))
     model = MachineModel(m, prior, poses)
-    _, G = model.gravity(prior.theta0)
+    g, G = model.gravity(prior.theta0)
+    rows = machine_targets(m, q.mean(g[model.row_pose]), ws.radius)
     mean = q.mean(G[model.row_pose])  # (6, p)
-    return mean[list(TARGETS.values())]
+    return [f"mean gravity {TWIST_COLUMNS[i]}" for i in rows], mean[rows]
 
 
 def machine_design(m: Machine, prior: Prior, cands: Measurements, n: int, *, measured: Sequence[str] = TWIST_COLUMNS,
@@ -208,4 +221,5 @@ def machine_design(m: Machine, prior: Prior, cands: Measurements, n: int, *, mea
     """The greedy design (:func:`spr3pin.studies.experiment.design_from`) of ``n`` of the candidates for the machine."""
     model = MachineModel(m, prior, poses_of(cands.poses, cands.axes, cands.rpy), cands.lines)
     H = model.jacobian(prior.theta0, cands.wrenches)
-    return design_from(H, _target_gradients(m, prior, rule), prior, cands, n, measured=measured, criterion=criterion)
+    names, gradients = _target_gradients(m, prior, rule)
+    return design_from(H, gradients, prior, cands, n, measured=measured, criterion=criterion, targets=names)

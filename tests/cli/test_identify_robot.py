@@ -56,6 +56,20 @@ def test_fit_writes_a_machine_every_command_reads(data, capsys, tmp_path):
     assert "chi2/dof" in text and "identifiability" in text and "worst residuals" in text
 
 
+def test_design_targets_follow_the_machine(capsys, tmp_path):
+    """The design's targets are the mean gravity sag along gravity in the machine's axes and its largest mean
+    rotation unless that is round-off: dz alone for the Stewart platform (z-up world; its mean rotations are
+    zero by symmetry), dy and dthx for hybrid5 (the paper's {R}, y up)."""
+    st = run_json(capsys, "identify", "--robot", str(ROOT / "machines" / "stewart"), "--design", "3", "--out", str(tmp_path / "s.csv"))
+    assert list(st["targets"]) == ["mean gravity dz"]
+    assert 0 < st["targets"]["mean gravity dz"]["posterior_sd"] < st["targets"]["mean gravity dz"]["prior_sd"]
+    h5 = run_json(capsys, "identify", "--robot", str(HYBRID), "--design", "2", "--out", str(tmp_path / "h.csv"))
+    assert list(h5["targets"]) == ["mean gravity dy", "mean gravity dthx"]
+    m = cd.load(ROOT / "machines" / "stewart")
+    assert im.machine_targets(m, np.array([0, 0, -1e-6, 0, 0, 0.0]), 0.1) == [2]
+    assert im.machine_targets(m, np.array([0, 0, -1e-6, 0, 2e-5, 1e-6]), 0.1) == [2, 4]  # a real tilt is kept
+
+
 @pytest.mark.parametrize("extra, match", [
     (["--model", "paper"], "--model"),
     (["--jacobian", "fd"], "--jacobian"),
