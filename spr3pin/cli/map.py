@@ -119,7 +119,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 def run_robot(args: argparse.Namespace) -> int:
     """``map --robot PATH``: the twists at the tool over the workspace of the machine's springs file."""
     from ..studies.machine_map import FILES as MACHINE_MAP_FILES
-    from ..studies.machine_map import machine_map
+    from ..studies.machine_map import machine_map, workspace_of
     from ..studies.machine_map import write as write_map
 
     m = robot_from(args, ("params",))
@@ -137,9 +137,17 @@ def run_robot(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     mp = machine_map(m, n_rho, n_theta, args.wrench, order=order, progress=sys.stderr.isatty(), executor=ex)
     paths = write_map(mp, out, with_figures=not args.no_figures)
-    print(f"{m.name}: volume means over the workspace (quadrature order {mp.order}), mm and 1e-4 rad")
-    for k, v in mp.means.items():
-        print(f"  {k:<20s}" + "".join(f"{x:>12.5g}" for x in v * PAPER_SCALE))
+    from ..studies.roundoff import negligible
+
+    print(f"{m.name}: volume means over the workspace (quadrature order {mp.order}), mm and 1e-4 rad, axes {mp.axes}")
+    print(f"  {'':<20s}" + "".join(f"{c:>12s}" for c in ("dx", "dy", "dz", "dthx", "dthy", "dthz")))
+    rows = list(mp.means.items())
+    zero = negligible(np.array([v for _, v in rows]), workspace_of(m).radius)
+    for (k, v), z in zip(rows, zero):
+        print(f"  {k:<20s}" + "".join(f"{'~0':>12s}" if zi else f"{x:>12.5g}" for x, zi in zip(v * PAPER_SCALE, z)))
+    if zero.any():
+        print("  (~0: zero to round-off, below 1e-6 of the largest entry, rotations times the workspace radius; "
+              "means.json has the computed values)")
     print(f"wrote {len(paths)} files to {args.out}/ in {time.perf_counter() - t0:.1f} s: " + ", ".join(p.name for p in paths))
     return 0
 

@@ -60,9 +60,9 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 def robot_plotted(table: np.ndarray, length: float) -> dict[str, tuple[str, float]]:
     """The plotted columns of a machine: the mean translation and rotation components of the largest |mean|
     (over the sweep; which ones depends on the machine), each only if it is above round-off at every point
-    (:func:`spr3pin.studies.machine_sensitivity.significant`, rotations times ``length``, the workspace radius:
+    (:func:`spr3pin.studies.roundoff.significant`, rotations times ``length``, the workspace radius:
     a symmetric platform's mean rotations are zero), and the worst |dp| and |dtheta|."""
-    from ..studies.machine_sensitivity import significant
+    from ..studies.roundoff import significant
 
     means = np.abs(table[:, :6])
     ok = np.all([significant(row, length) for row in means], axis=0)

@@ -69,7 +69,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 def _report(b: Bands, args: argparse.Namespace, model: str | None, robot: str | None, axes: str | None = None,
             length: float = 1.0) -> None:
     """The bands as JSON or a table; with ``robot``, in the machine's ``axes``, a pose's or mean's twist
-    components that are zero to round-off at the nominal (:func:`spr3pin.studies.machine_sensitivity.significant`,
+    components that are zero to round-off at the nominal (:func:`spr3pin.studies.roundoff.significant`,
     rotations times ``length``) printed ``~0`` (the JSON keeps the computed values)."""
     stats = {"nominal": b.nominal, "lo": b.lo, "hi": b.hi, "mean": b.mean, "std": b.std, "p2.5": b.percentile(2.5), "p97.5": b.percentile(97.5)}
     if args.json:
@@ -96,7 +96,7 @@ def _report(b: Bands, args: argparse.Namespace, model: str | None, robot: str | 
 
 def _round_off(b: Bands, length: float) -> set[str]:
     """The keys ``<prefix>_<component>`` whose nominal is round-off within its (6,) twist (same prefix)."""
-    from ..studies.machine_sensitivity import significant
+    from ..studies.roundoff import significant
 
     comps = ("dx", "dy", "dz", "dthx", "dthy", "dthz")
     out: set[str] = set()

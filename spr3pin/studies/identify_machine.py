@@ -192,9 +192,9 @@ def machine_targets(m: Machine, mean: FloatArray, length: float) -> list[int]:
     """The design targets of a machine, indices into the twist (dx dy dz dthx dthy dthz): the workspace-mean
     gravity translation along gravity in the machine's axes (dy for the paper's {R}, dz for a z-up world),
     and the largest mean gravity rotation if it is above round-off
-    (:func:`spr3pin.studies.machine_sensitivity.significant` of ``mean`` (6,), rotations times ``length``):
+    (:func:`spr3pin.studies.roundoff.significant` of ``mean`` (6,), rotations times ``length``):
     a symmetric platform's mean rotation is zero, and its band would say nothing."""
-    from .machine_sensitivity import significant
+    from .roundoff import significant
 
     t = int(np.argmax(np.abs(np.asarray(m.model.gravity.linear))))
     r = 3 + int(np.argmax(np.abs(mean[3:])))

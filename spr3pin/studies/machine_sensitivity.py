@@ -25,22 +25,12 @@ from ..closedloop.description import Machine
 from ..closedloop.parameters import parameters, unknown_name
 from .machine_map import workspace_of
 from .machine_nodes import Nodes, nodes
+from .roundoff import ZERO, significant
 
-__all__ = ["KINDS", "ZERO", "MachineSensitivity", "machine_sensitivity", "significant"]
+__all__ = ["KINDS", "ZERO", "MachineSensitivity", "machine_sensitivity"]
 
 #: The kinds of named parameter, in report order.
 KINDS = ("spring", "beam", "mass", "gravity")
-#: A mean component below this times the largest of its kind is round-off (no elasticity).
-ZERO = 1e-6
-
-
-def significant(mean: np.ndarray, length: float) -> np.ndarray:
-    """(6,) which components of a twist-like (6,) ``mean`` are above round-off: |Phi_i| > :data:`ZERO` x the
-    largest, rotations times ``length`` (m, e.g. the workspace radius) to compare with translations."""
-    a = np.abs(np.asarray(mean, float)) * np.repeat([1.0, float(length)], 3)
-    return a > ZERO * a.max()
-
-
 @dataclass(frozen=True)
 class MachineSensitivity:
     """Workspace-mean sensitivities of a machine: ``mean`` (6,) = Phi of the total twist, ``derivative[name]``

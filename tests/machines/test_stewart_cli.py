@@ -47,6 +47,12 @@ def test_check_map_and_viz(tmp_path, capsys):
     assert cli.main(["map", "--robot", STEWART, "--grid", "2", "--order", "1", "--no-figures", "--out", str(out)]) == 0
     means = json.loads((out / "means.json").read_text())["volume_means"]
     assert means["gravity"][2] < 0 and abs(means["gravity"][2]) > 10 * abs(means["gravity"][0])  # a level sag, mostly down
+    # the text: named columns and axes; the symmetric platform's mean sideways sag and rotations print ~0, not round-off
+    text = capsys.readouterr().out.splitlines()
+    assert text[0].endswith("axes world") and text[1].split() == ["dx", "dy", "dz", "dthx", "dthy", "dthz"]
+    grav = dict((ln.split()[0], ln.split()[1:]) for ln in text[2:] if ln.strip() and not ln.strip().startswith(("(", "wrote")))["gravity"]
+    assert grav[:2] == ["~0", "~0"] and float(grav[2]) < 0 and grav[3:] == ["~0"] * 3
+    assert abs(means["gravity"][0]) > 0  # means.json keeps the computed value (round-off, not zero)
     html = tmp_path / "s.html"
     assert cli.main(["viz", "--robot", STEWART, "--pose", *POSE, "--html", str(html)]) == 0
     assert html.stat().st_size > 10_000
