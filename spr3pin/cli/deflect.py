@@ -240,7 +240,7 @@ def run_robot(args: argparse.Namespace) -> int:
     if args.json:
         print_json(rec)
         return 0
-    print(format_record(rec, PAPER_SCALE))
+    print(format_record(rec, PAPER_SCALE, 1.0 if m.workspace is None else m.workspace.radius))
     if "nonlinear" in rec:
         nl = rec["nonlinear"]
         print(f"non-linear equilibrium (gravity x{nl['gravity_scale']:g}, {nl['load_steps']} load steps, "

@@ -93,8 +93,12 @@ def deflection_record(m: Machine, pose: Pose, wrench: np.ndarray | None, d: Mach
     }
 
 
-def format_record(rec: dict, scale: np.ndarray) -> str:
-    """Text of a :func:`deflection_record` (twists in mm and 1e-4 rad)."""
+def format_record(rec: dict, scale: np.ndarray, length: float = 1.0) -> str:
+    """Text of a :func:`deflection_record` (twists in mm and 1e-4 rad); entries that are round-off against the
+    whole table (:func:`spr3pin.studies.roundoff.negligible`, rotations times ``length``, m: the workspace
+    radius) print ``~0``, the JSON keeping the computed values."""
+    from ..studies.roundoff import footnote, negligible
+
     lines = [f"robot: {rec['robot']} ({rec['files']['urdf']}), tool frame {rec['tool_frame']}, axes {rec['axes']}",
              "tool position (" + ", ".join(f"{v:.4f}" for v in rec["pose"]) + ") m, tool axis ("
              + ", ".join(f"{v:+.4f}" for v in rec["tool_axis_world"]) + "), (roll, pitch, yaw) ("
@@ -102,8 +106,11 @@ def format_record(rec: dict, scale: np.ndarray) -> str:
              *([rec["orientation"]] if rec.get("orientation") else []),
              "actuated: " + (", ".join(f"{k} {v:+.6g}" for k, v in rec["actuated"].items()) or "none"),
              f"  {'twist [mm, 1e-4 rad]':<28s}" + "".join(f"{c:>12s}" for c in ("dx", "dy", "dz", "dthx", "dthy", "dthz"))]
-    for k, v in rec["twist"].items():
-        lines.append(f"  {k:<28s}" + "".join(f"{x:>12.5g}" for x in v * scale))
-    for g, s in rec["groups"].items():
-        lines.append(f"  {'share of ' + g + ' (gravity)':<28s}" + "".join(f"{x:>12.5g}" for x in s["gravity"] * scale))
+    rows = [(k, np.asarray(v)) for k, v in rec["twist"].items()]
+    rows += [(f"share of {g} (gravity)", np.asarray(s["gravity"])) for g, s in rec["groups"].items()]
+    zero = negligible(np.array([v for _, v in rows]), length) if rows else np.zeros((0, 6), bool)
+    for (k, v), z in zip(rows, zero):
+        lines.append(f"  {k:<28s}" + "".join(f"{'~0':>12s}" if zi else f"{x:>12.5g}" for x, zi in zip(v * scale, z)))
+    if zero.any():
+        lines.append(footnote(length))
     return "\n".join(lines)

@@ -137,7 +137,7 @@ def run_robot(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     mp = machine_map(m, n_rho, n_theta, args.wrench, order=order, progress=sys.stderr.isatty(), executor=ex)
     paths = write_map(mp, out, with_figures=not args.no_figures)
-    from ..studies.roundoff import negligible
+    from ..studies.roundoff import footnote, negligible
 
     print(f"{m.name}: volume means over the workspace (quadrature order {mp.order}), mm and 1e-4 rad, axes {mp.axes}")
     print(f"  {'':<20s}" + "".join(f"{c:>12s}" for c in ("dx", "dy", "dz", "dthx", "dthy", "dthz")))
@@ -146,8 +146,7 @@ def run_robot(args: argparse.Namespace) -> int:
     for (k, v), z in zip(rows, zero):
         print(f"  {k:<20s}" + "".join(f"{'~0':>12s}" if zi else f"{x:>12.5g}" for x, zi in zip(v * PAPER_SCALE, z)))
     if zero.any():
-        print("  (~0: zero to round-off, below 1e-6 of the largest entry, rotations times the workspace radius; "
-              "means.json has the computed values)")
+        print(footnote(workspace_of(m).radius, "means.json"))
     print(f"wrote {len(paths)} files to {args.out}/ in {time.perf_counter() - t0:.1f} s: " + ", ".join(p.name for p in paths))
     return 0
 

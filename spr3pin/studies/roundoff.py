@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["ZERO", "negligible", "significant"]
+__all__ = ["ZERO", "footnote", "negligible", "significant"]
 
 #: A component below this times the largest (rotations times a length) is round-off.
 ZERO = 1e-6
@@ -35,3 +35,9 @@ def negligible(table: npt.ArrayLike, length: float) -> np.ndarray:
     a = _scaled(table, length)
     top = a.max() if a.size else 0.0
     return (a <= ZERO * top) & (a != 0.0) if top > 0.0 else np.zeros(a.shape, bool)
+
+
+def footnote(length: float, kept: str = "the JSON") -> str:
+    """The line a text report prints under a table with ``~0`` entries."""
+    return (f"  (~0: below {ZERO:g} of the largest entry, rotations times {length:g} m: round-off or negligible; "
+            f"{kept} has the computed values)")

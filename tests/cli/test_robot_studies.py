@@ -75,7 +75,7 @@ def test_uncertainty_text_marks_round_off_and_names_its_axes(capsys):
             assert float(v[0]) < 0.0  # the sag, mm
         else:
             assert v == ["~0"] * 7, k
-    assert lines[-1].startswith("  (~0: zero to round-off at the nominal")
+    assert lines[-1].startswith("  (~0: below 1e-06 of the largest component of its twist at the nominal")
     rec = _json(capsys, "uncertainty", "--robot", STEWART, "--tol", "gravity=5%", "--pose", "0", "0", "1", "--grid", "2", "6", "1", "--json")
     assert rec["axes"] == "world" and abs(rec["outputs"]["pose_dx"]["nominal"]) < 1e-12  # the computed value, kept
     rec = _json(capsys, "uncertainty", "--robot", HYBRID5, "--tol", "gravity=5%", "--pose", "0", "-0.2", "1.88",
