@@ -106,9 +106,18 @@ def _table(head: str, modes: list[dict], groups: list[str], frame: str, w: int =
         lines.append(f"{m['mode']:>4} {m['frequency_hz']:>10.3f} " + " ".join(f"{v:9.2f}" for v in m["effective_mass"])
                      + " " * 21 + " ".join(f"{100 * m['energy_share'][g]:{w - 1}.1f}%" for g in groups))
     lines.append(f"modal twist of {frame} at unit modal mass ([dx dy dz] mm/sqrt(kg), [dthx dthy dthz] 1e-4 rad/sqrt(kg)):")
+    from ..studies.roundoff import significant
+
+    marked = False
     for m in modes:
-        t = np.asarray(m["twist"])
-        lines.append(f"{m['mode']:>4} " + " ".join(f"{v:+10.4g}" for v in np.concatenate([t[:3] * 1e3, t[3:] * 1e4])))
+        t = np.asarray(m["twist"], float)
+        ok = significant(t, 1.0) if np.any(t) else np.ones(6, bool)
+        marked |= not ok.all()
+        lines.append(f"{m['mode']:>4} " + " ".join(f"{v:+10.4g}" if good else f"{'~0':>10s}"
+                                                    for v, good in zip(np.concatenate([t[:3] * 1e3, t[3:] * 1e4]), ok)))
+    if marked:
+        lines.append("  (~0: below 1e-06 of the mode's largest twist component, rotations times 1 m: round-off or negligible; "
+                     "the JSON has the computed values)")
     return "\n".join(lines)
 
 
