@@ -146,7 +146,7 @@ def run_robot(args: argparse.Namespace) -> int:
     for (k, v), z in zip(rows, zero):
         print(f"  {k:<20s}" + "".join(f"{'~0':>12s}" if zi else f"{x:>12.5g}" for x, zi in zip(v * PAPER_SCALE, z)))
     if zero.any():
-        print(footnote(workspace_of(m).radius, "means.json"))
+        print(footnote(workspace_of(m).radius, "means.json has"))
     print(f"wrote {len(paths)} files to {args.out}/ in {time.perf_counter() - t0:.1f} s: " + ", ".join(p.name for p in paths))
     return 0
 

@@ -37,7 +37,7 @@ def negligible(table: npt.ArrayLike, length: float) -> np.ndarray:
     return (a <= ZERO * top) & (a != 0.0) if top > 0.0 else np.zeros(a.shape, bool)
 
 
-def footnote(length: float, kept: str = "the JSON") -> str:
-    """The line a text report prints under a table with ``~0`` entries."""
+def footnote(length: float, kept: str = "the JSON has") -> str:
+    """The line a text report prints under a table with ``~0`` entries (``kept``: what keeps the values)."""
     return (f"  (~0: below {ZERO:g} of the largest entry, rotations times {length:g} m: round-off or negligible; "
-            f"{kept} has the computed values)")
+            f"{kept} the computed values)")
