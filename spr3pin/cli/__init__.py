@@ -63,7 +63,7 @@ def _sigterm_unwinds() -> Iterator[None]:
         signal.signal(signal.SIGTERM, old)
 
 #: The options that name input files or folders: no output of the run may replace them (:func:`spr3pin.io.declare_inputs`).
-INPUT_OPTIONS: tuple[str, ...] = ("params", "data", "predict", "robot")
+INPUT_OPTIONS: tuple[str, ...] = ("params", "data", "predict", "robot", "poses")
 
 #: Subcommand modules, in the order ``--help`` lists them.
 COMMANDS: tuple[str, ...] = ("paper", "deflect", "map", "check", "urdf", "viz", "fe", "compensate", "sensitivity", "uncertainty", "sweep", "identify", "modes", "params")
@@ -208,6 +208,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                     held.release()
             finally:
                 sys.stdout = real_stdout
+                held.buf.clear()  # a run that failed prints nothing (not even when the holder is collected: IOBase flushes)
                 unlock_output_dirs()
         except Spr3pinError as exc:
             return fail(str(exc))

@@ -46,6 +46,7 @@ def _same_path_cases(tmp: Path) -> list[tuple[str, list[str], Path]]:
     p.write_text(PARAMS)
     d.write_text(DATA)
     poses.write_text("x,y,z\n0,-0.2,1.42\n")
+    (tmp / "path.csv").write_text("x,y,z\n0,0,1\n0.01,0,1\n")
     (tmp / "maps").mkdir()
     (tmp / "maps" / "params.toml").write_text(PARAMS)
     link = tmp / "p-link.toml"
@@ -67,6 +68,8 @@ def _same_path_cases(tmp: Path) -> list[tuple[str, list[str], Path]]:
         ("map", ["map", "--grid", "3", "--order", "2", "--no-figures", "--params", str(tmp / "maps" / "params.toml"),
                  "--out", str(tmp / "maps")], tmp / "maps" / "params.toml"),
         ("urdf", ["urdf", "--params", str(tmp / "spr3.urdf"), "--out", str(tmp)], tmp / "spr3.urdf"),  # a name urdf writes
+        ("deflect", ["deflect", "--robot", "stewart", "--poses", str(tmp / "path.csv"), "--csv", str(tmp / "path.csv")],
+         tmp / "path.csv"),  # refused before the path is computed: nothing on stdout
     ]
 
 
@@ -203,3 +206,21 @@ def test_an_existing_folder_in_a_place_without_room_for_the_lock_is_locked_insid
     finally:
         sio.unlock_output_dirs()
     assert not (out / ".spr3pin.lock").exists()
+
+
+def test_a_late_refusal_prints_nothing(tmp_path, monkeypatch, capsys):
+    """A run that has printed its result and then fails (here: the --csv output refused only when written,
+    with --poses taken out of the declared inputs) prints nothing on stdout, even once the held output is
+    garbage-collected (io.IOBase flushes on collection)."""
+    import gc
+
+    from spr3pin import cli
+
+    path = tmp_path / "path.csv"
+    path.write_text("x,y,z\n0,0,1\n0.01,0,1\n")
+    monkeypatch.setattr(cli, "INPUT_OPTIONS", tuple(o for o in cli.INPUT_OPTIONS if o != "poses"))
+    assert cli.main(["deflect", "--robot", "stewart", "--poses", str(path), "--csv", str(path)]) == 2
+    gc.collect()
+    out, err = capsys.readouterr()
+    assert out == "" and "is an input of this run" in err and len(err.strip().splitlines()) == 1
+    assert path.read_text() == "x,y,z\n0,0,1\n0.01,0,1\n"
