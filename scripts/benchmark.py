@@ -27,6 +27,7 @@ import resource
 import sys
 import time
 
+import _docblock
 import numpy as np
 
 from spr3pin import __version__
@@ -231,17 +232,8 @@ def main() -> int:
         cmd = "python scripts/benchmark.py " + " ".join(sys.argv[1:])
         write_text_atomic(args.save, f"$ {cmd.strip()}\n" + "\n".join(lines) + "\n")
     if args.doc:
-        from pathlib import Path
-
-        from spr3pin.io import write_text_atomic
-
-        begin, end = "<!-- benchmark:begin -->", "<!-- benchmark:end -->"
-        doc = Path(args.doc)
-        head, rest = doc.read_text(encoding="utf-8").split(begin, 1)
-        tail = rest.split(end, 1)[1]
         cmd = "python scripts/benchmark.py " + " ".join(sys.argv[1:])
-        block = f"{begin}\n```text\n$ {cmd.strip()}\n" + "\n".join(lines) + f"\n```\n{end}"
-        write_text_atomic(doc, head + block + tail)
+        _docblock.write(args.doc, "benchmark", f"```text\n$ {cmd.strip()}\n" + "\n".join(lines) + "\n```")
     return 0
 
 

@@ -12,21 +12,19 @@ from __future__ import annotations
 import argparse
 import re
 import shutil
-import sys
 import tempfile
 from dataclasses import replace
 from pathlib import Path
 
+import _docblock
 import numpy as np
 
 from spr3pin.closedloop import description as cd
 from spr3pin.closedloop.machine import as_pose
 from spr3pin.fe import machine as fm
-from spr3pin.io import toml_text, write_text_atomic
-from spr3pin.numtext import difference
+from spr3pin.io import toml_text
 
 ROOT = Path(__file__).resolve().parents[1]
-BEGIN, END = "<!-- fe_machines:begin -->", "<!-- fe_machines:end -->"
 WRENCH = [200.0, -150.0, -400.0, 30.0, 20.0, -10.0]
 #: the poses of tests/fe/test_machine.py: (position, tool axis or None)
 POSES = {
@@ -140,35 +138,11 @@ def _checked(text: str) -> str:
     return re.sub(r"\b\d\.\de-(\d\d)\b", lambda mt: f"<{ROUNDOFF:.0e}" if float(mt.group(0)) < ROUNDOFF else mt.group(0), text)
 
 
-def _block(text: str) -> str:
-    if BEGIN not in text or END not in text:
-        raise SystemExit(f"the file has no {BEGIN} ... {END} block")
-    return text.split(BEGIN, 1)[1].split(END, 1)[0].strip()
-
-
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    g = ap.add_mutually_exclusive_group()
-    g.add_argument("--write", metavar="MD", help="replace the fe_machines block of this markdown file")
-    g.add_argument("--check", metavar="MD", help="exit 1 if the fe_machines block of this markdown file differs")
+    _docblock.add_arguments(ap, "fe_machines")
     args = ap.parse_args()
-    table = markdown()
-    if args.check:
-        msg = difference(_checked(table), _checked(_block(Path(args.check).read_text(encoding="utf-8"))),
-                         name=f"{args.check} fe_machines", digits=5)
-        if msg is not None:
-            print(f"{args.check}: the fe_machines block differs from scripts/fe_machines.py output: {msg}", file=sys.stderr)
-            return 1
-        return 0
-    if args.write:
-        path = Path(args.write)
-        text = path.read_text(encoding="utf-8")
-        _block(text)
-        head, rest = text.split(BEGIN, 1)
-        write_text_atomic(path, f"{head}{BEGIN}\n{table}\n{END}{rest.split(END, 1)[1]}")
-        return 0
-    print(table)
-    return 0
+    return _docblock.finish(args, "fe_machines", markdown(), digits=5, normalise=_checked)
 
 
 if __name__ == "__main__":

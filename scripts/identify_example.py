@@ -12,6 +12,7 @@
 
     python scripts/identify_example.py                         # print the markdown block
     python scripts/identify_example.py --write docs/identify.md  # replace the block between the markers
+    python scripts/identify_example.py --check docs/identify.md  # exit 1 if that block differs (as numbers)
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ import sys
 import time
 from pathlib import Path
 
+import _docblock
 import numpy as np
 from tqdm import tqdm
 
@@ -56,7 +58,6 @@ from spr3pin.studies.measurements import (
 )
 from spr3pin.studies.quadrature import cylinder_rule
 
-BEGIN, END = "<!-- identify:begin -->", "<!-- identify:end -->"
 #: The model fitted (the command's default): the completed closed form when it is registered, else the paper's.
 MODEL = "completed" if "completed" in model_names() else "paper"
 #: Every closed form of the registry, for the comparison of the predictions with the FE truth.
@@ -335,21 +336,13 @@ def compute(draws: int) -> str:
 
 def main_(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--write", metavar="MD", help="replace the block between the identify markers in this file")
+    _docblock.add_arguments(ap, "identify")
     ap.add_argument("--draws", type=int, default=250, help="calibration draws per row of the coverage table (default 250)")
     args = ap.parse_args(argv)
     if not fe.fe_available():
         print("OpenSeesPy is missing (pip install -e '.[fe]')", file=sys.stderr)
         return 1
-    block = compute(args.draws)
-    if args.write:
-        path = Path(args.write)
-        text = path.read_text()
-        i, j = text.index(BEGIN), text.index(END)
-        write_text_atomic(path, text[: i + len(BEGIN)] + "\n" + block + "\n" + text[j:])
-    else:
-        print(block)
-    return 0
+    return _docblock.finish(args, "identify", compute(args.draws))
 
 
 if __name__ == "__main__":

@@ -26,6 +26,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+import _docblock  # noqa: E402
+
 from spr3pin.closedloop.description import load  # noqa: E402
 from spr3pin.closedloop.machine import Pose, assemble  # noqa: E402
 from spr3pin.errors import ReachError  # noqa: E402
@@ -40,7 +42,6 @@ from spr3pin.studies.machine_map import axis_rotation, to_world  # noqa: E402
 from spr3pin.studies.measurements import Measurements  # noqa: E402
 
 DOC = ROOT / "docs" / "identify.md"
-BEGIN, END = "<!-- identify_machine_example: begin -->", "<!-- identify_machine_example: end -->"
 SEED = 21
 NOISE = (0.5e-6, 1e-6)
 N_POSES, N_OTHER = 24, 12
@@ -105,7 +106,7 @@ def _cover(z: np.ndarray, k: float) -> str:
 
 def block(r: dict) -> str:
     f = r["fits"][0]
-    lines = [BEGIN, "", f"Written by `scripts/identify_machine_example.py` (seed {SEED}): hybrid5 with its spring blocks scaled,",
+    lines = ["", f"Written by `scripts/identify_machine_example.py` (seed {SEED}): hybrid5 with its spring blocks scaled,",
              (f"{N_POSES} poses x {len(LOADS)} loads = {r['rows']} rows, noise {NOISE[0] * 1e6:g} um / {NOISE[1] * 1e6:g} urad. "
               f"First noise draw: chi2/dof = {f.chi2:.1f}/{f.dof:.1f} = {f.chi2 / f.dof:.3f} ({f.nfev} evaluations)."), "",
              "| block scale | true | fitted | posterior 1 sigma (of ln s) | (fitted - true) / sigma |", "| --- | ---: | ---: | ---: | ---: |"]
@@ -128,7 +129,7 @@ def block(r: dict) -> str:
     for j, c in enumerate(COMPONENTS):
         unit = "um" if j < 3 else "urad"
         lines.append(f"| {c} | {np.median(r['pred'].sd[:, j]) * 1e6:.3g} {unit} | {np.median(r['pred'].prior_sd[:, j]) * 1e6:.3g} {unit} |")
-    lines += ["", END]
+    lines += [""]
     return "\n".join(lines)
 
 
@@ -138,14 +139,9 @@ def main() -> int:
     args = ap.parse_args()
     text = block(run())
     print(text)
-    doc = DOC.read_text()
-    if BEGIN in doc and END in doc:
-        new = doc[: doc.index(BEGIN)] + text + doc[doc.index(END) + len(END):]
-    else:
-        raise SystemExit(f"{DOC}: no {BEGIN} ... {END} block")
     if args.check:
-        return 0 if new == doc else 1
-    DOC.write_text(new)
+        return _docblock.check(DOC, "identify_machine_example", text, exact=True)
+    _docblock.write(DOC, "identify_machine_example", text)
     return 0
 
 

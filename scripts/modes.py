@@ -6,6 +6,7 @@ eigen on the FE frame against the component route.
 
     python scripts/modes.py                          # print the report
     python scripts/modes.py --write docs/modes.md    # replace the block between the modes markers, write the figure
+    python scripts/modes.py --check docs/modes.md    # exit 1 if that block differs (as numbers: spr3pin.numtext)
 """
 
 from __future__ import annotations
@@ -14,11 +15,12 @@ import argparse
 import sys
 from pathlib import Path
 
+import _docblock
 import numpy as np
 
 from spr3pin.fe.modes import fe_modes
 from spr3pin.fe.opensees import FEOptions, fe_available
-from spr3pin.io import write_text_atomic, write_with_atomic
+from spr3pin.io import write_with_atomic
 from spr3pin.spr3.components import GROUPS
 from spr3pin.spr3.kinematics import random_workspace_poses
 from spr3pin.spr3.modes import machine_modes
@@ -26,7 +28,6 @@ from spr3pin.spr3.params import paper_params
 from spr3pin.spr3.routes.dispatch import pinocchio_deflect
 from spr3pin.studies import modes_map
 
-BEGIN, END = "<!-- modes:begin -->", "<!-- modes:end -->"
 CONFS = {"(1)": np.array([0.0, -0.2, 1.42]), "(2)": np.array([0.75, -0.2, 1.42])}
 FIGURE = "img/modes_f1.png"
 
@@ -90,12 +91,13 @@ def fe_table(p) -> list[str]:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--write", metavar="MD", help="replace the block between the modes markers in MD and write the figure next to it")
+    _docblock.add_arguments(ap, "modes", also=" and write the figure next to it")
     args = ap.parse_args()
+    md = args.write or args.check
     p = paper_params()
     mm = modes_map.compute(p, 31, None, 6, progress=sys.stderr.isatty())
     sens = modes_map.inertia_sensitivity(p, 0.3)
-    lines = ["```text", "$ python scripts/modes.py" + (f" --write {args.write}" if args.write else ""), "```", ""]
+    lines = ["```text", "$ python scripts/modes.py" + (f" --write {md}" if md else ""), "```", ""]
     lines += pose_tables(p)
     lines += ["**Over the task workspace** (lumped springs; 31 radii x 120 angles x 3 layers = "
               f"{int(np.prod(mm.frequency.shape[:3])):,} poses; volume mean by the order-{mm.order} cylinder quadrature):", "",
@@ -117,13 +119,14 @@ def main() -> int:
               "the last row against the lumped route):", ""]
     lines += fe_table(p)
     text = "\n".join(lines)
+    if args.check:
+        return _docblock.check(args.check, "modes", text)
     print(text)
     if args.write:
         doc = Path(args.write)
         fig = modes_map.figure(mm)
         write_with_atomic(doc.parent / FIGURE, lambda path: fig.savefig(path, dpi=100))
-        head, rest = doc.read_text(encoding="utf-8").split(BEGIN, 1)
-        write_text_atomic(doc, head + BEGIN + "\n" + text + "\n" + END + rest.split(END, 1)[1])
+        _docblock.write(doc, "modes", text)
     return 0
 
 

@@ -22,11 +22,12 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
+import _docblock
+
 from spr3pin.closedloop.description import load
 from spr3pin.closedloop.machine import as_pose, assemble, deflect, rpy_matrix
 from spr3pin.closedloop.machine_modes import machine_modes
 from spr3pin.closedloop.parameters import parameters, with_values
-from spr3pin.io import write_text_atomic
 from spr3pin.studies import modes_map
 from spr3pin.studies.machine_nodes import nodes, twists
 from spr3pin.studies.machine_sensitivity import machine_sensitivity
@@ -35,8 +36,6 @@ from spr3pin.studies.uncertainty import machine_uncertainty, machine_value, pars
 
 ROOT = Path(__file__).resolve().parents[1]
 STEWART, HYBRID5 = ROOT / "machines" / "stewart", ROOT / "machines" / "hybrid5"
-MODES = ("<!-- robot-modes:begin -->", "<!-- robot-modes:end -->")
-STUDIES = ("<!-- robot-studies:begin -->", "<!-- robot-studies:end -->")
 H5_POSE = as_pose([0.0, -0.2, 1.88], [0.0, 0.0, 1.0])  # configuration (1)'s tool position, tool axis along z
 
 
@@ -155,11 +154,6 @@ def studies_block() -> list[str]:
     return lines
 
 
-def _replace(doc: Path, markers: tuple[str, str], text: str) -> None:
-    head, rest = doc.read_text(encoding="utf-8").split(markers[0], 1)
-    write_text_atomic(doc, head + markers[0] + "\n" + text + "\n" + markers[1] + rest.split(markers[1], 1)[1])
-
-
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--write-modes", metavar="MD", help="replace the block between the robot-modes markers in MD")
@@ -168,9 +162,9 @@ def main() -> int:
     mtext, stext = "\n".join(modes_block()), "\n".join(studies_block())
     print(mtext + "\n\n" + stext)
     if args.write_modes:
-        _replace(Path(args.write_modes), MODES, mtext)
+        _docblock.write(args.write_modes, "robot-modes", mtext)
     if args.write_studies:
-        _replace(Path(args.write_studies), STUDIES, stext)
+        _docblock.write(args.write_studies, "robot-studies", stext)
     return 0
 
 

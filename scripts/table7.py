@@ -10,11 +10,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from spr3pin.numtext import difference
+import _docblock
+
 from spr3pin.paper.reproduce import reproduce
 from spr3pin.spr3.params import paper_params
-
-BEGIN, END = "<!-- table7:begin -->", "<!-- table7:end -->"
 
 
 def markdown() -> str:
@@ -36,13 +35,8 @@ def main() -> int:
     if not args.check:
         print(table)
         return 0
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
-    current = readme.split(BEGIN, 1)[1].split(END, 1)[0].strip()
-    msg = difference(table, current, name="README.md table7", digits=5)  # as numbers: a rounding boundary may fall either way
-    if msg is not None:
-        print(f"README.md's Table 7 differs from scripts/table7.py output: {msg}", file=sys.stderr)
-        return 1
-    return 0
+    # as numbers (spr3pin.numtext), 5 significant digits written: a rounding boundary may fall either way
+    return _docblock.check(Path(__file__).resolve().parents[1] / "README.md", "table7", table, digits=5)
 
 
 if __name__ == "__main__":

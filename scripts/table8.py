@@ -16,16 +16,15 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import _docblock
 import numpy as np
 
 from spr3pin.fe.opensees import DIFFERENCES, compare
-from spr3pin.io import write_json_atomic, write_text_atomic
-from spr3pin.numtext import difference
+from spr3pin.io import write_json_atomic
 from spr3pin.paper.reproduce import PAPER_SCALE, configurations
 from spr3pin.spr3.params import Params, paper_params
 from spr3pin.spr3.routes.dispatch import pinocchio_deflect
 
-BEGIN, END = "<!-- table8:begin -->", "<!-- table8:end -->"
 PARTS = ("gravity", "gravity_platform", "gravity_limbs")
 SYMBOL = {"gravity": "$t,G", "gravity_platform": "$t,GP", "gravity_limbs": "$t,GL"}
 COMP = ("dx (mm)", "dy (mm)", "dz (mm)", "dthx (1e-4 rad)", "dthy (1e-4 rad)", "dthz (1e-4 rad)")
@@ -160,17 +159,9 @@ def markdown(res: dict[str, Any], chk: dict[str, Any]) -> str:
     return "\n".join(L)
 
 
-def _block(text: str) -> str:
-    if BEGIN not in text or END not in text:
-        raise SystemExit(f"the file has no {BEGIN} ... {END} block")
-    return text.split(BEGIN, 1)[1].split(END, 1)[0].strip()
-
-
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    g = ap.add_mutually_exclusive_group()
-    g.add_argument("--write", metavar="MD", help="replace the table8 block of this markdown file")
-    g.add_argument("--check", metavar="MD", help="exit 1 if the table8 block of this markdown file differs")
+    _docblock.add_arguments(ap, "table8")
     ap.add_argument("--json", metavar="PATH", help="write the numbers (SI units) as JSON")
     args = ap.parse_args()
     params = paper_params()
@@ -181,23 +172,8 @@ def main() -> int:
         from spr3pin.io import jsonable
 
         write_json_atomic(Path(args.json), jsonable({"table8": res, "checks": chk}))
-    if args.check:
-        # as numbers (spr3pin.numtext), 5 significant digits written: a rounding boundary may fall either way
-        msg = difference(table, _block(Path(args.check).read_text(encoding="utf-8")), name=f"{args.check} table8", digits=5)
-        if msg is not None:
-            print(f"{args.check}: the Table 8 block differs from scripts/table8.py output: {msg}", file=sys.stderr)
-            return 1
-        return 0
-    if args.write:
-        path = Path(args.write)
-        text = path.read_text(encoding="utf-8")
-        _block(text)
-        head, rest = text.split(BEGIN, 1)
-        tail = rest.split(END, 1)[1]
-        write_text_atomic(path, f"{head}{BEGIN}\n{table}\n{END}{tail}")
-        return 0
-    print(table)
-    return 0
+    # as numbers (spr3pin.numtext), 5 significant digits written: a rounding boundary may fall either way
+    return _docblock.finish(args, "table8", table, digits=5)
 
 
 if __name__ == "__main__":
