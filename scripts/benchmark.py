@@ -4,13 +4,16 @@
 installed) and through spr3pin.studies.workspace.evaluate (chunks), of the numpy reference in chunks
 (spr3pin.paper.fast with kernel="numpy") and in one unchunked call, of a plain per-pose Python loop, and of the
 Pinocchio lumped route as the registry serves it (get_model("pinocchio"): the generic machine path on the
-3-SPR's files, spr3pin.spr3.routes.generic), with their ratios, all measured in
-this run and timed alternately (best of --repeat) so that they see the same load; each rate per second of wall
-time and per second of this process's CPU time (the machine may be shared: the CPU rate is the one the load
-disturbs least). Then the start-up of the kernel, the paper-resolution map and its figures, the streamed global
-indices of 10^7 quadrature nodes with the peak resident memory, and the modes (spr3pin.spr3.modes).
+3-SPR's files, spr3pin.spr3.routes.generic), with their ratios, all measured in this run: --repeat rounds,
+each timing every path's two models back to back (A/B, in alternating order) so that both see the same load.
+Each rate is the best of the rounds, per second of wall time and per second of this process's CPU time (the
+machine may be shared: the CPU rate is the one the load disturbs least); the ratio completed / paper is also
+the median (and range) over the rounds of each A/B pair's ratio, of CPU time and of user time alone (the system
+time, mostly the first touch of the output's pages, varies with the machine's memory). Then the start-up of the
+kernel, the paper-resolution map and its figures, the streamed global indices of 10^7 quadrature nodes with
+the peak resident memory, and the modes (spr3pin.spr3.modes).
 
-    python scripts/benchmark.py [--n 400000] [--loop 2000] [--big 10000000] [--no-modes] [--no-figures]
+    python scripts/benchmark.py [--n 400000] [--loop 2000] [--big 10000000] [--repeat 9] [--no-modes] [--no-figures]
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ import platform
 import resource
 import sys
 import time
+from collections.abc import Callable
 
 import _docblock
 import numpy as np
@@ -66,6 +70,25 @@ def best_times(fun, repeat: int) -> tuple[float, float]:
     return best, best_cpu
 
 
+def ab_times(pairs: dict[str, dict[str, Callable[[], object]]], repeat: int) -> dict[str, dict[str, list[float]]]:
+    """Interleaved A/B repetitions: ``repeat`` rounds, each running every pair's runs back to back (in the given
+    order on even rounds, reversed on odd ones, so that neither side always runs first); "PAIR RUN" -> "wall",
+    "user", "system" -> the times (s) of each round, in round order ("user", "system": this process's CPU time,
+    getrusage)."""
+    out: dict[str, dict[str, list[float]]] = {}
+    for r in range(repeat):
+        for k, funs in pairs.items():
+            for name in (list(funs) if r % 2 == 0 else list(funs)[::-1]):
+                ru, t = resource.getrusage(resource.RUSAGE_SELF), time.perf_counter()
+                funs[name]()
+                dt, ru1 = time.perf_counter() - t, resource.getrusage(resource.RUSAGE_SELF)
+                d = out.setdefault(f"{k} {name}", {"wall": [], "user": [], "system": []})
+                d["wall"].append(dt)
+                d["user"].append(ru1.ru_utime - ru.ru_utime)
+                d["system"].append(ru1.ru_stime - ru.ru_stime)
+    return out
+
+
 def random_poses(params, n: int, seed: int = 0) -> np.ndarray:
     return random_workspace_poses(params.workspace, n, seed)
 
@@ -84,7 +107,7 @@ def main() -> int:
     ap.add_argument("--loop", type=int, default=2000, help="poses of the per-pose loop")
     ap.add_argument("--pin", type=int, default=1000, help="poses of the Pinocchio route")
     ap.add_argument("--big", type=int, default=10_000_000, help="quadrature nodes of the streamed run (0: skip)")
-    ap.add_argument("--repeat", type=int, default=3, help="best of this many runs")
+    ap.add_argument("--repeat", type=int, default=9, help="rounds: best (and for the ratios median) of this many runs")
     ap.add_argument("--chunk", type=int, default=DEFAULT_CHUNK)
     ap.add_argument("--modes", action=argparse.BooleanOptionalAction, default=True,
                     help="also time the modes (one pose, the 11,160-pose map, one component pose)")
@@ -132,23 +155,19 @@ def main() -> int:
     evaluate(p, poses[:1000], CUTTING_WRENCH)  # warm-up
     evaluate(p, poses[:1000], CUTTING_WRENCH, model="completed")
     n_ref = min(args.n, 100_000)
-    runs = {
-        "registry paper": (args.n, lambda: paper_model(p, poses, CUTTING_WRENCH)),
-        "registry completed": (args.n, lambda: completed_model(p, poses, CUTTING_WRENCH)),
-        "evaluate paper": (args.n, lambda: evaluate(p, poses, CUTTING_WRENCH, chunk=args.chunk)),
-        "evaluate completed": (args.n, lambda: evaluate(p, poses, CUTTING_WRENCH, chunk=args.chunk, model="completed")),
-        "reference paper": (n_ref, lambda: fast.total(p, poses[:n_ref], CUTTING_WRENCH, chunk=args.chunk, kernel="numpy")),
-        "reference completed": (n_ref, lambda: fast.total(p, poses[:n_ref], CUTTING_WRENCH, chunk=args.chunk, model="completed",
-                                                          kernel="numpy")),
+    paths = {  # path -> (poses, {model: run}): each path's two models are timed as an A/B pair
+        "registry": (args.n, {m: (lambda f=f: f(p, poses, CUTTING_WRENCH)) for m, f in
+                              (("paper", paper_model), ("completed", completed_model))}),
+        "evaluate": (args.n, {m: (lambda m=m: evaluate(p, poses, CUTTING_WRENCH, chunk=args.chunk, model=m))
+                              for m in ("paper", "completed")}),
+        "reference": (n_ref, {m: (lambda m=m: fast.total(p, poses[:n_ref], CUTTING_WRENCH, chunk=args.chunk, model=m,
+                                                         kernel="numpy")) for m in ("paper", "completed")}),
     }
-    wall = dict.fromkeys(runs, np.inf)
-    cpu = dict.fromkeys(runs, np.inf)
-    for _ in range(args.repeat):  # alternate, best of each: side by side under the same load
-        for k, (_n, fun) in runs.items():
-            w_, c_ = best_times(fun, 1)
-            wall[k], cpu[k] = min(wall[k], w_), min(cpu[k], c_)
-    rate = {k: runs[k][0] / wall[k] for k in runs}
-    rate_cpu = {k: runs[k][0] / cpu[k] for k in runs}
+    ab = ab_times({k: funs for k, (_n, funs) in paths.items()}, args.repeat)
+    cpus = {k: [u + s for u, s in zip(v["user"], v["system"])] for k, v in ab.items()}
+    runs = {f"{k} {m}": n for k, (n, funs) in paths.items() for m in funs}
+    rate = {k: runs[k] / min(ab[k]["wall"]) for k in runs}
+    rate_cpu = {k: runs[k] / min(cpus[k]) for k in runs}
     t_one = best_time(lambda: deflect(p, poses[:n_ref], CUTTING_WRENCH), 1)
     rss_one = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     loop_poses = poses[: args.loop]
@@ -162,14 +181,27 @@ def main() -> int:
     rate_batch = rate["registry paper"]
     print(f"\n{'':44s} {'poses/s':>12s} {'per CPU s':>12s}")
     for k in runs:
-        how = f"{runs[k][0]} poses" + (f", chunks of {args.chunk}" if k.startswith(("evaluate", "reference")) else ", one call")
+        how = f"{runs[k]} poses" + (f", chunks of {args.chunk}" if k.startswith(("evaluate", "reference")) else ", one call")
         print(f"closed form, {k:31s}: {rate[k]:12,.0f} {rate_cpu[k]:12,.0f}  ({how})")
     print(f"closed form, reference, one unchunked call  : {n_ref / t_one:12,.0f} {'':12s}  ({n_ref} poses; peak RSS after it {rss_one:.0f} MB)")
     print(f"closed form, per-pose Python loop           : {rate_loop:12,.0f} {'':12s}  ({args.loop} poses)")
-    print(f"ratio completed / paper, registry           : {rate['registry completed'] / rate['registry paper']:12.2f} "
-          f"{rate_cpu['registry completed'] / rate_cpu['registry paper']:12.2f}")
-    print(f"ratio completed / paper, evaluate           : {rate['evaluate completed'] / rate['evaluate paper']:12.2f} "
-          f"{rate_cpu['evaluate completed'] / rate_cpu['evaluate paper']:12.2f}")
+    print(f"\nratio completed / paper, {args.repeat} A/B pairs in this process (the two models back to back, in alternating order):")
+    print(f"{'':44s} {'best wall':>10s} {'best CPU':>10s} {'median CPU':>11s} {'(range)':>13s} {'median user':>12s} {'(range)':>13s}")
+    for k in paths:
+        a, b = f"{k} paper", f"{k} completed"
+        pair_cpu = [x / y for x, y in zip(cpus[a], cpus[b])]
+        pair_user = [x / y for x, y in zip(ab[a]["user"], ab[b]["user"])]
+        print(f"ratio completed / paper, {k:19s}: {rate[b] / rate[a]:10.2f} {rate_cpu[b] / rate_cpu[a]:10.2f} "
+              f"{float(np.median(pair_cpu)):11.2f} {f'({min(pair_cpu):.2f}-{max(pair_cpu):.2f})':>13s} "
+              f"{float(np.median(pair_user)):12.2f} {f'({min(pair_user):.2f}-{max(pair_user):.2f})':>13s}")
+    print("  best: the ratio of the best-of-rounds rates; median (range): of each round's A/B pair, the two run under one")
+    print("  load; CPU = user + system time of this process; user: without the system time, mostly the first touch of")
+    print("  the pages of the output (evaluate: all parts, 4 x 6 floats a pose for paper, 7 x 6 for completed; registry")
+    print("  and reference: the total), which varies with the machine's memory, not with the model's arithmetic")
+    print("  system time per run, median (range) of the rounds: " + "; ".join(
+        f"{k} {1e3 * float(np.median(v['system'])):.0f} ms ({1e3 * min(v['system']):.0f}-{1e3 * max(v['system']):.0f})"
+        for k, v in ab.items()))
+    print("")
     print(f"ratio registry / reference (paper)          : {rate['registry paper'] / rate['reference paper']:12.2f} "
           f"{rate_cpu['registry paper'] / rate_cpu['reference paper']:12.2f}")
     print(f"ratio registry / reference (completed)      : {rate['registry completed'] / rate['reference completed']:12.2f} "
@@ -226,6 +258,8 @@ def main() -> int:
         print(f"modes, component springs (20 segments), per pose (20 poses, model loaded): {t_comp * 1e3:.0f} ms")
         print(f"ratio one-pose / batched per-pose time (lumped): {t_pose / (t_mmap / len(gp)):.1f}")
 
+    if hasattr(os, "getloadavg"):
+        print(f"\nload average {os.getloadavg()[0]:.2f} at the end")
     if args.save:
         from spr3pin.io import write_text_atomic
 
