@@ -12,7 +12,6 @@
 
     python scripts/identify_example.py                         # print the markdown block
     python scripts/identify_example.py --write docs/identify.md  # replace the block between the markers
-    python scripts/identify_example.py --check docs/identify.md  # exit 1 if that block differs (as numbers)
 """
 
 from __future__ import annotations
@@ -336,13 +335,18 @@ def compute(draws: int) -> str:
 
 def main_(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    _docblock.add_arguments(ap, "identify")
+    ap.add_argument("--write", metavar="MD", help="replace the identify block of this markdown file")
     ap.add_argument("--draws", type=int, default=250, help="calibration draws per row of the coverage table (default 250)")
     args = ap.parse_args(argv)
     if not fe.fe_available():
         print("OpenSeesPy is missing (pip install -e '.[fe]')", file=sys.stderr)
         return 1
-    return _docblock.finish(args, "identify", compute(args.draws))
+    block = compute(args.draws)  # its timings change from run to run: no --check
+    if args.write:
+        _docblock.write(args.write, "identify", block)
+    else:
+        print(block)
+    return 0
 
 
 if __name__ == "__main__":
