@@ -18,7 +18,7 @@ from .scripts import SCRIPTS, load_script
 ROOT = Path(__file__).resolve().parents[1]
 db = load_script("_docblock")
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
-MARKER = re.compile(r"^<!-- ([\w-]+):begin -->$", re.M)  # a block's marker stands on its own line
+MARKER = re.compile(r"^<!-- ([\w-]+):begin -->$", re.MULTILINE)  # a block's marker stands on its own line
 #: the scripts that splice a block with _docblock
 USERS = ("benchmark", "fe_machines", "identify_coverage", "identify_example", "identify_machine_example", "make_maps",
          "modes", "robot_studies", "table7", "table8")
