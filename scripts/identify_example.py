@@ -28,6 +28,7 @@ import sys
 import time
 from pathlib import Path
 
+import _docblock
 import numpy as np
 from tqdm import tqdm
 
@@ -56,7 +57,6 @@ from spr3pin.studies.measurements import (
 )
 from spr3pin.studies.quadrature import cylinder_rule
 
-BEGIN, END = "<!-- identify:begin -->", "<!-- identify:end -->"
 #: The model fitted (the command's default): the completed closed form when it is registered, else the paper's.
 MODEL = "completed" if "completed" in model_names() else "paper"
 #: Every closed form of the registry, for the comparison of the predictions with the FE truth.
@@ -335,18 +335,15 @@ def compute(draws: int) -> str:
 
 def main_(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--write", metavar="MD", help="replace the block between the identify markers in this file")
+    ap.add_argument("--write", metavar="MD", help="replace the identify block of this markdown file")
     ap.add_argument("--draws", type=int, default=250, help="calibration draws per row of the coverage table (default 250)")
     args = ap.parse_args(argv)
     if not fe.fe_available():
         print("OpenSeesPy is missing (pip install -e '.[fe]')", file=sys.stderr)
         return 1
-    block = compute(args.draws)
+    block = compute(args.draws)  # its timings change from run to run: no --check
     if args.write:
-        path = Path(args.write)
-        text = path.read_text()
-        i, j = text.index(BEGIN), text.index(END)
-        write_text_atomic(path, text[: i + len(BEGIN)] + "\n" + block + "\n" + text[j:])
+        _docblock.write(args.write, "identify", block)
     else:
         print(block)
     return 0
