@@ -70,6 +70,7 @@ import pinocchio as pin
 
 from ..errors import InputError
 from ..io import load_toml, load_yaml, read_text_file
+from . import beam_layout
 from .constraints import frame_anchors
 from .frames import WORLD, express_in, fixed_placement, placed
 from .urdfload import build_model, read_urdf
@@ -133,8 +134,9 @@ class BeamSpec:
 
     name: str
     group: str
-    length: float
+    length: float  # m; a beam along a joint: its length at the joint's zero (``offset``)
     properties: tuple[BeamProperty, ...]
+    follow: dict[str, Any] | None = None  # a beam along a joint: its keys as the file gives them (:mod:`.beam_layout`)
 
     @property
     def segment(self) -> float:
@@ -192,6 +194,7 @@ class Machine:
     frame: str = WORLD
     world: pin.SE3 = field(default_factory=pin.SE3.Identity, repr=False)
     closures: tuple[tuple[str, str], ...] = ()  # the closures file's frame pairs (6D)
+    layouts: tuple[beam_layout.Layout, ...] = ()  # the beams along a joint, laid out again per configuration
     # values computed once per machine by closedloop (orientation mobility, joint limits, the batched statics' data);
     # not copied by replace()
     cache: dict[Any, Any] = field(default_factory=dict, init=False, repr=False, compare=False)
@@ -380,7 +383,10 @@ def _term(w: _Where, key: str, t: Any, model: pin.Model, k: int, prismatic: bool
         if not isinstance(cs, list) or not cs:
             raise w.error(f"{key}.coefficients", "expected a non-empty list of matrices")
         mats = tuple(_matrix(w, f"{key}.coefficients[{n}]", c, (k, k)) for n, c in enumerate(cs))
-        return Term(group, mats, int(model.idx_qs[j]), _number(w, f"{key}.offset", t.get("offset", 0.0)))
+        powers: tuple[int, ...] = ()
+        if "powers" in t:  # files without it: the powers 0, 1, ... (as before)
+            powers = _powers(w, f"{key}.powers", t["powers"], len(mats), "coefficients matrix")
+        return Term(group, mats, int(model.idx_qs[j]), _number(w, f"{key}.offset", t.get("offset", 0.0)), powers=powers)
     if not prismatic:
         raise w.error(f"{key}.point_compliance", "needs a block of prismatic joints only")
     frame = t.get("frame")
@@ -388,6 +394,16 @@ def _term(w: _Where, key: str, t: Any, model: pin.Model, k: int, prismatic: bool
         raise w.error(f"{key}.frame", f"no frame {frame!r} in the URDF")
     C = _matrix(w, f"{key}.point_compliance", t["point_compliance"], (3, 3))
     return Term(group, (), frame=int(model.getFrameId(frame)), point=C)
+
+
+def _powers(w: _Where, key: str, powers: Any, n: int, what: str) -> tuple[int, ...]:
+    """``powers``: n distinct integers (negative allowed), one per ``what``."""
+    if (not isinstance(powers, list) or len(powers) != n
+            or not all(isinstance(p, int) and not isinstance(p, bool) for p in powers)):
+        raise w.error(key, f"expected {n} integers, one per {what}")
+    if len(set(powers)) != n or any(abs(p) > 32 for p in powers):
+        raise w.error(key, f"expected {n} distinct integers of magnitude at most 32, got {powers!r}")
+    return tuple(powers)
 
 
 def _rest_term(w: _Where, key: str, t: dict, model: pin.Model, k: int, group: str) -> Term:
@@ -400,10 +416,7 @@ def _rest_term(w: _Where, key: str, t: dict, model: pin.Model, k: int, group: st
     if not isinstance(rs, list) or not rs:
         raise w.error(f"{key}.gravity_rest", "expected a non-empty list of vectors, one per power")
     rest = tuple(_vector(w, f"{key}.gravity_rest[{n}]", r, k) for n, r in enumerate(rs))
-    powers = t.get("powers", list(range(len(rest))))
-    if (not isinstance(powers, list) or len(powers) != len(rest)
-            or not all(isinstance(n, int) and not isinstance(n, bool) for n in powers)):
-        raise w.error(f"{key}.powers", f"expected {len(rest)} integers, one per gravity_rest vector")
+    powers = _powers(w, f"{key}.powers", t.get("powers", list(range(len(rest)))), len(rest), "gravity_rest vector")
     variable, offset = -1, 0.0
     if "variable" in t:
         j = _joint(w, f"{key}.variable", model, t["variable"])
@@ -418,9 +431,10 @@ def _rest_term(w: _Where, key: str, t: dict, model: pin.Model, k: int, group: st
     return Term(group, (), variable, offset, rest=rest, powers=tuple(powers), along=along, load=load)
 
 
-def _blocks(w: _Where, doc: dict, model: pin.Model) -> tuple[list[BlockSpec], list[BeamSpec]]:
+def _blocks(w: _Where, doc: dict, model: pin.Model) -> tuple[list[BlockSpec], list[BeamSpec], list[beam_layout.Layout]]:
     out: list[BlockSpec] = []
     beam_specs: list[BeamSpec] = []
+    layouts: list[beam_layout.Layout] = []
     springs = doc.get("spring", [])
     if not isinstance(springs, list):
         raise w.error("spring", "expected an array of tables ([[spring]])")
@@ -459,11 +473,20 @@ def _blocks(w: _Where, doc: dict, model: pin.Model) -> tuple[list[BlockSpec], li
         key = f"beam[{n}]"
         if not isinstance(b, dict):
             raise w.error(key, "expected a table")
-        _unknown(w, key, b, {"name", "group", "length", "bending", "EI", "bending2", "EI2", "axial", "EA", "torsion", "GJ"})
+        _unknown(w, key, b, {"name", "group", "length", "bending", "EI", "bending2", "EI2", "axial", "EA", "torsion", "GJ",
+                             *FOLLOW_KEYS})
         name = b.get("name", key)
         group = str(b.get("group", name))
         if "bending" not in b:
             raise w.error(f"{key}.bending", "missing (one revolute joint per segment)")
+        if "along" in b:
+            spec, lay = _follow(w, key, b, model, str(name), group)
+            beam_specs.append(spec)
+            layouts.append(lay)
+            continue
+        for fk in FOLLOW_KEYS:
+            if fk in b:
+                raise w.error(f"{key}.{fk}", "only for a beam along a joint (give along)")
         length = _number(w, f"{key}.length", b.get("length"), positive=True)
         nseg = len(_names(w, f"{key}.bending", b["bending"]))
         if nseg == 0:
@@ -492,7 +515,87 @@ def _blocks(w: _Where, doc: dict, model: pin.Model) -> tuple[list[BlockSpec], li
             if i in seen:
                 raise w.error(f"spring {b.name!r}", f"joint {jname!r} is already in spring {seen[i]!r}")
             seen[i] = b.name
-    return out, beam_specs
+    return out, beam_specs, layouts
+
+
+#: The keys of a ``[[beam]]`` along a joint (module docstring; :mod:`.beam_layout`).
+FOLLOW_KEYS = ("along", "offset", "end", "direction", "mass", "span", "mass_offset")
+
+
+def _follow(w: _Where, key: str, b: dict, model: pin.Model, name: str, group: str) -> tuple[BeamSpec, beam_layout.Layout]:
+    """A ``[[beam]]`` whose length follows a prismatic joint (:mod:`.beam_layout`): its spec and layout, the URDF's
+    chain checked to be the midpoint chain of length ``offset`` along ``direction``."""
+    if "length" in b:
+        raise w.error(f"{key}.length", "a beam along a joint has the length offset + the joint's value: give offset, not length")
+    for _jkey, ekey, _unit in BEAM_PROPERTIES:
+        if ekey in b:
+            raise w.error(f"{key}.{ekey}", "a beam along a joint takes its segments' springs from [[spring]] blocks "
+                          "(polynomials in that joint), not from a section property")
+    along = _joint(w, f"{key}.along", model, b["along"])
+    if not model.joints[along].shortname().startswith("JointModelP"):
+        raise w.error(f"{key}.along", f"joint {b['along']!r} is not prismatic")
+    offset = _number(w, f"{key}.offset", b.get("offset"), positive=True)
+    if "end" not in b:
+        raise w.error(f"{key}.end", "missing (the joint after the chain, at the beam's end)")
+    if not isinstance(b["end"], str) or not model.existJointName(b["end"]):
+        raise w.error(f"{key}.end", f"no joint {b['end']!r} in the URDF")
+    end = int(model.getJointId(b["end"]))
+    d = _vector(w, f"{key}.direction", b.get("direction", [0.0, 0.0, 1.0]), unit=True)
+    mass = _number(w, f"{key}.mass", b.get("mass", 0.0))
+    if mass < 0:
+        raise w.error(f"{key}.mass", f"must be >= 0, got {mass!r}")
+    if mass > 0 and "span" not in b:
+        raise w.error(f"{key}.span", "missing (the length over which the mass is spread from the end)")
+    span = _number(w, f"{key}.span", b.get("span", offset), positive=True)
+    mass_offset = _vector(w, f"{key}.mass_offset", b.get("mass_offset", [0.0, 0.0, 0.0]))
+    lists = {jkey: _names(w, f"{key}.{jkey}", b[jkey]) for jkey, _e, _u in BEAM_PROPERTIES if jkey in b}
+    nseg = len(lists["bending"])
+    if nseg == 0:
+        raise w.error(f"{key}.bending", "needs at least one joint")
+    listed: dict[int, str] = {}
+    for jkey, joints in lists.items():
+        if len(joints) != nseg:
+            raise w.error(f"{key}.{jkey}", f"expected one joint per segment ({nseg}), got {len(joints)}")
+        for jn in joints:
+            listed[_joint(w, f"{key}.{jkey}", model, jn)] = jkey
+    first = int(model.getJointId(lists["bending"][0]))
+    path = beam_layout.chain(model, first, end)
+    if path is None or set(path) != set(listed):
+        raise w.error(f"{key}.end", f"the joints from {lists['bending'][0]!r} to {b['end']!r} are not the beam's joints "
+                      "(the chain must be its segments' joints alone, the first bending joint first)")
+    h0 = offset / nseg
+    tol = 1e-9 * offset
+    steps, across, bodies = [], [], [int(model.parents[first])]
+    for j in (*path, end):
+        M = model.jointPlacements[j]
+        if np.abs(np.asarray(M.rotation) - np.eye(3)).max() > 1e-9:
+            raise w.error(f"{key}.end" if j == end else f"{key}.{listed[j]}",
+                          f"joint {model.names[j]!r}: a beam's joints along a joint have origins without rotation")
+        t = np.asarray(M.translation, float)
+        along_d = float(t @ d)
+        if j == first:
+            want = -(nseg - 0.5)
+        elif j == end:
+            want = 0.5
+        else:
+            want = 1.0 if listed[j] == "bending" else 0.0
+        if abs(along_d - want * h0) > tol:
+            raise w.error(f"{key}.{'end' if j == end else listed[j]}",
+                          f"joint {model.names[j]!r} is at {along_d:.9g} m along the direction from the joint before, not "
+                          f"{want * h0:.9g} m: the URDF's chain must be the midpoint chain of length offset "
+                          f"(hinges at (k - 1/2) offset / N from the end, the bending joint first at each)")
+        if j != first and j != end and listed[j] == "bending":
+            bodies.append(int(model.parents[j]))
+        steps.append(want)
+        across.append(t - along_d * d)
+    bodies.append(int(model.parents[end]))
+    spec = BeamSpec(name, group, offset, (), follow={
+        "along": str(b["along"]), "offset": offset, "end": str(b["end"]), "direction": d.tolist(), "mass": mass, "span": span,
+        "mass_offset": mass_offset.tolist(), **{k: list(v) for k, v in lists.items()}})
+    lay = beam_layout.Layout(name=name, along_q=int(model.idx_qs[along]), offset=offset, segments=nseg, direction=d,
+                             joints=(*path, end), steps=tuple(steps), across=np.array(across), bodies=tuple(bodies),
+                             base=tuple(model.inertias[j].copy() for j in bodies), mass=mass, span=span, mass_offset=mass_offset)
+    return spec, lay
 
 
 def _workspace(w: _Where, ws: Any) -> Workspace:
@@ -572,7 +675,14 @@ def load(path: str | Path) -> Machine:
         raise ws.error("loads.groups", "expected a table of group = [joints]")
     groups = {g: tuple(_joint(ws, f"loads.groups.{g}", model, j) for j in _names(ws, f"loads.groups.{g}", js))
               for g, js in groups_doc.items()}
-    blocks, beams = _blocks(ws, doc, model)
+    blocks, beams, layouts = _blocks(ws, doc, model)
+    held_set = set(held.tolist())
+    for lay in layouts:
+        loose = [str(model.names[j]) for j in lay.joints[:-1] if int(model.idx_vs[j]) not in held_set]
+        if loose:
+            raise ws.error(f"beam {lay.name!r}", f"joint {loose[0]!r} of a beam along a joint must be held by the kinematics "
+                           f"(name_virtual in {files['closures'].name}): its layout follows the joint at the chain's rest")
+        beam_layout.place(model, (lay,), pin.neutral(model))
     for b in blocks:
         for n, t in enumerate(b.terms):
             if t.load and t.load not in groups:
@@ -583,7 +693,7 @@ def load(path: str | Path) -> Machine:
         tool_axis=tool_axis, orientation=orientation, blocks=tuple(blocks), load_groups=groups,
         workspace=_workspace(ws, doc["workspace"]) if "workspace" in doc else None,
         source=Source(tuple(blocks), tuple(beams), urdf_text, np.array(model.gravity.linear, float)),
-        frame=frame, world=world, closures=tuple((str(a), str(b)) for a, b in pairs),
+        frame=frame, world=world, closures=tuple((str(a), str(b)) for a, b in pairs), layouts=tuple(layouts),
     )
 
 

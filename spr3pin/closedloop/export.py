@@ -57,6 +57,8 @@ def _term(m: Machine, t: Term) -> dict:
         out.update(frame=str(m.model.frames[t.frame].name), point_compliance=_arr(t.point))
     elif t.variable >= 0:
         out.update(variable=_q_joint(m, t.variable), offset=float(t.offset), coefficients=[_arr(c) for c in t.coefficients])
+        if t.powers:
+            out["powers"] = [int(n) for n in t.powers]
     else:
         out["matrix"] = _arr(t.coefficients[0])
     return out
@@ -94,7 +96,11 @@ def springs_toml(m: Machine) -> str:
     current = {p.name: p.value for p in parameters(m)}
     beam_tables = []
     for bm in src.beams:
-        t: dict = {"name": bm.name, "group": bm.group, "length": float(bm.length)}
+        t: dict = {"name": bm.name, "group": bm.group}
+        if bm.follow is not None:  # a beam along a joint: its keys as read (it has no section property)
+            beam_tables.append(t | dict(bm.follow))
+            continue
+        t["length"] = float(bm.length)
         for p in bm.properties:
             t[p.joints_key] = list(p.joints)
             t[p.key] = float(current[f"beam.{bm.name}.{p.key}"])

@@ -36,11 +36,17 @@ class Tree:
     factors of the child's frame in the parent's: for a revolute joint [R0, R0 K, R0 K^2, t0, R0 l, R0 K l,
     R0 K^2 l] (R = R0 (I + sin q K + (1 - cos q) K^2), Rodrigues, K = [a]x; t0, R0 the placement, l the lever),
     for a prismatic one [R0, t0, R0 a, R0 l] (zero-padded); W (1 + groups, nv, njoints - 1): the masses of the
-    bodies of each column's subtree (the whole tree first, then each group's bodies); gravity (3,)."""
+    bodies of each column's subtree (the whole tree first, then each group's bodies); gravity (3,); the
+    joints' placement rotations R0 and axes a (for factors per pose, :func:`gravities`' ``origins``); ``mask``:
+    W without the masses (1 where body j is in column k's subtree and the set), ``masses`` (njoints - 1,)."""
 
     joints: tuple[tuple[int, bool, int, np.ndarray], ...]
     W: np.ndarray
     gravity: np.ndarray
+    rotations: tuple[np.ndarray, ...] = ()
+    axes: tuple[np.ndarray, ...] = ()
+    mask: np.ndarray | None = None
+    masses: np.ndarray | None = None
 
 
 def _axis(jm: object) -> tuple[np.ndarray, bool] | None:
@@ -55,11 +61,26 @@ def _axis(jm: object) -> tuple[np.ndarray, bool] | None:
     return None
 
 
+def _factors(R0: np.ndarray, t0: np.ndarray, a: np.ndarray, lever: np.ndarray, prismatic: bool) -> np.ndarray:
+    """(..., 3, 13) the factors P of :class:`Tree` of placements with translations t0 (..., 3) and levers (..., 3)."""
+    shape = np.broadcast_shapes(np.shape(t0)[:-1], np.shape(lever)[:-1])
+    P = np.zeros(shape + (3, 13))
+    P[..., :3] = R0
+    if prismatic:
+        P[..., 3], P[..., 4], P[..., 5] = t0, R0 @ a, lever @ R0.T
+    else:
+        K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+        RK, RK2 = R0 @ K, R0 @ K @ K
+        P[..., 3:6], P[..., 6:9], P[..., 9] = RK, RK2, t0
+        P[..., 10], P[..., 11], P[..., 12] = lever @ R0.T, lever @ RK.T, lever @ RK2.T
+    return P
+
+
 def tree(model: pin.Model, groups: Sequence[Sequence[int]]) -> Tree | None:
     """The :class:`Tree` of ``model`` with the load groups (joint ids whose bodies make the group); None where a
     joint is not of one coordinate (revolute about an axis, or prismatic)."""
     nj, nv = model.njoints, model.nv
-    rows = []
+    rows, rots, axes = [], [], []
     for j in range(1, nj):
         jm = model.joints[j]
         ax = _axis(jm) if jm.nq == 1 and jm.nv == 1 else None
@@ -69,15 +90,9 @@ def tree(model: pin.Model, groups: Sequence[Sequence[int]]) -> Tree | None:
         M0 = model.jointPlacements[j]
         R0, t0 = np.array(M0.rotation), np.array(M0.translation)
         lever = np.array(model.inertias[j].lever, float).reshape(3)
-        P = np.zeros((3, 13))
-        if prismatic:
-            P[:, :3], P[:, 3], P[:, 4], P[:, 5] = R0, t0, R0 @ a, R0 @ lever
-        else:
-            K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
-            K2 = K @ K
-            P[:, :3], P[:, 3:6], P[:, 6:9], P[:, 9] = R0, R0 @ K, R0 @ K2, t0
-            P[:, 10], P[:, 11], P[:, 12] = R0 @ lever, R0 @ K @ lever, R0 @ K2 @ lever
-        rows.append((int(model.parents[j]), prismatic, int(jm.idx_q), P))
+        rows.append((int(model.parents[j]), prismatic, int(jm.idx_q), _factors(R0, t0, a, lever, prismatic)))
+        rots.append(R0)
+        axes.append(a)
     masses = np.array([model.inertias[j].mass for j in range(1, nj)])
     sub = np.zeros((nj, nj - 1), bool)  # sub[k, j - 1]: body j is in the subtree of joint k
     for j in range(nj - 1, 0, -1):
@@ -89,23 +104,34 @@ def tree(model: pin.Model, groups: Sequence[Sequence[int]]) -> Tree | None:
     for k in range(1, nj):
         col[model.idx_vs[k]] = sub[k]
     sets: list[Sequence[int] | None] = [None, *groups]
-    W = np.zeros((len(sets), nv, nj - 1))
+    mask = np.zeros((len(sets), nv, nj - 1))
     for s, g in enumerate(sets):
         keep = np.ones(nj - 1, bool) if g is None else np.isin(np.arange(1, nj), np.asarray(g, int))
-        W[s] = col * (masses * keep)[None, :]
-    return Tree(tuple(rows), W, np.array(model.gravity.linear, float))
+        mask[s] = col * keep[None, :]
+    return Tree(tuple(rows), mask * masses[None, None, :], np.array(model.gravity.linear, float), tuple(rots), tuple(axes),
+                mask, masses)
 
 
-def gravities(t: Tree, qs: np.ndarray, J: np.ndarray) -> np.ndarray:
+def gravities(t: Tree, qs: np.ndarray, J: np.ndarray, origins: dict[int, np.ndarray] | None = None,
+              inertias: dict[int, tuple[np.ndarray, np.ndarray]] | None = None) -> np.ndarray:
     """(N, 1 + groups, nv) the generalised gravity of the whole tree and of each group (module docstring) at
-    the configurations qs (N, nq), J (N, 6, nv) their WORLD joint Jacobians."""
+    the configurations qs (N, nq), J (N, 6, nv) their WORLD joint Jacobians; ``origins`` (joint id -> (N, 3)
+    its placement's translation per configuration) and ``inertias`` (joint id -> (masses (N,), levers (N, 3)))
+    in place of the tree's where a model is laid out per configuration (:mod:`.beam_layout`)."""
     n = len(qs)
+    origins, inertias = origins or {}, inertias or {}
     R: list[np.ndarray] = [np.eye(3)]
     p: list[np.ndarray] = [np.zeros((n, 3))]
     C = np.zeros((n, len(t.joints), 3))
     for j, (parent, prismatic, iq, P) in enumerate(t.joints):
-        # (N, 3, 13): R_parent [the factors], one matrix product over the stacked rows
-        X = np.broadcast_to(P, (n, 3, 13)) if parent == 0 else (R[parent].reshape(3 * n, 3) @ P).reshape(n, 3, 13)
+        if j + 1 in origins or j + 1 in inertias:  # this joint's factors per configuration
+            t0 = origins[j + 1] if j + 1 in origins else P[:, 3 if prismatic else 9]
+            lever = inertias[j + 1][1] if j + 1 in inertias else (t.rotations[j].T @ P[:, 5 if prismatic else 10])
+            Pn = _factors(t.rotations[j], t0, t.axes[j], lever, prismatic)
+            X = Pn if parent == 0 else R[parent] @ Pn
+        else:
+            # (N, 3, 13): R_parent [the factors], one matrix product over the stacked rows
+            X = np.broadcast_to(P, (n, 3, 13)) if parent == 0 else (R[parent].reshape(3 * n, 3) @ P).reshape(n, 3, 13)
         x = qs[:, iq, None]
         if prismatic:
             Rj = np.ascontiguousarray(X[:, :, :3])
@@ -122,5 +148,14 @@ def gravities(t: Tree, qs: np.ndarray, J: np.ndarray) -> np.ndarray:
     # omega_k . (H_k x g) = (g x omega_k) . H_k, H = W C (N, sets, nv, 3)
     gw = np.cross(t.gravity, np.swapaxes(J[:, 3:, :], 1, 2))  # (N, nv, 3)
     nset, nv, nb = t.W.shape
-    H = np.tensordot(C, t.W.reshape(nset * nv, nb), axes=([1], [1])).reshape(n, 3, nset, nv)
-    return -(t.W.sum(axis=2)[None] * vg[:, None, :]) - np.einsum("nxsk,nkx->nsk", H, gw)
+    if not inertias:
+        H = np.tensordot(C, t.W.reshape(nset * nv, nb), axes=([1], [1])).reshape(n, 3, nset, nv)
+        return -(t.W.sum(axis=2)[None] * vg[:, None, :]) - np.einsum("nxsk,nkx->nsk", H, gw)
+    assert t.mask is not None and t.masses is not None
+    m = np.array(np.broadcast_to(t.masses, (n, nb)))
+    for j, (mj, _lever) in inertias.items():
+        m[:, j - 1] = mj
+    mask = t.mask.reshape(nset * nv, nb)
+    M = (m @ mask.T).reshape(n, nset, nv)
+    H = np.tensordot(C * m[:, :, None], mask, axes=([1], [1])).reshape(n, 3, nset, nv)
+    return -(M * vg[:, None, :]) - np.einsum("nxsk,nkx->nsk", H, gw)

@@ -38,6 +38,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InputError, ReachError
+from . import beam_layout
 from . import statics as st
 from .arrays import real_array
 from .assembly import RCOND, GaussNewton, cross, gauss_newton, lu_step, normal_plane, rotation_task, tilt_task
@@ -204,6 +205,8 @@ def assemble_pose(m: Machine, pose: Pose, q0: np.ndarray | None = None, *, tol: 
     continuation does not converge (naming the residual, and a singular configuration when the assembly
     Jacobian lost rank there)."""
     q_start = pin.neutral(m.model) if q0 is None else np.asarray(q0, float)
+    if m.layouts:
+        beam_layout.place(m.model, m.layouts, q_start)
     free, k, n_open, line, R_primary, R_secondary = _resolve(m, pose)
     rotation = pose.rotation if pose.rotation is not None else R_primary
     cds = constraint_datas(m)
@@ -259,6 +262,8 @@ class _Near:
         """The residual at the start q0, the targets set there (the continuation's at s = 1)."""
         m = self.m
         model, data, tid = m.model, m.data, m.tool_id
+        if m.layouts:  # the beams along a joint laid out at the start (the closures at their rest do not depend on it)
+            beam_layout.place(model, m.layouts, q0)
         pin.computeJointJacobians(model, data, q0)
         M0 = pin.updateFramePlacement(model, data, tid)
         p0 = M0.translation.copy()
@@ -573,6 +578,9 @@ def nonlinear_deflect(m: Machine, q: np.ndarray, wrench: Sequence[float] | None 
     """:func:`spr3pin.closedloop.statics.nonlinear_statics` at the assembled q with the springs evaluated there
     (at rest at q), under gravity x ``gravity_scale`` and the wrench, beside the linear twist of the same loads."""
     w = np.zeros(6) if wrench is None else real_array(wrench, "a wrench")
+    if m.layouts:
+        raise InputError(f"the non-linear statics of beam {m.layouts[0].name!r}, whose layout follows a joint, is not "
+                         "computed (its segments are laid out per configuration only for the linear statics)")
     springs, _ = springs_at(m, q)
     nl = st.nonlinear_statics(m.model, q, m.constraints, springs, m.tool_id, w, gravity_scale, steps)
     lin = st.prepare(m.model, q, m.constraints, springs, m.tool_id).respond(w, gravity_scale).twist

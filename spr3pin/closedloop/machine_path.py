@@ -31,7 +31,7 @@ from numpy.typing import ArrayLike
 
 from ..errors import InputError, ReachError
 from ..io import progress
-from . import gravity_batch
+from . import beam_layout, gravity_batch
 from . import machine_springs as ms
 from . import statics as st
 from .arrays import real_array
@@ -67,6 +67,9 @@ def _cache(m: Machine) -> _Cache:
                    cdatas=[cm.createData() for cm in m.constraints],
                    revolute=np.array([m.model.idx_vs[j] for j in range(1, m.model.njoints)
                                       if m.model.joints[j].shortname().startswith("JointModelR") and m.model.joints[j].nq == 1], int))
+        if m.layouts and c.tree is None:
+            raise InputError(f"beam {m.layouts[0].name!r} follows a joint: its statics need every joint of the machine of "
+                             "one coordinate (revolute about an axis, or prismatic)")
         m.cache["path"] = c
     return c
 
@@ -185,6 +188,8 @@ class _KinArrays:
         them so), which are then read, not computed again."""
         m, c = self.m, self.c
         model, data = m.model, m.data
+        if m.layouts and beam_layout.place(model, m.layouts, q):
+            at_q = False  # the beams along a joint laid out at q: what the assembly left was computed on another layout
         if not at_q:
             pin.computeJointJacobians(model, data, q)
         nv = model.nv
@@ -214,7 +219,13 @@ class _KinArrays:
         if self.c.chains is not None and self.rot:
             self.rot = frame_rotations(self.m, qs)
         if self.c.tree is not None and len(qs):
-            G = gravity_batch.gravities(self.c.tree, qs, self.J)
+            origins: dict[int, np.ndarray] = {}
+            inertias: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+            for lay in self.m.layouts:  # the beams along a joint: their origins and bodies per configuration
+                o, mass, com = beam_layout.arrays(lay, qs)
+                origins.update({j: o[:, k] for k, j in enumerate(lay.joints)})
+                inertias.update({j: (mass[:, k], com[:, k]) for k, j in enumerate(lay.bodies)})
+            G = gravity_batch.gravities(self.c.tree, qs, self.J, origins, inertias)
             self.g, self.gg = G[:, 0], G[:, 1:]
         return MachineKinematics(q=qs, J=self.J, Jc=self.Jc, Jf=self.Jf, placement=self.placement, rotations=self.rot,
                                  g=self.g, g_groups=self.gg)
@@ -412,7 +423,8 @@ def _split(b: ms.BlockArrays, rtol: float = 1e-12) -> tuple[np.ndarray, np.ndarr
 
 def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays], loads: dict, labels: Sequence[str],
              splits: list[tuple[np.ndarray, np.ndarray, np.ndarray]] | None = None,
-             reduce: dict[str, np.ndarray] | None = None) -> dict[str, Any]:
+             reduce: dict[str, np.ndarray] | None = None, reduce_free: Sequence[int] | None = None,
+             remainders: bool = False) -> dict[str, Any]:
     """The statics of configurations with equal shapes (rigid rows per block, rank of Jc): arrays over them
     (``splits``: :func:`_split` of the blocks if computed; ``reduce``: the reduced parts of :func:`deflect_path`,
     generalised loads (N, nv))."""
@@ -443,7 +455,8 @@ def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays
     if len(spaces) > 1:  # kernels of different dimensions (or bases): each group on its own
         return _merge(n, [(ix, _statics(m, _take(kin, ix), [_take_block(b, ix) for b in blocks],
                                         {p: (t[ix], s, k) for p, (t, s, k) in loads.items()}, [labels[i] for i in ix],
-                                        reduce={p: t[ix] for p, t in reduce.items()}))
+                                        reduce={p: t[ix] for p, t in reduce.items()}, reduce_free=reduce_free,
+                                        remainders=remainders))
                           for ix, _ in spaces])
     Z = spaces[0][1] if spaces else np.zeros((0, nv, 0))
     bs = batch_statics(K, Jc, kin.Jf, Z, labels=labels if len(labels) > 1 else None)
@@ -451,13 +464,16 @@ def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays
     wrenches = {}
     if reduce:
         loads = dict(loads)
-        A = np.swapaxes(kin.Jf @ Z, 1, 2)
+        V = Z if reduce_free is None else _reduction_space(blocks, Z, reduce_free)
+        A = np.swapaxes(kin.Jf @ V, 1, 2)
         if A.shape[1:] != (6, 6):
-            raise InputError(f"a load reduced to the tool needs a mobility of 6 with the springs' coordinates free; "
-                             f"this machine has {A.shape[1]}")
-        for p, tau in reduce.items():  # w = (J_f Z)^-T Z^T tau: the same work as tau on every motion Z
-            wrenches[p] = np.linalg.solve(A, (np.swapaxes(Z, 1, 2) @ tau[:, :, None]))[:, :, 0]
+            raise InputError(f"a load reduced to the tool needs a mobility of 6 with the springs' coordinates "
+                             f"{'free' if reduce_free is None else 'given free (the others held)'}; this machine has {A.shape[1]}")
+        for p, tau in reduce.items():  # w = (J_f V)^-T V^T tau: the same work as tau on every motion V
+            wrenches[p] = np.linalg.solve(A, (np.swapaxes(V, 1, 2) @ tau[:, :, None]))[:, :, 0]
             loads[p] = (_external(kin, wrenches[p]), 0.0, set())
+            if remainders:  # what the wrench leaves of tau, as its own load (not a difference of two solutions)
+                loads[f"{p}/remainder"] = (tau - loads[p][0], 0.0, set())
     parts = list(loads)
     rests: dict[str, list[np.ndarray | None]] = {}
     T = np.zeros((n, nv, len(parts)))
@@ -537,6 +553,25 @@ def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays
     return out
 
 
+def _reduction_space(blocks: Sequence[ms.BlockArrays], Z: np.ndarray, free: Sequence[int]) -> np.ndarray:
+    """(N, nv, k) a basis of the motions of Z (N, nv, m) that leave every spring coordinate outside ``free``
+    (v indices) at zero: Z (Z_s)^-1 E_free where the springs' coordinates s are coordinates of the mobility
+    (Z_s = Z[s] square), else Z times a null space of Z[held] (SVD)."""
+    free = [int(v) for v in free]
+    held = [v for b in blocks for v in b.spec.idx if v not in set(free)]
+    coords = held + free
+    n, _, m = Z.shape
+    if len(coords) == m:
+        E = np.zeros((m, len(free)))
+        E[len(held):] = np.eye(len(free))
+        Zs = Z[:, coords, :]
+        return Z @ np.linalg.solve(Zs, np.broadcast_to(E, (n, m, len(free))))
+    _, sv, Vt = np.linalg.svd(Z[:, held, :])
+    tol = 1e-10 * np.maximum(sv[:, :1], np.finfo(float).tiny)
+    rank = int((sv > tol).sum(axis=1).max()) if sv.size else 0
+    return Z @ np.swapaxes(Vt[:, rank:, :], 1, 2)
+
+
 def _check_rests(blocks: Sequence[ms.BlockArrays], rests: Sequence[np.ndarray | None], Rb: Sequence[np.ndarray],
                  labels: Sequence[str]) -> None:
     """A gravity rest must lie in its block's compliant directions (|R_b r| <= 1e-12 max |r|)."""
@@ -592,7 +627,8 @@ class _Labels(Sequence[str]):
 
 
 def _solve_chunk(m: Machine, kin: MachineKinematics, w: np.ndarray, gravity: float, offset: int, total: int,
-                 reduce: dict[str, np.ndarray] | None = None) -> dict[str, Any]:
+                 reduce: dict[str, np.ndarray] | None = None, reduce_free: Sequence[int] | None = None,
+                 remainders: bool = False) -> dict[str, Any]:
     blocks = ms.evaluate(m, kin.q, kin.J, kin.rotations)
     labels = _Labels(offset, len(kin.q)) if total > 1 else _Labels(0, 0)
     ms.check_batch(blocks, _cache(m).varying, labels or None)
@@ -602,10 +638,11 @@ def _solve_chunk(m: Machine, kin: MachineKinematics, w: np.ndarray, gravity: flo
     splits = np.stack([c for c, _, _ in sp], axis=1) if blocks else np.zeros((len(kin.q), 0), int)
     groups = group_rows(splits)
     if len(groups) == 1:
-        return _statics(m, kin, blocks, loads, labels, sp, reduce)
+        return _statics(m, kin, blocks, loads, labels, sp, reduce, reduce_free, remainders)
     return _merge(len(kin.q), [(ix, _statics(m, _take(kin, ix), [_take_block(b, ix) for b in blocks],
                                              {p: (t[ix], s, k) for p, (t, s, k) in loads.items()}, [labels[i] for i in ix],
-                                             reduce={p: t[ix] for p, t in reduce.items()}))
+                                             reduce={p: t[ix] for p, t in reduce.items()}, reduce_free=reduce_free,
+                                             remainders=remainders))
                                for ix in groups])
 
 
@@ -615,14 +652,18 @@ LoadParts = Callable[[MachineKinematics], dict[str, np.ndarray]]
 
 def deflect_path(m: Machine, poses: Sequence[Pose] | None = None, wrench: ArrayLike | None = None, *,
                  qs: np.ndarray | None = None, gravity: float = 1.0, starts: ArrayLike | None = None,
-                 reduced: LoadParts | None = None, progress: bool | None = False) -> PathDeflection:
+                 reduced: LoadParts | None = None, reduced_free: Sequence[int] | None = None,
+                 remainders: bool = False, progress: bool | None = False) -> PathDeflection:
     """The statics of the module docstring at the poses (assembled by :func:`assemble_path`, from ``starts``
     if given) or at the assembled configurations ``qs`` (N, nq), under a wrench w = [F; M] at the tool frame
     (6,) or one per pose (N, 6), and gravity x ``gravity``. ``reduced``: more load parts, generalised loads tau
     (N, nv) computed from the kinematics of each chunk of poses, each reduced to the tool: the wrench that does
     the same work on every motion the closures and the rigid spring rows allow (Z spanning them, a mobility
     of 6), w = (J_f Z)^-T Z^T tau, applied at the tool frame without rest (a part like ``external``; w is in the
-    result's ``wrenches``). ``progress``: a progress bar on stderr (None: when stderr is a terminal and the path
+    result's ``wrenches``); ``reduced_free`` (v indices of spring coordinates): the motions of the reduction those
+    that hold every other spring coordinate at zero (e.g. a machine's lumped springs among its component ones),
+    default all of Z; ``remainders``: also each reduced part's remainder, tau - J_f^T w, as the part
+    ``<name>/remainder`` (without rest: solved as one load, not the difference of two solutions). ``progress``: a progress bar on stderr (None: when stderr is a terminal and the path
     long)."""
     if qs is None and poses is None:
         raise InputError("deflect needs a pose or a configuration")
@@ -654,7 +695,7 @@ def deflect_path(m: Machine, poses: Sequence[Pose] | None = None, wrench: ArrayL
             resolved.extend(ra)
         wa = w if w.ndim == 1 else w[a:b]
         red = reduced(kin) if reduced is not None else None
-        pieces.append((np.arange(a, b), kin.placement, _solve_chunk(m, kin, wa, gravity, a, n, red)))
+        pieces.append((np.arange(a, b), kin.placement, _solve_chunk(m, kin, wa, gravity, a, n, red, reduced_free, remainders)))
         bar.update(b - a)
     bar.close()
     res = pieces[0][2] if len(pieces) == 1 else _merge(n, [(ix, r) for ix, _, r in pieces])

@@ -5,7 +5,7 @@ from the joint values q (N, nq), the world joint Jacobians J (N, 6, nv) (``data.
 ``computeJointJacobians``: the columns are the joints' world axes) and the rotations of the frames the
 terms name:
 
-* constant M;  polynomial sum_n M_n s^n, s = offset + q[variable];
+* constant M;  polynomial sum_n M_n s^n (the powers n the file's, default 0, 1, ...), s = offset + q[variable];
 * point compliance A^T R C R^T A, A (3, k) the world axes of the block's prismatic joints, R the frame's
   rotation (Eqs. 29-31 of the 3-SPR paper);
 * gravity rest (g . a) sum_n r_n s^n, a the world axis of the joint ``along`` (a zero matrix term).
@@ -25,6 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InputError
+from . import beam_layout
 from . import statics as st
 from .description import BlockSpec, Machine
 
@@ -146,7 +147,7 @@ def evaluate(m: Machine, q: np.ndarray, J: np.ndarray, rotations: dict[int, np.n
                 R = rotations[t.frame]
                 terms.append(TermArrays(t.group, np.swapaxes(A, 1, 2) @ R @ t.point @ np.swapaxes(R, 1, 2) @ A))
             elif t.variable >= 0:
-                terms.append(TermArrays(t.group, _powers(t.coefficients, range(len(t.coefficients)), s)))
+                terms.append(TermArrays(t.group, _powers(t.coefficients, t.powers or range(len(t.coefficients)), s)))
             else:
                 terms.append(TermArrays(t.group, np.broadcast_to(np.asarray(t.coefficients[0], float), (n, k, k))))
         total = terms[0].matrix
@@ -157,7 +158,10 @@ def evaluate(m: Machine, q: np.ndarray, J: np.ndarray, rotations: dict[int, np.n
 
 
 def world_jacobians(m: Machine, q: np.ndarray) -> tuple[np.ndarray, dict[int, np.ndarray]]:
-    """(J (1, 6, nv), rotations) at one configuration, for :func:`evaluate` with N = 1."""
+    """(J (1, 6, nv), rotations) at one configuration, for :func:`evaluate` with N = 1 (the beams along a joint laid
+    out at q first)."""
+    if m.layouts:
+        beam_layout.place(m.model, m.layouts, q)
     pin.computeJointJacobians(m.model, m.data, q)
     pin.updateFramePlacements(m.model, m.data)
     return np.array(m.data.J).reshape(6, m.model.nv)[None], {f: np.array(m.data.oMf[f].rotation)[None] for f in frames_used(m)}

@@ -292,6 +292,9 @@ def build(m: Machine, q: np.ndarray, rigid_factor: float = RIGID_FACTOR) -> Mach
     """The FE frame of the machine at the assembled configuration q (the module docstring)."""
     if not (np.isfinite(rigid_factor) and rigid_factor >= 1.0):
         raise InputError(f"FE frame: the rigid factor must be a finite number >= 1, got {rigid_factor}")
+    if m.layouts:
+        raise InputError(f"FE frame: beam {m.layouts[0].name!r} follows a joint (along): the frame of a beam whose "
+                         "length changes per pose is not built; compare the machine without it")
     model = m.model
     q = np.asarray(q, float)
     data = model.createData()

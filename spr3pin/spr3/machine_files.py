@@ -18,12 +18,13 @@ evaluated from :mod:`.components` (one implementation of the data).
 from __future__ import annotations
 
 from collections.abc import Iterable
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..closedloop.elements import Description
+from ..closedloop.elements import Description, Inertial, insert_joints
 from ..closedloop.writers import closures_text, urdf_text
 from ..errors import ParameterError
 from ..io import toml_text, write_text_atomic
@@ -31,16 +32,20 @@ from . import robot as robot_mod
 from .components import lbody_compliance, p_joint_axial
 from .kinematics import inverse_kinematics, limb_length_range
 from .params import Params, paper_params
-from .routes import selfweight
+from .routes import component, selfweight
 from .routes.lumped import y4_joints
 
-__all__ = ["LUMPED_NOTES", "REPORT", "REPORT_NOTE", "REST_POWERS", "STEM", "files", "lumped_robot", "lumped_springs", "rest_coefficients", "springs_text", "write"]
+__all__ = ["COMPONENT_STEM", "LUMPED_NOTES", "REPORT", "REPORT_NOTE", "REST_POWERS", "STEM", "component_files", "component_robot",
+           "component_springs", "component_springs_text", "files", "lumped_robot", "lumped_springs", "rest_coefficients", "springs_text",
+           "write", "write_component"]
 
 #: powers of the limb length in the self-weight rest terms (the cantilever's sag q^-3 c(q) P4(q), Eq. 34)
 REST_POWERS = selfweight.SAG_POWERS
 
 #: file stem of the machine with springs (beside the plain ``spr3.*`` files of :mod:`.robot`)
 STEM = "spr3_lumped"
+#: file stem of the machine with the component springs (:func:`component_files`)
+COMPONENT_STEM = "spr3_component"
 
 
 def _mat(M: ArrayLike) -> list[list[float]]:
@@ -156,3 +161,144 @@ def write(params: Params | None, out_dir: str | Path, *, exact: bool = False) ->
     """Write the three files of :func:`files` (``exact`` as its) into ``out_dir`` (atomically)."""
     out_dir = Path(out_dir)
     return {name: write_text_atomic(out_dir / name, text) for name, text in files(params, exact=exact).items()}
+
+
+# ------------------------------------------------------------------------------------------ the component springs
+
+_MASSLESS = Inertial.point(0.0, inertia=0.0)
+#: the header lines on the ``[[spring]]`` and ``[[beam]]`` tables of :func:`component_springs`
+COMPONENT_NOTES = (
+    "The component springs of spr3pin.spr3.routes.component (the pinocchio-component model), each on its own joints:",
+    "  s_joint/limb<i>/R<j>: the S joint's C_j (Tables 3-4) on three prismatic joints, a point compliance in {R_j,i};",
+    "  p_joint/limb<i>/axial: Eq. (32) in the limb length q = offset + q[limb<i>_p]; p_joint/limb<i>/lateral: c_y4y4,P;",
+    "  limb_body/limb<i>/coupling: Table 2's split at B [[a, c], [c, b]] (y4, z4), c linear in q, a = 2 c^2 / b;",
+    "  limb_body/limb<i>/bend<n>, axial<n>: the beam's N pieces, (q / N) / EI(q) with EI = q^3 / (3 (c_y4y4 - a)) and",
+    "  (c_z4z4 - b) / N; r_joint/limb<i>/y5, z5, x5: the R joint (Eq. 27).",
+    "[[beam]] limb_body/limb<i>/beam: the limb body from B to A_i laid out again per pose from its length q (hinges at",
+    "  (k - 1/2) q / N from A), its mass m_L uniform over [0, 2 l_L] from A, at t across the limb.")
+
+
+def _segments(segments: int) -> int:
+    if isinstance(segments, bool) or int(segments) != segments or segments < 1:
+        raise ParameterError(f"the limb beam needs at least one segment, not {segments}")
+    return int(segments)
+
+
+def component_robot(params: Params | None, segments: int) -> Description:
+    """The 3-SPR tree with the component springs' joints (:func:`spr3pin.spr3.routes.component.spring_joints`) and
+    each limb body's beam of ``segments`` pieces laid out at the reference pose (its length q_ref), every
+    added link and the limb bodies massless (the beam's mass is the springs file's ``[[beam]]``)."""
+    params = params or paper_params()
+    segments = _segments(segments)
+    q_ref = inverse_kinematics(params, robot_mod.reference_pose(params)).q[0]
+    r = robot_mod.build_robot(params, aux_mass=0.0, extra=component.spring_joints(params))
+    for k, i in enumerate(robot_mod.LIMBS):
+        joints = [replace(j, inertial=_MASSLESS) for j in component.beam_joints(params, i, float(q_ref[k]), segments)]
+        r = insert_joints(r, f"limb{i}_R_ty", "before", joints, aux_mass=0.0)
+        r.links[f"limb{i}_body"].inertial = _MASSLESS
+    return r
+
+
+def _polys(f, degree: int) -> list[float]:
+    """The coefficients c_0..c_degree of a polynomial in q from degree + 1 evaluations (exact to round-off)."""
+    x = np.arange(degree + 1, dtype=float)
+    y = np.array([float(np.asarray(f(np.array([v])))[0]) for v in x])
+    return [float(c) for c in np.linalg.solve(np.vander(x, increasing=True), y)]
+
+
+def component_springs(params: Params | None, segments: int) -> list[dict]:
+    """The ``[[spring]]`` tables of the component springs (:data:`COMPONENT_NOTES`), one block per spring of
+    :func:`spr3pin.spr3.routes.component.layout` (the same names and groups)."""
+    params = params or paper_params()
+    N = _segments(segments)
+    c = params.compliance
+    q_ref = inverse_kinematics(params, robot_mod.reference_pose(params)).q[0]
+    frames = ("fork", "block", "carriage") if params.readings.s_joint_frames != "r4" else ("carriage",) * 3
+    p0, p1 = _poly(lambda q: p_joint_axial(params, q))
+    y = _polys(lambda q: lbody_compliance(params, q)[0], 1)
+    z = _polys(lambda q: lbody_compliance(params, q)[1], 1)
+    czz = float(c.c_z4z4_lbody)
+    coupled = any(v != 0.0 for v in z)
+    if coupled and not czz > 0:
+        raise ParameterError("the limb body's coupled spring needs c_z4z4,L_body > 0 (its split b = c_z4z4 / 2)")
+    b = 0.5 * czz if coupled else 0.0
+    a = [2.0 * z[0] ** 2 / b, 4.0 * z[0] * z[1] / b, 2.0 * z[1] ** 2 / b] if coupled else [0.0, 0.0, 0.0]
+    bend = [3.0 / N * (y[0] - a[0]), 3.0 / N * (y[1] - a[1]), -3.0 / N * a[2]]  # 3 (c_y4y4 - a) / (N q^2): q^-2, q^-1, q^0
+    axial = (czz - b) / N
+    out: list[dict] = []
+    for k, i in enumerate(robot_mod.LIMBS):
+        s = {"variable": robot_mod.joint_name(i, "p"), "offset": float(q_ref[k])}
+
+        def block(name: str, joints: list[str], group: str, **term: object) -> dict:
+            return {"name": name, "joints": joints, "kind": "compliance", "term": [{"group": group, **term}]}
+
+        for j in range(3):
+            out.append(block(f"s_joint/limb{i}/R{j + 1}", [f"limb{i}_S{j + 1}_t{ax}" for ax in "xyz"], "s_joint",
+                             frame=f"limb{i}_{frames[j]}", point_compliance=_mat(c.s_joint[j])))
+        out.append(block(f"p_joint/limb{i}/axial", [robot_mod.joint_name(i, "p")], "p_joint", **s, coefficients=[_mat(p0), _mat(p1)]))
+        out.append(block(f"p_joint/limb{i}/lateral", [f"limb{i}_y4"], "p_joint", matrix=_mat(c.c_y4y4_pjoint)))
+        out.append(block(f"limb_body/limb{i}/coupling", [f"limb{i}_body_y", f"limb{i}_body_axial"], "limb_body", **s,
+                         coefficients=[_mat([[a[0], z[0]], [z[0], b]]), _mat([[a[1], z[1]], [z[1], 0.0]]), _mat([[a[2], 0.0], [0.0, 0.0]])]))
+        for n in range(1, N + 1):
+            out.append(block(f"limb_body/limb{i}/bend{n}", [f"limb{i}_bend{n}"], "limb_body", **s, powers=[-2, -1, 0],
+                             coefficients=[_mat(v) for v in bend]))
+            out.append(block(f"limb_body/limb{i}/axial{n}", [f"limb{i}_axial{n}"], "limb_body", matrix=_mat(axial)))
+        out.append(block(f"r_joint/limb{i}/y5", [f"limb{i}_R_ty"], "r_joint", matrix=_mat(c.c_y5y5_rjoint)))
+        out.append(block(f"r_joint/limb{i}/z5", [f"limb{i}_R_tz"], "r_joint", matrix=_mat(c.c_z5z5_rjoint)))
+        out.append(block(f"r_joint/limb{i}/x5", [f"limb{i}_R_rx"], "r_joint", matrix=_mat(c.c_x5a5_rjoint)))
+    return out
+
+
+def component_beams(params: Params | None, segments: int) -> list[dict]:
+    """The ``[[beam]]`` tables: each limb body a beam along ``limb<i>_p`` (length q = q_ref + its value) from B to
+    the R joint's first spring joint ``limb<i>_R_ty`` at A_i, carrying the limb mass (:mod:`spr3pin.closedloop.beam_layout`)."""
+    params = params or paper_params()
+    N = _segments(segments)
+    q_ref = inverse_kinematics(params, robot_mod.reference_pose(params)).q[0]
+    m = params.mass
+    return [{"name": f"limb_body/limb{i}/beam", "group": "limb_body", "along": robot_mod.joint_name(i, "p"),
+             "offset": float(q_ref[k]), "end": f"limb{i}_R_ty", "direction": [0.0, 0.0, 1.0],
+             "bending": [f"limb{i}_bend{n}" for n in range(1, N + 1)], "axial": [f"limb{i}_axial{n}" for n in range(1, N + 1)],
+             "mass": float(m.m_L), "span": float(2.0 * m.l_L), "mass_offset": [float(m.t), 0.0, 0.0]}
+            for k, i in enumerate(robot_mod.LIMBS)]
+
+
+def component_springs_text(params: Params | None, segments: int) -> str:
+    """The springs file of the component machine (TOML, SI units, full float precision)."""
+    params = params or paper_params()
+    N = _segments(segments)
+    w = params.workspace
+    header = [
+        f"Springs of {COMPONENT_STEM}.urdf (the 3-SPR, component springs, limb bodies as beams of {N} pieces), SI units.",
+        "Generated by spr3pin.spr3.machine_files from the parameters; read by spr3pin.closedloop.description.",
+        REPORT_NOTE,
+        "[loads.groups]: joints whose child bodies form each load group (limbs: the limb bodies and their beams' pieces).",
+        *COMPONENT_NOTES]
+    doc = {
+        "format": "spr3pin-springs/1",
+        "report": dict(REPORT),
+        "tool": {"frame": robot_mod.TOOL_FRAME, "axis": [0.0, 0.0, 1.0]},
+        "workspace": {"shape": "cylinder", "centre": [0.0, float(-w.f), float(w.H + w.h / 2)], "axis": [0.0, 0.0, 1.0],
+                      "radius": float(w.R), "height": float(w.h)},
+        "loads": {"groups": {"platform": [robot_mod.joint_name(i, "r") for i in robot_mod.LIMBS],
+                             "limbs": [j for i in robot_mod.LIMBS
+                                       for j in (robot_mod.joint_name(i, "p"), *(f"limb{i}_axial{n}" for n in range(1, N + 1)))]}},
+        "spring": component_springs(params, N),
+        "beam": component_beams(params, N),
+    }
+    return toml_text(doc, header)
+
+
+def component_files(params: Params | None = None, segments: int = 20, *, exact: bool = False) -> dict[str, str]:
+    """{file name: text}: ``spr3_component.urdf`` (the tree with the component springs' joints and the beams of
+    ``segments`` pieces), its closures and springs file (``exact`` as :func:`files`')."""
+    params = params or paper_params()
+    robot = component_robot(params, segments)
+    return {f"{COMPONENT_STEM}.urdf": urdf_text(robot, exact=exact), f"{COMPONENT_STEM}.closures.yaml": closures_text(robot, exact=exact),
+            f"{COMPONENT_STEM}.springs.toml": component_springs_text(params, segments)}
+
+
+def write_component(params: Params | None, out_dir: str | Path, segments: int = 20, *, exact: bool = False) -> dict[str, Path]:
+    """Write the three files of :func:`component_files` into ``out_dir`` (atomically)."""
+    out_dir = Path(out_dir)
+    return {name: write_text_atomic(out_dir / name, text) for name, text in component_files(params, segments, exact=exact).items()}

@@ -54,7 +54,7 @@ from ..params import Params
 from ..twists import PARTS, as_wrench
 from .result import PinDeflection, PoseSpringModel, collect, pose_statics
 
-__all__ = ["ASSEMBLY_TOL", "CHUNK", "LEFT_OUT", "FastModel", "Layout", "beam_joints", "clear_cache", "deflect", "fast_model", "layout", "left_out", "oracle_deflect", "pose_model", "robot", "s_spring_compliance", "set_pose", "spring_joints", "spring_values"]
+__all__ = ["ASSEMBLY_TOL", "CHUNK", "LEFT_OUT", "FastModel", "Layout", "beam_joints", "check_segments", "clear_cache", "deflect", "fast_model", "layout", "left_out", "oracle_deflect", "pose_model", "robot", "s_spring_compliance", "set_pose", "spring_joints", "spring_values"]
 
 _MASSLESS = elements.Inertial.point(0.0, inertia=0.0)
 _AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
@@ -173,7 +173,8 @@ def robot(params: Params, kin: Kinematics, idx: int, segments: int) -> elements.
     return r
 
 
-def _check_segments(segments: int) -> None:
+def check_segments(segments: int) -> None:
+    """InputError unless ``segments`` is a whole number >= 1."""
     if int(segments) != segments or segments < 1:
         raise InputError(f"the limb beam needs at least one segment, not {segments}")
 
@@ -245,7 +246,7 @@ def pose_model(params: Params, kin: Kinematics, idx: int = 0, segments: int = 20
     """The URDF model of pose ``idx`` (the tree written for that pose) with the component springs, assembled
     (q0), as a :class:`spr3pin.spr3.routes.result.PoseSpringModel` (the same block names and groups as the in-code
     route): the per-pose oracle of the fast route."""
-    _check_segments(segments)
+    check_segments(segments)
     m = pm.from_robot(robot(params, kin, idx, segments), params)
     model = m.model
     q0 = pm.assemble(m, kin.r[idx], pm.seed(m, kin, idx))
@@ -263,7 +264,7 @@ def oracle_deflect(params: Params, poses: ArrayLike | None = None, wrench: Array
                    kin: Kinematics | None = None, progress: bool = False) -> PinDeflection:
     """The component route with a URDF written and solved per pose (:func:`pose_model`,
     :func:`spr3pin.spr3.routes.result.pose_statics`): the test oracle of :func:`deflect` (several hundred times slower: docs/compliance.md)."""
-    _check_segments(segments)
+    check_segments(segments)
     if kin is None:
         kin = inverse_kinematics(params, poses)
     wE = as_wrench(wrench, kin.size)
@@ -292,7 +293,7 @@ class FastModel:
 def fast_model(params: Params, segments: int = 20) -> FastModel:
     """The model of :func:`deflect`, cached per parameter set, segment count and thread (its ``pin.Model``
     and ``pin.Data`` are work space, changed in place)."""
-    _check_segments(segments)
+    check_segments(segments)
     return _fast_model(params, int(segments), threading.get_ident())
 
 
@@ -429,7 +430,7 @@ def deflect(params: Params, poses: ArrayLike | None = None, wrench: ArrayLike | 
     """The component route at N poses (see :func:`spr3pin.spr3.routes.dispatch.pinocchio_deflect`): the model of
     :func:`fast_model` updated in place per pose, the statics batched (module docstring). Equal to
     :func:`oracle_deflect` to round-off (tested to 1e-10)."""
-    _check_segments(segments)
+    check_segments(segments)
     if kin is None:
         kin = inverse_kinematics(params, poses)
     fm = fast_model(params, segments)

@@ -41,18 +41,19 @@ from ...closedloop.machine import Pose
 from ...closedloop.machine_path import MachineKinematics, deflect_path
 from ..kinematics import Kinematics, inverse_kinematics
 from ..params import Params
-from ..robot import joint_values
+from ..robot import LIMBS, joint_name, joint_values
 from ..twists import PARTS, as_wrench
 from . import selfweight
 from .result import PinDeflection
 
-__all__ = ["LUMPED", "clear_cache", "deflect", "machine", "seeds"]
+__all__ = ["LUMPED", "clear_cache", "component_deflect", "deflect", "machine", "seeds"]
 
 
-def machine(params: Params) -> description.Machine:
-    """The 3-SPR's lumped machine files of ``params`` loaded (cached per parameter set and thread: a Machine's
-    ``pin.Data`` are work space)."""
-    return _machine(params, threading.get_ident())
+def machine(params: Params, springs: str = "lumped", segments: int = 20) -> description.Machine:
+    """The 3-SPR's machine files of ``params`` loaded: the lumped ones, or the component ones with limb beams of
+    ``segments`` pieces (cached per parameter set, springs, segments and thread: a Machine's ``pin.Data`` and, for
+    the component files, its model (the beams laid out per pose) are work space)."""
+    return _machine(params, springs, int(segments) if springs == "component" else 0, threading.get_ident())
 
 
 def clear_cache() -> None:
@@ -61,11 +62,14 @@ def clear_cache() -> None:
 
 
 @lru_cache(maxsize=8)
-def _machine(params: Params, thread: int) -> description.Machine:
+def _machine(params: Params, springs: str, segments: int, thread: int) -> description.Machine:
     from .. import machine_files
 
     with tempfile.TemporaryDirectory() as d:
-        machine_files.write(params, Path(d), exact=True)
+        if springs == "component":
+            machine_files.write_component(params, Path(d), segments, exact=True)
+        else:
+            machine_files.write(params, Path(d), exact=True)
         return description.load(Path(d))
 
 
@@ -87,28 +91,55 @@ def deflect(params: Params, poses: ArrayLike | None = None, wrench: ArrayLike | 
     """The lumped route's :class:`~.result.PinDeflection` at N poses computed on the generic machine path
     (module docstring): one statics, the assembly started from the closed-form inverse kinematics, the limbs'
     weight reduced to the tool one of its parts."""
+    return _deflect(params, "lumped", 0, poses, wrench, kin, progress)
+
+
+def component_deflect(params: Params, poses: ArrayLike | None = None, wrench: ArrayLike | None = None, *, segments: int = 20,
+                      kin: Kinematics | None = None, progress: bool = False) -> PinDeflection:
+    """The component route (the ``pinocchio-component`` model) on the generic machine path: the component machine
+    files (:func:`spr3pin.spr3.machine_files.component_files`, the limb bodies beams along the P joints laid out per
+    pose), the same parts as :func:`deflect`, the limbs' weight reduced to the tool on the lumped coordinates alone
+    (the P joints and the y_4 springs free, every other spring held: the route's equivalent wrench at P)."""
+    from .component import check_segments, left_out
+
+    check_segments(segments)
+    return _deflect(params, "component", int(segments), poses, wrench, kin, progress, left_out(params))
+
+
+def _deflect(params: Params, springs: str, segments: int, poses: ArrayLike | None, wrench: ArrayLike | None,
+             kin: Kinematics | None, progress: bool, left: dict[str, str] | None = None) -> PinDeflection:
     if kin is None:
         kin = inverse_kinematics(params, poses)
     n = kin.size
     wE = as_wrench(wrench, n)
-    m = machine(params)
-    k_limbs = list(m.load_groups).index("limbs")
+    m = machine(params, springs, segments or 20)
+    groups = list(m.load_groups)
+    k_limbs, k_platform = groups.index("limbs"), groups.index("platform")
+    free = None
+    if springs == "component":  # the lumped coordinates: the P joints and the y4 springs
+        free = [m.v_index(jn) for i in LIMBS for jn in (joint_name(i, "p"), f"limb{i}_y4")]
 
     def lumped(k: MachineKinematics) -> dict[str, np.ndarray]:
+        if springs == "component":  # all the weight but the platform's (the pieces of the beams included)
+            return {LUMPED: -(k.g - k.g_groups[:, k_platform])}
         return {LUMPED: -k.g_groups[:, k_limbs]}
 
     path = deflect_path(m, [Pose(np.array(r)) for r in kin.r], wE, starts=seeds(m, params, kin), reduced=lumped,
-                        progress=progress)
+                        reduced_free=free, remainders=springs == "component", progress=progress)
+    rest = f"{LUMPED}/remainder"
 
     def mapped(src: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        # the component files carry no gravity rest: the limbs' sag is the remainder of their weight, solved as one load
+        dist = src[rest] if springs == "component" else src["gravity/limbs"] - src[LUMPED]
         return {"external": src["external"], "gravity_platform": src["gravity/platform"],
-                "gravity_limbs_lumped": src[LUMPED], "gravity_limbs_distributed": src["gravity/limbs"] - src[LUMPED]}
+                "gravity_limbs_lumped": src[LUMPED], "gravity_limbs_distributed": dist}
 
     parts = mapped(path.parts)
     spring_parts = {b: mapped(path.block_shares[b]) for b in path.block_shares}
     zero = np.zeros((n, 6))
-    group_parts = {g: mapped({p: path.group_shares[g].get(p, zero) for p in ("external", "gravity/platform", "gravity/limbs", LUMPED)})
+    group_parts = {g: mapped({p: path.group_shares[g].get(p, zero) for p in ("external", "gravity/platform", "gravity/limbs", LUMPED, rest)})
                    for g in path.group_shares}
     assert tuple(parts) == PARTS
-    return PinDeflection(kin=kin, springs="lumped", compliance=path.compliance, parts=parts, wrench_limbs=path.wrenches[LUMPED],
-                         group_parts=group_parts, spring_parts=spring_parts, left_out=dict(selfweight.LEFT_OUT))
+    return PinDeflection(kin=kin, springs=springs, compliance=path.compliance, parts=parts, wrench_limbs=path.wrenches[LUMPED],
+                         group_parts=group_parts, spring_parts=spring_parts,
+                         left_out=dict(selfweight.LEFT_OUT) if left is None else left)

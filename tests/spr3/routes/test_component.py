@@ -160,3 +160,22 @@ def test_threads_get_their_own_fast_model() -> None:
     for a, b in zip(serial, par):
         np.testing.assert_array_equal(a, b)
     assert component.fast_model(p, 2) is not ThreadPoolExecutor(1).submit(component.fast_model, p, 2).result()
+
+
+@pytest.mark.parametrize("reading, segments", [("settled", 20), ("r4", 3), ("settled", 1)])
+def test_component_files_on_the_generic_path_equal_the_route(reading: str, segments: int) -> None:
+    """The component machine files (spr3pin.spr3.machine_files.component_files: the limb bodies beams along the P
+    joints, laid out per pose by the loader) on the generic path against the fast route and the per-pose URDF
+    oracle: every output to 1e-10 relative (measured <= 5e-11, the group shares of the self-weight part)."""
+    from spr3pin.spr3.routes import generic
+
+    p = paper_params().replace(readings__s_joint_frames=reading)
+    poses = random_workspace_poses(p.workspace, 12, 7)
+    kin = inverse_kinematics(p, poses)
+    w = closedform.CUTTING_WRENCH
+    g = generic.component_deflect(p, poses, w, segments=segments, kin=kin)
+    assert_same(g, component.deflect(p, poses, w, segments=segments, kin=kin))
+    few = kin.take(slice(0, 4))
+    assert_same(generic.component_deflect(p, poses[:4], w, segments=segments, kin=few),
+                component.oracle_deflect(p, poses[:4], w, segments=segments, kin=few))
+    assert g.left_out == component.left_out(p) and g.springs == "component"

@@ -1,0 +1,143 @@
+"""Beams whose length follows a prismatic joint: the segment chain laid out again at every configuration. Generic.
+
+A ``[[beam]]`` of a springs file with ``along`` (a prismatic joint) is a chain of N equal segments whose length
+is L = offset + q[along] (e.g. the part of a limb between its slider and its tip, whose length is the
+actuator's): the URDF holds the chain laid out for L0 = ``offset`` (joint value 0), as the midpoint chain of
+:mod:`.description` (hinges at (k - 1/2) L / N from the end, the beam along ``direction`` d from its root link
+to the ``end`` joint, the joint after the chain), and at a configuration q:
+
+* the origins of the chain's joints and of ``end`` are moved along d: origin = p_perp + n_j h d, h = L / N,
+  n_j = -(N - 1/2) for the chain's first joint, +1 for the first joint of each later hinge, 0 for the others
+  of a hinge (several joints at one hinge: bending, axial, ...) and +1/2 for ``end``; p_perp is the URDF
+  origin's part across d. The chain's net placement is then the same for every L (root to end: p_perp's sum),
+  so the closures at the chain's rest do not depend on L, only the lever arms do;
+* the beam's mass (``mass`` over ``span`` m, a uniform line mass from the end over [0, max(span, L)], its
+  centre line at ``mass_offset`` across d) is shared out: the segment [xi_k+1, xi_k] (xi_k the distance of hinge
+  k from the end) on the body after hinge k (its last joint's), [0, h/2] on the last hinge's, and
+  [xi_1, max(span, L)] on the root link: a point mass at each share's centre added to the URDF's inertial of
+  that body (the URDF gives the chain's links no part of the beam's mass).
+
+:func:`place` sets this in a ``pin.Model`` in place for one configuration (nothing is set where the model
+holds q's layout already); :func:`arrays` gives the same numbers for N configurations as arrays (the joint origins and the
+bodies' masses and centres), for the batched generalised gravity (:mod:`.gravity_batch`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+__all__ = ["Layout", "arrays", "chain", "lengths", "place", "shares"]
+
+
+@dataclass(frozen=True)
+class Layout:
+    """A beam that follows a prismatic joint, resolved on a model (module docstring)."""
+
+    name: str
+    along_q: int  # q index of the joint the length follows
+    offset: float  # L = offset + q[along]
+    segments: int
+    direction: np.ndarray  # (3,) d, unit, in the chain's frames
+    joints: tuple[int, ...]  # the chain's joints, root first, then end
+    steps: tuple[float, ...]  # n_j of each joint (module docstring)
+    across: np.ndarray  # (len(joints), 3) p_perp of each joint's origin
+    bodies: tuple[int, ...]  # joint ids whose bodies carry the shares: the root's, then hinge 1 .. N's last joint
+    base: tuple[pin.Inertia, ...]  # their URDF inertias
+    mass: float
+    span: float
+    mass_offset: np.ndarray  # (3,)
+
+
+def chain(model: pin.Model, first: int, end: int) -> list[int] | None:
+    """The joints from ``first`` to the parent of ``end`` (root first), None if ``first`` is not an ancestor of
+    ``end``."""
+    out: list[int] = []
+    j = int(model.parents[end])
+    while j > 0:
+        out.append(j)
+        if j == first:
+            return out[::-1]
+        j = int(model.parents[j])
+    return None
+
+
+def lengths(layout: Layout, qs: np.ndarray) -> np.ndarray:
+    """(N,) the beam's length L = offset + q[along] at the configurations qs (N, nq)."""
+    return layout.offset + np.asarray(qs, float)[:, layout.along_q]
+
+
+def shares(layout: Layout, L: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(masses (N, N_seg + 1), distances from the end of their centres (N, N_seg + 1)) of the shares of the beam's
+    mass at lengths L (N,), in :attr:`Layout.bodies` order (the root's first)."""
+    N = layout.segments
+    h = L / N
+    rho = layout.mass / layout.span if layout.span > 0 else 0.0
+    xi = (np.arange(N, 0, -1)[None, :] - 0.5) * h[:, None]  # hinge k = 1..N (root first), distance from the end
+    hi = np.maximum(layout.span, L)
+    lo = np.concatenate([xi[:, 1:], np.zeros((len(L), 1))], axis=1)  # the segment after hinge k ends at hinge k+1
+    m = np.concatenate([(rho * (hi - xi[:, 0]))[:, None], rho * (xi - lo)], axis=1)
+    c = np.concatenate([(0.5 * (xi[:, 0] + hi))[:, None], 0.5 * (xi + lo)], axis=1)
+    return m, c
+
+
+def _share_centres(layout: Layout, L: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(origins (N, joints, 3), share masses (N, bodies), share centres (N, bodies, 3) in their bodies' joint
+    frames) at lengths L (N,)."""
+    h = L / layout.segments
+    d = layout.direction
+    origins = layout.across[None] + (np.asarray(layout.steps)[None, :, None] * h[:, None, None]) * d
+    m, dist = shares(layout, L)
+    # a share's centre in its body's frame: the root's at (its frame to the end) - dist d, a hinge's at (xi_k - dist) d
+    end = layout.across.sum(axis=0)  # the root frame to the end at every L (the steps sum to zero)
+    N = layout.segments
+    xi = (np.arange(N, 0, -1)[None, :] - 0.5) * h[:, None]
+    along = np.concatenate([-dist[:, :1], xi - dist[:, 1:]], axis=1)
+    at = along[:, :, None] * d + layout.mass_offset
+    at[:, 0] += end
+    return origins, m, at
+
+
+def arrays(layout: Layout, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(origins (N, joints, 3) of :attr:`Layout.joints`, masses (N, bodies), centres of mass (N, bodies, 3) of
+    :attr:`Layout.bodies` in their joint frames: the URDF's inertial plus the beam's share) at qs (N, nq)."""
+    origins, m, at = _share_centres(layout, lengths(layout, qs))
+    base_m = np.array([b.mass for b in layout.base])
+    base_c = np.array([np.asarray(b.lever, float).reshape(3) for b in layout.base])
+    total = base_m[None] + m
+    safe = np.where(total > 0, total, 1.0)
+    com = np.where((total > 0)[:, :, None], (base_m[None, :, None] * base_c[None] + m[:, :, None] * at) / safe[:, :, None],
+                   base_c[None])
+    return origins, total, com
+
+
+def place(model: pin.Model, layouts: tuple[Layout, ...], q: np.ndarray) -> bool:
+    """Set the layouts' joint origins and inertias in ``model`` for the configuration q (nq,), where the model
+    does not hold them already (its first joint's origin and last body's inertia those of q's length, exactly).
+    True if anything was set."""
+    changed = False
+    q2 = np.asarray(q, float)[None]
+    for lay in layouts:
+        origins, m, at = _share_centres(lay, lengths(lay, q2))
+        last = model.inertias[lay.bodies[-1]]
+        if (np.array_equal(model.jointPlacements[lay.joints[0]].translation, origins[0, 0])
+                and last.mass == _with_share(lay.base[-1], m[0, -1], at[0, -1]).mass
+                and np.array_equal(last.lever, _with_share(lay.base[-1], m[0, -1], at[0, -1]).lever)):
+            continue
+        for j, o in zip(lay.joints, origins[0]):
+            model.jointPlacements[j] = pin.SE3(model.jointPlacements[j].rotation, o)
+        for j, b, mass, c in zip(lay.bodies, lay.base, m[0], at[0]):
+            model.inertias[j] = _with_share(b, mass, c)
+        changed = True
+    return changed
+
+
+def _with_share(b: pin.Inertia, mass: float, c: np.ndarray) -> pin.Inertia:
+    """The URDF's inertia ``b`` of a body with a share (a point mass ``mass`` at c) of the beam."""
+    if not mass > 0:
+        return b
+    if b.mass > 0:
+        return b + pin.Inertia(float(mass), c, np.zeros((3, 3)))
+    return pin.Inertia(float(mass), c, np.asarray(b.inertia, float))  # a massless link: its rotational inertia kept
