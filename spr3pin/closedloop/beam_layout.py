@@ -18,7 +18,7 @@ to the ``end`` joint, the joint after the chain), and at a configuration q:
   that body (the URDF gives the chain's links no part of the beam's mass).
 
 :func:`place` sets this in a ``pin.Model`` in place for one configuration (nothing is set where the model
-holds q's layout already); :func:`arrays` gives the same numbers for N configurations as arrays (the joint origins and the
+is laid out for q's lengths already); :func:`arrays` gives the same numbers for N configurations as arrays (the joint origins and the
 bodies' masses and centres), for the batched generalised gravity (:mod:`.gravity_batch`).
 """
 
@@ -49,6 +49,17 @@ class Layout:
     mass: float
     span: float
     mass_offset: np.ndarray  # (3,)
+
+    @property
+    def moving(self) -> tuple[tuple[int, ...], np.ndarray, np.ndarray]:
+        """(joints, p_perp (k, 3), n_j d (k, 3)) of the joints whose origins change with the length (n_j != 0)."""
+        cached = self.__dict__.get("_moving")
+        if cached is None:
+            keep = [k for k, s in enumerate(self.steps) if s != 0.0]
+            cached = (tuple(self.joints[k] for k in keep), self.across[keep],
+                      np.asarray(self.steps)[keep, None] * self.direction)
+            object.__setattr__(self, "_moving", cached)
+        return cached
 
 
 def chain(model: pin.Model, first: int, end: int) -> list[int] | None:
@@ -113,23 +124,39 @@ def arrays(layout: Layout, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.n
     return origins, total, com
 
 
-def place(model: pin.Model, layouts: tuple[Layout, ...], q: np.ndarray) -> bool:
-    """Set the layouts' joint origins and inertias in ``model`` for the configuration q (nq,), where the model
-    does not hold them already (its first joint's origin and last body's inertia those of q's length, exactly).
-    True if anything was set."""
+#: The attribute of a ``pin.Model`` that records the lengths it is laid out for (a copy of the model has none).
+_STATE = "_spr3pin_beam_lengths"
+
+
+def place(model: pin.Model, layouts: tuple[Layout, ...], q: np.ndarray, *, inertias: bool = True) -> bool:
+    """Set the layouts' joint origins and (``inertias``) the bodies' inertias in ``model`` for the configuration q
+    (nq,), where the model is not laid out for q's lengths already (recorded on the model itself, so that
+    machines sharing a model agree; a copied or rebuilt model is laid out again). True if anything was set."""
+    state = getattr(model, _STATE, None)
+    if state is None:
+        state = {"origins": [None] * len(layouts), "inertias": [None] * len(layouts)}
+        setattr(model, _STATE, state)
+    q = np.asarray(q, float)
     changed = False
-    q2 = np.asarray(q, float)[None]
-    for lay in layouts:
-        origins, m, at = _share_centres(lay, lengths(lay, q2))
-        last = model.inertias[lay.bodies[-1]]
-        if (np.array_equal(model.jointPlacements[lay.joints[0]].translation, origins[0, 0])
-                and last.mass == _with_share(lay.base[-1], m[0, -1], at[0, -1]).mass
-                and np.array_equal(last.lever, _with_share(lay.base[-1], m[0, -1], at[0, -1]).lever)):
+    for n, lay in enumerate(layouts):
+        L = lay.offset + float(q[lay.along_q])
+        do_o, do_i = state["origins"][n] != L, inertias and state["inertias"][n] != L
+        if not (do_o or do_i):
             continue
-        for j, o in zip(lay.joints, origins[0]):
-            model.jointPlacements[j] = pin.SE3(model.jointPlacements[j].rotation, o)
-        for j, b, mass, c in zip(lay.bodies, lay.base, m[0], at[0]):
-            model.inertias[j] = _with_share(b, mass, c)
+        if do_o:  # only the joints with a step move (a hinge's other joints keep their origins), set in place
+            h = L / lay.segments
+            first = state["origins"][n] is None  # every joint of the chain the first time, the moving ones after
+            ids, A, U = lay.moving if not first else (lay.joints, lay.across, np.asarray(lay.steps)[:, None] * lay.direction)
+            P = A + h * U
+            jp = model.jointPlacements
+            for k, j in enumerate(ids):
+                jp[j].translation = P[k]
+            state["origins"][n] = L
+        if do_i:
+            _, m, at = _share_centres(lay, np.array([L]))
+            for j, b, mass, c in zip(lay.bodies, lay.base, m[0], at[0]):
+                model.inertias[j] = _with_share(b, mass, c)
+            state["inertias"][n] = L
         changed = True
     return changed
 

@@ -682,7 +682,8 @@ def load(path: str | Path) -> Machine:
         if loose:
             raise ws.error(f"beam {lay.name!r}", f"joint {loose[0]!r} of a beam along a joint must be held by the kinematics "
                            f"(name_virtual in {files['closures'].name}): its layout follows the joint at the chain's rest")
-        beam_layout.place(model, (lay,), pin.neutral(model))
+    if layouts:  # the model laid out at the reference configuration, the beams' masses on their bodies
+        beam_layout.place(model, tuple(layouts), pin.neutral(model))
     for b in blocks:
         for n, t in enumerate(b.terms):
             if t.load and t.load not in groups:

@@ -37,16 +37,18 @@ class Tree:
     R0 K^2 l] (R = R0 (I + sin q K + (1 - cos q) K^2), Rodrigues, K = [a]x; t0, R0 the placement, l the lever),
     for a prismatic one [R0, t0, R0 a, R0 l] (zero-padded); W (1 + groups, nv, njoints - 1): the masses of the
     bodies of each column's subtree (the whole tree first, then each group's bodies); gravity (3,); the
-    joints' placement rotations R0 and axes a (for factors per pose, :func:`gravities`' ``origins``); ``mask``:
-    W without the masses (1 where body j is in column k's subtree and the set), ``masses`` (njoints - 1,)."""
+    joints' placement rotations R0 and axes a (for factors per pose, :func:`gravities`' ``origins``); the sets'
+    bodies ``keep``, the bodies' ``masses`` and each joint's velocity index ``columns`` (the subtree sums of
+    :func:`gravities`)."""
 
     joints: tuple[tuple[int, bool, int, np.ndarray], ...]
     W: np.ndarray
     gravity: np.ndarray
     rotations: tuple[np.ndarray, ...] = ()
     axes: tuple[np.ndarray, ...] = ()
-    mask: np.ndarray | None = None
+    keep: np.ndarray | None = None  # (1 + groups, njoints - 1): 1 where body j is in the set
     masses: np.ndarray | None = None
+    columns: np.ndarray | None = None  # (njoints - 1,) the velocity index of each joint
 
 
 def _axis(jm: object) -> tuple[np.ndarray, bool] | None:
@@ -104,12 +106,13 @@ def tree(model: pin.Model, groups: Sequence[Sequence[int]]) -> Tree | None:
     for k in range(1, nj):
         col[model.idx_vs[k]] = sub[k]
     sets: list[Sequence[int] | None] = [None, *groups]
-    mask = np.zeros((len(sets), nv, nj - 1))
+    W = np.zeros((len(sets), nv, nj - 1))
+    keep = np.zeros((len(sets), nj - 1))
     for s, g in enumerate(sets):
-        keep = np.ones(nj - 1, bool) if g is None else np.isin(np.arange(1, nj), np.asarray(g, int))
-        mask[s] = col * keep[None, :]
-    return Tree(tuple(rows), mask * masses[None, None, :], np.array(model.gravity.linear, float), tuple(rots), tuple(axes),
-                mask, masses)
+        keep[s] = np.ones(nj - 1, bool) if g is None else np.isin(np.arange(1, nj), np.asarray(g, int))
+        W[s] = col * (masses * keep[s])[None, :]
+    return Tree(tuple(rows), W, np.array(model.gravity.linear, float), tuple(rots), tuple(axes), keep, masses,
+                np.array([int(model.idx_vs[j]) for j in range(1, nj)], int))
 
 
 def gravities(t: Tree, qs: np.ndarray, J: np.ndarray, origins: dict[int, np.ndarray] | None = None,
@@ -145,17 +148,21 @@ def gravities(t: Tree, qs: np.ndarray, J: np.ndarray, origins: dict[int, np.ndar
         R.append(Rj)
         p.append(pj)
     vg = t.gravity @ J[:, :3, :]  # (N, nv) g . v_k
-    # omega_k . (H_k x g) = (g x omega_k) . H_k, H = W C (N, sets, nv, 3)
-    gw = np.cross(t.gravity, np.swapaxes(J[:, 3:, :], 1, 2))  # (N, nv, 3)
-    nset, nv, nb = t.W.shape
-    if not inertias:
-        H = np.tensordot(C, t.W.reshape(nset * nv, nb), axes=([1], [1])).reshape(n, 3, nset, nv)
-        return -(t.W.sum(axis=2)[None] * vg[:, None, :]) - np.einsum("nxsk,nkx->nsk", H, gw)
-    assert t.mask is not None and t.masses is not None
-    m = np.array(np.broadcast_to(t.masses, (n, nb)))
+    gw = np.cross(t.gravity, np.swapaxes(J[:, 3:, :], 1, 2))  # (N, nv, 3): omega_k . (H_k x g) = (g x omega_k) . H_k
+    assert t.keep is not None and t.masses is not None
+    m = np.array(np.broadcast_to(t.masses, (n, len(t.masses))))
     for j, (mj, _lever) in inertias.items():
         m[:, j - 1] = mj
-    mask = t.mask.reshape(nset * nv, nb)
-    M = (m @ mask.T).reshape(n, nset, nv)
-    H = np.tensordot(C * m[:, :, None], mask, axes=([1], [1])).reshape(n, 3, nset, nv)
-    return -(M * vg[:, None, :]) - np.einsum("nxsk,nkx->nsk", H, gw)
+    # M_k, H_k: the sums over each joint's subtree (and set), accumulated from the leaves (Pinocchio numbers a
+    # parent before its children): O(N nb) rather than a product with a (nv, nb) subtree mask
+    Ms = m[:, None, :] * t.keep[None]  # (N, sets, nb)
+    Hs = Ms[..., None] * C[:, None]  # (N, sets, nb, 3)
+    for b in range(len(t.joints) - 1, -1, -1):
+        parent = t.joints[b][0]
+        if parent > 0:
+            Ms[:, :, parent - 1] += Ms[:, :, b]
+            Hs[:, :, parent - 1] += Hs[:, :, b]
+    cols = t.columns
+    out = np.zeros((n, t.keep.shape[0], vg.shape[1]))
+    out[:, :, cols] = -(Ms * vg[:, None, cols]) - np.einsum("nsbx,nbx->nsb", Hs, gw[:, cols])
+    return out

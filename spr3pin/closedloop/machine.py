@@ -263,7 +263,7 @@ class _Near:
         m = self.m
         model, data, tid = m.model, m.data, m.tool_id
         if m.layouts:  # the beams along a joint laid out at the start (the closures at their rest do not depend on it)
-            beam_layout.place(model, m.layouts, q0)
+            beam_layout.place(model, m.layouts, q0, inertias=False)
         pin.computeJointJacobians(model, data, q0)
         M0 = pin.updateFramePlacement(model, data, tid)
         p0 = M0.translation.copy()

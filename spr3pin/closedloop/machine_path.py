@@ -188,7 +188,8 @@ class _KinArrays:
         them so), which are then read, not computed again."""
         m, c = self.m, self.c
         model, data = m.model, m.data
-        if m.layouts and beam_layout.place(model, m.layouts, q):
+        # (the bodies' inertias are not needed here: done() gives the gravity from the layouts' arrays)
+        if m.layouts and beam_layout.place(model, m.layouts, q, inertias=c.tree is None):
             at_q = False  # the beams along a joint laid out at q: what the assembly left was computed on another layout
         if not at_q:
             pin.computeJointJacobians(model, data, q)
@@ -431,88 +432,92 @@ def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays
     reduce = reduce or {}
     n, nv = kin.q.shape[0], m.model.nv
     splits = [_split(b) for b in blocks] if splits is None else splits
-    Kb_all, Rb_all = [], []
-    K = np.zeros((n, nv, nv))
-    rows = [kin.Jc]
-    for b, (cnt, c, U) in zip(blocks, splits):
-        ix = np.asarray(b.spec.idx, int)
-        if b.spec.kind == "stiffness":
-            Kb, Rb = b.matrix, np.zeros((n, 0, len(ix)))
-        else:
-            nr = int(cnt[0]) if n else 0
-            Up, cp = U[:, :, nr:], c[:, nr:]
-            Kb = (Up / cp[:, None, :]) @ np.swapaxes(Up, 1, 2)
-            Rb = np.swapaxes(U[:, :, :nr], 1, 2)
-        K[:, ix[:, None], ix[None, :]] += Kb
-        if Rb.shape[1]:
-            Rr = np.zeros((n, Rb.shape[1], nv))
-            Rr[:, :, ix] = Rb
-            rows.append(Rr)
-        Kb_all.append(Kb)
-        Rb_all.append(Rb)
-    Jc = np.concatenate(rows, axis=1)
-    spaces = null_spaces(Jc)
-    if len(spaces) > 1:  # kernels of different dimensions (or bases): each group on its own
-        return _merge(n, [(ix, _statics(m, _take(kin, ix), [_take_block(b, ix) for b in blocks],
-                                        {p: (t[ix], s, k) for p, (t, s, k) in loads.items()}, [labels[i] for i in ix],
-                                        reduce={p: t[ix] for p, t in reduce.items()}, reduce_free=reduce_free,
-                                        remainders=remainders))
-                          for ix, _ in spaces])
-    Z = spaces[0][1] if spaces else np.zeros((0, nv, 0))
-    bs = batch_statics(K, Jc, kin.Jf, Z, labels=labels if len(labels) > 1 else None)
-    C, dq_u = bs.compliance_and_units()
-    wrenches = {}
-    if reduce:
-        loads = dict(loads)
-        V = Z if reduce_free is None else _reduction_space(blocks, Z, reduce_free)
-        A = np.swapaxes(kin.Jf @ V, 1, 2)
-        if A.shape[1:] != (6, 6):
-            raise InputError(f"a load reduced to the tool needs a mobility of 6 with the springs' coordinates "
-                             f"{'free' if reduce_free is None else 'given free (the others held)'}; this machine has {A.shape[1]}")
-        for p, tau in reduce.items():  # w = (J_f V)^-T V^T tau: the same work as tau on every motion V
-            wrenches[p] = np.linalg.solve(A, (np.swapaxes(V, 1, 2) @ tau[:, :, None]))[:, :, 0]
-            loads[p] = (_external(kin, wrenches[p]), 0.0, set())
-            if remainders:  # what the wrench leaves of tau, as its own load (not a difference of two solutions)
-                loads[f"{p}/remainder"] = (tau - loads[p][0], 0.0, set())
-    parts = list(loads)
-    rests: dict[str, list[np.ndarray | None]] = {}
-    T = np.zeros((n, nv, len(parts)))
-    for j, p in enumerate(parts):
-        tau, s, keep = loads[p]
-        rb = [b.rest(keep) if s else None for b in blocks]
-        rests[p] = rb
-        rv = np.zeros((n, nv))
-        for b, x in zip(blocks, rb):
-            if x is not None:
-                rv[:, list(b.spec.idx)] += x
-        T[:, :, j] = tau + s * (K @ rv[:, :, None])[:, :, 0]
-        _check_rests(blocks, rb, Rb_all, labels)
-    D = bs.solve(T)
-    rigid = Jc.shape[1] > kin.Jc.shape[1]
-    if rigid:
-        Tu = np.swapaxes(kin.Jf, 1, 2)
-        lam = bs.multipliers(np.concatenate([T, Tu], axis=2), np.concatenate([D, dq_u], axis=2))
+    co = _coordinate_form(kin, blocks, splits, loads, reduce, reduce_free, remainders, nv)
+    if co is not None:
+        C, dq_u, D, F, Fu, wrenches, loads, parts, rests = co
+    else:
+        Kb_all, Rb_all = [], []
+        K = np.zeros((n, nv, nv))
+        rows = [kin.Jc]
+        for b, (cnt, c, U) in zip(blocks, splits):
+            ix = np.asarray(b.spec.idx, int)
+            if b.spec.kind == "stiffness":
+                Kb, Rb = b.matrix, np.zeros((n, 0, len(ix)))
+            else:
+                nr = int(cnt[0]) if n else 0
+                Up, cp = U[:, :, nr:], c[:, nr:]
+                Kb = (Up / cp[:, None, :]) @ np.swapaxes(Up, 1, 2)
+                Rb = np.swapaxes(U[:, :, :nr], 1, 2)
+            K[:, ix[:, None], ix[None, :]] += Kb
+            if Rb.shape[1]:
+                Rr = np.zeros((n, Rb.shape[1], nv))
+                Rr[:, :, ix] = Rb
+                rows.append(Rr)
+            Kb_all.append(Kb)
+            Rb_all.append(Rb)
+        Jc = np.concatenate(rows, axis=1)
+        spaces = null_spaces(Jc)
+        if len(spaces) > 1:  # kernels of different dimensions (or bases): each group on its own
+            return _merge(n, [(ix, _statics(m, _take(kin, ix), [_take_block(b, ix) for b in blocks],
+                                            {p: (t[ix], s, k) for p, (t, s, k) in loads.items()}, [labels[i] for i in ix],
+                                            reduce={p: t[ix] for p, t in reduce.items()}, reduce_free=reduce_free,
+                                            remainders=remainders))
+                              for ix, _ in spaces])
+        Z = spaces[0][1] if spaces else np.zeros((0, nv, 0))
+        bs = batch_statics(K, Jc, kin.Jf, Z, labels=labels if len(labels) > 1 else None)
+        C, dq_u = bs.compliance_and_units()
+        wrenches = {}
+        if reduce:
+            loads = dict(loads)
+            V = Z if reduce_free is None else _reduction_space(blocks, Z, reduce_free)
+            A = np.swapaxes(kin.Jf @ V, 1, 2)
+            if A.shape[1:] != (6, 6):
+                raise InputError(f"a load reduced to the tool needs a mobility of 6 with the springs' coordinates "
+                                 f"{'free' if reduce_free is None else 'given free (the others held)'}; this machine has {A.shape[1]}")
+            for p, tau in reduce.items():  # w = (J_f V)^-T V^T tau: the same work as tau on every motion V
+                wrenches[p] = np.linalg.solve(A, (np.swapaxes(V, 1, 2) @ tau[:, :, None]))[:, :, 0]
+                loads[p] = (_external(kin, wrenches[p]), 0.0, set())
+                if remainders:  # what the wrench leaves of tau, as its own load (not a difference of two solutions)
+                    loads[f"{p}/remainder"] = (tau - loads[p][0], 0.0, set())
+        parts = list(loads)
+        rests: dict[str, list[np.ndarray | None]] = {}
+        T = np.zeros((n, nv, len(parts)))
+        for j, p in enumerate(parts):
+            tau, s, keep = loads[p]
+            rb = [b.rest(keep) if s else None for b in blocks]
+            rests[p] = rb
+            rv = np.zeros((n, nv))
+            for b, x in zip(blocks, rb):
+                if x is not None:
+                    rv[:, list(b.spec.idx)] += x
+            T[:, :, j] = tau + s * (K @ rv[:, :, None])[:, :, 0]
+            _check_rests(blocks, rb, Rb_all, labels)
+        D = bs.solve(T)
+        rigid = Jc.shape[1] > kin.Jc.shape[1]
+        if rigid:
+            Tu = np.swapaxes(kin.Jf, 1, 2)
+            lam = bs.multipliers(np.concatenate([T, Tu], axis=2), np.concatenate([D, dq_u], axis=2))
+        # spring forces f = K_b (dq_b - s r_b) + R_b^T lam_b of every part (columns) and of the unit wrenches
+        row = kin.Jc.shape[1]
+        F, Fu = [], []
+        for bi, b in enumerate(blocks):
+            cols = list(b.spec.idx)
+            E = D[:, cols, :].copy()
+            for j, p in enumerate(parts):
+                x = rests[p][bi]
+                if x is not None:
+                    E[:, :, j] -= loads[p][1] * x
+            f, fu = Kb_all[bi] @ E, Kb_all[bi] @ dq_u[:, cols, :]
+            nr = Rb_all[bi].shape[1]
+            if nr:
+                Rt = np.swapaxes(Rb_all[bi], 1, 2)
+                f = f + Rt @ lam[:, row:row + nr, :len(parts)]
+                fu = fu + Rt @ lam[:, row:row + nr, len(parts):]
+                row += nr
+            F.append(f)
+            Fu.append(fu)
     out: dict[str, Any] = {"compliance": C, "parts": {}, "dq": {}, "spring_forces": {}, "block_shares": {}, "group_shares": {},
                            "wrenches": wrenches}
-    # spring forces f = K_b (dq_b - s r_b) + R_b^T lam_b of every part (columns) and of the unit wrenches
-    row = kin.Jc.shape[1]
-    F, Fu = [], []
-    for bi, b in enumerate(blocks):
-        cols = list(b.spec.idx)
-        E = D[:, cols, :].copy()
-        for j, p in enumerate(parts):
-            x = rests[p][bi]
-            if x is not None:
-                E[:, :, j] -= loads[p][1] * x
-        f, fu = Kb_all[bi] @ E, Kb_all[bi] @ dq_u[:, cols, :]
-        nr = Rb_all[bi].shape[1]
-        if nr:
-            Rt = np.swapaxes(Rb_all[bi], 1, 2)
-            f = f + Rt @ lam[:, row:row + nr, :len(parts)]
-            fu = fu + Rt @ lam[:, row:row + nr, len(parts):]
-            row += nr
-        F.append(f)
-        Fu.append(fu)
     TW = kin.Jf @ D
     for j, p in enumerate(parts):
         out["parts"][p] = TW[:, :, j]
@@ -551,6 +556,96 @@ def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays
             for j, g in zip(kept, gs):
                 acc[parts[j]] = acc[parts[j]] + g if parts[j] in acc else g
     return out
+
+
+def _coordinate_form(kin: MachineKinematics, blocks: Sequence[ms.BlockArrays], splits: list[tuple[np.ndarray, np.ndarray, np.ndarray]],
+                     loads: dict, reduce: dict[str, np.ndarray], reduce_free: Sequence[int] | None, remainders: bool,
+                     nv: int) -> tuple[Any, ...] | None:
+    """The statics of :func:`_statics` in the springs' coordinates, where they are coordinates of the mobility:
+    every block a compliance without rigid direction, the joints in no block as many as the closures' rows
+    and their block Jd of Jc regular (the test of :func:`~.statics_batch.null_spaces`); else None. With X =
+    Jd^-1 Jc_s, the motions G = [I; -X] (spring coordinates s, dependent d) span ker Jc and G^T K G = K_s, so
+    per load tau: spring forces f = G^T tau = tau_s - X^T tau_d, deflections dq_s = C_s f + s r (the block
+    compliances, no solve), dq_d = -X dq_s, and C = (J_f G) C_s (J_f G)^T: the same statics without the
+    (nv x nv) matrices. (C, dq_u, D, F, Fu, wrenches, loads, parts, rests) as the general branch gives them."""
+    n = kin.q.shape[0]
+    if n == 0 or not blocks or any(b.spec.kind != "compliance" for b in blocks) or any(c.any() for c, _, _ in splits):
+        return None
+    S = np.array([v for b in blocks for v in b.spec.idx], int)
+    Dd = np.setdiff1d(np.arange(nv), S)
+    Jc = kin.Jc
+    if len(Dd) != Jc.shape[1] or len(np.unique(S)) != len(S):
+        return None
+    if len(Dd):
+        cut = 1e-6 * np.sqrt((Jc**2).sum(axis=(1, 2)))
+        with np.errstate(all="ignore"):
+            try:
+                inv = np.linalg.inv(Jc[:, :, Dd])
+            except np.linalg.LinAlgError:
+                return None
+        if not (np.isfinite(inv).all() and np.all(np.sqrt((inv**2).sum(axis=(1, 2))) * cut < 1.0)):
+            return None
+        X = inv @ Jc[:, :, S]
+    else:
+        X = np.zeros((n, 0, len(S)))
+    JfG = kin.Jf[:, :, S] - kin.Jf[:, :, Dd] @ X  # (n, 6, k)
+    sizes = [len(b.spec.idx) for b in blocks]
+    offs = np.concatenate([[0], np.cumsum(sizes)]).astype(int)
+    ones = [bi for bi, k in enumerate(sizes) if k == 1]
+    diag = np.zeros((n, len(S)))
+    diag[:, offs[ones]] = np.stack([blocks[bi].matrix[:, 0, 0] for bi in ones], axis=1) if ones else 0.0
+    dense = [bi for bi, k in enumerate(sizes) if k > 1]
+
+    def comply(f: np.ndarray) -> np.ndarray:  # C_s f, f (n, k, P)
+        u = diag[:, :, None] * f
+        for bi in dense:
+            o, e = offs[bi], offs[bi + 1]
+            u[:, o:e] = blocks[bi].matrix @ f[:, o:e]
+        return u
+
+    def forces(t: np.ndarray) -> np.ndarray:  # G^T t, t (n, nv, P)
+        return t[:, S] - np.swapaxes(X, 1, 2) @ t[:, Dd]
+
+    def motions(x: np.ndarray) -> np.ndarray:  # G x, x (n, k, P)
+        out = np.zeros((n, nv, x.shape[2]))
+        out[:, S] = x
+        out[:, Dd] = -(X @ x)
+        return out
+
+    wrenches = {}
+    if reduce:
+        loads = dict(loads)
+        if reduce_free is None:
+            cols = np.arange(len(S))
+        else:
+            pos = {int(v): k for k, v in enumerate(S)}
+            cols = np.array([pos[int(v)] for v in reduce_free], int)
+        A = np.swapaxes(JfG[:, :, cols], 1, 2)
+        if A.shape[1:] != (6, 6):
+            raise InputError(f"a load reduced to the tool needs a mobility of 6 with the springs' coordinates "
+                             f"{'free' if reduce_free is None else 'given free (the others held)'}; this machine has {A.shape[1]}")
+        for p, tau in reduce.items():  # w = (J_f G_free)^-T G_free^T tau
+            wrenches[p] = np.linalg.solve(A, forces(tau[:, :, None])[:, cols])[:, :, 0]
+            loads[p] = (_external(kin, wrenches[p]), 0.0, set())
+            if remainders:
+                loads[f"{p}/remainder"] = (tau - loads[p][0], 0.0, set())
+    parts = list(loads)
+    rests: dict[str, list[np.ndarray | None]] = {}
+    f = forces(np.stack([loads[p][0] for p in parts], axis=2))  # (n, k, P)
+    x = comply(f)
+    for j, p in enumerate(parts):
+        _tau, sc, keep = loads[p]
+        rb = [b.rest(keep) if sc else None for b in blocks]
+        rests[p] = rb
+        for bi, r in enumerate(rb):
+            if r is not None:
+                x[:, offs[bi]:offs[bi + 1], j] += sc * r
+    fu = np.swapaxes(JfG, 1, 2)
+    xu = comply(fu)
+    C = JfG @ xu
+    F = [f[:, offs[bi]:offs[bi + 1]] for bi in range(len(blocks))]
+    Fu = [fu[:, offs[bi]:offs[bi + 1]] for bi in range(len(blocks))]
+    return 0.5 * (C + np.swapaxes(C, 1, 2)), motions(xu), motions(x), F, Fu, wrenches, loads, parts, rests
 
 
 def _reduction_space(blocks: Sequence[ms.BlockArrays], Z: np.ndarray, free: Sequence[int]) -> np.ndarray:
