@@ -73,11 +73,11 @@ def main() -> int:
     generic.machine(p)
     build_s = time.perf_counter() - t
     dispatch.pinocchio_deflect(p, pl[:5], w)  # warm-up (imports, first calls)
-    component.clear_cache()
     t = time.perf_counter()
-    component.fast_model(p, a.segments)
+    generic.machine(p, "component", a.segments)
     build_c = time.perf_counter() - t
     dispatch.pinocchio_deflect(p, pl[:5], w, springs="component", segments=a.segments)
+    component.deflect(p, pl[:5], w, segments=a.segments)  # the retired route's model loaded (warm-up)
     pc = pl[: a.component_poses]
     kc = inverse_kinematics(p, pc)
     res = {
@@ -90,6 +90,8 @@ def main() -> int:
         f"pinocchio component (URDF once, N = {a.segments})": rate(
             lambda: dispatch.pinocchio_deflect(p, pc, w, springs="component", segments=a.segments, kin=kc),
             a.component_poses, a.repeat),
+        f"pinocchio component (retired fast route, N = {a.segments})": rate(
+            lambda: component.deflect(p, pc, w, segments=a.segments, kin=kc), a.component_poses, a.repeat),
         f"pinocchio component (URDF per pose, N = {a.segments})": rate(
             lambda: component.oracle_deflect(p, pl[: a.oracle_poses], w, segments=a.segments), a.oracle_poses,
             max(1, a.repeat - 1)),
@@ -115,6 +117,8 @@ def main() -> int:
     print(f"  component / lumped (same {a.component_poses} poses): {comp / lump:.2f} x; component / its per-pose URDF: "
           f"{comp / res[f'pinocchio component (URDF per pose, N = {a.segments})']:.0f} x; issue 11 target >= 1000 poses/s: "
           f"{'met' if comp >= 1000 else 'NOT met'}")
+    fast = res[f"pinocchio component (retired fast route, N = {a.segments})"]
+    print(f"  component on the generic path / the retired fast route (same {a.component_poses} poses): {comp / fast:.2f} x")
     if a.json:
         rec = {"poses_per_second": res, "build_seconds": build_s, "component_build_seconds": build_c,
                "load_average": [load_start, os.getloadavg()[0]],

@@ -134,7 +134,7 @@ def place(model: pin.Model, layouts: tuple[Layout, ...], q: np.ndarray, *, inert
     machines sharing a model agree; a copied or rebuilt model is laid out again). True if anything was set."""
     state = getattr(model, _STATE, None)
     if state is None:
-        state = {"origins": [None] * len(layouts), "inertias": [None] * len(layouts)}
+        state = {"origins": [None] * len(layouts), "inertias": [None] * len(layouts), "refs": {}}
         setattr(model, _STATE, state)
     q = np.asarray(q, float)
     changed = False
@@ -147,10 +147,11 @@ def place(model: pin.Model, layouts: tuple[Layout, ...], q: np.ndarray, *, inert
             h = L / lay.segments
             first = state["origins"][n] is None  # every joint of the chain the first time, the moving ones after
             ids, A, U = lay.moving if not first else (lay.joints, lay.across, np.asarray(lay.steps)[:, None] * lay.direction)
-            P = A + h * U
-            jp = model.jointPlacements
-            for k, j in enumerate(ids):
-                jp[j].translation = P[k]
+            refs = state["refs"].get((n, first))
+            if refs is None:  # the model's own placements (references into it, kept with the model's state)
+                refs = state["refs"][(n, first)] = [model.jointPlacements[j] for j in ids]
+            for M, row in zip(refs, A + h * U):
+                M.translation = row
             state["origins"][n] = L
         if do_i:
             _, m, at = _share_centres(lay, np.array([L]))

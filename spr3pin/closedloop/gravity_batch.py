@@ -127,14 +127,24 @@ def gravities(t: Tree, qs: np.ndarray, J: np.ndarray, origins: dict[int, np.ndar
     p: list[np.ndarray] = [np.zeros((n, 3))]
     C = np.zeros((n, len(t.joints), 3))
     for j, (parent, prismatic, iq, P) in enumerate(t.joints):
-        if j + 1 in origins or j + 1 in inertias:  # this joint's factors per configuration
-            t0 = origins[j + 1] if j + 1 in origins else P[:, 3 if prismatic else 9]
-            lever = inertias[j + 1][1] if j + 1 in inertias else (t.rotations[j].T @ P[:, 5 if prismatic else 10])
-            Pn = _factors(t.rotations[j], t0, t.axes[j], lever, prismatic)
-            X = Pn if parent == 0 else R[parent] @ Pn
-        else:
-            # (N, 3, 13): R_parent [the factors], one matrix product over the stacked rows
-            X = np.broadcast_to(P, (n, 3, 13)) if parent == 0 else (R[parent].reshape(3 * n, 3) @ P).reshape(n, 3, 13)
+        # (N, 3, 13): R_parent [the factors], one matrix product over the stacked rows
+        X = np.broadcast_to(P, (n, 3, 13)) if parent == 0 else (R[parent].reshape(3 * n, 3) @ P).reshape(n, 3, 13)
+        if j + 1 in origins or j + 1 in inertias:  # this joint's translation and lever factors per configuration
+            R0 = t.rotations[j]
+            t0 = origins[j + 1] if j + 1 in origins else np.broadcast_to(P[:, 3 if prismatic else 9], (n, 3))
+            if prismatic:
+                cols, mats = [3, 5], (R0,)
+            else:
+                a = t.axes[j]
+                K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+                cols, mats = [9, 10, 11, 12], (R0, R0 @ K, R0 @ K @ K)
+            if j + 1 in inertias:
+                lv = inertias[j + 1][1] @ np.concatenate([M.T for M in mats], axis=1)  # (N, 3 c): R0 l, R0 K l, ...
+                V = np.concatenate([t0[:, :, None], lv.reshape(n, len(mats), 3).transpose(0, 2, 1)], axis=2)
+            else:
+                V = np.concatenate([t0[:, :, None], np.broadcast_to(P[:, cols[1:]], (n, 3, len(mats)))], axis=2)
+            X = np.array(X)
+            X[:, :, cols] = V if parent == 0 else np.einsum("nij,njc->nic", R[parent], V)
         x = qs[:, iq, None]
         if prismatic:
             Rj = np.ascontiguousarray(X[:, :, :3])
@@ -155,14 +165,15 @@ def gravities(t: Tree, qs: np.ndarray, J: np.ndarray, origins: dict[int, np.ndar
         m[:, j - 1] = mj
     # M_k, H_k: the sums over each joint's subtree (and set), accumulated from the leaves (Pinocchio numbers a
     # parent before its children): O(N nb) rather than a product with a (nv, nb) subtree mask
-    Ms = m[:, None, :] * t.keep[None]  # (N, sets, nb)
-    Hs = Ms[..., None] * C[:, None]  # (N, sets, nb, 3)
+    Ms = np.ascontiguousarray(m.T[:, :, None] * t.keep.T[:, None, :])  # (nb, N, sets), a body's rows together
+    Hs = Ms[..., None] * np.swapaxes(C, 0, 1)[:, :, None, :]  # (nb, N, sets, 3)
     for b in range(len(t.joints) - 1, -1, -1):
         parent = t.joints[b][0]
         if parent > 0:
-            Ms[:, :, parent - 1] += Ms[:, :, b]
-            Hs[:, :, parent - 1] += Hs[:, :, b]
+            Ms[parent - 1] += Ms[b]
+            Hs[parent - 1] += Hs[b]
     cols = t.columns
     out = np.zeros((n, t.keep.shape[0], vg.shape[1]))
-    out[:, :, cols] = -(Ms * vg[:, None, cols]) - np.einsum("nsbx,nbx->nsb", Hs, gw[:, cols])
+    gwc = np.swapaxes(gw[:, cols], 0, 1)  # (nb, N, 3)
+    out[:, :, cols] = -np.moveaxis(Ms * vg[:, cols].T[:, :, None] + np.einsum("bnsx,bnx->bns", Hs, gwc), 0, 2)
     return out

@@ -416,6 +416,9 @@ def _split(b: ms.BlockArrays, rtol: float = 1e-12) -> tuple[np.ndarray, np.ndarr
     n, k = b.matrix.shape[:2]
     if b.spec.kind == "stiffness":
         return np.zeros(n, int), np.zeros((n, k)), np.zeros((n, k, k))
+    if k == 1:  # the compliance itself, no eigen-decomposition
+        c = b.matrix[:, 0, :]
+        return (c[:, 0] <= 0.0).astype(int), c, np.ones((n, 1, 1))
     c, U = np.linalg.eigh(b.matrix)
     top = c.max(axis=1)
     pos = np.where(top[:, None] > 0, c > rtol * np.maximum(top, 0.0)[:, None], False)
@@ -424,12 +427,13 @@ def _split(b: ms.BlockArrays, rtol: float = 1e-12) -> tuple[np.ndarray, np.ndarr
 
 def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays], loads: dict, labels: Sequence[str],
              splits: list[tuple[np.ndarray, np.ndarray, np.ndarray]] | None = None,
-             reduce: dict[str, np.ndarray] | None = None, reduce_free: Sequence[int] | None = None,
-             remainders: bool = False) -> dict[str, Any]:
+             reduce: dict[str, np.ndarray] | None = None, opts: _Options | None = None) -> dict[str, Any]:
     """The statics of configurations with equal shapes (rigid rows per block, rank of Jc): arrays over them
     (``splits``: :func:`_split` of the blocks if computed; ``reduce``: the reduced parts of :func:`deflect_path`,
     generalised loads (N, nv))."""
     reduce = reduce or {}
+    opts = opts or _Options()
+    reduce_free, remainders = opts.free, opts.remainders
     n, nv = kin.q.shape[0], m.model.nv
     splits = [_split(b) for b in blocks] if splits is None else splits
     co = _coordinate_form(kin, blocks, splits, loads, reduce, reduce_free, remainders, nv)
@@ -460,8 +464,7 @@ def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays
         if len(spaces) > 1:  # kernels of different dimensions (or bases): each group on its own
             return _merge(n, [(ix, _statics(m, _take(kin, ix), [_take_block(b, ix) for b in blocks],
                                             {p: (t[ix], s, k) for p, (t, s, k) in loads.items()}, [labels[i] for i in ix],
-                                            reduce={p: t[ix] for p, t in reduce.items()}, reduce_free=reduce_free,
-                                            remainders=remainders))
+                                            reduce={p: t[ix] for p, t in reduce.items()}, opts=opts))
                               for ix, _ in spaces])
         Z = spaces[0][1] if spaces else np.zeros((0, nv, 0))
         bs = batch_statics(K, Jc, kin.Jf, Z, labels=labels if len(labels) > 1 else None)
@@ -523,8 +526,29 @@ def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays
         out["parts"][p] = TW[:, :, j]
         out["dq"][p] = D[:, :, j]
         out["spring_forces"][p] = {b.spec.name: F[bi][:, :, j] for bi, b in enumerate(blocks)}
-    # the shares of every part at once (unit-load method): (P, N, 6) per block and per term
+    # the shares of every part at once (unit-load method): (P, N, 6) per block and per term; the one-coordinate
+    # compliance blocks of one term without rest all at once (share = fu^T c f, an outer product per block)
+    shared = [j for j, p in enumerate(parts) if opts.shares is None or p in opts.shares]
+    single = [bi for bi, b in enumerate(blocks)
+              if b.spec.kind == "compliance" and len(b.spec.idx) == 1 and len(b.terms) == 1 and b.terms[0].rest is None]
+    if single:
+        FU = np.concatenate([Fu[bi] for bi in single], axis=1)  # (n, B, 6)
+        CF = np.concatenate([blocks[bi].matrix[:, 0, 0][:, None, None] * F[bi] for bi in single], axis=1)  # (n, B, P)
+        SH = {j: FU * CF[:, :, j, None] for j in shared}  # part -> (n, B, 6)
+        by_group: dict[str, list[int]] = {}
+        for k, bi in enumerate(single):
+            out["block_shares"][blocks[bi].spec.name] = {parts[j]: SH[j][:, k] for j in shared}
+            by_group.setdefault(blocks[bi].terms[0].group, []).append(k)
+        for g, ks in by_group.items():
+            acc = out["group_shares"].setdefault(g, {})
+            sel = slice(ks[0], ks[-1] + 1) if ks == list(range(ks[0], ks[-1] + 1)) else ks
+            for j in shared:
+                total = SH[j][:, sel].sum(axis=1)
+                acc[parts[j]] = acc[parts[j]] + total if parts[j] in acc else total
+    done_blocks = set(single)
     for bi, b in enumerate(blocks):
+        if bi in done_blocks:
+            continue
         cols = list(b.spec.idx)
         if b.spec.kind == "compliance":
             fu = Fu[bi]
@@ -537,10 +561,11 @@ def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays
         else:
             du = dq_u[:, cols, :]
             share = np.moveaxis(np.swapaxes(du, 1, 2) @ (b.matrix @ D[:, cols, :]), 2, 0)
-        for j, p in enumerate(parts):
-            out["block_shares"].setdefault(b.spec.name, {})[p] = share[j]
+        for j in shared:
+            out["block_shares"].setdefault(b.spec.name, {})[parts[j]] = share[j]
         for t in b.terms:
-            kept = [j for j, p in enumerate(parts) if t.rest is None or not loads[p][1] or loads[p][2] is None or t.load in loads[p][2]]
+            kept = [j for j in shared if t.rest is None or not loads[parts[j]][1] or loads[parts[j]][2] is None
+                    or t.load in loads[parts[j]][2]]
             if not kept:
                 continue
             if t.rest is not None:  # a rest term (a zero matrix): s r_t where the part carries it, else zero
@@ -556,6 +581,16 @@ def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays
             for j, g in zip(kept, gs):
                 acc[parts[j]] = acc[parts[j]] + g if parts[j] in acc else g
     return out
+
+
+@dataclass(frozen=True)
+class _Options:
+    """The options of :func:`deflect_path` its statics need: the spring coordinates free in a reduction (None: all),
+    the reduced parts' remainders, the parts whose shares are computed (None: all)."""
+
+    free: tuple[int, ...] | None = None
+    remainders: bool = False
+    shares: frozenset[str] | None = None
 
 
 def _coordinate_form(kin: MachineKinematics, blocks: Sequence[ms.BlockArrays], splits: list[tuple[np.ndarray, np.ndarray, np.ndarray]],
@@ -722,8 +757,7 @@ class _Labels(Sequence[str]):
 
 
 def _solve_chunk(m: Machine, kin: MachineKinematics, w: np.ndarray, gravity: float, offset: int, total: int,
-                 reduce: dict[str, np.ndarray] | None = None, reduce_free: Sequence[int] | None = None,
-                 remainders: bool = False) -> dict[str, Any]:
+                 reduce: dict[str, np.ndarray] | None = None, opts: _Options | None = None) -> dict[str, Any]:
     blocks = ms.evaluate(m, kin.q, kin.J, kin.rotations)
     labels = _Labels(offset, len(kin.q)) if total > 1 else _Labels(0, 0)
     ms.check_batch(blocks, _cache(m).varying, labels or None)
@@ -733,11 +767,10 @@ def _solve_chunk(m: Machine, kin: MachineKinematics, w: np.ndarray, gravity: flo
     splits = np.stack([c for c, _, _ in sp], axis=1) if blocks else np.zeros((len(kin.q), 0), int)
     groups = group_rows(splits)
     if len(groups) == 1:
-        return _statics(m, kin, blocks, loads, labels, sp, reduce, reduce_free, remainders)
+        return _statics(m, kin, blocks, loads, labels, sp, reduce, opts)
     return _merge(len(kin.q), [(ix, _statics(m, _take(kin, ix), [_take_block(b, ix) for b in blocks],
                                              {p: (t[ix], s, k) for p, (t, s, k) in loads.items()}, [labels[i] for i in ix],
-                                             reduce={p: t[ix] for p, t in reduce.items()}, reduce_free=reduce_free,
-                                             remainders=remainders))
+                                             reduce={p: t[ix] for p, t in reduce.items()}, opts=opts))
                                for ix in groups])
 
 
@@ -748,7 +781,8 @@ LoadParts = Callable[[MachineKinematics], dict[str, np.ndarray]]
 def deflect_path(m: Machine, poses: Sequence[Pose] | None = None, wrench: ArrayLike | None = None, *,
                  qs: np.ndarray | None = None, gravity: float = 1.0, starts: ArrayLike | None = None,
                  reduced: LoadParts | None = None, reduced_free: Sequence[int] | None = None,
-                 remainders: bool = False, progress: bool | None = False) -> PathDeflection:
+                 remainders: bool = False, shares: Iterable[str] | None = None,
+                 progress: bool | None = False) -> PathDeflection:
     """The statics of the module docstring at the poses (assembled by :func:`assemble_path`, from ``starts``
     if given) or at the assembled configurations ``qs`` (N, nq), under a wrench w = [F; M] at the tool frame
     (6,) or one per pose (N, 6), and gravity x ``gravity``. ``reduced``: more load parts, generalised loads tau
@@ -772,6 +806,8 @@ def deflect_path(m: Machine, poses: Sequence[Pose] | None = None, wrench: ArrayL
         got = list(np.ravel(w)) if w.size <= 12 else f"shape {w.shape}"
         raise InputError(f"a wrench is [Fx, Fy, Fz, Mx, My, Mz] (finite), or one per pose; got {got}")
     st0 = None if qs is not None or poses is None else _starts(m, starts, poses)
+    opts = _Options(None if reduced_free is None else tuple(int(v) for v in reduced_free), bool(remainders),
+                    None if shares is None else frozenset(shares))
     walk = _Walk()
     resolved: list[str] = []
     qparts: list[np.ndarray] = []
@@ -790,7 +826,7 @@ def deflect_path(m: Machine, poses: Sequence[Pose] | None = None, wrench: ArrayL
             resolved.extend(ra)
         wa = w if w.ndim == 1 else w[a:b]
         red = reduced(kin) if reduced is not None else None
-        pieces.append((np.arange(a, b), kin.placement, _solve_chunk(m, kin, wa, gravity, a, n, red, reduced_free, remainders)))
+        pieces.append((np.arange(a, b), kin.placement, _solve_chunk(m, kin, wa, gravity, a, n, red, opts)))
         bar.update(b - a)
     bar.close()
     res = pieces[0][2] if len(pieces) == 1 else _merge(n, [(ix, r) for ix, _, r in pieces])

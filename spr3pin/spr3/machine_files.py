@@ -192,10 +192,14 @@ def component_robot(params: Params | None, segments: int) -> Description:
     segments = _segments(segments)
     q_ref = inverse_kinematics(params, robot_mod.reference_pose(params)).q[0]
     r = robot_mod.build_robot(params, aux_mass=0.0, extra=component.spring_joints(params))
+    # the pieces' links (and the limb body's) carry the route's rotational inertia, no mass: the loader adds each
+    # its share of m_L as a point mass (so the models, modes included, are the route's per-pose URDF's)
+    piece = Inertial.point(0.0, inertia=component.PIECE_INERTIA)
     for k, i in enumerate(robot_mod.LIMBS):
-        joints = [replace(j, inertial=_MASSLESS) for j in component.beam_joints(params, i, float(q_ref[k]), segments)]
+        joints = [replace(j, inertial=_MASSLESS if j.kind == "revolute" else piece)
+                  for j in component.beam_joints(params, i, float(q_ref[k]), segments)]
         r = insert_joints(r, f"limb{i}_R_ty", "before", joints, aux_mass=0.0)
-        r.links[f"limb{i}_body"].inertial = _MASSLESS
+        r.links[f"limb{i}_body"].inertial = piece
     return r
 
 

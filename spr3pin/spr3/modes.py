@@ -6,11 +6,11 @@ the springs' stiffness, ``scipy.linalg.eigh``); this module supplies the 3-SPR's
 * ``"lumped"``: the model of :mod:`spr3pin.spr3.routes.lumped` (rigid limbs; per limb the 2x2 lumped
   compliance of Eq. (18) on the P joint and the virtual y_4 joint at B_i): six spring coordinates, six
   modes, batched over poses (:func:`spr3pin.closedloop.modes.coordinate_modes`, Z = G).
-* ``"component"``: the model of :mod:`spr3pin.spr3.routes.component` (a spring per component, each limb
-  body a beam of ``segments`` rigid pieces on bending hinges and axial springs, carrying its mass): the
-  route's model loaded once with the beams set in place per pose (``component.fast_model``, ``set_pose``),
-  Z = ker Jc (:func:`spr3pin.closedloop.modes.modes`); its massless nodes (between springs in series) are
-  condensed.
+* ``"component"``: the component machine files of the ``pinocchio-component`` model (a spring per component,
+  each limb body a beam of ``segments`` rigid pieces on bending hinges and axial springs, carrying its mass,
+  laid out per pose by the loader: :mod:`spr3pin.closedloop.beam_layout`), per pose
+  :func:`spr3pin.closedloop.machine_modes.machine_modes` (Z = ker Jc); its massless nodes (between springs in
+  series) are condensed.
 
 Masses and inertias are the URDF's (:mod:`spr3pin.spr3.robot`): m_L at G_i with a thin-walled tube's
 inertia and m_P at G0 with a solid cylinder's, each scaled by ``params.inertia`` (Table 6 gives masses
@@ -100,35 +100,32 @@ def lumped_modes(params: Params, poses: ArrayLike | None = None, n: int | None =
 
 def component_modes(params: Params, poses: ArrayLike | None = None, n: int | None = N_MODES, *, segments: int = 20,
                     kin: Kinematics | None = None, progress: bool = False) -> MachineModes:
-    """The first ``n`` modes at N poses with the component springs (one model per pose)."""
+    """The first ``n`` modes at N poses with the component springs: the 3-SPR's component machine files (the
+    ``pinocchio-component`` model's, :func:`spr3pin.spr3.routes.generic.machine`), each pose assembled from the
+    closed form and its modes by :func:`spr3pin.closedloop.machine_modes.machine_modes` (the beams laid out at
+    the pose, their pieces' masses placed)."""
     from ..closedloop import modes as cm
-    from ..closedloop import statics as cp
-    from . import model as pm
-    from . import robot as robot_mod
-    from .routes import component
+    from ..closedloop.machine import Pose
+    from ..closedloop.machine_modes import machine_modes as file_modes
+    from ..closedloop.machine_path import assemble_path
+    from .routes import generic
+    from .routes.component import check_segments
 
+    check_segments(segments)
     if kin is None:
         kin = inverse_kinematics(params, poses)
-    it = range(kin.size)
-    it = progress_bar(it, desc="modes (component)", unit="pose", enabled=progress)
-    fm = component.fast_model(params, segments)  # loaded once; the beams are set in place per pose
-    m, lay = fm.robot, fm.layout
-    values = component.spring_values(params, kin, segments)
-    seeds = pm.seeds(m, kin)
-    recs = []
-    for k in it:
-        component.set_pose(fm, params, kin.q[k])
-        q0 = pm.assemble(m, kin.r[k], seeds[k])
-        springs = cp.Springs(tuple(cp.SpringBlock(ix, C[k], "compliance", name) for name, ix, C in zip(lay.names, lay.idx, values)))
-        recs.append(cm.modes(cp.prepare(m.model, q0, m.constraints, springs, robot_mod.TOOL_FRAME, data=m.data), n))
-    block_groups = dict(zip(lay.names, lay.groups))
-    m = min(r.omega2.shape[1] for r in recs)
+    m = generic.machine(params, "component", segments)
+    Q = assemble_path(m, [Pose(np.array(r)) for r in kin.r], starts=generic.seeds(m, params, kin))
+    it = progress_bar(range(kin.size), desc="modes (component)", unit="pose", enabled=progress)
+    recs = [file_modes(m, n=n, q=Q[k]).modes for k in it]
+    block_groups = {b.name: b.terms[0].group for b in m.blocks}
+    k = min(r.omega2.shape[1] for r in recs)
     md = cm.Modes(
-        omega2=np.concatenate([r.omega2[:, :m] for r in recs]),
-        shapes=np.concatenate([r.shapes[:, :, :m] for r in recs]),
-        twist=np.concatenate([r.twist[:, :, :m] for r in recs]),
-        participation=np.concatenate([r.participation[:, :, :m] for r in recs]),
-        energy={b: np.concatenate([r.energy[b][:, :m] for r in recs]) for b in recs[0].energy},
+        omega2=np.concatenate([r.omega2[:, :k] for r in recs]),
+        shapes=np.concatenate([r.shapes[:, :, :k] for r in recs]),
+        twist=np.concatenate([r.twist[:, :, :k] for r in recs]),
+        participation=np.concatenate([r.participation[:, :, :k] for r in recs]),
+        energy={b: np.concatenate([r.energy[b][:, :k] for r in recs]) for b in recs[0].energy},
         residual_compliance=np.concatenate([r.residual_compliance for r in recs]),
         massless=tuple(x for r in recs for x in r.massless),
     )

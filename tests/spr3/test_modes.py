@@ -212,12 +212,21 @@ def test_modes_on_the_mirror_plane_are_symmetric_or_antisymmetric(pose):
         assert min(even, odd) < 1e-7 * np.abs(t[:, k]).max()
 
 
-def test_component_modes_on_the_fast_model_equal_the_per_pose_urdf():
-    """The modes on the component model loaded once (beams set in place) against a URDF written per pose."""
+def test_component_modes_on_the_machine_files_equal_the_per_pose_urdf():
+    """The modes on the component machine files (the beams laid out per pose by the loader) against a URDF
+    written per pose. The files' beam pieces are point masses (a massless link's URDF inertial has no
+    rotational inertia), the per-pose URDF's carry component.PIECE_INERTIA (1e-6 kg m^2, which moves the
+    frequencies by ~5e-8): the reference is taken with the pieces' rotational inertia removed."""
+    import pinocchio as pin
+
     kin = inverse_kinematics(PARAMS, POSES[:2])
     md = sm.component_modes(PARAMS, kin=kin, n=12, segments=6)
     for k in range(2):
         p = component.pose_model(PARAMS, kin, k, 6)
+        for j in range(1, p.model.njoints):
+            if p.model.names[j].endswith(("_p",)) or "_axial" in p.model.names[j]:
+                I = p.model.inertias[j]
+                p.model.inertias[j] = pin.Inertia(I.mass, I.lever, np.zeros((3, 3)))
         ref = cm.modes(cp.prepare(p.model, p.q0, p.constraints, p.springs, p.frame, data=p.data), 12)
         assert np.allclose(md.modes.omega2[k], ref.omega2[0], rtol=1e-9)
         assert np.allclose(np.abs(md.modes.twist[k]), np.abs(ref.twist[0]), rtol=1e-6, atol=1e-9 * np.abs(ref.twist).max())

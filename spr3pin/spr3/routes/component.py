@@ -54,12 +54,12 @@ from ..params import Params
 from ..twists import PARTS, as_wrench
 from .result import PinDeflection, PoseSpringModel, collect, pose_statics
 
-__all__ = ["ASSEMBLY_TOL", "CHUNK", "LEFT_OUT", "FastModel", "Layout", "beam_joints", "check_segments", "clear_cache", "deflect", "fast_model", "layout", "left_out", "oracle_deflect", "pose_model", "robot", "s_spring_compliance", "set_pose", "spring_joints", "spring_values"]
+__all__ = ["ASSEMBLY_TOL", "CHUNK", "LEFT_OUT", "PIECE_INERTIA", "FastModel", "Layout", "beam_joints", "check_segments", "clear_cache", "deflect", "fast_model", "layout", "left_out", "oracle_deflect", "pose_model", "robot", "s_spring_compliance", "set_pose", "spring_joints", "spring_values"]
 
 _MASSLESS = elements.Inertial.point(0.0, inertia=0.0)
 _AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 #: The rotational inertia of each beam piece (kg m^2; irrelevant to statics, keeps the URDF valid).
-_PIECE_INERTIA = 1e-6
+PIECE_INERTIA = 1e-6
 #: Poses per batch of the statics (memory: G is (chunk, nv, k) doubles).
 CHUNK = 64
 #: Closure residual (m, rad) below which the closed-form seed counts as assembled: the seed is exact for the
@@ -150,7 +150,7 @@ def beam_joints(params: Params, limb: int, q: float, segments: int) -> list[elem
         at = (0.0, 0.0, -float(xi[n]))
         out.append(elements.ExtraJoint(f"limb{limb}_bend{n + 1}", "revolute", _AXES["x"], xyz=at, inertial=_MASSLESS))
         out.append(elements.ExtraJoint(f"limb{limb}_axial{n + 1}", "prismatic", _AXES["z"], xyz=at,
-                                   inertial=elements.Inertial.point(piece, (m.t, 0.0, half), _PIECE_INERTIA)))
+                                   inertial=elements.Inertial.point(piece, (m.t, 0.0, half), PIECE_INERTIA)))
     return out
 
 
@@ -169,7 +169,7 @@ def robot(params: Params, kin: Kinematics, idx: int, segments: int) -> elements.
         r = elements.insert_joints(r, f"limb{i}_R_ty", "before", beam_joints(params, i, float(q[k]), segments), aux_mass=0.0)
     for k, i in enumerate(robot_mod.LIMBS):
         mass, z = _pieces(params, float(q[k]), segments)[3]
-        r.links[f"limb{i}_body"].inertial = elements.Inertial.point(mass, (params.mass.t, 0.0, z), _PIECE_INERTIA)  # a copy
+        r.links[f"limb{i}_body"].inertial = elements.Inertial.point(mass, (params.mass.t, 0.0, z), PIECE_INERTIA)  # a copy
     return r
 
 
@@ -325,7 +325,7 @@ def set_pose(fm: FastModel, params: Params, q: np.ndarray) -> None:
     L = 2.0 * params.mass.l_L
     rho = params.mass.m_L / L
     M = pin.SE3.Identity()
-    I_piece = _PIECE_INERTIA * np.eye(3)
+    I_piece = PIECE_INERTIA * np.eye(3)
     for k in range(3):
         qk = float(q[k])
         h = qk / N

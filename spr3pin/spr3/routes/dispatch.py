@@ -1,8 +1,8 @@
 """The batched entry points of the 3-SPR's Pinocchio routes.
 
-:func:`pinocchio_deflect` runs the springs on the URDF model (linear statics, batched): the lumped ones on
-the model built once (:mod:`.lumped`), the component ones on the URDF model with the virtual joints, loaded
-once, its beam set in place per pose (:mod:`.component`). :func:`nonlinear_deflect` solves the geometrically
+:func:`pinocchio_deflect` runs the springs on the URDF model (linear statics, batched): the lumped ones on the
+3-SPR's lumped machine files, the component ones on its component machine files, both on the generic machine
+path (:mod:`.generic`). :func:`nonlinear_deflect` solves the geometrically
 non-linear equilibrium of one pose on the same URDF models (:func:`pose_model`). The independent oracle of
 both, the same models built in code, is :mod:`.oracle`.
 """
@@ -31,10 +31,10 @@ def pinocchio_deflect(params: Params, poses: ArrayLike, wrench: ArrayLike | None
     """The Pinocchio route (batched entry point): deflection of P at one pose (3,) or N poses (N, 3) under
     gravity and an external wrench at P in {R} (6,) or (N, 6), with the ``springs`` specification.
 
-    ``"lumped"``: the generic machine path on the 3-SPR's files (:mod:`spr3pin.spr3.routes.generic`, fast); ``"component"``: the URDF
-    model with the component springs' virtual joints loaded once, the limb-body beam pieces (they depend on the
-    limb length) set in place per pose (:mod:`spr3pin.spr3.routes.component`, fast). :func:`in_code_deflect` is
-    the independent route on models built in code.
+    ``"lumped"``: the generic machine path on the 3-SPR's lumped files (:mod:`spr3pin.spr3.routes.generic`, fast);
+    ``"component"``: the same path on the 3-SPR's component files (:func:`spr3pin.spr3.routes.generic.component_deflect`:
+    the limb bodies beams along the P joints, laid out per pose by the loader). The per-pose URDF
+    (:func:`spr3pin.spr3.routes.component.oracle_deflect`) and the in-code models (:mod:`.oracle`) are their test oracles.
     Parts named as in :func:`spr3pin.paper.deflect`: $t,E, $t,GP, $t,GL' (the response to the limbs'
     weight as the equivalent wrench at P) and $t,GL'' (the rest of the limbs' weight response: the self-weight
     sag of the limbs, as the y4 springs' rest deflection for ``lumped``, from the beams for ``component``).
@@ -42,7 +42,7 @@ def pinocchio_deflect(params: Params, poses: ArrayLike, wrench: ArrayLike | None
     segments = check_springs(springs, segments)
     if springs == "lumped":
         return generic.deflect(params, poses, wrench, kin=kin, progress=progress)
-    return component.deflect(params, poses, wrench, segments=segments, kin=kin, progress=progress)
+    return generic.component_deflect(params, poses, wrench, segments=segments, kin=kin, progress=progress)
 
 
 @dataclass(frozen=True)

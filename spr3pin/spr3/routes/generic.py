@@ -124,9 +124,10 @@ def _deflect(params: Params, springs: str, segments: int, poses: ArrayLike | Non
             return {LUMPED: -(k.g - k.g_groups[:, k_platform])}
         return {LUMPED: -k.g_groups[:, k_limbs]}
 
-    path = deflect_path(m, [Pose(np.array(r)) for r in kin.r], wE, starts=seeds(m, params, kin), reduced=lumped,
-                        reduced_free=free, remainders=springs == "component", progress=progress)
     rest = f"{LUMPED}/remainder"
+    wanted = ("external", "gravity/platform", LUMPED) + ((rest,) if springs == "component" else ("gravity/limbs",))
+    path = deflect_path(m, [Pose(np.array(r)) for r in kin.r], wE, starts=seeds(m, params, kin), reduced=lumped,
+                        reduced_free=free, remainders=springs == "component", shares=wanted, progress=progress)
 
     def mapped(src: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         # the component files carry no gravity rest: the limbs' sag is the remainder of their weight, solved as one load
@@ -137,7 +138,7 @@ def _deflect(params: Params, springs: str, segments: int, poses: ArrayLike | Non
     parts = mapped(path.parts)
     spring_parts = {b: mapped(path.block_shares[b]) for b in path.block_shares}
     zero = np.zeros((n, 6))
-    group_parts = {g: mapped({p: path.group_shares[g].get(p, zero) for p in ("external", "gravity/platform", "gravity/limbs", LUMPED, rest)})
+    group_parts = {g: mapped({p: path.group_shares[g].get(p, zero) for p in wanted})
                    for g in path.group_shares}
     assert tuple(parts) == PARTS
     return PinDeflection(kin=kin, springs=springs, compliance=path.compliance, parts=parts, wrench_limbs=path.wrenches[LUMPED],
