@@ -49,6 +49,7 @@ class Tree:
     keep: np.ndarray | None = None  # (1 + groups, njoints - 1): 1 where body j is in the set
     masses: np.ndarray | None = None
     columns: np.ndarray | None = None  # (njoints - 1,) the velocity index of each joint
+    simple: tuple[int, ...] = ()  # per joint: the base axis (0, 1, 2) of a joint whose placement has no rotation, else -1
 
 
 def _axis(jm: object) -> tuple[np.ndarray, bool] | None:
@@ -111,8 +112,10 @@ def tree(model: pin.Model, groups: Sequence[Sequence[int]]) -> Tree | None:
     for s, g in enumerate(sets):
         keep[s] = np.ones(nj - 1, bool) if g is None else np.isin(np.arange(1, nj), np.asarray(g, int))
         W[s] = col * (masses * keep[s])[None, :]
+    simple = tuple(int(np.flatnonzero(a)[0]) if np.array_equal(R0, np.eye(3)) and np.count_nonzero(a) == 1 and a.max() == 1.0
+                   else -1 for R0, a in zip(rots, axes))
     return Tree(tuple(rows), W, np.array(model.gravity.linear, float), tuple(rots), tuple(axes), keep, masses,
-                np.array([int(model.idx_vs[j]) for j in range(1, nj)], int))
+                np.array([int(model.idx_vs[j]) for j in range(1, nj)], int), simple)
 
 
 def gravities(t: Tree, qs: np.ndarray, J: np.ndarray, origins: dict[int, np.ndarray] | None = None,
@@ -127,6 +130,32 @@ def gravities(t: Tree, qs: np.ndarray, J: np.ndarray, origins: dict[int, np.ndar
     p: list[np.ndarray] = [np.zeros((n, 3))]
     C = np.zeros((n, len(t.joints), 3))
     for j, (parent, prismatic, iq, P) in enumerate(t.joints):
+        if t.simple and t.simple[j] >= 0 and parent > 0:  # R0 = I, about or along a base axis: the few products it needs
+            Rp = R[parent]
+            t0 = origins[j + 1] if j + 1 in origins else None
+            lv = inertias[j + 1][1] if j + 1 in inertias else None
+            # R_parent [t0, l] (and the axis, for a prismatic joint), per configuration where they vary
+            T0 = Rp[:, :, :] @ P[:, 3 if prismatic else 9] if t0 is None else np.einsum("nij,nj->ni", Rp, t0)
+            k = t.simple[j]
+            x = qs[:, iq, None]
+            if prismatic:
+                Rj = Rp
+                pj = p[parent] + T0 + Rp[:, :, k] * x
+                L = Rp @ P[:, 5] if lv is None else np.einsum("nij,nj->ni", Rp, lv)
+                C[:, j] = pj + L
+            else:
+                a, b = (k + 1) % 3, (k + 2) % 3
+                cs, sn = np.cos(x), np.sin(x)
+                Rj = np.empty_like(Rp)
+                Rj[:, :, k] = Rp[:, :, k]
+                Rj[:, :, a] = cs * Rp[:, :, a] + sn * Rp[:, :, b]
+                Rj[:, :, b] = cs * Rp[:, :, b] - sn * Rp[:, :, a]
+                pj = p[parent] + T0
+                lever = P[:, 10] if lv is None else lv  # R0 l = l
+                C[:, j] = pj + (Rj @ lever if lv is None else np.einsum("nij,nj->ni", Rj, lever))
+            R.append(Rj)
+            p.append(pj)
+            continue
         # (N, 3, 13): R_parent [the factors], one matrix product over the stacked rows
         X = np.broadcast_to(P, (n, 3, 13)) if parent == 0 else (R[parent].reshape(3 * n, 3) @ P).reshape(n, 3, 13)
         if j + 1 in origins or j + 1 in inertias:  # this joint's translation and lever factors per configuration

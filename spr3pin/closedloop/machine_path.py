@@ -580,6 +580,11 @@ def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays
             acc = out["group_shares"].setdefault(t.group, {})
             for j, g in zip(kept, gs):
                 acc[parts[j]] = acc[parts[j]] + g if parts[j] in acc else g
+    # in the blocks' order, and the groups in the order the blocks' terms name them (the one-coordinate ones came first)
+    out["block_shares"] = {b.spec.name: out["block_shares"][b.spec.name] for b in blocks if b.spec.name in out["block_shares"]}
+    order = list(dict.fromkeys(t.group for b in blocks for t in b.terms))
+    out["group_shares"] = {g: {p: out["group_shares"][g][p] for p in parts if p in out["group_shares"][g]}
+                           for g in order if g in out["group_shares"]}
     return out
 
 

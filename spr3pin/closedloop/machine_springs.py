@@ -113,7 +113,8 @@ def check_batch(blocks: Sequence[BlockArrays], varying: Sequence[bool], labels: 
         if not v:
             continue
         scale = np.maximum(np.abs(M).max(axis=(1, 2)), np.finfo(float).tiny)
-        bad = np.linalg.eigvalsh(M).min(axis=1) < -1e-12 * scale
+        low = M[:, 0, 0] if M.shape[1] == 1 else np.linalg.eigvalsh(M).min(axis=1)  # a 1 x 1 block is its eigenvalue
+        bad = low < -1e-12 * scale
         if bad.any():
             raise InputError(f"spring {b.spec.name!r}: matrix is not positive semi-definite{_at(labels, int(np.flatnonzero(bad)[0]))}")
 
