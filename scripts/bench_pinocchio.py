@@ -10,10 +10,12 @@ shares):
   one-off build time is printed separately, the rate is with the machine loaded), the limbs' self-weight sag
   as the files' gravity rests;
 * pinocchio lumped (in code): spr3pin.spr3.routes.oracle.in_code_deflect(springs="lumped"), a model per pose;
-* pinocchio component: pinocchio_deflect(springs="component", segments=N) (spr3pin.spr3.routes.component: the
-  URDF model loaded once, the beam set in place per pose, the statics batched), side by side with the lumped
-  route on the same poses; its oracles component.oracle_deflect (a URDF per pose) and
-  in_code_deflect(springs="component") (a model built in code per pose);
+* pinocchio component: pinocchio_deflect(springs="component", segments=N) (spr3pin.spr3.routes.generic: the
+  generic machine path on the 3-SPR's component machine files, loaded once, the limb beams laid out per pose by
+  the loader, the statics batched), side by side with the lumped route on the same poses; its oracles
+  component.oracle_deflect (a URDF per pose) and in_code_deflect(springs="component") (a model built in code per
+  pose). (The fast route on the URDF model it replaced was measured beside it by this script at the commit that
+  switched the model, "pinocchio-component = the generic path ...": docs/design.md.)
 * closed form, batched: spr3pin.paper.deflect on all poses at once; and a plain per-pose loop of it.
 Each rate is the best of --repeat runs (the machine is shared). BLAS threads are pinned to 1.
 """
@@ -77,7 +79,6 @@ def main() -> int:
     generic.machine(p, "component", a.segments)
     build_c = time.perf_counter() - t
     dispatch.pinocchio_deflect(p, pl[:5], w, springs="component", segments=a.segments)
-    component.deflect(p, pl[:5], w, segments=a.segments)  # the retired route's model loaded (warm-up)
     pc = pl[: a.component_poses]
     kc = inverse_kinematics(p, pc)
     res = {
@@ -90,8 +91,6 @@ def main() -> int:
         f"pinocchio component (URDF once, N = {a.segments})": rate(
             lambda: dispatch.pinocchio_deflect(p, pc, w, springs="component", segments=a.segments, kin=kc),
             a.component_poses, a.repeat),
-        f"pinocchio component (retired fast route, N = {a.segments})": rate(
-            lambda: component.deflect(p, pc, w, segments=a.segments, kin=kc), a.component_poses, a.repeat),
         f"pinocchio component (URDF per pose, N = {a.segments})": rate(
             lambda: component.oracle_deflect(p, pl[: a.oracle_poses], w, segments=a.segments), a.oracle_poses,
             max(1, a.repeat - 1)),
@@ -117,8 +116,6 @@ def main() -> int:
     print(f"  component / lumped (same {a.component_poses} poses): {comp / lump:.2f} x; component / its per-pose URDF: "
           f"{comp / res[f'pinocchio component (URDF per pose, N = {a.segments})']:.0f} x; issue 11 target >= 1000 poses/s: "
           f"{'met' if comp >= 1000 else 'NOT met'}")
-    fast = res[f"pinocchio component (retired fast route, N = {a.segments})"]
-    print(f"  component on the generic path / the retired fast route (same {a.component_poses} poses): {comp / fast:.2f} x")
     if a.json:
         rec = {"poses_per_second": res, "build_seconds": build_s, "component_build_seconds": build_c,
                "load_average": [load_start, os.getloadavg()[0]],

@@ -1,4 +1,4 @@
-"""The component springs on the URDF model: one model per parameter set, updated in place per pose (fast).
+"""The component springs on the URDF tree: the joints, the blocks and their values, and the per-pose URDF oracle.
 
 The springs are those of :mod:`spr3pin.spr3.routes.oracle` (``"component"``, see its docstring), here as extra joints
 of the URDF tree (:func:`spr3pin.spr3.robot.build_robot` with ``extra=``), all on massless links
@@ -23,23 +23,21 @@ limb is pinned at B and at A about s_5, so neither moves a platform point; measu
 ``scripts/compare_routes.py`` with ``extras`` of :func:`spr3pin.spr3.routes.oracle.pose_model`): the beam's bending about s_5 and the
 P joint's x_4 spring.
 
-Only the beam depends on the pose (its pieces follow the limb length q), so the model is loaded once per
-parameter set and segment count (:func:`fast_model`); per pose the beam's joint placements and piece
-inertias are set in place, the configuration is assembled from the closed-form seed
-(:func:`spr3pin.spr3.model.assemble_linearised`: it is assembled to the URDF's rounding, so no Newton step),
-and the statics of all poses is batched (:func:`spr3pin.closedloop.statics.coordinate_map`: the spring joints are independent coordinates of the
-closed-loop mobility, the S and R revolutes passive). :func:`pose_model` writes the URDF of one pose and
-:func:`oracle_deflect` solves it per pose (:func:`spr3pin.spr3.routes.result.pose_statics`): the test oracle.
+Only the beam depends on the pose (its pieces follow the limb length q). The ``pinocchio-component`` model is
+these springs on the generic machine path: the 3-SPR's component machine files
+(:func:`spr3pin.spr3.machine_files.component_files`: this module's tree with the beams as a ``[[beam]]`` along
+each P joint, laid out per pose by the loader, :mod:`spr3pin.closedloop.beam_layout`) solved by
+:func:`spr3pin.spr3.routes.generic.component_deflect`. What stays here is the tree, the blocks' layout and values
+and their test oracle: :func:`pose_model` writes the URDF of one pose and :func:`oracle_deflect` solves it per
+pose (:func:`spr3pin.spr3.routes.result.pose_statics`).
 """
 
 from __future__ import annotations
 
-import threading
 from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from ...closedloop import elements
@@ -48,23 +46,19 @@ from ...errors import InputError
 from ...io import progress as progress_bar
 from .. import model as pm
 from .. import robot as robot_mod
-from ..components import GROUPS, check_screw_length, lbody_split, p_joint_axial, s_joint_frames
+from ..components import check_screw_length, lbody_split, p_joint_axial, s_joint_frames
 from ..kinematics import Kinematics, inverse_kinematics
 from ..params import Params
-from ..twists import PARTS, as_wrench
+from ..twists import as_wrench
 from .result import PinDeflection, PoseSpringModel, collect, pose_statics
 
-__all__ = ["ASSEMBLY_TOL", "CHUNK", "LEFT_OUT", "PIECE_INERTIA", "FastModel", "Layout", "beam_joints", "check_segments", "clear_cache", "deflect", "fast_model", "layout", "left_out", "oracle_deflect", "pose_model", "robot", "s_spring_compliance", "set_pose", "spring_joints", "spring_values"]
+__all__ = ["LEFT_OUT", "PIECE_INERTIA", "Layout", "beam_joints", "check_segments", "layout", "left_out", "oracle_deflect", "pose_model",
+           "robot", "s_spring_compliance", "spring_joints", "spring_values"]
 
 _MASSLESS = elements.Inertial.point(0.0, inertia=0.0)
 _AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 #: The rotational inertia of each beam piece (kg m^2; irrelevant to statics, keeps the URDF valid).
 PIECE_INERTIA = 1e-6
-#: Poses per batch of the statics (memory: G is (chunk, nv, k) doubles).
-CHUNK = 64
-#: Closure residual (m, rad) below which the closed-form seed counts as assembled: the seed is exact for the
-#: parameters, its residual on the URDF model is the URDF's 12-digit rounding (~1e-12), so no Newton step.
-ASSEMBLY_TOL = 1e-10
 #: What the component route leaves out by design (printed by the CLI, in its JSON).
 LEFT_OUT: dict[str, str] = {
     "beam_bending_about_s5": "the limb body's bending about s5 and the P joint's x4 spring (the FE model has "
@@ -245,7 +239,7 @@ def spring_values(params: Params, kin: Kinematics, segments: int) -> list[np.nda
 def pose_model(params: Params, kin: Kinematics, idx: int = 0, segments: int = 20) -> PoseSpringModel:
     """The URDF model of pose ``idx`` (the tree written for that pose) with the component springs, assembled
     (q0), as a :class:`spr3pin.spr3.routes.result.PoseSpringModel` (the same block names and groups as the in-code
-    route): the per-pose oracle of the fast route."""
+    route): the per-pose oracle of the generic path on the component files."""
     check_segments(segments)
     m = pm.from_robot(robot(params, kin, idx, segments), params)
     model = m.model
@@ -263,7 +257,8 @@ def pose_model(params: Params, kin: Kinematics, idx: int = 0, segments: int = 20
 def oracle_deflect(params: Params, poses: ArrayLike | None = None, wrench: ArrayLike | None = None, *, segments: int = 20,
                    kin: Kinematics | None = None, progress: bool = False) -> PinDeflection:
     """The component route with a URDF written and solved per pose (:func:`pose_model`,
-    :func:`spr3pin.spr3.routes.result.pose_statics`): the test oracle of :func:`deflect` (several hundred times slower: docs/compliance.md)."""
+    :func:`spr3pin.spr3.routes.result.pose_statics`): the test oracle of
+    :func:`spr3pin.spr3.routes.generic.component_deflect` (several hundred times slower: docs/compliance.md)."""
     check_segments(segments)
     if kin is None:
         kin = inverse_kinematics(params, poses)
@@ -272,200 +267,3 @@ def oracle_deflect(params: Params, poses: ArrayLike | None = None, wrench: Array
     it = progress_bar(it, desc="pinocchio (component, per-pose URDF)", unit="pose", enabled=progress)
     d = collect(kin, "component", [pose_statics(pose_model(params, kin, k, segments), wE[k]) for k in it])
     return PinDeflection(**{**d.__dict__, "left_out": left_out(params)})
-
-
-# ------------------------------------------------------------------------------------------ the fast route
-
-
-@dataclass
-class FastModel:
-    """The component URDF model loaded once, with what :func:`deflect` updates in place per pose."""
-
-    robot: pm.Spr3Model
-    segments: int
-    layout: Layout
-    beam: tuple[tuple[int, ...], ...]  # per limb the joint ids: bend1, axial1, ..., bendN, axialN, R_ty
-    body: tuple[int, ...]  # per limb the joint id of limb<i>_p (its body: the B-end piece)
-    platform: int  # joint id of limb1_r (the platform body)
-    lumped_cols: tuple[int, ...]  # positions in layout.flat of [p1, y1, p2, y2, p3, y3]
-
-
-def fast_model(params: Params, segments: int = 20) -> FastModel:
-    """The model of :func:`deflect`, cached per parameter set, segment count and thread (its ``pin.Model``
-    and ``pin.Data`` are work space, changed in place)."""
-    check_segments(segments)
-    return _fast_model(params, int(segments), threading.get_ident())
-
-
-def clear_cache() -> None:
-    """Forget the cached models (e.g. to time a fresh build)."""
-    _fast_model.cache_clear()
-
-
-@lru_cache(maxsize=4)
-def _fast_model(params: Params, segments: int, thread: int) -> FastModel:
-    ref = inverse_kinematics(params, robot_mod.reference_pose(params))
-    m = pm.from_robot(robot(params, ref, 0, segments), params)
-    model = m.model
-    jid = model.getJointId
-    beam = tuple(tuple(jid(f"limb{i}_{kind}{n + 1}") for n in range(segments) for kind in ("bend", "axial"))
-                 + (jid(f"limb{i}_R_ty"),) for i in robot_mod.LIMBS)
-    lay = layout(m, segments)
-    pos = {v: k for k, v in enumerate(lay.flat)}
-    lumped = tuple(pos[m.idx_v(n)] for i in robot_mod.LIMBS for n in (robot_mod.joint_name(i, "p"), f"limb{i}_y4"))
-    return FastModel(robot=m, segments=segments, layout=lay, beam=beam,
-                     body=tuple(jid(robot_mod.joint_name(i, "p")) for i in robot_mod.LIMBS),
-                     platform=jid(robot_mod.joint_name(1, "r")), lumped_cols=lumped)
-
-
-def set_pose(fm: FastModel, params: Params, q: np.ndarray) -> None:
-    """Set the beams of the limb lengths q (3,) in the model: hinge placements and piece inertias (those of
-    :func:`beam_joints` and :func:`robot`: hinges h = q/N apart from xi_1 = (N - 1/2) h to xi_N = h/2)."""
-    model, t, N = fm.robot.model, params.mass.t, fm.segments
-    L = 2.0 * params.mass.l_L
-    rho = params.mass.m_L / L
-    M = pin.SE3.Identity()
-    I_piece = PIECE_INERTIA * np.eye(3)
-    for k in range(3):
-        qk = float(q[k])
-        h = qk / N
-        x1, hi = (N - 0.5) * h, max(L, qk)
-        ids = fm.beam[k]
-        M.translation = np.array([0.0, 0.0, -x1])
-        model.jointPlacements[ids[0]] = M
-        M.translation = np.array([0.0, 0.0, h])
-        for n in range(1, N):
-            model.jointPlacements[ids[2 * n]] = M
-        M.translation = np.array([0.0, 0.0, 0.5 * h])
-        model.jointPlacements[ids[-1]] = M
-        mid_i = pin.Inertia(rho * h, np.array([t, 0.0, 0.5 * h]), I_piece)
-        for n in range(N - 1):
-            model.inertias[ids[2 * n + 1]] = mid_i
-        model.inertias[ids[2 * N - 1]] = pin.Inertia(0.5 * rho * h, np.array([t, 0.0, 0.25 * h]), I_piece)
-        model.inertias[fm.body[k]] = pin.Inertia(rho * (hi - x1), np.array([t, 0.0, -0.5 * (x1 + hi)]), I_piece)
-
-
-@dataclass(frozen=True)
-class _Lin:
-    Jc: np.ndarray  # (n, 12, nv)
-    Jf: np.ndarray  # (n, 6, nv)
-    g_platform: np.ndarray  # (n, nv)
-    g_limbs: np.ndarray  # (n, nv)
-
-
-def _linearise(fm: FastModel, params: Params, kin: Kinematics, rows: range) -> _Lin:
-    """Pinocchio at the poses ``rows`` of ``kin``: closure and tool Jacobians, generalised gravity of the
-    platform (from the Jacobian of its centre of mass) and of the rest (the limbs)."""
-    m = fm.robot
-    model, data = m.model, m.data
-    seeds = pm.seeds(m, kin.take(slice(rows.start, rows.stop)))
-    n, nv = len(rows), model.nv
-    Jc, Jf = np.empty((n, 6 * len(m.constraints), nv)), np.empty((n, 6, nv))
-    gp, gl = np.empty((n, nv)), np.empty((n, nv))
-    gvec = np.array(model.gravity.linear)
-    mP = model.inertias[fm.platform].mass
-    lever = np.array(model.inertias[fm.platform].lever)
-    for r, k in enumerate(rows):
-        set_pose(fm, params, kin.q[k])
-        qk, Jc[r], Jf[r] = pm.assemble_linearised(m, kin.r[k], seeds[r], tol=ASSEMBLY_TOL)
-        J = np.array(pin.getJointJacobian(model, data, fm.platform, pin.LOCAL_WORLD_ALIGNED))
-        arm = data.oMi[fm.platform].rotation @ lever
-        g = np.array(pin.computeGeneralizedGravity(model, data, qk))
-        skew = np.array([[0.0, -arm[2], arm[1]], [arm[2], 0.0, -arm[0]], [-arm[1], arm[0], 0.0]])
-        Jcom = J[:3] - skew @ J[3:]  # v_com = v_o + omega x arm
-        gp[r] = -mP * (Jcom.T @ gvec)
-        gl[r] = g - gp[r]
-    return _Lin(Jc=Jc, Jf=Jf, g_platform=gp, g_limbs=gl)
-
-
-@dataclass(frozen=True)
-class _BlockCompliance:
-    """The block-diagonal spring compliance of N poses, kept compact: the 1x1 blocks as a diagonal (N, k) and
-    the larger ones (S joints, limb-body coupling) as (start, (N, s, s))."""
-
-    diag: np.ndarray
-    dense: tuple[tuple[int, np.ndarray], ...]
-
-    def times(self, f: np.ndarray) -> np.ndarray:
-        """(N, k) C f."""
-        u = self.diag * f
-        for o, v in self.dense:
-            s = v.shape[1]
-            u[:, o:o + s] = np.matmul(v, f[:, o:o + s, None])[..., 0]
-        return u
-
-    def congruence(self, Jp: np.ndarray) -> np.ndarray:
-        """(N, 6, 6) J_p C J_p^T (symmetrised)."""
-        Cx = np.matmul(Jp * self.diag[:, None, :], np.swapaxes(Jp, 1, 2))
-        for o, v in self.dense:
-            Jb = Jp[:, :, o:o + v.shape[1]]
-            Cx += Jb @ v @ np.swapaxes(Jb, 1, 2)
-        return 0.5 * (Cx + np.swapaxes(Cx, 1, 2))
-
-
-def _compact(values: list[np.ndarray], n: int) -> _BlockCompliance:
-    k = sum(v.shape[1] for v in values)
-    diag = np.zeros((n, k))
-    pos, col, dense = [], [], []
-    o = 0
-    for v in values:
-        s = v.shape[1]
-        if s == 1:
-            pos.append(o)
-            col.append(np.broadcast_to(v[:, 0, 0], (n,)))
-        else:
-            dense.append((o, np.broadcast_to(v, (n, s, s))))
-        o += s
-    diag[:, pos] = np.stack(col, -1)
-    return _BlockCompliance(diag=diag, dense=tuple(dense))
-
-
-def _wrench_forces(Jp: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """(N, k) spring forces J_p^T w of wrenches w (N, 6) at the frame."""
-    return np.matmul(w[:, None, :], Jp)[:, 0]
-
-
-def deflect(params: Params, poses: ArrayLike | None = None, wrench: ArrayLike | None = None, *, segments: int = 20,
-            kin: Kinematics | None = None, progress: bool = False) -> PinDeflection:
-    """The component route at N poses (see :func:`spr3pin.spr3.routes.dispatch.pinocchio_deflect`): the model of
-    :func:`fast_model` updated in place per pose, the statics batched (module docstring). Equal to
-    :func:`oracle_deflect` to round-off (tested to 1e-10)."""
-    check_segments(segments)
-    if kin is None:
-        kin = inverse_kinematics(params, poses)
-    fm = fast_model(params, segments)
-    lay = fm.layout
-    wE = as_wrench(wrench, kin.size)
-    sizes = [len(b) for b in lay.idx]
-    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
-    chunks = [range(s, min(s + CHUNK, kin.size)) for s in range(0, kin.size, CHUNK)]
-    chunks = progress_bar(chunks, desc="pinocchio (component)", unit="chunk", enabled=progress)
-    acc: dict[str, list] = {"C": [], "w": [], "parts": [], "blocks": []}
-    for rows in chunks:
-        sub = kin.take(slice(rows.start, rows.stop))
-        lin = _linearise(fm, params, kin, rows)
-        C = _compact(spring_values(params, sub, segments), len(rows))
-        cm = cp.coordinate_map(lin.Jc, lin.Jf, lay.flat)
-        Jp = cm.Jp
-        f_gl = cm.forces(-lin.g_limbs)
-        lc = list(fm.lumped_cols)
-        w_gl = np.linalg.solve(np.swapaxes(Jp[:, :, lc], 1, 2), f_gl[:, lc, None])[..., 0]
-
-        f = {"external": _wrench_forces(Jp, wE[rows.start:rows.stop]), "gravity_platform": cm.forces(-lin.g_platform),
-             "gravity_limbs_lumped": _wrench_forces(Jp, w_gl), "gravity_limbs": f_gl}
-        # per-coordinate shares J_p[:, :, c] (C f)_c, summed per block (the unit-load method, exact)
-        per = {k: np.add.reduceat(Jp * C.times(v)[:, None, :], starts, axis=2) for k, v in f.items()}
-        per["gravity_limbs_distributed"] = per.pop("gravity_limbs") - per["gravity_limbs_lumped"]
-        acc["C"].append(C.congruence(Jp))
-        acc["w"].append(w_gl)
-        acc["blocks"].append(per)
-    blocks = {p: np.concatenate([b[p] for b in acc["blocks"]]) for p in PARTS}  # part -> (N, 6, blocks)
-    parts = {p: blocks[p].sum(axis=2) for p in PARTS}
-    spring_parts = {name: {p: blocks[p][:, :, b] for p in PARTS} for b, name in enumerate(lay.names)}
-    group_parts = {}
-    for g in GROUPS:
-        sel = [b for b, gg in enumerate(lay.groups) if gg == g]
-        group_parts[g] = {p: blocks[p][:, :, sel].sum(axis=2) for p in PARTS}
-    return PinDeflection(kin=kin, springs="component", compliance=np.concatenate(acc["C"]), parts=parts,
-                         wrench_limbs=np.concatenate(acc["w"]), group_parts=group_parts, spring_parts=spring_parts,
-                         left_out=left_out(params))

@@ -1,4 +1,6 @@
-"""The component springs on the URDF model (spr3pin.spr3.routes.component) against the in-code route (spr3pin.spr3.routes.dispatch)."""
+"""The component springs: the per-pose URDF (spr3pin.spr3.routes.component) against the in-code route, and the
+``pinocchio-component`` model (the generic path on the component machine files, spr3pin.spr3.routes.generic)
+against the per-pose URDF."""
 
 from __future__ import annotations
 
@@ -10,7 +12,8 @@ from spr3pin.paper import closedform
 from spr3pin.spr3 import components, twists
 from spr3pin.spr3.kinematics import inverse_kinematics, random_workspace_poses
 from spr3pin.spr3.params import paper_params
-from spr3pin.spr3.routes import component, oracle
+from spr3pin.closedloop import machine_path
+from spr3pin.spr3.routes import component, generic, oracle
 
 from .test_dispatch import rel
 
@@ -62,29 +65,37 @@ def test_model_is_the_urdf_tree_with_massless_spring_links() -> None:
 
 
 @pytest.mark.parametrize("reading, segments", [("settled", 20), ("r4", 3), ("settled", 1)])
-def test_fast_route_equals_the_per_pose_urdf(reading: str, segments: int) -> None:
-    """The fast route (one model, beam set in place, statics batched over chunks) against the per-pose URDF
-    oracle: every output to 1e-10 relative (measured ~1e-11: the URDF's 12 digits), over more poses than
-    one chunk when N is small."""
+def test_component_files_on_the_generic_path_equal_the_per_pose_urdf(reading: str, segments: int,
+                                                                     monkeypatch: pytest.MonkeyPatch) -> None:
+    """The ``pinocchio-component`` model (spr3pin.spr3.machine_files.component_files on the generic path: the limb
+    bodies beams along the P joints, laid out per pose by the loader) against the per-pose URDF oracle: every
+    output to 1e-10 relative (measured <= 2e-11: the oracle's URDF has 12 digits), over more poses than one
+    chunk of the path (its chunk made small). (Before the fast route on the URDF model was retired it equalled
+    it to 5e-11, tests of commit "pinocchio-component = the generic path ...".)"""
     p = paper_params().replace(readings__s_joint_frames=reading)
-    poses = POSES if segments > 1 else random_workspace_poses(p.workspace, component.CHUNK + 3, 4)
+    monkeypatch.setattr(machine_path, "CHUNK", 4)
+    poses = random_workspace_poses(p.workspace, 6, 7)
     kin = inverse_kinematics(p, poses)
     w = closedform.CUTTING_WRENCH
-    e = component.deflect(p, poses, w, segments=segments, kin=kin)
-    o = component.oracle_deflect(p, poses, w, segments=segments, kin=kin)
-    assert_same(e, o)
-    assert e.left_out == o.left_out
+    g = generic.component_deflect(p, poses, w, segments=segments, kin=kin)
+    assert_same(g, component.oracle_deflect(p, poses, w, segments=segments, kin=kin))
+    assert g.left_out == component.left_out(p) and g.springs == "component"
 
 
-def test_fast_model_is_the_urdf_of_the_pose() -> None:
-    """After set_pose the model's joint placements and inertias are those of the URDF written for that pose."""
+def test_files_model_at_a_pose_is_the_urdf_of_the_pose() -> None:
+    """The component files' model laid out at a pose (closedloop.beam_layout.place) has the joint placements and
+    the masses and centres of mass of the URDF written for that pose (the per-pose oracle's), to its 12 digits."""
+    from spr3pin.closedloop import beam_layout
+    from spr3pin.closedloop.machine import Pose
+
     p = paper_params()
     kin = inverse_kinematics(p, POSES)
-    fm = component.fast_model(p, 5)
+    m = generic.machine(p, "component", 5)
+    Q = machine_path.assemble_path(m, [Pose(np.array(r)) for r in kin.r], starts=generic.seeds(m, p, kin))
     for k in range(len(POSES)):
-        component.set_pose(fm, p, kin.q[k])
+        beam_layout.place(m.model, m.layouts, Q[k])
         ref = component.pose_model(p, kin, k, 5).model
-        model = fm.robot.model
+        model = m.model
         assert list(model.names) == list(ref.names)
         for j in range(1, model.njoints):
             assert np.abs(model.jointPlacements[j].homogeneous - ref.jointPlacements[j].homogeneous).max() < 1e-11
@@ -101,7 +112,7 @@ def test_component_lands_on_the_fe_model() -> None:
     if not fe.fe_available():
         pytest.skip("OpenSeesPy is not installed (pip install -e '.[fe]')")
     p = paper_params()
-    e = component.deflect(p, POSES, None, segments=20)
+    e = generic.component_deflect(p, POSES, None, segments=20)
     for k, pose in enumerate(POSES):
         f = fe.fe_deflect(p, pose)
         for c in (1, 3):
@@ -110,34 +121,40 @@ def test_component_lands_on_the_fe_model() -> None:
         assert rel(e.compliance[k][None], fe.fe_compliance(p, pose)[None]) < 1e-4
 
 
-def test_fast_route_platform_gravity_against_finite_differences() -> None:
-    """The platform's generalised gravity from its centre-of-mass Jacobian (g_p = -m_P J_com^T g) equals the
-    central difference of its potential energy V(q) = -m_P g . c(q) along every velocity direction, and the
-    limbs' share is the rest of Pinocchio's g."""
+def test_platform_gravity_against_finite_differences() -> None:
+    """On the component files at a pose: the platform group's generalised gravity (batched, from the joint
+    Jacobians) equals the central difference of its potential energy V(q) = -m_P g . c(q) along every velocity
+    direction, and the whole machine's equals Pinocchio's computeGeneralizedGravity on the model laid out at q
+    (the beams' pieces placed)."""
     import pinocchio as pin
+
+    from spr3pin.closedloop import beam_layout
+    from spr3pin.closedloop.machine import Pose
 
     p = paper_params()
     kin = inverse_kinematics(p, POSES[1])
-    fm = component.fast_model(p, 3)
-    lin = component._linearise(fm, p, kin, range(1))
-    model = fm.robot.model
+    m = generic.machine(p, "component", 3)
+    q = machine_path.assemble_path(m, [Pose(np.array(kin.r[0]))], starts=generic.seeds(m, p, kin))[0]
+    k = machine_path.kinematics(m, q[None])
+    model = m.model
+    beam_layout.place(model, m.layouts, q)
     data = model.createData()
-    q = component.pm.assemble(fm.robot, kin.r[0], component.pm.seeds(fm.robot, kin)[0])
-    inertia = model.inertias[fm.platform]
+    platform = model.getJointId("limb1_r")
+    inertia = model.inertias[platform]
     gvec = np.array(model.gravity.linear)
 
     def energy(qq: np.ndarray) -> float:
         pin.forwardKinematics(model, data, qq)
-        return float(-inertia.mass * gvec @ data.oMi[fm.platform].act(inertia.lever))
+        return float(-inertia.mass * gvec @ data.oMi[platform].act(inertia.lever))
 
     eps = 1e-6
     fd = np.array([(energy(pin.integrate(model, q, eps * e)) - energy(pin.integrate(model, q, -eps * e))) / (2 * eps)
                    for e in np.eye(model.nv)])
+    gp = k.g_groups[0, list(m.load_groups).index("platform")]
     # the central difference's round-off is ~ |V| eps_machine / eps ~ 1e-7 N m here: bound 1e-8 of the largest
-    np.testing.assert_allclose(lin.g_platform[0], fd, rtol=0, atol=1e-8 * np.abs(fd).max())
+    np.testing.assert_allclose(gp, fd, rtol=0, atol=1e-8 * np.abs(fd).max())
     g = np.array(pin.computeGeneralizedGravity(model, data, q))
-    # (the route linearises at the closed-form seed, within the URDF's ~1e-12 of this Newton-assembled q)
-    np.testing.assert_allclose(lin.g_platform[0] + lin.g_limbs[0], g, rtol=0, atol=1e-10 * np.abs(g).max())
+    np.testing.assert_allclose(k.g[0], g, rtol=0, atol=1e-12 * np.abs(g).max())
 
 
 def test_left_out_names_the_self_weight_reading_the_beam_ignores() -> None:
@@ -147,35 +164,17 @@ def test_left_out_names_the_self_weight_reading_the_beam_ignores() -> None:
     assert "'point'" in component.left_out(p.replace(readings__self_weight="point"))["self_weight_reading"]
 
 
-def test_threads_get_their_own_fast_model() -> None:
-    """The fast model is changed in place per pose: threads get their own (cached per thread), and concurrent
-    runs give the serial numbers."""
+def test_threads_get_their_own_machine() -> None:
+    """The component machine's model is laid out in place per pose: threads get their own (cached per thread),
+    and concurrent runs give the serial numbers."""
     from concurrent.futures import ThreadPoolExecutor
 
     p = paper_params()
     batches = [random_workspace_poses(p.workspace, 6, s) for s in range(3)]
-    serial = [component.deflect(p, b, closedform.CUTTING_WRENCH, segments=2).total for b in batches]
+    serial = [generic.component_deflect(p, b, closedform.CUTTING_WRENCH, segments=2).total for b in batches]
     with ThreadPoolExecutor(3) as ex:
-        par = list(ex.map(lambda b: component.deflect(p, b, closedform.CUTTING_WRENCH, segments=2).total, batches))
+        par = list(ex.map(lambda b: generic.component_deflect(p, b, closedform.CUTTING_WRENCH, segments=2).total, batches))
     for a, b in zip(serial, par):
         np.testing.assert_array_equal(a, b)
-    assert component.fast_model(p, 2) is not ThreadPoolExecutor(1).submit(component.fast_model, p, 2).result()
-
-
-@pytest.mark.parametrize("reading, segments", [("settled", 20), ("r4", 3), ("settled", 1)])
-def test_component_files_on_the_generic_path_equal_the_route(reading: str, segments: int) -> None:
-    """The component machine files (spr3pin.spr3.machine_files.component_files: the limb bodies beams along the P
-    joints, laid out per pose by the loader) on the generic path against the fast route and the per-pose URDF
-    oracle: every output to 1e-10 relative (measured <= 5e-11, the group shares of the self-weight part)."""
-    from spr3pin.spr3.routes import generic
-
-    p = paper_params().replace(readings__s_joint_frames=reading)
-    poses = random_workspace_poses(p.workspace, 12, 7)
-    kin = inverse_kinematics(p, poses)
-    w = closedform.CUTTING_WRENCH
-    g = generic.component_deflect(p, poses, w, segments=segments, kin=kin)
-    assert_same(g, component.deflect(p, poses, w, segments=segments, kin=kin))
-    few = kin.take(slice(0, 4))
-    assert_same(generic.component_deflect(p, poses[:4], w, segments=segments, kin=few),
-                component.oracle_deflect(p, poses[:4], w, segments=segments, kin=few))
-    assert g.left_out == component.left_out(p) and g.springs == "component"
+    m = generic.machine(p, "component", 2)
+    assert m is not ThreadPoolExecutor(1).submit(generic.machine, p, "component", 2).result()
