@@ -156,3 +156,33 @@ def test_deflect_robot_nonlinear_equals_the_builtin_one(spr3_dir, capsys):
         x, y = np.array(a["nonlinear"][k]), np.array(b["nonlinear"][k])
         assert np.abs(x - y).max() <= 1e-8 * np.abs(y).max(), k
     assert abs(a["nonlinear"]["relative_difference"] / b["nonlinear"]["relative_difference"] - 1) < 1e-4
+
+
+def test_component_files_through_deflect(spr3_dir, tmp_path, capsys):
+    """``urdf --with-springs --segments N`` writes the component machine files in spr3_component/; ``deflect
+    --robot`` on them equals the built-in pinocchio-component model (the same generic path) to 1e-10; a broken
+    beam key in them is one line naming the file and the key, exit 2, nothing on stdout."""
+    d = tmp_path / "m"
+    assert cli.main(["urdf", "--out", str(d), "--with-springs", "--segments", "3"]) == 0
+    capsys.readouterr()
+    comp = d / "spr3_component"
+    assert {p.name for p in comp.iterdir()} == {"spr3_component.urdf", "spr3_component.closures.yaml", "spr3_component.springs.toml"}
+    pose = ["0.3", "-0.4", "1.35"]
+    a = run_json(capsys, "deflect", "--robot", str(comp), "--pose", *pose, "--wrench", *WRENCH)
+    b = run_json(capsys, "deflect", "--pose", *pose, "--wrench", *WRENCH, "--route", "pinocchio", "--springs", "component",
+                 "--segments", "3")
+    for ka, kb in (("external", "external"), ("gravity", "gravity"), ("gravity/platform", "gravity_platform"), ("total", "total")):
+        x, y = np.array(a["twist"][ka]), np.array(b["twist"][kb])
+        assert np.abs(x - y).max() <= 1e-10 * np.abs(y).max(), ka
+    C, D = np.array(a["compliance"]), np.array(b["compliance"])
+    assert np.abs(C - D).max() <= 1e-10 * np.abs(D).max()
+    springs = comp / "spr3_component.springs.toml"
+    text = springs.read_text()
+    assert 'along = "limb1_p"' in text
+    springs.write_text(text.replace('along = "limb1_p"', 'along = "limb1_s1"', 1))
+    assert cli.main(["deflect", "--robot", str(comp), "--pose", *pose]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1 and err.startswith("spr3pin deflect: error: ") and "beam[0].along" in err, err
+    assert "spr3_component.springs.toml" in err and "not prismatic" in err, err
+    assert cli.main(["urdf", "--out", str(tmp_path / "n"), "--segments", "3"]) == 2
+    assert "--segments needs --with-springs" in capsys.readouterr().err
