@@ -5,8 +5,8 @@ route that predicts the deflection can be plugged in: the paper's closed form (E
 :func:`closed_form`, ``"paper"``), the completed closed form (the paper's plus the three terms that the FE
 frame shows it leaves out, :mod:`spr3pin.paper.completed`, :func:`completed_form`, ``"completed"``), the
 Pinocchio route with the paper's lumped springs on the URDF model (:func:`pinocchio_lumped`,
-``"pinocchio"``), with a spring per component (:func:`pinocchio_component`, ``"pinocchio-component"``, one
-model updated in place per pose: about 1,500 poses/s) and the OpenSees FE frame (:func:`fe_frame`, ``"fe"``).
+``"pinocchio"``), with a spring per component (:func:`pinocchio_component`, ``"pinocchio-component"``, the
+generic machine path on the 3-SPR's component machine files, the limb beams laid out per pose) and the OpenSees FE frame (:func:`fe_frame`, ``"fe"``).
 A model must be a module-level function (picklable) so that sweeps can ship it to worker processes or a Dask
 cluster. The closed forms (``paper``, ``completed``) also register their batched ``deflect`` with the
 decomposition (:func:`get_decomposed`), which the maps (Figs. 9-12) and the exact sensitivities need; the

@@ -16,7 +16,8 @@ Files of a machine (``NAME.urdf`` given, or the one ``NAME.urdf`` of a folder th
     - ``matrix``: a constant k x k block;
     - ``variable`` (a joint), ``offset`` (m or rad) and ``coefficients`` [M0, M1, ...] (k x k each): the
       block sum_n M_n s^n, s = offset + value of the joint (e.g. a lead screw whose free length is the
-      actuator's length);
+      actuator's length); ``powers`` (distinct integers, negative allowed, one per matrix; default 0, 1, ...)
+      the n of each M_n (e.g. a beam segment's (L / N) / EI(L) with EI a cubic over a polynomial);
     - ``frame`` and ``point_compliance`` (3 x 3, m/N): a linear compliance given in the axes of a frame of
       the model, seen by the block's prismatic joints: A^T R C R^T A, A = (3, k) their axes in the world
       and R the frame's rotation (the joint-space compliance of a point compliance, as Eqs. 29-31 of the
@@ -33,6 +34,17 @@ Files of a machine (``NAME.urdf`` given, or the one ``NAME.urdf`` of a folder th
   (the other bending plane), ``axial``/``EA`` (prismatic joints, N), ``torsion``/``GJ``: each joint a
   stiffness EI/l (EA/l, GJ/l), l = length / segments (midpoint springs: the tip deflection of a
   cantilever is P L^3 / (3 EI) (1 - 1 / (4 N^2))).
+
+  A ``[[beam]]`` along a joint (:mod:`.beam_layout`): ``along`` (a prismatic joint) and ``offset`` (m) in
+  place of ``length``: the beam's length is L = offset + the joint's value, and the loader lays the chain out
+  again at every configuration; ``end`` (the joint after the chain, at the beam's end), ``direction`` (the
+  beam's axis in the chain's frames, from its root link to ``end``, default [0, 0, 1]); the URDF holds the
+  chain for L = offset (hinges at (k - 1/2) offset / N from the end, the bending joint first at each, origins
+  without rotation, the chain's joints in ``name_virtual``); optionally ``mass`` (kg) over ``span`` (m): a
+  uniform line mass from the end over [0, max(span, L)], at ``mass_offset`` (m) across the axis, shared out as
+  point masses on the segments' bodies and the root link (not in the URDF's inertials). Its joint lists
+  (``bending``, ``axial``, ...) name the chain; its segments' springs are ``[[spring]]`` blocks (e.g.
+  polynomials in ``along``): no section property.
 
   ``[loads.groups]`` name -> joints whose bodies form a load group (the gravity of each group is
   reported on its own; the rest of the weight as ``other``). A joint's body is its child link and the
