@@ -144,12 +144,12 @@ def gravities(t: Tree, qs: np.ndarray, J: np.ndarray, origins: dict[int, np.ndar
                 L = Rp @ P[:, 5] if lv is None else np.einsum("nij,nj->ni", Rp, lv)
                 C[:, j] = pj + L
             else:
-                a, b = (k + 1) % 3, (k + 2) % 3
+                ia, ib = (k + 1) % 3, (k + 2) % 3
                 cs, sn = np.cos(x), np.sin(x)
                 Rj = np.empty_like(Rp)
                 Rj[:, :, k] = Rp[:, :, k]
-                Rj[:, :, a] = cs * Rp[:, :, a] + sn * Rp[:, :, b]
-                Rj[:, :, b] = cs * Rp[:, :, b] - sn * Rp[:, :, a]
+                Rj[:, :, ia] = cs * Rp[:, :, ia] + sn * Rp[:, :, ib]
+                Rj[:, :, ib] = cs * Rp[:, :, ib] - sn * Rp[:, :, ia]
                 pj = p[parent] + T0
                 lever = P[:, 10] if lv is None else lv  # R0 l = l
                 C[:, j] = pj + (Rj @ lever if lv is None else np.einsum("nij,nj->ni", Rj, lever))
@@ -161,6 +161,7 @@ def gravities(t: Tree, qs: np.ndarray, J: np.ndarray, origins: dict[int, np.ndar
         if j + 1 in origins or j + 1 in inertias:  # this joint's translation and lever factors per configuration
             R0 = t.rotations[j]
             t0 = origins[j + 1] if j + 1 in origins else np.broadcast_to(P[:, 3 if prismatic else 9], (n, 3))
+            mats: tuple[np.ndarray, ...]
             if prismatic:
                 cols, mats = [3, 5], (R0,)
             else:
@@ -201,8 +202,9 @@ def gravities(t: Tree, qs: np.ndarray, J: np.ndarray, origins: dict[int, np.ndar
         if parent > 0:
             Ms[parent - 1] += Ms[b]
             Hs[parent - 1] += Hs[b]
-    cols = t.columns
+    assert t.columns is not None
+    vcols = t.columns
     out = np.zeros((n, t.keep.shape[0], vg.shape[1]))
-    gwc = np.swapaxes(gw[:, cols], 0, 1)  # (nb, N, 3)
-    out[:, :, cols] = -np.moveaxis(Ms * vg[:, cols].T[:, :, None] + np.einsum("bnsx,bnx->bns", Hs, gwc), 0, 2)
+    gwc = np.swapaxes(gw[:, vcols], 0, 1)  # (nb, N, 3)
+    out[:, :, vcols] = -np.moveaxis(Ms * vg[:, vcols].T[:, :, None] + np.einsum("bnsx,bnx->bns", Hs, gwc), 0, 2)
     return out

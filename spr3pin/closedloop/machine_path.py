@@ -436,6 +436,7 @@ def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays
     reduce_free, remainders = opts.free, opts.remainders
     n, nv = kin.q.shape[0], m.model.nv
     splits = [_split(b) for b in blocks] if splits is None else splits
+    rests: dict[str, list[np.ndarray | None]]
     co = _coordinate_form(kin, blocks, splits, loads, reduce, reduce_free, remainders, nv)
     if co is not None:
         C, dq_u, D, F, Fu, wrenches, loads, parts, rests = co
@@ -483,7 +484,7 @@ def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays
                 if remainders:  # what the wrench leaves of tau, as its own load (not a difference of two solutions)
                     loads[f"{p}/remainder"] = (tau - loads[p][0], 0.0, set())
         parts = list(loads)
-        rests: dict[str, list[np.ndarray | None]] = {}
+        rests = {}
         T = np.zeros((n, nv, len(parts)))
         for j, p in enumerate(parts):
             tau, s, keep = loads[p]
@@ -539,8 +540,8 @@ def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays
         for k, bi in enumerate(single):
             out["block_shares"][blocks[bi].spec.name] = {parts[j]: SH[j][:, k] for j in shared}
             by_group.setdefault(blocks[bi].terms[0].group, []).append(k)
-        for g, ks in by_group.items():
-            acc = out["group_shares"].setdefault(g, {})
+        for grp, ks in by_group.items():
+            acc = out["group_shares"].setdefault(grp, {})
             sel = slice(ks[0], ks[-1] + 1) if ks == list(range(ks[0], ks[-1] + 1)) else ks
             for j in shared:
                 total = SH[j][:, sel].sum(axis=1)

@@ -120,11 +120,13 @@ def test_twin_springs_are_the_lumped_blocks(p, confs, conf):
     assert max(T.weld_violation(mm, md)) < 1e-9
 
 
-def test_cli_with_springs_writes_seven_files(tmp_path, capsys):
+def test_cli_with_springs_writes_seven_files_and_the_component_folder(tmp_path, capsys):
     assert main(["urdf", "--out", str(tmp_path), "--with-springs"]) == 0
     names = sorted(x.name for x in tmp_path.iterdir())
     assert names == sorted([U.URDF_NAME, U.CLOSURES_NAME, U.MJCF_NAME, f"{T.STEM}.urdf", f"{T.STEM}.closures.yaml",
-                            f"{T.STEM}.springs.toml", f"{T.STEM}.xml"])
+                            f"{T.STEM}.springs.toml", f"{T.STEM}.xml", "spr3_component"])
+    assert sorted(x.name for x in (tmp_path / "spr3_component").iterdir()) == sorted(
+        f"spr3_component{s}" for s in (".urdf", ".closures.yaml", ".springs.toml"))
     assert f"{T.STEM}.springs.toml" in capsys.readouterr().out
     assert "name_virtual: [limb1_y4, limb2_y4, limb3_y4]" in (tmp_path / f"{T.STEM}.closures.yaml").read_text()
 
