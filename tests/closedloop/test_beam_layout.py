@@ -9,6 +9,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from spr3pin import cli
 from spr3pin.closedloop import beam_layout, description, export, machine_path
@@ -163,3 +165,28 @@ def test_fe_frame_refuses_a_beam_along_a_joint(tmp_path: Path) -> None:
     m = description.load(T.write(tmp_path / "t", 2))
     with pytest.raises(InputError, match="follows a joint"):
         fe_machine.build(m, configurations(m)[0])
+
+
+@given(segments=st.integers(1, 12), slide=st.floats(-0.6, 1.5), force=st.floats(1.0, 1e4))
+@settings(max_examples=25, deadline=None)
+def test_sag_follows_any_length_and_load(tmp_path_factory: pytest.TempPathFactory, segments: int, slide: float, force: float) -> None:
+    """For any segment count, slider value and tip force: the midpoint chain's sag P L^3 / (3 EI) (1 - 1 / (4 N^2))
+    with L = L0 + s (linear in P), the tool's compliance C_zz the same per unit force (1e-12)."""
+    m = _telescope(tmp_path_factory, segments)
+    Q = np.zeros((1, m.model.nq))
+    Q[0, m.model.idx_qs[m.model.getJointId("slide")]] = slide
+    r = machine_path.deflect_path(m, qs=Q, wrench=[0.0, 0.0, -force, 0.0, 0.0, 0.0], gravity=0.0)
+    L = T.L0 + slide
+    unit = L**3 / (3.0 * T.EI) * (1.0 - 1.0 / (4.0 * segments**2))
+    assert abs(r.parts["external"][0, 2] + force * unit) <= 1e-12 * force * unit
+    assert abs(r.compliance[0, 2, 2] - unit) <= 1e-12 * unit
+
+
+_TELESCOPES: dict[int, description.Machine] = {}
+
+
+def _telescope(factory: pytest.TempPathFactory, segments: int) -> description.Machine:
+    """The telescope of ``segments`` segments, loaded once per test session (hypothesis draws many)."""
+    if segments not in _TELESCOPES:
+        _TELESCOPES[segments] = description.load(T.write(factory.mktemp("telescope"), segments))
+    return _TELESCOPES[segments]
