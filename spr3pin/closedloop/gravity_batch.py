@@ -13,7 +13,9 @@ S_k the bodies of the subtree of column k's joint; a group of bodies (the others
 come from the forward kinematics written over arrays (R_j = R_parent R_placement exp([a] q_j), p_j = p_parent
 + R_parent t_placement (+ R_parent R_placement a q_j for a prismatic joint), c_j = p_j + R_j lever_j), where
 every joint has one coordinate (revolute about an axis, or prismatic); else :func:`tree` is None and the caller
-asks Pinocchio per pose. Equal to Pinocchio's to round-off (tests/closedloop/test_gravity_batch.py: 1e-12 of
+asks Pinocchio per pose. M_k and H_k are the subtree sums, accumulated from the leaves; a model laid out per
+configuration (:mod:`.beam_layout`) gives its joints' origins and its bodies' masses and levers per
+configuration. Equal to Pinocchio's to round-off (tests/closedloop/test_gravity_batch.py: 1e-12 of
 the largest entry).
 """
 

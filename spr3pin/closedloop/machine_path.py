@@ -13,6 +13,12 @@ stiffness and rigid rows, the null-space statics (:mod:`.statics_batch`) of ever
 unit wrenches, and the shares of the blocks and component groups (unit-load method, see
 :meth:`spr3pin.closedloop.statics.LinearStatics.contributions`).
 
+Where every block is a compliance without rigid direction and the springs' coordinates are coordinates of the
+mobility (the other joints as many as the closures' rows, their block of Jc regular), the statics is solved in
+those coordinates (:func:`_coordinate_form`: f = G^T tau, dq_s = C_s f, no nv x nv matrix); else by the null
+space of the closures and the rigid rows. Beams along a joint (:mod:`.beam_layout`) are laid out at each
+pose before its Jacobians, and the batched gravity takes their origins and inertias per pose.
+
 Load parts (as in :func:`spr3pin.closedloop.machine.deflect`): ``external`` (J_f^T w, no rest), ``gravity``
 (-s g(q), every gravity rest), ``gravity/<group>`` (-s g_group(q), the rests of that group), ``gravity/other``
 (the rest of the weight, the rests of no group) and ``total``; s the gravity factor; and the caller's
