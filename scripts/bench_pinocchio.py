@@ -10,10 +10,12 @@ shares):
   one-off build time is printed separately, the rate is with the machine loaded), the limbs' self-weight sag
   as the files' gravity rests;
 * pinocchio lumped (in code): spr3pin.spr3.routes.oracle.in_code_deflect(springs="lumped"), a model per pose;
-* pinocchio component: pinocchio_deflect(springs="component", segments=N) (spr3pin.spr3.routes.component: the
-  URDF model loaded once, the beam set in place per pose, the statics batched), side by side with the lumped
-  route on the same poses; its oracles component.oracle_deflect (a URDF per pose) and
-  in_code_deflect(springs="component") (a model built in code per pose);
+* pinocchio component: pinocchio_deflect(springs="component", segments=N) (spr3pin.spr3.routes.generic: the
+  generic machine path on the 3-SPR's component machine files, loaded once, the limb beams laid out per pose by
+  the loader, the statics batched), side by side with the lumped route on the same poses; its oracles
+  component.oracle_deflect (a URDF per pose) and in_code_deflect(springs="component") (a model built in code per
+  pose). (The fast route on the URDF model it replaced was measured beside it by this script at the commit that
+  switched the model, "pinocchio-component = the generic path ...": docs/design.md.)
 * closed form, batched: spr3pin.paper.deflect on all poses at once; and a plain per-pose loop of it.
 Each rate is the best of --repeat runs (the machine is shared). BLAS threads are pinned to 1.
 """
@@ -73,9 +75,8 @@ def main() -> int:
     generic.machine(p)
     build_s = time.perf_counter() - t
     dispatch.pinocchio_deflect(p, pl[:5], w)  # warm-up (imports, first calls)
-    component.clear_cache()
     t = time.perf_counter()
-    component.fast_model(p, a.segments)
+    generic.machine(p, "component", a.segments)
     build_c = time.perf_counter() - t
     dispatch.pinocchio_deflect(p, pl[:5], w, springs="component", segments=a.segments)
     pc = pl[: a.component_poses]

@@ -13,6 +13,12 @@ stiffness and rigid rows, the null-space statics (:mod:`.statics_batch`) of ever
 unit wrenches, and the shares of the blocks and component groups (unit-load method, see
 :meth:`spr3pin.closedloop.statics.LinearStatics.contributions`).
 
+Where every block is a compliance without rigid direction and the springs' coordinates are coordinates of the
+mobility (the other joints as many as the closures' rows, their block of Jc regular), the statics is solved in
+those coordinates (:func:`_coordinate_form`: f = G^T tau, dq_s = C_s f, no nv x nv matrix); else by the null
+space of the closures and the rigid rows. Beams along a joint (:mod:`.beam_layout`) are laid out at each
+pose before its Jacobians, and the batched gravity takes their origins and inertias per pose.
+
 Load parts (as in :func:`spr3pin.closedloop.machine.deflect`): ``external`` (J_f^T w, no rest), ``gravity``
 (-s g(q), every gravity rest), ``gravity/<group>`` (-s g_group(q), the rests of that group), ``gravity/other``
 (the rest of the weight, the rests of no group) and ``total``; s the gravity factor; and the caller's
@@ -31,7 +37,7 @@ from numpy.typing import ArrayLike
 
 from ..errors import InputError, ReachError
 from ..io import progress
-from . import gravity_batch
+from . import beam_layout, gravity_batch
 from . import machine_springs as ms
 from . import statics as st
 from .arrays import real_array
@@ -67,6 +73,9 @@ def _cache(m: Machine) -> _Cache:
                    cdatas=[cm.createData() for cm in m.constraints],
                    revolute=np.array([m.model.idx_vs[j] for j in range(1, m.model.njoints)
                                       if m.model.joints[j].shortname().startswith("JointModelR") and m.model.joints[j].nq == 1], int))
+        if m.layouts and c.tree is None:
+            raise InputError(f"beam {m.layouts[0].name!r} follows a joint: its statics need every joint of the machine of "
+                             "one coordinate (revolute about an axis, or prismatic)")
         m.cache["path"] = c
     return c
 
@@ -185,6 +194,9 @@ class _KinArrays:
         them so), which are then read, not computed again."""
         m, c = self.m, self.c
         model, data = m.model, m.data
+        # (the bodies' inertias are not needed here: done() gives the gravity from the layouts' arrays)
+        if m.layouts and beam_layout.place(model, m.layouts, q, inertias=c.tree is None):
+            at_q = False  # the beams along a joint laid out at q: what the assembly left was computed on another layout
         if not at_q:
             pin.computeJointJacobians(model, data, q)
         nv = model.nv
@@ -214,7 +226,13 @@ class _KinArrays:
         if self.c.chains is not None and self.rot:
             self.rot = frame_rotations(self.m, qs)
         if self.c.tree is not None and len(qs):
-            G = gravity_batch.gravities(self.c.tree, qs, self.J)
+            origins: dict[int, np.ndarray] = {}
+            inertias: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+            for lay in self.m.layouts:  # the beams along a joint: their origins and bodies per configuration
+                o, mass, com = beam_layout.arrays(lay, qs)
+                origins.update({j: o[:, k] for k, j in enumerate(lay.joints)})
+                inertias.update({j: (mass[:, k], com[:, k]) for k, j in enumerate(lay.bodies)})
+            G = gravity_batch.gravities(self.c.tree, qs, self.J, origins, inertias)
             self.g, self.gg = G[:, 0], G[:, 1:]
         return MachineKinematics(q=qs, J=self.J, Jc=self.Jc, Jf=self.Jf, placement=self.placement, rotations=self.rot,
                                  g=self.g, g_groups=self.gg)
@@ -404,6 +422,9 @@ def _split(b: ms.BlockArrays, rtol: float = 1e-12) -> tuple[np.ndarray, np.ndarr
     n, k = b.matrix.shape[:2]
     if b.spec.kind == "stiffness":
         return np.zeros(n, int), np.zeros((n, k)), np.zeros((n, k, k))
+    if k == 1:  # the compliance itself, no eigen-decomposition
+        c = b.matrix[:, 0, :]
+        return (c[:, 0] <= 0.0).astype(int), c, np.ones((n, 1, 1))
     c, U = np.linalg.eigh(b.matrix)
     top = c.max(axis=1)
     pos = np.where(top[:, None] > 0, c > rtol * np.maximum(top, 0.0)[:, None], False)
@@ -412,98 +433,129 @@ def _split(b: ms.BlockArrays, rtol: float = 1e-12) -> tuple[np.ndarray, np.ndarr
 
 def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays], loads: dict, labels: Sequence[str],
              splits: list[tuple[np.ndarray, np.ndarray, np.ndarray]] | None = None,
-             reduce: dict[str, np.ndarray] | None = None) -> dict[str, Any]:
+             reduce: dict[str, np.ndarray] | None = None, opts: _Options | None = None) -> dict[str, Any]:
     """The statics of configurations with equal shapes (rigid rows per block, rank of Jc): arrays over them
     (``splits``: :func:`_split` of the blocks if computed; ``reduce``: the reduced parts of :func:`deflect_path`,
     generalised loads (N, nv))."""
     reduce = reduce or {}
+    opts = opts or _Options()
+    reduce_free, remainders = opts.free, opts.remainders
     n, nv = kin.q.shape[0], m.model.nv
     splits = [_split(b) for b in blocks] if splits is None else splits
-    Kb_all, Rb_all = [], []
-    K = np.zeros((n, nv, nv))
-    rows = [kin.Jc]
-    for b, (cnt, c, U) in zip(blocks, splits):
-        ix = np.asarray(b.spec.idx, int)
-        if b.spec.kind == "stiffness":
-            Kb, Rb = b.matrix, np.zeros((n, 0, len(ix)))
-        else:
-            nr = int(cnt[0]) if n else 0
-            Up, cp = U[:, :, nr:], c[:, nr:]
-            Kb = (Up / cp[:, None, :]) @ np.swapaxes(Up, 1, 2)
-            Rb = np.swapaxes(U[:, :, :nr], 1, 2)
-        K[:, ix[:, None], ix[None, :]] += Kb
-        if Rb.shape[1]:
-            Rr = np.zeros((n, Rb.shape[1], nv))
-            Rr[:, :, ix] = Rb
-            rows.append(Rr)
-        Kb_all.append(Kb)
-        Rb_all.append(Rb)
-    Jc = np.concatenate(rows, axis=1)
-    spaces = null_spaces(Jc)
-    if len(spaces) > 1:  # kernels of different dimensions (or bases): each group on its own
-        return _merge(n, [(ix, _statics(m, _take(kin, ix), [_take_block(b, ix) for b in blocks],
-                                        {p: (t[ix], s, k) for p, (t, s, k) in loads.items()}, [labels[i] for i in ix],
-                                        reduce={p: t[ix] for p, t in reduce.items()}))
-                          for ix, _ in spaces])
-    Z = spaces[0][1] if spaces else np.zeros((0, nv, 0))
-    bs = batch_statics(K, Jc, kin.Jf, Z, labels=labels if len(labels) > 1 else None)
-    C, dq_u = bs.compliance_and_units()
-    wrenches = {}
-    if reduce:
-        loads = dict(loads)
-        A = np.swapaxes(kin.Jf @ Z, 1, 2)
-        if A.shape[1:] != (6, 6):
-            raise InputError(f"a load reduced to the tool needs a mobility of 6 with the springs' coordinates free; "
-                             f"this machine has {A.shape[1]}")
-        for p, tau in reduce.items():  # w = (J_f Z)^-T Z^T tau: the same work as tau on every motion Z
-            wrenches[p] = np.linalg.solve(A, (np.swapaxes(Z, 1, 2) @ tau[:, :, None]))[:, :, 0]
-            loads[p] = (_external(kin, wrenches[p]), 0.0, set())
-    parts = list(loads)
-    rests: dict[str, list[np.ndarray | None]] = {}
-    T = np.zeros((n, nv, len(parts)))
-    for j, p in enumerate(parts):
-        tau, s, keep = loads[p]
-        rb = [b.rest(keep) if s else None for b in blocks]
-        rests[p] = rb
-        rv = np.zeros((n, nv))
-        for b, x in zip(blocks, rb):
-            if x is not None:
-                rv[:, list(b.spec.idx)] += x
-        T[:, :, j] = tau + s * (K @ rv[:, :, None])[:, :, 0]
-        _check_rests(blocks, rb, Rb_all, labels)
-    D = bs.solve(T)
-    rigid = Jc.shape[1] > kin.Jc.shape[1]
-    if rigid:
-        Tu = np.swapaxes(kin.Jf, 1, 2)
-        lam = bs.multipliers(np.concatenate([T, Tu], axis=2), np.concatenate([D, dq_u], axis=2))
+    rests: dict[str, list[np.ndarray | None]]
+    co = _coordinate_form(kin, blocks, splits, loads, reduce, reduce_free, remainders, nv)
+    if co is not None:
+        C, dq_u, D, F, Fu, wrenches, loads, parts, rests = co
+    else:
+        Kb_all, Rb_all = [], []
+        K = np.zeros((n, nv, nv))
+        rows = [kin.Jc]
+        for b, (cnt, c, U) in zip(blocks, splits):
+            ix = np.asarray(b.spec.idx, int)
+            if b.spec.kind == "stiffness":
+                Kb, Rb = b.matrix, np.zeros((n, 0, len(ix)))
+            else:
+                nr = int(cnt[0]) if n else 0
+                Up, cp = U[:, :, nr:], c[:, nr:]
+                Kb = (Up / cp[:, None, :]) @ np.swapaxes(Up, 1, 2)
+                Rb = np.swapaxes(U[:, :, :nr], 1, 2)
+            K[:, ix[:, None], ix[None, :]] += Kb
+            if Rb.shape[1]:
+                Rr = np.zeros((n, Rb.shape[1], nv))
+                Rr[:, :, ix] = Rb
+                rows.append(Rr)
+            Kb_all.append(Kb)
+            Rb_all.append(Rb)
+        Jc = np.concatenate(rows, axis=1)
+        spaces = null_spaces(Jc)
+        if len(spaces) > 1:  # kernels of different dimensions (or bases): each group on its own
+            return _merge(n, [(ix, _statics(m, _take(kin, ix), [_take_block(b, ix) for b in blocks],
+                                            {p: (t[ix], s, k) for p, (t, s, k) in loads.items()}, [labels[i] for i in ix],
+                                            reduce={p: t[ix] for p, t in reduce.items()}, opts=opts))
+                              for ix, _ in spaces])
+        Z = spaces[0][1] if spaces else np.zeros((0, nv, 0))
+        bs = batch_statics(K, Jc, kin.Jf, Z, labels=labels if len(labels) > 1 else None)
+        C, dq_u = bs.compliance_and_units()
+        wrenches = {}
+        if reduce:
+            loads = dict(loads)
+            V = Z if reduce_free is None else _reduction_space(blocks, Z, reduce_free)
+            A = np.swapaxes(kin.Jf @ V, 1, 2)
+            if A.shape[1:] != (6, 6):
+                raise InputError(f"a load reduced to the tool needs a mobility of 6 with the springs' coordinates "
+                                 f"{'free' if reduce_free is None else 'given free (the others held)'}; this machine has {A.shape[1]}")
+            for p, tau in reduce.items():  # w = (J_f V)^-T V^T tau: the same work as tau on every motion V
+                wrenches[p] = np.linalg.solve(A, (np.swapaxes(V, 1, 2) @ tau[:, :, None]))[:, :, 0]
+                loads[p] = (_external(kin, wrenches[p]), 0.0, set())
+                if remainders:  # what the wrench leaves of tau, as its own load (not a difference of two solutions)
+                    loads[f"{p}/remainder"] = (tau - loads[p][0], 0.0, set())
+        parts = list(loads)
+        rests = {}
+        T = np.zeros((n, nv, len(parts)))
+        for j, p in enumerate(parts):
+            tau, s, keep = loads[p]
+            rb = [b.rest(keep) if s else None for b in blocks]
+            rests[p] = rb
+            rv = np.zeros((n, nv))
+            for b, x in zip(blocks, rb):
+                if x is not None:
+                    rv[:, list(b.spec.idx)] += x
+            T[:, :, j] = tau + s * (K @ rv[:, :, None])[:, :, 0]
+            _check_rests(blocks, rb, Rb_all, labels)
+        D = bs.solve(T)
+        rigid = Jc.shape[1] > kin.Jc.shape[1]
+        if rigid:
+            Tu = np.swapaxes(kin.Jf, 1, 2)
+            lam = bs.multipliers(np.concatenate([T, Tu], axis=2), np.concatenate([D, dq_u], axis=2))
+        # spring forces f = K_b (dq_b - s r_b) + R_b^T lam_b of every part (columns) and of the unit wrenches
+        row = kin.Jc.shape[1]
+        F, Fu = [], []
+        for bi, b in enumerate(blocks):
+            cols = list(b.spec.idx)
+            E = D[:, cols, :].copy()
+            for j, p in enumerate(parts):
+                x = rests[p][bi]
+                if x is not None:
+                    E[:, :, j] -= loads[p][1] * x
+            f, fu = Kb_all[bi] @ E, Kb_all[bi] @ dq_u[:, cols, :]
+            nr = Rb_all[bi].shape[1]
+            if nr:
+                Rt = np.swapaxes(Rb_all[bi], 1, 2)
+                f = f + Rt @ lam[:, row:row + nr, :len(parts)]
+                fu = fu + Rt @ lam[:, row:row + nr, len(parts):]
+                row += nr
+            F.append(f)
+            Fu.append(fu)
     out: dict[str, Any] = {"compliance": C, "parts": {}, "dq": {}, "spring_forces": {}, "block_shares": {}, "group_shares": {},
                            "wrenches": wrenches}
-    # spring forces f = K_b (dq_b - s r_b) + R_b^T lam_b of every part (columns) and of the unit wrenches
-    row = kin.Jc.shape[1]
-    F, Fu = [], []
-    for bi, b in enumerate(blocks):
-        cols = list(b.spec.idx)
-        E = D[:, cols, :].copy()
-        for j, p in enumerate(parts):
-            x = rests[p][bi]
-            if x is not None:
-                E[:, :, j] -= loads[p][1] * x
-        f, fu = Kb_all[bi] @ E, Kb_all[bi] @ dq_u[:, cols, :]
-        nr = Rb_all[bi].shape[1]
-        if nr:
-            Rt = np.swapaxes(Rb_all[bi], 1, 2)
-            f = f + Rt @ lam[:, row:row + nr, :len(parts)]
-            fu = fu + Rt @ lam[:, row:row + nr, len(parts):]
-            row += nr
-        F.append(f)
-        Fu.append(fu)
     TW = kin.Jf @ D
     for j, p in enumerate(parts):
         out["parts"][p] = TW[:, :, j]
         out["dq"][p] = D[:, :, j]
         out["spring_forces"][p] = {b.spec.name: F[bi][:, :, j] for bi, b in enumerate(blocks)}
-    # the shares of every part at once (unit-load method): (P, N, 6) per block and per term
+    # the shares of every part at once (unit-load method): (P, N, 6) per block and per term; the one-coordinate
+    # compliance blocks of one term without rest all at once (share = fu^T c f, an outer product per block)
+    shared = [j for j, p in enumerate(parts) if opts.shares is None or p in opts.shares]
+    single = [bi for bi, b in enumerate(blocks)
+              if b.spec.kind == "compliance" and len(b.spec.idx) == 1 and len(b.terms) == 1 and b.terms[0].rest is None]
+    if single:
+        FU = np.concatenate([Fu[bi] for bi in single], axis=1)  # (n, B, 6)
+        CF = np.concatenate([blocks[bi].matrix[:, 0, 0][:, None, None] * F[bi] for bi in single], axis=1)  # (n, B, P)
+        SH = {j: FU * CF[:, :, j, None] for j in shared}  # part -> (n, B, 6)
+        by_group: dict[str, list[int]] = {}
+        for k, bi in enumerate(single):
+            out["block_shares"][blocks[bi].spec.name] = {parts[j]: SH[j][:, k] for j in shared}
+            by_group.setdefault(blocks[bi].terms[0].group, []).append(k)
+        for grp, ks in by_group.items():
+            acc = out["group_shares"].setdefault(grp, {})
+            sel = slice(ks[0], ks[-1] + 1) if ks == list(range(ks[0], ks[-1] + 1)) else ks
+            for j in shared:
+                total = SH[j][:, sel].sum(axis=1)
+                acc[parts[j]] = acc[parts[j]] + total if parts[j] in acc else total
+    done_blocks = set(single)
     for bi, b in enumerate(blocks):
+        if bi in done_blocks:
+            continue
         cols = list(b.spec.idx)
         if b.spec.kind == "compliance":
             fu = Fu[bi]
@@ -516,10 +568,11 @@ def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays
         else:
             du = dq_u[:, cols, :]
             share = np.moveaxis(np.swapaxes(du, 1, 2) @ (b.matrix @ D[:, cols, :]), 2, 0)
-        for j, p in enumerate(parts):
-            out["block_shares"].setdefault(b.spec.name, {})[p] = share[j]
+        for j in shared:
+            out["block_shares"].setdefault(b.spec.name, {})[parts[j]] = share[j]
         for t in b.terms:
-            kept = [j for j, p in enumerate(parts) if t.rest is None or not loads[p][1] or loads[p][2] is None or t.load in loads[p][2]]
+            kept = [j for j in shared if t.rest is None or not loads[parts[j]][1] or loads[parts[j]][2] is None
+                    or t.load in loads[parts[j]][2]]
             if not kept:
                 continue
             if t.rest is not None:  # a rest term (a zero matrix): s r_t where the part carries it, else zero
@@ -534,7 +587,131 @@ def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays
             acc = out["group_shares"].setdefault(t.group, {})
             for j, g in zip(kept, gs):
                 acc[parts[j]] = acc[parts[j]] + g if parts[j] in acc else g
+    # in the blocks' order, and the groups in the order the blocks' terms name them (the one-coordinate ones came first)
+    out["block_shares"] = {b.spec.name: out["block_shares"][b.spec.name] for b in blocks if b.spec.name in out["block_shares"]}
+    order = list(dict.fromkeys(t.group for b in blocks for t in b.terms))
+    out["group_shares"] = {g: {p: out["group_shares"][g][p] for p in parts if p in out["group_shares"][g]}
+                           for g in order if g in out["group_shares"]}
     return out
+
+
+@dataclass(frozen=True)
+class _Options:
+    """The options of :func:`deflect_path` its statics need: the spring coordinates free in a reduction (None: all),
+    the reduced parts' remainders, the parts whose shares are computed (None: all)."""
+
+    free: tuple[int, ...] | None = None
+    remainders: bool = False
+    shares: frozenset[str] | None = None
+
+
+def _coordinate_form(kin: MachineKinematics, blocks: Sequence[ms.BlockArrays], splits: list[tuple[np.ndarray, np.ndarray, np.ndarray]],
+                     loads: dict, reduce: dict[str, np.ndarray], reduce_free: Sequence[int] | None, remainders: bool,
+                     nv: int) -> tuple[Any, ...] | None:
+    """The statics of :func:`_statics` in the springs' coordinates, where they are coordinates of the mobility:
+    every block a compliance without rigid direction, the joints in no block as many as the closures' rows
+    and their block Jd of Jc regular (the test of :func:`~.statics_batch.null_spaces`); else None. With X =
+    Jd^-1 Jc_s, the motions G = [I; -X] (spring coordinates s, dependent d) span ker Jc and G^T K G = K_s, so
+    per load tau: spring forces f = G^T tau = tau_s - X^T tau_d, deflections dq_s = C_s f + s r (the block
+    compliances, no solve), dq_d = -X dq_s, and C = (J_f G) C_s (J_f G)^T: the same statics without the
+    (nv x nv) matrices. (C, dq_u, D, F, Fu, wrenches, loads, parts, rests) as the general branch gives them."""
+    n = kin.q.shape[0]
+    if n == 0 or not blocks or any(b.spec.kind != "compliance" for b in blocks) or any(c.any() for c, _, _ in splits):
+        return None
+    S = np.array([v for b in blocks for v in b.spec.idx], int)
+    Dd = np.setdiff1d(np.arange(nv), S)
+    Jc = kin.Jc
+    if len(Dd) != Jc.shape[1] or len(np.unique(S)) != len(S):
+        return None
+    if len(Dd):
+        cut = 1e-6 * np.sqrt((Jc**2).sum(axis=(1, 2)))
+        with np.errstate(all="ignore"):
+            try:
+                inv = np.linalg.inv(Jc[:, :, Dd])
+            except np.linalg.LinAlgError:
+                return None
+        if not (np.isfinite(inv).all() and np.all(np.sqrt((inv**2).sum(axis=(1, 2))) * cut < 1.0)):
+            return None
+        X = inv @ Jc[:, :, S]
+    else:
+        X = np.zeros((n, 0, len(S)))
+    JfG = kin.Jf[:, :, S] - kin.Jf[:, :, Dd] @ X  # (n, 6, k)
+    sizes = [len(b.spec.idx) for b in blocks]
+    offs = np.concatenate([[0], np.cumsum(sizes)]).astype(int)
+    ones = [bi for bi, k in enumerate(sizes) if k == 1]
+    diag = np.zeros((n, len(S)))
+    diag[:, offs[ones]] = np.stack([blocks[bi].matrix[:, 0, 0] for bi in ones], axis=1) if ones else 0.0
+    dense = [bi for bi, k in enumerate(sizes) if k > 1]
+
+    def comply(f: np.ndarray) -> np.ndarray:  # C_s f, f (n, k, P)
+        u = diag[:, :, None] * f
+        for bi in dense:
+            o, e = offs[bi], offs[bi + 1]
+            u[:, o:e] = blocks[bi].matrix @ f[:, o:e]
+        return u
+
+    def forces(t: np.ndarray) -> np.ndarray:  # G^T t, t (n, nv, P)
+        return t[:, S] - np.swapaxes(X, 1, 2) @ t[:, Dd]
+
+    def motions(x: np.ndarray) -> np.ndarray:  # G x, x (n, k, P)
+        out = np.zeros((n, nv, x.shape[2]))
+        out[:, S] = x
+        out[:, Dd] = -(X @ x)
+        return out
+
+    wrenches = {}
+    if reduce:
+        loads = dict(loads)
+        if reduce_free is None:
+            cols = np.arange(len(S))
+        else:
+            pos = {int(v): k for k, v in enumerate(S)}
+            cols = np.array([pos[int(v)] for v in reduce_free], int)
+        A = np.swapaxes(JfG[:, :, cols], 1, 2)
+        if A.shape[1:] != (6, 6):
+            raise InputError(f"a load reduced to the tool needs a mobility of 6 with the springs' coordinates "
+                             f"{'free' if reduce_free is None else 'given free (the others held)'}; this machine has {A.shape[1]}")
+        for p, tau in reduce.items():  # w = (J_f G_free)^-T G_free^T tau
+            wrenches[p] = np.linalg.solve(A, forces(tau[:, :, None])[:, cols])[:, :, 0]
+            loads[p] = (_external(kin, wrenches[p]), 0.0, set())
+            if remainders:
+                loads[f"{p}/remainder"] = (tau - loads[p][0], 0.0, set())
+    parts = list(loads)
+    rests: dict[str, list[np.ndarray | None]] = {}
+    f = forces(np.stack([loads[p][0] for p in parts], axis=2))  # (n, k, P)
+    x = comply(f)
+    for j, p in enumerate(parts):
+        _tau, sc, keep = loads[p]
+        rb = [b.rest(keep) if sc else None for b in blocks]
+        rests[p] = rb
+        for bi, r in enumerate(rb):
+            if r is not None:
+                x[:, offs[bi]:offs[bi + 1], j] += sc * r
+    fu = np.swapaxes(JfG, 1, 2)
+    xu = comply(fu)
+    C = JfG @ xu
+    F = [f[:, offs[bi]:offs[bi + 1]] for bi in range(len(blocks))]
+    Fu = [fu[:, offs[bi]:offs[bi + 1]] for bi in range(len(blocks))]
+    return 0.5 * (C + np.swapaxes(C, 1, 2)), motions(xu), motions(x), F, Fu, wrenches, loads, parts, rests
+
+
+def _reduction_space(blocks: Sequence[ms.BlockArrays], Z: np.ndarray, free: Sequence[int]) -> np.ndarray:
+    """(N, nv, k) a basis of the motions of Z (N, nv, m) that leave every spring coordinate outside ``free``
+    (v indices) at zero: Z (Z_s)^-1 E_free where the springs' coordinates s are coordinates of the mobility
+    (Z_s = Z[s] square), else Z times a null space of Z[held] (SVD)."""
+    free = [int(v) for v in free]
+    held = [v for b in blocks for v in b.spec.idx if v not in set(free)]
+    coords = held + free
+    n, _, m = Z.shape
+    if len(coords) == m:
+        E = np.zeros((m, len(free)))
+        E[len(held):] = np.eye(len(free))
+        Zs = Z[:, coords, :]
+        return Z @ np.linalg.solve(Zs, np.broadcast_to(E, (n, m, len(free))))
+    _, sv, Vt = np.linalg.svd(Z[:, held, :])
+    tol = 1e-10 * np.maximum(sv[:, :1], np.finfo(float).tiny)
+    rank = int((sv > tol).sum(axis=1).max()) if sv.size else 0
+    return Z @ np.swapaxes(Vt[:, rank:, :], 1, 2)
 
 
 def _check_rests(blocks: Sequence[ms.BlockArrays], rests: Sequence[np.ndarray | None], Rb: Sequence[np.ndarray],
@@ -592,7 +769,7 @@ class _Labels(Sequence[str]):
 
 
 def _solve_chunk(m: Machine, kin: MachineKinematics, w: np.ndarray, gravity: float, offset: int, total: int,
-                 reduce: dict[str, np.ndarray] | None = None) -> dict[str, Any]:
+                 reduce: dict[str, np.ndarray] | None = None, opts: _Options | None = None) -> dict[str, Any]:
     blocks = ms.evaluate(m, kin.q, kin.J, kin.rotations)
     labels = _Labels(offset, len(kin.q)) if total > 1 else _Labels(0, 0)
     ms.check_batch(blocks, _cache(m).varying, labels or None)
@@ -602,10 +779,10 @@ def _solve_chunk(m: Machine, kin: MachineKinematics, w: np.ndarray, gravity: flo
     splits = np.stack([c for c, _, _ in sp], axis=1) if blocks else np.zeros((len(kin.q), 0), int)
     groups = group_rows(splits)
     if len(groups) == 1:
-        return _statics(m, kin, blocks, loads, labels, sp, reduce)
+        return _statics(m, kin, blocks, loads, labels, sp, reduce, opts)
     return _merge(len(kin.q), [(ix, _statics(m, _take(kin, ix), [_take_block(b, ix) for b in blocks],
                                              {p: (t[ix], s, k) for p, (t, s, k) in loads.items()}, [labels[i] for i in ix],
-                                             reduce={p: t[ix] for p, t in reduce.items()}))
+                                             reduce={p: t[ix] for p, t in reduce.items()}, opts=opts))
                                for ix in groups])
 
 
@@ -615,14 +792,19 @@ LoadParts = Callable[[MachineKinematics], dict[str, np.ndarray]]
 
 def deflect_path(m: Machine, poses: Sequence[Pose] | None = None, wrench: ArrayLike | None = None, *,
                  qs: np.ndarray | None = None, gravity: float = 1.0, starts: ArrayLike | None = None,
-                 reduced: LoadParts | None = None, progress: bool | None = False) -> PathDeflection:
+                 reduced: LoadParts | None = None, reduced_free: Sequence[int] | None = None,
+                 remainders: bool = False, shares: Iterable[str] | None = None,
+                 progress: bool | None = False) -> PathDeflection:
     """The statics of the module docstring at the poses (assembled by :func:`assemble_path`, from ``starts``
     if given) or at the assembled configurations ``qs`` (N, nq), under a wrench w = [F; M] at the tool frame
     (6,) or one per pose (N, 6), and gravity x ``gravity``. ``reduced``: more load parts, generalised loads tau
     (N, nv) computed from the kinematics of each chunk of poses, each reduced to the tool: the wrench that does
     the same work on every motion the closures and the rigid spring rows allow (Z spanning them, a mobility
     of 6), w = (J_f Z)^-T Z^T tau, applied at the tool frame without rest (a part like ``external``; w is in the
-    result's ``wrenches``). ``progress``: a progress bar on stderr (None: when stderr is a terminal and the path
+    result's ``wrenches``); ``reduced_free`` (v indices of spring coordinates): the motions of the reduction those
+    that hold every other spring coordinate at zero (e.g. a machine's lumped springs among its component ones),
+    default all of Z; ``remainders``: also each reduced part's remainder, tau - J_f^T w, as the part
+    ``<name>/remainder`` (without rest: solved as one load, not the difference of two solutions). ``progress``: a progress bar on stderr (None: when stderr is a terminal and the path
     long)."""
     if qs is None and poses is None:
         raise InputError("deflect needs a pose or a configuration")
@@ -636,6 +818,8 @@ def deflect_path(m: Machine, poses: Sequence[Pose] | None = None, wrench: ArrayL
         got = list(np.ravel(w)) if w.size <= 12 else f"shape {w.shape}"
         raise InputError(f"a wrench is [Fx, Fy, Fz, Mx, My, Mz] (finite), or one per pose; got {got}")
     st0 = None if qs is not None or poses is None else _starts(m, starts, poses)
+    opts = _Options(None if reduced_free is None else tuple(int(v) for v in reduced_free), bool(remainders),
+                    None if shares is None else frozenset(shares))
     walk = _Walk()
     resolved: list[str] = []
     qparts: list[np.ndarray] = []
@@ -654,7 +838,7 @@ def deflect_path(m: Machine, poses: Sequence[Pose] | None = None, wrench: ArrayL
             resolved.extend(ra)
         wa = w if w.ndim == 1 else w[a:b]
         red = reduced(kin) if reduced is not None else None
-        pieces.append((np.arange(a, b), kin.placement, _solve_chunk(m, kin, wa, gravity, a, n, red)))
+        pieces.append((np.arange(a, b), kin.placement, _solve_chunk(m, kin, wa, gravity, a, n, red, opts)))
         bar.update(b - a)
     bar.close()
     res = pieces[0][2] if len(pieces) == 1 else _merge(n, [(ix, r) for ix, _, r in pieces])
