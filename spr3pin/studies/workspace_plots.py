@@ -19,6 +19,7 @@ from matplotlib.ticker import AutoLocator, FuncFormatter
 from ..paper.closedform import PAPER_SCALE
 from ..spr3.components import GROUPS
 from .figure_layout import axes_at, suptitle_at_top
+from .frame_canvas import FrameCanvas
 from .workspace import COMPONENTS, PAPER_UNITS, GlobalIndices, LayerGrid
 
 __all__ = ["COMPONENT_NAMES", "GROUP_COLOURS", "GROUP_LABELS", "PNG_COMPRESS_LEVEL", "TICK_LABELSIZE", "FrameCache", "InViewLocator", "MapFrame", "colour_limits", "component_title", "contributions_figure", "convergence_figure", "layer_panel", "layers_figure", "power_of_ten_label", "save_png", "split_figure"]
@@ -45,7 +46,7 @@ def save_png(fig: Figure, path: str | os.PathLike[str] | BinaryIO, dpi: float, c
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from PIL import Image, PngImagePlugin
 
-    canvas = FigureCanvasAgg(fig)
+    canvas = fig.canvas if isinstance(fig.canvas, FrameCanvas) else FigureCanvasAgg(fig)
     fig.set_dpi(dpi)
     canvas.draw()
     rgba = np.asarray(canvas.buffer_rgba())
@@ -162,12 +163,26 @@ class MapFrame:
     """A figure of map panels and colour bars, placed once. :meth:`clear` takes the panels' data away (meshes,
     contours, outlines) so that the frame is filled again; the axes with their ticks and the colour bars stay,
     which is most of the cost of a figure of many panels. The panels' and the bars' tick labels are given
-    their size (:data:`TICK_LABELSIZE`) once, when the frame is built and when a bar is made."""
+    their size (:data:`TICK_LABELSIZE`) once, when the frame is built and when a bar is made.
+
+    The figure's canvas is a :class:`~.frame_canvas.FrameCanvas`: the panels' axes (ticks, tick labels, axis
+    labels, spines) are drawn once and their pixels kept while the panels' places, limits and axis labels stay
+    (:meth:`fixed_key`); a refill draws only the data, the titles and the colour bars over them."""
 
     fig: Figure
     panels: list[Axes]
     bars: list[Axes]
     colorbars: list[Colorbar] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        FrameCanvas(self.fig, self.panels, self.fixed_key)
+
+    def fixed_key(self) -> tuple[object, ...]:
+        """What the panels' fixed part (drawn once) depends on as the figure functions set it: each panel's place,
+        limits, and axis labels with their font sizes."""
+        return tuple((tuple(ax.get_position().bounds), ax.get_xlim(), ax.get_ylim(),
+                      ax.get_xlabel(), ax.xaxis.label.get_fontsize(), ax.get_ylabel(), ax.yaxis.label.get_fontsize())
+                     for ax in self.panels)
 
     def clear(self) -> None:
         for ax in self.panels:
