@@ -11,7 +11,9 @@ from typing import BinaryIO
 
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.cm import ScalarMappable
 from matplotlib.colorbar import Colorbar
+from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 from matplotlib.ticker import AutoLocator, FuncFormatter
@@ -20,6 +22,7 @@ from ..paper.closedform import PAPER_SCALE
 from ..spr3.components import GROUPS
 from .figure_layout import axes_at, suptitle_at_top
 from .frame_canvas import FrameCanvas
+from .panel_field import PolarMeshField
 from .workspace import COMPONENTS, PAPER_UNITS, GlobalIndices, LayerGrid
 
 __all__ = ["COMPONENT_NAMES", "GROUP_COLOURS", "GROUP_LABELS", "PNG_COMPRESS_LEVEL", "TICK_LABELSIZE", "FrameCache", "InViewLocator", "MapFrame", "colour_limits", "component_title", "contributions_figure", "convergence_figure", "layer_panel", "layers_figure", "power_of_ten_label", "save_png", "split_figure"]
@@ -94,34 +97,21 @@ class InViewLocator(AutoLocator):
 TICK_LABELSIZE = 7.0
 
 
-def _triangles(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
-    """(n, 3) vertex indices (C order of X, Y (n_r, n_c)) of two triangles per cell of the mesh, split along
-    the diagonal (i, j)-(i + 1, j + 1); the triangles of zero area (at rho = 0) left out."""
-    n_r, n_c = X.shape
-    i, j = np.meshgrid(np.arange(n_r - 1), np.arange(n_c - 1), indexing="ij")
-    a = (i * n_c + j).ravel()
-    tri = np.concatenate([np.stack([a, a + n_c, a + n_c + 1], axis=1), np.stack([a, a + n_c + 1, a + 1], axis=1)])
-    x, y = X.ravel()[tri], Y.ravel()[tri]
-    area = (x[:, 1] - x[:, 0]) * (y[:, 2] - y[:, 0]) - (x[:, 2] - x[:, 0]) * (y[:, 1] - y[:, 0])
-    return tri[area != 0]
-
-
 def layer_panel(ax, grid: LayerGrid, values: np.ndarray, vmin: float, vmax: float, cmap: str,
-                tick_labelsize: float | None = TICK_LABELSIZE):
-    """One colour map of ``values`` (n_rho, n_theta), in paper units, on the polar layer grid; returns the mesh.
-    ``tick_labelsize``: the tick labels' font size, None to leave it (a :class:`MapFrame`'s panels have it
-    from their build: setting it again walks every tick of both axes).
+                tick_labelsize: float | None = TICK_LABELSIZE) -> ScalarMappable:
+    """One colour map of ``values`` (n_rho, n_theta), in paper units, on the polar layer grid; returns its colour
+    scale (for a colour bar). ``tick_labelsize``: the tick labels' font size, None to leave it (a
+    :class:`MapFrame`'s panels have it from their build: setting it again walks every tick of both axes).
 
-    Colours interpolated linearly (Gouraud) over two triangles per grid cell (``tripcolor``): half the
-    triangles of ``pcolormesh(shading="gouraud")``, which splits each cell into four about its centre."""
-    from matplotlib.tri import Triangulation
-
+    Colours interpolated linearly (Gouraud) over two triangles per grid cell -- the field of ``tripcolor``
+    (half the triangles of ``pcolormesh(shading="gouraud")``, which splits each cell into four about its
+    centre) -- drawn as one image at the canvas's pixels (:class:`~.panel_field.PolarMeshField`)."""
     X, Y, V = _closed(grid, values)
-    tri = Triangulation(X.ravel(), Y.ravel(), _triangles(X, Y))
-    mesh = ax.tripcolor(tri, V.ravel(), shading="gouraud", cmap=cmap, vmin=vmin, vmax=vmax, rasterized=True)
+    scale = ScalarMappable(norm=Normalize(vmin=vmin, vmax=vmax), cmap=cmap)
+    radius, centre = grid.ws.R * 1e3, -grid.ws.f * 1e3
+    ax.add_artist(PolarMeshField(X, Y, scale.to_rgba(V.ravel()), (0.0, centre), grid.rho * 1e3, grid.theta))
     if np.ptp(V) > 0:
         ax.contour(X, Y, V, levels=7, colors="k", linewidths=0.4, alpha=0.6)
-    radius, centre = grid.ws.R * 1e3, -grid.ws.f * 1e3
     ax.add_patch(Circle((0.0, centre), radius, fill=False, lw=0.8, color="k"))
     ax.plot([0.0], [centre], "k+", ms=5, mew=0.8)
     ax.set_aspect("equal")
@@ -132,7 +122,7 @@ def layer_panel(ax, grid: LayerGrid, values: np.ndarray, vmin: float, vmax: floa
             axis.set_major_locator(InViewLocator())
     if tick_labelsize is not None:
         ax.tick_params(labelsize=tick_labelsize)
-    return mesh
+    return scale
 
 
 def _empty_labels_placed(fig: Figure) -> Figure:
@@ -186,7 +176,7 @@ class MapFrame:
 
     def clear(self) -> None:
         for ax in self.panels:
-            for artist in [*ax.collections, *ax.patches, *ax.lines]:
+            for artist in [*ax.artists, *ax.collections, *ax.patches, *ax.lines]:
                 artist.remove()
 
     def colorbar(self, k: int, mesh, **kw) -> Colorbar:

@@ -198,3 +198,38 @@ def test_the_in_view_locator_gives_the_default_ticks_the_axis_draws() -> None:
         assert len(drawn) < len(default.xaxis.get_majorticklocs())  # the default returns ticks beyond the view
         np.testing.assert_array_equal(ours.xaxis.get_majorticklocs(), drawn)
         assert [t.get_text() for t in ours.get_xticklabels()] == [t.label1.get_text() for t in default.xaxis._update_ticks()]
+
+
+def test_a_frame_refilled_for_another_workspace_redraws_its_fixed_part(tmp_path: Path) -> None:
+    """The panels' axes are drawn once per frame (frame_canvas.FrameCanvas) while their places, limits and labels
+    stay: a frame refilled with a grid of another workspace (other limits, ticks and layer labels) draws them
+    anew, and so has the pixels of a figure made new for that grid."""
+    from dataclasses import replace
+
+    params = paper_params()
+    small = replace(params.workspace, R=0.5 * params.workspace.R, H=params.workspace.H + 0.05)
+    grids = [layer_grid(params.workspace, 5), layer_grid(small, 5)]
+    tw = np.random.default_rng(2).normal(size=grids[0].shape + (6,)) * 1e-5
+    frames = FrameCache()
+    first = _pixels(layers_figure(grids[0], tw, "t", "$t,G", frames=frames), tmp_path / "first.png")
+    np.testing.assert_array_equal(_pixels(layers_figure(grids[1], tw, "t", "$t,G", frames=frames), tmp_path / "a.png"),
+                                  _pixels(layers_figure(grids[1], tw, "t", "$t,G"), tmp_path / "b.png"))
+    np.testing.assert_array_equal(_pixels(layers_figure(grids[0], tw, "t", "$t,G", frames=frames), tmp_path / "c.png"), first)
+
+
+def test_the_collector_is_paused_inside_and_restored_after() -> None:
+    import gc
+
+    from spr3pin.studies.workspace_report import collector_paused
+
+    assert gc.isenabled()
+    with collector_paused():
+        assert not gc.isenabled()
+    assert gc.isenabled()
+    gc.disable()
+    try:
+        with collector_paused():
+            assert not gc.isenabled()
+        assert not gc.isenabled()  # left as it was
+    finally:
+        gc.enable()
