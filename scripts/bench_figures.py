@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Time of `spr3pin map`'s figures, this checkout against a base revision (default ``main``), in one run.
 
-    python scripts/bench_figures.py [--base main] [--rounds 4] [--inner 1] [--workers 2] [--save docs/figures_benchmark.txt]
+    python scripts/bench_figures.py [--base main] [--rounds 4] [--inner 1] [--workers 2] [--cli-rounds 3] [--save docs/figures_benchmark.txt]
 
 The base's package is extracted with ``git archive`` into a temporary folder; each round runs one fresh
 interpreter per version, alternately (base, then this checkout), each pinned to one CPU like
@@ -10,12 +10,20 @@ scripts/benchmark.py. An interpreter computes the paper map's report at the defa
 alone (``write(..., with_figures=False)``) and then everything (``write``) ``--inner`` times; the figure time is
 the difference, as in scripts/benchmark.py. The phases of the best write come from timers put around
 matplotlib's own calls: "build" the figure makers of ``workspace_report.figure_makers`` (panels, meshes,
-contours, colour bars), "draw" ``FigureCanvasAgg.draw``, of which "layout" the layout engine
-(``LayoutEngine.execute``), and "encode" the PNG writer (Pillow's ``Image.save``, which
-``matplotlib.image.imsave`` and ``workspace_plots.save_png`` call). Best of all rounds, wall
+contours, colour bars), "draw" ``FigureCanvasAgg.draw`` (and the refilled frames' ``FrameCanvas.draw``, which
+calls it for the fixed part), of which "layout" the layout engine (``LayoutEngine.execute``; none since the fixed
+layout), and "encode" the PNG writer (Pillow's ``Image.save``, which ``matplotlib.image.imsave`` and
+``workspace_plots.save_png`` call). Best of all rounds, wall
 and CPU time of the interpreter; the load average before and after, since the machine may be shared (the CPU
 times are what the load disturbs least). With ``--workers N`` (default 2), each round also times this checkout's
 figures drawn on N worker processes (``write(..., executor=...)``, as ``spr3pin map --workers N`` does), wall time.
+
+The command line's own figure time (``--cli-rounds``, default 3): ``python -m spr3pin map --out DIR`` less
+``python -m spr3pin map --out DIR --no-figures`` (default arguments: the paper model, the default grid), each a
+fresh process pinned to one CPU, base and this checkout alternately, a pair per round; wall time and the
+processes' CPU time (user + system, from the operating system's accounting of the finished child). This is
+the number a user sees: matplotlib's import, the figures' module imports and the atomic writes of the PNG
+files included.
 """
 
 from __future__ import annotations
@@ -24,6 +32,7 @@ import argparse
 import json
 import os
 import platform
+import resource
 import subprocess
 import sys
 import tempfile
@@ -67,16 +76,28 @@ def child(inner: int, workers: int) -> None:
 
     add("import", t0)
 
+    active: set[str] = set()
+
     def timed(key, fun):
         def wrapper(*a, **k):
+            if key in active:  # inside a call timed under the same key (a canvas's draw calling its base class's)
+                return fun(*a, **k)
+            active.add(key)
             t = clock()
             try:
                 return fun(*a, **k)
             finally:
                 add(key, t)
+                active.discard(key)
         return wrapper
 
     FigureCanvasAgg.draw = timed("draw", FigureCanvasAgg.draw)
+    try:  # the canvas of the refilled frames (it draws the changing part itself, after FigureCanvasAgg.draw)
+        from spr3pin.studies.frame_canvas import FrameCanvas
+
+        FrameCanvas.draw = timed("draw", FrameCanvas.draw)
+    except ImportError:  # a base revision without it
+        pass
     for cls in (mlayout.ConstrainedLayoutEngine, mlayout.TightLayoutEngine):
         cls.execute = timed("layout", cls.execute)
     PIL.Image.Image.save = timed("encode", PIL.Image.Image.save)
@@ -120,6 +141,28 @@ def run_child(tree: Path, inner: int, workers: int = 1) -> dict:
     return res
 
 
+def cli_run(tree: Path, out: Path, figures: bool) -> tuple[float, float]:
+    """Wall and CPU seconds of one ``python -m spr3pin map`` (default arguments) of ``tree``'s package, pinned to
+    one CPU (the lowest this process may use)."""
+    env = {**os.environ, "PYTHONPATH": str(tree), "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+    cpu = min(os.sched_getaffinity(0))
+    cmd = [sys.executable, "-m", "spr3pin", "map", "--out", str(out), *([] if figures else ["--no-figures"])]
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    done = subprocess.run(cmd, env=env, capture_output=True, text=True, cwd=tempfile.gettempdir(),
+                          preexec_fn=lambda: os.sched_setaffinity(0, {cpu}))
+    wall = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if done.returncode:
+        raise SystemExit(f"spr3pin map of {tree} failed:\n{done.stderr}")
+    return wall, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+
+
+def _median(vals: list[float]) -> float:
+    v = sorted(vals)
+    return v[len(v) // 2] if len(v) % 2 else 0.5 * (v[len(v) // 2 - 1] + v[len(v) // 2])
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--base", default="main", help="git revision to compare with (default main)")
@@ -128,6 +171,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--save", type=Path, default=None, help="also write the report to this file")
     ap.add_argument("--workers", type=int, default=2,
                     help="also time this checkout's figures drawn on N worker processes (write's executor; 1: not)")
+    ap.add_argument("--cli-rounds", type=int, default=3,
+                    help="pairs of `spr3pin map` with and without --no-figures per version, alternately (default 3; 0: not)")
     ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
@@ -149,6 +194,12 @@ def main(argv: list[str] | None = None) -> int:
             results["this"].append(run_child(ROOT, args.inner))
             if args.workers > 1:
                 results["spread"].append(run_child(ROOT, args.inner, args.workers))
+        cli: dict[str, list[tuple[float, float]]] = {"base": [], "this": []}
+        for _ in range(args.cli_rounds):
+            for which, tree in (("base", Path(tmp)), ("this", ROOT)):
+                full = cli_run(tree, Path(tmp) / f"cli_{which}", True)
+                bare = cli_run(tree, Path(tmp) / f"cli_{which}_bare", False)
+                cli[which].append((full[0] - bare[0], full[1] - bare[1]))
     load1 = os.getloadavg()
 
     def best(which: str) -> dict:
@@ -160,7 +211,8 @@ def main(argv: list[str] | None = None) -> int:
         vals = sorted(r["phases"]["figures"][col] for r in results[which])
         return vals[len(vals) // 2] if len(vals) % 2 else 0.5 * (vals[len(vals) // 2 - 1] + vals[len(vals) // 2])
 
-    lines = [f"$ python scripts/bench_figures.py --base {args.base} --rounds {args.rounds} --inner {args.inner} --workers {args.workers}",
+    lines = [f"$ python scripts/bench_figures.py --base {args.base} --rounds {args.rounds} --inner {args.inner} --workers {args.workers} "
+             f"--cli-rounds {args.cli_rounds}",
              f"base {args.base} = {base}; this checkout {head}{' with uncommitted changes' if dirty else ''}; "
              f"Python {platform.python_version()}, {os.cpu_count()} CPUs, each interpreter pinned to one; "
              f"load average {load0[0]:.2f} before, {load1[0]:.2f} after",
@@ -183,6 +235,14 @@ def main(argv: list[str] | None = None) -> int:
                 if results["spread"] else []),
               "PNG sizes (kB), base -> this: " + ", ".join(f"{k} {b['png_bytes'][k] / 1e3:.0f} -> {v / 1e3:.0f}"
                                                            for k, v in sorted(n["png_bytes"].items()))]
+    if args.cli_rounds:
+        cb, cn = ([_median([p[k] for p in cli[w]]) for k in (0, 1)] for w in ("base", "this"))
+        lines += ["", f"spr3pin map's figures as the command line spends them (`python -m spr3pin map` less `... --no-figures`, "
+                  f"default arguments, fresh processes pinned to one CPU), median of {args.cli_rounds} pairs per version: "
+                  f"{cb[0]:.2f} s -> {cn[0]:.2f} s wall ({cb[0] / cn[0]:.2f}x), {cb[1]:.2f} s -> {cn[1]:.2f} s CPU "
+                  f"({cb[1] / cn[1]:.2f}x)",
+                  "  pairs (wall, CPU), base: " + ", ".join(f"({w:.2f}, {c:.2f})" for w, c in cli["base"])
+                  + "; this: " + ", ".join(f"({w:.2f}, {c:.2f})" for w, c in cli["this"])]
     text = "\n".join(lines) + "\n"
     print(text, end="")
     if args.save:
