@@ -5,8 +5,9 @@ split along the diagonal (i, j)-(i + 1, j + 1)): the colours of the vertices (``
 values) interpolated linearly over each triangle, in RGBA. Agg shades the triangles one by one (a span
 generator per triangle, the largest part of drawing a map panel); :class:`PolarMeshField` evaluates the same
 interpolation in numpy at the centre of every pixel of its axes box (each pixel's triangle found from its
-polar coordinates: the cell by radius and angle, then the side of the cell's diagonal; its barycentric
-weights from the mesh's vertices) and draws the result with one ``draw_image``. The pixels are those of the
+polar coordinates: the cell by radius and angle, one ring further out where the pixel lies beyond the cell's
+straight outer side, then the side of the cell's diagonal; the colour linear in the pixel's offset from the
+triangle's first vertex) and draws the result with one ``draw_image``. The pixels are those of the
 shaded triangles up to Agg's rasterisation: its 8-bit colour steps, the antialiased edges it draws between
 adjacent triangles, and the disc's edge (drawn here without antialiasing, under the outline the panels draw on
 it); tests/studies/test_panel_field.py compares the two.
@@ -19,6 +20,8 @@ from typing import Any
 import numpy as np
 from matplotlib.artist import Artist
 from matplotlib.axes import Axes
+
+from ..errors import InputError
 
 __all__ = ["PolarMeshField", "mesh_triangles"]
 
@@ -46,7 +49,7 @@ class PolarMeshField(Artist):
         super().__init__()
         n_r, n_c = np.shape(X)
         if (len(rho), len(theta) + 1) != (n_r, n_c) or np.shape(rgba) != (n_r * n_c, 4):
-            raise ValueError(f"a mesh of {len(rho)} x {len(theta) + 1} vertices needs X, Y of that shape and "
+            raise InputError(f"a mesh of {len(rho)} x {len(theta) + 1} vertices needs X, Y of that shape and "
                              f"rgba ({len(rho) * (len(theta) + 1)}, 4); got {np.shape(X)} and {np.shape(rgba)}")
         x = np.asarray(X, float).ravel() - centre[0]
         y = np.asarray(Y, float).ravel() - centre[1]
@@ -143,7 +146,7 @@ class PolarMeshField(Artist):
             return
         inv = ax.transData.inverted()
         if not inv.is_separable:  # pragma: no cover - the map panels' axes are linear
-            raise ValueError("PolarMeshField needs axes whose x and y map separately to the display")
+            raise InputError("PolarMeshField needs axes whose x and y map separately to the display")
         cx = x0 + (np.arange(nx) + 0.5) / mag  # pixel centres, display units
         cy = y0 + (np.arange(ny) + 0.5) / mag  # rows from the bottom, as draw_image takes them
         px = inv.transform(np.column_stack([cx, np.full(nx, cy[0])]))[:, 0]

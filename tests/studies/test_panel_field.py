@@ -115,3 +115,13 @@ def test_the_field_draws_the_pixels_of_agg_gouraud_shading(n_rho: int, kind: str
     np.testing.assert_array_equal(d[dist > r_px + 1.5], 0)
     assert d[inner].mean() < 2.0
     assert np.percentile(d[inner], 99) <= 8
+
+
+def test_a_mesh_of_the_wrong_shape_is_refused() -> None:
+    from spr3pin.errors import InputError
+
+    g, X, Y, rgba = _mesh(5, None, "smooth")
+    with pytest.raises(InputError, match="vertices"):
+        PolarMeshField(X, Y, rgba[:-1], (0.0, 0.0), g.rho * 1e3, g.theta)
+    with pytest.raises(InputError, match="vertices"):
+        PolarMeshField(X[:, :-1], Y[:, :-1], rgba, (0.0, 0.0), g.rho * 1e3, g.theta)
