@@ -5,10 +5,8 @@ numbers (:func:`compute`), and write them as PNG, ``.npz``, CSV and JSON, each f
 from __future__ import annotations
 
 import csv
-import gc
 import io
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
@@ -404,22 +402,6 @@ def left_out_figures(report: MapReport) -> dict[str, str]:
 FIGURE_GROUPS: tuple[tuple[str, ...], ...] = (FIGURES[:2], FIGURES[2:4], FIGURES[4:])
 
 
-@contextmanager
-def collector_paused() -> Iterator[None]:
-    """Python's cyclic garbage collector off inside the block (and back as it was after it). Drawing the
-    figures makes tens of thousands of short-lived matplotlib objects, which start a collection every 700
-    allocations (~230 over ``spr3pin map``'s figures, each walking the interpreter's young objects, some all of
-    them): 5-10 % of the figures' time; what the figures leave as cyclic garbage is a few MB (the peak memory of
-    ``spr3pin map`` does not change, scripts/bench_figures.py) and is collected after the block."""
-    was = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if was:
-            gc.enable()
-
-
 def render_figures(task: tuple[MapReport, tuple[str, ...], int]) -> list[bytes]:
     """The PNG files (bytes) of the figures ``names`` of ``report`` at ``dpi``, ``task`` = (report, names, dpi):
     the bytes :func:`write` writes serially (the same code; a task of an executor)."""
@@ -428,11 +410,10 @@ def render_figures(task: tuple[MapReport, tuple[str, ...], int]) -> list[bytes]:
     report, names, dpi = task
     makers = figure_makers(report, reuse=True)
     out = []
-    with collector_paused():
-        for name in names:
-            buf = io.BytesIO()
-            save_png(makers[name](), buf, dpi=dpi)
-            out.append(buf.getvalue())
+    for name in names:
+        buf = io.BytesIO()
+        save_png(makers[name](), buf, dpi=dpi)
+        out.append(buf.getvalue())
     return out
 
 
@@ -482,13 +463,12 @@ def write(report: MapReport, out: Path, *, with_figures: bool = True, dpi: int =
         from .workspace_plots import save_png
 
         makers = figure_makers(report, reuse=True)
-        with collector_paused():
-            for name in progress_bar(makers, desc="figures", unit="figure", enabled=progress):
-                fig = makers[name]()
-                written.append(write_with_atomic(out / name, partial(save_png, fig, dpi=dpi)))
+        for name in progress_bar(makers, desc="figures", unit="figure", enabled=progress):
+            fig = makers[name]()
+            written.append(write_with_atomic(out / name, partial(save_png, fig, dpi=dpi)))
     written.append(write_manifest(out, written, __version__))  # hashes of what this run wrote, not read back
     return written
 
 
-__all__ = ["DATA", "FIGURES", "FIGURE_GROUPS", "PAPER_UNITS", "MapReport", "collector_paused", "compare_models", "compute", "figure_makers", "figures", "format_tables",
+__all__ = ["DATA", "FIGURES", "FIGURE_GROUPS", "PAPER_UNITS", "MapReport", "compare_models", "compute", "figure_makers", "figures", "format_tables",
            "left_out_figures", "render_figures", "write"]

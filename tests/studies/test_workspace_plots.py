@@ -216,20 +216,3 @@ def test_a_frame_refilled_for_another_workspace_redraws_its_fixed_part(tmp_path:
                                   _pixels(layers_figure(grids[1], tw, "t", "$t,G"), tmp_path / "b.png"))
     np.testing.assert_array_equal(_pixels(layers_figure(grids[0], tw, "t", "$t,G", frames=frames), tmp_path / "c.png"), first)
 
-
-def test_the_collector_is_paused_inside_and_restored_after() -> None:
-    import gc
-
-    from spr3pin.studies.workspace_report import collector_paused
-
-    assert gc.isenabled()
-    with collector_paused():
-        assert not gc.isenabled()
-    assert gc.isenabled()
-    gc.disable()
-    try:
-        with collector_paused():
-            assert not gc.isenabled()
-        assert not gc.isenabled()  # left as it was
-    finally:
-        gc.enable()
