@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import io
+import re
 import sys
 from pathlib import Path
 
@@ -263,14 +264,16 @@ def test_parse_grid() -> None:
 def test_report_write_shows_progress_over_the_figures(tmp_path: Path, capsys: pytest.CaptureFixture[str],
                                                       monkeypatch: pytest.MonkeyPatch) -> None:
     """The figure phase (most of ``spr3pin map``'s writing time) has a progress bar on stderr when it is a
-    terminal, one step per figure; without ``progress``, or into a redirected stderr, it is silent."""
+    terminal, one step per figure; without ``progress``, or into a redirected stderr, it is silent. (Which
+    steps are drawn depends on the figures' speed: tqdm redraws at most every 0.1 s, then clears the bar.)"""
     rep = compute(P, 3, 8, index_order=2, orders=(1, 2), symmetry_order=1)
     write(rep, tmp_path / "c", progress=True)  # stderr captured: not a terminal
     assert capsys.readouterr().err == ""
     monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
     write(rep, tmp_path / "a", progress=True)
     err = capsys.readouterr().err
-    assert "figures" in err and f"{len(FIGURES)}/{len(FIGURES)}" in err
+    steps = [int(k) for k in re.findall(rf"(\d+)/{len(FIGURES)} ", err)]
+    assert "figures" in err and steps[0] == 0 and max(steps) >= 1
     write(rep, tmp_path / "b", progress=False)
     assert capsys.readouterr().err == ""
     assert sorted(p.name for p in (tmp_path / "a").iterdir()) == sorted(p.name for p in (tmp_path / "b").iterdir())
