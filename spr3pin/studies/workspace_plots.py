@@ -16,7 +16,7 @@ from matplotlib.colorbar import Colorbar
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
-from matplotlib.ticker import AutoLocator, FuncFormatter
+from matplotlib.ticker import AutoLocator, FuncFormatter, MaxNLocator
 
 from ..paper.closedform import PAPER_SCALE
 from ..spr3.components import GROUPS
@@ -95,6 +95,8 @@ class InViewLocator(AutoLocator):
 
 #: Font size of the maps' tick labels (panels and colour bars).
 TICK_LABELSIZE = 7.0
+#: Intervals between the ticks of a horizontal colour bar (Fig. 9's), at most.
+BAR_TICKS = 4
 
 
 def layer_panel(ax, grid: LayerGrid, values: np.ndarray, vmin: float, vmax: float, cmap: str,
@@ -180,13 +182,18 @@ class MapFrame:
                 artist.remove()
 
     def colorbar(self, k: int, mesh, **kw) -> Colorbar:
-        """The ``k``-th colour bar, made for ``mesh`` or, in a frame filled before, made to follow it."""
+        """The ``k``-th colour bar, made for ``mesh`` or, in a frame filled before, made to follow it. A
+        horizontal bar has at most :data:`BAR_TICKS` + 1 ticks (matplotlib's default gives six or seven, whose
+        labels run into each other when they are long, e.g. -0.00140 on a field of one sign)."""
         if k < len(self.colorbars):
-            self.colorbars[k].update_normal(mesh)
+            self.colorbars[k].update_normal(mesh)  # a new norm resets the bar's locator
         else:
             self.colorbars.append(self.fig.colorbar(mesh, cax=self.bars[k], **kw))
             self.colorbars[k].ax.tick_params(labelsize=TICK_LABELSIZE)
-        return self.colorbars[k]
+        cb = self.colorbars[k]
+        if cb.orientation == "horizontal":
+            cb.locator = MaxNLocator(nbins=BAR_TICKS, steps=[1, 2, 2.5, 5, 10])
+        return cb
 
 
 class FrameCache:

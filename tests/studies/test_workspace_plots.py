@@ -130,6 +130,12 @@ def layout_faults(fig, dpi: float = 60) -> list[str]:
     faults = [f"{name} leaves the canvas: {bb}" for name, bb in boxes
               if bb.x0 < -0.5 or bb.y0 < -0.5 or bb.x1 > fig.bbox.x1 + 0.5 or bb.y1 > fig.bbox.y1 + 0.5]
     faults += [f"{n1} runs into {n2}" for i, (n1, b1) in enumerate(boxes) for n2, b2 in boxes[i + 1:] if _overlap(b1, b2)]
+    for k, ax in enumerate(fig.axes):  # within one axis: its drawn tick labels apart
+        for axis in (ax.xaxis, ax.yaxis):
+            labels = [(t.label1.get_text(), t.label1.get_window_extent(r)) for t in axis._update_ticks()
+                      if t.label1.get_visible() and t.label1.get_text()]
+            faults += [f"axes {k}: tick label {a!r} runs into {b!r}" for i, (a, ba) in enumerate(labels)
+                       for b, bb in labels[i + 1:] if _overlap(ba, bb)]
     return faults
 
 
@@ -154,13 +160,15 @@ def test_the_maps_figures_keep_their_labels_apart(small_report) -> None:
         assert layout_faults(make()) == [], name
 
 
-@pytest.mark.parametrize(("scale", "offset"), [(1e-12, 0.0), (3e4, 0.0), (1.0, 1.0), (1e-12, 1.0)])
+@pytest.mark.parametrize(("scale", "offset"), [(1e-12, 0.0), (3e4, 0.0), (1.0, 1.0), (1e-12, 1.0), (-1.3e-6, 1.0)])
 def test_the_layout_holds_for_any_magnitude(scale: float, offset: float) -> None:
     """Fields of any size, and fields that vary little about a large value (matplotlib then writes an offset or
-    a power of ten by the colour bar): the panels' labels still stay apart and on the canvas."""
+    a power of ten by the colour bar), and one of one sign whose tick labels are long (-0.00140 ... mm, the
+    Stewart platform's sag): the panels' labels still stay apart and on the canvas."""
     grid = layer_grid(paper_params().workspace, 5)
     rng = np.random.default_rng(7)
-    tw = (offset + rng.normal(size=grid.shape + (6,)) * (1e-3 if offset else 1.0)) * scale
+    spread = 0.08 if scale < 0 else (1e-3 if offset else 1.0)  # last case: -1.40e-6 .. -1.15e-6 m, the Stewart sag's labels
+    tw = (offset + rng.normal(size=grid.shape + (6,)) * spread) * scale
     tw[..., 1] = -np.abs(tw[..., 1])  # one component of one sign (sequential colour map), the others of both
     for fig in (layers_figure(grid, tw, "t", "$t,G"), split_figure(grid, [("a", "$t,GP", tw[1]), ("b", "$t,GL", tw[2])], (1, 2, 3), "s"),
                 convergence_figure([1, 2, 3], np.array([[1.0, 2.0], [1.1, 2.01], [1.0, 2.0]]) * scale + offset * scale, ["a", "b"], "c")):
