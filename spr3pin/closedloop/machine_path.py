@@ -772,7 +772,7 @@ def _solve_chunk(m: Machine, kin: MachineKinematics, w: np.ndarray, gravity: flo
                  reduce: dict[str, np.ndarray] | None = None, opts: _Options | None = None) -> dict[str, Any]:
     blocks = ms.evaluate(m, kin.q, kin.J, kin.rotations)
     labels = _Labels(offset, len(kin.q)) if total > 1 else _Labels(0, 0)
-    ms.check_batch(blocks, _cache(m).varying, labels or None)
+    ms.check_batch(blocks, _cache(m).varying, labels or None, ms.springs_file(m))
     loads = _loads(m, kin, w, gravity)
     reduce = reduce or {}
     sp = [_split(b) for b in blocks]

@@ -79,7 +79,25 @@ def _symmetric(name: str, M: np.ndarray) -> None:
 
 def check_blocks(m: Machine) -> tuple[bool, ...]:
     """Check the file's matrices once (module docstring); for each block, whether its matrix depends on q
-    (and is then checked per batch by :func:`check_batch`)."""
+    (and is then checked per batch by :func:`check_batch`). An error names the springs file."""
+    try:
+        return _check_blocks(m)
+    except InputError as exc:
+        raise InputError(in_file(springs_file(m), str(exc))) from None
+
+
+def springs_file(m: Machine) -> str | None:
+    """The machine's springs file as its errors name it (None for a machine built in code)."""
+    f = m.files.get("springs") if isinstance(m.files, dict) else None
+    return None if f is None else str(f)
+
+
+def in_file(where: str | None, text: str) -> str:
+    """``text`` prefixed by the file ``where`` it is about (once)."""
+    return text if not where or text.startswith(where) else f"{where}: {text}"
+
+
+def _check_blocks(m: Machine) -> tuple[bool, ...]:
     st.Springs(tuple(st.SpringBlock(b.idx, np.eye(len(b.idx)), b.kind, b.name) for b in m.blocks)).check(m.model.nv)
     varying = []
     for b in m.blocks:
@@ -98,9 +116,17 @@ def _at(labels: Sequence[str] | None, i: int) -> str:
     return f" at {labels[i]}" if labels else ""
 
 
-def check_batch(blocks: Sequence[BlockArrays], varying: Sequence[bool], labels: Sequence[str] | None = None) -> None:
+def check_batch(blocks: Sequence[BlockArrays], varying: Sequence[bool], labels: Sequence[str] | None = None,
+                where: str | None = None) -> None:
     """The q-dependent block sums: finite and positive semi-definite at every configuration (InputError
-    naming the block, and the configuration by ``labels``)."""
+    naming the file ``where``, the block, and the configuration by ``labels``)."""
+    try:
+        _check_batch(blocks, varying, labels)
+    except InputError as exc:
+        raise InputError(in_file(where, str(exc))) from None
+
+
+def _check_batch(blocks: Sequence[BlockArrays], varying: Sequence[bool], labels: Sequence[str] | None) -> None:
     for b, v in zip(blocks, varying):
         M = b.matrix
         fin = np.isfinite(M).all(axis=(1, 2))

@@ -98,6 +98,9 @@ CASES = [
     ("spr3_lumped.closures.yaml", "name_mot: [limb1_p", "name_mot: [limb9_p", ["name_mot", "limb9_p"]),
     ("spr3_lumped.closures.yaml", "gravity: [0, 0, -9.81]", "gravity: [0, -9.81]", ["gravity", "3 finite numbers"]),
     ("spr3_lumped.urdf", "</robot>", "", ["spr3_lumped.urdf", "not a valid URDF"]),
+    # a compliance that is negative at the pose (checked per configuration, after the reading): the file still named
+    ("spr3_lumped.springs.toml", "        3.045e-09,\n", "        -3.045e-03,\n",
+     ["spring 'lumped/limb1'", "not positive semi-definite"]),
 ]
 
 

@@ -94,3 +94,16 @@ def test_rpy_gives_the_full_pose_and_six_axis_compensation(capsys):
     assert cli.main(["deflect", "--robot", STEWART, "--pose", *POSE, "--rpy", *rpy, "--axis", "0", "0", "1"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("spr3pin deflect: error: ")
+
+
+def test_a_negative_stiffness_names_the_file(tmp_path, capsys):
+    """A constant block that is not positive semi-definite is refused in one line naming the springs file."""
+    import shutil
+
+    d = tmp_path / "st"
+    shutil.copytree(STEWART, d)
+    f = d / "stewart.springs.toml"
+    f.write_text(f.read_text().replace("        100000000.0,", "        -100000000.0,", 1))
+    assert cli.main(["deflect", "--robot", str(d), "--pose", *POSE]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{f}: spring 'leg1/axial': matrix is not positive semi-definite" in err, err
