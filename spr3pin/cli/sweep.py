@@ -59,13 +59,13 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 def robot_plotted(table: np.ndarray, length: float) -> dict[str, tuple[str, float]]:
     """The plotted columns of a machine: the mean translation and rotation components of the largest |mean|
-    (over the sweep; which ones depends on the machine), each only if it is above round-off at every point
-    (:func:`spr3pin.studies.roundoff.significant`, rotations times ``length``, the workspace radius:
+    (over the sweep; which ones depends on the machine), each only if it is above round-off somewhere against the
+    whole table (:func:`spr3pin.studies.roundoff.negligible`, rotations times ``length``, the workspace radius:
     a symmetric platform's mean rotations are zero), and the worst |dp| and |dtheta|."""
-    from ..studies.roundoff import significant
+    from ..studies.roundoff import negligible
 
     means = np.abs(table[:, :6])
-    ok = np.all([significant(row, length) for row in means], axis=0)
+    ok = ~np.all(negligible(means, length) | (means == 0.0), axis=0)  # above round-off at some point (g = 0: all zero)
     peak = np.where(ok, means.max(axis=0), -1.0)
     out = {}
     for unit, scale, comps in (("mm", 1e3, range(3)), ("1e-4 rad", 1e4, range(3, 6))):

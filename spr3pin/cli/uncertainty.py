@@ -50,7 +50,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     )
     add_pose_arg(p, required=False)
     p.add_argument("--tol", action="append", default=[], metavar="NAME=RANGE",
-                   help="a tolerance: NAME=LO:HI (SI), NAME=5%% (nominal +- 5 %%), NAME=+-X, or NAME=A,B (reading options); repeatable")
+                   help="a tolerance: NAME=LO:HI (SI), NAME=5%% (nominal +- 5 %%), NAME=+-X, or NAME=A,B (reading options); a lone "
+                   "sign (-5%%) is refused: a one-sided range is LO:HI; repeatable")
     p.add_argument("--no-readings", action="store_true", help="keep the settled readings fixed (only the --tol ranges)")
     p.add_argument("--method", choices=("interval", "montecarlo"), default="interval", help="default: interval")
     p.add_argument("--samples", type=bounded_int(1, "samples"), default=200, metavar="N", help=f"Monte Carlo samples (default 200, at most {LIMITS['samples']:,})")

@@ -87,7 +87,7 @@ def as_pose(position: Sequence[float], axis: Sequence[float] | None = None, rpy:
     a = real_array(axis, "a tool axis")
     n = float(np.linalg.norm(a)) if a.shape == (3,) and np.all(np.isfinite(a)) else 0.0
     if not n > 0:
-        raise InputError(f"a tool axis is a non-zero direction (ax, ay, az); got {list(np.ravel(a))}")
+        raise InputError("a tool axis is a non-zero direction (ax, ay, az); got (" + ", ".join(f"{float(v):g}" for v in np.ravel(a)) + ")")
     return Pose(p, a / n)
 
 

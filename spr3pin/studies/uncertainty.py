@@ -105,14 +105,15 @@ def parse_tolerance(text: str, params: Params | Callable[[str], float | str]) ->
     cur = get_value(params, name) if isinstance(params, Params) else params(name)
     if isinstance(cur, str):
         return Range(name, options=tuple(v.strip() for v in spec.split(",")))
+    body = spec[2:] if spec.startswith("+-") else spec.removeprefix("±")
+    if ":" not in spec and body[:1] in ("+", "-"):  # '-5%' or '+5': one-sided? a lone sign is not a band
+        raise InputError(f"tolerance {name}={spec}: a band about the nominal is written P%, +-P% or +-X (no lone sign); "
+                         "a one-sided range is LO:HI")
     try:
         if ":" in spec:
             lo, hi = (float(v) for v in spec.split(":"))
-        elif spec.endswith("%"):
-            d = abs(float(spec.lstrip("+-±")[:-1])) / 100 * abs(cur)
-            lo, hi = cur - d, cur + d
         else:
-            d = abs(float(spec.lstrip("+-±")))
+            d = float(body[:-1]) / 100 * abs(cur) if body.endswith("%") else float(body)
             lo, hi = cur - d, cur + d
     except ValueError:
         raise InputError(f"bad tolerance for {name}: {spec!r}") from None

@@ -275,7 +275,8 @@ def _cases() -> list[tuple[str, str, list[str]]]:
     for spec in ("mass.m_P=1:inf:3", "mass.m_P=nan,1", "mass.m_P=-inf:1:2", "mass.m_P=1e300,2", "mass.m_P=", "mass.m_P=a:b:c",
                  "nosuch.m_P=1,2", "mass=1,2", "mass.m_P"):
         add("number", "sweep", _with("sweep", "--param", spec, drop=("--param",)))
-    for tol in ("mass.m_P=1:inf", "mass.m_P=nan%", "mass.m_P=+-inf", "mass.m_P=2:1", "mass.m_P=-5:-1", "nosuch=1:2", "mass.m_P"):
+    for tol in ("mass.m_P=1:inf", "mass.m_P=nan%", "mass.m_P=+-inf", "mass.m_P=2:1", "mass.m_P=-5:-1", "nosuch=1:2", "mass.m_P",
+                "mass.m_P=-5%", "mass.m_P=+5%", "mass.m_P=-2"):  # a lone sign: one-sided? refused, not read as +-
         add("number", "uncertainty", _with("uncertainty", "--tol", tol, drop=()))
     # the tool orientation of a machine from files: non-finite, with --axis, without --robot, unreachable
     hybrid = str(Path(__file__).resolve().parents[2] / "machines" / "hybrid5")
@@ -330,7 +331,7 @@ def _cases() -> list[tuple[str, str, list[str]]]:
         add("pose", "uncertainty", [*ROBOT_BASE["uncertainty"], "--pose", *pose, "--axis", "0", "0", "1"])
     # the named parameters: unknown names, values they cannot take, ranges and sweeps without numbers
     for tol in ("mass.m_P=5%", "spring.nosuch=1:2", "gravity=1:inf", "gravity=nan%", "gravity=2:1", "spring.head/C_drive=-1:1",
-                "mass.platform=-200:1", "gravity", "gravity=a,b"):
+                "mass.platform=-200:1", "gravity", "gravity=a,b", "gravity=-5%"):
         add("number", "uncertainty", ["uncertainty", "--robot", HYBRID5, "--grid", "1", "4", "1", "--tol", tol])
     for spec in ("mass.m_P=1:2:2", "spring.head/C_drive=0:1:2", "gravity=-1,1", "gravity=1:inf:2", "gravity=a:b:c", "gravity"):
         add("number", "sweep", ["sweep", "--robot", HYBRID5, "--param", spec, "--out", "{out}/sw"])

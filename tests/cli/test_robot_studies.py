@@ -118,6 +118,10 @@ def test_sweep_plots_no_round_off_mean(tmp_path, capsys):
     assert "mean rotations: zero to round-off at every point (not plotted; in the CSV)" in out
     header = (tmp_path / "s.csv").read_text().splitlines()[0]
     assert "mean_dthx" in header  # the CSV keeps every column
+    # a point where everything is exactly zero (no gravity) does not hide the sag of the others
+    assert cli.main(["sweep", "--robot", STEWART, "--param", "gravity=0,9.81", "--out", str(tmp_path / "g"), "--workers", "1"]) == 0
+    first = capsys.readouterr().out.splitlines()[0]
+    assert "mean dz (mm)" in first
     assert cli.main(["sweep", "--robot", HYBRID5, "--param", "mass.platform=200,300", "--out", str(tmp_path / "h"), "--workers", "1"]) == 0
     first = capsys.readouterr().out.splitlines()[0]
     assert "mean dy (mm)" in first and "mean dthx (1e-4 rad)" in first
