@@ -37,21 +37,19 @@ class Tree:
     """The joints of a model, parents first: (parent, prismatic, q index, P) with P (3, 13) the constant
     factors of the child's frame in the parent's: for a revolute joint [R0, R0 K, R0 K^2, t0, R0 l, R0 K l,
     R0 K^2 l] (R = R0 (I + sin q K + (1 - cos q) K^2), Rodrigues, K = [a]x; t0, R0 the placement, l the lever),
-    for a prismatic one [R0, t0, R0 a, R0 l] (zero-padded); W (1 + groups, nv, njoints - 1): the masses of the
-    bodies of each column's subtree (the whole tree first, then each group's bodies); gravity (3,); the
-    joints' placement rotations R0 and axes a (for factors per pose, :func:`gravities`' ``origins``); the sets'
-    bodies ``keep``, the bodies' ``masses`` and each joint's velocity index ``columns`` (the subtree sums of
-    :func:`gravities`)."""
+    for a prismatic one [R0, t0, R0 a, R0 l] (zero-padded); gravity (3,); the joints' placement rotations R0
+    and axes a (for factors per pose, :func:`gravities`' ``origins``); the sets' bodies ``keep`` (the whole
+    tree first, then each group's), the bodies' ``masses`` and each joint's velocity index ``columns`` (the
+    subtree sums of :func:`gravities`)."""
 
     joints: tuple[tuple[int, bool, int, np.ndarray], ...]
-    W: np.ndarray
     gravity: np.ndarray
-    rotations: tuple[np.ndarray, ...] = ()
-    axes: tuple[np.ndarray, ...] = ()
-    keep: np.ndarray | None = None  # (1 + groups, njoints - 1): 1 where body j is in the set
-    masses: np.ndarray | None = None
-    columns: np.ndarray | None = None  # (njoints - 1,) the velocity index of each joint
-    simple: tuple[int, ...] = ()  # per joint: the base axis (0, 1, 2) of a joint whose placement has no rotation, else -1
+    rotations: tuple[np.ndarray, ...]
+    axes: tuple[np.ndarray, ...]
+    keep: np.ndarray  # (1 + groups, njoints - 1): 1 where body j is in the set
+    masses: np.ndarray  # (njoints - 1,)
+    columns: np.ndarray  # (njoints - 1,) the velocity index of each joint
+    simple: tuple[int, ...]  # per joint: the base axis (0, 1, 2) of a joint whose placement has no rotation, else -1
 
 
 def _axis(jm: object) -> tuple[np.ndarray, bool] | None:
@@ -66,6 +64,11 @@ def _axis(jm: object) -> tuple[np.ndarray, bool] | None:
     return None
 
 
+def _skew(a: np.ndarray) -> np.ndarray:
+    """[a]x, the cross-product matrix of a (3,)."""
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+
+
 def _factors(R0: np.ndarray, t0: np.ndarray, a: np.ndarray, lever: np.ndarray, prismatic: bool) -> np.ndarray:
     """(..., 3, 13) the factors P of :class:`Tree` of placements with translations t0 (..., 3) and levers (..., 3)."""
     shape = np.broadcast_shapes(np.shape(t0)[:-1], np.shape(lever)[:-1])
@@ -74,7 +77,7 @@ def _factors(R0: np.ndarray, t0: np.ndarray, a: np.ndarray, lever: np.ndarray, p
     if prismatic:
         P[..., 3], P[..., 4], P[..., 5] = t0, R0 @ a, lever @ R0.T
     else:
-        K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+        K = _skew(a)
         RK, RK2 = R0 @ K, R0 @ K @ K
         P[..., 3:6], P[..., 6:9], P[..., 9] = RK, RK2, t0
         P[..., 10], P[..., 11], P[..., 12] = lever @ R0.T, lever @ RK.T, lever @ RK2.T
@@ -84,7 +87,7 @@ def _factors(R0: np.ndarray, t0: np.ndarray, a: np.ndarray, lever: np.ndarray, p
 def tree(model: pin.Model, groups: Sequence[Sequence[int]]) -> Tree | None:
     """The :class:`Tree` of ``model`` with the load groups (joint ids whose bodies make the group); None where a
     joint is not of one coordinate (revolute about an axis, or prismatic)."""
-    nj, nv = model.njoints, model.nv
+    nj = model.njoints
     rows, rots, axes = [], [], []
     for j in range(1, nj):
         jm = model.joints[j]
@@ -99,24 +102,13 @@ def tree(model: pin.Model, groups: Sequence[Sequence[int]]) -> Tree | None:
         rots.append(R0)
         axes.append(a)
     masses = np.array([model.inertias[j].mass for j in range(1, nj)])
-    sub = np.zeros((nj, nj - 1), bool)  # sub[k, j - 1]: body j is in the subtree of joint k
-    for j in range(nj - 1, 0, -1):
-        sub[j, j - 1] = True
-        p = int(model.parents[j])
-        if p > 0:
-            sub[p] |= sub[j]
-    col = np.zeros((nv, nj - 1), bool)
-    for k in range(1, nj):
-        col[model.idx_vs[k]] = sub[k]
     sets: list[Sequence[int] | None] = [None, *groups]
-    W = np.zeros((len(sets), nv, nj - 1))
     keep = np.zeros((len(sets), nj - 1))
     for s, g in enumerate(sets):
         keep[s] = np.ones(nj - 1, bool) if g is None else np.isin(np.arange(1, nj), np.asarray(g, int))
-        W[s] = col * (masses * keep[s])[None, :]
     simple = tuple(int(np.flatnonzero(a)[0]) if np.array_equal(R0, np.eye(3)) and np.count_nonzero(a) == 1 and a.max() == 1.0
                    else -1 for R0, a in zip(rots, axes))
-    return Tree(tuple(rows), W, np.array(model.gravity.linear, float), tuple(rots), tuple(axes), keep, masses,
+    return Tree(tuple(rows), np.array(model.gravity.linear, float), tuple(rots), tuple(axes), keep, masses,
                 np.array([int(model.idx_vs[j]) for j in range(1, nj)], int), simple)
 
 
@@ -132,7 +124,7 @@ def gravities(t: Tree, qs: np.ndarray, J: np.ndarray, origins: dict[int, np.ndar
     p: list[np.ndarray] = [np.zeros((n, 3))]
     C = np.zeros((n, len(t.joints), 3))
     for j, (parent, prismatic, iq, P) in enumerate(t.joints):
-        if t.simple and t.simple[j] >= 0 and parent > 0:  # R0 = I, about or along a base axis: the few products it needs
+        if t.simple[j] >= 0 and parent > 0:  # R0 = I, about or along a base axis: the few products it needs
             Rp = R[parent]
             t0 = origins[j + 1] if j + 1 in origins else None
             lv = inertias[j + 1][1] if j + 1 in inertias else None
@@ -168,7 +160,7 @@ def gravities(t: Tree, qs: np.ndarray, J: np.ndarray, origins: dict[int, np.ndar
                 cols, mats = [3, 5], (R0,)
             else:
                 a = t.axes[j]
-                K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+                K = _skew(a)
                 cols, mats = [9, 10, 11, 12], (R0, R0 @ K, R0 @ K @ K)
             if j + 1 in inertias:
                 lv = inertias[j + 1][1] @ np.concatenate([M.T for M in mats], axis=1)  # (N, 3 c): R0 l, R0 K l, ...
@@ -191,7 +183,6 @@ def gravities(t: Tree, qs: np.ndarray, J: np.ndarray, origins: dict[int, np.ndar
         p.append(pj)
     vg = t.gravity @ J[:, :3, :]  # (N, nv) g . v_k
     gw = np.cross(t.gravity, np.swapaxes(J[:, 3:, :], 1, 2))  # (N, nv, 3): omega_k . (H_k x g) = (g x omega_k) . H_k
-    assert t.keep is not None and t.masses is not None
     m = np.array(np.broadcast_to(t.masses, (n, len(t.masses))))
     for j, (mj, _lever) in inertias.items():
         m[:, j - 1] = mj
@@ -204,7 +195,6 @@ def gravities(t: Tree, qs: np.ndarray, J: np.ndarray, origins: dict[int, np.ndar
         if parent > 0:
             Ms[parent - 1] += Ms[b]
             Hs[parent - 1] += Hs[b]
-    assert t.columns is not None
     vcols = t.columns
     out = np.zeros((n, t.keep.shape[0], vg.shape[1]))
     gwc = np.swapaxes(gw[:, vcols], 0, 1)  # (nb, N, 3)
