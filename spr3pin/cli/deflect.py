@@ -296,7 +296,7 @@ def run(args: argparse.Namespace) -> int:
     lines.append(f"  {'twist [mm, 1e-4 rad]':<28s}" + "".join(f"{c:>12s}" for c in ("dx", "dy", "dz", "dthx", "dthy", "dthz")))
     keys = [k for k in TWIST_KEYS if k in rec["twist"]]
     keys[-1:-1] = [k for k in rec["twist"] if k not in TWIST_KEYS and k != "total"]  # terms / FE parts, before total
-    from ..studies.roundoff import footnote, negligible
+    from ..studies.roundoff import cells, footnote, negligible
 
     rows = [(k, np.asarray(rec["twist"][k], float), "") for k in keys]
     if "gravity_rigid_limbs" in rec:
@@ -304,7 +304,7 @@ def run(args: argparse.Namespace) -> int:
                      "  (platform + lumped limbs: a rigid-limb model such as the MuJoCo springs twin)"))
     zero = negligible(np.array([v for _, v, _ in rows]), params.workspace.R)
     for (k, v, tail), z in zip(rows, zero):
-        lines.append(f"  {k:<28s}" + "".join(f"{'~0':>12s}" if zi else f"{x:>12.5g}" for x, zi in zip(v * PAPER_SCALE, z)) + tail)
+        lines.append(f"  {k:<28s}" + cells(v * PAPER_SCALE, z) + tail)
     if zero.any():
         lines.append(footnote(params.workspace.R))
     lines.append("compliance C at P (SI: m/N, m/(N m), rad/N, rad/(N m)), rows dx..dthz, columns Fx..Mz:")

@@ -97,7 +97,7 @@ def format_record(rec: dict, scale: np.ndarray, length: float = 1.0) -> str:
     """Text of a :func:`deflection_record` (twists in mm and 1e-4 rad); entries that are round-off against the
     whole table (:func:`spr3pin.studies.roundoff.negligible`, rotations times ``length``, m: the workspace
     radius) print ``~0``, the JSON keeping the computed values."""
-    from ..studies.roundoff import footnote, negligible
+    from ..studies.roundoff import cells, footnote, negligible
 
     lines = [f"robot: {rec['robot']} ({rec['files']['urdf']}), tool frame {rec['tool_frame']}, axes {rec['axes']}",
              "tool position (" + ", ".join(f"{v:.4f}" for v in rec["pose"]) + ") m, tool axis ("
@@ -110,7 +110,7 @@ def format_record(rec: dict, scale: np.ndarray, length: float = 1.0) -> str:
     rows += [(f"share of {g} (gravity)", np.asarray(s["gravity"])) for g, s in rec["groups"].items()]
     zero = negligible(np.array([v for _, v in rows]), length) if rows else np.zeros((0, 6), bool)
     for (k, v), z in zip(rows, zero):
-        lines.append(f"  {k:<28s}" + "".join(f"{'~0':>12s}" if zi else f"{x:>12.5g}" for x, zi in zip(v * scale, z)))
+        lines.append(f"  {k:<28s}" + cells(v * scale, z))
     if zero.any():
         lines.append(footnote(length))
     return "\n".join(lines)

@@ -137,16 +137,17 @@ def run_robot(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     mp = machine_map(m, n_rho, n_theta, args.wrench, order=order, progress=sys.stderr.isatty(), executor=ex)
     paths = write_map(mp, out, with_figures=not args.no_figures)
-    from ..studies.roundoff import footnote, negligible
+    from ..studies.roundoff import cells, footnote, negligible
 
     print(f"{m.name}: volume means over the workspace (quadrature order {mp.order}), mm and 1e-4 rad, axes {mp.axes}")
     print(f"  {'':<20s}" + "".join(f"{c:>12s}" for c in ("dx", "dy", "dz", "dthx", "dthy", "dthz")))
     rows = list(mp.means.items())
-    zero = negligible(np.array([v for _, v in rows]), workspace_of(m).radius)
+    radius = workspace_of(m).radius
+    zero = negligible(np.array([v for _, v in rows]), radius)
     for (k, v), z in zip(rows, zero):
-        print(f"  {k:<20s}" + "".join(f"{'~0':>12s}" if zi else f"{x:>12.5g}" for x, zi in zip(v * PAPER_SCALE, z)))
+        print(f"  {k:<20s}" + cells(v * PAPER_SCALE, z))
     if zero.any():
-        print(footnote(workspace_of(m).radius, "means.json has"))
+        print(footnote(radius, "means.json has"))
     print(f"wrote {len(paths)} files to {args.out}/ in {time.perf_counter() - t0:.1f} s: " + ", ".join(p.name for p in paths))
     return 0
 

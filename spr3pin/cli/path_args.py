@@ -90,14 +90,14 @@ def format_table(m: Machine, records: list[dict], scale: np.ndarray, part: str =
     lines = [f"robot: {m.name} ({m.files['urdf']}), tool frame {m.tool_frame}, axes {m.frame}, {len(records)} poses; {part} twist",
              f"{'pose':>6s}" + "".join(f"{c:>10s}" for c in ("x [m]", "y [m]", "z [m]"))
              + "".join(f"{c:>12s}" for c in ("dx [mm]", "dy [mm]", "dz [mm]", "dthx", "dthy", "dthz")) + "  [1e-4 rad]"]
-    from ..studies.roundoff import footnote, negligible
+    from ..studies.roundoff import cells, footnote, negligible
 
     length = 1.0 if m.workspace is None else m.workspace.radius
     twists = np.array([np.asarray(rec["twist"][part], float) for rec in records]).reshape(-1, 6)
     zero = negligible(twists, length)
     for i, rec in enumerate(records):
         lines.append(f"{i + 1:>6d}" + "".join(f"{v:>10.4f}" for v in rec["pose"])
-                     + "".join(f"{'~0':>12s}" if z else f"{v:>12.5g}" for v, z in zip(twists[i] * scale, zero[i])))
+                     + cells(twists[i] * scale, zero[i]))
     if zero.any():
         lines.append(footnote(length, "the JSON and the CSV have"))
     return "\n".join(lines)

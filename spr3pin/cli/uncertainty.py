@@ -86,12 +86,12 @@ def _report(b: Bands, args: argparse.Namespace, model: str | None, robot: str | 
     out = ([] if robot is None else [f"robot {robot}: twist at the tool frame, axes {axes}"]) + [f"{len(b.scenarios)} scenarios ({kind}) over: " + "; ".join(
         f"{r.name} [{r.lo:g}, {r.hi:g}]" if r.options is None else f"{r.name} {{{', '.join(r.options)}}}" for r in b.ranges)]
     out.append(f"  {'output [mm, 1e-4 rad]':<22s}" + "".join(f"{s:>11s}" for s in stats))
-    from ..studies.roundoff import footnote
+    from ..studies.roundoff import cells, footnote
 
     zero = _round_off(b, length) if robot is not None else set()
     for i, k in enumerate(b.keys):
         sc = 1e3 if k[-2:] in ("dx", "dy", "dz") else 1e4
-        out.append(f"  {k:<22s}" + ("".join(f"{'~0':>11s}" for _ in stats) if k in zero else "".join(f"{v[i] * sc:>11.4g}" for v in stats.values())))
+        out.append(f"  {k:<22s}" + cells([v[i] * sc for v in stats.values()], [k in zero] * len(stats), 11, ".4g"))
     if zero:
         out.append(footnote(length).replace("largest entry", "largest component of its twist at the nominal"))
     print("\n".join(out))

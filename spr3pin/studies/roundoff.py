@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["ZERO", "footnote", "negligible", "significant"]
+__all__ = ["ZERO", "cells", "footnote", "negligible", "significant"]
 
 #: A component below this times the largest (rotations times a length) is round-off.
 ZERO = 1e-6
@@ -41,3 +41,8 @@ def footnote(length: float, kept: str = "the JSON has") -> str:
     """The line a text report prints under a table with ``~0`` entries (``kept``: what keeps the values)."""
     return (f"  (~0: below {ZERO:g} of the largest entry, rotations times {length:g} m: round-off or negligible; "
             f"{kept} the computed values)")
+
+
+def cells(values: npt.ArrayLike, zero: npt.ArrayLike, width: int = 12, spec: str = ".5g") -> str:
+    """``values`` as right-aligned cells of ``width`` in the format ``spec``, ``~0`` where ``zero``."""
+    return "".join(f"{'~0':>{width}s}" if z else format(float(v), f">{width}{spec}") for v, z in zip(np.ravel(values), np.ravel(zero)))

@@ -29,3 +29,10 @@ def test_the_tests_are_invariant_to_units(scale, length):
     t = np.array([1.0, 0.5 * ZERO, -2.0, 1e-3, 0.1 * ZERO, 3.0])
     assert np.array_equal(significant(t, length), significant(scale * t, length))
     assert np.array_equal(negligible(t[None], length), negligible(scale * t[None], length))
+
+
+def test_cells_formats_and_marks():
+    from spr3pin.studies.roundoff import cells
+
+    assert cells([1.5, -2e-15, 0.0], [False, True, False]) == f"{1.5:>12.5g}{'~0':>12s}{0.0:>12.5g}"
+    assert cells(np.array([[3.14159]]), np.array([[False]]), 11, ".4g") == f"{3.14159:>11.4g}"
