@@ -72,6 +72,7 @@ def _cell(v: float) -> str:
 
 def run_robot(args: argparse.Namespace) -> int:
     """``sensitivity --robot PATH``: the workspace means' exact derivatives in the machine's named parameters."""
+    from ..studies.machine_map import along_gravity
     from ..studies.machine_sensitivity import machine_sensitivity
 
     m = robot_from(args, ("params",))
@@ -81,7 +82,7 @@ def run_robot(args: argparse.Namespace) -> int:
     check_size("--grid " + " ".join(map(str, grid)), int(np.prod(grid)), "poses_pinocchio")
     s = machine_sensitivity(m, None, args.wrench, grid, progress=sys.stderr.isatty())
     if args.rank_by is None:
-        args.rank_by = COMPONENT_NAMES[along_gravity(np.asarray(m.model.gravity.linear))]
+        args.rank_by = COMPONENT_NAMES[along_gravity(m)]
     comp = COMPONENT_NAMES.index(args.rank_by)
     order = s.ranked(comp)[: args.top] if args.top else s.ranked(comp)
     by = "elasticity" if s.has_elasticity(comp) else "derivative per 1 % of p"
@@ -116,11 +117,6 @@ def run_robot(args: argparse.Namespace) -> int:
         out.append(f"  {g:<10s}" + "".join(f"{c:>6s} {x:+.4f}" if np.isfinite(x) else f"{c:>6s} {'-':>7s}" for c, x in zip(COMPONENT_NAMES, v)))
     print("\n".join(out))
     return 0
-
-
-def along_gravity(g: np.ndarray) -> int:
-    """The index (0, 1, 2: dx, dy, dz) of the translation most nearly along gravity ``g`` (3,), the machine's axes."""
-    return int(np.argmax(np.abs(g)))
 
 
 def run(args: argparse.Namespace) -> int:

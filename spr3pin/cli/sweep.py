@@ -113,10 +113,10 @@ def run_robot(args: argparse.Namespace) -> int:
     m = robot_from(args, ("params",))
     if args.model != "paper":
         raise InputError("--model is an option of the built-in 3-SPR, not of --robot")
-    workspace_of(m)  # its radius sets the round-off test of the plotted means: checked before computing
+    radius = workspace_of(m).radius  # the round-off test of the plotted means: checked before computing
     axes = tuple(parse_axis(t, machine_value(m)) for t in args.param)
     res = machine_sweep(m, axes, args.wrench, progress=sys.stderr.isatty(), executor=executor_from(args))
-    return _write_and_print(args, res, robot_plotted(res.table, workspace_of(m).radius), {"robot": m.name, "axes": m.frame},
+    return _write_and_print(args, res, robot_plotted(res.table, radius), {"robot": m.name, "axes": m.frame},
                             f"spr3pin sweep --robot {m.name}")
 
 

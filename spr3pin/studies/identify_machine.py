@@ -30,7 +30,7 @@ from ..closedloop.parameters import beam_of_block, parameters, source_of, unknow
 from ..errors import InputError, ReachError
 from .experiment import DEFAULT_LOADS, Design, LoadCase, design_from
 from .identify import DEFAULT_PRIOR_REL, Fit, FloatArray, Prediction, Prior, band, map_fit
-from .machine_map import local_cylinder, to_world, workspace_of
+from .machine_map import along_gravity, local_cylinder, to_world, workspace_of
 from .measurements import DEFAULT_SIGMA, TWIST_COLUMNS, Measurements, default_sd
 from .quadrature import cylinder_grid, cylinder_rule
 
@@ -196,7 +196,7 @@ def machine_targets(m: Machine, mean: FloatArray, length: float) -> list[int]:
     a symmetric platform's mean rotation is zero, and its band would say nothing."""
     from .roundoff import significant
 
-    t = int(np.argmax(np.abs(np.asarray(m.model.gravity.linear))))
+    t = along_gravity(m)
     r = 3 + int(np.argmax(np.abs(mean[3:])))
     return [t, r] if significant(mean, length)[r] else [t]
 

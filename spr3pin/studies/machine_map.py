@@ -37,7 +37,7 @@ from .parallel import SERIAL, Executor, chunk_slices
 from .plots import write_csv
 from .workspace import LayerGrid, cylinder_quadrature, layer_grid
 
-__all__ = ["CHUNK", "MachineMap", "axis_rotation", "configurations", "files_key", "loaded_machine", "local_cylinder", "machine_map", "sweep", "sweep_chunks", "to_world", "use_here", "workspace_of", "write"]
+__all__ = ["CHUNK", "MachineMap", "along_gravity", "axis_rotation", "configurations", "files_key", "loaded_machine", "local_cylinder", "machine_map", "sweep", "sweep_chunks", "to_world", "use_here", "workspace_of", "write"]
 
 
 def local_cylinder(ws: Workspace) -> CylinderShape:
@@ -56,6 +56,12 @@ def axis_rotation(n: np.ndarray) -> np.ndarray:
 def to_world(ws: Workspace, local: np.ndarray) -> np.ndarray:
     """(n, 3) local cylinder points -> world."""
     return ws.centre + np.asarray(local) @ axis_rotation(ws.axis).T
+
+
+def along_gravity(m: Machine) -> int:
+    """The translation (0, 1, 2: dx, dy, dz) most nearly along gravity in the machine's axes (its model's
+    gravity, in the springs file's [report] frame): dy in the paper's {R}, dz in a z-up world."""
+    return int(np.argmax(np.abs(np.asarray(m.model.gravity.linear))))
 
 
 def workspace_of(m: Machine) -> Workspace:

@@ -31,6 +31,8 @@ __all__ = ["KINDS", "ZERO", "MachineSensitivity", "machine_sensitivity"]
 
 #: The kinds of named parameter, in report order.
 KINDS = ("spring", "beam", "mass", "gravity")
+
+
 @dataclass(frozen=True)
 class MachineSensitivity:
     """Workspace-mean sensitivities of a machine: ``mean`` (6,) = Phi of the total twist, ``derivative[name]``
@@ -70,8 +72,8 @@ class MachineSensitivity:
         return {k: out[k] for k in KINDS if k in out}
 
     def has_elasticity(self, component: int) -> bool:
-        """Whether the mean ``component`` has elasticities (it is not zero to round-off)."""
-        return any(np.isfinite(v[component]) for v in self.elasticity.values())
+        """Whether the mean ``component`` has elasticities (it is :attr:`significant`, not zero to round-off)."""
+        return bool(self.significant[component])
 
     def ranked(self, component: int) -> list[str]:
         """Names by decreasing |elasticity| of the mean ``component``; where that mean is zero to round-off (no
