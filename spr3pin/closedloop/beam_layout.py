@@ -80,13 +80,18 @@ def lengths(layout: Layout, qs: np.ndarray) -> np.ndarray:
     return layout.offset + np.asarray(qs, float)[:, layout.along_q]
 
 
+def _hinges(layout: Layout, L: np.ndarray) -> np.ndarray:
+    """(N, N_seg) xi_k, the distance from the end of hinge k = 1..N_seg (root first), (k - 1/2) L / N_seg from the
+    end's side, at lengths L (N,)."""
+    N = layout.segments
+    return (np.arange(N, 0, -1)[None, :] - 0.5) * (L / N)[:, None]
+
+
 def shares(layout: Layout, L: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(masses (N, N_seg + 1), distances from the end of their centres (N, N_seg + 1)) of the shares of the beam's
     mass at lengths L (N,), in :attr:`Layout.bodies` order (the root's first)."""
-    N = layout.segments
-    h = L / N
     rho = layout.mass / layout.span if layout.span > 0 else 0.0
-    xi = (np.arange(N, 0, -1)[None, :] - 0.5) * h[:, None]  # hinge k = 1..N (root first), distance from the end
+    xi = _hinges(layout, L)
     hi = np.maximum(layout.span, L)
     lo = np.concatenate([xi[:, 1:], np.zeros((len(L), 1))], axis=1)  # the segment after hinge k ends at hinge k+1
     m = np.concatenate([(rho * (hi - xi[:, 0]))[:, None], rho * (xi - lo)], axis=1)
@@ -103,9 +108,7 @@ def _share_centres(layout: Layout, L: np.ndarray) -> tuple[np.ndarray, np.ndarra
     m, dist = shares(layout, L)
     # a share's centre in its body's frame: the root's at (its frame to the end) - dist d, a hinge's at (xi_k - dist) d
     end = layout.across.sum(axis=0)  # the root frame to the end at every L (the steps sum to zero)
-    N = layout.segments
-    xi = (np.arange(N, 0, -1)[None, :] - 0.5) * h[:, None]
-    along = np.concatenate([-dist[:, :1], xi - dist[:, 1:]], axis=1)
+    along = np.concatenate([-dist[:, :1], _hinges(layout, L) - dist[:, 1:]], axis=1)
     at = along[:, :, None] * d + layout.mass_offset
     at[:, 0] += end
     return origins, m, at
