@@ -478,17 +478,9 @@ def _statics(m: Machine, kin: MachineKinematics, blocks: Sequence[ms.BlockArrays
         C, dq_u = bs.compliance_and_units()
         wrenches = {}
         if reduce:
-            loads = dict(loads)
             V = Z if reduce_free is None else _reduction_space(blocks, Z, reduce_free)
-            A = np.swapaxes(kin.Jf @ V, 1, 2)
-            if A.shape[1:] != (6, 6):
-                raise InputError(f"a load reduced to the tool needs a mobility of 6 with the springs' coordinates "
-                                 f"{'free' if reduce_free is None else 'given free (the others held)'}; this machine has {A.shape[1]}")
-            for p, tau in reduce.items():  # w = (J_f V)^-T V^T tau: the same work as tau on every motion V
-                wrenches[p] = np.linalg.solve(A, (np.swapaxes(V, 1, 2) @ tau[:, :, None]))[:, :, 0]
-                loads[p] = (_external(kin, wrenches[p]), 0.0, set())
-                if remainders:  # what the wrench leaves of tau, as its own load (not a difference of two solutions)
-                    loads[f"{p}/remainder"] = (tau - loads[p][0], 0.0, set())
+            loads, wrenches = _reduced(kin, loads, reduce, kin.Jf @ V, lambda tau: np.swapaxes(V, 1, 2) @ tau,
+                                       reduce_free is not None, remainders)
         parts = list(loads)
         rests = {}
         T = np.zeros((n, nv, len(parts)))
@@ -659,23 +651,15 @@ def _coordinate_form(kin: MachineKinematics, blocks: Sequence[ms.BlockArrays], s
         out[:, Dd] = -(X @ x)
         return out
 
-    wrenches = {}
+    wrenches: dict[str, np.ndarray] = {}
     if reduce:
-        loads = dict(loads)
         if reduce_free is None:
             cols = np.arange(len(S))
         else:
             pos = {int(v): k for k, v in enumerate(S)}
             cols = np.array([pos[int(v)] for v in reduce_free], int)
-        A = np.swapaxes(JfG[:, :, cols], 1, 2)
-        if A.shape[1:] != (6, 6):
-            raise InputError(f"a load reduced to the tool needs a mobility of 6 with the springs' coordinates "
-                             f"{'free' if reduce_free is None else 'given free (the others held)'}; this machine has {A.shape[1]}")
-        for p, tau in reduce.items():  # w = (J_f G_free)^-T G_free^T tau
-            wrenches[p] = np.linalg.solve(A, forces(tau[:, :, None])[:, cols])[:, :, 0]
-            loads[p] = (_external(kin, wrenches[p]), 0.0, set())
-            if remainders:
-                loads[f"{p}/remainder"] = (tau - loads[p][0], 0.0, set())
+        loads, wrenches = _reduced(kin, loads, reduce, JfG[:, :, cols], lambda tau: forces(tau)[:, cols],
+                                   reduce_free is not None, remainders)  # V = G_free
     parts = list(loads)
     rests: dict[str, list[np.ndarray | None]] = {}
     f = forces(np.stack([loads[p][0] for p in parts], axis=2))  # (n, k, P)
@@ -693,6 +677,25 @@ def _coordinate_form(kin: MachineKinematics, blocks: Sequence[ms.BlockArrays], s
     F = [f[:, offs[bi]:offs[bi + 1]] for bi in range(len(blocks))]
     Fu = [fu[:, offs[bi]:offs[bi + 1]] for bi in range(len(blocks))]
     return 0.5 * (C + np.swapaxes(C, 1, 2)), motions(xu), motions(x), F, Fu, wrenches, loads, parts, rests
+
+
+def _reduced(kin: MachineKinematics, loads: dict, reduce: dict[str, np.ndarray], JfV: np.ndarray,
+             project: Callable[[np.ndarray], np.ndarray], held: bool, remainders: bool) -> tuple[dict, dict[str, np.ndarray]]:
+    """The loads with each of ``reduce`` (part -> tau (N, nv)) replaced by its equivalent wrench at the tool,
+    w = (J_f V)^-T V^T tau (the same work as tau on every motion V; ``JfV`` (N, 6, 6) = J_f V, ``project`` tau
+    (N, nv, 1) -> V^T tau), applied as an external load; with ``remainders`` also what the wrench leaves of tau,
+    tau - J_f^T w, as its own load ``<part>/remainder`` (not a difference of two solutions). (loads, wrenches)."""
+    A = np.swapaxes(JfV, 1, 2)
+    if A.shape[1:] != (6, 6):
+        raise InputError(f"a load reduced to the tool needs a mobility of 6 with the springs' coordinates "
+                         f"{'given free (the others held)' if held else 'free'}; this machine has {A.shape[1]}")
+    loads, wrenches = dict(loads), {}
+    for p, tau in reduce.items():
+        wrenches[p] = np.linalg.solve(A, project(tau[:, :, None]))[:, :, 0]
+        loads[p] = (_external(kin, wrenches[p]), 0.0, set())
+        if remainders:
+            loads[f"{p}/remainder"] = (tau - loads[p][0], 0.0, set())
+    return loads, wrenches
 
 
 def _reduction_space(blocks: Sequence[ms.BlockArrays], Z: np.ndarray, free: Sequence[int]) -> np.ndarray:
