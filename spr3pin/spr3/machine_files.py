@@ -207,13 +207,6 @@ def component_robot(params: Params | None, segments: int) -> Description:
     return r
 
 
-def _polys(f, degree: int) -> list[float]:
-    """The coefficients c_0..c_degree of a polynomial in q from degree + 1 evaluations (exact to round-off)."""
-    x = np.arange(degree + 1, dtype=float)
-    y = np.array([float(np.asarray(f(np.array([v])))[0]) for v in x])
-    return [float(c) for c in np.linalg.solve(np.vander(x, increasing=True), y)]
-
-
 def component_springs(params: Params | None, segments: int) -> list[dict]:
     """The ``[[spring]]`` tables of the component springs (:data:`COMPONENT_NOTES`), one block per spring of
     :func:`spr3pin.spr3.routes.component.layout` (the same names and groups)."""
@@ -223,8 +216,8 @@ def component_springs(params: Params | None, segments: int) -> list[dict]:
     q_ref = inverse_kinematics(params, robot_mod.reference_pose(params)).q[0]
     frames = ("fork", "block", "carriage") if params.readings.s_joint_frames != "r4" else ("carriage",) * 3
     p0, p1 = _poly(lambda q: p_joint_axial(params, q))
-    y = _polys(lambda q: lbody_compliance(params, q)[0], 1)
-    z = _polys(lambda q: lbody_compliance(params, q)[1], 1)
+    y = _poly(lambda q: lbody_compliance(params, q)[0])
+    z = _poly(lambda q: lbody_compliance(params, q)[1])
     czz = float(c.c_z4z4_lbody)
     coupled = any(v != 0.0 for v in z)
     if coupled and not czz > 0:
